@@ -1,0 +1,73 @@
+"""The ``eigenwalk`` command.
+
+Each subcommand lives in a module of this package that defines ``NAME``, ``HELP``,
+``add_arguments(parser)`` and ``run(args) -> int``; :data:`COMMANDS` lists them in the
+order ``eigenwalk --help`` shows them. Errors from eigenwalk are printed as one line
+(without a traceback unless ``--debug``) and give exit status 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+from collections.abc import Sequence
+
+from .._version import __version__
+from ..errors import EigenwalkError
+
+__all__ = ["main", "build_parser", "COMMANDS"]
+
+#: Subcommand modules, in help order.
+COMMANDS = ("demo", "learn", "fill", "render", "track", "evaluate", "check_posterior")
+
+
+def _available_commands():
+    for module_name in COMMANDS:
+        try:
+            yield importlib.import_module(f"{__name__}.{module_name}")
+        except ModuleNotFoundError as error:
+            if error.name != f"{__name__}.{module_name}":
+                raise
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of the ``eigenwalk`` command, with every subcommand."""
+    parser = argparse.ArgumentParser(
+        prog="eigenwalk",
+        description="Learn cyclic motion priors from motion capture and track people in video.",
+        formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+    parser.add_argument("--version", action="version", version=f"eigenwalk {__version__}")
+    parser.add_argument("--debug", action="store_true",
+                        help="show the full traceback when a command fails")
+    subparsers = parser.add_subparsers(dest="command", metavar="COMMAND")
+    for module in _available_commands():
+        sub = subparsers.add_parser(
+            module.NAME, help=module.HELP, description=module.HELP,
+            formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+        module.add_arguments(sub)
+        sub.set_defaults(_run=module.run)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the ``eigenwalk`` command line; returns the exit status."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if args.command is None:
+        parser.print_help()
+        return 1
+    try:
+        return int(args._run(args) or 0)
+    except (EigenwalkError, OSError) as error:
+        if args.debug:
+            raise
+        print(f"eigenwalk {args.command}: error: {error}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

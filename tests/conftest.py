@@ -1,0 +1,44 @@
+"""Shared fixtures: where the real data lies, and skipping cleanly when it is absent."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import matplotlib
+import pytest
+
+matplotlib.use("Agg")
+
+REPO = Path(__file__).resolve().parents[1]
+SHARED = Path(os.environ.get("EIGENWALK_SHARED", REPO.parent / "shared"))
+CMU = SHARED / "data" / "mocap" / "cmu"
+CMU_BVH = SHARED / "data" / "mocap" / "cmu_bvh"
+BACKGROUNDS = SHARED / "data" / "backgrounds"
+
+#: Subjects the prior may be fitted on (../shared/data/mocap/README.md).
+TRAINING_SUBJECTS = ("02", "05", "06", "07", "08", "10", "16", "38", "39")
+#: Held-out subjects: measuring only, never fitting or tuning.
+EVALUATION_SUBJECTS = ("32", "35", "43", "49", "55")
+
+
+@pytest.fixture(scope="session")
+def cmu_dir() -> Path:
+    """The CMU ASF/AMC folder; the test is skipped when the shared data is absent."""
+    if not CMU.is_dir():
+        pytest.skip(f"CMU data not found at {CMU}")
+    return CMU
+
+
+@pytest.fixture(scope="session")
+def cmu_bvh_dir() -> Path:
+    if not CMU_BVH.is_dir():
+        pytest.skip(f"CMU BVH data not found at {CMU_BVH}")
+    return CMU_BVH
+
+
+@pytest.fixture(scope="session")
+def backgrounds_dir() -> Path:
+    if not BACKGROUNDS.is_dir():
+        pytest.skip(f"background photographs not found at {BACKGROUNDS}")
+    return BACKGROUNDS

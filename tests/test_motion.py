@@ -1,0 +1,57 @@
+import numpy as np
+import pytest
+
+from eigenwalk import InputError, MotionSequence
+
+
+def make(T=10, names=("a.rx", "b.ry", "root.tx")):
+    rng = np.random.default_rng(0)
+    return MotionSequence(rng.normal(size=(T, len(names))), names, fps=60, subject="01",
+                          trial="02", label="walk")
+
+
+def test_slicing_keeps_metadata_and_values():
+    seq = make()
+    part = seq[2:5]
+    assert part.n_frames == 3 and part.names == seq.names and part.fps == 60
+    np.testing.assert_array_equal(part.angles, seq.angles[2:5])
+    assert part.subject == "01" and part.label == "walk"
+
+
+def test_select_reorders_columns():
+    seq = make()
+    sub = seq.select(["root.tx", "a.rx"])
+    np.testing.assert_array_equal(sub.angles, seq.angles[:, [2, 0]])
+    assert sub.names == ("root.tx", "a.rx")
+    with pytest.raises(InputError, match="nope"):
+        seq.select(["nope"])
+
+
+def test_mask_and_missing_fraction():
+    angles = np.ones((4, 2))
+    angles[0, 0] = angles[3, 1] = np.nan
+    seq = MotionSequence(angles, ["a", "b"])
+    assert seq.missing_fraction == pytest.approx(2 / 8)
+    assert seq.mask.sum() == 6 and not seq.mask[0, 0]
+
+
+def test_angle_columns_marks_translations():
+    assert make().angle_columns.tolist() == [True, True, False]
+
+
+@pytest.mark.parametrize("kwargs, message", [
+    (dict(angles=np.zeros((3, 2)), names=["a"]), "names has 1"),
+    (dict(angles=np.zeros((3, 2)), names=["a", "a"]), "unique"),
+    (dict(angles=np.zeros((3, 2, 1)), names=["a", "b"]), "shape"),
+    (dict(angles=np.full((3, 1), np.inf), names=["a"]), "inf"),
+    (dict(angles=np.zeros((3, 1)), names=["a"], fps=0), "fps"),
+])
+def test_bad_input_is_named(kwargs, message):
+    with pytest.raises(InputError, match=message):
+        MotionSequence(**kwargs)
+
+
+def test_values_are_read_only():
+    seq = make()
+    with pytest.raises(ValueError):
+        seq.angles[0, 0] = 1.0
