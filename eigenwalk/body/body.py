@@ -1,0 +1,625 @@
+"""The articulated body of ten tapered cylinders and its vectorised forward kinematics.
+
+The body is posed by the 19 joint angles of :data:`~eigenwalk.io.CMU_BODY_ANGLES` plus the
+root's translation and rotation (25 degrees of freedom). Its geometry comes from an ASF
+skeleton, read by the rules of the Acclaim format as CMU's viewer applies them:
+
+- every bone has a local frame ``C`` given by its ``axis`` (rotations about fixed axes in
+  the bone's axis order; ``"XYZ"`` gives ``C = Rz Ry Rx``);
+- a frame's dof values give ``M``, rotations about the local axes in the order the bone
+  lists its dof (``rx ry rz`` gives ``M = Rz Ry Rx``); the bone's rotation relative to its
+  parent, in the skeleton's global axes, is ``C M C^-1``, and its global rotation is
+  ``G = G_parent C M C^-1`` (``G_root`` from the AMC root's rx, ry, rz about fixed axes
+  in the root's ``order``);
+- a bone starts where its parent ends and ends at ``start + length * G direction``; the
+  root (the pelvis) sits at the AMC root position.
+
+Every ASF degree of freedom outside the 19 (lower and upper back, thorax, lower neck,
+head, clavicles, wrists, hands, feet) is held at zero, so those bones move rigidly with
+their parents. The ten cylinders are then
+
+==========  ============  ==========================================================
+limb        moved by      spans (bones, in rest-pose order)
+==========  ============  ==========================================================
+torso       root          root to the end of lowerneck: lowerback, upperback, thorax,
+                          lowerneck (pelvis to the base of the upper neck)
+head        upperneck     upperneck and head (the upper neck and the head)
+lupperarm   lhumerus      lhumerus (shoulder to elbow); same on the right
+llowerarm   lradius       lradius (elbow to wrist; the hand is not modelled)
+lthigh      lfemur        lfemur (hip to knee)
+lshin       ltibia        ltibia (knee to ankle; the foot is not modelled)
+==========  ============  ==========================================================
+
+A limb's frame has its origin at the limb's proximal joint and its axis along local +z,
+from z = 0 to z = length; it is rigidly attached to the bone that moves it, with local
+x the component of the skeleton's forward axis (+z, or +x for a limb along z) normal to
+the limb's rest direction. Lengths are the distances between the ends of each span.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import InputError
+from .rotations import check_order, cos_sin, euler_matrix
+from .surface import SurfaceSamples, sample_cone_surface
+
+__all__ = ["Body", "LIMB_NAMES", "MARKER_NAMES", "BODY_ANGLES", "DEFAULT_RADII", "BoneSpec"]
+
+#: The 19 joint angles (the order of :data:`eigenwalk.io.CMU_BODY_ANGLES`), radians.
+BODY_ANGLES = (
+    "upperneck.rx", "upperneck.ry", "upperneck.rz",
+    "lhumerus.rx", "lhumerus.ry", "lhumerus.rz", "lradius.rx",
+    "rhumerus.rx", "rhumerus.ry", "rhumerus.rz", "rradius.rx",
+    "lfemur.rx", "lfemur.ry", "lfemur.rz", "ltibia.rx",
+    "rfemur.rx", "rfemur.ry", "rfemur.rz", "rtibia.rx",
+)
+
+#: The ten limbs, in the order of every limb axis.
+LIMB_NAMES = ("torso", "head", "lupperarm", "llowerarm", "rupperarm", "rlowerarm",
+              "lthigh", "lshin", "rthigh", "rshin")
+
+#: HumanEva-style virtual markers, in the order of :meth:`Body.markers`.
+MARKER_NAMES = ("pelvis", "thorax", "head", "lshoulder", "lelbow", "lwrist",
+                "rshoulder", "relbow", "rwrist", "lhip", "lknee", "lankle",
+                "rhip", "rknee", "rankle")
+
+#: Default (proximal, distal) radii in metres, typical of an adult: the torso widens from
+#: the pelvis to the shoulders so that the upper arms meet its rim.
+DEFAULT_RADII = {
+    "torso": (0.13, 0.15),
+    "head": (0.065, 0.09),
+    "lupperarm": (0.05, 0.04), "llowerarm": (0.04, 0.03),
+    "rupperarm": (0.05, 0.04), "rlowerarm": (0.04, 0.03),
+    "lthigh": (0.08, 0.055), "lshin": (0.055, 0.04),
+    "rthigh": (0.08, 0.055), "rshin": (0.055, 0.04),
+}
+
+# limb -> (bone that moves it, bones it spans). The bone that moves a limb is also the
+# first bone it spans, except for the torso (moved by the root).
+_LIMBS = {
+    "torso": ("root", ("lowerback", "upperback", "thorax", "lowerneck")),
+    "head": ("upperneck", ("upperneck", "head")),
+    "lupperarm": ("lhumerus", ("lhumerus",)),
+    "llowerarm": ("lradius", ("lradius",)),
+    "rupperarm": ("rhumerus", ("rhumerus",)),
+    "rlowerarm": ("rradius", ("rradius",)),
+    "lthigh": ("lfemur", ("lfemur",)),
+    "lshin": ("ltibia", ("ltibia",)),
+    "rthigh": ("rfemur", ("rfemur",)),
+    "rshin": ("rtibia", ("rtibia",)),
+}
+
+# The moving bone of each limb's parent limb (None for the torso).
+_PARENT_JOINT = {"root": None, "upperneck": "root", "lhumerus": "root", "lradius": "lhumerus",
+                 "rhumerus": "root", "rradius": "rhumerus", "lfemur": "root",
+                 "ltibia": "lfemur", "rfemur": "root", "rtibia": "rfemur"}
+
+# marker -> (moving bone, bones from that bone's start to the marker, all rigid with it)
+_MARKERS = {
+    "pelvis": ("root", ()),
+    "thorax": ("root", ("lowerback", "upperback", "thorax")),
+    "head": ("upperneck", ("upperneck", "head")),
+    "lshoulder": ("lhumerus", ()), "lelbow": ("lhumerus", ("lhumerus",)),
+    "lwrist": ("lradius", ("lradius",)),
+    "rshoulder": ("rhumerus", ()), "relbow": ("rhumerus", ("rhumerus",)),
+    "rwrist": ("rradius", ("rradius",)),
+    "lhip": ("lfemur", ()), "lknee": ("lfemur", ("lfemur",)), "lankle": ("ltibia", ("ltibia",)),
+    "rhip": ("rfemur", ()), "rknee": ("rfemur", ("rfemur",)), "rankle": ("rtibia", ("rtibia",)),
+}
+
+
+def _vec_rz_ry_rx(euler: np.ndarray) -> np.ndarray:
+    """Row-major entries of ``Rz Ry Rx`` for angles (..., 3, n) -> (..., 9, n)."""
+    c, s = cos_sin(euler)
+    cx, cy, cz = c[..., 0, :], c[..., 1, :], c[..., 2, :]
+    sx, sy, sz = s[..., 0, :], s[..., 1, :], s[..., 2, :]
+    czsy, szsy = cz * sy, sz * sy
+    out = np.empty(euler.shape[:-2] + (9, euler.shape[-1]))
+    out[..., 0, :] = cz * cy
+    out[..., 1, :] = czsy * sx - sz * cx
+    out[..., 2, :] = czsy * cx + sz * sx
+    out[..., 3, :] = sz * cy
+    out[..., 4, :] = szsy * sx + cz * cx
+    out[..., 5, :] = szsy * cx - cz * sx
+    out[..., 6, :] = -sy
+    out[..., 7, :] = cy * sx
+    out[..., 8, :] = cy * cx
+    return out
+
+
+@dataclass(frozen=True)
+class BoneSpec:
+    """The geometry of one bone as :class:`Body` needs it (a subset of an ASF bone).
+
+    Attributes
+    ----------
+    direction : tuple of float, (3,)
+        Rest-pose direction in the skeleton's global axes (normalised on use).
+    length : float
+        Metres.
+    axis : tuple of float, (3,)
+        Local frame as rotations in radians about x, y, z, applied in ``axis_order``.
+    axis_order : str
+        E.g. ``"XYZ"``.
+    dof : tuple of str
+        Rotational degrees of freedom in the order of application, e.g. ``("rx", "ry", "rz")``.
+    """
+
+    direction: tuple[float, float, float]
+    length: float
+    axis: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    axis_order: str = "XYZ"
+    dof: tuple[str, ...] = ()
+
+
+def _default_bones() -> tuple[dict[str, BoneSpec], dict[str, str]]:
+    """A default adult of about 1.75 m, laid out as a CMU ASF skeleton (y up, facing +z).
+
+    Directions and local axes follow the CMU template (legs splayed 20 degrees in the
+    frontal plane with matching axes, arms along +-x with the template's arm axes), so
+    that CMU AMC angles pose it as they pose a CMU subject. Lengths, in metres, are round
+    values for an adult: hip joint 0.09, thigh 0.42, shin 0.42, three back segments of
+    0.13, lower and upper neck 0.08, head 0.09, clavicle 0.18, upper arm 0.29, forearm 0.25.
+    """
+    deg = np.pi / 180.0
+    s20, c20 = np.sin(20 * deg), np.cos(20 * deg)
+    bones: dict[str, BoneSpec] = {}
+    parents: dict[str, str] = {}
+
+    def add(name, parent, direction, length, axis=(0, 0, 0), dof=()):
+        bones[name] = BoneSpec(tuple(float(v) for v in direction), float(length),
+                               tuple(float(a) * deg for a in axis), "XYZ", tuple(dof))
+        parents[name] = parent
+
+    xyz = ("rx", "ry", "rz")
+    for side, sign in (("l", 1.0), ("r", -1.0)):
+        add(f"{side}hipjoint", "root", (sign * 0.66, -0.66, 0.36), 0.09)
+        add(f"{side}femur", f"{side}hipjoint", (sign * s20, -c20, 0), 0.42, (0, 0, sign * 20), xyz)
+        add(f"{side}tibia", f"{side}femur", (sign * s20, -c20, 0), 0.42, (0, 0, sign * 20), ("rx",))
+    add("lowerback", "root", (0, 1, 0), 0.13, dof=xyz)
+    add("upperback", "lowerback", (0, 1, 0), 0.13, dof=xyz)
+    add("thorax", "upperback", (0, 1, 0), 0.13, dof=xyz)
+    add("lowerneck", "thorax", (0, 1, 0), 0.08, dof=xyz)
+    add("upperneck", "lowerneck", (0, 1, 0), 0.08, dof=xyz)
+    add("head", "upperneck", (0, 1, 0), 0.09, dof=xyz)
+    for side, sign in (("l", 1.0), ("r", -1.0)):
+        add(f"{side}clavicle", "thorax", (sign * 0.96, 0.28, 0.0), 0.18, dof=("ry", "rz"))
+        add(f"{side}humerus", f"{side}clavicle", (sign, 0, 0), 0.29, (180, -sign * 30, -sign * 90), xyz)
+        add(f"{side}radius", f"{side}humerus", (sign, 0, 0), 0.25, (180, -sign * 30, -sign * 90), ("rx",))
+    return bones, parents
+
+
+def _frame_with_z(direction: np.ndarray) -> np.ndarray:
+    """A rotation whose third column is ``direction`` (unit), first column near world +z."""
+    reference = np.array([0.0, 0.0, 1.0])
+    if abs(direction @ reference) > 0.9:
+        reference = np.array([1.0, 0.0, 0.0])
+    x = reference - (reference @ direction) * direction
+    x /= np.linalg.norm(x)
+    return np.column_stack([x, np.cross(direction, x), direction])
+
+
+def _read_only(array: np.ndarray) -> np.ndarray:
+    array = np.array(array, dtype=np.float64)
+    array.setflags(write=False)
+    return array
+
+
+class Body:
+    """A body of ten tapered cylinders posed by 19 joint angles and 6 global DOF.
+
+    Parameters
+    ----------
+    bones : mapping of str to BoneSpec
+        The bones of an ASF-style skeleton (at least those the ten limbs span, the bones
+        between them and their parents), lengths in metres, angles in radians.
+    parents : mapping of str to str
+        Parent of each bone, ``"root"`` at the top.
+    root_order : sequence of str
+        The root's channel order, e.g. ``("TX", "TY", "TZ", "RX", "RY", "RZ")``; its
+        rotation channels give the order in which the root's rx, ry, rz are applied.
+    root_orientation : array_like, shape (3,)
+        The root's preset orientation in radians (zero for CMU), applied as its local
+        frame ``C`` in ``root_axis`` order.
+    root_axis : str
+        Order of ``root_orientation``.
+    radii : mapping or array_like, optional
+        (proximal, distal) radii in metres: a mapping from limb name to a pair or a single
+        radius (limbs left out keep :data:`DEFAULT_RADII`), or an (L, 2) array.
+    name : str
+        A label, e.g. the skeleton's file.
+
+    Attributes
+    ----------
+    limb_names : tuple of str
+        :data:`LIMB_NAMES` (L = 10).
+    limb_lengths : ndarray, shape (L,)
+        Metres.
+    limb_radii : ndarray, shape (L, 2)
+        (proximal, distal) radii in metres.
+    limb_parents : tuple of int
+        Index of each limb's parent limb (-1 for the torso).
+    marker_names : tuple of str
+        :data:`MARKER_NAMES`.
+    angle_names : tuple of str
+        :data:`BODY_ANGLES`, the order of the ``angles`` argument.
+
+    Examples
+    --------
+    >>> body = Body.default()
+    >>> T = body.limb_transforms(np.zeros(19), np.zeros(3), np.zeros(3))
+    >>> T.shape, round(float(body.limb_lengths[6]), 2)
+    ((10, 4, 4), 0.42)
+    """
+
+    limb_names = LIMB_NAMES
+    marker_names = MARKER_NAMES
+    angle_names = BODY_ANGLES
+
+    def __init__(self, bones: Mapping[str, BoneSpec], parents: Mapping[str, str],
+                 root_order: Sequence[str] = ("TX", "TY", "TZ", "RX", "RY", "RZ"),
+                 root_orientation: Sequence[float] = (0.0, 0.0, 0.0), root_axis: str = "XYZ",
+                 radii: Mapping | np.ndarray | None = None, name: str = "body") -> None:
+        self.name = str(name)
+        joints = list(_PARENT_JOINT)
+        self._joint_names = tuple(joints)
+        self._joint_parent = np.array(
+            [-1 if _PARENT_JOINT[j] is None else joints.index(_PARENT_JOINT[j]) for j in joints])
+        self.limb_parents = tuple(int(p) for p in self._joint_parent)
+
+        def vector(bone: str) -> np.ndarray:
+            if bone not in bones:
+                raise InputError(f"skeleton {self.name!r} has no bone {bone!r}, which the "
+                                 f"body needs")
+            spec = bones[bone]
+            d = np.asarray(spec.direction, dtype=np.float64)
+            norm = np.linalg.norm(d)
+            if d.shape != (3,) or not np.isfinite(norm) or norm == 0:
+                raise InputError(f"bone {bone!r} has an invalid direction {spec.direction!r}")
+            length = float(spec.length)
+            if not np.isfinite(length) or length < 0:
+                raise InputError(f"bone {bone!r} has an invalid length {spec.length!r}")
+            return length * d / norm
+
+        def parent_of(bone: str) -> str:
+            if bone not in parents:
+                raise InputError(f"skeleton {self.name!r} gives no parent for bone {bone!r}")
+            return parents[bone]
+
+        def chain_vector(start: str, chain: Sequence[str]) -> np.ndarray:
+            # The chain must hang from `start` bone by bone (from the root when start is root).
+            total = np.zeros(3)
+            above = "root" if start == "root" else parent_of(start)
+            for bone in chain:
+                if parent_of(bone) != above:
+                    raise InputError(
+                        f"skeleton {self.name!r}: bone {bone!r} hangs from "
+                        f"{parent_of(bone)!r}, the body needs it under {above!r}")
+                total += vector(bone)
+                above = bone
+            return total
+
+        # Local frames: C for every moving bone, A (limb frame in rest axes) for every limb.
+        C = np.empty((len(joints), 3, 3))
+        A = np.empty((len(joints), 3, 3))
+        lengths = np.empty(len(joints))
+        for j, limb in enumerate(LIMB_NAMES):
+            joint, span = _LIMBS[limb]
+            if joint == "root":
+                C[j] = euler_matrix(np.asarray(root_orientation, dtype=np.float64),
+                                    check_order(root_axis, "root axis"))
+            else:
+                spec = bones.get(joint)
+                if spec is None:
+                    vector(joint)
+                C[j] = euler_matrix(np.asarray(spec.axis, dtype=np.float64),
+                                    check_order(spec.axis_order, f"axis order of {joint!r}"))
+            axis_vector = chain_vector(joint, span)
+            lengths[j] = np.linalg.norm(axis_vector)
+            if lengths[j] == 0:
+                raise InputError(f"limb {limb!r} has zero length in skeleton {self.name!r}")
+            A[j] = _frame_with_z(axis_vector / lengths[j])
+
+        # Offsets of each joint from its parent joint, in the parent's limb frame.
+        offsets = np.zeros((len(joints), 3))
+        for j, joint in enumerate(joints):
+            parent = _PARENT_JOINT[joint]
+            if parent is None:
+                continue
+            path = []
+            bone = parent_of(joint)
+            while bone != parent:
+                if bone == "root":
+                    raise InputError(f"skeleton {self.name!r}: bone {joint!r} does not hang "
+                                     f"from {parent!r}")
+                path.append(bone)
+                bone = parent_of(bone)
+            path.reverse()
+            start_chain = ([parent] if parent != "root" else []) + path
+            rest = chain_vector(parent, start_chain)
+            offsets[j] = A[self._joint_parent[j]].T @ rest
+
+        # Euler angles of each joint: indices into [angles(19), rotation(3), 0].
+        zero = len(BODY_ANGLES) + 3
+        source = np.full((len(joints), 3), zero, dtype=np.intp)
+        orders = []
+        for j, joint in enumerate(joints):
+            if joint == "root":
+                rotations = [c.upper() for c in root_order if str(c).upper().startswith("R")]
+                if sorted(rotations) != ["RX", "RY", "RZ"]:
+                    raise InputError(f"root order {tuple(root_order)!r} must hold RX, RY and RZ")
+                source[j] = len(BODY_ANGLES) + np.arange(3)
+                orders.append("".join(r[1] for r in rotations))
+                continue
+            dof = tuple(str(d).lower() for d in bones[joint].dof)
+            wanted = [n.split(".")[1] for n in BODY_ANGLES if n.split(".")[0] == joint]
+            missing = [d for d in wanted if d not in dof]
+            if missing:
+                raise InputError(f"bone {joint!r} of skeleton {self.name!r} has dof {dof}, "
+                                 f"the body needs {tuple(wanted)}")
+            rotational = [d for d in dof if d in ("rx", "ry", "rz")]
+            # dof of the bone outside the 19 angles stay at zero (index `zero`).
+            for d in wanted:
+                source[j, "xyz".index(d[1])] = BODY_ANGLES.index(f"{joint}.{d}")
+            order = "".join(d[1].upper() for d in rotational)
+            order += "".join(a for a in "XYZ" if a not in order)
+            orders.append(order)
+
+        # Limb frame F = G A, so F_child = F_parent (A_p^T C) M (C^T A): precompute the
+        # constant factors; a joint's local rotation is then N = P M Q.
+        P = np.empty_like(C)
+        for j in range(len(joints)):
+            p = self._joint_parent[j]
+            P[j] = C[j] if p < 0 else A[p].T @ C[j]
+        Q = np.transpose(C, (0, 2, 1)) @ A
+        # vec(P M Q) = kron(P, Q^T) vec(M) for row-major vec.
+        self._kron = np.stack([np.kron(P[j], Q[j].T) for j in range(len(joints))])
+        self._source = source
+        self._offsets = offsets
+        # Joints turning about a single axis (elbows, knees) use Rodrigues' formula
+        # R(t) = I + sin t K + (1 - cos t) K^2, so N is linear in (1, sin t, 1 - cos t).
+        hinge, hinge_source, hinge_basis = [], [], []
+        for j in range(len(joints)):
+            used = np.flatnonzero(source[j] != zero)
+            if j > 0 and len(used) == 1:
+                axis = int(used[0])
+                K = np.zeros((3, 3))
+                K[(axis + 2) % 3, (axis + 1) % 3] = 1.0
+                K[(axis + 1) % 3, (axis + 2) % 3] = -1.0
+                terms = [np.eye(3), K, K @ K]
+                hinge.append(j)
+                hinge_source.append(source[j, axis])
+                hinge_basis.append(np.column_stack([(P[j] @ t @ Q[j]).ravel() for t in terms]))
+        self._hinge = np.array(hinge, dtype=np.intp)
+        self._hinge_source = np.array(hinge_source, dtype=np.intp)
+        self._hinge_basis = np.array(hinge_basis).reshape(len(hinge), 9, 3)
+        others = [j for j in range(len(joints)) if j not in hinge]
+        self._groups = [(np.array([j for j in others if orders[j] == order], dtype=np.intp), order)
+                        for order in sorted({orders[j] for j in others})]
+        depth = np.zeros(len(joints), dtype=int)
+        for j, parent in enumerate(self._joint_parent):
+            if parent >= 0:
+                depth[j] = depth[parent] + 1
+        self._levels = [(np.flatnonzero(depth == d), self._joint_parent[depth == d])
+                        for d in range(1, depth.max() + 1)]
+
+        # Markers: (joint, vector in that joint's limb frame).
+        self._marker_joint = np.array([joints.index(_MARKERS[m][0]) for m in MARKER_NAMES])
+        self._marker_offset = np.array([
+            A[joints.index(_MARKERS[m][0])].T @ chain_vector(_MARKERS[m][0], _MARKERS[m][1])
+            for m in MARKER_NAMES])
+
+        self.limb_lengths = _read_only(lengths)
+        self.limb_radii = _read_only(self._parse_radii(radii))
+
+    # -- construction ------------------------------------------------------------------
+    @staticmethod
+    def _parse_radii(radii) -> np.ndarray:
+        table = np.array([DEFAULT_RADII[n] for n in LIMB_NAMES], dtype=np.float64)
+        if radii is None:
+            return table
+        if isinstance(radii, Mapping):
+            unknown = sorted(set(radii) - set(LIMB_NAMES))
+            if unknown:
+                raise InputError(f"radii names unknown limbs {unknown}; limbs are {LIMB_NAMES}")
+            for limb, value in radii.items():
+                pair = np.broadcast_to(np.asarray(value, dtype=np.float64), (2,))
+                table[LIMB_NAMES.index(limb)] = pair
+        else:
+            values = np.asarray(radii, dtype=np.float64)
+            if values.shape != (len(LIMB_NAMES), 2):
+                raise InputError(f"radii must be a mapping or an array of shape "
+                                 f"({len(LIMB_NAMES)}, 2), got shape {values.shape}")
+            table = values.copy()
+        if not np.all(np.isfinite(table)) or np.any(table <= 0):
+            raise InputError(f"radii must be positive and finite, got {table.tolist()}")
+        return table
+
+    @classmethod
+    def from_asf(cls, path_or_skeleton, radii: Mapping | np.ndarray | None = None) -> "Body":
+        """Build the body of an ASF skeleton.
+
+        Parameters
+        ----------
+        path_or_skeleton : str, path-like or eigenwalk.io.Skeleton
+            An ASF file (read with :func:`eigenwalk.io.read_asf`) or a skeleton read
+            already (lengths in metres, angles in radians).
+        radii : mapping or array_like, optional
+            See :class:`Body`.
+        """
+        if isinstance(path_or_skeleton, (str, os.PathLike)):
+            from ..io import read_asf
+
+            skeleton = read_asf(path_or_skeleton)
+        else:
+            skeleton = path_or_skeleton
+        for attribute in ("bones", "parents", "root_order", "root_position",
+                          "root_orientation", "root_axis"):
+            if not hasattr(skeleton, attribute):
+                raise InputError(f"from_asf needs a path or a Skeleton; "
+                                 f"{type(skeleton).__name__} has no {attribute!r}")
+        position = np.asarray(skeleton.root_position, dtype=np.float64)
+        if np.any(position != 0):
+            # AMC root positions are absolute; a preset offset is read differently by
+            # different packages, so it is refused rather than guessed.
+            raise InputError(f"skeleton {getattr(skeleton, 'source', None) or skeleton.name!r} "
+                             f"has a non-zero root position {position.tolist()}, which the "
+                             f"body does not support")
+        bones = {name: BoneSpec(tuple(bone.direction), float(bone.length), tuple(bone.axis),
+                                bone.axis_order, tuple(bone.dof))
+                 for name, bone in skeleton.bones.items()}
+        label = getattr(skeleton, "source", None) or getattr(skeleton, "name", "skeleton")
+        return cls(bones, dict(skeleton.parents), tuple(skeleton.root_order),
+                   skeleton.root_orientation, skeleton.root_axis, radii=radii, name=str(label))
+
+    @classmethod
+    def default(cls, radii: Mapping | np.ndarray | None = None) -> "Body":
+        """The default adult body (about 1.75 m; see :func:`_default_bones` for lengths)."""
+        bones, parents = _default_bones()
+        return cls(bones, parents, radii=radii, name="default")
+
+    # -- kinematics --------------------------------------------------------------------
+    @property
+    def n_limbs(self) -> int:
+        """Number of limbs L (10)."""
+        return len(LIMB_NAMES)
+
+    def _frames(self, angles, translation, rotation) -> tuple[np.ndarray, np.ndarray, tuple]:
+        """Limb rotations F (L, 3, 3, B) and origins p (L, 3, B), plus the batch shape.
+
+        The batch is the last (contiguous) axis so that every step is a few long vector
+        operations or one BLAS product per joint, whatever the batch size.
+        """
+        angles = np.asarray(angles, dtype=np.float64)
+        translation = np.asarray(translation, dtype=np.float64)
+        rotation = np.asarray(rotation, dtype=np.float64)
+        for value, size, what in ((angles, len(BODY_ANGLES), "angles"),
+                                  (translation, 3, "translation"), (rotation, 3, "rotation")):
+            if value.ndim == 0 or value.shape[-1] != size:
+                raise InputError(f"{what} must have a last axis of length {size}, got shape "
+                                 f"{value.shape}")
+        try:
+            shape = np.broadcast_shapes(angles.shape[:-1], translation.shape[:-1],
+                                        rotation.shape[:-1])
+        except ValueError:
+            raise InputError(f"batch shapes of angles {angles.shape}, translation "
+                             f"{translation.shape} and rotation {rotation.shape} do not "
+                             f"broadcast") from None
+        n = int(np.prod(shape))
+        n_angles = len(BODY_ANGLES)
+        ext = np.empty((n_angles + 4, n))
+        ext[:n_angles] = np.broadcast_to(angles, shape + (n_angles,)).reshape(n, n_angles).T
+        ext[n_angles:-1] = np.broadcast_to(rotation, shape + (3,)).reshape(n, 3).T
+        ext[-1] = 0.0
+        n_joints = len(self._joint_names)
+        N = np.empty((n_joints, 9, n))
+        # One-axis joints: N = B0 + sin B1 + (1 - cos) B2 (Rodrigues), one BLAS product.
+        if len(self._hinge):
+            theta = ext[self._hinge_source]                            # (H, n)
+            basis = np.empty((len(self._hinge), 3, n))
+            cos, sin = cos_sin(theta)
+            basis[:, 0] = 1.0
+            basis[:, 1] = sin
+            np.subtract(1.0, cos, out=basis[:, 2])
+            N[self._hinge] = np.matmul(self._hinge_basis, basis)
+        # Other joints: the entries of M, then N = kron(P, Q^T) vec(M) per joint.
+        for joints, order in self._groups:
+            euler = ext[self._source[joints]]                          # (G, 3, n)
+            if order == "XYZ":
+                vec_m = _vec_rz_ry_rx(euler)
+            else:
+                M = euler_matrix(np.moveaxis(euler, 1, -1), order)     # (G, n, 3, 3)
+                vec_m = np.moveaxis(M.reshape(M.shape[:-2] + (9,)), -1, 1)
+            N[joints] = np.matmul(self._kron[joints], vec_m)
+        N = N.reshape(n_joints, 3, 3, n)
+        F = np.empty_like(N)
+        p = np.empty((n_joints, 3, n))
+        F[0] = N[0]
+        p[0] = np.broadcast_to(translation, shape + (3,)).reshape(n, 3).T
+        for level, parent in self._levels:
+            Fp = F[parent]
+            F[level] = np.einsum("jikb,jklb->jilb", Fp, N[level])
+            p[level] = p[parent] + np.einsum("jikb,jk->jib", Fp, self._offsets[level])
+        return F, p, shape
+
+    def limb_transforms(self, angles: np.ndarray, translation: np.ndarray,
+                        rotation: np.ndarray) -> np.ndarray:
+        """Limb-to-world transforms of a batch of body states.
+
+        Parameters
+        ----------
+        angles : array_like, shape (..., 19)
+            Joint angles in radians, in the order of :data:`BODY_ANGLES`.
+        translation : array_like, shape (..., 3)
+            Root (pelvis) position in metres, the AMC root's tx, ty, tz.
+        rotation : array_like, shape (..., 3)
+            The AMC root's rx, ry, rz in radians (applied about fixed axes in the
+            root's order).
+
+        Returns
+        -------
+        ndarray, shape (..., L, 4, 4)
+            Homogeneous transforms; ``T[..., l, :3, :3]`` maps limb coordinates
+            (axis +z, origin at the proximal joint) to world axes and ``T[..., l, :3, 3]``
+            is the proximal joint in world coordinates (metres). Leading shapes
+            broadcast.
+        """
+        F, p, shape = self._frames(angles, translation, rotation)
+        n_limbs, n = F.shape[0], F.shape[-1]
+        out = np.empty((n, n_limbs, 4, 4))
+        out[..., :3, :3] = np.moveaxis(F, -1, 0)
+        out[..., :3, 3] = np.moveaxis(p, -1, 0)
+        out[..., 3, :3] = 0.0
+        out[..., 3, 3] = 1.0
+        return out.reshape(shape + out.shape[1:])
+
+    def markers(self, angles: np.ndarray, translation: np.ndarray,
+                rotation: np.ndarray) -> np.ndarray:
+        """World positions of the 15 virtual markers of :data:`MARKER_NAMES`.
+
+        Parameters
+        ----------
+        angles, translation, rotation : array_like
+            As :meth:`limb_transforms`.
+
+        Returns
+        -------
+        ndarray, shape (..., 15, 3)
+            Metres. A shoulder is the start of the humerus, an elbow its end, a wrist the
+            end of the radius, a hip the start of the femur, a knee its end, an ankle the
+            end of the tibia; pelvis is the root, thorax the end of the thorax bone (base
+            of the neck), head the end of the head bone.
+        """
+        F, p, shape = self._frames(angles, translation, rotation)
+        joint = self._marker_joint
+        out = p[joint] + np.einsum("mikb,mk->mib", F[joint], self._marker_offset)
+        out = np.ascontiguousarray(np.moveaxis(out, -1, 0))
+        return out.reshape(shape + out.shape[1:])
+
+    def surface_samples(self, n_per_limb: int,
+                        rng: np.random.Generator | int | None = None) -> SurfaceSamples:
+        """Points uniform on the lateral surface of every limb, with outward normals.
+
+        Parameters
+        ----------
+        n_per_limb : int
+            Points per limb.
+        rng : numpy.random.Generator, int or None
+            Random source; a fixed seed gives a fixed pattern to reuse every frame.
+
+        Returns
+        -------
+        SurfaceSamples
+            ``points`` and ``normals`` of shape (L, n_per_limb, 3) in limb coordinates.
+        """
+        return sample_cone_surface(n_per_limb, self.limb_radii[:, 0], self.limb_radii[:, 1],
+                                   self.limb_lengths, rng)
+
+    def __repr__(self) -> str:
+        return (f"Body({self.name}, {len(LIMB_NAMES)} limbs, height of the legs "
+                f"{self.limb_lengths[6] + self.limb_lengths[7]:.2f} m)")

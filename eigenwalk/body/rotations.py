@@ -1,0 +1,115 @@
+"""Rotation matrices from Euler angles, batched over any leading shape.
+
+Acclaim (ASF/AMC) rotations are about fixed axes applied one after the other: the order
+``"XYZ"`` rotates about x first, then y, then z, so that for column vectors the matrix is
+``Rz @ Ry @ Rx``. Every function here follows that reading of an order string.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..errors import InputError
+
+__all__ = ["axis_rotation", "euler_matrix", "check_order", "cos_sin"]
+
+_AXES = {"X": 0, "Y": 1, "Z": 2}
+
+
+def cos_sin(angle: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Cosine and sine of ``angle`` (radians) from one tangent of the half angle.
+
+    numpy's float64 ``tan`` is vectorised with SIMD where ``cos`` and ``sin`` are not (a
+    tenfold difference on large batches); the half-angle formulas are exact to a few ulp.
+    """
+    t = np.tan(0.5 * np.asarray(angle, dtype=np.float64))
+    t2 = t * t
+    inv = 1.0 / (1.0 + t2)
+    return (1.0 - t2) * inv, 2.0 * t * inv
+
+
+def check_order(order: str, what: str = "order") -> str:
+    """Return ``order`` upper-cased after checking it is a permutation of ``"XYZ"``."""
+    upper = str(order).upper()
+    if sorted(upper) != ["X", "Y", "Z"]:
+        raise InputError(f"{what} must be a permutation of 'XYZ', got {order!r}")
+    return upper
+
+
+def axis_rotation(axis: int, angle: np.ndarray) -> np.ndarray:
+    """Rotation matrices about one coordinate axis.
+
+    Parameters
+    ----------
+    axis : {0, 1, 2}
+        x, y or z.
+    angle : array_like, shape (...)
+        Angles in radians (right-handed: positive turns y towards z about x, z towards x
+        about y, x towards y about z).
+
+    Returns
+    -------
+    ndarray, shape (..., 3, 3)
+    """
+    angle = np.asarray(angle, dtype=np.float64)
+    c, s = cos_sin(angle)
+    out = np.zeros(angle.shape + (3, 3))
+    i, j = [(1, 2), (2, 0), (0, 1)][axis]
+    out[..., axis, axis] = 1.0
+    out[..., i, i] = c
+    out[..., j, j] = c
+    out[..., i, j] = -s
+    out[..., j, i] = s
+    return out
+
+
+def euler_matrix(angles: np.ndarray, order: str = "XYZ") -> np.ndarray:
+    """Rotation matrix of Euler angles about fixed axes, applied in ``order``.
+
+    Parameters
+    ----------
+    angles : array_like, shape (..., 3)
+        Angles in radians about x, y and z (always in that column order, whatever the
+        order of application).
+    order : str
+        Order of application, a permutation of ``"XYZ"``; ``"XYZ"`` gives
+        ``Rz(z) @ Ry(y) @ Rx(x)``.
+
+    Returns
+    -------
+    ndarray, shape (..., 3, 3)
+
+    Examples
+    --------
+    >>> R = euler_matrix([0.0, 0.0, np.pi / 2])
+    >>> np.round(R @ [1.0, 0.0, 0.0], 12) + 0.0
+    array([0., 1., 0.])
+    """
+    angles = np.asarray(angles, dtype=np.float64)
+    if angles.shape[-1:] != (3,):
+        raise InputError(f"Euler angles must have a last axis of length 3, got {angles.shape}")
+    order = check_order(order)
+    if order == "XYZ":
+        return _rz_ry_rx(angles)
+    first, second, third = (_AXES[a] for a in order)
+    return (axis_rotation(third, angles[..., third])
+            @ axis_rotation(second, angles[..., second])
+            @ axis_rotation(first, angles[..., first]))
+
+
+def _rz_ry_rx(angles: np.ndarray) -> np.ndarray:
+    """Closed form of ``Rz @ Ry @ Rx`` (the order of every CMU joint), without matmuls."""
+    c, s = cos_sin(angles)
+    cx, cy, cz = np.moveaxis(c, -1, 0)
+    sx, sy, sz = np.moveaxis(s, -1, 0)
+    out = np.empty(angles.shape[:-1] + (3, 3))
+    out[..., 0, 0] = cz * cy
+    out[..., 0, 1] = cz * sy * sx - sz * cx
+    out[..., 0, 2] = cz * sy * cx + sz * sx
+    out[..., 1, 0] = sz * cy
+    out[..., 1, 1] = sz * sy * sx + cz * cx
+    out[..., 1, 2] = sz * sy * cx - cz * sx
+    out[..., 2, 0] = -sy
+    out[..., 2, 1] = cy * sx
+    out[..., 2, 2] = cy * cx
+    return out

@@ -1,0 +1,52 @@
+"""``eigenwalk evaluate``: errors of a track file against the ground truth of its render."""
+
+from __future__ import annotations
+
+import argparse
+import json
+
+__all__ = ["NAME", "HELP", "add_arguments", "run"]
+
+NAME = "evaluate"
+HELP = ("compare a track JSON with a ground-truth JSON: mean 3D marker error (mm), 2D "
+        "marker error (pixels, with --camera) and joint-angle RMS (degrees)")
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Declare the options of ``eigenwalk evaluate``."""
+    parser.add_argument("track", metavar="TRACK", help="track JSON from 'eigenwalk track'")
+    parser.add_argument("truth", metavar="TRUTH",
+                        help="ground-truth JSON with per-frame 'markers' (metres) and "
+                             "optionally 'markers_2d' (pixels) and 'angles' (radians)")
+    parser.add_argument("--camera", help="camera JSON, for the 2D error")
+    parser.add_argument("--out", help="also write the metrics (with per-frame series) here")
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run ``eigenwalk evaluate``; returns the exit status."""
+    from ..errors import InputError
+    from ..evaluate import evaluate, load_truth
+    from ..tracking import TrackResult
+
+    result = TrackResult.load(args.track)
+    truth = load_truth(args.truth)
+    if truth["markers"].shape[0] != result.n_frames:
+        raise InputError(f"{args.track} has {result.n_frames} frames but {args.truth} has "
+                         f"{truth['markers'].shape[0]}")
+    extra = {}
+    if "angles" in truth:
+        extra.update(angles=result.angles, true_angles=truth["angles"])
+    if args.camera and "markers_2d" in truth:
+        from ..body import Camera
+
+        camera = Camera.load(args.camera)
+        extra.update(markers_2d=camera.project(result.markers),
+                     true_markers_2d=truth["markers_2d"])
+    evaluation = evaluate(result.markers, truth["markers"], **extra)
+    summary = evaluation.summary()
+    for key, value in summary.items():
+        print(f"{key}: {value:.3f}" if isinstance(value, float) else f"{key}: {value}")
+    if args.out:
+        with open(args.out, "w") as handle:
+            json.dump(evaluation.to_dict(), handle)
+    return 0

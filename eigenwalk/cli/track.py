@@ -1,0 +1,153 @@
+"""``eigenwalk track``: follow a walking person through a video with the learned prior."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import InputError, ParseError
+
+__all__ = ["NAME", "HELP", "add_arguments", "run", "read_init"]
+
+NAME = "track"
+HELP = ("track a walking person in a grey video with the cyclic prior (or the random-walk "
+        "baseline) and write the posterior mean per frame as JSON")
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Declare the options of ``eigenwalk track``."""
+    parser.add_argument("video", metavar="VIDEO",
+                        help="video file (any format OpenCV reads), or a .npy (T, H, W) / "
+                             ".npz ('frames') array of grey frames")
+    parser.add_argument("--prior", help="prior .npz from 'eigenwalk learn' (required for "
+                                        "--model cyclic)")
+    parser.add_argument("--camera", required=True, help="camera JSON (Camera.save)")
+    parser.add_argument("--init", required=True,
+                        help="JSON with the pose at frame 0: 'angles' (19, radians, "
+                             "CMU_BODY_ANGLES order), 'translation' (3, metres), 'rotation' "
+                             "(3, radians); a ground-truth file (per-frame lists) also works, "
+                             "its first frame is used")
+    parser.add_argument("--out", required=True, help="output track JSON")
+    parser.add_argument("--particles", type=int, default=1000, help="number of particles N")
+    parser.add_argument("--seed", type=int, default=0, help="random seed")
+    parser.add_argument("--model", choices=("cyclic", "random-walk"), default="cyclic",
+                        help="temporal prior")
+    parser.add_argument("--skeleton", help="ASF skeleton for the body (default: the default "
+                                           "adult body)")
+    parser.add_argument("--fps", type=float, default=None,
+                        help="video frame rate in frames/s (default: the file's, else the "
+                             "prior's)")
+    parser.add_argument("--samples", type=int, default=64,
+                        help="surface samples per limb n_s")
+    parser.add_argument("--anchor", type=float, default=0.0,
+                        help="weight in [0, 1] of the initial appearance template (0: the "
+                             "paper's frame-to-frame likelihood)")
+    parser.add_argument("--keep-particles", type=int, nargs="*", default=(), metavar="FRAME",
+                        help="frame indices whose particle clouds go into the JSON")
+    parser.add_argument("--n-keep", type=int, default=1000,
+                        help="particles kept per saved cloud (a random subset)")
+    parser.add_argument("--overlay", help="write an AVI with the limbs of the posterior mean "
+                                          "drawn on the video")
+    parser.add_argument("--quiet", action="store_true", help="no progress bar")
+
+
+def read_init(path: str | Path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Read the frame-0 pose of ``--init`` (see the option's help).
+
+    Returns
+    -------
+    angles (19,), translation (3,), rotation (3,)
+    """
+    path = Path(path)
+    try:
+        data = json.loads(path.read_text())
+    except json.JSONDecodeError as error:
+        raise ParseError(f"not valid JSON: {error.msg}", path, error.lineno) from None
+    if isinstance(data, dict) and isinstance(data.get("truth"), dict):
+        data = data["truth"]
+    if not isinstance(data, dict):
+        raise ParseError("expected a JSON object", path)
+    out = []
+    for key, size in (("angles", 19), ("translation", 3), ("rotation", 3)):
+        if key not in data:
+            raise ParseError(f"missing field {key!r}", path)
+        try:
+            value = np.array(data[key], dtype=np.float64)
+        except (TypeError, ValueError):
+            raise ParseError(f"field {key!r} is not numeric", path) from None
+        if value.ndim == 2:
+            value = value[0]
+        if value.shape != (size,) or not np.isfinite(value).all():
+            raise ParseError(f"field {key!r} must hold {size} finite numbers, got shape "
+                             f"{value.shape}", path)
+        out.append(value)
+    return tuple(out)
+
+
+def _bar(total: int, quiet: bool):
+    if quiet or not sys.stderr.isatty():
+        return None
+    from tqdm.auto import tqdm
+
+    return tqdm(total=total, desc="tracking", unit="frame", leave=False)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run ``eigenwalk track``; returns the exit status."""
+    from ..body import Body, Camera
+    from ..tracking import CyclicTracker, LikelihoodParams, RandomWalkTracker
+    from ..tracking.overlay import draw_overlay, read_video, write_video
+
+    if args.particles < 1:
+        raise InputError(f"--particles must be >= 1, got {args.particles}")
+    if not 0 <= args.anchor <= 1:
+        raise InputError(f"--anchor must be in [0, 1], got {args.anchor}")
+    frames, video_fps = read_video(args.video)
+    camera = Camera.load(args.camera)
+    body = Body.from_asf(args.skeleton) if args.skeleton else Body.default()
+    angles, translation, rotation = read_init(args.init)
+    likelihood = LikelihoodParams(anchor=args.anchor)
+    keep = tuple(args.keep_particles)
+    common = dict(n_particles=args.particles, likelihood=likelihood, n_samples=args.samples,
+                  keep_particles=keep, n_keep=args.n_keep, rng=args.seed)
+    if args.model == "cyclic":
+        if not args.prior:
+            raise InputError("--prior is required with --model cyclic")
+        from ..prior import CyclicPrior
+
+        prior = CyclicPrior.load(args.prior)
+        fps = args.fps or video_fps or prior.fps
+        tracker = CyclicTracker(prior, body, camera, fps=fps, **common)
+        init = tracker.initial_state(angles, translation, rotation)
+    else:
+        fps = args.fps or video_fps or 30.0
+        tracker = RandomWalkTracker(body, camera, **common)
+        init = tracker.initial_state(angles, translation, rotation)
+    bar = _bar(len(frames) - 1, args.quiet)
+    began = time.perf_counter()
+    tracker.start(init, frames[0])
+    for index in range(1, len(frames)):
+        summary = tracker.step(frames[index])
+        if bar is not None:
+            bar.update(1)
+            rate = index / (time.perf_counter() - began)
+            bar.set_postfix(fps=f"{rate:.2f}", ess=f"{summary['ess']:.0f}")
+    if bar is not None:
+        bar.close()
+    result = tracker.result()
+    result.metadata.update({"video": str(args.video), "seed": args.seed,
+                            "video_fps": float(fps)})
+    result.save(args.out)
+    if args.overlay:
+        transforms = body.limb_transforms(result.angles, result.translation, result.rotation)
+        write_video(args.overlay, draw_overlay(frames, transforms, body.limb_lengths,
+                                               body.limb_radii, camera), fps)
+    print(f"tracked {result.n_frames} frames with {args.particles} particles at "
+          f"{result.frames_per_second:.2f} frames/s, mean ESS {np.mean(result.ess[1:]):.0f}; "
+          f"wrote {args.out}")
+    return 0

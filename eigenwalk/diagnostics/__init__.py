@@ -1,0 +1,32 @@
+"""Offline checks of a particle filter's posterior with emcee.
+
+:func:`posterior_check` draws, with ``emcee.EnsembleSampler(vectorize=True)``, from the
+exact filtering density at one frame given the filter's weighted cloud at the frame
+before, and compares the sample with the filter's cloud at that frame: means, standard
+deviations, standardized mean differences, weighted KS statistics, the sampler's
+autocorrelation time, acceptance and effective sample size, and a verdict
+(:attr:`PosteriorCheck.agrees`) against settable :class:`AgreementThresholds`.
+"""
+
+from __future__ import annotations
+
+from .check import FORMAT_VERSION, AgreementThresholds, PosteriorCheck, posterior_check
+from .plot import plot_check
+from .stats import (circular_mean, effective_sample_size, unwrap_around, weighted_ks_statistic,
+                    weighted_mean_std)
+from .target import FilteringTarget, likelihood_needs_x_prev
+
+__all__ = [
+    "posterior_check",
+    "PosteriorCheck",
+    "AgreementThresholds",
+    "FilteringTarget",
+    "plot_check",
+    "weighted_ks_statistic",
+    "weighted_mean_std",
+    "effective_sample_size",
+    "circular_mean",
+    "unwrap_around",
+    "likelihood_needs_x_prev",
+    "FORMAT_VERSION",
+]

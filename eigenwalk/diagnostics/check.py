@@ -1,0 +1,557 @@
+"""Offline check of a particle filter's posterior at one frame with emcee.
+
+:func:`posterior_check` samples the exact filtering density at frame t given the
+filter's weighted cloud at frame t-1 (see :class:`~eigenwalk.diagnostics.target.FilteringTarget`)
+with ``emcee.EnsembleSampler(vectorize=True)`` and compares the sample, dimension by
+dimension, with the filter's weighted cloud at frame t. The result,
+:class:`PosteriorCheck`, holds the statistics of both sides, the sampler's health
+(autocorrelation time, acceptance, effective sample size) and a verdict, ``agrees``,
+against thresholds that the caller can change (:class:`AgreementThresholds`).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+import warnings
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field, replace
+from os import PathLike
+from typing import Any
+
+import numpy as np
+
+from .._progress import progress
+from .._random import as_generator
+from ..errors import InputError
+from .stats import (circular_mean, effective_sample_size, unwrap_around, weighted_ks_statistic,
+                    weighted_mean_std)
+from .target import ANCESTOR_MODES, FilteringTarget, validate_cloud, validate_periodic
+
+__all__ = ["AgreementThresholds", "PosteriorCheck", "posterior_check", "FORMAT_VERSION"]
+
+#: Version of the dictionary written by :meth:`PosteriorCheck.to_dict`.
+FORMAT_VERSION = 1
+
+
+@dataclass(frozen=True)
+class AgreementThresholds:
+    """When a filter's cloud counts as agreeing with the MCMC sample.
+
+    A dimension disagrees when any of its three effect sizes exceeds its bound; the
+    filter agrees when no dimension disagrees and its cloud is not degenerate. The
+    bounds are effect sizes, not significance levels: with the default chain and a
+    cloud of a few hundred effective particles or more, Monte Carlo noise alone stays
+    well below them (KS noise ~ 1.36 sqrt(1/ESS_pf + 1/ESS_mcmc) ≈ 0.07 at ESS_pf = 500).
+
+    Parameters
+    ----------
+    max_abs_smd : float
+        Largest allowed |standardized mean difference|, the mean difference divided by
+        the pooled standard deviation ``sqrt((s_mcmc^2 + s_pf^2) / 2)``. Default 0.25.
+    max_ks : float
+        Largest allowed two-sample Kolmogorov-Smirnov statistic (PF side weighted).
+        Default 0.15.
+    max_std_ratio : float
+        Largest allowed ratio of the two standard deviations, either way round
+        (``max(s_pf/s_mcmc, s_mcmc/s_pf)``). Default 1.5.
+    min_pf_ess : float
+        Smallest effective sample size ``1 / sum w^2`` of the filter's cloud; a cloud
+        below it is degenerate and cannot agree whatever its moments. Default 20.
+    """
+
+    max_abs_smd: float = 0.25
+    max_ks: float = 0.15
+    max_std_ratio: float = 1.5
+    min_pf_ess: float = 20.0
+
+    def __post_init__(self) -> None:
+        for name in ("max_abs_smd", "max_ks", "max_std_ratio", "min_pf_ess"):
+            value = getattr(self, name)
+            if not isinstance(value, (int, float)) or not math.isfinite(value) or value < 0:
+                raise InputError(f"{name} must be a finite number >= 0, got {value!r}")
+        if self.max_std_ratio < 1:
+            raise InputError(f"max_std_ratio must be >= 1, got {self.max_std_ratio}")
+
+
+def _json_float(value: float) -> float | None:
+    value = float(value)
+    return value if math.isfinite(value) else None
+
+
+def _json_array(values: np.ndarray) -> list:
+    return [_json_float(v) for v in np.asarray(values, dtype=float).ravel()]
+
+
+@dataclass(frozen=True, eq=False)
+class PosteriorCheck:
+    """Result of :func:`posterior_check`: both sides' statistics and the verdict.
+
+    All per-dimension arrays have length k, one entry per checked dimension (``dims``),
+    in the units of the state. Periodic dimensions are reported in the window of one
+    period centred on the filter's circular mean (``centres``).
+
+    Attributes
+    ----------
+    dims : tuple of int
+        The checked state dimensions.
+    names : tuple of str
+        Their labels.
+    mcmc_mean, mcmc_std : ndarray, shape (k,)
+        Mean and standard deviation of the MCMC sample.
+    pf_mean, pf_std : ndarray, shape (k,)
+        Weighted mean and standard deviation of the filter's cloud.
+    mcmc_samples : ndarray, shape (S, k)
+        The MCMC sample after burn-in, all walkers flattened (S = walkers x kept steps).
+    pf_samples : ndarray, shape (N, k)
+        The filter's particles in the checked dimensions (periodic ones unwrapped).
+    pf_weights : ndarray, shape (N,)
+        Their normalised weights.
+    smd : ndarray, shape (k,)
+        Standardized mean differences ``(pf_mean - mcmc_mean) / pooled std``.
+    std_ratio : ndarray, shape (k,)
+        ``pf_std / mcmc_std``.
+    ks : ndarray, shape (k,)
+        Two-sample KS statistics, PF side weighted.
+    autocorr_time : ndarray, shape (k,)
+        emcee's integrated autocorrelation time, in steps.
+    chain_too_short : bool
+        True when emcee judged the chain too short for a reliable autocorrelation time
+        (fewer than 50 times the estimate); ``autocorr_time`` then holds the unreliable
+        estimate and ``mcmc_ess`` is optimistic.
+    acceptance_fraction : ndarray, shape (n_walkers,)
+        Fraction of accepted proposals per walker.
+    mcmc_ess : ndarray, shape (k,)
+        MCMC effective sample size, ``S / autocorr_time``.
+    pf_ess : float
+        The cloud's effective sample size ``1 / sum w^2``.
+    thresholds : AgreementThresholds
+        What ``agrees`` is judged against; ``with_thresholds`` re-judges.
+    n_walkers, n_steps, burn : int
+        Sampler settings.
+    centres : dict of int to float
+        For periodic checked dimensions: the centre of the reporting window.
+    info : dict
+        Other facts about the run (target evaluations, size of the previous cloud used,
+        whether it was exact, ancestor mode, backend file and group, seconds).
+    """
+
+    dims: tuple[int, ...]
+    names: tuple[str, ...]
+    mcmc_mean: np.ndarray
+    mcmc_std: np.ndarray
+    pf_mean: np.ndarray
+    pf_std: np.ndarray
+    mcmc_samples: np.ndarray = field(repr=False)
+    pf_samples: np.ndarray = field(repr=False)
+    pf_weights: np.ndarray = field(repr=False)
+    smd: np.ndarray
+    std_ratio: np.ndarray
+    ks: np.ndarray
+    autocorr_time: np.ndarray
+    chain_too_short: bool
+    acceptance_fraction: np.ndarray = field(repr=False)
+    mcmc_ess: np.ndarray
+    pf_ess: float
+    thresholds: AgreementThresholds = field(default_factory=AgreementThresholds)
+    n_walkers: int = 0
+    n_steps: int = 0
+    burn: int = 0
+    centres: dict[int, float] = field(default_factory=dict)
+    info: dict[str, Any] = field(default_factory=dict, repr=False)
+
+    @property
+    def disagreements(self) -> dict[str, list[str]]:
+        """For each disagreeing dimension (by name), which bounds it breaks and by how much."""
+        t = self.thresholds
+        out: dict[str, list[str]] = {}
+        ratio = np.maximum(self.std_ratio, 1.0 / np.where(self.std_ratio > 0,
+                                                          self.std_ratio, np.inf))
+        for i, name in enumerate(self.names):
+            reasons = []
+            if not abs(self.smd[i]) <= t.max_abs_smd:
+                reasons.append(f"|smd| = {abs(self.smd[i]):.3g} > {t.max_abs_smd}")
+            if not self.ks[i] <= t.max_ks:
+                reasons.append(f"ks = {self.ks[i]:.3g} > {t.max_ks}")
+            if not ratio[i] <= t.max_std_ratio:
+                reasons.append(f"std ratio pf/mcmc = {self.std_ratio[i]:.3g} outside "
+                               f"[1/{t.max_std_ratio}, {t.max_std_ratio}]")
+            if reasons:
+                out[name] = reasons
+        return out
+
+    @property
+    def disagreeing_dims(self) -> tuple[str, ...]:
+        """Names of the dimensions that break at least one bound, in state order."""
+        return tuple(self.disagreements)
+
+    @property
+    def pf_degenerate(self) -> bool:
+        """True when the cloud's effective sample size is below ``thresholds.min_pf_ess``."""
+        return self.pf_ess < self.thresholds.min_pf_ess
+
+    @property
+    def agrees(self) -> bool:
+        """True when no dimension disagrees and the filter's cloud is not degenerate.
+
+        ``chain_too_short`` does not enter the verdict (it is reported beside it): a
+        short chain makes the MCMC side noisier, which the effect-size bounds absorb
+        for moderate autocorrelation times; read it before trusting a verdict.
+        """
+        return not self.disagreeing_dims and not self.pf_degenerate
+
+    def with_thresholds(self, thresholds: AgreementThresholds | None = None,
+                        **bounds: float) -> PosteriorCheck:
+        """A copy judged against other bounds (a new object, or fields of the current one).
+
+        Examples
+        --------
+        ``check.with_thresholds(max_ks=0.1).agrees``
+        """
+        base = thresholds if thresholds is not None else self.thresholds
+        return replace(self, thresholds=replace(base, **bounds))
+
+    def to_dict(self, include_samples: bool = False) -> dict[str, Any]:
+        """A JSON-ready dictionary of the check (non-finite numbers become None).
+
+        Parameters
+        ----------
+        include_samples : bool
+            Also write ``mcmc_samples`` (S x k numbers; large).
+        """
+        out: dict[str, Any] = {
+            "format_version": FORMAT_VERSION,
+            "agrees": self.agrees,
+            "disagreeing_dims": list(self.disagreeing_dims),
+            "disagreements": self.disagreements,
+            "pf_degenerate": self.pf_degenerate,
+            "thresholds": {k: float(getattr(self.thresholds, k))
+                           for k in ("max_abs_smd", "max_ks", "max_std_ratio", "min_pf_ess")},
+            "dims": list(self.dims),
+            "names": list(self.names),
+            "chain_too_short": bool(self.chain_too_short),
+            "pf_ess": _json_float(self.pf_ess),
+            "acceptance_fraction_mean": _json_float(np.mean(self.acceptance_fraction)),
+            "n_walkers": int(self.n_walkers),
+            "n_steps": int(self.n_steps),
+            "burn": int(self.burn),
+            "centres": {self.names[self.dims.index(d)]: c for d, c in self.centres.items()},
+            "info": {k: (v if not isinstance(v, float) else _json_float(v))
+                     for k, v in self.info.items()},
+        }
+        for name in ("mcmc_mean", "mcmc_std", "pf_mean", "pf_std", "smd", "std_ratio", "ks",
+                     "autocorr_time", "mcmc_ess"):
+            out[name] = _json_array(getattr(self, name))
+        out["per_dim"] = {
+            n: {"mcmc_mean": _json_float(self.mcmc_mean[i]),
+                "mcmc_std": _json_float(self.mcmc_std[i]),
+                "pf_mean": _json_float(self.pf_mean[i]), "pf_std": _json_float(self.pf_std[i]),
+                "smd": _json_float(self.smd[i]), "ks": _json_float(self.ks[i]),
+                "std_ratio": _json_float(self.std_ratio[i]),
+                "autocorr_time": _json_float(self.autocorr_time[i]),
+                "mcmc_ess": _json_float(self.mcmc_ess[i])}
+            for i, n in enumerate(self.names)}
+        if include_samples:
+            out["mcmc_samples"] = [_json_array(row) for row in self.mcmc_samples]
+        return out
+
+    def summary(self) -> str:
+        """A few lines for a terminal: the verdict and a row per dimension."""
+        head = "agrees" if self.agrees else "DISAGREES"
+        lines = [f"posterior check: {head} (pf ESS {self.pf_ess:.1f}, mean acceptance "
+                 f"{np.mean(self.acceptance_fraction):.2f}"
+                 + (", chain too short for a reliable autocorrelation time" if
+                    self.chain_too_short else "") + ")",
+                 f"{'dim':>10} {'mcmc mean':>11} {'pf mean':>11} {'mcmc std':>10} "
+                 f"{'pf std':>10} {'smd':>7} {'ks':>6} {'tau':>7}"]
+        bad = set(self.disagreeing_dims)
+        for i, name in enumerate(self.names):
+            lines.append(f"{name:>10} {self.mcmc_mean[i]:11.4g} {self.pf_mean[i]:11.4g} "
+                         f"{self.mcmc_std[i]:10.3g} {self.pf_std[i]:10.3g} "
+                         f"{self.smd[i]:7.3f} {self.ks[i]:6.3f} {self.autocorr_time[i]:7.1f}"
+                         + ("  <-" if name in bad else ""))
+        return "\n".join(lines)
+
+    def plot(self, path: str | PathLike, max_points: int = 2000) -> None:
+        """Save a corner-style figure of both sides' marginals; see :func:`plot_check`."""
+        from .plot import plot_check
+
+        plot_check(self, path, max_points=max_points)
+
+
+def _check_int(value: Any, name: str, minimum: int) -> int:
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < minimum:
+        raise InputError(f"{name} must be an integer >= {minimum}, got {value!r}")
+    return int(value)
+
+
+def _make_backend(path: str | PathLike | None, group: str) -> tuple[Any, str | None]:
+    if path is None:
+        return None, None
+    try:
+        import h5py  # noqa: F401  (only whether it imports matters here)
+    except ImportError:
+        warnings.warn("h5py is not installed; the chain is kept in memory instead of "
+                      f"{path}", RuntimeWarning, stacklevel=3)
+        return None, None
+    import emcee
+
+    backend = emcee.backends.HDFBackend(str(path), name=group)
+    return backend, str(path)
+
+
+def posterior_check(model: Any, prev_particles: np.ndarray, prev_weights: np.ndarray, z: Any,
+                    pf_particles: np.ndarray, pf_weights: np.ndarray,
+                    n_walkers: int | None = None, n_steps: int = 2000,
+                    rng: np.random.Generator | int | None = None, *,
+                    burn: int | None = None, dims: Sequence[int] | None = None,
+                    names: Sequence[str] | None = None,
+                    periodic: Mapping[int, float] | None = None,
+                    fix_other_dims: bool = False, jitter: float = 0.1,
+                    thresholds: AgreementThresholds | None = None,
+                    t: int | None = None,
+                    likelihood_kwargs: Mapping[str, Any] | None = None,
+                    transition_kwargs: Mapping[str, Any] | None = None,
+                    ancestor: str = "mixture", max_prev: int | None = 20000,
+                    max_pairs: int = 2 ** 20, backend: str | PathLike | None = None,
+                    backend_group: str = "posterior_check",
+                    quiet: bool | None = None) -> PosteriorCheck:
+    """Sample the exact filtering density at one frame with emcee and compare it with a filter.
+
+    The target is ``log p(z | x) + logsumexp_j [log w_j + log p(x | x_j)]`` over the
+    previous cloud ``(x_j, w_j)`` (:class:`~eigenwalk.diagnostics.target.FilteringTarget`
+    documents the memory bound, the exact merging of duplicate particles and the
+    thinning beyond ``max_prev``, and the two ways, ``ancestor``, of handling a likelihood
+    that depends on the previous state).
+
+    Parameters
+    ----------
+    model : object
+        Filter model with ``log_likelihood(x, z, **kw)`` and
+        ``transition_log_density(x, x_prev) -> (n,)`` (optional in the filter protocol,
+        required here).
+    prev_particles : array_like, shape (M, d)
+        The filter's cloud after its update at the previous frame.
+    prev_weights : array_like, shape (M,)
+        Its weights; non-negative, finite. Weights that do not sum to 1 (relative
+        tolerance 1e-6) are renormalised with a :class:`UserWarning`.
+    z : object
+        The observation at the checked frame.
+    pf_particles : array_like, shape (N, d)
+        The filter's cloud after its update at the checked frame.
+    pf_weights : array_like, shape (N,)
+        Its weights (same rules as ``prev_weights``).
+    n_walkers : int, optional
+        Number of emcee walkers, even and >= 2 k + 2 for k sampled dimensions; default
+        ``max(32, 4 k)`` rounded up to even.
+    n_steps : int
+        Steps per walker, including burn-in (default 2000).
+    rng : numpy.random.Generator, int or None
+        Draws the starting walkers, seeds emcee's internal ``RandomState`` and thins the
+        previous cloud; the same seed gives the same result.
+    burn : int, optional
+        Steps discarded at the start; default ``n_steps // 4``.
+    dims : sequence of int, optional
+        The state dimensions compared (and plotted); default all.
+    names : sequence of str, optional
+        Labels of all d state dimensions; default ``x0, x1, ...``.
+    periodic : mapping of int to float, optional
+        Angle or phase dimensions and their periods. The model sees them wrapped to
+        ``[0, period)``; statistics are taken in the window of one period centred on the
+        filter's weighted circular mean, which assumes both distributions are
+        concentrated well inside half a period around it.
+    fix_other_dims : bool
+        False (default): every dimension is sampled and the comparison on ``dims`` is of
+        exact marginals. True: only ``dims`` are sampled and the other dimensions are
+        held at the filter's weighted mean, so the MCMC side is the *conditional*
+        density given them; cheaper in high dimension, but narrower than the marginal
+        when the dimensions are correlated, so use it only for weakly coupled blocks.
+    jitter : float
+        Starting walkers are filter particles drawn by weight plus Gaussian noise of
+        ``jitter`` times the per-dimension spread: the filter's standard deviation,
+        floored at 1e-3 times the previous cloud's (a collapsed cloud would otherwise
+        give linearly dependent walkers).
+    thresholds : AgreementThresholds, optional
+        Bounds for ``agrees``; default ``AgreementThresholds()``.
+    t : int, optional
+        Time index of the checked frame, passed as ``t=`` to the model methods that
+        declare it (as the filter does).
+    likelihood_kwargs, transition_kwargs : mapping, optional
+        Extra keyword arguments passed to ``model.log_likelihood`` and
+        ``model.transition_log_density``.
+    ancestor : {"mixture", "best"}
+        For likelihoods taking ``x_prev``: the exact ancestor mixture or the most
+        probable ancestor (see ``FilteringTarget``).
+    max_prev : int or None
+        Largest previous cloud used exactly (after merging duplicates); beyond it the
+        cloud is thinned with a warning. None: never thin.
+    max_pairs : int
+        Memory bound: (state, ancestor) pairs evaluated at once.
+    backend : str or path-like, optional
+        HDF5 file for the chain (emcee's ``HDFBackend``), one group per call named
+        ``backend_group`` (a group of that name is overwritten). Without h5py the chain
+        stays in memory with a warning. Default: in memory.
+    backend_group : str
+        Group name inside ``backend``, e.g. ``"frame_0042"``.
+    quiet : bool or None
+        Progress bar control (see ``eigenwalk._progress.progress``).
+
+    Returns
+    -------
+    PosteriorCheck
+
+    Raises
+    ------
+    InputError
+        Mismatched shapes, non-finite states, negative or all-zero weights, a model
+        without ``transition_log_density``, bad settings, or a target that is -inf at
+        every starting walker.
+
+    Examples
+    --------
+    >>> check = posterior_check(model, prev, prev_w, z, parts, w, rng=0)  # doctest: +SKIP
+    >>> check.agrees, check.disagreeing_dims                              # doctest: +SKIP
+    (True, ())
+    """
+    import emcee
+
+    started = time.perf_counter()
+    if not callable(getattr(model, "transition_log_density", None)):
+        raise InputError(
+            f"model {type(model).__name__} has no transition_log_density(x, x_prev); the "
+            "posterior check needs the transition density p(x_t | x_t-1)")
+    if ancestor not in ANCESTOR_MODES:
+        raise InputError(f"ancestor must be one of {ANCESTOR_MODES}, got {ancestor!r}")
+    prev_x, prev_w = validate_cloud(prev_particles, prev_weights, "prev")
+    d = prev_x.shape[1]
+    pf_x, pf_w = validate_cloud(pf_particles, pf_weights, "pf", dim=d)
+    periodic = validate_periodic(periodic, d)
+    n_steps = _check_int(n_steps, "n_steps", 2)
+    burn = n_steps // 4 if burn is None else _check_int(burn, "burn", 0)
+    if burn >= n_steps:
+        raise InputError(f"burn ({burn}) must be smaller than n_steps ({n_steps})")
+    if names is None:
+        names = tuple(f"x{i}" for i in range(d))
+    else:
+        names = tuple(str(n) for n in names)
+        if len(names) != d:
+            raise InputError(f"names has {len(names)} entries, the state has {d} dimensions")
+    if dims is None:
+        dims_t = tuple(range(d))
+    else:
+        dims_t = tuple(int(_check_int(i, "dims entry", 0)) for i in dims)
+        if not dims_t or any(i >= d for i in dims_t) or len(set(dims_t)) != len(dims_t):
+            raise InputError(f"dims must be distinct integers in [0, {d}), got {list(dims)}")
+    if not (isinstance(jitter, (int, float)) and math.isfinite(jitter) and jitter > 0):
+        raise InputError(f"jitter must be a finite number > 0, got {jitter!r}")
+    thresholds = AgreementThresholds() if thresholds is None else thresholds
+    if not isinstance(thresholds, AgreementThresholds):
+        raise InputError("thresholds must be an AgreementThresholds, got "
+                         f"{type(thresholds).__name__}")
+    generator = as_generator(rng)
+
+    # Periodic coordinates are sampled on the line, in the window centred on the filter's
+    # circular mean; the target wraps them before the model sees them.
+    centres = {dim: circular_mean(pf_x[:, dim], period, pf_w) for dim, period in periodic.items()}
+    pf_lin = pf_x.copy()
+    prev_lin = prev_x.copy()
+    for dim, period in periodic.items():
+        pf_lin[:, dim] = unwrap_around(pf_x[:, dim], centres[dim], period)
+        prev_lin[:, dim] = unwrap_around(prev_x[:, dim], centres[dim], period)
+    pf_mean_all, pf_std_all = weighted_mean_std(pf_lin, pf_w)
+
+    sample_dims = np.array(dims_t if fix_other_dims else range(d), dtype=int)
+    k = sample_dims.size
+    if n_walkers is None:
+        n_walkers = max(32, 4 * k)
+        n_walkers += n_walkers % 2
+    n_walkers = _check_int(n_walkers, "n_walkers", 2)
+    if n_walkers % 2 or n_walkers < 2 * k + 2:
+        raise InputError(f"n_walkers must be even and >= {2 * k + 2} for {k} sampled "
+                         f"dimensions, got {n_walkers}")
+
+    target = FilteringTarget(model, prev_x, prev_w, z, periodic=periodic,
+                             t=t, likelihood_kwargs=likelihood_kwargs,
+                             transition_kwargs=transition_kwargs, ancestor=ancestor,
+                             max_pairs=max_pairs, max_prev=max_prev,
+                             sample_dims=sample_dims, fixed_state=pf_mean_all, rng=generator)
+
+    _, prev_std_all = weighted_mean_std(prev_lin, prev_w)
+    # The floors keep the starting ensemble full-rank when the filter's cloud has collapsed
+    # onto one or two particles (emcee refuses linearly dependent walkers).
+    spread = np.maximum.reduce([pf_std_all, 1e-3 * prev_std_all,
+                                1e-8 * np.maximum(1.0, np.abs(pf_mean_all))])
+    spread = spread[sample_dims]
+    start = pf_lin[generator.choice(pf_lin.shape[0], size=n_walkers, p=pf_w)][:, sample_dims]
+    p0 = start + jitter * spread * generator.standard_normal((n_walkers, k))
+    log_p0 = target(p0)
+    finite = np.isfinite(log_p0)
+    if not finite.any():
+        raise InputError("the filtering target is -inf at every starting walker (drawn from "
+                         "pf_particles); the filter's cloud and the model disagree entirely "
+                         "(check z, the model and the clouds)")
+    if not finite.all():
+        # Walkers outside the support would start stuck; restart them next to good ones.
+        good = p0[finite]
+        bad = np.flatnonzero(~finite)
+        pick = good[generator.integers(good.shape[0], size=bad.size)]
+        p0[bad] = pick + 0.1 * jitter * spread * generator.standard_normal((bad.size, k))
+
+    backend_obj, backend_path = _make_backend(backend, backend_group)
+    sampler = emcee.EnsembleSampler(n_walkers, k, target, vectorize=True, backend=backend_obj)
+    if backend_obj is not None:
+        backend_obj.reset(n_walkers, k)
+    seed = int(generator.integers(2 ** 32))
+    state = emcee.State(p0, random_state=np.random.RandomState(seed).get_state())
+    for _ in progress(sampler.sample(state, iterations=n_steps), "posterior check",
+                      total=n_steps, quiet=quiet, unit="step"):
+        pass
+
+    chain = sampler.get_chain(discard=burn)
+    try:
+        tau_all = np.asarray(sampler.get_autocorr_time(discard=burn), dtype=float)
+        too_short = False
+    except emcee.autocorr.AutocorrError as error:
+        tau_all = np.asarray(error.tau, dtype=float)
+        too_short = True
+    column = {int(dim): i for i, dim in enumerate(sample_dims)}
+    cols = [column[dim] for dim in dims_t]
+    samples = chain.reshape(-1, k)[:, cols]
+    for j, dim in enumerate(dims_t):
+        if dim in periodic:
+            samples[:, j] = unwrap_around(samples[:, j], centres[dim], periodic[dim])
+    tau = tau_all[cols]
+    mcmc_mean, mcmc_std = weighted_mean_std(samples)
+    pf_samples = pf_lin[:, list(dims_t)]
+    pf_mean, pf_std = pf_mean_all[list(dims_t)], pf_std_all[list(dims_t)]
+    pooled = np.sqrt(0.5 * (mcmc_std ** 2 + pf_std ** 2))
+    diff = pf_mean - mcmc_mean
+    with np.errstate(divide="ignore", invalid="ignore"):
+        smd = np.where(pooled > 0, diff / pooled, np.where(diff == 0, 0.0, np.inf))
+        std_ratio = np.where(mcmc_std > 0, pf_std / mcmc_std, np.inf)
+        ess = np.where(tau > 0, samples.shape[0] / tau, float(samples.shape[0]))
+    ks = np.array([weighted_ks_statistic(samples[:, j], pf_samples[:, j], None, pf_w)
+                   for j in range(len(dims_t))])
+    info = {
+        "target_evaluations": int(target.n_evaluations),
+        "n_prev_used": int(target.prev_particles.shape[0]),
+        "n_prev_given": int(prev_x.shape[0]),
+        "exact_cloud": bool(target.exact_cloud),
+        "likelihood_uses_x_prev": bool(target.needs_x_prev),
+        "ancestor": ancestor if target.needs_x_prev else None,
+        "fix_other_dims": bool(fix_other_dims),
+        "sampled_dims": [int(i) for i in sample_dims],
+        "backend": backend_path,
+        "backend_group": backend_group if backend_path else None,
+        "seed": seed,
+        "seconds": float(time.perf_counter() - started),
+    }
+    return PosteriorCheck(
+        dims=dims_t, names=tuple(names[i] for i in dims_t), mcmc_mean=mcmc_mean,
+        mcmc_std=mcmc_std, pf_mean=pf_mean, pf_std=pf_std, mcmc_samples=samples,
+        pf_samples=pf_samples, pf_weights=pf_w, smd=smd, std_ratio=std_ratio, ks=ks,
+        autocorr_time=tau, chain_too_short=too_short,
+        acceptance_fraction=np.asarray(sampler.acceptance_fraction, dtype=float),
+        mcmc_ess=ess, pf_ess=effective_sample_size(pf_w), thresholds=thresholds,
+        n_walkers=n_walkers, n_steps=n_steps, burn=burn,
+        centres={d_: c for d_, c in centres.items() if d_ in dims_t}, info=info)

@@ -1,0 +1,95 @@
+"""Corner-style figure of a posterior check: the MCMC sample against the filter's cloud."""
+
+from __future__ import annotations
+
+from os import PathLike
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+if TYPE_CHECKING:
+    from .check import PosteriorCheck
+
+__all__ = ["plot_check"]
+
+_MCMC_COLOUR = "#1f77b4"
+_PF_COLOUR = "#d62728"
+
+
+def plot_check(check: PosteriorCheck, path: str | PathLike, max_points: int = 2000,
+               dpi: int = 100) -> None:
+    """Save a k x k corner figure of the checked dimensions to ``path``.
+
+    The diagonal shows each dimension's marginal histogram from both sides (MCMC
+    sample in blue, the filter's weighted cloud in red, as densities over the same
+    bins), titled with the standardized mean difference and KS statistic (in red when
+    the dimension disagrees). Below the diagonal, each pair of dimensions as a scatter
+    of at most ``max_points`` points per side (filter particles drawn by weight).
+
+    Parameters
+    ----------
+    check : PosteriorCheck
+        The result of :func:`~eigenwalk.diagnostics.posterior_check`.
+    path : str or path-like
+        Output image; the format follows the extension (``.png``, ``.pdf``, ``.svg``).
+    max_points : int
+        Largest number of scatter points per side and panel.
+    dpi : int
+        Resolution of raster formats.
+    """
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    k = len(check.dims)
+    size = max(2.0, min(2.2, 14.0 / k))
+    figure = Figure(figsize=(size * k + 0.5, size * k + 0.5))
+    FigureCanvasAgg(figure)
+    axes = figure.subplots(k, k, squeeze=False)
+    # A fixed generator: the picture of a given check is always the same.
+    generator = np.random.default_rng(0)
+    mcmc = check.mcmc_samples
+    mcmc_pick = mcmc[generator.choice(mcmc.shape[0], size=min(max_points, mcmc.shape[0]),
+                                      replace=False)]
+    pf_pick = check.pf_samples[generator.choice(check.pf_samples.shape[0], size=max_points,
+                                                p=check.pf_weights)]
+    bad = set(check.disagreeing_dims)
+    for row in range(k):
+        for col in range(k):
+            ax = axes[row, col]
+            if col > row:
+                ax.set_visible(False)
+                continue
+            if row == col:
+                both = np.concatenate([mcmc[:, row], check.pf_samples[:, row]])
+                low, high = np.quantile(both, [0.001, 0.999])
+                if not high > low:
+                    low, high = low - 0.5, high + 0.5
+                bins = np.linspace(low, high, 41)
+                ax.hist(mcmc[:, row], bins=bins, density=True, histtype="stepfilled",
+                        alpha=0.4, color=_MCMC_COLOUR, label="MCMC")
+                ax.hist(check.pf_samples[:, row], bins=bins, weights=check.pf_weights,
+                        density=True, histtype="step", lw=1.5, color=_PF_COLOUR,
+                        label="filter")
+                ax.set_yticks([])
+                name = check.names[row]
+                ax.set_title(f"{name}: smd {check.smd[row]:.2f}, ks {check.ks[row]:.2f}",
+                             fontsize=8, color=_PF_COLOUR if name in bad else "black")
+            else:
+                ax.scatter(mcmc_pick[:, col], mcmc_pick[:, row], s=2, alpha=0.3,
+                           color=_MCMC_COLOUR, linewidths=0)
+                ax.scatter(pf_pick[:, col], pf_pick[:, row], s=2, alpha=0.3,
+                           color=_PF_COLOUR, linewidths=0)
+            if row == k - 1:
+                ax.set_xlabel(check.names[col], fontsize=8)
+            else:
+                ax.set_xticklabels([])
+            if col == 0 and row > 0:
+                ax.set_ylabel(check.names[row], fontsize=8)
+            elif col > 0:
+                ax.set_yticklabels([])
+            ax.tick_params(labelsize=6)
+    axes[0, 0].legend(fontsize=7, loc="upper right")
+    verdict = "agrees" if check.agrees else "disagrees: " + ", ".join(check.disagreeing_dims)
+    figure.suptitle(f"posterior check ({verdict}; filter ESS {check.pf_ess:.0f})", fontsize=9)
+    figure.tight_layout()
+    figure.savefig(path, dpi=dpi)

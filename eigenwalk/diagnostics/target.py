@@ -1,0 +1,328 @@
+"""The exact one-step filtering density given a weighted particle cloud at the previous frame.
+
+A particle filter at frame t represents
+
+    p(x_t | z_1..t)  ∝  p(z_t | x_t) * sum_j w_j p(x_t | x_j)
+
+where ``(x_j, w_j)`` is its weighted cloud at frame t-1. :class:`FilteringTarget`
+evaluates the right-hand side (unnormalised, in log space) at a batch of states so that
+an MCMC sampler can draw from it independently of the filter's own sampling.
+"""
+
+from __future__ import annotations
+
+import inspect
+import warnings
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import numpy as np
+
+from ..errors import InputError
+
+__all__ = ["FilteringTarget", "likelihood_needs_x_prev", "validate_cloud",
+           "validate_periodic", "ANCESTOR_MODES"]
+
+#: How the likelihood is evaluated when it depends on the previous state (see FilteringTarget).
+ANCESTOR_MODES = ("mixture", "best")
+
+
+def _declares(method: Any, name: str) -> bool:
+    try:
+        return name in inspect.signature(method).parameters
+    except (TypeError, ValueError):
+        return False
+
+
+def likelihood_needs_x_prev(model: Any) -> bool:
+    """Whether ``model.log_likelihood`` declares a keyword parameter ``x_prev``.
+
+    The model protocol says that a model whose observation density depends on the
+    previous state declares ``x_prev``; the filter then passes each particle's
+    pre-transition state (its ancestor at t-1).
+    """
+    return _declares(model.log_likelihood, "x_prev")
+
+
+def validate_cloud(particles: Any, weights: Any, name: str, dim: int | None = None,
+                   rtol: float = 1e-6) -> tuple[np.ndarray, np.ndarray]:
+    """Check a weighted particle cloud and return it as float arrays with weights summing to 1.
+
+    Parameters
+    ----------
+    particles : array_like, shape (n, d)
+        Finite states.
+    weights : array_like, shape (n,)
+        Finite, non-negative, not all zero.
+    name : str
+        Argument name used in error messages (``"prev"`` checks ``prev_particles`` and
+        ``prev_weights``).
+    dim : int, optional
+        Required state dimension ``d``.
+    rtol : float
+        Weights whose sum differs from 1 by more than this are renormalised with a
+        :class:`UserWarning` (a filter's weights sum to 1 up to rounding, so a larger
+        gap usually means unnormalised or truncated weights were passed).
+
+    Raises
+    ------
+    InputError
+        Wrong shapes, non-finite values, negative or all-zero weights.
+    """
+    particles = np.asarray(particles, dtype=np.float64)
+    weights = np.asarray(weights, dtype=np.float64)
+    if particles.ndim != 2 or particles.shape[0] == 0:
+        raise InputError(f"{name}_particles must be a non-empty (n, d) array, "
+                         f"got shape {particles.shape}")
+    if dim is not None and particles.shape[1] != dim:
+        raise InputError(f"{name}_particles has state dimension {particles.shape[1]}, "
+                         f"expected {dim}")
+    if weights.shape != (particles.shape[0],):
+        raise InputError(f"{name}_weights has shape {weights.shape}, expected "
+                         f"({particles.shape[0]},) to match {name}_particles")
+    if not np.all(np.isfinite(particles)):
+        bad = np.argwhere(~np.isfinite(particles))[0]
+        raise InputError(f"{name}_particles[{bad[0]}, {bad[1]}] is "
+                         f"{particles[tuple(bad)]}; states must be finite")
+    if not np.all(np.isfinite(weights)) or np.any(weights < 0):
+        bad = int(np.flatnonzero(~np.isfinite(weights) | (weights < 0))[0])
+        raise InputError(f"{name}_weights[{bad}] is {weights[bad]}; weights must be finite "
+                         "and >= 0")
+    total = float(weights.sum())
+    if total <= 0:
+        raise InputError(f"{name}_weights are all zero")
+    if abs(total - 1.0) > rtol:
+        warnings.warn(f"{name}_weights sum to {total:.6g}, not 1; renormalised",
+                      UserWarning, stacklevel=3)
+    return particles, weights / total
+
+
+def validate_periodic(periodic: Mapping[int, float] | None, dim: int) -> dict[int, float]:
+    """Check a ``{dimension: period}`` mapping against state dimension ``dim``."""
+    out: dict[int, float] = {}
+    for key, value in (periodic or {}).items():
+        if isinstance(key, bool) or not isinstance(key, (int, np.integer)) \
+                or not 0 <= int(key) < dim:
+            raise InputError(f"periodic dimension {key!r} is not an integer in [0, {dim})")
+        period = float(value)
+        if not np.isfinite(period) or period <= 0:
+            raise InputError(f"period of dimension {key} must be finite and > 0, got {value}")
+        out[int(key)] = period
+    return out
+
+
+def _logsumexp_rows(a: np.ndarray) -> np.ndarray:
+    """``log(sum(exp(a), axis=1))`` for a 2-D array, -inf for rows that are all -inf."""
+    peak = np.max(a, axis=1)
+    safe = np.where(np.isfinite(peak), peak, 0.0)
+    with np.errstate(under="ignore"):
+        total = np.sum(np.exp(a - safe[:, None]), axis=1)
+    with np.errstate(divide="ignore"):
+        return np.where(np.isfinite(peak), safe + np.log(total), peak)
+
+
+class FilteringTarget:
+    """Unnormalised log filtering density ``log p(z|x) + logsumexp_j[log w_j + log p(x|x_j)]``.
+
+    Parameters
+    ----------
+    model : object
+        A filter model (``eigenwalk.filters`` protocol) with ``log_likelihood(x, z, **kw)``
+        and ``transition_log_density(x, x_prev) -> (n,)``.
+    prev_particles : ndarray, shape (M, d)
+        The filter's cloud at the previous frame (after its update; resampled or not).
+    prev_weights : ndarray, shape (M,)
+        Its normalised weights.
+    z : object
+        The observation at the checked frame, passed to ``model.log_likelihood``.
+    periodic : mapping of int to float, optional
+        State dimensions that are angles or phases, with their periods; the state is
+        taken modulo the period before the model sees it, so that a walker that has
+        wandered past a period boundary gets the density of the wrapped state.
+    t : int, optional
+        Time index of the checked state, passed as ``t=`` to ``log_likelihood`` and
+        ``transition_log_density`` where they declare it (the filter protocol's
+        convention: 1 for the state drawn by the first ``predict``).
+    likelihood_kwargs, transition_kwargs : mapping, optional
+        Extra keyword arguments for ``model.log_likelihood`` (as the filter's ``update``
+        would get them) and ``model.transition_log_density``.
+    ancestor : {"mixture", "best"}
+        Only used when ``log_likelihood`` takes ``x_prev``. "mixture" is exact: the
+        likelihood moves inside the sum, ``logsumexp_j[log w_j + log p(x|x_j) +
+        log p(z|x, x_prev=x_j)]``, costing one likelihood evaluation per (state,
+        ancestor) pair. "best" evaluates it once per state with ``x_prev`` set to the
+        ancestor with the largest ``w_j p(x|x_j)``; it is exact when one ancestor
+        dominates the sum (a narrow transition) and otherwise an approximation.
+    max_pairs : int
+        The sum over ancestors is computed in chunks of states so that at most this many
+        (state, ancestor) rows are held at once; memory is about ``max_pairs * d * 8``
+        bytes per array.
+    max_prev : int or None
+        When the previous cloud, after merging identical particles (exact: their weights
+        add) and dropping zero weights (exact), still has more than ``max_prev``
+        particles, it is replaced by ``max_prev`` equally weighted particles drawn by
+        systematic resampling; the target is then a Monte Carlo approximation of the
+        exact one and :attr:`exact_cloud` is False. None keeps every particle.
+    sample_dims : sequence of int, optional
+        The state dimensions a caller varies; the others stay at ``fixed_state``. The
+        callable then takes (n, len(sample_dims)) arrays. Default: all dimensions.
+    fixed_state : ndarray, shape (d,), optional
+        Values of the dimensions not in ``sample_dims``; required when there are any.
+    rng : numpy.random.Generator, optional
+        Used only to thin the previous cloud beyond ``max_prev``.
+
+    Attributes
+    ----------
+    prev_particles : ndarray, shape (M', d)
+        The cloud actually used, after merging, dropping and thinning.
+    log_prev_weights : ndarray, shape (M',)
+    exact_cloud : bool
+        False when the cloud was thinned to ``max_prev``.
+    needs_x_prev : bool
+        Whether the model's likelihood depends on the previous state.
+    n_evaluations : int
+        Number of states evaluated so far.
+    """
+
+    def __init__(self, model: Any, prev_particles: np.ndarray, prev_weights: np.ndarray,
+                 z: Any, *, periodic: Mapping[int, float] | None = None,
+                 t: int | None = None,
+                 likelihood_kwargs: Mapping[str, Any] | None = None,
+                 transition_kwargs: Mapping[str, Any] | None = None,
+                 ancestor: str = "mixture", max_pairs: int = 2 ** 20,
+                 max_prev: int | None = 20000, sample_dims: Sequence[int] | None = None,
+                 fixed_state: np.ndarray | None = None,
+                 rng: np.random.Generator | None = None) -> None:
+        if not callable(getattr(model, "transition_log_density", None)):
+            raise InputError(
+                f"model {type(model).__name__} has no transition_log_density(x, x_prev); "
+                "the posterior check needs the transition density p(x_t | x_t-1) to build "
+                "the exact filtering target")
+        if not callable(getattr(model, "log_likelihood", None)):
+            raise InputError(f"model {type(model).__name__} has no log_likelihood(x, z)")
+        if ancestor not in ANCESTOR_MODES:
+            raise InputError(f"ancestor must be one of {ANCESTOR_MODES}, got {ancestor!r}")
+        if int(max_pairs) < 1:
+            raise InputError(f"max_pairs must be >= 1, got {max_pairs}")
+        if max_prev is not None and int(max_prev) < 1:
+            raise InputError(f"max_prev must be >= 1 or None, got {max_prev}")
+        particles, weights = validate_cloud(prev_particles, prev_weights, "prev")
+        self.model = model
+        self.z = z
+        self.dim = particles.shape[1]
+        self.periodic = validate_periodic(periodic, self.dim)
+        self.likelihood_kwargs = dict(likelihood_kwargs or {})
+        self.transition_kwargs = dict(transition_kwargs or {})
+        if t is not None:
+            if _declares(model.log_likelihood, "t"):
+                self.likelihood_kwargs.setdefault("t", t)
+            if _declares(model.transition_log_density, "t"):
+                self.transition_kwargs.setdefault("t", t)
+        self.ancestor = ancestor
+        self.max_pairs = int(max_pairs)
+        self.needs_x_prev = likelihood_needs_x_prev(model)
+        self.sample_dims = (np.arange(self.dim) if sample_dims is None
+                            else np.asarray(sample_dims, dtype=int))
+        if self.sample_dims.size < self.dim:
+            if fixed_state is None:
+                raise InputError("fixed_state is required when sample_dims leaves "
+                                 "dimensions out")
+            self.fixed_state = np.asarray(fixed_state, dtype=np.float64).reshape(self.dim)
+        else:
+            self.fixed_state = np.zeros(self.dim)
+        self.exact_cloud = True
+        particles, weights = self._merge(particles, weights)
+        if max_prev is not None and particles.shape[0] > int(max_prev):
+            generator = rng if rng is not None else np.random.default_rng()
+            positions = (generator.random() + np.arange(int(max_prev))) / int(max_prev)
+            cumulative = np.cumsum(weights)
+            cumulative[-1] = 1.0
+            index = np.searchsorted(cumulative, positions)
+            particles, weights = self._merge(particles[index],
+                                             np.full(index.size, 1.0 / index.size))
+            self.exact_cloud = False
+            warnings.warn(
+                f"previous cloud thinned to {int(max_prev)} particles by systematic "
+                "resampling; the target is a Monte Carlo approximation (raise max_prev "
+                "for the exact one)", RuntimeWarning, stacklevel=2)
+        self.prev_particles = particles
+        with np.errstate(divide="ignore"):
+            self.log_prev_weights = np.log(weights)
+        self.n_evaluations = 0
+
+    @staticmethod
+    def _merge(particles: np.ndarray, weights: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        # A resampled cloud holds many copies of each survivor; one row per distinct state
+        # with the summed weight gives the same mixture at a fraction of the cost.
+        keep = weights > 0
+        particles, weights = particles[keep], weights[keep]
+        unique, inverse = np.unique(particles, axis=0, return_inverse=True)
+        merged = np.bincount(inverse.ravel(), weights=weights, minlength=unique.shape[0])
+        return unique, merged / merged.sum()
+
+    def full_state(self, theta: np.ndarray) -> np.ndarray:
+        """Embed sampled coordinates in full states and wrap the periodic dimensions.
+
+        Parameters
+        ----------
+        theta : ndarray, shape (n, len(sample_dims))
+
+        Returns
+        -------
+        ndarray, shape (n, d)
+        """
+        theta = np.atleast_2d(np.asarray(theta, dtype=np.float64))
+        x = np.repeat(self.fixed_state[None, :], theta.shape[0], axis=0)
+        x[:, self.sample_dims] = theta
+        for dim, period in self.periodic.items():
+            x[:, dim] = np.mod(x[:, dim], period)
+        return x
+
+    def log_prob_states(self, x: np.ndarray) -> np.ndarray:
+        """The unnormalised log target at full states ``x`` of shape (n, d); returns (n,)."""
+        n = x.shape[0]
+        out = np.empty(n)
+        n_prev = self.prev_particles.shape[0]
+        chunk = max(1, self.max_pairs // n_prev)
+        for start in range(0, n, chunk):
+            out[start:start + chunk] = self._log_prob_chunk(x[start:start + chunk])
+        self.n_evaluations += n
+        return np.where(np.isnan(out), -np.inf, out)
+
+    def _log_prob_chunk(self, x: np.ndarray) -> np.ndarray:
+        b, n_prev = x.shape[0], self.prev_particles.shape[0]
+        states = np.repeat(x, n_prev, axis=0)
+        ancestors = np.tile(self.prev_particles, (b, 1))
+        log_trans = np.asarray(self.model.transition_log_density(states, ancestors,
+                                                               **self.transition_kwargs),
+                               dtype=np.float64)
+        if log_trans.shape != (b * n_prev,):
+            raise InputError(
+                f"{type(self.model).__name__}.transition_log_density returned shape "
+                f"{log_trans.shape}, expected ({b * n_prev},)")
+        terms = self.log_prev_weights[None, :] + log_trans.reshape(b, n_prev)
+        terms = np.where(np.isnan(terms), -np.inf, terms)
+        if not self.needs_x_prev:
+            return _logsumexp_rows(terms) + self._likelihood(x)
+        if self.ancestor == "mixture":
+            log_lik = self._likelihood(states, x_prev=ancestors).reshape(b, n_prev)
+            return _logsumexp_rows(terms + np.where(np.isnan(log_lik), -np.inf, log_lik))
+        best = np.argmax(terms, axis=1)
+        return _logsumexp_rows(terms) + self._likelihood(x, x_prev=self.prev_particles[best])
+
+    def _likelihood(self, x: np.ndarray, **extra: Any) -> np.ndarray:
+        value = np.asarray(self.model.log_likelihood(x, self.z, **extra,
+                                                     **self.likelihood_kwargs),
+                           dtype=np.float64)
+        if value.shape != (x.shape[0],):
+            raise InputError(f"{type(self.model).__name__}.log_likelihood returned shape "
+                             f"{value.shape}, expected ({x.shape[0]},)")
+        return value
+
+    def __call__(self, theta: np.ndarray) -> np.ndarray:
+        """Log target at sampled coordinates ``theta`` (n, len(sample_dims)); returns (n,).
+
+        This is the vectorised log-probability handed to
+        ``emcee.EnsembleSampler(..., vectorize=True)``.
+        """
+        return self.log_prob_states(self.full_state(theta))

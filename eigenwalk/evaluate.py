@@ -1,0 +1,278 @@
+"""Error metrics of a tracked walk against its ground truth.
+
+Three errors, each per frame and over the whole sequence:
+
+* the mean 3D marker error in millimetres, HumanEva style: the Euclidean distance between
+  each estimated and true virtual marker (the 15 joint positions of
+  :meth:`eigenwalk.body.Body.markers`), averaged over the markers of a frame;
+* the mean 2D marker error in pixels between the projections of the estimated markers and
+  the true projected markers;
+* the root-mean-square joint-angle error in degrees over the 19 body angles, with each
+  difference wrapped to [-180, 180) so that angles a full turn apart count as equal.
+
+Markers whose true position is NaN (not known) are left out of the frame's mean and the
+count is reported; a frame with no known marker has a NaN error.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from os import PathLike
+from pathlib import Path
+
+import numpy as np
+
+from .errors import InputError, ParseError
+
+__all__ = [
+    "Evaluation",
+    "marker_error_mm",
+    "marker_error_px",
+    "angle_rms_deg",
+    "evaluate",
+    "load_truth",
+]
+
+
+def _as_markers(name: str, value: np.ndarray, ndim_last: int) -> np.ndarray:
+    array = np.asarray(value, dtype=np.float64)
+    if array.ndim != 3 or array.shape[-1] != ndim_last:
+        raise InputError(
+            f"{name} must have shape (T, n_markers, {ndim_last}), got {array.shape}")
+    return array
+
+
+def _check_same(name_a: str, a: np.ndarray, name_b: str, b: np.ndarray) -> None:
+    if a.shape != b.shape:
+        raise InputError(f"{name_a} has shape {a.shape} but {name_b} has shape {b.shape}")
+
+
+def _mean_distance(estimate: np.ndarray, truth: np.ndarray) -> np.ndarray:
+    distance = np.linalg.norm(estimate - truth, axis=-1)
+    known = np.isfinite(distance)
+    count = known.sum(axis=-1)
+    total = np.where(known, distance, 0.0).sum(axis=-1)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.where(count > 0, total / np.maximum(count, 1), np.nan)
+
+
+def marker_error_mm(markers: np.ndarray, true_markers: np.ndarray) -> np.ndarray:
+    """Mean 3D distance between estimated and true markers, per frame.
+
+    Parameters
+    ----------
+    markers, true_markers : ndarray, shape (T, n_markers, 3)
+        Marker positions in metres. NaN in ``true_markers`` marks an unknown marker,
+        left out of its frame's mean.
+
+    Returns
+    -------
+    ndarray, shape (T,)
+        Mean Euclidean distance in millimetres; NaN for a frame with no known marker.
+    """
+    markers = _as_markers("markers", markers, 3)
+    true_markers = _as_markers("true_markers", true_markers, 3)
+    _check_same("markers", markers, "true_markers", true_markers)
+    return 1000.0 * _mean_distance(markers, true_markers)
+
+
+def marker_error_px(points_2d: np.ndarray, true_points_2d: np.ndarray) -> np.ndarray:
+    """Mean 2D distance between estimated and true projected markers, per frame.
+
+    Parameters
+    ----------
+    points_2d, true_points_2d : ndarray, shape (T, n_markers, 2)
+        Pixel coordinates (x right, y down).
+
+    Returns
+    -------
+    ndarray, shape (T,)
+        Mean distance in pixels; NaN for a frame with no known marker.
+    """
+    points_2d = _as_markers("points_2d", points_2d, 2)
+    true_points_2d = _as_markers("true_points_2d", true_points_2d, 2)
+    _check_same("points_2d", points_2d, "true_points_2d", true_points_2d)
+    return _mean_distance(points_2d, true_points_2d)
+
+
+def angle_rms_deg(angles: np.ndarray, true_angles: np.ndarray) -> np.ndarray:
+    """Root-mean-square joint-angle error per frame.
+
+    Parameters
+    ----------
+    angles, true_angles : ndarray, shape (T, m)
+        Joint angles in radians.
+
+    Returns
+    -------
+    ndarray, shape (T,)
+        RMS of the wrapped differences in degrees; NaN entries of ``true_angles`` are
+        left out.
+    """
+    angles = np.asarray(angles, dtype=np.float64)
+    true_angles = np.asarray(true_angles, dtype=np.float64)
+    if angles.ndim != 2:
+        raise InputError(f"angles must have shape (T, m), got {angles.shape}")
+    _check_same("angles", angles, "true_angles", true_angles)
+    difference = np.degrees(np.angle(np.exp(1j * (angles - true_angles))))
+    known = np.isfinite(difference)
+    count = known.sum(axis=-1)
+    total = np.where(known, difference ** 2, 0.0).sum(axis=-1)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.where(count > 0, np.sqrt(total / np.maximum(count, 1)), np.nan)
+
+
+@dataclass(frozen=True)
+class Evaluation:
+    """Errors of one tracked sequence, per frame and overall.
+
+    Attributes
+    ----------
+    marker_mm : ndarray, shape (T,)
+        Mean 3D marker error per frame, millimetres.
+    marker_px : ndarray, shape (T,) or None
+        Mean 2D marker error per frame, pixels (None without a camera or 2D truth).
+    angle_deg : ndarray, shape (T,) or None
+        Joint-angle RMS error per frame, degrees (None without angles).
+    """
+
+    marker_mm: np.ndarray
+    marker_px: np.ndarray | None = None
+    angle_deg: np.ndarray | None = None
+
+    @property
+    def n_frames(self) -> int:
+        """Number of frames T."""
+        return int(self.marker_mm.shape[0])
+
+    @property
+    def mean_marker_mm(self) -> float:
+        """Mean over frames of :attr:`marker_mm` (frames with NaN left out)."""
+        return float(np.nanmean(self.marker_mm))
+
+    def drift_ratio(self, window: int = 20) -> float:
+        """Mean marker error over the last ``window`` frames over that of the first.
+
+        Parameters
+        ----------
+        window : int
+            Frames at each end, 1 <= window <= T.
+        """
+        if not 1 <= window <= self.n_frames:
+            raise InputError(f"window must be in [1, {self.n_frames}], got {window}")
+        first = np.nanmean(self.marker_mm[:window])
+        last = np.nanmean(self.marker_mm[-window:])
+        return float(last / first)
+
+    def summary(self) -> dict:
+        """Overall figures as a JSON-ready dict (millimetres, pixels, degrees)."""
+        out = {"n_frames": self.n_frames, "mean_marker_mm": self.mean_marker_mm,
+               "median_marker_mm": float(np.nanmedian(self.marker_mm)),
+               "max_marker_mm": float(np.nanmax(self.marker_mm))}
+        if self.n_frames >= 2:
+            window = min(20, self.n_frames // 2)
+            out["drift_window"] = window
+            out["drift_ratio"] = self.drift_ratio(window)
+        if self.marker_px is not None:
+            out["mean_marker_px"] = float(np.nanmean(self.marker_px))
+        if self.angle_deg is not None:
+            out["mean_angle_rms_deg"] = float(np.nanmean(self.angle_deg))
+        return out
+
+    def to_dict(self) -> dict:
+        """Summary plus the per-frame series, as a JSON-ready dict."""
+        out = self.summary()
+        out["per_frame"] = {"marker_mm": self.marker_mm.tolist()}
+        if self.marker_px is not None:
+            out["per_frame"]["marker_px"] = self.marker_px.tolist()
+        if self.angle_deg is not None:
+            out["per_frame"]["angle_deg"] = self.angle_deg.tolist()
+        return out
+
+
+def evaluate(markers: np.ndarray, true_markers: np.ndarray, *,
+             angles: np.ndarray | None = None, true_angles: np.ndarray | None = None,
+             markers_2d: np.ndarray | None = None,
+             true_markers_2d: np.ndarray | None = None) -> Evaluation:
+    """All errors of a tracked sequence against its ground truth.
+
+    Parameters
+    ----------
+    markers, true_markers : ndarray, shape (T, n_markers, 3)
+        Estimated and true marker positions, metres.
+    angles, true_angles : ndarray, shape (T, m), optional
+        Estimated and true joint angles, radians; both or neither.
+    markers_2d, true_markers_2d : ndarray, shape (T, n_markers, 2), optional
+        Estimated and true projected markers, pixels; both or neither.
+
+    Returns
+    -------
+    Evaluation
+    """
+    if (angles is None) != (true_angles is None):
+        raise InputError("give both angles and true_angles, or neither")
+    if (markers_2d is None) != (true_markers_2d is None):
+        raise InputError("give both markers_2d and true_markers_2d, or neither")
+    marker_mm = marker_error_mm(markers, true_markers)
+    angle = None if angles is None else angle_rms_deg(angles, true_angles)
+    pixel = None if markers_2d is None else marker_error_px(markers_2d, true_markers_2d)
+    for name, series in (("angles", angle), ("markers_2d", pixel)):
+        if series is not None and series.shape != marker_mm.shape:
+            raise InputError(
+                f"{name} covers {series.shape[0]} frames but markers cover "
+                f"{marker_mm.shape[0]}")
+    return Evaluation(marker_mm=marker_mm, marker_px=pixel, angle_deg=angle)
+
+
+#: Keys of a ground-truth JSON file and the trailing shape of each (T leading).
+TRUTH_KEYS = {"markers": (None, 3), "markers_2d": (None, 2), "angles": (None,),
+              "translation": (3,), "rotation": (3,)}
+
+
+def load_truth(path: str | PathLike) -> dict[str, np.ndarray]:
+    """Read a ground-truth JSON file.
+
+    The file holds one object whose keys are among ``markers`` (T, 15, 3) metres,
+    ``markers_2d`` (T, 15, 2) pixels, ``angles`` (T, 19) radians, ``translation`` (T, 3)
+    metres and ``rotation`` (T, 3) radians, as nested lists; ``markers`` is required.
+    Unknown keys are ignored (a truth file may carry more, such as visibility); ``null``
+    entries read as NaN.
+
+    Parameters
+    ----------
+    path : str or path-like
+
+    Returns
+    -------
+    dict of str to ndarray
+    """
+    path = Path(path)
+    try:
+        data = json.loads(path.read_text())
+    except json.JSONDecodeError as error:
+        raise ParseError(f"not valid JSON: {error.msg}", path, error.lineno) from None
+    if not isinstance(data, dict):
+        raise ParseError("expected a JSON object at the top level", path)
+    if "truth" in data and isinstance(data["truth"], dict):
+        data = data["truth"]
+    if "markers" not in data:
+        raise ParseError("missing the required key 'markers'", path)
+    out = {}
+    for key, tail in TRUTH_KEYS.items():
+        if key not in data:
+            continue
+        try:
+            array = np.array(data[key], dtype=np.float64)
+        except (TypeError, ValueError):
+            raise ParseError(f"field {key!r} is not a numeric array", path) from None
+        if array.ndim != 1 + len(tail) or any(
+                want is not None and have != want for want, have in zip(tail, array.shape[1:])):
+            raise ParseError(f"field {key!r} has shape {array.shape}, expected (T, "
+                             + ", ".join("n" if t is None else str(t) for t in tail) + ")",
+                             path)
+        out[key] = array
+    lengths = {key: value.shape[0] for key, value in out.items()}
+    if len(set(lengths.values())) > 1:
+        raise ParseError(f"fields cover different numbers of frames: {lengths}", path)
+    return out

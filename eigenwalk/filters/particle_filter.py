@@ -1,0 +1,329 @@
+"""``ParticleFilter``: the SIR step of :mod:`eigenwalk.filters.sir` in filterpy's shape."""
+
+from __future__ import annotations
+
+import numbers
+from collections.abc import Callable, Iterable
+from typing import Any
+
+import numpy as np
+
+from .._random import as_generator
+from ..errors import InputError
+from .resampling import as_resampler
+from .run import run_filter
+from .sir import BoundModel, check_ess_threshold, reweight, resample_if_needed
+
+__all__ = ["ParticleFilter"]
+
+
+def _readonly(a: np.ndarray) -> np.ndarray:
+    view = a.view()
+    view.flags.writeable = False
+    return view
+
+
+class _Cloud:
+    """A weighted cloud whose mean and covariance are computed on first use only."""
+
+    __slots__ = ("particles", "log_weights", "_mean", "_cov")
+
+    def __init__(self, particles: np.ndarray, log_weights: np.ndarray) -> None:
+        self.particles = particles
+        self.log_weights = log_weights
+        self._mean: np.ndarray | None = None
+        self._cov: np.ndarray | None = None
+
+    def mean(self) -> np.ndarray:
+        if self._mean is None:
+            self._mean = np.exp(self.log_weights) @ self.particles
+        return self._mean.copy()
+
+    def cov(self) -> np.ndarray:
+        if self._cov is None:
+            w = np.exp(self.log_weights)
+            centred = self.particles - self.mean()
+            cov = (centred * w[:, None]).T @ centred
+            self._cov = 0.5 * (cov + cov.T)
+        return self._cov.copy()
+
+
+class ParticleFilter:
+    """Sequential importance resampling (bootstrap) filter with filterpy's attribute names.
+
+    ``predict()`` moves every particle through ``model.transition``; ``update(z)``
+    multiplies the weights by ``exp(model.log_likelihood(particles, z))`` in log space and,
+    when the effective sample size falls below ``ess_threshold * N``, resamples at the end
+    of the same call. It satisfies :class:`~eigenwalk.filters.Filter`, so
+    :func:`~eigenwalk.filters.run_filter` and ``filterpy.common.Saver`` take it as they take
+    a filterpy ``KalmanFilter``.
+
+    Parameters
+    ----------
+    model : StateSpaceModel
+        ``initial(n, rng) -> (n, d)``, ``transition(x, rng, **kw) -> (n, d)``,
+        ``log_likelihood(x, z, **kw) -> (n,)``. A ``log_likelihood`` that declares a
+        keyword parameter ``x_prev`` receives the particles as they were before the last
+        ``predict`` (row i is the pre-transition state of particle i); methods that declare
+        ``t`` receive the time index (see :class:`~eigenwalk.filters.StateSpaceModel`).
+    n_particles : int
+        Number of particles N >= 1.
+    resample : str or callable, default "systematic"
+        "systematic", "stratified", "residual", "multinomial", a callable
+        ``f(weights, rng) -> indexes`` or a filterpy-style ``f(weights) -> indexes`` (which
+        uses its own random source, so the filter is then reproducible only through it).
+    ess_threshold : float, default 0.5
+        Resample when ESS < ess_threshold * N; 0 never resamples, 1 resamples every step.
+    rng : numpy.random.Generator, int or None
+        The one random source of the filter (initial draw, transitions, resampling).
+
+    Attributes
+    ----------
+    x, P : ndarray, shapes (d,), (d, d)
+        Weighted mean and covariance of the current cloud: after ``predict`` they equal
+        ``x_prior``/``P_prior``, after ``update`` ``x_post``/``P_post``, which are computed
+        with the updated weights *before* resampling (resampling adds noise only).
+    x_prior, P_prior : ndarray
+        Moments after the last ``predict``.
+    x_post, P_post : ndarray
+        Moments after the last ``update``.
+    particles : ndarray, shape (N, d)
+        The current cloud (read-only view).
+    weights, log_weights : ndarray, shape (N,)
+        Normalised weights and their logarithms (read-only).
+    ancestors : ndarray of intp, shape (N,)
+        Resampling indices of the last ``update`` (identity when it did not resample).
+    resampled : bool
+        Whether the last ``update`` resampled.
+    neff : float
+        Effective sample size 1 / sum w_i^2 at the last ``update``, before resampling
+        (N before the first update).
+    log_likelihood : float
+        Log of the last update's evidence estimate, log sum_i w_i p(z | x_i) with w the
+        weights before that update (0.0 before the first update).
+    likelihood : float
+        ``exp(log_likelihood)``.
+    log_evidence : float
+        Sum of ``log_likelihood`` over all updates: the log of an unbiased estimate of
+        p(z_1, ..., z_t).
+    step : int
+        Number of ``predict`` calls so far (the time index passed as ``t``).
+
+    Notes
+    -----
+    The state lives in slots, outside the instance ``__dict__``, so
+    ``filterpy.common.Saver`` (which deep-copies ``__dict__`` every ``save()``) copies
+    nothing large; it records every property by reference. Pass
+    ``ignore=ParticleFilter.CLOUD_ATTRIBUTES`` (``particles``, ``weights``,
+    ``log_weights``, ``ancestors``) to keep only the moments and scalars; without it the
+    saver holds every step's (N, d) cloud (no copy is made, but nothing is freed either).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from eigenwalk.filters import LinearGaussianModel, ParticleFilter
+    >>> model = LinearGaussianModel(F=[[1.0]], Q=[[0.1]], H=[[1.0]], R=[[0.5]],
+    ...                             x0=[0.0], P0=[[1.0]])
+    >>> pf = ParticleFilter(model, 1000, rng=0)
+    >>> pf.predict(); pf.update(np.array([0.3]))
+    >>> pf.x.shape, pf.P.shape
+    ((1,), (1, 1))
+    """
+
+    #: Properties holding (N, ...) arrays; pass as ``Saver(pf, ignore=...)``.
+    CLOUD_ATTRIBUTES = ("particles", "weights", "log_weights", "ancestors")
+
+    __slots__ = ("_bound", "_resample", "_ess_threshold", "_rng", "_n", "_particles",
+                 "_log_weights", "_x_prev", "_ancestors", "_resampled", "_neff",
+                 "_log_likelihood", "_log_evidence", "_step", "_prior", "_post", "_current",
+                 "__dict__")
+
+    def __init__(self, model: Any, n_particles: int, resample: str | Callable = "systematic",
+                 ess_threshold: float = 0.5,
+                 rng: np.random.Generator | int | None = None) -> None:
+        if (not isinstance(n_particles, numbers.Integral) or isinstance(n_particles, bool)
+                or n_particles < 1):
+            raise InputError(f"n_particles must be an integer >= 1, got {n_particles!r}")
+        n = int(n_particles)
+        self._bound = BoundModel(model)
+        self._resample = as_resampler(resample)
+        self._ess_threshold = check_ess_threshold(ess_threshold)
+        self._rng = as_generator(rng)
+        self._n = n
+        particles = self._bound.initial(n, self._rng)
+        log_weights = np.full(n, -np.log(n))
+        self._particles = particles
+        self._log_weights = log_weights
+        self._x_prev = particles
+        self._ancestors = np.arange(n)
+        self._resampled = False
+        self._neff = float(n)
+        self._log_likelihood = 0.0
+        self._log_evidence = 0.0
+        self._step = 0
+        cloud = _Cloud(particles, log_weights)
+        self._prior = self._post = self._current = cloud
+
+    def __repr__(self) -> str:
+        return (f"ParticleFilter(model={type(self._bound.model).__name__}, "
+                f"n_particles={self._n}, resample={self._resample.__name__!r}, "
+                f"ess_threshold={self._ess_threshold}, step={self._step})")
+
+    def predict(self, **kw: Any) -> None:
+        """Draw each particle's successor from ``model.transition``.
+
+        Parameters
+        ----------
+        **kw
+            Passed to ``model.transition`` (as is ``t`` when the method declares it).
+        """
+        t = self._step + 1
+        new = self._bound.transition(self._particles, self._rng, t, kw)
+        self._step = t
+        self._x_prev = self._particles
+        self._particles = new
+        self._prior = self._current = _Cloud(new, self._log_weights)
+
+    def update(self, z: Any, **kw: Any) -> None:
+        """Reweight by the likelihood of ``z``; resample when ESS < ess_threshold * N.
+
+        Parameters
+        ----------
+        z : object
+            The observation, passed to ``model.log_likelihood``.
+        **kw
+            Passed to ``model.log_likelihood`` (with ``x_prev`` and ``t`` when declared).
+
+        Raises
+        ------
+        ModelError
+            When the log-likelihood has the wrong shape or contains NaN or +inf (the
+            message names the step).
+        DegenerateWeightsError
+            When every particle has log-likelihood -inf; the filter is left unchanged.
+        """
+        log_weights, increment = reweight(self._bound, self._particles, self._log_weights,
+                                          z, self._x_prev, self._step, kw)
+        idx, ess = resample_if_needed(log_weights, self._ess_threshold, self._resample,
+                                      self._rng)
+        self._post = self._current = _Cloud(self._particles, log_weights)
+        self._neff = ess
+        self._log_likelihood = increment
+        self._log_evidence += increment
+        self._resampled = idx is not None
+        if idx is None:
+            self._log_weights = log_weights
+            self._ancestors = np.arange(self._n)
+        else:
+            self._particles = self._particles[idx]
+            self._x_prev = self._x_prev[idx]
+            self._log_weights = np.full(self._n, -np.log(self._n))
+            self._ancestors = idx
+
+    def batch_filter(self, zs: Iterable[Any], saver: Any = None) -> tuple[np.ndarray, np.ndarray]:
+        """Run ``predict(); update(z)`` over ``zs``; see :func:`~eigenwalk.filters.run_filter`.
+
+        Returns
+        -------
+        means : ndarray, shape (T, d)
+            ``x_post`` of each step.
+        covs : ndarray, shape (T, d, d)
+            ``P_post`` of each step.
+        """
+        return run_filter(self, zs, saver=saver)
+
+    @property
+    def model(self) -> Any:
+        """The model the filter was built with."""
+        return self._bound.model
+
+    @property
+    def n_particles(self) -> int:
+        """Number of particles N."""
+        return self._n
+
+    @property
+    def dim_x(self) -> int:
+        """State dimension d."""
+        return self._particles.shape[1]
+
+    @property
+    def step(self) -> int:
+        """Number of ``predict`` calls so far."""
+        return self._step
+
+    @property
+    def x(self) -> np.ndarray:
+        """Weighted mean of the current cloud, shape (d,)."""
+        return self._current.mean()
+
+    @property
+    def P(self) -> np.ndarray:
+        """Weighted covariance of the current cloud, shape (d, d)."""
+        return self._current.cov()
+
+    @property
+    def x_prior(self) -> np.ndarray:
+        """Weighted mean after the last ``predict``, shape (d,)."""
+        return self._prior.mean()
+
+    @property
+    def P_prior(self) -> np.ndarray:
+        """Weighted covariance after the last ``predict``, shape (d, d)."""
+        return self._prior.cov()
+
+    @property
+    def x_post(self) -> np.ndarray:
+        """Weighted mean after the last ``update`` (before resampling), shape (d,)."""
+        return self._post.mean()
+
+    @property
+    def P_post(self) -> np.ndarray:
+        """Weighted covariance after the last ``update`` (before resampling), shape (d, d)."""
+        return self._post.cov()
+
+    @property
+    def particles(self) -> np.ndarray:
+        """The current cloud, shape (N, d), read-only."""
+        return _readonly(self._particles)
+
+    @property
+    def log_weights(self) -> np.ndarray:
+        """Normalised log-weights of ``particles``, shape (N,), read-only."""
+        return _readonly(self._log_weights)
+
+    @property
+    def weights(self) -> np.ndarray:
+        """Normalised weights of ``particles``, shape (N,)."""
+        return np.exp(self._log_weights)
+
+    @property
+    def ancestors(self) -> np.ndarray:
+        """Resampling indices of the last ``update``, shape (N,), read-only."""
+        return _readonly(self._ancestors)
+
+    @property
+    def resampled(self) -> bool:
+        """Whether the last ``update`` resampled."""
+        return self._resampled
+
+    @property
+    def neff(self) -> float:
+        """Effective sample size at the last ``update``, before resampling."""
+        return self._neff
+
+    @property
+    def log_likelihood(self) -> float:
+        """Log evidence estimate of the last ``update``: log sum_i w_i p(z | x_i)."""
+        return self._log_likelihood
+
+    @property
+    def likelihood(self) -> float:
+        """``exp(log_likelihood)`` (0.0 on underflow)."""
+        with np.errstate(over="ignore", under="ignore"):
+            return float(np.exp(self._log_likelihood))
+
+    @property
+    def log_evidence(self) -> float:
+        """Running sum of ``log_likelihood``: log of the estimate of p(z_1..z_t)."""
+        return self._log_evidence

@@ -1,0 +1,283 @@
+"""Resampling schemes: turn normalised weights into ancestor indices.
+
+Every scheme here has the signature ``f(weights, rng) -> indexes``: ``weights`` is a 1-D
+array of N non-negative numbers (normalised internally, so any positive total works) and
+the result is an int array of N indices into it, each index i appearing N * w_i times in
+expectation. All four are vectorised (a search in the cumulative sum, no Python loop over
+particles) and draw their random numbers from the ``rng`` they are given, so a seed
+reproduces the indices exactly.
+
+Round-off guard: the cumulative sum is divided by its own last element, so it ends at
+exactly 1.0 and the last particle of positive weight owns every uniform up to 1; a
+uniform that rounds up to 1.0 is mapped to that particle, never past the end nor to a
+trailing particle of weight zero.
+
+The schemes are listed by name in :data:`RESAMPLERS`; :func:`as_resampler` also wraps a
+filterpy-style ``f(weights) -> indexes`` callable (such as
+``filterpy.monte_carlo.systematic_resample``) so that it can be passed where a name is
+accepted. Note that filterpy's ``residual_resample`` is biased (rlabbe/filterpy issue
+290); :func:`residual` here is not.
+
+Examples
+--------
+>>> import numpy as np
+>>> from eigenwalk.filters.resampling import systematic
+>>> systematic(np.array([0.5, 0.5, 0.0, 0.0]), rng=0)
+array([0, 0, 1, 1])
+"""
+
+from __future__ import annotations
+
+import inspect
+from collections.abc import Callable
+
+import numpy as np
+
+from .._random import as_generator
+from ..errors import InputError
+
+__all__ = [
+    "systematic",
+    "stratified",
+    "residual",
+    "multinomial",
+    "RESAMPLERS",
+    "Resampler",
+    "as_resampler",
+    "check_indexes",
+]
+
+#: ``f(weights, rng) -> indexes``.
+Resampler = Callable[[np.ndarray, np.random.Generator], np.ndarray]
+
+
+def _cumulative(weights: np.ndarray) -> tuple[np.ndarray, int]:
+    """Validated cumulative distribution of ``weights`` ending at exactly 1.0.
+
+    Returns the cumulative sum (N,) and the index of the last positive weight, the
+    largest index any uniform in [0, 1] may be mapped to.
+    """
+    w = np.asarray(weights, dtype=float)
+    if w.ndim != 1 or w.size == 0:
+        raise InputError(f"weights must be a non-empty 1-D array, got shape {w.shape}")
+    if not np.all(np.isfinite(w)):
+        bad = int(np.flatnonzero(~np.isfinite(w))[0])
+        raise InputError(f"weights must be finite; weights[{bad}] = {w[bad]}")
+    if np.any(w < 0):
+        bad = int(np.flatnonzero(w < 0)[0])
+        raise InputError(f"weights must be non-negative; weights[{bad}] = {w[bad]}")
+    c = np.cumsum(w)
+    total = c[-1]
+    if not total > 0:
+        raise InputError("weights sum to zero; at least one weight must be positive")
+    c /= total
+    # Trailing zero weights add exactly 0, so c equals 1.0 from the last positive weight on.
+    last = int(np.searchsorted(c, 1.0, side="left"))
+    return c, last
+
+
+def _search(c: np.ndarray, last: int, u: np.ndarray) -> np.ndarray:
+    """Index i with c[i-1] <= u < c[i] for each uniform u in [0, 1]."""
+    # side="right" skips zero-weight particles (c[i] == c[i-1]) for every u.
+    idx = np.searchsorted(c, u, side="right")
+    return np.minimum(idx, last).astype(np.intp, copy=False)
+
+
+def systematic(weights: np.ndarray, rng: np.random.Generator | int | None = None) -> np.ndarray:
+    """Systematic resampling: one uniform U, points (U + k) / N for k = 0..N-1.
+
+    Parameters
+    ----------
+    weights : array_like, shape (N,)
+        Non-negative weights with a positive sum.
+    rng : numpy.random.Generator, int or None
+        Source of the single uniform.
+
+    Returns
+    -------
+    indexes : ndarray of intp, shape (N,)
+        Ancestor indices, sorted ascending.
+    """
+    c, last = _cumulative(weights)
+    n = c.size
+    u = (as_generator(rng).random() + np.arange(n)) / n
+    return _search(c, last, u)
+
+
+def stratified(weights: np.ndarray, rng: np.random.Generator | int | None = None) -> np.ndarray:
+    """Stratified resampling: one uniform in each stratum [k/N, (k+1)/N).
+
+    Parameters
+    ----------
+    weights : array_like, shape (N,)
+        Non-negative weights with a positive sum.
+    rng : numpy.random.Generator, int or None
+        Source of the N uniforms.
+
+    Returns
+    -------
+    indexes : ndarray of intp, shape (N,)
+        Ancestor indices, sorted ascending.
+    """
+    c, last = _cumulative(weights)
+    n = c.size
+    u = (np.arange(n) + as_generator(rng).random(n)) / n
+    return _search(c, last, u)
+
+
+def multinomial(weights: np.ndarray, rng: np.random.Generator | int | None = None) -> np.ndarray:
+    """Multinomial resampling: N independent draws from the weights.
+
+    Parameters
+    ----------
+    weights : array_like, shape (N,)
+        Non-negative weights with a positive sum.
+    rng : numpy.random.Generator, int or None
+        Source of the N uniforms.
+
+    Returns
+    -------
+    indexes : ndarray of intp, shape (N,)
+        Ancestor indices in draw order.
+    """
+    c, last = _cumulative(weights)
+    return _search(c, last, as_generator(rng).random(c.size))
+
+
+def residual(weights: np.ndarray, rng: np.random.Generator | int | None = None) -> np.ndarray:
+    """Residual resampling: floor(N w_i) copies of each i, the rest drawn multinomially.
+
+    The remaining R = N - sum_i floor(N w_i) indices are drawn independently with
+    probabilities proportional to the residuals N w_i - floor(N w_i), so that every
+    index appears N w_i times in expectation.
+
+    Parameters
+    ----------
+    weights : array_like, shape (N,)
+        Non-negative weights with a positive sum.
+    rng : numpy.random.Generator, int or None
+        Source of the R uniforms.
+
+    Returns
+    -------
+    indexes : ndarray of intp, shape (N,)
+        The deterministic copies (ascending) followed by the R random draws.
+    """
+    w = np.asarray(weights, dtype=float)
+    c, _ = _cumulative(w)
+    n = c.size
+    scaled = w * (n / w.sum())
+    copies = np.floor(scaled)
+    # Round-off in the scaled weights could give one copy too many in all; dropping it
+    # changes the counts by far less than the Monte Carlo error.
+    fixed = np.repeat(np.arange(n), copies.astype(np.intp))[:n]
+    rest = n - fixed.size
+    if rest == 0:
+        return fixed
+    remainder = np.clip(scaled - copies, 0.0, None)
+    if not remainder.sum() > 0:
+        # Only possible through the round-off above: give the spare draws by the weights.
+        remainder = scaled
+    rc, rlast = _cumulative(remainder)
+    drawn = _search(rc, rlast, as_generator(rng).random(rest))
+    return np.concatenate([fixed, drawn])
+
+
+#: The resampling schemes by name.
+RESAMPLERS: dict[str, Resampler] = {
+    "systematic": systematic,
+    "stratified": stratified,
+    "residual": residual,
+    "multinomial": multinomial,
+}
+
+
+def as_resampler(resample: str | Callable) -> Resampler:
+    """Return a ``f(weights, rng) -> indexes`` function for a name or a callable.
+
+    Parameters
+    ----------
+    resample : str or callable
+        A key of :data:`RESAMPLERS`, a callable ``f(weights, rng)``, or a filterpy-style
+        callable ``f(weights)`` (which then draws from its own random source, usually
+        numpy's global state, so it is reproducible only through ``numpy.random.seed``).
+
+    Returns
+    -------
+    callable
+        ``f(weights, rng) -> indexes``.
+
+    Raises
+    ------
+    eigenwalk.InputError
+        For an unknown name (the message lists the known ones).
+    TypeError
+        For something that is neither a string nor a callable of one or two arguments.
+    """
+    if isinstance(resample, str):
+        try:
+            return RESAMPLERS[resample]
+        except KeyError:
+            known = ", ".join(repr(k) for k in RESAMPLERS)
+            raise InputError(
+                f"unknown resampler {resample!r}; known resamplers are {known}, "
+                "or pass a callable f(weights, rng) or f(weights)") from None
+    if not callable(resample):
+        raise TypeError(
+            f"resample must be a resampler name or a callable, not {type(resample).__name__}")
+    try:
+        signature = inspect.signature(resample)
+    except (TypeError, ValueError):
+        # Builtins without a signature: assume the documented two-argument form.
+        return resample
+    probe = np.ones(1)
+    try:
+        signature.bind(probe, None)
+        return resample
+    except TypeError:
+        pass
+    try:
+        signature.bind(probe)
+    except TypeError:
+        raise TypeError(
+            f"resample callable {getattr(resample, '__name__', resample)!r} must accept "
+            f"(weights, rng) or (weights); its signature is {signature}") from None
+
+    def with_own_rng(weights: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+        return resample(weights)
+
+    with_own_rng.__name__ = getattr(resample, "__name__", "resample")
+    return with_own_rng
+
+
+def check_indexes(indexes: object, n: int, source: str) -> np.ndarray:
+    """Validate what a resampler returned: N integers in [0, N).
+
+    Parameters
+    ----------
+    indexes : array_like
+        The resampler's output.
+    n : int
+        Number of particles.
+    source : str
+        Name of the resampler, quoted in the error.
+
+    Returns
+    -------
+    ndarray of intp, shape (n,)
+
+    Raises
+    ------
+    eigenwalk.InputError
+        When the shape, the dtype or the range is wrong.
+    """
+    idx = np.asarray(indexes)
+    if idx.shape != (n,):
+        raise InputError(f"resampler {source} returned shape {idx.shape}; expected ({n},)")
+    if not np.issubdtype(idx.dtype, np.integer):
+        raise InputError(f"resampler {source} returned dtype {idx.dtype}; expected integers")
+    if n and (idx.min() < 0 or idx.max() >= n):
+        raise InputError(
+            f"resampler {source} returned indexes outside [0, {n}): "
+            f"min {idx.min()}, max {idx.max()}")
+    return idx.astype(np.intp, copy=False)

@@ -1,0 +1,249 @@
+"""Acclaim motion (AMC) files: one frame number line, then one line per bone with its values.
+
+:func:`read_amc` parses a whole file with one pass over its lines and one vectorised
+conversion of all numbers, so the 69 CMU walks read in well under a second each; a
+slower second pass runs only to find the line of a bad number for the error message.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import ParseError
+from ..motion import MotionSequence
+from ._units import angle_factor
+from .asf import Skeleton, read_asf
+
+__all__ = ["read_amc", "CMU_FPS", "split_cmu_name"]
+
+#: Frame rate of every CMU take (Vicon MX-40 cameras at 120 Hz).
+CMU_FPS = 120.0
+
+_ROOT_COLUMNS = ("root.tx", "root.ty", "root.tz", "root.rx", "root.ry", "root.rz")
+_HEADER_KEYWORDS = {":FULLY-SPECIFIED": None, ":DEGREES": "deg", ":RADIANS": "rad"}
+_CMU_NAME = re.compile(r"^(\d+)_(\d+)$")
+
+
+def split_cmu_name(path: str | os.PathLike) -> tuple[str, str] | None:
+    """``("07", "01")`` for a file named ``07_01.amc`` (or ``.bvh``), else None."""
+    match = _CMU_NAME.match(Path(path).stem)
+    return (match.group(1), match.group(2)) if match else None
+
+
+def _read_text(path: Path) -> str:
+    if not path.is_file():
+        raise ParseError("no such file", path)
+    try:
+        # Universal newlines (the default of read_text): CRLF files read like LF ones.
+        return path.read_text(encoding="utf-8")
+    except UnicodeDecodeError as exc:
+        raise ParseError(f"not a text file ({exc.reason})", path) from None
+
+
+def _first_bad_number(tokens: list[str]) -> str | None:
+    for token in tokens:
+        try:
+            float(token)
+        except ValueError:
+            return token
+    return None
+
+
+def read_amc(path: str | os.PathLike, skeleton: Skeleton | str | os.PathLike | None = None,
+             missing_value: float | None = None, *, label: str | None = None,
+             fps: float = CMU_FPS) -> MotionSequence:
+    """Read an Acclaim AMC motion file into a :class:`~eigenwalk.MotionSequence`.
+
+    Parameters
+    ----------
+    path : str or path-like
+        The ``.amc`` file (LF or CRLF line endings).
+    skeleton : Skeleton, path-like or None
+        The subject's skeleton, or the path of its ASF file. None reads the ASF of the
+        same subject from the same folder (``SS_TT.amc`` -> ``SS.asf``).
+    missing_value : float, optional
+        A value the capture system writes for an occluded angle (``0.0`` for CMU-style
+        data). Angle entries exactly equal to it, as written in the file, become NaN;
+        translation columns are never touched. None (default) keeps every value.
+    label : str, optional
+        Motion class to record on the sequence (``"walk"``).
+    fps : float
+        Frame rate; 120 for CMU.
+
+    Returns
+    -------
+    MotionSequence
+        Columns ``root.tx root.ty root.tz`` (metres, scaled by the skeleton's
+        ``length_scale``), ``root.rx root.ry root.rz`` (radians), then ``bone.<dof>`` for
+        every bone with degrees of freedom, in ASF bone order and ASF dof order (radians;
+        a ``tx``/``ty``/``tz`` dof in metres). One row per frame. ``subject`` and
+        ``trial`` come from a ``SS_TT`` file name.
+
+    Raises
+    ------
+    ParseError
+        Naming the file and line for an empty file, an unknown header line, a bone line
+        before the first frame number, an unknown bone, a wrong number of values on a
+        bone line, text or a non-finite value in a number field, a frame that lacks a
+        bone or lists one twice, and frame numbers that are not consecutive.
+    """
+    path = Path(path)
+    ident = split_cmu_name(path)
+    if skeleton is None:
+        if ident is None:
+            raise ParseError("cannot find the skeleton: the file is not named SS_TT.amc; "
+                             "pass skeleton=", path)
+        asf = path.with_name(f"{ident[0]}.asf")
+        if not asf.is_file():
+            raise ParseError(f"skeleton file {asf} not found; pass skeleton=", path)
+        skeleton = read_asf(asf)
+    elif not isinstance(skeleton, Skeleton):
+        skeleton = read_asf(skeleton)
+    angles, names = _parse_amc(path, _read_text(path), skeleton, missing_value)
+    subject, trial = ident if ident is not None else (None, path.stem)
+    return MotionSequence(angles, names, fps=fps, subject=subject, trial=trial, label=label,
+                          source=str(path))
+
+
+def _layout(skeleton: Skeleton) -> tuple[dict, list[str], np.ndarray, np.ndarray]:
+    """Per-bone (id, first raw column, number of values), names and column kinds.
+
+    Raw columns hold the root's values in the skeleton's ``root_order``; the returned
+    permutation puts them into the canonical ``root.tx .. root.rz`` order.
+    """
+    spec = {"root": (0, 0, 6)}
+    raw_names = [f"root.{c.lower()}" for c in skeleton.root_order]
+    for bone_id, bone in enumerate(skeleton.bones.values(), start=1):
+        spec[bone.name] = (bone_id, len(raw_names), len(bone.dof))
+        raw_names.extend(bone.columns)
+    names = list(_ROOT_COLUMNS) + raw_names[6:]
+    order = np.array([raw_names.index(n) for n in names])
+    translation = np.array([n.endswith((".tx", ".ty", ".tz")) for n in names])
+    return spec, names, order, translation
+
+
+def _parse_amc(path: Path, text: str, skeleton: Skeleton,
+               missing_value: float | None) -> tuple[np.ndarray, list[str]]:
+    spec, names, order, translation = _layout(skeleton)
+    angle_unit = skeleton.angle_unit
+    lines = text.split("\n")
+
+    frame_numbers: list[int] = []
+    frame_lines: list[int] = []
+    line_frame: list[int] = []      # frame index of each bone line
+    line_bone: list[int] = []       # bone id of each bone line
+    line_start: list[int] = []      # first raw column of each bone line
+    line_count: list[int] = []      # number of values on each bone line
+    line_number: list[int] = []
+    values: list[str] = []
+    frame = -1
+    for number, line in enumerate(lines, start=1):
+        tokens = line.split()
+        if not tokens:
+            continue
+        head = tokens[0]
+        if len(tokens) == 1 and head.isascii() and head.isdigit():
+            frame += 1
+            frame_numbers.append(int(head))
+            frame_lines.append(number)
+            continue
+        if frame < 0:
+            if head.startswith("#"):
+                continue
+            if head.startswith(":"):
+                if len(tokens) != 1 or head.upper() not in _HEADER_KEYWORDS:
+                    raise ParseError(f"bad header line {line.strip()!r} (expected "
+                                     f"{', '.join(_HEADER_KEYWORDS)} or a # comment)",
+                                     path, number)
+                unit = _HEADER_KEYWORDS[head.upper()]
+                angle_unit = unit or angle_unit
+                continue
+            if head in spec:
+                raise ParseError(f"bone line {head!r} before the first frame number",
+                                 path, number)
+            raise ParseError(f"bad header line {line.strip()!r}", path, number)
+        entry = spec.get(head)
+        if entry is None:
+            raise ParseError(f"unknown bone {head!r} (not in skeleton "
+                             f"{skeleton.source or skeleton.name})", path, number)
+        bone_id, start, count = entry
+        if len(tokens) - 1 != count:
+            raise ParseError(f"bone {head!r} has {count} dof in the skeleton but the line "
+                             f"holds {len(tokens) - 1} value(s)", path, number)
+        line_frame.append(frame)
+        line_bone.append(bone_id)
+        line_start.append(start)
+        line_count.append(count)
+        line_number.append(number)
+        values.extend(tokens[1:])
+
+    if frame < 0:
+        if not any(line.strip() for line in lines):
+            raise ParseError("empty file", path, 1)
+        raise ParseError("no frames (no frame number line after the header)", path,
+                         len(lines))
+
+    numbers = np.array(frame_numbers)
+    jumps = np.flatnonzero(np.diff(numbers) != 1)
+    if jumps.size:
+        k = jumps[0] + 1
+        raise ParseError(f"frame number {numbers[k]} follows {numbers[k - 1]}; frames must "
+                         "be consecutive (a frame number line is missing or repeated)",
+                         path, frame_lines[k])
+
+    n_frames = len(frame_numbers)
+    n_bones = len(spec)
+    need = np.array([entry[2] > 0 for entry in sorted(spec.values())])
+    counts = np.bincount(np.array(line_frame, dtype=np.int64) * n_bones
+                         + np.array(line_bone, dtype=np.int64),
+                         minlength=n_frames * n_bones).reshape(n_frames, n_bones)
+    bad = (counts > 1) | ((counts == 0) & need)
+    if bad.any():
+        f, b = np.argwhere(bad)[0]
+        bone = [name for name, entry in spec.items() if entry[0] == b][0]
+        problem = "lists bone {!r} twice" if counts[f, b] > 1 else "has no line for bone {!r}"
+        raise ParseError(f"frame {numbers[f]} " + problem.format(bone)
+                         + " (missing frame number line or truncated frame?)",
+                         path, frame_lines[f])
+
+    try:
+        flat = np.array(values, dtype=np.float64)
+    except ValueError:
+        flat = None
+    count = np.array(line_count, dtype=np.int64)
+    if flat is None or not np.isfinite(flat).all():
+        _raise_bad_value(path, values, count, line_number, flat)
+
+    # Scatter each line's values into its row, at its bone's columns.
+    rows = np.repeat(np.array(line_frame, dtype=np.int64), count)
+    first = np.repeat(np.cumsum(count) - count, count)
+    cols = np.repeat(np.array(line_start, dtype=np.int64), count) + np.arange(flat.size) - first
+    raw = np.full((n_frames, len(names)), np.nan)
+    raw[rows, cols] = flat
+    data = raw[:, order]
+
+    if missing_value is not None:
+        angle_block = data[:, ~translation]
+        angle_block[angle_block == missing_value] = np.nan
+        data[:, ~translation] = angle_block
+    data[:, translation] *= skeleton.length_scale
+    data[:, ~translation] *= angle_factor(angle_unit)
+    return data, names
+
+
+def _raise_bad_value(path: Path, values: list[str], count: np.ndarray,
+                     line_number: list[int], flat: np.ndarray | None) -> None:
+    ends = np.cumsum(count)
+    if flat is None:
+        bad = _first_bad_number(values)
+        index = values.index(bad)
+        message = f"{bad!r} is not a number"
+    else:
+        index = int(np.flatnonzero(~np.isfinite(flat))[0])
+        message = f"non-finite value {values[index]!r}"
+    line = line_number[int(np.searchsorted(ends, index, side="right"))]
+    raise ParseError(message, path, line)

@@ -1,0 +1,264 @@
+"""Biovision hierarchy (BVH) files, such as the "cgspeed" conversion of the CMU database.
+
+A BVH file has a ``HIERARCHY`` of joints (offset, channels, children) and a ``MOTION``
+block of one line of channel values per frame. :func:`read_bvh` returns the channels as a
+:class:`~eigenwalk.MotionSequence` with columns ``<joint>.<channel>``: ``Xposition`` ->
+``tx``, ``Zrotation`` -> ``rz`` and so on, in the file's channel order; positions in
+metres, rotations in radians.
+
+BVH angles are not AMC angles: the cgspeed conversion expresses them about differently
+oriented joint frames, in ZYX order. Do not mix the two in one model without converting.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import ParseError
+from ..motion import MotionSequence
+from ._units import angle_factor, inch_length_scale
+from .amc import split_cmu_name
+
+__all__ = ["read_bvh", "CMU_LENGTH_SCALE", "is_cgspeed_tpose"]
+
+#: Metres per unit of the CMU data (ASF ``length 0.45``; the cgspeed BVH keeps the units
+#: of the AMC root, so the same factor applies).
+CMU_LENGTH_SCALE = inch_length_scale(0.45)
+
+_CHANNELS = {"Xposition": "tx", "Yposition": "ty", "Zposition": "tz",
+             "Xrotation": "rx", "Yrotation": "ry", "Zrotation": "rz"}
+
+
+class _Tokens:
+    """Whitespace tokens of the hierarchy with their line numbers."""
+
+    def __init__(self, path: Path, lines: list[str], start: int, stop: int) -> None:
+        self.path = path
+        self.items = [(token, number) for number in range(start, stop)
+                      for token in lines[number].split()]
+        self.position = 0
+        self.end_line = stop
+
+    def next(self, what: str) -> tuple[str, int]:
+        if self.position >= len(self.items):
+            raise ParseError(f"the hierarchy ends early; expected {what}", self.path,
+                             self.end_line)
+        item = self.items[self.position]
+        self.position += 1
+        return item
+
+    def expect(self, word: str) -> int:
+        token, line = self.next(repr(word))
+        if token != word:
+            raise ParseError(f"expected {word!r}, found {token!r}", self.path, line)
+        return line
+
+    def number(self, what: str) -> float:
+        token, line = self.next(what)
+        try:
+            value = float(token)
+        except ValueError:
+            raise ParseError(f"{what}: {token!r} is not a number", self.path, line) from None
+        if not np.isfinite(value):
+            raise ParseError(f"{what}: non-finite value {token!r}", self.path, line)
+        return value
+
+
+def _parse_joint(tokens: _Tokens, name: str, line: int, channels: list[tuple[str, str]],
+                 names: set[str]) -> None:
+    if name in names:
+        raise ParseError(f"joint name {name!r} used twice", tokens.path, line)
+    names.add(name)
+    tokens.expect("{")
+    tokens.expect("OFFSET")
+    for axis in "xyz":
+        tokens.number(f"OFFSET {axis} of joint {name!r}")
+    word, word_line = tokens.next("CHANNELS, JOINT, End or }")
+    if word == "CHANNELS":
+        count_token, count_line = tokens.next("the channel count")
+        if not count_token.isdigit():
+            raise ParseError(f"channel count {count_token!r} is not a whole number",
+                             tokens.path, count_line)
+        for _ in range(int(count_token)):
+            channel, channel_line = tokens.next(f"{count_token} channel names")
+            if channel not in _CHANNELS:
+                raise ParseError(f"unknown channel {channel!r} of joint {name!r} (expected "
+                                 f"one of {', '.join(_CHANNELS)}; is the count "
+                                 f"{count_token} right?)", tokens.path, channel_line)
+            channels.append((name, _CHANNELS[channel]))
+        word, word_line = tokens.next("JOINT, End or }")
+    while word != "}":
+        if word == "JOINT":
+            child, child_line = tokens.next("a joint name")
+            _parse_joint(tokens, child, child_line, channels, names)
+        elif word == "End":
+            tokens.expect("Site")
+            tokens.expect("{")
+            tokens.expect("OFFSET")
+            for axis in "xyz":
+                tokens.number(f"End Site OFFSET {axis} of joint {name!r}")
+            tokens.expect("}")
+        else:
+            raise ParseError(f"unexpected {word!r} in joint {name!r}", tokens.path, word_line)
+        word, word_line = tokens.next("JOINT, End or }")
+
+
+def _header_value(path: Path, lines: list[str], number: int, label: str) -> str:
+    if number >= len(lines) or not lines[number].strip().startswith(label):
+        found = lines[number].strip() if number < len(lines) else "the end of the file"
+        raise ParseError(f"expected {label!r}, found {found!r}", path, number + 1)
+    return lines[number].strip()[len(label):].strip()
+
+
+def is_cgspeed_tpose(first: np.ndarray, second: np.ndarray, names: list[str]) -> bool:
+    """Whether raw frame ``first`` is the T-pose frame the cgspeed converter prepends.
+
+    The signature (true of all 39 cgspeed files in the shared data): the root's rotation
+    channels are exactly 0, its position equals the next frame's exactly, and every
+    rotation value is a whole number of degrees.
+    """
+    root = names[0].split(".")[0]
+    root_rot = [i for i, n in enumerate(names) if n.startswith(root + ".r")]
+    root_pos = [i for i, n in enumerate(names) if n.startswith(root + ".t")]
+    rotations = [i for i, n in enumerate(names) if n.split(".")[1].startswith("r")]
+    return (bool(root_rot) and bool(root_pos)
+            and bool((first[root_rot] == 0).all())
+            and bool((first[root_pos] == second[root_pos]).all())
+            and bool((first[rotations] == np.round(first[rotations])).all()))
+
+
+def read_bvh(path: str | os.PathLike, *, drop_first_frame: bool | str = "auto",
+             length_scale: float = CMU_LENGTH_SCALE, root_name: str | None = "root",
+             label: str | None = None) -> MotionSequence:
+    """Read a BVH motion file.
+
+    Parameters
+    ----------
+    path : str or path-like
+        The ``.bvh`` file (LF or CRLF).
+    drop_first_frame : bool or "auto"
+        The cgspeed conversion of the CMU data prepends a T-pose as frame 1, so the CMU
+        take is frames 2..N. True drops the first frame, False keeps it, ``"auto"``
+        (default) drops it only when it has the cgspeed T-pose signature (see
+        :func:`is_cgspeed_tpose`).
+    length_scale : float
+        Metres per file unit for the position channels; default the CMU factor
+        0.056444 (use 0.01 for a BVH in centimetres).
+    root_name : str or None
+        Name given to the root joint's columns; default ``"root"`` so that the root
+        position is ``root.tx``/``root.ty``/``root.tz`` as for AMC data. None keeps the
+        file's name (``Hips`` for cgspeed).
+    label : str, optional
+        Motion class to record (``"walk"``, ``"run"``).
+
+    Returns
+    -------
+    MotionSequence
+        One column per channel, ``<joint>.<tx|ty|tz|rx|ry|rz>`` in file order; metres and
+        radians; fps ``1 / Frame Time`` rounded to a whole number when within 0.01 %
+        (cgspeed's ``.0083333`` is 120).
+
+    Raises
+    ------
+    ParseError
+        Naming the file and line for an empty file, a missing ``HIERARCHY``/``MOTION``/
+        ``Frames:``/``Frame Time:``, an unknown channel or keyword, a channel count that
+        does not match the names, a frame line with the wrong number of values, text in
+        a number field, or a frame count that does not match the data lines.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise ParseError("no such file", path)
+    try:
+        lines = path.read_text(encoding="utf-8").split("\n")
+    except UnicodeDecodeError as exc:
+        raise ParseError(f"not a text file ({exc.reason})", path) from None
+    first = next((i for i, line in enumerate(lines) if line.strip()), None)
+    if first is None:
+        raise ParseError("empty file", path, 1)
+    if lines[first].strip() != "HIERARCHY":
+        raise ParseError(f"expected 'HIERARCHY', found {lines[first].strip()!r}", path,
+                         first + 1)
+    motion = next((i for i in range(first + 1, len(lines)) if lines[i].strip() == "MOTION"),
+                  None)
+    if motion is None:
+        raise ParseError("no 'MOTION' line", path, len(lines))
+
+    tokens = _Tokens(path, lines, first + 1, motion)
+    tokens.end_line = motion + 1
+    channels: list[tuple[str, str]] = []
+    tokens.expect("ROOT")
+    root, root_line = tokens.next("the root joint's name")
+    _parse_joint(tokens, root, root_line, channels, set())
+    if tokens.position < len(tokens.items):
+        token, line = tokens.items[tokens.position]
+        raise ParseError(f"unexpected {token!r} after the root joint", path, line)
+    if not channels:
+        raise ParseError("the hierarchy has no channels", path, motion + 1)
+
+    frames_text = _header_value(path, lines, motion + 1, "Frames:")
+    if not frames_text.isdigit():
+        raise ParseError(f"frame count {frames_text!r} is not a whole number", path, motion + 2)
+    n_frames = int(frames_text)
+    time_text = _header_value(path, lines, motion + 2, "Frame Time:")
+    try:
+        frame_time = float(time_text)
+    except ValueError:
+        frame_time = float("nan")
+    if not (np.isfinite(frame_time) and frame_time > 0):
+        raise ParseError(f"frame time {time_text!r} is not a positive number", path,
+                         motion + 3)
+    data_start = motion + 3
+    data = lines[data_start:]
+    while data and not data[-1].strip():
+        data.pop()
+    rows = [line.split() for line in data]
+    width = len(channels)
+    for offset, row in enumerate(rows):
+        if len(row) != width:
+            raise ParseError(f"frame line has {len(row)} values, the hierarchy declares "
+                             f"{width} channels", path, data_start + offset + 1)
+    if len(rows) != n_frames:
+        raise ParseError(f"'Frames: {n_frames}' but {len(rows)} frame lines follow", path,
+                         motion + 2)
+    flat = [token for row in rows for token in row]
+    try:
+        values = np.array(flat, dtype=np.float64).reshape(n_frames, width)
+    except ValueError:
+        values = None
+    if values is None or not np.isfinite(values).all():
+        for offset, row in enumerate(rows):
+            for token in row:
+                try:
+                    ok = np.isfinite(float(token))
+                except ValueError:
+                    raise ParseError(f"{token!r} is not a number", path,
+                                     data_start + offset + 1) from None
+                if not ok:
+                    raise ParseError(f"non-finite value {token!r}", path,
+                                     data_start + offset + 1)
+
+    joint_names = [root_name if (root_name and joint == root) else joint
+                   for joint, _ in channels]
+    names = [f"{joint}.{channel}" for joint, (_, channel) in zip(joint_names, channels)]
+    drop = drop_first_frame
+    if drop == "auto":
+        drop = n_frames >= 2 and is_cgspeed_tpose(values[0], values[1], names)
+    elif not isinstance(drop, bool):
+        raise ValueError(f"drop_first_frame must be True, False or 'auto', got {drop!r}")
+    if drop:
+        values = values[1:]
+    position = np.array([c.startswith("t") for _, c in channels])
+    values = values.copy()
+    values[:, position] *= length_scale
+    values[:, ~position] *= angle_factor("deg")
+    fps = 1.0 / frame_time
+    if abs(fps - round(fps)) <= 1e-4 * fps:
+        fps = float(round(fps))
+    ident = split_cmu_name(path)
+    subject, trial = ident if ident is not None else (None, path.stem)
+    return MotionSequence(values, names, fps=fps, subject=subject, trial=trial, label=label,
+                          source=str(path))

@@ -1,0 +1,93 @@
+"""The CMU motion-capture database: the paper's 19 joint angles and a folder reader."""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Iterable, Sequence
+from pathlib import Path
+
+from .._progress import progress
+from ..errors import InputError, ParseError
+from ..motion import MotionSequence
+from .amc import read_amc, split_cmu_name
+from .asf import Skeleton, read_asf
+
+__all__ = ["CMU_BODY_ANGLES", "CMU_ROOT_COLUMNS", "read_cmu_walks"]
+
+#: The 19 joint angles of the paper's body (neck 3, shoulders 3 + 3, elbows 1 + 1, hips
+#: 3 + 3, knees 1 + 1) as CMU AMC columns, in radians.
+CMU_BODY_ANGLES = (
+    "upperneck.rx", "upperneck.ry", "upperneck.rz",
+    "lhumerus.rx", "lhumerus.ry", "lhumerus.rz", "lradius.rx",
+    "rhumerus.rx", "rhumerus.ry", "rhumerus.rz", "rradius.rx",
+    "lfemur.rx", "lfemur.ry", "lfemur.rz", "ltibia.rx",
+    "rfemur.rx", "rfemur.ry", "rfemur.rz", "rtibia.rx",
+)
+
+#: The root's columns: position in metres, then rotation in radians.
+CMU_ROOT_COLUMNS = ("root.tx", "root.ty", "root.tz", "root.rx", "root.ry", "root.rz")
+
+
+def _subject_id(subject: str | int) -> str:
+    if isinstance(subject, bool) or not isinstance(subject, (str, int)):
+        raise InputError(f"subjects must be strings like '07' or ints, got {subject!r}")
+    return f"{subject:02d}" if isinstance(subject, int) else subject
+
+
+def read_cmu_walks(folder: str | os.PathLike, subjects: Iterable[str | int] | None = None,
+                   columns: Sequence[str] | None = CMU_BODY_ANGLES,
+                   missing_value: float | None = None, *, label: str = "walk",
+                   quiet: bool | None = None) -> list[MotionSequence]:
+    """Read every AMC file of the given subjects from a CMU-layout folder.
+
+    Parameters
+    ----------
+    folder : str or path-like
+        A folder holding ``SS/SS.asf`` and ``SS/SS_TT.amc`` (as
+        ``../shared/data/mocap/cmu``); AMC files directly in ``folder`` are read too.
+    subjects : iterable of str or int, optional
+        Subject numbers (``"07"`` or ``7``); None reads all. A requested subject without
+        any AMC file is an error.
+    columns : sequence of str or None
+        Columns to keep, default :data:`CMU_BODY_ANGLES` (radians); None keeps all
+        (including the root's position in metres and rotation in radians).
+    missing_value : float, optional
+        Passed to :func:`~eigenwalk.io.read_amc` (``0.0`` maps written zeros to NaN).
+    label : str
+        Label recorded on every sequence.
+    quiet : bool or None
+        Progress bar control (None: shown on a terminal only).
+
+    Returns
+    -------
+    list of MotionSequence
+        Sorted by subject, then trial.
+    """
+    folder = Path(folder)
+    if not folder.is_dir():
+        raise InputError(f"CMU folder {folder} does not exist")
+    files = sorted({*folder.glob("*/*.amc"), *folder.glob("*.amc")},
+                   key=lambda p: (split_cmu_name(p) or (p.stem, ""), str(p)))
+    wanted = None if subjects is None else {_subject_id(s) for s in subjects}
+    if wanted is not None:
+        files = [f for f in files if (split_cmu_name(f) or ("",))[0] in wanted]
+        found = {split_cmu_name(f)[0] for f in files}
+        absent = sorted(wanted - found)
+        if absent:
+            raise InputError(f"no AMC files for subject(s) {absent} in {folder}")
+    if not files:
+        raise InputError(f"no AMC files in {folder}")
+    skeletons: dict[Path, Skeleton] = {}
+    sequences = []
+    for path in progress(files, "reading AMC", quiet=quiet, unit="file"):
+        ident = split_cmu_name(path)
+        if ident is None:
+            raise ParseError("not named SS_TT.amc, so its skeleton is unknown", path)
+        asf = path.with_name(f"{ident[0]}.asf")
+        if asf not in skeletons:
+            if not asf.is_file():
+                raise ParseError(f"skeleton file {asf} not found", path)
+            skeletons[asf] = read_asf(asf)
+        seq = read_amc(path, skeletons[asf], missing_value, label=label)
+        sequences.append(seq if columns is None else seq.select(list(columns)))
+    return sequences

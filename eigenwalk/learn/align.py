@@ -1,0 +1,320 @@
+"""Joint alignment of cyclic sequences: periodic regression spline reference and offsets.
+
+Section 3.2 (Figure 3) of Ormoneit et al.: given each sequence's period ``p(i)``, find
+integer offsets ``o(i)`` and one periodic reference curve ``r_a`` per angle minimising
+
+    sum_i sum_a sum_{t observed} [z_{i,a}(t) - r_a(((t + o(i)) mod p(i)) / p(i))]**2
+
+by alternating a linear least-squares fit of the reference (offsets fixed) with an
+exhaustive search of each offset (reference fixed). Neither step can raise the error.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse as sp
+
+from ..errors import InputError
+from ..motion import MotionSequence
+
+__all__ = ["align", "Alignment", "PeriodicSpline", "periodic_basis"]
+
+
+def _bspline_weights(f: np.ndarray, nu: int) -> np.ndarray:
+    """Uniform cubic B-spline weights (..., 4) of the four active basis functions.
+
+    ``f`` in [0, 1) is the position inside a knot interval; ``nu`` is the derivative
+    order with respect to ``f``.
+    """
+    if nu == 0:
+        w = [(1 - f) ** 3, 3 * f ** 3 - 6 * f ** 2 + 4, -3 * f ** 3 + 3 * f ** 2 + 3 * f + 1,
+             f ** 3]
+    elif nu == 1:
+        w = [-3 * (1 - f) ** 2, 9 * f ** 2 - 12 * f, -9 * f ** 2 + 6 * f + 3, 3 * f ** 2]
+    elif nu == 2:
+        w = [6 * (1 - f), 18 * f - 12, -18 * f + 6, 6 * f]
+    else:
+        raise InputError(f"derivative order nu must be 0, 1 or 2, got {nu}")
+    return np.stack(w, axis=-1) / 6.0
+
+
+def periodic_basis(x: np.ndarray, n_knots: int, nu: int = 0) -> tuple[np.ndarray, np.ndarray]:
+    """Periodic uniform cubic B-spline basis on [0, 1) with ``n_knots`` equal intervals.
+
+    Parameters
+    ----------
+    x : array_like, shape (N,)
+        Phases; taken modulo 1.
+    n_knots : int
+        Number of knots (= basis functions = intervals), >= 4.
+    nu : int
+        Derivative order (0, 1, 2) with respect to ``x``.
+
+    Returns
+    -------
+    index : ndarray of int, shape (N, 4)
+        The basis functions that are non-zero at each ``x``.
+    weight : ndarray, shape (N, 4)
+        Their values (or derivatives) there.
+    """
+    u = np.mod(np.asarray(x, dtype=np.float64), 1.0) * n_knots
+    cell = np.floor(u)
+    f = u - cell
+    cell = cell.astype(np.int64) % n_knots
+    index = (cell[..., None] + np.arange(4)) % n_knots
+    return index, _bspline_weights(f, nu) * float(n_knots) ** nu
+
+
+class PeriodicSpline:
+    """A periodic cubic spline per angle on the phase interval [0, 1).
+
+    Uniform knots at ``j / n_knots``; the value and its first and second derivatives are
+    continuous everywhere, across the wrap from 1 back to 0 included.
+
+    Parameters
+    ----------
+    coefficients : array_like, shape (n_knots, m)
+        B-spline coefficients, one column per angle.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> spline = PeriodicSpline(np.ones((8, 2)))
+    >>> spline([0.0, 0.5]).round(12).tolist()
+    [[1.0, 1.0], [1.0, 1.0]]
+    """
+
+    def __init__(self, coefficients: np.ndarray) -> None:
+        c = np.asarray(coefficients, dtype=np.float64)
+        if c.ndim == 1:
+            c = c[:, None]
+        if c.ndim != 2 or c.shape[0] < 4:
+            raise InputError(f"coefficients must be (n_knots >= 4, m), got shape {c.shape}")
+        self.coefficients = c
+
+    @property
+    def n_knots(self) -> int:
+        """Number of knots (basis functions)."""
+        return self.coefficients.shape[0]
+
+    def __call__(self, x: np.ndarray, nu: int = 0) -> np.ndarray:
+        """Values (or ``nu``-th derivatives in units per cycle) at phases ``x``, shape x.shape + (m,)."""
+        x = np.asarray(x, dtype=np.float64)
+        index, weight = periodic_basis(x.ravel(), self.n_knots, nu)
+        values = np.einsum("nk,nkm->nm", weight, self.coefficients[index])
+        return values.reshape(x.shape + (self.coefficients.shape[1],))
+
+
+@dataclass(frozen=True)
+class Alignment:
+    """Result of :func:`align`.
+
+    Attributes
+    ----------
+    offsets : ndarray of int, shape (n,)
+        ``o(i)`` in frames, ``0 <= o(i) < p(i)``; ``o(0) = 0`` fixes the common phase.
+        Frame ``t`` of sequence ``i`` has phase ``((t + o(i)) mod p(i)) / p(i)``.
+    periods : ndarray of int, shape (n,)
+        The periods used, frames.
+    reference : PeriodicSpline
+        The reference cycle ``r_a(phase)`` of every angle (radians).
+    errors : ndarray, shape (n_iter + 1,)
+        Sum of squared residuals (rad^2) after the first reference fit and after every
+        iteration; non-increasing.
+    n_iter : int
+        Offset updates performed.
+    converged : bool
+        Whether the relative improvement fell below ``tol`` within ``max_iter``.
+    names : tuple of str
+        Angle names (m,).
+    """
+
+    offsets: np.ndarray
+    periods: np.ndarray
+    reference: PeriodicSpline
+    errors: np.ndarray
+    n_iter: int
+    converged: bool
+    names: tuple[str, ...]
+
+    def phases(self, index: int, n_frames: int) -> np.ndarray:
+        """Phase in [0, 1) of each frame (n_frames,) of sequence ``index``."""
+        p = int(self.periods[index])
+        return ((np.arange(n_frames) + int(self.offsets[index])) % p) / p
+
+
+def _check_sequences(seqs: Sequence[MotionSequence], periods) -> tuple[list[np.ndarray],
+                                                                        np.ndarray]:
+    if isinstance(seqs, MotionSequence) or len(seqs) == 0:
+        raise InputError("seqs must be a non-empty list of MotionSequence")
+    names = seqs[0].names
+    for seq in seqs[1:]:
+        if seq.names != names:
+            raise InputError(f"{seq.describe()} has columns {seq.names[:4]}... but "
+                             f"{seqs[0].describe()} has {names[:4]}...; select the same "
+                             f"columns in every sequence")
+    periods = np.asarray(periods)
+    if periods.shape != (len(seqs),) or np.any(periods != np.round(periods)) \
+            or np.any(periods < 2):
+        raise InputError(f"periods must be {len(seqs)} integers >= 2 (one per sequence), "
+                         f"got {periods!r}")
+    periods = periods.astype(np.int64)
+    for seq in seqs:
+        empty = np.flatnonzero(~seq.mask.any(axis=0))
+        if empty.size:
+            raise InputError(f"{seq.describe()}: column(s) {[names[a] for a in empty]} "
+                             f"have no observed value")
+    return [seq.angles for seq in seqs], periods
+
+
+class _Folded:
+    """The data of one sequence folded at its period: all that the objective depends on.
+
+    Frame t has phase index ``(t mod p + o) mod p``, so for any offset the residual sums
+    only need the per-phase sums ``values`` (p, m), counts ``counts`` (p, m) and the
+    sum of squares ``total`` of the observed entries.
+    """
+
+    def __init__(self, z: np.ndarray, p: int) -> None:
+        observed = ~np.isnan(z)
+        filled = np.where(observed, z, 0.0)
+        phase = np.arange(z.shape[0]) % p
+        self.period = p
+        self.values = np.zeros((p, z.shape[1]))
+        self.counts = np.zeros((p, z.shape[1]))
+        np.add.at(self.values, phase, filled)
+        np.add.at(self.counts, phase, observed.astype(np.float64))
+        self.total = float((filled ** 2).sum())
+        # conjugate spectra for the circular cross-correlations of the offset search
+        self.values_spectrum = np.conj(np.fft.rfft(self.values, axis=0))
+        self.counts_spectrum = np.conj(np.fft.rfft(self.counts, axis=0))
+
+    def shifted(self, offset: int) -> tuple[np.ndarray, np.ndarray]:
+        """Per-phase sums and counts indexed by the aligned phase index (p, m) each."""
+        return np.roll(self.values, offset, axis=0), np.roll(self.counts, offset, axis=0)
+
+
+class _Design:
+    """Spline basis at every sequence's phase grid j / p(i), stacked; fixed over iterations."""
+
+    def __init__(self, periods: np.ndarray, n_knots: int) -> None:
+        x = np.concatenate([np.arange(p) / p for p in periods])
+        index, weight = periodic_basis(x, n_knots)
+        n = x.size
+        self.n_knots = n_knots
+        self.basis = sp.csr_matrix((weight.ravel(), index.ravel(), np.arange(0, 4 * n + 1, 4)),
+                                   shape=(n, n_knots))
+        pair = (index[:, :, None] * n_knots + index[:, None, :]).reshape(n, 16)
+        outer = (weight[:, :, None] * weight[:, None, :]).reshape(n, 16)
+        # row j holds the outer product B(x_j)' B(x_j), flattened: the Gram matrix of an
+        # angle is the count-weighted sum of these rows
+        self.outer = sp.csr_matrix((outer.ravel(), pair.ravel(), np.arange(0, 16 * n + 1, 16)),
+                                   shape=(n, n_knots * n_knots)).T.tocsr()
+
+    def fit(self, values: np.ndarray, counts: np.ndarray) -> PeriodicSpline:
+        """Least-squares coefficients per angle; minimum-norm where a knot has no data."""
+        m = values.shape[1]
+        gram = (self.outer @ counts).T.reshape(m, self.n_knots, self.n_knots)
+        rhs = self.basis.T @ values
+        coefficients = np.einsum("aij,ja->ia", np.linalg.pinv(gram, hermitian=True), rhs)
+        return PeriodicSpline(coefficients)
+
+
+def _stack(folded: list[_Folded], offsets: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    parts = [f.shifted(int(o)) for f, o in zip(folded, offsets)]
+    return (np.concatenate([v for v, _ in parts]), np.concatenate([c for _, c in parts]))
+
+
+def _error(folded: list[_Folded], values: np.ndarray, counts: np.ndarray,
+           grid: np.ndarray) -> float:
+    total = sum(f.total for f in folded)
+    return float(total - 2 * np.sum(values * grid) + np.sum(counts * grid ** 2))
+
+
+def _offset_errors(folded: _Folded, grid: np.ndarray) -> np.ndarray:
+    """Squared error (p,) of every offset o = 0..p-1 of one sequence against the reference.
+
+    ``grid`` (p, m) is the reference at the phases j / p.
+
+    ``sum_k values[k] r[(k + o) mod p]`` is a circular cross-correlation, done by FFT.
+    """
+    p = folded.period
+    spectrum = (-2.0 * folded.values_spectrum * np.fft.rfft(grid, axis=0)
+                + folded.counts_spectrum * np.fft.rfft(grid ** 2, axis=0)).sum(axis=1)
+    return folded.total + np.fft.irfft(spectrum, n=p)
+
+
+def align(seqs: Sequence[MotionSequence], periods: Sequence[int], n_knots: int = 20,
+          tol: float = 1e-6, max_iter: int = 100) -> Alignment:
+    """Align sequences to one periodic reference by alternating least squares.
+
+    Start with all offsets 0; fit the reference (a periodic cubic regression spline per
+    angle with ``n_knots`` uniform knots on [0, 1)); choose each offset ``o(i)`` in
+    ``0..p(i)-1`` minimising the sequence's squared error against the reference; refit;
+    stop when the relative improvement of the total error is below ``tol``. The first
+    sequence's offset stays 0: it fixes the phase origin that the problem leaves free.
+
+    Parameters
+    ----------
+    seqs : list of MotionSequence
+        Sequences with the same columns (angles in radians, NaN = missing).
+    periods : sequence of int, length n
+        Period of each sequence in frames (e.g. from :func:`estimate_period`).
+    n_knots : int
+        Knots of the periodic reference spline (>= 4); default 20.
+    tol : float
+        Relative improvement below which the iteration stops.
+    max_iter : int
+        Most offset updates.
+
+    Returns
+    -------
+    Alignment
+
+    Raises
+    ------
+    InputError
+        Different columns, a period that is not an integer >= 2, an angle with no
+        observation, or bad ``n_knots``/``tol``/``max_iter``.
+    """
+    data, periods = _check_sequences(seqs, periods)
+    if int(n_knots) != n_knots or n_knots < 4:
+        raise InputError(f"n_knots must be an integer >= 4, got {n_knots!r}")
+    if not tol > 0:
+        raise InputError(f"tol must be > 0, got {tol!r}")
+    if int(max_iter) != max_iter or max_iter < 1:
+        raise InputError(f"max_iter must be an integer >= 1, got {max_iter!r}")
+    n_knots = int(n_knots)
+    folded = [_Folded(z, int(p)) for z, p in zip(data, periods)]
+    design = _Design(periods, n_knots)
+    offsets = np.zeros(len(data), dtype=np.int64)
+    values, counts = _stack(folded, offsets)
+    reference = design.fit(values, counts)
+    grid_x = np.concatenate([np.arange(p) / p for p in periods])
+    starts = np.concatenate([[0], np.cumsum(periods)])
+    grid = reference(grid_x)
+    errors = [_error(folded, values, counts, grid)]
+    converged = False
+    n_iter = 0
+    while n_iter < max_iter:
+        n_iter += 1
+        for i in range(1, len(data)):
+            candidate = _offset_errors(folded[i], grid[starts[i]:starts[i + 1]])
+            best = int(np.argmin(candidate))
+            # move only on a clear gain: FFT rounding must not swap equal offsets
+            if candidate[best] < candidate[offsets[i]] - 1e-12 * max(folded[i].total, 1.0):
+                offsets[i] = best
+        values, counts = _stack(folded, offsets)
+        reference = design.fit(values, counts)
+        grid = reference(grid_x)
+        errors.append(_error(folded, values, counts, grid))
+        previous, current = errors[-2], errors[-1]
+        if previous <= 0 or (previous - current) <= tol * previous:
+            converged = True
+            break
+    return Alignment(offsets=offsets, periods=periods, reference=reference,
+                     errors=np.asarray(errors), n_iter=n_iter, converged=converged,
+                     names=seqs[0].names)

@@ -1,0 +1,273 @@
+"""Cycle length of a periodic motion: folding, signal-to-noise ratio, period estimate.
+
+Section 3.2 of Ormoneit et al.: for a candidate period ``p`` the sequence is folded onto
+the phases ``k = t mod p``; the phase means form the candidate's mean cycle. The signal is
+the mean square of that cycle, the noise the variance left around it (with the number of
+phase means as lost degrees of freedom), and the period is the candidate whose summed
+signal-to-noise ratio is largest.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse as sp
+
+from ..errors import InputError
+from ..motion import MotionSequence
+
+__all__ = ["snr_curve", "estimate_period", "PeriodEstimate", "DEFAULT_PERIODS",
+           "candidate_periods"]
+
+#: Default candidate periods in frames (0.42 s to 2.1 s at 120 fps), as in the paper.
+DEFAULT_PERIODS = range(50, 251)
+
+#: A sub-multiple ``p / j`` of the best candidate replaces it when its summed SNR is at
+#: least this fraction of the best; the SNR of ``j p`` is about that of ``p``, while a
+#: non-period such as half of a walking cycle (left and right legs swapped) scores far
+#: lower, so the margin is wide on both sides.
+MULTIPLE_RATIO = 0.8
+
+
+def _as_array(seq: MotionSequence | np.ndarray) -> tuple[np.ndarray, tuple[str, ...], str]:
+    if isinstance(seq, MotionSequence):
+        return seq.angles, seq.names, seq.describe()
+    z = np.asarray(seq, dtype=np.float64)
+    if z.ndim == 1:
+        z = z[:, None]
+    if z.ndim != 2:
+        raise InputError(f"seq must be a MotionSequence or a (T, m) array, got shape {z.shape}")
+    if np.isinf(z).any():
+        raise InputError("seq contains +-inf; use NaN for missing values")
+    return z, tuple(f"column {a}" for a in range(z.shape[1])), "sequence"
+
+
+def candidate_periods(n_frames: int, periods: Iterable[int] = DEFAULT_PERIODS,
+                      where: str = "sequence") -> np.ndarray:
+    """The candidate periods that fit at least two full cycles into ``n_frames``.
+
+    Parameters
+    ----------
+    n_frames : int
+        Sequence length T in frames.
+    periods : iterable of int
+        Requested candidates in frames, each >= 2.
+    where : str
+        Name of the sequence, for the error message.
+
+    Returns
+    -------
+    ndarray of int, shape (P,)
+        The sorted, unique candidates ``p`` with ``2 p <= n_frames``.
+
+    Raises
+    ------
+    InputError
+        If a candidate is not an integer >= 2, or none is left.
+    """
+    requested = np.asarray(list(periods))
+    if requested.size == 0:
+        raise InputError("periods is empty; give candidate periods in frames, e.g. 50:250")
+    if not np.issubdtype(requested.dtype, np.number) or np.any(requested != np.round(requested)):
+        raise InputError(f"periods must be integers (frames), got {requested[:5]}...")
+    requested = np.unique(requested.astype(np.int64))
+    if requested[0] < 2:
+        raise InputError(f"periods must be >= 2 frames, got {requested[0]}")
+    usable = requested[2 * requested <= n_frames]
+    if usable.size == 0:
+        raise InputError(
+            f"{where} has {n_frames} frames, too short for two full cycles of any candidate "
+            f"period {requested[0]}..{requested[-1]}; it needs at least {2 * requested[0]} "
+            f"frames or shorter candidate periods")
+    return usable
+
+
+def _fold_matrix(n_frames: int, periods: np.ndarray) -> tuple[sp.csr_matrix, np.ndarray]:
+    """Sparse (sum(periods), T) matrix whose row ``start[p] + k`` sums frames t = k mod p.
+
+    Built directly in CSR form: row (p, k) holds frames k, k + p, k + 2p, ... < T.
+    """
+    starts = np.concatenate([[0], np.cumsum(periods)[:-1]])
+    row_period = np.repeat(periods, periods)
+    row_phase = np.arange(row_period.size) - np.repeat(starts, periods)
+    row_counts = (n_frames - row_phase + row_period - 1) // row_period
+    indptr = np.concatenate([[0], np.cumsum(row_counts)])
+    entry_row = np.repeat(np.arange(row_period.size), row_counts)
+    within = np.arange(indptr[-1]) - indptr[entry_row]
+    indices = row_phase[entry_row] + within * row_period[entry_row]
+    fold = sp.csr_matrix((np.ones(indices.size), indices, indptr),
+                         shape=(row_period.size, n_frames))
+    return fold, starts
+
+
+def _snr_per_angle(z: np.ndarray, periods: np.ndarray) -> np.ndarray:
+    """Signal-to-noise ratio (P, m) of every candidate period and angle, NaN where undefined."""
+    observed = ~np.isnan(z)
+    n_obs = observed.sum(axis=0)
+    centred = np.where(observed, z, 0.0)
+    means = centred.sum(axis=0) / np.maximum(n_obs, 1)
+    centred = np.where(observed, centred - means, 0.0)
+    fold, starts = _fold_matrix(z.shape[0], periods)
+    m = z.shape[1]
+    folded = fold @ np.concatenate([centred, observed.astype(np.float64)], axis=1)
+    sums, counts = folded[:, :m], folded[:, m:]  # (sum p, m) phase sums and counts
+    has = counts > 0
+    safe = np.where(has, counts, 1.0)
+    phase_mean_sq = np.where(has, sums ** 2 / safe ** 2, 0.0)
+    explained = np.where(has, sums ** 2 / safe, 0.0)
+    # reduce the per-phase terms of each period to one value per period
+    signal_sum = np.add.reduceat(phase_mean_sq, starts, axis=0)
+    explained_sum = np.add.reduceat(explained, starts, axis=0)
+    n_phases = np.add.reduceat(has.astype(np.float64), starts, axis=0)
+    total = (centred ** 2).sum(axis=0)
+    dof = n_obs[None, :] - n_phases
+    signal = signal_sum / np.maximum(n_phases, 1.0)
+    residual = np.maximum(total[None, :] - explained_sum, 0.0)
+    # a noiseless periodic angle has zero residual; floor the noise at a tiny fraction of
+    # its variance so that its ratio is large but finite
+    floor = 1e-12 * total[None, :] / np.maximum(n_obs[None, :], 1)
+    noise = np.maximum(residual / np.where(dof > 0, dof, 1.0), floor)
+    snr = np.where(total[None, :] > 0, signal / np.where(noise > 0, noise, 1.0), 0.0)
+    return np.where(dof > 0, snr, np.nan)
+
+
+def snr_curve(seq: MotionSequence | np.ndarray, periods: Iterable[int] = DEFAULT_PERIODS,
+              *, per_angle: bool = False) -> tuple[np.ndarray, np.ndarray]:
+    """Signal-to-noise ratio of folding ``seq`` at each candidate period.
+
+    For candidate ``p`` and angle ``a`` (centred on its observed mean), with
+    ``zbar(k)`` the mean of the observed frames ``t`` with ``t mod p == k``:
+    ``signal = mean_k zbar(k)**2`` over the phases that have an observation,
+    ``noise = sum_t (z(t) - zbar(t mod p))**2 / (n_observed - n_phases)`` and the ratio is
+    ``signal / noise``. NaN entries are missing and left out of every sum.
+
+    Only candidates with at least two full cycles in the sequence (``2 p <= T``) are
+    kept: with fewer, each phase mean rests on a single frame and the noise is undefined.
+
+    Parameters
+    ----------
+    seq : MotionSequence or array_like, shape (T, m)
+        Angles in radians (any unit works: the ratio is scale free), NaN = missing.
+    periods : iterable of int
+        Candidate periods in frames; default 50..250.
+    per_angle : bool
+        False (default): return the ratio summed over angles, the paper's eq. (1).
+        True: return one curve per angle.
+
+    Returns
+    -------
+    periods : ndarray of int, shape (P,)
+        The candidates used (sorted, ``2 p <= T``).
+    snr : ndarray, shape (P,) or (P, m)
+        Summed ratio, or per-angle ratios (NaN where an angle has too few observations
+        for a candidate; such entries count as 0 in the sum). An angle with zero variance
+        has ratio 0.
+
+    Raises
+    ------
+    InputError
+        If no candidate leaves two full cycles, or an angle has no observation at all.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> t = np.arange(600)
+    >>> z = np.sin(2 * np.pi * t / 120)[:, None]
+    >>> p, snr = snr_curve(z, range(50, 251))
+    >>> int(p[np.argmax(snr)])
+    120
+    """
+    z, names, where = _as_array(seq)
+    usable = candidate_periods(z.shape[0], periods, where)
+    empty = np.flatnonzero(np.isnan(z).all(axis=0))
+    if empty.size:
+        raise InputError(
+            f"{where}: column(s) {[names[a] for a in empty]} have no observed value; "
+            f"select other columns or fill them first")
+    snr = _snr_per_angle(z, usable)
+    if per_angle:
+        return usable, snr
+    return usable, np.nansum(snr, axis=1)
+
+
+@dataclass(frozen=True)
+class PeriodEstimate:
+    """Result of :func:`estimate_period`.
+
+    Attributes
+    ----------
+    period : int
+        Estimated cycle length in frames.
+    periods : ndarray of int, shape (P,)
+        Candidates evaluated.
+    snr : ndarray, shape (P,)
+        Summed signal-to-noise ratio of each candidate.
+    snr_per_angle : ndarray, shape (P, m)
+        Ratio of each candidate and angle.
+    names : tuple of str
+        Angle names (m,).
+    best : int
+        The candidate with the largest summed ratio (``period`` or a multiple of it).
+    """
+
+    period: int
+    periods: np.ndarray
+    snr: np.ndarray
+    snr_per_angle: np.ndarray
+    names: tuple[str, ...]
+    best: int
+
+    @property
+    def peak(self) -> float:
+        """Summed ratio at the estimated period."""
+        return float(self.snr[np.searchsorted(self.periods, self.period)])
+
+
+def _local_max(periods: np.ndarray, snr: np.ndarray, centre: float, half_width: float) -> int:
+    near = np.flatnonzero(np.abs(periods - centre) <= half_width)
+    if near.size == 0:
+        return -1
+    return int(near[np.argmax(snr[near])])
+
+
+def estimate_period(seq: MotionSequence | np.ndarray,
+                    periods: Iterable[int] = DEFAULT_PERIODS) -> PeriodEstimate:
+    """Estimate the cycle length of ``seq`` as the maximiser of the summed SNR curve.
+
+    A multiple ``j p`` of the true period folds the data as well as ``p`` does, so its
+    ratio is about as high (slightly higher, since each phase mean rests on fewer frames).
+    The maximiser is therefore replaced by its largest sub-multiple ``best / j`` (local
+    maximum within 3% of ``best / j``) whose ratio is at least
+    :data:`MULTIPLE_RATIO` of the maximum.
+
+    Parameters
+    ----------
+    seq : MotionSequence or array_like, shape (T, m)
+        Angles, NaN = missing.
+    periods : iterable of int
+        Candidate periods in frames (default 50..250); only those with two full cycles
+        in the sequence are used (see :func:`snr_curve`).
+
+    Returns
+    -------
+    PeriodEstimate
+
+    Raises
+    ------
+    InputError
+        As :func:`snr_curve`.
+    """
+    names = _as_array(seq)[1]
+    usable, per_angle = snr_curve(seq, periods, per_angle=True)
+    total = np.nansum(per_angle, axis=1)
+    best = int(np.argmax(total))
+    chosen = best
+    for j in range(2, int(usable[best] // usable[0]) + 1):
+        centre = usable[best] / j
+        candidate = _local_max(usable, total, centre, max(1.0, 0.03 * centre))
+        if candidate >= 0 and total[candidate] >= MULTIPLE_RATIO * total[best]:
+            chosen = candidate
+    return PeriodEstimate(period=int(usable[chosen]), periods=usable, snr=total,
+                          snr_per_angle=per_angle, names=names, best=int(usable[best]))

@@ -1,0 +1,446 @@
+"""CyclicPrior: the learned model of one gait cycle (mean curve plus eigencurves).
+
+A prior holds, for ``T`` phase samples of one cycle and ``m`` angles, the mean cycle
+``mean`` (T, m) and ``q`` orthonormal eigencurves ``components`` (q, T, m). The angles at
+a continuous phase ``psi`` in [0, T) (in sample units) with coefficients ``c`` are
+
+    theta(psi, c) = mean(psi) + sum_k c_k components_k(psi),
+
+evaluated between samples by a periodic cubic interpolating spline (value, slope and
+curvature continuous across the wrap from ``T`` back to 0; exact at the samples).
+
+Priors are saved as one ``.npz`` of plain arrays plus a JSON header string holding
+``format_version``; loading uses ``allow_pickle=False`` and checks everything.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import zipfile
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from scipy.interpolate import CubicSpline
+
+from ._random import as_generator
+from .errors import InputError, PriorFormatError
+
+__all__ = ["CyclicPrior", "FORMAT_VERSION", "FORMAT_NAME"]
+
+#: Version of the on-disk format written by :meth:`CyclicPrior.save`.
+FORMAT_VERSION = 1
+#: The ``format`` entry of the JSON header.
+FORMAT_NAME = "eigenwalk.CyclicPrior"
+
+_ARRAYS = ("mean", "components", "singular_values", "coef_std", "scores", "names", "header")
+_ORTHONORMAL_TOL = 1e-6
+
+
+def _float_array(value: Any, name: str, ndim: int) -> np.ndarray:
+    array = np.asarray(value)
+    if array.dtype.kind not in "fiu" or array.dtype == bool:
+        raise InputError(f"{name} must hold real numbers, got dtype {array.dtype}")
+    array = np.array(array, dtype=np.float64)
+    if array.ndim != ndim:
+        raise InputError(f"{name} must have {ndim} dimension(s), got shape {array.shape}")
+    return array
+
+
+def _finite(array: np.ndarray, name: str) -> None:
+    if not np.isfinite(array).all():
+        bad = np.argwhere(~np.isfinite(array))[0]
+        raise InputError(f"{name} has a non-finite value {array[tuple(bad)]} at index "
+                         f"{tuple(int(i) for i in bad)}")
+
+
+def _json_default(value: Any) -> Any:
+    if isinstance(value, np.generic):
+        return value.item()
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    if isinstance(value, Path):
+        return str(value)
+    raise TypeError(f"{type(value).__name__} is not JSON serialisable")
+
+
+class CyclicPrior:
+    """Mean gait cycle and its principal eigencurves, learned by functional PCA.
+
+    Parameters
+    ----------
+    mean : array_like, shape (T, m)
+        Mean cycle at ``T`` equally spaced phases, radians (metres for translation
+        columns).
+    components : array_like, shape (q, T, m)
+        Eigencurves, orthonormal as flattened ``T * m`` vectors (checked to 1e-6).
+    singular_values : array_like, shape (q,)
+        Singular values of the centred, Fourier-truncated design matrix (>= 0).
+    coef_std : array_like, shape (q,)
+        Standard deviation of the per-cycle coefficients of each component (>= 0).
+    names : sequence of str, length m
+        Angle names, e.g. :data:`~eigenwalk.io.CMU_BODY_ANGLES`.
+    fps : float
+        Frame rate of the training data.
+    mean_period : float
+        Mean gait period of the training data, frames.
+    scores : array_like, shape (n_cycles, q), optional
+        Per-cycle coefficients of the training cycles (default: none, shape (0, q)).
+    stride_length : float, optional
+        Horizontal root travel per cycle in metres; NaN (default) when unknown.
+    metadata : dict, optional
+        JSON-serialisable training information (report, sources, settings).
+
+    Attributes
+    ----------
+    n_samples : int
+        T, the number of phase samples per cycle.
+    n_components : int
+        q.
+    format_version : int
+        On-disk format version this object is saved in.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> T = 8
+    >>> mean = np.sin(2 * np.pi * np.arange(T) / T)[:, None]
+    >>> component = np.full((1, T, 1), 1 / np.sqrt(T))
+    >>> prior = CyclicPrior(mean, component, [1.0], [0.5], ["a.rx"], fps=120,
+    ...                     mean_period=120)
+    >>> float(prior.angles(2.0, [0.0])[0])  # a sample point: exactly mean[2]
+    1.0
+    >>> prior.angles(np.array([[0.5, 7.5]]), np.zeros((1, 2, 1))).shape
+    (1, 2, 1)
+    """
+
+    format_version = FORMAT_VERSION
+
+    def __init__(self, mean: np.ndarray, components: np.ndarray,
+                 singular_values: Sequence[float] | np.ndarray,
+                 coef_std: Sequence[float] | np.ndarray, names: Sequence[str],
+                 fps: float = 120.0, mean_period: float = 120.0,
+                 scores: np.ndarray | None = None, stride_length: float = math.nan,
+                 metadata: dict | None = None) -> None:
+        mean = _float_array(mean, "mean", 2)
+        T, m = mean.shape
+        if T < 4:
+            raise InputError(f"mean must have at least 4 phase samples, got {T}")
+        components = _float_array(components, "components", 3)
+        q = components.shape[0]
+        if components.shape[1:] != (T, m):
+            raise InputError(f"components must have shape (q, {T}, {m}) to match mean, got "
+                             f"{components.shape}")
+        singular_values = _float_array(singular_values, "singular_values", 1)
+        coef_std = _float_array(coef_std, "coef_std", 1)
+        for name, value in (("singular_values", singular_values), ("coef_std", coef_std)):
+            if value.shape != (q,):
+                raise InputError(f"{name} must have shape ({q},) for {q} components, got "
+                                 f"{value.shape}")
+        scores = (np.empty((0, q)) if scores is None
+                  else _float_array(scores, "scores", 2))
+        if scores.shape[1] != q:
+            raise InputError(f"scores must have shape (n_cycles, {q}), got {scores.shape}")
+        for name, value in (("mean", mean), ("components", components),
+                            ("singular_values", singular_values), ("coef_std", coef_std),
+                            ("scores", scores)):
+            _finite(value, name)
+        if (singular_values < 0).any() or (coef_std < 0).any():
+            raise InputError("singular_values and coef_std must be >= 0, got "
+                             f"{singular_values.tolist()} and {coef_std.tolist()}")
+        flat = components.reshape(q, T * m)
+        gram_error = np.abs(flat @ flat.T - np.eye(q)).max() if q else 0.0
+        if gram_error > _ORTHONORMAL_TOL:
+            raise InputError("components must be orthonormal as flattened (T*m) vectors; "
+                             f"|V V' - I| reaches {gram_error:.3g}")
+        if isinstance(names, str):
+            raise InputError("names must be a sequence of strings, not one string")
+        names = tuple(str(n) for n in names)
+        if len(names) != m:
+            raise InputError(f"names has {len(names)} entries but mean has {m} columns")
+        if len(set(names)) != m:
+            raise InputError(f"names must be unique, got {names}")
+        for name, value in (("fps", fps), ("mean_period", mean_period)):
+            if not (isinstance(value, (int, float, np.integer, np.floating))
+                    and math.isfinite(value) and value > 0):
+                raise InputError(f"{name} must be a positive number, got {value!r}")
+        if not isinstance(stride_length, (int, float, np.integer, np.floating)) or \
+                math.isinf(stride_length) or stride_length < 0:
+            raise InputError(f"stride_length must be a number >= 0 or NaN, got "
+                             f"{stride_length!r}")
+        metadata = {} if metadata is None else dict(metadata)
+
+        for array in (mean, components, singular_values, coef_std, scores):
+            array.setflags(write=False)
+        self.mean = mean
+        self.components = components
+        self.singular_values = singular_values
+        self.coef_std = coef_std
+        self.scores = scores
+        self.names = names
+        self.fps = float(fps)
+        self.mean_period = float(mean_period)
+        self.stride_length = float(stride_length)
+        self.metadata = metadata
+        self._coefficients = self._spline_coefficients()
+
+    # -- sizes -------------------------------------------------------------------------
+    @property
+    def n_samples(self) -> int:
+        """T, phase samples per cycle."""
+        return self.mean.shape[0]
+
+    @property
+    def n_components(self) -> int:
+        """q, number of eigencurves."""
+        return self.components.shape[0]
+
+    @property
+    def n_angles(self) -> int:
+        """m, number of angles."""
+        return self.mean.shape[1]
+
+    @property
+    def phase_speed(self) -> float:
+        """Phase advance per video frame at the mean period, ``T / mean_period`` samples."""
+        return self.n_samples / self.mean_period
+
+    # -- evaluation --------------------------------------------------------------------
+    def _spline_coefficients(self) -> np.ndarray:
+        """Periodic cubic spline pieces, shape (T, 4, 1 + q, m), lowest power first."""
+        T, m = self.mean.shape
+        curves = np.concatenate([self.mean[None], self.components], axis=0)  # (1+q, T, m)
+        values = np.moveaxis(curves, 1, 0)                                  # (T, 1+q, m)
+        closed = np.concatenate([values, values[:1]], axis=0)
+        spline = CubicSpline(np.arange(T + 1), closed, axis=0, bc_type="periodic")
+        pieces = spline.c[::-1]                                             # (4, T, 1+q, m)
+        # The constant term at a knot is the sample itself: keep it bit-exact.
+        pieces[0] = values
+        return np.ascontiguousarray(np.moveaxis(pieces, 0, 1))
+
+    def angles(self, phase: np.ndarray | float, coeffs: np.ndarray | Sequence[float]
+               ) -> np.ndarray:
+        """Angles at continuous phases for given component coefficients.
+
+        Parameters
+        ----------
+        phase : array_like, shape (...)
+            Phase in sample units; any real value, taken modulo ``T`` (the prior advances
+            ``T / period`` per video frame for a gait of ``period`` frames).
+        coeffs : array_like, shape (..., q)
+            Coefficients of the eigencurves; leading axes broadcast against ``phase``.
+
+        Returns
+        -------
+        ndarray, shape (broadcast(...), m)
+            ``mean(psi) + sum_k coeffs_k components_k(psi)`` by periodic cubic spline
+            interpolation (C2 across the wrap, exact at integer phases).
+
+        Raises
+        ------
+        InputError
+            For non-finite values or a last axis of ``coeffs`` other than q.
+        """
+        phase = np.asarray(phase, dtype=np.float64)
+        coeffs = np.asarray(coeffs, dtype=np.float64)
+        q = self.n_components
+        if coeffs.ndim == 0 or coeffs.shape[-1] != q:
+            raise InputError(f"coeffs must have shape (..., {q}), got {coeffs.shape}")
+        if not (np.isfinite(phase).all() and np.isfinite(coeffs).all()):
+            raise InputError("phase and coeffs must be finite")
+        lead = np.broadcast_shapes(phase.shape, coeffs.shape[:-1])
+        phase = np.broadcast_to(phase, lead).reshape(-1)
+        coeffs = np.broadcast_to(coeffs, lead + (q,)).reshape(-1, q)
+        T = self.n_samples
+        wrapped = np.mod(phase, T)
+        # np.mod of a tiny negative number rounds to exactly T.
+        wrapped[wrapped >= T] = 0.0
+        index = wrapped.astype(np.intp)
+        u = wrapped - index
+        powers = u[:, None] ** np.arange(4)                                 # (N, 4)
+        weights = np.concatenate([np.ones((len(u), 1)), coeffs], axis=1)    # (N, 1+q)
+        # One weight per (power, curve) pair, so a single gather and one batched
+        # product give all points: (N, 4(1+q)) x (N, 4(1+q), m).
+        pair = (powers[:, :, None] * weights[:, None, :]).reshape(len(u), -1)
+        pieces = self._coefficients.reshape(T, -1, self.n_angles)[index]
+        result = np.einsum("nj,njm->nm", pair, pieces)
+        return result.reshape(lead + (self.n_angles,))
+
+    def cycle(self, coeffs: np.ndarray | Sequence[float]) -> np.ndarray:
+        """Whole cycles at the T samples: coeffs (..., q) -> (..., T, m)."""
+        coeffs = np.asarray(coeffs, dtype=np.float64)
+        if coeffs.ndim == 0 or coeffs.shape[-1] != self.n_components:
+            raise InputError(f"coeffs must have shape (..., {self.n_components}), got "
+                             f"{coeffs.shape}")
+        return self.mean + np.tensordot(coeffs, self.components, axes=(-1, 0))
+
+    def sample(self, n: int, rng: np.random.Generator | int | None = None
+               ) -> tuple[np.ndarray, np.ndarray]:
+        """Draw random phases and coefficients from the prior.
+
+        Parameters
+        ----------
+        n : int
+            Number of draws.
+        rng : numpy.random.Generator, int or None
+            Random source.
+
+        Returns
+        -------
+        phase : ndarray, shape (n,)
+            Uniform on [0, T).
+        coeffs : ndarray, shape (n, q)
+            Independent normal, mean 0, standard deviation :attr:`coef_std`.
+            ``prior.angles(phase, coeffs)`` gives the corresponding (n, m) angles and
+            ``prior.cycle(coeffs)`` whole (n, T, m) cycles.
+        """
+        if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 0:
+            raise InputError(f"n must be a non-negative integer, got {n!r}")
+        rng = as_generator(rng)
+        phase = rng.uniform(0.0, self.n_samples, size=int(n))
+        coeffs = rng.standard_normal((int(n), self.n_components)) * self.coef_std
+        return phase, coeffs
+
+    # -- persistence -------------------------------------------------------------------
+    def _header(self) -> str:
+        header = {
+            "format": FORMAT_NAME,
+            "format_version": FORMAT_VERSION,
+            "fps": self.fps,
+            "mean_period": self.mean_period,
+            "n_samples": self.n_samples,
+            "n_components": self.n_components,
+            "n_angles": self.n_angles,
+            "stride_length": None if math.isnan(self.stride_length) else self.stride_length,
+            "metadata": self.metadata,
+        }
+        try:
+            return json.dumps(header, default=_json_default, allow_nan=False)
+        except (TypeError, ValueError) as exc:
+            raise InputError(f"metadata cannot be saved as JSON: {exc}") from None
+
+    def save(self, path: str | os.PathLike) -> Path:
+        """Write the prior to ``path`` (an ``.npz`` file; the name is used as given).
+
+        Returns
+        -------
+        pathlib.Path
+            The file written.
+        """
+        path = Path(path)
+        arrays = dict(mean=self.mean, components=self.components,
+                      singular_values=self.singular_values, coef_std=self.coef_std,
+                      scores=self.scores, names=np.array(self.names, dtype=str),
+                      header=np.array(self._header()))
+        with open(path, "wb") as handle:
+            np.savez(handle, **arrays)
+        return path
+
+    @classmethod
+    def load(cls, path: str | os.PathLike) -> "CyclicPrior":
+        """Read a prior written by :meth:`save`.
+
+        Raises
+        ------
+        PriorFormatError
+            Naming the file and the problem: missing, truncated or not an ``.npz`` file,
+            missing or extra arrays, an array holding Python objects (pickle is never
+            loaded), a bad JSON header, an unknown format or version, shapes that do not
+            fit together, or non-finite values.
+        """
+        path = Path(path)
+        if not path.is_file():
+            raise PriorFormatError("no such file", path)
+        arrays = _read_npz(path)
+        try:
+            header = json.loads(str(arrays["header"][()]))
+        except (json.JSONDecodeError, TypeError, ValueError) as exc:
+            raise PriorFormatError(f"the header is not valid JSON ({exc})", path) from None
+        if not isinstance(header, dict):
+            raise PriorFormatError("the header is not a JSON object", path)
+        if header.get("format") != FORMAT_NAME:
+            raise PriorFormatError(f"format is {header.get('format')!r}, expected "
+                                   f"{FORMAT_NAME!r}", path)
+        version = header.get("format_version")
+        if version != FORMAT_VERSION:
+            raise PriorFormatError(f"unsupported format_version {version!r} (this eigenwalk "
+                                   f"reads {FORMAT_VERSION})", path)
+        for key in ("fps", "mean_period", "n_samples", "n_components", "n_angles"):
+            if not isinstance(header.get(key), (int, float)) or isinstance(header[key], bool):
+                raise PriorFormatError(f"header entry {key!r} is missing or not a number", path)
+        expected = {
+            "mean": (header["n_samples"], header["n_angles"]),
+            "components": (header["n_components"], header["n_samples"], header["n_angles"]),
+            "singular_values": (header["n_components"],),
+            "coef_std": (header["n_components"],),
+            "names": (header["n_angles"],),
+        }
+        for key, shape in expected.items():
+            if arrays[key].shape != shape:
+                raise PriorFormatError(f"array {key!r} has shape {arrays[key].shape}, the "
+                                       f"header says {shape}", path)
+        if arrays["names"].dtype.kind != "U":
+            raise PriorFormatError(f"array 'names' must hold strings, got dtype "
+                                   f"{arrays['names'].dtype}", path)
+        for key in ("mean", "components", "singular_values", "coef_std", "scores"):
+            if arrays[key].dtype.kind != "f":
+                raise PriorFormatError(f"array {key!r} must be floating point, got dtype "
+                                       f"{arrays[key].dtype}", path)
+        stride = header.get("stride_length")
+        if stride is None:
+            stride = math.nan
+        elif not isinstance(stride, (int, float)) or isinstance(stride, bool):
+            raise PriorFormatError(f"header entry 'stride_length' is {stride!r}", path)
+        metadata = header.get("metadata", {})
+        if not isinstance(metadata, dict):
+            raise PriorFormatError("header entry 'metadata' is not a JSON object", path)
+        try:
+            return cls(arrays["mean"], arrays["components"], arrays["singular_values"],
+                       arrays["coef_std"], [str(n) for n in arrays["names"]],
+                       fps=header["fps"], mean_period=header["mean_period"],
+                       scores=arrays["scores"], stride_length=stride, metadata=metadata)
+        except InputError as exc:
+            raise PriorFormatError(str(exc), path) from None
+
+    def __repr__(self) -> str:
+        return (f"CyclicPrior({self.n_samples} samples x {self.n_angles} angles, "
+                f"{self.n_components} components, mean period {self.mean_period:g} frames "
+                f"at {self.fps:g} fps)")
+
+
+def _read_npz(path: Path) -> dict[str, np.ndarray]:
+    """All arrays of the file, or a PriorFormatError saying what is wrong with it."""
+    try:
+        archive = np.load(path, allow_pickle=False)
+    except (ValueError, OSError, EOFError, zipfile.BadZipFile) as exc:
+        raise PriorFormatError(f"not a readable .npz file, possibly truncated ({exc})",
+                               path) from None
+    if not isinstance(archive, np.lib.npyio.NpzFile):
+        raise PriorFormatError("holds a single .npy array, not an .npz archive", path)
+    with archive:
+        keys = set(archive.files)
+        missing = sorted(set(_ARRAYS) - keys)
+        extra = sorted(keys - set(_ARRAYS))
+        if missing:
+            raise PriorFormatError(f"missing array(s) {missing}", path)
+        if extra:
+            raise PriorFormatError(f"unexpected array(s) {extra}", path)
+        arrays = {}
+        for key in _ARRAYS:
+            try:
+                arrays[key] = archive[key]
+            except ValueError as exc:
+                if "allow_pickle" in str(exc) or "Object arrays" in str(exc):
+                    raise PriorFormatError(f"array {key!r} holds Python objects (pickled "
+                                           "data is never loaded)", path) from None
+                raise PriorFormatError(f"array {key!r} cannot be read, possibly truncated "
+                                       f"({exc})", path) from None
+            except (OSError, EOFError, zipfile.BadZipFile, KeyError) as exc:
+                raise PriorFormatError(f"array {key!r} cannot be read, possibly truncated "
+                                       f"({exc})", path) from None
+    if arrays["header"].shape != () or arrays["header"].dtype.kind != "U":
+        raise PriorFormatError("array 'header' must be one JSON string", path)
+    return arrays

@@ -1,0 +1,366 @@
+"""Temporal priors p(phi_t | phi_{t-1}): the paper's cyclic model (eqs 5-9) and a baseline.
+
+Cyclic model, per video frame, every noise term independent and Gaussian:
+
+* c_t ~ N(c_{t-1}, (eps * lambda)^2) per component, lambda = the prior's ``coef_std``
+  (the spread of the per-cycle coefficients: the singular values scaled to coefficient
+  standard deviations) (eq 5);
+* psi_t ~ N(psi_{t-1} + rho_{t-1}, s_psi^2) taken mod T (eq 6);
+* rho_t ~ N(rho_{t-1}, s_rho^2) (eq 7);
+* tau_t ~ N(tau_{t-1} + R(theta_{t-1}) f * step(rho_{t-1}), diag(s_tau^2)) with f the body's
+  forward direction in root coordinates and step(rho) = stride_length * rho / T the metres
+  walked in one frame at speed rho (eq 8: the body moves along its heading at its gait
+  speed);
+* theta_t ~ N(theta_{t-1}, diag(s_theta^2)) (eq 9).
+
+The baseline (the "smooth motion" prior of the paper's refs [10, 19]) lets the 19 angles,
+the translation and the rotation walk independently: x_t ~ N(x_{t-1}, diag(s^2)).
+
+Both start from a Gaussian around a given state, as the paper does at t = 0.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .._random import as_generator
+from ..errors import InputError
+from .state import N_BODY_ANGLES, CyclicLayout, RandomWalkLayout, euler_xyz_matrix
+
+__all__ = ["CyclicParams", "CyclicDynamics", "RandomWalkParams", "RandomWalkDynamics"]
+
+_LOG_2PI = np.log(2.0 * np.pi)
+
+
+def _vector(name: str, value, size: int) -> np.ndarray:
+    array = np.broadcast_to(np.asarray(value, dtype=np.float64), (size,)).copy()
+    if not np.all(np.isfinite(array)) or np.any(array < 0):
+        raise InputError(f"{name} must be finite and >= 0, got {value!r}")
+    return array
+
+
+def _gaussian_log_density(residual: np.ndarray, std: np.ndarray) -> np.ndarray:
+    """Sum over the last axis of log N(residual; 0, std^2); std == 0 terms are skipped."""
+    keep = std > 0
+    r = residual[..., keep] / std[keep]
+    return -0.5 * np.sum(r * r, axis=-1) - np.sum(np.log(std[keep])) - 0.5 * keep.sum() * _LOG_2PI
+
+
+@dataclass(frozen=True)
+class CyclicParams:
+    """Standard deviations of the cyclic temporal prior, per video frame.
+
+    Attributes
+    ----------
+    eps : float
+        Scale of the coefficient random walk relative to the prior's per-cycle coefficient
+        spread (the paper's epsilon; "small since c varies little through a cycle").
+    phase_std : float
+        s_psi, prior samples (the prior has T samples per cycle).
+    speed_std : float
+        s_rho, prior samples per frame.
+    translation_std : tuple of 3 floats
+        s_tau along world x, y, z, metres.
+    rotation_std : tuple of 3 floats
+        s_theta for rx, ry, rz, radians.
+    forward : tuple of 3 floats
+        Walking direction in root coordinates; +z for CMU skeletons (a walk's root
+        displacement, rotated back by the root rotation, points along +z).
+    init_coeff_std : float
+        Initial spread of c in units of the per-cycle coefficient spread.
+    init_phase_std, init_speed_std : float
+        Initial spread of psi (samples) and rho (samples per frame).
+    init_translation_std, init_rotation_std : tuple of 3 floats
+        Initial spread of tau (metres) and theta (radians).
+
+    The defaults were chosen on renders of training-subject walks at 30 frames/s.
+    """
+
+    eps: float = 0.05
+    phase_std: float = 0.5
+    speed_std: float = 0.05
+    translation_std: tuple[float, float, float] = (0.01, 0.005, 0.01)
+    rotation_std: tuple[float, float, float] = (0.01, 0.02, 0.01)
+    forward: tuple[float, float, float] = (0.0, 0.0, 1.0)
+    init_coeff_std: float = 0.3
+    init_phase_std: float = 1.0
+    init_speed_std: float = 0.1
+    init_translation_std: tuple[float, float, float] = (0.02, 0.01, 0.02)
+    init_rotation_std: tuple[float, float, float] = (0.02, 0.03, 0.02)
+
+    def __post_init__(self) -> None:
+        for name in ("eps", "phase_std", "speed_std", "init_coeff_std", "init_phase_std",
+                     "init_speed_std"):
+            value = getattr(self, name)
+            if not np.isfinite(value) or value < 0:
+                raise InputError(f"CyclicParams.{name} must be finite and >= 0, got {value!r}")
+        for name in ("translation_std", "rotation_std", "init_translation_std",
+                     "init_rotation_std"):
+            object.__setattr__(self, name, tuple(_vector(f"CyclicParams.{name}",
+                                                         getattr(self, name), 3)))
+        forward = np.asarray(self.forward, dtype=np.float64)
+        if forward.shape != (3,) or not np.isfinite(forward).all() or not forward.any():
+            raise InputError(f"CyclicParams.forward must be a non-zero 3-vector, got "
+                             f"{self.forward!r}")
+        object.__setattr__(self, "forward", tuple(forward / np.linalg.norm(forward)))
+
+
+class CyclicDynamics:
+    """The paper's temporal prior over phi = (c, psi, rho, tau, theta) (eqs 5-9).
+
+    Parameters
+    ----------
+    n_samples : int
+        T, phase samples per cycle of the prior.
+    coef_std : array_like, shape (q,)
+        lambda: per-cycle standard deviation of each eigencurve coefficient.
+    stride_length : float
+        Metres of horizontal travel per cycle.
+    params : CyclicParams, optional
+
+    See Also
+    --------
+    CyclicDynamics.from_prior : build from a :class:`eigenwalk.prior.CyclicPrior`.
+    """
+
+    def __init__(self, n_samples: int, coef_std, stride_length: float,
+                 params: CyclicParams | None = None) -> None:
+        if int(n_samples) != n_samples or n_samples < 2:
+            raise InputError(f"n_samples must be an integer >= 2, got {n_samples!r}")
+        coef_std = np.atleast_1d(np.asarray(coef_std, dtype=np.float64))
+        if coef_std.ndim != 1 or not np.isfinite(coef_std).all() or (coef_std < 0).any():
+            raise InputError(f"coef_std must be a finite (q,) array >= 0, got {coef_std!r}")
+        if not np.isfinite(stride_length) or stride_length < 0:
+            raise InputError(
+                f"stride_length must be finite and >= 0 metres, got {stride_length!r}; a "
+                "prior learned without root translation has none: pass one explicitly")
+        self.n_samples = int(n_samples)
+        self.coef_std = coef_std
+        self.stride_length = float(stride_length)
+        self.params = CyclicParams() if params is None else params
+        self.layout = CyclicLayout(coef_std.shape[0])
+        p = self.params
+        q = self.layout.n_components
+        self._std = self.layout.pack(p.eps * coef_std, p.phase_std, p.speed_std,
+                                     p.translation_std, p.rotation_std)
+        self._init_std = self.layout.pack(p.init_coeff_std * coef_std, p.init_phase_std,
+                                          p.init_speed_std, p.init_translation_std,
+                                          p.init_rotation_std)
+        self._forward = np.asarray(p.forward)
+        self._q = q
+
+    @classmethod
+    def from_prior(cls, prior, params: CyclicParams | None = None,
+                   stride_length: float | None = None) -> CyclicDynamics:
+        """Build from a prior's ``n_samples``, ``coef_std`` and ``stride_length``.
+
+        Parameters
+        ----------
+        prior : eigenwalk.prior.CyclicPrior
+        params : CyclicParams, optional
+        stride_length : float, optional
+            Overrides the prior's (needed when the prior has NaN).
+        """
+        stride = prior.stride_length if stride_length is None else stride_length
+        return cls(prior.n_samples, prior.coef_std, stride, params)
+
+    @property
+    def dim(self) -> int:
+        """State dimension q + 8."""
+        return self.layout.dim
+
+    @property
+    def transition_std(self) -> np.ndarray:
+        """(d,) standard deviations of the transition noise, in state order."""
+        return self._std.copy()
+
+    def step_length(self, speed: np.ndarray) -> np.ndarray:
+        """Metres walked in one frame at ``speed`` prior samples per frame."""
+        return self.stride_length * np.asarray(speed) / self.n_samples
+
+    def transition_mean(self, x_prev: np.ndarray) -> np.ndarray:
+        """Mean of phi_t given phi_{t-1} before the phase is wrapped.
+
+        Parameters
+        ----------
+        x_prev : ndarray, shape (n, d)
+
+        Returns
+        -------
+        ndarray, shape (n, d)
+        """
+        L = self.layout
+        mean = np.array(x_prev, dtype=np.float64, copy=True)
+        mean[:, L.phase] = x_prev[:, L.phase] + x_prev[:, L.speed]
+        heading = euler_xyz_matrix(x_prev[:, L.rotation]) @ self._forward
+        mean[:, L.translation] += heading * self.step_length(x_prev[:, L.speed])[:, None]
+        return mean
+
+    def _check(self, x: np.ndarray, name: str) -> np.ndarray:
+        x = np.asarray(x, dtype=np.float64)
+        if x.ndim != 2 or x.shape[1] != self.dim:
+            raise InputError(f"{name} must have shape (n, {self.dim}), got {x.shape}")
+        return x
+
+    def initial(self, n: int, rng=None, *, center) -> np.ndarray:
+        """Draw n states from N(center, diag(init_std^2)), phase wrapped to [0, T).
+
+        Parameters
+        ----------
+        n : int
+        rng : numpy.random.Generator, int or None
+        center : array_like, shape (d,)
+
+        Returns
+        -------
+        ndarray, shape (n, d)
+        """
+        rng = as_generator(rng)
+        center = np.asarray(center, dtype=np.float64)
+        if center.shape != (self.dim,):
+            raise InputError(f"center must have shape ({self.dim},), got {center.shape}")
+        x = center + self._init_std * rng.standard_normal((n, self.dim))
+        x[:, self.layout.phase] %= self.n_samples
+        return x
+
+    def transition(self, x: np.ndarray, rng=None) -> np.ndarray:
+        """Draw phi_t for each row of ``x`` = phi_{t-1}.
+
+        Parameters
+        ----------
+        x : ndarray, shape (n, d)
+        rng : numpy.random.Generator, int or None
+
+        Returns
+        -------
+        ndarray, shape (n, d)
+        """
+        rng = as_generator(rng)
+        x = self._check(x, "x")
+        out = self.transition_mean(x) + self._std * rng.standard_normal(x.shape)
+        out[:, self.layout.phase] %= self.n_samples
+        return out
+
+    def transition_log_density(self, x: np.ndarray, x_prev: np.ndarray) -> np.ndarray:
+        """log p(phi_t = x | phi_{t-1} = x_prev), row by row.
+
+        The phase density is the wrapped normal on [0, T), summed over the three nearest
+        wraps (exact to machine precision while s_psi < T / 10). Components with zero
+        standard deviation are left out (a degenerate density).
+
+        Parameters
+        ----------
+        x, x_prev : ndarray, shape (n, d)
+
+        Returns
+        -------
+        ndarray, shape (n,)
+        """
+        x = self._check(x, "x")
+        x_prev = self._check(x_prev, "x_prev")
+        if x.shape != x_prev.shape:
+            raise InputError(f"x has shape {x.shape} but x_prev has {x_prev.shape}")
+        L = self.layout
+        residual = x - self.transition_mean(x_prev)
+        others = np.ones(self.dim, dtype=bool)
+        others[L.phase] = False
+        out = _gaussian_log_density(residual[:, others], self._std[others])
+        s = self._std[L.phase]
+        if s > 0:
+            base = np.mod(residual[:, L.phase] + 0.5 * self.n_samples, self.n_samples) \
+                - 0.5 * self.n_samples
+            wraps = base[:, None] + self.n_samples * np.array([-1.0, 0.0, 1.0])
+            terms = -0.5 * (wraps / s) ** 2
+            out = out + np.logaddexp.reduce(terms, axis=1) - np.log(s) - 0.5 * _LOG_2PI
+        return out
+
+
+@dataclass(frozen=True)
+class RandomWalkParams:
+    """Standard deviations of the random-walk baseline, per video frame.
+
+    Attributes
+    ----------
+    angle_std : float
+        Every body angle, radians.
+    translation_std, rotation_std : tuple of 3 floats
+        Root translation (metres) and rotation (radians).
+    init_angle_std, init_translation_std, init_rotation_std
+        Spread of the initial Gaussian.
+
+    The defaults were chosen on renders of training-subject walks at 30 frames/s.
+    """
+
+    angle_std: float = 0.05
+    translation_std: tuple[float, float, float] = (0.02, 0.01, 0.02)
+    rotation_std: tuple[float, float, float] = (0.01, 0.02, 0.01)
+    init_angle_std: float = 0.05
+    init_translation_std: tuple[float, float, float] = (0.02, 0.01, 0.02)
+    init_rotation_std: tuple[float, float, float] = (0.02, 0.03, 0.02)
+
+    def __post_init__(self) -> None:
+        for name in ("angle_std", "init_angle_std"):
+            value = getattr(self, name)
+            if not np.isfinite(value) or value < 0:
+                raise InputError(f"RandomWalkParams.{name} must be finite and >= 0, got "
+                                 f"{value!r}")
+        for name in ("translation_std", "rotation_std", "init_translation_std",
+                     "init_rotation_std"):
+            object.__setattr__(self, name, tuple(_vector(f"RandomWalkParams.{name}",
+                                                         getattr(self, name), 3)))
+
+
+class RandomWalkDynamics:
+    """Independent Gaussian random walks on the 19 angles and the global pose.
+
+    Parameters
+    ----------
+    params : RandomWalkParams, optional
+    """
+
+    def __init__(self, params: RandomWalkParams | None = None) -> None:
+        self.params = RandomWalkParams() if params is None else params
+        self.layout = RandomWalkLayout()
+        p = self.params
+        self._std = self.layout.pack(np.full(N_BODY_ANGLES, p.angle_std), p.translation_std,
+                                     p.rotation_std)
+        self._init_std = self.layout.pack(np.full(N_BODY_ANGLES, p.init_angle_std),
+                                          p.init_translation_std, p.init_rotation_std)
+
+    @property
+    def dim(self) -> int:
+        """State dimension 25."""
+        return self.layout.dim
+
+    @property
+    def transition_std(self) -> np.ndarray:
+        """(25,) standard deviations of the transition noise."""
+        return self._std.copy()
+
+    def _check(self, x: np.ndarray, name: str) -> np.ndarray:
+        x = np.asarray(x, dtype=np.float64)
+        if x.ndim != 2 or x.shape[1] != self.dim:
+            raise InputError(f"{name} must have shape (n, {self.dim}), got {x.shape}")
+        return x
+
+    def initial(self, n: int, rng=None, *, center) -> np.ndarray:
+        """Draw n states from N(center, diag(init_std^2)); center shape (25,)."""
+        rng = as_generator(rng)
+        center = np.asarray(center, dtype=np.float64)
+        if center.shape != (self.dim,):
+            raise InputError(f"center must have shape ({self.dim},), got {center.shape}")
+        return center + self._init_std * rng.standard_normal((n, self.dim))
+
+    def transition(self, x: np.ndarray, rng=None) -> np.ndarray:
+        """Draw x_t ~ N(x_{t-1}, diag(std^2)) for each row; shape (n, 25)."""
+        rng = as_generator(rng)
+        x = self._check(x, "x")
+        return x + self._std * rng.standard_normal(x.shape)
+
+    def transition_log_density(self, x: np.ndarray, x_prev: np.ndarray) -> np.ndarray:
+        """log p(x_t = x | x_{t-1} = x_prev) row by row, shape (n,)."""
+        x = self._check(x, "x")
+        x_prev = self._check(x_prev, "x_prev")
+        return _gaussian_log_density(x - x_prev, self._std)

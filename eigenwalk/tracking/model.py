@@ -1,0 +1,119 @@
+"""The tracking model handed to :class:`eigenwalk.filters.ParticleFilter`.
+
+It joins a temporal prior (:mod:`eigenwalk.tracking.dynamics`), a mapping from states to
+body poses, the body's forward kinematics and the limb-mixture likelihood into the
+filter's model protocol: ``initial(n, rng)``, ``transition(x, rng)``,
+``log_likelihood(x, z, x_prev=...)`` and ``transition_log_density(x, x_prev)``.
+
+The likelihood compares the observed frame z = I_t with the previous frame I_{t-1}; the
+model remembers the previous frame itself (:meth:`TrackingModel.set_previous_frame`,
+which the trackers call after every update), or takes it as ``z_prev``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+
+from ..errors import InputError
+from .likelihood import LimbMixtureLikelihood, check_frame
+
+__all__ = ["TrackingModel"]
+
+Pose = tuple[np.ndarray, np.ndarray, np.ndarray]
+
+
+class TrackingModel:
+    """A state-space model of a walking body seen by one camera.
+
+    Parameters
+    ----------
+    dynamics : CyclicDynamics or RandomWalkDynamics
+        The temporal prior.
+    pose : callable
+        ``pose(x (n, d)) -> (angles (n, 19), translation (n, 3), rotation (n, 3))`` in
+        radians and metres.
+    body : eigenwalk.body.Body
+    likelihood : LimbMixtureLikelihood
+    center : array_like, shape (d,)
+        Centre of the initial Gaussian.
+    """
+
+    def __init__(self, dynamics, pose: Callable[[np.ndarray], Pose], body,
+                 likelihood: LimbMixtureLikelihood, center) -> None:
+        self.dynamics = dynamics
+        self.pose = pose
+        self.body = body
+        self.likelihood = likelihood
+        center = np.asarray(center, dtype=np.float64)
+        if center.shape != (dynamics.dim,):
+            raise InputError(f"center must have shape ({dynamics.dim},), got {center.shape}")
+        self.center = center
+        self.frame_prev: np.ndarray | None = None
+        #: The ``x_prev`` of the last :meth:`log_likelihood` call (row-aligned with its x).
+        self.last_x_prev: np.ndarray | None = None
+
+    @property
+    def dim(self) -> int:
+        """State dimension d."""
+        return self.dynamics.dim
+
+    def limb_transforms(self, x: np.ndarray) -> np.ndarray:
+        """Limb-to-world transforms of states, shape (n, L, 4, 4)."""
+        return self.body.limb_transforms(*self.pose(np.atleast_2d(x)))
+
+    def markers(self, x: np.ndarray) -> np.ndarray:
+        """The 15 virtual markers of states, shape (n, 15, 3), metres."""
+        return self.body.markers(*self.pose(np.atleast_2d(x)))
+
+    def set_previous_frame(self, frame: np.ndarray) -> None:
+        """Remember I_{t-1} for the next :meth:`log_likelihood` (checked, grey levels)."""
+        self.frame_prev = check_frame(frame, self.likelihood.size, "frame")
+
+    # -- the filter's protocol ------------------------------------------------------------
+    def initial(self, n: int, rng=None) -> np.ndarray:
+        """n draws from the Gaussian around :attr:`center`, shape (n, d)."""
+        return self.dynamics.initial(n, rng, center=self.center)
+
+    def transition(self, x: np.ndarray, rng=None) -> np.ndarray:
+        """Draw phi_t given phi_{t-1} = x for every row, shape (n, d)."""
+        return self.dynamics.transition(x, rng)
+
+    def transition_log_density(self, x: np.ndarray, x_prev: np.ndarray) -> np.ndarray:
+        """log p(phi_t = x | phi_{t-1} = x_prev), row by row, shape (n,)."""
+        return self.dynamics.transition_log_density(x, x_prev)
+
+    def log_likelihood(self, x: np.ndarray, z: np.ndarray, x_prev: np.ndarray | None = None,
+                       z_prev: np.ndarray | None = None) -> np.ndarray:
+        """log p(I_t = z | phi_t = x, phi_{t-1} = x_prev, I_{t-1}) for every particle.
+
+        Parameters
+        ----------
+        x : ndarray, shape (n, d)
+            Particles at t.
+        z : ndarray, shape (H, W)
+            The frame I_t (uint8 or floating grey levels).
+        x_prev : ndarray, shape (n, d)
+            Each particle's state at t-1 (the filter passes it).
+        z_prev : ndarray, shape (H, W), optional
+            I_{t-1}; defaults to the frame given to :meth:`set_previous_frame`.
+
+        Returns
+        -------
+        ndarray, shape (n,)
+        """
+        if x_prev is None:
+            raise InputError("log_likelihood needs x_prev, the particles' states at t-1")
+        if z_prev is None:
+            if self.frame_prev is None:
+                raise InputError("no previous frame: call set_previous_frame first or pass "
+                                 "z_prev")
+            z_prev = self.frame_prev
+        x = np.asarray(x, dtype=np.float64)
+        x_prev = np.asarray(x_prev, dtype=np.float64)
+        if x_prev.shape != x.shape:
+            raise InputError(f"x_prev has shape {x_prev.shape} but x has {x.shape}")
+        self.last_x_prev = x_prev
+        return self.likelihood(self.limb_transforms(x), self.limb_transforms(x_prev), z,
+                               z_prev)

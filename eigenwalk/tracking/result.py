@@ -1,0 +1,171 @@
+"""TrackResult: what a tracker returns per frame, and its JSON file format."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from os import PathLike
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import ParseError
+
+__all__ = ["TrackResult", "ParticleSet", "FORMAT_VERSION"]
+
+#: Version of the track.json layout written by :meth:`TrackResult.save`.
+FORMAT_VERSION = 1
+
+
+@dataclass(frozen=True, eq=False)
+class ParticleSet:
+    """A (possibly thinned) weighted particle cloud at one frame, after its update.
+
+    Attributes
+    ----------
+    frame : int
+        Frame index t.
+    particles : ndarray, shape (n, d)
+        States phi_t.
+    log_weights : ndarray, shape (n,)
+        Normalised log-weights (log-sum-exp 0) of the kept particles.
+    x_prev : ndarray, shape (n, d)
+        Each kept particle's state at t-1 (its ancestor before the transition), which the
+        likelihood at t depends on.
+    """
+
+    frame: int
+    particles: np.ndarray
+    log_weights: np.ndarray
+    x_prev: np.ndarray
+
+    @property
+    def weights(self) -> np.ndarray:
+        """Normalised weights, shape (n,)."""
+        return np.exp(self.log_weights)
+
+
+_SERIES = {"states": 2, "angles": 2, "translation": 2, "rotation": 2, "markers": 3,
+           "ess": 1, "log_likelihood": 1, "seconds": 1}
+
+
+@dataclass(frozen=True, eq=False)
+class TrackResult:
+    """Per-frame output of a tracker.
+
+    Attributes
+    ----------
+    states : ndarray, shape (T, d)
+        Posterior mean state per frame (the phase as a circular mean).
+    angles : ndarray, shape (T, 19)
+        Joint angles of the mean state, radians, ``CMU_BODY_ANGLES`` order.
+    translation, rotation : ndarray, shape (T, 3)
+        Root translation (metres) and rotation (radians) of the mean state.
+    markers : ndarray, shape (T, 15, 3)
+        The 15 virtual markers of the mean state, metres.
+    ess : ndarray, shape (T,)
+        Effective sample size after each update (N at frame 0).
+    log_likelihood : ndarray, shape (T,)
+        The filter's log evidence increment per frame (0 at frame 0).
+    seconds : ndarray, shape (T,)
+        Wall time of each frame's step.
+    state_names : tuple of str
+        Column names of ``states``.
+    model : str
+        ``"cyclic"`` or ``"random_walk"``.
+    n_particles : int
+    particle_sets : dict of int to ParticleSet
+        Thinned clouds at the frames asked for.
+    metadata : dict
+        Settings (JSON-ready).
+    """
+
+    states: np.ndarray
+    angles: np.ndarray
+    translation: np.ndarray
+    rotation: np.ndarray
+    markers: np.ndarray
+    ess: np.ndarray
+    log_likelihood: np.ndarray
+    seconds: np.ndarray
+    state_names: tuple[str, ...]
+    model: str
+    n_particles: int
+    particle_sets: dict[int, ParticleSet] = field(default_factory=dict)
+    metadata: dict = field(default_factory=dict)
+
+    @property
+    def n_frames(self) -> int:
+        """Number of frames T."""
+        return int(self.states.shape[0])
+
+    @property
+    def frames_per_second(self) -> float:
+        """Frames tracked per second of wall time (frame 0, the initialisation, left out)."""
+        total = float(np.sum(self.seconds[1:]))
+        return (self.n_frames - 1) / total if total > 0 else float("nan")
+
+    def to_dict(self) -> dict:
+        """JSON-ready dict of everything (arrays as nested lists)."""
+        out = {"format_version": FORMAT_VERSION, "kind": "eigenwalk.TrackResult",
+               "model": self.model, "n_particles": self.n_particles,
+               "state_names": list(self.state_names), "metadata": self.metadata}
+        for key in _SERIES:
+            out[key] = np.asarray(getattr(self, key)).tolist()
+        out["particle_sets"] = [
+            {"frame": s.frame, "particles": s.particles.tolist(),
+             "log_weights": s.log_weights.tolist(), "x_prev": s.x_prev.tolist()}
+            for _, s in sorted(self.particle_sets.items())]
+        return out
+
+    def save(self, path: str | PathLike) -> None:
+        """Write the result as JSON (see :meth:`load`)."""
+        Path(path).write_text(json.dumps(self.to_dict()))
+
+    @classmethod
+    def load(cls, path: str | PathLike) -> TrackResult:
+        """Read a file written by :meth:`save`.
+
+        Raises
+        ------
+        ParseError
+            For invalid JSON, another format version, missing fields or bad shapes.
+        """
+        path = Path(path)
+        try:
+            data = json.loads(path.read_text())
+        except json.JSONDecodeError as error:
+            raise ParseError(f"not valid JSON: {error.msg}", path, error.lineno) from None
+        if not isinstance(data, dict) or data.get("kind") != "eigenwalk.TrackResult":
+            raise ParseError("not an eigenwalk track file (kind != 'eigenwalk.TrackResult')",
+                             path)
+        if data.get("format_version") != FORMAT_VERSION:
+            raise ParseError(f"format_version {data.get('format_version')!r} is not the "
+                             f"supported {FORMAT_VERSION}", path)
+        arrays = {}
+        for key, ndim in _SERIES.items():
+            if key not in data:
+                raise ParseError(f"missing field {key!r}", path)
+            try:
+                arrays[key] = np.array(data[key], dtype=np.float64)
+            except (TypeError, ValueError):
+                raise ParseError(f"field {key!r} is not a numeric array", path) from None
+            if arrays[key].ndim != ndim:
+                raise ParseError(f"field {key!r} has {arrays[key].ndim} dimensions, expected "
+                                 f"{ndim}", path)
+        n_frames = {key: value.shape[0] for key, value in arrays.items()}
+        if len(set(n_frames.values())) != 1:
+            raise ParseError(f"fields cover different numbers of frames: {n_frames}", path)
+        sets = {}
+        for entry in data.get("particle_sets", []):
+            try:
+                item = ParticleSet(int(entry["frame"]),
+                                   np.array(entry["particles"], dtype=np.float64),
+                                   np.array(entry["log_weights"], dtype=np.float64),
+                                   np.array(entry["x_prev"], dtype=np.float64))
+            except (KeyError, TypeError, ValueError) as error:
+                raise ParseError(f"bad particle set entry: {error}", path) from None
+            sets[item.frame] = item
+        return cls(**arrays, state_names=tuple(data.get("state_names", ())),
+                   model=str(data.get("model")), n_particles=int(data.get("n_particles", 0)),
+                   particle_sets=sets, metadata=dict(data.get("metadata", {})))

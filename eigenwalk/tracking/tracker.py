@@ -1,0 +1,402 @@
+"""CyclicTracker (the paper's tracker) and RandomWalkTracker (the baseline).
+
+Both run a SIR :class:`~eigenwalk.filters.ParticleFilter` over a
+:class:`~eigenwalk.tracking.model.TrackingModel`. Frame 0 is the initialisation: the
+particles are drawn around the given state and frame 0 only becomes I_{t-1} of frame 1;
+every later frame is one ``predict`` + ``update``.
+
+Examples
+--------
+A streaming loop (``frames`` from a video reader)::
+
+    tracker = CyclicTracker(prior, body, camera, n_particles=1000, rng=0)
+    tracker.start(tracker.initial_state(angles0, translation0, rotation0), frames[0])
+    for frame in frames[1:]:
+        summary = tracker.step(frame)
+    result = tracker.result()
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Iterable, Sequence
+
+import numpy as np
+
+from .._progress import progress
+from .._random import as_generator
+from ..errors import InputError
+from .dynamics import CyclicDynamics, CyclicParams, RandomWalkDynamics, RandomWalkParams
+from .likelihood import LikelihoodParams, LimbMixtureLikelihood
+from .model import TrackingModel
+from .result import ParticleSet, TrackResult
+from .state import N_BODY_ANGLES
+
+__all__ = ["CyclicTracker", "RandomWalkTracker"]
+
+
+def _check_pose(angles, translation, rotation):
+    angles = np.asarray(angles, dtype=np.float64)
+    translation = np.asarray(translation, dtype=np.float64)
+    rotation = np.asarray(rotation, dtype=np.float64)
+    for name, value, size in (("angles", angles, N_BODY_ANGLES),
+                              ("translation", translation, 3), ("rotation", rotation, 3)):
+        if value.shape != (size,) or not np.isfinite(value).all():
+            raise InputError(f"{name} must be a finite ({size},) array, got shape "
+                             f"{value.shape}")
+    return angles, translation, rotation
+
+
+class _Tracker:
+    """Filter loop, per-frame summaries and particle-set recording shared by the trackers."""
+
+    model_name = ""
+
+    def __init__(self, dynamics, body, camera, *, n_particles: int,
+                 likelihood: LikelihoodParams | None, n_samples: int,
+                 resample: str, ess_threshold: float, keep_particles: Iterable[int],
+                 n_keep: int | None, rng) -> None:
+        if int(n_particles) != n_particles or n_particles < 1:
+            raise InputError(f"n_particles must be an integer >= 1, got {n_particles!r}")
+        self.rng = as_generator(rng)
+        self.body = body
+        self.camera = camera
+        self.dynamics = dynamics
+        self.n_particles = int(n_particles)
+        self.likelihood = LimbMixtureLikelihood.from_body(body, camera, n_samples, self.rng,
+                                                          likelihood)
+        self.resample = resample
+        self.ess_threshold = ess_threshold
+        self.keep_particles = frozenset(int(k) for k in keep_particles)
+        if n_keep is not None and (int(n_keep) != n_keep or n_keep < 1):
+            raise InputError(f"n_keep must be an integer >= 1 or None, got {n_keep!r}")
+        self.n_keep = None if n_keep is None else int(n_keep)
+        self.model: TrackingModel | None = None
+        self.filter = None
+        self._reset_records()
+
+    # -- to be provided by subclasses ---------------------------------------------------
+    def pose(self, x: np.ndarray):
+        """(angles (n, 19), translation (n, 3), rotation (n, 3)) of states (n, d)."""
+        raise NotImplementedError
+
+    def mean_state(self, particles: np.ndarray, weights: np.ndarray) -> np.ndarray:
+        """Weighted mean of a cloud, shape (d,)."""
+        return weights @ particles
+
+    def _metadata(self) -> dict:
+        return {}
+
+    # -- the loop -----------------------------------------------------------------------
+    def _reset_records(self) -> None:
+        self._states: list[np.ndarray] = []
+        self._ess: list[float] = []
+        self._loglik: list[float] = []
+        self._seconds: list[float] = []
+        self._sets: dict[int, ParticleSet] = {}
+        self._frame_index = -1
+
+    def start(self, init, frame: np.ndarray) -> None:
+        """Draw the initial cloud around ``init`` and take ``frame`` as frame 0.
+
+        Parameters
+        ----------
+        init : array_like, shape (d,)
+            A state from :meth:`initial_state`.
+        frame : ndarray, shape (H, W)
+            Frame 0, uint8 or floating grey levels of the camera's size.
+        """
+        from ..filters import ParticleFilter
+
+        began = time.perf_counter()
+        init = np.asarray(init, dtype=np.float64)
+        self.model = TrackingModel(self.dynamics, self.pose, self.body, self.likelihood, init)
+        self.model.set_previous_frame(frame)
+        if self.likelihood.params.anchor > 0:
+            self.likelihood.set_template(self.model.limb_transforms(init)[0], frame)
+        self.filter = ParticleFilter(self.model, self.n_particles, resample=self.resample,
+                                     ess_threshold=self.ess_threshold, rng=self.rng)
+        self._reset_records()
+        self._frame_index = 0
+        self._record(float(self.n_particles), 0.0, time.perf_counter() - began,
+                     x_prev=self.filter.particles)
+
+    def step(self, frame: np.ndarray) -> dict:
+        """Track one more frame.
+
+        Parameters
+        ----------
+        frame : ndarray, shape (H, W)
+
+        Returns
+        -------
+        dict
+            ``frame`` (index), ``state`` (posterior mean), ``ess``, ``log_likelihood``,
+            ``seconds``.
+        """
+        if self.filter is None:
+            raise InputError("call start(init, first_frame) (or track) before step")
+        began = time.perf_counter()
+        self.filter.predict()
+        self.filter.update(frame)
+        self.model.set_previous_frame(frame)
+        self._frame_index += 1
+        # The model saw each particle's pre-transition state; follow the resampling.
+        x_prev = self.model.last_x_prev[np.asarray(self.filter.ancestors)]
+        self._record(float(self.filter.neff), float(self.filter.log_likelihood),
+                     time.perf_counter() - began, x_prev=x_prev)
+        return {"frame": self._frame_index, "state": self._states[-1],
+                "ess": self._ess[-1], "log_likelihood": self._loglik[-1],
+                "seconds": self._seconds[-1]}
+
+    def _record(self, ess: float, loglik: float, seconds: float, x_prev) -> None:
+        particles = np.asarray(self.filter.particles)
+        weights = np.asarray(self.filter.weights)
+        self._states.append(self.mean_state(particles, weights))
+        self._ess.append(ess)
+        self._loglik.append(loglik)
+        self._seconds.append(seconds)
+        if self._frame_index in self.keep_particles:
+            self._keep(particles, np.asarray(self.filter.log_weights), x_prev)
+
+    def _keep(self, particles, log_weights, x_prev) -> None:
+        n = particles.shape[0]
+        if self.n_keep is None or self.n_keep >= n:
+            index = np.arange(n)
+        else:
+            index = np.sort(self.rng.choice(n, self.n_keep, replace=False))
+        kept = log_weights[index]
+        kept = kept - np.logaddexp.reduce(kept)
+        previous = particles if x_prev is None else np.asarray(x_prev)
+        self._sets[self._frame_index] = ParticleSet(self._frame_index, particles[index].copy(),
+                                                    kept, previous[index].copy())
+
+    def result(self) -> TrackResult:
+        """The :class:`TrackResult` of the frames tracked so far."""
+        if not self._states:
+            raise InputError("nothing tracked yet")
+        states = np.array(self._states)
+        angles, translation, rotation = self.pose(states)
+        markers = self.body.markers(angles, translation, rotation)
+        metadata = {"likelihood": {k: getattr(self.likelihood.params, k) for k in
+                                   self.likelihood.params.__dataclass_fields__},
+                    "n_samples": self.likelihood.n_samples, "resample": str(self.resample),
+                    "ess_threshold": self.ess_threshold}
+        metadata.update(self._metadata())
+        return TrackResult(states=states, angles=angles, translation=translation,
+                           rotation=rotation, markers=markers, ess=np.array(self._ess),
+                           log_likelihood=np.array(self._loglik),
+                           seconds=np.array(self._seconds),
+                           state_names=tuple(self.dynamics.layout.names()),
+                           model=self.model_name, n_particles=self.n_particles,
+                           particle_sets=dict(self._sets), metadata=metadata)
+
+    def track(self, frames: Sequence[np.ndarray] | np.ndarray, init, *,
+              quiet: bool | None = None) -> TrackResult:
+        """Track a whole sequence.
+
+        Parameters
+        ----------
+        frames : ndarray, shape (T, H, W), or a sequence of (H, W) frames
+            Grey frames (``Rendering.frames`` or frames read from a video), T >= 1.
+        init : array_like, shape (d,)
+            The state at frame 0 (from :meth:`initial_state`).
+        quiet : bool or None
+            Progress bar control (see :func:`eigenwalk._progress.progress`).
+
+        Returns
+        -------
+        TrackResult
+        """
+        if len(frames) < 1:
+            raise InputError("frames is empty")
+        self.start(init, frames[0])
+        for index in progress(range(1, len(frames)), f"tracking ({self.model_name})",
+                              quiet=quiet, unit="frame"):
+            self.step(frames[index])
+        return self.result()
+
+
+class CyclicTracker(_Tracker):
+    """The paper's tracker: learned cyclic prior + limb-mixture likelihood + SIR filter.
+
+    Parameters
+    ----------
+    prior : eigenwalk.prior.CyclicPrior
+        Must name all 19 ``CMU_BODY_ANGLES`` (in any order).
+    body : eigenwalk.body.Body
+    camera : eigenwalk.body.Camera
+    n_particles : int
+    params : CyclicParams, optional
+        Temporal prior standard deviations.
+    likelihood : LikelihoodParams, optional
+    n_samples : int
+        Surface samples per limb n_s.
+    fps : float, optional
+        Video frame rate; defaults to the prior's (sets the initial speed).
+    stride_length : float, optional
+        Metres per cycle, overriding the prior's (needed when the prior has NaN).
+    resample : str
+        Resampling scheme of the filter.
+    ess_threshold : float
+        Resample when ESS < ess_threshold * N.
+    keep_particles : iterable of int
+        Frame indices whose particle clouds are kept in the result.
+    n_keep : int, optional
+        Keep at most this many particles of each kept cloud (a random subset).
+    rng : numpy.random.Generator, int or None
+    """
+
+    model_name = "cyclic"
+
+    def __init__(self, prior, body, camera, n_particles: int = 1000,
+                 params: CyclicParams | None = None,
+                 likelihood: LikelihoodParams | None = None, n_samples: int = 64,
+                 fps: float | None = None, stride_length: float | None = None,
+                 resample: str = "systematic", ess_threshold: float = 0.5,
+                 keep_particles: Iterable[int] = (), n_keep: int | None = None,
+                 rng=None) -> None:
+        from ..io import CMU_BODY_ANGLES
+
+        names = list(prior.names)
+        missing = [name for name in CMU_BODY_ANGLES if name not in names]
+        if missing:
+            raise InputError(f"the prior lacks the body angles {missing}")
+        self.prior = prior
+        self._columns = np.array([names.index(name) for name in CMU_BODY_ANGLES])
+        self.fps = float(prior.fps if fps is None else fps)
+        if not np.isfinite(self.fps) or self.fps <= 0:
+            raise InputError(f"fps must be > 0, got {fps!r}")
+        dynamics = CyclicDynamics.from_prior(prior, params, stride_length)
+        super().__init__(dynamics, body, camera, n_particles=n_particles,
+                         likelihood=likelihood, n_samples=n_samples, resample=resample,
+                         ess_threshold=ess_threshold, keep_particles=keep_particles,
+                         n_keep=n_keep, rng=rng)
+
+    @property
+    def layout(self):
+        """The state layout (:class:`~eigenwalk.tracking.state.CyclicLayout`)."""
+        return self.dynamics.layout
+
+    @property
+    def mean_speed(self) -> float:
+        """Prior samples per video frame at the prior's mean period."""
+        period_video_frames = self.prior.mean_period * self.fps / self.prior.fps
+        return self.prior.n_samples / period_video_frames
+
+    def pose(self, x: np.ndarray):
+        """Angles (n, 19) via ``prior.angles(psi, c)``, translation and rotation of states."""
+        x = np.atleast_2d(x)
+        L = self.layout
+        angles = self.prior.angles(x[:, L.phase], x[:, L.coeffs])[:, self._columns]
+        return angles, x[:, L.translation], x[:, L.rotation]
+
+    def mean_state(self, particles: np.ndarray, weights: np.ndarray) -> np.ndarray:
+        """Weighted mean with a circular mean for the phase."""
+        L = self.layout
+        out = weights @ particles
+        turn = 2.0 * np.pi / self.prior.n_samples
+        phase = np.angle(weights @ np.exp(1j * turn * particles[:, L.phase]))
+        out[L.phase] = np.mod(phase / turn, self.prior.n_samples)
+        return out
+
+    def initial_state(self, angles, translation, rotation, speed: float | None = None,
+                      angle_noise: float = 0.05, oversample: int = 4) -> np.ndarray:
+        """The state whose pose best explains given angles under the prior.
+
+        For every phase psi on a grid of ``oversample * T`` points the coefficients solve
+        the ridge problem min_c |theta(psi, c) - angles|^2 / angle_noise^2 + |c / lambda|^2
+        (the MAP estimate under c ~ N(0, lambda^2) and angle noise of ``angle_noise``
+        radians); the phase with the smallest penalised residual wins.
+
+        Parameters
+        ----------
+        angles : array_like, shape (19,)
+            Joint angles in ``CMU_BODY_ANGLES`` order, radians.
+        translation, rotation : array_like, shape (3,)
+            Root translation (metres) and rotation (radians).
+        speed : float, optional
+            Prior samples per video frame; default :attr:`mean_speed`.
+        angle_noise : float
+            Radians, > 0.
+        oversample : int
+            Phase grid points per prior sample, >= 1.
+
+        Returns
+        -------
+        ndarray, shape (q + 8,)
+        """
+        angles, translation, rotation = _check_pose(angles, translation, rotation)
+        if not angle_noise > 0:
+            raise InputError(f"angle_noise must be > 0 radians, got {angle_noise!r}")
+        if int(oversample) != oversample or oversample < 1:
+            raise InputError(f"oversample must be an integer >= 1, got {oversample!r}")
+        q = self.layout.n_components
+        T = self.prior.n_samples
+        grid = np.arange(int(oversample) * T) / oversample
+        mean = self.prior.angles(grid, np.zeros((grid.size, q)))[:, self._columns]
+        basis = np.stack([self.prior.angles(grid, np.tile(e, (grid.size, 1)))[:, self._columns]
+                          - mean for e in np.eye(q)], axis=1)            # (G, q, 19)
+        residual0 = angles - mean                                        # (G, 19)
+        ridge = (angle_noise / np.maximum(self.prior.coef_std, 1e-12)) ** 2
+        gram = basis @ np.swapaxes(basis, 1, 2) + np.diag(ridge)          # (G, q, q)
+        rhs = np.einsum("gqm,gm->gq", basis, residual0)
+        coeffs = np.linalg.solve(gram, rhs[..., None])[..., 0]
+        fitted = residual0 - np.einsum("gq,gqm->gm", coeffs, basis)
+        cost = np.sum(fitted ** 2, axis=1) + np.sum(ridge * coeffs ** 2, axis=1) \
+            * angle_noise ** 2
+        best = int(np.argmin(cost))
+        speed = self.mean_speed if speed is None else float(speed)
+        return self.layout.pack(coeffs[best], grid[best], speed, translation, rotation)
+
+    def _metadata(self) -> dict:
+        p = self.dynamics.params
+        return {"dynamics": {k: getattr(p, k) for k in p.__dataclass_fields__},
+                "fps": self.fps, "stride_length": self.dynamics.stride_length,
+                "prior_n_samples": self.prior.n_samples}
+
+
+class RandomWalkTracker(_Tracker):
+    """Baseline: the 19 angles and the global pose as independent random walks.
+
+    Same likelihood, filter and API as :class:`CyclicTracker`, without a learned prior.
+
+    Parameters
+    ----------
+    body, camera, n_particles, likelihood, n_samples, resample, ess_threshold,
+    keep_particles, n_keep, rng
+        As :class:`CyclicTracker`.
+    params : RandomWalkParams, optional
+    """
+
+    model_name = "random_walk"
+
+    def __init__(self, body, camera, n_particles: int = 1000,
+                 params: RandomWalkParams | None = None,
+                 likelihood: LikelihoodParams | None = None, n_samples: int = 64,
+                 resample: str = "systematic", ess_threshold: float = 0.5,
+                 keep_particles: Iterable[int] = (), n_keep: int | None = None,
+                 rng=None) -> None:
+        super().__init__(RandomWalkDynamics(params), body, camera, n_particles=n_particles,
+                         likelihood=likelihood, n_samples=n_samples, resample=resample,
+                         ess_threshold=ess_threshold, keep_particles=keep_particles,
+                         n_keep=n_keep, rng=rng)
+
+    @property
+    def layout(self):
+        """The state layout (:class:`~eigenwalk.tracking.state.RandomWalkLayout`)."""
+        return self.dynamics.layout
+
+    def pose(self, x: np.ndarray):
+        """Angles, translation and rotation columns of states (n, 25)."""
+        x = np.atleast_2d(x)
+        L = self.layout
+        return x[:, L.angles], x[:, L.translation], x[:, L.rotation]
+
+    def initial_state(self, angles, translation, rotation) -> np.ndarray:
+        """The (25,) state of a pose (angles in ``CMU_BODY_ANGLES`` order, radians)."""
+        return self.layout.pack(*_check_pose(angles, translation, rotation))
+
+    def _metadata(self) -> dict:
+        p = self.dynamics.params
+        return {"dynamics": {k: getattr(p, k) for k in p.__dataclass_fields__}}

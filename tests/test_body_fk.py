@@ -1,0 +1,280 @@
+"""Forward kinematics of Body against an independent per-bone ASF/AMC evaluation."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from eigenwalk.body import BODY_ANGLES, LIMB_NAMES, MARKER_NAMES, Body
+from eigenwalk.errors import InputError
+
+SUBJECT, TRIAL = "07", "07_01"          # a training subject
+N_FRAMES = 60
+
+
+# -- an independent reading of the ASF/AMC files, written from the format's rules ---------
+
+def parse_asf(path):
+    """Minimal ASF reader: bones (direction, length in file units, axis deg, dof), tree."""
+    bones, parents, root = {}, {}, {}
+    section, bone, scale = None, None, None
+    for raw in open(path):
+        tokens = raw.split()
+        if not tokens or tokens[0].startswith("#"):
+            continue
+        if tokens[0].startswith(":"):
+            section = tokens[0]
+            continue
+        if section == ":units" and tokens[0] == "length":
+            scale = 1.0 / float(tokens[1]) * 2.54 / 100.0
+        elif section == ":root" and tokens[0] in ("order", "axis"):
+            root[tokens[0]] = tokens[1:]
+        elif section == ":bonedata":
+            if tokens[0] == "begin":
+                bone = {"dof": []}
+            elif tokens[0] == "end":
+                bones[bone["name"]] = bone
+            elif tokens[0] == "name":
+                bone["name"] = tokens[1]
+            elif tokens[0] == "direction":
+                bone["direction"] = np.array([float(v) for v in tokens[1:4]])
+            elif tokens[0] == "length":
+                bone["length"] = float(tokens[1])
+            elif tokens[0] == "axis":
+                bone["axis"] = np.array([float(v) for v in tokens[1:4]])
+                bone["axis_order"] = tokens[4]
+            elif tokens[0] == "dof":
+                bone["dof"] = tokens[1:]
+        elif section == ":hierarchy" and tokens[0] not in ("begin", "end"):
+            for child in tokens[1:]:
+                parents[child] = tokens[0]
+    return bones, parents, root, scale
+
+
+def parse_amc(path, n_frames):
+    frames, current = [], None
+    for raw in open(path):
+        tokens = raw.split()
+        if not tokens or tokens[0].startswith(("#", ":")):
+            continue
+        if len(tokens) == 1 and tokens[0].isdigit():
+            if len(frames) == n_frames:
+                break
+            current = {}
+            frames.append(current)
+        else:
+            current[tokens[0]] = [float(v) for v in tokens[1:]]
+    return frames
+
+
+def rot(axis, degrees):
+    a = np.radians(degrees)
+    c, s = np.cos(a), np.sin(a)
+    if axis == "X":
+        return np.array([[1, 0, 0], [0, c, -s], [0, s, c]])
+    if axis == "Y":
+        return np.array([[c, 0, s], [0, 1, 0], [-s, 0, c]])
+    return np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]])
+
+
+def independent_fk(bones, parents, root, scale, frame):
+    """Start, end and global rotation of every bone, per the Acclaim rules, one bone at a
+    time: C from `axis` (applied in axis order), M from the dof values (applied in dof
+    order), G = G_parent C M C^-1, end = start + length G direction. Only the 19 body
+    angles move; every other dof is zero."""
+    keep = set(BODY_ANGLES)
+    values = dict(zip(root["order"], frame["root"]))
+    G = {"root": np.eye(3)}
+    for channel in root["order"]:
+        if channel.startswith("R"):
+            G["root"] = rot(channel[1], values[channel]) @ G["root"]
+    end = {"root": scale * np.array([values["TX"], values["TY"], values["TZ"]])}
+    start = {}
+    pending = list(bones)
+    while pending:
+        for name in list(pending):
+            parent = parents[name]
+            if parent not in G:
+                continue
+            bone = bones[name]
+            C = np.eye(3)
+            for axis, angle in zip(bone["axis_order"], bone["axis"]):
+                C = rot(axis, angle) @ C
+            M = np.eye(3)
+            for dof, value in zip(bone["dof"], frame.get(name, [])):
+                if f"{name}.{dof}" in keep:
+                    M = rot(dof[1].upper(), value) @ M
+            G[name] = G[parent] @ C @ M @ np.linalg.inv(C)
+            start[name] = end[parent]
+            d = bone["direction"] / np.linalg.norm(bone["direction"])
+            end[name] = start[name] + bone["length"] * scale * G[name] @ d
+            pending.remove(name)
+    return start, end, G
+
+
+@pytest.fixture(scope="module")
+def trial(cmu_dir):
+    asf = cmu_dir / SUBJECT / f"{SUBJECT}.asf"
+    amc = cmu_dir / SUBJECT / f"{TRIAL}.amc"
+    bones, parents, root, scale = parse_asf(asf)
+    frames = parse_amc(amc, N_FRAMES)
+    reference = [independent_fk(bones, parents, root, scale, f) for f in frames]
+    angles = np.array([[np.radians(f[n.split(".")[0]][bones[n.split(".")[0]]["dof"].index(
+        n.split(".")[1])]) for n in BODY_ANGLES] for f in frames])
+    order = root["order"]
+    translation = np.array([[f["root"][order.index(c)] * scale for c in ("TX", "TY", "TZ")]
+                            for f in frames])
+    rotation = np.radians([[f["root"][order.index(c)] for c in ("RX", "RY", "RZ")]
+                           for f in frames])
+    return asf, amc, reference, angles, translation, rotation
+
+
+LIMB_SPANS = {"torso": ("root", "lowerneck"), "head": ("upperneck", "head"),
+              "lupperarm": ("lhumerus", "lhumerus"), "llowerarm": ("lradius", "lradius"),
+              "rupperarm": ("rhumerus", "rhumerus"), "rlowerarm": ("rradius", "rradius"),
+              "lthigh": ("lfemur", "lfemur"), "lshin": ("ltibia", "ltibia"),
+              "rthigh": ("rfemur", "rfemur"), "rshin": ("rtibia", "rtibia")}
+MARKER_POINTS = {"pelvis": ("end", "root"), "thorax": ("end", "thorax"),
+                 "head": ("end", "head"), "lshoulder": ("start", "lhumerus"),
+                 "lelbow": ("end", "lhumerus"), "lwrist": ("end", "lradius"),
+                 "rshoulder": ("start", "rhumerus"), "relbow": ("end", "rhumerus"),
+                 "rwrist": ("end", "rradius"), "lhip": ("start", "lfemur"),
+                 "lknee": ("end", "lfemur"), "lankle": ("end", "ltibia"),
+                 "rhip": ("start", "rfemur"), "rknee": ("end", "rfemur"),
+                 "rankle": ("end", "rtibia")}
+
+
+def test_markers_match_independent_fk(trial):
+    asf, _, reference, angles, translation, rotation = trial
+    body = Body.from_asf(asf)
+    markers = body.markers(angles, translation, rotation)
+    assert markers.shape == (N_FRAMES, 15, 3)
+    for t, (start, end, _) in enumerate(reference):
+        for m, name in enumerate(MARKER_NAMES):
+            which, bone = MARKER_POINTS[name]
+            expected = (start if which == "start" else end)[bone]
+            np.testing.assert_allclose(markers[t, m], expected, rtol=0, atol=1e-9,
+                                       err_msg=f"frame {t} marker {name}")
+
+
+def test_limb_frames_match_independent_fk(trial):
+    asf, _, reference, angles, translation, rotation = trial
+    body = Body.from_asf(asf)
+    T = body.limb_transforms(angles, translation, rotation)
+    assert T.shape == (N_FRAMES, 10, 4, 4)
+    attached = {}
+    for t, (start, end, G) in enumerate(reference):
+        for l, limb in enumerate(LIMB_NAMES):
+            first, last = LIMB_SPANS[limb]
+            origin = end["root"] if first == "root" else start[first]
+            tip = end[last]
+            np.testing.assert_allclose(T[t, l, :3, 3], origin, atol=1e-9)
+            np.testing.assert_allclose(T[t, l, :3, :3] @ [0, 0, body.limb_lengths[l]], tip - origin,
+                                       atol=1e-9, err_msg=f"frame {t} limb {limb}")
+            np.testing.assert_array_equal(T[t, l, 3], [0, 0, 0, 1])
+            # The whole frame (including its roll about the axis) rides on the bone.
+            relative = G[first].T @ T[t, l, :3, :3]
+            np.testing.assert_allclose(relative, attached.setdefault(limb, relative), atol=1e-9)
+
+
+def test_read_amc_columns_pose_the_body_alike(trial):
+    from eigenwalk.io import read_amc
+
+    asf, amc, reference, *_ = trial
+    motion = read_amc(amc)[:N_FRAMES]
+    body = Body.from_asf(asf)
+    angles = motion.select(list(BODY_ANGLES)).angles
+    translation = motion.select(["root.tx", "root.ty", "root.tz"]).angles
+    rotation = motion.select(["root.rx", "root.ry", "root.rz"]).angles
+    markers = body.markers(angles, translation, rotation)
+    lknee = [end["lfemur"] for _, end, _ in reference]
+    np.testing.assert_allclose(markers[:, MARKER_NAMES.index("lknee")], lknee, atol=1e-9)
+
+
+def test_batch_and_single_agree():
+    body = Body.default()
+    rng = np.random.default_rng(1)
+    angles = rng.uniform(-np.pi, np.pi, (4, 3, 19))
+    translation = rng.normal(size=(4, 3, 3))
+    rotation = rng.uniform(-np.pi, np.pi, (4, 3, 3))
+    batch = body.limb_transforms(angles, translation, rotation)
+    markers = body.markers(angles, translation, rotation)
+    assert batch.shape == (4, 3, 10, 4, 4) and markers.shape == (4, 3, 15, 3)
+    for i in range(4):
+        for j in range(3):
+            single = body.limb_transforms(angles[i, j], translation[i, j], rotation[i, j])
+            assert single.shape == (10, 4, 4)
+            np.testing.assert_allclose(batch[i, j], single, atol=1e-12)
+            np.testing.assert_allclose(
+                markers[i, j], body.markers(angles[i, j], translation[i, j], rotation[i, j]),
+                atol=1e-12)
+    # leading shapes broadcast: one pose, many translations
+    moved = body.limb_transforms(angles[0, 0], translation[:, 0], rotation[0, 0])
+    np.testing.assert_allclose(moved[1, :, :3, :3], batch[0, 0, :, :3, :3], atol=1e-12)
+
+
+def test_lengths_and_rigidity_preserved_under_random_poses():
+    body = Body.default()
+    rng = np.random.default_rng(2)
+    n = 500
+    angles = rng.uniform(-np.pi, np.pi, (n, 19))
+    T = body.limb_transforms(angles, rng.normal(size=(n, 3)), rng.uniform(-3, 3, (n, 3)))
+    R = T[..., :3, :3]
+    np.testing.assert_allclose(R @ np.swapaxes(R, -1, -2), np.broadcast_to(np.eye(3), R.shape),
+                               atol=1e-12)
+    np.testing.assert_allclose(np.linalg.det(R), 1.0, atol=1e-12)
+    m = body.markers(angles, rng.normal(size=(n, 3)), rng.uniform(-3, 3, (n, 3)))
+    # distances between markers on one limb are the limb lengths, whatever the pose
+    for a, b, limb in (("lshoulder", "lelbow", "lupperarm"), ("lelbow", "lwrist", "llowerarm"),
+                       ("rshoulder", "relbow", "rupperarm"), ("relbow", "rwrist", "rlowerarm"),
+                       ("lhip", "lknee", "lthigh"), ("lknee", "lankle", "lshin"),
+                       ("rhip", "rknee", "rthigh"), ("rknee", "rankle", "rshin")):
+        d = np.linalg.norm(m[:, MARKER_NAMES.index(a)] - m[:, MARKER_NAMES.index(b)], axis=-1)
+        np.testing.assert_allclose(d, body.limb_lengths[LIMB_NAMES.index(limb)], atol=1e-12)
+    # a child limb starts where its parent's frame puts it (elbow at the upper arm's end)
+    up, low = LIMB_NAMES.index("lupperarm"), LIMB_NAMES.index("llowerarm")
+    tip = T[:, up, :3, :3] @ [0, 0, body.limb_lengths[up]] + T[:, up, :3, 3]
+    np.testing.assert_allclose(T[:, low, :3, 3], tip, atol=1e-12)
+
+
+def test_zero_pose_root_at_origin_and_translation_moves_everything():
+    body = Body.default()
+    zero = body.limb_transforms(np.zeros(19), np.zeros(3), np.zeros(3))
+    np.testing.assert_allclose(zero[0, :3, 3], 0.0)
+    np.testing.assert_allclose(zero[0, :3, 2] @ [0, 1, 0], 1.0, atol=1e-12)  # torso up
+    shifted = body.limb_transforms(np.zeros(19), [1.0, 2.0, 3.0], np.zeros(3))
+    np.testing.assert_allclose(shifted[:, :3, 3] - zero[:, :3, 3], np.tile([1, 2, 3], (10, 1)))
+    # shins hang down, left limbs on +x (the body faces +z)
+    lshin, rshin = LIMB_NAMES.index("lshin"), LIMB_NAMES.index("rshin")
+    assert zero[lshin, 1, 2] < -0.9 and zero[lshin, 0, 3] > 0 > zero[rshin, 0, 3]
+
+
+def test_bad_inputs():
+    body = Body.default()
+    with pytest.raises(InputError, match="angles"):
+        body.limb_transforms(np.zeros(18), np.zeros(3), np.zeros(3))
+    with pytest.raises(InputError, match="translation"):
+        body.markers(np.zeros(19), np.zeros(2), np.zeros(3))
+    with pytest.raises(InputError, match="broadcast"):
+        body.limb_transforms(np.zeros((4, 19)), np.zeros((3, 3)), np.zeros(3))
+    with pytest.raises(InputError, match="radii"):
+        Body.default(radii={"tail": 0.1})
+    with pytest.raises(InputError, match="positive"):
+        Body.default(radii={"torso": (0.1, -0.1)})
+    assert Body.default(radii={"head": 0.1}).limb_radii[1].tolist() == [0.1, 0.1]
+
+
+def test_from_asf_rejects_a_skeleton_without_the_body_bones(cmu_dir):
+    from dataclasses import replace
+
+    from eigenwalk.io import read_asf
+
+    skeleton = read_asf(cmu_dir / SUBJECT / f"{SUBJECT}.asf")
+    bones = {k: v for k, v in skeleton.bones.items() if k != "ltibia"}
+    parents = {k: v for k, v in skeleton.parents.items() if k not in ("ltibia", "lfoot", "ltoes")}
+    with pytest.raises(InputError, match="ltibia"):
+        Body.from_asf(replace(skeleton, bones=bones, parents=parents))
+    no_dof = dict(skeleton.bones)
+    no_dof["lradius"] = replace(no_dof["lradius"], dof=())
+    with pytest.raises(InputError, match="lradius"):
+        Body.from_asf(replace(skeleton, bones=no_dof))

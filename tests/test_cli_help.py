@@ -1,0 +1,106 @@
+"""The ``eigenwalk`` command explains itself: help, version, defaults and one-line errors."""
+
+from __future__ import annotations
+
+import argparse
+import os
+import subprocess
+import sys
+
+import pytest
+
+import eigenwalk
+from eigenwalk.cli import build_parser
+
+
+def _eigenwalk(*args: str, cwd=None) -> subprocess.CompletedProcess:
+    env = dict(os.environ, MPLBACKEND="Agg", COLUMNS="100")
+    return subprocess.run([sys.executable, "-m", "eigenwalk", *args], capture_output=True,
+                          text=True, timeout=120, cwd=cwd, env=env)
+
+
+def _subparsers() -> dict[str, argparse.ArgumentParser]:
+    for action in build_parser()._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            return dict(action.choices)
+    return {}
+
+
+SUBCOMMANDS = sorted(_subparsers())
+
+
+def test_top_level_help_lists_every_subcommand():
+    result = _eigenwalk("--help")
+    assert result.returncode == 0, result.stderr
+    assert result.stdout.startswith("usage: eigenwalk")
+    for name in SUBCOMMANDS:
+        assert name in result.stdout
+
+
+def test_version():
+    result = _eigenwalk("--version")
+    assert result.returncode == 0
+    assert result.stdout.strip() == f"eigenwalk {eigenwalk.__version__}"
+
+
+def test_no_command_prints_help_and_fails():
+    result = _eigenwalk()
+    assert result.returncode == 1
+    assert "usage: eigenwalk" in result.stdout
+
+
+@pytest.mark.parametrize("name", SUBCOMMANDS)
+def test_subcommand_help_shows_every_option_with_its_default(name):
+    parser = _subparsers()[name]
+    result = _eigenwalk(name, "--help")
+    assert result.returncode == 0, result.stderr
+    assert result.stdout.startswith(f"usage: eigenwalk {name}")
+    text = " ".join(result.stdout.split())  # argparse wraps lines
+    formatter = parser._get_formatter()
+    for action in parser._actions:
+        if isinstance(action, (argparse._HelpAction, argparse._VersionAction)):
+            continue
+        label = action.option_strings[0] if action.option_strings else action.dest
+        assert action.help and action.help.strip(), f"eigenwalk {name}: {label} has no help"
+        assert label in text or (action.metavar or "") in text
+        expanded = " ".join(formatter._expand_help(action).split())
+        assert expanded in text, f"eigenwalk {name}: help of {label} not shown"
+        if action.option_strings and not action.required:
+            assert "default" in expanded.lower(), (
+                f"eigenwalk {name}: {label} does not say its default: {expanded!r}")
+
+
+def _one_line_error(result: subprocess.CompletedProcess, name: str) -> None:
+    assert result.returncode == 2, (result.stdout, result.stderr)
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1, result.stderr
+    assert lines[0].startswith(f"eigenwalk {name}: error: ")
+    assert "Traceback" not in result.stderr
+
+
+BAD_INPUTS = {
+    "learn": ["does-not-exist.amc", "--out", "prior.npz"],
+    "fill": ["does-not-exist.amc", "--out", "filled"],
+    "evaluate": ["no-track.json", "no-truth.json"],
+    "track": ["no-video.avi", "--prior", "no-prior.npz", "--camera", "no-cam.json",
+              "--init", "no-init.json", "--out", "track.json"],
+    "check-posterior": ["no-track.json", "--frame", "3", "--out", "check.json"],
+}
+
+
+@pytest.mark.parametrize("name", sorted(BAD_INPUTS))
+def test_bad_input_is_one_line_without_traceback(name, tmp_path):
+    if name not in SUBCOMMANDS:
+        pytest.skip(f"eigenwalk {name} is not available")
+    result = _eigenwalk(name, *BAD_INPUTS[name], cwd=tmp_path)
+    _one_line_error(result, name)
+    assert "does-not-exist" in result.stderr or "no-" in result.stderr
+
+
+def test_debug_shows_the_traceback(tmp_path):
+    name = next((n for n in sorted(BAD_INPUTS) if n in SUBCOMMANDS), None)
+    if name is None:
+        pytest.skip("no subcommand that reads files is available")
+    result = _eigenwalk("--debug", name, *BAD_INPUTS[name], cwd=tmp_path)
+    assert result.returncode != 0
+    assert "Traceback" in result.stderr

@@ -1,0 +1,366 @@
+"""Posterior checks: statistics helpers, the filtering target, bad input, output files.
+
+The statistical comparisons against a Kalman filter live in test_diagnostics_linear.py.
+"""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+from scipy import stats
+
+from eigenwalk.diagnostics import (AgreementThresholds, FilteringTarget, PosteriorCheck,
+                                   circular_mean, effective_sample_size, posterior_check,
+                                   unwrap_around, weighted_ks_statistic, weighted_mean_std)
+from eigenwalk.errors import InputError
+from eigenwalk.filters import LinearGaussianModel
+
+
+class ScalarRandomWalk:
+    """x_t = x_{t-1} + N(0, q^2), z = x + N(0, r^2); all densities written out by hand."""
+
+    def __init__(self, q: float = 0.5, r: float = 0.3) -> None:
+        self.q, self.r = q, r
+
+    def initial(self, n, rng):
+        return rng.standard_normal((n, 1))
+
+    def transition(self, x, rng):
+        return x + self.q * rng.standard_normal(x.shape)
+
+    def log_likelihood(self, x, z):
+        return stats.norm.logpdf(float(z), loc=x[:, 0], scale=self.r)
+
+    def transition_log_density(self, x, x_prev):
+        return stats.norm.logpdf(x[:, 0], loc=x_prev[:, 0], scale=self.q)
+
+
+class NoDensity:
+    def initial(self, n, rng):
+        return np.zeros((n, 1))
+
+    def transition(self, x, rng):
+        return x
+
+    def log_likelihood(self, x, z):
+        return np.zeros(x.shape[0])
+
+
+class PreviousStateLikelihood(ScalarRandomWalk):
+    """z depends on x and on the previous state: z ~ N(x - 0.5 x_prev, r^2)."""
+
+    def log_likelihood(self, x, z, x_prev):
+        return stats.norm.logpdf(float(z), loc=x[:, 0] - 0.5 * x_prev[:, 0], scale=self.r)
+
+
+class CircleWalk:
+    """A phase on [0, 2 pi): wrapped-normal random walk (3 windings), von Mises observation."""
+
+    period = 2 * np.pi
+
+    def __init__(self, q: float = 0.3, kappa: float = 20.0) -> None:
+        self.q, self.kappa = q, kappa
+
+    def initial(self, n, rng):
+        return rng.uniform(0, self.period, (n, 1))
+
+    def transition(self, x, rng):
+        return np.mod(x + self.q * rng.standard_normal(x.shape), self.period)
+
+    def log_likelihood(self, x, z):
+        return self.kappa * np.cos(x[:, 0] - float(z))
+
+    def transition_log_density(self, x, x_prev):
+        diff = x[:, 0] - x_prev[:, 0]
+        shifts = np.arange(-3, 4) * self.period
+        terms = -0.5 * ((diff[:, None] + shifts[None, :]) / self.q) ** 2
+        return np.logaddexp.reduce(terms, axis=1) - np.log(self.q * np.sqrt(2 * np.pi))
+
+
+# --- statistics helpers -------------------------------------------------------------------
+
+
+def test_weighted_ks_equals_scipy_with_equal_weights():
+    rng = np.random.default_rng(0)
+    a, b = rng.normal(size=300), rng.normal(0.3, 1.2, size=170)
+    assert weighted_ks_statistic(a, b) == pytest.approx(stats.ks_2samp(a, b).statistic,
+                                                        abs=1e-12)
+    # Ties across the two samples.
+    a, b = rng.integers(0, 5, 200).astype(float), rng.integers(0, 6, 150).astype(float)
+    assert weighted_ks_statistic(a, b) == pytest.approx(stats.ks_2samp(a, b).statistic,
+                                                        abs=1e-12)
+
+
+def test_weighted_ks_integer_weights_equal_repetition():
+    rng = np.random.default_rng(1)
+    a, b = rng.normal(size=50), rng.normal(0.5, size=40)
+    counts = rng.integers(0, 4, size=40)
+    counts[0] = 1
+    repeated = np.repeat(b, counts)
+    assert weighted_ks_statistic(a, b, None, counts) == pytest.approx(
+        stats.ks_2samp(a, repeated).statistic, abs=1e-12)
+    # Weights on both sides at once, and symmetry.
+    counts_a = rng.integers(1, 3, size=50)
+    expected = stats.ks_2samp(np.repeat(a, counts_a), repeated).statistic
+    assert weighted_ks_statistic(a, b, counts_a, counts) == pytest.approx(expected, abs=1e-12)
+    assert weighted_ks_statistic(b, a, counts, counts_a) == pytest.approx(expected, abs=1e-12)
+
+
+def test_weighted_ks_brute_force_over_a_grid():
+    rng = np.random.default_rng(2)
+    a, b, w = rng.normal(size=30), rng.normal(size=25), rng.random(25)
+    grid = np.sort(np.concatenate([a, b]))
+    fa = (a[None, :] <= grid[:, None]).mean(axis=1)
+    fb = ((b[None, :] <= grid[:, None]) * w).sum(axis=1) / w.sum()
+    assert weighted_ks_statistic(a, b, None, w) == pytest.approx(np.abs(fa - fb).max())
+
+
+def test_weighted_moments_and_ess():
+    x = np.array([[0.0, 1.0], [2.0, 3.0], [4.0, 5.0]])
+    w = np.array([1.0, 2.0, 1.0])
+    mean, std = weighted_mean_std(x, w)
+    np.testing.assert_allclose(mean, [2.0, 3.0])
+    np.testing.assert_allclose(std, np.sqrt([2.0, 2.0]))  # (4 + 0 + 4) / 4
+    assert effective_sample_size(w) == pytest.approx(16 / 6)
+    assert effective_sample_size(np.ones(7)) == pytest.approx(7)
+
+
+def test_circular_mean_and_unwrap_across_the_boundary():
+    values = np.array([6.1, 6.2, 0.05, 0.15])
+    centre = circular_mean(values, 2 * np.pi)
+    assert min(centre, 2 * np.pi - centre) < 0.1
+    window = unwrap_around(values, centre, 2 * np.pi)
+    assert np.ptp(window) < 0.4
+    np.testing.assert_allclose(np.mod(window, 2 * np.pi), values)
+
+
+# --- the target ---------------------------------------------------------------------------
+
+
+def brute_force_log_target(model, prev, weights, z, x, x_prev_likelihood=False):
+    out = []
+    for state in x:
+        terms = []
+        for j in range(prev.shape[0]):
+            term = np.log(weights[j]) + model.transition_log_density(
+                state[None], prev[j][None])[0]
+            if x_prev_likelihood:
+                term += model.log_likelihood(state[None], z, x_prev=prev[j][None])[0]
+            terms.append(term)
+        total = np.logaddexp.reduce(terms)
+        if not x_prev_likelihood:
+            total += model.log_likelihood(state[None], z)[0]
+        out.append(total)
+    return np.array(out)
+
+
+def test_target_equals_brute_force_with_chunking_and_merged_duplicates():
+    rng = np.random.default_rng(3)
+    model = ScalarRandomWalk()
+    prev = rng.normal(size=(40, 1))
+    prev = np.concatenate([prev, prev[:10]])  # duplicates, as after resampling
+    weights = rng.random(50)
+    weights /= weights.sum()
+    x = rng.normal(size=(7, 1))
+    target = FilteringTarget(model, prev, weights, 0.4, max_pairs=33)
+    assert target.prev_particles.shape[0] == 40
+    np.testing.assert_allclose(target(x), brute_force_log_target(model, prev, weights, 0.4, x),
+                               rtol=1e-12)
+
+
+def test_target_with_previous_state_likelihood_mixture_and_best():
+    rng = np.random.default_rng(4)
+    model = PreviousStateLikelihood()
+    prev = rng.normal(size=(25, 1))
+    weights = np.full(25, 1 / 25)
+    x = rng.normal(size=(5, 1))
+    exact = FilteringTarget(model, prev, weights, 0.2)
+    assert exact.needs_x_prev
+    np.testing.assert_allclose(exact(x), brute_force_log_target(model, prev, weights, 0.2, x,
+                                                                x_prev_likelihood=True))
+    # "best": logsumexp of the prior terms plus the likelihood at the top ancestor.
+    best = FilteringTarget(model, prev, weights, 0.2, ancestor="best")
+    for i, state in enumerate(x):
+        prior_terms = np.log(weights) + model.transition_log_density(
+            np.repeat(state[None], 25, 0), prev)
+        j = int(np.argmax(prior_terms))
+        expected = np.logaddexp.reduce(prior_terms) + model.log_likelihood(
+            state[None], 0.2, x_prev=prev[j][None])[0]
+        assert best(state[None])[0] == pytest.approx(expected)
+
+
+def test_target_fixed_dims_and_periodic_wrapping():
+    model = CircleWalk()
+    rng = np.random.default_rng(5)
+    prev = rng.uniform(0, 2 * np.pi, (30, 1))
+    w = np.full(30, 1 / 30)
+    target = FilteringTarget(model, prev, w, 1.0, periodic={0: 2 * np.pi})
+    x = np.array([[0.3], [2.0]])
+    np.testing.assert_allclose(target(x + 2 * np.pi), target(x))
+    np.testing.assert_allclose(target(x - 4 * np.pi), target(x))
+    lg = LinearGaussianModel(F=np.eye(2), Q=np.eye(2), H=[[1.0, 0.0]], R=[[1.0]],
+                             x0=[0, 0], P0=np.eye(2))
+    prev2 = rng.normal(size=(10, 2))
+    w2 = np.full(10, 0.1)
+    cond = FilteringTarget(lg, prev2, w2, [0.5], sample_dims=[1], fixed_state=[0.7, 0.0])
+    full = FilteringTarget(lg, prev2, w2, [0.5])
+    np.testing.assert_allclose(cond(np.array([[0.1], [-1.0]])),
+                               full(np.array([[0.7, 0.1], [0.7, -1.0]])))
+
+
+def test_target_thins_a_large_cloud_with_a_warning():
+    rng = np.random.default_rng(6)
+    prev = rng.normal(size=(500, 1))
+    with pytest.warns(RuntimeWarning, match="thinned"):
+        target = FilteringTarget(ScalarRandomWalk(), prev, np.full(500, 1 / 500), 0.0,
+                                 max_prev=100, rng=rng)
+    assert not target.exact_cloud and target.prev_particles.shape[0] <= 100
+
+
+# --- bad input ----------------------------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def small_case():
+    rng = np.random.default_rng(7)
+    model = ScalarRandomWalk()
+    prev = rng.normal(size=(200, 1))
+    prev_w = np.full(200, 1 / 200)
+    x = model.transition(prev, rng)
+    lw = model.log_likelihood(x, 0.5)
+    w = np.exp(lw - lw.max())
+    return model, prev, prev_w, 0.5, x, w / w.sum()
+
+
+def test_model_without_transition_density_is_rejected(small_case):
+    _, prev, prev_w, z, x, w = small_case
+    with pytest.raises(InputError, match="transition_log_density"):
+        posterior_check(NoDensity(), prev, prev_w, z, x, w, n_steps=10, rng=0)
+
+
+@pytest.mark.parametrize("change, message", [
+    (dict(pf_particles=np.zeros((200, 2))), "pf_particles has state dimension 2, expected 1"),
+    (dict(pf_particles=np.zeros((199, 1))), r"pf_weights has shape \(200,\)"),
+    (dict(prev_weights=np.full(150, 1 / 150)), r"prev_weights has shape \(150,\)"),
+    (dict(pf_particles=np.zeros(200)), r"non-empty \(n, d\) array"),
+    (dict(prev_weights=np.r_[-0.1, np.full(199, 1.1 / 199)]), r"prev_weights\[0\] is -0.1"),
+    (dict(pf_weights=np.zeros(200)), "all zero"),
+    (dict(pf_weights=np.r_[np.nan, np.ones(199)]), r"pf_weights\[0\] is nan"),
+    (dict(pf_particles=np.r_[[[np.inf]], np.zeros((199, 1))]), r"pf_particles\[0, 0\] is inf"),
+    (dict(n_walkers=5), "n_walkers must be even"),
+    (dict(n_walkers=2), "n_walkers must be even and >= 4"),
+    (dict(n_steps=10, burn=10), "burn"),
+    (dict(dims=[1]), "dims must be distinct"),
+    (dict(periodic={1: 1.0}), "periodic dimension 1"),
+    (dict(periodic={0: -1.0}), "must be finite and > 0"),
+    (dict(ancestor="mean"), "ancestor must be one of"),
+    (dict(names=["a", "b"]), "names has 2 entries"),
+    (dict(jitter=0.0), "jitter"),
+])
+def test_bad_arguments_give_clear_errors(small_case, change, message):
+    model, prev, prev_w, z, x, w = small_case
+    kwargs = dict(model=model, prev_particles=prev, prev_weights=prev_w, z=z, pf_particles=x,
+                  pf_weights=w, n_steps=10, rng=0)
+    kwargs.update(change)
+    with pytest.raises(InputError, match=message):
+        posterior_check(**kwargs)
+
+
+def test_unnormalised_weights_are_renormalised_with_a_warning(small_case):
+    model, prev, prev_w, z, x, w = small_case
+    with pytest.warns(UserWarning, match="pf_weights sum to 3"):
+        scaled = posterior_check(model, prev, prev_w, z, x, 3 * w, n_steps=60, rng=1)
+    plain = posterior_check(model, prev, prev_w, z, x, w, n_steps=60, rng=1)
+    np.testing.assert_allclose(scaled.pf_mean, plain.pf_mean)
+    np.testing.assert_allclose(scaled.mcmc_samples, plain.mcmc_samples)
+
+
+def test_target_minus_inf_everywhere_is_an_error(small_case):
+    model, prev, prev_w, _, x, w = small_case
+
+    class Impossible(ScalarRandomWalk):
+        def log_likelihood(self, x, z):
+            return np.full(x.shape[0], -np.inf)
+
+    with pytest.raises(InputError, match="-inf at every starting walker"):
+        posterior_check(Impossible(), prev, prev_w, 0.0, x, w, n_steps=10, rng=0)
+
+
+def test_bad_thresholds():
+    with pytest.raises(InputError, match="max_ks"):
+        AgreementThresholds(max_ks=-1)
+    with pytest.raises(InputError, match="max_std_ratio"):
+        AgreementThresholds(max_std_ratio=0.5)
+
+
+# --- results, reproducibility, files -----------------------------------------------------
+
+
+def test_same_seed_same_result_and_json_round_trip(small_case, tmp_path):
+    model, prev, prev_w, z, x, w = small_case
+    a = posterior_check(model, prev, prev_w, z, x, w, n_steps=80, rng=12)
+    b = posterior_check(model, prev, prev_w, z, x, w, n_steps=80, rng=np.random.default_rng(12))
+    np.testing.assert_array_equal(a.mcmc_samples, b.mcmc_samples)
+    c = posterior_check(model, prev, prev_w, z, x, w, n_steps=80, rng=13)
+    assert not np.array_equal(a.mcmc_samples, c.mcmc_samples)
+    assert isinstance(a, PosteriorCheck)
+    assert a.mcmc_samples.shape == (32 * 60, 1)
+    text = json.dumps(a.to_dict(include_samples=True), allow_nan=False)
+    back = json.loads(text)
+    assert back["names"] == ["x0"] and back["agrees"] == a.agrees
+    assert back["pf_mean"][0] == pytest.approx(a.pf_mean[0])
+    assert len(back["mcmc_samples"]) == 32 * 60
+    # 80 steps are far too short for emcee's 50-tau rule: reported, not raised.
+    assert back["chain_too_short"] is True and a.chain_too_short
+
+
+def test_thresholds_can_be_changed_after_the_fact(small_case):
+    model, prev, prev_w, z, x, w = small_case
+    check = posterior_check(model, prev, prev_w, z, x, w, n_steps=200, rng=2)
+    strict = check.with_thresholds(max_ks=0.0)
+    assert not strict.agrees and strict.disagreeing_dims == ("x0",)
+    assert "ks" in strict.disagreements["x0"][0]
+    lax = check.with_thresholds(AgreementThresholds(max_abs_smd=10, max_ks=1,
+                                                    max_std_ratio=100, min_pf_ess=0))
+    assert lax.agrees
+
+
+def test_periodic_dimension_across_the_wrap():
+    """A posterior straddling 0 = 2 pi: statistics in the window around the circular mean."""
+    model = CircleWalk()
+    rng = np.random.default_rng(8)
+    n = 800
+    prev = np.mod(rng.normal(0.0, 0.3, (n, 1)), 2 * np.pi)
+    prev_w = np.full(n, 1 / n)
+    x = model.transition(prev, rng)
+    lw = model.log_likelihood(x, 0.1)
+    w = np.exp(lw - lw.max())
+    w /= w.sum()
+    check = posterior_check(model, prev, prev_w, 0.1, x, w, n_steps=600, rng=9,
+                            periodic={0: 2 * np.pi}, names=["psi"])
+    # Without unwrapping the mean would sit near pi and the std near pi.
+    assert abs(check.pf_mean[0]) < 0.3 and check.pf_std[0] < 0.5
+    assert abs(check.mcmc_mean[0] - check.pf_mean[0]) < 0.05
+    assert check.agrees, check.summary()
+
+
+def test_plot_and_hdf5_backend(small_case, tmp_path):
+    h5py = pytest.importorskip("h5py")
+    model, prev, prev_w, z, x, w = small_case
+    path = tmp_path / "chains.h5"
+    first = posterior_check(model, prev, prev_w, z, x, w, n_steps=50, rng=3, backend=path,
+                            backend_group="frame_0001")
+    posterior_check(model, prev, prev_w, z, x, w, n_steps=40, rng=3, backend=path,
+                    backend_group="frame_0002")
+    with h5py.File(path, "r") as f:
+        assert set(f) == {"frame_0001", "frame_0002"}
+        np.testing.assert_allclose(f["frame_0001"]["chain"][12:].reshape(-1, 1),
+                                   first.mcmc_samples)
+        assert f["frame_0002"]["chain"].shape == (40, 32, 1)
+    memory = posterior_check(model, prev, prev_w, z, x, w, n_steps=50, rng=3)
+    np.testing.assert_array_equal(memory.mcmc_samples, first.mcmc_samples)
+    image = tmp_path / "check.png"
+    first.plot(image)
+    assert image.stat().st_size > 5000

@@ -1,0 +1,148 @@
+"""Posterior checks on a linear-Gaussian model, against closed forms and a Kalman filter.
+
+Reference. The check samples the exact filtering density at step K *given the particle
+filter's cloud at K-1*, sum_j w_j N(x; F x_j, Q) N(z; H x, R). For a linear-Gaussian
+model that is a Gaussian mixture whose moments have a closed form (one Kalman update
+per ancestor j, weights w_j N(z; H F x_j, H Q H' + R)), so the MCMC moments are compared
+with it directly. The Kalman filter run from the cloud's Gaussian moments (filterpy's
+KalmanFilter with x, P = the cloud's weighted mean and covariance) is the second
+reference: it is the exact posterior if the cloud were Gaussian, and it differs from the
+mixture only by the cloud's non-Gaussianity (measured below; far smaller than the Monte
+Carlo error here). Tolerances are 4 Monte Carlo standard errors of the MCMC side with the
+effective sample size from emcee's autocorrelation time.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from filterpy.kalman import KalmanFilter
+
+from eigenwalk.diagnostics import posterior_check, weighted_mean_std
+from eigenwalk.filters import LinearGaussianModel, ParticleFilter
+
+F = np.array([[1.0, 0.5], [0.0, 0.9]])
+Q = np.diag([0.05, 0.1])
+H = np.array([[1.0, 0.0]])
+
+
+def make_model(r: float) -> LinearGaussianModel:
+    return LinearGaussianModel(F=F, Q=Q, H=H, R=[[r]], x0=[0.0, 0.0], P0=np.eye(2))
+
+
+def run_to_step(model, n_particles, zs, seed, filter_model=None):
+    """Particle filter over zs; returns the clouds after the last two updates."""
+    pf = ParticleFilter(filter_model or model, n_particles, rng=seed)
+    for z in zs[:-1]:
+        pf.predict()
+        pf.update(z)
+    prev = pf.particles.copy(), pf.weights.copy()
+    pf.predict()
+    pf.update(zs[-1])
+    return prev, (pf.particles.copy(), pf.weights.copy())
+
+
+def mixture_moments(prev, weights, z, r):
+    """Exact mean and covariance of sum_j w_j N(x; F x_j, Q) N(z; H x, R), normalised."""
+    S = H @ Q @ H.T + r
+    K = Q @ H.T / S
+    predicted = prev @ F.T
+    innovation = z - predicted @ H.T
+    log_w = np.log(weights) - 0.5 * innovation[:, 0] ** 2 / S[0, 0]
+    w = np.exp(log_w - log_w.max())
+    w /= w.sum()
+    means = predicted + innovation @ K.T
+    mean = w @ means
+    spread = means - mean
+    cov = (np.eye(2) - K @ H) @ Q + (spread.T * w) @ spread
+    return mean, cov
+
+
+def kalman_from_cloud_moments(prev, weights, z, r):
+    mean, _ = weighted_mean_std(prev, weights)
+    centred = prev - mean
+    kf = KalmanFilter(dim_x=2, dim_z=1)
+    kf.x, kf.P = mean.reshape(2, 1), (centred.T * weights) @ centred
+    kf.F, kf.Q, kf.H, kf.R = F, Q, H, np.array([[r]])
+    kf.predict()
+    kf.update(np.asarray(z).reshape(1, 1))
+    return kf.x.ravel(), kf.P
+
+
+@pytest.fixture(scope="module")
+def healthy():
+    r = 0.1
+    model = make_model(r)
+    _, zs = model.simulate(3, rng=20)
+    prev, cur = run_to_step(model, 5000, zs, seed=21)
+    check = posterior_check(model, *prev, zs[-1], *cur, n_steps=1000, rng=22)
+    return check, prev, zs[-1], r
+
+
+def test_mcmc_moments_match_the_exact_one_step_posterior(healthy):
+    check, (prev, prev_w), z, r = healthy
+    mean, cov = mixture_moments(prev, prev_w, z, r)
+    sd = np.sqrt(np.diag(cov))
+    ess = check.mcmc_ess.min()
+    assert ess > 500, check.summary()
+    # Means: 4 standard errors sd / sqrt(ESS).
+    np.testing.assert_array_less(np.abs(check.mcmc_mean - mean), 4 * sd / np.sqrt(ess))
+    # Covariance entries: SE of a sample covariance, sqrt((s_ii s_jj + s_ij^2) / ESS).
+    sample_cov = np.cov(check.mcmc_samples.T)
+    se = np.sqrt((np.outer(np.diag(cov), np.diag(cov)) + cov ** 2) / ess)
+    np.testing.assert_array_less(np.abs(sample_cov - cov), 4 * se)
+
+
+def test_mcmc_moments_match_the_kalman_filter_from_the_cloud_moments(healthy):
+    check, (prev, prev_w), z, r = healthy
+    kf_mean, kf_cov = kalman_from_cloud_moments(prev, prev_w, z, r)
+    mix_mean, mix_cov = mixture_moments(prev, prev_w, z, r)
+    sd = np.sqrt(np.diag(kf_cov))
+    ess = check.mcmc_ess.min()
+    # The two references differ by the cloud's non-Gaussianity only: < 0.5 SE here.
+    np.testing.assert_array_less(np.abs(kf_mean - mix_mean), 0.5 * sd / np.sqrt(ess))
+    np.testing.assert_array_less(np.abs(check.mcmc_mean - kf_mean), 4 * sd / np.sqrt(ess))
+    sample_cov = np.cov(check.mcmc_samples.T)
+    se = np.sqrt((np.outer(np.diag(kf_cov), np.diag(kf_cov)) + kf_cov ** 2) / ess)
+    np.testing.assert_array_less(np.abs(sample_cov - kf_cov), 4 * se)
+
+
+def test_healthy_filter_agrees(healthy):
+    check = healthy[0]
+    assert check.agrees, check.summary()
+    assert check.disagreeing_dims == ()
+    assert 0.2 < check.acceptance_fraction.mean() < 0.9
+    assert check.pf_ess > 500
+
+
+def test_collapsed_filter_on_a_peaked_likelihood_disagrees():
+    """N = 20 particles, observation noise sd 0.01 against a predictive sd ~ 0.5."""
+    r = 1e-4
+    model = make_model(r)
+    verdicts, flagged = [], []
+    for seed in range(8):
+        _, zs = model.simulate(3, rng=100 + seed)
+        prev, cur = run_to_step(model, 20, zs, seed=200 + seed)
+        check = posterior_check(model, *prev, zs[-1], *cur, n_steps=400, rng=300 + seed)
+        verdicts.append(check.agrees)
+        if not check.agrees:
+            flagged.append(check.disagreeing_dims)
+    assert sum(verdicts) <= 1, verdicts
+    # The observed coordinate x0 is the one the collapsed cloud gets wrong.
+    assert sum("x0" in dims for dims in flagged) >= 6, flagged
+
+
+def test_filter_with_a_mis_scaled_likelihood_disagrees():
+    """The filter uses R 6 times too large (its log-likelihood scaled by 1/6)."""
+    r = 0.05
+    model = make_model(r)
+    wrong = make_model(6 * r)
+    verdicts, flagged = [], []
+    for seed in range(5):
+        _, zs = model.simulate(3, rng=400 + seed)
+        prev, cur = run_to_step(model, 1000, zs, seed=500 + seed, filter_model=wrong)
+        check = posterior_check(model, *prev, zs[-1], *cur, n_steps=500, rng=600 + seed)
+        verdicts.append(check.agrees)
+        flagged.append(check.disagreeing_dims)
+    assert sum(verdicts) <= 1, verdicts
+    assert sum("x0" in dims for dims in flagged) >= 4, flagged

@@ -1,0 +1,109 @@
+import json
+import math
+
+import numpy as np
+import pytest
+
+from eigenwalk import InputError, ParseError
+from eigenwalk.evaluate import (angle_rms_deg, evaluate, load_truth, marker_error_mm,
+                                marker_error_px)
+
+
+def brute_marker_error(a, b, scale):
+    out = []
+    for frame_a, frame_b in zip(a, b):
+        distances = []
+        for p, q in zip(frame_a, frame_b):
+            d = math.sqrt(sum((float(x) - float(y)) ** 2 for x, y in zip(p, q)))
+            if not math.isnan(d):
+                distances.append(d)
+        out.append(scale * sum(distances) / len(distances) if distances else math.nan)
+    return np.array(out)
+
+
+def brute_angle_rms(a, b):
+    out = []
+    for row_a, row_b in zip(a, b):
+        squares = []
+        for x, y in zip(row_a, row_b):
+            if math.isnan(y):
+                continue
+            d = math.degrees(x - y) % 360.0
+            if d >= 180.0:
+                d -= 360.0
+            squares.append(d * d)
+        out.append(math.sqrt(sum(squares) / len(squares)))
+    return np.array(out)
+
+
+def test_marker_errors_match_brute_force():
+    rng = np.random.default_rng(1)
+    truth = rng.normal(size=(7, 15, 3))
+    estimate = truth + rng.normal(scale=0.05, size=truth.shape)
+    truth[2, 3] = np.nan
+    truth[4, :] = np.nan
+    got = marker_error_mm(estimate, truth)
+    want = brute_marker_error(estimate, truth, 1000.0)
+    np.testing.assert_allclose(got, want, rtol=1e-12, equal_nan=True)
+    assert np.isnan(got[4])
+    got_px = marker_error_px(estimate[..., :2], truth[..., :2])
+    np.testing.assert_allclose(got_px, brute_marker_error(estimate[..., :2], truth[..., :2], 1),
+                               rtol=1e-12, equal_nan=True)
+
+
+def test_known_offset_gives_its_length():
+    truth = np.zeros((3, 15, 3))
+    estimate = truth + np.array([0.03, 0.04, 0.0])  # 50 mm everywhere
+    np.testing.assert_allclose(marker_error_mm(estimate, truth), 50.0)
+
+
+def test_angle_rms_wraps_and_matches_brute_force():
+    rng = np.random.default_rng(2)
+    truth = rng.uniform(-3, 3, size=(5, 19))
+    estimate = truth + rng.normal(scale=0.2, size=truth.shape)
+    estimate[0, 0] += 2 * np.pi  # a full turn is no error
+    truth[1, 5] = np.nan
+    np.testing.assert_allclose(angle_rms_deg(estimate, truth), brute_angle_rms(estimate, truth),
+                               rtol=1e-9)
+
+
+def test_evaluation_summary_and_drift():
+    truth = np.zeros((40, 15, 3))
+    estimate = truth.copy()
+    estimate[:20, :, 0] = 0.010
+    estimate[20:, :, 0] = 0.030
+    result = evaluate(estimate, truth, angles=np.zeros((40, 19)), true_angles=np.zeros((40, 19)))
+    assert result.mean_marker_mm == pytest.approx(20.0)
+    assert result.drift_ratio(20) == pytest.approx(3.0)
+    summary = result.summary()
+    assert summary["drift_ratio"] == pytest.approx(3.0)
+    assert summary["mean_angle_rms_deg"] == 0.0
+    json.dumps(result.to_dict())
+
+
+def test_bad_shapes_are_rejected():
+    with pytest.raises(InputError, match="shape"):
+        marker_error_mm(np.zeros((3, 15, 3)), np.zeros((4, 15, 3)))
+    with pytest.raises(InputError, match=r"\(T, n_markers, 3\)"):
+        marker_error_mm(np.zeros((3, 15)), np.zeros((3, 15)))
+    with pytest.raises(InputError, match="both"):
+        evaluate(np.zeros((3, 15, 3)), np.zeros((3, 15, 3)), angles=np.zeros((3, 19)))
+
+
+def test_load_truth(tmp_path):
+    path = tmp_path / "truth.json"
+    markers = np.arange(2 * 15 * 3, dtype=float).reshape(2, 15, 3)
+    path.write_text(json.dumps({"markers": markers.tolist(), "angles": [[0.0] * 19] * 2,
+                                "visibility": [[1] * 10] * 2}))
+    truth = load_truth(path)
+    np.testing.assert_array_equal(truth["markers"], markers)
+    assert set(truth) == {"markers", "angles"}
+    path.write_text(json.dumps({"angles": [[0.0]]}))
+    with pytest.raises(ParseError, match="markers"):
+        load_truth(path)
+    path.write_text("{not json")
+    with pytest.raises(ParseError, match="truth.json:1"):
+        load_truth(path)
+    path.write_text(json.dumps({"markers": markers.tolist(), "angles": [[0.0] * 19] * 3}))
+    with pytest.raises(ParseError, match="different numbers of frames"):
+        load_truth(path)

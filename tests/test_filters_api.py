@@ -1,0 +1,360 @@
+"""ParticleFilter's interface: filterpy names, Saver, reproducibility, keywords, errors."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from filterpy.common import Saver
+
+from eigenwalk.errors import InputError
+from eigenwalk.filters import (DegenerateWeightsError, LinearGaussianModel, ModelError,
+                               ParticleFilter, UnivariateGrowthModel, run_filter, sir_step)
+
+
+def random_walk(d: int = 2) -> LinearGaussianModel:
+    return LinearGaussianModel(F=np.eye(d), Q=0.3 * np.eye(d), H=np.eye(d), R=0.5 * np.eye(d),
+                               x0=np.zeros(d), P0=np.eye(d))
+
+
+@pytest.fixture(scope="module")
+def walk_data():
+    model = random_walk()
+    _, zs = model.simulate(12, rng=3)
+    return model, zs
+
+
+class Recorder:
+    """A model that records the keywords the filter passes and checks row alignment.
+
+    State (position, last increment): the transition adds a fresh increment e_i to the
+    position and stores it, so x[:, 0] - x_prev[:, 0] == x[:, 1] (to round-off) holds row by row
+    when x_prev is the pre-transition state of each row.
+    """
+
+    def __init__(self) -> None:
+        self.ts: list[int] = []
+        self.misaligned = 0
+        self.calls = 0
+
+    def initial(self, n, rng):
+        return np.column_stack([rng.normal(size=n), np.zeros(n)])
+
+    def transition(self, x, rng, *, t):
+        self.ts.append(t)
+        e = rng.normal(size=x.shape[0])
+        return np.column_stack([x[:, 0] + e, e])
+
+    def log_likelihood(self, x, z, x_prev):
+        self.calls += 1
+        if not np.allclose(x[:, 0] - x_prev[:, 0], x[:, 1], rtol=0, atol=1e-12):
+            self.misaligned += 1
+        return -0.5 * (z - x[:, 0]) ** 2 / 0.1
+
+
+def test_x_prev_and_t_are_passed_and_aligned() -> None:
+    model = Recorder()
+    pf = ParticleFilter(model, 300, ess_threshold=1.0, rng=0)
+    zs = [0.5, 1.0, 1.8, 2.0]
+    for z in zs:
+        pf.predict()
+        pf.update(z)
+        assert pf.resampled
+        # a second update without a predict: x_prev must still be aligned after resampling
+        pf.update(z)
+    assert model.ts == [1, 2, 3, 4]
+    assert model.calls == 8 and model.misaligned == 0
+    assert pf.step == 4
+
+
+def test_growth_model_gets_t() -> None:
+    # The growth model's transition requires t; the filter must supply 1, 2, ... so that
+    # its drift matches the model's own simulate().
+    model = UnivariateGrowthModel()
+    x_prev = np.full((5, 1), 2.0)
+
+    class Deterministic(UnivariateGrowthModel):
+        def initial(self, n, rng=None):
+            return np.full((n, 1), 2.0)
+
+        def transition(self, x, rng=None, *, t):
+            return self.drift(x, t)
+
+    pf = ParticleFilter(Deterministic(), 5, rng=0)
+    pf.predict()
+    np.testing.assert_allclose(pf.particles, model.drift(x_prev, 1))
+    pf.predict()
+    np.testing.assert_allclose(pf.particles, model.drift(model.drift(x_prev, 1), 2))
+
+
+def test_attributes_follow_filterpy(walk_data) -> None:
+    model, zs = walk_data
+    pf = ParticleFilter(model, 2000, rng=1)
+    assert pf.x.shape == (2,) and pf.P.shape == (2, 2)
+    assert pf.log_likelihood == 0.0 and pf.log_evidence == 0.0 and pf.neff == 2000
+    total = 0.0
+    for z in zs:
+        pf.predict()
+        np.testing.assert_array_equal(pf.x, pf.x_prior)
+        np.testing.assert_array_equal(pf.P, pf.P_prior)
+        w = pf.weights
+        np.testing.assert_allclose(pf.x_prior, w @ pf.particles)
+        pf.update(z)
+        np.testing.assert_array_equal(pf.x, pf.x_post)
+        total += pf.log_likelihood
+        assert pf.likelihood == pytest.approx(np.exp(pf.log_likelihood))
+        assert 1.0 <= pf.neff <= 2000
+        np.testing.assert_allclose(pf.weights.sum(), 1.0)
+        np.testing.assert_allclose(np.exp(pf.log_weights), pf.weights)
+        if pf.resampled:
+            np.testing.assert_allclose(pf.weights, 1 / 2000)
+            assert pf.neff < 1000
+        else:
+            np.testing.assert_array_equal(pf.ancestors, np.arange(2000))
+            assert pf.neff >= 1000
+    assert pf.log_evidence == pytest.approx(total)
+    assert pf.n_particles == 2000 and pf.dim_x == 2 and pf.model is model
+    with pytest.raises(ValueError):
+        pf.particles[0, 0] = 1.0  # read-only view
+
+
+def test_step_log_likelihood_is_the_weighted_evidence(walk_data) -> None:
+    # log_likelihood = log sum_i w_i p(z | x_i) with the weights before the update,
+    # computed here directly from the cloud.
+    model, zs = walk_data
+    pf = ParticleFilter(model, 500, ess_threshold=0.0, rng=2)
+    for z in zs[:3]:
+        pf.predict()
+        w, x = pf.weights, np.array(pf.particles)
+        expected = np.log(np.sum(w * np.exp(model.log_likelihood(x, z))))
+        pf.update(z)
+        assert pf.log_likelihood == pytest.approx(expected, rel=1e-12)
+        assert not pf.resampled
+
+
+def test_sir_step_equals_predict_update(walk_data) -> None:
+    model, zs = walk_data
+    n = 400
+    pf = ParticleFilter(model, n, ess_threshold=1.0, rng=np.random.default_rng(5))
+    rng = np.random.default_rng(5)
+    particles = model.initial(n, rng)
+    log_weights = np.full(n, -np.log(n))
+    np.testing.assert_array_equal(pf.particles, particles)
+    before = particles.copy()
+    step = sir_step(model, particles, log_weights, zs[0], rng, ess_threshold=1.0)
+    np.testing.assert_array_equal(particles, before)  # pure: inputs untouched
+    pf.predict()
+    pf.update(zs[0])
+    np.testing.assert_array_equal(step.particles, pf.particles)
+    np.testing.assert_array_equal(step.ancestors, pf.ancestors)
+    assert step.resampled and pf.resampled
+    assert step.log_likelihood == pf.log_likelihood
+    assert step.neff == pf.neff
+    # x_post is the weighted mean of the cloud before resampling
+    np.testing.assert_allclose(pf.x_post, np.exp(step.predicted_log_weights) @ step.predicted)
+    np.testing.assert_array_equal(step.particles, step.predicted[step.ancestors])
+
+
+def test_batch_filter_and_run_filter_agree(walk_data) -> None:
+    model, zs = walk_data
+    a = ParticleFilter(model, 800, rng=7).batch_filter(zs)
+    b = run_filter(ParticleFilter(model, 800, rng=7), zs)
+    pf = ParticleFilter(model, 800, rng=7)
+    manual = []
+    for z in zs:
+        pf.predict()
+        pf.update(z)
+        manual.append((pf.x, pf.P))
+    for got in (a, b):
+        assert got[0].shape == (12, 2) and got[1].shape == (12, 2, 2)
+        np.testing.assert_array_equal(got[0], np.array([m for m, _ in manual]))
+        np.testing.assert_array_equal(got[1], np.array([p for _, p in manual]))
+    empty = ParticleFilter(model, 10, rng=0).batch_filter([])
+    assert empty[0].shape == (0, 2) and empty[1].shape == (0, 2, 2)
+
+
+def test_same_seed_same_output(walk_data) -> None:
+    model, zs = walk_data
+    runs = []
+    for seed in (11, 11, 12):
+        pf = ParticleFilter(model, 600, resample="stratified", rng=seed)
+        means, covs = pf.batch_filter(zs)
+        runs.append((means, covs, pf.log_evidence, np.array(pf.particles)))
+    for x, y in zip(runs[0], runs[1]):
+        np.testing.assert_array_equal(x, y)
+    assert not np.array_equal(runs[0][0], runs[2][0])
+
+
+def test_saver_records_moments_without_copying_the_cloud(walk_data) -> None:
+    model, zs = walk_data
+    pf = ParticleFilter(model, 700, rng=4)
+    saver = Saver(pf, ignore=ParticleFilter.CLOUD_ATTRIBUTES)
+    means, covs = pf.batch_filter(zs, saver=saver)
+    saver.to_array()
+    assert len(saver) == 12
+    for name in ParticleFilter.CLOUD_ATTRIBUTES:
+        assert name not in saver.keys
+    np.testing.assert_array_equal(saver.x, means)
+    np.testing.assert_array_equal(saver.P, covs)
+    np.testing.assert_array_equal(saver.x_post, means)
+    assert saver.x_prior.shape == (12, 2)
+    np.testing.assert_allclose(np.cumsum(saver.log_likelihood), saver.log_evidence)
+    assert saver.log_evidence[-1] == pf.log_evidence
+    # nothing sits in the instance dict, so Saver's deepcopy of it copies nothing
+    assert pf.__dict__ == {}
+
+    # Without ignore the clouds are kept per step, each that step's own array.
+    pf = ParticleFilter(model, 50, ess_threshold=1.0, rng=4)
+    saver = Saver(pf)
+    pf.batch_filter(zs[:3], saver=saver)
+    assert len(saver.particles) == 3
+    assert not np.array_equal(saver.particles[0], saver.particles[2])
+    np.testing.assert_array_equal(saver.particles[2], pf.particles)
+
+
+def test_filterpy_style_resampler(walk_data) -> None:
+    monte_carlo = pytest.importorskip("filterpy.monte_carlo")
+    model, zs = walk_data
+    state = np.random.get_state()
+    try:
+        np.random.seed(1)
+        pf = ParticleFilter(model, 500, resample=monte_carlo.systematic_resample,
+                            ess_threshold=1.0, rng=0)
+        pf.batch_filter(zs[:4])
+    finally:
+        np.random.set_state(state)
+    assert pf.resampled and pf.ancestors.shape == (500,)
+    assert "systematic_resample" in repr(pf)
+
+
+@pytest.mark.parametrize("n", [0, -3, 2.5, True, "10"])
+def test_bad_particle_count(n) -> None:
+    with pytest.raises(InputError, match="n_particles must be an integer >= 1"):
+        ParticleFilter(random_walk(), n)
+
+
+def test_bad_arguments() -> None:
+    model = random_walk()
+    with pytest.raises(InputError, match="unknown resampler 'bogus'.*'systematic'"):
+        ParticleFilter(model, 10, resample="bogus")
+    with pytest.raises(InputError, match="ess_threshold"):
+        ParticleFilter(model, 10, ess_threshold=1.5)
+    with pytest.raises(TypeError, match="rng"):
+        ParticleFilter(model, 10, rng="seed")
+    with pytest.raises(TypeError, match="lacks the method.s. initial, transition, log_likelihood"):
+        ParticleFilter(object(), 10)
+    with pytest.raises(TypeError, match="lacks update"):
+        run_filter(object.__new__(type("F", (), {"predict": 1, "x": 0, "P": 0})), [1])
+
+
+class Broken:
+    """A model whose outputs can be switched to wrong shapes or NaN."""
+
+    def __init__(self, fault: str) -> None:
+        self.fault = fault
+
+    def initial(self, n, rng):
+        return rng.normal(size=n) if self.fault == "initial" else rng.normal(size=(n, 2))
+
+    def transition(self, x, rng):
+        return x[:-1] if self.fault == "transition" else x + rng.normal(size=x.shape)
+
+    def log_likelihood(self, x, z):
+        ll = -0.5 * np.sum((x - z) ** 2, axis=1)
+        if self.fault == "likelihood_shape":
+            return ll[:, None]
+        if self.fault == "nan":
+            ll[3] = np.nan
+        if self.fault == "posinf":
+            ll[0] = np.inf
+        if self.fault == "all_neginf":
+            ll[:] = -np.inf
+        return ll
+
+
+def test_wrong_shapes_from_model() -> None:
+    with pytest.raises(ModelError, match=r"Broken.initial\(20, rng\) returned shape \(20,\)"):
+        ParticleFilter(Broken("initial"), 20)
+    pf = ParticleFilter(Broken("transition"), 20, rng=0)
+    with pytest.raises(ModelError, match=r"Broken.transition returned shape \(19, 2\)"):
+        pf.predict()
+    pf = ParticleFilter(Broken("likelihood_shape"), 20, rng=0)
+    pf.predict()
+    with pytest.raises(ModelError, match=r"Broken.log_likelihood returned shape \(20, 1\)"):
+        pf.update(np.zeros(2))
+
+
+@pytest.mark.parametrize("fault", ["nan", "posinf"])
+def test_nan_log_likelihood_names_the_step(fault: str) -> None:
+    pf = ParticleFilter(Broken(fault), 20, rng=0)
+    pf.predict()
+    pf.predict()
+    with pytest.raises(ModelError, match="at step 2 .first at particle"):
+        pf.update(np.zeros(2))
+
+
+def test_all_minus_inf_raises_and_leaves_state() -> None:
+    pf = ParticleFilter(Broken("all_neginf"), 20, rng=0)
+    pf.predict()
+    particles, log_evidence = np.array(pf.particles), pf.log_evidence
+    with pytest.raises(DegenerateWeightsError, match="step 1") as excinfo:
+        pf.update(np.zeros(2))
+    assert excinfo.value.step == 1
+    np.testing.assert_array_equal(pf.particles, particles)
+    assert pf.log_evidence == log_evidence
+    assert np.all(np.isfinite(pf.x))
+
+
+def test_some_minus_inf_particles_are_dropped() -> None:
+    class HalfImpossible:
+        def initial(self, n, rng):
+            return rng.normal(size=(n, 1))
+
+        def transition(self, x, rng):
+            return x + 0.1 * rng.normal(size=x.shape)
+
+        def log_likelihood(self, x, z):
+            return np.where(x[:, 0] > 0, 0.0, -np.inf)
+
+    pf = ParticleFilter(HalfImpossible(), 1000, ess_threshold=1.0, rng=0)
+    pf.predict()
+    pf.update(None)
+    assert np.all(pf.particles[:, 0] > 0)
+    assert np.isfinite(pf.log_likelihood) and pf.log_likelihood == pytest.approx(np.log(0.5),
+                                                                                 abs=0.1)
+
+
+def test_resampler_returning_garbage() -> None:
+    model = random_walk()
+    pf = ParticleFilter(model, 30, resample=lambda w, rng: np.arange(29), ess_threshold=1.0,
+                        rng=0)
+    pf.predict()
+    with pytest.raises(InputError, match=r"returned shape \(29,\); expected \(30,\)"):
+        pf.update(np.zeros(2))
+
+
+def test_linear_gaussian_model_validation() -> None:
+    good = dict(F=np.eye(2), Q=np.eye(2), H=np.eye(2), R=np.eye(2), x0=np.zeros(2),
+                P0=np.eye(2))
+    LinearGaussianModel(**good)
+    cases = [
+        ({"F": np.ones((2, 3))}, "F must be square"),
+        ({"Q": np.eye(3)}, "Q must be a 2x2 matrix"),
+        ({"Q": np.array([[1.0, 0.0], [0.0, -1.0]])}, "Q must be positive semi-definite"),
+        ({"Q": np.array([[1.0, 0.5], [0.0, 1.0]])}, "Q must be symmetric"),
+        ({"H": np.ones((1, 3))}, "H must be a \\?x2 matrix"),
+        ({"R": np.zeros((2, 2))}, "R must be positive definite"),
+        ({"x0": np.zeros(3)}, r"x0 must have shape \(2,\)"),
+        ({"P0": np.full((2, 2), np.nan)}, "P0 must be finite"),
+    ]
+    for change, message in cases:
+        with pytest.raises(InputError, match=message):
+            LinearGaussianModel(**{**good, **change})
+    model = LinearGaussianModel(**good)
+    with pytest.raises(InputError, match=r"observation z must have 2 element\(s\)"):
+        model.log_likelihood(np.zeros((4, 2)), np.zeros(3))
+    singular = LinearGaussianModel(**{**good, "Q": np.diag([1.0, 0.0])})
+    assert singular.transition(np.zeros((3, 2)), rng=0)[:, 1].tolist() == [0.0, 0.0, 0.0]
+    with pytest.raises(InputError, match="Q .for transition_log_density. must be positive"):
+        singular.transition_log_density(np.zeros((3, 2)), np.zeros((3, 2)))
+    with pytest.raises(InputError, match="sigma_v must be a positive number"):
+        UnivariateGrowthModel(sigma_v=0.0)

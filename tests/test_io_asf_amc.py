@@ -1,0 +1,143 @@
+"""ASF/AMC readers on the real CMU data, checked against numbers read from the text."""
+
+from __future__ import annotations
+
+import csv
+import math
+
+import numpy as np
+import pytest
+
+from eigenwalk.io import (CMU_BODY_ANGLES, CMU_ROOT_COLUMNS, read_amc, read_asf,
+                          read_cmu_walks)
+
+DEG = math.pi / 180
+
+
+def _frame_by_hand(path, frame_number):
+    """{bone: [values]} of one AMC frame, parsed with plain string splitting."""
+    lines = open(path, newline=None).read().splitlines()
+    start = lines.index(str(frame_number))
+    frame = {}
+    for line in lines[start + 1:]:
+        parts = line.split()
+        if len(parts) == 1 and parts[0].isdigit():
+            break
+        frame[parts[0]] = [float(p) for p in parts[1:]]
+    return frame
+
+
+def _length_unit_by_hand(asf_path):
+    lines = [ln.split() for ln in open(asf_path).read().splitlines()]
+    units = [i for i, ln in enumerate(lines) if ln[:1] == [":units"]][0]
+    for ln in lines[units + 1:]:
+        if ln[0] == "length":
+            return float(ln[1])
+    raise AssertionError("no length unit")
+
+
+def test_first_frame_of_07_01_matches_the_text(cmu_dir):
+    amc = cmu_dir / "07" / "07_01.amc"
+    seq = read_amc(amc)
+    by_hand = _frame_by_hand(amc, 1)
+    metres = (1 / _length_unit_by_hand(cmu_dir / "07" / "07.asf")) * 0.0254
+    root = by_hand["root"]
+    np.testing.assert_allclose(seq.angles[0, :3], np.array(root[:3]) * metres, rtol=1e-12)
+    np.testing.assert_allclose(seq.angles[0, 3:6], np.array(root[3:]) * DEG, rtol=1e-12)
+    assert seq.names[:6] == CMU_ROOT_COLUMNS
+    for name in CMU_BODY_ANGLES:
+        bone, dof = name.split(".")
+        skeleton_dof = read_asf(cmu_dir / "07" / "07.asf").bones[bone].dof
+        expected = by_hand[bone][skeleton_dof.index(dof)] * DEG
+        assert seq.column(name)[0] == pytest.approx(expected, rel=1e-12, abs=1e-15)
+    # Spot values typed from the file (frame 1: "rtibia 30.0014", "lhumerus ... 82.8203").
+    assert seq.column("rtibia.rx")[0] == pytest.approx(30.0014 * DEG, rel=1e-12)
+    assert seq.column("lhumerus.rz")[0] == pytest.approx(82.8203 * DEG, rel=1e-12)
+    assert seq.column("root.tx")[0] == pytest.approx(8.87208 * 0.0254 / 0.45, rel=1e-12)
+    assert (seq.subject, seq.trial, seq.fps) == ("07", "01", 120.0)
+
+
+def test_a_middle_frame_matches_the_text(cmu_dir):
+    amc = cmu_dir / "08" / "08_03.amc"
+    seq = read_amc(amc)
+    first = int(open(amc).read().split(":DEGREES")[1].split()[0])
+    by_hand = _frame_by_hand(amc, first + 100)
+    skeleton = read_asf(cmu_dir / "08" / "08.asf")
+    row = seq.angles[100]
+    k = 6
+    for bone in skeleton.bones.values():
+        for j, _ in enumerate(bone.dof):
+            assert row[k] == pytest.approx(by_hand[bone.name][j] * DEG, rel=1e-12, abs=1e-15)
+            k += 1
+    assert k == seq.n_angles
+
+
+def test_asf_units_and_structure(cmu_dir):
+    skeleton = read_asf(cmu_dir / "07" / "07.asf")
+    assert skeleton.length_scale == pytest.approx(0.056444, abs=1e-6)
+    femur = skeleton.bones["lfemur"]
+    # "length 6.92462", "axis 0 0 20 XYZ", "limits (-160.0 20.0)" in 07.asf.
+    assert femur.length == pytest.approx(6.92462 * 2.54 / 100 / 0.45, rel=1e-12)
+    np.testing.assert_allclose(femur.axis, [0, 0, 20 * DEG])
+    assert femur.dof == ("rx", "ry", "rz") and femur.axis_order == "XYZ"
+    np.testing.assert_allclose(femur.limits[0], [-160 * DEG, 20 * DEG])
+    assert femur.limits.shape == (3, 2)
+    assert np.linalg.norm(femur.direction) == pytest.approx(1.0)
+    assert len(skeleton.bones) == 30 and "root" not in skeleton.bones
+    assert skeleton.bones["lhipjoint"].dof == () and skeleton.bones["lhipjoint"].limits.shape == (0, 2)
+    assert skeleton.parents["lfemur"] == "lhipjoint" and skeleton.parents["lhipjoint"] == "root"
+    assert skeleton.children("root") == ("lhipjoint", "rhipjoint", "lowerback")
+    assert set(skeleton.children("thorax")) == {"lowerneck", "lclavicle", "rclavicle"}
+    assert skeleton.root_order == ("TX", "TY", "TZ", "RX", "RY", "RZ")
+    assert skeleton.root_axis == "XYZ"
+    assert list(skeleton.bones)[:3] == ["lhipjoint", "lfemur", "ltibia"]
+    # 28 bones with dof, 62 AMC columns in all.
+    assert len(skeleton.columns) == 62
+
+
+def test_all_69_files_read_with_manifest_frame_counts(cmu_dir):
+    manifest = cmu_dir.parent / "MANIFEST.tsv"
+    with open(manifest, newline="") as handle:
+        rows = [r for r in csv.DictReader(handle, delimiter="\t") if r["format"] == "ASF/AMC"]
+    expected = {(r["subject"], r["trial"]): int(r["n_frames"]) for r in rows}
+    seqs = read_cmu_walks(cmu_dir, quiet=True)
+    assert len(seqs) == 69 == len(expected)
+    got = {(s.subject, s.trial): s.n_frames for s in seqs}
+    assert got == expected
+    for seq in seqs:
+        assert seq.names == CMU_BODY_ANGLES and seq.label == "walk"
+        assert seq.missing_fraction == 0.0
+        # Walking knees bend between a few and ~70 degrees: radians, not degrees.
+        knee = seq.column("ltibia.rx")
+        assert 0.4 < np.ptp(knee) < 2.0
+
+
+def test_crlf_reads_like_lf(cmu_dir, tmp_path):
+    source = (cmu_dir / "07" / "07_01.amc").read_bytes()
+    assert b"\r\n" not in source
+    (tmp_path / "07_01.amc").write_bytes(source.replace(b"\n", b"\r\n"))
+    (tmp_path / "07.asf").write_bytes((cmu_dir / "07" / "07.asf").read_bytes()
+                                      .replace(b"\n", b"\r\n"))
+    a = read_amc(cmu_dir / "07" / "07_01.amc")
+    b = read_amc(tmp_path / "07_01.amc")
+    np.testing.assert_array_equal(a.angles, b.angles)
+    # 35_01 is CRLF on disk.
+    crlf = read_amc(cmu_dir / "35" / "35_01.amc")
+    assert crlf.n_frames == 358 and np.isfinite(crlf.angles).all()
+
+
+def test_subject_selection_and_columns(cmu_dir):
+    seqs = read_cmu_walks(cmu_dir, subjects=["07", 2], columns=None, quiet=True)
+    assert {s.subject for s in seqs} == {"02", "07"} and len(seqs) == 11
+    assert seqs[0].names[:6] == CMU_ROOT_COLUMNS and seqs[0].n_angles == 62
+    assert [s.trial for s in seqs[:2]] == ["01", "02"]
+    with pytest.raises(ValueError, match="99"):
+        read_cmu_walks(cmu_dir, subjects=["99"])
+
+
+def test_root_travel_is_a_plausible_walk(cmu_dir):
+    seq = read_amc(cmu_dir / "07" / "07_01.amc")
+    x, z = seq.column("root.tx"), seq.column("root.tz")
+    speed = np.hypot(np.diff(x), np.diff(z)).sum() / seq.duration
+    assert 0.5 < speed < 2.0  # metres per second
+    assert 0.7 < np.median(seq.column("root.ty")) < 1.2  # pelvis height in metres

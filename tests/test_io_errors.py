@@ -1,0 +1,234 @@
+"""Malformed ASF/AMC files: every case raises ParseError naming the file and the line."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from eigenwalk.errors import ParseError
+from eigenwalk.io import read_amc, read_asf
+
+ASF = """\
+# a small skeleton
+:version 1.10
+:name TEST
+:units
+  mass 1.0
+  length 0.45
+  angle deg
+:documentation
+  free text: is ignored
+:root
+   order TX TY TZ RX RY RZ
+   axis XYZ
+   position 0 0 0
+   orientation 0 0 0
+:bonedata
+  begin
+     id 1
+     name hip
+     direction 0 -1 0
+     length 2
+     axis 0 0 0  XYZ
+  end
+  begin
+     id 2
+     name femur
+     direction 0 -2 0
+     length 7
+     axis 0 0 20  XYZ
+    dof rx ry rz
+    limits (-160.0 20.0)
+           (-70.0 70.0)
+           (-60.0 70.0)
+  end
+  begin
+     id 3
+     name tibia
+     direction 0 -1 0
+     length 7.5
+     axis 0 0 20 XYZ
+    dof rx
+    limits (-10.0 170.0)
+  end
+:hierarchy
+  begin
+    root hip
+    hip femur
+    femur tibia
+  end
+"""
+
+AMC = """\
+#!OML:ASF test.asf
+:FULLY-SPECIFIED
+:DEGREES
+1
+root 1 2 3 10 20 30
+femur 1.5 -2 0
+tibia 45
+2
+root 1.1 2 3 10 20 30
+femur 0 -2.5 3
+tibia 0
+3
+root 1.2 2 3.5 10 20 30
+femur 1 2 3
+tibia 44
+"""
+
+
+def _line_of(text: str, fragment: str) -> int:
+    return [i for i, ln in enumerate(text.splitlines(), 1) if fragment in ln][0]
+
+
+@pytest.fixture()
+def files(tmp_path):
+    (tmp_path / "01.asf").write_text(ASF)
+    (tmp_path / "01_01.amc").write_text(AMC)
+    return tmp_path
+
+
+def _expect(path, line, match=None):
+    with pytest.raises(ParseError, match=match) as info:
+        if path.suffix == ".asf":
+            read_asf(path)
+        else:
+            read_amc(path)
+    assert info.value.path == str(path)
+    assert info.value.line == line
+    assert f"{path}:{line}" in str(info.value)
+    return info.value
+
+
+def test_the_small_files_are_valid(files):
+    seq = read_amc(files / "01_01.amc")
+    assert seq.names == ("root.tx", "root.ty", "root.tz", "root.rx", "root.ry", "root.rz",
+                         "femur.rx", "femur.ry", "femur.rz", "tibia.rx")
+    scale = 2.54 / 100 / 0.45
+    np.testing.assert_allclose(seq.angles[0], [1 * scale, 2 * scale, 3 * scale]
+                               + [v * math.pi / 180 for v in (10, 20, 30, 1.5, -2, 0, 45)])
+    skeleton = read_asf(files / "01.asf")
+    np.testing.assert_allclose(skeleton.bones["femur"].direction, [0, -1, 0])
+    assert skeleton.bones["tibia"].length == pytest.approx(7.5 * scale)
+
+
+def test_missing_value_maps_angle_zeros_only(files):
+    amc = AMC.replace("root 1.1 2 3 10 20 30", "root 0 2 3 0 20 30")
+    (files / "01_02.amc").write_text(amc)
+    seq = read_amc(files / "01_02.amc", missing_value=0.0)
+    expected = np.zeros(seq.angles.shape, dtype=bool)
+    expected[0, 8] = True                                    # femur.rz 0 in frame 1
+    expected[1, [3, 6, 9]] = True                            # root.rx, femur.rx, tibia.rx
+    np.testing.assert_array_equal(np.isnan(seq.angles), expected)
+    assert seq.angles[1, 0] == 0.0                           # root.tx is a position: kept
+    assert not np.isnan(read_amc(files / "01_02.amc").angles).any()
+
+
+AMC_CASES = [
+    ("wrong dof count", lambda t: t.replace("tibia 45", "tibia 45 3"), "tibia 45 3", "1 dof"),
+    ("too few values", lambda t: t.replace("femur 0 -2.5 3", "femur 0 -2.5"), "femur 0 -2.5",
+     "holds 2 value"),
+    ("text in number", lambda t: t.replace("femur 1 2 3", "femur 1 two 3"), "femur 1 two 3",
+     "'two' is not a number"),
+    ("non-finite", lambda t: t.replace("femur 1 2 3", "femur 1 inf 3"), "femur 1 inf 3",
+     "non-finite"),
+    ("unknown bone", lambda t: t.replace("tibia 44", "shin 44"), "shin 44", "unknown bone"),
+    ("bad header", lambda t: t.replace(":DEGREES", ":DEGREEZ"), ":DEGREEZ", "bad header"),
+    ("junk header", lambda t: t.replace(":FULLY-SPECIFIED", "hello world"), "hello world",
+     "bad header"),
+    ("bone before frame", lambda t: t.replace("1\nroot 1 2", "root 1 2"), "root 1 2 3 10 20 30",
+     "before the first frame"),
+    ("missing frame line", lambda t: t.replace("2\nroot 1.1", "root 1.1"), "3", "3 follows 1"),
+    ("missing last frame line", lambda t: t.replace("\n3\n", "\n"), "2", "'root' twice"),
+    ("skipped frame number", lambda t: t.replace("\n3\n", "\n4\n"), "4", "follows"),
+    ("truncated frame", lambda t: t[: t.index("tibia 44")], "3", "no line for bone 'tibia'"),
+]
+
+
+@pytest.mark.parametrize("case, corrupt, fragment, match", AMC_CASES,
+                         ids=[c[0] for c in AMC_CASES])
+def test_malformed_amc(files, case, corrupt, fragment, match):
+    text = corrupt(AMC)
+    path = files / "01_03.amc"
+    path.write_text(text)
+    # The fragment is the whole offending line (the frame number line for frame errors).
+    _expect(path, text.splitlines().index(fragment) + 1, match)
+
+
+def test_empty_amc(files):
+    path = files / "01_04.amc"
+    path.write_text("")
+    _expect(path, 1, "empty")
+    path.write_text("\n\n   \n")
+    _expect(path, 1, "empty")
+
+
+def test_header_only_amc(files):
+    path = files / "01_05.amc"
+    path.write_text(":FULLY-SPECIFIED\n:DEGREES\n")
+    _expect(path, 3, "no frames")
+
+
+def test_amc_without_its_skeleton(tmp_path):
+    path = tmp_path / "07_01.amc"
+    path.write_text(AMC)
+    with pytest.raises(ParseError, match="07.asf") as info:
+        read_amc(path)
+    assert info.value.path == str(path)
+    odd = tmp_path / "walk.amc"
+    odd.write_text(AMC)
+    with pytest.raises(ParseError, match="skeleton="):
+        read_amc(odd)
+
+
+ASF_CASES = [
+    ("wrong direction count", "direction 0 -1 0\n     length 2", "direction 0 -1\n     length 2",
+     "direction 0 -1", "3 number"),
+    ("text in length", "length 7.5", "length seven", "length seven", "'seven' is not a number"),
+    ("unknown bone in hierarchy", "femur tibia", "femur shin", "femur shin", "unknown bone"),
+    ("limits do not match dof", "    limits (-10.0 170.0)", "    limits (-10.0 170.0) (0 1)",
+     "limits (-10.0 170.0) (0 1)", "limits"),
+    ("unknown dof", "dof rx\n", "dof rq\n", "dof rq", "dof"),
+    ("bad root order", "order TX TY TZ RX RY RZ", "order TX TY TZ RX RY", "order TX", "root order"),
+    ("unknown section", ":documentation", ":documentatoin", ":documentatoin", "unknown section"),
+    ("unknown field", "     id 3", "     idd 3", "idd 3", "unknown bone field"),
+    ("bad angle unit", "angle deg", "angle grad", "angle grad", "angle unit"),
+    ("missing end", "    limits (-10.0 170.0)\n  end\n", "    limits (-10.0 170.0)\n",
+     ":hierarchy", "no 'end'"),
+]
+
+
+@pytest.mark.parametrize("case, old, new, fragment, match", ASF_CASES,
+                         ids=[c[0] for c in ASF_CASES])
+def test_malformed_asf(tmp_path, case, old, new, fragment, match):
+    assert old in ASF
+    text = ASF.replace(old, new, 1)
+    path = tmp_path / "01.asf"
+    path.write_text(text)
+    _expect(path, _line_of(text, fragment), match)
+
+
+def test_asf_bone_without_parent(tmp_path):
+    text = ASF.replace("    femur tibia\n", "")
+    path = tmp_path / "01.asf"
+    path.write_text(text)
+    _expect(path, _line_of(text, "name tibia"), "'tibia' has no parent")
+
+
+def test_empty_asf(tmp_path):
+    path = tmp_path / "01.asf"
+    path.write_text("")
+    _expect(path, 1, "empty")
+
+
+def test_unknown_bone_amc_against_real_skeleton(cmu_dir, tmp_path):
+    text = (cmu_dir / "07" / "07_01.amc").read_text().splitlines()
+    text[10] = "lknee 1 2 3"
+    path = tmp_path / "07_01.amc"
+    path.write_text("\n".join(text) + "\n")
+    with pytest.raises(ParseError, match="unknown bone 'lknee'") as info:
+        read_amc(path, cmu_dir / "07" / "07.asf")
+    assert info.value.line == 11

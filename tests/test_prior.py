@@ -1,0 +1,277 @@
+"""CyclicPrior: evaluation against independent references, round trips, corrupt files."""
+
+from __future__ import annotations
+
+import io
+import json
+import math
+import zipfile
+
+import numpy as np
+import pytest
+from scipy import stats
+
+from eigenwalk.errors import InputError, PriorFormatError
+from eigenwalk.prior import FORMAT_VERSION, CyclicPrior
+
+
+def _orthonormal(rng, q, T, m):
+    basis, _ = np.linalg.qr(rng.standard_normal((T * m, q)))
+    return basis.T.reshape(q, T, m)
+
+
+def _prior(T=40, m=3, q=2, seed=0, **kwargs):
+    rng = np.random.default_rng(seed)
+    args = dict(fps=120.0, mean_period=118.5, scores=rng.standard_normal((7, q)),
+                stride_length=1.31, metadata={"subjects": ["07", "08"], "note": "test"})
+    args.update(kwargs)
+    return CyclicPrior(rng.standard_normal((T, m)), _orthonormal(rng, q, T, m),
+                       np.sort(rng.uniform(1, 5, q))[::-1], rng.uniform(0.1, 1, q),
+                       [f"a{i}.rx" for i in range(m)], **args)
+
+
+def test_values_at_sample_points_are_mean_plus_components():
+    prior = _prior()
+    rng = np.random.default_rng(1)
+    coeffs = rng.standard_normal((prior.n_samples, prior.n_components))
+    phase = np.arange(prior.n_samples, dtype=float)
+    got = prior.angles(phase, coeffs)
+    for t in range(prior.n_samples):
+        expected = prior.mean[t].copy()
+        for k in range(prior.n_components):
+            expected += coeffs[t, k] * prior.components[k, t]
+        np.testing.assert_allclose(got[t], expected, rtol=0, atol=1e-14)
+    np.testing.assert_array_equal(prior.angles(phase, np.zeros(2)), prior.mean)
+    np.testing.assert_allclose(prior.cycle(coeffs[0]), prior.mean + np.tensordot(
+        coeffs[0], prior.components, axes=1), atol=1e-14)
+
+
+def _smooth_prior(T):
+    """A prior whose curves are trigonometric, so the interpolation error is known."""
+    x = np.arange(T) / T
+    mean = np.column_stack([np.sin(2 * np.pi * x), np.cos(4 * np.pi * x) + 0.5])
+    comp = np.stack([np.column_stack([np.cos(2 * np.pi * x), np.zeros(T)])])
+    comp /= np.linalg.norm(comp)
+    return CyclicPrior(mean, comp, [1.0], [1.0], ["a", "b"], mean_period=100.0)
+
+
+def test_interpolation_converges_at_fourth_order_to_the_true_curve():
+    errors = []
+    for T in (32, 64):
+        prior = _smooth_prior(T)
+        phase = np.arange(T) + 0.5
+        x = phase / T
+        truth = np.column_stack([np.sin(2 * np.pi * x), np.cos(4 * np.pi * x) + 0.5])
+        errors.append(np.abs(prior.angles(phase, [0.0]) - truth).max())
+    assert errors[0] < 1e-3
+    assert 12 < errors[0] / errors[1] < 20  # cubic spline: error ~ h^4
+
+
+def test_periodic_across_the_wrap():
+    prior = _prior(seed=3)
+    coeffs = np.array([0.7, -0.4])
+    T = prior.n_samples
+    np.testing.assert_allclose(prior.angles(np.array([0.3, 5.2]) + T, coeffs),
+                               prior.angles(np.array([0.3, 5.2]), coeffs), atol=1e-12)
+    np.testing.assert_allclose(prior.angles(-0.25, coeffs), prior.angles(T - 0.25, coeffs),
+                               atol=1e-12)
+    np.testing.assert_allclose(prior.angles(-1e-17, coeffs), prior.angles(0.0, coeffs),
+                               atol=1e-12)
+    # Value, slope and curvature continuous at the wrap as at an interior knot.
+    h = 1e-4
+
+    def f(p):
+        return prior.angles(p, coeffs)
+
+    for knot in (0.0, 17.0):
+        left, centre, right = f(knot - h), f(knot), f(knot + h)
+        np.testing.assert_allclose(left, centre, atol=1e-2)
+        # One-sided differences agree on both sides of the knot (first and second order).
+        slope_left, slope_right = (centre - left) / h, (right - centre) / h
+        scale = 1 + np.abs(slope_left).max()
+        np.testing.assert_allclose(slope_left, slope_right, atol=1e-2 * scale)
+        curvature_left = (centre - 2 * left + f(knot - 2 * h)) / h ** 2
+        curvature_right = (f(knot + 2 * h) - 2 * right + centre) / h ** 2
+        scale = 1 + np.abs(curvature_left).max()
+        np.testing.assert_allclose(curvature_left, curvature_right, atol=5e-2 * scale)
+
+
+def test_vectorised_over_leading_axes_matches_a_loop():
+    prior = _prior(seed=4)
+    rng = np.random.default_rng(5)
+    phase = rng.uniform(-60, 90, size=(2, 3, 4))
+    coeffs = rng.standard_normal((2, 3, 4, 2))
+    got = prior.angles(phase, coeffs)
+    assert got.shape == (2, 3, 4, 3)
+    for index in np.ndindex(phase.shape):
+        np.testing.assert_allclose(got[index], prior.angles(phase[index], coeffs[index]),
+                                   atol=1e-13)
+    # Broadcasting: many phases, one coefficient vector.
+    single = prior.angles(phase[0, 0], coeffs[0, 0, 0])
+    assert single.shape == (4, 3)
+    for j in range(4):
+        np.testing.assert_allclose(single[j], prior.angles(phase[0, 0, j], coeffs[0, 0, 0]),
+                                   atol=1e-13)
+    assert prior.angles(1.5, coeffs[0, 0, 0]).shape == (3,)
+
+
+def test_sample_distribution_and_reproducibility():
+    prior = _prior(seed=6)
+    phase, coeffs = prior.sample(20000, rng=7)
+    assert phase.shape == (20000,) and coeffs.shape == (20000, 2)
+    assert phase.min() >= 0 and phase.max() < prior.n_samples
+    assert stats.kstest(phase / prior.n_samples, "uniform").pvalue > 1e-3
+    np.testing.assert_allclose(coeffs.std(axis=0), prior.coef_std, rtol=0.03)
+    np.testing.assert_allclose(coeffs.mean(axis=0), 0, atol=4 * prior.coef_std.max() / 141)
+    again = prior.sample(20000, rng=np.random.default_rng(7))
+    np.testing.assert_array_equal(again[1], coeffs)
+    assert prior.angles(*prior.sample(5, rng=1)).shape == (5, 3)
+
+
+def test_phase_speed_and_sizes():
+    prior = _prior(T=60)
+    assert prior.n_samples == 60 and prior.n_components == 2 and prior.n_angles == 3
+    assert prior.phase_speed == pytest.approx(60 / 118.5)
+    assert prior.format_version == FORMAT_VERSION
+
+
+@pytest.mark.parametrize("stride", [1.31, math.nan])
+def test_save_load_identical(tmp_path, stride):
+    prior = _prior(stride_length=stride)
+    path = prior.save(tmp_path / "prior.npz")
+    loaded = CyclicPrior.load(path)
+    for name in ("mean", "components", "singular_values", "coef_std", "scores"):
+        a, b = getattr(prior, name), getattr(loaded, name)
+        assert a.dtype == b.dtype and a.shape == b.shape
+        np.testing.assert_array_equal(a, b)
+    assert loaded.names == prior.names and loaded.fps == prior.fps
+    assert loaded.mean_period == prior.mean_period
+    assert loaded.metadata == prior.metadata
+    assert (math.isnan(loaded.stride_length) if math.isnan(stride)
+            else loaded.stride_length == stride)
+    np.testing.assert_array_equal(loaded.angles([0.5, 3.25], [[1, 2], [3, 4]]),
+                                  prior.angles([0.5, 3.25], [[1, 2], [3, 4]]))
+    with np.load(path, allow_pickle=False) as archive:
+        assert json.loads(str(archive["header"]))["format_version"] == FORMAT_VERSION
+
+
+def _arrays(path):
+    with np.load(path, allow_pickle=False) as archive:
+        return {k: archive[k] for k in archive.files}
+
+
+def _rewrite(path, **changes):
+    arrays = _arrays(path)
+    arrays.update(changes)
+    arrays = {k: v for k, v in arrays.items() if v is not None}
+    with open(path, "wb") as handle:
+        np.savez(handle, **arrays)
+
+
+def _edit_header(path, **changes):
+    header = json.loads(str(_arrays(path)["header"]))
+    header.update(changes)
+    _rewrite(path, header=np.array(json.dumps(header)))
+
+
+CORRUPTIONS = {
+    "truncated": (lambda p: p.write_bytes(p.read_bytes()[: len(p.read_bytes()) // 2]),
+                  "truncated"),
+    "empty file": (lambda p: p.write_bytes(b""), "not a readable .npz"),
+    "not a zip": (lambda p: p.write_bytes(b"hello, world" * 20), "not a readable .npz"),
+    "edited shape": (lambda p: _rewrite(p, components=_arrays(p)["components"][:, :-1]),
+                     "'components' has shape"),
+    "edited mean shape": (lambda p: _rewrite(p, mean=_arrays(p)["mean"].T.copy()),
+                          "'mean' has shape"),
+    "pickle": (lambda p: _rewrite(p, names=np.array(["a0.rx", "a1.rx", {"x": 1}],
+                                                     dtype=object)), "Python objects"),
+    "wrong version": (lambda p: _edit_header(p, format_version=FORMAT_VERSION + 1),
+                      "unsupported format_version"),
+    "wrong format": (lambda p: _edit_header(p, format="something.else"), "format is"),
+    "nan": (lambda p: _rewrite(p, mean=np.where(np.eye(40, 3) > 0, np.nan,
+                                                _arrays(p)["mean"])), "non-finite"),
+    "inf score": (lambda p: _rewrite(p, scores=_arrays(p)["scores"] * np.inf), "non-finite"),
+    "missing array": (lambda p: _rewrite(p, coef_std=None), "missing array"),
+    "extra array": (lambda p: _rewrite(p, extra=np.zeros(3)), "unexpected array"),
+    "bad json": (lambda p: _rewrite(p, header=np.array("{not json")), "not valid JSON"),
+    "header not a string": (lambda p: _rewrite(p, header=np.zeros(2)), "one JSON string"),
+    "not orthonormal": (lambda p: _rewrite(p, components=2 * _arrays(p)["components"]),
+                        "orthonormal"),
+    "numeric names": (lambda p: _rewrite(p, names=np.arange(3.0)), "strings"),
+    "integer mean": (lambda p: _rewrite(p, mean=np.ones((40, 3), dtype=np.int64)),
+                     "floating point"),
+    "bad header number": (lambda p: _edit_header(p, fps="fast"), "'fps'"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(CORRUPTIONS))
+def test_corrupt_files_raise_prior_format_error(tmp_path, case):
+    corrupt, message = CORRUPTIONS[case]
+    path = _prior().save(tmp_path / "prior.npz")
+    corrupt(path)
+    with pytest.raises(PriorFormatError, match=message) as info:
+        CyclicPrior.load(path)
+    assert info.value.path == str(path)
+
+
+def test_single_npy_and_missing_file(tmp_path):
+    path = tmp_path / "x.npz"
+    buffer = io.BytesIO()
+    np.save(buffer, np.zeros(3))
+    path.write_bytes(buffer.getvalue())
+    with pytest.raises(PriorFormatError, match="single .npy"):
+        CyclicPrior.load(path)
+    with pytest.raises(PriorFormatError, match="no such file"):
+        CyclicPrior.load(tmp_path / "absent.npz")
+
+
+def test_pickle_is_never_executed(tmp_path):
+    path = _prior().save(tmp_path / "prior.npz")
+    arrays = _arrays(path)
+    with zipfile.ZipFile(path, "w") as archive:
+        for key, value in arrays.items():
+            buffer = io.BytesIO()
+            np.save(buffer, np.array([value, object()], dtype=object) if key == "scores"
+                    else value, allow_pickle=True)
+            archive.writestr(f"{key}.npy", buffer.getvalue())
+    with pytest.raises(PriorFormatError, match="'scores' holds Python objects"):
+        CyclicPrior.load(path)
+
+
+@pytest.mark.parametrize("change, message", [
+    (dict(mean=np.zeros((40, 4))), "components must have shape"),
+    (dict(components=np.ones((2, 40, 3))), "orthonormal"),
+    (dict(singular_values=[1.0]), "singular_values must have shape"),
+    (dict(coef_std=[1.0, -1.0]), ">= 0"),
+    (dict(names=["a", "b"]), "names has 2"),
+    (dict(names=["a", "a", "b"]), "unique"),
+    (dict(mean_period=0), "mean_period"),
+    (dict(fps=math.inf), "fps"),
+    (dict(scores=np.full((3, 2), np.nan)), "non-finite"),
+    (dict(stride_length=-1.0), "stride_length"),
+])
+def test_constructor_validates(change, message):
+    rng = np.random.default_rng(0)
+    args = dict(mean=rng.standard_normal((40, 3)), components=_orthonormal(rng, 2, 40, 3),
+                singular_values=[2.0, 1.0], coef_std=[1.0, 0.5], names=["a", "b", "c"])
+    args.update(change)
+    with pytest.raises(InputError, match=message):
+        CyclicPrior(**args)
+    with pytest.raises(InputError, match="at least 4"):
+        CyclicPrior(np.zeros((3, 1)), np.zeros((0, 3, 1)), [], [], ["a"])
+
+
+def test_angles_rejects_bad_arguments():
+    prior = _prior()
+    with pytest.raises(InputError, match=r"\(\.\.\., 2\)"):
+        prior.angles(1.0, [1.0, 2.0, 3.0])
+    with pytest.raises(InputError, match="finite"):
+        prior.angles(np.nan, [1.0, 2.0])
+    with pytest.raises(InputError):
+        prior.sample(-1)
+
+
+def test_unserialisable_metadata_is_an_input_error(tmp_path):
+    prior = _prior(metadata={"f": object()})
+    with pytest.raises(InputError, match="JSON"):
+        prior.save(tmp_path / "p.npz")

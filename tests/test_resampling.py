@@ -1,0 +1,229 @@
+"""Resampling schemes: unbiased counts, variance ordering, reproducibility, round-off guard.
+
+Statistical tests are seeded; tolerances are stated where they are used. References are
+independent of the code under test: the multinomial closed-form variance N w (1 - w), and
+slow per-uniform loops over the cumulative sum.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from eigenwalk.errors import InputError
+from eigenwalk.filters import resampling
+from eigenwalk.filters.resampling import (RESAMPLERS, as_resampler, check_indexes,
+                                          multinomial, residual, stratified, systematic)
+
+SCHEMES = sorted(RESAMPLERS)
+
+#: Weight vectors: rlabbe/filterpy issue 290, one with interior and trailing zeros, a
+#: skewed Dirichlet draw and a near-uniform one.
+WEIGHTS = {
+    "issue290": np.array([0.5, 0.3, 0.15, 0.05]),
+    "zeros": np.array([0.0, 0.2, 0.0, 0.35, 0.45, 0.0, 0.0]),
+    "dirichlet": np.random.default_rng(11).dirichlet(np.full(12, 0.3)),
+    "flat": np.random.default_rng(12).dirichlet(np.full(9, 50.0)),
+}
+
+N_DRAWS = 3000
+
+
+def _counts(scheme, w: np.ndarray, n_draws: int = N_DRAWS, seed: int = 0) -> np.ndarray:
+    """Offspring counts (n_draws, N) of ``scheme`` over seeded draws."""
+    rng = np.random.default_rng(seed)
+    return np.stack([np.bincount(scheme(w, rng), minlength=w.size) for _ in range(n_draws)])
+
+
+@pytest.mark.parametrize("name", SCHEMES)
+@pytest.mark.parametrize("wkey", sorted(WEIGHTS))
+def test_unbiased_counts(name: str, wkey: str) -> None:
+    # z-test per index: |mean count - N w_i| <= 4.5 standard errors. The standard error
+    # uses the larger of the sample variance and the multinomial variance N w (1 - w) (an
+    # upper bound for these schemes), so that a rarely drawn index is not judged on the
+    # sample variance of a handful of draws.
+    w = WEIGHTS[wkey]
+    n = w.size
+    counts = _counts(RESAMPLERS[name], w)
+    assert np.all(counts.sum(axis=1) == n)
+    mean = counts.mean(axis=0)
+    variance = np.maximum(counts.var(axis=0, ddof=1), n * w * (1 - w))
+    np.testing.assert_array_less(np.abs(mean - n * w), 4.5 * np.sqrt(variance / N_DRAWS)
+                                 + 1e-12)
+    # Zero-weight particles never get offspring.
+    assert np.all(counts[:, w == 0] == 0)
+
+
+def test_issue290_frequencies_of_residual() -> None:
+    # filterpy's residual_resample gives frequencies near [.69, .31, 0, 0] for these
+    # weights; ours must give the weights themselves to within 0.01 (about 6 standard
+    # errors of the frequency over 3000 x 4 draws).
+    w = WEIGHTS["issue290"]
+    freq = _counts(residual, w).mean(axis=0) / w.size
+    np.testing.assert_allclose(freq, w, atol=0.01)
+
+
+def test_filterpy_residual_is_biased_and_ours_is_not() -> None:
+    # The same z-test as above rejects filterpy's residual_resample (issue 290) on the
+    # issue's weights: shows the test has the power to catch the bug.
+    monte_carlo = pytest.importorskip("filterpy.monte_carlo")
+    w = WEIGHTS["issue290"]
+    state = np.random.get_state()
+    try:
+        np.random.seed(290)
+        theirs = np.stack([np.bincount(monte_carlo.residual_resample(w), minlength=4)
+                           for _ in range(N_DRAWS)])
+    finally:
+        np.random.set_state(state)
+    mean = theirs.mean(axis=0)
+    variance = np.maximum(theirs.var(axis=0, ddof=1), 4 * w * (1 - w))
+    assert np.any(np.abs(mean - 4 * w) > 4.5 * np.sqrt(variance / N_DRAWS))
+
+
+@pytest.mark.parametrize("wkey", sorted(WEIGHTS))
+def test_variance_not_above_multinomial(wkey: str) -> None:
+    # Multinomial counts have variance N w (1 - w) exactly; the sample variance of our
+    # multinomial must match it within 10% in total (3000 draws: relative sd of a variance
+    # estimate is about sqrt(2/3000) = 2.6% per index), and the totals of systematic,
+    # stratified and residual must not exceed it. (Index by index the comparison is
+    # meaningless for weights with N w << 1: every scheme then has variance close to N w.)
+    w = WEIGHTS[wkey]
+    n = w.size
+    closed = n * w * (1 - w)
+    var_multi = _counts(multinomial, w, seed=1).var(axis=0, ddof=1)
+    assert abs(var_multi.sum() / closed.sum() - 1) < 0.10
+    for scheme in (systematic, stratified, residual):
+        var = _counts(scheme, w, seed=2).var(axis=0, ddof=1)
+        assert var.sum() <= closed.sum(), scheme.__name__
+
+
+def test_systematic_variance_below_multinomial_on_many_particles() -> None:
+    # With N = 1000 skewed weights the low-variance schemes are far below multinomial:
+    # total variance at most half the closed-form multinomial total.
+    w = np.random.default_rng(3).dirichlet(np.full(1000, 0.5))
+    closed = (1000 * w * (1 - w)).sum()
+    for scheme in (systematic, stratified, residual):
+        assert _counts(scheme, w, n_draws=300).var(axis=0, ddof=1).sum() < 0.5 * closed
+
+
+def _reference_search(c: np.ndarray, u: float) -> int:
+    """Slow reference: first i with u < c[i] (the particle owning uniform u)."""
+    for i, ci in enumerate(c):
+        if u < ci:
+            return i
+    raise AssertionError("uniform past the end of the cumulative sum")
+
+
+def _reference(name: str, w: np.ndarray, seed: int) -> np.ndarray:
+    """Per-uniform loop implementing each scheme from its textbook definition."""
+    rng = np.random.default_rng(seed)
+    n = w.size
+    p = w / w.sum()
+    c = np.cumsum(p)
+    c[-1] = np.inf  # exact arithmetic puts every uniform below the total
+    if name == "systematic":
+        u0 = rng.random()
+        return np.array([_reference_search(c, (u0 + k) / n) for k in range(n)])
+    if name == "stratified":
+        us = rng.random(n)
+        return np.array([_reference_search(c, (k + us[k]) / n) for k in range(n)])
+    if name == "multinomial":
+        return np.array([_reference_search(c, u) for u in rng.random(n)])
+    copies = [int(np.floor(n * pi)) for pi in p]
+    fixed = [i for i in range(n) for _ in range(copies[i])]
+    rest = n - len(fixed)
+    r = n * p - np.array(copies)
+    rc = np.cumsum(r / r.sum())
+    rc[-1] = np.inf
+    return np.array(fixed + [_reference_search(rc, u) for u in rng.random(rest)], dtype=int)
+
+
+@pytest.mark.parametrize("name", SCHEMES)
+def test_matches_slow_reference(name: str) -> None:
+    for seed in range(20):
+        w = np.random.default_rng(100 + seed).dirichlet(np.full(15, 0.7))
+        np.testing.assert_array_equal(RESAMPLERS[name](w, seed), _reference(name, w, seed))
+
+
+@pytest.mark.parametrize("name", SCHEMES)
+def test_same_seed_same_indexes(name: str) -> None:
+    w = WEIGHTS["dirichlet"]
+    scheme = RESAMPLERS[name]
+    a = scheme(w, np.random.default_rng(7))
+    b = scheme(w, np.random.default_rng(7))
+    np.testing.assert_array_equal(a, b)
+    assert a.dtype.kind == "i" and a.shape == (w.size,)
+    others = [scheme(w, np.random.default_rng(s)) for s in range(8, 20)]
+    assert any(not np.array_equal(a, o) for o in others)
+
+
+class _TopGenerator(np.random.Generator):
+    """A generator whose uniforms are all the largest double below 1."""
+
+    def random(self, size=None, dtype=np.float64, out=None):
+        top = np.nextafter(1.0, 0.0)
+        return top if size is None else np.full(size, top)
+
+
+@pytest.mark.parametrize("name", SCHEMES)
+def test_round_off_guard(name: str) -> None:
+    # Ten weights of 0.1 sum to 0.9999999999999999 and (U + 9) / 10 rounds to 1.0 for the
+    # largest U: without the guard the search runs past the end or lands on a trailing
+    # zero weight.
+    w = np.concatenate([np.full(10, 0.1), np.zeros(3)])
+    assert np.cumsum(w)[-1] < 1.0
+    idx = RESAMPLERS[name](w, _TopGenerator(np.random.PCG64(0)))
+    assert idx.shape == (13,)
+    assert idx.max() <= 9 and idx.min() >= 0
+
+
+def test_bad_weights_are_rejected() -> None:
+    with pytest.raises(InputError, match="weights\\[1\\] = -0.1"):
+        systematic(np.array([0.5, -0.1, 0.6]), 0)
+    with pytest.raises(InputError, match="finite"):
+        stratified(np.array([0.5, np.nan]), 0)
+    with pytest.raises(InputError, match="sum to zero"):
+        multinomial(np.zeros(3), 0)
+    with pytest.raises(InputError, match="1-D"):
+        residual(np.ones((2, 2)), 0)
+    with pytest.raises(InputError, match="1-D"):
+        residual(np.ones(0), 0)
+
+
+def test_unnormalised_weights_are_normalised() -> None:
+    w = np.array([2.0, 6.0, 0.0, 2.0])
+    np.testing.assert_array_equal(systematic(w, 3), systematic(w / 10.0, 3))
+
+
+def test_registry_and_adapters() -> None:
+    assert set(RESAMPLERS) == {"systematic", "stratified", "residual", "multinomial"}
+    assert as_resampler("residual") is resampling.residual
+    with pytest.raises(InputError) as excinfo:
+        as_resampler("bogus")
+    message = str(excinfo.value)
+    assert "'bogus'" in message and all(repr(k) in message for k in RESAMPLERS)
+    with pytest.raises(TypeError, match="callable"):
+        as_resampler(3)
+
+    def one_argument(weights):
+        return np.zeros(len(weights), dtype=int)
+
+    wrapped = as_resampler(one_argument)
+    np.testing.assert_array_equal(wrapped(np.ones(3), np.random.default_rng(0)), [0, 0, 0])
+
+    def three_required(a, b, c):
+        return a
+
+    with pytest.raises(TypeError, match="signature"):
+        as_resampler(three_required)
+
+
+def test_check_indexes() -> None:
+    np.testing.assert_array_equal(check_indexes(np.array([0, 2, 2], dtype=np.int32), 3, "f"),
+                                  [0, 2, 2])
+    with pytest.raises(InputError, match="shape \\(2,\\); expected \\(3,\\)"):
+        check_indexes(np.array([0, 1]), 3, "f")
+    with pytest.raises(InputError, match="dtype float64"):
+        check_indexes(np.array([0.0, 1.0, 2.0]), 3, "f")
+    with pytest.raises(InputError, match="outside"):
+        check_indexes(np.array([0, 1, 3]), 3, "f")

@@ -1,0 +1,149 @@
+"""CyclicTracker / RandomWalkTracker pieces: initial state, pose, model protocol, results."""
+
+import json
+
+import numpy as np
+import pytest
+
+from eigenwalk import InputError, ParseError
+from eigenwalk.body import Body, Camera
+from eigenwalk.io import CMU_BODY_ANGLES
+from eigenwalk.prior import CyclicPrior
+from eigenwalk.tracking import (CyclicTracker, LikelihoodParams, RandomWalkTracker,
+                                TrackResult)
+
+
+def small_prior(seed=0, T=24, q=3):
+    """A hand-made prior over the 19 body angles, in a shuffled column order."""
+    rng = np.random.default_rng(seed)
+    names = list(CMU_BODY_ANGLES)
+    rng.shuffle(names)
+    phase = 2 * np.pi * np.arange(T) / T
+    amplitude = rng.uniform(0.05, 0.4, 19)
+    mean = amplitude * np.sin(phase[:, None] + rng.uniform(0, 2 * np.pi, 19))
+    # smooth orthonormal components: low harmonics, Gram-Schmidt
+    raw = np.stack([np.cos((k + 1) * phase[:, None] + rng.uniform(0, 6, 19)) for k in range(q)])
+    flat, _ = np.linalg.qr(raw.reshape(q, -1).T)
+    components = flat.T.reshape(q, T, 19)
+    return CyclicPrior(mean, components, [3.0, 2.0, 1.0][:q], [0.8, 0.5, 0.3][:q], names,
+                       fps=120, mean_period=120, stride_length=1.3)
+
+
+@pytest.fixture(scope="module")
+def world():
+    body = Body.default()
+    camera = Camera.look_at(eye=(0.0, 1.0, 5.0), target=(0.0, 0.9, 0.0), size=(160, 120),
+                            focal=200)
+    return body, camera
+
+
+def test_pose_uses_prior_angles_by_name(world):
+    prior = small_prior()
+    tracker = CyclicTracker(prior, *world, n_particles=10, fps=30, rng=0)
+    x = tracker.layout.pack([[0.2, -0.1, 0.3]], [7.3], [2.0], [[0, 0.9, 0]], [[0, 0.5, 0]])
+    angles, translation, rotation = tracker.pose(x)
+    raw = prior.angles(7.3, [0.2, -0.1, 0.3])
+    want = [raw[list(prior.names).index(name)] for name in CMU_BODY_ANGLES]
+    np.testing.assert_allclose(angles[0], want, rtol=0, atol=1e-12)
+    np.testing.assert_array_equal(translation[0], [0, 0.9, 0])
+    # speed at the mean period: T samples per cycle of 120 frames at 120 fps = 30 frames here
+    assert tracker.mean_speed == pytest.approx(24 / 30)
+
+
+def test_initial_state_recovers_planted_phase_and_coefficients(world):
+    prior = small_prior()
+    tracker = CyclicTracker(prior, *world, n_particles=10, fps=30, rng=0)
+    c = np.array([0.3, -0.2, 0.1])
+    for phase in (0.0, 5.25, 17.5, 23.75):
+        x = tracker.layout.pack(c, phase, 0.8, [0, 0.9, 0], [0, 0, 0])
+        angles, translation, rotation = (a[0] for a in tracker.pose(x[None]))
+        init = tracker.initial_state(angles, translation, rotation, angle_noise=1e-4)
+        L = tracker.layout
+        assert init[L.phase] == pytest.approx(phase, abs=1e-9)
+        np.testing.assert_allclose(init[L.coeffs], c, atol=1e-5)
+        assert init[L.speed] == pytest.approx(0.8)
+    with pytest.raises(InputError, match="angles"):
+        tracker.initial_state(np.zeros(18), np.zeros(3), np.zeros(3))
+
+
+def test_prior_missing_angles_is_rejected(world):
+    prior = small_prior()
+    bad = CyclicPrior(prior.mean[:, :18], prior.components[:, :, :18] /
+                      np.linalg.norm(prior.components[:, :, :18].reshape(3, -1), axis=1)[:, None,
+                                                                                      None],
+                      prior.singular_values, prior.coef_std, prior.names[:18], fps=120,
+                      mean_period=120, stride_length=1.0) if False else None
+    names = list(prior.names)
+    names[names.index("ltibia.rx")] = "other.rx"
+    renamed = CyclicPrior(prior.mean, prior.components, prior.singular_values, prior.coef_std,
+                          names, fps=120, mean_period=120, stride_length=1.0)
+    assert bad is None
+    with pytest.raises(InputError, match="ltibia.rx"):
+        CyclicTracker(renamed, *world, n_particles=10)
+
+
+def test_likelihood_projection_matches_camera(world):
+    body, camera = world
+    prior = small_prior()
+    tracker = CyclicTracker(prior, body, camera, n_particles=10, fps=30, rng=0)
+    like = tracker.likelihood
+    x = tracker.layout.pack([0.1, 0.0, 0.0], 3.0, 0.8, [0, 0.9, 0], [0, 0.3, 0])
+    T = tracker.model_transforms(x[None]) if hasattr(tracker, "model_transforms") else \
+        body.limb_transforms(*tracker.pose(x[None]))
+    u, v, depth, world_points = like._project(T)
+    world_direct = np.einsum("lab,lsb->lsa", T[0, :, :3, :3], like.points) + T[0, :, None, :3, 3]
+    pixels = camera.project(world_direct)
+    np.testing.assert_allclose(u[0], pixels[..., 0], atol=1e-9)
+    np.testing.assert_allclose(v[0], pixels[..., 1], atol=1e-9)
+    np.testing.assert_allclose(depth[0], camera.depth(world_direct), atol=1e-12)
+
+
+def test_model_protocol_and_particle_sets_round_trip(world, tmp_path):
+    body, camera = world
+    prior = small_prior()
+    tracker = CyclicTracker(prior, body, camera, n_particles=50, fps=30, rng=3,
+                            likelihood=LikelihoodParams(anchor=0.5),
+                            keep_particles=(1, 2), n_keep=20)
+    x0 = tracker.layout.pack([0.0, 0.0, 0.0], 3.0, 0.8, [0, 0.9, 0], [0, 1.5, 0])
+    rng = np.random.default_rng(0)
+    frames = rng.integers(0, 256, size=(3, 120, 160), dtype=np.uint8)
+    result = tracker.track(frames, x0, quiet=True)
+    assert result.n_frames == 3 and result.markers.shape == (3, 15, 3)
+    assert set(result.particle_sets) == {1, 2}
+    kept = result.particle_sets[2]
+    assert kept.particles.shape == (20, tracker.layout.dim) and kept.x_prev.shape == (20, 13)
+    assert np.logaddexp.reduce(kept.log_weights) == pytest.approx(0.0)
+    # The kept x_prev rows are the previous states: their transition density is finite and
+    # the model's likelihood can be re-evaluated from them.
+    model = tracker.model
+    density = model.transition_log_density(kept.particles, kept.x_prev)
+    assert np.isfinite(density).all()
+    loglik = model.log_likelihood(kept.particles, frames[2], x_prev=kept.x_prev,
+                                  z_prev=frames[1])
+    assert loglik.shape == (20,) and np.isfinite(loglik).all()
+    path = tmp_path / "track.json"
+    result.save(path)
+    back = TrackResult.load(path)
+    for key in ("states", "angles", "translation", "rotation", "markers", "ess",
+                "log_likelihood", "seconds"):
+        np.testing.assert_array_equal(getattr(back, key), getattr(result, key))
+    np.testing.assert_array_equal(back.particle_sets[2].x_prev, kept.x_prev)
+    assert back.model == "cyclic" and back.state_names == result.state_names
+    data = json.loads(path.read_text())
+    data["format_version"] = 99
+    path.write_text(json.dumps(data))
+    with pytest.raises(ParseError, match="format_version"):
+        TrackResult.load(path)
+
+
+def test_random_walk_tracker_runs_and_checks_frames(world):
+    body, camera = world
+    tracker = RandomWalkTracker(body, camera, n_particles=30, rng=1)
+    init = tracker.initial_state(np.zeros(19), [0, 0.9, 0], [0, 1.5, 0])
+    frames = np.zeros((2, 120, 160), dtype=np.uint8)
+    result = tracker.track(frames, init, quiet=True)
+    assert result.model == "random_walk" and result.states.shape == (2, 25)
+    with pytest.raises(InputError, match="camera expects"):
+        tracker.step(np.zeros((100, 160), dtype=np.uint8))
+    with pytest.raises(InputError, match="dtype"):
+        tracker.step(np.zeros((120, 160), dtype=np.int32))

@@ -1,0 +1,120 @@
+import numpy as np
+import pytest
+from scipy import stats
+
+from eigenwalk import InputError
+from eigenwalk.tracking.dynamics import (CyclicDynamics, CyclicParams, RandomWalkDynamics,
+                                         RandomWalkParams)
+from eigenwalk.tracking.state import CyclicLayout, RandomWalkLayout, euler_xyz_matrix
+
+
+def test_layout_slices_cover_the_state_once():
+    layout = CyclicLayout(5)
+    columns = np.zeros(layout.dim, dtype=int)
+    for part in (layout.coeffs, layout.phase, layout.speed, layout.translation,
+                 layout.rotation):
+        columns[part] += 1
+    assert (columns == 1).all() and len(layout.names()) == layout.dim
+    x = layout.pack(np.arange(5.0), 6.0, 7.0, [8, 9, 10], [11, 12, 13])
+    np.testing.assert_array_equal(x, np.r_[0:5, 6:14])
+    rw = RandomWalkLayout()
+    assert rw.dim == 25 and rw.pack(np.zeros(19), [1, 2, 3], [4, 5, 6])[rw.rotation].tolist() \
+        == [4, 5, 6]
+    with pytest.raises(InputError, match="n_components"):
+        CyclicLayout(-1)
+
+
+def test_euler_matrix_matches_scipy():
+    from scipy.spatial.transform import Rotation
+    angles = np.random.default_rng(0).uniform(-3, 3, size=(20, 3))
+    want = Rotation.from_euler("ZYX", angles[:, ::-1]).as_matrix()
+    np.testing.assert_allclose(euler_xyz_matrix(angles), want, atol=1e-12)
+
+
+def make_dynamics():
+    params = CyclicParams(eps=0.2, phase_std=0.7, speed_std=0.05,
+                          translation_std=(0.01, 0.02, 0.03), rotation_std=(0.04, 0.05, 0.06))
+    return CyclicDynamics(100, [2.0, 1.0, 0.5], stride_length=1.3, params=params)
+
+
+def test_cyclic_transition_moments_match_closed_form():
+    dyn = make_dynamics()
+    L = dyn.layout
+    x_prev = L.pack([0.3, -0.2, 0.1], 40.0, 3.0, [1.0, 0.9, -2.0], [0.1, 0.8, -0.05])
+    n = 200_000
+    draws = dyn.transition(np.tile(x_prev, (n, 1)), rng=1)
+    heading = euler_xyz_matrix(x_prev[L.rotation]) @ np.array([0.0, 0.0, 1.0])
+    mean = x_prev.copy()
+    mean[L.phase] = 43.0
+    mean[L.translation] += heading * 1.3 * 3.0 / 100
+    std = np.r_[0.2 * np.array([2.0, 1.0, 0.5]), 0.7, 0.05, 0.01, 0.02, 0.03, 0.04, 0.05, 0.06]
+    # 5 standard errors of the sample mean and of the sample sd.
+    np.testing.assert_array_less(np.abs(draws.mean(0) - mean), 5 * std / np.sqrt(n))
+    np.testing.assert_array_less(np.abs(draws.std(0) - std), 5 * std / np.sqrt(2 * n))
+    cov = np.cov(draws.T)
+    off = cov - np.diag(np.diag(cov))
+    assert np.abs(off).max() < 5 * std.max() ** 2 / np.sqrt(n)
+
+
+def test_phase_wraps_into_cycle():
+    dyn = make_dynamics()
+    L = dyn.layout
+    x_prev = np.tile(L.pack([0, 0, 0], 99.0, 3.0, [0, 0, 0], [0, 0, 0]), (5000, 1))
+    draws = dyn.transition(x_prev, rng=2)
+    assert (draws[:, L.phase] >= 0).all() and (draws[:, L.phase] < 100).all()
+    offset = (draws[:, L.phase] - 2.0 + 50.0) % 100.0 - 50.0
+    np.testing.assert_allclose(offset.mean(), 0.0, atol=5 * 0.7 / np.sqrt(5000))
+
+
+def test_cyclic_log_density_matches_scipy():
+    dyn = make_dynamics()
+    L = dyn.layout
+    rng = np.random.default_rng(3)
+    x_prev = np.column_stack([rng.normal(size=(50, 3)), rng.uniform(0, 100, 50),
+                              rng.uniform(2, 4, 50), rng.normal(size=(50, 6))])
+    x = dyn.transition(x_prev, rng=4)
+    got = dyn.transition_log_density(x, x_prev)
+    mean = dyn.transition_mean(x_prev)
+    std = dyn.transition_std
+    want = np.zeros(50)
+    for k in range(dyn.dim):
+        if k == L.phase:
+            # wrapped normal by direct summation over many wraps
+            terms = [stats.norm.pdf(x[:, k] + 100 * j, mean[:, k], std[k]) for j in range(-3, 4)]
+            want += np.log(np.sum(terms, axis=0))
+        else:
+            want += stats.norm.logpdf(x[:, k], mean[:, k], std[k])
+    np.testing.assert_allclose(got, want, rtol=1e-10)
+
+
+def test_initial_is_gaussian_around_center():
+    dyn = make_dynamics()
+    center = dyn.layout.pack([0.1, 0.2, 0.3], 50.0, 3.0, [1, 2, 3], [0, 1, 0])
+    x = dyn.initial(100_000, rng=5, center=center)
+    p = dyn.params
+    std = np.r_[p.init_coeff_std * np.array([2.0, 1.0, 0.5]), p.init_phase_std,
+                p.init_speed_std, p.init_translation_std, p.init_rotation_std]
+    np.testing.assert_array_less(np.abs(x.mean(0) - center), 5 * std / np.sqrt(1e5))
+    np.testing.assert_allclose(x.std(0), std, rtol=0.02)
+
+
+def test_random_walk_dynamics():
+    dyn = RandomWalkDynamics(RandomWalkParams(angle_std=0.1))
+    x_prev = np.random.default_rng(6).normal(size=(4, 25))
+    x = dyn.transition(np.repeat(x_prev, 50_000, axis=0), rng=7).reshape(4, 50_000, 25)
+    np.testing.assert_allclose(x.mean(1), x_prev, atol=5 * 0.1 / np.sqrt(5e4))
+    np.testing.assert_allclose(x.std(1)[:, :19], 0.1, rtol=0.02)
+    y = dyn.transition(x_prev, rng=8)
+    want = stats.norm.logpdf(y, x_prev, dyn.transition_std).sum(1)
+    np.testing.assert_allclose(dyn.transition_log_density(y, x_prev), want, rtol=1e-12)
+
+
+def test_bad_parameters_are_rejected():
+    with pytest.raises(InputError, match="eps"):
+        CyclicParams(eps=-1)
+    with pytest.raises(InputError, match="translation_std"):
+        CyclicParams(translation_std=(0.1, np.nan, 0))
+    with pytest.raises(InputError, match="stride_length"):
+        CyclicDynamics(100, [1.0], np.nan)
+    with pytest.raises(InputError, match=r"\(n, 9\)"):
+        CyclicDynamics(100, [1.0], 1.0).transition(np.zeros((3, 4)))

@@ -1,0 +1,225 @@
+"""The vectorised limb-mixture likelihood against a slow per-particle reference."""
+
+import math
+
+import numpy as np
+import pytest
+from scipy.ndimage import gaussian_filter
+from scipy.spatial.transform import Rotation
+
+from eigenwalk import InputError
+from eigenwalk.tracking.likelihood import LikelihoodParams, LimbMixtureLikelihood
+
+WIDTH, HEIGHT = 64, 48
+K = np.array([[60.0, 0.0, 31.5], [0.0, 60.0, 23.5], [0.0, 0.0, 1.0]])
+
+
+def cone_samples(lengths, radii, n, rng):
+    points, normals = [], []
+    for h, (r0, r1) in zip(lengths, radii):
+        kappa = (r1 - r0) / h
+        z = rng.uniform(0, h, n)
+        phi = rng.uniform(0, 2 * np.pi, n)
+        r = r0 + kappa * z
+        points.append(np.column_stack([r * np.cos(phi), r * np.sin(phi), z]))
+        normal = np.column_stack([np.cos(phi), np.sin(phi), np.full(n, -kappa)])
+        normals.append(normal / np.linalg.norm(normal, axis=1, keepdims=True))
+    return np.array(points), np.array(normals)
+
+
+def random_transforms(n, n_limbs, rng, spread=0.35, off=None):
+    T = np.zeros((n, n_limbs, 4, 4))
+    T[..., 3, 3] = 1
+    T[..., :3, :3] = Rotation.random(n * n_limbs, random_state=rng).as_matrix().reshape(
+        n, n_limbs, 3, 3)
+    T[..., :3, 3] = rng.uniform(-spread, spread, (n, n_limbs, 3)) + [0, 0, 2.5]
+    if off is not None:
+        T[:, off, :3, 3] += [1.2, 0, 0]  # partly off the image
+    return T
+
+
+def make_world(seed=0, n=6, params=None):
+    rng = np.random.default_rng(seed)
+    lengths = rng.uniform(0.3, 0.5, 5)
+    radii = rng.uniform(0.05, 0.1, (5, 2))
+    points, normals = cone_samples(lengths, radii, 16, rng)
+    like = LimbMixtureLikelihood(points, normals, lengths, radii, K, np.eye(3), np.zeros(3),
+                                 (WIDTH, HEIGHT), params)
+    T = random_transforms(n, 5, rng, off=4)
+    T_prev = T.copy()
+    T_prev[..., :3, 3] += rng.normal(scale=0.03, size=(n, 5, 3))
+    images = [np.clip(128 + 60 * gaussian_filter(rng.normal(size=(HEIGHT, WIDTH)), 2) * 4,
+                      0, 255) for _ in range(2)]
+    return like, T, T_prev, images[0], images[1]
+
+
+# ---------------------------------------------------------------- slow reference
+def ref_bilinear(image, u, v):
+    height, width = image.shape
+    x0 = min(int(math.floor(u)), width - 2)
+    y0 = min(int(math.floor(v)), height - 2)
+    fx, fy = u - x0, v - y0
+    return ((1 - fx) * (1 - fy) * image[y0, x0] + fx * (1 - fy) * image[y0, x0 + 1]
+            + (1 - fx) * fy * image[y0 + 1, x0] + fx * fy * image[y0 + 1, x0 + 1])
+
+
+def ref_project(like, T, p):
+    X = T[:3, :3] @ p + T[:3, 3]
+    camera = like.R @ X + like.t
+    pixel = like.K @ camera
+    return pixel[0] / pixel[2], pixel[1] / pixel[2], camera[2], X
+
+
+def ref_segment_hits_cone(C, X, T, h, r0, r1):
+    """Solve for the crossing with numpy's polynomial roots, a different solver."""
+    o = T[:3, :3].T @ (C - T[:3, 3])
+    d = T[:3, :3].T @ (X - C)
+    kappa = (r1 - r0) / h
+    rad = r0 + kappa * o[2]
+    coeffs = [d[0] ** 2 + d[1] ** 2 - kappa ** 2 * d[2] ** 2,
+              2 * (o[0] * d[0] + o[1] * d[1] - kappa * d[2] * rad),
+              o[0] ** 2 + o[1] ** 2 - rad ** 2]
+    for s in np.roots(coeffs):
+        if abs(s.imag) > 1e-12:
+            continue
+        s = s.real
+        z = o[2] + s * d[2]
+        if 0 < s < 1 - 1e-9 and 0 <= z <= h:
+            return True
+    return False
+
+
+def reference_log_likelihood(like, T_all, T_prev_all, image, image_prev):
+    p = like.params
+    C = -like.R.T @ like.t
+    width, height = like.size
+    out = []
+    for T, T_prev in zip(T_all, T_prev_all):
+        total = 0.0
+        for j in range(like.n_limbs):
+            n_front = 0
+            squares = []
+            for s in range(like.n_samples):
+                point, normal = like.points[j, s], like.normals[j, s]
+                u, v, depth, X = ref_project(like, T[j], point)
+                up, vp, depth_p, _ = ref_project(like, T_prev[j], point)
+                if np.dot(T[j][:3, :3] @ normal, C - X) <= 0:
+                    continue
+                n_front += 1
+                if not (depth > 0 and 0 <= u <= width - 1 and 0 <= v <= height - 1):
+                    continue
+                if not (depth_p > 0 and 0 <= up <= width - 1 and 0 <= vp <= height - 1):
+                    continue
+                if any(ref_segment_hits_cone(C, X, T[k], like.lengths[k], *like.radii[k])
+                       for k in range(like.n_limbs) if k != j):
+                    continue
+                target = ref_bilinear(image_prev, up, vp)
+                if p.anchor > 0 and like.template is not None and \
+                        not math.isnan(like.template[j, s]):
+                    target = p.anchor * like.template[j, s] + (1 - p.anchor) * target
+                squares.append((ref_bilinear(image, u, v) - target) ** 2)
+            n_vis = len(squares)
+            hidden = n_vis == 0 or n_vis < p.min_visible * n_front
+            energy = 0.0 if n_vis == 0 else sum(squares) / n_vis * (
+                1 if p.normalise else like.n_samples)
+            axis = T[j][:3, 2]
+            middle = T[j][:3, 3] + axis * like.lengths[j] / 2
+            view = middle - C
+            sin_a = abs(np.dot(axis, view)) / (np.linalg.norm(axis) * np.linalg.norm(view))
+            cos_a = math.cos(math.asin(min(sin_a, 1.0)))
+            sigma = p.sigma / max(cos_a, p.cos_floor)
+            p_image = math.exp(-energy / (2 * sigma ** 2)) / (math.sqrt(2 * math.pi) * sigma)
+            n_eff = 1 if p.normalise else like.n_samples
+            p_occ = math.exp(-n_eff * p.occluded_z ** 2 / 2) / (math.sqrt(2 * math.pi) * p.sigma)
+            q = 0.0 if hidden else cos_a
+            total += math.log(q * p_image + (1 - q) * p_occ)
+        out.append(total)
+    return np.array(out)
+
+
+# ---------------------------------------------------------------- tests
+@pytest.mark.parametrize("params", [
+    LikelihoodParams(sigma=20.0, chunk=4),
+    LikelihoodParams(sigma=300.0, normalise=False, min_visible=0.5, chunk=100),
+])
+def test_fast_equals_reference_on_random_states(params):
+    like, T, T_prev, image, image_prev = make_world(0, n=6, params=params)
+    fast = like(T, T_prev, image, image_prev)
+    slow = reference_log_likelihood(like, T, T_prev, image, image_prev)
+    np.testing.assert_allclose(fast, slow, rtol=0, atol=1e-9)
+    details = like.per_limb(T, T_prev, image, image_prev)
+    # The random scenes must exercise hidden limbs, partial occlusion and the image edge.
+    assert details["hidden"].any() and not details["hidden"].all()
+    visible, front = like.visibility(T)
+    assert (front & ~visible).any()
+
+
+def test_anchored_likelihood_equals_reference():
+    params = LikelihoodParams(anchor=0.6)
+    like, T, T_prev, image, image_prev = make_world(1, n=4, params=params)
+    template = like.set_template(T[0], image_prev)
+    assert np.isnan(template).any() and np.isfinite(template).any()
+    np.testing.assert_allclose(like(T, T_prev, image, image_prev),
+                               reference_log_likelihood(like, T, T_prev, image, image_prev),
+                               atol=1e-9, rtol=0)
+
+
+def test_uint8_and_float_frames_agree():
+    like, T, T_prev, image, image_prev = make_world(2, n=3)
+    a, b = np.round(image).astype(np.uint8), np.round(image_prev).astype(np.uint8)
+    np.testing.assert_array_equal(like(T, T_prev, a, b),
+                                  like(T, T_prev, a.astype(np.float32), b.astype(np.float64)))
+
+
+def test_hidden_limb_gives_occlusion_density():
+    # Limb 1 directly behind limb 0 along the optical axis: fully occluded.
+    like, _, _, image, image_prev = make_world(3, n=1)
+    T = np.tile(np.eye(4), (1, 5, 1, 1))
+    T[0, :, :3, 3] = [[0, 0, 2.0], [0, 0, 3.0], [5, 0, 3], [-5, 0, 3], [0, 5, 3]]
+    T[0, 0, :3, :3] = T[0, 1, :3, :3] = Rotation.from_euler("x", 90, degrees=True).as_matrix()
+    T[0, 0, :3, 3] -= [0, -like.lengths[0] / 2, 0]
+    T[0, 1, :3, 3] -= [0, -like.lengths[1] / 2, 0]
+    # make limb 0's cone fat enough to cover limb 1
+    radii = like.radii.copy()
+    radii[0] = [0.3, 0.3]
+    like = LimbMixtureLikelihood(like.points, like.normals, like.lengths, radii, K, np.eye(3),
+                                 np.zeros(3), (WIDTH, HEIGHT))
+    details = like.per_limb(T, T, image, image)
+    assert details["hidden"][0, 1] and not details["hidden"][0, 0]
+    assert details["hidden"][0, 2:].all()  # off the image entirely
+    np.testing.assert_allclose(details["log_p"][0, 1:], like.log_p_occluded)
+    # a face-on visible limb with identical frames and no motion: E = 0
+    assert details["energy"][0, 0] == 0.0
+    np.testing.assert_allclose(details["cos_alpha"][0, :2], 1.0)
+
+
+def test_off_image_samples_are_not_counted():
+    like, T, T_prev, image, image_prev = make_world(4, n=1)
+    T[0, :, :3, 3] += [100.0, 0, 0]  # everything far off the image
+    details = like.per_limb(T, T, image, image_prev)
+    assert (details["n_visible"] == 0).all() and details["hidden"].all()
+    np.testing.assert_allclose(like(T, T, image, image_prev), 5 * like.log_p_occluded)
+
+
+def test_edge_on_limb_gets_wider_sigma():
+    like, _, _, image, image_prev = make_world(5, n=2)
+    T = np.tile(np.eye(4), (2, 5, 1, 1))
+    T[:, :, :3, 3] = [0, 0, 3.0]
+    # particle 1: limb axis along the viewing ray (edge-on)
+    T[1, 0, :3, 3] = [0, 0, 3.0]
+    details = like.per_limb(T, T, image, image_prev)
+    assert details["cos_alpha"][1, 0] < 1e-6
+
+
+def test_bad_frames_are_rejected():
+    like, T, T_prev, image, image_prev = make_world(6, n=1)
+    with pytest.raises(InputError, match=r"\(H, W\) = \(48, 64\)"):
+        like(T, T_prev, np.zeros((48, 65)), image_prev)
+    with pytest.raises(InputError, match="dtype int64"):
+        like(T, T_prev, np.zeros((48, 64), dtype=np.int64), image_prev)
+    with pytest.raises(InputError, match="grey"):
+        like(T, T_prev, np.zeros((48, 64, 3), dtype=np.uint8), image_prev)
+    with pytest.raises(InputError, match="transforms"):
+        like(T[:, :3], T_prev, image, image_prev)
+    with pytest.raises(InputError, match="sigma"):
+        LikelihoodParams(sigma=0)

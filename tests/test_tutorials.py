@@ -1,0 +1,43 @@
+"""Every tutorial runs as a plain script, with small settings, and leaves its figures."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+REPO = Path(__file__).resolve().parents[1]
+TUTORIALS = sorted((REPO / "tutorials").glob("[0-9][0-9]_*.py"))
+
+
+def test_there_are_tutorials():
+    assert len(TUTORIALS) >= 1
+
+
+@pytest.mark.parametrize("path", TUTORIALS, ids=[p.stem for p in TUTORIALS])
+def test_tutorial_is_jupytext_percent_format(path):
+    lines = path.read_text(encoding="utf-8").splitlines()
+    assert lines[0] == "# ---", "jupytext header missing"
+    assert "#       format_name: percent" in lines
+    cells = [i for i, line in enumerate(lines) if line.startswith("# %%")]
+    assert cells, "no # %% cells"
+    first = cells[0]
+    assert lines[first] == "# %% [markdown]"
+    assert lines[first + 1].startswith("# # "), "the first cell must start with a title"
+    assert sum(line == "# %%" for line in lines) >= 2, "fewer than two code cells"
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("path", TUTORIALS, ids=[p.stem for p in TUTORIALS])
+def test_tutorial_runs(path, tmp_path):
+    env = dict(os.environ, EIGENWALK_TUTORIAL_SMALL="1", MPLBACKEND="Agg")
+    result = subprocess.run([sys.executable, str(path)], cwd=tmp_path, env=env,
+                            capture_output=True, text=True, timeout=300)
+    assert result.returncode == 0, result.stdout[-2000:] + result.stderr[-4000:]
+    figures = list(tmp_path.glob("*.png"))
+    assert figures, f"{path.name} saved no figure"
+    for figure in figures:
+        assert figure.stat().st_size > 1000, f"{figure.name} is (nearly) empty"
