@@ -18,7 +18,6 @@ from __future__ import annotations
 import json
 import math
 import os
-import zipfile
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -28,6 +27,7 @@ from scipy.interpolate import CubicSpline
 
 from ._random import as_generator
 from .errors import InputError, PriorFormatError
+from .io._npz import read_npz_arrays
 
 __all__ = ["CyclicPrior", "FORMAT_VERSION", "FORMAT_NAME"]
 
@@ -352,9 +352,7 @@ class CyclicPrior:
             fit together, or non-finite values.
         """
         path = Path(path)
-        if not path.is_file():
-            raise PriorFormatError("no such file", path)
-        arrays = _read_npz(path)
+        arrays = read_npz_arrays(path, _ARRAYS, PriorFormatError)
         try:
             header = json.loads(str(arrays["header"][()]))
         except (json.JSONDecodeError, TypeError, ValueError) as exc:
@@ -409,38 +407,3 @@ class CyclicPrior:
         return (f"CyclicPrior({self.n_samples} samples x {self.n_angles} angles, "
                 f"{self.n_components} components, mean period {self.mean_period:g} frames "
                 f"at {self.fps:g} fps)")
-
-
-def _read_npz(path: Path) -> dict[str, np.ndarray]:
-    """All arrays of the file, or a PriorFormatError saying what is wrong with it."""
-    try:
-        archive = np.load(path, allow_pickle=False)
-    except (ValueError, OSError, EOFError, zipfile.BadZipFile) as exc:
-        raise PriorFormatError(f"not a readable .npz file, possibly truncated ({exc})",
-                               path) from None
-    if not isinstance(archive, np.lib.npyio.NpzFile):
-        raise PriorFormatError("holds a single .npy array, not an .npz archive", path)
-    with archive:
-        keys = set(archive.files)
-        missing = sorted(set(_ARRAYS) - keys)
-        extra = sorted(keys - set(_ARRAYS))
-        if missing:
-            raise PriorFormatError(f"missing array(s) {missing}", path)
-        if extra:
-            raise PriorFormatError(f"unexpected array(s) {extra}", path)
-        arrays = {}
-        for key in _ARRAYS:
-            try:
-                arrays[key] = archive[key]
-            except ValueError as exc:
-                if "allow_pickle" in str(exc) or "Object arrays" in str(exc):
-                    raise PriorFormatError(f"array {key!r} holds Python objects (pickled "
-                                           "data is never loaded)", path) from None
-                raise PriorFormatError(f"array {key!r} cannot be read, possibly truncated "
-                                       f"({exc})", path) from None
-            except (OSError, EOFError, zipfile.BadZipFile, KeyError) as exc:
-                raise PriorFormatError(f"array {key!r} cannot be read, possibly truncated "
-                                       f"({exc})", path) from None
-    if arrays["header"].shape != () or arrays["header"].dtype.kind != "U":
-        raise PriorFormatError("array 'header' must be one JSON string", path)
-    return arrays

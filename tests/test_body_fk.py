@@ -9,6 +9,7 @@ from eigenwalk.body import BODY_ANGLES, LIMB_NAMES, MARKER_NAMES, Body
 from eigenwalk.errors import InputError
 
 SUBJECT, TRIAL = "07", "07_01"          # a training subject
+TRIALS = [("07", "07_01"), ("16", "16_15")]     # training subjects, different skeletons
 N_FRAMES = 60
 
 
@@ -112,10 +113,11 @@ def independent_fk(bones, parents, root, scale, frame):
     return start, end, G
 
 
-@pytest.fixture(scope="module")
-def trial(cmu_dir):
-    asf = cmu_dir / SUBJECT / f"{SUBJECT}.asf"
-    amc = cmu_dir / SUBJECT / f"{TRIAL}.amc"
+@pytest.fixture(scope="module", params=TRIALS, ids=[t for _, t in TRIALS])
+def trial(cmu_dir, request):
+    subject, name = request.param
+    asf = cmu_dir / subject / f"{subject}.asf"
+    amc = cmu_dir / subject / f"{name}.amc"
     bones, parents, root, scale = parse_asf(asf)
     frames = parse_amc(amc, N_FRAMES)
     reference = [independent_fk(bones, parents, root, scale, f) for f in frames]

@@ -64,7 +64,9 @@ def test_subcommand_help_shows_every_option_with_its_default(name):
         assert action.help and action.help.strip(), f"eigenwalk {name}: {label} has no help"
         assert label in text or (action.metavar or "") in text
         expanded = " ".join(formatter._expand_help(action).split())
-        assert expanded in text, f"eigenwalk {name}: help of {label} not shown"
+        # argparse may also break lines at hyphens: compare without any whitespace.
+        assert "".join(expanded.split()) in "".join(text.split()), (
+            f"eigenwalk {name}: help of {label} not shown")
         if action.option_strings and not action.required:
             assert "default" in expanded.lower(), (
                 f"eigenwalk {name}: {label} does not say its default: {expanded!r}")

@@ -319,7 +319,7 @@ def test_same_seed_same_result_and_json_round_trip(small_case, tmp_path):
 def test_thresholds_can_be_changed_after_the_fact(small_case):
     model, prev, prev_w, z, x, w = small_case
     check = posterior_check(model, prev, prev_w, z, x, w, n_steps=200, rng=2)
-    strict = check.with_thresholds(max_ks=0.0)
+    strict = check.with_thresholds(max_ks=0.0, noise_z=0.0)
     assert not strict.agrees and strict.disagreeing_dims == ("x0",)
     assert "ks" in strict.disagreements["x0"][0]
     lax = check.with_thresholds(AgreementThresholds(max_abs_smd=10, max_ks=1,
@@ -364,3 +364,14 @@ def test_plot_and_hdf5_backend(small_case, tmp_path):
     image = tmp_path / "check.png"
     first.plot(image)
     assert image.stat().st_size > 5000
+
+
+def test_pf_ess_counts_duplicates_of_a_resampled_cloud(small_case):
+    model, prev, prev_w, z, x, w = small_case
+    rng = np.random.default_rng(11)
+    index = rng.choice(x.shape[0], size=x.shape[0], p=w)
+    resampled, equal = x[index], np.full(x.shape[0], 1 / x.shape[0])
+    check = posterior_check(model, prev, prev_w, z, resampled, equal, n_steps=20, rng=0)
+    counts = np.bincount(index)
+    assert check.pf_ess == pytest.approx(1 / np.sum((counts / x.shape[0]) ** 2))
+    assert check.pf_ess < 0.8 * x.shape[0]

@@ -6,10 +6,15 @@ Thresholds (stated here, enforced below):
   eigenwalk module, defined in eigenwalk) have a docstring;
 * at least 95% of those that take named parameters have a numpydoc ``Parameters``
   section (for a class, ``Parameters`` or ``Attributes`` of the class or its
-  ``__init__``) that names every one of them;
+  ``__init__``) that names every one of them (the ``add_arguments(parser)`` and
+  ``run(args)`` of the subcommand modules, whose protocol :mod:`eigenwalk.cli`
+  documents, are not counted);
 * at least 95% of the public methods and properties of those classes have a docstring;
 * every public object is documented in the API reference (``docs/api/*.rst``);
 * the Sphinx build passes with warnings as errors (when sphinx is installed).
+
+The numpydoc sections are parsed here (not with numpydoc) so that the checks run in the
+test environment, which has no docs extra.
 """
 
 from __future__ import annotations
@@ -76,13 +81,37 @@ def _named_parameters(obj) -> list[str]:
             and p.kind not in (p.VAR_POSITIONAL, p.VAR_KEYWORD)]
 
 
-def _documented_names(obj) -> set[str]:
-    from numpydoc.docscrape import NumpyDocString
+_SECTION_RULE = re.compile(r"^-{3,}$")
 
-    sections = ["Parameters", "Other Parameters"]
+
+def _section_entries(text: str, sections: set[str]) -> set[str]:
+    """Names documented in the given numpydoc sections of a docstring.
+
+    A section is a title line underlined with dashes; its entries are the lines at the
+    section's own indentation, ``name : type`` or ``name1, name2 : type`` or ``name``.
+    """
+    lines = text.splitlines()
+    names: set[str] = set()
+    current = None
+    for index, line in enumerate(lines):
+        following = lines[index + 1].strip() if index + 1 < len(lines) else ""
+        if line.strip() and _SECTION_RULE.match(following):
+            current = line.strip() if line.strip() in sections else None
+            continue
+        if current is None or not line.strip() or _SECTION_RULE.match(line.strip()):
+            continue
+        if line[0].isspace():
+            continue  # a description line
+        head = line.split(" : ")[0] if " : " in line else line.rstrip(":")
+        names.update(n.strip().lstrip("*") for n in head.split(","))
+    return names
+
+
+def _documented_names(obj) -> set[str]:
+    sections = {"Parameters", "Other Parameters"}
     texts = [inspect.getdoc(obj) or ""]
     if inspect.isclass(obj):
-        sections.append("Attributes")
+        sections.add("Attributes")
         # The parameters are those of the __init__ the class has, maybe inherited.
         owner = next((c for c in obj.__mro__ if "__init__" in vars(c)), object)
         if owner is not obj and owner.__module__.startswith("eigenwalk"):
@@ -92,14 +121,13 @@ def _documented_names(obj) -> set[str]:
             texts.append(inspect.getdoc(init))
     names: set[str] = set()
     for text in texts:
-        try:
-            parsed = NumpyDocString(text)
-        except Exception:  # a malformed docstring documents nothing
-            continue
-        for section in sections:
-            for entry in parsed[section]:
-                names.update(n.strip().lstrip("*") for n in entry.name.split(","))
+        names |= _section_entries(text, sections)
     return names
+
+
+#: ``add_arguments(parser)`` and ``run(args)`` of each subcommand module: the protocol of
+#: :mod:`eigenwalk.cli` documents their one argument, the ``argparse`` parser / namespace.
+_SUBCOMMAND_PROTOCOL = re.compile(r"^eigenwalk\.cli\.\w+\.(add_arguments|run)$")
 
 
 def _fraction(good: int, total: int) -> float:
@@ -118,12 +146,11 @@ def test_every_public_function_and_class_has_a_docstring():
 
 
 def test_public_callables_document_their_parameters():
-    pytest.importorskip("numpydoc")
     incomplete = {}
     total = 0
     for name, obj in _public_objects().items():
         parameters = _named_parameters(obj)
-        if not parameters:
+        if not parameters or _SUBCOMMAND_PROTOCOL.match(name):
             continue
         total += 1
         undocumented = [p for p in parameters if p not in _documented_names(obj)]
@@ -226,3 +253,136 @@ def test_sphinx_build_has_no_warnings(tmp_path):
         capture_output=True, text=True, timeout=300, cwd=REPO)
     assert result.returncode == 0, result.stderr[-5000:]
     assert (tmp_path / "html" / "cli.html").is_file()
+
+
+def _code_blocks(page: Path) -> list[str]:
+    """The ``.. code-block:: python`` blocks of an rST page, dedented."""
+    import textwrap
+
+    blocks = []
+    for match in re.finditer(r"^\.\. code-block:: python\n\n((?:   .*\n|\n)+)",
+                             page.read_text(encoding="utf-8"), flags=re.MULTILINE):
+        blocks.append(textwrap.dedent(match.group(1)))
+    return blocks
+
+
+def _small_prior():
+    import numpy as np
+
+    from eigenwalk.prior import CyclicPrior
+
+    T, rng = 12, np.random.default_rng(0)
+    phase = 2 * np.pi * np.arange(T) / T
+    mean = np.stack([np.sin(phase), 0.5 * np.cos(phase), 0.1 * np.sin(2 * phase)], axis=1)
+    basis = np.linalg.qr(rng.standard_normal((T * 3, 2)))[0].T
+    return CyclicPrior(mean, basis.reshape(2, T, 3), [2.0, 1.0], [0.3, 0.1],
+                       ["a.rx", "b.rx", "root.tx"], fps=120, mean_period=110,
+                       scores=rng.standard_normal((4, 2)), stride_length=1.3,
+                       metadata={"note": "test"})
+
+
+def test_prior_format_page_matches_the_files_written(tmp_path):
+    import json
+    import zipfile
+
+    import numpy as np
+
+    page = DOCS / "prior_format.rst"
+    text = page.read_text(encoding="utf-8")
+    tables = text.split(".. list-table::")
+    members = re.findall(r"\* - ``(\w+)\.npy``", tables[1])
+    keys = re.findall(r"\* - ``(\w+)``", tables[2])
+    prior = _small_prior()
+    path = prior.save(tmp_path / "prior.npz")
+    with zipfile.ZipFile(path) as archive:
+        assert sorted(archive.namelist()) == sorted(f"{m}.npy" for m in members)
+    with np.load(path, allow_pickle=False) as archive:
+        header = json.loads(str(archive["header"][()]))
+        assert archive["names"].dtype.kind == "U"
+        assert archive["header"].shape == ()
+        assert archive["mean"].shape == (header["n_samples"], header["n_angles"])
+    assert sorted(header) == sorted(keys)
+    assert header["format_version"] == int(re.search(r"format_version (\d+)", text)[1])
+
+
+def test_prior_format_reader_example_agrees_with_cyclicprior(tmp_path, monkeypatch):
+    import numpy as np
+
+    prior = _small_prior()
+    prior.save(tmp_path / "prior.npz")
+    monkeypatch.chdir(tmp_path)
+    (reader,) = [b for b in _code_blocks(DOCS / "prior_format.rst") if "CubicSpline" in b]
+    namespace: dict = {}
+    exec(compile(reader, "prior_format.rst", "exec"), namespace)
+    rng = np.random.default_rng(1)
+    for phase in [0.0, 0.3, 5.5, 11.9, -2.25, 30.1]:
+        coeffs = rng.standard_normal(2)
+        np.testing.assert_allclose(namespace["angles"](phase, coeffs),
+                                   prior.angles(phase, coeffs), atol=1e-12)
+
+
+def _readme_example() -> str:
+    text = (REPO / "README.md").read_text(encoding="utf-8")
+    blocks = re.findall(r"```python\n(.*?)```", text, flags=re.DOTALL)
+    assert len(blocks) == 1, "the README should have one Python example"
+    return blocks[0]
+
+
+def test_readme_example_is_short():
+    code = [line for line in _readme_example().splitlines()
+            if line.strip() and not line.lstrip().startswith("#")]
+    assert len(code) <= 20, f"the README example has {len(code)} lines of code"
+
+
+def test_readme_quick_start_is_the_two_commands():
+    text = (REPO / "README.md").read_text(encoding="utf-8")
+    block = re.search(r"## Quick start\n\n```\n(.*?)```", text, flags=re.DOTALL).group(1)
+    assert block.splitlines() == [
+        "python -m pip install . && eigenwalk demo",
+        'python -m pip install -e ".[test]" && python -m pytest',
+    ]
+
+
+@pytest.mark.cmu
+@pytest.mark.slow
+def test_readme_example_runs(cmu_dir, tmp_path, monkeypatch):
+    """The README's example, on a short render of a held-out walk, with few particles."""
+    from eigenwalk.body import Body
+    from eigenwalk.io import read_amc
+    from eigenwalk.render import camera_for_walk, render_walk
+
+    walk = read_amc(cmu_dir / "35" / "35_01.amc")
+    root = walk.select(["root.tx", "root.ty", "root.tz"]).angles[::4][:6]
+    body = Body.default()
+    camera = camera_for_walk(root, size=(160, 120))
+    rendering = render_walk(walk, body, camera, rng=0, frames=6, step=4, quiet=True)
+    monkeypatch.chdir(tmp_path)
+    rendering.save("walk.avi", "truth.json")
+    (tmp_path / "cmu").symlink_to(cmu_dir)
+    code = _readme_example()
+    small = code.replace('subjects=["07", "08", "16", "38", "39"]', 'subjects=["16"]')
+    small = small.replace("n_particles=1000", "n_particles=50")
+    assert small.count("n_particles=50") == 1 and 'subjects=["16"]' in small
+    exec(compile(small, "README.md", "exec"), {"__name__": "__readme__"})
+    from eigenwalk.tracking import TrackResult
+
+    result = TrackResult.load(tmp_path / "track.json")
+    assert result.markers.shape == (6, 15, 3)
+    assert (tmp_path / "prior.npz").is_file()
+
+
+def test_static_figures_are_small():
+    figures = sorted((DOCS / "_static").glob("*.png"))
+    assert {"mean_cycle.png", "snr_curves.png", "aligned.png"} <= {f.name for f in figures}
+    for figure in figures:
+        assert figure.stat().st_size < 200 * 1024, f"{figure.name} is over 200 kB"
+
+
+@pytest.mark.slow
+def test_make_figures_script_runs(tmp_path):
+    result = subprocess.run(
+        [sys.executable, str(DOCS / "make_figures.py"), "--small", "--out", str(tmp_path)],
+        capture_output=True, text=True, timeout=300, cwd=tmp_path)
+    assert result.returncode == 0, result.stderr[-3000:]
+    made = sorted(p.name for p in tmp_path.glob("*.png"))
+    assert made == sorted(p.name for p in (DOCS / "_static").glob("*.png"))

@@ -220,7 +220,8 @@ def test_model_densities_match_scipy() -> None:
     expected = [multivariate_normal.logpdf(z, model.H @ xi, model.R) for xi in x]
     np.testing.assert_allclose(model.log_likelihood(x, z), expected, rtol=1e-12)
     np.testing.assert_allclose(model.log_likelihood(x, z.reshape(2, 1)), expected, rtol=1e-12)
-    expected = [multivariate_normal.logpdf(xi, model.F @ xp, model.Q) for xi, xp in zip(x, x_prev)]
+    expected = [multivariate_normal.logpdf(xi, model.F @ xp, model.Q)
+                for xi, xp in zip(x, x_prev)]
     np.testing.assert_allclose(model.transition_log_density(x, x_prev), expected, rtol=1e-10)
 
     growth = UnivariateGrowthModel()

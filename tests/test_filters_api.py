@@ -8,7 +8,9 @@ from filterpy.common import Saver
 
 from eigenwalk.errors import InputError
 from eigenwalk.filters import (DegenerateWeightsError, LinearGaussianModel, ModelError,
-                               ParticleFilter, UnivariateGrowthModel, run_filter, sir_step)
+                               ParticleFilter, UnivariateGrowthModel, effective_sample_size,
+                               run_filter, sir_step)
+from eigenwalk.filters.sir import normalise_log_weights
 
 
 def random_walk(d: int = 2) -> LinearGaussianModel:
@@ -358,3 +360,35 @@ def test_linear_gaussian_model_validation() -> None:
         singular.transition_log_density(np.zeros((3, 2)), np.zeros((3, 2)))
     with pytest.raises(InputError, match="sigma_v must be a positive number"):
         UnivariateGrowthModel(sigma_v=0.0)
+
+
+def test_weight_helpers() -> None:
+    with np.errstate(divide="ignore"):
+        lw = np.log(np.array([0.2, 0.0, 0.5, 0.3])) + 7.0
+    normalised, total = normalise_log_weights(lw)
+    np.testing.assert_allclose(np.exp(normalised), [0.2, 0.0, 0.5, 0.3], rtol=1e-12)
+    assert total == pytest.approx(7.0)
+    assert effective_sample_size(lw) == pytest.approx(1 / (0.04 + 0.25 + 0.09))
+    assert effective_sample_size(np.zeros(50)) == pytest.approx(50)
+    normalised, total = normalise_log_weights(np.full(3, -np.inf))
+    assert total == -np.inf and np.all(normalised == -np.inf)
+
+
+def test_tiny_weights_are_zero_but_log_weights_exact() -> None:
+    # A particle 720 nats below the best has weight exp(-720) ~ 1e-313 (subnormal): its
+    # weight is flushed to 0 (so it is never resampled), its log-weight is kept exactly.
+    class Fixed:
+        def initial(self, n, rng):
+            return np.arange(n, dtype=float)[:, None]
+
+        def transition(self, x, rng):
+            return x
+
+        def log_likelihood(self, x, z):
+            return np.where(x[:, 0] == 0, -720.0, 0.0)
+
+    pf = ParticleFilter(Fixed(), 4, ess_threshold=0.0, rng=0)
+    pf.update(None)
+    assert pf.weights[0] == 0.0
+    np.testing.assert_allclose(pf.weights[1:], 1 / 3)
+    assert pf.log_weights[0] == pytest.approx(-720.0 - np.log(3), rel=1e-12)

@@ -84,7 +84,8 @@ def test_asf_units_and_structure(cmu_dir):
     assert femur.limits.shape == (3, 2)
     assert np.linalg.norm(femur.direction) == pytest.approx(1.0)
     assert len(skeleton.bones) == 30 and "root" not in skeleton.bones
-    assert skeleton.bones["lhipjoint"].dof == () and skeleton.bones["lhipjoint"].limits.shape == (0, 2)
+    assert skeleton.bones["lhipjoint"].dof == ()
+    assert skeleton.bones["lhipjoint"].limits.shape == (0, 2)
     assert skeleton.parents["lfemur"] == "lhipjoint" and skeleton.parents["lhipjoint"] == "root"
     assert skeleton.children("root") == ("lhipjoint", "rhipjoint", "lowerback")
     assert set(skeleton.children("thorax")) == {"lowerneck", "lclavicle", "rclavicle"}

@@ -72,12 +72,12 @@ def test_filterpy_residual_is_biased_and_ours_is_not() -> None:
     try:
         np.random.seed(290)
         theirs = np.stack([np.bincount(monte_carlo.residual_resample(w), minlength=4)
-                           for _ in range(N_DRAWS)])
+                           for _ in range(1000)])
     finally:
         np.random.set_state(state)
     mean = theirs.mean(axis=0)
     variance = np.maximum(theirs.var(axis=0, ddof=1), 4 * w * (1 - w))
-    assert np.any(np.abs(mean - 4 * w) > 4.5 * np.sqrt(variance / N_DRAWS))
+    assert np.any(np.abs(mean - 4 * w) > 4.5 * np.sqrt(variance / 1000))
 
 
 @pytest.mark.parametrize("wkey", sorted(WEIGHTS))
@@ -114,6 +114,17 @@ def _reference_search(c: np.ndarray, u: float) -> int:
     raise AssertionError("uniform past the end of the cumulative sum")
 
 
+def _reference_sorted_uniforms(n: int, rng: np.random.Generator) -> list[float]:
+    """Order statistics of n uniforms: partial sums of n + 1 exponentials over their total."""
+    e = rng.standard_exponential(n + 1)
+    total = sum(e)
+    sums, out = 0.0, []
+    for k in range(n):
+        sums += e[k]
+        out.append(sums / total)
+    return out
+
+
 def _reference(name: str, w: np.ndarray, seed: int) -> np.ndarray:
     """Per-uniform loop implementing each scheme from its textbook definition."""
     rng = np.random.default_rng(seed)
@@ -128,14 +139,15 @@ def _reference(name: str, w: np.ndarray, seed: int) -> np.ndarray:
         us = rng.random(n)
         return np.array([_reference_search(c, (k + us[k]) / n) for k in range(n)])
     if name == "multinomial":
-        return np.array([_reference_search(c, u) for u in rng.random(n)])
+        return np.array([_reference_search(c, u) for u in _reference_sorted_uniforms(n, rng)])
     copies = [int(np.floor(n * pi)) for pi in p]
     fixed = [i for i in range(n) for _ in range(copies[i])]
     rest = n - len(fixed)
     r = n * p - np.array(copies)
     rc = np.cumsum(r / r.sum())
     rc[-1] = np.inf
-    return np.array(fixed + [_reference_search(rc, u) for u in rng.random(rest)], dtype=int)
+    drawn = [_reference_search(rc, u) for u in _reference_sorted_uniforms(rest, rng)]
+    return np.array(fixed + drawn, dtype=int)
 
 
 @pytest.mark.parametrize("name", SCHEMES)
@@ -158,18 +170,27 @@ def test_same_seed_same_indexes(name: str) -> None:
 
 
 class _TopGenerator(np.random.Generator):
-    """A generator whose uniforms are all the largest double below 1."""
+    """A generator whose uniforms all sit at the top of [0, 1).
+
+    Its uniforms are the largest double below 1; its exponentials are 1 except a tiny
+    last one, so that sorted uniforms built from them end at (or round to) 1.0.
+    """
 
     def random(self, size=None, dtype=np.float64, out=None):
         top = np.nextafter(1.0, 0.0)
         return top if size is None else np.full(size, top)
 
+    def standard_exponential(self, size=None, dtype=np.float64, method="zig", out=None):
+        e = np.ones(size)
+        e[-1] = 1e-300
+        return e
+
 
 @pytest.mark.parametrize("name", SCHEMES)
 def test_round_off_guard(name: str) -> None:
     # Ten weights of 0.1 sum to 0.9999999999999999 and (U + 9) / 10 rounds to 1.0 for the
-    # largest U: without the guard the search runs past the end or lands on a trailing
-    # zero weight.
+    # largest U (as do the sorted uniforms of _TopGenerator): without the guard a point
+    # runs past the end or lands on a trailing zero weight.
     w = np.concatenate([np.full(10, 0.1), np.zeros(3)])
     assert np.cumsum(w)[-1] < 1.0
     idx = RESAMPLERS[name](w, _TopGenerator(np.random.PCG64(0)))

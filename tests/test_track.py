@@ -68,16 +68,10 @@ def test_initial_state_recovers_planted_phase_and_coefficients(world):
 
 def test_prior_missing_angles_is_rejected(world):
     prior = small_prior()
-    bad = CyclicPrior(prior.mean[:, :18], prior.components[:, :, :18] /
-                      np.linalg.norm(prior.components[:, :, :18].reshape(3, -1), axis=1)[:, None,
-                                                                                      None],
-                      prior.singular_values, prior.coef_std, prior.names[:18], fps=120,
-                      mean_period=120, stride_length=1.0) if False else None
     names = list(prior.names)
     names[names.index("ltibia.rx")] = "other.rx"
     renamed = CyclicPrior(prior.mean, prior.components, prior.singular_values, prior.coef_std,
                           names, fps=120, mean_period=120, stride_length=1.0)
-    assert bad is None
     with pytest.raises(InputError, match="ltibia.rx"):
         CyclicTracker(renamed, *world, n_particles=10)
 
@@ -88,8 +82,7 @@ def test_likelihood_projection_matches_camera(world):
     tracker = CyclicTracker(prior, body, camera, n_particles=10, fps=30, rng=0)
     like = tracker.likelihood
     x = tracker.layout.pack([0.1, 0.0, 0.0], 3.0, 0.8, [0, 0.9, 0], [0, 0.3, 0])
-    T = tracker.model_transforms(x[None]) if hasattr(tracker, "model_transforms") else \
-        body.limb_transforms(*tracker.pose(x[None]))
+    T = body.limb_transforms(*tracker.pose(x[None]))
     u, v, depth, world_points = like._project(T)
     world_direct = np.einsum("lab,lsb->lsa", T[0, :, :3, :3], like.points) + T[0, :, None, :3, 3]
     pixels = camera.project(world_direct)
@@ -111,7 +104,7 @@ def test_model_protocol_and_particle_sets_round_trip(world, tmp_path):
     assert result.n_frames == 3 and result.markers.shape == (3, 15, 3)
     assert set(result.particle_sets) == {1, 2}
     kept = result.particle_sets[2]
-    assert kept.particles.shape == (20, tracker.layout.dim) and kept.x_prev.shape == (20, 13)
+    assert kept.particles.shape == (20, tracker.layout.dim) and kept.x_prev.shape == (20, 11)
     assert np.logaddexp.reduce(kept.log_weights) == pytest.approx(0.0)
     # The kept x_prev rows are the previous states: their transition density is finite and
     # the model's likelihood can be re-evaluated from them.

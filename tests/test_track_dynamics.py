@@ -44,6 +44,8 @@ def test_cyclic_transition_moments_match_closed_form():
     n = 200_000
     draws = dyn.transition(np.tile(x_prev, (n, 1)), rng=1)
     heading = euler_xyz_matrix(x_prev[L.rotation]) @ np.array([0.0, 0.0, 1.0])
+    heading[1] = 0.0  # levelled
+    heading /= np.linalg.norm(heading)
     mean = x_prev.copy()
     mean[L.phase] = 43.0
     mean[L.translation] += heading * 1.3 * 3.0 / 100
@@ -118,3 +120,28 @@ def test_bad_parameters_are_rejected():
         CyclicDynamics(100, [1.0], np.nan)
     with pytest.raises(InputError, match=r"\(n, 9\)"):
         CyclicDynamics(100, [1.0], 1.0).transition(np.zeros((3, 4)))
+
+
+def test_forward_noise_moments_and_density():
+    params = CyclicParams(translation_std=(0.01, 0.02, 0.03), forward_std=0.05, up=None)
+    dyn = CyclicDynamics(100, [1.0], stride_length=1.0, params=params)
+    L = dyn.layout
+    x_prev = L.pack([0.0], 10.0, 2.0, [0.0, 1.0, 0.0], [0.3, 0.7, 0.1])
+    heading = euler_xyz_matrix(x_prev[L.rotation]) @ [0.0, 0.0, 1.0]  # not levelled
+    cov = np.diag([0.01, 0.02, 0.03]) ** 2 + 0.05 ** 2 * np.outer(heading, heading)
+    n = 200_000
+    draws = dyn.transition(np.tile(x_prev, (n, 1)), rng=11)
+    mean = x_prev[L.translation] + heading * 1.0 * 2.0 / 100
+    tau = draws[:, L.translation]
+    np.testing.assert_array_less(np.abs(tau.mean(0) - mean), 5 * np.sqrt(np.diag(cov) / n))
+    np.testing.assert_allclose(np.cov(tau.T), cov, atol=5 * cov.max() * np.sqrt(2 / n))
+    few = draws[:20]
+    got = dyn.transition_log_density(few, np.tile(x_prev, (20, 1)))
+    std = dyn.transition_std
+    want = stats.multivariate_normal(mean, cov).logpdf(few[:, L.translation])
+    for k in [*range(L.translation.start), *range(L.rotation.start, L.dim)]:
+        if k == L.phase:
+            want = want + stats.norm.logpdf(few[:, k], x_prev[k] + x_prev[L.speed], std[k])
+        else:
+            want = want + stats.norm.logpdf(few[:, k], x_prev[k], std[k])
+    np.testing.assert_allclose(got, want, rtol=1e-10)

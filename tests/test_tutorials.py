@@ -28,12 +28,34 @@ def test_tutorial_is_jupytext_percent_format(path):
     assert lines[first] == "# %% [markdown]"
     assert lines[first + 1].startswith("# # "), "the first cell must start with a title"
     assert sum(line == "# %%" for line in lines) >= 2, "fewer than two code cells"
+    # The docs render markdown line by line only within a paragraph; keep inline code and
+    # maths on one line so that they render the same in a notebook and in the docs.
+    in_markdown = False
+    for number, line in enumerate(lines, start=1):
+        if line.startswith("# %%"):
+            in_markdown = line == "# %% [markdown]"
+        elif in_markdown and not line.strip().startswith("# ```"):
+            assert line.count("`") % 2 == 0, f"line {number}: inline code broken over lines"
+            assert line.replace("$$", "").count("$") % 2 == 0, (
+                f"line {number}: inline maths broken over lines")
+
+
+def _uses_data(path: Path) -> bool:
+    return "EIGENWALK_TUTORIAL_SYNTHETIC" in path.read_text(encoding="utf-8")
+
+
+#: Each tutorial as it runs (on CMU data where it is found), and those that read data
+#: once more with the synthetic fallback forced.
+RUNS = [(p, False) for p in TUTORIALS] + [(p, True) for p in TUTORIALS if _uses_data(p)]
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("path", TUTORIALS, ids=[p.stem for p in TUTORIALS])
-def test_tutorial_runs(path, tmp_path):
+@pytest.mark.parametrize("path, synthetic", RUNS,
+                         ids=[p.stem + ("-synthetic" if s else "") for p, s in RUNS])
+def test_tutorial_runs(path, synthetic, tmp_path):
     env = dict(os.environ, EIGENWALK_TUTORIAL_SMALL="1", MPLBACKEND="Agg")
+    if synthetic:
+        env["EIGENWALK_TUTORIAL_SYNTHETIC"] = "1"
     result = subprocess.run([sys.executable, str(path)], cwd=tmp_path, env=env,
                             capture_output=True, text=True, timeout=300)
     assert result.returncode == 0, result.stdout[-2000:] + result.stderr[-4000:]

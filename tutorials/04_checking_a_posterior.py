@@ -15,9 +15,9 @@
 # # Checking a posterior with emcee
 #
 # A particle filter can be wrong without raising anything: too few particles, a cloud
-# that collapsed, a likelihood scaled by the wrong factor. `eigenwalk.diagnostics.
-# posterior_check` tests one frame offline. Given the filter's weighted cloud at frame
-# $t-1$, the exact filtering density at frame $t$ is
+# that collapsed, a likelihood scaled by the wrong factor.
+# `eigenwalk.diagnostics.posterior_check` tests one frame offline. Given the filter's
+# weighted cloud at frame $t-1$, the exact filtering density at frame $t$ is
 #
 # $$\pi(x) \propto p(z_t \mid x) \sum_j w_j\, p(x \mid x_j),$$
 #

@@ -81,7 +81,8 @@ def markdown_to_rst(markdown: str) -> list[str]:
     markdown : str
         Markdown text: ATX headings (``#`` to ``####``), paragraphs, ``-``/``*``/``1.``
         lists, fenced code blocks, ``$$`` display maths, inline code, emphasis, links
-        and ``$...$`` inline maths.
+        and ``$...$`` inline maths. Inline markup may run over a line break: each
+        paragraph and each list item is converted as one line.
 
     Returns
     -------
@@ -89,12 +90,21 @@ def markdown_to_rst(markdown: str) -> list[str]:
         The reStructuredText lines, ending with a blank line.
     """
     out: list[str] = []
+    block: list[str] = []  # the paragraph or list item being collected
+
+    def flush() -> None:
+        if block:
+            out.append(_inline(" ".join(part.strip() if i else part.rstrip()
+                                        for i, part in enumerate(block))))
+            block.clear()
+
     lines = markdown.splitlines()
     i = 0
     while i < len(lines):
         line = lines[i]
         stripped = line.strip()
         if stripped.startswith("```"):
+            flush()
             language = stripped[3:].strip() or "text"
             out += ["", f".. code-block:: {language}", ""]
             i += 1
@@ -103,6 +113,7 @@ def markdown_to_rst(markdown: str) -> list[str]:
                 i += 1
             out.append("")
         elif stripped.startswith("$$"):
+            flush()
             out += ["", ".. math::", ""]
             body = stripped[2:]
             while not body.rstrip().endswith("$$"):
@@ -115,18 +126,28 @@ def markdown_to_rst(markdown: str) -> list[str]:
                 out.append("   " + body.strip())
             out.append("")
         elif re.match(r"^#{1,4}\s", stripped):
+            flush()
             level = len(stripped) - len(stripped.lstrip("#"))
             title = _inline(stripped[level:].strip())
             out += ["", title, _HEADING_UNDERLINES[level] * len(title), ""]
         elif _LIST_ITEM.match(line):
+            flush()
             # rST needs a blank line before a list; markdown does not.
-            if out and out[-1].strip() and not _LIST_ITEM.match(out[-1]) \
-                    and not out[-1].startswith(" "):
+            if out and out[-1].strip() and not _LIST_ITEM.match(out[-1]):
                 out.append("")
-            out.append(_inline(line))
+            block.append(line)
+        elif not stripped:
+            flush()
+            out.append("")
+        elif block and _LIST_ITEM.match(block[0]) and not line[0].isspace():
+            # A paragraph straight after a list item ends the list.
+            flush()
+            out.append("")
+            block.append(line)
         else:
-            out.append(_inline(line))
+            block.append(line)
         i += 1
+    flush()
     out.append("")
     return out
 

@@ -113,13 +113,12 @@ _MARKERS = {
 }
 
 
-def _vec_rz_ry_rx(euler: np.ndarray) -> np.ndarray:
-    """Row-major entries of ``Rz Ry Rx`` for angles (..., 3, n) -> (..., 9, n)."""
-    c, s = cos_sin(euler)
+def _vec_rz_ry_rx(c: np.ndarray, s: np.ndarray) -> np.ndarray:
+    """Row-major entries of ``Rz Ry Rx`` from cosines and sines (..., 3, n) -> (..., 9, n)."""
     cx, cy, cz = c[..., 0, :], c[..., 1, :], c[..., 2, :]
     sx, sy, sz = s[..., 0, :], s[..., 1, :], s[..., 2, :]
     czsy, szsy = cz * sy, sz * sy
-    out = np.empty(euler.shape[:-2] + (9, euler.shape[-1]))
+    out = np.empty(c.shape[:-2] + (9, c.shape[-1]))
     out[..., 0, :] = cz * cy
     out[..., 1, :] = czsy * sx - sz * cx
     out[..., 2, :] = czsy * cx + sz * sx
@@ -130,6 +129,10 @@ def _vec_rz_ry_rx(euler: np.ndarray) -> np.ndarray:
     out[..., 7, :] = cy * sx
     out[..., 8, :] = cy * cx
     return out
+
+
+# States per block of the forward kinematics (see Body._chunks).
+_CHUNK = 1024
 
 
 @dataclass(frozen=True)
@@ -158,13 +161,15 @@ class BoneSpec:
 
 
 def _default_bones() -> tuple[dict[str, BoneSpec], dict[str, str]]:
-    """A default adult of about 1.75 m, laid out as a CMU ASF skeleton (y up, facing +z).
+    """A default adult laid out as a CMU ASF skeleton (y up, facing +z).
 
     Directions and local axes follow the CMU template (legs splayed 20 degrees in the
     frontal plane with matching axes, arms along +-x with the template's arm axes), so
     that CMU AMC angles pose it as they pose a CMU subject. Lengths, in metres, are round
     values for an adult: hip joint 0.09, thigh 0.42, shin 0.42, three back segments of
     0.13, lower and upper neck 0.08, head 0.09, clavicle 0.18, upper arm 0.29, forearm 0.25.
+    Standing, the end of the head bone is about 1.57 m above the ground (ankles plus 0.08 m),
+    close to the CMU training subjects 07 (1.56 m) and 08 (1.53 m).
     """
     deg = np.pi / 180.0
     s20, c20 = np.sin(20 * deg), np.cos(20 * deg)
@@ -189,8 +194,9 @@ def _default_bones() -> tuple[dict[str, BoneSpec], dict[str, str]]:
     add("head", "upperneck", (0, 1, 0), 0.09, dof=xyz)
     for side, sign in (("l", 1.0), ("r", -1.0)):
         add(f"{side}clavicle", "thorax", (sign * 0.96, 0.28, 0.0), 0.18, dof=("ry", "rz"))
-        add(f"{side}humerus", f"{side}clavicle", (sign, 0, 0), 0.29, (180, -sign * 30, -sign * 90), xyz)
-        add(f"{side}radius", f"{side}humerus", (sign, 0, 0), 0.25, (180, -sign * 30, -sign * 90), ("rx",))
+        arm_axis = (180, -sign * 30, -sign * 90)
+        add(f"{side}humerus", f"{side}clavicle", (sign, 0, 0), 0.29, arm_axis, xyz)
+        add(f"{side}radius", f"{side}humerus", (sign, 0, 0), 0.25, arm_axis, ("rx",))
     return bones, parents
 
 
@@ -266,7 +272,7 @@ class Body:
                  root_orientation: Sequence[float] = (0.0, 0.0, 0.0), root_axis: str = "XYZ",
                  radii: Mapping | np.ndarray | None = None, name: str = "body") -> None:
         self.name = str(name)
-        joints = list(_PARENT_JOINT)
+        joints = [_LIMBS[limb][0] for limb in LIMB_NAMES]   # limb j is moved by joint j
         self._joint_names = tuple(joints)
         self._joint_parent = np.array(
             [-1 if _PARENT_JOINT[j] is None else joints.index(_PARENT_JOINT[j]) for j in joints])
@@ -479,7 +485,7 @@ class Body:
 
     @classmethod
     def default(cls, radii: Mapping | np.ndarray | None = None) -> "Body":
-        """The default adult body (about 1.75 m; see :func:`_default_bones` for lengths)."""
+        """The default adult body (lengths and layout in :func:`_default_bones`)."""
         bones, parents = _default_bones()
         return cls(bones, parents, radii=radii, name="default")
 
@@ -489,12 +495,8 @@ class Body:
         """Number of limbs L (10)."""
         return len(LIMB_NAMES)
 
-    def _frames(self, angles, translation, rotation) -> tuple[np.ndarray, np.ndarray, tuple]:
-        """Limb rotations F (L, 3, 3, B) and origins p (L, 3, B), plus the batch shape.
-
-        The batch is the last (contiguous) axis so that every step is a few long vector
-        operations or one BLAS product per joint, whatever the batch size.
-        """
+    def _inputs(self, angles, translation, rotation):
+        """Checked inputs flattened to (B, 19), (B, 3), (B, 3), plus the batch shape."""
         angles = np.asarray(angles, dtype=np.float64)
         translation = np.asarray(translation, dtype=np.float64)
         rotation = np.asarray(rotation, dtype=np.float64)
@@ -511,41 +513,60 @@ class Body:
                              f"{translation.shape} and rotation {rotation.shape} do not "
                              f"broadcast") from None
         n = int(np.prod(shape))
+        flat = [np.broadcast_to(v, shape + v.shape[-1:]).reshape(n, v.shape[-1])
+                for v in (angles, translation, rotation)]
+        return flat, shape
+
+    def _chunks(self, n: int):
+        # Blocks of states small enough for the intermediate arrays to stay in cache,
+        # which halves the time of large batches.
+        for start in range(0, n, _CHUNK):
+            yield slice(start, min(start + _CHUNK, n))
+
+    def _frames(self, angles, translation, rotation) -> np.ndarray:
+        """Homogeneous limb transforms with the batch last, (L, 4, 4, B), from flat inputs.
+
+        The batch is the last (contiguous) axis so that every step is a few long vector
+        operations or one BLAS product per joint, whatever the batch size.
+        """
+        n = len(angles)
         n_angles = len(BODY_ANGLES)
         ext = np.empty((n_angles + 4, n))
-        ext[:n_angles] = np.broadcast_to(angles, shape + (n_angles,)).reshape(n, n_angles).T
-        ext[n_angles:-1] = np.broadcast_to(rotation, shape + (3,)).reshape(n, 3).T
+        ext[:n_angles] = angles.T
+        ext[n_angles:-1] = rotation.T
         ext[-1] = 0.0
+        cos, sin = cos_sin(ext)                 # every angle's trigonometry in one pass
         n_joints = len(self._joint_names)
         N = np.empty((n_joints, 9, n))
         # One-axis joints: N = B0 + sin B1 + (1 - cos) B2 (Rodrigues), one BLAS product.
         if len(self._hinge):
-            theta = ext[self._hinge_source]                            # (H, n)
             basis = np.empty((len(self._hinge), 3, n))
-            cos, sin = cos_sin(theta)
             basis[:, 0] = 1.0
-            basis[:, 1] = sin
-            np.subtract(1.0, cos, out=basis[:, 2])
+            basis[:, 1] = sin[self._hinge_source]
+            np.subtract(1.0, cos[self._hinge_source], out=basis[:, 2])
             N[self._hinge] = np.matmul(self._hinge_basis, basis)
         # Other joints: the entries of M, then N = kron(P, Q^T) vec(M) per joint.
         for joints, order in self._groups:
-            euler = ext[self._source[joints]]                          # (G, 3, n)
+            source = self._source[joints]
             if order == "XYZ":
-                vec_m = _vec_rz_ry_rx(euler)
+                vec_m = _vec_rz_ry_rx(cos[source], sin[source])
             else:
-                M = euler_matrix(np.moveaxis(euler, 1, -1), order)     # (G, n, 3, 3)
+                M = euler_matrix(np.moveaxis(ext[source], 1, -1), order)   # (G, n, 3, 3)
                 vec_m = np.moveaxis(M.reshape(M.shape[:-2] + (9,)), -1, 1)
             N[joints] = np.matmul(self._kron[joints], vec_m)
         N = N.reshape(n_joints, 3, 3, n)
-        F = np.empty_like(N)
-        p = np.empty((n_joints, 3, n))
+        out = np.empty((n_joints, 4, 4, n))
+        F = out[:, :3, :3]
+        p = out[:, :3, 3]
+        out[:, 3, :3] = 0.0
+        out[:, 3, 3] = 1.0
         F[0] = N[0]
-        p[0] = np.broadcast_to(translation, shape + (3,)).reshape(n, 3).T
+        p[0] = translation.T
         for level, parent in self._levels:
             Fp = F[parent]
             F[level] = np.einsum("jikb,jklb->jilb", Fp, N[level])
             p[level] = p[parent] + np.einsum("jikb,jk->jib", Fp, self._offsets[level])
-        return F, p, shape
+        return out
 
     def limb_transforms(self, angles: np.ndarray, translation: np.ndarray,
                         rotation: np.ndarray) -> np.ndarray:
@@ -569,13 +590,13 @@ class Body:
             is the proximal joint in world coordinates (metres). Leading shapes
             broadcast.
         """
-        F, p, shape = self._frames(angles, translation, rotation)
-        n_limbs, n = F.shape[0], F.shape[-1]
-        out = np.empty((n, n_limbs, 4, 4))
-        out[..., :3, :3] = np.moveaxis(F, -1, 0)
-        out[..., :3, 3] = np.moveaxis(p, -1, 0)
+        (angles, translation, rotation), shape = self._inputs(angles, translation, rotation)
+        out = np.empty((len(angles), self.n_limbs, 4, 4))
         out[..., 3, :3] = 0.0
         out[..., 3, 3] = 1.0
+        for rows in self._chunks(len(angles)):
+            frames = self._frames(angles[rows], translation[rows], rotation[rows])
+            out[rows, :, :3] = np.moveaxis(frames[:, :3], -1, 0)
         return out.reshape(shape + out.shape[1:])
 
     def markers(self, angles: np.ndarray, translation: np.ndarray,
@@ -595,10 +616,14 @@ class Body:
             end of the tibia; pelvis is the root, thorax the end of the thorax bone (base
             of the neck), head the end of the head bone.
         """
-        F, p, shape = self._frames(angles, translation, rotation)
+        (angles, translation, rotation), shape = self._inputs(angles, translation, rotation)
+        out = np.empty((len(angles), len(MARKER_NAMES), 3))
         joint = self._marker_joint
-        out = p[joint] + np.einsum("mikb,mk->mib", F[joint], self._marker_offset)
-        out = np.ascontiguousarray(np.moveaxis(out, -1, 0))
+        for rows in self._chunks(len(angles)):
+            frames = self._frames(angles[rows], translation[rows], rotation[rows])
+            F, p = frames[joint, :3, :3], frames[joint, :3, 3]
+            out[rows] = np.moveaxis(p + np.einsum("mikb,mk->mib", F, self._marker_offset),
+                                    -1, 0)
         return out.reshape(shape + out.shape[1:])
 
     def surface_samples(self, n_per_limb: int,

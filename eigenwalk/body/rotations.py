@@ -22,10 +22,18 @@ def cos_sin(angle: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     numpy's float64 ``tan`` is vectorised with SIMD where ``cos`` and ``sin`` are not (a
     tenfold difference on large batches); the half-angle formulas are exact to a few ulp.
     """
-    t = np.tan(0.5 * np.asarray(angle, dtype=np.float64))
+    # in-place steps: on cache-sized batches allocation costs more than the arithmetic
+    angle = np.asarray(angle, dtype=np.float64)
+    t = np.multiply(angle.reshape(-1), 0.5)       # a 1-d array even for a scalar
+    np.tan(t, out=t)
     t2 = t * t
-    inv = 1.0 / (1.0 + t2)
-    return (1.0 - t2) * inv, 2.0 * t * inv
+    inv = t2 + 1.0
+    np.reciprocal(inv, out=inv)
+    cos = np.subtract(1.0, t2, out=t2)
+    cos *= inv
+    t *= 2.0
+    t *= inv
+    return cos.reshape(angle.shape), t.reshape(angle.shape)
 
 
 def check_order(order: str, what: str = "order") -> str:

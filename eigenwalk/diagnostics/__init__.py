@@ -6,6 +6,7 @@ before, and compares the sample with the filter's cloud at that frame: means, st
 deviations, standardized mean differences, weighted KS statistics, the sampler's
 autocorrelation time, acceptance and effective sample size, and a verdict
 (:attr:`PosteriorCheck.agrees`) against settable :class:`AgreementThresholds`.
+:func:`check_track_frame` does the same for a saved tracking run.
 """
 
 from __future__ import annotations
@@ -15,12 +16,15 @@ from .plot import plot_check
 from .stats import (circular_mean, effective_sample_size, unwrap_around, weighted_ks_statistic,
                     weighted_mean_std)
 from .target import FilteringTarget, likelihood_needs_x_prev
+from .tracking import check_track_frame, tracking_periodic_dims
 
 __all__ = [
     "posterior_check",
     "PosteriorCheck",
     "AgreementThresholds",
     "FilteringTarget",
+    "check_track_frame",
+    "tracking_periodic_dims",
     "plot_check",
     "weighted_ks_statistic",
     "weighted_mean_std",

@@ -26,7 +26,8 @@ from .._random import as_generator
 from ..errors import InputError
 from .stats import (circular_mean, effective_sample_size, unwrap_around, weighted_ks_statistic,
                     weighted_mean_std)
-from .target import ANCESTOR_MODES, FilteringTarget, validate_cloud, validate_periodic
+from .target import (ANCESTOR_MODES, FilteringTarget, merge_duplicates, validate_cloud,
+                     validate_periodic)
 
 __all__ = ["AgreementThresholds", "PosteriorCheck", "posterior_check", "FORMAT_VERSION"]
 
@@ -38,35 +39,46 @@ FORMAT_VERSION = 1
 class AgreementThresholds:
     """When a filter's cloud counts as agreeing with the MCMC sample.
 
-    A dimension disagrees when any of its three effect sizes exceeds its bound; the
-    filter agrees when no dimension disagrees and its cloud is not degenerate. The
-    bounds are effect sizes, not significance levels: with the default chain and a
-    cloud of a few hundred effective particles or more, Monte Carlo noise alone stays
-    well below them (KS noise ~ 1.36 sqrt(1/ESS_pf + 1/ESS_mcmc) ≈ 0.07 at ESS_pf = 500).
+    A dimension disagrees when one of its three effect sizes is both beyond its bound
+    and beyond what sampling noise alone would give; the filter agrees when no
+    dimension disagrees and its cloud is not degenerate.
+
+    The bounds are effect sizes: how far the filter's cloud may be from the exact
+    posterior. The noise condition keeps small samples (a cloud saved as a subset of a
+    few hundred particles, a short chain) from raising false alarms: with effective
+    sample sizes n (filter, ``1 / sum w^2``) and m (MCMC, from the autocorrelation
+    time) and ``u = sqrt(1/n + 1/m)``, a mean difference must also exceed ``noise_z``
+    standard errors (``|smd| > noise_z u``), the KS statistic its null level
+    ``(noise_z / 2) 1.36 u`` (the 95 % level for ``noise_z = 2``), and the log
+    standard-deviation ratio ``noise_z sqrt(1/(2n) + 1/(2m))``. ``noise_z = 0`` judges
+    effect sizes alone.
 
     Parameters
     ----------
     max_abs_smd : float
-        Largest allowed |standardized mean difference|, the mean difference divided by
+        Largest allowed absolute standardized mean difference, the mean difference divided by
         the pooled standard deviation ``sqrt((s_mcmc^2 + s_pf^2) / 2)``. Default 0.25.
     max_ks : float
         Largest allowed two-sample Kolmogorov-Smirnov statistic (PF side weighted).
-        Default 0.15.
+        Default 0.2.
     max_std_ratio : float
         Largest allowed ratio of the two standard deviations, either way round
         (``max(s_pf/s_mcmc, s_mcmc/s_pf)``). Default 1.5.
     min_pf_ess : float
         Smallest effective sample size ``1 / sum w^2`` of the filter's cloud; a cloud
         below it is degenerate and cannot agree whatever its moments. Default 20.
+    noise_z : float
+        Width of the noise condition in standard errors (see above). Default 2.
     """
 
     max_abs_smd: float = 0.25
-    max_ks: float = 0.15
+    max_ks: float = 0.2
     max_std_ratio: float = 1.5
     min_pf_ess: float = 20.0
+    noise_z: float = 2.0
 
     def __post_init__(self) -> None:
-        for name in ("max_abs_smd", "max_ks", "max_std_ratio", "min_pf_ess"):
+        for name in ("max_abs_smd", "max_ks", "max_std_ratio", "min_pf_ess", "noise_z"):
             value = getattr(self, name)
             if not isinstance(value, (int, float)) or not math.isfinite(value) or value < 0:
                 raise InputError(f"{name} must be a finite number >= 0, got {value!r}")
@@ -124,7 +136,9 @@ class PosteriorCheck:
     mcmc_ess : ndarray, shape (k,)
         MCMC effective sample size, ``S / autocorr_time``.
     pf_ess : float
-        The cloud's effective sample size ``1 / sum w^2``.
+        The cloud's effective sample size ``1 / sum w^2`` after merging identical
+        particles (their weights add), so that a resampled cloud, whose equal weights
+        hide its duplicates, is not credited with more information than it holds.
     thresholds : AgreementThresholds
         What ``agrees`` is judged against; ``with_thresholds`` re-judges.
     n_walkers, n_steps, burn : int
@@ -161,24 +175,41 @@ class PosteriorCheck:
     info: dict[str, Any] = field(default_factory=dict, repr=False)
 
     @property
+    def _noise_unit(self) -> np.ndarray:
+        return np.sqrt(1.0 / self.pf_ess + 1.0 / np.maximum(self.mcmc_ess, 1.0))
+
+    @property
     def disagreements(self) -> dict[str, list[str]]:
         """For each disagreeing dimension (by name), which bounds it breaks and by how much."""
         t = self.thresholds
+        unit = self._noise_unit
+        with np.errstate(divide="ignore", invalid="ignore"):
+            log_ratio = np.abs(np.log(self.std_ratio))
         out: dict[str, list[str]] = {}
-        ratio = np.maximum(self.std_ratio, 1.0 / np.where(self.std_ratio > 0,
-                                                          self.std_ratio, np.inf))
         for i, name in enumerate(self.names):
             reasons = []
-            if not abs(self.smd[i]) <= t.max_abs_smd:
-                reasons.append(f"|smd| = {abs(self.smd[i]):.3g} > {t.max_abs_smd}")
-            if not self.ks[i] <= t.max_ks:
+            smd = abs(self.smd[i])
+            if not (smd <= t.max_abs_smd or smd <= t.noise_z * unit[i]):
+                reasons.append(f"|smd| = {smd:.3g} > {t.max_abs_smd}")
+            ks_null = 0.5 * t.noise_z * 1.36 * unit[i]
+            if not (self.ks[i] <= t.max_ks or self.ks[i] <= ks_null):
                 reasons.append(f"ks = {self.ks[i]:.3g} > {t.max_ks}")
-            if not ratio[i] <= t.max_std_ratio:
+            if not (log_ratio[i] <= np.log(t.max_std_ratio)
+                    or log_ratio[i] <= t.noise_z * unit[i] / np.sqrt(2.0)):
                 reasons.append(f"std ratio pf/mcmc = {self.std_ratio[i]:.3g} outside "
                                f"[1/{t.max_std_ratio}, {t.max_std_ratio}]")
             if reasons:
                 out[name] = reasons
         return out
+
+    @property
+    def ks_noise(self) -> np.ndarray:
+        """95 % level of the KS statistic between two samples of one distribution, (k,).
+
+        ``1.36 sqrt(1/ESS_pf + 1/ESS_mcmc)`` with the cloud's and the chain's effective
+        sample sizes: a KS statistic below it is within sampling noise.
+        """
+        return 1.36 * self._noise_unit
 
     @property
     def disagreeing_dims(self) -> tuple[str, ...]:
@@ -204,6 +235,13 @@ class PosteriorCheck:
                         **bounds: float) -> PosteriorCheck:
         """A copy judged against other bounds (a new object, or fields of the current one).
 
+        Parameters
+        ----------
+        thresholds : AgreementThresholds, optional
+            New bounds; default the current ones.
+        **bounds : float
+            Fields of :class:`AgreementThresholds` to change on top of them.
+
         Examples
         --------
         ``check.with_thresholds(max_ks=0.1).agrees``
@@ -226,7 +264,8 @@ class PosteriorCheck:
             "disagreements": self.disagreements,
             "pf_degenerate": self.pf_degenerate,
             "thresholds": {k: float(getattr(self.thresholds, k))
-                           for k in ("max_abs_smd", "max_ks", "max_std_ratio", "min_pf_ess")},
+                           for k in ("max_abs_smd", "max_ks", "max_std_ratio", "min_pf_ess",
+                                     "noise_z")},
             "dims": list(self.dims),
             "names": list(self.names),
             "chain_too_short": bool(self.chain_too_short),
@@ -240,13 +279,14 @@ class PosteriorCheck:
                      for k, v in self.info.items()},
         }
         for name in ("mcmc_mean", "mcmc_std", "pf_mean", "pf_std", "smd", "std_ratio", "ks",
-                     "autocorr_time", "mcmc_ess"):
+                     "ks_noise", "autocorr_time", "mcmc_ess"):
             out[name] = _json_array(getattr(self, name))
         out["per_dim"] = {
             n: {"mcmc_mean": _json_float(self.mcmc_mean[i]),
                 "mcmc_std": _json_float(self.mcmc_std[i]),
                 "pf_mean": _json_float(self.pf_mean[i]), "pf_std": _json_float(self.pf_std[i]),
                 "smd": _json_float(self.smd[i]), "ks": _json_float(self.ks[i]),
+                "ks_noise": _json_float(self.ks_noise[i]),
                 "std_ratio": _json_float(self.std_ratio[i]),
                 "autocorr_time": _json_float(self.autocorr_time[i]),
                 "mcmc_ess": _json_float(self.mcmc_ess[i])}
@@ -273,7 +313,15 @@ class PosteriorCheck:
         return "\n".join(lines)
 
     def plot(self, path: str | PathLike, max_points: int = 2000) -> None:
-        """Save a corner-style figure of both sides' marginals; see :func:`plot_check`."""
+        """Save a corner-style figure of both sides' marginals; see :func:`plot_check`.
+
+        Parameters
+        ----------
+        path : str or path-like
+            Output image (format from the extension).
+        max_points : int
+            Largest number of scatter points per side and panel.
+        """
         from .plot import plot_check
 
         plot_check(self, path, max_points=max_points)
@@ -314,7 +362,7 @@ def posterior_check(model: Any, prev_particles: np.ndarray, prev_weights: np.nda
                     transition_kwargs: Mapping[str, Any] | None = None,
                     ancestor: str = "mixture", max_prev: int | None = 20000,
                     max_pairs: int = 2 ** 20, backend: str | PathLike | None = None,
-                    backend_group: str = "posterior_check",
+                    backend_group: str = "posterior_check", moves: Any = None,
                     quiet: bool | None = None) -> PosteriorCheck:
     """Sample the exact filtering density at one frame with emcee and compare it with a filter.
 
@@ -393,6 +441,9 @@ def posterior_check(model: Any, prev_particles: np.ndarray, prev_weights: np.nda
         stays in memory with a warning. Default: in memory.
     backend_group : str
         Group name inside ``backend``, e.g. ``"frame_0042"``.
+    moves : emcee move or list of (move, weight), optional
+        emcee's proposal schedule (``EnsembleSampler(moves=...)``); default emcee's
+        stretch move.
     quiet : bool or None
         Progress bar control (see ``eigenwalk._progress.progress``).
 
@@ -498,7 +549,8 @@ def posterior_check(model: Any, prev_particles: np.ndarray, prev_weights: np.nda
         p0[bad] = pick + 0.1 * jitter * spread * generator.standard_normal((bad.size, k))
 
     backend_obj, backend_path = _make_backend(backend, backend_group)
-    sampler = emcee.EnsembleSampler(n_walkers, k, target, vectorize=True, backend=backend_obj)
+    sampler = emcee.EnsembleSampler(n_walkers, k, target, vectorize=True, backend=backend_obj,
+                                    moves=moves)
     if backend_obj is not None:
         backend_obj.reset(n_walkers, k)
     seed = int(generator.integers(2 ** 32))
@@ -552,6 +604,7 @@ def posterior_check(model: Any, prev_particles: np.ndarray, prev_weights: np.nda
         pf_samples=pf_samples, pf_weights=pf_w, smd=smd, std_ratio=std_ratio, ks=ks,
         autocorr_time=tau, chain_too_short=too_short,
         acceptance_fraction=np.asarray(sampler.acceptance_fraction, dtype=float),
-        mcmc_ess=ess, pf_ess=effective_sample_size(pf_w), thresholds=thresholds,
+        mcmc_ess=ess, pf_ess=effective_sample_size(merge_duplicates(pf_x, pf_w)[1]),
+        thresholds=thresholds,
         n_walkers=n_walkers, n_steps=n_steps, burn=burn,
         centres={d_: c for d_, c in centres.items() if d_ in dims_t}, info=info)

@@ -135,6 +135,22 @@ def circular_mean(values: np.ndarray, period: float, weights: np.ndarray | None 
 def unwrap_around(values: np.ndarray, centre: float, period: float) -> np.ndarray:
     """Map ``values`` modulo ``period`` into ``[centre - period/2, centre + period/2)``.
 
+    Parameters
+    ----------
+    values : ndarray, shape (...)
+        Positions on the circle, any real number.
+    centre : float
+        Centre of the window, in the units of ``values``.
+    period : float
+        Circumference, > 0.
+
+    Returns
+    -------
+    ndarray, shape (...)
+        ``values`` shifted by whole periods into the window.
+
+    Notes
+    -----
     Linear statistics (mean, standard deviation, KS) of a periodic coordinate are taken
     in this window, which is meaningful while the distribution is concentrated well
     within half a period of ``centre``.

@@ -21,7 +21,7 @@ import numpy as np
 from ..errors import InputError
 
 __all__ = ["FilteringTarget", "likelihood_needs_x_prev", "validate_cloud",
-           "validate_periodic", "ANCESTOR_MODES"]
+           "validate_periodic", "merge_duplicates", "ANCESTOR_MODES"]
 
 #: How the likelihood is evaluated when it depends on the previous state (see FilteringTarget).
 ANCESTOR_MODES = ("mixture", "best")
@@ -40,6 +40,11 @@ def likelihood_needs_x_prev(model: Any) -> bool:
     The model protocol says that a model whose observation density depends on the
     previous state declares ``x_prev``; the filter then passes each particle's
     pre-transition state (its ancestor at t-1).
+
+    Parameters
+    ----------
+    model : object
+        A filter model with a ``log_likelihood`` method.
     """
     return _declares(model.log_likelihood, "x_prev")
 
@@ -98,7 +103,24 @@ def validate_cloud(particles: Any, weights: Any, name: str, dim: int | None = No
 
 
 def validate_periodic(periodic: Mapping[int, float] | None, dim: int) -> dict[int, float]:
-    """Check a ``{dimension: period}`` mapping against state dimension ``dim``."""
+    """Check a ``{dimension: period}`` mapping against the state dimension.
+
+    Parameters
+    ----------
+    periodic : mapping of int to float or None
+        State dimensions (0-based) and their periods (finite, > 0).
+    dim : int
+        The state dimension d.
+
+    Returns
+    -------
+    dict of int to float
+
+    Raises
+    ------
+    InputError
+        A dimension outside [0, d) or a period that is not finite and positive.
+    """
     out: dict[int, float] = {}
     for key, value in (periodic or {}).items():
         if isinstance(key, bool) or not isinstance(key, (int, np.integer)) \
@@ -109,6 +131,33 @@ def validate_periodic(periodic: Mapping[int, float] | None, dim: int) -> dict[in
             raise InputError(f"period of dimension {key} must be finite and > 0, got {value}")
         out[int(key)] = period
     return out
+
+
+def merge_duplicates(particles: np.ndarray, weights: np.ndarray
+                     ) -> tuple[np.ndarray, np.ndarray]:
+    """One row per distinct particle with its summed weight; zero weights are dropped.
+
+    A resampled cloud holds many copies of each survivor; the merged cloud represents
+    the same distribution with fewer rows.
+
+    Parameters
+    ----------
+    particles : ndarray, shape (n, d)
+    weights : ndarray, shape (n,)
+        Non-negative, not all zero.
+
+    Returns
+    -------
+    particles : ndarray, shape (n', d)
+        Distinct rows (sorted lexicographically).
+    weights : ndarray, shape (n',)
+        Their summed weights, normalised.
+    """
+    keep = weights > 0
+    particles, weights = particles[keep], weights[keep]
+    unique, inverse = np.unique(particles, axis=0, return_inverse=True)
+    merged = np.bincount(inverse.ravel(), weights=weights, minlength=unique.shape[0])
+    return unique, merged / merged.sum()
 
 
 def _logsumexp_rows(a: np.ndarray) -> np.ndarray:
@@ -231,14 +280,14 @@ class FilteringTarget:
         else:
             self.fixed_state = np.zeros(self.dim)
         self.exact_cloud = True
-        particles, weights = self._merge(particles, weights)
+        particles, weights = merge_duplicates(particles, weights)
         if max_prev is not None and particles.shape[0] > int(max_prev):
             generator = rng if rng is not None else np.random.default_rng()
             positions = (generator.random() + np.arange(int(max_prev))) / int(max_prev)
             cumulative = np.cumsum(weights)
             cumulative[-1] = 1.0
             index = np.searchsorted(cumulative, positions)
-            particles, weights = self._merge(particles[index],
+            particles, weights = merge_duplicates(particles[index],
                                              np.full(index.size, 1.0 / index.size))
             self.exact_cloud = False
             warnings.warn(
@@ -249,16 +298,6 @@ class FilteringTarget:
         with np.errstate(divide="ignore"):
             self.log_prev_weights = np.log(weights)
         self.n_evaluations = 0
-
-    @staticmethod
-    def _merge(particles: np.ndarray, weights: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        # A resampled cloud holds many copies of each survivor; one row per distinct state
-        # with the summed weight gives the same mixture at a fraction of the cost.
-        keep = weights > 0
-        particles, weights = particles[keep], weights[keep]
-        unique, inverse = np.unique(particles, axis=0, return_inverse=True)
-        merged = np.bincount(inverse.ravel(), weights=weights, minlength=unique.shape[0])
-        return unique, merged / merged.sum()
 
     def full_state(self, theta: np.ndarray) -> np.ndarray:
         """Embed sampled coordinates in full states and wrap the periodic dimensions.
@@ -279,7 +318,18 @@ class FilteringTarget:
         return x
 
     def log_prob_states(self, x: np.ndarray) -> np.ndarray:
-        """The unnormalised log target at full states ``x`` of shape (n, d); returns (n,)."""
+        """The unnormalised log target at full states.
+
+        Parameters
+        ----------
+        x : ndarray, shape (n, d)
+            States (periodic dimensions already wrapped).
+
+        Returns
+        -------
+        ndarray, shape (n,)
+            NaN from the model is mapped to -inf.
+        """
         n = x.shape[0]
         out = np.empty(n)
         n_prev = self.prev_particles.shape[0]
@@ -320,8 +370,18 @@ class FilteringTarget:
         return value
 
     def __call__(self, theta: np.ndarray) -> np.ndarray:
-        """Log target at sampled coordinates ``theta`` (n, len(sample_dims)); returns (n,).
+        """Log target at sampled coordinates.
 
+        Parameters
+        ----------
+        theta : ndarray, shape (n, len(sample_dims))
+
+        Returns
+        -------
+        ndarray, shape (n,)
+
+        Notes
+        -----
         This is the vectorised log-probability handed to
         ``emcee.EnsembleSampler(..., vectorize=True)``.
         """

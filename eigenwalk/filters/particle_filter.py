@@ -12,7 +12,7 @@ from .._random import as_generator
 from ..errors import InputError
 from .resampling import as_resampler
 from .run import run_filter
-from .sir import BoundModel, check_ess_threshold, reweight, resample_if_needed
+from .sir import BoundModel, Weights, check_ess_threshold, resample_if_needed, reweight
 
 __all__ = ["ParticleFilter"]
 
@@ -26,24 +26,23 @@ def _readonly(a: np.ndarray) -> np.ndarray:
 class _Cloud:
     """A weighted cloud whose mean and covariance are computed on first use only."""
 
-    __slots__ = ("particles", "log_weights", "_mean", "_cov")
+    __slots__ = ("particles", "weights", "_mean", "_cov")
 
-    def __init__(self, particles: np.ndarray, log_weights: np.ndarray) -> None:
+    def __init__(self, particles: np.ndarray, weights: Weights) -> None:
         self.particles = particles
-        self.log_weights = log_weights
+        self.weights = weights
         self._mean: np.ndarray | None = None
         self._cov: np.ndarray | None = None
 
     def mean(self) -> np.ndarray:
         if self._mean is None:
-            self._mean = np.exp(self.log_weights) @ self.particles
+            self._mean = (self.weights.w @ self.particles) / self.weights.mass
         return self._mean.copy()
 
     def cov(self) -> np.ndarray:
         if self._cov is None:
-            w = np.exp(self.log_weights)
             centred = self.particles - self.mean()
-            cov = (centred * w[:, None]).T @ centred
+            cov = (centred * self.weights.w[:, None]).T @ centred / self.weights.mass
             self._cov = 0.5 * (cov + cov.T)
         return self._cov.copy()
 
@@ -90,7 +89,8 @@ class ParticleFilter:
     particles : ndarray, shape (N, d)
         The current cloud (read-only view).
     weights, log_weights : ndarray, shape (N,)
-        Normalised weights and their logarithms (read-only).
+        Normalised weights and their logarithms (computed on access: the filter keeps
+        them unnormalised).
     ancestors : ndarray of intp, shape (N,)
         Resampling indices of the last ``update`` (identity when it did not resample).
     resampled : bool
@@ -116,7 +116,12 @@ class ParticleFilter:
     nothing large; it records every property by reference. Pass
     ``ignore=ParticleFilter.CLOUD_ATTRIBUTES`` (``particles``, ``weights``,
     ``log_weights``, ``ancestors``) to keep only the moments and scalars; without it the
-    saver holds every step's (N, d) cloud (no copy is made, but nothing is freed either).
+    saver holds every step's (N, d) cloud (by reference: the filter never writes into an
+    array it has handed out) and a fresh (N,) array per weight attribute.
+
+    ``update`` may be called before the first ``predict`` (to condition the initial cloud
+    on an observation of x_0, as ``particles`` does) and more than once per ``predict``;
+    ``x_prev`` is then the initial cloud, or stays aligned through every resampling.
 
     Examples
     --------
@@ -134,9 +139,9 @@ class ParticleFilter:
     CLOUD_ATTRIBUTES = ("particles", "weights", "log_weights", "ancestors")
 
     __slots__ = ("_bound", "_resample", "_ess_threshold", "_rng", "_n", "_particles",
-                 "_log_weights", "_x_prev", "_ancestors", "_resampled", "_neff",
+                 "_x_prev", "_ancestors", "_resampled", "_neff",
                  "_log_likelihood", "_log_evidence", "_step", "_prior", "_post", "_current",
-                 "__dict__")
+                 "_identity", "_uniform", "_weights", "__dict__")
 
     def __init__(self, model: Any, n_particles: int, resample: str | Callable = "systematic",
                  ess_threshold: float = 0.5,
@@ -151,17 +156,21 @@ class ParticleFilter:
         self._rng = as_generator(rng)
         self._n = n
         particles = self._bound.initial(n, self._rng)
-        log_weights = np.full(n, -np.log(n))
+        # Shared, read-only: assigned (never written to) after every update that keeps
+        # or resets the weights, so no step allocates them anew.
+        self._identity = _readonly(np.arange(n))
+        self._uniform = Weights.uniform(n)
         self._particles = particles
-        self._log_weights = log_weights
-        self._x_prev = particles
-        self._ancestors = np.arange(n)
+        self._weights = self._uniform
+        # kept only for models whose log_likelihood declares x_prev
+        self._x_prev = particles if self._bound.likelihood_takes_x_prev else None
+        self._ancestors = self._identity
         self._resampled = False
         self._neff = float(n)
         self._log_likelihood = 0.0
         self._log_evidence = 0.0
         self._step = 0
-        cloud = _Cloud(particles, log_weights)
+        cloud = _Cloud(particles, self._weights)
         self._prior = self._post = self._current = cloud
 
     def __repr__(self) -> str:
@@ -180,9 +189,10 @@ class ParticleFilter:
         t = self._step + 1
         new = self._bound.transition(self._particles, self._rng, t, kw)
         self._step = t
-        self._x_prev = self._particles
+        if self._bound.likelihood_takes_x_prev:
+            self._x_prev = self._particles
         self._particles = new
-        self._prior = self._current = _Cloud(new, self._log_weights)
+        self._prior = self._current = _Cloud(new, self._weights)
 
     def update(self, z: Any, **kw: Any) -> None:
         """Reweight by the likelihood of ``z``; resample when ESS < ess_threshold * N.
@@ -202,22 +212,23 @@ class ParticleFilter:
         DegenerateWeightsError
             When every particle has log-likelihood -inf; the filter is left unchanged.
         """
-        log_weights, increment = reweight(self._bound, self._particles, self._log_weights,
-                                          z, self._x_prev, self._step, kw)
-        idx, ess = resample_if_needed(log_weights, self._ess_threshold, self._resample,
-                                      self._rng)
-        self._post = self._current = _Cloud(self._particles, log_weights)
+        weights, increment = reweight(self._bound, self._particles, self._weights, z,
+                                      self._x_prev, self._step, kw)
+        idx, ess = resample_if_needed(weights, self._ess_threshold, self._resample, self._rng)
+        self._post = self._current = _Cloud(self._particles, weights)
         self._neff = ess
         self._log_likelihood = increment
         self._log_evidence += increment
         self._resampled = idx is not None
         if idx is None:
-            self._log_weights = log_weights
-            self._ancestors = np.arange(self._n)
+            self._weights = weights
+            self._ancestors = self._identity
         else:
-            self._particles = self._particles[idx]
-            self._x_prev = self._x_prev[idx]
-            self._log_weights = np.full(self._n, -np.log(self._n))
+            # np.take: several times faster than fancy indexing for (N, d) arrays
+            self._particles = np.take(self._particles, idx, axis=0)
+            if self._x_prev is not None:
+                self._x_prev = np.take(self._x_prev, idx, axis=0)
+            self._weights = self._uniform
             self._ancestors = idx
 
     def batch_filter(self, zs: Iterable[Any], saver: Any = None) -> tuple[np.ndarray, np.ndarray]:
@@ -289,13 +300,16 @@ class ParticleFilter:
 
     @property
     def log_weights(self) -> np.ndarray:
-        """Normalised log-weights of ``particles``, shape (N,), read-only."""
-        return _readonly(self._log_weights)
+        """Normalised log-weights of ``particles``, shape (N,)."""
+        return self._weights.normalised_log()
 
     @property
     def weights(self) -> np.ndarray:
-        """Normalised weights of ``particles``, shape (N,)."""
-        return np.exp(self._log_weights)
+        """Normalised weights of ``particles``, shape (N,).
+
+        ``exp(log_weights)``, except that weights below 1e-308 of the largest are 0.
+        """
+        return self._weights.normalised()
 
     @property
     def ancestors(self) -> np.ndarray:

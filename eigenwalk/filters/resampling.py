@@ -3,14 +3,15 @@
 Every scheme here has the signature ``f(weights, rng) -> indexes``: ``weights`` is a 1-D
 array of N non-negative numbers (normalised internally, so any positive total works) and
 the result is an int array of N indices into it, each index i appearing N * w_i times in
-expectation. All four are vectorised (a search in the cumulative sum, no Python loop over
-particles) and draw their random numbers from the ``rng`` they are given, so a seed
-reproduces the indices exactly.
+expectation. All four are vectorised (no Python loop over particles) and draw their
+random numbers from the ``rng`` they are given, so a seed reproduces the indices exactly.
 
 Round-off guard: the cumulative sum is divided by its own last element, so it ends at
-exactly 1.0 and the last particle of positive weight owns every uniform up to 1; a
-uniform that rounds up to 1.0 is mapped to that particle, never past the end nor to a
-trailing particle of weight zero.
+exactly 1.0 (a plain cumulative sum of normalised weights may end at 0.9999999999999999)
+and the last particle of positive weight owns every point up to 1; a point that rounds
+up to 1.0 goes to that particle, never past the end nor to a trailing particle of weight
+zero. Systematic and stratified resampling count the points below each cumulative weight
+in closed form (O(N)); multinomial and residual search sorted uniforms built in O(N).
 
 The schemes are listed by name in :data:`RESAMPLERS`; :func:`as_resampler` also wraps a
 filterpy-style ``f(weights) -> indexes`` callable (such as
@@ -60,15 +61,17 @@ def _cumulative(weights: np.ndarray) -> tuple[np.ndarray, int]:
     w = np.asarray(weights, dtype=float)
     if w.ndim != 1 or w.size == 0:
         raise InputError(f"weights must be a non-empty 1-D array, got shape {w.shape}")
-    if not np.all(np.isfinite(w)):
-        bad = int(np.flatnonzero(~np.isfinite(w))[0])
-        raise InputError(f"weights must be finite; weights[{bad}] = {w[bad]}")
-    if np.any(w < 0):
-        bad = int(np.flatnonzero(w < 0)[0])
-        raise InputError(f"weights must be non-negative; weights[{bad}] = {w[bad]}")
     c = np.cumsum(w)
     total = c[-1]
-    if not total > 0:
+    # One cheap test on the hot path (NaN fails >= 0, inf makes the total infinite);
+    # the specific message is worked out only when it fails.
+    if not (np.isfinite(total) and total > 0 and np.all(w >= 0)):
+        if not np.all(np.isfinite(w)):
+            bad = int(np.flatnonzero(~np.isfinite(w))[0])
+            raise InputError(f"weights must be finite; weights[{bad}] = {w[bad]}")
+        if np.any(w < 0):
+            bad = int(np.flatnonzero(w < 0)[0])
+            raise InputError(f"weights must be non-negative; weights[{bad}] = {w[bad]}")
         raise InputError("weights sum to zero; at least one weight must be positive")
     c /= total
     # Trailing zero weights add exactly 0, so c equals 1.0 from the last positive weight on.
@@ -81,6 +84,20 @@ def _search(c: np.ndarray, last: int, u: np.ndarray) -> np.ndarray:
     # side="right" skips zero-weight particles (c[i] == c[i-1]) for every u.
     idx = np.searchsorted(c, u, side="right")
     return np.minimum(idx, last).astype(np.intp, copy=False)
+
+
+def _from_counts_below(below: np.ndarray) -> np.ndarray:
+    """Sorted indices from below[i] = number of points under c[i] (non-decreasing, ends at N)."""
+    counts = np.empty(below.size, dtype=np.intp)
+    counts[0] = below[0]
+    np.subtract(below[1:], below[:-1], out=counts[1:], casting="unsafe")
+    return np.repeat(np.arange(below.size), counts)
+
+
+def _sorted_uniforms(n: int, rng: np.random.Generator) -> np.ndarray:
+    """The order statistics of n independent uniforms, in O(n) (normalised exponential sums)."""
+    sums = np.cumsum(rng.standard_exponential(n + 1))
+    return sums[:-1] / sums[-1]
 
 
 def systematic(weights: np.ndarray, rng: np.random.Generator | int | None = None) -> np.ndarray:
@@ -100,8 +117,14 @@ def systematic(weights: np.ndarray, rng: np.random.Generator | int | None = None
     """
     c, last = _cumulative(weights)
     n = c.size
-    u = (as_generator(rng).random() + np.arange(n)) / n
-    return _search(c, last, u)
+    offset = as_generator(rng).random()
+    # The points below c are k = 0 .. ceil(N c - U) - 1: counted in O(N), no search needed.
+    below = c * n
+    below -= offset
+    np.ceil(below, out=below)
+    # N - U rounds to N - 1 when U is within 2**-53 of 1: the last point belongs below 1.
+    below[last:] = n
+    return _from_counts_below(below)
 
 
 def stratified(weights: np.ndarray, rng: np.random.Generator | int | None = None) -> np.ndarray:
@@ -112,17 +135,22 @@ def stratified(weights: np.ndarray, rng: np.random.Generator | int | None = None
     weights : array_like, shape (N,)
         Non-negative weights with a positive sum.
     rng : numpy.random.Generator, int or None
-        Source of the N uniforms.
+        Source of the N uniforms (the k-th one is used in stratum k).
 
     Returns
     -------
     indexes : ndarray of intp, shape (N,)
         Ancestor indices, sorted ascending.
     """
-    c, last = _cumulative(weights)
+    c, _ = _cumulative(weights)
     n = c.size
-    u = (np.arange(n) + as_generator(rng).random(n)) / n
-    return _search(c, last, u)
+    u = as_generator(rng).random(n)
+    # Point k = (k + u_k) / N lies below c iff k < m = floor(N c), or k == m and
+    # u_m < N c - m: whole strata below c plus possibly the one c falls in.
+    scaled = n * c
+    m = np.minimum(np.floor(scaled), n)
+    partial = (m < n) & (u[np.minimum(m, n - 1).astype(np.intp)] < scaled - m)
+    return _from_counts_below(m + partial)
 
 
 def multinomial(weights: np.ndarray, rng: np.random.Generator | int | None = None) -> np.ndarray:
@@ -133,15 +161,16 @@ def multinomial(weights: np.ndarray, rng: np.random.Generator | int | None = Non
     weights : array_like, shape (N,)
         Non-negative weights with a positive sum.
     rng : numpy.random.Generator, int or None
-        Source of the N uniforms.
+        Source of the N + 1 exponential variates that give N sorted uniforms.
 
     Returns
     -------
     indexes : ndarray of intp, shape (N,)
-        Ancestor indices in draw order.
+        Ancestor indices, sorted ascending (the draws are exchangeable, and sorted
+        uniforms make the search cache-friendly).
     """
     c, last = _cumulative(weights)
-    return _search(c, last, as_generator(rng).random(c.size))
+    return _search(c, last, _sorted_uniforms(c.size, as_generator(rng)))
 
 
 def residual(weights: np.ndarray, rng: np.random.Generator | int | None = None) -> np.ndarray:
@@ -156,12 +185,12 @@ def residual(weights: np.ndarray, rng: np.random.Generator | int | None = None) 
     weights : array_like, shape (N,)
         Non-negative weights with a positive sum.
     rng : numpy.random.Generator, int or None
-        Source of the R uniforms.
+        Source of the R + 1 exponential variates of the multinomial part.
 
     Returns
     -------
     indexes : ndarray of intp, shape (N,)
-        The deterministic copies (ascending) followed by the R random draws.
+        The deterministic copies (ascending) followed by the R random draws (ascending).
     """
     w = np.asarray(weights, dtype=float)
     c, _ = _cumulative(w)
@@ -179,7 +208,7 @@ def residual(weights: np.ndarray, rng: np.random.Generator | int | None = None) 
         # Only possible through the round-off above: give the spare draws by the weights.
         remainder = scaled
     rc, rlast = _cumulative(remainder)
-    drawn = _search(rc, rlast, as_generator(rng).random(rest))
+    drawn = _search(rc, rlast, _sorted_uniforms(rest, as_generator(rng)))
     return np.concatenate([fixed, drawn])
 
 

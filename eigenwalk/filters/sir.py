@@ -2,8 +2,10 @@
 
 :func:`sir_step` does one full step (transition, reweighting, adaptive resampling) without
 touching any object; :class:`~eigenwalk.filters.ParticleFilter` wraps the same pieces in
-filterpy's ``predict`` / ``update`` shape. Weights are kept as normalised log-weights
-(log-sum-exp equal to 0) throughout.
+filterpy's ``predict`` / ``update`` shape. Weights live in log space; internally
+(:class:`Weights`) they stay unnormalised, with their log total beside them, so that a
+step spends no pass over the particles on normalising what the next step would rescale
+anyway.
 """
 
 from __future__ import annotations
@@ -18,9 +20,9 @@ import numpy as np
 from .._random import as_generator
 from ..errors import InputError
 from .errors import DegenerateWeightsError, ModelError
-from .resampling import as_resampler, check_indexes
+from .resampling import RESAMPLERS, as_resampler, check_indexes
 
-__all__ = ["SIRStep", "sir_step", "effective_sample_size", "normalise_log_weights"]
+__all__ = ["SIRStep", "sir_step", "effective_sample_size", "normalise_log_weights", "Weights"]
 
 
 def _declares(method: Callable, name: str) -> bool:
@@ -79,7 +81,7 @@ class BoundModel:
 
     def log_likelihood(self, x: np.ndarray, z: Any, x_prev: np.ndarray, t: int,
                        kw: dict[str, Any]) -> np.ndarray:
-        """Per-particle log-likelihood (n,), checked for shape, NaN and +inf."""
+        """Per-particle log-likelihood (n,), checked for shape (NaN and +inf: reweight)."""
         if self.likelihood_takes_t:
             kw = {"t": t, **kw}
         if self.likelihood_takes_x_prev:
@@ -90,14 +92,16 @@ class BoundModel:
             raise ModelError(
                 f"{name} returned shape {ll.shape} for {x.shape[0]} particles; "
                 f"expected ({x.shape[0]},) (step {t})")
-        bad = np.isnan(ll) | (ll == np.inf)
-        if bad.any():
-            first = int(np.flatnonzero(bad)[0])
-            raise ModelError(
-                f"{name} returned {int(bad.sum())} NaN or +inf value(s) at step {t} "
-                f"(first at particle {first}: {ll[first]}); return -inf for impossible "
-                "states instead")
         return ll
+
+    def invalid_values(self, ll: np.ndarray, t: int) -> ModelError:
+        """The error for NaN or +inf entries of ``ll`` (found by the caller)."""
+        bad = ~(ll < np.inf)
+        first = int(np.flatnonzero(bad)[0])
+        return ModelError(
+            f"{type(self.model).__name__}.log_likelihood returned {int(bad.sum())} NaN or "
+            f"+inf value(s) at step {t} (first at particle {first}: {ll[first]}); return "
+            "-inf for impossible states instead")
 
 
 def normalise_log_weights(log_weights: np.ndarray) -> tuple[np.ndarray, float]:
@@ -115,55 +119,128 @@ def normalise_log_weights(log_weights: np.ndarray) -> tuple[np.ndarray, float]:
     logsumexp : float
         The log of the total weight; ``-inf`` when every entry is ``-inf``.
     """
-    top = float(np.max(log_weights))
+    lw = np.asarray(log_weights, dtype=float)
+    top = float(np.max(lw))
     if top == -np.inf:
-        return np.full_like(log_weights, -np.inf), -np.inf
-    total = top + float(np.log(np.sum(np.exp(log_weights - top))))
-    return log_weights - total, total
+        return np.full_like(lw, -np.inf), -np.inf
+    weights = Weights.from_shifted(lw - top)
+    return weights.normalised_log(), top + weights.log_mass
+
+
+_LOG_TINY = float(np.log(np.finfo(float).tiny))
+
+
+class Weights:
+    """Particle weights kept unnormalised, so that a step normalises nothing it need not.
+
+    ``log_w`` (N,) are log-weights up to a constant, ``log_mass`` the log of their total;
+    ``w`` (N,) are exp(log_w), except that weights below 1e-308 of the largest are exactly
+    0 (exp of anything below log(tiny) is subnormal, which CPUs compute some 30 times
+    more slowly; the log-weights stay exact), and ``mass`` their sum. All four are
+    treated as read-only.
+    """
+
+    __slots__ = ("log_w", "log_mass", "w", "mass")
+
+    def __init__(self, log_w: np.ndarray, log_mass: float, w: np.ndarray, mass: float) -> None:
+        self.log_w = log_w
+        self.log_mass = log_mass
+        self.w = w
+        self.mass = mass
+
+    @classmethod
+    def uniform(cls, n: int) -> "Weights":
+        """Equal weights for n particles (shared read-only arrays)."""
+        zeros, ones = np.zeros(n), np.ones(n)
+        zeros.flags.writeable = False
+        ones.flags.writeable = False
+        return cls(zeros, float(np.log(n)), ones, float(n))
+
+    @classmethod
+    def from_shifted(cls, shifted: np.ndarray) -> "Weights":
+        """Weights from log-weights whose maximum is 0 (finite)."""
+        if float(np.min(shifted)) >= _LOG_TINY:
+            w = np.exp(shifted)
+        else:
+            w = np.zeros_like(shifted)
+            np.exp(shifted, out=w, where=shifted >= _LOG_TINY)
+        mass = float(np.sum(w))
+        return cls(shifted, float(np.log(mass)), w, mass)
+
+    @classmethod
+    def from_log(cls, log_weights: np.ndarray) -> "Weights":
+        """Weights from any log-weights with at least one finite entry."""
+        return cls.from_shifted(log_weights - float(np.max(log_weights)))
+
+    def normalised_log(self) -> np.ndarray:
+        """Normalised log-weights (N,)."""
+        return self.log_w - self.log_mass
+
+    def normalised(self) -> np.ndarray:
+        """Normalised weights (N,)."""
+        return self.w / self.mass
+
+    def ess(self) -> float:
+        """Kish's effective sample size (sum w)^2 / sum w^2."""
+        # einsum, not a BLAS dot: squares of small weights are subnormal, on which BLAS
+        # kernels ran 1000 times slower here (15 ms against 30 us for N = 10^5).
+        return float(self.mass * self.mass / np.einsum("i,i->", self.w, self.w))
 
 
 def effective_sample_size(log_weights: np.ndarray) -> float:
-    """Kish's effective sample size 1 / sum_i w_i^2 of normalised log-weights (N,)."""
-    w = np.exp(log_weights)
-    return float(1.0 / np.dot(w, w))
+    """Kish's effective sample size 1 / sum_i w_i^2 of log-weights (N,), normalised or not."""
+    return Weights.from_log(np.asarray(log_weights, dtype=float)).ess()
 
 
-def reweight(bound: BoundModel, particles: np.ndarray, log_weights: np.ndarray, z: Any,
-             x_prev: np.ndarray, t: int, kw: dict[str, Any]) -> tuple[np.ndarray, float]:
-    """Multiply the weights by the likelihood of ``z``; return new log-weights and log evidence.
+def reweight(bound: BoundModel, particles: np.ndarray, weights: Weights, z: Any,
+             x_prev: np.ndarray | None, t: int, kw: dict[str, Any]) -> tuple[Weights, float]:
+    """Multiply the weights by the likelihood of ``z``.
 
-    The log evidence of the step is log sum_i w_i p(z | x_i) with w the incoming normalised
-    weights.
+    Returns the new weights and the log evidence of the step, log sum_i W_i p(z | x_i)
+    with W the incoming normalised weights.
 
     Raises
     ------
+    ModelError
+        When the log-likelihood has the wrong shape or contains NaN or +inf.
     DegenerateWeightsError
         When no particle with positive weight has a finite log-likelihood.
     """
     ll = bound.log_likelihood(particles, z, x_prev, t, kw)
-    new, increment = normalise_log_weights(log_weights + ll)
-    if increment == -np.inf:
+    combined = weights.log_w + ll
+    # The maximum is NaN when any entry is and +inf when any log-likelihood is: the checks
+    # for bad values cost no pass of their own.
+    top = float(np.max(combined))
+    if not top < np.inf:
+        raise bound.invalid_values(ll, t)
+    if top == -np.inf:
         raise DegenerateWeightsError(
             f"every particle has log-likelihood -inf at step {t} (N = {ll.size}); the "
             "observation is impossible under every particle: widen the likelihood or the "
             "transition, or use more particles", step=t)
-    return new, increment
+    np.subtract(combined, top, out=combined)
+    new = Weights.from_shifted(combined)
+    return new, top + new.log_mass - weights.log_mass
 
 
-def resample_if_needed(log_weights: np.ndarray, ess_threshold: float,
-                       resample: Callable, rng: np.random.Generator
-                       ) -> tuple[np.ndarray | None, float]:
+_TRUSTED = frozenset(RESAMPLERS.values())
+
+
+def resample_if_needed(weights: Weights, ess_threshold: float, resample: Callable,
+                       rng: np.random.Generator) -> tuple[np.ndarray | None, float]:
     """Ancestor indices when ESS < ess_threshold * N (always when ess_threshold >= 1).
 
-    Returns ``(indexes or None, ess)``.
+    Returns ``(indexes or None, ess)``; the output of a resampler other than the built-in
+    ones (which normalise the weights themselves) is checked.
     """
-    n = log_weights.size
-    w = np.exp(log_weights)
-    ess = float(1.0 / np.dot(w, w))
+    n = weights.w.size
+    ess = weights.ess()
     # ess of uniform weights can come out a hair below N: ">= 1" must mean "every step".
     if not (ess_threshold >= 1 or ess < ess_threshold * n):
         return None, ess
-    idx = check_indexes(resample(w, rng), n,
+    if resample in _TRUSTED:
+        return resample(weights.w, rng), ess
+    idx = check_indexes(resample(weights.normalised(), rng), n,
                         getattr(resample, "__name__", repr(resample)))
     return idx, ess
 
@@ -230,7 +307,7 @@ def sir_step(model: Any, particles: np.ndarray, log_weights: np.ndarray, z: Any,
     particles : ndarray, shape (N, d)
         The incoming cloud (states at time t - 1).
     log_weights : ndarray, shape (N,)
-        Its normalised log-weights.
+        Its log-weights (normalised or not: only differences matter).
     z : object
         The observation at time t, passed to ``model.log_likelihood``.
     rng : numpy.random.Generator, int or None
@@ -265,9 +342,15 @@ def sir_step(model: Any, particles: np.ndarray, log_weights: np.ndarray, z: Any,
             f"particles must be (N, d) and log_weights (N,); got {x_prev.shape} and {lw.shape}")
     resampler = as_resampler(resample)
     threshold = check_ess_threshold(ess_threshold)
+    top = float(np.max(lw)) if lw.size else np.nan
+    if not np.isfinite(top):
+        raise InputError(f"log_weights must have a finite maximum, got {top}")
+    incoming = Weights.from_shifted(lw - top)
     predicted = bound.transition(x_prev, generator, t, dict(transition_kw or {}))
-    new_lw, increment = reweight(bound, predicted, lw, z, x_prev, t, dict(likelihood_kw or {}))
-    idx, ess = resample_if_needed(new_lw, threshold, resampler, generator)
+    weights, increment = reweight(bound, predicted, incoming, z, x_prev, t,
+                                  dict(likelihood_kw or {}))
+    idx, ess = resample_if_needed(weights, threshold, resampler, generator)
+    new_lw = weights.normalised_log()
     if idx is None:
         return SIRStep(predicted, new_lw, np.arange(lw.size), False, increment, ess,
                        predicted, new_lw)

@@ -6,13 +6,27 @@ metres, converted in :mod:`eigenwalk.io._units` only.
 - :func:`read_asf` / :func:`read_amc`: CMU (Acclaim) skeletons and motions;
   :func:`read_cmu_walks` reads a CMU folder; :data:`CMU_BODY_ANGLES` names the paper's
   19 joint angles.
+- :func:`read_bvh`: BVH files (the cgspeed CMU conversion's added T-pose frame is
+  dropped by default).
+- :func:`read_csv` / :func:`write_csv` and :func:`load_npz` / :func:`save_npz`: the
+  project's own exact round-trip formats.
+- :func:`read_motion`: any of these by file extension.
 """
 
 from __future__ import annotations
 
+import dataclasses
+import os
+from pathlib import Path
+
+from ..errors import ParseError
+from ..motion import MotionSequence
 from .amc import CMU_FPS, read_amc
 from .asf import Bone, Skeleton, read_asf
+from .bvh import CMU_LENGTH_SCALE, read_bvh
 from .cmu import CMU_BODY_ANGLES, CMU_ROOT_COLUMNS, read_cmu_walks
+from .npz import load_npz, save_npz
+from .table import read_csv, write_csv
 
 __all__ = [
     "Bone",
@@ -20,7 +34,49 @@ __all__ = [
     "read_asf",
     "read_amc",
     "read_cmu_walks",
+    "read_bvh",
+    "read_csv",
+    "write_csv",
+    "load_npz",
+    "save_npz",
+    "read_motion",
     "CMU_BODY_ANGLES",
     "CMU_ROOT_COLUMNS",
     "CMU_FPS",
+    "CMU_LENGTH_SCALE",
 ]
+
+
+def read_motion(path: str | os.PathLike, *, missing_value: float | None = None,
+                label: str | None = None) -> MotionSequence:
+    """Read one motion file, choosing the reader by extension.
+
+    Parameters
+    ----------
+    path : str or path-like
+        ``.amc`` (its ``SS.asf`` beside it), ``.bvh``, ``.csv`` or ``.npz``.
+    missing_value : float, optional
+        For AMC only (see :func:`read_amc`); given for another format it is an error,
+        since those write missing values as NaN already.
+    label : str, optional
+        Motion class recorded on the sequence (kept from the file when None).
+
+    Returns
+    -------
+    MotionSequence
+    """
+    path = Path(path)
+    suffix = path.suffix.lower()
+    if missing_value is not None and suffix != ".amc":
+        raise ParseError(f"missing_value applies to AMC files only, not {suffix}", path)
+    if suffix == ".amc":
+        return read_amc(path, missing_value=missing_value, label=label)
+    if suffix == ".bvh":
+        return read_bvh(path, label=label)
+    if suffix == ".csv":
+        return read_csv(path, label=label)
+    if suffix == ".npz":
+        seq = load_npz(path)
+        return seq if label is None else dataclasses.replace(seq, label=label)
+    raise ParseError(f"unknown motion file type {suffix!r} (expected .amc, .bvh, .csv or "
+                     ".npz)", path)

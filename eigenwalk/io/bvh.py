@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import ParseError
+from ..errors import InputError, ParseError
 from ..motion import MotionSequence
 from ._units import angle_factor, inch_length_scale
 from .amc import split_cmu_name
@@ -37,7 +37,8 @@ class _Tokens:
 
     def __init__(self, path: Path, lines: list[str], start: int, stop: int) -> None:
         self.path = path
-        self.items = [(token, number) for number in range(start, stop)
+        # Items carry 1-based line numbers; start and stop are 0-based indices.
+        self.items = [(token, number + 1) for number in range(start, stop)
                       for token in lines[number].split()]
         self.position = 0
         self.end_line = stop
@@ -248,7 +249,7 @@ def read_bvh(path: str | os.PathLike, *, drop_first_frame: bool | str = "auto",
     if drop == "auto":
         drop = n_frames >= 2 and is_cgspeed_tpose(values[0], values[1], names)
     elif not isinstance(drop, bool):
-        raise ValueError(f"drop_first_frame must be True, False or 'auto', got {drop!r}")
+        raise InputError(f"drop_first_frame must be True, False or 'auto', got {drop!r}")
     if drop:
         values = values[1:]
     position = np.array([c.startswith("t") for _, c in channels])

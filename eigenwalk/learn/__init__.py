@@ -1,9 +1,20 @@
-"""Learning cyclic motion models: period, alignment and functional PCA (paper section 3)."""
+"""Learning cyclic motion models (paper section 3): period, alignment, functional PCA.
+
+- :func:`estimate_period` / :func:`snr_curve`: the cycle length of one sequence;
+- :func:`align`: offsets of all sequences against one periodic reference;
+- :class:`FunctionalPCA`: eigencurves of the aligned cycles, imputing missing data;
+- :func:`learn_prior`: the three in a row, giving a :class:`~eigenwalk.prior.CyclicPrior`;
+- :func:`fill_missing`: gap filling of motion capture from the same model.
+"""
 
 from __future__ import annotations
 
 from .align import Alignment, PeriodicSpline, align
-from .period import PeriodEstimate, estimate_period, snr_curve
+from .fill import fill_missing
+from .fpca import FunctionalPCA
+from .period import DEFAULT_PERIODS, PeriodEstimate, estimate_period, snr_curve
+from .pipeline import LearnedModel, fit_model, learn_prior
 
-__all__ = ["snr_curve", "estimate_period", "PeriodEstimate", "align", "Alignment",
-           "PeriodicSpline"]
+__all__ = ["snr_curve", "estimate_period", "PeriodEstimate", "DEFAULT_PERIODS", "align",
+           "Alignment", "PeriodicSpline", "FunctionalPCA", "learn_prior", "fill_missing",
+           "fit_model", "LearnedModel"]

@@ -248,7 +248,7 @@ def _offset_errors(folded: _Folded, grid: np.ndarray) -> np.ndarray:
 
 
 def align(seqs: Sequence[MotionSequence], periods: Sequence[int], n_knots: int = 20,
-          tol: float = 1e-6, max_iter: int = 100) -> Alignment:
+          tol: float = 1e-6, max_iter: int = 500) -> Alignment:
     """Align sequences to one periodic reference by alternating least squares.
 
     Start with all offsets 0; fit the reference (a periodic cubic regression spline per
@@ -268,7 +268,8 @@ def align(seqs: Sequence[MotionSequence], periods: Sequence[int], n_knots: int =
     tol : float
         Relative improvement below which the iteration stops.
     max_iter : int
-        Most offset updates.
+        Most offset updates (default 500; the CMU training walks take about 90, each
+        iteration moving a few offsets by a frame or two).
 
     Returns
     -------
@@ -299,6 +300,12 @@ def align(seqs: Sequence[MotionSequence], periods: Sequence[int], n_knots: int =
     errors = [_error(folded, values, counts, grid)]
     converged = False
     n_iter = 0
+    def refit(trial: np.ndarray) -> tuple[PeriodicSpline, np.ndarray, float]:
+        values, counts = _stack(folded, trial)
+        fitted = design.fit(values, counts)
+        at_grid = fitted(grid_x)
+        return fitted, at_grid, _error(folded, values, counts, at_grid)
+
     while n_iter < max_iter:
         n_iter += 1
         for i in range(1, len(data)):
@@ -307,10 +314,8 @@ def align(seqs: Sequence[MotionSequence], periods: Sequence[int], n_knots: int =
             # move only on a clear gain: FFT rounding must not swap equal offsets
             if candidate[best] < candidate[offsets[i]] - 1e-12 * max(folded[i].total, 1.0):
                 offsets[i] = best
-        values, counts = _stack(folded, offsets)
-        reference = design.fit(values, counts)
-        grid = reference(grid_x)
-        errors.append(_error(folded, values, counts, grid))
+        reference, grid, error = refit(offsets)
+        errors.append(error)
         previous, current = errors[-2], errors[-1]
         if previous <= 0 or (previous - current) <= tol * previous:
             converged = True

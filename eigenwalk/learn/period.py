@@ -24,10 +24,14 @@ __all__ = ["snr_curve", "estimate_period", "PeriodEstimate", "DEFAULT_PERIODS",
 #: Default candidate periods in frames (0.42 s to 2.1 s at 120 fps), as in the paper.
 DEFAULT_PERIODS = range(50, 251)
 
-#: A sub-multiple ``p / j`` of the best candidate replaces it when its summed SNR is at
-#: least this fraction of the best; the SNR of ``j p`` is about that of ``p``, while a
-#: non-period such as half of a walking cycle (left and right legs swapped) scores far
-#: lower, so the margin is wide on both sides.
+#: A sub-multiple ``p / j`` of the best candidate replaces it when the fraction of the
+#: variance its phase means explain is at least this fraction of the best candidate's.
+#: The SNR itself cannot decide: a multiple ``j p`` folds the data as well as ``p`` or
+#: better (a period that is not a whole number of frames drifts at ``p`` but not at
+#: ``2 p``; with little noise ``p`` scores a small fraction of ``2 p``), yet ``p`` still
+#: explains nearly all that ``2 p`` does (0.98 of it on synthetic walks). Half a walking
+#: cycle (left and right swapped) explains at most 0.4 of what the period does on the CMU
+#: training walks (0.2 on synthetic ones).
 MULTIPLE_RATIO = 0.8
 
 
@@ -102,13 +106,18 @@ def _fold_matrix(n_frames: int, periods: np.ndarray) -> tuple[sp.csr_matrix, np.
     return fold, starts
 
 
-def _snr_per_angle(z: np.ndarray, periods: np.ndarray) -> np.ndarray:
-    """Signal-to-noise ratio (P, m) of every candidate period and angle, NaN where undefined."""
+def _fold_statistics(z: np.ndarray, periods: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Signal-to-noise ratio (P, m) of every candidate and angle (NaN where undefined) and
+    the fraction (P, m) of each angle's variance that its phase means explain."""
     observed = ~np.isnan(z)
     n_obs = observed.sum(axis=0)
     centred = np.where(observed, z, 0.0)
     means = centred.sum(axis=0) / np.maximum(n_obs, 1)
     centred = np.where(observed, centred - means, 0.0)
+    # a constant angle must have exactly zero variance, not the rounding of its centring
+    spread = np.nanmax(np.where(observed, z, -np.inf), axis=0) - \
+        np.nanmin(np.where(observed, z, np.inf), axis=0)
+    centred[:, spread <= 1e-12 * np.maximum(1.0, np.abs(means))] = 0.0
     fold, starts = _fold_matrix(z.shape[0], periods)
     m = z.shape[1]
     folded = fold @ np.concatenate([centred, observed.astype(np.float64)], axis=1)
@@ -130,7 +139,20 @@ def _snr_per_angle(z: np.ndarray, periods: np.ndarray) -> np.ndarray:
     floor = 1e-12 * total[None, :] / np.maximum(n_obs[None, :], 1)
     noise = np.maximum(residual / np.where(dof > 0, dof, 1.0), floor)
     snr = np.where(total[None, :] > 0, signal / np.where(noise > 0, noise, 1.0), 0.0)
-    return np.where(dof > 0, snr, np.nan)
+    fraction = np.where(total[None, :] > 0,
+                        explained_sum / np.where(total > 0, total, 1.0)[None, :], 0.0)
+    return np.where(dof > 0, snr, np.nan), fraction
+
+
+def _checked(seq, periods) -> tuple[np.ndarray, tuple[str, ...], np.ndarray]:
+    z, names, where = _as_array(seq)
+    usable = candidate_periods(z.shape[0], periods, where)
+    empty = np.flatnonzero(np.isnan(z).all(axis=0))
+    if empty.size:
+        raise InputError(
+            f"{where}: column(s) {[names[a] for a in empty]} have no observed value; "
+            f"select other columns or fill them first")
+    return z, names, usable
 
 
 def snr_curve(seq: MotionSequence | np.ndarray, periods: Iterable[int] = DEFAULT_PERIODS,
@@ -179,14 +201,8 @@ def snr_curve(seq: MotionSequence | np.ndarray, periods: Iterable[int] = DEFAULT
     >>> int(p[np.argmax(snr)])
     120
     """
-    z, names, where = _as_array(seq)
-    usable = candidate_periods(z.shape[0], periods, where)
-    empty = np.flatnonzero(np.isnan(z).all(axis=0))
-    if empty.size:
-        raise InputError(
-            f"{where}: column(s) {[names[a] for a in empty]} have no observed value; "
-            f"select other columns or fill them first")
-    snr = _snr_per_angle(z, usable)
+    z, _, usable = _checked(seq, periods)
+    snr = _fold_statistics(z, usable)[0]
     if per_angle:
         return usable, snr
     return usable, np.nansum(snr, axis=1)
@@ -237,10 +253,12 @@ def estimate_period(seq: MotionSequence | np.ndarray,
     """Estimate the cycle length of ``seq`` as the maximiser of the summed SNR curve.
 
     A multiple ``j p`` of the true period folds the data as well as ``p`` does, so its
-    ratio is about as high (slightly higher, since each phase mean rests on fewer frames).
-    The maximiser is therefore replaced by its largest sub-multiple ``best / j`` (local
-    maximum within 3% of ``best / j``) whose ratio is at least
-    :data:`MULTIPLE_RATIO` of the maximum.
+    ratio is about as high, or higher (each phase mean rests on fewer frames, and a
+    period that is not a whole number of frames folds better at a multiple).
+    The maximiser is therefore replaced by its largest sub-multiple ``best / j`` (the
+    SNR's local maximum within 3% of ``best / j``) whose phase means explain at least
+    :data:`MULTIPLE_RATIO` (0.8) of the variance fraction (mean over angles) that the
+    maximiser's explain.
 
     Parameters
     ----------
@@ -259,15 +277,16 @@ def estimate_period(seq: MotionSequence | np.ndarray,
     InputError
         As :func:`snr_curve`.
     """
-    names = _as_array(seq)[1]
-    usable, per_angle = snr_curve(seq, periods, per_angle=True)
+    z, names, usable = _checked(seq, periods)
+    per_angle, explained = _fold_statistics(z, usable)
     total = np.nansum(per_angle, axis=1)
+    explained = explained.mean(axis=1)
     best = int(np.argmax(total))
     chosen = best
     for j in range(2, int(usable[best] // usable[0]) + 1):
         centre = usable[best] / j
         candidate = _local_max(usable, total, centre, max(1.0, 0.03 * centre))
-        if candidate >= 0 and total[candidate] >= MULTIPLE_RATIO * total[best]:
+        if candidate >= 0 and explained[candidate] >= MULTIPLE_RATIO * explained[best]:
             chosen = candidate
     return PeriodEstimate(period=int(usable[chosen]), periods=usable, snr=total,
                           snr_per_angle=per_angle, names=names, best=int(usable[best]))

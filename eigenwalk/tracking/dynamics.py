@@ -7,10 +7,14 @@ Cyclic model, per video frame, every noise term independent and Gaussian:
   standard deviations) (eq 5);
 * psi_t ~ N(psi_{t-1} + rho_{t-1}, s_psi^2) taken mod T (eq 6);
 * rho_t ~ N(rho_{t-1}, s_rho^2) (eq 7);
-* tau_t ~ N(tau_{t-1} + R(theta_{t-1}) f * step(rho_{t-1}), diag(s_tau^2)) with f the body's
-  forward direction in root coordinates and step(rho) = stride_length * rho / T the metres
-  walked in one frame at speed rho (eq 8: the body moves along its heading at its gait
-  speed);
+* tau_t ~ N(tau_{t-1} + h * step(rho_{t-1}), diag(s_tau^2) + s_f^2 h h') with h the
+  heading: the body's forward direction f in root coordinates rotated by R(theta_{t-1}) and,
+  by default, levelled (its vertical component removed, so that the pelvis' forward pitch
+  does not make the body sink a little every step); step(rho) = stride_length * rho / T is
+  the metres walked in one frame at speed rho (eq 8: the body moves along its heading at
+  its gait speed). The extra noise s_f along the heading (0 gives the paper's model) lets
+  a walker whose stride differs from the prior's keep its heading instead of turning to
+  hide the difference in depth;
 * theta_t ~ N(theta_{t-1}, diag(s_theta^2)) (eq 9).
 
 The baseline (the "smooth motion" prior of the paper's refs [10, 19]) lets the 19 angles,
@@ -65,9 +69,14 @@ class CyclicParams:
         s_tau along world x, y, z, metres.
     rotation_std : tuple of 3 floats
         s_theta for rx, ry, rz, radians.
+    forward_std : float
+        s_f, extra translation noise along the heading, metres.
     forward : tuple of 3 floats
         Walking direction in root coordinates; +z for CMU skeletons (a walk's root
         displacement, rotated back by the root rotation, points along +z).
+    up : tuple of 3 floats or None
+        World up direction (+y for CMU); the heading is levelled perpendicular to it.
+        None keeps the full rotated forward vector (eq 8 literally).
     init_coeff_std : float
         Initial spread of c in units of the per-cycle coefficient spread.
     init_phase_std, init_speed_std : float
@@ -75,15 +84,18 @@ class CyclicParams:
     init_translation_std, init_rotation_std : tuple of 3 floats
         Initial spread of tau (metres) and theta (radians).
 
-    The defaults were chosen on renders of training-subject walks at 30 frames/s.
+    The defaults were chosen on a 30 frames/s render of training walk 16_15 with a prior
+    learned without subject 16.
     """
 
     eps: float = 0.05
     phase_std: float = 0.5
     speed_std: float = 0.05
     translation_std: tuple[float, float, float] = (0.01, 0.005, 0.01)
-    rotation_std: tuple[float, float, float] = (0.01, 0.02, 0.01)
+    rotation_std: tuple[float, float, float] = (0.005, 0.005, 0.005)
+    forward_std: float = 0.0
     forward: tuple[float, float, float] = (0.0, 0.0, 1.0)
+    up: tuple[float, float, float] | None = (0.0, 1.0, 0.0)
     init_coeff_std: float = 0.3
     init_phase_std: float = 1.0
     init_speed_std: float = 0.1
@@ -91,8 +103,8 @@ class CyclicParams:
     init_rotation_std: tuple[float, float, float] = (0.02, 0.03, 0.02)
 
     def __post_init__(self) -> None:
-        for name in ("eps", "phase_std", "speed_std", "init_coeff_std", "init_phase_std",
-                     "init_speed_std"):
+        for name in ("eps", "phase_std", "speed_std", "forward_std", "init_coeff_std",
+                     "init_phase_std", "init_speed_std"):
             value = getattr(self, name)
             if not np.isfinite(value) or value < 0:
                 raise InputError(f"CyclicParams.{name} must be finite and >= 0, got {value!r}")
@@ -105,6 +117,12 @@ class CyclicParams:
             raise InputError(f"CyclicParams.forward must be a non-zero 3-vector, got "
                              f"{self.forward!r}")
         object.__setattr__(self, "forward", tuple(forward / np.linalg.norm(forward)))
+        if self.up is not None:
+            up = np.asarray(self.up, dtype=np.float64)
+            if up.shape != (3,) or not np.isfinite(up).all() or not up.any():
+                raise InputError(f"CyclicParams.up must be a non-zero 3-vector or None, got "
+                                 f"{self.up!r}")
+            object.__setattr__(self, "up", tuple(up / np.linalg.norm(up)))
 
 
 class CyclicDynamics:
@@ -149,6 +167,7 @@ class CyclicDynamics:
                                           p.init_speed_std, p.init_translation_std,
                                           p.init_rotation_std)
         self._forward = np.asarray(p.forward)
+        self._up = None if p.up is None else np.asarray(p.up)
         self._q = q
 
     @classmethod
@@ -180,6 +199,19 @@ class CyclicDynamics:
         """Metres walked in one frame at ``speed`` prior samples per frame."""
         return self.stride_length * np.asarray(speed) / self.n_samples
 
+    def heading(self, rotation: np.ndarray) -> np.ndarray:
+        """Unit walking directions h of root rotations (n, 3) -> (n, 3), world axes.
+
+        A heading that is vertical cannot be levelled and is returned as is.
+        """
+        heading = euler_xyz_matrix(rotation) @ self._forward
+        if self._up is not None:
+            level = heading - np.outer(heading @ self._up, self._up)
+            norm = np.linalg.norm(level, axis=1, keepdims=True)
+            heading = np.where(norm > 1e-12, level / np.where(norm > 1e-12, norm, 1.0),
+                               heading)
+        return heading
+
     def transition_mean(self, x_prev: np.ndarray) -> np.ndarray:
         """Mean of phi_t given phi_{t-1} before the phase is wrapped.
 
@@ -194,9 +226,16 @@ class CyclicDynamics:
         L = self.layout
         mean = np.array(x_prev, dtype=np.float64, copy=True)
         mean[:, L.phase] = x_prev[:, L.phase] + x_prev[:, L.speed]
-        heading = euler_xyz_matrix(x_prev[:, L.rotation]) @ self._forward
+        heading = self.heading(x_prev[:, L.rotation])
         mean[:, L.translation] += heading * self.step_length(x_prev[:, L.speed])[:, None]
         return mean
+
+    def translation_cov(self, x_prev: np.ndarray) -> np.ndarray:
+        """Covariance of tau_t given phi_{t-1}, diag(s_tau^2) + s_f^2 h h', shape (n, 3, 3)."""
+        heading = self.heading(np.asarray(x_prev)[:, self.layout.rotation])
+        s_f = self.params.forward_std
+        return np.diag(self._std[self.layout.translation] ** 2) \
+            + s_f ** 2 * heading[:, :, None] * heading[:, None, :]
 
     def _check(self, x: np.ndarray, name: str) -> np.ndarray:
         x = np.asarray(x, dtype=np.float64)
@@ -240,6 +279,10 @@ class CyclicDynamics:
         rng = as_generator(rng)
         x = self._check(x, "x")
         out = self.transition_mean(x) + self._std * rng.standard_normal(x.shape)
+        if self.params.forward_std > 0:
+            along = self.params.forward_std * rng.standard_normal(x.shape[0])
+            out[:, self.layout.translation] += along[:, None] * self.heading(
+                x[:, self.layout.rotation])
         out[:, self.layout.phase] %= self.n_samples
         return out
 
@@ -266,7 +309,16 @@ class CyclicDynamics:
         residual = x - self.transition_mean(x_prev)
         others = np.ones(self.dim, dtype=bool)
         others[L.phase] = False
-        out = _gaussian_log_density(residual[:, others], self._std[others])
+        if self.params.forward_std > 0:
+            others[L.translation] = False
+            cov = self.translation_cov(x_prev)
+            r = residual[:, L.translation]
+            solved = np.linalg.solve(cov, r[..., None])[..., 0]
+            _, logdet = np.linalg.slogdet(cov)
+            out = -0.5 * (np.sum(r * solved, axis=1) + logdet) - 1.5 * _LOG_2PI
+        else:
+            out = np.zeros(x.shape[0])
+        out = out + _gaussian_log_density(residual[:, others], self._std[others])
         s = self._std[L.phase]
         if s > 0:
             base = np.mod(residual[:, L.phase] + 0.5 * self.n_samples, self.n_samples) \
@@ -290,12 +342,12 @@ class RandomWalkParams:
     init_angle_std, init_translation_std, init_rotation_std
         Spread of the initial Gaussian.
 
-    The defaults were chosen on renders of training-subject walks at 30 frames/s.
+    The defaults were chosen on a 30 frames/s render of training walk 16_15.
     """
 
-    angle_std: float = 0.05
-    translation_std: tuple[float, float, float] = (0.02, 0.01, 0.02)
-    rotation_std: tuple[float, float, float] = (0.01, 0.02, 0.01)
+    angle_std: float = 0.03
+    translation_std: tuple[float, float, float] = (0.03, 0.01, 0.03)
+    rotation_std: tuple[float, float, float] = (0.005, 0.005, 0.005)
     init_angle_std: float = 0.05
     init_translation_std: tuple[float, float, float] = (0.02, 0.01, 0.02)
     init_rotation_std: tuple[float, float, float] = (0.02, 0.03, 0.02)

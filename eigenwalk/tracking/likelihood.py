@@ -78,7 +78,7 @@ class LikelihoodParams:
         Particles per vectorised block (memory grows linearly with it).
     """
 
-    sigma: float = 20.0
+    sigma: float = 10.0
     cos_floor: float = 0.2
     occluded_z: float = 1.5
     min_visible: float = 0.25
@@ -158,6 +158,9 @@ def ray_cone_hits(origin: np.ndarray, direction: np.ndarray, length: float, r0: 
     ndarray of bool, shape (...)
     """
     kappa = (r1 - r0) / length
+    shape = np.broadcast_shapes(origin.shape, direction.shape)[:-1]
+    origin = np.broadcast_to(origin, shape + (3,))
+    direction = np.broadcast_to(direction, shape + (3,))
     ox, oy, oz = origin[..., 0], origin[..., 1], origin[..., 2]
     dx, dy, dz = direction[..., 0], direction[..., 1], direction[..., 2]
     radius0 = r0 + kappa * oz
@@ -165,18 +168,25 @@ def ray_cone_hits(origin: np.ndarray, direction: np.ndarray, length: float, r0: 
     b = 2.0 * (ox * dx + oy * dy - kappa * dz * radius0)
     c = ox * ox + oy * oy - radius0 * radius0
     disc = b * b - 4.0 * a * c
-    real = disc >= 0
-    root = np.sqrt(np.where(real, disc, 0.0))
+    hit = np.zeros(shape, dtype=bool)
+    # Only segments whose line meets the cone's surface need their roots.
+    real = np.flatnonzero(disc >= 0)
+    if real.size == 0:
+        return hit
+    a, b, c, disc = a.ravel()[real], b.ravel()[real], c.ravel()[real], disc.ravel()[real]
+    oz, dz = oz.ravel()[real], dz.ravel()[real]
+    root = np.sqrt(disc)
     linear = np.abs(a) < 1e-14
     with np.errstate(divide="ignore", invalid="ignore"):
         safe_a = np.where(linear, 1.0, a)
         s1 = np.where(linear, -c / np.where(b == 0, np.inf, b), (-b - root) / (2.0 * safe_a))
         s2 = np.where(linear, np.nan, (-b + root) / (2.0 * safe_a))
-    hit = np.zeros(np.shape(a), dtype=bool)
+    found = np.zeros(real.size, dtype=bool)
     for s in (s1, s2):
         z = oz + s * dz
         with np.errstate(invalid="ignore"):
-            hit |= real & (s > 0) & (s < 1.0 - _END_TOL) & (z >= 0) & (z <= length)
+            found |= (s > 0) & (s < 1.0 - _END_TOL) & (z >= 0) & (z <= length)
+    hit.ravel()[real[found]] = True
     return hit
 
 
@@ -386,8 +396,8 @@ class LimbMixtureLikelihood:
         transforms = self._check_transforms(transforms, "transforms")
         u, v, depth, world = self._project(transforms)
         front = self._front_facing(transforms)
-        visible = front & self._inside(u, v, depth) & ~self._occluded(transforms, world)
-        return visible, front
+        tested = front & self._inside(u, v, depth)
+        return tested & ~self._occluded(transforms, world), front
 
     # ------------------------------------------------------------------ template
     def set_template(self, transforms: np.ndarray, frame: np.ndarray) -> np.ndarray:
@@ -408,8 +418,8 @@ class LimbMixtureLikelihood:
         transforms = self._check_transforms(np.asarray(transforms)[None], "transforms[None]")
         image = check_frame(frame, self.size)
         u, v, depth, world = self._project(transforms)
-        visible = (self._front_facing(transforms) & self._inside(u, v, depth)
-                   & ~self._occluded(transforms, world))
+        tested = self._front_facing(transforms) & self._inside(u, v, depth)
+        visible = tested & ~self._occluded(transforms, world)
         values = np.where(visible, _bilinear(image, np.where(visible, u, 0.0),
                                              np.where(visible, v, 0.0)), np.nan)
         self.template = values[0]
@@ -483,21 +493,25 @@ class LimbMixtureLikelihood:
         u, v, depth, world = self._project(transforms)
         u_prev, v_prev, depth_prev, _ = self._project(transforms_prev)
         front = self._front_facing(transforms)
-        visible = (front & self._inside(u, v, depth) & self._inside(u_prev, v_prev, depth_prev))
-        visible &= ~self._occluded(transforms, world)
-        now = _bilinear(image, np.where(visible, u, 0.0), np.where(visible, v, 0.0))
-        before = _bilinear(image_prev, np.where(visible, u_prev, 0.0),
-                           np.where(visible, v_prev, 0.0))
+        tested = front & self._inside(u, v, depth) & self._inside(u_prev, v_prev, depth_prev)
+        visible = tested & ~self._occluded(transforms, world)
+        # Sample the images at visible samples only, then sum per (particle, limb).
+        index = np.flatnonzero(visible)
+        now = _bilinear(image, u.ravel()[index], v.ravel()[index])
+        before = _bilinear(image_prev, u_prev.ravel()[index], v_prev.ravel()[index])
         if p.anchor > 0 and self.template is not None:
-            known = np.isfinite(self.template)
-            anchored = p.anchor * np.where(known, self.template, 0.0) + (1 - p.anchor) * before
-            before = np.where(known, anchored, before)
-        squared = np.where(visible, (now - before) ** 2, 0.0)
+            template = self.template.ravel()[index % self.template.size]
+            known = np.isfinite(template)
+            before = np.where(known, p.anchor * np.where(known, template, 0.0)
+                              + (1 - p.anchor) * before, before)
+        n_pairs = visible.shape[0] * visible.shape[1]
+        summed = np.bincount(index // self.n_samples, weights=(now - before) ** 2,
+                             minlength=n_pairs).reshape(visible.shape[:2])
         n_visible = visible.sum(axis=2)
         n_front = front.sum(axis=2)
         hidden = (n_visible == 0) | (n_visible < p.min_visible * n_front)
         scale = (1.0 if p.normalise else float(self.n_samples)) / np.maximum(n_visible, 1)
-        energy = np.where(n_visible > 0, squared.sum(axis=2) * scale, 0.0)
+        energy = np.where(n_visible > 0, summed * scale, 0.0)
         cos_alpha = self._cos_alpha(transforms)
         sigma = p.sigma / np.maximum(cos_alpha, p.cos_floor)
         log_image = -energy / (2.0 * sigma * sigma) - np.log(sigma) - _HALF_LOG_2PI

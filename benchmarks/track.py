@@ -1,0 +1,119 @@
+"""Benchmark of one tracker step: N = 10^4 particles, 10 limbs, 64 samples, 640x480.
+
+Measures, in one run:
+
+* the wall time of ``tracker.step(frame)`` (predict + likelihood + update) and the
+  frames/s it gives;
+* the "gather floor": two ``cv2.remap`` calls (bilinear) over the same number of points
+  (N x L x n_s for I_t and again for I_{t-1}), and the ratio step / floor;
+* the peak memory of a step (tracemalloc, which sees numpy's allocations) and the
+  process's peak resident size;
+* optionally a cProfile of one step (``--profile``).
+
+Goals of the issue: >= 15 frames/s, ratio <= 2, peak < 1 GiB. Timings are noisy on a
+shared machine: run it alone when the figures matter.
+
+Usage::
+
+    python benchmarks/track.py [--particles 10000] [--repeat 3] [--profile]
+"""
+
+from __future__ import annotations
+
+import argparse
+import cProfile
+import io
+import json
+import pstats
+import resource
+import time
+import tracemalloc
+from pathlib import Path
+
+import numpy as np
+
+from eigenwalk.body import Body, Camera
+from eigenwalk.tracking import RandomWalkTracker
+
+__all__ = ["main"]
+
+BACKGROUNDS = Path(__file__).resolve().parents[2] / "shared" / "data" / "backgrounds"
+
+
+def _frame(rng: np.random.Generator) -> np.ndarray:
+    import cv2
+
+    path = BACKGROUNDS / "coffee.png"
+    if path.is_file():
+        image = cv2.imread(str(path), cv2.IMREAD_GRAYSCALE)
+        return cv2.resize(image, (640, 480), interpolation=cv2.INTER_AREA)
+    return rng.integers(0, 256, size=(480, 640), dtype=np.uint8)
+
+
+def gather_floor(n_points: int, frame: np.ndarray, rng: np.random.Generator,
+                 repeat: int) -> float:
+    """Best wall time of two bilinear ``cv2.remap`` calls over ``n_points`` points each."""
+    import cv2
+
+    width = 1000
+    rows = -(-n_points // width)
+    map_x = rng.uniform(0, frame.shape[1] - 1, (rows, width)).astype(np.float32)
+    map_y = rng.uniform(0, frame.shape[0] - 1, (rows, width)).astype(np.float32)
+    source = frame.astype(np.float32)
+    best = np.inf
+    for _ in range(repeat):
+        began = time.perf_counter()
+        cv2.remap(source, map_x, map_y, cv2.INTER_LINEAR)
+        cv2.remap(source, map_x, map_y, cv2.INTER_LINEAR)
+        best = min(best, time.perf_counter() - began)
+    return best
+
+
+def main(argv=None) -> dict:
+    """Run the benchmark, print and return the figures."""
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--particles", type=int, default=10_000)
+    parser.add_argument("--samples", type=int, default=64)
+    parser.add_argument("--repeat", type=int, default=3)
+    parser.add_argument("--profile", action="store_true")
+    args = parser.parse_args(argv)
+    rng = np.random.default_rng(0)
+    body = Body.default()
+    camera = Camera.look_at(eye=(0.0, 1.0, 6.0), target=(0.0, 0.9, 0.0), size=(640, 480))
+    frame = _frame(rng)
+    tracker = RandomWalkTracker(body, camera, n_particles=args.particles,
+                                n_samples=args.samples, rng=1)
+    init = tracker.initial_state(np.zeros(19), [0.0, 0.9, 0.0], [0.0, np.pi / 2, 0.0])
+    tracker.start(init, frame)
+    tracker.step(frame)  # warm-up
+    step_times = []
+    for _ in range(args.repeat):
+        began = time.perf_counter()
+        tracker.step(frame)
+        step_times.append(time.perf_counter() - began)
+    step = min(step_times)
+    n_points = args.particles * body.n_limbs * args.samples
+    floor = gather_floor(n_points, frame, rng, args.repeat)
+    tracemalloc.start()
+    tracker.step(frame)
+    _, peak = tracemalloc.get_traced_memory()
+    tracemalloc.stop()
+    figures = {"particles": args.particles, "limbs": body.n_limbs, "samples": args.samples,
+               "image": [640, 480], "step_seconds": step, "frames_per_second": 1.0 / step,
+               "gather_floor_seconds": floor, "ratio_to_floor": step / floor,
+               "peak_traced_MiB": peak / 2 ** 20,
+               "max_rss_MiB": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}
+    print(json.dumps(figures, indent=2))
+    if args.profile:
+        profile = cProfile.Profile()
+        profile.enable()
+        tracker.step(frame)
+        profile.disable()
+        text = io.StringIO()
+        pstats.Stats(profile, stream=text).sort_stats("tottime").print_stats(12)
+        print(text.getvalue())
+    return figures
+
+
+if __name__ == "__main__":
+    main()

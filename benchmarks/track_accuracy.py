@@ -1,0 +1,147 @@
+"""Tracking accuracy on a rendered CMU walk: cyclic prior vs random-walk baseline.
+
+The protocol of issue 5:
+
+1. learn the prior on the CMU training subjects (02 05 06 07 08 10 16 38 39), leaving out
+   the subject of the rendered walk when it is one of them (tuning runs);
+2. render ``--frames`` frames (default 100) of the walk ``--walk`` (default 35_05, the first
+   evaluation-subject trial in the manifest with at least 400 frames at 120 fps, enough for
+   100 frames at 30 frames/s) at 640x480 over a real photograph without people
+   (coffee.png), the camera 6.5 m to the walker's side;
+3. initialise from frame 0's true pose plus noise (angles 0.03 rad, translation 2 cm,
+   rotation 0.02 rad, seeded), the particles spread around it by the trackers' initial
+   Gaussians;
+4. track with the cyclic tracker and the random-walk baseline at each ``--particles`` and
+   report the mean 3D marker error (mm), the drift ratio (mean error of the last 20 frames
+   over the first 20), the 2D error and the joint-angle RMS.
+
+Evaluation subjects (32 35 43 49 55) are for measuring only: tune on training walks
+(``--walk 16_15`` learns the prior without subject 16).
+
+Usage::
+
+    python benchmarks/track_accuracy.py --out /tmp/accuracy [--walk 35_05]
+        [--particles 250 1000 5000] [--models cyclic random_walk] [--anchor 0 0.5]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from pathlib import Path
+
+import numpy as np
+
+from eigenwalk.body import Body, Camera
+from eigenwalk.evaluate import evaluate
+from eigenwalk.io import read_amc, read_cmu_walks
+from eigenwalk.learn import learn_prior
+from eigenwalk.render import render_walk, write_truth
+from eigenwalk.tracking import CyclicTracker, LikelihoodParams, RandomWalkTracker
+
+__all__ = ["main", "TRAINING_SUBJECTS", "EVALUATION_SUBJECTS", "side_camera", "noisy_pose"]
+
+SHARED = Path(__file__).resolve().parents[2] / "shared" / "data"
+CMU = SHARED / "mocap" / "cmu"
+BACKGROUND = SHARED / "backgrounds" / "coffee.png"
+TRAINING_SUBJECTS = ("02", "05", "06", "07", "08", "10", "16", "38", "39")
+EVALUATION_SUBJECTS = ("32", "35", "43", "49", "55")
+#: Subjects that may be the same person (the mocap README): held out together.
+SAME_PERSON = {"07": {"38"}, "38": {"07"}, "08": {"39"}, "39": {"08"}}
+
+
+def side_camera(translation: np.ndarray, distance: float = 6.5,
+                size=(640, 480)) -> Camera:
+    """A camera looking at the middle of a walk's path from its side, at hip height."""
+    start, end = translation[0], translation[-1]
+    middle = 0.5 * (start + end)
+    direction = end - start
+    direction[1] = 0.0
+    direction /= np.linalg.norm(direction)
+    side = np.cross(direction, [0.0, 1.0, 0.0])
+    eye = middle + distance * side
+    eye[1] = 1.0
+    target = middle.copy()
+    target[1] = 0.9
+    return Camera.look_at(eye=eye, target=target, size=size)
+
+
+def noisy_pose(truth, rng: np.random.Generator):
+    """Frame 0's true pose plus seeded noise (angles 0.03 rad, 2 cm, 0.02 rad)."""
+    return (truth.angles[0] + rng.normal(0, 0.03, 19),
+            truth.translation[0] + rng.normal(0, 0.02, 3),
+            truth.rotation[0] + rng.normal(0, 0.02, 3))
+
+
+def main(argv=None) -> dict:
+    """Run the protocol; write ``metrics.json`` and the track files to ``--out``."""
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--walk", default="35_05", help="CMU trial SS_TT to render")
+    parser.add_argument("--frames", type=int, default=100)
+    parser.add_argument("--step", type=int, default=4, help="mocap rows per video frame")
+    parser.add_argument("--particles", type=int, nargs="+", default=[250, 1000, 5000])
+    parser.add_argument("--models", nargs="+", default=["cyclic", "random_walk"])
+    parser.add_argument("--anchor", type=float, nargs="+", default=[0.0])
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--out", required=True)
+    args = parser.parse_args(argv)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    subject = args.walk.split("_")[0]
+    held_out = {subject} | SAME_PERSON.get(subject, set())
+    prior_subjects = [s for s in TRAINING_SUBJECTS if s not in held_out]
+    began = time.perf_counter()
+    prior = learn_prior(read_cmu_walks(CMU, subjects=prior_subjects, columns=None, quiet=True),
+                        quiet=True)
+    learn_seconds = time.perf_counter() - began
+    motion = read_amc(CMU / subject / f"{args.walk}.amc")
+    body = Body.from_asf(CMU / subject / f"{subject}.asf")
+    rows = args.step * np.arange(args.frames)
+    root = motion.select(["root.tx", "root.ty", "root.tz"]).angles[rows]
+    camera = side_camera(root)
+    rendering = render_walk(motion, body, camera, background=BACKGROUND, rng=args.seed,
+                            frames=args.frames, step=args.step, quiet=True)
+    truth = rendering.truth
+    fps = rendering.fps
+    write_truth(out / "truth.json", truth, camera, rendering.metadata)
+    camera.save(out / "camera.json")
+    rng = np.random.default_rng(args.seed + 1)
+    pose0 = noisy_pose(truth, rng)
+    metrics = {"walk": args.walk, "prior_subjects": prior_subjects, "frames": args.frames,
+               "fps": fps, "learn_seconds": learn_seconds, "background": BACKGROUND.name,
+               "runs": []}
+    for anchor in args.anchor:
+        likelihood = LikelihoodParams(anchor=anchor)
+        for model in args.models:
+            for n in args.particles:
+                if model == "cyclic":
+                    tracker = CyclicTracker(prior, body, camera, n_particles=n, fps=fps,
+                                            likelihood=likelihood, rng=args.seed)
+                else:
+                    tracker = RandomWalkTracker(body, camera, n_particles=n,
+                                                likelihood=likelihood, rng=args.seed)
+                init = tracker.initial_state(*pose0)
+                result = tracker.track(rendering.frames, init, quiet=True)
+                evaluation = evaluate(result.markers, truth.markers, angles=result.angles,
+                                      true_angles=truth.angles,
+                                      markers_2d=camera.project(result.markers),
+                                      true_markers_2d=truth.markers_2d)
+                run = {"model": model, "particles": n, "anchor": anchor,
+                       "frames_per_second": result.frames_per_second,
+                       "mean_ess": float(np.mean(result.ess[1:])),
+                       **evaluation.summary(),
+                       "marker_mm": evaluation.marker_mm.tolist()}
+                metrics["runs"].append(run)
+                result.save(out / f"track_{model}_{n}_a{anchor:g}.json")
+                print(f"{model:12s} N={n:5d} anchor={anchor:g}: mean {run['mean_marker_mm']:.1f} "
+                      f"mm, drift {run['drift_ratio']:.2f}, 2D {run['mean_marker_px']:.1f} px, "
+                      f"angles {run['mean_angle_rms_deg']:.1f} deg, "
+                      f"{run['frames_per_second']:.2f} frames/s, ESS {run['mean_ess']:.0f}",
+                      flush=True)
+                (out / "metrics.json").write_text(json.dumps(metrics, indent=1))
+    return metrics
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,199 @@
+"""``eigenwalk check-posterior``: compare a tracking run's particle cloud at one frame with MCMC.
+
+The run must have been saved with its particle sets at K-1 and K (``eigenwalk track ...
+--keep-particles K-1 K``). The tracking model is rebuilt from the track file's settings
+(model kind, seed, dynamics and likelihood parameters, fps, stride length) and from the
+prior, camera and video, whose paths come from the options or, when omitted, from the
+track file's metadata (keys ``prior``, ``camera``, ``skeleton``, ``video``). Rebuilding
+with the run's seed reproduces the likelihood's surface samples, which the tracker draws
+first from its generator.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+from pathlib import Path
+from typing import Any
+
+from ..errors import InputError
+
+__all__ = ["NAME", "HELP", "add_arguments", "run", "rebuild_model"]
+
+NAME = "check-posterior"
+HELP = ("check a tracking run's posterior at one frame against an emcee sample of the exact "
+        "filtering density (needs the run's particle sets at K-1 and K); exit status 0 "
+        "when they agree, 1 when not")
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Declare the options of ``eigenwalk check-posterior``.
+
+    Parameters
+    ----------
+    parser : argparse.ArgumentParser
+        The subcommand's parser.
+    """
+    parser.add_argument("track", metavar="TRACK_JSON",
+                        help="track file written by 'eigenwalk track ... --keep-particles "
+                             "K-1 K'")
+    parser.add_argument("--frame", type=int, required=True, metavar="K",
+                        help="checked frame index K (>= 1, 0-based)")
+    parser.add_argument("--out", required=True, help="output JSON of the check")
+    parser.add_argument("--dims", default=None,
+                        help="comma-separated state names to compare, e.g. c0,c1,phase "
+                             "(default: all); every dimension is sampled either way")
+    parser.add_argument("--steps", type=int, default=2000,
+                        help="MCMC steps per walker, burn-in (a quarter) included")
+    parser.add_argument("--walkers", type=int, default=None,
+                        help="number of walkers (default max(32, 4 d), d the state dimension)")
+    parser.add_argument("--seed", type=int, default=0, help="seed of the MCMC run")
+    parser.add_argument("--ancestor", choices=("best", "mixture"), default="best",
+                        help="likelihood's previous state: the most probable ancestor "
+                             "(fast) or the exact ancestor mixture (one likelihood per "
+                             "state and ancestor: slow)")
+    parser.add_argument("--plot", default=None, help="corner plot of both sides (PNG/PDF/SVG)")
+    parser.add_argument("--hdf5", default=None,
+                        help="keep the chain in this HDF5 file, group frame_KKKK (needs h5py)")
+    parser.add_argument("--video", default=None,
+                        help="the tracked video (default: the track file's metadata 'video')")
+    parser.add_argument("--prior", default=None,
+                        help="the prior .npz (default: metadata 'prior'); cyclic runs only")
+    parser.add_argument("--camera", default=None,
+                        help="camera JSON (default: metadata 'camera')")
+    parser.add_argument("--skeleton", default=None,
+                        help="ASF skeleton of the body (default: metadata 'skeleton', else "
+                             "the default body)")
+    parser.add_argument("--quiet", action="store_true", help="no progress bar")
+
+
+def _path(value: str | None, metadata: dict, key: str, required: bool) -> str | None:
+    chosen = value if value is not None else metadata.get(key)
+    if chosen is None and required:
+        raise InputError(f"--{key} is required: the track file's metadata has no {key!r}")
+    return None if chosen is None else str(chosen)
+
+
+def _params(cls: type, values: Any, what: str) -> Any:
+    if values is None:
+        return None
+    if not isinstance(values, dict):
+        raise InputError(f"track metadata {what!r} must be an object, got {values!r}")
+    fields = {f.name: f for f in dataclasses.fields(cls)}
+    unknown = sorted(set(values) - set(fields))
+    if unknown:
+        raise InputError(f"track metadata {what!r} has unknown fields {unknown}")
+    return cls(**{k: tuple(v) if isinstance(v, list) else v for k, v in values.items()})
+
+
+def rebuild_model(result: Any, *, prior_path: str | None, camera_path: str,
+                  skeleton_path: str | None) -> Any:
+    """The :class:`~eigenwalk.tracking.TrackingModel` of a saved run.
+
+    Parameters
+    ----------
+    result : eigenwalk.tracking.TrackResult
+        The run; its metadata must hold the seed it was tracked with.
+    prior_path : str or None
+        Prior ``.npz`` (required for cyclic runs).
+    camera_path : str
+        Camera JSON.
+    skeleton_path : str or None
+        ASF skeleton; None for the default body.
+
+    Raises
+    ------
+    InputError
+        Missing seed or prior, an appearance-anchored likelihood (its template cannot be
+        rebuilt from the track file), or an unknown model kind.
+    """
+    from ..body import Body, Camera
+    from ..tracking import (CyclicParams, CyclicTracker, LikelihoodParams, RandomWalkParams,
+                            RandomWalkTracker, TrackingModel)
+
+    metadata = result.metadata
+    if "seed" not in metadata:
+        raise InputError("the track file's metadata has no 'seed': the likelihood's surface "
+                         "samples cannot be rebuilt (track with 'eigenwalk track --seed S')")
+    likelihood = _params(LikelihoodParams, metadata.get("likelihood"), "likelihood")
+    if likelihood is not None and likelihood.anchor > 0:
+        raise InputError(f"the run used an appearance anchor ({likelihood.anchor}); its "
+                         "template cannot be rebuilt from the track file, so only anchor 0 "
+                         "runs can be checked")
+    camera = Camera.load(camera_path)
+    body = Body.from_asf(skeleton_path) if skeleton_path else Body.default()
+    common = dict(n_particles=1, likelihood=likelihood,
+                  n_samples=int(metadata.get("n_samples", 64)), rng=int(metadata["seed"]))
+    if result.model == "cyclic":
+        if prior_path is None:
+            raise InputError("--prior is required for a cyclic run (the track file's "
+                             "metadata has no 'prior')")
+        from ..prior import CyclicPrior
+
+        tracker = CyclicTracker(CyclicPrior.load(prior_path), body, camera,
+                                params=_params(CyclicParams, metadata.get("dynamics"),
+                                               "dynamics"),
+                                fps=metadata.get("fps"),
+                                stride_length=metadata.get("stride_length"), **common)
+    elif result.model == "random_walk":
+        tracker = RandomWalkTracker(body, camera,
+                                    params=_params(RandomWalkParams, metadata.get("dynamics"),
+                                                   "dynamics"), **common)
+    else:
+        raise InputError(f"unknown tracking model {result.model!r} in the track file")
+    return TrackingModel(tracker.dynamics, tracker.pose, body, tracker.likelihood,
+                         result.states[0])
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run ``eigenwalk check-posterior``.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        Parsed options (see :func:`add_arguments`).
+
+    Returns
+    -------
+    int
+        0 when the filter agrees with the MCMC sample, 1 when it does not (bad input
+        raises, which the dispatcher reports with status 2).
+    """
+    from ..diagnostics.tracking import check_track_frame
+    from ..tracking import TrackResult
+    from ..tracking.overlay import read_video
+
+    result = TrackResult.load(args.track)
+    metadata = result.metadata
+    if args.steps < 2:
+        raise InputError(f"--steps must be >= 2, got {args.steps}")
+    if args.frame < 1 or args.frame >= result.n_frames:
+        raise InputError(f"--frame must be in [1, {result.n_frames - 1}], got {args.frame}")
+    missing = [k for k in (args.frame - 1, args.frame) if k not in result.particle_sets]
+    if missing:
+        raise InputError(f"{args.track} has no particle set at frame(s) {missing} (it has "
+                         f"{sorted(result.particle_sets)}); track with --keep-particles "
+                         f"{args.frame - 1} {args.frame}")
+    video = _path(args.video, metadata, "video", True)
+    camera = _path(args.camera, metadata, "camera", True)
+    prior = _path(args.prior, metadata, "prior", result.model == "cyclic")
+    skeleton = _path(args.skeleton, metadata, "skeleton", False)
+    frames, _ = read_video(video)
+    if frames.shape[0] != result.n_frames:
+        raise InputError(f"{video} has {frames.shape[0]} frames, the track has "
+                         f"{result.n_frames}")
+    model = rebuild_model(result, prior_path=prior, camera_path=camera, skeleton_path=skeleton)
+    dims = None if args.dims is None else [d.strip() for d in args.dims.split(",") if d.strip()]
+    check = check_track_frame(model, result, frames, args.frame, dims=dims,
+                              n_steps=args.steps, n_walkers=args.walkers, rng=args.seed,
+                              ancestor=args.ancestor, backend=args.hdf5, quiet=args.quiet)
+    out = check.to_dict()
+    out["track"] = str(args.track)
+    out["frame"] = int(args.frame)
+    Path(args.out).write_text(json.dumps(out, indent=1, allow_nan=False))
+    if args.plot:
+        check.plot(args.plot)
+    print(check.summary())
+    print(f"wrote {args.out}" + (f" and {args.plot}" if args.plot else ""))
+    return 0 if check.agrees else 1

@@ -1,0 +1,66 @@
+"""``eigenwalk fill``: fill the gaps of motion-capture files from their functional PCA."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import InputError
+from .learn import add_model_arguments, read_sequences
+
+__all__ = ["NAME", "HELP", "add_arguments", "run"]
+
+NAME = "fill"
+HELP = ("fill missing joint angles of cyclic motion files (AMC/BVH/CSV/NPZ) from the "
+        "functional PCA of their cycles; writes one CSV or NPZ per input")
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Options of ``eigenwalk fill``."""
+    add_model_arguments(parser)
+    parser.add_argument("--out", required=True, metavar="DIR",
+                        help="folder for the filled sequences (created)")
+    parser.add_argument("--format", choices=("csv", "npz"), default="csv",
+                        help="file format of the filled sequences (angles in radians, "
+                             "root translation in metres)")
+    parser.add_argument("--blend", choices=("linear", "none"), default="linear",
+                        help="linear: join each filled gap to its observed ends by adding the "
+                             "end residuals interpolated across the gap; none: model values "
+                             "only")
+
+
+def run(args: argparse.Namespace) -> int:
+    """Read, fill, write; returns the exit status."""
+    from ..io import save_npz, write_csv
+    from ..learn import fill_missing
+
+    quiet = True if args.quiet else None
+    seqs, skipped = read_sequences(args.paths, args.missing_value, args.label, quiet)
+    for note in skipped:
+        print(f"eigenwalk fill: skipped {note}", file=sys.stderr)
+    filled = fill_missing(seqs, args.components, args.periods, blend=args.blend, quiet=quiet)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    names = [Path(s.source).stem if s.source else f"sequence_{i:03d}"
+             for i, s in enumerate(seqs)]
+    if len(set(names)) != len(names):
+        repeated = sorted({n for n in names if names.count(n) > 1})
+        raise InputError(f"several inputs share the file name(s) {repeated}; their outputs "
+                         f"would overwrite each other in {out}")
+    total = 0
+    for name, before, after in zip(names, seqs, filled):
+        target = out / f"{name}.{args.format}"
+        if args.format == "csv":
+            write_csv(target, after)
+        else:
+            save_npz(target, after)
+        count = int(np.isnan(before.angles).sum() - np.isnan(after.angles).sum())
+        total += count
+        left = int(np.isnan(after.angles).sum())
+        note = f", {left} left missing in unmodelled columns" if left else ""
+        print(f"{target}: filled {count} entries{note}")
+    print(f"filled {total} entries in {len(filled)} sequences")
+    return 0

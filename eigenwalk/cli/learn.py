@@ -1,0 +1,159 @@
+"""``eigenwalk learn``: learn a cyclic motion prior from motion-capture files."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from .._progress import progress
+from ..errors import InputError
+
+__all__ = ["NAME", "HELP", "add_arguments", "run", "parse_periods", "collect_files",
+           "read_sequences", "add_model_arguments"]
+
+NAME = "learn"
+HELP = ("learn a cyclic motion prior (period, alignment, functional PCA) from AMC/BVH/CSV/NPZ "
+        "motion files and write it as .npz")
+
+#: File types the readers know, by extension.
+MOTION_SUFFIXES = (".amc", ".bvh", ".csv", ".npz")
+
+
+def parse_periods(text: str) -> range:
+    """``"LO:HI"`` (frames, both included) as a range; InputError naming the value else."""
+    parts = text.split(":")
+    try:
+        low, high = (int(p) for p in parts)
+    except ValueError:
+        raise InputError(f"--periods must be LO:HI in whole frames, e.g. 50:250, got "
+                         f"{text!r}") from None
+    if not 2 <= low <= high:
+        raise InputError(f"--periods needs 2 <= LO <= HI, got {text!r}")
+    return range(low, high + 1)
+
+
+def _periods_argument(text: str) -> range:
+    try:
+        return parse_periods(text)
+    except InputError as error:
+        raise argparse.ArgumentTypeError(str(error)) from None
+
+
+def collect_files(paths: list[str]) -> list[Path]:
+    """Motion files named by ``paths``; a folder contributes its motion files (recursively).
+
+    Raises
+    ------
+    InputError
+        A path that does not exist, a file of unknown type, or nothing found.
+    """
+    files: list[Path] = []
+    for text in paths:
+        path = Path(text)
+        if path.is_dir():
+            found = sorted(p for p in path.rglob("*") if p.suffix.lower() in MOTION_SUFFIXES)
+            if not found:
+                raise InputError(f"folder {path} holds no {'/'.join(MOTION_SUFFIXES)} files")
+            files.extend(found)
+        elif path.is_file():
+            if path.suffix.lower() not in MOTION_SUFFIXES:
+                raise InputError(f"{path}: unknown motion file type {path.suffix!r} "
+                                 f"(expected {', '.join(MOTION_SUFFIXES)})")
+            files.append(path)
+        else:
+            raise InputError(f"{path} does not exist")
+    return list(dict.fromkeys(files))
+
+
+def read_sequences(paths: list[str], missing_value: float | None, label: str | None,
+                   quiet: bool | None):
+    """Read every motion file of ``paths``; returns (sequences, skipped notes).
+
+    ``missing_value`` applies to AMC files (the only format that writes occlusions as
+    a number). With ``label``, a file that records another label is skipped (and
+    listed), an unlabelled one takes ``label``.
+    """
+    import dataclasses
+
+    from ..io import read_motion
+
+    sequences, skipped = [], []
+    for path in progress(collect_files(paths), "read", quiet=quiet, unit="file"):
+        amc = path.suffix.lower() == ".amc"
+        seq = read_motion(path, missing_value=missing_value if amc else None)
+        if label is not None:
+            if seq.label not in (None, label):
+                skipped.append(f"{path} (label {seq.label!r}, not {label!r})")
+                continue
+            seq = dataclasses.replace(seq, label=label)
+        sequences.append(seq)
+    if not sequences:
+        raise InputError(f"no sequence labelled {label!r} among {len(skipped)} file(s)")
+    return sequences, skipped
+
+
+def add_model_arguments(parser: argparse.ArgumentParser) -> None:
+    """Options shared by ``learn`` and ``fill``."""
+    parser.add_argument("paths", nargs="+", metavar="PATH",
+                        help="motion files (.amc with its SS.asf beside it, .bvh, .csv, .npz) "
+                             "or folders searched recursively for them")
+    parser.add_argument("--missing-value", type=float, default=None, metavar="V",
+                        help="value an AMC file writes for an occluded angle (CMU: 0); "
+                             "default: none, every value is an observation")
+    parser.add_argument("--periods", type=_periods_argument, default=range(50, 251),
+                        metavar="LO:HI",
+                        help="candidate gait periods in frames, both ends included "
+                             "(default 50:250; at 120 fps 0.42-2.1 s)")
+    parser.add_argument("--components", type=int, default=5, metavar="Q",
+                        help="number of eigencurves q")
+    parser.add_argument("--label", default=None,
+                        help="motion class (e.g. walk): files labelled otherwise are "
+                             "skipped and listed, unlabelled ones take it (default: keep all)")
+    parser.add_argument("--quiet", action="store_true", help="no progress bars")
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Options of ``eigenwalk learn``."""
+    add_model_arguments(parser)
+    parser.add_argument("--out", required=True, metavar="PRIOR.npz",
+                        help="where to write the prior (.npz)")
+    parser.add_argument("--report", default=None, metavar="REPORT.json",
+                        help="also write the learning report as JSON (default: none)")
+    parser.add_argument("--plots", default=None, metavar="DIR",
+                        help="also write PNG figures (SNR curves, aligned sequences, "
+                             "components +- 2 sd, explained variance) to DIR (default: none)")
+
+
+def run(args: argparse.Namespace) -> int:
+    """Read, learn, write; returns the exit status."""
+    from ..learn.pipeline import fit_model, prior_from_model
+
+    quiet = True if args.quiet else None
+    out = Path(args.out)
+    if out.suffix.lower() != ".npz":
+        raise InputError(f"--out must end in .npz, got {args.out!r}")
+    seqs, skipped = read_sequences(args.paths, args.missing_value, args.label, quiet)
+    for note in skipped:
+        print(f"eigenwalk learn: skipped {note}", file=sys.stderr)
+    model = fit_model(seqs, args.components, args.periods, quiet=quiet)
+    prior = prior_from_model(model, seqs, settings={
+        "n_components": args.components, "periods": [args.periods.start, args.periods.stop - 1],
+        "missing_value": args.missing_value, "label": args.label, "skipped": skipped})
+    out.parent.mkdir(parents=True, exist_ok=True)
+    prior.save(out)
+    if args.report:
+        report = Path(args.report)
+        report.parent.mkdir(parents=True, exist_ok=True)
+        report.write_text(json.dumps({**prior.metadata["report"],
+                                      "settings": prior.metadata["settings"]}, indent=1))
+    if args.plots:
+        from ..learn.plots import write_plots
+
+        write_plots(model, prior, args.plots)
+    ratio = sum(prior.metadata["report"]["fpca"]["explained_variance_ratio"])
+    print(f"learned {out} from {len(seqs)} sequences: mean period {prior.mean_period:.1f} "
+          f"frames, {args.components} components explaining {100 * ratio:.1f}% of the "
+          f"variance")
+    return 0

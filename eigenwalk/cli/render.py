@@ -1,0 +1,148 @@
+"""``eigenwalk render``: a synthetic walking video with its ground truth."""
+
+from __future__ import annotations
+
+import argparse
+import re
+import time
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import InputError
+
+__all__ = ["NAME", "HELP", "add_arguments", "run", "parse_size"]
+
+NAME = "render"
+HELP = ("render a video of the cylinder body walking (a CMU AMC motion or a sample of a "
+        "learned prior) over a background, with a ground-truth JSON")
+
+
+def parse_size(text: str) -> tuple[int, int]:
+    """``"640x480"`` -> (640, 480); an InputError for anything else."""
+    match = re.fullmatch(r"\s*(\d+)\s*[xX]\s*(\d+)\s*", str(text))
+    if not match or int(match.group(1)) < 1 or int(match.group(2)) < 1:
+        raise InputError(f"--size must look like WIDTHxHEIGHT in pixels (e.g. 640x480), "
+                         f"got {text!r}")
+    return int(match.group(1)), int(match.group(2))
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Declare the options of ``eigenwalk render``."""
+    source = parser.add_mutually_exclusive_group(required=True)
+    source.add_argument("--motion", metavar="FILE.amc",
+                        help="CMU AMC motion (its subject's ASF is read from the same folder "
+                             "unless --asf is given); root position and rotation drive the walk")
+    source.add_argument("--prior", metavar="PRIOR.npz",
+                        help="prior from 'eigenwalk learn': one walk is sampled from it and "
+                             "moved along --heading at the prior's stride length per cycle")
+    parser.add_argument("--asf", metavar="FILE.asf",
+                        help="skeleton for the body (default: the AMC's subject skeleton with "
+                             "--motion, the default adult body with --prior)")
+    parser.add_argument("--background", metavar="IMG",
+                        help="background photograph, scaled to cover the frame and cropped "
+                             "(default: a procedural cluttered background)")
+    parser.add_argument("--camera", metavar="CAM.json",
+                        help="camera JSON (Camera.save); default: a fixed camera beside the "
+                             "walk that sees all of it")
+    parser.add_argument("--save-camera", metavar="CAM.json",
+                        help="also write the camera used to this file")
+    parser.add_argument("--frames", type=int, default=None,
+                        help="number of video frames, >= 1 (default: the whole motion; 240 "
+                             "with --prior)")
+    parser.add_argument("--start", type=int, default=0, help="first motion frame (row) shown")
+    parser.add_argument("--step", type=int, default=1,
+                        help="motion frames per video frame (4 turns 120 fps capture into "
+                             "30 fps video)")
+    parser.add_argument("--size", default=None,
+                        help="frame size WIDTHxHEIGHT in pixels (default: 640x480, or the "
+                             "size of --camera, which it must match)")
+    parser.add_argument("--focal", type=float, default=None,
+                        help="focal length in pixels of the default camera (default 1.25 x "
+                             "width)")
+    parser.add_argument("--heading", type=float, default=90.0,
+                        help="walking direction with --prior, degrees about the vertical "
+                             "(0 walks towards +z, 90 towards +x)")
+    parser.add_argument("--noise", type=float, default=2.0,
+                        help="sensor noise standard deviation, grey levels")
+    parser.add_argument("--blur", type=float, default=0.6,
+                        help="Gaussian blur standard deviation, pixels (0: none)")
+    parser.add_argument("--shading", type=float, default=0.4,
+                        help="weight in [0, 1] of Lambertian shading (0: flat limbs)")
+    parser.add_argument("--colour", action="store_true", help="write colour (RGB) frames")
+    parser.add_argument("--codec", default=None,
+                        help="video FourCC (default: mp4v for .mp4, MJPG otherwise; FFV1 in "
+                             ".avi is lossless)")
+    parser.add_argument("--seed", type=int, default=0, help="random seed")
+    parser.add_argument("--out", required=True, metavar="VIDEO.avi", help="output video")
+    parser.add_argument("--truth", required=True, metavar="TRUTH.json",
+                        help="output ground truth (angles, root, markers 3D/2D, visibility, "
+                             "camera)")
+    parser.add_argument("--quiet", action="store_true", help="no progress bar")
+
+
+def run(args: argparse.Namespace) -> int:
+    """Render the video and write the files; returns the exit status."""
+    from ..body import Body, Camera
+    from ..render import ROOT_TRANSLATION, camera_for_walk, render_walk, walk_from_prior
+
+    size = None if args.size is None else parse_size(args.size)
+    rng = np.random.default_rng(args.seed)
+    if args.frames is not None and args.frames < 1:
+        raise InputError(f"--frames must be >= 1, got {args.frames}")
+    if args.motion is not None:
+        from ..io import read_amc
+
+        path = Path(args.motion)
+        if path.suffix.lower() != ".amc":
+            raise InputError(f"--motion must be a CMU .amc file, got {str(path)!r}")
+        if not path.is_file():
+            raise InputError(f"--motion file {str(path)!r} does not exist")
+        if args.asf is not None:
+            from ..io import read_asf
+
+            skeleton = read_asf(args.asf)
+            motion = read_amc(path, skeleton)
+            body = Body.from_asf(skeleton)
+        else:
+            motion = read_amc(path)
+            match = re.match(r"(\d+)_", path.name)
+            asf = path.with_name(f"{match.group(1)}.asf") if match else None
+            if asf is None or not asf.is_file():
+                raise InputError(f"no skeleton {str(asf)!r} beside {str(path)!r}; give --asf")
+            body = Body.from_asf(asf)
+    else:
+        from ..prior import CyclicPrior
+
+        prior = CyclicPrior.load(args.prior)
+        body = Body.from_asf(args.asf) if args.asf is not None else Body.default()
+        n_frames = (240 if args.frames is None else args.frames) * args.step + args.start
+        motion = walk_from_prior(prior, body, n_frames, rng, heading=np.radians(args.heading))
+    if args.camera is not None:
+        camera = Camera.load(args.camera)
+        if size is not None and camera.size != size:
+            raise InputError(f"--size {size[0]}x{size[1]} differs from the camera's "
+                             f"{camera.size[0]}x{camera.size[1]} in {args.camera}")
+    else:
+        rows = slice(args.start, None if args.frames is None
+                     else args.start + args.frames * args.step, args.step)
+        translation = motion.select(list(ROOT_TRANSLATION)).angles[rows]
+        if len(translation) == 0:
+            raise InputError(f"--start {args.start} is beyond the motion's "
+                             f"{motion.n_frames} frames")
+        camera = camera_for_walk(translation, size=size or (640, 480), focal=args.focal)
+    began = time.perf_counter()
+    rendering = render_walk(motion, body, camera, background=args.background, rng=rng,
+                            frames=args.frames, start=args.start, step=args.step,
+                            noise=args.noise, blur=args.blur, shading=args.shading,
+                            colour=args.colour, quiet=True if args.quiet else None)
+    elapsed = time.perf_counter() - began
+    rendering.metadata["seed"] = args.seed
+    rendering.save(args.out, args.truth, codec=args.codec)
+    if args.save_camera:
+        camera.save(args.save_camera)
+    n = rendering.truth.n_frames
+    if not args.quiet:
+        print(f"rendered {n} frames of {camera.size[0]}x{camera.size[1]} in {elapsed:.1f} s "
+              f"({n / elapsed:.0f} frames/s) -> {args.out}, truth {args.truth}")
+    return 0

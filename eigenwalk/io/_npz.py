@@ -1,0 +1,63 @@
+"""Reading ``.npz`` archives safely: no pickle, a fixed set of arrays, one error type."""
+
+from __future__ import annotations
+
+import zipfile
+from collections.abc import Collection
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import ParseError
+
+__all__ = ["read_npz_arrays"]
+
+
+def read_npz_arrays(path: Path, keys: Collection[str],
+                    error: type[ParseError] = ParseError) -> dict[str, np.ndarray]:
+    """All arrays of an ``.npz`` file, which must hold exactly ``keys``.
+
+    Parameters
+    ----------
+    path : pathlib.Path
+        The archive.
+    keys : collection of str
+        The array names the format has; a missing or an extra one is an error.
+    error : ParseError subclass
+        The exception raised (with the file named) when the file is absent, truncated,
+        not an archive, holds other arrays, or holds an object array (pickle is never
+        loaded). A ``header`` array, when among ``keys``, must be one string.
+    """
+    if not path.is_file():
+        raise error("no such file", path)
+    try:
+        archive = np.load(path, allow_pickle=False)
+    except (ValueError, OSError, EOFError, zipfile.BadZipFile) as exc:
+        raise error(f"not a readable .npz file, possibly truncated ({exc})", path) from None
+    if not isinstance(archive, np.lib.npyio.NpzFile):
+        raise error("holds a single .npy array, not an .npz archive", path)
+    with archive:
+        present = set(archive.files)
+        missing = sorted(set(keys) - present)
+        extra = sorted(present - set(keys))
+        if missing:
+            raise error(f"missing array(s) {missing}", path)
+        if extra:
+            raise error(f"unexpected array(s) {extra}", path)
+        arrays = {}
+        for key in keys:
+            try:
+                arrays[key] = archive[key]
+            except ValueError as exc:
+                if "allow_pickle" in str(exc) or "Object arrays" in str(exc):
+                    raise error(f"array {key!r} holds Python objects (pickled data is never "
+                                "loaded)", path) from None
+                raise error(f"array {key!r} cannot be read, possibly truncated ({exc})",
+                            path) from None
+            except (OSError, EOFError, zipfile.BadZipFile, KeyError) as exc:
+                raise error(f"array {key!r} cannot be read, possibly truncated ({exc})",
+                            path) from None
+    if "header" in arrays and (arrays["header"].shape != ()
+                               or arrays["header"].dtype.kind != "U"):
+        raise error("array 'header' must be one JSON string", path)
+    return arrays

@@ -1,0 +1,82 @@
+"""A MotionSequence as an ``.npz`` archive: ``angles``, ``names`` and a JSON ``header``.
+
+The arrays are plain (float64 ``angles`` (T, m), unicode ``names`` (m,)); the header is
+one string holding ``format``, ``format_version``, ``fps``, ``subject``, ``trial`` and
+``label``. Loading never unpickles (``allow_pickle=False``).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import InputError, ParseError
+from ..motion import MotionSequence
+from ._npz import read_npz_arrays
+from .table import _check_sequence
+
+__all__ = ["save_npz", "load_npz", "NPZ_FORMAT_VERSION"]
+
+#: Version of the archive layout written by :func:`save_npz`.
+NPZ_FORMAT_VERSION = 1
+_FORMAT = "eigenwalk.MotionSequence"
+_KEYS = ("angles", "names", "header")
+
+
+def save_npz(path: str | os.PathLike, seq: MotionSequence) -> Path:
+    """Write ``seq`` to ``path`` (the name is used as given).
+
+    Returns
+    -------
+    pathlib.Path
+        The file written.
+    """
+    path = _check_sequence(path, seq, "save_npz")
+    header = {"format": _FORMAT, "format_version": NPZ_FORMAT_VERSION, "fps": seq.fps,
+              "subject": seq.subject, "trial": seq.trial, "label": seq.label,
+              "units": "radians; metres for .tx/.ty/.tz columns"}
+    with open(path, "wb") as handle:
+        np.savez(handle, angles=seq.angles, names=np.array(seq.names, dtype=str),
+                 header=np.array(json.dumps(header)))
+    return path
+
+
+def load_npz(path: str | os.PathLike) -> MotionSequence:
+    """Read a sequence written by :func:`save_npz`.
+
+    Raises
+    ------
+    ParseError
+        Naming the file: missing, truncated or not an archive, other arrays than
+        ``angles``/``names``/``header``, an object (pickle) array, a bad header, an
+        unknown version, mismatched shapes or dtypes, or infinite values.
+    """
+    path = Path(path)
+    arrays = read_npz_arrays(path, _KEYS)
+    try:
+        header = json.loads(str(arrays["header"][()]))
+    except json.JSONDecodeError as exc:
+        raise ParseError(f"the header is not valid JSON ({exc.msg})", path) from None
+    if not isinstance(header, dict) or header.get("format") != _FORMAT:
+        raise ParseError(f"not an {_FORMAT} archive (header format "
+                         f"{header.get('format') if isinstance(header, dict) else header!r})",
+                         path)
+    if header.get("format_version") != NPZ_FORMAT_VERSION:
+        raise ParseError(f"unsupported format_version {header.get('format_version')!r} "
+                         f"(this eigenwalk reads {NPZ_FORMAT_VERSION})", path)
+    angles, names = arrays["angles"], arrays["names"]
+    if angles.dtype.kind != "f" or angles.ndim != 2:
+        raise ParseError(f"'angles' must be a 2-d float array, got {angles.dtype} "
+                         f"{angles.shape}", path)
+    if names.dtype.kind != "U" or names.shape != (angles.shape[1],):
+        raise ParseError(f"'names' must be {angles.shape[1]} strings, got {names.dtype} "
+                         f"{names.shape}", path)
+    try:
+        return MotionSequence(angles, [str(n) for n in names], fps=header.get("fps"),
+                              subject=header.get("subject"), trial=header.get("trial"),
+                              label=header.get("label"), source=str(path))
+    except (InputError, TypeError) as exc:
+        raise ParseError(str(exc), path) from None

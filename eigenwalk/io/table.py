@@ -1,0 +1,188 @@
+"""Plain-text CSV files of a MotionSequence: one header row of names, one row per frame.
+
+Layout written by :func:`write_csv` (and read back exactly by :func:`read_csv`)::
+
+    # eigenwalk {"format": "eigenwalk.MotionSequence", "format_version": 1, "fps": 120.0, ...}
+    root.tx,root.ty,...,rtibia.rx
+    0.5881172399999999,0.94289316,...,
+    ...
+
+The first line is optional on reading: a ``#`` comment holding a JSON object with
+``fps``, ``subject``, ``trial``, ``label`` and ``units``. Values are radians (metres for
+``.tx``/``.ty``/``.tz`` columns), written with Python's shortest round-trip
+representation, so a write/read round trip is exact. An empty field (or ``nan``) is a
+missing value.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import math
+import os
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import InputError, ParseError
+from ..motion import MotionSequence
+
+__all__ = ["read_csv", "write_csv", "CSV_FORMAT_VERSION"]
+
+#: Version of the metadata line written by :func:`write_csv`.
+CSV_FORMAT_VERSION = 1
+_FORMAT = "eigenwalk.MotionSequence"
+_PREFIX = "# eigenwalk "
+_UNITS = "radians; metres for .tx/.ty/.tz columns"
+
+
+def _metadata(seq: MotionSequence) -> dict:
+    return {"format": _FORMAT, "format_version": CSV_FORMAT_VERSION, "fps": seq.fps,
+            "subject": seq.subject, "trial": seq.trial, "label": seq.label,
+            "units": _UNITS}
+
+
+def _check_sequence(path, seq, function: str) -> Path:
+    if isinstance(path, MotionSequence):
+        raise TypeError(f"{function} takes (path, sequence); the arguments are swapped")
+    if not isinstance(seq, MotionSequence):
+        raise TypeError(f"{function} writes a MotionSequence, got {type(seq).__name__}")
+    return Path(path)
+
+
+def write_csv(path: str | os.PathLike, seq: MotionSequence) -> Path:
+    """Write ``seq`` as CSV with a metadata comment line and a header row.
+
+    Parameters
+    ----------
+    path : str or path-like
+        File to write.
+    seq : MotionSequence
+        The sequence; NaN is written as an empty field.
+
+    Returns
+    -------
+    pathlib.Path
+        The file written.
+    """
+    path = _check_sequence(path, seq, "write_csv")
+    for name in seq.names:
+        if any(c in name for c in ',"\n\r') or name != name.strip() or not name:
+            raise InputError(f"column name {name!r} cannot be written to CSV")
+    buffer = io.StringIO()
+    buffer.write(_PREFIX + json.dumps(_metadata(seq)) + "\n")
+    buffer.write(",".join(seq.names) + "\n")
+    for row in seq.angles.tolist():
+        buffer.write(",".join("" if math.isnan(v) else repr(v) for v in row) + "\n")
+    path.write_text(buffer.getvalue(), encoding="utf-8")
+    return path
+
+
+def read_csv(path: str | os.PathLike, *, fps: float | None = None,
+             label: str | None = None) -> MotionSequence:
+    """Read a CSV motion file.
+
+    Parameters
+    ----------
+    path : str or path-like
+        A file as written by :func:`write_csv`, or any CSV whose first row holds unique
+        column names and whose other rows hold numbers in radians (metres for
+        ``.tx``/``.ty``/``.tz`` columns); empty fields and ``nan`` are missing.
+    fps : float, optional
+        Frame rate; required when the file has no metadata line, and must agree with it
+        when it has one.
+    label : str, optional
+        Overrides the label of the metadata line.
+
+    Returns
+    -------
+    MotionSequence
+
+    Raises
+    ------
+    ParseError
+        Naming the file and line for an empty file, a bad metadata line, a missing,
+        empty or repeated column name, a row of the wrong width, text or an infinite
+        value in a number field, or no frame rate.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise ParseError("no such file", path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except UnicodeDecodeError as exc:
+        raise ParseError(f"not a text file ({exc.reason})", path) from None
+    lines = text.splitlines()
+    if not any(line.strip() for line in lines):
+        raise ParseError("empty file", path, 1)
+    meta: dict = {}
+    first = 0
+    if lines[0].startswith("#"):
+        first = 1
+        if lines[0].startswith(_PREFIX):
+            try:
+                meta = json.loads(lines[0][len(_PREFIX):])
+            except json.JSONDecodeError as exc:
+                raise ParseError(f"the metadata line is not valid JSON ({exc.msg})", path,
+                                 1) from None
+            if not isinstance(meta, dict) or meta.get("format") != _FORMAT:
+                raise ParseError(f"the metadata line is not an {_FORMAT} header", path, 1)
+            if meta.get("format_version") != CSV_FORMAT_VERSION:
+                raise ParseError(f"unsupported format_version {meta.get('format_version')!r}"
+                                 f" (this eigenwalk reads {CSV_FORMAT_VERSION})", path, 1)
+    if first >= len(lines) or not lines[first].strip():
+        raise ParseError("no header row of column names", path, first + 1)
+    try:
+        rows = list(csv.reader(lines[first:], strict=True))
+    except csv.Error as exc:
+        raise ParseError(f"bad CSV ({exc})", path, first + 1) from None
+    names = [n.strip() for n in rows[0]]
+    if any(not n for n in names):
+        raise ParseError("empty column name in the header row", path, first + 1)
+    repeated = sorted({n for n in names if names.count(n) > 1})
+    if repeated:
+        raise ParseError(f"repeated column name(s) {repeated}", path, first + 1)
+    if any(_is_number(n) for n in names):
+        raise ParseError(f"the header row holds numbers, not names: {rows[0][:4]}", path,
+                         first + 1)
+    body = rows[1:]
+    while body and body[-1] == []:
+        body.pop()
+    width = len(names)
+    for offset, row in enumerate(body):
+        if len(row) != width:
+            raise ParseError(f"row has {len(row)} fields, the header has {width}", path,
+                             first + 2 + offset)
+    fields = [field.strip() or "nan" for row in body for field in row]
+    try:
+        values = np.array(fields, dtype=np.float64).reshape(len(body), width)
+    except ValueError:
+        values = None
+    if values is None or np.isinf(values).any():
+        for offset, row in enumerate(body):
+            for name, field in zip(names, row):
+                text = field.strip() or "nan"
+                if not _is_number(text) or math.isinf(float(text)):
+                    raise ParseError(f"column {name!r}: {field!r} is not a finite number",
+                                     path, first + 2 + offset)
+    file_fps = meta.get("fps")
+    if fps is None:
+        fps = file_fps
+    elif file_fps is not None and not math.isclose(float(fps), float(file_fps)):
+        raise InputError(f"fps={fps} disagrees with the file's fps {file_fps} ({path})")
+    if fps is None:
+        raise ParseError("the file states no frame rate; pass fps=", path, 1)
+    if not isinstance(fps, (int, float)) or isinstance(fps, bool) or not fps > 0:
+        raise ParseError(f"bad frame rate {fps!r}", path, 1)
+    return MotionSequence(values, names, fps=fps, subject=meta.get("subject"),
+                          trial=meta.get("trial"), label=label or meta.get("label"),
+                          source=str(path))
+
+
+def _is_number(text: str) -> bool:
+    try:
+        float(text)
+    except ValueError:
+        return False
+    return True

@@ -1,0 +1,259 @@
+"""From raw motion sequences to a :class:`~eigenwalk.prior.CyclicPrior`: period, alignment, FPCA."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from .._progress import progress
+from ..errors import InputError
+from ..motion import MotionSequence
+from .align import Alignment, align
+from .fpca import FunctionalPCA
+from .period import DEFAULT_PERIODS, PeriodEstimate, estimate_period
+
+__all__ = ["learn_prior", "learning_columns", "LearnedModel", "fit_model", "stride_lengths",
+           "prior_from_model"]
+
+_ROOT_PREFIX = "root."
+
+
+def learning_columns(seqs: Sequence[MotionSequence],
+                     columns: Sequence[str] | None = None) -> tuple[str, ...]:
+    """The columns a model is learned on.
+
+    Parameters
+    ----------
+    seqs : list of MotionSequence
+    columns : sequence of str, optional
+        Explicit choice; every sequence must have them.
+
+    Returns
+    -------
+    tuple of str
+        ``columns`` if given; else :data:`~eigenwalk.io.CMU_BODY_ANGLES` when every
+        sequence has all 19; else every angle column (translations and ``root.*``
+        columns excluded: the root's heading and position are not cyclic) of the first
+        sequence, which every other sequence must also have.
+    """
+    from ..io import CMU_BODY_ANGLES
+
+    if isinstance(seqs, MotionSequence) or len(seqs) == 0:
+        raise InputError("seqs must be a non-empty list of MotionSequence")
+    if columns is None:
+        if all(set(CMU_BODY_ANGLES) <= set(s.names) for s in seqs):
+            columns = CMU_BODY_ANGLES
+        else:
+            first = seqs[0]
+            columns = tuple(n for n, angle in zip(first.names, first.angle_columns)
+                            if angle and not n.startswith(_ROOT_PREFIX))
+            if not columns:
+                raise InputError(f"{first.describe()} has no angle columns to learn from")
+    if isinstance(columns, str):
+        raise InputError("columns must be a sequence of column names, not one string")
+    columns = tuple(columns)
+    for seq in seqs:
+        absent = [c for c in columns if c not in seq.names]
+        if absent:
+            raise InputError(f"{seq.describe()} lacks column(s) {absent[:5]}; every sequence "
+                             f"needs the learning columns")
+    return columns
+
+
+def stride_lengths(seqs: Sequence[MotionSequence], periods: Sequence[int]) -> np.ndarray:
+    """Horizontal root travel per cycle (metres) of each sequence, NaN without root.tx/tz.
+
+    The speed is the length of the least-squares slope of (root.tx, root.tz) against
+    the frame number (CMU's y axis is vertical), so a straight walk's sensor noise and
+    sway average out; stride = speed x period.
+    """
+    out = np.full(len(seqs), np.nan)
+    for i, (seq, p) in enumerate(zip(seqs, periods)):
+        if "root.tx" not in seq.names or "root.tz" not in seq.names:
+            continue
+        xz = np.c_[seq.column("root.tx"), seq.column("root.tz")]
+        seen = ~np.isnan(xz).any(axis=1)
+        if seen.sum() < 2:
+            continue
+        t = np.flatnonzero(seen).astype(np.float64)
+        slope = np.polyfit(t, xz[seen], 1)[0]
+        out[i] = float(np.hypot(*slope)) * p
+    return out
+
+
+@dataclass
+class LearnedModel:
+    """Everything :func:`fit_model` found, kept for reports, plots and gap filling.
+
+    Attributes
+    ----------
+    sequences : list of MotionSequence
+        The inputs restricted to ``columns``.
+    columns : tuple of str
+    estimates : list of PeriodEstimate
+    alignment : Alignment
+    fpca : FunctionalPCA
+    strides : ndarray, shape (n,)
+        Stride length per sequence (metres, NaN when unknown).
+    """
+
+    sequences: list[MotionSequence]
+    columns: tuple[str, ...]
+    estimates: list[PeriodEstimate]
+    alignment: Alignment
+    fpca: FunctionalPCA
+    strides: np.ndarray
+
+    def report(self) -> dict:
+        """JSON-ready summary: per-sequence period, offset and SNR peak; iterations, errors."""
+        fpca, al = self.fpca, self.alignment
+        rows_per_seq = np.bincount(fpca.cycles_[:, 0], minlength=len(self.sequences))
+        sequences = []
+        for i, (seq, est) in enumerate(zip(self.sequences, self.estimates)):
+            sequences.append({
+                "source": seq.source, "subject": seq.subject, "trial": seq.trial,
+                "label": seq.label, "n_frames": seq.n_frames,
+                "missing_fraction": round(seq.missing_fraction, 6),
+                "period": int(est.period), "best_snr_period": int(est.best),
+                "snr_peak": float(est.peak), "offset": int(al.offsets[i]),
+                "n_cycles": int(rows_per_seq[i]),
+                "stride_length": None if math.isnan(self.strides[i]) else float(self.strides[i]),
+            })
+        return {
+            "columns": list(self.columns),
+            "sequences": sequences,
+            "alignment": {"n_iter": int(al.n_iter), "converged": bool(al.converged),
+                          "errors": [float(e) for e in al.errors],
+                          "n_knots": int(al.reference.n_knots)},
+            "fpca": {"n_iter": int(fpca.n_iter_), "converged": bool(fpca.converged_),
+                     "errors": [float(e) for e in fpca.errors_],
+                     "n_cycles": int(fpca.X_.shape[0]),
+                     "dropped_cycles": [[int(i), int(k)] for i, k in fpca.dropped_cycles_],
+                     "missing_fraction": float(1 - fpca.mask_.mean()),
+                     "explained_variance_ratio": [float(v) for v in
+                                                  fpca.explained_variance_ratio_],
+                     "singular_values": [float(v) for v in fpca.singular_values_],
+                     "n_samples": int(fpca.n_samples), "n_fourier": int(fpca.n_fourier)},
+        }
+
+
+def fit_model(seqs: Sequence[MotionSequence], n_components: int = 5,
+              periods: Iterable[int] = DEFAULT_PERIODS, *,
+              columns: Sequence[str] | None = None, n_samples: int = 100,
+              n_fourier: int = 20, n_knots: int = 20, tol: float = 1e-6,
+              quiet: bool | None = None) -> LearnedModel:
+    """Run period estimation, alignment and functional PCA on ``seqs``.
+
+    Parameters are those of :func:`learn_prior`.
+
+    Returns
+    -------
+    LearnedModel
+    """
+    columns = learning_columns(seqs, columns)
+    rates = sorted({s.fps for s in seqs})
+    if len(rates) > 1:
+        raise InputError(f"sequences have different frame rates {rates}; periods are in "
+                         f"frames, so resample them to one rate first")
+    selected = [seq.select(columns) for seq in seqs]
+    candidates = list(periods)
+    estimates = [estimate_period(seq, candidates)
+                 for seq in progress(selected, "periods", quiet=quiet, unit="seq")]
+    found = [e.period for e in estimates]
+    alignment = None
+    for _ in progress(range(1), "align", quiet=quiet):
+        alignment = align(selected, found, n_knots=n_knots, tol=tol)
+    fpca = FunctionalPCA(n_components=n_components, n_samples=n_samples,
+                         n_fourier=n_fourier, tol=tol)
+    for _ in progress(range(1), "fpca", quiet=quiet):
+        fpca.fit(selected, alignment.periods, alignment.offsets)
+    return LearnedModel(selected, columns, estimates, alignment, fpca,
+                        stride_lengths(seqs, found))
+
+
+def learn_prior(seqs: Sequence[MotionSequence], n_components: int = 5,
+                periods: Iterable[int] = DEFAULT_PERIODS, *,
+                columns: Sequence[str] | None = None, n_samples: int = 100,
+                n_fourier: int = 20, n_knots: int = 20, tol: float = 1e-6,
+                quiet: bool | None = None):
+    """Learn a cyclic motion prior from motion sequences (paper section 3).
+
+    Chains :func:`~eigenwalk.learn.estimate_period` (per sequence),
+    :func:`~eigenwalk.learn.align` (all together) and
+    :class:`~eigenwalk.learn.FunctionalPCA`.
+
+    Parameters
+    ----------
+    seqs : list of MotionSequence
+        Training sequences of one motion class (angles in radians, NaN = missing).
+    n_components : int
+        Eigencurves q (default 5).
+    periods : iterable of int
+        Candidate periods in frames (default 50..250; those with two full cycles in a
+        sequence are used for it).
+    columns : sequence of str, optional
+        Columns to model (see :func:`learning_columns`; default the 19 CMU body angles).
+        ``root.tx``/``root.tz``, when present, give the stride length only.
+    n_samples : int
+        Phase samples per cycle T (default 100).
+    n_fourier : int
+        Fourier frequencies kept per angle (default 20).
+    n_knots : int
+        Knots of the periodic alignment reference (default 20).
+    tol : float
+        Relative improvement that stops alignment and FPCA (default 1e-6).
+    quiet : bool or None
+        Progress bars per stage: None shows them on a terminal only.
+
+    Returns
+    -------
+    CyclicPrior
+        With ``metadata["report"]`` (per-sequence period, offset and SNR peak; alignment
+        and FPCA iterations and errors; explained variance) and
+        ``metadata["settings"]``. ``stride_length`` is the frame-weighted mean of the
+        sequences' strides when they have root.tx/root.tz, else NaN.
+
+    Raises
+    ------
+    InputError
+        A sequence too short for two cycles of every candidate period, a learning column
+        with no observation in some sequence, columns that differ between sequences.
+    """
+    candidates = [int(p) for p in periods]
+    model = fit_model(seqs, n_components, candidates, columns=columns, n_samples=n_samples,
+                      n_fourier=n_fourier, n_knots=n_knots, tol=tol, quiet=quiet)
+    return prior_from_model(model, seqs, settings={
+        "n_components": n_components, "periods": [min(candidates), max(candidates)],
+        "n_samples": n_samples, "n_fourier": n_fourier, "n_knots": n_knots, "tol": tol})
+
+
+def prior_from_model(model: LearnedModel, seqs: Sequence[MotionSequence], settings: dict):
+    """Build the CyclicPrior of a fitted :class:`LearnedModel` (see :func:`learn_prior`).
+
+    Parameters
+    ----------
+    model : LearnedModel
+    seqs : list of MotionSequence
+        The sequences the model was fitted on (all columns: for labels and sources).
+    settings : dict
+        JSON-ready settings recorded in the metadata.
+    """
+    from ..prior import CyclicPrior
+    fpca = model.fpca
+    scores = fpca.scores_
+    coef_std = scores.std(axis=0, ddof=1) if scores.shape[0] > 1 else np.zeros(scores.shape[1])
+    frames = np.array([s.n_frames for s in seqs], dtype=np.float64)
+    known = ~np.isnan(model.strides)
+    stride = (float(np.average(model.strides[known], weights=frames[known]))
+              if known.any() else math.nan)
+    found = np.array([e.period for e in model.estimates], dtype=np.float64)
+    labels = sorted({s.label for s in seqs if s.label})
+    metadata = {"report": model.report(), "settings": settings, "labels": labels,
+                "n_sequences": len(seqs),
+                "sources": [s.source or s.describe() for s in seqs]}
+    return CyclicPrior(fpca.mean_, fpca.components_, fpca.singular_values_, coef_std,
+                       model.columns, fps=seqs[0].fps, mean_period=float(found.mean()),
+                       scores=scores, stride_length=stride, metadata=metadata)

@@ -1,0 +1,988 @@
+"""Synthetic video of the cylinder body walking over a background, with its ground truth.
+
+Each limb is a tapered cylinder (a truncated cone with flat caps) ray-cast exactly inside
+its projected bounding box: a pixel shows the nearest intersection of its viewing ray
+(through the pixel centre) with the limb, limbs are combined with a z-buffer, and pixels on
+a limb's silhouette are supersampled (``supersample`` x ``supersample`` rays) for
+anti-aliased edges. Every limb carries its own procedural texture, a function of the
+limb's cylindrical coordinates (angle around the axis, height along it), so the pattern
+is fixed to the surface and moves with the limb; Lambertian shading by the surface normal,
+Gaussian blur and Gaussian sensor noise are optional.
+
+:func:`render_walk` renders a :class:`~eigenwalk.MotionSequence` (straight from
+:func:`~eigenwalk.io.read_amc`, or :func:`walk_from_prior`) and returns a
+:class:`Rendering` (frames plus :class:`Truth`); :func:`write_video` / :func:`read_video`
+and :func:`write_truth` / :func:`read_truth` put both on disk (an MJPG ``.avi`` and JSON).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+from ._progress import progress
+from ._random import as_generator
+from .body import BODY_ANGLES, LIMB_NAMES, MARKER_NAMES, Body, Camera
+from .errors import InputError, ParseError
+from .motion import MotionSequence
+
+__all__ = ["Renderer", "RenderedFrame", "Rendering", "Truth", "render_walk", "walk_from_prior",
+           "camera_for_walk", "load_background", "procedural_background", "write_video",
+           "read_video", "write_truth", "read_truth", "load_rendering", "TRUTH_FORMAT",
+           "TRUTH_FORMAT_VERSION", "ROOT_TRANSLATION", "ROOT_ROTATION"]
+
+TRUTH_FORMAT = "eigenwalk-truth"
+TRUTH_FORMAT_VERSION = 1
+#: Columns of a MotionSequence holding the root (pelvis) position, metres.
+ROOT_TRANSLATION = ("root.tx", "root.ty", "root.tz")
+#: Columns holding the root rotation (AMC rx, ry, rz), radians.
+ROOT_ROTATION = ("root.rx", "root.ry", "root.rz")
+
+# Rays that graze a limb's surface can give a tiny negative discriminant; anything below
+# this (in the squared-metre units of the quadratic) counts as a miss.
+_EPS = 1e-12
+
+
+# -- backgrounds ----------------------------------------------------------------------------
+
+def _fit(image: np.ndarray, size: tuple[int, int]) -> np.ndarray:
+    """Scale ``image`` to cover ``size`` (width, height) and crop the centre."""
+    width, height = size
+    h, w = image.shape[:2]
+    scale = max(width / w, height / h)
+    new = (max(width, int(round(w * scale))), max(height, int(round(h * scale))))
+    resized = cv2.resize(image, new, interpolation=cv2.INTER_AREA if scale < 1
+                         else cv2.INTER_LINEAR)
+    y0 = (resized.shape[0] - height) // 2
+    x0 = (resized.shape[1] - width) // 2
+    return resized[y0:y0 + height, x0:x0 + width]
+
+
+def load_background(source: str | os.PathLike | np.ndarray, size: Sequence[int],
+                    colour: bool = False) -> np.ndarray:
+    """A background image of the given size from a file or an array.
+
+    Parameters
+    ----------
+    source : str, path-like or ndarray
+        An image file OpenCV reads (PNG, JPEG, ...) or an array (H, W) or (H, W, 3)
+        (RGB) of grey levels 0..255.
+    size : (int, int)
+        (width, height) in pixels; the image is scaled to cover it and centre-cropped.
+    colour : bool
+        Return RGB (H, W, 3) instead of grey (H, W).
+
+    Returns
+    -------
+    ndarray, float32, shape (H, W) or (H, W, 3)
+        Grey levels (or RGB values) in [0, 255].
+    """
+    if isinstance(source, (str, os.PathLike)):
+        path = Path(source)
+        if not path.is_file():
+            raise InputError(f"background image {str(path)!r} does not exist")
+        image = cv2.imread(str(path), cv2.IMREAD_COLOR)
+        if image is None:
+            raise InputError(f"background image {str(path)!r} could not be read as an image")
+        image = cv2.cvtColor(image, cv2.COLOR_BGR2RGB)
+    else:
+        image = np.asarray(source)
+        if image.ndim not in (2, 3) or (image.ndim == 3 and image.shape[2] != 3) \
+                or min(image.shape[:2]) < 1:
+            raise InputError(f"background array must be (H, W) or (H, W, 3), got shape "
+                             f"{image.shape}")
+        if not np.all(np.isfinite(image)):
+            raise InputError("background array has non-finite values")
+    image = np.asarray(image, dtype=np.float32)
+    if colour and image.ndim == 2:
+        image = np.repeat(image[..., None], 3, axis=2)
+    elif not colour and image.ndim == 3:
+        image = image @ np.array([0.299, 0.587, 0.114], dtype=np.float32)
+    return np.clip(_fit(image, tuple(size)), 0, 255).astype(np.float32)
+
+
+def procedural_background(size: Sequence[int], rng: np.random.Generator | int | None = None,
+                          colour: bool = False, n_shapes: int = 60) -> np.ndarray:
+    """A cluttered synthetic background: a gradient with random rectangles, discs, lines.
+
+    Parameters
+    ----------
+    size : (int, int)
+        (width, height) in pixels.
+    rng : numpy.random.Generator, int or None
+        Random source (the same seed gives the same image).
+    colour : bool
+        RGB (H, W, 3) instead of grey (H, W).
+    n_shapes : int
+        Number of shapes drawn.
+
+    Returns
+    -------
+    ndarray, float32
+        Values in [0, 255].
+    """
+    rng = as_generator(rng)
+    width, height = (int(v) for v in size)
+    channels = 3 if colour else 1
+    yy, xx = np.mgrid[0:height, 0:width].astype(np.float32)
+    g = rng.uniform(60, 160, 3)
+    base = g[0] + (g[1] - g[0]) * xx / max(width, 1) + (g[2] - g[0]) * 0.5 * yy / max(height, 1)
+    image = np.repeat(base[..., None], channels, axis=2).astype(np.float32)
+    scale = max(width, height)
+    for _ in range(n_shapes):
+        value = tuple(float(v) for v in rng.uniform(20, 235, channels))
+        kind = rng.integers(3)
+        x, y = int(rng.integers(width)), int(rng.integers(height))
+        extent = max(2, int(rng.uniform(0.02, 0.15) * scale))
+        if kind == 0:
+            cv2.rectangle(image, (x, y), (x + extent, y + int(rng.uniform(0.3, 2) * extent)),
+                          value, -1)
+        elif kind == 1:
+            cv2.circle(image, (x, y), extent // 2, value, -1, lineType=cv2.LINE_AA)
+        else:
+            angle = rng.uniform(0, np.pi)
+            end = (int(x + 2 * extent * np.cos(angle)), int(y + 2 * extent * np.sin(angle)))
+            cv2.line(image, (x, y), end, value, int(rng.integers(1, 5)), lineType=cv2.LINE_AA)
+    image = cv2.GaussianBlur(image, (0, 0), 0.8)
+    image = image.reshape(height, width, channels)
+    image += rng.normal(0, 6, image.shape).astype(np.float32)   # fine-grained texture
+    image = np.clip(image, 0, 255)
+    return image if colour else image[..., 0]
+
+
+# -- textures ---------------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class _Texture:
+    """Albedo of one limb as a function of (angle around the axis, height in metres)."""
+
+    base: float
+    m1: int
+    k1: float
+    p1: float
+    m2: int
+    k2: float
+    p2: float
+    p3: float
+    tint: tuple[float, float, float]
+
+    def __call__(self, angle: np.ndarray, z: np.ndarray) -> np.ndarray:
+        # helical stripes plus a checker-like product; amplitudes keep albedo in (0, 1)
+        return (self.base + 0.17 * np.sin(self.m1 * angle + self.k1 * z + self.p1)
+                + 0.13 * np.sin(self.m2 * angle + self.p2) * np.sin(self.k2 * z + self.p3))
+
+
+def _textures(n: int, seed: int) -> list[_Texture]:
+    rng = np.random.default_rng(seed)
+    bases = np.linspace(0.35, 0.68, n)[rng.permutation(n)]
+    out = []
+    for base in bases:
+        tint = rng.uniform(0.45, 1.0, 3)
+        out.append(_Texture(
+            base=float(base), m1=int(rng.integers(1, 4)),
+            k1=float(2 * np.pi / rng.uniform(0.07, 0.16)), p1=float(rng.uniform(0, 2 * np.pi)),
+            m2=int(rng.integers(2, 6)), k2=float(2 * np.pi / rng.uniform(0.05, 0.12)),
+            p2=float(rng.uniform(0, 2 * np.pi)), p3=float(rng.uniform(0, 2 * np.pi)),
+            tint=tuple(float(v) for v in tint / tint.max())))
+    return out
+
+
+# -- one frame --------------------------------------------------------------------------------
+
+@dataclass(frozen=True, eq=False)
+class RenderedFrame:
+    """One rendered image and its buffers.
+
+    Attributes
+    ----------
+    image : ndarray, float32, shape (H, W) or (H, W, 3)
+        Grey levels (or RGB) before quantisation, noise included.
+    limb_index : ndarray, int8, shape (H, W)
+        Index of the limb in front at each pixel (covering at least half of it), -1 for
+        background.
+    depth : ndarray, float64, shape (H, W)
+        Camera depth (metres) of that limb's surface, inf for background.
+    visibility : ndarray, shape (L,)
+        Visible fraction of each limb: pixels where it is in front over the pixels it
+        would cover on its own (both counted at pixel centres, including pixels outside
+        the image, which are never visible); 0 for a limb behind the camera.
+    coverage : ndarray, int, shape (L,)
+        Pixels each limb would cover on its own.
+    """
+
+    image: np.ndarray
+    limb_index: np.ndarray
+    depth: np.ndarray
+    visibility: np.ndarray
+    coverage: np.ndarray
+
+
+class Renderer:
+    """Ray-casting renderer of a :class:`~eigenwalk.body.Body` seen by a camera.
+
+    Parameters
+    ----------
+    body : Body
+        Geometry (limb lengths and radii).
+    camera : Camera
+        Fixed camera; frames have its size.
+    background : str, path-like, ndarray or None
+        A photograph (file or array, resized and centre-cropped), or None for
+        :func:`procedural_background` drawn from ``rng``.
+    colour : bool
+        Render RGB frames (each limb tinted) instead of grey.
+    shading : float
+        Weight in [0, 1] of Lambertian shading: intensity = albedo x (1 - shading +
+        shading x max(0, n . l)); 0 gives flat (unshaded) limbs. Default 0.4.
+    light : array_like, shape (3,)
+        Direction towards the light in camera coordinates (x right, y down, z forward);
+        default up, left and behind the camera.
+    brightness : float
+        Grey level of albedo 1 under full light (default 255).
+    supersample : int
+        Rays per pixel side on silhouette pixels (default 4, i.e. 16 rays); 1 disables
+        anti-aliasing.
+    texture_seed : int
+        Seed of the limbs' procedural textures (fixed per body, not per video).
+    rng : numpy.random.Generator, int or None
+        Random source of the procedural background when ``background`` is None
+        (default seed 0).
+    """
+
+    def __init__(self, body: Body, camera: Camera, background=None, *, colour: bool = False,
+                 shading: float = 0.4, light: Sequence[float] = (-0.4, -0.6, -0.7),
+                 brightness: float = 255.0, supersample: int = 4, texture_seed: int = 0,
+                 rng: np.random.Generator | int | None = 0) -> None:
+        if not isinstance(body, Body):
+            raise InputError(f"body must be an eigenwalk.body.Body, got {type(body).__name__}")
+        if not isinstance(camera, Camera):
+            raise InputError(f"camera must be an eigenwalk.body.Camera, got "
+                             f"{type(camera).__name__}")
+        if not 0.0 <= float(shading) <= 1.0:
+            raise InputError(f"shading must be in [0, 1], got {shading!r}")
+        if isinstance(supersample, bool) or not isinstance(supersample, (int, np.integer)) \
+                or supersample < 1:
+            raise InputError(f"supersample must be an integer >= 1, got {supersample!r}")
+        light = np.asarray(light, dtype=np.float64)
+        if light.shape != (3,) or not np.all(np.isfinite(light)) or not np.any(light):
+            raise InputError(f"light must be a non-zero 3-vector, got {light.tolist()}")
+        self.body, self.camera = body, camera
+        self.colour = bool(colour)
+        self.shading = float(shading)
+        self.light = light / np.linalg.norm(light)
+        self.brightness = float(brightness)
+        self.supersample = int(supersample)
+        self.textures = _textures(body.n_limbs, texture_seed)
+        size = camera.size
+        if background is None:
+            self.background = procedural_background(size, rng, colour=self.colour)
+        else:
+            self.background = load_background(background, size, colour=self.colour)
+        # Sub-pixel offsets of the supersampling rays, centred on the pixel centre.
+        s = self.supersample
+        offsets = (np.arange(s) + 0.5) / s - 0.5
+        self._sub = np.stack(np.meshgrid(offsets, offsets), axis=-1).reshape(-1, 2)
+
+    # geometry of one limb in its own frame -----------------------------------------------
+    def _limb_setup(self, T: np.ndarray, l: int):
+        cam = self.camera
+        R_cl = cam.R @ T[:3, :3]                       # limb -> camera rotation
+        o_c = cam.R @ T[:3, 3] + cam.t                 # limb origin in camera coordinates
+        c = -R_cl.T @ o_c                              # camera centre in limb coordinates
+        # ray direction in limb coordinates is affine in the pixel: D = D0 + x Dx + y Dy
+        M = R_cl.T @ cam.K_inv
+        return R_cl, o_c, c, M
+
+    def _bbox(self, R_cl, o_c, l) -> tuple[int, int, int, int] | None:
+        """Pixel bounds (x0, x1, y0, y1), unclipped, of the limb's projection."""
+        r0, r1 = self.body.limb_radii[l]
+        h = self.body.limb_lengths[l]
+        n = 24
+        a = np.linspace(0, 2 * np.pi, n, endpoint=False)
+        # a polygon circumscribing each rim circle, so its projection contains the rim's
+        grow = 1.0 / np.cos(np.pi / n)
+        ring = np.stack([np.cos(a), np.sin(a), np.zeros(n)], axis=1) * grow
+        pts = np.concatenate([ring * r0, ring * r1 + [0, 0, h]])
+        cam_pts = pts @ R_cl.T + o_c
+        z = cam_pts[:, 2]
+        if np.all(z <= 1e-6):
+            return None
+        width, height = self.camera.size
+        if np.any(z <= 1e-6):
+            return (0, width, 0, height)                # limb crosses the camera plane
+        uv = cam_pts @ self.camera.K.T
+        uv = uv[:, :2] / uv[:, 2:3]
+        x0, y0 = np.floor(uv.min(axis=0)).astype(int) - 1
+        x1, y1 = np.ceil(uv.max(axis=0)).astype(int) + 2
+        # never cast more than a margin of twice the image around it
+        x0, x1 = max(x0, -2 * width), min(x1, 3 * width)
+        y0, y1 = max(y0, -2 * height), min(y1, 3 * height)
+        if x1 <= x0 or y1 <= y0:
+            return None
+        return int(x0), int(x1), int(y0), int(y1)
+
+    def _intersect(self, l: int, c: np.ndarray, Dx, Dy, Dz):
+        """Nearest hit of rays c + s D with limb l: (hit mask, s, px, py, pz, on_cap)."""
+        r0, r1 = self.body.limb_radii[l]
+        h = self.body.limb_lengths[l]
+        k = (r1 - r0) / h
+        cx, cy, cz = c
+        rc = r0 + k * cz
+        A = Dx * Dx + Dy * Dy - (k * k) * Dz * Dz
+        B = 2.0 * (cx * Dx + cy * Dy - k * rc * Dz)
+        C = cx * cx + cy * cy - rc * rc
+        disc = B * B - 4.0 * A * C
+        real = disc > _EPS
+        root = np.sqrt(np.where(real, disc, 0.0))
+        # numerically stable pair of roots (no cancellation, no division by a tiny A)
+        q = -0.5 * (B + np.copysign(root, B))
+        with np.errstate(divide="ignore", invalid="ignore"):
+            s1 = np.where(real, q / A, np.inf)
+            s2 = np.where(real & (q != 0), C / q, np.inf)
+        best = np.full(Dx.shape, np.inf)
+        for s in (s1, s2):
+            z = cz + s * Dz
+            ok = real & (s > 0) & (z >= 0) & (z <= h)
+            best = np.where(ok & (s < best), s, best)
+        lateral = best
+        cap = np.zeros(Dx.shape, dtype=bool)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            for zc, rr in ((0.0, r0), (h, r1)):
+                s = (zc - cz) / Dz
+                px, py = cx + s * Dx, cy + s * Dy
+                ok = (s > 0) & (px * px + py * py <= rr * rr) & (s < best)
+                best = np.where(ok, s, best)
+                cap |= ok
+        cap &= best < lateral
+        hit = np.isfinite(best)
+        s = np.where(hit, best, 0.0)
+        return hit, s, cx + s * Dx, cy + s * Dy, cz + s * Dz, cap
+
+    def _shade(self, l: int, R_cl, px, py, pz, cap) -> np.ndarray:
+        """Intensity (grey, or RGB on a last axis) of hit points in limb coordinates."""
+        r0, r1 = self.body.limb_radii[l]
+        h = self.body.limb_lengths[l]
+        k = (r1 - r0) / h
+        px32, py32, pz32 = (v.astype(np.float32) for v in (px, py, pz))
+        angle = np.arctan2(py32, px32)
+        albedo = self.textures[l](angle, pz32)
+        if np.any(cap):
+            # caps: the rim's pattern fading towards the centre
+            radius = np.where(pz32 > 0.5 * h, r1, r0).astype(np.float32)
+            rho = np.sqrt(px32 * px32 + py32 * py32) / radius
+            albedo = np.where(cap, albedo * (0.75 + 0.25 * rho), albedo)
+        if self.shading > 0:
+            light = (R_cl.T @ self.light).astype(np.float32)
+            radial = r0 + k * pz32
+            norm = np.sqrt(px32 * px32 + py32 * py32 + (k * radial) ** 2)
+            with np.errstate(divide="ignore", invalid="ignore"):
+                ndotl = (px32 * light[0] + py32 * light[1] - k * radial * light[2]) / norm
+            cap_n = np.where(pz32 > 0.5 * h, light[2], -light[2]).astype(np.float32)
+            ndotl = np.where(cap, cap_n, ndotl)
+            albedo = albedo * (1.0 - self.shading + self.shading * np.maximum(ndotl, 0.0))
+        value = np.clip(albedo, 0.0, 1.0) * np.float32(self.brightness)
+        if self.colour:
+            return value[..., None] * np.asarray(self.textures[l].tint, dtype=np.float32)
+        return value
+
+    def render(self, angles: np.ndarray, translation: np.ndarray, rotation: np.ndarray,
+               rng: np.random.Generator | int | None = None, noise: float = 0.0,
+               blur: float = 0.0, transforms: np.ndarray | None = None,
+               limbs: Sequence[int] | None = None) -> RenderedFrame:
+        """Render one body state.
+
+        Parameters
+        ----------
+        angles : array_like, shape (19,)
+            Joint angles in radians (:data:`~eigenwalk.body.BODY_ANGLES` order).
+        translation, rotation : array_like, shape (3,)
+            Root position (metres) and AMC root rotation (radians).
+        rng : numpy.random.Generator, int or None
+            Source of the sensor noise.
+        noise : float
+            Standard deviation of additive Gaussian noise, grey levels.
+        blur : float
+            Standard deviation of a Gaussian blur in pixels (0: none), applied before
+            the noise.
+        transforms : ndarray, shape (L, 4, 4), optional
+            Precomputed ``body.limb_transforms`` of the state (then the state arguments
+            are not used).
+        limbs : sequence of int, optional
+            Draw only these limbs (indices into ``body.limb_names``); default all.
+
+        Returns
+        -------
+        RenderedFrame
+        """
+        if transforms is None:
+            transforms = self.body.limb_transforms(angles, translation, rotation)
+        transforms = np.asarray(transforms, dtype=np.float64)
+        if transforms.shape != (self.body.n_limbs, 4, 4):
+            raise InputError(f"transforms must have shape ({self.body.n_limbs}, 4, 4), got "
+                             f"{transforms.shape}")
+        width, height = self.camera.size
+        image = self.background.copy()
+        zbuf = np.full((height, width), np.inf)
+        owner = np.full((height, width), -1, dtype=np.int8)
+        coverage = np.zeros(self.body.n_limbs, dtype=np.int64)
+        # far limbs first, so that a near limb's anti-aliased edge blends over them
+        mid = transforms[:, :3, :3] @ np.array([0.0, 0.0, 1.0])
+        centres = transforms[:, :3, 3] + 0.5 * self.body.limb_lengths[:, None] * mid
+        order = np.argsort(-self.camera.depth(centres), kind="stable")
+        if limbs is not None:
+            chosen = {int(l) for l in limbs}
+            if not chosen <= set(range(self.body.n_limbs)):
+                raise InputError(f"limbs must be indices 0..{self.body.n_limbs - 1}, got "
+                                 f"{sorted(chosen)}")
+            order = [l for l in order if l in chosen]
+        for l in order:
+            self._draw_limb(int(l), transforms[l], image, zbuf, owner, coverage)
+        visible = np.bincount(owner[owner >= 0], minlength=self.body.n_limbs)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            visibility = np.where(coverage > 0, visible / np.maximum(coverage, 1), 0.0)
+        if blur > 0:
+            image = cv2.GaussianBlur(image, (0, 0), float(blur))
+        if noise > 0:
+            rng = as_generator(rng)
+            image = image + np.float32(noise) * rng.standard_normal(image.shape, dtype=np.float32)
+        return RenderedFrame(image=image, limb_index=owner, depth=zbuf,
+                             visibility=np.minimum(visibility, 1.0), coverage=coverage)
+
+    def _draw_limb(self, l, T, image, zbuf, owner, coverage) -> None:
+        R_cl, o_c, c, M = self._limb_setup(T, l)
+        box = self._bbox(R_cl, o_c, l)
+        if box is None:
+            return
+        width, height = self.camera.size
+        x0, x1, y0, y1 = box
+        xs = np.arange(x0, x1, dtype=np.float64)
+        ys = np.arange(y0, y1, dtype=np.float64)[:, None]
+        D = [M[i, 0] * xs + M[i, 1] * ys + M[i, 2] for i in range(3)]
+        hit, s, px, py, pz, cap = self._intersect(l, c, *D)
+        coverage[l] = int(hit.sum())
+        # keep the part inside the image (with the margin the edge detection needs)
+        cx0, cx1 = max(x0, 0), min(x1, width)
+        cy0, cy1 = max(y0, 0), min(y1, height)
+        if cx1 <= cx0 or cy1 <= cy0 or coverage[l] == 0:
+            return
+        sl = (slice(cy0 - y0, cy1 - y0), slice(cx0 - x0, cx1 - x0))
+        hit, s, px, py, pz, cap = (a[sl] for a in (hit, s, px, py, pz, cap))
+        region = (slice(cy0, cy1), slice(cx0, cx1))
+        alpha = hit.astype(np.float32)
+        value = np.zeros(hit.shape + ((3,) if self.colour else ()), dtype=np.float32)
+        if hit.any():
+            value[hit] = self._shade(l, R_cl, px[hit], py[hit], pz[hit], cap[hit])
+        depth = np.where(hit, s, np.inf)
+        if self.supersample > 1:
+            m8 = hit.astype(np.uint8)
+            kernel = np.ones((3, 3), np.uint8)
+            edge = (cv2.dilate(m8, kernel) != cv2.erode(m8, kernel))
+            ey, ex = np.nonzero(edge)
+            if len(ey):
+                sx = (ex[:, None] + cx0) + self._sub[None, :, 0]
+                sy = (ey[:, None] + cy0) + self._sub[None, :, 1]
+                Ds = [M[i, 0] * sx + M[i, 1] * sy + M[i, 2] for i in range(3)]
+                h2, s2, qx, qy, qz, cap2 = self._intersect(l, c, *Ds)
+                n_hit = h2.sum(axis=1)
+                a_edge = n_hit / h2.shape[1]
+                keep = n_hit > 0
+                shade = np.zeros(h2.shape + ((3,) if self.colour else ()), dtype=np.float32)
+                if h2.any():
+                    shade[h2] = self._shade(l, R_cl, qx[h2], qy[h2], qz[h2], cap2[h2])
+                mean = shade.sum(axis=1) / np.maximum(n_hit, 1).reshape(
+                    (-1,) + (1,) * (shade.ndim - 2))
+                alpha[ey, ex] = a_edge
+                value[ey[keep], ex[keep]] = mean[keep]
+                d_edge = np.where(h2, s2, np.inf).min(axis=1)
+                depth[ey, ex] = d_edge
+        # z-test against limbs drawn so far, then blend by coverage
+        front = (alpha > 0) & (depth < zbuf[region])
+        if not front.any():
+            return
+        a = np.where(front, alpha, 0.0).astype(np.float32)
+        if self.colour:
+            a = a[..., None]
+        target = image[region]
+        target += a * (value - target)
+        solid = front & (alpha >= 0.5)
+        zbuf[region] = np.where(solid, depth, zbuf[region])
+        owner[region] = np.where(solid, l, owner[region])
+
+
+# -- ground truth and whole videos -------------------------------------------------------------
+
+@dataclass(frozen=True, eq=False)
+class Truth:
+    """The true body state and what the camera sees of it, per frame.
+
+    Attributes
+    ----------
+    angles : ndarray, shape (T, 19)
+        Joint angles in radians, :data:`~eigenwalk.body.BODY_ANGLES` order.
+    translation : ndarray, shape (T, 3)
+        Root position, metres.
+    rotation : ndarray, shape (T, 3)
+        AMC root rx, ry, rz, radians.
+    markers : ndarray, shape (T, 15, 3)
+        World positions of :data:`~eigenwalk.body.MARKER_NAMES`, metres.
+    markers_2d : ndarray, shape (T, 15, 2)
+        Their pixels (x right, y down).
+    visibility : ndarray, shape (T, L)
+        Visible fraction of each limb (see :class:`RenderedFrame`).
+    fps : float
+        Frames per second of the video.
+    frame_numbers : ndarray of int, shape (T,)
+        Row of the source motion each frame shows.
+    """
+
+    angles: np.ndarray
+    translation: np.ndarray
+    rotation: np.ndarray
+    markers: np.ndarray
+    markers_2d: np.ndarray
+    visibility: np.ndarray
+    fps: float
+    frame_numbers: np.ndarray
+    angle_names: tuple[str, ...] = BODY_ANGLES
+    marker_names: tuple[str, ...] = MARKER_NAMES
+    limb_names: tuple[str, ...] = LIMB_NAMES
+
+    @property
+    def n_frames(self) -> int:
+        return self.angles.shape[0]
+
+    def motion(self) -> MotionSequence:
+        """The true state as a MotionSequence (19 angles then root columns)."""
+        return MotionSequence(np.hstack([self.angles, self.translation, self.rotation]),
+                              BODY_ANGLES + ROOT_TRANSLATION + ROOT_ROTATION, fps=self.fps)
+
+
+@dataclass(frozen=True, eq=False)
+class Rendering:
+    """A rendered video and its ground truth.
+
+    Attributes
+    ----------
+    frames : ndarray, uint8, shape (T, H, W) or (T, H, W, 3)
+        Grey (or RGB) frames.
+    truth : Truth
+    camera : Camera
+    metadata : dict
+        How it was made (source motion, seed, options).
+    """
+
+    frames: np.ndarray
+    truth: Truth
+    camera: Camera
+    metadata: dict = field(default_factory=dict)
+
+    @property
+    def fps(self) -> float:
+        return self.truth.fps
+
+    def save(self, video: str | os.PathLike, truth: str | os.PathLike,
+             codec: str | None = None) -> None:
+        """Write the frames with :func:`write_video` and the truth with :func:`write_truth`."""
+        write_video(video, self.frames, self.fps, codec=codec)
+        write_truth(truth, self.truth, self.camera, self.metadata)
+
+
+def _motion_state(motion: MotionSequence) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    if not isinstance(motion, MotionSequence):
+        raise InputError(f"motion must be a MotionSequence, got {type(motion).__name__}")
+    missing = [n for n in BODY_ANGLES + ROOT_TRANSLATION + ROOT_ROTATION if n not in motion.names]
+    if missing:
+        raise InputError(
+            f"{motion.describe()} lacks the column(s) {', '.join(missing)}; render_walk needs "
+            f"the 19 body angles and the root columns (as read_amc or walk_from_prior give)")
+    angles = motion.select(list(BODY_ANGLES)).angles
+    translation = motion.select(list(ROOT_TRANSLATION)).angles
+    rotation = motion.select(list(ROOT_ROTATION)).angles
+    for values, names in ((angles, BODY_ANGLES), (translation, ROOT_TRANSLATION),
+                          (rotation, ROOT_ROTATION)):
+        bad = np.argwhere(np.isnan(values))
+        if len(bad):
+            frame, column = bad[0]
+            raise InputError(f"{motion.describe()}: {names[column]} is missing (NaN) at frame "
+                             f"{frame} ({len(bad)} missing values in all); fill them first")
+    return angles, translation, rotation
+
+
+def render_walk(motion: MotionSequence, body: Body, camera: Camera, background=None,
+                rng: np.random.Generator | int | None = None, *, frames: int | None = None,
+                start: int = 0, step: int = 1, noise: float = 2.0, blur: float = 0.6,
+                shading: float = 0.4, colour: bool = False, supersample: int = 4,
+                texture_seed: int = 0, quiet: bool | None = None) -> Rendering:
+    """Render a walking body over a background, with the ground truth of every frame.
+
+    Parameters
+    ----------
+    motion : MotionSequence
+        Radians and metres, with the 19 body angles and the root columns ``root.tx,
+        root.ty, root.tz, root.rx, root.ry, root.rz`` taken by name (as
+        :func:`~eigenwalk.io.read_amc` reads them, or :func:`walk_from_prior` makes them).
+    body : Body
+    camera : Camera
+        Fixed camera; the frames have its size.
+    background : str, path-like, ndarray or None
+        A photograph (resized and centre-cropped to the camera size, converted to grey
+        unless ``colour``) or None for a procedural cluttered one drawn from ``rng``.
+    rng : numpy.random.Generator, int or None
+        Randomness (background, noise): the same seed gives identical frames.
+    frames : int, optional
+        Number of video frames (>= 1); default as many as the motion holds from ``start``.
+    start, step : int
+        Video frame t shows motion row ``start + t * step`` (``step`` > 1 lowers the frame
+        rate to ``motion.fps / step``).
+    noise : float
+        Sensor noise standard deviation in grey levels (default 2).
+    blur : float
+        Gaussian blur standard deviation in pixels (default 0.6).
+    shading, colour, supersample, texture_seed
+        See :class:`Renderer`.
+    quiet : bool or None
+        Progress bar control (None: shown on a terminal only).
+
+    Returns
+    -------
+    Rendering
+    """
+    rng = as_generator(rng)
+    angles, translation, rotation = _motion_state(motion)
+    for value, what, low in ((start, "start", 0), (step, "step", 1)):
+        if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < low:
+            raise InputError(f"{what} must be an integer >= {low}, got {value!r}")
+    available = len(range(start, motion.n_frames, step))
+    if frames is None:
+        frames = available
+    if isinstance(frames, bool) or not isinstance(frames, (int, np.integer)) or frames < 1:
+        raise InputError(f"frames must be an integer >= 1, got {frames!r}")
+    if frames > available:
+        raise InputError(f"frames={frames} but {motion.describe()} has only {available} "
+                         f"frame(s) from row {start} in steps of {step}")
+    rows = start + step * np.arange(frames)
+    renderer = Renderer(body, camera, background, colour=colour, shading=shading,
+                        supersample=supersample, texture_seed=texture_seed,
+                        rng=rng)
+    angles, translation, rotation = angles[rows], translation[rows], rotation[rows]
+    transforms = body.limb_transforms(angles, translation, rotation)
+    markers = body.markers(angles, translation, rotation)
+    width, height = camera.size
+    out = np.empty((frames, height, width) + ((3,) if colour else ()), dtype=np.uint8)
+    visibility = np.empty((frames, body.n_limbs))
+    for t in progress(range(frames), "render", total=frames, quiet=quiet, unit="frame"):
+        frame = renderer.render(None, None, None, rng=rng, noise=noise, blur=blur,
+                                transforms=transforms[t])
+        np.clip(frame.image, 0, 255, out=frame.image)
+        out[t] = np.rint(frame.image).astype(np.uint8)
+        visibility[t] = frame.visibility
+    truth = Truth(angles=angles, translation=translation, rotation=rotation, markers=markers,
+                  markers_2d=camera.project(markers), visibility=visibility,
+                  fps=motion.fps / step, frame_numbers=rows)
+    metadata = {"motion": motion.describe(), "subject": motion.subject, "trial": motion.trial,
+                "background": None if background is None or not isinstance(
+                    background, (str, os.PathLike)) else str(background),
+                "noise": float(noise), "blur": float(blur), "shading": float(shading),
+                "colour": bool(colour), "supersample": int(supersample),
+                "texture_seed": int(texture_seed), "start": int(start), "step": int(step),
+                "limb_lengths": body.limb_lengths.tolist(),
+                "limb_radii": body.limb_radii.tolist(), "body": body.name}
+    return Rendering(frames=out, truth=truth, camera=camera, metadata=metadata)
+
+
+def walk_from_prior(prior, body: Body, n_frames: int,
+                    rng: np.random.Generator | int | None = None, *, speed: float | None = None,
+                    heading: float = 0.0, start: Sequence[float] = (0.0, 0.0),
+                    pelvis_height: float | None = None, fps: float | None = None
+                    ) -> MotionSequence:
+    """A walk sampled from a cyclic prior, moving along its heading at its gait speed.
+
+    The coefficients are drawn once, ``c ~ N(0, diag(coef_std^2))``, the phase starts
+    uniformly in [0, T) and advances by ``rho = T / mean_period`` samples per frame; the
+    root moves ``speed`` metres per frame along the facing direction ``(sin h, 0, cos h)``
+    (root.ry = ``heading``, root.rx = root.rz = 0).
+
+    Parameters
+    ----------
+    prior : CyclicPrior
+        With ``angles(phase, coeffs)``, ``names`` (including the 19 body angles),
+        ``n_samples``, ``mean_period``, ``coef_std``, ``stride_length``, ``fps``.
+    body : Body
+        Gives the standing pelvis height.
+    n_frames : int
+        Frames (>= 1).
+    rng : numpy.random.Generator, int or None
+    speed : float, optional
+        Metres per frame; default ``stride_length / mean_period`` when the prior knows its
+        stride length, else 1.3 m/s.
+    heading : float
+        Facing direction, radians about the vertical (0 faces +z).
+    start : (float, float)
+        Initial root x and z in metres.
+    pelvis_height : float, optional
+        Root height in metres; default the body's hip-to-ankle height at rest plus 0.08 m
+        for the foot.
+    fps : float, optional
+        Frame rate of the walk, default the prior's.
+
+    Returns
+    -------
+    MotionSequence
+        Columns :data:`~eigenwalk.body.BODY_ANGLES` then the six root columns.
+    """
+    rng = as_generator(rng)
+    if isinstance(n_frames, bool) or not isinstance(n_frames, (int, np.integer)) or n_frames < 1:
+        raise InputError(f"n_frames must be an integer >= 1, got {n_frames!r}")
+    names = tuple(prior.names)
+    missing = [n for n in BODY_ANGLES if n not in names]
+    if missing:
+        raise InputError(f"the prior has no angle(s) {', '.join(missing)}; it must model the "
+                         f"19 body angles")
+    fps = float(prior.fps if fps is None else fps)
+    period = float(prior.mean_period)
+    n_samples = float(prior.n_samples)
+    rho = n_samples / period
+    coef_std = np.asarray(prior.coef_std, dtype=np.float64)
+    coeffs = rng.normal(0.0, 1.0, coef_std.shape) * coef_std
+    phase = (rng.uniform(0.0, n_samples) + rho * np.arange(n_frames)) % n_samples
+    values = np.asarray(prior.angles(phase, np.broadcast_to(coeffs, (n_frames,) + coeffs.shape)))
+    angles = values[:, [names.index(n) for n in BODY_ANGLES]]
+    if speed is None:
+        stride = float(getattr(prior, "stride_length", np.nan))
+        speed = stride / period if np.isfinite(stride) and stride > 0 else 1.3 / fps
+    if not np.isfinite(speed) or speed < 0:
+        raise InputError(f"speed must be a non-negative number of metres per frame, got {speed!r}")
+    if pelvis_height is None:
+        rest = body.markers(np.zeros(19), np.zeros(3), np.zeros(3))
+        pelvis_height = float(-rest[MARKER_NAMES.index("lankle"), 1]) + 0.08
+    direction = np.array([np.sin(heading), 0.0, np.cos(heading)])
+    translation = (np.array([start[0], pelvis_height, start[1]])
+                   + speed * np.arange(n_frames)[:, None] * direction)
+    rotation = np.tile([0.0, float(heading), 0.0], (n_frames, 1))
+    return MotionSequence(np.hstack([angles, translation, rotation]),
+                          BODY_ANGLES + ROOT_TRANSLATION + ROOT_ROTATION, fps=fps,
+                          label="walk", source="prior sample")
+
+
+def camera_for_walk(translation: np.ndarray, size: Sequence[int] = (640, 480),
+                    focal: float | None = None, height: float = 1.0,
+                    margin: float = 0.6) -> Camera:
+    """A fixed camera that sees a whole walk from the side.
+
+    Parameters
+    ----------
+    translation : array_like, shape (T, 3)
+        Root positions in metres (y up).
+    size : (int, int)
+        Image (width, height) in pixels.
+    focal : float, optional
+        Focal length in pixels (default 1.25 x width).
+    height : float
+        Camera height above the lowest point of the body path, metres.
+    margin : float
+        Metres of space kept around the walk on each side.
+
+    Returns
+    -------
+    Camera
+        Looking horizontally at the middle of the path, perpendicular to the walking
+        direction, far enough away for the whole path plus ``margin`` and a 2 m tall
+        person to fit.
+    """
+    translation = np.asarray(translation, dtype=np.float64)
+    if translation.ndim != 2 or translation.shape[1] != 3 or len(translation) == 0 \
+            or not np.all(np.isfinite(translation)):
+        raise InputError(f"translation must be a finite (T, 3) array, got shape "
+                         f"{translation.shape}")
+    width, height_px = (int(v) for v in size)
+    f = 1.25 * width if focal is None else float(focal)
+    ground = translation[:, 1].min() - 0.95
+    start, end = translation[0], translation[-1]
+    travel = np.array([end[0] - start[0], 0.0, end[2] - start[2]])
+    extent = np.linalg.norm(travel)
+    direction = travel / extent if extent > 1e-6 else np.array([1.0, 0.0, 0.0])
+    side = np.array([-direction[2], 0.0, direction[0]])
+    centre = 0.5 * (translation.min(axis=0) + translation.max(axis=0))
+    span = extent + 2 * margin
+    distance = max(span * f / width, (2.0 + 2 * margin) * f / height_px, 2.0)
+    eye = np.array([centre[0], ground + height, centre[2]]) + distance * side
+    target = np.array([centre[0], ground + height, centre[2]])
+    return Camera.look_at(eye, target, up=(0.0, 1.0, 0.0), size=(width, height_px), focal=f)
+
+
+# -- files ----------------------------------------------------------------------------------
+
+def write_video(path: str | os.PathLike, frames: np.ndarray, fps: float,
+                codec: str | None = None) -> None:
+    """Write frames to a video file with OpenCV.
+
+    Parameters
+    ----------
+    path : str or path-like
+        Output file, e.g. ``walk.avi`` (MJPG in AVI) or ``walk.mp4`` (MPEG-4 part 2);
+        both play in common players.
+    frames : ndarray, uint8, shape (T, H, W) or (T, H, W, 3) (RGB)
+    fps : float
+    codec : str, optional
+        FourCC; default ``"mp4v"`` for ``.mp4`` and ``"MJPG"`` (lossy) otherwise;
+        ``"FFV1"`` in ``.avi`` is lossless where OpenCV's FFmpeg has it.
+    """
+    if codec is None:
+        codec = "mp4v" if Path(path).suffix.lower() == ".mp4" else "MJPG"
+    frames = np.asarray(frames)
+    if frames.dtype != np.uint8 or frames.ndim not in (3, 4) or len(frames) == 0:
+        raise InputError(f"frames must be a non-empty uint8 array (T, H, W[, 3]), got "
+                         f"{frames.dtype} {frames.shape}")
+    if len(codec) != 4:
+        raise InputError(f"codec must be a four-character code, got {codec!r}")
+    height, width = frames.shape[1:3]
+    writer = cv2.VideoWriter(str(path), cv2.VideoWriter_fourcc(*codec), float(fps),
+                             (width, height), True)
+    if not writer.isOpened():
+        raise InputError(f"OpenCV cannot write {str(path)!r} with codec {codec!r}")
+    try:
+        for frame in frames:
+            if frame.ndim == 2:
+                writer.write(cv2.cvtColor(frame, cv2.COLOR_GRAY2BGR))
+            else:
+                writer.write(cv2.cvtColor(frame, cv2.COLOR_RGB2BGR))
+    finally:
+        writer.release()
+
+
+def read_video(path: str | os.PathLike, colour: bool = False) -> tuple[np.ndarray, float]:
+    """Read every frame of a video file.
+
+    Parameters
+    ----------
+    path : str or path-like
+    colour : bool
+        Return RGB (T, H, W, 3) instead of grey (T, H, W).
+
+    Returns
+    -------
+    frames : ndarray, uint8
+    fps : float
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise InputError(f"video {str(path)!r} does not exist")
+    capture = cv2.VideoCapture(str(path))
+    if not capture.isOpened():
+        raise ParseError("OpenCV cannot open this video", path=path)
+    frames = []
+    try:
+        fps = float(capture.get(cv2.CAP_PROP_FPS))
+        while True:
+            ok, frame = capture.read()
+            if not ok:
+                break
+            code = cv2.COLOR_BGR2RGB if colour else cv2.COLOR_BGR2GRAY
+            frames.append(cv2.cvtColor(frame, code))
+    finally:
+        capture.release()
+    if not frames:
+        raise ParseError("the video has no readable frames", path=path)
+    return np.stack(frames), fps
+
+
+def write_truth(path: str | os.PathLike, truth: Truth, camera: Camera,
+                metadata: dict | None = None) -> None:
+    """Write the ground truth and the camera as JSON (format ``eigenwalk-truth``, v1).
+
+    The file is one object: ``format``, ``format_version``, ``fps``, ``n_frames``,
+    ``angle_names`` / ``marker_names`` / ``limb_names``, ``camera`` (as
+    :meth:`~eigenwalk.body.Camera.to_dict`), ``metadata``, and per-frame lists
+    ``frame_numbers`` (T), ``angles`` (T, 19, radians), ``translation`` (T, 3, metres),
+    ``rotation`` (T, 3, radians), ``markers`` (T, 15, 3, metres), ``markers_2d``
+    (T, 15, 2, pixels) and ``visibility`` (T, L, fractions).
+
+    Parameters
+    ----------
+    path : str or path-like
+    truth : Truth
+    camera : Camera
+    metadata : dict, optional
+        JSON-serialisable notes (how the video was made).
+    """
+    data = {"format": TRUTH_FORMAT, "format_version": TRUTH_FORMAT_VERSION,
+            "fps": truth.fps, "n_frames": truth.n_frames,
+            "angle_names": list(truth.angle_names), "marker_names": list(truth.marker_names),
+            "limb_names": list(truth.limb_names), "camera": camera.to_dict(),
+            "frame_numbers": truth.frame_numbers.tolist(),
+            "angles": truth.angles.tolist(), "translation": truth.translation.tolist(),
+            "rotation": truth.rotation.tolist(), "markers": truth.markers.tolist(),
+            "markers_2d": truth.markers_2d.tolist(), "visibility": truth.visibility.tolist(),
+            "metadata": metadata or {}}
+    Path(path).write_text(json.dumps(data) + "\n")
+
+
+_TRUTH_SHAPES = {"angles": (len(BODY_ANGLES),), "translation": (3,), "rotation": (3,),
+                 "markers": (len(MARKER_NAMES), 3), "markers_2d": (len(MARKER_NAMES), 2),
+                 "visibility": (len(LIMB_NAMES),), "frame_numbers": ()}
+
+
+def read_truth(path: str | os.PathLike) -> tuple[Truth, Camera, dict]:
+    """Read a truth file written by :func:`write_truth`.
+
+    Returns
+    -------
+    truth : Truth
+    camera : Camera
+    metadata : dict
+    """
+    path = Path(path)
+    try:
+        data = json.loads(path.read_text())
+    except OSError as error:
+        raise ParseError(f"cannot read truth file: {error.strerror}", path=path) from None
+    except json.JSONDecodeError as error:
+        raise ParseError(f"not valid JSON: {error.msg}", path=path, line=error.lineno) from None
+    if not isinstance(data, dict) or data.get("format") != TRUTH_FORMAT:
+        raise ParseError(f"not an {TRUTH_FORMAT} file (format "
+                         f"{data.get('format') if isinstance(data, dict) else None!r})", path=path)
+    if data.get("format_version") != TRUTH_FORMAT_VERSION:
+        raise ParseError(f"format_version {data.get('format_version')!r} is not supported",
+                         path=path)
+    missing = [k for k in ("fps", "camera", *_TRUTH_SHAPES) if k not in data]
+    if missing:
+        raise ParseError(f"truth is missing field(s) {', '.join(missing)}", path=path)
+    for key, expected in (("angle_names", BODY_ANGLES), ("marker_names", MARKER_NAMES),
+                          ("limb_names", LIMB_NAMES)):
+        if tuple(data.get(key, expected)) != expected:
+            raise ParseError(f"{key} {data[key]!r} differ from this eigenwalk's {expected!r}",
+                             path=path)
+    arrays = {}
+    n = None
+    for key, shape in _TRUTH_SHAPES.items():
+        try:
+            value = np.array(data[key], dtype=np.int64 if key == "frame_numbers" else np.float64)
+        except (TypeError, ValueError):
+            raise ParseError(f"field {key!r} must be numbers", path=path) from None
+        n = len(value) if n is None else n
+        if value.shape != (n,) + shape:
+            raise ParseError(f"field {key!r} has shape {value.shape}, expected "
+                             f"({n},) + {shape}", path=path)
+        arrays[key] = value
+    camera = Camera.from_dict(data["camera"], source=str(path))
+    truth = Truth(fps=float(data["fps"]), **arrays)
+    return truth, camera, dict(data.get("metadata", {}))
+
+
+def load_rendering(video: str | os.PathLike, truth: str | os.PathLike) -> Rendering:
+    """Read a video and its truth file back into a :class:`Rendering`."""
+    truth_, camera, metadata = read_truth(truth)
+    frames, _ = read_video(video, colour=bool(metadata.get("colour", False)))
+    if len(frames) != truth_.n_frames:
+        raise ParseError(f"the video has {len(frames)} frames, the truth "
+                         f"{truth_.n_frames}", path=video)
+    if frames.shape[2:0:-1] != camera.size:
+        raise ParseError(f"the video is {frames.shape[2]}x{frames.shape[1]}, the camera "
+                         f"{camera.size[0]}x{camera.size[1]}", path=video)
+    return Rendering(frames=frames, truth=truth_, camera=camera, metadata=metadata)

@@ -1,0 +1,177 @@
+"""Alignment: periodic spline reference, alternating least squares, gauge, CMU walks."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.interpolate import BSpline
+
+from eigenwalk import InputError, MotionSequence
+from eigenwalk.learn import PeriodicSpline, align, estimate_period
+
+from conftest import TRAINING_SUBJECTS
+
+NAMES = ("a.rx", "b.rx", "c.rx")
+
+
+def true_reference(x: np.ndarray) -> np.ndarray:
+    """A smooth periodic curve per angle, clearly asymmetric so that phase is defined."""
+    w = 2 * np.pi * np.asarray(x)[..., None]
+    k = np.arange(len(NAMES))
+    return np.sin(w + k) + 0.5 * np.cos(2 * w - k) + 0.25 * np.sin(3 * w + 2 * k)
+
+
+def make_sequences(periods, offsets, lengths, noise=0.02, rng=0):
+    rng = np.random.default_rng(rng)
+    seqs = []
+    for p, o, n in zip(periods, offsets, lengths):
+        x = ((np.arange(n) + o) % p) / p
+        z = true_reference(x) + noise * rng.standard_normal((n, len(NAMES)))
+        seqs.append(MotionSequence(z, NAMES))
+    return seqs
+
+
+def circular_gap(a, b, p):
+    d = (np.asarray(a) - np.asarray(b)) % p
+    return np.minimum(d, p - d)
+
+
+def test_periodic_spline_matches_scipy_bspline():
+    rng = np.random.default_rng(0)
+    n = 9
+    c = rng.standard_normal((n, 2))
+    spline = PeriodicSpline(c)
+    # the same spline in SciPy's terms: knots j / n for j = -3..n+3 and the coefficient
+    # of the B-spline starting at knot j equal to c[(j + 3) mod n]
+    knots = np.arange(-3, n + 4) / n
+    coefficients = c[(np.arange(-3, n) + 3) % n]
+    x = np.linspace(0, 1, 401, endpoint=False)
+    for nu in (0, 1, 2):
+        expected = BSpline(knots, coefficients, 3).derivative(nu)(x) if nu else \
+            BSpline(knots, coefficients, 3)(x)
+        np.testing.assert_allclose(spline(x, nu=nu), expected, rtol=1e-10, atol=1e-10)
+
+
+def test_periodic_spline_is_c2_across_the_wrap():
+    spline = PeriodicSpline(np.random.default_rng(1).standard_normal((12, 3)))
+    eps = 1e-9
+    for nu in (0, 1, 2):
+        np.testing.assert_allclose(spline(np.array([1 - eps]), nu=nu),
+                                   spline(np.array([0.0]), nu=nu), atol=1e-5)
+    # the derivative formulas agree with finite differences, wrap included
+    x = np.array([0.0, 0.37, 0.999])
+    h = 1e-6
+    np.testing.assert_allclose(spline(x, nu=1), (spline(x + h) - spline(x - h)) / (2 * h),
+                               rtol=1e-5, atol=1e-5)
+    np.testing.assert_allclose(spline(x, nu=2),
+                               (spline(x + h, 1) - spline(x - h, 1)) / (2 * h),
+                               rtol=1e-4, atol=1e-4)
+    # the phase wraps: x and x + 1 are the same point
+    np.testing.assert_allclose(spline(x + 1.0), spline(x), atol=1e-12)
+
+
+def test_alignment_reference_is_c2_across_the_wrap():
+    seqs = make_sequences([120, 131, 109], [0, 40, 77], [400, 420, 380])
+    result = align(seqs, [120, 131, 109])
+    for nu, tol in ((0, 1e-6), (1, 1e-4), (2, 1e-2)):
+        np.testing.assert_allclose(result.reference(np.array([1 - 1e-9]), nu),
+                                   result.reference(np.array([0.0]), nu), atol=tol)
+
+
+def test_planted_offsets_are_recovered():
+    periods = [120, 131, 109, 140, 125]
+    offsets = [0, 40, 77, 13, 100]
+    seqs = make_sequences(periods, offsets, [400, 420, 380, 450, 390])
+    result = align(seqs, periods)
+    assert result.converged
+    assert result.offsets[0] == 0
+    assert np.all(circular_gap(result.offsets, offsets, np.array(periods)) <= 1)
+    # the reference is the planted curve (noise 0.02 rad), up to the sub-frame phase
+    # shift that the integer offsets leave free
+    x = np.linspace(0, 1, 50, endpoint=False)
+    misfit = [np.abs(result.reference(x + d) - true_reference(x)).max()
+              for d in np.linspace(-2 / 109, 2 / 109, 81)]
+    assert min(misfit) < 0.03
+
+
+def test_errors_non_increasing_and_equal_to_direct_residual():
+    periods = [120, 131, 109, 140]
+    seqs = make_sequences(periods, [0, 60, 20, 90], [400, 420, 380, 450], noise=0.2)
+    holed = []
+    rng = np.random.default_rng(3)
+    for seq in seqs:
+        z = np.array(seq.angles)
+        z[rng.random(z.shape) < 0.2] = np.nan
+        holed.append(seq.with_angles(z))
+    result = align(holed, periods)
+    assert result.converged and result.n_iter >= 1
+    assert np.all(np.diff(result.errors) <= 1e-9 * result.errors[0])
+    direct = sum(np.nansum((s.angles - result.reference(result.phases(i, s.n_frames))) ** 2)
+                 for i, s in enumerate(holed))
+    np.testing.assert_allclose(result.errors[-1], direct, rtol=1e-9)
+
+
+def test_reference_is_the_least_squares_fit_given_the_offsets():
+    periods = [120, 131]
+    seqs = make_sequences(periods, [0, 30], [300, 320], noise=0.3)
+    result = align(seqs, periods, n_knots=8)
+    # perturbing any coefficient raises the residual (first-order optimality)
+    def residual(coefficients):
+        ref = PeriodicSpline(coefficients)
+        return sum(np.nansum((s.angles - ref(result.phases(i, s.n_frames))) ** 2)
+                   for i, s in enumerate(seqs))
+    base = residual(result.reference.coefficients)
+    rng = np.random.default_rng(4)
+    for _ in range(5):
+        bumped = result.reference.coefficients + 1e-3 * rng.standard_normal((8, 3))
+        assert residual(bumped) > base
+
+
+def test_dropping_leading_frames_shifts_only_that_offset():
+    periods = [120, 131, 109]
+    seqs = make_sequences(periods, [0, 40, 77], [400, 420, 380])
+    before = align(seqs, periods)
+    shifted = [seqs[0], seqs[1][25:], seqs[2]]
+    after = align(shifted, periods)
+    assert after.offsets[0] == 0
+    assert circular_gap(after.offsets[1], before.offsets[1] + 25, 131) <= 1
+    assert circular_gap(after.offsets[2], before.offsets[2], 109) <= 1
+
+
+def test_bad_input_is_rejected():
+    seqs = make_sequences([120, 130], [0, 10], [300, 300])
+    with pytest.raises(InputError, match="periods"):
+        align(seqs, [120])
+    with pytest.raises(InputError, match="periods"):
+        align(seqs, [120, 1])
+    other = MotionSequence(seqs[1].angles, ("x.rx", "b.rx", "c.rx"))
+    with pytest.raises(InputError, match="columns"):
+        align([seqs[0], other], [120, 130])
+    z = np.array(seqs[1].angles)
+    z[:, 1] = np.nan
+    with pytest.raises(InputError, match="b.rx"):
+        align([seqs[0], seqs[1].with_angles(z)], [120, 130])
+    with pytest.raises(InputError, match="n_knots"):
+        align(seqs, [120, 130], n_knots=3)
+
+
+@pytest.mark.cmu
+def test_cmu_training_alignment_converges(cmu_dir):
+    from eigenwalk.io import read_cmu_walks
+
+    seqs = read_cmu_walks(cmu_dir, TRAINING_SUBJECTS, quiet=True)
+    periods = [estimate_period(s).period for s in seqs]
+    result = align(seqs, periods)
+    assert result.converged
+    assert np.all(np.diff(result.errors) <= 1e-9 * result.errors[0])
+    assert result.errors[-1] < 0.6 * result.errors[0]
+    # after alignment the left knee flexes hardest at one common phase in every trial
+    knee = seqs[0].index("ltibia.rx")
+    peaks = []
+    for i, s in enumerate(seqs):
+        bins = (result.phases(i, s.n_frames) * 25).astype(int)
+        means = [np.nanmean(s.angles[bins == b, knee]) for b in range(25)]
+        peaks.append(np.argmax(means) / 25)
+    centre = np.angle(np.mean(np.exp(2j * np.pi * np.array(peaks)))) / (2 * np.pi)
+    spread = np.abs((np.array(peaks) - centre + 0.5) % 1 - 0.5)
+    assert spread.max() <= 0.1

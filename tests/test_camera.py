@@ -1,0 +1,103 @@
+"""Camera projection against OpenCV, look_at geometry, JSON round trips and bad files."""
+
+from __future__ import annotations
+
+import json
+
+import cv2
+import numpy as np
+import pytest
+
+from eigenwalk.body import Camera
+from eigenwalk.errors import InputError, ParseError
+
+
+def random_camera(rng):
+    R, _ = np.linalg.qr(rng.normal(size=(3, 3)))
+    if np.linalg.det(R) < 0:
+        R[:, 0] *= -1
+    # no skew: OpenCV's pinhole model has none (it reads fx, fy, cx, cy only)
+    K = np.array([[rng.uniform(200, 900), 0.0, rng.uniform(100, 400)],
+                  [0.0, rng.uniform(200, 900), rng.uniform(100, 300)], [0.0, 0.0, 1.0]])
+    return Camera(K, R, rng.normal(size=3), size=(640, 480))
+
+
+def test_project_matches_cv2_project_points():
+    rng = np.random.default_rng(0)
+    for _ in range(5):
+        camera = random_camera(rng)
+        # points in front of the camera
+        local = rng.normal(size=(200, 3)) + [0, 0, 6]
+        world = (local - camera.t) @ camera.R
+        rvec, _ = cv2.Rodrigues(camera.R)
+        expected, _ = cv2.projectPoints(world.reshape(-1, 1, 3), rvec, camera.t, camera.K, None)
+        np.testing.assert_allclose(camera.project(world), expected.reshape(-1, 2), atol=1e-8)
+        np.testing.assert_allclose(camera.depth(world), local[:, 2], atol=1e-12)
+        # batched shapes
+        assert camera.project(world.reshape(10, 20, 3)).shape == (10, 20, 2)
+        assert camera.depth(world.reshape(10, 20, 3)).shape == (10, 20)
+
+
+def test_look_at_geometry():
+    eye, target = np.array([1.0, 2.0, 6.0]), np.array([0.5, 1.0, 0.0])
+    camera = Camera.look_at(eye, target, size=(320, 240), focal=400)
+    np.testing.assert_allclose(camera.center, eye, atol=1e-12)
+    np.testing.assert_allclose(camera.project(target), [159.5, 119.5], atol=1e-9)
+    assert camera.depth(target) == pytest.approx(np.linalg.norm(target - eye))
+    # world up appears upwards (smaller y); a point to the camera's right has larger x
+    above = camera.project(target + [0, 0.1, 0])
+    assert above[1] < 119.5 and abs(above[0] - 159.5) < 10
+    right = np.cross(target - eye, [0, 1, 0])
+    assert camera.project(target + 0.1 * right / np.linalg.norm(right))[0] > 159.5
+    # focal length in pixels: 1 m at 1 m depth spans `focal` pixels
+    near = Camera.look_at((0, 0, 0), (0, 0, 1), size=(100, 100), focal=250)
+    dx = near.project([0.1, 0, 1.0])[0] - near.project([0, 0, 1.0])[0]
+    assert abs(dx) == pytest.approx(25.0)
+    assert Camera.look_at(eye, target, size=(640, 480)).focal == pytest.approx(800.0)
+
+
+def test_json_round_trip(tmp_path):
+    camera = random_camera(np.random.default_rng(1))
+    path = tmp_path / "cam.json"
+    camera.save(path)
+    loaded = Camera.load(path)
+    np.testing.assert_array_equal(loaded.K, camera.K)
+    np.testing.assert_array_equal(loaded.R, camera.R)
+    np.testing.assert_array_equal(loaded.t, camera.t)
+    assert loaded.size == camera.size
+
+
+@pytest.mark.parametrize("field", ["K", "R", "t", "size"])
+def test_camera_json_missing_field(tmp_path, field):
+    data = Camera.look_at((0, 1, 5), (0, 1, 0)).to_dict()
+    del data[field]
+    path = tmp_path / "cam.json"
+    path.write_text(json.dumps(data))
+    with pytest.raises(ParseError, match=f"cam.json.*missing.*{field}"):
+        Camera.load(path)
+
+
+def test_camera_bad_files_and_values(tmp_path):
+    path = tmp_path / "cam.json"
+    path.write_text("{not json")
+    with pytest.raises(ParseError, match="cam.json:1"):
+        Camera.load(path)
+    with pytest.raises(ParseError, match="cannot read"):
+        Camera.load(tmp_path / "absent.json")
+    data = Camera.look_at((0, 1, 5), (0, 1, 0)).to_dict()
+    data["R"] = [[1, 0, 0], [0, 1, 0], [0, 0, 2]]
+    path.write_text(json.dumps(data))
+    with pytest.raises(ParseError, match="rotation"):
+        Camera.load(path)
+    data["R"] = [[1, 0], [0, 1]]
+    path.write_text(json.dumps(data))
+    with pytest.raises(ParseError, match="'R' must have shape"):
+        Camera.load(path)
+    with pytest.raises(InputError, match="focal"):
+        Camera.look_at((0, 0, 0), (0, 0, 1), focal=-1)
+    with pytest.raises(InputError, match="parallel"):
+        Camera.look_at((0, 0, 0), (0, 1, 0))
+    with pytest.raises(InputError, match="size"):
+        Camera.look_at((0, 0, 0), (0, 0, 1), size=(0, 10))
+    with pytest.raises(InputError, match="K must"):
+        Camera(np.eye(3) * 2, np.eye(3), np.zeros(3))

@@ -1,0 +1,115 @@
+"""The learn, fill and demo commands, end to end on files in a temporary folder."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+
+import numpy as np
+import pytest
+
+from eigenwalk import CyclicPrior, InputError
+from eigenwalk.cli import main
+from eigenwalk.cli.learn import parse_periods
+from eigenwalk.datasets import synthetic_walks
+from eigenwalk.io import CMU_BODY_ANGLES, read_csv, save_npz, write_csv
+
+
+@pytest.fixture()
+def walk_files(tmp_path):
+    folder = tmp_path / "walks"
+    folder.mkdir()
+    walks = synthetic_walks(2, 3, rng=31, missing_fraction=0.1)
+    for i, walk in enumerate(walks):
+        if i % 2:
+            save_npz(folder / f"walk{i}.npz", walk)
+        else:
+            write_csv(folder / f"walk{i}.csv", walk)
+    return folder, walks
+
+
+def test_learn_writes_prior_report_and_plots(walk_files, tmp_path, capsys):
+    folder, walks = walk_files
+    out = tmp_path / "out" / "prior.npz"
+    status = main(["learn", str(folder), "--out", str(out), "--report",
+                   str(tmp_path / "report.json"), "--plots", str(tmp_path / "plots"),
+                   "--components", "3", "--periods", "60:200", "--quiet"])
+    assert status == 0
+    prior = CyclicPrior.load(out)
+    assert prior.components.shape == (3, 100, 19) and prior.names == CMU_BODY_ANGLES
+    report = json.loads((tmp_path / "report.json").read_text())
+    assert len(report["sequences"]) == len(walks)
+    assert report["settings"]["periods"] == [60, 200]
+    assert report["alignment"]["converged"] and report["fpca"]["converged"]
+    pngs = sorted(p.name for p in (tmp_path / "plots").iterdir())
+    assert pngs == ["alignment.png", "components.png", "explained_variance.png", "snr.png"]
+    assert all((tmp_path / "plots" / p).stat().st_size > 5000 for p in pngs)
+    assert "learned" in capsys.readouterr().out
+
+
+def test_learn_label_skips_other_motions_and_says_so(walk_files, tmp_path, capsys):
+    folder, walks = walk_files
+    save_npz(folder / "run.npz", dataclasses.replace(walks[0], label="run"))
+    status = main(["learn", str(folder), "--out", str(tmp_path / "p.npz"), "--label",
+                   "walk", "--components", "3", "--quiet"])
+    assert status == 0
+    assert "skipped" in capsys.readouterr().err
+    assert CyclicPrior.load(tmp_path / "p.npz").metadata["n_sequences"] == len(walks)
+
+
+def test_learn_bad_input_is_one_line_error(tmp_path, capsys):
+    assert main(["learn", str(tmp_path / "nothing"), "--out", str(tmp_path / "p.npz")]) == 2
+    err = capsys.readouterr().err
+    assert "does not exist" in err and len(err.strip().splitlines()) == 1
+    (tmp_path / "notes.txt").write_text("hello")
+    assert main(["learn", str(tmp_path / "notes.txt"), "--out", str(tmp_path / "p.npz")]) == 2
+    assert "unknown motion file type" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        main(["learn", str(tmp_path), "--out", "p.npz", "--periods", "50-250"])
+    assert "LO:HI" in capsys.readouterr().err
+
+
+def test_parse_periods():
+    assert parse_periods("50:250") == range(50, 251)
+    for bad in ("50", "a:b", "250:50", "1:10"):
+        with pytest.raises(InputError):
+            parse_periods(bad)
+
+
+def test_fill_writes_complete_sequences(walk_files, tmp_path, capsys):
+    folder, walks = walk_files
+    out = tmp_path / "filled"
+    assert main(["fill", str(folder), "--out", str(out), "--components", "3",
+                 "--quiet"]) == 0
+    files = sorted(out.iterdir())
+    assert len(files) == len(walks)
+    for i, walk in enumerate(walks):
+        filled = read_csv(out / f"walk{i}.csv")
+        body = filled.select(CMU_BODY_ANGLES).angles
+        assert not np.isnan(body).any()
+        seen = ~np.isnan(walk.angles)
+        np.testing.assert_allclose(filled.angles[seen], walk.angles[seen], rtol=1e-12)
+    assert "filled" in capsys.readouterr().out
+
+
+def test_demo_on_synthetic_walks(tmp_path):
+    out = tmp_path / "demo"
+    assert main(["demo", "--out", str(out), "--synthetic", "--quiet"]) == 0
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert metrics["data"]["source"] == "synthetic"
+    assert metrics["learn"]["alignment_converged"] and metrics["learn"]["fpca_converged"]
+    assert set(metrics["timings_s"]) >= {"data", "learn", "write prior"}
+    for name in ("prior.npz", "report.json", "plots/snr.png", "plots/components.png"):
+        assert (out / name).is_file()
+        assert name in metrics["outputs"]
+    CyclicPrior.load(out / "prior.npz")
+
+
+@pytest.mark.cmu
+def test_learn_reads_an_amc_folder_with_missing_value(cmu_dir, tmp_path):
+    out = tmp_path / "p.npz"
+    assert main(["learn", str(cmu_dir / "39"), "--missing-value", "0", "--out", str(out),
+                 "--quiet"]) == 0
+    prior = CyclicPrior.load(out)
+    assert prior.metadata["n_sequences"] == 12
+    assert 1.0 < prior.stride_length < 1.8

@@ -1,0 +1,195 @@
+"""Posterior checks of tracking runs: the rebuilt model, the CLI, and a full 13-D check.
+
+Frames come from a crude stand-in for the renderer (each limb a thick line of its own
+grey level over a blurred-noise background, drawn far to near), enough to give the
+limb-mixture likelihood something to lock on to; the prior is a small hand-made one
+(q = 5 smooth components, so the state has 5 + 8 = 13 dimensions).
+"""
+
+from __future__ import annotations
+
+import json
+import time
+
+import numpy as np
+import pytest
+
+from eigenwalk.body import Body, Camera
+from eigenwalk.cli import main
+from eigenwalk.cli.check_posterior import rebuild_model
+from eigenwalk.diagnostics.tracking import check_track_frame, tracking_periodic_dims
+from eigenwalk.errors import InputError
+from eigenwalk.io import CMU_BODY_ANGLES
+from eigenwalk.prior import CyclicPrior
+from eigenwalk.tracking import CyclicTracker, TrackResult
+
+cv2 = pytest.importorskip("cv2")
+
+N_FRAMES = 6
+SIZE = (160, 120)
+
+
+def small_prior(seed: int = 0, T: int = 32, q: int = 5) -> CyclicPrior:
+    rng = np.random.default_rng(seed)
+    phase = 2 * np.pi * np.arange(T) / T
+    mean = rng.uniform(0.1, 0.5, 19) * np.sin(phase[:, None] + rng.uniform(0, 2 * np.pi, 19))
+    raw = np.stack([np.cos((k + 1) * phase[:, None] + rng.uniform(0, 6, 19)) for k in range(q)])
+    flat, _ = np.linalg.qr(raw.reshape(q, -1).T)
+    return CyclicPrior(mean, flat.T.reshape(q, T, 19), np.linspace(3, 1, q),
+                       np.linspace(0.8, 0.2, q), list(CMU_BODY_ANGLES), fps=120,
+                       mean_period=120, stride_length=1.3)
+
+
+def draw(body: Body, camera: Camera, pose, background: np.ndarray) -> np.ndarray:
+    transforms = body.limb_transforms(*pose)
+    image = background.copy()
+    limbs = []
+    for j, T in enumerate(transforms):
+        a = (T @ [0.0, 0.0, 0.0, 1.0])[:3]
+        b = (T @ [0.0, 0.0, body.limb_lengths[j], 1.0])[:3]
+        limbs.append((camera.depth(((a + b) / 2)[None])[0], j, a, b))
+    for depth, j, a, b in sorted(limbs, key=lambda item: -item[0]):
+        pa, pb = np.round(camera.project(np.stack([a, b]))).astype(int)
+        thickness = max(1, int(round(2 * body.limb_radii[j].mean() * camera.K[0, 0] / depth)))
+        cv2.line(image, tuple(map(int, pa)), tuple(map(int, pb)), int(40 + 20 * j), thickness)
+    return image
+
+
+@pytest.fixture(scope="module")
+def world():
+    prior = small_prior()
+    body = Body.default()
+    camera = Camera.look_at(eye=(0.0, 1.0, 5.0), target=(0.0, 0.9, 0.0), size=SIZE, focal=200)
+    helper = CyclicTracker(prior, body, camera, n_particles=1, fps=30, rng=0)
+    L = helper.layout
+    x = L.pack(np.zeros(5), 3.0, helper.mean_speed, [0, 0.9, 0], [0, np.pi / 2, 0])
+    rng = np.random.default_rng(100)
+    background = cv2.GaussianBlur(rng.integers(0, 256, SIZE[::-1]).astype(np.uint8), (5, 5),
+                                  1.5)
+    truth = [x]
+    for _ in range(N_FRAMES - 1):
+        truth.append(helper.dynamics.transition(truth[-1][None], rng)[0])
+    truth = np.array(truth)
+    frames = np.stack([draw(body, camera, [p[0] for p in helper.pose(s[None])], background)
+                       for s in truth])
+    return prior, body, camera, frames, truth
+
+
+@pytest.fixture(scope="module")
+def cli_run(world, tmp_path_factory):
+    """``eigenwalk track`` on the frames, keeping every particle set."""
+    prior, body, camera, frames, truth = world
+    folder = tmp_path_factory.mktemp("track")
+    paths = {name: folder / name for name in ("prior.npz", "camera.json", "video.npy",
+                                              "init.json", "track.json")}
+    prior.save(paths["prior.npz"])
+    camera.save(paths["camera.json"])
+    np.save(paths["video.npy"], frames)
+    helper = CyclicTracker(prior, body, camera, n_particles=1, fps=30, rng=0)
+    angles, translation, rotation = (p[0] for p in helper.pose(truth[:1]))
+    paths["init.json"].write_text(json.dumps({"angles": angles.tolist(),
+                                              "translation": translation.tolist(),
+                                              "rotation": rotation.tolist()}))
+    status = main(["track", str(paths["video.npy"]), "--prior", str(paths["prior.npz"]),
+                   "--camera", str(paths["camera.json"]), "--init", str(paths["init.json"]),
+                   "--out", str(paths["track.json"]), "--particles", "300", "--seed", "5",
+                   "--fps", "30", "--keep-particles", *map(str, range(N_FRAMES)),
+                   "--n-keep", "300", "--quiet"])
+    assert status == 0
+    return paths, TrackResult.load(paths["track.json"])
+
+
+def test_rebuilt_model_reproduces_the_filter_weights(cli_run, world):
+    """After a resampling at K-1 and none at K, the weights at K are the likelihoods alone.
+
+    The rebuilt model's log-likelihood at the saved particles and their saved ancestors
+    must then equal the saved log-weights up to one constant (an independent record of
+    what the tracker computed).
+    """
+    paths, result = cli_run
+    frames = world[3]
+    model = rebuild_model(result, prior_path=str(paths["prior.npz"]),
+                          camera_path=str(paths["camera.json"]), skeleton_path=None)
+    threshold = 0.5 * result.n_particles
+    candidates = [k for k in range(2, N_FRAMES)
+                  if result.ess[k - 1] < threshold <= result.ess[k]]
+    assert candidates, result.ess
+    k = candidates[0]
+    kept = result.particle_sets[k]
+    loglik = model.log_likelihood(kept.particles, frames[k], x_prev=kept.x_prev,
+                                  z_prev=frames[k - 1])
+    offset = kept.log_weights - loglik
+    assert np.ptp(offset) < 1e-8 * max(1.0, np.abs(loglik).max())
+    # Control: another seed draws other surface samples, and the weights no longer match.
+    other = TrackResult(**{**result.__dict__, "metadata": {**result.metadata, "seed": 6}})
+    wrong = rebuild_model(other, prior_path=str(paths["prior.npz"]),
+                          camera_path=str(paths["camera.json"]), skeleton_path=None)
+    loglik = wrong.log_likelihood(kept.particles, frames[k], x_prev=kept.x_prev,
+                                  z_prev=frames[k - 1])
+    assert np.ptp(kept.log_weights - loglik) > 1e-3
+
+
+def test_cli_writes_json_and_plot(cli_run, tmp_path):
+    paths, result = cli_run
+    out, plot = tmp_path / "check.json", tmp_path / "check.png"
+    status = main(["check-posterior", str(paths["track.json"]), "--frame", "4",
+                   "--video", str(paths["video.npy"]), "--prior", str(paths["prior.npz"]),
+                   "--camera", str(paths["camera.json"]), "--dims", "c0,c1,phase,speed",
+                   "--steps", "150", "--out", str(out), "--plot", str(plot), "--quiet"])
+    data = json.loads(out.read_text())
+    assert status == (0 if data["agrees"] else 1)
+    assert data["names"] == ["c0", "c1", "phase", "speed"] and data["frame"] == 4
+    assert data["info"]["ancestor"] == "best" and data["info"]["likelihood_uses_x_prev"]
+    assert len(data["info"]["sampled_dims"]) == 13
+    assert data["chain_too_short"] is True
+    assert plot.stat().st_size > 5000
+
+
+def test_cli_bad_input(cli_run, tmp_path, capsys):
+    paths, result = cli_run
+    base = ["check-posterior", str(paths["track.json"]), "--video", str(paths["video.npy"]),
+            "--prior", str(paths["prior.npz"]), "--camera", str(paths["camera.json"]),
+            "--out", str(tmp_path / "c.json"), "--steps", "20", "--quiet"]
+    assert main(base + ["--frame", str(N_FRAMES)]) == 2
+    assert "--frame must be in [1, 5]" in capsys.readouterr().err
+    assert main(base + ["--frame", "2", "--dims", "c0,nope"]) == 2
+    assert "unknown state dimension 'nope'" in capsys.readouterr().err
+    data = json.loads(paths["track.json"].read_text())
+    data["particle_sets"] = [s for s in data["particle_sets"] if s["frame"] != 2]
+    partial = tmp_path / "partial.json"
+    partial.write_text(json.dumps(data))
+    base[1] = str(partial)
+    assert main(base + ["--frame", "3"]) == 2
+    assert "no particle set at frame(s) [2]" in capsys.readouterr().err
+    del data["metadata"]["seed"]
+    partial.write_text(json.dumps(data))
+    assert main(base + ["--frame", "5"]) == 2
+    assert "no 'seed'" in capsys.readouterr().err
+
+
+def test_check_track_frame_requires_particle_sets(world):
+    prior, body, camera, frames, truth = world
+    tracker = CyclicTracker(prior, body, camera, n_particles=50, fps=30, rng=1,
+                            keep_particles=(2,))
+    result = tracker.track(frames, truth[0], quiet=True)
+    with pytest.raises(InputError, match=r"no particle set at frame\(s\) \[1\]"):
+        check_track_frame(tracker.model, result, frames, 2, n_steps=10)
+    assert tracking_periodic_dims(tracker.model) == {5: 32.0}
+
+
+@pytest.mark.slow
+def test_full_state_check_of_a_tracking_run(world):
+    """All 13 dimensions sampled (1000 particles); the healthy run agrees, N = 30 does not."""
+    prior, body, camera, frames, truth = world
+    K = 4
+    verdicts = {}
+    for n in (1000, 30):
+        tracker = CyclicTracker(prior, body, camera, n_particles=n, fps=30, rng=2,
+                                keep_particles=(K - 1, K))
+        result = tracker.track(frames, truth[0], quiet=True)
+        began = time.perf_counter()
+        check = check_track_frame(tracker.model, result, frames, K, n_steps=1200, rng=3)
+        verdicts[n] = check
+        print(f"N = {n}: {time.perf_counter() - began:.1f} s\n{check.summary()}")
+    assert verdicts[1000].agrees, verdicts[1000].summary()
+    assert not verdicts[30].agrees and verdicts[30].disagreeing_dims

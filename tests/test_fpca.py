@@ -1,0 +1,191 @@
+"""Functional PCA: planted structure, closed forms without missing data, invariants."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.linalg import subspace_angles
+
+from eigenwalk import InputError, MotionSequence
+from eigenwalk.learn import FunctionalPCA
+
+T, M, Q = 100, 3, 3
+NAMES = ("a.rx", "b.rx", "c.rx")
+
+
+def raw_curves(u: np.ndarray, rng_seed: int = 0):
+    """Mean and three smooth periodic curves (harmonics 1-4), continuous in phase u."""
+    rng = np.random.default_rng(rng_seed)
+    w = 2 * np.pi * np.asarray(u)[..., None, None]          # (..., 1, 1)
+    harmonics = np.arange(1, 5)[:, None]                     # (4, 1)
+    a = rng.standard_normal((Q + 1, 4, M)) / harmonics
+    b = rng.standard_normal((Q + 1, 4, M)) / harmonics
+    # (..., Q + 1, M): curve j, angle a
+    values = (a * np.cos(harmonics * w[..., None, :, :]) +
+              b * np.sin(harmonics * w[..., None, :, :])).sum(axis=-2)
+    return values
+
+
+class Planted:
+    """Mean and orthonormal components on the T-grid, and as continuous functions."""
+
+    def __init__(self, seed: int = 0):
+        self.seed = seed
+        grid = raw_curves(np.arange(T) / T, seed)            # (T, Q + 1, M)
+        flat = grid[:, 1:].transpose(1, 0, 2).reshape(Q, T * M)
+        q, r = np.linalg.qr(flat.T)
+        self.mix = np.linalg.inv(r).T                        # orthonormal = mix @ raw
+        self.components = (self.mix @ flat).reshape(Q, T, M)
+
+    def mean(self, u):
+        return raw_curves(u, self.seed)[..., 0, :] + np.array([0.5, -0.2, 1.0])
+
+    def curve(self, u, coeffs):
+        raw = raw_curves(u, self.seed)[..., 1:, :]           # (..., Q, M)
+        basis = np.einsum("jl,...lm->...jm", self.mix, raw)
+        return self.mean(u) + np.einsum("...j,...jm->...m", coeffs, basis)
+
+
+def subspace_degrees(a: np.ndarray, b: np.ndarray) -> float:
+    return float(np.degrees(subspace_angles(a.reshape(len(a), -1).T,
+                                            b.reshape(len(b), -1).T).max()))
+
+
+def planted_matrix(n_rows=150, missing=0.0, noise=0.01, seed=1):
+    planted = Planted()
+    rng = np.random.default_rng(seed)
+    coeffs = rng.standard_normal((n_rows, Q)) * np.array([3.0, 2.0, 1.0])
+    x = planted.mean(np.arange(T) / T) + np.einsum("rj,jtm->rtm", coeffs,
+                                                     planted.components)
+    x = x + noise * rng.standard_normal(x.shape)
+    mask = np.ones(x.shape, dtype=bool)
+    if missing:
+        # occlusion-like runs of 5-30 samples in single angles
+        while 1 - mask.mean() < missing:
+            r, a = rng.integers(n_rows), rng.integers(M)
+            start, length = rng.integers(T), rng.integers(5, 31)
+            mask[r, start:start + length, a] = False
+    return planted, coeffs, x, mask
+
+
+@pytest.mark.parametrize("missing", [0.0, 0.3])
+def test_planted_components_recovered_from_design_matrix(missing):
+    planted, _, x, mask = planted_matrix(missing=missing)
+    fpca = FunctionalPCA(n_components=Q)._fit_matrix(np.where(mask, x, np.nan), mask)
+    assert fpca.converged_
+    assert subspace_degrees(fpca.components_, planted.components) < 5
+    assert np.all(np.diff(fpca.errors_) <= 1e-9 * fpca.errors_[0])
+    if not missing:
+        np.testing.assert_allclose(fpca.mean_, x.mean(axis=0), atol=1e-12)
+
+
+def planted_sequences(missing: float, seed: int = 2, n_seqs: int = 30):
+    """Sequences whose cycles are mean + c_i . components at their own phase (c per seq)."""
+    planted = Planted()
+    rng = np.random.default_rng(seed)
+    seqs, periods, offsets = [], [], []
+    for i in range(n_seqs):
+        p = int(rng.integers(105, 150))
+        o = int(rng.integers(0, p))
+        n = int(rng.integers(3 * p, 4 * p))
+        c = rng.standard_normal(Q) * np.array([0.3, 0.2, 0.1])
+        u = ((np.arange(n) + o) % p) / p
+        z = planted.curve(u, np.broadcast_to(c, (n, Q)))
+        z = z + 0.005 * rng.standard_normal(z.shape)
+        while np.isnan(z).mean() < missing:
+            start, length, a = rng.integers(n), rng.integers(10, 61), rng.integers(M)
+            z[start:start + length, a] = np.nan
+        seqs.append(MotionSequence(z, NAMES))
+        periods.append(p)
+        offsets.append(o)
+    return planted, seqs, periods, offsets
+
+
+@pytest.mark.parametrize("missing", [0.0, 0.3])
+def test_planted_components_recovered_from_sequences(missing):
+    planted, seqs, periods, offsets = planted_sequences(missing)
+    fpca = FunctionalPCA(n_components=Q).fit(seqs, periods, offsets)
+    assert fpca.converged_
+    assert subspace_degrees(fpca.components_, planted.components) < 5
+    assert np.abs(fpca.mean_ - planted.mean(np.arange(T) / T)).max() < 0.05
+
+
+def real_dft_lowpass(n_t: int, n_fourier: int) -> np.ndarray:
+    """Projection (n_t, n_t) onto frequencies 0..n_fourier-1, built from cos/sin columns."""
+    t = np.arange(n_t)
+    cols = [np.ones(n_t)]
+    for k in range(1, n_fourier):
+        cols += [np.cos(2 * np.pi * k * t / n_t), np.sin(2 * np.pi * k * t / n_t)]
+    basis, _ = np.linalg.qr(np.array(cols).T)
+    return basis @ basis.T
+
+
+def test_without_missing_data_equals_svd_of_lowpassed_centred_matrix():
+    rng = np.random.default_rng(5)
+    x = rng.standard_normal((40, T, M)).cumsum(axis=1)       # rough, non-periodic rows
+    mask = np.ones(x.shape, dtype=bool)
+    fpca = FunctionalPCA(n_components=4, n_fourier=7)._fit_matrix(x, mask)
+    centred = x - x.mean(axis=0)
+    lowpassed = np.einsum("st,rtm->rsm", real_dft_lowpass(T, 7), centred)
+    u, s, vt = np.linalg.svd(lowpassed.reshape(40, -1), full_matrices=False)
+    np.testing.assert_allclose(fpca.singular_values_, s[:4], rtol=1e-8)
+    assert subspace_degrees(fpca.components_, vt[:4].reshape(4, T, M)) < 1e-5
+    np.testing.assert_allclose(fpca.mean_, x.mean(axis=0), atol=1e-12)
+    assert fpca.n_iter_ <= 2
+
+
+def test_full_band_without_missing_data_is_plain_pca():
+    rng = np.random.default_rng(6)
+    x = rng.standard_normal((30, 9, 2))
+    fpca = FunctionalPCA(n_components=3, n_samples=9, n_fourier=5)._fit_matrix(
+        x, np.ones(x.shape, dtype=bool))
+    s = np.linalg.svd((x - x.mean(axis=0)).reshape(30, -1), compute_uv=False)
+    np.testing.assert_allclose(fpca.singular_values_, s[:3], rtol=1e-8)
+    np.testing.assert_allclose(fpca.explained_variance_ratio_, s[:3] ** 2 / np.sum(s ** 2),
+                               rtol=1e-8)
+
+
+def test_components_orthonormal_periodic_and_signs_deterministic():
+    _, _, x, mask = planted_matrix(missing=0.3, seed=7)
+    values = np.where(mask, x, np.nan)
+    a = FunctionalPCA(n_components=Q)._fit_matrix(values, mask)
+    flat = a.components_.reshape(Q, -1)
+    np.testing.assert_allclose(flat @ flat.T, np.eye(Q), atol=1e-10)
+    # band-limited: nothing at or above n_fourier, so the periodic extension is smooth
+    spectrum = np.fft.rfft(a.components_, axis=1)
+    assert np.abs(spectrum[:, a.n_fourier:]).max() < 1e-10
+    step_inside = np.abs(np.diff(a.components_, axis=1)).max()
+    step_wrap = np.abs(a.components_[:, 0] - a.components_[:, -1]).max()
+    assert step_wrap <= step_inside
+    # rows in another order: the same components, signs included
+    order = np.random.default_rng(8).permutation(len(x))
+    b = FunctionalPCA(n_components=Q)._fit_matrix(values[order], mask[order])
+    np.testing.assert_allclose(b.components_, a.components_, atol=1e-6)
+    flat_max = np.abs(flat).argmax(axis=1)
+    assert np.all(flat[np.arange(Q), flat_max] > 0)
+
+
+def test_transform_and_inverse_transform_round_trip():
+    _, _, x, mask = planted_matrix(seed=9)
+    fpca = FunctionalPCA(n_components=Q)._fit_matrix(x, mask)
+    coeffs = np.random.default_rng(10).standard_normal((6, Q))
+    cycles = fpca.inverse_transform(coeffs)
+    assert cycles.shape == (6, T, M)
+    np.testing.assert_allclose(fpca.transform(cycles), coeffs, atol=1e-10)
+    holed = cycles.copy()
+    holed[:, 20:60, 1] = np.nan                             # least squares on the rest
+    np.testing.assert_allclose(fpca.transform(holed), coeffs, atol=1e-8)
+    np.testing.assert_allclose(fpca.transform(fpca.X_.reshape(-1, T, M)), fpca.scores_,
+                               atol=1e-8)
+
+
+def test_bad_parameters_are_rejected():
+    _, seqs, periods, offsets = planted_sequences(0.0, n_seqs=3)
+    with pytest.raises(InputError, match="n_fourier"):
+        FunctionalPCA(n_fourier=51).fit(seqs, periods, offsets)
+    with pytest.raises(InputError, match="n_components"):
+        FunctionalPCA(n_components=0).fit(seqs, periods, offsets)
+    with pytest.raises(InputError, match="offsets"):
+        FunctionalPCA().fit(seqs, periods, [0, 0, periods[2]])
+    with pytest.raises(InputError, match="not fitted"):
+        FunctionalPCA().transform(np.zeros((1, T, M)))

@@ -1,0 +1,164 @@
+"""BVH reader: the cgspeed CMU files against the AMC originals and the raw text; bad files."""
+
+from __future__ import annotations
+
+import csv
+import math
+
+import numpy as np
+import pytest
+
+from eigenwalk.errors import ParseError
+from eigenwalk.io import CMU_LENGTH_SCALE, read_amc, read_bvh
+
+DEG = math.pi / 180
+
+SMALL = """\
+HIERARCHY
+ROOT Hips
+{
+  OFFSET 0 0 0
+  CHANNELS 6 Xposition Yposition Zposition Zrotation Yrotation Xrotation
+  JOINT Knee
+  {
+    OFFSET 0 -10 0
+    CHANNELS 3 Zrotation Yrotation Xrotation
+    End Site
+    {
+      OFFSET 0 -10 0
+    }
+  }
+}
+MOTION
+Frames: 3
+Frame Time: 0.01
+1 2 3 10 20 30 1 2 3
+1.5 2 3 10 20 30 4 5 6
+2 2 3 11 21 31 7 8 9
+"""
+
+
+def _raw_frame(path, index):
+    lines = open(path).read().splitlines()
+    start = lines.index("MOTION") + 3
+    return [float(v) for v in lines[start + index].split()]
+
+
+def test_cgspeed_frame_counts_and_tpose(cmu_bvh_dir):
+    manifest = cmu_bvh_dir.parent / "MANIFEST.tsv"
+    with open(manifest, newline="") as handle:
+        rows = [r for r in csv.DictReader(handle, delimiter="\t") if r["format"].startswith("BVH")]
+    assert len(rows) == 39
+    for row in rows:
+        path = cmu_bvh_dir.parent / row["path"]
+        seq = read_bvh(path, label=row["motion_class"])
+        assert seq.n_frames == int(row["n_frames"]) - 1 == int(row["cmu_full_length_frames"])
+        assert seq.fps == 120.0 and seq.n_angles == 96
+        assert seq.names[:6] == ("root.tx", "root.ty", "root.tz", "root.rz", "root.ry",
+                                 "root.rx")
+        assert (seq.subject, seq.trial) == (row["subject"], row["trial"])
+
+
+def test_keeping_the_tpose(cmu_bvh_dir):
+    path = cmu_bvh_dir / "07" / "07_01.bvh"
+    kept = read_bvh(path, drop_first_frame=False)
+    dropped = read_bvh(path)
+    assert kept.n_frames == dropped.n_frames + 1
+    np.testing.assert_array_equal(kept.angles[1:], dropped.angles)
+    raw = _raw_frame(path, 0)
+    np.testing.assert_allclose(kept.angles[0, 3:], np.array(raw[3:]) * DEG, atol=1e-15)
+    np.testing.assert_array_equal(read_bvh(path, drop_first_frame=True).angles,
+                                  dropped.angles)
+
+
+def test_values_match_the_text_and_the_amc_original(cmu_bvh_dir, cmu_dir):
+    path = cmu_bvh_dir / "07" / "07_01.bvh"
+    seq = read_bvh(path, root_name=None)
+    raw = _raw_frame(path, 1)  # the file's second line of values: the first CMU frame
+    np.testing.assert_allclose(seq.angles[0, :3], np.array(raw[:3]) * CMU_LENGTH_SCALE,
+                               rtol=1e-12)
+    np.testing.assert_allclose(seq.angles[0, 3:], np.array(raw[3:]) * DEG, rtol=1e-12,
+                               atol=1e-15)
+    assert seq.names[0] == "Hips.tx" and "LeftUpLeg.rz" in seq.names
+    # The README: BVH frame 2 holds AMC frame 1's root (8.8721 15.7511 -31.7081); the
+    # root rotation is the same, listed Z Y X. BVH keeps 4 decimals.
+    amc = read_amc(cmu_dir / "07" / "07_01.amc")
+    for bvh_name, amc_name, unit in (("Hips.tx", "root.tx", CMU_LENGTH_SCALE),
+                                     ("Hips.ty", "root.ty", CMU_LENGTH_SCALE),
+                                     ("Hips.tz", "root.tz", CMU_LENGTH_SCALE),
+                                     ("Hips.rx", "root.rx", DEG), ("Hips.ry", "root.ry", DEG),
+                                     ("Hips.rz", "root.rz", DEG)):
+        np.testing.assert_allclose(seq.column(bvh_name)[:50], amc.column(amc_name)[:50],
+                                   atol=6e-5 * unit)
+
+
+def test_small_file(tmp_path):
+    path = tmp_path / "walk.bvh"
+    path.write_text(SMALL)
+    seq = read_bvh(path, length_scale=0.01)
+    assert seq.n_frames == 3  # 'auto' keeps a first frame that is not a cgspeed T-pose
+    assert seq.names == ("root.tx", "root.ty", "root.tz", "root.rz", "root.ry", "root.rx",
+                         "Knee.rz", "Knee.ry", "Knee.rx")
+    np.testing.assert_allclose(seq.angles[1], [0.015, 0.02, 0.03, 10 * DEG, 20 * DEG,
+                                               30 * DEG, 4 * DEG, 5 * DEG, 6 * DEG])
+    assert seq.fps == 100.0
+    crlf = tmp_path / "crlf.bvh"
+    crlf.write_bytes(SMALL.replace("\n", "\r\n").encode())
+    np.testing.assert_array_equal(read_bvh(crlf, length_scale=0.01).angles, seq.angles)
+    tpose = SMALL.replace("1 2 3 10 20 30 1 2 3", "1.5 2 3 0 0 0 0 -21 0")
+    path.write_text(tpose)
+    assert read_bvh(path).n_frames == 2
+    assert read_bvh(path, drop_first_frame=False).n_frames == 3
+
+
+CASES = [
+    ("wrong channel count", "CHANNELS 3 Zrotation Yrotation Xrotation",
+     "CHANNELS 4 Zrotation Yrotation Xrotation", "End Site", "unknown channel 'End'"),
+    ("unknown channel", "CHANNELS 3 Zrotation Yrotation Xrotation",
+     "CHANNELS 3 Zrotation Yrotation Wrotation", "CHANNELS 3 Zrotation Yrotation Wrotation",
+     "unknown channel 'Wrotation'"),
+    ("text in offset", "OFFSET 0 -10 0\n    CHANNELS", "OFFSET 0 ten 0\n    CHANNELS",
+     "OFFSET 0 ten 0", "'ten' is not a number"),
+    ("text in frame", "1.5 2 3 10 20 30 4 5 6", "1.5 2 3 10 twenty 30 4 5 6",
+     "1.5 2 3 10 twenty 30 4 5 6", "'twenty' is not a number"),
+    ("short frame line", "2 2 3 11 21 31 7 8 9", "2 2 3 11 21 31 7 8",
+     "2 2 3 11 21 31 7 8", "8 values"),
+    ("frame count", "Frames: 3", "Frames: 4", "Frames: 4", "4 frame lines|3 frame lines"),
+    ("bad frame time", "Frame Time: 0.01", "Frame Time: fast", "Frame Time: fast",
+     "frame time"),
+    ("no frame time", "Frame Time: 0.01\n", "", "1 2 3 10 20 30 1 2 3", "Frame Time"),
+    ("unknown keyword", "    End Site", "    Finish Site", "    Finish Site",
+     "unexpected 'Finish'"),
+    ("not bvh", "HIERARCHY", "HIERARCHIES", "HIERARCHIES", "expected 'HIERARCHY'"),
+    ("no motion", "MOTION", "MOTIONS", "", "no 'MOTION'"),
+    ("infinite value", "1.5 2 3 10 20 30 4 5 6", "1.5 2 3 10 inf 30 4 5 6",
+     "1.5 2 3 10 inf 30 4 5 6", "non-finite"),
+]
+
+
+@pytest.mark.parametrize("case, old, new, line_text, match", CASES, ids=[c[0] for c in CASES])
+def test_malformed(tmp_path, case, old, new, line_text, match):
+    assert old in SMALL
+    text = SMALL.replace(old, new, 1)
+    path = tmp_path / "bad.bvh"
+    path.write_text(text)
+    lines = text.split("\n")
+    expected = ([i for i, ln in enumerate(lines, 1) if ln.strip() == line_text.strip()][0]
+                if line_text else len(lines))
+    with pytest.raises(ParseError, match=match) as info:
+        read_bvh(path)
+    assert info.value.path == str(path)
+    assert info.value.line == expected
+
+
+def test_empty_and_truncated(tmp_path):
+    path = tmp_path / "empty.bvh"
+    path.write_text("\n\n")
+    with pytest.raises(ParseError, match="empty") as info:
+        read_bvh(path)
+    assert info.value.line == 1
+    cut = SMALL[: SMALL.index("  JOINT Knee")] + "MOTION\nFrames: 0\nFrame Time: 0.01\n"
+    path.write_text(cut)
+    with pytest.raises(ParseError, match="ends early") as info:
+        read_bvh(path)
+    assert info.value.line == cut.split("\n").index("MOTION") + 1

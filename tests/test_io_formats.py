@@ -1,0 +1,140 @@
+"""CSV and NPZ files of a MotionSequence, and read_motion's dispatch by extension."""
+
+from __future__ import annotations
+
+import csv
+import json
+
+import numpy as np
+import pytest
+
+from eigenwalk import MotionSequence
+from eigenwalk.errors import InputError, ParseError
+from eigenwalk.io import load_npz, read_csv, read_motion, save_npz, write_csv
+
+
+@pytest.fixture()
+def seq():
+    angles = np.array([[0.1, -2.5, 1e-300], [np.nan, 3.0, 1 / 3], [7.0, np.nan, -0.0]])
+    return MotionSequence(angles, ["root.tx", "lfemur.rx", "ltibia.rx"], fps=60.0,
+                          subject="07", trial="01", label="walk")
+
+
+def _same(a, b):
+    np.testing.assert_array_equal(a.angles, b.angles)  # NaN positions compare equal
+    assert a.names == b.names and a.fps == b.fps
+    assert (a.subject, a.trial, a.label) == (b.subject, b.trial, b.label)
+
+
+def test_csv_round_trip_and_layout(tmp_path, seq):
+    path = write_csv(tmp_path / "m.csv", seq)
+    _same(read_csv(path), seq)
+    lines = path.read_text().splitlines()
+    meta = json.loads(lines[0][len("# eigenwalk "):])
+    assert meta["fps"] == 60.0 and meta["format_version"] == 1 and "radians" in meta["units"]
+    rows = list(csv.reader(lines[1:]))
+    assert rows[0] == ["root.tx", "lfemur.rx", "ltibia.rx"]
+    assert rows[2][0] == "" and float(rows[2][2]) == 1 / 3
+    assert read_csv(path).source == str(path)
+
+
+def test_csv_without_metadata_needs_fps(tmp_path):
+    path = tmp_path / "plain.csv"
+    path.write_text("a.rx,b.rx\n0.5,1\n,2.5\n")
+    with pytest.raises(ParseError, match="fps="):
+        read_csv(path)
+    got = read_csv(path, fps=100, label="run")
+    np.testing.assert_array_equal(got.angles, [[0.5, 1.0], [np.nan, 2.5]])
+    assert got.fps == 100.0 and got.label == "run"
+
+
+def test_csv_fps_disagreeing_with_the_file(tmp_path, seq):
+    path = write_csv(tmp_path / "m.csv", seq)
+    with pytest.raises(InputError, match="disagrees"):
+        read_csv(path, fps=120)
+
+
+@pytest.mark.parametrize("text, line, match", [
+    ("a.rx,b.rx\n1,2\n3\n", 3, "1 fields"),
+    ("a.rx,b.rx\n1,2\n3,x\n", 3, "'x' is not a finite number"),
+    ("a.rx,b.rx\n1,inf\n", 2, "not a finite number"),
+    ("a.rx,a.rx\n1,2\n", 1, "repeated"),
+    ("a.rx,\n1,2\n", 1, "empty column name"),
+    ("1,2\n3,4\n", 1, "holds numbers"),
+    ("", 1, "empty"),
+    ("# eigenwalk {bad json\na\n1\n", 1, "JSON"),
+    ('# eigenwalk {"format": "eigenwalk.MotionSequence", "format_version": 9}\na\n1\n', 1,
+     "format_version"),
+    ('# eigenwalk {"format": "eigenwalk.MotionSequence", "format_version": 1, "fps": 120}\n',
+     2, "no header row"),
+])
+def test_csv_errors_name_file_and_line(tmp_path, text, line, match):
+    path = tmp_path / "bad.csv"
+    path.write_text(text)
+    with pytest.raises(ParseError, match=match) as info:
+        read_csv(path, fps=None if text.startswith("#") else 120)
+    assert info.value.path == str(path) and info.value.line == line
+
+
+def test_writers_check_their_arguments(tmp_path, seq):
+    with pytest.raises(TypeError, match="swapped"):
+        write_csv(seq, tmp_path / "m.csv")
+    with pytest.raises(TypeError, match="swapped"):
+        save_npz(seq, tmp_path / "m.npz")
+    odd = MotionSequence(np.zeros((2, 1)), ["a,b"])
+    with pytest.raises(InputError, match="cannot be written"):
+        write_csv(tmp_path / "m.csv", odd)
+
+
+def test_npz_round_trip_without_pickle(tmp_path, seq):
+    path = save_npz(tmp_path / "m.npz", seq)
+    _same(load_npz(path), seq)
+    with np.load(path, allow_pickle=False) as archive:
+        assert archive["angles"].dtype == np.float64
+        assert archive["names"].dtype.kind == "U"
+        assert json.loads(str(archive["header"]))["format_version"] == 1
+
+
+def _rewrite(path, **changes):
+    with np.load(path, allow_pickle=False) as archive:
+        arrays = {k: archive[k] for k in archive.files}
+    arrays.update(changes)
+    with open(path, "wb") as handle:
+        np.savez(handle, **{k: v for k, v in arrays.items() if v is not None})
+
+
+@pytest.mark.parametrize("change, match", [
+    (dict(names=np.array(["a", "b", object()], dtype=object)), "Python objects"),
+    (dict(names=np.array(["a", "b"])), "'names' must be 3"),
+    (dict(angles=np.full((2, 3), np.inf)), "inf"),
+    (dict(angles=np.zeros((2, 3), dtype=np.int32)), "float"),
+    (dict(header=np.array('{"format": "eigenwalk.MotionSequence", "format_version": 2}')),
+     "format_version"),
+    (dict(header=np.array('["a"]')), "not an eigenwalk"),
+    (dict(header=None), "missing array"),
+    (dict(extra=np.zeros(1)), "unexpected array"),
+])
+def test_npz_corruptions(tmp_path, seq, change, match):
+    path = save_npz(tmp_path / "m.npz", seq)
+    _rewrite(path, **change)
+    with pytest.raises(ParseError, match=match) as info:
+        load_npz(path)
+    assert info.value.path == str(path)
+
+
+def test_npz_truncated(tmp_path, seq):
+    path = save_npz(tmp_path / "m.npz", seq)
+    path.write_bytes(path.read_bytes()[:200])
+    with pytest.raises(ParseError, match="truncated"):
+        load_npz(path)
+
+
+def test_read_motion_dispatch(tmp_path, seq, cmu_dir):
+    _same(read_motion(write_csv(tmp_path / "m.csv", seq)), seq)
+    assert read_motion(save_npz(tmp_path / "m.npz", seq), label="run").label == "run"
+    amc = read_motion(cmu_dir / "07" / "07_01.amc", missing_value=0.0, label="walk")
+    assert amc.subject == "07" and amc.label == "walk"
+    with pytest.raises(ParseError, match="AMC files only"):
+        read_motion(tmp_path / "m.csv", missing_value=0.0)
+    with pytest.raises(ParseError, match="unknown motion file type"):
+        read_motion(tmp_path / "m.txt")

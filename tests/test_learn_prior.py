@@ -1,0 +1,120 @@
+"""learn_prior end to end: synthetic ground truth, CMU training walks, bad input."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from eigenwalk import CyclicPrior, InputError, MotionSequence, learn_prior
+from eigenwalk.datasets import synthetic_walk_truth, synthetic_walks
+from eigenwalk.io import CMU_BODY_ANGLES
+
+from conftest import TRAINING_SUBJECTS
+
+
+@pytest.fixture(scope="module")
+def synthetic():
+    walks = synthetic_walks(4, 3, rng=21)
+    truth = synthetic_walk_truth(4, 3, rng=21)
+    return walks, truth, learn_prior(walks, quiet=True)
+
+
+def test_prior_from_synthetic_walks_matches_the_generator(synthetic):
+    walks, truth, prior = synthetic
+    assert isinstance(prior, CyclicPrior)
+    assert prior.names == CMU_BODY_ANGLES
+    assert prior.mean.shape == (100, 19) and prior.components.shape == (5, 100, 19)
+    report = prior.metadata["report"]
+    periods = np.array([s["period"] for s in report["sequences"]])
+    true_periods = np.array([t.period for t in truth])
+    assert np.abs(periods - true_periods).max() <= 1.0
+    np.testing.assert_allclose(prior.mean_period, periods.mean())
+    frames = np.array([w.n_frames for w in walks])
+    expected_stride = np.average([t.stride_length for t in truth], weights=frames)
+    assert abs(prior.stride_length - expected_stride) < 0.02 * expected_stride
+    assert prior.fps == 120.0
+
+
+def test_report_contents(synthetic):
+    walks, _, prior = synthetic
+    report = prior.metadata["report"]
+    json.dumps(report)                                         # JSON-ready
+    assert len(report["sequences"]) == len(walks)
+    for entry, walk in zip(report["sequences"], walks):
+        assert entry["subject"] == walk.subject and entry["trial"] == walk.trial
+        assert 0 <= entry["offset"] < entry["period"]
+        assert entry["snr_peak"] > 0 and entry["n_cycles"] >= 2
+    assert report["sequences"][0]["offset"] == 0
+    alignment, fpca = report["alignment"], report["fpca"]
+    assert alignment["converged"] and fpca["converged"]
+    assert np.all(np.diff(alignment["errors"]) <= 1e-9 * alignment["errors"][0])
+    assert np.all(np.diff(fpca["errors"]) <= 1e-9 * fpca["errors"][0])
+    ratios = np.array(fpca["explained_variance_ratio"])
+    assert np.all(np.diff(ratios) <= 0) and 0 < ratios.sum() < 1
+    assert report["columns"] == list(CMU_BODY_ANGLES)
+
+
+def test_prior_statistics_are_consistent(synthetic):
+    _, _, prior = synthetic
+    flat = prior.components.reshape(5, -1)
+    np.testing.assert_allclose(flat @ flat.T, np.eye(5), atol=1e-10)
+    np.testing.assert_allclose(prior.coef_std, prior.scores.std(axis=0, ddof=1))
+    np.testing.assert_allclose(prior.singular_values, np.sqrt((prior.scores ** 2).sum(0)))
+
+
+def test_save_load_round_trip(synthetic, tmp_path):
+    _, _, prior = synthetic
+    path = prior.save(tmp_path / "prior.npz")
+    loaded = CyclicPrior.load(path)
+    for name in ("mean", "components", "singular_values", "coef_std", "scores"):
+        assert np.array_equal(getattr(loaded, name), getattr(prior, name))
+    assert loaded.names == prior.names
+    assert loaded.metadata["report"] == json.loads(json.dumps(prior.metadata["report"]))
+
+
+def test_no_root_columns_gives_unknown_stride():
+    walks = synthetic_walks(2, 3, rng=22, include_root=False)
+    prior = learn_prior(walks, n_components=3, quiet=True)
+    assert np.isnan(prior.stride_length)
+
+
+def test_bad_input_is_reported_clearly():
+    walks = synthetic_walks(2, 2, rng=23, n_frames=(300, 320))
+    short = walks[1][:90]
+    with pytest.raises(InputError, match=r"s01_02|90 frames"):
+        learn_prior([walks[0], short], quiet=True)
+    z = np.array(walks[1].angles)
+    z[:, walks[1].index("ltibia.rx")] = np.nan
+    with pytest.raises(InputError, match="ltibia.rx"):
+        learn_prior([walks[0], walks[1].with_angles(z)], quiet=True)
+    other = MotionSequence(walks[1].angles[:, 6:], [f"x{i}.rx" for i in range(19)])
+    with pytest.raises(InputError, match="lacks column"):
+        learn_prior([walks[0], other], quiet=True)
+    slow = MotionSequence(walks[1].angles, walks[1].names, fps=60)
+    with pytest.raises(InputError, match="frame rates"):
+        learn_prior([walks[0], slow], quiet=True)
+    with pytest.raises(InputError, match="non-empty"):
+        learn_prior([], quiet=True)
+
+
+@pytest.mark.cmu
+def test_learn_prior_on_cmu_training_walks(cmu_dir):
+    from eigenwalk.io import read_cmu_walks
+
+    seqs = read_cmu_walks(cmu_dir, TRAINING_SUBJECTS, columns=None, quiet=True)
+    prior = learn_prior(seqs, quiet=True)
+    report = prior.metadata["report"]
+    periods = [s["period"] for s in report["sequences"]]
+    print("\nCMU training periods (frames):",
+          {f"{s['subject']}_{s['trial']}": s["period"] for s in report["sequences"]})
+    assert 100 <= min(periods) and max(periods) <= 170
+    assert report["alignment"]["converged"] and report["fpca"]["converged"]
+    assert 110 <= prior.mean_period <= 150
+    # CMU walks: about 1.2-1.6 m of travel per gait cycle
+    assert 1.0 < prior.stride_length < 1.8
+    assert prior.metadata["report"]["fpca"]["explained_variance_ratio"][0] > 0.3
+    # the mean cycle is a walk: the knees bend between 0 and about 70 degrees
+    knee = np.degrees(prior.mean[:, CMU_BODY_ANGLES.index("ltibia.rx")])
+    assert knee.min() > -5 and 40 < knee.max() < 90

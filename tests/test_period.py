@@ -1,0 +1,190 @@
+"""Period estimation: SNR curve against a slow reference, multiples, NaN, CMU walks."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from eigenwalk import InputError, MotionSequence
+from eigenwalk.learn import estimate_period, snr_curve
+from eigenwalk.learn.period import candidate_periods
+
+from conftest import TRAINING_SUBJECTS
+
+
+def reference_snr(z: np.ndarray, periods) -> np.ndarray:
+    """DESIGN.md's signal, noise and ratio, one period and angle at a time."""
+    out = np.full((len(periods), z.shape[1]), np.nan)
+    for i, p in enumerate(periods):
+        for a in range(z.shape[1]):
+            col = z[:, a]
+            seen = ~np.isnan(col)
+            x = col - col[seen].mean()
+            phase = np.arange(len(col)) % p
+            means = {}
+            for k in range(p):
+                here = seen & (phase == k)
+                if here.any():
+                    means[k] = x[here].mean()
+            signal = sum(v * v for v in means.values()) / len(means)
+            residual = sum((x[t] - means[phase[t]]) ** 2 for t in np.flatnonzero(seen))
+            dof = seen.sum() - len(means)
+            if dof > 0:
+                out[i, a] = signal / (residual / dof)
+    return out
+
+
+def walk(n_frames: int, period: float, rng, n_angles: int = 4, noise: float = 0.05,
+         phase0: float = 0.3) -> np.ndarray:
+    """Harmonic curves with a chosen (possibly fractional) period plus white noise."""
+    t = np.arange(n_frames)[:, None]
+    a = np.arange(n_angles)[None, :]
+    w = 2 * np.pi * (t / period + phase0)
+    clean = (np.sin(w + a) + 0.4 * np.cos(2 * w + 0.5 * a) + 0.2 * np.sin(3 * w - a))
+    return clean + noise * rng.standard_normal(clean.shape)
+
+
+def test_vectorised_curve_matches_slow_reference_with_missing():
+    rng = np.random.default_rng(1)
+    z = walk(260, 61.3, rng, n_angles=3)
+    z[rng.random(z.shape) < 0.15] = np.nan
+    z[40:70, 1] = np.nan
+    periods = [50, 51, 61, 62, 97, 130]
+    used, per_angle = snr_curve(z, periods, per_angle=True)
+    assert used.tolist() == periods
+    np.testing.assert_allclose(per_angle, reference_snr(z, periods), rtol=1e-9)
+    _, summed = snr_curve(z, periods)
+    np.testing.assert_allclose(summed, np.nansum(reference_snr(z, periods), axis=1),
+                               rtol=1e-9)
+
+
+@settings(max_examples=25, deadline=None)
+@given(n_frames=st.integers(12, 60), seed=st.integers(0, 2 ** 16),
+       missing=st.floats(0.0, 0.4))
+def test_curve_matches_reference_on_random_input(n_frames, seed, missing):
+    rng = np.random.default_rng(seed)
+    z = rng.standard_normal((n_frames, 2))
+    z[rng.random(z.shape) < missing] = np.nan
+    z[0] = 1.0  # keep every column observed somewhere
+    periods = list(range(2, n_frames // 2 + 1))
+    _, per_angle = snr_curve(z, periods, per_angle=True)
+    np.testing.assert_allclose(per_angle, reference_snr(z, periods), rtol=1e-8, atol=1e-12)
+
+
+@pytest.mark.parametrize("period", [97, 118, 133, 161])
+def test_integer_period_is_found(period):
+    rng = np.random.default_rng(period)
+    z = walk(3 * period + 40, period, rng)
+    assert estimate_period(z).period == period
+
+
+def test_fractional_period_is_not_returned_as_a_multiple():
+    # 99.5 frames: 2p = 199 folds exactly while 99 and 100 drift half a frame per
+    # cycle, so with little noise the maximiser is the multiple
+    rng = np.random.default_rng(3)
+    z = walk(640, 99.5, rng, noise=0.002)
+    est = estimate_period(z)
+    assert est.best in (198, 199, 200)
+    assert est.period in (99, 100)
+
+
+def test_three_times_the_period_is_reduced():
+    rng = np.random.default_rng(4)
+    z = walk(1000, 54.2, rng, noise=0.001)
+    est = estimate_period(z, range(50, 251))
+    assert est.period in (54, 55)
+
+
+def test_half_period_of_an_antisymmetric_pair_is_not_chosen():
+    # left/right legs half a cycle apart: at p/2 they swap, which folds badly
+    rng = np.random.default_rng(5)
+    t = np.arange(600)[:, None]
+    w = 2 * np.pi * t / 120
+    z = np.c_[np.sin(w) + 0.3 * np.sin(2 * w), np.sin(w + np.pi) + 0.3 * np.sin(2 * w)]
+    z = z + 0.02 * rng.standard_normal(z.shape)
+    assert estimate_period(z).period == 120
+
+
+def test_missing_values_do_not_move_the_estimate():
+    rng = np.random.default_rng(6)
+    z = walk(450, 124, rng)
+    holed = z.copy()
+    for start in rng.integers(0, 400, size=12):
+        holed[start:start + 30, rng.integers(0, 4)] = np.nan
+    assert abs(estimate_period(holed).period - 124) <= 1
+
+
+def test_candidates_need_two_full_cycles():
+    z = walk(300, 110, np.random.default_rng(7))
+    used, snr = snr_curve(z, range(50, 251))
+    assert used[0] == 50 and used[-1] == 150 and snr.shape == used.shape
+    assert candidate_periods(301).max() == 150
+
+
+def test_too_short_sequence_is_an_error():
+    seq = MotionSequence(np.zeros((99, 2)), ["a.rx", "b.rx"], subject="07", trial="01")
+    with pytest.raises(InputError, match=r"07_01.*99 frames.*at least 100"):
+        estimate_period(seq)
+
+
+def test_entirely_missing_angle_is_an_error_naming_it():
+    z = walk(400, 120, np.random.default_rng(8))
+    z[:, 2] = np.nan
+    seq = MotionSequence(z, ["a.rx", "b.rx", "c.rx", "d.rx"])
+    with pytest.raises(InputError, match="c.rx"):
+        estimate_period(seq)
+
+
+def test_bad_candidates_are_errors():
+    z = walk(400, 120, np.random.default_rng(9))
+    with pytest.raises(InputError, match="integers"):
+        snr_curve(z, [50.5, 60])
+    with pytest.raises(InputError, match=">= 2"):
+        snr_curve(z, [1, 60])
+    with pytest.raises(InputError, match="empty"):
+        snr_curve(z, [])
+
+
+def test_constant_angle_contributes_nothing():
+    z = walk(400, 120, np.random.default_rng(10), n_angles=2)
+    z = np.c_[z, np.full(400, 0.7)]
+    _, per_angle = snr_curve(z, range(50, 201), per_angle=True)
+    assert np.all(per_angle[:, 2] == 0)
+    assert estimate_period(z).period == 120
+
+
+def test_white_noise_ratio_is_flat():
+    # the paper's Figure 2 top row: white noise scores about the same at every p
+    z = np.random.default_rng(11).standard_normal((5000, 1))
+    _, snr = snr_curve(z, range(50, 251))
+    assert snr.max() < 0.07 and snr.min() > 0.005
+
+
+def average_squared_difference_period(z: np.ndarray, low: int = 50, high: int = 250) -> int:
+    """Independent estimate: lag minimising the mean squared difference z(t + p) - z(t).
+
+    Radians, all angles pooled, so that the large leg angles that carry the gait
+    dominate; lags with two full cycles, as for the SNR curve.
+    """
+    centred = z - np.nanmean(z, axis=0)
+    lags = np.arange(low, min(high, len(z) // 2) + 1)
+    asdf = [np.nanmean((centred[p:] - centred[:-p]) ** 2) for p in lags]
+    return int(lags[int(np.argmin(asdf))])
+
+
+@pytest.mark.cmu
+def test_cmu_training_periods_agree_with_independent_estimate(cmu_dir):
+    from eigenwalk.io import read_cmu_walks
+
+    seqs = read_cmu_walks(cmu_dir, TRAINING_SUBJECTS, quiet=True)
+    assert len(seqs) == 44
+    ours = np.array([estimate_period(s).period for s in seqs])
+    other = np.array([average_squared_difference_period(s.angles) for s in seqs])
+    gap = np.abs(ours - other)
+    assert gap.max() <= 3, [(s.subject, s.trial, a, b) for s, a, b, g
+                            in zip(seqs, ours, other, gap) if g > 3]
+    assert np.mean(gap <= 1) >= 0.9
+    # never a multiple: CMU walking cycles are 1 to 1.4 s
+    assert ours.min() >= 100 and ours.max() <= 170

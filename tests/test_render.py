@@ -1,0 +1,222 @@
+"""The renderer against analytic silhouettes, depth order, surface motion and seeds."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from matplotlib.path import Path as MplPath
+from scipy.ndimage import map_coordinates
+from scipy.spatial import ConvexHull
+
+from eigenwalk.body import BODY_ANGLES, LIMB_NAMES, Body, Camera
+from eigenwalk.errors import InputError
+from eigenwalk.motion import MotionSequence
+from eigenwalk.render import ROOT_ROTATION, ROOT_TRANSLATION, Renderer, render_walk
+
+ZERO = np.zeros(19)
+TORSO, LTHIGH, RTHIGH = (LIMB_NAMES.index(n) for n in ("torso", "lthigh", "rthigh"))
+
+
+@pytest.fixture(scope="module")
+def body():
+    return Body.default()
+
+
+def analytic_silhouette(body, camera, T, limb, n=4000):
+    """Pixels whose centres fall inside the projection of a capped truncated cone: the
+    convex hull of its two projected rim circles (the projection of a convex solid)."""
+    r0, r1 = body.limb_radii[limb]
+    h = body.limb_lengths[limb]
+    a = np.linspace(0, 2 * np.pi, n, endpoint=False)
+    rims = np.concatenate([np.stack([r0 * np.cos(a), r0 * np.sin(a), 0 * a], 1),
+                           np.stack([r1 * np.cos(a), r1 * np.sin(a), 0 * a + h], 1)])
+    world = rims @ T[limb, :3, :3].T + T[limb, :3, 3]
+    uv = camera.project(world)
+    hull = MplPath(uv[ConvexHull(uv).vertices])
+    w, hgt = camera.size
+    yy, xx = np.mgrid[0:hgt, 0:w]
+    return hull.contains_points(np.column_stack([xx.ravel(), yy.ravel()])).reshape(hgt, w)
+
+
+@pytest.mark.parametrize("eye", [(2.0, 1.2, 1.5), (0.3, 2.5, 0.4), (-1.5, 0.2, -2.0)])
+def test_cylinder_covers_its_analytic_silhouette(body, eye):
+    rng = np.random.default_rng(0)
+    angles = rng.uniform(-0.6, 0.6, 19)
+    rotation = np.array([0.3, 0.8, -0.2])
+    T = body.limb_transforms(angles, np.zeros(3), rotation)
+    for limb in (TORSO, LTHIGH):
+        target = T[limb, :3, 3] + 0.5 * body.limb_lengths[limb] * T[limb, :3, 2]
+        camera = Camera.look_at(target + np.asarray(eye), target, size=(160, 120), focal=300)
+        frame = Renderer(body, camera, np.zeros((120, 160))).render(
+            None, None, None, transforms=T, limbs=[limb])
+        rendered = frame.limb_index == limb
+        expected = analytic_silhouette(body, camera, T, limb)
+        iou = (rendered & expected).sum() / (rendered | expected).sum()
+        assert expected.sum() > 300
+        assert iou > 0.95, (limb, eye, iou)
+        # coverage counts pixel centres, limb_index pixels at least half covered
+        assert abs(frame.coverage[limb] - rendered.sum()) < 0.03 * rendered.sum()
+
+
+def test_edges_are_anti_aliased(body):
+    # A white cylinder on black: silhouette pixels take intermediate values whose sum
+    # matches the silhouette's area.
+    T = body.limb_transforms(ZERO, np.zeros(3), np.zeros(3))
+    target = T[TORSO, :3, 3] + 0.5 * body.limb_lengths[TORSO] * T[TORSO, :3, 2]
+    camera = Camera.look_at(target + [0.2, 0.1, 2.0], target, size=(120, 120), focal=150)
+    renderer = Renderer(body, camera, np.zeros((120, 120)), shading=0.0, supersample=8)
+    renderer.textures[TORSO] = type(renderer.textures[TORSO])(
+        base=1.0, m1=0, k1=0, p1=0, m2=0, k2=0, p2=0, p3=0, tint=(1, 1, 1))
+    image = renderer.render(None, None, None, transforms=T, limbs=[TORSO]).image / 255.0
+    expected = analytic_silhouette(body, camera, T, TORSO)
+    partial = (image > 0.05) & (image < 0.95)
+    assert partial.sum() > 50                       # a soft boundary exists
+    assert abs(image.sum() - expected.sum()) < 0.01 * expected.sum()
+
+
+def test_nearer_limb_hides_farther_one(body):
+    # Seen from the body's right side, the right thigh is in front of the left one.
+    T = body.limb_transforms(ZERO, np.zeros(3), np.zeros(3))
+    target = 0.5 * (T[LTHIGH, :3, 3] + T[RTHIGH, :3, 3]) + [0, -0.2, 0]
+    camera = Camera.look_at(target + [-2.5, 0.0, 0.3], target, size=(160, 160), focal=300)
+    near_depth = camera.depth(T[RTHIGH, :3, 3])
+    assert near_depth < camera.depth(T[LTHIGH, :3, 3])
+    renderer = Renderer(body, camera, np.zeros((160, 160)), supersample=1)
+    alone = {l: renderer.render(None, None, None, transforms=T, limbs=[l]) for l in
+             (LTHIGH, RTHIGH)}
+    both = renderer.render(None, None, None, transforms=T, limbs=[RTHIGH, LTHIGH])
+    overlap = (alone[LTHIGH].limb_index == LTHIGH) & (alone[RTHIGH].limb_index == RTHIGH)
+    assert overlap.sum() > 100
+    assert np.all(both.limb_index[overlap] == RTHIGH)
+    np.testing.assert_array_equal(both.image[overlap], alone[RTHIGH].image[overlap])
+    np.testing.assert_array_equal(both.depth[overlap], alone[RTHIGH].depth[overlap])
+    assert both.visibility[RTHIGH] == 1.0
+    hidden = overlap.sum() / alone[LTHIGH].coverage[LTHIGH]
+    assert both.visibility[LTHIGH] == pytest.approx(1.0 - hidden, abs=1e-12)
+
+
+def test_texture_moves_with_the_limb(body):
+    """Surface points projected with two poses see the same texture in the two images
+    (up to the noise); the images differ elsewhere (the warp is not the identity)."""
+    sigma = 2.0
+    rng = np.random.default_rng(3)
+    a1 = np.zeros(19)
+    a2 = a1.copy()
+    a2[BODY_ANGLES.index("rfemur.rx")] = -0.25          # swing the right thigh
+    t1, t2 = np.array([0.0, 0.0, 0.0]), np.array([0.03, 0.01, 0.02])
+    r1, r2 = np.array([0.0, -1.2, 0.0]), np.array([0.05, -1.1, 0.0])
+    camera = Camera.look_at((-2.4, -0.1, 0.4), (0.0, -0.2, 0.0), size=(240, 240), focal=700)
+    renderer = Renderer(body, camera, np.full((240, 240), 30.0), shading=0.0)
+    frames, poses = [], []
+    for a, t, r in ((a1, t1, r1), (a2, t2, r2)):
+        poses.append(body.limb_transforms(a, t, r))
+        frames.append(renderer.render(a, t, r, rng=rng, noise=sigma))
+    samples = body.surface_samples(400, rng=5)
+    residuals, identity = [], []
+    for limb in (TORSO, RTHIGH, LTHIGH):
+        pts, nrm = samples.points[limb], samples.normals[limb]
+        keep = np.ones(len(pts), bool)
+        pix = []
+        for T, frame in zip(poses, frames):
+            world = pts @ T[limb, :3, :3].T + T[limb, :3, 3]
+            normal = nrm @ T[limb, :3, :3].T
+            uv = camera.project(world)
+            facing = np.einsum("ij,ij->i", normal, camera.center - world) > 0
+            ij = np.rint(uv).astype(int)
+            inside = np.all((ij >= 2) & (ij < 238), axis=1)
+            ij = np.clip(ij, 2, 237)
+            # interior of the visible part of this limb: the 5x5 neighbourhood is it
+            own = np.ones(len(pts), bool)
+            for dy in range(-2, 3):
+                for dx in range(-2, 3):
+                    own &= frame.limb_index[ij[:, 1] + dy, ij[:, 0] + dx] == limb
+            depth_ok = np.abs(frame.depth[ij[:, 1], ij[:, 0]] - camera.depth(world)) < 0.02
+            keep &= facing & inside & own & depth_ok
+            pix.append(uv)
+        assert keep.sum() > 30, limb
+        values = [map_coordinates(f.image, [p[keep, 1], p[keep, 0]], order=1)
+                  for f, p in zip(frames, pix)]
+        residuals.append(values[1] - values[0])
+        identity.append(map_coordinates(frames[1].image, [pix[0][keep, 1], pix[0][keep, 0]],
+                                        order=1) - values[0])
+    residual = np.concatenate(residuals)
+    rms = np.sqrt(np.mean(residual ** 2))
+    # two independent noisy samples differ by sqrt(2) sigma (less after interpolation)
+    assert rms < 1.25 * np.sqrt(2) * sigma, rms
+    assert abs(residual.mean()) < 0.5
+    assert np.sqrt(np.mean(np.concatenate(identity) ** 2)) > 4 * rms
+
+
+def make_motion(n=6, names=BODY_ANGLES):
+    rng = np.random.default_rng(0)
+    angles = rng.normal(0, 0.2, (n, len(names)))
+    root = np.column_stack([np.linspace(0, 0.3, n), np.full(n, 0.95), np.zeros(n),
+                            np.zeros((n, 3))])
+    return MotionSequence(np.hstack([angles, root]),
+                          tuple(names) + ROOT_TRANSLATION + ROOT_ROTATION, fps=30)
+
+
+def small_camera():
+    return Camera.look_at((4.0, 1.0, 0.5), (0.15, 0.9, 0.0), size=(96, 72), focal=120)
+
+
+def test_same_seed_gives_identical_frames(body):
+    motion = make_motion()
+    a = render_walk(motion, body, small_camera(), rng=7, quiet=True)
+    b = render_walk(motion, body, small_camera(), rng=7, quiet=True)
+    c = render_walk(motion, body, small_camera(), rng=8, quiet=True)
+    assert a.frames.shape == (6, 72, 96) and a.frames.dtype == np.uint8
+    np.testing.assert_array_equal(a.frames, b.frames)
+    assert np.any(a.frames != c.frames)
+    np.testing.assert_array_equal(a.truth.markers, b.truth.markers)
+
+
+def test_truth_matches_the_body_and_camera(body):
+    motion = make_motion()
+    camera = small_camera()
+    r = render_walk(motion, body, camera, rng=1, frames=4, start=1, step=1, quiet=True)
+    truth = r.truth
+    rows = [1, 2, 3, 4]
+    np.testing.assert_array_equal(truth.frame_numbers, rows)
+    np.testing.assert_allclose(truth.angles, motion.select(list(BODY_ANGLES)).angles[rows])
+    np.testing.assert_allclose(truth.translation,
+                               motion.select(list(ROOT_TRANSLATION)).angles[rows])
+    markers = body.markers(truth.angles, truth.translation, truth.rotation)
+    np.testing.assert_allclose(truth.markers, markers)
+    np.testing.assert_allclose(truth.markers_2d, camera.project(markers))
+    assert truth.visibility.shape == (4, 10)
+    assert np.all((truth.visibility >= 0) & (truth.visibility <= 1))
+    assert truth.fps == 30
+
+
+def test_colour_frames(body):
+    r = render_walk(make_motion(2), body, small_camera(), rng=0, colour=True, quiet=True)
+    assert r.frames.shape == (2, 72, 96, 3)
+    # limbs are tinted: somewhere the channels differ
+    assert np.any(np.ptp(r.frames.astype(int), axis=-1) > 20)
+
+
+def test_bad_inputs(body, tmp_path):
+    camera = small_camera()
+    motion = make_motion()
+    not_an_image = tmp_path / "bad.png"
+    not_an_image.write_text("this is not a picture")
+    with pytest.raises(InputError, match="bad.png"):
+        render_walk(motion, body, camera, background=not_an_image, quiet=True)
+    with pytest.raises(InputError, match="does not exist"):
+        render_walk(motion, body, camera, background=tmp_path / "none.png", quiet=True)
+    wrong = make_motion(names=[n.replace("lfemur", "lthigh") for n in BODY_ANGLES])
+    with pytest.raises(InputError, match="lfemur.rx"):
+        render_walk(wrong, body, camera, quiet=True)
+    no_root = MotionSequence(np.zeros((3, 19)), BODY_ANGLES)
+    with pytest.raises(InputError, match="root.tx"):
+        render_walk(no_root, body, camera, quiet=True)
+    with pytest.raises(InputError, match="frames must be"):
+        render_walk(motion, body, camera, frames=0, quiet=True)
+    with pytest.raises(InputError, match="only 6 frame"):
+        render_walk(motion, body, camera, frames=7, quiet=True)
+    gappy = motion.with_angles(np.where(np.arange(25) == 3, np.nan, motion.angles))
+    with pytest.raises(InputError, match="NaN"):
+        render_walk(gappy, body, camera, quiet=True)
+    with pytest.raises(InputError, match="shading"):
+        Renderer(body, camera, shading=2.0)

@@ -1,0 +1,62 @@
+"""``eigenwalk render`` end to end on a CMU trial and on a prior sample."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from eigenwalk.body import BODY_ANGLES, Camera
+from eigenwalk.cli import main
+from eigenwalk.render import load_rendering, read_truth
+
+
+def test_render_cmu_motion(cmu_dir, tmp_path, capsys):
+    out, truth, cam = tmp_path / "w.avi", tmp_path / "w.json", tmp_path / "cam.json"
+    status = main(["render", "--motion", str(cmu_dir / "07" / "07_01.amc"), "--frames", "4",
+                   "--step", "10", "--size", "160x120", "--seed", "3", "--out", str(out),
+                   "--truth", str(truth), "--save-camera", str(cam), "--quiet"])
+    assert status == 0
+    rendering = load_rendering(out, truth)
+    assert rendering.frames.shape == (4, 120, 160)
+    assert rendering.truth.fps == 12
+    assert Camera.load(cam).size == (160, 120)
+    np.testing.assert_array_equal(rendering.truth.frame_numbers, [0, 10, 20, 30])
+    # with the saved camera and the same seed the truth is the same
+    again = tmp_path / "again.json"
+    assert main(["render", "--motion", str(cmu_dir / "07" / "07_01.amc"), "--frames", "4",
+                 "--step", "10", "--camera", str(cam), "--seed", "3", "--out",
+                 str(tmp_path / "again.avi"), "--truth", str(again), "--quiet"]) == 0
+    np.testing.assert_array_equal(read_truth(again)[0].markers_2d, rendering.truth.markers_2d)
+
+
+def test_render_prior_sample(tmp_path):
+    from eigenwalk.prior import CyclicPrior
+
+    T, m = 20, len(BODY_ANGLES)
+    phase = 2 * np.pi * np.arange(T) / T
+    mean = 0.3 * np.sin(phase)[:, None] * np.ones(m)
+    component = np.zeros((1, T, m))
+    component[0, :, BODY_ANGLES.index("lfemur.rx")] = 1 / np.sqrt(T)
+    prior = CyclicPrior(mean, component, [1.0], [0.1], BODY_ANGLES, fps=120, mean_period=120,
+                        stride_length=1.3)
+    prior.save(tmp_path / "prior.npz")
+    out, truth = tmp_path / "p.avi", tmp_path / "p.json"
+    assert main(["render", "--prior", str(tmp_path / "prior.npz"), "--frames", "3", "--size",
+                 "96x72", "--out", str(out), "--truth", str(truth), "--quiet"]) == 0
+    t, _, _ = read_truth(truth)
+    # walks along +x (heading 90 degrees) at 1.3 m per 120 frames
+    np.testing.assert_allclose(np.diff(t.translation, axis=0), [[1.3 / 120, 0, 0]] * 2,
+                               atol=1e-12)
+
+
+@pytest.mark.parametrize("extra, message", [
+    (["--frames", "0"], "--frames must be >= 1"),
+    (["--size", "64"], "--size must look like"),
+    (["--background", "/no/such/image.png"], "does not exist"),
+])
+def test_render_cli_errors(cmu_dir, tmp_path, capsys, extra, message):
+    status = main(["render", "--motion", str(cmu_dir / "07" / "07_01.amc"), "--out",
+                   str(tmp_path / "x.avi"), "--truth", str(tmp_path / "x.json"), "--quiet",
+                   *extra])
+    assert status == 2
+    assert message in capsys.readouterr().err

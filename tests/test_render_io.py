@@ -1,0 +1,146 @@
+"""Video and truth files: written, opened by OpenCV, read back; backgrounds; CMU walks."""
+
+from __future__ import annotations
+
+import json
+
+import cv2
+import numpy as np
+import pytest
+
+from eigenwalk.body import BODY_ANGLES, Body, Camera
+from eigenwalk.errors import InputError, ParseError
+from eigenwalk.motion import MotionSequence
+from eigenwalk.render import (ROOT_ROTATION, ROOT_TRANSLATION, camera_for_walk, load_background,
+                              load_rendering, procedural_background, read_truth, read_video,
+                              render_walk, walk_from_prior, write_video)
+
+
+def small_walk(n=5):
+    rng = np.random.default_rng(0)
+    angles = rng.normal(0, 0.2, (n, 19))
+    root = np.column_stack([np.linspace(0, 0.2, n), np.full(n, 0.95), np.zeros((n, 4))])
+    return MotionSequence(np.hstack([angles, root]), BODY_ANGLES + ROOT_TRANSLATION + ROOT_ROTATION,
+                          fps=30)
+
+
+def test_video_and_truth_round_trip(tmp_path):
+    camera = Camera.look_at((4.0, 1.0, 0.5), (0.1, 0.9, 0.0), size=(96, 80), focal=120)
+    rendering = render_walk(small_walk(), Body.default(), camera, rng=2, quiet=True)
+    video, truth = tmp_path / "walk.avi", tmp_path / "walk.json"
+    rendering.save(video, truth)
+    capture = cv2.VideoCapture(str(video))
+    assert capture.isOpened()
+    assert int(capture.get(cv2.CAP_PROP_FRAME_COUNT)) == 5
+    capture.release()
+    back = load_rendering(video, truth)
+    assert back.frames.shape == rendering.frames.shape
+    # MJPG is lossy: close, not equal
+    error = np.abs(back.frames.astype(float) - rendering.frames).mean()
+    assert error < 4.0, error
+    for name in ("angles", "translation", "rotation", "markers", "markers_2d", "visibility"):
+        np.testing.assert_array_equal(getattr(back.truth, name), getattr(rendering.truth, name))
+    np.testing.assert_array_equal(back.camera.K, camera.K)
+    assert back.truth.fps == 30 and back.metadata["noise"] == 2.0
+
+
+def test_mp4_opens_with_video_capture(tmp_path):
+    frames = np.repeat(np.linspace(0, 250, 4).astype(np.uint8)[:, None, None], 48 * 64,
+                       axis=1).reshape(4, 48, 64)
+    path = tmp_path / "walk.mp4"
+    write_video(path, frames, 25)
+    back, fps = read_video(path)
+    assert back.shape == frames.shape and fps == pytest.approx(25)
+    assert np.abs(back.astype(float) - frames).mean() < 3
+
+
+def test_lossless_codec_when_available(tmp_path):
+    frames = np.random.default_rng(0).integers(0, 256, (3, 32, 48), dtype=np.uint8)
+    path = tmp_path / "lossless.avi"
+    try:
+        write_video(path, frames, 30, codec="FFV1")
+    except InputError:
+        pytest.skip("OpenCV has no FFV1 writer here")
+    back, fps = read_video(path)
+    np.testing.assert_array_equal(back, frames)
+    assert fps == pytest.approx(30)
+
+
+def test_truth_file_errors(tmp_path):
+    path = tmp_path / "t.json"
+    path.write_text(json.dumps({"format": "something-else"}))
+    with pytest.raises(ParseError, match="not an eigenwalk-truth"):
+        read_truth(path)
+    camera = Camera.look_at((4.0, 1.0, 0.5), (0.1, 0.9, 0.0), size=(64, 48), focal=80)
+    render_walk(small_walk(2), Body.default(), camera, rng=0, quiet=True).save(
+        tmp_path / "v.avi", path)
+    data = json.loads(path.read_text())
+    del data["markers_2d"]
+    path.write_text(json.dumps(data))
+    with pytest.raises(ParseError, match="markers_2d"):
+        read_truth(path)
+    with pytest.raises(InputError, match="does not exist"):
+        read_video(tmp_path / "none.avi")
+    with pytest.raises(InputError, match="uint8"):
+        write_video(tmp_path / "x.avi", np.zeros((2, 4, 4)), 30)
+
+
+def test_backgrounds(backgrounds_dir):
+    grey = load_background(backgrounds_dir / "rocket.jpg", (320, 200))
+    assert grey.shape == (200, 320) and grey.dtype == np.float32
+    assert 0 <= grey.min() and grey.max() <= 255 and grey.std() > 10
+    rgb = load_background(backgrounds_dir / "coffee.png", (100, 120), colour=True)
+    assert rgb.shape == (120, 100, 3)
+    a = procedural_background((80, 60), rng=1)
+    np.testing.assert_array_equal(a, procedural_background((80, 60), rng=1))
+    assert a.shape == (60, 80) and a.std() > 10
+    with pytest.raises(InputError, match="shape"):
+        load_background(np.zeros((4, 4, 2)), (10, 10))
+
+
+def test_renders_a_cmu_walk_with_a_photograph(cmu_dir, backgrounds_dir):
+    from eigenwalk.io import read_amc
+
+    motion = read_amc(cmu_dir / "07" / "07_01.amc")
+    body = Body.from_asf(cmu_dir / "07" / "07.asf")
+    translation = motion.select(list(ROOT_TRANSLATION)).angles
+    camera = camera_for_walk(translation[:40], size=(160, 120))
+    r = render_walk(motion, body, camera, background=backgrounds_dir / "rocket.jpg", rng=0,
+                    frames=3, step=20, quiet=True)
+    assert r.frames.shape == (3, 120, 160) and r.truth.fps == 6
+    inside = (r.truth.markers_2d >= 0) & (r.truth.markers_2d < [160, 120])
+    assert inside.all()                             # the whole body is in view
+    assert r.truth.visibility[:, 0].min() > 0.3     # the torso is seen
+    assert r.metadata["background"].endswith("rocket.jpg")
+
+
+class FakePrior:
+    """The CyclicPrior interface walk_from_prior uses: a mean cycle, no components."""
+
+    names = BODY_ANGLES
+    n_samples = 100
+    mean_period = 125.0
+    fps = 120.0
+    stride_length = 1.4
+    coef_std = np.array([0.1, 0.05])
+
+    def angles(self, phase, coeffs):
+        phase = np.asarray(phase)
+        base = 0.3 * np.sin(2 * np.pi * phase / self.n_samples)[..., None]
+        return np.broadcast_to(base, phase.shape + (19,)) + coeffs[..., :1] * 0
+
+
+def test_walk_from_prior_moves_along_its_heading():
+    body = Body.default()
+    walk = walk_from_prior(FakePrior(), body, 250, rng=0, heading=np.pi / 2)
+    assert walk.names[:19] == BODY_ANGLES and walk.n_frames == 250
+    translation = walk.select(list(ROOT_TRANSLATION)).angles
+    step = np.diff(translation, axis=0)
+    # 1.4 m per 125-frame cycle along +x (heading pi/2 faces +x)
+    np.testing.assert_allclose(step, np.tile([1.4 / 125, 0, 0], (249, 1)), atol=1e-12)
+    np.testing.assert_allclose(walk.select(["root.ry"]).angles, np.pi / 2)
+    # the phase advances one cycle per mean period
+    knee = walk.column("upperneck.rx")
+    np.testing.assert_allclose(knee[125:], knee[:-125], atol=1e-9)
+    with pytest.raises(InputError, match="n_frames"):
+        walk_from_prior(FakePrior(), body, 0)
