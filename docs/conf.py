@@ -49,3 +49,6 @@ numpydoc_xref_param_type = False
 
 # No network at build time: no intersphinx; a failing cross-reference is a warning (-W).
 nitpicky = False
+
+# Keep "--option" as typed (no en dashes) in the CLI reference and the docstrings.
+smartquotes_action = "qe"

@@ -92,7 +92,13 @@ def test_fill_writes_complete_sequences(walk_files, tmp_path, capsys):
     assert "filled" in capsys.readouterr().out
 
 
-def test_demo_on_synthetic_walks(tmp_path):
+def test_demo_learning_stages_on_synthetic_walks(tmp_path, monkeypatch):
+    from eigenwalk.cli import demo
+
+    # the learning stages only; later stages (tracking) have their own tests
+    learning = [stage for stage in demo.STAGES if stage[0] in ("data", "learn", "write prior")]
+    assert [name for name, _ in learning] == ["data", "learn", "write prior"]
+    monkeypatch.setattr(demo, "STAGES", learning)
     out = tmp_path / "demo"
     assert main(["demo", "--out", str(out), "--synthetic", "--quiet"]) == 0
     metrics = json.loads((out / "metrics.json").read_text())

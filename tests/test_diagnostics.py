@@ -189,6 +189,20 @@ def test_target_with_previous_state_likelihood_mixture_and_best():
         expected = np.logaddexp.reduce(prior_terms) + model.log_likelihood(
             state[None], 0.2, x_prev=prev[j][None])[0]
         assert best(state[None])[0] == pytest.approx(expected)
+    # Top k: the k largest prior terms carry their own likelihoods, the rest the first's.
+    top3 = FilteringTarget(model, prev, weights, 0.2, ancestor=3)
+    for state in x:
+        prior_terms = np.log(weights) + model.transition_log_density(
+            np.repeat(state[None], 25, 0), prev)
+        order = np.argsort(-prior_terms)
+        lik = model.log_likelihood(np.repeat(state[None], 25, 0), 0.2, x_prev=prev)
+        expected = np.logaddexp(np.logaddexp.reduce(prior_terms[order[:3]] + lik[order[:3]]),
+                                np.logaddexp.reduce(prior_terms[order[3:]]) + lik[order[0]])
+        assert top3(state[None])[0] == pytest.approx(expected)
+    np.testing.assert_allclose(FilteringTarget(model, prev, weights, 0.2, ancestor=25)(x),
+                               exact(x))
+    with pytest.raises(InputError, match="integer >= 1"):
+        FilteringTarget(model, prev, weights, 0.2, ancestor=0)
 
 
 def test_target_fixed_dims_and_periodic_wrapping():

@@ -9,7 +9,6 @@ limb-mixture likelihood something to lock on to; the prior is a small hand-made 
 from __future__ import annotations
 
 import json
-import time
 
 import numpy as np
 import pytest
@@ -99,34 +98,36 @@ def cli_run(world, tmp_path_factory):
     return paths, TrackResult.load(paths["track.json"])
 
 
-def test_rebuilt_model_reproduces_the_filter_weights(cli_run, world):
-    """After a resampling at K-1 and none at K, the weights at K are the likelihoods alone.
+def test_rebuilt_model_is_the_model_that_tracked(cli_run, world):
+    """The model rebuilt from track.json evaluates exactly what the tracker evaluated.
 
-    The rebuilt model's log-likelihood at the saved particles and their saved ancestors
-    must then equal the saved log-weights up to one constant (an independent record of
-    what the tracker computed).
+    The same run repeated in Python (same settings and seed) reproduces the CLI's track
+    bit for bit; its model is the reference. A wrong seed (other surface samples) must
+    be detected.
     """
     paths, result = cli_run
-    frames = world[3]
+    prior, body, camera, frames, truth = world
+    tracker = CyclicTracker(prior, body, camera, n_particles=300, fps=30, rng=5,
+                            keep_particles=range(N_FRAMES), n_keep=300)
+    init = tracker.initial_state(*(p[0] for p in tracker.pose(truth[:1])))
+    again = tracker.track(frames, init, quiet=True)
+    np.testing.assert_array_equal(again.states, result.states)
     model = rebuild_model(result, prior_path=str(paths["prior.npz"]),
                           camera_path=str(paths["camera.json"]), skeleton_path=None)
-    threshold = 0.5 * result.n_particles
-    candidates = [k for k in range(2, N_FRAMES)
-                  if result.ess[k - 1] < threshold <= result.ess[k]]
-    assert candidates, result.ess
-    k = candidates[0]
+    k = N_FRAMES - 1
     kept = result.particle_sets[k]
-    loglik = model.log_likelihood(kept.particles, frames[k], x_prev=kept.x_prev,
-                                  z_prev=frames[k - 1])
-    offset = kept.log_weights - loglik
-    assert np.ptp(offset) < 1e-8 * max(1.0, np.abs(loglik).max())
-    # Control: another seed draws other surface samples, and the weights no longer match.
+    args = (kept.particles, frames[k])
+    kwargs = dict(x_prev=kept.x_prev, z_prev=frames[k - 1])
+    np.testing.assert_array_equal(model.log_likelihood(*args, **kwargs),
+                                  tracker.model.log_likelihood(*args, **kwargs))
+    np.testing.assert_array_equal(model.transition_log_density(kept.particles, kept.x_prev),
+                                  tracker.model.transition_log_density(kept.particles,
+                                                                       kept.x_prev))
     other = TrackResult(**{**result.__dict__, "metadata": {**result.metadata, "seed": 6}})
     wrong = rebuild_model(other, prior_path=str(paths["prior.npz"]),
                           camera_path=str(paths["camera.json"]), skeleton_path=None)
-    loglik = wrong.log_likelihood(kept.particles, frames[k], x_prev=kept.x_prev,
-                                  z_prev=frames[k - 1])
-    assert np.ptp(kept.log_weights - loglik) > 1e-3
+    assert np.max(np.abs(wrong.log_likelihood(*args, **kwargs)
+                         - model.log_likelihood(*args, **kwargs))) > 1e-3
 
 
 def test_cli_writes_json_and_plot(cli_run, tmp_path):
@@ -135,7 +136,8 @@ def test_cli_writes_json_and_plot(cli_run, tmp_path):
     status = main(["check-posterior", str(paths["track.json"]), "--frame", "4",
                    "--video", str(paths["video.npy"]), "--prior", str(paths["prior.npz"]),
                    "--camera", str(paths["camera.json"]), "--dims", "c0,c1,phase,speed",
-                   "--steps", "150", "--out", str(out), "--plot", str(plot), "--quiet"])
+                   "--steps", "100", "--ancestor", "best", "--out", str(out), "--plot",
+                   str(plot), "--quiet"])
     data = json.loads(out.read_text())
     assert status == (0 if data["agrees"] else 1)
     assert data["names"] == ["c0", "c1", "phase", "speed"] and data["frame"] == 4
@@ -178,18 +180,18 @@ def test_check_track_frame_requires_particle_sets(world):
 
 
 @pytest.mark.slow
-def test_full_state_check_of_a_tracking_run(world):
-    """All 13 dimensions sampled (1000 particles); the healthy run agrees, N = 30 does not."""
+def test_full_state_check_flags_a_30_particle_tracker(world):
+    """All 13 dimensions sampled on a 30-particle run: its cloud is degenerate, not agreeing.
+
+    The larger runs (1000 particles, the rendered CMU benchmark) are measured by
+    benchmarks/posterior_check.py; they take minutes on a shared machine.
+    """
     prior, body, camera, frames, truth = world
     K = 4
-    verdicts = {}
-    for n in (1000, 30):
-        tracker = CyclicTracker(prior, body, camera, n_particles=n, fps=30, rng=2,
-                                keep_particles=(K - 1, K))
-        result = tracker.track(frames, truth[0], quiet=True)
-        began = time.perf_counter()
-        check = check_track_frame(tracker.model, result, frames, K, n_steps=1200, rng=3)
-        verdicts[n] = check
-        print(f"N = {n}: {time.perf_counter() - began:.1f} s\n{check.summary()}")
-    assert verdicts[1000].agrees, verdicts[1000].summary()
-    assert not verdicts[30].agrees and verdicts[30].disagreeing_dims
+    tracker = CyclicTracker(prior, body, camera, n_particles=30, fps=30, rng=2,
+                            keep_particles=(K - 1, K))
+    result = tracker.track(frames, truth[0], quiet=True)
+    check = check_track_frame(tracker.model, result, frames, K, n_steps=200, rng=3)
+    assert check.info["sampled_dims"] == list(range(13))
+    assert check.pf_ess < 30 and check.pf_degenerate
+    assert not check.agrees

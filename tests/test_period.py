@@ -155,11 +155,16 @@ def test_constant_angle_contributes_nothing():
     assert estimate_period(z).period == 120
 
 
-def test_white_noise_ratio_is_flat():
-    # the paper's Figure 2 top row: white noise scores about the same at every p
+def test_white_noise_scores_near_zero_at_every_period():
+    # the paper's Figure 2 top row: white noise has no peak. Its phase means are noise
+    # of variance p / T, so the ratio is about p / T (0.01 to 0.05 here), against
+    # hundreds at the period of a walk
     z = np.random.default_rng(11).standard_normal((5000, 1))
-    _, snr = snr_curve(z, range(50, 251))
-    assert snr.max() < 0.07 and snr.min() > 0.005
+    periods, snr = snr_curve(z, range(50, 251))
+    ratio = snr / (periods / 5000)
+    # each value is a mean of p squared phase means: relative sd about sqrt(2 / p)
+    assert np.all(np.abs(ratio - 1) < 4 * np.sqrt(2 / periods))
+    assert abs(ratio.mean() - 1) < 0.05
 
 
 def average_squared_difference_period(z: np.ndarray, low: int = 50, high: int = 250) -> int:

@@ -122,6 +122,8 @@ def test_model_protocol_and_particle_sets_round_trip(world, tmp_path):
         np.testing.assert_array_equal(getattr(back, key), getattr(result, key))
     np.testing.assert_array_equal(back.particle_sets[2].x_prev, kept.x_prev)
     assert back.model == "cyclic" and back.state_names == result.state_names
+    template = np.array(back.metadata["template"], dtype=float)
+    np.testing.assert_array_equal(template, tracker.likelihood.template)
     data = json.loads(path.read_text())
     data["format_version"] = 99
     path.write_text(json.dumps(data))
@@ -140,3 +142,7 @@ def test_random_walk_tracker_runs_and_checks_frames(world):
         tracker.step(np.zeros((100, 160), dtype=np.uint8))
     with pytest.raises(InputError, match="dtype"):
         tracker.step(np.zeros((120, 160), dtype=np.int32))
+    # a rejected frame leaves the tracker where it was
+    assert tracker.filter.step == 1
+    tracker.step(np.zeros((120, 160), dtype=np.uint8))
+    assert tracker.result().n_frames == 3

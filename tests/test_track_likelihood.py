@@ -223,3 +223,15 @@ def test_bad_frames_are_rejected():
         like(T[:, :3], T_prev, image, image_prev)
     with pytest.raises(InputError, match="sigma"):
         LikelihoodParams(sigma=0)
+
+
+def test_normalise_divides_energy_by_n_samples():
+    like, T, T_prev, image, image_prev = make_world(7, n=3)
+    mean = like.per_limb(T, T_prev, image, image_prev)["energy"]
+    summed = LimbMixtureLikelihood(like.points, like.normals, like.lengths, like.radii, K,
+                                   np.eye(3), np.zeros(3), (WIDTH, HEIGHT),
+                                   LikelihoodParams(normalise=False))
+    np.testing.assert_allclose(summed.per_limb(T, T_prev, image, image_prev)["energy"],
+                               like.n_samples * mean, rtol=1e-12)
+    assert summed.log_p_occluded == pytest.approx(
+        -0.5 * like.n_samples * 1.5 ** 2 - np.log(10.0) - 0.5 * np.log(2 * np.pi))

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -59,6 +60,8 @@ def test_tutorial_runs(path, synthetic, tmp_path):
     result = subprocess.run([sys.executable, str(path)], cwd=tmp_path, env=env,
                             capture_output=True, text=True, timeout=300)
     assert result.returncode == 0, result.stdout[-2000:] + result.stderr[-4000:]
+    # A figure the tutorial prints should never be NaN.
+    assert not re.search(r"\bnan\b", result.stdout, flags=re.IGNORECASE), result.stdout
     figures = list(tmp_path.glob("*.png"))
     assert figures, f"{path.name} saved no figure"
     for figure in figures:

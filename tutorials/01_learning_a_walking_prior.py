@@ -177,6 +177,7 @@ for w in walks:
         a = rng.integers(angles.shape[1])
         start = rng.integers(20, w.n_frames - 80)
         hole[start:start + rng.integers(10, 61), a] = True
+    hole &= np.isfinite(angles)  # score only values that were observed
     angles[hole] = np.nan
     damaged.append(w.with_angles(angles))
     holes.append(hole)

@@ -39,13 +39,13 @@ from eigenwalk.datasets import find_cmu, synthetic_walks
 from eigenwalk.evaluate import evaluate
 from eigenwalk.io import read_amc, read_cmu_walks
 from eigenwalk.render import camera_for_walk, render_walk
-from eigenwalk.tracking import CyclicTracker, RandomWalkTracker
+from eigenwalk.tracking import CyclicTracker, LikelihoodParams, RandomWalkTracker
 from eigenwalk.tracking.overlay import draw_overlay, write_video
 
 SMALL = os.environ.get("EIGENWALK_TUTORIAL_SMALL") == "1"
 N_FRAMES = 12 if SMALL else 100
 SIZE = (320, 240) if SMALL else (640, 480)
-N_PARTICLES = 200 if SMALL else 2000
+N_PARTICLES = 200 if SMALL else 1000
 STEP = 4  # render every 4th mocap frame: 120 fps motion capture -> 30 fps video
 
 # %% [markdown]
@@ -58,7 +58,7 @@ if folder is not None:
         "02", "05", "06", "07", "08", "10", "16", "38", "39")
     prior = eigenwalk.learn_prior(read_cmu_walks(folder, subjects=training, columns=None,
                                                  quiet=True), quiet=True)
-    walk = read_amc(folder / "35" / "35_01.amc")          # evaluation subject 35
+    walk = read_amc(folder / "35" / "35_05.amc")          # evaluation subject 35
     body = Body.from_asf(folder / "35" / "35.asf")
 else:
     # Few synthetic subjects vary in few ways: three components are enough.
@@ -89,16 +89,21 @@ plt.imsave("frame0.png", rendering.frames[0], cmap="gray")
 # %% [markdown]
 # ## Tracking
 #
-# The tracker starts from a pose at frame 0, here the true one (as the paper does; a
-# user would click or estimate it): `initial_state` finds the phase and coefficients of
-# the prior that best explain those angles. The video is 30 frames/s, the prior was
-# learned at 120, so the tracker is told the video's rate.
+# The tracker starts from a pose at frame 0: here the true one with a little noise (as
+# the paper starts from a Gaussian around a given state; a user would click or estimate
+# it). `initial_state` finds the phase and coefficients of the prior that best explain
+# those angles. The video is 30 frames/s and the prior was learned at 120, so the
+# tracker is told the video's rate.
 
 # %%
+noise = np.random.default_rng(3)
+start_pose = (truth.angles[0] + noise.normal(0, 0.03, 19),       # radians
+              truth.translation[0] + noise.normal(0, 0.02, 3),   # metres
+              truth.rotation[0] + noise.normal(0, 0.02, 3))      # radians
+
 tracker = CyclicTracker(prior, body, camera, n_particles=N_PARTICLES, fps=rendering.fps,
                         rng=2)
-init = tracker.initial_state(truth.angles[0], truth.translation[0], truth.rotation[0])
-result = tracker.track(rendering.frames, init, quiet=True)
+result = tracker.track(rendering.frames, tracker.initial_state(*start_pose), quiet=True)
 print(f"{result.n_frames} frames at {result.frames_per_second:.2f} frames/s, "
       f"mean ESS {result.ess[1:].mean():.0f} of {N_PARTICLES}")
 
@@ -116,24 +121,38 @@ def errors_of(track):
 
 
 cyclic = errors_of(result)
-print("cyclic prior:", {k: round(v, 2) if isinstance(v, float) else v
-                        for k, v in cyclic.summary().items()})
+print(f"mean 3D marker error {cyclic.mean_marker_mm:.0f} mm, 2D "
+      f"{np.nanmean(cyclic.marker_px):.1f} px, joint angles "
+      f"{np.nanmean(cyclic.angle_deg):.1f} degrees RMS")
 
 # %% [markdown]
-# The baseline has the same body, camera, likelihood and number of particles, but no
-# learned prior: every angle and the global pose are independent random walks.
+# The paper's likelihood compares each frame with the previous one only, so small errors
+# can accumulate (the drift ratio compares the last frames' error with the first ones').
+# `LikelihoodParams(anchor=w)`, an option beyond the paper, blends a per-limb appearance
+# template from the first frame into the comparison. The baseline has the same body,
+# camera, likelihood and number of particles but no learned prior: every angle and the
+# global pose are independent random walks.
 
 # %%
+anchored_tracker = CyclicTracker(prior, body, camera, n_particles=N_PARTICLES,
+                                 fps=rendering.fps, likelihood=LikelihoodParams(anchor=0.8),
+                                 rng=2)
+anchored = errors_of(anchored_tracker.track(
+    rendering.frames, anchored_tracker.initial_state(*start_pose), quiet=True))
 baseline_tracker = RandomWalkTracker(body, camera, n_particles=N_PARTICLES, rng=2)
-baseline_init = baseline_tracker.initial_state(truth.angles[0], truth.translation[0],
-                                               truth.rotation[0])
-baseline = errors_of(baseline_tracker.track(rendering.frames, baseline_init, quiet=True))
-print(f"mean 3D marker error: cyclic prior {cyclic.mean_marker_mm:.0f} mm, "
-      f"random walk {baseline.mean_marker_mm:.0f} mm")
+baseline = errors_of(baseline_tracker.track(
+    rendering.frames, baseline_tracker.initial_state(*start_pose), quiet=True))
+for name, run in [("cyclic prior", cyclic), ("cyclic prior, anchored", anchored),
+                  ("random walk", baseline)]:
+    summary = run.summary()
+    print(f"{name:24s} mean 3D error {summary['mean_marker_mm']:6.0f} mm, "
+          f"2D {summary['mean_marker_px']:5.1f} px, angles {summary['mean_angle_rms_deg']:5.1f}"
+          f" deg, drift ratio {summary['drift_ratio']:.2f}")
 
 # %%
 fig, ax = plt.subplots(1, 2, figsize=(10, 3.5))
 ax[0].plot(cyclic.marker_mm, label="cyclic prior")
+ax[0].plot(anchored.marker_mm, label="cyclic prior, anchored")
 ax[0].plot(baseline.marker_mm, label="random walk")
 ax[0].set_xlabel("frame")
 ax[0].set_ylabel("mean marker error (mm)")

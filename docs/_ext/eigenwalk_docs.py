@@ -349,9 +349,8 @@ class CliDirective(_GeneratedRst):
     has_content = False
 
     def lines(self) -> list[str]:
-        env = self.state.document.settings.env
-        for module in sorted((REPO / "eigenwalk" / "cli").glob("*.py")):
-            env.note_dependency(str(module))
+        # Re-read on every build: a new subcommand module is no changed dependency.
+        self.state.document.settings.env.note_reread()
         return cli_to_rst()
 
 
@@ -362,11 +361,8 @@ class ApiDirective(_GeneratedRst):
     has_content = False
 
     def lines(self) -> list[str]:
-        env = self.state.document.settings.env
-        module = importlib.import_module(self.arguments[0])
-        root = Path(module.__file__).parent if hasattr(module, "__path__") else None
-        for path in (root.rglob("*.py") if root else [Path(module.__file__)]):
-            env.note_dependency(str(path))
+        # Re-read on every build: a new submodule or name is no changed dependency.
+        self.state.document.settings.env.note_reread()
         return api_to_rst(self.arguments[0])
 
 

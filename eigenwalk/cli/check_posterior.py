@@ -49,10 +49,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--walkers", type=int, default=None,
                         help="number of walkers (default max(32, 4 d), d the state dimension)")
     parser.add_argument("--seed", type=int, default=0, help="seed of the MCMC run")
-    parser.add_argument("--ancestor", choices=("best", "mixture"), default="best",
-                        help="likelihood's previous state: the most probable ancestor "
-                             "(fast) or the exact ancestor mixture (one likelihood per "
-                             "state and ancestor: slow)")
+    parser.add_argument("--ancestor", type=_ancestor, default=4,
+                        help="likelihood's previous state: an integer k (the k most "
+                             "probable ancestors, k likelihoods per state), 'best' (k = 1) "
+                             "or 'mixture' (every ancestor: exact, slow)")
     parser.add_argument("--plot", default=None, help="corner plot of both sides (PNG/PDF/SVG)")
     parser.add_argument("--hdf5", default=None,
                         help="keep the chain in this HDF5 file, group frame_KKKK (needs h5py)")
@@ -66,6 +66,19 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="ASF skeleton of the body (default: metadata 'skeleton', else "
                              "the default body)")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
+
+
+def _ancestor(text: str) -> str | int:
+    if text in ("best", "mixture"):
+        return text
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"expected 'best', 'mixture' or an integer >= 1, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"the number of ancestors must be >= 1, got {value}")
+    return value
 
 
 def _path(value: str | None, metadata: dict, key: str, required: bool) -> str | None:

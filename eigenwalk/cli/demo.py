@@ -17,13 +17,16 @@ from pathlib import Path
 from typing import Any
 
 from .._progress import progress
+from ..pipeline import stage_track
 
 __all__ = ["NAME", "HELP", "add_arguments", "run", "DemoContext", "STAGES",
            "CMU_TRAINING_SUBJECTS"]
 
 NAME = "demo"
 HELP = ("run the pipeline on the CMU training walks when found (else synthetic walks): learn "
-        "a prior and write prior.npz, report.json, plots/ and metrics.json to --out")
+        "a prior, render a held-out walk, track it with the prior and with the random-walk "
+        "baseline, evaluate; writes prior.npz, report.json, plots/, video.avi, truth.json, "
+        "track.json, overlay.avi, error.png, ess.png and metrics.json to --out")
 
 #: Subjects the demo learns from (../shared/data/mocap/README.md: the training split; the
 #: evaluation subjects 32, 35, 43, 49 and 55 are never fitted on).
@@ -135,6 +138,7 @@ STAGES: list[tuple[str, Callable[[DemoContext], None]]] = [
     ("data", stage_data),
     ("learn", stage_learn),
     ("write prior", stage_write_prior),
+    ("track", stage_track),
 ]
 
 

@@ -59,6 +59,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def read_init(path: str | Path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Read the frame-0 pose of ``--init`` (see the option's help).
 
+    Parameters
+    ----------
+    path : str or path-like
+        A JSON pose file, or a ground-truth file whose first frame is taken.
+
     Returns
     -------
     angles (19,), translation (3,), rotation (3,)
@@ -140,8 +145,10 @@ def run(args: argparse.Namespace) -> int:
     if bar is not None:
         bar.close()
     result = tracker.result()
+    # Paths and seed let 'eigenwalk check-posterior' rebuild the same model.
     result.metadata.update({"video": str(args.video), "seed": args.seed,
-                            "video_fps": float(fps)})
+                            "video_fps": float(fps), "camera": str(args.camera),
+                            "prior": args.prior, "skeleton": args.skeleton})
     result.save(args.out)
     if args.overlay:
         transforms = body.limb_transforms(result.angles, result.translation, result.rotation)

@@ -26,7 +26,7 @@ from .._random import as_generator
 from ..errors import InputError
 from .stats import (circular_mean, effective_sample_size, unwrap_around, weighted_ks_statistic,
                     weighted_mean_std)
-from .target import (ANCESTOR_MODES, FilteringTarget, merge_duplicates, validate_cloud,
+from .target import (FilteringTarget, merge_duplicates, parse_ancestor, validate_cloud,
                      validate_periodic)
 
 __all__ = ["AgreementThresholds", "PosteriorCheck", "posterior_check", "FORMAT_VERSION"]
@@ -65,8 +65,11 @@ class AgreementThresholds:
         Largest allowed ratio of the two standard deviations, either way round
         (``max(s_pf/s_mcmc, s_mcmc/s_pf)``). Default 1.5.
     min_pf_ess : float
-        Smallest effective sample size ``1 / sum w^2`` of the filter's cloud; a cloud
-        below it is degenerate and cannot agree whatever its moments. Default 20.
+        Smallest effective sample size of the filter's cloud (``PosteriorCheck.pf_ess``,
+        duplicates merged); a cloud below it is degenerate and cannot agree whatever its
+        moments. Default 50: below about ``(1.36 / max_ks)^2 = 46`` effective particles
+        the KS statistic's own noise exceeds ``max_ks``, so the check could not see a
+        disagreement of that size.
     noise_z : float
         Width of the noise condition in standard errors (see above). Default 2.
     """
@@ -74,7 +77,7 @@ class AgreementThresholds:
     max_abs_smd: float = 0.25
     max_ks: float = 0.2
     max_std_ratio: float = 1.5
-    min_pf_ess: float = 20.0
+    min_pf_ess: float = 50.0
     noise_z: float = 2.0
 
     def __post_init__(self) -> None:
@@ -360,7 +363,7 @@ def posterior_check(model: Any, prev_particles: np.ndarray, prev_weights: np.nda
                     t: int | None = None,
                     likelihood_kwargs: Mapping[str, Any] | None = None,
                     transition_kwargs: Mapping[str, Any] | None = None,
-                    ancestor: str = "mixture", max_prev: int | None = 20000,
+                    ancestor: str | int = "mixture", max_prev: int | None = 20000,
                     max_pairs: int = 2 ** 20, backend: str | PathLike | None = None,
                     backend_group: str = "posterior_check", moves: Any = None,
                     quiet: bool | None = None) -> PosteriorCheck:
@@ -427,9 +430,9 @@ def posterior_check(model: Any, prev_particles: np.ndarray, prev_weights: np.nda
     likelihood_kwargs, transition_kwargs : mapping, optional
         Extra keyword arguments passed to ``model.log_likelihood`` and
         ``model.transition_log_density``.
-    ancestor : {"mixture", "best"}
-        For likelihoods taking ``x_prev``: the exact ancestor mixture or the most
-        probable ancestor (see ``FilteringTarget``).
+    ancestor : {"mixture", "best"} or int
+        For likelihoods taking ``x_prev``: the exact ancestor mixture, the most probable
+        ancestor, or the k most probable ones (see ``FilteringTarget``).
     max_prev : int or None
         Largest previous cloud used exactly (after merging duplicates); beyond it the
         cloud is thinned with a warning. None: never thin.
@@ -471,8 +474,7 @@ def posterior_check(model: Any, prev_particles: np.ndarray, prev_weights: np.nda
         raise InputError(
             f"model {type(model).__name__} has no transition_log_density(x, x_prev); the "
             "posterior check needs the transition density p(x_t | x_t-1)")
-    if ancestor not in ANCESTOR_MODES:
-        raise InputError(f"ancestor must be one of {ANCESTOR_MODES}, got {ancestor!r}")
+    parse_ancestor(ancestor)
     prev_x, prev_w = validate_cloud(prev_particles, prev_weights, "prev")
     d = prev_x.shape[1]
     pf_x, pf_w = validate_cloud(pf_particles, pf_weights, "pf", dim=d)

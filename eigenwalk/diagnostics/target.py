@@ -21,7 +21,8 @@ import numpy as np
 from ..errors import InputError
 
 __all__ = ["FilteringTarget", "likelihood_needs_x_prev", "validate_cloud",
-           "validate_periodic", "merge_duplicates", "ANCESTOR_MODES"]
+           "validate_periodic", "merge_duplicates", "parse_ancestor",
+           "ANCESTOR_MODES"]
 
 #: How the likelihood is evaluated when it depends on the previous state (see FilteringTarget).
 ANCESTOR_MODES = ("mixture", "best")
@@ -47,6 +48,28 @@ def likelihood_needs_x_prev(model: Any) -> bool:
         A filter model with a ``log_likelihood`` method.
     """
     return _declares(model.log_likelihood, "x_prev")
+
+
+def parse_ancestor(ancestor: str | int) -> int:
+    """Number of ancestors that carry the likelihood: 0 for all ("mixture"), 1 for "best".
+
+    Parameters
+    ----------
+    ancestor : {"mixture", "best"} or int
+        A mode name or a count k >= 1 (the k most probable ancestors).
+
+    Raises
+    ------
+    InputError
+        Anything else.
+    """
+    if isinstance(ancestor, str) and ancestor in ANCESTOR_MODES:
+        return 0 if ancestor == "mixture" else 1
+    if isinstance(ancestor, (int, np.integer)) and not isinstance(ancestor, bool) \
+            and ancestor >= 1:
+        return int(ancestor)
+    raise InputError(f"ancestor must be one of {ANCESTOR_MODES} or an integer >= 1, "
+                     f"got {ancestor!r}")
 
 
 def validate_cloud(particles: Any, weights: Any, name: str, dim: int | None = None,
@@ -195,13 +218,16 @@ class FilteringTarget:
     likelihood_kwargs, transition_kwargs : mapping, optional
         Extra keyword arguments for ``model.log_likelihood`` (as the filter's ``update``
         would get them) and ``model.transition_log_density``.
-    ancestor : {"mixture", "best"}
+    ancestor : {"mixture", "best"} or int
         Only used when ``log_likelihood`` takes ``x_prev``. "mixture" is exact: the
         likelihood moves inside the sum, ``logsumexp_j[log w_j + log p(x|x_j) +
         log p(z|x, x_prev=x_j)]``, costing one likelihood evaluation per (state,
-        ancestor) pair. "best" evaluates it once per state with ``x_prev`` set to the
-        ancestor with the largest ``w_j p(x|x_j)``; it is exact when one ancestor
-        dominates the sum (a narrow transition) and otherwise an approximation.
+        ancestor) pair. An integer k evaluates it only for the k ancestors with the
+        largest ``w_j p(x|x_j)`` and gives the remaining ancestors' prior mass the
+        likelihood of the first of them; "best" is k = 1. Exact when those k ancestors
+        carry the sum (a narrow transition), exact for k >= M, and otherwise an
+        approximation that can underrate states whose best-matching ancestor is not
+        among the k (see :mod:`eigenwalk.diagnostics.tracking` for a measurement).
     max_pairs : int
         The sum over ancestors is computed in chunks of states so that at most this many
         (state, ancestor) rows are held at once; memory is about ``max_pairs * d * 8``
@@ -229,6 +255,8 @@ class FilteringTarget:
         False when the cloud was thinned to ``max_prev``.
     needs_x_prev : bool
         Whether the model's likelihood depends on the previous state.
+    top : int
+        Ancestors that carry the likelihood (0: all; from ``ancestor``).
     n_evaluations : int
         Number of states evaluated so far.
     """
@@ -238,7 +266,7 @@ class FilteringTarget:
                  t: int | None = None,
                  likelihood_kwargs: Mapping[str, Any] | None = None,
                  transition_kwargs: Mapping[str, Any] | None = None,
-                 ancestor: str = "mixture", max_pairs: int = 2 ** 20,
+                 ancestor: str | int = "mixture", max_pairs: int = 2 ** 20,
                  max_prev: int | None = 20000, sample_dims: Sequence[int] | None = None,
                  fixed_state: np.ndarray | None = None,
                  rng: np.random.Generator | None = None) -> None:
@@ -249,8 +277,7 @@ class FilteringTarget:
                 "the exact filtering target")
         if not callable(getattr(model, "log_likelihood", None)):
             raise InputError(f"model {type(model).__name__} has no log_likelihood(x, z)")
-        if ancestor not in ANCESTOR_MODES:
-            raise InputError(f"ancestor must be one of {ANCESTOR_MODES}, got {ancestor!r}")
+        self.top = parse_ancestor(ancestor)
         if int(max_pairs) < 1:
             raise InputError(f"max_pairs must be >= 1, got {max_pairs}")
         if max_prev is not None and int(max_prev) < 1:
@@ -354,11 +381,28 @@ class FilteringTarget:
         terms = np.where(np.isnan(terms), -np.inf, terms)
         if not self.needs_x_prev:
             return _logsumexp_rows(terms) + self._likelihood(x)
-        if self.ancestor == "mixture":
+        if self.top == 0:
             log_lik = self._likelihood(states, x_prev=ancestors).reshape(b, n_prev)
             return _logsumexp_rows(terms + np.where(np.isnan(log_lik), -np.inf, log_lik))
-        best = np.argmax(terms, axis=1)
-        return _logsumexp_rows(terms) + self._likelihood(x, x_prev=self.prev_particles[best])
+        if self.top == 1:
+            best = np.argmax(terms, axis=1)
+            return _logsumexp_rows(terms) + self._likelihood(x,
+                                                             x_prev=self.prev_particles[best])
+        # The ``top`` ancestors with the largest prior terms carry the likelihood; the rest
+        # of the prior mass is kept with the likelihood of the best of them.
+        top = min(self.top, n_prev)
+        order = np.argsort(-terms, axis=1)[:, :top]
+        top_terms = np.take_along_axis(terms, order, axis=1)
+        states = np.repeat(x, top, axis=0)
+        log_lik = self._likelihood(states, x_prev=self.prev_particles[order.ravel()])
+        log_lik = log_lik.reshape(b, top)
+        log_lik = np.where(np.isnan(log_lik), -np.inf, log_lik)
+        rest = np.full(b, -np.inf)
+        if top < n_prev:
+            rest_terms = terms.copy()
+            np.put_along_axis(rest_terms, order, -np.inf, axis=1)
+            rest = _logsumexp_rows(rest_terms) + log_lik[:, 0]
+        return np.logaddexp(_logsumexp_rows(top_terms + log_lik), rest)
 
     def _likelihood(self, x: np.ndarray, **extra: Any) -> np.ndarray:
         value = np.asarray(self.model.log_likelihood(x, self.z, **extra,

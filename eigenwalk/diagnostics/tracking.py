@@ -7,11 +7,14 @@ state, so the exact filtering density is the ancestor mixture
 
 Evaluating that costs one likelihood (a forward kinematics and two image gathers) per
 (state, ancestor) pair, far too slow for an MCMC run. :func:`check_track_frame` therefore
-uses ``ancestor="best"`` by default: the likelihood is evaluated once per state with
-``x_prev`` set to the ancestor with the largest ``w_j p(x | x_j)``. The tracker's
-transition is narrow compared with the cloud (a few prior steps), so one or a few
-ancestors carry most of the sum; the approximation is stated in the result's ``info``
-(``ancestor``). ``ancestor="mixture"`` gives the exact target at that cost.
+evaluates the likelihood only for the k ancestors with the largest ``w_j p(x | x_j)``
+(``ancestor=k``, default 4) and gives the remaining ancestors' prior mass the likelihood of
+the first of them. Measured on a 13-D run (tests/test_diagnostics_tracking.py's scene, 1000
+particles, 300 kept, 100 states of the cloud at K): against the exact mixture the log
+target is off by at most 6.4 with k = 1 (one state whose matching ancestor was not the
+most probable one held 99 % of the importance correction), by at most 0.005 with k = 4,
+and by < 0.0005 with k = 16. ``ancestor="mixture"`` gives the exact target at M times the
+cost.
 
 The saved clouds are random subsets (``n_keep``) of the filter's; the check uses the saved
 cloud at K-1 as the previous cloud (a Monte Carlo approximation of the full one) and
@@ -52,7 +55,7 @@ def tracking_periodic_dims(model: Any) -> dict[int, float]:
 def check_track_frame(model: Any, result: Any, frames: np.ndarray, frame: int, *,
                       dims: Sequence[str] | Sequence[int] | None = None,
                       n_steps: int = 2000, n_walkers: int | None = None,
-                      ancestor: str = "best", rng: np.random.Generator | int | None = None,
+                      ancestor: str | int = 4, rng: np.random.Generator | int | None = None,
                       **options: Any) -> PosteriorCheck:
     """Check the tracker's posterior at frame ``frame`` against an MCMC sample.
 
@@ -72,8 +75,9 @@ def check_track_frame(model: Any, result: Any, frames: np.ndarray, frame: int, *
         ``fix_other_dims=True`` is passed through ``options``.
     n_steps, n_walkers, rng
         As :func:`~eigenwalk.diagnostics.posterior_check`.
-    ancestor : {"best", "mixture"}
-        How the likelihood's dependence on the previous state is handled (module notes).
+    ancestor : {"best", "mixture"} or int
+        How the likelihood's dependence on the previous state is handled (module notes);
+        default 4 ancestors.
     **options
         Passed to :func:`~eigenwalk.diagnostics.posterior_check` (``burn``,
         ``thresholds``, ``backend``, ``backend_group``, ``quiet``, ...).

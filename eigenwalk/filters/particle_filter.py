@@ -10,7 +10,7 @@ import numpy as np
 
 from .._random import as_generator
 from ..errors import InputError
-from .resampling import as_resampler
+from .resampling import _Scratch, as_resampler
 from .run import run_filter
 from .sir import BoundModel, Weights, check_ess_threshold, resample_if_needed, reweight
 
@@ -141,7 +141,7 @@ class ParticleFilter:
     __slots__ = ("_bound", "_resample", "_ess_threshold", "_rng", "_n", "_particles",
                  "_x_prev", "_ancestors", "_resampled", "_neff",
                  "_log_likelihood", "_log_evidence", "_step", "_prior", "_post", "_current",
-                 "_identity", "_uniform", "_weights", "__dict__")
+                 "_identity", "_uniform", "_weights", "_scratch", "__dict__")
 
     def __init__(self, model: Any, n_particles: int, resample: str | Callable = "systematic",
                  ess_threshold: float = 0.5,
@@ -160,6 +160,7 @@ class ParticleFilter:
         # or resets the weights, so no step allocates them anew.
         self._identity = _readonly(np.arange(n))
         self._uniform = Weights.uniform(n)
+        self._scratch = _Scratch(n)
         self._particles = particles
         self._weights = self._uniform
         # kept only for models whose log_likelihood declares x_prev
@@ -214,7 +215,8 @@ class ParticleFilter:
         """
         weights, increment = reweight(self._bound, self._particles, self._weights, z,
                                       self._x_prev, self._step, kw)
-        idx, ess = resample_if_needed(weights, self._ess_threshold, self._resample, self._rng)
+        idx, ess = resample_if_needed(weights, self._ess_threshold, self._resample, self._rng,
+                                      self._scratch)
         self._post = self._current = _Cloud(self._particles, weights)
         self._neff = ess
         self._log_likelihood = increment

@@ -73,7 +73,12 @@ def _cumulative(weights: np.ndarray) -> tuple[np.ndarray, int]:
             bad = int(np.flatnonzero(w < 0)[0])
             raise InputError(f"weights must be non-negative; weights[{bad}] = {w[bad]}")
         raise InputError("weights sum to zero; at least one weight must be positive")
-    c /= total
+    return _normalise_cumulative(c)
+
+
+def _normalise_cumulative(c: np.ndarray) -> tuple[np.ndarray, int]:
+    """Divide a cumulative sum of valid weights by its total, in place; see _cumulative."""
+    c /= c[-1]
     # Trailing zero weights add exactly 0, so c equals 1.0 from the last positive weight on.
     last = int(np.searchsorted(c, 1.0, side="left"))
     return c, last
@@ -86,12 +91,45 @@ def _search(c: np.ndarray, last: int, u: np.ndarray) -> np.ndarray:
     return np.minimum(idx, last).astype(np.intp, copy=False)
 
 
-def _from_counts_below(below: np.ndarray) -> np.ndarray:
-    """Sorted indices from below[i] = number of points under c[i] (non-decreasing, ends at N)."""
-    counts = np.empty(below.size, dtype=np.intp)
-    counts[0] = below[0]
-    np.subtract(below[1:], below[:-1], out=counts[1:], casting="unsafe")
-    return np.repeat(np.arange(below.size), counts)
+def _from_counts_below(below: np.ndarray, marks: np.ndarray | None = None) -> np.ndarray:
+    """Sorted indices from below[i] = number of points under c[i] (non-decreasing, ends at N).
+
+    Point k goes to #{i : below[i] <= k}. Only the last particle j of each run of equal
+    ``below`` matters: from point below[j] on, every point goes past j. Scattering the run
+    lengths at those points and summing them up gives the indices in two passes over N,
+    where ``np.repeat`` of the counts spends a copy loop on every particle (three times
+    slower at N = 10^5, where most particles have no offspring). ``marks`` (N,) intp, if
+    given, is the scratch space of the scatter (overwritten).
+    """
+    ends = np.flatnonzero(below[1:] != below[:-1])
+    if marks is None:
+        marks = np.zeros(below.size, dtype=np.intp)
+    else:
+        marks.fill(0)
+    # below[j] < below[j + 1] <= N at a run end, so every mark falls inside the N points.
+    marks[below[ends]] = np.diff(ends, prepend=-1)
+    return np.cumsum(marks)
+
+
+class _Scratch:
+    """Buffers re-used by every resampling of N particles in one filter.
+
+    Fresh arrays of N = 10^5 elements come from newly mapped memory (the allocator hands
+    large blocks back to the system between steps), and the page faults of filling them
+    cost more than the arithmetic; a filter keeps one ``_Scratch`` instead.
+
+    Parameters
+    ----------
+    n : int
+        Number of particles N.
+    """
+
+    __slots__ = ("cumulative", "below", "marks")
+
+    def __init__(self, n: int) -> None:
+        self.cumulative = np.empty(n)
+        self.below = np.empty(n, dtype=np.intp)
+        self.marks = np.empty(n, dtype=np.intp)
 
 
 def _sorted_uniforms(n: int, rng: np.random.Generator) -> np.ndarray:
@@ -116,15 +154,34 @@ def systematic(weights: np.ndarray, rng: np.random.Generator | int | None = None
         Ancestor indices, sorted ascending.
     """
     c, last = _cumulative(weights)
+    return _systematic_from_cumulative(c, last, as_generator(rng).random())
+
+
+def _systematic_from_cumulative(c: np.ndarray, last: int, offset: float,
+                                scratch: _Scratch | None = None) -> np.ndarray:
+    """Systematic indices from :func:`_cumulative`'s output (overwritten) and the uniform U."""
     n = c.size
-    offset = as_generator(rng).random()
     # The points below c are k = 0 .. ceil(N c - U) - 1: counted in O(N), no search needed.
-    below = c * n
-    below -= offset
-    np.ceil(below, out=below)
+    c *= n
+    c -= offset
+    below = np.empty(n, dtype=np.intp) if scratch is None else scratch.below
+    np.ceil(c, out=below, casting="unsafe")
     # N - U rounds to N - 1 when U is within 2**-53 of 1: the last point belongs below 1.
     below[last:] = n
-    return _from_counts_below(below)
+    return _from_counts_below(below, None if scratch is None else scratch.marks)
+
+
+def _systematic_trusted(weights: np.ndarray, rng: np.random.Generator,
+                        scratch: _Scratch | None = None) -> np.ndarray:
+    """:func:`systematic` without the input checks, for weights known to be valid.
+
+    The filter's weights are exponentials of finite log-weights (non-negative, largest
+    1): checking them again would cost two passes over N per resampling. Gives exactly
+    the indices :func:`systematic` gives for the same weights and generator state.
+    """
+    c = np.cumsum(weights, out=None if scratch is None else scratch.cumulative)
+    c, last = _normalise_cumulative(c)
+    return _systematic_from_cumulative(c, last, rng.random(), scratch)
 
 
 def stratified(weights: np.ndarray, rng: np.random.Generator | int | None = None) -> np.ndarray:
@@ -150,7 +207,7 @@ def stratified(weights: np.ndarray, rng: np.random.Generator | int | None = None
     scaled = n * c
     m = np.minimum(np.floor(scaled), n)
     partial = (m < n) & (u[np.minimum(m, n - 1).astype(np.intp)] < scaled - m)
-    return _from_counts_below(m + partial)
+    return _from_counts_below((m + partial).astype(np.intp))
 
 
 def multinomial(weights: np.ndarray, rng: np.random.Generator | int | None = None) -> np.ndarray:

@@ -20,7 +20,8 @@ import numpy as np
 from .._random import as_generator
 from ..errors import InputError
 from .errors import DegenerateWeightsError, ModelError
-from .resampling import RESAMPLERS, as_resampler, check_indexes
+from .resampling import (RESAMPLERS, _Scratch, _systematic_trusted, as_resampler,
+                         check_indexes)
 
 __all__ = ["SIRStep", "sir_step", "effective_sample_size", "normalise_log_weights", "Weights"]
 
@@ -154,7 +155,7 @@ class Weights:
         zeros, ones = np.zeros(n), np.ones(n)
         zeros.flags.writeable = False
         ones.flags.writeable = False
-        return cls(zeros, float(np.log(n)), ones, float(n))
+        return _UniformWeights(zeros, float(np.log(n)), ones, float(n))
 
     @classmethod
     def from_shifted(cls, shifted: np.ndarray) -> "Weights":
@@ -187,6 +188,12 @@ class Weights:
         return float(self.mass * self.mass / np.einsum("i,i->", self.w, self.w))
 
 
+class _UniformWeights(Weights):
+    """Equal weights, marked as such so that reweighting can skip adding their zeros."""
+
+    __slots__ = ()
+
+
 def effective_sample_size(log_weights: np.ndarray) -> float:
     """Kish's effective sample size 1 / sum_i w_i^2 of log-weights (N,), normalised or not."""
     return Weights.from_log(np.asarray(log_weights, dtype=float)).ess()
@@ -207,7 +214,8 @@ def reweight(bound: BoundModel, particles: np.ndarray, weights: Weights, z: Any,
         When no particle with positive weight has a finite log-likelihood.
     """
     ll = bound.log_likelihood(particles, z, x_prev, t, kw)
-    combined = weights.log_w + ll
+    # After resampling the log-weights are all 0: adding them would be a pass for nothing.
+    combined = ll if isinstance(weights, _UniformWeights) else weights.log_w + ll
     # The maximum is NaN when any entry is and +inf when any log-likelihood is: the checks
     # for bad values cost no pass of their own.
     top = float(np.max(combined))
@@ -218,26 +226,35 @@ def reweight(bound: BoundModel, particles: np.ndarray, weights: Weights, z: Any,
             f"every particle has log-likelihood -inf at step {t} (N = {ll.size}); the "
             "observation is impossible under every particle: widen the likelihood or the "
             "transition, or use more particles", step=t)
-    np.subtract(combined, top, out=combined)
+    if combined is ll:
+        # the model's array: never written to
+        combined = ll - top
+    else:
+        np.subtract(combined, top, out=combined)
     new = Weights.from_shifted(combined)
     return new, top + new.log_mass - weights.log_mass
 
 
 _TRUSTED = frozenset(RESAMPLERS.values())
+_SYSTEMATIC = RESAMPLERS["systematic"]
 
 
 def resample_if_needed(weights: Weights, ess_threshold: float, resample: Callable,
-                       rng: np.random.Generator) -> tuple[np.ndarray | None, float]:
+                       rng: np.random.Generator, scratch: _Scratch | None = None
+                       ) -> tuple[np.ndarray | None, float]:
     """Ancestor indices when ESS < ess_threshold * N (always when ess_threshold >= 1).
 
     Returns ``(indexes or None, ess)``; the output of a resampler other than the built-in
-    ones (which normalise the weights themselves) is checked.
+    ones (which normalise the weights themselves) is checked. ``scratch`` holds buffers
+    for systematic resampling (see ``resampling._Scratch``).
     """
     n = weights.w.size
     ess = weights.ess()
     # ess of uniform weights can come out a hair below N: ">= 1" must mean "every step".
     if not (ess_threshold >= 1 or ess < ess_threshold * n):
         return None, ess
+    if resample is _SYSTEMATIC:
+        return _systematic_trusted(weights.w, rng, scratch), ess
     if resample in _TRUSTED:
         return resample(weights.w, rng), ess
     idx = check_indexes(resample(weights.normalised(), rng), n,

@@ -15,6 +15,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.lib.stride_tricks import as_strided
 import scipy.sparse as sp
 
 from ..errors import InputError
@@ -101,7 +102,10 @@ class PeriodicSpline:
         return self.coefficients.shape[0]
 
     def __call__(self, x: np.ndarray, nu: int = 0) -> np.ndarray:
-        """Values (or ``nu``-th derivatives in units per cycle) at phases ``x``, shape x.shape + (m,)."""
+        """Values at phases ``x`` (any shape; taken modulo 1), shape ``x.shape + (m,)``.
+
+        ``nu`` = 1 or 2 gives the derivatives with respect to the phase (per cycle).
+        """
         x = np.asarray(x, dtype=np.float64)
         index, weight = periodic_basis(x.ravel(), self.n_knots, nu)
         values = np.einsum("nk,nkm->nm", weight, self.coefficients[index])
@@ -188,9 +192,8 @@ class _Folded:
         np.add.at(self.values, phase, filled)
         np.add.at(self.counts, phase, observed.astype(np.float64))
         self.total = float((filled ** 2).sum())
-        # conjugate spectra for the circular cross-correlations of the offset search
-        self.values_spectrum = np.conj(np.fft.rfft(self.values, axis=0))
-        self.counts_spectrum = np.conj(np.fft.rfft(self.counts, axis=0))
+        # for the offset search: [values, counts] side by side
+        self.stacked = np.concatenate([self.values, self.counts], axis=1)
 
     def shifted(self, offset: int) -> tuple[np.ndarray, np.ndarray]:
         """Per-phase sums and counts indexed by the aligned phase index (p, m) each."""
@@ -237,14 +240,19 @@ def _error(folded: list[_Folded], values: np.ndarray, counts: np.ndarray,
 def _offset_errors(folded: _Folded, grid: np.ndarray) -> np.ndarray:
     """Squared error (p,) of every offset o = 0..p-1 of one sequence against the reference.
 
-    ``grid`` (p, m) is the reference at the phases j / p.
-
-    ``sum_k values[k] r[(k + o) mod p]`` is a circular cross-correlation, done by FFT.
+    ``grid`` (p, m) is the reference at the phases j / p. With ``C[k, j]`` the cross
+    products of the per-phase sums and counts with ``-2 r_j`` and ``r_j**2``, the error of
+    offset o is ``total + sum_k C[k, (k + o) mod p]``.
     """
     p = folded.period
-    spectrum = (-2.0 * folded.values_spectrum * np.fft.rfft(grid, axis=0)
-                + folded.counts_spectrum * np.fft.rfft(grid ** 2, axis=0)).sum(axis=1)
-    return folded.total + np.fft.irfft(spectrum, n=p)
+    cross = folded.stacked @ np.concatenate([-2.0 * grid, grid ** 2], axis=1).T
+    # entry [k, o] of a view into [cross, cross] is cross[k, (k + o) mod p]: step one row
+    # and one column at a time (no copy, no index arrays)
+    doubled = np.concatenate([cross, cross], axis=1)
+    wrapped = as_strided(doubled, shape=(p, p),
+                         strides=(doubled.strides[0] + doubled.strides[1], doubled.strides[1]),
+                         writeable=False)
+    return folded.total + wrapped.sum(axis=0)
 
 
 def align(seqs: Sequence[MotionSequence], periods: Sequence[int], n_knots: int = 20,
@@ -291,27 +299,25 @@ def align(seqs: Sequence[MotionSequence], periods: Sequence[int], n_knots: int =
     n_knots = int(n_knots)
     folded = [_Folded(z, int(p)) for z, p in zip(data, periods)]
     design = _Design(periods, n_knots)
-    offsets = np.zeros(len(data), dtype=np.int64)
-    values, counts = _stack(folded, offsets)
-    reference = design.fit(values, counts)
-    grid_x = np.concatenate([np.arange(p) / p for p in periods])
     starts = np.concatenate([[0], np.cumsum(periods)])
-    grid = reference(grid_x)
-    errors = [_error(folded, values, counts, grid)]
-    converged = False
-    n_iter = 0
+
     def refit(trial: np.ndarray) -> tuple[PeriodicSpline, np.ndarray, float]:
         values, counts = _stack(folded, trial)
         fitted = design.fit(values, counts)
-        at_grid = fitted(grid_x)
+        at_grid = design.basis @ fitted.coefficients      # the spline at every j / p(i)
         return fitted, at_grid, _error(folded, values, counts, at_grid)
 
+    offsets = np.zeros(len(data), dtype=np.int64)
+    reference, grid, error = refit(offsets)
+    errors = [error]
+    converged = False
+    n_iter = 0
     while n_iter < max_iter:
         n_iter += 1
         for i in range(1, len(data)):
             candidate = _offset_errors(folded[i], grid[starts[i]:starts[i + 1]])
             best = int(np.argmin(candidate))
-            # move only on a clear gain: FFT rounding must not swap equal offsets
+            # move only on a clear gain: rounding must not swap equal offsets
             if candidate[best] < candidate[offsets[i]] - 1e-12 * max(folded[i].total, 1.0):
                 offsets[i] = best
         reference, grid, error = refit(offsets)

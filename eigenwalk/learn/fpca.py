@@ -13,6 +13,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 import numpy as np
+import scipy.linalg
 
 from ..errors import InputError
 from ..motion import MotionSequence
@@ -47,18 +48,17 @@ def _top_singular(a: np.ndarray, q: int) -> tuple[np.ndarray, np.ndarray]:
     a full SVD for the few hundred cycles of a training set, and accurate to rounding for
     the well-separated leading values that matter here.
     """
+    gram = a @ a.T if a.shape[0] <= a.shape[1] else a.T @ a
+    n = gram.shape[0]
+    k = min(q, n)
+    # only the k leading eigenpairs are computed (LAPACK's MRRR driver)
+    values, vectors = scipy.linalg.eigh(gram, subset_by_index=[n - k, n - 1])
+    values, vectors = values[::-1], vectors[:, ::-1]
+    s = np.sqrt(np.maximum(values, 0.0))
     if a.shape[0] <= a.shape[1]:
-        values, vectors = np.linalg.eigh(a @ a.T)
-        order = np.argsort(values)[::-1][:q]
-        u = vectors[:, order]
-        scores = a.T @ u                     # V S, (D, q)
-        s = np.sqrt(np.maximum(values[order], 0.0))
-        vt = (scores / np.where(s > 0, s, 1.0)).T
-        return u * s, vt
-    values, vectors = np.linalg.eigh(a.T @ a)
-    order = np.argsort(values)[::-1][:q]
-    v = vectors[:, order]
-    return a @ v, v.T
+        vt = (a.T @ vectors / np.where(s > 0, s, 1.0)).T
+        return vectors * s, vt
+    return a @ vectors, vectors.T
 
 
 class CycleData:
@@ -187,7 +187,7 @@ class FunctionalPCA:
         angle in the SVD step (default 20); at most ``(n_samples - 1) // 2 + 1``.
     tol : float
         Stop when the observed-entry residual ``||M * (X - X4)||`` improves by less than
-        this fraction (default 1e-6).
+        this fraction over an iteration (default 1e-6).
     max_iter : int
         Most imputation iterations (default 1000).
     n_intervals : int
@@ -215,9 +215,11 @@ class FunctionalPCA:
     dropped_cycles_ : list of tuple
         Cycles with no observation, not in X_.
     n_iter_ : int
-        Imputation iterations run.
-    errors_ : ndarray, shape (n_iter_,)
-        Observed-entry residual norm (radians) after each iteration; non-increasing.
+        Iterations run; each is one imputation step, then (unless it converged) one more
+        step and one SQUAREM-extrapolated step, the better of which is kept.
+    errors_ : ndarray, shape (n_iter_,) or (n_iter_ + 1,)
+        Observed-entry residual norm ``||M * (X - X4)||`` (radians) at the start of each
+        iteration (and of the final state when it improved on the last); non-increasing.
     converged_ : bool
         Whether the relative improvement fell below ``tol``.
     names_ : tuple of str
@@ -290,7 +292,8 @@ class FunctionalPCA:
         q = int(self.n_components)
         if q > min(n_rows, (2 * int(self.n_fourier) - 1) * m):
             raise InputError(f"n_components={q} exceeds what {n_rows} cycles and "
-                             f"n_fourier={self.n_fourier} can give")
+                             f"n_fourier={self.n_fourier} can give; use fewer components "
+                             f"or more (or longer) sequences")
         observed = np.where(mask, values, 0.0)
         # start from the per-entry mean of the observed cycles (angle mean where none)
         counts = mask.sum(axis=0)
@@ -360,7 +363,7 @@ class FunctionalPCA:
                                  _SQRT2 * spectrum[:, 1:].imag], axis=1).reshape(n_rows, -1)
         scores, vt = _top_singular(coords, q)
         basis = self._to_time(vt.reshape(q, 2 * nf - 1, m), n_t)
-        fit = mean + np.einsum("rk,ktm->rtm", scores, basis)
+        fit = mean + (scores @ basis.reshape(q, -1)).reshape(n_rows, n_t, m)
         return mean, scores, basis, fit
 
     def _to_time(self, coords: np.ndarray, n_t: int) -> np.ndarray:

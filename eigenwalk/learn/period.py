@@ -92,17 +92,21 @@ def _fold_matrix(n_frames: int, periods: np.ndarray) -> tuple[sp.csr_matrix, np.
     """Sparse (sum(periods), T) matrix whose row ``start[p] + k`` sums frames t = k mod p.
 
     Built directly in CSR form: row (p, k) holds frames k, k + p, k + 2p, ... < T.
+    Indices are int32 (half the memory traffic of int64) while they fit.
     """
     starts = np.concatenate([[0], np.cumsum(periods)[:-1]])
-    row_period = np.repeat(periods, periods)
-    row_phase = np.arange(row_period.size) - np.repeat(starts, periods)
+    n_rows = int(periods.sum())
+    nnz = int(periods.size) * n_frames
+    itype = np.int32 if max(nnz, n_rows, n_frames) < 2 ** 31 - 1 else np.int64
+    row_period = np.repeat(periods.astype(itype), periods)
+    row_phase = np.arange(n_rows, dtype=itype) - np.repeat(starts.astype(itype), periods)
     row_counts = (n_frames - row_phase + row_period - 1) // row_period
-    indptr = np.concatenate([[0], np.cumsum(row_counts)])
-    entry_row = np.repeat(np.arange(row_period.size), row_counts)
-    within = np.arange(indptr[-1]) - indptr[entry_row]
+    indptr = np.zeros(n_rows + 1, dtype=itype)
+    np.cumsum(row_counts, out=indptr[1:])
+    entry_row = np.repeat(np.arange(n_rows, dtype=itype), row_counts)
+    within = np.arange(nnz, dtype=itype) - indptr[entry_row]
     indices = row_phase[entry_row] + within * row_period[entry_row]
-    fold = sp.csr_matrix((np.ones(indices.size), indices, indptr),
-                         shape=(row_period.size, n_frames))
+    fold = sp.csr_matrix((np.ones(nnz), indices, indptr), shape=(n_rows, n_frames))
     return fold, starts
 
 
@@ -120,16 +124,22 @@ def _fold_statistics(z: np.ndarray, periods: np.ndarray) -> tuple[np.ndarray, np
     centred[:, spread <= 1e-12 * np.maximum(1.0, np.abs(means))] = 0.0
     fold, starts = _fold_matrix(z.shape[0], periods)
     m = z.shape[1]
-    folded = fold @ np.concatenate([centred, observed.astype(np.float64)], axis=1)
-    sums, counts = folded[:, :m], folded[:, m:]  # (sum p, m) phase sums and counts
-    has = counts > 0
-    safe = np.where(has, counts, 1.0)
-    phase_mean_sq = np.where(has, sums ** 2 / safe ** 2, 0.0)
-    explained = np.where(has, sums ** 2 / safe, 0.0)
-    # reduce the per-phase terms of each period to one value per period
-    signal_sum = np.add.reduceat(phase_mean_sq, starts, axis=0)
-    explained_sum = np.add.reduceat(explained, starts, axis=0)
-    n_phases = np.add.reduceat(has.astype(np.float64), starts, axis=0)
+    sums = fold @ centred                                     # (sum p, m) phase sums
+    # frames per phase: the row lengths, except in columns with missing values
+    counts = np.repeat(np.diff(fold.indptr).astype(np.float64)[:, None], m, axis=1)
+    holed = np.flatnonzero(~observed.all(axis=0))
+    if holed.size:
+        counts[:, holed] = fold @ observed[:, holed].astype(np.float64)
+    inverse = np.divide(1.0, counts, out=np.zeros_like(counts), where=counts > 0)
+    # per-phase terms zbar**2, n zbar**2 and [phase observed], reduced to one value per
+    # period in a single pass
+    terms = np.empty((sums.shape[0], 3 * m))
+    np.multiply(sums * sums, inverse, out=terms[:, m:2 * m])
+    np.multiply(terms[:, m:2 * m], inverse, out=terms[:, :m])
+    np.greater(counts, 0, out=terms[:, 2 * m:], casting="unsafe")
+    reduced = np.add.reduceat(terms, starts, axis=0)
+    signal_sum, explained_sum, n_phases = (reduced[:, :m], reduced[:, m:2 * m],
+                                           reduced[:, 2 * m:])
     total = (centred ** 2).sum(axis=0)
     dof = n_obs[None, :] - n_phases
     signal = signal_sum / np.maximum(n_phases, 1.0)

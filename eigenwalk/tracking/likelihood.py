@@ -157,24 +157,27 @@ def ray_cone_hits(origin: np.ndarray, direction: np.ndarray, length: float, r0: 
     -------
     ndarray of bool, shape (...)
     """
+    origin = np.asarray(origin, dtype=np.float64)
+    direction = np.asarray(direction, dtype=np.float64)
+    return _cone_hits(origin[..., 0], origin[..., 1], origin[..., 2], direction[..., 0],
+                      direction[..., 1], direction[..., 2], length, r0, r1)
+
+
+def _cone_hits(ox, oy, oz, dx, dy, dz, length: float, r0: float, r1: float) -> np.ndarray:
+    """:func:`ray_cone_hits` on separate coordinate arrays (broadcasting together)."""
     kappa = (r1 - r0) / length
-    shape = np.broadcast_shapes(origin.shape, direction.shape)[:-1]
-    origin = np.broadcast_to(origin, shape + (3,))
-    direction = np.broadcast_to(direction, shape + (3,))
-    ox, oy, oz = origin[..., 0], origin[..., 1], origin[..., 2]
-    dx, dy, dz = direction[..., 0], direction[..., 1], direction[..., 2]
     radius0 = r0 + kappa * oz
     a = dx * dx + dy * dy - kappa * kappa * dz * dz
     b = 2.0 * (ox * dx + oy * dy - kappa * dz * radius0)
     c = ox * ox + oy * oy - radius0 * radius0
     disc = b * b - 4.0 * a * c
-    hit = np.zeros(shape, dtype=bool)
+    hit = np.zeros(disc.shape, dtype=bool)
     # Only segments whose line meets the cone's surface need their roots.
     real = np.flatnonzero(disc >= 0)
     if real.size == 0:
         return hit
-    a, b, c, disc = a.ravel()[real], b.ravel()[real], c.ravel()[real], disc.ravel()[real]
-    oz, dz = oz.ravel()[real], dz.ravel()[real]
+    a, b, c, oz, dz = (np.broadcast_to(v, hit.shape).ravel()[real] for v in (a, b, c, oz, dz))
+    disc = disc.ravel()[real]
     root = np.sqrt(disc)
     linear = np.abs(a) < 1e-14
     with np.errstate(divide="ignore", invalid="ignore"):
@@ -367,10 +370,11 @@ class LimbMixtureLikelihood:
             rot_k = rotation[particle, k]
             off_k = offset[particle, k]
             local = np.swapaxes(rot_k, 1, 2) @ (world[particle, limb] - off_k[..., None])
-            origin = np.einsum("pba,pb->pa", rot_k, self.center - off_k)
-            seg = np.swapaxes(local - origin[..., None], 1, 2)  # (p, n, 3)
-            hit = ray_cone_hits(origin[:, None, :], seg, self.lengths[k], self.radii[k, 0],
-                                self.radii[k, 1])
+            origin = np.einsum("pba,pb->pa", rot_k, self.center - off_k)[..., None]
+            local -= origin  # now the segment directions, (p, 3, n)
+            hit = _cone_hits(origin[:, 0], origin[:, 1], origin[:, 2], local[:, 0],
+                             local[:, 1], local[:, 2], self.lengths[k], self.radii[k, 0],
+                             self.radii[k, 1])
             occluded[particle, limb] |= hit
         return occluded
 

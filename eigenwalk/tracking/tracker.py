@@ -27,7 +27,7 @@ from .._progress import progress
 from .._random import as_generator
 from ..errors import InputError
 from .dynamics import CyclicDynamics, CyclicParams, RandomWalkDynamics, RandomWalkParams
-from .likelihood import LikelihoodParams, LimbMixtureLikelihood
+from .likelihood import LikelihoodParams, LimbMixtureLikelihood, check_frame
 from .model import TrackingModel
 from .result import ParticleSet, TrackResult
 from .state import N_BODY_ANGLES
@@ -137,6 +137,8 @@ class _Tracker:
         if self.filter is None:
             raise InputError("call start(init, first_frame) (or track) before step")
         began = time.perf_counter()
+        # Check the frame before the filter moves, so that a bad frame changes nothing.
+        frame = check_frame(frame, self.likelihood.size)
         self.filter.predict()
         self.filter.update(frame)
         self.model.set_previous_frame(frame)
@@ -182,6 +184,11 @@ class _Tracker:
                                    self.likelihood.params.__dataclass_fields__},
                     "n_samples": self.likelihood.n_samples, "resample": str(self.resample),
                     "ess_threshold": self.ess_threshold}
+        if self.likelihood.template is not None and self.likelihood.params.anchor > 0:
+            # The appearance template (L, n_s) grey levels, null where not visible, so
+            # that a saved anchored run's likelihood can be rebuilt.
+            metadata["template"] = [[None if np.isnan(v) else float(v) for v in row]
+                                    for row in self.likelihood.template]
         metadata.update(self._metadata())
         return TrackResult(states=states, angles=angles, translation=translation,
                            rotation=rotation, markers=markers, ess=np.array(self._ess),

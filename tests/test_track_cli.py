@@ -1,0 +1,67 @@
+"""``eigenwalk track`` and ``eigenwalk evaluate`` on a small synthetic render."""
+
+import json
+
+import numpy as np
+import pytest
+
+from eigenwalk.body import Body, Camera
+from eigenwalk.cli import main
+from eigenwalk.render import render_walk, walk_from_prior, write_truth
+from eigenwalk.tracking import TrackResult
+from test_track import small_prior
+
+
+@pytest.fixture(scope="module")
+def files(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("track_cli")
+    prior = small_prior()
+    body = Body.default()
+    motion = walk_from_prior(prior, body, 12, rng=1, heading=np.pi / 2, fps=30)
+    camera = Camera.look_at(eye=(0.2, 1.0, 4.0), target=(0.2, 0.9, 0.0), size=(96, 72),
+                            focal=110)
+    rendering = render_walk(motion, body, camera, rng=2, supersample=1, quiet=True)
+    np.save(folder / "video.npy", rendering.frames)
+    camera.save(folder / "cam.json")
+    prior.save(folder / "prior.npz")
+    write_truth(folder / "truth.json", rendering.truth, camera)
+    return folder, rendering
+
+
+def test_track_then_evaluate(files, capsys):
+    folder, rendering = files
+    out = folder / "track.json"
+    status = main(["track", str(folder / "video.npy"), "--prior", str(folder / "prior.npz"),
+                   "--camera", str(folder / "cam.json"), "--init", str(folder / "truth.json"),
+                   "--particles", "40", "--seed", "3", "--fps", "30", "--out", str(out),
+                   "--keep-particles", "4", "5", "--n-keep", "10", "--quiet",
+                   "--overlay", str(folder / "overlay.avi")])
+    assert status == 0
+    result = TrackResult.load(out)
+    assert result.n_frames == 12 and set(result.particle_sets) == {4, 5}
+    assert result.particle_sets[5].particles.shape == (10, result.states.shape[1])
+    assert (folder / "overlay.avi").stat().st_size > 0
+    capsys.readouterr()
+    assert main(["evaluate", str(out), str(folder / "truth.json"), "--camera",
+                 str(folder / "cam.json"), "--out", str(folder / "metrics.json")]) == 0
+    printed = capsys.readouterr().out
+    assert "mean_marker_mm" in printed and "mean_marker_px" in printed
+    metrics = json.loads((folder / "metrics.json").read_text())
+    assert len(metrics["per_frame"]["marker_mm"]) == 12
+
+
+def test_track_errors_are_one_line(files, capsys):
+    folder, _ = files
+    (folder / "bad_init.json").write_text(json.dumps({"angles": [0.0] * 18,
+                                                      "translation": [0, 0, 0],
+                                                      "rotation": [0, 0, 0]}))
+    status = main(["track", str(folder / "video.npy"), "--prior", str(folder / "prior.npz"),
+                   "--camera", str(folder / "cam.json"), "--init",
+                   str(folder / "bad_init.json"), "--out", str(folder / "x.json"), "--quiet"])
+    assert status == 2
+    err = capsys.readouterr().err
+    assert "bad_init.json" in err and "angles" in err and len(err.strip().splitlines()) == 1
+    status = main(["track", str(folder / "nope.avi"), "--prior", str(folder / "prior.npz"),
+                   "--camera", str(folder / "cam.json"), "--init", str(folder / "truth.json"),
+                   "--out", str(folder / "x.json"), "--quiet"])
+    assert status == 2 and "nope.avi" in capsys.readouterr().err
