@@ -27,7 +27,13 @@ from .io.cmu import CMU_BODY_ANGLES, CMU_ROOT_COLUMNS
 from .motion import MotionSequence
 
 __all__ = ["synthetic_walks", "synthetic_walk_truth", "WalkTruth", "find_cmu",
-           "GAIT_TEMPLATE"]
+           "GAIT_TEMPLATE", "CMU_TRAINING_SUBJECTS", "CMU_EVALUATION_SUBJECTS"]
+
+#: CMU walking subjects a prior may be fitted and tuned on. {07, 38} and {08, 39} may be
+#: the same people, so they stay on the same side (../shared/data/mocap/README.md).
+CMU_TRAINING_SUBJECTS = ("02", "05", "06", "07", "08", "10", "16", "38", "39")
+#: Held-out CMU walking subjects: for measuring only, never for fitting or tuning.
+CMU_EVALUATION_SUBJECTS = ("32", "35", "43", "49", "55")
 
 #: Left-side (and neck) gait template: angle -> (mean, ((amplitude, phase), ...)) for
 #: harmonics k = 1..4, radians, the curve being

@@ -187,6 +187,12 @@ class CyclicPrior:
         self.metadata = metadata
         self._coefficients = self._spline_coefficients()
 
+    @property
+    def report(self) -> dict | None:
+        """The learning report (periods, offsets, iterations, explained variance) that
+        :func:`eigenwalk.learn_prior` stores in ``metadata["report"]``, or None."""
+        return (self.metadata or {}).get("report")
+
     # -- sizes -------------------------------------------------------------------------
     @property
     def n_samples(self) -> int:

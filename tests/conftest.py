@@ -3,6 +3,11 @@
 from __future__ import annotations
 
 import os
+
+# A multi-threaded BLAS on this 2-core machine (and on CI) slows the small matrix
+# products of learning 10-15 fold when the cores are shared; tests run single-threaded.
+for _variable in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_variable, "1")
 from pathlib import Path
 
 import matplotlib

@@ -91,6 +91,11 @@ def _search(c: np.ndarray, last: int, u: np.ndarray) -> np.ndarray:
     return np.minimum(idx, last).astype(np.intp, copy=False)
 
 
+def _count_dtype(n: int) -> type:
+    """Integer type for point counts up to n: int32 halves the memory traffic of the counts."""
+    return np.int32 if n < 2**31 else np.intp
+
+
 def _from_counts_below(below: np.ndarray, marks: np.ndarray | None = None) -> np.ndarray:
     """Sorted indices from below[i] = number of points under c[i] (non-decreasing, ends at N).
 
@@ -101,22 +106,27 @@ def _from_counts_below(below: np.ndarray, marks: np.ndarray | None = None) -> np
     slower at N = 10^5, where most particles have no offspring). ``marks`` (N,) intp, if
     given, is the scratch space of the scatter (overwritten).
     """
+    n = below.size
     ends = np.flatnonzero(below[1:] != below[:-1])
     if marks is None:
-        marks = np.zeros(below.size, dtype=np.intp)
+        marks = np.zeros(n, dtype=np.intp)
     else:
         marks.fill(0)
-    # below[j] < below[j + 1] <= N at a run end, so every mark falls inside the N points.
-    marks[below[ends]] = np.diff(ends, prepend=-1)
+    if ends.size:
+        lengths = np.empty_like(ends)
+        lengths[0] = ends[0] + 1
+        np.subtract(ends[1:], ends[:-1], out=lengths[1:])
+        # below[j] < below[j + 1] <= N at a run end, so every mark falls inside the N points.
+        marks[below[ends]] = lengths
     return np.cumsum(marks)
 
 
 class _Scratch:
     """Buffers re-used by every resampling of N particles in one filter.
 
-    Fresh arrays of N = 10^5 elements come from newly mapped memory (the allocator hands
-    large blocks back to the system between steps), and the page faults of filling them
-    cost more than the arithmetic; a filter keeps one ``_Scratch`` instead.
+    Fresh arrays of N = 10^5 elements come from newly mapped memory when the allocator
+    has handed large blocks back to the system between steps, and the page faults of
+    filling them cost as much as the arithmetic; a filter keeps one ``_Scratch`` instead.
 
     Parameters
     ----------
@@ -128,7 +138,7 @@ class _Scratch:
 
     def __init__(self, n: int) -> None:
         self.cumulative = np.empty(n)
-        self.below = np.empty(n, dtype=np.intp)
+        self.below = np.empty(n, dtype=_count_dtype(n))
         self.marks = np.empty(n, dtype=np.intp)
 
 
@@ -164,7 +174,7 @@ def _systematic_from_cumulative(c: np.ndarray, last: int, offset: float,
     # The points below c are k = 0 .. ceil(N c - U) - 1: counted in O(N), no search needed.
     c *= n
     c -= offset
-    below = np.empty(n, dtype=np.intp) if scratch is None else scratch.below
+    below = np.empty(n, dtype=_count_dtype(n)) if scratch is None else scratch.below
     np.ceil(c, out=below, casting="unsafe")
     # N - U rounds to N - 1 when U is within 2**-53 of 1: the last point belongs below 1.
     below[last:] = n
@@ -207,7 +217,7 @@ def stratified(weights: np.ndarray, rng: np.random.Generator | int | None = None
     scaled = n * c
     m = np.minimum(np.floor(scaled), n)
     partial = (m < n) & (u[np.minimum(m, n - 1).astype(np.intp)] < scaled - m)
-    return _from_counts_below((m + partial).astype(np.intp))
+    return _from_counts_below((m + partial).astype(_count_dtype(n)))
 
 
 def multinomial(weights: np.ndarray, rng: np.random.Generator | int | None = None) -> np.ndarray:
