@@ -47,7 +47,7 @@ def main() -> int:
     import numpy as np
 
     from eigenwalk import learn_prior
-    from eigenwalk.datasets import find_cmu
+    from eigenwalk.datasets import CMU_TRAINING_SUBJECTS, find_cmu
     from eigenwalk.learn import fill_missing, snr_curve
 
     print(f"BLAS threads: {os.environ.get('OPENBLAS_NUM_THREADS', 'default')}; "
@@ -69,9 +69,8 @@ def main() -> int:
         return 0
     from eigenwalk.io import read_cmu_walks
 
-    training = ("02", "05", "06", "07", "08", "10", "16", "38", "39")
     start = time.perf_counter()
-    seqs = read_cmu_walks(folder, training, columns=None, quiet=True)
+    seqs = read_cmu_walks(folder, CMU_TRAINING_SUBJECTS, columns=None, quiet=True)
     print(f"read {len(seqs)} CMU training walks ({sum(s.n_frames for s in seqs)} frames): "
           f"{time.perf_counter() - start:.2f} s")
     repeat = max(1, args.repeat // 2)

@@ -31,15 +31,12 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from eigenwalk.datasets import find_cmu, synthetic_walks  # noqa: E402
+from eigenwalk.datasets import CMU_TRAINING_SUBJECTS, find_cmu, synthetic_walks  # noqa: E402
 from eigenwalk.io import CMU_BODY_ANGLES, read_cmu_walks  # noqa: E402
 from eigenwalk.learn import FunctionalPCA, align, estimate_period  # noqa: E402
 
 __all__ = ["load_walks", "make_figures", "main"]
 
-#: Subjects a prior may be fitted on (../shared/data/mocap/README.md); the evaluation
-#: subjects 32, 35, 43, 49 and 55 are never used here.
-TRAINING_SUBJECTS = ("02", "05", "06", "07", "08", "10", "16", "38", "39")
 #: The angles of the mean-cycle figure: hip and knee flexion, shoulder and elbow.
 SHOWN = ("lfemur.rx", "ltibia.rx", "lhumerus.rx", "lradius.rx")
 DPI = 80
@@ -62,7 +59,7 @@ def load_walks(small: bool = False) -> tuple[list, str]:
     """
     folder = None if small else find_cmu()
     if folder is not None:
-        walks = read_cmu_walks(folder, subjects=TRAINING_SUBJECTS, quiet=True)
+        walks = read_cmu_walks(folder, subjects=CMU_TRAINING_SUBJECTS, quiet=True)
         return walks, f"CMU walks, {len(walks)} trials of the training subjects"
     walks = synthetic_walks(3 if small else 6, 2 if small else 4, rng=0, include_root=False)
     return walks, f"{len(walks)} synthetic walks"

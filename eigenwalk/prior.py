@@ -276,7 +276,18 @@ class CyclicPrior:
         return result.reshape(lead + (self.n_angles,))
 
     def cycle(self, coeffs: np.ndarray | Sequence[float]) -> np.ndarray:
-        """Whole cycles at the T samples: coeffs (..., q) -> (..., T, m)."""
+        """Whole cycles at the T phase samples.
+
+        Parameters
+        ----------
+        coeffs : array_like, shape (..., q)
+            Coefficients of the eigencurves.
+
+        Returns
+        -------
+        ndarray, shape (..., T, m)
+            ``mean + sum_k coeffs_k components_k``, radians.
+        """
         coeffs = np.asarray(coeffs, dtype=np.float64)
         if coeffs.ndim == 0 or coeffs.shape[-1] != self.n_components:
             raise InputError(f"coeffs must have shape (..., {self.n_components}), got "
@@ -331,6 +342,11 @@ class CyclicPrior:
     def save(self, path: str | os.PathLike) -> Path:
         """Write the prior to ``path`` (an ``.npz`` file; the name is used as given).
 
+        Parameters
+        ----------
+        path : str or path-like
+            Target file; overwritten if present.
+
         Returns
         -------
         pathlib.Path
@@ -348,6 +364,16 @@ class CyclicPrior:
     @classmethod
     def load(cls, path: str | os.PathLike) -> "CyclicPrior":
         """Read a prior written by :meth:`save`.
+
+        Parameters
+        ----------
+        path : str or path-like
+            An ``.npz`` file written by :meth:`save`.
+
+        Returns
+        -------
+        CyclicPrior
+            Arrays, names, fps, mean period, stride length and metadata as saved.
 
         Raises
         ------

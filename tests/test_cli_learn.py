@@ -69,6 +69,17 @@ def test_learn_bad_input_is_one_line_error(tmp_path, capsys):
     assert "LO:HI" in capsys.readouterr().err
 
 
+@pytest.mark.parametrize("command", ["learn", "fill"])
+def test_help_states_units_and_defaults(command, capsys):
+    with pytest.raises(SystemExit):
+        main([command, "--help"])
+    text = " ".join(capsys.readouterr().out.split())
+    assert "in frames" in text and "(default: 50:250)" in text
+    assert "(default: 5)" in text and "file's units" in text
+    # one default per option, as the user would type it
+    assert "range(" not in text and "default: none" not in text
+
+
 def test_parse_periods():
     assert parse_periods("50:250") == range(50, 251)
     for bad in ("50", "a:b", "250:50", "1:10"):

@@ -13,6 +13,11 @@ Thresholds (stated here, enforced below):
 * every public object is documented in the API reference (``docs/api/*.rst``);
 * the Sphinx build passes with warnings as errors (when sphinx is installed).
 
+And the docs say what the code does: the prior-format page matches the files
+:meth:`CyclicPrior.save` writes and its reader example agrees with ``CyclicPrior.angles``;
+the examples of the README and of the guide pages run; the README keeps its two
+quick-start commands; ``docs/make_figures.py`` runs and its figures stay small.
+
 The numpydoc sections are parsed here (not with numpydoc) so that the checks run in the
 test environment, which has no docs extra.
 """
@@ -54,12 +59,9 @@ def _public_objects() -> dict[str, object]:
     seen: set[int] = set()
     for module in _public_modules():
         for name in getattr(module, "__all__", ()):
-            try:
-                obj = getattr(module, name)
-            except (ModuleNotFoundError, AttributeError):
-                # A lazily imported name whose module is not written yet: nothing to
-                # document (``import eigenwalk`` itself checks what exists).
-                continue
+            obj = getattr(module, name, None)
+            if obj is None:
+                continue  # reported by test_every_name_in_all_exists
             if not (inspect.isfunction(obj) or inspect.isclass(obj)):
                 continue
             if not getattr(obj, "__module__", "").startswith("eigenwalk"):
@@ -69,6 +71,17 @@ def _public_objects() -> dict[str, object]:
             seen.add(id(obj))
             found[f"{module.__name__}.{name}"] = obj
     return found
+
+
+def test_every_name_in_all_exists():
+    missing = []
+    for module in _public_modules():
+        for name in getattr(module, "__all__", ()):
+            try:
+                getattr(module, name)
+            except (AttributeError, ModuleNotFoundError):
+                missing.append(f"{module.__name__}.{name}")
+    assert not missing, f"names listed in __all__ but not defined: {missing}"
 
 
 def _named_parameters(obj) -> list[str]:
@@ -218,10 +231,7 @@ def test_api_reference_covers_every_public_object():
     for module_name, names in _documented():
         module = importlib.import_module(module_name)
         for name in names:
-            try:
-                covered.add(id(getattr(module, name)))
-            except (ModuleNotFoundError, AttributeError):
-                continue
+            covered.add(id(getattr(module, name, None)))
     # Subcommand modules are documented on the CLI page, from the parser itself.
     missing = sorted(name for name, obj in _public_objects().items()
                      if id(obj) not in covered
@@ -370,6 +380,17 @@ def test_readme_example_runs(cmu_dir, tmp_path, monkeypatch):
     assert result.markers.shape == (6, 15, 3)
     assert (tmp_path / "prior.npz").is_file()
 
+    # The example of the tracking page, on the same video and prior.
+    camera.save(tmp_path / "camera.json")
+    (block,) = _code_blocks(DOCS / "tracking.rst")
+    block = block.replace("n_particles=2000", "n_particles=50")
+    truth = rendering.truth
+    namespace = {"frames": rendering.frames, "angles0": truth.angles[0],
+                 "translation0": truth.translation[0], "rotation0": truth.rotation[0]}
+    (tmp_path / "track.json").unlink()
+    exec(compile(block, "tracking.rst", "exec"), namespace)
+    assert TrackResult.load(tmp_path / "track.json").n_frames == 6
+
 
 def test_static_figures_are_small():
     figures = sorted((DOCS / "_static").glob("*.png"))
@@ -386,3 +407,46 @@ def test_make_figures_script_runs(tmp_path):
     assert result.returncode == 0, result.stderr[-3000:]
     made = sorted(p.name for p in tmp_path.glob("*.png"))
     assert made == sorted(p.name for p in (DOCS / "_static").glob("*.png"))
+
+
+def _run_blocks(page: str, namespace: dict | None = None) -> dict:
+    """Execute the Python blocks of a docs page in order, in one namespace."""
+    namespace = {"__name__": "__docs__"} if namespace is None else namespace
+    for number, block in enumerate(_code_blocks(DOCS / page)):
+        exec(compile(block, f"{page}, block {number + 1}", "exec"), namespace)
+    return namespace
+
+
+def test_filters_page_examples_run():
+    import numpy as np
+
+    namespace = _run_blocks("filters.rst")
+    pf, kf = namespace["pf"], namespace["kf"]
+    # The particle filter and the Kalman filter agree on this easy model.
+    assert np.allclose(pf.x, np.ravel(kf.x), atol=0.1)
+    assert namespace["saver"].x.shape == (50, 2)
+
+
+def test_diagnostics_page_example_runs(tmp_path, monkeypatch):
+    from eigenwalk.filters import LinearGaussianModel
+
+    model = LinearGaussianModel(F=[[1.0]], Q=[[0.1]], H=[[1.0]], R=[[0.5]], x0=[0.0],
+                                P0=[[1.0]])
+    _, zs = model.simulate(6, rng=0)
+    monkeypatch.chdir(tmp_path)
+    block = _code_blocks(DOCS / "diagnostics.rst")[0].replace("n_steps=2000", "n_steps=300")
+    namespace = {"model": model, "zs": zs, "k": 5}
+    exec(compile(block, "diagnostics.rst", "exec"), namespace)
+    assert namespace["check"].agrees
+    assert (tmp_path / "check.png").is_file()
+
+
+@pytest.mark.cmu
+def test_data_and_learning_page_examples_run(cmu_dir, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "cmu").symlink_to(cmu_dir)
+    namespace = _run_blocks("data.rst")
+    assert namespace["skeleton"].length_scale > 0
+    namespace = _run_blocks("learning.rst")
+    assert namespace["angles"].shape == (10, 19)
+    assert (tmp_path / "prior.npz").is_file()

@@ -13,6 +13,8 @@ from eigenwalk.errors import ParseError
 from eigenwalk.io import (load_npz, read_amc, read_asf, read_bvh, read_csv, save_npz,
                           write_csv)
 
+from test_io_bvh import SMALL as BVH
+
 SETTINGS = settings(max_examples=60, deadline=None,
                     suppress_health_check=[HealthCheck.function_scoped_fixture])
 
@@ -54,31 +56,7 @@ ASF = """\
     upper lower
   end
 """
-DOF = {"root": 6, "upper": 2, "lower": 1}
 COLUMNS = ["root"] * 6 + ["upper"] * 2 + ["lower"]
-
-BVH = """\
-HIERARCHY
-ROOT Hips
-{
-  OFFSET 0 0 0
-  CHANNELS 6 Xposition Yposition Zposition Zrotation Yrotation Xrotation
-  JOINT Knee
-  {
-    OFFSET 0 -10 0
-    CHANNELS 3 Zrotation Yrotation Xrotation
-    End Site
-    {
-      OFFSET 0 -10 0
-    }
-  }
-}
-MOTION
-Frames: 2
-Frame Time: 0.01
-1 2 3 10 20 30 1 2 3
-1.5 2 3 10 20 30 4 5 6
-"""
 
 finite = st.floats(min_value=-1e6, max_value=1e6, allow_nan=False, allow_infinity=False)
 

@@ -123,6 +123,14 @@ def test_candidates_need_two_full_cycles():
     assert candidate_periods(301).max() == 150
 
 
+@pytest.mark.parametrize("n_frames, period", [(240, 120), (300, 150)])
+def test_period_of_exactly_two_full_cycles_is_found(n_frames, period):
+    # the largest usable candidate: each phase mean rests on two frames
+    z = walk(n_frames, period, np.random.default_rng(n_frames))
+    est = estimate_period(z)
+    assert est.periods[-1] == period and est.period == period
+
+
 def test_too_short_sequence_is_an_error():
     seq = MotionSequence(np.zeros((99, 2)), ["a.rx", "b.rx"], subject="07", trial="01")
     with pytest.raises(InputError, match=r"07_01.*99 frames.*at least 100"):

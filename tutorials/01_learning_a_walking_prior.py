@@ -33,14 +33,15 @@ import numpy as np
 
 import eigenwalk
 from eigenwalk import CyclicPrior
-from eigenwalk.datasets import find_cmu, synthetic_walks
+from eigenwalk.datasets import CMU_TRAINING_SUBJECTS, find_cmu, synthetic_walks
 from eigenwalk.io import read_cmu_walks
-from eigenwalk.learn import FunctionalPCA, align, estimate_period, fill_missing
+from eigenwalk.learn import FunctionalPCA, align, estimate_period, fill_missing, fit_model
+from eigenwalk.learn.plots import write_plots
 
 SMALL = os.environ.get("EIGENWALK_TUTORIAL_SMALL") == "1"
-# Subjects a prior may be fitted on; 32, 35, 43, 49 and 55 are held out for evaluation.
-TRAINING = ("02", "05", "06", "10") if SMALL else (
-    "02", "05", "06", "07", "08", "10", "16", "38", "39")
+# Subjects a prior may be fitted on (the evaluation subjects, CMU_EVALUATION_SUBJECTS,
+# are held out for measuring only); the small run takes four of them.
+TRAINING = ("02", "05", "06", "10") if SMALL else CMU_TRAINING_SUBJECTS
 
 folder = None if os.environ.get("EIGENWALK_TUTORIAL_SYNTHETIC") == "1" else find_cmu()
 if folder is not None:
@@ -218,7 +219,7 @@ for method, values in errors.items():
 # %%
 prior = eigenwalk.learn_prior(walks, n_components=N_COMPONENTS, quiet=True)
 print(prior)
-report = prior.metadata["report"]
+report = prior.report  # also in prior.metadata["report"], saved with the prior
 print("first walk:", {k: report["sequences"][0][k] for k in ("period", "offset")})
 prior.save("walking_prior.npz")
 loaded = CyclicPrior.load("walking_prior.npz")
@@ -243,3 +244,16 @@ fig.tight_layout()
 fig.savefig("samples.png", dpi=80)
 print("angles at 3 phases:", prior.angles(np.array([0.0, 25.5, 99.9]),
                                            np.zeros((3, prior.n_components))).shape)
+
+# %% [markdown]
+# ## 6. The standard figures in one call
+#
+# `eigenwalk.learn.fit_model` runs the three stages and keeps everything they found (the
+# period estimates, the alignment and the functional PCA); `eigenwalk.learn.plots`
+# draws the paper-style figures from it, the same ones `eigenwalk learn --plots DIR`
+# writes.
+
+# %%
+model = fit_model(walks, n_components=N_COMPONENTS, quiet=True)
+for path in write_plots(model, prior, "learn_plots"):
+    print(path)

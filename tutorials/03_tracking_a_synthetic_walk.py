@@ -24,8 +24,10 @@
 # With the CMU data the prior is learned from the training subjects and the rendered
 # walk is a trial of an evaluation subject (35); without it both come from synthetic
 # walks of different subjects (`EIGENWALK_TUTORIAL_SYNTHETIC=1` forces them). Set
-# `EIGENWALK_TUTORIAL_SMALL=1` for a quick run (few frames, a small image, few particles:
-# the errors are then larger).
+# `EIGENWALK_TUTORIAL_SMALL=1` for a quick run (12 frames at 320x240, 200 particles: a few
+# seconds). The full settings (100 frames at 640x480, 1000 particles, three trackers)
+# take a few minutes; in one run they gave a mean 3D marker error of 90 mm with the
+# paper's likelihood, 76 mm anchored and 954 mm for the random-walk baseline.
 
 # %%
 import os
@@ -35,7 +37,7 @@ import numpy as np
 
 import eigenwalk
 from eigenwalk.body import Body
-from eigenwalk.datasets import find_cmu, synthetic_walks
+from eigenwalk.datasets import CMU_TRAINING_SUBJECTS, find_cmu, synthetic_walks
 from eigenwalk.evaluate import evaluate
 from eigenwalk.io import read_amc, read_cmu_walks
 from eigenwalk.render import camera_for_walk, render_walk
@@ -54,8 +56,7 @@ STEP = 4  # render every 4th mocap frame: 120 fps motion capture -> 30 fps video
 # %%
 folder = None if os.environ.get("EIGENWALK_TUTORIAL_SYNTHETIC") == "1" else find_cmu()
 if folder is not None:
-    training = ("02", "05", "06", "10") if SMALL else (
-        "02", "05", "06", "07", "08", "10", "16", "38", "39")
+    training = ("02", "05", "06", "10") if SMALL else CMU_TRAINING_SUBJECTS
     prior = eigenwalk.learn_prior(read_cmu_walks(folder, subjects=training, columns=None,
                                                  quiet=True), quiet=True)
     walk = read_amc(folder / "35" / "35_05.amc")          # evaluation subject 35

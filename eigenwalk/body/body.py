@@ -117,22 +117,37 @@ def _vec_rz_ry_rx(c: np.ndarray, s: np.ndarray) -> np.ndarray:
     """Row-major entries of ``Rz Ry Rx`` from cosines and sines (..., 3, n) -> (..., 9, n)."""
     cx, cy, cz = c[..., 0, :], c[..., 1, :], c[..., 2, :]
     sx, sy, sz = s[..., 0, :], s[..., 1, :], s[..., 2, :]
-    czsy, szsy = cz * sy, sz * sy
     out = np.empty(c.shape[:-2] + (9, c.shape[-1]))
-    out[..., 0, :] = cz * cy
-    out[..., 1, :] = czsy * sx - sz * cx
-    out[..., 2, :] = czsy * cx + sz * sx
-    out[..., 3, :] = sz * cy
-    out[..., 4, :] = szsy * sx + cz * cx
-    out[..., 5, :] = szsy * cx - cz * sx
-    out[..., 6, :] = -sy
-    out[..., 7, :] = cy * sx
-    out[..., 8, :] = cy * cx
+    # every product written in place: temporaries would cost more than the arithmetic
+    czsy, szsy, scratch = out[..., 6, :], out[..., 7, :], out[..., 8, :]
+    np.multiply(cz, sy, out=czsy)
+    np.multiply(sz, sy, out=szsy)
+    np.multiply(cz, cy, out=out[..., 0, :])
+    np.multiply(czsy, sx, out=out[..., 1, :])
+    out[..., 1, :] -= np.multiply(sz, cx, out=scratch)
+    np.multiply(czsy, cx, out=out[..., 2, :])
+    out[..., 2, :] += np.multiply(sz, sx, out=scratch)
+    np.multiply(sz, cy, out=out[..., 3, :])
+    np.multiply(szsy, sx, out=out[..., 4, :])
+    out[..., 4, :] += np.multiply(cz, cx, out=scratch)
+    np.multiply(szsy, cx, out=out[..., 5, :])
+    out[..., 5, :] -= np.multiply(cz, sx, out=scratch)
+    np.negative(sy, out=out[..., 6, :])
+    np.multiply(cy, sx, out=out[..., 7, :])
+    np.multiply(cy, cx, out=out[..., 8, :])
     return out
 
 
+def _slice_or_index(indices) -> slice | np.ndarray:
+    """A slice when ``indices`` are consecutive (views instead of copies), else an index array."""
+    indices = [int(i) for i in indices]
+    if indices and indices == list(range(indices[0], indices[0] + len(indices))):
+        return slice(indices[0], indices[0] + len(indices))
+    return np.array(indices, dtype=np.intp)
+
+
 # States per block of the forward kinematics (see Body._chunks).
-_CHUNK = 1024
+_CHUNK = 2048
 
 
 @dataclass(frozen=True)
@@ -384,13 +399,33 @@ class Body:
             P[j] = C[j] if p < 0 else A[p].T @ C[j]
         Q = np.transpose(C, (0, 2, 1)) @ A
         # vec(P M Q) = kron(P, Q^T) vec(M) for row-major vec.
-        self._kron = np.stack([np.kron(P[j], Q[j].T) for j in range(len(joints))])
-        self._source = source
-        self._offsets = offsets
+        kron = np.stack([np.kron(P[j], Q[j].T) for j in range(len(joints))])
+        depth = np.zeros(len(joints), dtype=int)
+        for j, parent in enumerate(self._joint_parent):
+            if parent >= 0:
+                depth[j] = depth[parent] + 1
+        # Evaluation order: level by level, each level's joints in the order of their
+        # parents, so that the chain reads its parents as one slice (or one broadcast
+        # joint) and writes each level as one slice: no gather or scatter copies.
+        sequence = [0]
+        for d in range(1, depth.max() + 1):
+            members = [j for j in range(len(joints)) if depth[j] == d]
+            members.sort(key=lambda j: sequence.index(self._joint_parent[j]))
+            sequence.extend(members)
+        position = np.empty(len(joints), dtype=np.intp)
+        position[sequence] = np.arange(len(joints))
+        self._position = position
+        self._levels = []
+        for d in range(1, depth.max() + 1):
+            members = [j for j in sequence if depth[j] == d]
+            above = [int(position[self._joint_parent[j]]) for j in members]
+            parent_at = above[0] if len(set(above)) == 1 else _slice_or_index(above)
+            self._levels.append((_slice_or_index(position[members]), parent_at,
+                                 offsets[members]))
         # Joints turning about a single axis (elbows, knees) use Rodrigues' formula
         # R(t) = I + sin t K + (1 - cos t) K^2, so N is linear in (1, sin t, 1 - cos t).
         hinge, hinge_source, hinge_basis = [], [], []
-        for j in range(len(joints)):
+        for j in sequence:
             used = np.flatnonzero(source[j] != zero)
             if j > 0 and len(used) == 1:
                 axis = int(used[0])
@@ -401,18 +436,16 @@ class Body:
                 hinge.append(j)
                 hinge_source.append(source[j, axis])
                 hinge_basis.append(np.column_stack([(P[j] @ t @ Q[j]).ravel() for t in terms]))
-        self._hinge = np.array(hinge, dtype=np.intp)
+        self._hinge_at = _slice_or_index(position[hinge])
         self._hinge_source = np.array(hinge_source, dtype=np.intp)
         self._hinge_basis = np.array(hinge_basis).reshape(len(hinge), 9, 3)
-        others = [j for j in range(len(joints)) if j not in hinge]
-        self._groups = [(np.array([j for j in others if orders[j] == order], dtype=np.intp), order)
-                        for order in sorted({orders[j] for j in others})]
-        depth = np.zeros(len(joints), dtype=int)
-        for j, parent in enumerate(self._joint_parent):
-            if parent >= 0:
-                depth[j] = depth[parent] + 1
-        self._levels = [(np.flatnonzero(depth == d), self._joint_parent[depth == d])
-                        for d in range(1, depth.max() + 1)]
+        others = [j for j in sequence if j not in hinge]
+        # (where in the sequence, angle rows, kron(P, Q^T), order) per Euler order
+        self._groups = []
+        for order in sorted({orders[j] for j in others}):
+            members = [j for j in others if orders[j] == order]
+            self._groups.append((_slice_or_index(position[members]), source[members],
+                                 kron[members], order))
 
         # Markers: (joint, vector in that joint's limb frame).
         self._marker_joint = np.array([joints.index(_MARKERS[m][0]) for m in MARKER_NAMES])
@@ -523,50 +556,62 @@ class Body:
         for start in range(0, n, _CHUNK):
             yield slice(start, min(start + _CHUNK, n))
 
-    def _frames(self, angles, translation, rotation) -> np.ndarray:
-        """Homogeneous limb transforms with the batch last, (L, 4, 4, B), from flat inputs.
+    def _frames(self, angles, translation, rotation, out: np.ndarray) -> np.ndarray:
+        """Limb transforms with the batch last, in evaluation order, from flat inputs.
 
-        The batch is the last (contiguous) axis so that every step is a few long vector
-        operations or one BLAS product per joint, whatever the batch size.
+        ``out`` (L, 4, 4, >= B) receives them (its last rows already hold 0 0 0 1); the
+        batch is the last (contiguous) axis so that every step is a few long vector
+        operations or one BLAS product per set of joints, whatever the batch size.
+        Returns the (L, 4, 4, B) view of ``out`` that was filled; limb l is at
+        ``self._position[l]``.
         """
         n = len(angles)
         n_angles = len(BODY_ANGLES)
+        out = out[..., :n]
         ext = np.empty((n_angles + 4, n))
         ext[:n_angles] = angles.T
         ext[n_angles:-1] = rotation.T
         ext[-1] = 0.0
         cos, sin = cos_sin(ext)                 # every angle's trigonometry in one pass
-        n_joints = len(self._joint_names)
-        N = np.empty((n_joints, 9, n))
+        N = np.empty((len(self._joint_names), 9, n))
         # One-axis joints: N = B0 + sin B1 + (1 - cos) B2 (Rodrigues), one BLAS product.
-        if len(self._hinge):
-            basis = np.empty((len(self._hinge), 3, n))
+        if len(self._hinge_source):
+            basis = np.empty((len(self._hinge_source), 3, n))
             basis[:, 0] = 1.0
             basis[:, 1] = sin[self._hinge_source]
             np.subtract(1.0, cos[self._hinge_source], out=basis[:, 2])
-            N[self._hinge] = np.matmul(self._hinge_basis, basis)
+            N[self._hinge_at] = np.matmul(self._hinge_basis, basis)
         # Other joints: the entries of M, then N = kron(P, Q^T) vec(M) per joint.
-        for joints, order in self._groups:
-            source = self._source[joints]
+        for at, source, kron, order in self._groups:
             if order == "XYZ":
                 vec_m = _vec_rz_ry_rx(cos[source], sin[source])
             else:
                 M = euler_matrix(np.moveaxis(ext[source], 1, -1), order)   # (G, n, 3, 3)
                 vec_m = np.moveaxis(M.reshape(M.shape[:-2] + (9,)), -1, 1)
-            N[joints] = np.matmul(self._kron[joints], vec_m)
-        N = N.reshape(n_joints, 3, 3, n)
-        out = np.empty((n_joints, 4, 4, n))
+            N[at] = np.matmul(kron, vec_m)
+        N = N.reshape(len(self._joint_names), 3, 3, n)
         F = out[:, :3, :3]
         p = out[:, :3, 3]
-        out[:, 3, :3] = 0.0
-        out[:, 3, 3] = 1.0
         F[0] = N[0]
         p[0] = translation.T
-        for level, parent in self._levels:
-            Fp = F[parent]
-            F[level] = np.einsum("jikb,jklb->jilb", Fp, N[level])
-            p[level] = p[parent] + np.einsum("jikb,jk->jib", Fp, self._offsets[level])
+        for at, parent, offsets in self._levels:
+            if isinstance(parent, int):
+                # every joint of the level hangs from the same one: broadcast it
+                np.einsum("ikb,jklb->jilb", F[parent], N[at], out=F[at])
+                np.einsum("ikb,jk->jib", F[parent], offsets, out=p[at])
+                p[at] += p[parent]
+            else:
+                np.einsum("jikb,jklb->jilb", F[parent], N[at], out=F[at])
+                np.einsum("jikb,jk->jib", F[parent], offsets, out=p[at])
+                p[at] += p[parent]
         return out
+
+    def _buffer(self, n: int) -> np.ndarray:
+        """Space for one block of :meth:`_frames`, its last rows set to 0 0 0 1."""
+        buffer = np.empty((len(self._joint_names), 4, 4, min(n, _CHUNK)))
+        buffer[:, 3, :3] = 0.0
+        buffer[:, 3, 3] = 1.0
+        return buffer
 
     def limb_transforms(self, angles: np.ndarray, translation: np.ndarray,
                         rotation: np.ndarray) -> np.ndarray:
@@ -591,12 +636,15 @@ class Body:
             broadcast.
         """
         (angles, translation, rotation), shape = self._inputs(angles, translation, rotation)
-        out = np.empty((len(angles), self.n_limbs, 4, 4))
-        out[..., 3, :3] = 0.0
-        out[..., 3, 3] = 1.0
-        for rows in self._chunks(len(angles)):
-            frames = self._frames(angles[rows], translation[rows], rotation[rows])
-            out[rows, :, :3] = np.moveaxis(frames[:, :3], -1, 0)
+        n = len(angles)
+        out = np.empty((n, self.n_limbs, 4, 4))
+        buffer = self._buffer(n)
+        for rows in self._chunks(n):
+            frames = self._frames(angles[rows], translation[rows], rotation[rows], buffer)
+            # one transposing copy per limb, while the block is still in cache
+            block = out[rows]
+            for limb, at in enumerate(self._position):
+                np.copyto(block[:, limb], np.moveaxis(frames[at], -1, 0))
         return out.reshape(shape + out.shape[1:])
 
     def markers(self, angles: np.ndarray, translation: np.ndarray,
@@ -617,13 +665,15 @@ class Body:
             of the neck), head the end of the head bone.
         """
         (angles, translation, rotation), shape = self._inputs(angles, translation, rotation)
-        out = np.empty((len(angles), len(MARKER_NAMES), 3))
-        joint = self._marker_joint
-        for rows in self._chunks(len(angles)):
-            frames = self._frames(angles[rows], translation[rows], rotation[rows])
+        n = len(angles)
+        out = np.empty((n, len(MARKER_NAMES), 3))
+        buffer = self._buffer(n)
+        joint = self._position[self._marker_joint]
+        for rows in self._chunks(n):
+            frames = self._frames(angles[rows], translation[rows], rotation[rows], buffer)
             F, p = frames[joint, :3, :3], frames[joint, :3, 3]
-            out[rows] = np.moveaxis(p + np.einsum("mikb,mk->mib", F, self._marker_offset),
-                                    -1, 0)
+            p += np.einsum("mikb,mk->mib", F, self._marker_offset)
+            out[rows] = np.moveaxis(p, -1, 0)
         return out.reshape(shape + out.shape[1:])
 
     def surface_samples(self, n_per_limb: int,

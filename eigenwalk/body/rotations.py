@@ -26,14 +26,13 @@ def cos_sin(angle: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     angle = np.asarray(angle, dtype=np.float64)
     t = np.multiply(angle.reshape(-1), 0.5)       # a 1-d array even for a scalar
     np.tan(t, out=t)
-    t2 = t * t
-    inv = t2 + 1.0
-    np.reciprocal(inv, out=inv)
-    cos = np.subtract(1.0, t2, out=t2)
-    cos *= inv
-    t *= 2.0
-    t *= inv
-    return cos.reshape(angle.shape), t.reshape(angle.shape)
+    # h = 2 / (1 + t^2): cos = h - 1 and sin = h t
+    h = np.multiply(t, t)
+    h += 1.0
+    np.divide(2.0, h, out=h)
+    t *= h
+    h -= 1.0
+    return h.reshape(angle.shape), t.reshape(angle.shape)
 
 
 def check_order(order: str, what: str = "order") -> str:

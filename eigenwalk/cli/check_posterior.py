@@ -42,12 +42,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="checked frame index K (>= 1, 0-based)")
     parser.add_argument("--out", required=True, help="output JSON of the check")
     parser.add_argument("--dims", default=None,
-                        help="comma-separated state names to compare, e.g. c0,c1,phase "
-                             "(default: all); every dimension is sampled either way")
+                        help="comma-separated state names to compare, e.g. c0,c1,phase; "
+                             "omitted: all. Every dimension is sampled either way")
     parser.add_argument("--steps", type=int, default=2000,
                         help="MCMC steps per walker, burn-in (a quarter) included")
     parser.add_argument("--walkers", type=int, default=None,
-                        help="number of walkers (default max(32, 4 d), d the state dimension)")
+                        help="number of walkers; omitted: max(32, 4 d), d the state dimension")
     parser.add_argument("--seed", type=int, default=0, help="seed of the MCMC run")
     parser.add_argument("--ancestor", type=_ancestor, default=4,
                         help="likelihood's previous state: an integer k (the k most "
@@ -57,14 +57,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--hdf5", default=None,
                         help="keep the chain in this HDF5 file, group frame_KKKK (needs h5py)")
     parser.add_argument("--video", default=None,
-                        help="the tracked video (default: the track file's metadata 'video')")
+                        help="the tracked video; omitted: the track file's metadata 'video'")
     parser.add_argument("--prior", default=None,
-                        help="the prior .npz (default: metadata 'prior'); cyclic runs only")
+                        help="the prior .npz; omitted: metadata 'prior' (cyclic runs only)")
     parser.add_argument("--camera", default=None,
-                        help="camera JSON (default: metadata 'camera')")
+                        help="camera JSON; omitted: metadata 'camera'")
     parser.add_argument("--skeleton", default=None,
-                        help="ASF skeleton of the body (default: metadata 'skeleton', else "
-                             "the default body)")
+                        help="ASF skeleton of the body; omitted: metadata 'skeleton', else "
+                             "the default body")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
 
 

@@ -19,9 +19,15 @@ HELP = ("fill missing joint angles of cyclic motion files (AMC/BVH/CSV/NPZ) from
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    """Options of ``eigenwalk fill``."""
+    """Add the options of ``eigenwalk fill``.
+
+    Parameters
+    ----------
+    parser : argparse.ArgumentParser
+        The subcommand's parser.
+    """
     add_model_arguments(parser)
-    parser.add_argument("--out", required=True, metavar="DIR",
+    parser.add_argument("--out", required=True, default=argparse.SUPPRESS, metavar="DIR",
                         help="folder for the filled sequences (created)")
     parser.add_argument("--format", choices=("csv", "npz"), default="csv",
                         help="file format of the filled sequences (angles in radians, "
@@ -33,7 +39,18 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    """Read, fill, write; returns the exit status."""
+    """Read, fill, write.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        Parsed options of :func:`add_arguments`.
+
+    Returns
+    -------
+    int
+        Exit status (0).
+    """
     from ..io import save_npz, write_csv
     from ..learn import fill_missing
 

@@ -9,6 +9,7 @@ from pathlib import Path
 
 from .._progress import progress
 from ..errors import InputError
+from ..motion import MotionSequence
 
 __all__ = ["NAME", "HELP", "add_arguments", "run", "parse_periods", "collect_files",
            "read_sequences", "add_model_arguments"]
@@ -22,7 +23,23 @@ MOTION_SUFFIXES = (".amc", ".bvh", ".csv", ".npz")
 
 
 def parse_periods(text: str) -> range:
-    """``"LO:HI"`` (frames, both included) as a range; InputError naming the value else."""
+    """Parse a ``--periods`` value.
+
+    Parameters
+    ----------
+    text : str
+        ``"LO:HI"``, whole frames, both ends included, ``2 <= LO <= HI``.
+
+    Returns
+    -------
+    range
+        ``range(LO, HI + 1)``.
+
+    Raises
+    ------
+    InputError
+        Naming the value, for any other form.
+    """
     parts = text.split(":")
     try:
         low, high = (int(p) for p in parts)
@@ -43,6 +60,16 @@ def _periods_argument(text: str) -> range:
 
 def collect_files(paths: list[str]) -> list[Path]:
     """Motion files named by ``paths``; a folder contributes its motion files (recursively).
+
+    Parameters
+    ----------
+    paths : list of str
+        Files and folders from the command line.
+
+    Returns
+    -------
+    list of pathlib.Path
+        The files, in command-line order (a folder's sorted), each once.
 
     Raises
     ------
@@ -68,12 +95,33 @@ def collect_files(paths: list[str]) -> list[Path]:
 
 
 def read_sequences(paths: list[str], missing_value: float | None, label: str | None,
-                   quiet: bool | None):
-    """Read every motion file of ``paths``; returns (sequences, skipped notes).
+                   quiet: bool | None) -> tuple[list[MotionSequence], list[str]]:
+    """Read every motion file of ``paths``.
 
-    ``missing_value`` applies to AMC files (the only format that writes occlusions as
-    a number). With ``label``, a file that records another label is skipped (and
-    listed), an unlabelled one takes ``label``.
+    Parameters
+    ----------
+    paths : list of str
+        Files and folders (see :func:`collect_files`).
+    missing_value : float or None
+        Applied to AMC files only (the only format that writes occlusions as a number;
+        file units).
+    label : str or None
+        A file that records another label is skipped (and listed), an unlabelled one
+        takes ``label``; None keeps every file.
+    quiet : bool or None
+        Progress bar control (None: shown on a terminal only).
+
+    Returns
+    -------
+    sequences : list of MotionSequence
+        The sequences read.
+    skipped : list of str
+        One note per skipped file.
+
+    Raises
+    ------
+    InputError
+        When no sequence is left.
     """
     import dataclasses
 
@@ -95,39 +143,65 @@ def read_sequences(paths: list[str], missing_value: float | None, label: str | N
 
 
 def add_model_arguments(parser: argparse.ArgumentParser) -> None:
-    """Options shared by ``learn`` and ``fill``."""
+    """Add the options shared by ``learn`` and ``fill``.
+
+    Parameters
+    ----------
+    parser : argparse.ArgumentParser
+        The subcommand's parser.
+    """
     parser.add_argument("paths", nargs="+", metavar="PATH",
                         help="motion files (.amc with its SS.asf beside it, .bvh, .csv, .npz) "
                              "or folders searched recursively for them")
     parser.add_argument("--missing-value", type=float, default=None, metavar="V",
-                        help="value an AMC file writes for an occluded angle (CMU: 0); "
-                             "default: none, every value is an observation")
-    parser.add_argument("--periods", type=_periods_argument, default=range(50, 251),
+                        help="value an AMC file writes for an occluded angle, in the "
+                             "file's units (CMU: 0; other formats store NaN); None: every value is an "
+                             "observation")
+    # a string default goes through ``type`` too, and the help shows it as typed
+    parser.add_argument("--periods", type=_periods_argument, default="50:250",
                         metavar="LO:HI",
-                        help="candidate gait periods in frames, both ends included "
-                             "(default 50:250; at 120 fps 0.42-2.1 s)")
+                        help="candidate gait periods in frames, both ends included (50:250 "
+                             "is 0.42-2.1 s at 120 fps); a sequence uses those with two "
+                             "full cycles in it")
     parser.add_argument("--components", type=int, default=5, metavar="Q",
-                        help="number of eigencurves q")
+                        help="number of eigencurves q (>= 1)")
     parser.add_argument("--label", default=None,
                         help="motion class (e.g. walk): files labelled otherwise are "
-                             "skipped and listed, unlabelled ones take it (default: keep all)")
+                             "skipped and listed, unlabelled ones take it; None keeps all")
     parser.add_argument("--quiet", action="store_true", help="no progress bars")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    """Options of ``eigenwalk learn``."""
+    """Add the options of ``eigenwalk learn``.
+
+    Parameters
+    ----------
+    parser : argparse.ArgumentParser
+        The subcommand's parser.
+    """
     add_model_arguments(parser)
-    parser.add_argument("--out", required=True, metavar="PRIOR.npz",
-                        help="where to write the prior (.npz)")
+    parser.add_argument("--out", required=True, default=argparse.SUPPRESS,
+                        metavar="PRIOR.npz", help="where to write the prior (.npz)")
     parser.add_argument("--report", default=None, metavar="REPORT.json",
-                        help="also write the learning report as JSON (default: none)")
+                        help="also write the learning report as JSON")
     parser.add_argument("--plots", default=None, metavar="DIR",
                         help="also write PNG figures (SNR curves, aligned sequences, "
-                             "components +- 2 sd, explained variance) to DIR (default: none)")
+                             "components +- 2 sd, explained variance) to DIR")
 
 
 def run(args: argparse.Namespace) -> int:
-    """Read, learn, write; returns the exit status."""
+    """Read, learn, write.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        Parsed options of :func:`add_arguments`.
+
+    Returns
+    -------
+    int
+        Exit status (0).
+    """
     from ..learn.pipeline import fit_model, prior_from_model
 
     quiet = True if args.quiet else None

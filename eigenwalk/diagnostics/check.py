@@ -301,6 +301,9 @@ class PosteriorCheck:
     def summary(self) -> str:
         """A few lines for a terminal: the verdict and a row per dimension."""
         head = "agrees" if self.agrees else "DISAGREES"
+        if self.pf_degenerate:
+            head += (f" (degenerate cloud: ESS {self.pf_ess:.1f} < "
+                     f"{self.thresholds.min_pf_ess:g})")
         lines = [f"posterior check: {head} (pf ESS {self.pf_ess:.1f}, mean acceptance "
                  f"{np.mean(self.acceptance_fraction):.2f}"
                  + (", chain too short for a reliable autocorrelation time" if

@@ -89,7 +89,10 @@ def plot_check(check: PosteriorCheck, path: str | PathLike, max_points: int = 20
                 ax.set_yticklabels([])
             ax.tick_params(labelsize=6)
     axes[0, 0].legend(fontsize=7, loc="upper right")
-    verdict = "agrees" if check.agrees else "disagrees: " + ", ".join(check.disagreeing_dims)
+    reasons = list(check.disagreeing_dims)
+    if check.pf_degenerate:
+        reasons.append("degenerate cloud")
+    verdict = "agrees" if check.agrees else "disagrees: " + ", ".join(reasons)
     figure.suptitle(f"posterior check ({verdict}; filter ESS {check.pf_ess:.0f})", fontsize=9)
     figure.tight_layout()
     figure.savefig(path, dpi=dpi)

@@ -52,17 +52,12 @@ __all__ = [
 Resampler = Callable[[np.ndarray, np.random.Generator], np.ndarray]
 
 
-def _cumulative(weights: np.ndarray) -> tuple[np.ndarray, int]:
-    """Validated cumulative distribution of ``weights`` ending at exactly 1.0.
-
-    Returns the cumulative sum (N,) and the index of the last positive weight, the
-    largest index any uniform in [0, 1] may be mapped to.
-    """
+def _checked(weights: np.ndarray) -> tuple[np.ndarray, float]:
+    """``weights`` as a 1-D float array, with its total, after checking that they are valid."""
     w = np.asarray(weights, dtype=float)
     if w.ndim != 1 or w.size == 0:
         raise InputError(f"weights must be a non-empty 1-D array, got shape {w.shape}")
-    c = np.cumsum(w)
-    total = c[-1]
+    total = float(np.sum(w))
     # One cheap test on the hot path (NaN fails >= 0, inf makes the total infinite);
     # the specific message is worked out only when it fails.
     if not (np.isfinite(total) and total > 0 and np.all(w >= 0)):
@@ -73,11 +68,17 @@ def _cumulative(weights: np.ndarray) -> tuple[np.ndarray, int]:
             bad = int(np.flatnonzero(w < 0)[0])
             raise InputError(f"weights must be non-negative; weights[{bad}] = {w[bad]}")
         raise InputError("weights sum to zero; at least one weight must be positive")
-    return _normalise_cumulative(c)
+    return w, total
 
 
-def _normalise_cumulative(c: np.ndarray) -> tuple[np.ndarray, int]:
-    """Divide a cumulative sum of valid weights by its total, in place; see _cumulative."""
+def _cumulative(weights: np.ndarray) -> tuple[np.ndarray, int]:
+    """Validated cumulative distribution of ``weights`` ending at exactly 1.0.
+
+    Returns the cumulative sum (N,) and the index of the last positive weight, the
+    largest index any uniform in [0, 1] may be mapped to.
+    """
+    w, _ = _checked(weights)
+    c = np.cumsum(w)
     c /= c[-1]
     # Trailing zero weights add exactly 0, so c equals 1.0 from the last positive weight on.
     last = int(np.searchsorted(c, 1.0, side="left"))
@@ -163,35 +164,36 @@ def systematic(weights: np.ndarray, rng: np.random.Generator | int | None = None
     indexes : ndarray of intp, shape (N,)
         Ancestor indices, sorted ascending.
     """
-    c, last = _cumulative(weights)
-    return _systematic_from_cumulative(c, last, as_generator(rng).random())
+    w, total = _checked(weights)
+    return _systematic_trusted(w, total, as_generator(rng))
 
 
-def _systematic_from_cumulative(c: np.ndarray, last: int, offset: float,
-                                scratch: _Scratch | None = None) -> np.ndarray:
-    """Systematic indices from :func:`_cumulative`'s output (overwritten) and the uniform U."""
-    n = c.size
-    # The points below c are k = 0 .. ceil(N c - U) - 1: counted in O(N), no search needed.
-    c *= n
-    c -= offset
-    below = np.empty(n, dtype=_count_dtype(n)) if scratch is None else scratch.below
-    np.ceil(c, out=below, casting="unsafe")
-    # N - U rounds to N - 1 when U is within 2**-53 of 1: the last point belongs below 1.
-    below[last:] = n
-    return _from_counts_below(below, None if scratch is None else scratch.marks)
-
-
-def _systematic_trusted(weights: np.ndarray, rng: np.random.Generator,
+def _systematic_trusted(weights: np.ndarray, total: float, rng: np.random.Generator,
                         scratch: _Scratch | None = None) -> np.ndarray:
-    """:func:`systematic` without the input checks, for weights known to be valid.
+    """:func:`systematic` for weights known to be valid, with their total ``np.sum(weights)``.
 
     The filter's weights are exponentials of finite log-weights (non-negative, largest
-    1): checking them again would cost two passes over N per resampling. Gives exactly
-    the indices :func:`systematic` gives for the same weights and generator state.
+    1) whose total it has computed already: checking them again would cost passes over N
+    on every resampling. Gives exactly the indices of :func:`systematic` for the same
+    weights and generator state.
     """
-    c = np.cumsum(weights, out=None if scratch is None else scratch.cumulative)
-    c, last = _normalise_cumulative(c)
-    return _systematic_from_cumulative(c, last, rng.random(), scratch)
+    n = weights.size
+    offset = rng.random()
+    # Point k = (U + k) / N lies below the cumulative weight C_j iff k < y_j = N C_j - U,
+    # so particle j has ceil(y_j) points below it: counted in O(N), no search needed.
+    # Scaling the weights first and taking U from the first one gives y in two passes.
+    y = np.multiply(weights, n / total, out=None if scratch is None else scratch.cumulative)
+    y[0] -= offset
+    np.cumsum(y, out=y)
+    below = np.empty(n, dtype=_count_dtype(n)) if scratch is None else scratch.below
+    np.ceil(y, out=below, casting="unsafe")
+    # Round-off guard: y ends at N - U only up to round-off, so it may end a hair below
+    # N - 1 (U within 2**-53 of 1) or above N (U near 0). From the last positive weight
+    # on (trailing zeros add exactly 0) and wherever y > N, every point lies below.
+    last = int(np.searchsorted(y, y[-1], side="left"))
+    past = int(np.searchsorted(y, n, side="right"))
+    below[min(last, past):] = n
+    return _from_counts_below(below, None if scratch is None else scratch.marks)
 
 
 def stratified(weights: np.ndarray, rng: np.random.Generator | int | None = None) -> np.ndarray:

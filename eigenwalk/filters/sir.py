@@ -254,7 +254,7 @@ def resample_if_needed(weights: Weights, ess_threshold: float, resample: Callabl
     if not (ess_threshold >= 1 or ess < ess_threshold * n):
         return None, ess
     if resample is _SYSTEMATIC:
-        return _systematic_trusted(weights.w, rng, scratch), ess
+        return _systematic_trusted(weights.w, weights.mass, rng, scratch), ess
     if resample in _TRUSTED:
         return resample(weights.w, rng), ess
     idx = check_indexes(resample(weights.normalised(), rng), n,

@@ -27,6 +27,11 @@ def read_npz_arrays(path: Path, keys: Collection[str],
         The exception raised (with the file named) when the file is absent, truncated,
         not an archive, holds other arrays, or holds an object array (pickle is never
         loaded). A ``header`` array, when among ``keys``, must be one string.
+
+    Returns
+    -------
+    dict of str to ndarray
+        Every array of ``keys``, read into memory.
     """
     if not path.is_file():
         raise error("no such file", path)

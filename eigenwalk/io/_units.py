@@ -18,7 +18,17 @@ _METRES_PER_INCH = 2.54 / 100.0
 
 
 def angle_factor(unit: str) -> float:
-    """Radians per ``unit`` (``"deg"`` or ``"rad"``, case-insensitive).
+    """Radians per unit of an angle.
+
+    Parameters
+    ----------
+    unit : str
+        ``"deg"``/``"degrees"`` or ``"rad"``/``"radians"``, case-insensitive.
+
+    Returns
+    -------
+    float
+        Radians per ``unit``.
 
     Raises
     ------
@@ -30,7 +40,20 @@ def angle_factor(unit: str) -> float:
 
 
 def to_radians(values: np.ndarray, unit: str = "deg") -> np.ndarray:
-    """``values`` (any shape) given in ``unit`` converted to radians (float64)."""
+    """Angles converted to radians.
+
+    Parameters
+    ----------
+    values : array_like, any shape
+        Angles in ``unit``.
+    unit : str
+        As for :func:`angle_factor` (default degrees).
+
+    Returns
+    -------
+    ndarray, same shape, float64
+        Radians.
+    """
     return np.asarray(values, dtype=np.float64) * angle_factor(unit)
 
 
@@ -39,5 +62,15 @@ def inch_length_scale(length: float) -> float:
 
     CMU's FAQ: the lengths on disk are inches times ``length`` (0.45), so one unit is
     ``(1 / length) * 2.54 / 100`` metres (0.056444 m for 0.45).
+
+    Parameters
+    ----------
+    length : float
+        The ASF's ``:units length`` value.
+
+    Returns
+    -------
+    float
+        Metres per ASF length unit.
     """
     return (1.0 / length) * _METRES_PER_INCH

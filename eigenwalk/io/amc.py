@@ -29,7 +29,18 @@ _CMU_NAME = re.compile(r"^(\d+)_(\d+)$")
 
 
 def split_cmu_name(path: str | os.PathLike) -> tuple[str, str] | None:
-    """``("07", "01")`` for a file named ``07_01.amc`` (or ``.bvh``), else None."""
+    """Subject and trial of a CMU file name.
+
+    Parameters
+    ----------
+    path : str or path-like
+        A file such as ``07_01.amc`` (or ``.bvh``).
+
+    Returns
+    -------
+    tuple of str or None
+        ``("07", "01")`` for ``07_01.amc``; None for a name of another form.
+    """
     match = _CMU_NAME.match(Path(path).stem)
     return (match.group(1), match.group(2)) if match else None
 

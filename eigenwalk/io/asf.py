@@ -115,7 +115,23 @@ class Skeleton:
     source: str | None = field(default=None, repr=False)
 
     def children(self, name: str) -> tuple[str, ...]:
-        """Names of the bones whose parent is ``name`` (``"root"`` allowed), in file order."""
+        """The bones attached to one bone.
+
+        Parameters
+        ----------
+        name : str
+            A bone name, or ``"root"``.
+
+        Returns
+        -------
+        tuple of str
+            Names of the bones whose parent is ``name``, in file order.
+
+        Raises
+        ------
+        KeyError
+            For an unknown bone.
+        """
         if name != "root" and name not in self.bones:
             raise KeyError(f"no bone named {name!r} in skeleton {self.name!r}")
         return tuple(b for b in self.bones if self.parents[b] == name)

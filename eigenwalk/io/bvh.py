@@ -120,6 +120,18 @@ def is_cgspeed_tpose(first: np.ndarray, second: np.ndarray, names: list[str]) ->
     The signature (true of all 39 cgspeed files in the shared data): the root's rotation
     channels are exactly 0, its position equals the next frame's exactly, and every
     rotation value is a whole number of degrees.
+
+    Parameters
+    ----------
+    first, second : ndarray, shape (c,)
+        The first two raw frames, in file units (degrees, file lengths).
+    names : list of str
+        The c channel names (``joint.rx``, ``joint.tx``, ...), root first.
+
+    Returns
+    -------
+    bool
+        True when ``first`` has the T-pose signature.
     """
     root = names[0].split(".")[0]
     root_rot = [i for i, n in enumerate(names) if n.startswith(root + ".r")]

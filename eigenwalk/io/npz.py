@@ -29,6 +29,13 @@ _KEYS = ("angles", "names", "header")
 def save_npz(path: str | os.PathLike, seq: MotionSequence) -> Path:
     """Write ``seq`` to ``path`` (the name is used as given).
 
+    Parameters
+    ----------
+    path : str or path-like
+        Target ``.npz`` file; overwritten if present.
+    seq : MotionSequence
+        The sequence (radians; metres for ``.tx``/``.ty``/``.tz`` columns; NaN = missing).
+
     Returns
     -------
     pathlib.Path
@@ -46,6 +53,16 @@ def save_npz(path: str | os.PathLike, seq: MotionSequence) -> Path:
 
 def load_npz(path: str | os.PathLike) -> MotionSequence:
     """Read a sequence written by :func:`save_npz`.
+
+    Parameters
+    ----------
+    path : str or path-like
+        An ``.npz`` file written by :func:`save_npz`.
+
+    Returns
+    -------
+    MotionSequence
+        With ``source`` set to ``path``.
 
     Raises
     ------

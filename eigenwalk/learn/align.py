@@ -145,7 +145,20 @@ class Alignment:
     names: tuple[str, ...]
 
     def phases(self, index: int, n_frames: int) -> np.ndarray:
-        """Phase in [0, 1) of each frame (n_frames,) of sequence ``index``."""
+        """Phase of every frame of one aligned sequence.
+
+        Parameters
+        ----------
+        index : int
+            The sequence, in the order given to :func:`align`.
+        n_frames : int
+            Its length T in frames.
+
+        Returns
+        -------
+        ndarray, shape (n_frames,)
+            ``((t + o) mod p) / p`` in [0, 1), cycles.
+        """
         p = int(self.periods[index])
         return ((np.arange(n_frames) + int(self.offsets[index])) % p) / p
 
@@ -282,6 +295,7 @@ def align(seqs: Sequence[MotionSequence], periods: Sequence[int], n_knots: int =
     Returns
     -------
     Alignment
+        Offsets (frames), the reference spline, and the error of every iteration.
 
     Raises
     ------

@@ -24,6 +24,18 @@ def reconstruct(model: LearnedModel, index: int) -> np.ndarray:
     ``u``, interpolated linearly between the ``n_samples`` phase samples (periodically,
     past the last sample back to the first). A cycle that had no observation at all (not
     in the design matrix) uses the mean scores of the sequence's other cycles.
+
+    Parameters
+    ----------
+    model : LearnedModel
+        From :func:`~eigenwalk.learn.fit_model`.
+    index : int
+        The sequence, in the order given to :func:`~eigenwalk.learn.fit_model`.
+
+    Returns
+    -------
+    ndarray, shape (T_i, m)
+        Reconstructed angles (radians) of every frame, in ``model.columns`` order.
     """
     fpca = model.fpca
     seq = model.sequences[index]

@@ -120,6 +120,13 @@ def dissect_cycles(seqs: Sequence[MotionSequence], periods: Sequence[int],
     Returns
     -------
     CycleData
+        Resampled values and mask (R, T, m) of the cycles with an observation.
+
+    Raises
+    ------
+    InputError
+        Mismatched columns, periods or offsets, bad counts or ``penalty``, or no
+        observed cycle at all.
     """
     data, periods = _check_sequences(seqs, periods)
     offsets = np.asarray(offsets)
@@ -130,6 +137,9 @@ def dissect_cycles(seqs: Sequence[MotionSequence], periods: Sequence[int],
     n_samples = _check_count("n_samples", n_samples, 4)
     n_intervals = _check_count("n_intervals", n_intervals, 1)
     margin = _check_count("margin", margin, 0)
+    if not (isinstance(penalty, (int, float, np.integer, np.floating)) and penalty >= 0
+            and np.isfinite(penalty)):
+        raise InputError(f"penalty must be a finite number >= 0, got {penalty!r}")
     m = data[0].shape[1]
     n_basis = n_intervals + 3
     second = np.diff(np.eye(n_basis), n=2, axis=0)
@@ -209,15 +219,15 @@ class FunctionalPCA:
     X_ : ndarray, shape (R, T m)
         Imputed design matrix (flattened (T, m) rows).
     mask_ : ndarray of bool, shape (R, T m)
-        True where X_ was observed.
+        True where ``X_`` was observed.
     cycles_ : ndarray of int, shape (R, 2)
         (sequence index, cycle number) of each row.
     dropped_cycles_ : list of tuple
-        Cycles with no observation, not in X_.
+        Cycles with no observation, not in ``X_``.
     n_iter_ : int
         Iterations run; each is one imputation step, then (unless it converged) one more
         step and one SQUAREM-extrapolated step, the better of which is kept.
-    errors_ : ndarray, shape (n_iter_,) or (n_iter_ + 1,)
+    errors_ : ndarray, shape ``(n_iter_,)`` or ``(n_iter_ + 1,)``
         Observed-entry residual norm ``||M * (X - X4)||`` (radians) at the start of each
         iteration (and of the final state when it improved on the last); non-increasing.
     converged_ : bool
@@ -379,10 +389,20 @@ class FunctionalPCA:
             raise InputError("this FunctionalPCA is not fitted yet; call fit first")
 
     def transform(self, cycles: np.ndarray) -> np.ndarray:
-        """Coefficients (n, q) of resampled cycles (n, T, m); NaN entries are ignored.
+        """Coefficients of resampled cycles; NaN entries are ignored.
 
         With missing entries the coefficients are the least-squares fit to the observed
         ones (the eigencurves are not orthogonal on a subset).
+
+        Parameters
+        ----------
+        cycles : array_like, shape (n, T, m) or (T, m)
+            Cycles at the ``n_samples`` phases ``j / T``, radians, NaN = missing.
+
+        Returns
+        -------
+        ndarray, shape (n, q) or (q,)
+            Coefficients of the eigencurves (radians, as ``scores_``).
         """
         self._check_fitted()
         c = np.asarray(cycles, dtype=np.float64)
@@ -402,7 +422,18 @@ class FunctionalPCA:
         return result[0] if single else result
 
     def inverse_transform(self, coeffs: np.ndarray) -> np.ndarray:
-        """Cycles (n, T, m) from coefficients (n, q): ``mean_ + coeffs @ components_``."""
+        """Cycles from eigencurve coefficients.
+
+        Parameters
+        ----------
+        coeffs : array_like, shape (..., q)
+            Coefficients, as returned by :meth:`transform`.
+
+        Returns
+        -------
+        ndarray, shape (..., T, m)
+            ``mean_ + sum_k coeffs_k components_k``, radians.
+        """
         self._check_fitted()
         c = np.asarray(coeffs, dtype=np.float64)
         if c.shape[-1] != self.components_.shape[0]:

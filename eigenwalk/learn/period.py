@@ -265,10 +265,10 @@ def estimate_period(seq: MotionSequence | np.ndarray,
     A multiple ``j p`` of the true period folds the data as well as ``p`` does, so its
     ratio is about as high, or higher (each phase mean rests on fewer frames, and a
     period that is not a whole number of frames folds better at a multiple).
-    The maximiser is therefore replaced by its largest sub-multiple ``best / j`` (the
-    SNR's local maximum within 3% of ``best / j``) whose phase means explain at least
-    :data:`MULTIPLE_RATIO` (0.8) of the variance fraction (mean over angles) that the
-    maximiser's explain.
+    The maximiser ``best`` is therefore replaced by its sub-multiple of largest ``j``
+    (the SNR's local maximum within 3% of ``best / j``) whose phase means explain at
+    least :data:`MULTIPLE_RATIO` (0.8) of the variance fraction (mean over angles) that
+    the maximiser's explain.
 
     Parameters
     ----------
@@ -281,6 +281,7 @@ def estimate_period(seq: MotionSequence | np.ndarray,
     Returns
     -------
     PeriodEstimate
+        The period (frames), the candidates and the summed and per-angle SNR curves.
 
     Raises
     ------

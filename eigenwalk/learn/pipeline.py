@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -14,6 +15,9 @@ from ..motion import MotionSequence
 from .align import Alignment, align
 from .fpca import FunctionalPCA
 from .period import DEFAULT_PERIODS, PeriodEstimate, estimate_period
+
+if TYPE_CHECKING:
+    from ..prior import CyclicPrior
 
 __all__ = ["learn_prior", "learning_columns", "LearnedModel", "fit_model", "stride_lengths",
            "prior_from_model"]
@@ -28,6 +32,7 @@ def learning_columns(seqs: Sequence[MotionSequence],
     Parameters
     ----------
     seqs : list of MotionSequence
+        The training sequences.
     columns : sequence of str, optional
         Explicit choice; every sequence must have them.
 
@@ -69,6 +74,18 @@ def stride_lengths(seqs: Sequence[MotionSequence], periods: Sequence[int]) -> np
     The speed is the length of the least-squares slope of (root.tx, root.tz) against
     the frame number (CMU's y axis is vertical), so a straight walk's sensor noise and
     sway average out; stride = speed x period.
+
+    Parameters
+    ----------
+    seqs : list of MotionSequence
+        Sequences, with ``root.tx`` and ``root.tz`` in metres where known.
+    periods : sequence of int, length n
+        Gait period of each sequence, frames.
+
+    Returns
+    -------
+    ndarray, shape (n,)
+        Metres per cycle; NaN for a sequence without root position (or < 2 frames of it).
     """
     out = np.full(len(seqs), np.nan)
     for i, (seq, p) in enumerate(zip(seqs, periods)):
@@ -108,7 +125,17 @@ class LearnedModel:
     strides: np.ndarray
 
     def report(self) -> dict:
-        """JSON-ready summary: per-sequence period, offset and SNR peak; iterations, errors."""
+        """JSON-ready summary of the fit.
+
+        Returns
+        -------
+        dict
+            ``columns``; ``sequences`` (per sequence: source, subject, trial, label,
+            frames, missing fraction, period and SNR-maximising period in frames, SNR
+            peak, offset in frames, cycles kept, stride length in metres or None);
+            ``alignment`` and ``fpca`` (iterations, convergence, errors, explained
+            variance ratio, singular values, settings).
+        """
         fpca, al = self.fpca, self.alignment
         rows_per_seq = np.bincount(fpca.cycles_[:, 0], minlength=len(self.sequences))
         sequences = []
@@ -147,11 +174,20 @@ def fit_model(seqs: Sequence[MotionSequence], n_components: int = 5,
               quiet: bool | None = None) -> LearnedModel:
     """Run period estimation, alignment and functional PCA on ``seqs``.
 
-    Parameters are those of :func:`learn_prior`.
+    Parameters
+    ----------
+    seqs, n_components, periods, columns, n_samples, n_fourier, n_knots, tol, quiet
+        As for :func:`learn_prior`.
 
     Returns
     -------
     LearnedModel
+        Every intermediate result (period estimates, alignment, fitted FPCA, strides).
+
+    Raises
+    ------
+    InputError
+        As :func:`learn_prior`.
     """
     columns = learning_columns(seqs, columns)
     rates = sorted({s.fps for s in seqs})
@@ -178,7 +214,7 @@ def learn_prior(seqs: Sequence[MotionSequence], n_components: int = 5,
                 periods: Iterable[int] = DEFAULT_PERIODS, *,
                 columns: Sequence[str] | None = None, n_samples: int = 100,
                 n_fourier: int = 20, n_knots: int = 20, tol: float = 1e-6,
-                quiet: bool | None = None):
+                quiet: bool | None = None) -> CyclicPrior:
     """Learn a cyclic motion prior from motion sequences (paper section 3).
 
     Chains :func:`~eigenwalk.learn.estimate_period` (per sequence),
@@ -222,24 +258,33 @@ def learn_prior(seqs: Sequence[MotionSequence], n_components: int = 5,
         A sequence too short for two cycles of every candidate period, a learning column
         with no observation in some sequence, columns that differ between sequences.
     """
-    candidates = [int(p) for p in periods]
+    # validated (whole frames, >= 2, not empty) by fit_model before min and max are taken
+    candidates = list(periods)
     model = fit_model(seqs, n_components, candidates, columns=columns, n_samples=n_samples,
                       n_fourier=n_fourier, n_knots=n_knots, tol=tol, quiet=quiet)
     return prior_from_model(model, seqs, settings={
-        "n_components": n_components, "periods": [min(candidates), max(candidates)],
+        "n_components": n_components,
+        "periods": [int(min(candidates)), int(max(candidates))],
         "n_samples": n_samples, "n_fourier": n_fourier, "n_knots": n_knots, "tol": tol})
 
 
-def prior_from_model(model: LearnedModel, seqs: Sequence[MotionSequence], settings: dict):
+def prior_from_model(model: LearnedModel, seqs: Sequence[MotionSequence],
+                     settings: dict) -> CyclicPrior:
     """Build the CyclicPrior of a fitted :class:`LearnedModel` (see :func:`learn_prior`).
 
     Parameters
     ----------
     model : LearnedModel
+        From :func:`fit_model`.
     seqs : list of MotionSequence
         The sequences the model was fitted on (all columns: for labels and sources).
     settings : dict
         JSON-ready settings recorded in the metadata.
+
+    Returns
+    -------
+    CyclicPrior
+        As :func:`learn_prior` returns it.
     """
     from ..prior import CyclicPrior
     fpca = model.fpca

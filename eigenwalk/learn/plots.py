@@ -7,10 +7,14 @@ from __future__ import annotations
 
 import os
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from .pipeline import LearnedModel
+
+if TYPE_CHECKING:
+    from ..prior import CyclicPrior
 
 __all__ = ["plot_snr", "plot_alignment", "plot_components", "plot_explained_variance",
            "write_plots"]
@@ -40,7 +44,22 @@ def _shown(model: LearnedModel, limit: int = 8) -> list[int]:
 
 
 def plot_snr(model: LearnedModel, path: str | os.PathLike, index: int = 0) -> Path:
-    """Figure 2: per-angle SNR curves of sequence ``index`` and their sum, vs period."""
+    """Figure 2: per-angle SNR curves of sequence ``index`` and their sum, vs period.
+
+    Parameters
+    ----------
+    model : LearnedModel
+        From :func:`~eigenwalk.learn.fit_model`.
+    path : str or path-like
+        Target image file (PNG).
+    index : int
+        The sequence shown.
+
+    Returns
+    -------
+    pathlib.Path
+        ``path``, a PNG file.
+    """
     estimate = model.estimates[index]
     angles = _shown(model)
     figure = _figure(7, 1.2 * (len(angles) + 1))
@@ -61,7 +80,22 @@ def plot_snr(model: LearnedModel, path: str | os.PathLike, index: int = 0) -> Pa
 
 
 def plot_alignment(model: LearnedModel, path: str | os.PathLike, n_cycles: int = 3) -> Path:
-    """Figure 4: every aligned sequence (blue) over ``n_cycles`` with the reference (red)."""
+    """Figure 4: every aligned sequence (blue) over ``n_cycles`` with the reference (red).
+
+    Parameters
+    ----------
+    model : LearnedModel
+        From :func:`~eigenwalk.learn.fit_model`.
+    path : str or path-like
+        Target image file (PNG).
+    n_cycles : int
+        Aligned cycles shown (phase 0 to ``n_cycles``).
+
+    Returns
+    -------
+    pathlib.Path
+        ``path``, a PNG file.
+    """
     alignment = model.alignment
     angles = _shown(model)
     figure = _figure(7, 1.2 * len(angles))
@@ -86,9 +120,24 @@ def plot_alignment(model: LearnedModel, path: str | os.PathLike, n_cycles: int =
     return Path(path)
 
 
-def plot_components(prior, path: str | os.PathLike, angles: tuple[str, ...] | None = None
-                    ) -> Path:
-    """Mean cycle with mean +- 2 sd of each eigencurve (one column per component)."""
+def plot_components(prior: CyclicPrior, path: str | os.PathLike,
+                    angles: tuple[str, ...] | None = None) -> Path:
+    """Mean cycle with mean +- 2 sd of each eigencurve (one column per component).
+
+    Parameters
+    ----------
+    prior : CyclicPrior
+        The learned prior (angles drawn in degrees).
+    path : str or path-like
+        Target image file (PNG).
+    angles : tuple of str, optional
+        Angles drawn (rows); default the hip, knee, shoulder and elbow flexions.
+
+    Returns
+    -------
+    pathlib.Path
+        ``path``, a PNG file.
+    """
     names = list(prior.names)
     shown = [names.index(n) for n in (angles or COMPONENT_ANGLES) if n in names] or \
         list(range(min(4, len(names))))
@@ -114,7 +163,20 @@ def plot_components(prior, path: str | os.PathLike, angles: tuple[str, ...] | No
 
 
 def plot_explained_variance(model: LearnedModel, path: str | os.PathLike) -> Path:
-    """Bar chart of the explained variance ratio of each component and its running sum."""
+    """Bar chart of the explained variance ratio of each component and its running sum.
+
+    Parameters
+    ----------
+    model : LearnedModel
+        From :func:`~eigenwalk.learn.fit_model`.
+    path : str or path-like
+        Target image file (PNG).
+
+    Returns
+    -------
+    pathlib.Path
+        ``path``, a PNG file.
+    """
     ratio = model.fpca.explained_variance_ratio_
     figure = _figure(5, 3, left=0.14)
     ax = figure.subplots()
@@ -130,8 +192,24 @@ def plot_explained_variance(model: LearnedModel, path: str | os.PathLike) -> Pat
     return Path(path)
 
 
-def write_plots(model: LearnedModel, prior, folder: str | os.PathLike) -> list[Path]:
-    """All four figures as PNG files in ``folder`` (created); returns their paths."""
+def write_plots(model: LearnedModel, prior: CyclicPrior,
+                folder: str | os.PathLike) -> list[Path]:
+    """All four figures as PNG files in ``folder`` (created).
+
+    Parameters
+    ----------
+    model : LearnedModel
+        From :func:`~eigenwalk.learn.fit_model`.
+    prior : CyclicPrior
+        The prior built from ``model``.
+    folder : str or path-like
+        Output folder, created if absent.
+
+    Returns
+    -------
+    list of pathlib.Path
+        ``snr.png``, ``alignment.png``, ``components.png``, ``explained_variance.png``.
+    """
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     return [plot_snr(model, folder / "snr.png"),
