@@ -40,7 +40,8 @@ from eigenwalk.learn import learn_prior
 from eigenwalk.render import render_walk, write_truth
 from eigenwalk.tracking import CyclicTracker, LikelihoodParams, RandomWalkTracker
 
-__all__ = ["main", "TRAINING_SUBJECTS", "EVALUATION_SUBJECTS", "side_camera", "noisy_pose"]
+__all__ = ["main", "plot_metrics", "TRAINING_SUBJECTS", "EVALUATION_SUBJECTS", "side_camera",
+           "noisy_pose"]
 
 SHARED = Path(__file__).resolve().parents[2] / "shared" / "data"
 CMU = SHARED / "mocap" / "cmu"
@@ -74,6 +75,44 @@ def noisy_pose(truth, rng: np.random.Generator):
             truth.rotation[0] + rng.normal(0, 0.02, 3))
 
 
+def plot_metrics(metrics: dict, out: Path) -> None:
+    """``error_vs_n.png`` (mean 3D error against N) and ``error_over_time.png``."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    runs = metrics["runs"]
+    keys = sorted({(r["model"], r["anchor"]) for r in runs})
+    figure, axes = plt.subplots(figsize=(6.4, 4.0))
+    for model, anchor in keys:
+        chosen = sorted((r["particles"], r["mean_marker_mm"]) for r in runs
+                        if r["model"] == model and r["anchor"] == anchor)
+        axes.plot(*zip(*chosen), marker="o", label=f"{model}, anchor {anchor:g}")
+    axes.axhline(60, color="grey", linestyle=":", label="goal 60 mm")
+    axes.set_xscale("log")
+    axes.set_yscale("log")
+    axes.set_xlabel("particles N")
+    axes.set_ylabel("mean 3D marker error (mm)")
+    axes.set_title(f"walk {metrics['walk']}, {metrics['frames']} frames")
+    axes.legend(fontsize=8)
+    figure.tight_layout()
+    figure.savefig(out / "error_vs_n.png", dpi=100)
+    plt.close(figure)
+    figure, axes = plt.subplots(figsize=(6.4, 4.0))
+    for r in runs:
+        if r["particles"] == max(x["particles"] for x in runs):
+            axes.plot(r["marker_mm"], label=f"{r['model']}, anchor {r['anchor']:g}")
+    axes.set_yscale("log")
+    axes.set_xlabel("frame")
+    axes.set_ylabel("mean 3D marker error (mm)")
+    axes.set_title(f"N = {max(x['particles'] for x in runs)}")
+    axes.legend(fontsize=8)
+    figure.tight_layout()
+    figure.savefig(out / "error_over_time.png", dpi=100)
+    plt.close(figure)
+
+
 def main(argv=None) -> dict:
     """Run the protocol; write ``metrics.json`` and the track files to ``--out``."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -85,9 +124,15 @@ def main(argv=None) -> dict:
     parser.add_argument("--anchor", type=float, nargs="+", default=[0.0])
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--out", required=True)
+    parser.add_argument("--replot", action="store_true",
+                        help="only redraw the plots from --out/metrics.json")
     args = parser.parse_args(argv)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
+    if args.replot:
+        metrics = json.loads((out / "metrics.json").read_text())
+        plot_metrics(metrics, out)
+        return metrics
     subject = args.walk.split("_")[0]
     held_out = {subject} | SAME_PERSON.get(subject, set())
     prior_subjects = [s for s in TRAINING_SUBJECTS if s not in held_out]
@@ -140,6 +185,7 @@ def main(argv=None) -> dict:
                       f"{run['frames_per_second']:.2f} frames/s, ESS {run['mean_ess']:.0f}",
                       flush=True)
                 (out / "metrics.json").write_text(json.dumps(metrics, indent=1))
+    plot_metrics(metrics, out)
     return metrics
 
 

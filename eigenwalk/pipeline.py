@@ -5,13 +5,14 @@ learning stage. With the CMU data (:func:`eigenwalk.datasets.find_cmu`) the prio
 learned on the training subjects (02 05 06 07 08 10 16 38 39) and the rendered walk is
 35_01 of evaluation subject 35, over a photograph of ``../shared/data/backgrounds`` when
 present; without it, both come from :func:`eigenwalk.datasets.synthetic_walks` (the walk
-from a subject left out of the training set) over a procedural background.
+a separate draw, a walker the prior never saw) over a procedural background.
 
-Files written to ``out``: ``prior.npz`` (when it learns the prior), ``video.avi`` (the render), ``truth.json``,
-``camera.json``, ``track.json`` and ``track_random_walk.json`` (the baseline with the same
-particles), ``overlay.avi`` (posterior mean limbs on the video), ``error.png`` (3D marker
-error per frame, both models), ``ess.png`` (effective sample size per frame) and
-``metrics.json``.
+Files written to ``out``: ``prior.npz`` (when it learns the prior), ``video.avi`` (the
+render), ``truth.json``, ``camera.json``, ``track.json`` and ``track_random_walk.json``
+(the baseline with the same particles), ``overlay.avi`` (posterior mean limbs on the
+video), ``error.png`` (3D marker error per frame, both models), ``ess.png`` (effective
+sample size per frame) and ``metrics.json``. :func:`stage_track` is the same as a stage of
+``eigenwalk demo``.
 """
 
 from __future__ import annotations

@@ -539,6 +539,8 @@ class Truth:
         Frames per second of the video.
     frame_numbers : ndarray of int, shape (T,)
         Row of the source motion each frame shows.
+    angle_names, marker_names, limb_names : tuple of str
+        Names of the columns of ``angles``, of the markers and of the limbs.
     """
 
     angles: np.ndarray
@@ -931,6 +933,11 @@ _TRUTH_SHAPES = {"angles": (len(BODY_ANGLES),), "translation": (3,), "rotation":
 def read_truth(path: str | os.PathLike) -> tuple[Truth, Camera, dict]:
     """Read a truth file written by :func:`write_truth`.
 
+    Parameters
+    ----------
+    path : str or path-like
+        The truth JSON file.
+
     Returns
     -------
     truth : Truth
@@ -976,7 +983,15 @@ def read_truth(path: str | os.PathLike) -> tuple[Truth, Camera, dict]:
 
 
 def load_rendering(video: str | os.PathLike, truth: str | os.PathLike) -> Rendering:
-    """Read a video and its truth file back into a :class:`Rendering`."""
+    """Read a video and its truth file back into a :class:`Rendering`.
+
+    Parameters
+    ----------
+    video : str or path-like
+        The video written by :func:`write_video` (or ``Rendering.save``).
+    truth : str or path-like
+        Its truth JSON file.
+    """
     truth_, camera, metadata = read_truth(truth)
     frames, _ = read_video(video, colour=bool(metadata.get("colour", False)))
     if len(frames) != truth_.n_frames:

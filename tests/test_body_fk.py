@@ -215,6 +215,29 @@ def test_batch_and_single_agree():
     np.testing.assert_allclose(moved[1, :, :3, :3], batch[0, 0, :, :3, :3], atol=1e-12)
 
 
+def test_blocks_of_a_large_batch_agree_with_single_states(trial):
+    # A batch is evaluated in blocks that share one buffer: every block, the short last
+    # one included, must give what each state gives alone (which the tests above check
+    # against the independent forward kinematics).
+    from eigenwalk.body import body as body_module
+
+    body = Body.from_asf(trial[0])
+    n = 2 * body_module._CHUNK + 37
+    rng = np.random.default_rng(3)
+    angles = rng.uniform(-np.pi, np.pi, (n, 19))
+    translation = rng.normal(size=(n, 3))
+    rotation = rng.uniform(-np.pi, np.pi, (n, 3))
+    batch = body.limb_transforms(angles, translation, rotation)
+    markers = body.markers(angles, translation, rotation)
+    assert batch.flags.c_contiguous and markers.flags.c_contiguous
+    edges = [0, body_module._CHUNK - 1, body_module._CHUNK, 2 * body_module._CHUNK, n - 1]
+    for i in edges + list(rng.choice(n, 15, replace=False)):
+        np.testing.assert_allclose(
+            batch[i], body.limb_transforms(angles[i], translation[i], rotation[i]), atol=1e-12)
+        np.testing.assert_allclose(
+            markers[i], body.markers(angles[i], translation[i], rotation[i]), atol=1e-12)
+
+
 def test_lengths_and_rigidity_preserved_under_random_poses():
     body = Body.default()
     rng = np.random.default_rng(2)

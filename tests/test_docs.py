@@ -200,10 +200,10 @@ def test_public_methods_have_docstrings():
 def _extension():
     sys.path.insert(0, str(DOCS / "_ext"))
     try:
-        import eigenwalk_docs
+        import eigenwalk_rst
     finally:
         sys.path.remove(str(DOCS / "_ext"))
-    return eigenwalk_docs
+    return eigenwalk_rst
 
 
 def _documented() -> list[tuple[str, list[str]]]:

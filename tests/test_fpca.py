@@ -189,3 +189,19 @@ def test_bad_parameters_are_rejected():
         FunctionalPCA().fit(seqs, periods, [0, 0, periods[2]])
     with pytest.raises(InputError, match="not fitted"):
         FunctionalPCA().transform(np.zeros((1, T, M)))
+
+
+def test_more_components_than_the_cycles_span_is_an_error():
+    # R centred rows span at most R - 1 directions; an extra "component" would be zero
+    rng = np.random.default_rng(11)
+    x = rng.standard_normal((3, T, M))
+    full = np.ones(x.shape, dtype=bool)
+    fpca = FunctionalPCA(n_components=2)._fit_matrix(x, full)
+    flat = fpca.components_.reshape(2, -1)
+    np.testing.assert_allclose(flat @ flat.T, np.eye(2), atol=1e-10)
+    with pytest.raises(InputError, match="at most 2"):
+        FunctionalPCA(n_components=3)._fit_matrix(x, full)
+    # two distinct cycles, each repeated: one direction only
+    repeated = np.repeat(rng.standard_normal((2, T, M)), 3, axis=0)
+    with pytest.raises(InputError, match="fewer than n_components=2 directions"):
+        FunctionalPCA(n_components=2)._fit_matrix(repeated, np.ones(repeated.shape, bool))

@@ -123,7 +123,7 @@ CASES = [
      "1.5 2 3 10 twenty 30 4 5 6", "'twenty' is not a number"),
     ("short frame line", "2 2 3 11 21 31 7 8 9", "2 2 3 11 21 31 7 8",
      "2 2 3 11 21 31 7 8", "8 values"),
-    ("frame count", "Frames: 3", "Frames: 4", "Frames: 4", "4 frame lines|3 frame lines"),
+    ("frame count", "Frames: 3", "Frames: 4", "Frames: 4", "'Frames: 4' but 3 frame lines"),
     ("bad frame time", "Frame Time: 0.01", "Frame Time: fast", "Frame Time: fast",
      "frame time"),
     ("no frame time", "Frame Time: 0.01\n", "", "1 2 3 10 20 30 1 2 3", "Frame Time"),

@@ -38,6 +38,16 @@ def test_csv_round_trip_and_layout(tmp_path, seq):
     assert read_csv(path).source == str(path)
 
 
+@pytest.mark.parametrize("column", [[np.nan], [np.nan, 0.0], [1.0, np.nan], [np.nan, np.nan]])
+def test_csv_one_column_missing_rows_round_trip(tmp_path, column):
+    # an empty field alone on its line would be an empty line, read as no row
+    seq = MotionSequence(np.array(column)[:, None], ["a.rx"], fps=1.0)
+    path = write_csv(tmp_path / "one.csv", seq)
+    _same(read_csv(path), seq)
+    assert path.read_text().splitlines()[2:] == ["nan" if np.isnan(v) else repr(v)
+                                                 for v in column]
+
+
 def test_csv_without_metadata_needs_fps(tmp_path):
     path = tmp_path / "plain.csv"
     path.write_text("a.rx,b.rx\n0.5,1\n,2.5\n")

@@ -83,7 +83,7 @@ def test_no_root_columns_gives_unknown_stride():
 def test_bad_input_is_reported_clearly():
     walks = synthetic_walks(2, 2, rng=23, n_frames=(300, 320))
     short = walks[1][:90]
-    with pytest.raises(InputError, match=r"s01_02|90 frames"):
+    with pytest.raises(InputError, match=r"s01_02 has 90 frames.*at least 100 frames"):
         learn_prior([walks[0], short], quiet=True)
     z = np.array(walks[1].angles)
     z[:, walks[1].index("ltibia.rx")] = np.nan

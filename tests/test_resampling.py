@@ -248,3 +248,65 @@ def test_check_indexes() -> None:
         check_indexes(np.array([0.0, 1.0, 2.0]), 3, "f")
     with pytest.raises(InputError, match="outside"):
         check_indexes(np.array([0, 1, 3]), 3, "f")
+
+
+# -- the fast paths the filter takes, against the slow references above --------------------
+
+def _sparse_weights(n: int, seed: int) -> np.ndarray:
+    """Skewed weights with runs of exact zeros (interior and trailing) and tiny ones."""
+    rng = np.random.default_rng(seed)
+    w = rng.dirichlet(np.full(n, 0.2))
+    w[rng.random(n) < 0.4] = 0.0
+    w[rng.random(n) < 0.05] *= 1e-200
+    w[-3:] = 0.0
+    w[0] = max(w[0], 1e-3)      # at least one positive weight
+    return w
+
+
+@pytest.mark.parametrize("name", ["systematic", "stratified"])
+def test_counting_schemes_match_slow_reference_on_many_particles(name: str) -> None:
+    # The closed-form counts and their inversion into sorted indices (runs of equal
+    # counts, zero weights, several offspring per particle) against the per-uniform loop.
+    for seed in range(6):
+        w = _sparse_weights(400, seed)
+        np.testing.assert_array_equal(RESAMPLERS[name](w, seed), _reference(name, w, seed))
+
+
+def test_indexes_from_counts_match_repeat() -> None:
+    # Offspring counts -> sorted indices, against np.repeat of the counts (the obvious way).
+    rng = np.random.default_rng(5)
+    for n in (1, 2, 7, 300):
+        for _ in range(20):
+            counts = rng.multinomial(n, rng.dirichlet(np.full(n, 0.3)))
+            below = np.cumsum(counts)
+            for dtype in (np.int32, np.intp):
+                got = resampling._from_counts_below(below.astype(dtype))
+                np.testing.assert_array_equal(got, np.repeat(np.arange(n), counts))
+                assert got.dtype == np.intp
+                scratch = resampling._Scratch(n)
+                for buffer in (scratch.marks, scratch.ends, scratch.lengths):
+                    buffer.fill(99)                         # scratch space is overwritten
+                np.testing.assert_array_equal(
+                    resampling._from_counts_below(below.astype(dtype), scratch),
+                    np.repeat(np.arange(n), counts))
+
+
+def test_filter_fast_path_gives_the_public_indexes() -> None:
+    # The filter skips the checks and reuses its buffers: the indexes must be exactly
+    # those of the public function, for the same weights and generator state, however
+    # often the buffers are reused.
+    from eigenwalk.filters.sir import Weights, resample_if_needed
+
+    n = 500
+    scratch = resampling._Scratch(n)
+    for seed in range(5):
+        with np.errstate(divide="ignore"):      # zero weights have log-weight -inf
+            log_w = np.log(_sparse_weights(n, 10 + seed))
+        weights = Weights.from_log(log_w)
+        rng = np.random.default_rng(seed)
+        twin = np.random.default_rng(seed)
+        idx, ess = resample_if_needed(weights, 1.0, systematic, rng, scratch)
+        np.testing.assert_array_equal(idx, systematic(weights.w, twin))
+        np.testing.assert_array_equal(idx, _reference("systematic", weights.w, seed))
+        w = weights.w / weights.w.sum()
+        assert ess == pytest.approx(1.0 / np.sum(w * w), rel=1e-12)

@@ -139,7 +139,7 @@ def _vec_rz_ry_rx(c: np.ndarray, s: np.ndarray) -> np.ndarray:
 
 
 def _slice_or_index(indices) -> slice | np.ndarray:
-    """A slice when ``indices`` are consecutive (views instead of copies), else an index array."""
+    """A slice when ``indices`` are consecutive (views, not copies), else an index array."""
     indices = [int(i) for i in indices]
     if indices and indices == list(range(indices[0], indices[0] + len(indices))):
         return slice(indices[0], indices[0] + len(indices))
@@ -415,13 +415,17 @@ class Body:
         position = np.empty(len(joints), dtype=np.intp)
         position[sequence] = np.arange(len(joints))
         self._position = position
+        # (the level's slice of the sequence, its parents: one index or a slice or an
+        # index array, the offsets of its joints from their parents)
         self._levels = []
+        start = 1
         for d in range(1, depth.max() + 1):
             members = [j for j in sequence if depth[j] == d]
             above = [int(position[self._joint_parent[j]]) for j in members]
             parent_at = above[0] if len(set(above)) == 1 else _slice_or_index(above)
-            self._levels.append((_slice_or_index(position[members]), parent_at,
+            self._levels.append((slice(start, start + len(members)), parent_at,
                                  offsets[members]))
+            start += len(members)
         # Joints turning about a single axis (elbows, knees) use Rodrigues' formula
         # R(t) = I + sin t K + (1 - cos t) K^2, so N is linear in (1, sin t, 1 - cos t).
         hinge, hinge_source, hinge_basis = [], [], []
@@ -595,15 +599,11 @@ class Body:
         F[0] = N[0]
         p[0] = translation.T
         for at, parent, offsets in self._levels:
-            if isinstance(parent, int):
-                # every joint of the level hangs from the same one: broadcast it
-                np.einsum("ikb,jklb->jilb", F[parent], N[at], out=F[at])
-                np.einsum("ikb,jk->jib", F[parent], offsets, out=p[at])
-                p[at] += p[parent]
-            else:
-                np.einsum("jikb,jklb->jilb", F[parent], N[at], out=F[at])
-                np.einsum("jikb,jk->jib", F[parent], offsets, out=p[at])
-                p[at] += p[parent]
+            # a level whose joints all hang from one joint broadcasts it, uncopied
+            j = "" if isinstance(parent, int) else "j"
+            np.einsum(f"{j}ikb,jklb->jilb", F[parent], N[at], out=F[at])
+            np.einsum(f"{j}ikb,jk->jib", F[parent], offsets, out=p[at])
+            p[at] += p[parent]
         return out
 
     def _buffer(self, n: int) -> np.ndarray:

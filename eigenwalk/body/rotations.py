@@ -21,6 +21,16 @@ def cos_sin(angle: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
     numpy's float64 ``tan`` is vectorised with SIMD where ``cos`` and ``sin`` are not (a
     tenfold difference on large batches); the half-angle formulas are exact to a few ulp.
+
+    Parameters
+    ----------
+    angle : array_like
+        Angles in radians, any shape.
+
+    Returns
+    -------
+    cos, sin : ndarray
+        Both of the shape of ``angle``.
     """
     # in-place steps: on cache-sized batches allocation costs more than the arithmetic
     angle = np.asarray(angle, dtype=np.float64)
@@ -36,7 +46,15 @@ def cos_sin(angle: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 
 def check_order(order: str, what: str = "order") -> str:
-    """Return ``order`` upper-cased after checking it is a permutation of ``"XYZ"``."""
+    """Return ``order`` upper-cased after checking it is a permutation of ``"XYZ"``.
+
+    Parameters
+    ----------
+    order : str
+        Rotation order such as ``"xyz"`` or ``"ZYX"``.
+    what : str
+        Name of the field, for the error message.
+    """
     upper = str(order).upper()
     if sorted(upper) != ["X", "Y", "Z"]:
         raise InputError(f"{what} must be a permutation of 'XYZ', got {order!r}")

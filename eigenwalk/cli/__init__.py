@@ -51,7 +51,13 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run the ``eigenwalk`` command line; returns the exit status."""
+    """Run the ``eigenwalk`` command line; returns the exit status.
+
+    Parameters
+    ----------
+    argv : sequence of str, optional
+        Arguments without the program name; None reads ``sys.argv``.
+    """
     parser = build_parser()
     args = parser.parse_args(argv)
     if args.command is None:

@@ -3,13 +3,12 @@
 from __future__ import annotations
 
 import argparse
-import sys
 from pathlib import Path
 
 import numpy as np
 
 from ..errors import InputError
-from .learn import add_model_arguments, read_sequences
+from .learn import add_model_arguments, read_inputs
 
 __all__ = ["NAME", "HELP", "add_arguments", "run"]
 
@@ -19,12 +18,13 @@ HELP = ("fill missing joint angles of cyclic motion files (AMC/BVH/CSV/NPZ) from
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    """Add the options of ``eigenwalk fill``.
+    """Add the options of ``eigenwalk fill``: the shared ones, ``--out``, ``--format``
+    and ``--blend``.
 
     Parameters
     ----------
     parser : argparse.ArgumentParser
-        The subcommand's parser.
+        The ``fill`` subparser.
     """
     add_model_arguments(parser)
     parser.add_argument("--out", required=True, default=argparse.SUPPRESS, metavar="DIR",
@@ -39,26 +39,25 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    """Read, fill, write.
+    """Fill the gaps of the motion files and write one filled file per input.
 
     Parameters
     ----------
     args : argparse.Namespace
-        Parsed options of :func:`add_arguments`.
+        Input paths, the ``--out`` folder, ``--format``, ``--blend`` and the options
+        shared with ``learn``.
 
     Returns
     -------
     int
-        Exit status (0).
+        Exit status 0 (errors are raised, as everywhere in the command line).
     """
     from ..io import save_npz, write_csv
     from ..learn import fill_missing
 
-    quiet = True if args.quiet else None
-    seqs, skipped = read_sequences(args.paths, args.missing_value, args.label, quiet)
-    for note in skipped:
-        print(f"eigenwalk fill: skipped {note}", file=sys.stderr)
-    filled = fill_missing(seqs, args.components, args.periods, blend=args.blend, quiet=quiet)
+    seqs = read_inputs(args, NAME)[0]
+    filled = fill_missing(seqs, args.components, args.periods, blend=args.blend,
+                          quiet=True if args.quiet else None)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     names = [Path(s.source).stem if s.source else f"sequence_{i:03d}"

@@ -12,7 +12,7 @@ from ..errors import InputError
 from ..motion import MotionSequence
 
 __all__ = ["NAME", "HELP", "add_arguments", "run", "parse_periods", "collect_files",
-           "read_sequences", "add_model_arguments"]
+           "read_sequences", "read_inputs", "add_model_arguments"]
 
 NAME = "learn"
 HELP = ("learn a cyclic motion prior (period, alignment, functional PCA) from AMC/BVH/CSV/NPZ "
@@ -142,6 +142,29 @@ def read_sequences(paths: list[str], missing_value: float | None, label: str | N
     return sequences, skipped
 
 
+def read_inputs(args: argparse.Namespace,
+                command: str) -> tuple[list[MotionSequence], list[str]]:
+    """Read the sequences named by the options of :func:`add_model_arguments`.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        With ``paths``, ``missing_value``, ``label`` and ``quiet``.
+    command : str
+        Subcommand name, prefixed to the note printed (to stderr) for each skipped file.
+
+    Returns
+    -------
+    sequences, skipped : list of MotionSequence, list of str
+        As :func:`read_sequences` returns them.
+    """
+    quiet = True if args.quiet else None
+    seqs, skipped = read_sequences(args.paths, args.missing_value, args.label, quiet)
+    for note in skipped:
+        print(f"eigenwalk {command}: skipped {note}", file=sys.stderr)
+    return seqs, skipped
+
+
 def add_model_arguments(parser: argparse.ArgumentParser) -> None:
     """Add the options shared by ``learn`` and ``fill``.
 
@@ -172,12 +195,13 @@ def add_model_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    """Add the options of ``eigenwalk learn``.
+    """Add the options of ``eigenwalk learn``: the shared ones, ``--out``, ``--report``
+    and ``--plots``.
 
     Parameters
     ----------
     parser : argparse.ArgumentParser
-        The subcommand's parser.
+        The ``learn`` subparser.
     """
     add_model_arguments(parser)
     parser.add_argument("--out", required=True, default=argparse.SUPPRESS,
@@ -190,28 +214,27 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    """Read, learn, write.
+    """Learn a prior from the motion files and write it (plus report and plots if asked).
 
     Parameters
     ----------
     args : argparse.Namespace
-        Parsed options of :func:`add_arguments`.
+        The options of :func:`add_arguments`.
 
     Returns
     -------
     int
-        Exit status (0).
+        0; bad input raises an :class:`~eigenwalk.errors.EigenwalkError` instead, which
+        the dispatcher prints as one line.
     """
     from ..learn.pipeline import fit_model, prior_from_model
 
-    quiet = True if args.quiet else None
     out = Path(args.out)
     if out.suffix.lower() != ".npz":
         raise InputError(f"--out must end in .npz, got {args.out!r}")
-    seqs, skipped = read_sequences(args.paths, args.missing_value, args.label, quiet)
-    for note in skipped:
-        print(f"eigenwalk learn: skipped {note}", file=sys.stderr)
-    model = fit_model(seqs, args.components, args.periods, quiet=quiet)
+    seqs, skipped = read_inputs(args, NAME)
+    model = fit_model(seqs, args.components, args.periods,
+                      quiet=True if args.quiet else None)
     prior = prior_from_model(model, seqs, settings={
         "n_components": args.components, "periods": [args.periods.start, args.periods.stop - 1],
         "missing_value": args.missing_value, "label": args.label, "skipped": skipped})

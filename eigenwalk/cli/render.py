@@ -19,7 +19,13 @@ HELP = ("render a video of the cylinder body walking (a CMU AMC motion or a samp
 
 
 def parse_size(text: str) -> tuple[int, int]:
-    """``"640x480"`` -> (640, 480); an InputError for anything else."""
+    """``"640x480"`` -> (640, 480); an InputError for anything else.
+
+    Parameters
+    ----------
+    text : str
+        ``WIDTHxHEIGHT`` in pixels.
+    """
     match = re.fullmatch(r"\s*(\d+)\s*[xX]\s*(\d+)\s*", str(text))
     if not match or int(match.group(1)) < 1 or int(match.group(2)) < 1:
         raise InputError(f"--size must look like WIDTHxHEIGHT in pixels (e.g. 640x480), "

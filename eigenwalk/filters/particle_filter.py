@@ -226,10 +226,10 @@ class ParticleFilter:
             self._weights = weights
             self._ancestors = self._identity
         else:
-            # np.take: several times faster than fancy indexing for (N, d) arrays
-            self._particles = np.take(self._particles, idx, axis=0)
+            # take: several times faster than fancy indexing for (N, d) arrays
+            self._particles = self._particles.take(idx, axis=0)
             if self._x_prev is not None:
-                self._x_prev = np.take(self._x_prev, idx, axis=0)
+                self._x_prev = self._x_prev.take(idx, axis=0)
             self._weights = self._uniform
             self._ancestors = idx
 

@@ -6,12 +6,15 @@ the result is an int array of N indices into it, each index i appearing N * w_i 
 expectation. All four are vectorised (no Python loop over particles) and draw their
 random numbers from the ``rng`` they are given, so a seed reproduces the indices exactly.
 
-Round-off guard: the cumulative sum is divided by its own last element, so it ends at
-exactly 1.0 (a plain cumulative sum of normalised weights may end at 0.9999999999999999)
-and the last particle of positive weight owns every point up to 1; a point that rounds
+Round-off guard: the last particle of positive weight owns every point up to 1 (a plain
+cumulative sum of normalised weights may end at 0.9999999999999999); a point that rounds
 up to 1.0 goes to that particle, never past the end nor to a trailing particle of weight
-zero. Systematic and stratified resampling count the points below each cumulative weight
-in closed form (O(N)); multinomial and residual search sorted uniforms built in O(N).
+zero. Stratified, multinomial and residual resampling divide the cumulative sum by its
+own last element, so that it ends at exactly 1.0; systematic resampling assigns every
+point from that particle on to it explicitly. Systematic and stratified resampling count
+the points below each cumulative weight in closed form and turn the counts into sorted
+indices with one scatter and one cumulative sum (O(N), no search, no per-particle copy
+loop); multinomial and residual search sorted uniforms built in O(N).
 
 The schemes are listed by name in :data:`RESAMPLERS`; :func:`as_resampler` also wraps a
 filterpy-style ``f(weights) -> indexes`` callable (such as
@@ -57,7 +60,7 @@ def _checked(weights: np.ndarray) -> tuple[np.ndarray, float]:
     w = np.asarray(weights, dtype=float)
     if w.ndim != 1 or w.size == 0:
         raise InputError(f"weights must be a non-empty 1-D array, got shape {w.shape}")
-    total = float(np.sum(w))
+    total = float(np.add.reduce(w))
     # One cheap test on the hot path (NaN fails >= 0, inf makes the total infinite);
     # the specific message is worked out only when it fails.
     if not (np.isfinite(total) and total > 0 and np.all(w >= 0)):
@@ -97,37 +100,40 @@ def _count_dtype(n: int) -> type:
     return np.int32 if n < 2**31 else np.intp
 
 
-def _from_counts_below(below: np.ndarray, marks: np.ndarray | None = None) -> np.ndarray:
+def _from_counts_below(below: np.ndarray, scratch: _Scratch | None = None) -> np.ndarray:
     """Sorted indices from below[i] = number of points under c[i] (non-decreasing, ends at N).
 
     Point k goes to #{i : below[i] <= k}. Only the last particle j of each run of equal
     ``below`` matters: from point below[j] on, every point goes past j. Scattering the run
     lengths at those points and summing them up gives the indices in two passes over N,
-    where ``np.repeat`` of the counts spends a copy loop on every particle (three times
-    slower at N = 10^5, where most particles have no offspring). ``marks`` (N,) intp, if
-    given, is the scratch space of the scatter (overwritten).
+    where ``np.repeat`` of the counts spends a copy loop on every particle (two to three
+    times slower at N = 10^5). With ``scratch``, every intermediate array lives in it.
     """
     n = below.size
-    ends = np.flatnonzero(below[1:] != below[:-1])
-    if marks is None:
+    change = below[1:] != below[:-1]
+    if scratch is None:
+        ends = change.nonzero()[0]
         marks = np.zeros(n, dtype=np.intp)
     else:
+        ends = np.compress(change, scratch.positions,
+                           out=scratch.ends[:np.count_nonzero(change)])
+        marks = scratch.marks
         marks.fill(0)
     if ends.size:
-        lengths = np.empty_like(ends)
+        lengths = np.empty_like(ends) if scratch is None else scratch.lengths[:ends.size]
         lengths[0] = ends[0] + 1
         np.subtract(ends[1:], ends[:-1], out=lengths[1:])
         # below[j] < below[j + 1] <= N at a run end, so every mark falls inside the N points.
         marks[below[ends]] = lengths
-    return np.cumsum(marks)
+    return np.add.accumulate(marks)
 
 
 class _Scratch:
     """Buffers re-used by every resampling of N particles in one filter.
 
     Fresh arrays of N = 10^5 elements come from newly mapped memory when the allocator
-    has handed large blocks back to the system between steps, and the page faults of
-    filling them cost as much as the arithmetic; a filter keeps one ``_Scratch`` instead.
+    has handed large blocks back to the system between steps, and filling them then
+    costs page faults on top of the arithmetic; a filter keeps one ``_Scratch`` instead.
 
     Parameters
     ----------
@@ -135,12 +141,15 @@ class _Scratch:
         Number of particles N.
     """
 
-    __slots__ = ("cumulative", "below", "marks")
+    __slots__ = ("cumulative", "below", "marks", "positions", "ends", "lengths")
 
     def __init__(self, n: int) -> None:
         self.cumulative = np.empty(n)
         self.below = np.empty(n, dtype=_count_dtype(n))
         self.marks = np.empty(n, dtype=np.intp)
+        self.positions = np.arange(max(n - 1, 0), dtype=np.intp)
+        self.ends = np.empty(n, dtype=np.intp)
+        self.lengths = np.empty(n, dtype=np.intp)
 
 
 def _sorted_uniforms(n: int, rng: np.random.Generator) -> np.ndarray:
@@ -170,7 +179,7 @@ def systematic(weights: np.ndarray, rng: np.random.Generator | int | None = None
 
 def _systematic_trusted(weights: np.ndarray, total: float, rng: np.random.Generator,
                         scratch: _Scratch | None = None) -> np.ndarray:
-    """:func:`systematic` for weights known to be valid, with their total ``np.sum(weights)``.
+    """:func:`systematic` for valid weights and their total ``np.add.reduce(weights)``.
 
     The filter's weights are exponentials of finite log-weights (non-negative, largest
     1) whose total it has computed already: checking them again would cost passes over N
@@ -184,16 +193,16 @@ def _systematic_trusted(weights: np.ndarray, total: float, rng: np.random.Genera
     # Scaling the weights first and taking U from the first one gives y in two passes.
     y = np.multiply(weights, n / total, out=None if scratch is None else scratch.cumulative)
     y[0] -= offset
-    np.cumsum(y, out=y)
+    np.add.accumulate(y, out=y)
     below = np.empty(n, dtype=_count_dtype(n)) if scratch is None else scratch.below
     np.ceil(y, out=below, casting="unsafe")
     # Round-off guard: y ends at N - U only up to round-off, so it may end a hair below
     # N - 1 (U within 2**-53 of 1) or above N (U near 0). From the last positive weight
     # on (trailing zeros add exactly 0) and wherever y > N, every point lies below.
-    last = int(np.searchsorted(y, y[-1], side="left"))
-    past = int(np.searchsorted(y, n, side="right"))
+    last = int(y.searchsorted(y[-1], side="left"))
+    past = int(y.searchsorted(n, side="right"))
     below[min(last, past):] = n
-    return _from_counts_below(below, None if scratch is None else scratch.marks)
+    return _from_counts_below(below, scratch)
 
 
 def stratified(weights: np.ndarray, rng: np.random.Generator | int | None = None) -> np.ndarray:

@@ -139,6 +139,17 @@ class Weights:
     0 (exp of anything below log(tiny) is subnormal, which CPUs compute some 30 times
     more slowly; the log-weights stay exact), and ``mass`` their sum. All four are
     treated as read-only.
+
+    Parameters
+    ----------
+    log_w : ndarray, shape (N,)
+        Log-weights up to a constant.
+    log_mass : float
+        Log of the total of ``exp(log_w)``.
+    w : ndarray, shape (N,)
+        ``exp(log_w)`` with sub-1e-308 ratios flushed to 0.
+    mass : float
+        Sum of ``w``.
     """
 
     __slots__ = ("log_w", "log_mass", "w", "mass")
@@ -160,12 +171,13 @@ class Weights:
     @classmethod
     def from_shifted(cls, shifted: np.ndarray) -> "Weights":
         """Weights from log-weights whose maximum is 0 (finite)."""
-        if float(np.min(shifted)) >= _LOG_TINY:
+        # ufunc methods, not np.min/np.sum: their Python wrappers cost microseconds a step
+        if float(np.minimum.reduce(shifted)) >= _LOG_TINY:
             w = np.exp(shifted)
         else:
             w = np.zeros_like(shifted)
             np.exp(shifted, out=w, where=shifted >= _LOG_TINY)
-        mass = float(np.sum(w))
+        mass = float(np.add.reduce(w))
         return cls(shifted, float(np.log(mass)), w, mass)
 
     @classmethod
@@ -195,7 +207,13 @@ class _UniformWeights(Weights):
 
 
 def effective_sample_size(log_weights: np.ndarray) -> float:
-    """Kish's effective sample size 1 / sum_i w_i^2 of log-weights (N,), normalised or not."""
+    """Kish's effective sample size 1 / sum_i w_i^2 of normalised weights.
+
+    Parameters
+    ----------
+    log_weights : array_like, shape (N,)
+        Log-weights, normalised or not.
+    """
     return Weights.from_log(np.asarray(log_weights, dtype=float)).ess()
 
 
@@ -218,7 +236,7 @@ def reweight(bound: BoundModel, particles: np.ndarray, weights: Weights, z: Any,
     combined = ll if isinstance(weights, _UniformWeights) else weights.log_w + ll
     # The maximum is NaN when any entry is and +inf when any log-likelihood is: the checks
     # for bad values cost no pass of their own.
-    top = float(np.max(combined))
+    top = float(np.maximum.reduce(combined))
     if not top < np.inf:
         raise bound.invalid_values(ll, t)
     if top == -np.inf:

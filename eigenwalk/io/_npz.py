@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import zipfile
+import zlib
 from collections.abc import Collection
 from pathlib import Path
 
@@ -11,6 +12,11 @@ import numpy as np
 from ..errors import ParseError
 
 __all__ = ["read_npz_arrays"]
+
+# What a damaged archive raises from zipfile, zlib or numpy's header parser: a corrupted
+# zip header can also claim a zip version, encryption or compression method that
+# zipfile does not implement (NotImplementedError).
+_DAMAGED = (OSError, EOFError, zipfile.BadZipFile, zlib.error, NotImplementedError)
 
 
 def read_npz_arrays(path: Path, keys: Collection[str],
@@ -37,7 +43,7 @@ def read_npz_arrays(path: Path, keys: Collection[str],
         raise error("no such file", path)
     try:
         archive = np.load(path, allow_pickle=False)
-    except (ValueError, OSError, EOFError, zipfile.BadZipFile) as exc:
+    except (ValueError, *_DAMAGED) as exc:
         raise error(f"not a readable .npz file, possibly truncated ({exc})", path) from None
     if not isinstance(archive, np.lib.npyio.NpzFile):
         raise error("holds a single .npy array, not an .npz archive", path)
@@ -59,7 +65,7 @@ def read_npz_arrays(path: Path, keys: Collection[str],
                                 "loaded)", path) from None
                 raise error(f"array {key!r} cannot be read, possibly truncated ({exc})",
                             path) from None
-            except (OSError, EOFError, zipfile.BadZipFile, KeyError) as exc:
+            except (KeyError, *_DAMAGED) as exc:
                 raise error(f"array {key!r} cannot be read, possibly truncated ({exc})",
                             path) from None
     if "header" in arrays and (arrays["header"].shape != ()

@@ -15,6 +15,7 @@ import numpy as np
 
 from ..errors import ParseError
 from ..motion import MotionSequence
+from ._text import read_text
 from ._units import angle_factor
 from .asf import Skeleton, read_asf
 
@@ -43,16 +44,6 @@ def split_cmu_name(path: str | os.PathLike) -> tuple[str, str] | None:
     """
     match = _CMU_NAME.match(Path(path).stem)
     return (match.group(1), match.group(2)) if match else None
-
-
-def _read_text(path: Path) -> str:
-    if not path.is_file():
-        raise ParseError("no such file", path)
-    try:
-        # Universal newlines (the default of read_text): CRLF files read like LF ones.
-        return path.read_text(encoding="utf-8")
-    except UnicodeDecodeError as exc:
-        raise ParseError(f"not a text file ({exc.reason})", path) from None
 
 
 def _first_bad_number(tokens: list[str]) -> str | None:
@@ -114,7 +105,7 @@ def read_amc(path: str | os.PathLike, skeleton: Skeleton | str | os.PathLike | N
         skeleton = read_asf(asf)
     elif not isinstance(skeleton, Skeleton):
         skeleton = read_asf(skeleton)
-    angles, names = _parse_amc(path, _read_text(path), skeleton, missing_value)
+    angles, names = _parse_amc(path, read_text(path), skeleton, missing_value)
     subject, trial = ident if ident is not None else (None, path.stem)
     return MotionSequence(angles, names, fps=fps, subject=subject, trial=trial, label=label,
                           source=str(path))

@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import ParseError
+from ._text import read_text
 from ._units import angle_factor, inch_length_scale
 
 __all__ = ["Bone", "Skeleton", "read_asf", "DOF_NAMES", "ROOT_CHANNELS"]
@@ -145,12 +146,10 @@ class Skeleton:
 
 def _lines(path: Path) -> Iterator[tuple[int, list[str]]]:
     """(line number, tokens) of the non-blank, non-comment lines of a text file."""
-    # newline=None: universal newlines, so CRLF files read like LF ones.
-    with open(path, encoding="utf-8", errors="strict", newline=None) as handle:
-        for number, line in enumerate(handle, start=1):
-            tokens = line.split()
-            if tokens and not tokens[0].startswith("#"):
-                yield number, tokens
+    for number, line in enumerate(read_text(path).split("\n"), start=1):
+        tokens = line.split()
+        if tokens and not tokens[0].startswith("#"):
+            yield number, tokens
 
 
 class _ASFParser:
@@ -446,10 +445,4 @@ def read_asf(path: str | os.PathLike) -> Skeleton:
     >>> skeleton.bones["lfemur"].dof, skeleton.parents["lfemur"]  # doctest: +SKIP
     (('rx', 'ry', 'rz'), 'lhipjoint')
     """
-    path = Path(path)
-    if not path.is_file():
-        raise ParseError("no such file", path)
-    try:
-        return _ASFParser(path).parse()
-    except UnicodeDecodeError as exc:
-        raise ParseError(f"not a text file ({exc.reason})", path) from None
+    return _ASFParser(Path(path)).parse()

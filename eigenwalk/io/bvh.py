@@ -19,6 +19,7 @@ import numpy as np
 
 from ..errors import InputError, ParseError
 from ..motion import MotionSequence
+from ._text import read_text
 from ._units import angle_factor, inch_length_scale
 from .amc import split_cmu_name
 
@@ -183,12 +184,7 @@ def read_bvh(path: str | os.PathLike, *, drop_first_frame: bool | str = "auto",
         a number field, or a frame count that does not match the data lines.
     """
     path = Path(path)
-    if not path.is_file():
-        raise ParseError("no such file", path)
-    try:
-        lines = path.read_text(encoding="utf-8").split("\n")
-    except UnicodeDecodeError as exc:
-        raise ParseError(f"not a text file ({exc.reason})", path) from None
+    lines = read_text(path).split("\n")
     first = next((i for i, line in enumerate(lines) if line.strip()), None)
     if first is None:
         raise ParseError("empty file", path, 1)

@@ -11,7 +11,8 @@ The first line is optional on reading: a ``#`` comment holding a JSON object wit
 ``fps``, ``subject``, ``trial``, ``label`` and ``units``. Values are radians (metres for
 ``.tx``/``.ty``/``.tz`` columns), written with Python's shortest round-trip
 representation, so a write/read round trip is exact. An empty field (or ``nan``) is a
-missing value.
+missing value; a one-column file writes ``nan``, since its empty field would be an empty
+line.
 """
 
 from __future__ import annotations
@@ -27,6 +28,7 @@ import numpy as np
 
 from ..errors import InputError, ParseError
 from ..motion import MotionSequence
+from ._text import read_text
 
 __all__ = ["read_csv", "write_csv", "CSV_FORMAT_VERSION"]
 
@@ -59,7 +61,8 @@ def write_csv(path: str | os.PathLike, seq: MotionSequence) -> Path:
     path : str or path-like
         File to write.
     seq : MotionSequence
-        The sequence; NaN is written as an empty field.
+        The sequence; NaN is written as an empty field (as ``nan`` in a one-column
+        file, where an empty field would be an empty line).
 
     Returns
     -------
@@ -73,8 +76,10 @@ def write_csv(path: str | os.PathLike, seq: MotionSequence) -> Path:
     buffer = io.StringIO()
     buffer.write(_PREFIX + json.dumps(_metadata(seq)) + "\n")
     buffer.write(",".join(seq.names) + "\n")
+    # one column: an empty field would make an empty line, which reads as no row at all
+    missing = "nan" if seq.n_angles == 1 else ""
     for row in seq.angles.tolist():
-        buffer.write(",".join("" if math.isnan(v) else repr(v) for v in row) + "\n")
+        buffer.write(",".join(missing if math.isnan(v) else repr(v) for v in row) + "\n")
     path.write_text(buffer.getvalue(), encoding="utf-8")
     return path
 
@@ -107,13 +112,7 @@ def read_csv(path: str | os.PathLike, *, fps: float | None = None,
         value in a number field, or no frame rate.
     """
     path = Path(path)
-    if not path.is_file():
-        raise ParseError("no such file", path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except UnicodeDecodeError as exc:
-        raise ParseError(f"not a text file ({exc.reason})", path) from None
-    lines = text.splitlines()
+    lines = read_text(path).splitlines()
     if not any(line.strip() for line in lines):
         raise ParseError("empty file", path, 1)
     meta: dict = {}

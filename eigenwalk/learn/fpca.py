@@ -11,6 +11,7 @@ the eigencurves periodic and smooth.
 from __future__ import annotations
 
 from collections.abc import Sequence
+from dataclasses import dataclass
 
 import numpy as np
 import scipy.linalg
@@ -61,6 +62,7 @@ def _top_singular(a: np.ndarray, q: int) -> tuple[np.ndarray, np.ndarray]:
     return a @ vectors, vectors.T
 
 
+@dataclass
 class CycleData:
     """Cycles of aligned sequences resampled on a common phase grid (Figure 5, step 1).
 
@@ -81,12 +83,11 @@ class CycleData:
         (sequence index, cycle number) of the cycles with no observed sample at all.
     """
 
-    def __init__(self, values, mask, cycles, n_cycles, dropped) -> None:
-        self.values = values
-        self.mask = mask
-        self.cycles = cycles
-        self.n_cycles = n_cycles
-        self.dropped = dropped
+    values: np.ndarray
+    mask: np.ndarray
+    cycles: np.ndarray
+    n_cycles: np.ndarray
+    dropped: list[tuple[int, int]]
 
 
 def dissect_cycles(seqs: Sequence[MotionSequence], periods: Sequence[int],
@@ -189,7 +190,9 @@ class FunctionalPCA:
     Parameters
     ----------
     n_components : int
-        Number q of eigencurves (default 5, as in the paper).
+        Number q of eigencurves (default 5, as in the paper); at most the number of
+        cycles minus one, and the cycles must vary in q directions (else
+        :meth:`fit` raises :class:`~eigenwalk.errors.InputError`).
     n_samples : int
         Phase samples T per cycle (default 100).
     n_fourier : int
@@ -222,6 +225,8 @@ class FunctionalPCA:
         True where ``X_`` was observed.
     cycles_ : ndarray of int, shape (R, 2)
         (sequence index, cycle number) of each row.
+    n_cycles_ : ndarray of int, shape (n,)
+        Cycles cut from each sequence, ``ceil(T_i / p(i)) + 1``, dropped ones included.
     dropped_cycles_ : list of tuple
         Cycles with no observation, not in ``X_``.
     n_iter_ : int
@@ -300,10 +305,12 @@ class FunctionalPCA:
         """Iterative Fourier-truncated SVD with imputation of (R, T, m) ``values``."""
         n_rows, n_t, m = values.shape
         q = int(self.n_components)
-        if q > min(n_rows, (2 * int(self.n_fourier) - 1) * m):
+        # centring leaves n_rows - 1 dimensions: one more component would be zero
+        if q > min(n_rows - 1, (2 * int(self.n_fourier) - 1) * m):
             raise InputError(f"n_components={q} exceeds what {n_rows} cycles and "
-                             f"n_fourier={self.n_fourier} can give; use fewer components "
-                             f"or more (or longer) sequences")
+                             f"n_fourier={self.n_fourier} can give (at most "
+                             f"{min(n_rows - 1, (2 * int(self.n_fourier) - 1) * m)}); use "
+                             f"fewer components or more (or longer) sequences")
         observed = np.where(mask, values, 0.0)
         # start from the per-entry mean of the observed cycles (angle mean where none)
         counts = mask.sum(axis=0)
@@ -348,10 +355,17 @@ class FunctionalPCA:
         signs = np.sign(flat[np.arange(q), np.argmax(np.abs(flat), axis=1)])
         basis = basis * signs[:, None, None]
         scores = scores * signs
+        singular_values = np.sqrt(np.sum(scores ** 2, axis=0))
+        # through the Gram matrix a zero singular value comes out near sqrt(eps) s_1, and
+        # its eigencurve is then rounding noise, neither unit length nor orthogonal
+        if singular_values[-1] <= 1e-6 * max(singular_values[0], np.finfo(float).tiny):
+            raise InputError(f"the cycles vary in fewer than n_components={q} directions "
+                             f"(singular values {singular_values.tolist()}); use fewer "
+                             f"components")
         centred = x - mean
         self.mean_ = mean
         self.components_ = basis
-        self.singular_values_ = np.sqrt(np.sum(scores ** 2, axis=0))
+        self.singular_values_ = singular_values
         self.explained_variance_ratio_ = self.singular_values_ ** 2 / np.sum(centred ** 2)
         self.scores_ = scores
         self.X_ = x.reshape(n_rows, n_t * m)

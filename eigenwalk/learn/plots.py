@@ -49,16 +49,16 @@ def plot_snr(model: LearnedModel, path: str | os.PathLike, index: int = 0) -> Pa
     Parameters
     ----------
     model : LearnedModel
-        From :func:`~eigenwalk.learn.fit_model`.
+        From :func:`~eigenwalk.learn.fit_model`; its period estimates are drawn.
     path : str or path-like
-        Target image file (PNG).
+        PNG file to write.
     index : int
-        The sequence shown.
+        The sequence whose curves are drawn (default the first).
 
     Returns
     -------
     pathlib.Path
-        ``path``, a PNG file.
+        The file written.
     """
     estimate = model.estimates[index]
     angles = _shown(model)
@@ -85,16 +85,16 @@ def plot_alignment(model: LearnedModel, path: str | os.PathLike, n_cycles: int =
     Parameters
     ----------
     model : LearnedModel
-        From :func:`~eigenwalk.learn.fit_model`.
+        Its sequences (radians) and alignment are drawn against the aligned phase.
     path : str or path-like
-        Target image file (PNG).
+        Where the PNG goes.
     n_cycles : int
         Aligned cycles shown (phase 0 to ``n_cycles``).
 
     Returns
     -------
     pathlib.Path
-        ``path``, a PNG file.
+        ``path``.
     """
     alignment = model.alignment
     angles = _shown(model)

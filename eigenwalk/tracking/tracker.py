@@ -312,7 +312,8 @@ class CyclicTracker(_Tracker):
         """The state whose pose best explains given angles under the prior.
 
         For every phase psi on a grid of ``oversample * T`` points the coefficients solve
-        the ridge problem min over c of ``|theta(psi, c) - angles|^2 / angle_noise^2 + |c / lambda|^2``
+        the ridge problem, minimising over c
+        ``|theta(psi, c) - angles|^2 / angle_noise^2 + |c / lambda|^2``
         (the MAP estimate under c ~ N(0, lambda^2) and angle noise of ``angle_noise``
         radians); the phase with the smallest penalised residual wins.
 
