@@ -132,6 +132,22 @@ def test_npz_corruptions(tmp_path, seq, change, match):
     assert info.value.path == str(path)
 
 
+@pytest.mark.parametrize("field, value", [
+    (6, 64),        # "version needed to extract" 6.4: zipfile raises NotImplementedError
+    (8, 0x40),      # strong-encryption flag: NotImplementedError
+    (8, 0x01),      # encryption flag: RuntimeError (a password is required)
+])
+def test_npz_with_a_damaged_zip_directory(tmp_path, seq, field, value):
+    path = save_npz(tmp_path / "m.npz", seq)
+    data = bytearray(path.read_bytes())
+    entry = data.index(b"PK\x01\x02")           # central directory entry of one member
+    data[entry + field:entry + field + 2] = value.to_bytes(2, "little")
+    path.write_bytes(bytes(data))
+    with pytest.raises(ParseError, match="possibly truncated or damaged") as info:
+        load_npz(path)
+    assert info.value.path == str(path)
+
+
 def test_npz_truncated(tmp_path, seq):
     path = save_npz(tmp_path / "m.npz", seq)
     path.write_bytes(path.read_bytes()[:200])

@@ -178,8 +178,8 @@ def add_model_arguments(parser: argparse.ArgumentParser) -> None:
                              "or folders searched recursively for them")
     parser.add_argument("--missing-value", type=float, default=None, metavar="V",
                         help="value an AMC file writes for an occluded angle, in the "
-                             "file's units (CMU: 0; other formats store NaN); None: every value is an "
-                             "observation")
+                             "file's units (CMU: 0; other formats store NaN); None: every "
+                             "value is an observation")
     # a string default goes through ``type`` too, and the help shows it as typed
     parser.add_argument("--periods", type=_periods_argument, default="50:250",
                         metavar="LO:HI",

@@ -14,9 +14,10 @@ from ..errors import ParseError
 __all__ = ["read_npz_arrays"]
 
 # What a damaged archive raises from zipfile, zlib or numpy's header parser: a corrupted
-# zip header can also claim a zip version, encryption or compression method that
-# zipfile does not implement (NotImplementedError).
-_DAMAGED = (OSError, EOFError, zipfile.BadZipFile, zlib.error, NotImplementedError)
+# zip header can also claim a zip version or compression method that zipfile does not
+# implement (NotImplementedError) or encryption (RuntimeError: password required).
+_DAMAGED = (OSError, EOFError, zipfile.BadZipFile, zlib.error, NotImplementedError,
+            RuntimeError)
 
 
 def read_npz_arrays(path: Path, keys: Collection[str],
@@ -44,7 +45,8 @@ def read_npz_arrays(path: Path, keys: Collection[str],
     try:
         archive = np.load(path, allow_pickle=False)
     except (ValueError, *_DAMAGED) as exc:
-        raise error(f"not a readable .npz file, possibly truncated ({exc})", path) from None
+        raise error(f"not a readable .npz file, possibly truncated or damaged ({exc})",
+                    path) from None
     if not isinstance(archive, np.lib.npyio.NpzFile):
         raise error("holds a single .npy array, not an .npz archive", path)
     with archive:
@@ -63,11 +65,11 @@ def read_npz_arrays(path: Path, keys: Collection[str],
                 if "allow_pickle" in str(exc) or "Object arrays" in str(exc):
                     raise error(f"array {key!r} holds Python objects (pickled data is never "
                                 "loaded)", path) from None
-                raise error(f"array {key!r} cannot be read, possibly truncated ({exc})",
-                            path) from None
+                raise error(f"array {key!r} cannot be read, possibly truncated or damaged "
+                            f"({exc})", path) from None
             except (KeyError, *_DAMAGED) as exc:
-                raise error(f"array {key!r} cannot be read, possibly truncated ({exc})",
-                            path) from None
+                raise error(f"array {key!r} cannot be read, possibly truncated or damaged "
+                            f"({exc})", path) from None
     if "header" in arrays and (arrays["header"].shape != ()
                                or arrays["header"].dtype.kind != "U"):
         raise error("array 'header' must be one JSON string", path)
