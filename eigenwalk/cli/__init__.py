@@ -22,6 +22,22 @@ __all__ = ["main", "build_parser", "COMMANDS"]
 COMMANDS = ("demo", "learn", "fill", "render", "track", "evaluate", "check_posterior")
 
 
+class _HelpFormatter(argparse.HelpFormatter):
+    """Appends "(default: X)" to an optional argument's help unless the help already
+    states its default (argparse's own formatter would state it twice)."""
+
+    def _get_help_string(self, action: argparse.Action) -> str:
+        text = action.help or ""
+        if ("default" in text.lower() or action.required or not action.option_strings
+                or action.default is argparse.SUPPRESS):
+            return text
+        if action.default is None:
+            return f"{text} (default: none)"
+        if action.default is False and action.nargs == 0:
+            return f"{text} (default: off)"
+        return f"{text} (default: %(default)s)"
+
+
 def _available_commands():
     for module_name in COMMANDS:
         try:
@@ -36,7 +52,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="eigenwalk",
         description="Learn cyclic motion priors from motion capture and track people in video.",
-        formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+        formatter_class=_HelpFormatter)
     parser.add_argument("--version", action="version", version=f"eigenwalk {__version__}")
     parser.add_argument("--debug", action="store_true",
                         help="show the full traceback when a command fails")
@@ -44,7 +60,7 @@ def build_parser() -> argparse.ArgumentParser:
     for module in _available_commands():
         sub = subparsers.add_parser(
             module.NAME, help=module.HELP, description=module.HELP,
-            formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+            formatter_class=_HelpFormatter)
         module.add_arguments(sub)
         sub.set_defaults(_run=module.run)
     return parser

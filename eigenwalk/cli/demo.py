@@ -17,6 +17,7 @@ from pathlib import Path
 from typing import Any
 
 from .._progress import progress
+from ..datasets import CMU_TRAINING_SUBJECTS
 from ..pipeline import stage_track
 
 __all__ = ["NAME", "HELP", "add_arguments", "run", "DemoContext", "STAGES",
@@ -27,10 +28,6 @@ HELP = ("run the pipeline on the CMU training walks when found (else synthetic w
         "a prior, render a held-out walk, track it with the prior and with the random-walk "
         "baseline, evaluate; writes prior.npz, report.json, plots/, video.avi, truth.json, "
         "track.json, overlay.avi, error.png, ess.png and metrics.json to --out")
-
-#: Subjects the demo learns from (../shared/data/mocap/README.md: the training split; the
-#: evaluation subjects 32, 35, 43, 49 and 55 are never fitted on).
-CMU_TRAINING_SUBJECTS = ("02", "05", "06", "07", "08", "10", "16", "38", "39")
 
 
 @dataclass
