@@ -3,7 +3,8 @@
 Measures, in one run:
 
 * the wall time of ``tracker.step(frame)`` (predict + likelihood + update) and the
-  frames/s it gives;
+  frames/s it gives, and its CPU time (``time.process_time``, steadier than the wall time
+  on a loaded machine; with one BLAS thread the two agree on an idle one);
 * the "gather floor": two ``cv2.remap`` calls (bilinear) over the same number of points
   (N x L x n_s for I_t and again for I_{t-1}), and the ratio step / floor;
 * the peak memory of a step (tracemalloc, which sees numpy's allocations) and the
@@ -86,12 +87,14 @@ def main(argv=None) -> dict:
     init = tracker.initial_state(np.zeros(19), [0.0, 0.9, 0.0], [0.0, np.pi / 2, 0.0])
     tracker.start(init, frame)
     tracker.step(frame)  # warm-up
-    step_times = []
+    step_times, cpu_times = [], []
     for _ in range(args.repeat):
-        began = time.perf_counter()
+        began, began_cpu = time.perf_counter(), time.process_time()
         tracker.step(frame)
         step_times.append(time.perf_counter() - began)
+        cpu_times.append(time.process_time() - began_cpu)
     step = min(step_times)
+    step_cpu = min(cpu_times)
     n_points = args.particles * body.n_limbs * args.samples
     floor = gather_floor(n_points, frame, rng, args.repeat)
     tracemalloc.start()
@@ -100,6 +103,7 @@ def main(argv=None) -> dict:
     tracemalloc.stop()
     figures = {"particles": args.particles, "limbs": body.n_limbs, "samples": args.samples,
                "image": [640, 480], "step_seconds": step, "frames_per_second": 1.0 / step,
+               "step_cpu_seconds": step_cpu, "cpu_frames_per_second": 1.0 / step_cpu,
                "gather_floor_seconds": floor, "ratio_to_floor": step / floor,
                "peak_traced_MiB": peak / 2 ** 20,
                "max_rss_MiB": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}

@@ -41,7 +41,8 @@ html_theme_options = {"description": "learning and tracking cyclic human motion"
 # Members are documented in the order of the source and of ``__all__``.
 autodoc_member_order = "bysource"
 autodoc_typehints = "none"  # numpydoc sections already give types, shapes and units
-autodoc_default_options = {"members": True}
+# Every automodule says which members it documents (the eigenwalk-api directive lists
+# them from __all__), so there are no default options.
 # numpydoc: no autosummary tables of class members (autodoc lists them already).
 numpydoc_show_class_members = False
 numpydoc_class_members_toctree = False

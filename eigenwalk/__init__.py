@@ -6,8 +6,8 @@ runs a functional PCA, :class:`CyclicPrior` holds the result, and
 :mod:`eigenwalk.tracking` uses it with :mod:`eigenwalk.body` and :mod:`eigenwalk.filters`
 to track people in video.
 
-Heavy submodules are imported on first use so that ``import eigenwalk`` and the command
-line start fast.
+Submodules (and numpy with them) are imported on first use, so that ``import eigenwalk``
+is fast and the command line can configure numpy's BLAS before numpy loads.
 """
 
 from __future__ import annotations
@@ -16,7 +16,6 @@ import importlib
 
 from ._version import __version__
 from .errors import EigenwalkError, InputError, ParseError, PriorFormatError
-from .motion import MotionSequence
 
 __all__ = [
     "__version__",
@@ -30,6 +29,7 @@ __all__ = [
 ]
 
 _LAZY = {
+    "MotionSequence": ("eigenwalk.motion", "MotionSequence"),
     "CyclicPrior": ("eigenwalk.prior", "CyclicPrior"),
     "learn_prior": ("eigenwalk.learn", "learn_prior"),
 }

@@ -146,3 +146,31 @@ def test_random_walk_tracker_runs_and_checks_frames(world):
     assert tracker.filter.step == 1
     tracker.step(np.zeros((120, 160), dtype=np.uint8))
     assert tracker.result().n_frames == 3
+
+
+def test_mean_reference_places_previous_samples_with_the_posterior_mean(world):
+    body, camera = world
+    prior = small_prior()
+    tracker = CyclicTracker(prior, body, camera, n_particles=40, fps=30, rng=5,
+                            reference="mean")
+    x0 = tracker.layout.pack([0.0, 0.0, 0.0], 3.0, 0.8, [0, 0.9, 0], [0, 1.5, 0])
+    rng = np.random.default_rng(1)
+    frames = rng.integers(0, 256, size=(3, 120, 160), dtype=np.uint8)
+    result = tracker.track(frames, x0, quiet=True)
+    assert result.metadata["reference"] == "mean"
+    model = tracker.model
+    np.testing.assert_array_equal(model.previous_state, result.states[-1])
+    x = tracker.filter.particles[:7]
+    x_prev = model.last_x_prev[:7]
+    got = model.log_likelihood(x, frames[2], x_prev=x_prev, z_prev=frames[1])
+    # Independent route: every particle's t-1 pose is the posterior mean's.
+    same = np.repeat(result.states[-1][None], 7, axis=0)
+    want = tracker.likelihood(body.limb_transforms(*tracker.pose(x)),
+                              body.limb_transforms(*tracker.pose(same)), frames[2], frames[1])
+    np.testing.assert_allclose(got, want, rtol=0, atol=1e-9)
+    ancestor = tracker.likelihood(body.limb_transforms(*tracker.pose(x)),
+                                  body.limb_transforms(*tracker.pose(x_prev)), frames[2],
+                                  frames[1])
+    assert not np.allclose(got, ancestor)
+    with pytest.raises(InputError, match="reference"):
+        CyclicTracker(prior, body, camera, n_particles=10, reference="previous")

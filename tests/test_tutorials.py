@@ -66,3 +66,11 @@ def test_tutorial_runs(path, synthetic, tmp_path):
     assert figures, f"{path.name} saved no figure"
     for figure in figures:
         assert figure.stat().st_size > 1000, f"{figure.name} is (nearly) empty"
+
+
+@pytest.mark.parametrize("path", TUTORIALS, ids=[p.stem for p in TUTORIALS])
+def test_tutorial_has_a_docs_page(path):
+    page = REPO / "docs" / "tutorials" / f"{path.stem}.rst"
+    assert page.is_file(), f"add {page.relative_to(REPO)} for {path.name}"
+    assert f".. eigenwalk-tutorial:: tutorials/{path.name}" in page.read_text()
+    assert path.stem in (REPO / "docs" / "tutorials" / "index.rst").read_text()

@@ -274,6 +274,23 @@ def api_members(module_name: str) -> list[tuple[str, list[str]]]:
     return out
 
 
+def _defining_comment(package, name: str, obj) -> list[str]:
+    """The ``#:`` comment of a re-exported constant, from the submodule that defines it."""
+    from sphinx.pycode import ModuleAnalyzer
+
+    for info in pkgutil.walk_packages(package.__path__, prefix=package.__name__ + "."):
+        sub = importlib.import_module(info.name)
+        if getattr(sub, name, None) is not obj:
+            continue
+        try:
+            comment = ModuleAnalyzer.for_module(info.name).find_attr_docs().get(("", name))
+        except Exception:  # a module without source: no comment to show
+            comment = None
+        if comment:
+            return list(comment)
+    return []
+
+
 def api_to_rst(module_name: str) -> list[str]:
     """The API reference of a module or package as reStructuredText lines.
 
@@ -285,25 +302,35 @@ def api_to_rst(module_name: str) -> list[str]:
     Returns
     -------
     list of str
-        An ``automodule`` of the module with its ``__all__``, then one section per
-        submodule in :func:`api_members` with its docstring and its remaining names.
+        An ``automodule`` of the module with the functions and classes of its
+        ``__all__``, an ``autodata`` for each constant (with the ``#:`` comment of the
+        submodule that defines it, since autodoc leaves re-exported data out), then one
+        section per submodule in :func:`api_members` with its docstring and its
+        remaining names.
     """
     entries = api_members(module_name)
     module = importlib.import_module(module_name)
-    own = [name for name in entries[0][1]
-           if type(getattr(module, name)).__name__ != "module"]
+    listed = [name for name in entries[0][1]
+              if type(getattr(module, name)).__name__ != "module"]
+    code = [name for name in listed if callable(getattr(module, name))]
+    data = [name for name in listed if not callable(getattr(module, name))]
     out = [f".. automodule:: {module_name}",
-           f"   :members: {', '.join(own)}" if own else "   :no-members:", ""]
-    documented = {f"{module_name}.{member}" for member in own}
+           f"   :members: {', '.join(code)}" if code else "   :no-members:", ""]
+    for name in data:
+        obj = getattr(module, name)
+        comment = (_defining_comment(module, name, obj) if hasattr(module, "__path__")
+                   else [])
+        out += [f".. autodata:: {module_name}.{name}", ""]
+        out += ["   " + line if line.strip() else "" for line in comment]
+        out.append("")
+    documented = {f"{module_name}.{member}" for member in listed}
     for name, members in entries[1:]:
         title = f"``{name}``"
         out += ["", title, "-" * len(title), "", f".. automodule:: {name}",
-                f"   :members: {', '.join(members)}"]
+                f"   :members: {', '.join(members)}", "   :undoc-members:"]
         if name in documented:
             # A submodule named like a function of its package (learn.align): index the
             # function, not the module.
             out.append("   :no-index:")
         out.append("")
     return out
-
-

@@ -10,7 +10,16 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import sys
+
+# eigenwalk's matrices are small (a few hundred rows): on a machine with few cores a
+# multi-threaded OpenBLAS spends its time waiting for its threads, and made learning from
+# the 44 CMU training walks 14 times slower (32 s instead of 2.3 s) on the 2-core
+# development machine. The command therefore runs BLAS on one thread unless the user has
+# set the thread count. This must happen before numpy is first imported.
+for _variable in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_variable, "1")
 from collections.abc import Sequence
 
 from .._version import __version__

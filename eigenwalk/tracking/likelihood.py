@@ -35,14 +35,20 @@ the comparison value of a sample that was visible in the reference state (the
 initialisation) is w * template + (1 - w) * I_{t-1}(x_{t-1}), where the template holds the
 sample's grey level in the reference frame.
 
-Everything runs over (particles x limbs x samples) arrays in chunks of ``chunk`` particles
-to bound memory; the occlusion test first discards limb pairs whose bounding spheres
-cannot overlap as seen from the camera (a conservative test, so results are unchanged).
+Everything runs over (limbs x particles x samples) arrays in chunks of ``chunk`` particles
+to bound memory. The occlusion test is culled conservatively (so results are unchanged):
+each limb's cone and samples get an image box and depth range from the spheres at their
+ends; a limb pair is tested only where the boxes meet and the samples reach behind the
+cone's nearest point, and then only the front-facing, in-image samples whose pixel lies
+in the cone's box and which are deeper than its nearest point, and not already hidden,
+go through the exact ray-cone intersection. If every particle shares one state at t-1
+(one reference pose for I_{t-1}), its samples are projected once.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -53,6 +59,9 @@ __all__ = ["LikelihoodParams", "LimbMixtureLikelihood", "check_frame", "ray_cone
 _HALF_LOG_2PI = 0.5 * np.log(2.0 * np.pi)
 #: A hit at s >= 1 - _END_TOL of the camera-to-sample segment is the sample itself.
 _END_TOL = 1e-9
+#: Relative widening of the image boxes (and metres off their depths) of the occlusion
+#: culling, so that rounding cannot drop a crossing the exact test would find.
+_BOX_MARGIN = 1e-6
 
 
 @dataclass(frozen=True)
@@ -193,18 +202,82 @@ def _cone_hits(ox, oy, oz, dx, dy, dz, length: float, r0: float, r1: float) -> n
     return hit
 
 
+class _Geometry(NamedTuple):
+    """One block's quantities, limb-major: per sample (L, c, n), per limb (L, c, ...)."""
+
+    u: np.ndarray
+    v: np.ndarray
+    depth: np.ndarray
+    front: np.ndarray
+    rotation: np.ndarray
+    #: The camera centre in each limb's frame, (L, c, 3).
+    center_local: np.ndarray
+    #: Image box and depth range (u0, u1, v0, v1, z0, z1) of each cone, each (L, c).
+    cone: tuple
+    #: The same for each limb's samples.
+    samples: tuple
+
+
+def _sphere_bounds(K: np.ndarray, centre: np.ndarray, radius) -> list[np.ndarray]:
+    """Image box and depth range (u0, u1, v0, v1, z0, z1) of spheres in camera coordinates.
+
+    The box is infinite for a sphere not wholly in front of the camera. Seen from the
+    camera, the sphere spans the angles atan2(X, Z) +- asin(r / hypot(X, Z)) in the xz plane
+    (and likewise in yz), which bound its normalised coordinates; K maps those intervals to
+    pixels by interval arithmetic, so skewed intrinsics are covered too.
+    """
+    X, Y, Z = centre[..., 0], centre[..., 1], centre[..., 2]
+    ahead = Z > radius * (1.0 + 1e-9)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        spans = []
+        for w in (X, Y):
+            theta = np.arctan2(w, Z)
+            beta = np.arcsin(np.minimum(radius / np.hypot(w, Z), 1.0))
+            spans.append((np.tan(theta - beta), np.tan(theta + beta)))
+        bounds = []
+        for row in K[:2]:
+            a = (row[0] * spans[0][0], row[0] * spans[0][1])
+            b = (row[1] * spans[1][0], row[1] * spans[1][1])
+            low = row[2] + np.minimum(*a) + (np.minimum(*b) if row[1] != 0 else 0.0)
+            high = row[2] + np.maximum(*a) + (np.maximum(*b) if row[1] != 0 else 0.0)
+            bounds.append(np.where(ahead, low - _BOX_MARGIN * (1.0 + np.abs(low)), -np.inf))
+            bounds.append(np.where(ahead, high + _BOX_MARGIN * (1.0 + np.abs(high)), np.inf))
+    bounds.append(np.where(ahead, Z - radius - _BOX_MARGIN, -np.inf))
+    bounds.append(Z + radius + _BOX_MARGIN)
+    return bounds
+
+
+def _union_bounds(K, origin, axis, z_low, z_high, r_low, r_high) -> tuple:
+    """Bounds of the convex hull of two spheres on a limb's axis (so of the cylinder or cone
+    between them): image box and depth range, each (L, c).
+
+    ``origin``, ``axis`` (L, c, 3) are the limb frame's origin and z axis in camera
+    coordinates; the spheres sit at axis heights ``z_low``, ``z_high`` (L, 1, 1) with radii
+    ``r_low``, ``r_high`` (L, 1). The perspective image of the hull lies in the hull of the
+    spheres' images, hence in the union of their boxes.
+    """
+    first = _sphere_bounds(K, origin + z_low * axis, r_low)
+    second = _sphere_bounds(K, origin + z_high * axis, r_high)
+    return tuple(np.minimum(a, b) if i % 2 == 0 else np.maximum(a, b)
+                 for i, (a, b) in enumerate(zip(first, second)))
+
+
 def _bilinear(image: np.ndarray, u: np.ndarray, v: np.ndarray) -> np.ndarray:
     """Bilinear samples of image at (u, v) inside [0, W-1] x [0, H-1] (caller masks)."""
     height, width = image.shape
-    x0 = np.clip(np.floor(u), 0, width - 2).astype(np.intp)
-    y0 = np.clip(np.floor(v), 0, height - 2).astype(np.intp)
+    # Truncation is floor for u, v >= 0; the last column/row uses the cell before it.
+    x0 = np.minimum(u.astype(np.intp), width - 2)
+    y0 = np.minimum(v.astype(np.intp), height - 2)
     fx = u - x0
     fy = v - y0
     flat = image.ravel()
     index = y0 * width + x0
-    top = flat[index] * (1.0 - fx) + flat[index + 1] * fx
-    bottom = flat[index + width] * (1.0 - fx) + flat[index + width + 1] * fx
-    return top * (1.0 - fy) + bottom * fy
+    top = flat[index]
+    top += fx * (flat[index + 1] - top)
+    index += width
+    bottom = flat[index]
+    bottom += fx * (flat[index + 1] - bottom)
+    return top + fy * (bottom - top)
 
 
 class LimbMixtureLikelihood:
@@ -258,17 +331,24 @@ class LimbMixtureLikelihood:
         self.size = (int(size[0]), int(size[1]))
         self.params = LikelihoodParams() if params is None else params
         self.center = -self.R.T @ self.t
-        self._KR = self.K @ self.R
-        self._Kt = self.K @ self.t
+        # world -> homogeneous pixels, (3, 4)
+        self._projection = self.K @ np.hstack([self.R, self.t[:, None]])
+        # X - C = depth * R^T K^-1 (u, v, 1) for a point X at pixel (u, v).
+        self._pixel_ray = self.R.T @ np.linalg.inv(self.K)
         self._points_t = np.ascontiguousarray(np.swapaxes(points, 1, 2))  # (L, 3, n)
         self._normal_dot_point = np.einsum("lsk,lsk->ls", normals, points)
-        middle = np.zeros((n_limbs, 3))
-        middle[:, 2] = 0.5 * lengths
-        # Bounding spheres about the axis midpoints: of the samples (the occluded side)
-        # and of the cone (the occluding side).
-        self._middle = middle
-        self._sample_reach = np.linalg.norm(points - middle[:, None, :], axis=-1).max(axis=1)
-        self._cone_reach = np.hypot(0.5 * lengths, radii.max(axis=1))
+        # Homogeneous samples (L, 4, n) and normal planes (L, 4, n): one matrix product per
+        # limb gives every sample's pixel and front-facing test.
+        self._points_h = np.concatenate([self._points_t, np.ones((n_limbs, 1, points.shape[1]))],
+                                        axis=1)
+        self._normals_h = np.concatenate([np.swapaxes(normals, 1, 2),
+                                          -self._normal_dot_point[:, None, :]], axis=1)
+        # The samples lie in a cylinder about the axis, z in [low, high], radius reach; the
+        # end spheres of that cylinder bound the occluded side, those of the cone the
+        # occluding side.
+        self._sample_ends = np.stack([points[..., 2].min(axis=1), points[..., 2].max(axis=1)],
+                                     axis=1)
+        self._sample_reach = np.hypot(points[..., 0], points[..., 1]).max(axis=1)
         self.template: np.ndarray | None = None
 
     @classmethod
@@ -318,64 +398,105 @@ class LimbMixtureLikelihood:
         return transforms
 
     def _project(self, transforms: np.ndarray):
-        """Pixels u, v, depth and world points of every sample: (c, L, n) and (c, L, 3, n)."""
-        rotation = transforms[:, :, :3, :3]
-        offset = transforms[:, :, :3, 3]
-        world = rotation @ self._points_t + offset[..., None]
-        image = np.einsum("ab,clbn->clan", self._KR, world) + self._Kt[:, None]
-        depth = image[:, :, 2]
-        with np.errstate(divide="ignore", invalid="ignore"):
-            u = image[:, :, 0] / depth
-            v = image[:, :, 1] / depth
+        """Pixels u, v, depth and world points of every sample: (c, L, n) and (c, L, 3, n).
+
+        The likelihood's own projection (:meth:`_pixels`) in particle-major order.
+        """
+        u, v, depth = (np.ascontiguousarray(a.swapaxes(0, 1))
+                       for a in self._pixels(transforms.swapaxes(0, 1)))
+        world = transforms[:, :, :3, :3] @ self._points_t + transforms[:, :, :3, 3, None]
         return u, v, depth, world
 
     def _inside(self, u, v, depth) -> np.ndarray:
         width, height = self.size
         return (depth > 0) & (u >= 0) & (u <= width - 1) & (v >= 0) & (v <= height - 1)
 
-    def _front_facing(self, transforms: np.ndarray) -> np.ndarray:
-        rotation = transforms[:, :, :3, :3]
-        offset = transforms[:, :, :3, 3]
-        center_local = np.einsum("clba,clb->cla", rotation, self.center - offset)
-        facing = np.einsum("lsa,cla->cls", self.normals, center_local) - self._normal_dot_point
-        return facing > 0
-
-    def _occluded(self, transforms: np.ndarray, world: np.ndarray) -> np.ndarray:
-        """(c, L, n) bool: the segment camera -> sample crosses another limb's cone."""
+    def _geometry(self, transforms: np.ndarray) -> _Geometry:
+        """Pixels, front-facing test and image boxes of one block, limb-major (L, c, ...)."""
         n_chunk, n_limbs = transforms.shape[:2]
-        rotation = transforms[:, :, :3, :3]
-        offset = transforms[:, :, :3, 3]
-        middle = (rotation @ self._middle[:, :, None])[..., 0] + offset
-        to_middle = middle - self.center
-        distance = np.linalg.norm(to_middle, axis=-1)
-        direction = to_middle / distance[..., None]
-        # Half-angles of the spheres seen from the camera; pi when the camera is inside.
-        with np.errstate(invalid="ignore", divide="ignore"):
-            half_j = np.where(distance > self._sample_reach,
-                              np.arcsin(np.minimum(self._sample_reach / distance, 1.0)), np.pi)
-            half_k = np.where(distance > self._cone_reach,
-                              np.arcsin(np.minimum(self._cone_reach / distance, 1.0)), np.pi)
-        cos_between = np.clip(np.einsum("cja,cka->cjk", direction, direction), -1.0, 1.0)
-        between = np.arccos(cos_between)
-        margin = 1e-9
-        candidate = (between <= half_j[:, :, None] + half_k[:, None, :] + margin) \
-            & ((distance - self._cone_reach)[:, None, :]
-               < (distance + self._sample_reach)[:, :, None] + margin)
-        candidate[:, np.arange(n_limbs), np.arange(n_limbs)] = False
-        occluded = np.zeros((n_chunk, n_limbs, self.n_samples), dtype=bool)
+        by_limb = transforms.swapaxes(0, 1)  # (L, c, 4, 4), a view
+        u, v, depth = self._pixels(by_limb)
+        rotation = by_limb[:, :, :3, :3]
+        offset = by_limb[:, :, :3, 3]
+        center_local = np.einsum("lcba,lcb->lca", rotation, self.center - offset)
+        plane = np.concatenate([center_local, np.ones((n_limbs, n_chunk, 1))], axis=2)
+        front = np.matmul(plane, self._normals_h) > 0
+        # Camera coordinates of the limb origins and axes, (L, c, 3).
+        origin = offset @ self.R.T + self.t
+        axis = by_limb[:, :, :3, 2] @ self.R.T
+        cone = _union_bounds(self.K, origin, axis, 0.0, self.lengths[:, None, None],
+                             self.radii[:, 0, None], self.radii[:, 1, None])
+        reach = self._sample_reach[:, None]
+        samples = _union_bounds(self.K, origin, axis, self._sample_ends[:, 0, None, None],
+                                self._sample_ends[:, 1, None, None], reach, reach)
+        return _Geometry(u, v, depth, front, rotation, center_local, cone, samples)
+
+    def _pixels(self, by_limb: np.ndarray):
+        """Pixels u, v and depth (L, c, n) of every sample for limb-major transforms."""
+        n_limbs, n_chunk = by_limb.shape[:2]
+        rows = np.einsum("ab,lcbd->lacd", self._projection, by_limb)  # (L, 3, c, 4)
+        image = np.matmul(rows.reshape(n_limbs, 3 * n_chunk, 4), self._points_h)
+        image = image.reshape(n_limbs, 3, n_chunk, self.n_samples)
+        depth = image[:, 2]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            u = image[:, 0] / depth
+            v = image[:, 1] / depth
+        return u, v, depth
+
+    def _occluded(self, g: _Geometry, tested: np.ndarray) -> np.ndarray:
+        """(L, c, n) bool: a tested sample's segment from the camera crosses another cone.
+
+        A sample of limb j can only be hidden by cone k when its pixel lies in k's image
+        box and it is deeper than k's nearest point; pairs whose boxes and depth ranges
+        cannot meet are skipped whole. Both tests are conservative, so only the exact
+        ray-cone test decides.
+        """
+        n_limbs, n_chunk, n_s = tested.shape
+        occluded = np.zeros(tested.shape, dtype=bool)
+        # NaN pixels fail every box comparison, so untested samples drop out with no mask
+        # (callers read pixels at tested samples only).
+        np.copyto(g.u, np.nan, where=~tested)
+        cu0, cu1, cv0, cv1, cz0, _ = g.cone
+        su0, su1, sv0, sv1, _, sz1 = g.samples
+        pairs = ((su0[:, None] <= cu1[None]) & (cu0[None] <= su1[:, None])
+                 & (sv0[:, None] <= cv1[None]) & (cv0[None] <= sv1[:, None])
+                 & (sz1[:, None] > cz0[None]) & tested.any(axis=2)[:, None])  # (j, k, c)
+        pairs[np.arange(n_limbs), np.arange(n_limbs)] = False
+        # The segment camera -> sample in limb k's frame is depth * ray_k (u, v, 1) from
+        # the camera centre's local position; ray_k = R_k^T R^T K^-1 per (k, particle),
+        # stored (L, 9, c) and the centres (L, 3, c) so that gathers read rows.
+        ray = np.einsum("lcba,bd->ladc", g.rotation, self._pixel_ray)
+        ray = ray.reshape(n_limbs, 9, n_chunk)
+        center = np.ascontiguousarray(g.center_local.transpose(0, 2, 1))
+        flat_occluded = occluded.ravel()
         for k in range(n_limbs):
-            particle, limb = np.nonzero(candidate[:, :, k])
-            if particle.size == 0:
+            limb, particle = np.nonzero(pairs[:, k])
+            if limb.size == 0:
                 continue
-            rot_k = rotation[particle, k]
-            off_k = offset[particle, k]
-            local = np.swapaxes(rot_k, 1, 2) @ (world[particle, limb] - off_k[..., None])
-            origin = np.einsum("pba,pb->pa", rot_k, self.center - off_k)[..., None]
-            local -= origin  # now the segment directions, (p, 3, n)
-            hit = _cone_hits(origin[:, 0], origin[:, 1], origin[:, 2], local[:, 0],
-                             local[:, 1], local[:, 2], self.lengths[k], self.radii[k, 0],
-                             self.radii[k, 1])
-            occluded[particle, limb] |= hit
+            u = g.u[limb, particle]
+            v = g.v[limb, particle]
+            depth = g.depth[limb, particle]
+            near = ((u >= cu0[k, particle, None]) & (u <= cu1[k, particle, None])
+                    & (v >= cv0[k, particle, None]) & (v <= cv1[k, particle, None])
+                    & (depth > cz0[k, particle, None]))
+            at = np.flatnonzero(near)  # into the (r, n) rows
+            row = at // n_s
+            flat = (limb[row] * n_chunk + particle[row]) * n_s + at % n_s
+            # Samples already hidden by another cone need no second test.
+            keep = ~flat_occluded[flat]
+            at, row, flat = at[keep], row[keep], flat[keep]
+            if row.size == 0:
+                continue
+            u, v, depth = u.ravel()[at], v.ravel()[at], depth.ravel()[at]
+            particle = particle[row]
+            r = ray[k][:, particle]
+            origin = center[k][:, particle]
+            hit = _cone_hits(origin[0], origin[1], origin[2],
+                             depth * (r[0] * u + r[1] * v + r[2]),
+                             depth * (r[3] * u + r[4] * v + r[5]),
+                             depth * (r[6] * u + r[7] * v + r[8]),
+                             self.lengths[k], self.radii[k, 0], self.radii[k, 1])
+            flat_occluded[flat[hit]] = True
         return occluded
 
     def _cos_alpha(self, transforms: np.ndarray) -> np.ndarray:
@@ -385,6 +506,12 @@ class LimbMixtureLikelihood:
         view /= np.linalg.norm(view, axis=-1, keepdims=True)
         sine = np.abs(np.sum(axis * view, axis=-1)) / np.linalg.norm(axis, axis=-1)
         return np.sqrt(np.clip(1.0 - sine * sine, 0.0, 1.0))
+
+    def _visible_now(self, transforms: np.ndarray):
+        """Geometry, visible and front-facing samples (L, c, n) at one set of transforms."""
+        g = self._geometry(transforms)
+        tested = g.front & self._inside(g.u, g.v, g.depth)
+        return g, tested & ~self._occluded(g, tested)
 
     def visibility(self, transforms: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Visible and front-facing samples at one set of transforms (image bounds included).
@@ -398,10 +525,9 @@ class LimbMixtureLikelihood:
         visible, front : ndarray of bool, shape (n, L, n_s)
         """
         transforms = self._check_transforms(transforms, "transforms")
-        u, v, depth, world = self._project(transforms)
-        front = self._front_facing(transforms)
-        tested = front & self._inside(u, v, depth)
-        return tested & ~self._occluded(transforms, world), front
+        g, visible = self._visible_now(transforms)
+        return (np.ascontiguousarray(visible.swapaxes(0, 1)),
+                np.ascontiguousarray(g.front.swapaxes(0, 1)))
 
     # ------------------------------------------------------------------ template
     def set_template(self, transforms: np.ndarray, frame: np.ndarray) -> np.ndarray:
@@ -421,12 +547,10 @@ class LimbMixtureLikelihood:
         """
         transforms = self._check_transforms(np.asarray(transforms)[None], "transforms[None]")
         image = check_frame(frame, self.size)
-        u, v, depth, world = self._project(transforms)
-        tested = self._front_facing(transforms) & self._inside(u, v, depth)
-        visible = tested & ~self._occluded(transforms, world)
-        values = np.where(visible, _bilinear(image, np.where(visible, u, 0.0),
-                                             np.where(visible, v, 0.0)), np.nan)
-        self.template = values[0]
+        g, visible = self._visible_now(transforms)
+        values = np.where(visible, _bilinear(image, np.where(visible, g.u, 0.0),
+                                             np.where(visible, g.v, 0.0)), np.nan)
+        self.template = values[:, 0]
         return self.template
 
     # ------------------------------------------------------------------ likelihood
@@ -494,25 +618,33 @@ class LimbMixtureLikelihood:
 
     def _block(self, transforms, transforms_prev, image, image_prev) -> dict[str, np.ndarray]:
         p = self.params
-        u, v, depth, world = self._project(transforms)
-        u_prev, v_prev, depth_prev, _ = self._project(transforms_prev)
-        front = self._front_facing(transforms)
-        tested = front & self._inside(u, v, depth) & self._inside(u_prev, v_prev, depth_prev)
-        visible = tested & ~self._occluded(transforms, world)
-        # Sample the images at visible samples only, then sum per (particle, limb).
+        n_chunk = transforms.shape[0]
+        n_s = self.n_samples
+        g = self._geometry(transforms)
+        # One state at t-1 for every particle (as the tracker's "mean" reference gives) is
+        # projected once and broadcast.
+        shared = bool((transforms_prev == transforms_prev[:1]).all())
+        prev = transforms_prev[:1] if shared else transforms_prev
+        u_prev, v_prev, depth_prev = self._pixels(prev.swapaxes(0, 1))
+        tested = g.front & self._inside(g.u, g.v, g.depth) \
+            & self._inside(u_prev, v_prev, depth_prev)
+        visible = tested & ~self._occluded(g, tested)  # (L, c, n)
+        # Sample the images at visible samples only, then sum per (limb, particle).
         index = np.flatnonzero(visible)
-        now = _bilinear(image, u.ravel()[index], v.ravel()[index])
-        before = _bilinear(image_prev, u_prev.ravel()[index], v_prev.ravel()[index])
+        now = _bilinear(image, g.u.ravel()[index], g.v.ravel()[index])
+        index_prev = (index // (n_chunk * n_s)) * n_s + index % n_s if shared else index
+        before = _bilinear(image_prev, u_prev.ravel()[index_prev], v_prev.ravel()[index_prev])
         if p.anchor > 0 and self.template is not None:
-            template = self.template.ravel()[index % self.template.size]
+            limb = index // (n_chunk * n_s)
+            template = self.template.ravel()[limb * n_s + index % n_s]
             known = np.isfinite(template)
             before = np.where(known, p.anchor * np.where(known, template, 0.0)
                               + (1 - p.anchor) * before, before)
         n_pairs = visible.shape[0] * visible.shape[1]
-        summed = np.bincount(index // self.n_samples, weights=(now - before) ** 2,
-                             minlength=n_pairs).reshape(visible.shape[:2])
-        n_visible = visible.sum(axis=2)
-        n_front = front.sum(axis=2)
+        summed = np.bincount(index // n_s, weights=(now - before) ** 2,
+                             minlength=n_pairs).reshape(visible.shape[:2]).T
+        n_visible = visible.sum(axis=2).T
+        n_front = g.front.sum(axis=2).T
         hidden = (n_visible == 0) | (n_visible < p.min_visible * n_front)
         scale = (1.0 if p.normalise else float(self.n_samples)) / np.maximum(n_visible, 1)
         energy = np.where(n_visible > 0, summed * scale, 0.0)

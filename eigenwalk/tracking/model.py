@@ -8,6 +8,14 @@ filter's model protocol: ``initial(n, rng)``, ``transition(x, rng)``,
 The likelihood compares the observed frame z = I_t with the previous frame I_{t-1}; the
 model remembers the previous frame itself (:meth:`TrackingModel.set_previous_frame`,
 which the trackers call after every update), or takes it as ``z_prev``.
+
+Which state places the samples in I_{t-1} is the ``reference`` option. ``"ancestor"`` (the
+paper's reading) uses each particle's own state at t-1, so a particle is scored on the
+consistency of its own two-frame trajectory. ``"mean"`` uses one state for all particles,
+the posterior mean at t-1 (:attr:`TrackingModel.previous_state`, which the trackers set
+after every update); a particle is then scored on how well it finds, in I_t, the
+appearance of the limbs where the filter believed them at t-1, a template-tracking reading
+of eq 10.
 """
 
 from __future__ import annotations
@@ -19,7 +27,10 @@ import numpy as np
 from ..errors import InputError
 from .likelihood import LimbMixtureLikelihood, check_frame
 
-__all__ = ["TrackingModel"]
+__all__ = ["TrackingModel", "REFERENCES"]
+
+#: The choices of :class:`TrackingModel`'s ``reference``.
+REFERENCES = ("ancestor", "mean")
 
 Pose = tuple[np.ndarray, np.ndarray, np.ndarray]
 
@@ -38,10 +49,15 @@ class TrackingModel:
     likelihood : LimbMixtureLikelihood
     center : array_like, shape (d,)
         Centre of the initial Gaussian.
+    reference : {"ancestor", "mean"}
+        Which state at t-1 places the samples in I_{t-1} (see the module notes).
     """
 
     def __init__(self, dynamics, pose: Callable[[np.ndarray], Pose], body,
-                 likelihood: LimbMixtureLikelihood, center) -> None:
+                 likelihood: LimbMixtureLikelihood, center, reference: str = "ancestor") -> None:
+        if reference not in REFERENCES:
+            raise InputError(f"reference must be one of {REFERENCES}, got {reference!r}")
+        self.reference = reference
         self.dynamics = dynamics
         self.pose = pose
         self.body = body
@@ -50,6 +66,8 @@ class TrackingModel:
         if center.shape != (dynamics.dim,):
             raise InputError(f"center must have shape ({dynamics.dim},), got {center.shape}")
         self.center = center
+        #: The posterior mean at t-1, shape (d,), used when ``reference == "mean"``.
+        self.previous_state: np.ndarray | None = None
         self.frame_prev: np.ndarray | None = None
         #: The ``x_prev`` of the last :meth:`log_likelihood` call (row-aligned with its x).
         self.last_x_prev: np.ndarray | None = None
@@ -95,7 +113,9 @@ class TrackingModel:
         z : ndarray, shape (H, W)
             The frame I_t (uint8 or floating grey levels).
         x_prev : ndarray, shape (n, d)
-            Each particle's state at t-1 (the filter passes it).
+            Each particle's state at t-1 (the filter passes it). With ``reference ==
+            "mean"`` the samples in I_{t-1} are placed with :attr:`previous_state`
+            instead (when set), but ``x_prev`` is still required and remembered.
         z_prev : ndarray, shape (H, W), optional
             I_{t-1}; defaults to the frame given to :meth:`set_previous_frame`.
 
@@ -115,5 +135,9 @@ class TrackingModel:
         if x_prev.shape != x.shape:
             raise InputError(f"x_prev has shape {x_prev.shape} but x has {x.shape}")
         self.last_x_prev = x_prev
-        return self.likelihood(self.limb_transforms(x), self.limb_transforms(x_prev), z,
-                               z_prev)
+        if self.reference == "mean" and self.previous_state is not None:
+            one = self.limb_transforms(self.previous_state)
+            previous = np.repeat(one, x.shape[0], axis=0)
+        else:
+            previous = self.limb_transforms(x_prev)
+        return self.likelihood(self.limb_transforms(x), previous, z, z_prev)

@@ -28,7 +28,7 @@ from .._random import as_generator
 from ..errors import InputError
 from .dynamics import CyclicDynamics, CyclicParams, RandomWalkDynamics, RandomWalkParams
 from .likelihood import LikelihoodParams, LimbMixtureLikelihood, check_frame
-from .model import TrackingModel
+from .model import REFERENCES, TrackingModel
 from .result import ParticleSet, TrackResult
 from .state import N_BODY_ANGLES
 
@@ -55,7 +55,10 @@ class _Tracker:
     def __init__(self, dynamics, body, camera, *, n_particles: int,
                  likelihood: LikelihoodParams | None, n_samples: int,
                  resample: str, ess_threshold: float, keep_particles: Iterable[int],
-                 n_keep: int | None, rng) -> None:
+                 n_keep: int | None, rng, reference: str = "ancestor") -> None:
+        if reference not in REFERENCES:
+            raise InputError(f"reference must be one of {REFERENCES}, got {reference!r}")
+        self.reference = reference
         if int(n_particles) != n_particles or n_particles < 1:
             raise InputError(f"n_particles must be an integer >= 1, got {n_particles!r}")
         self.rng = as_generator(rng)
@@ -110,7 +113,8 @@ class _Tracker:
 
         began = time.perf_counter()
         init = np.asarray(init, dtype=np.float64)
-        self.model = TrackingModel(self.dynamics, self.pose, self.body, self.likelihood, init)
+        self.model = TrackingModel(self.dynamics, self.pose, self.body, self.likelihood, init,
+                                   reference=self.reference)
         self.model.set_previous_frame(frame)
         if self.likelihood.params.anchor > 0:
             self.likelihood.set_template(self.model.limb_transforms(init)[0], frame)
@@ -155,6 +159,7 @@ class _Tracker:
         particles = np.asarray(self.filter.particles)
         weights = np.asarray(self.filter.weights)
         self._states.append(self.mean_state(particles, weights))
+        self.model.previous_state = self._states[-1]
         self._ess.append(ess)
         self._loglik.append(loglik)
         self._seconds.append(seconds)
@@ -183,6 +188,7 @@ class _Tracker:
         metadata = {"likelihood": {k: getattr(self.likelihood.params, k) for k in
                                    self.likelihood.params.__dataclass_fields__},
                     "n_samples": self.likelihood.n_samples, "resample": str(self.resample),
+                    "reference": self.reference,
                     "ess_threshold": self.ess_threshold}
         if self.likelihood.template is not None and self.likelihood.params.anchor > 0:
             # The appearance template (L, n_s) grey levels, null where not visible, so
@@ -252,6 +258,10 @@ class CyclicTracker(_Tracker):
     n_keep : int, optional
         Keep at most this many particles of each kept cloud (a random subset).
     rng : numpy.random.Generator, int or None
+    reference : {"ancestor", "mean"}
+        Which state at t-1 places the likelihood's samples in I_{t-1}: each particle's
+        ancestor (the paper) or the posterior mean at t-1 (see
+        :mod:`eigenwalk.tracking.model`).
     """
 
     model_name = "cyclic"
@@ -262,7 +272,7 @@ class CyclicTracker(_Tracker):
                  fps: float | None = None, stride_length: float | None = None,
                  resample: str = "systematic", ess_threshold: float = 0.5,
                  keep_particles: Iterable[int] = (), n_keep: int | None = None,
-                 rng=None) -> None:
+                 rng=None, reference: str = "ancestor") -> None:
         from ..io import CMU_BODY_ANGLES
 
         names = list(prior.names)
@@ -278,7 +288,7 @@ class CyclicTracker(_Tracker):
         super().__init__(dynamics, body, camera, n_particles=n_particles,
                          likelihood=likelihood, n_samples=n_samples, resample=resample,
                          ess_threshold=ess_threshold, keep_particles=keep_particles,
-                         n_keep=n_keep, rng=rng)
+                         n_keep=n_keep, rng=rng, reference=reference)
 
     @property
     def layout(self):
@@ -372,7 +382,7 @@ class RandomWalkTracker(_Tracker):
     Parameters
     ----------
     body, camera, n_particles, likelihood, n_samples, resample, ess_threshold,
-    keep_particles, n_keep, rng
+    keep_particles, n_keep, rng, reference
         As :class:`CyclicTracker`.
     params : RandomWalkParams, optional
     """
@@ -384,11 +394,11 @@ class RandomWalkTracker(_Tracker):
                  likelihood: LikelihoodParams | None = None, n_samples: int = 64,
                  resample: str = "systematic", ess_threshold: float = 0.5,
                  keep_particles: Iterable[int] = (), n_keep: int | None = None,
-                 rng=None) -> None:
+                 rng=None, reference: str = "ancestor") -> None:
         super().__init__(RandomWalkDynamics(params), body, camera, n_particles=n_particles,
                          likelihood=likelihood, n_samples=n_samples, resample=resample,
                          ess_threshold=ess_threshold, keep_particles=keep_particles,
-                         n_keep=n_keep, rng=rng)
+                         n_keep=n_keep, rng=rng, reference=reference)
 
     @property
     def layout(self):
