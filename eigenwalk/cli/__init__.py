@@ -41,7 +41,7 @@ class _HelpFormatter(argparse.HelpFormatter):
                 or action.default is argparse.SUPPRESS):
             return text
         if action.default is None:
-            return f"{text} (default: none)"
+            return f"{text} (default: not set)"
         if action.default is False and action.nargs == 0:
             return f"{text} (default: off)"
         return f"{text} (default: %(default)s)"

@@ -221,19 +221,20 @@ class _Geometry(NamedTuple):
 def _sphere_bounds(K: np.ndarray, centre: np.ndarray, radius) -> list[np.ndarray]:
     """Image box and depth range (u0, u1, v0, v1, z0, z1) of spheres in camera coordinates.
 
-    The box is infinite for a sphere not wholly in front of the camera. Seen from the
-    camera, the sphere spans the angles atan2(X, Z) +- asin(r / hypot(X, Z)) in the xz plane
-    (and likewise in yz), which bound its normalised coordinates; K maps those intervals to
-    pixels by interval arithmetic, so skewed intrinsics are covered too.
+    The box is infinite for a sphere not wholly in front of the camera. In the xz plane
+    the sphere is a disc about (X, Z); the lines x = a z through the camera that touch it
+    have a = (X Z -+ r sqrt(X^2 + Z^2 - r^2)) / (Z^2 - r^2), which bound its normalised
+    coordinate x / z (likewise y / z in the yz plane); K maps those intervals to pixels by
+    interval arithmetic, so skewed intrinsics are covered too.
     """
     X, Y, Z = centre[..., 0], centre[..., 1], centre[..., 2]
     ahead = Z > radius * (1.0 + 1e-9)
     with np.errstate(divide="ignore", invalid="ignore"):
         spans = []
+        depth2 = Z * Z - radius * radius
         for w in (X, Y):
-            theta = np.arctan2(w, Z)
-            beta = np.arcsin(np.minimum(radius / np.hypot(w, Z), 1.0))
-            spans.append((np.tan(theta - beta), np.tan(theta + beta)))
+            spread = radius * np.sqrt(w * w + depth2)
+            spans.append(((w * Z - spread) / depth2, (w * Z + spread) / depth2))
         bounds = []
         for row in K[:2]:
             a = (row[0] * spans[0][0], row[0] * spans[0][1])
