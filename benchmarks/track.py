@@ -16,7 +16,10 @@ shared machine: run it alone when the figures matter.
 
 Usage::
 
-    python benchmarks/track.py [--particles 10000] [--repeat 3] [--profile]
+    python benchmarks/track.py [--particles 10000] [--repeat 3] [--chunk C] [--profile]
+
+``--chunk`` overrides ``LikelihoodParams.chunk`` (particles per vectorised block; the
+default is the tracker's own setting).
 """
 
 from __future__ import annotations
@@ -35,6 +38,7 @@ import numpy as np
 
 from eigenwalk.body import Body, Camera
 from eigenwalk.tracking import RandomWalkTracker
+from eigenwalk.tracking.likelihood import LikelihoodParams
 
 __all__ = ["main"]
 
@@ -76,14 +80,16 @@ def main(argv=None) -> dict:
     parser.add_argument("--particles", type=int, default=10_000)
     parser.add_argument("--samples", type=int, default=64)
     parser.add_argument("--repeat", type=int, default=3)
+    parser.add_argument("--chunk", type=int, default=None)
     parser.add_argument("--profile", action="store_true")
     args = parser.parse_args(argv)
     rng = np.random.default_rng(0)
     body = Body.default()
     camera = Camera.look_at(eye=(0.0, 1.0, 6.0), target=(0.0, 0.9, 0.0), size=(640, 480))
     frame = _frame(rng)
+    params = None if args.chunk is None else LikelihoodParams(chunk=args.chunk)
     tracker = RandomWalkTracker(body, camera, n_particles=args.particles,
-                                n_samples=args.samples, rng=1)
+                                n_samples=args.samples, likelihood=params, rng=1)
     init = tracker.initial_state(np.zeros(19), [0.0, 0.9, 0.0], [0.0, np.pi / 2, 0.0])
     tracker.start(init, frame)
     tracker.step(frame)  # warm-up
@@ -102,6 +108,7 @@ def main(argv=None) -> dict:
     _, peak = tracemalloc.get_traced_memory()
     tracemalloc.stop()
     figures = {"particles": args.particles, "limbs": body.n_limbs, "samples": args.samples,
+               "chunk": tracker.likelihood.params.chunk,
                "image": [640, 480], "step_seconds": step, "frames_per_second": 1.0 / step,
                "step_cpu_seconds": step_cpu, "cpu_frames_per_second": 1.0 / step_cpu,
                "gather_floor_seconds": floor, "ratio_to_floor": step / floor,

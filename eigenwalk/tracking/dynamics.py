@@ -84,15 +84,22 @@ class CyclicParams:
     init_translation_std, init_rotation_std : tuple of 3 floats
         Initial spread of tau (metres) and theta (radians).
 
-    The defaults were chosen on a 30 frames/s render of training walk 16_15 with a prior
-    learned without subject 16.
+    The defaults were chosen on 30 frames/s renders (100 frames, 640x480, coffee.png
+    background, camera 6.5 m to the side) of training walks only, each with a prior learned
+    without the walk's subject (and without the subject that may be the same person):
+    first on 16_15, then ``rotation_std`` was lowered from 0.005 to 0.002 rad per frame on
+    16_15, 07_03, 08_04 and 39_03 with two seeds each at N = 1000. A smaller heading noise
+    slows the heading drift that the image barely constrains (a turn moves the walker along
+    the camera axis, where a monocular view is weakest). With the appearance anchor 0.5 the
+    mean 3D error over those 8 runs fell from 135 mm (0.005) to 98 mm (0.002), and 0.001
+    was worse again on 08_04 and 39_03 (129 mm against 100 mm).
     """
 
     eps: float = 0.05
     phase_std: float = 0.5
     speed_std: float = 0.05
     translation_std: tuple[float, float, float] = (0.01, 0.005, 0.01)
-    rotation_std: tuple[float, float, float] = (0.005, 0.005, 0.005)
+    rotation_std: tuple[float, float, float] = (0.002, 0.002, 0.002)
     forward_std: float = 0.0
     forward: tuple[float, float, float] = (0.0, 0.0, 1.0)
     up: tuple[float, float, float] | None = (0.0, 1.0, 0.0)

@@ -239,8 +239,8 @@ def _sphere_bounds(K: np.ndarray, centre: np.ndarray, radius) -> list[np.ndarray
         for row in K[:2]:
             a = (row[0] * spans[0][0], row[0] * spans[0][1])
             b = (row[1] * spans[1][0], row[1] * spans[1][1])
-            low = row[2] + np.minimum(*a) + (np.minimum(*b) if row[1] != 0 else 0.0)
-            high = row[2] + np.maximum(*a) + (np.maximum(*b) if row[1] != 0 else 0.0)
+            low = row[2] + np.minimum(*a) + np.minimum(*b)
+            high = row[2] + np.maximum(*a) + np.maximum(*b)
             bounds.append(np.where(ahead, low - _BOX_MARGIN * (1.0 + np.abs(low)), -np.inf))
             bounds.append(np.where(ahead, high + _BOX_MARGIN * (1.0 + np.abs(high)), np.inf))
     bounds.append(np.where(ahead, Z - radius - _BOX_MARGIN, -np.inf))
@@ -470,19 +470,22 @@ class LimbMixtureLikelihood:
         ray = ray.reshape(n_limbs, 9, n_chunk)
         center = np.ascontiguousarray(g.center_local.transpose(0, 2, 1))
         flat_occluded = occluded.ravel()
+        # (limb, particle) rows as one index: a single-axis take is the fastest gather.
+        by_row = [a.reshape(n_limbs * n_chunk, n_s) for a in (g.u, g.v, g.depth)]
         for k in range(n_limbs):
             limb, particle = np.nonzero(pairs[:, k])
             if limb.size == 0:
                 continue
-            u = g.u[limb, particle]
-            v = g.v[limb, particle]
-            depth = g.depth[limb, particle]
-            near = ((u >= cu0[k, particle, None]) & (u <= cu1[k, particle, None])
-                    & (v >= cv0[k, particle, None]) & (v <= cv1[k, particle, None])
-                    & (depth > cz0[k, particle, None]))
+            rows = limb * n_chunk + particle
+            u, v, depth = (a.take(rows, axis=0) for a in by_row)
+            near = np.greater_equal(u, cu0[k, particle, None])
+            test = np.empty_like(near)
+            for value, bound, compare in ((u, cu1, np.less_equal), (v, cv0, np.greater_equal),
+                                          (v, cv1, np.less_equal), (depth, cz0, np.greater)):
+                near &= compare(value, bound[k, particle, None], out=test)
             at = np.flatnonzero(near)  # into the (r, n) rows
             row = at // n_s
-            flat = (limb[row] * n_chunk + particle[row]) * n_s + at % n_s
+            flat = rows[row] * n_s + at % n_s
             # Samples already hidden by another cone need no second test.
             keep = ~flat_occluded[flat]
             at, row, flat = at[keep], row[keep], flat[keep]
