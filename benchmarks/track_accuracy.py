@@ -13,7 +13,9 @@ The protocol of issue 5:
    Gaussians;
 4. track with the cyclic tracker and the random-walk baseline at each ``--particles`` and
    report the mean 3D marker error (mm), the drift ratio (mean error of the last 20 frames
-   over the first 20), the 2D error and the joint-angle RMS.
+   over the first 20), the 2D error and the joint-angle RMS, for the paper's frame-to-frame
+   likelihood (anchor 0) and the appearance-anchored one (anchor 0.5, the weight chosen on
+   training walks 16_15, 07_03, 08_04, 39_03).
 
 Evaluation subjects (32 35 43 49 55) are for measuring only: tune on training walks
 (``--walk 16_15`` learns the prior without subject 16).
@@ -22,6 +24,7 @@ Usage::
 
     python benchmarks/track_accuracy.py --out /tmp/accuracy [--walk 35_05]
         [--particles 250 1000 5000] [--models cyclic random_walk] [--anchor 0 0.5]
+        [--seed 0]
 """
 
 from __future__ import annotations
@@ -121,7 +124,8 @@ def main(argv=None) -> dict:
     parser.add_argument("--step", type=int, default=4, help="mocap rows per video frame")
     parser.add_argument("--particles", type=int, nargs="+", default=[250, 1000, 5000])
     parser.add_argument("--models", nargs="+", default=["cyclic", "random_walk"])
-    parser.add_argument("--anchor", type=float, nargs="+", default=[0.0])
+    parser.add_argument("--anchor", type=float, nargs="+", default=[0.0, 0.5],
+                        help="likelihood anchor weights to run (0 is the paper's model)")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--out", required=True)
     parser.add_argument("--replot", action="store_true",

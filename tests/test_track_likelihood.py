@@ -154,6 +154,15 @@ def test_fast_equals_reference_on_random_states(params):
     assert (front & ~visible).any()
 
 
+def test_shared_previous_state_equals_reference():
+    # every particle with the same state at t-1 takes the project-once path
+    like, T, T_prev, image, image_prev = make_world(2, n=6, params=LikelihoodParams(chunk=4))
+    shared = np.repeat(T_prev[:1], len(T), axis=0)
+    np.testing.assert_allclose(like(T, shared, image, image_prev),
+                               reference_log_likelihood(like, T, shared, image, image_prev),
+                               atol=1e-9, rtol=0)
+
+
 def test_anchored_likelihood_equals_reference():
     params = LikelihoodParams(anchor=0.6)
     like, T, T_prev, image, image_prev = make_world(1, n=4, params=params)

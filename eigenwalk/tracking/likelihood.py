@@ -93,7 +93,7 @@ class LikelihoodParams:
     min_visible: float = 0.25
     normalise: bool = True
     anchor: float = 0.0
-    chunk: int = 512
+    chunk: int = 256
 
     def __post_init__(self) -> None:
         if not np.isfinite(self.sigma) or self.sigma <= 0:
