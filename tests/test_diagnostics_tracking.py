@@ -16,11 +16,12 @@ import pytest
 from eigenwalk.body import Body, Camera
 from eigenwalk.cli import main
 from eigenwalk.cli.check_posterior import rebuild_model
+from eigenwalk.diagnostics.target import FilteringTarget
 from eigenwalk.diagnostics.tracking import check_track_frame, tracking_periodic_dims
 from eigenwalk.errors import InputError
 from eigenwalk.io import CMU_BODY_ANGLES
 from eigenwalk.prior import CyclicPrior
-from eigenwalk.tracking import CyclicTracker, TrackResult
+from eigenwalk.tracking import CyclicTracker, LikelihoodParams, TrackResult
 
 cv2 = pytest.importorskip("cv2")
 
@@ -167,6 +168,102 @@ def test_cli_bad_input(cli_run, tmp_path, capsys):
     partial.write_text(json.dumps(data))
     assert main(base + ["--frame", "5"]) == 2
     assert "no 'seed'" in capsys.readouterr().err
+
+
+class WithoutPreparation:
+    """A tracking model seen through the plain protocol (no prepared ancestor side)."""
+
+    def __init__(self, model):
+        self.model = model
+
+    def log_likelihood(self, x, z, x_prev=None, z_prev=None):
+        return self.model.log_likelihood(x, z, x_prev=x_prev, z_prev=z_prev)
+
+    def transition_log_density(self, x, x_prev):
+        return self.model.transition_log_density(x, x_prev)
+
+
+@pytest.mark.parametrize("ancestor", ["mixture", "best", 4])
+def test_prepared_ancestor_side_leaves_the_target_unchanged(cli_run, world, ancestor):
+    """The target computed with the once-prepared ancestor side equals the plain one."""
+    paths, result = cli_run
+    prior, body, camera, frames, truth = world
+    model = rebuild_model(result, prior_path=str(paths["prior.npz"]),
+                          camera_path=str(paths["camera.json"]), skeleton_path=None)
+    K = 3
+    previous, current = result.particle_sets[K - 1], result.particle_sets[K]
+    rng = np.random.default_rng(7)
+    x = current.particles[rng.choice(len(current.particles), 12)]
+    x = x + rng.normal(scale=0.01, size=x.shape)
+    targets = [FilteringTarget(m, previous.particles, previous.weights, frames[K],
+                               periodic=tracking_periodic_dims(model),
+                               likelihood_kwargs={"z_prev": frames[K - 1]}, ancestor=ancestor,
+                               max_pairs=1000)
+               for m in (model, WithoutPreparation(model))]
+    assert targets[0].prepared and not targets[1].prepared
+    fast, plain = (target(x) for target in targets)
+    assert np.isfinite(plain).any()
+    np.testing.assert_array_equal(fast, plain)
+
+
+def test_cli_finds_relative_paths_next_to_the_track_file(cli_run, tmp_path, monkeypatch,
+                                                        capsys):
+    """'eigenwalk track' records paths as given; the check finds them beside the track."""
+    paths, result = cli_run
+    data = json.loads(paths["track.json"].read_text())
+    data["metadata"].update({"video": "video.npy", "prior": "prior.npz",
+                             "camera": "camera.json"})
+    relative = paths["track.json"].parent / "relative.json"
+    relative.write_text(json.dumps(data))
+    monkeypatch.chdir(tmp_path)
+    out = tmp_path / "check.json"
+    status = main(["check-posterior", str(relative), "--frame", "2", "--steps", "20",
+                   "--ancestor", "best", "--out", str(out), "--quiet"])
+    assert status in (0, 1) and json.loads(out.read_text())["frame"] == 2
+    data["metadata"]["camera"] = "nowhere.json"
+    relative.write_text(json.dumps(data))
+    assert main(["check-posterior", str(relative), "--frame", "2", "--steps", "20",
+                 "--out", str(out), "--quiet"]) == 2
+    assert "metadata 'camera' is 'nowhere.json'" in capsys.readouterr().err
+
+
+def test_rebuilt_anchored_mean_reference_model(world, tmp_path):
+    """An anchored run with the "mean" reference is rebuilt with its template and
+    reference, and the check uses the posterior mean at K-1 as the reference state."""
+    prior, body, camera, frames, truth = world
+    K = 3
+    tracker = CyclicTracker(prior, body, camera, n_particles=60, fps=30, rng=11,
+                            likelihood=LikelihoodParams(anchor=0.5), reference="mean",
+                            keep_particles=(K - 1, K))
+    result = tracker.track(frames[:K + 1], truth[0], quiet=True)
+    result.metadata["seed"] = 11
+    prior_path, camera_path = tmp_path / "prior.npz", tmp_path / "camera.json"
+    prior.save(prior_path)
+    camera.save(camera_path)
+    result.save(tmp_path / "track.json")
+    back = TrackResult.load(tmp_path / "track.json")
+    model = rebuild_model(back, prior_path=str(prior_path), camera_path=str(camera_path),
+                          skeleton_path=None)
+    assert model.reference == "mean"
+    kept = back.particle_sets[K]
+    # Reference: the tracker's own likelihood (its template) at the mean state of K-1.
+    mean_prev = np.repeat(tracker.model.limb_transforms(result.states[K - 1]),
+                          len(kept.particles), axis=0)
+    want = tracker.likelihood(tracker.model.limb_transforms(kept.particles), mean_prev,
+                              frames[K], frames[K - 1])
+    model.previous_state = result.states[K - 1]
+    got = model.log_likelihood(kept.particles, frames[K], x_prev=kept.x_prev,
+                               z_prev=frames[K - 1])
+    np.testing.assert_array_equal(got, want)
+    model.previous_state = None
+    check = check_track_frame(model, back, frames, K, n_steps=10, rng=0, quiet=True)
+    assert model.previous_state is None and check.info["likelihood_uses_x_prev"]
+    data = json.loads((tmp_path / "track.json").read_text())
+    del data["metadata"]["template"]
+    with pytest.raises(InputError, match="no 'template'"):
+        rebuild_model(TrackResult(**{**back.__dict__, "metadata": data["metadata"]}),
+                      prior_path=str(prior_path), camera_path=str(camera_path),
+                      skeleton_path=None)
 
 
 def test_check_track_frame_requires_particle_sets(world):

@@ -174,3 +174,26 @@ def test_mean_reference_places_previous_samples_with_the_posterior_mean(world):
     assert not np.allclose(got, ancestor)
     with pytest.raises(InputError, match="reference"):
         CyclicTracker(prior, body, camera, n_particles=10, reference="previous")
+
+
+@pytest.mark.parametrize("reference", ["ancestor", "mean"])
+def test_prepared_previous_states_give_the_model_likelihood(world, reference):
+    body, camera = world
+    tracker = CyclicTracker(small_prior(), body, camera, n_particles=40, fps=30, rng=2,
+                            likelihood=LikelihoodParams(anchor=0.5), reference=reference,
+                            keep_particles=(1, 2), n_keep=15)
+    x0 = tracker.layout.pack([0.0, 0.0, 0.0], 3.0, 0.8, [0, 0.9, 0], [0, 1.5, 0])
+    frames = np.random.default_rng(2).integers(0, 256, size=(3, 120, 160), dtype=np.uint8)
+    result = tracker.track(frames, x0, quiet=True)
+    model = tracker.model
+    x_prev = result.particle_sets[1].particles
+    x = result.particle_sets[2].particles[:9]
+    index = np.random.default_rng(3).integers(0, len(x_prev), size=(len(x), 4))
+    previous = model.prepare_previous(x_prev, z_prev=frames[1])
+    got = model.log_likelihood_prepared(x, frames[2], previous, index)
+    for column in range(index.shape[1]):
+        want = model.log_likelihood(x, frames[2], x_prev=x_prev[index[:, column]],
+                                    z_prev=frames[1])
+        np.testing.assert_array_equal(got[:, column], want)
+    with pytest.raises(InputError, match="x_prev must have shape"):
+        model.prepare_previous(x_prev[:, :3], z_prev=frames[1])

@@ -244,3 +244,39 @@ def test_normalise_divides_energy_by_n_samples():
                                like.n_samples * mean, rtol=1e-12)
     assert summed.log_p_occluded == pytest.approx(
         -0.5 * like.n_samples * 1.5 ** 2 - np.log(10.0) - 0.5 * np.log(2 * np.pi))
+
+
+@pytest.mark.parametrize("params", [
+    LikelihoodParams(sigma=20.0, chunk=4),
+    LikelihoodParams(sigma=300.0, normalise=False, min_visible=0.5, chunk=100),
+    LikelihoodParams(anchor=0.6, chunk=3),
+])
+def test_prepared_previous_side_equals_direct_call(params):
+    # Every state scored against several prepared previous states must get exactly what
+    # the ordinary call gives with those states as transforms_prev.
+    like, T, T_prev, image, image_prev = make_world(3, n=7, params=params)
+    if params.anchor > 0:
+        like.set_template(T[0], image_prev)
+    pool = np.concatenate([T_prev, random_transforms(5, 5, np.random.default_rng(9), off=2)])
+    index = np.random.default_rng(4).integers(0, len(pool), size=(len(T), 3))
+    index[:, 0] = np.arange(len(T))  # the nearby ancestors exercise partial overlap
+    previous = like.prepare_previous(pool, image_prev)
+    fast = like.log_likelihood_prepared(T, previous, index, image)
+    assert fast.shape == index.shape
+    for column in range(index.shape[1]):
+        direct = like(T, pool[index[:, column]], image, image_prev)
+        np.testing.assert_array_equal(fast[:, column], direct)
+    np.testing.assert_array_equal(like.log_likelihood_prepared(T, previous, index[:, 1], image),
+                                  fast[:, 1])
+    np.testing.assert_allclose(
+        fast[:, 0], reference_log_likelihood(like, T, T_prev, image, image_prev),
+        atol=1e-9, rtol=0)
+
+
+def test_prepared_previous_side_rejects_bad_index():
+    like, T, T_prev, image, image_prev = make_world(0, n=3)
+    previous = like.prepare_previous(T_prev, image_prev)
+    with pytest.raises(InputError, match="index must lie in"):
+        like.log_likelihood_prepared(T, previous, np.array([[0], [1], [3]]), image)
+    with pytest.raises(InputError, match="index must be an integer"):
+        like.log_likelihood_prepared(T, previous, np.zeros((2, 1), dtype=int), image)

@@ -123,6 +123,7 @@ var_ratio = np.diagonal(particle["covs"], axis1=1, axis2=2) / sd**2
 print(f"mean difference: {mean_gap:.3f} posterior standard deviations on average")
 print(f"variance ratio PF/KF: median {np.median(var_ratio):.3f}")
 print(f"log evidence: KF {exact['log_evidence']:.2f}, PF {pf.log_evidence:.2f}")
+assert mean_gap < 0.25 and abs(pf.log_evidence - exact["log_evidence"]) < 5
 
 # %%
 fig, ax = plt.subplots(1, 2, figsize=(10, 4))

@@ -149,6 +149,8 @@ for name, run in [("cyclic prior", cyclic), ("cyclic prior, anchored", anchored)
     print(f"{name:24s} mean 3D error {summary['mean_marker_mm']:6.0f} mm, "
           f"2D {summary['mean_marker_px']:5.1f} px, angles {summary['mean_angle_rms_deg']:5.1f}"
           f" deg, drift ratio {summary['drift_ratio']:.2f}")
+# The learned prior is what makes tracking work: far better than the random walk.
+assert cyclic.mean_marker_mm < baseline.mean_marker_mm
 
 # %%
 fig, ax = plt.subplots(1, 2, figsize=(10, 3.5))

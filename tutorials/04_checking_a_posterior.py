@@ -41,7 +41,7 @@ from eigenwalk.diagnostics import posterior_check, plot_check
 from eigenwalk.filters import LinearGaussianModel, ParticleFilter
 
 SMALL = os.environ.get("EIGENWALK_TUTORIAL_SMALL") == "1"
-N_HEALTHY = 1000 if SMALL else 5000
+N_HEALTHY = 2000 if SMALL else 5000
 MCMC_STEPS = 400 if SMALL else 2000
 CHECKED_FRAME = 15
 
@@ -49,14 +49,14 @@ CHECKED_FRAME = 15
 # ## The model
 #
 # A 1-D constant-velocity target (position and velocity) observed in position with a
-# small noise (standard deviation 0.1), so the likelihood is sharply peaked compared
-# with the prediction: the situation in which too few particles fail.
+# small noise (standard deviation 0.2), so the likelihood is peaked compared with the
+# prediction: the situation in which too few particles fail.
 
 # %%
 F = np.array([[1.0, 1.0], [0.0, 1.0]])
 Q = 0.1 * np.array([[1 / 3, 1 / 2], [1 / 2, 1.0]])
 H = np.array([[1.0, 0.0]])
-R = np.array([[0.01]])
+R = np.array([[0.04]])
 x0, P0 = np.array([0.0, 1.0]), np.eye(2)
 model = LinearGaussianModel(F=F, Q=Q, H=H, R=R, x0=x0, P0=P0)
 truth, zs = model.simulate(CHECKED_FRAME + 1, rng=4)
@@ -136,6 +136,8 @@ for name, ((prev, prev_w), (parts, w)) in filters.items():
 
 # %%
 healthy = checks[f"healthy (N = {N_HEALTHY})"]
+# What the text above says, checked: the healthy filter agrees, the broken ones do not.
+assert healthy.agrees and not any(c.agrees for c in checks.values() if c is not healthy)
 print("Kalman mean", kf.x.ravel().round(3), " MCMC mean", healthy.mcmc_mean.round(3))
 print("Kalman sd  ", np.sqrt(np.diag(kf.P)).round(3), " MCMC sd  ", healthy.mcmc_std.round(3))
 print("autocorrelation time", healthy.autocorr_time.round(1),

@@ -4,9 +4,12 @@ The run must have been saved with its particle sets at K-1 and K (``eigenwalk tr
 --keep-particles K-1 K``). The tracking model is rebuilt from the track file's settings
 (model kind, seed, dynamics and likelihood parameters, fps, stride length) and from the
 prior, camera and video, whose paths come from the options or, when omitted, from the
-track file's metadata (keys ``prior``, ``camera``, ``skeleton``, ``video``). Rebuilding
-with the run's seed reproduces the likelihood's surface samples, which the tracker draws
-first from its generator.
+track file's metadata (keys ``prior``, ``camera``, ``skeleton``, ``video``; a relative path
+that does not exist from the current folder is looked up next to the track file, since
+``eigenwalk track`` records the paths as it was given them). Rebuilding with the run's seed
+reproduces the likelihood's surface samples, which the tracker draws first from its
+generator; the run's ``reference`` and, for an appearance-anchored run, its saved template
+are restored too.
 """
 
 from __future__ import annotations
@@ -16,6 +19,8 @@ import dataclasses
 import json
 from pathlib import Path
 from typing import Any
+
+import numpy as np
 
 from ..errors import InputError
 
@@ -52,7 +57,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--ancestor", type=_ancestor, default=4,
                         help="likelihood's previous state: an integer k (the k most "
                              "probable ancestors, k likelihoods per state), 'best' (k = 1) "
-                             "or 'mixture' (every ancestor: exact, slow)")
+                             "or 'mixture' (every distinct ancestor: exact, its cost grows "
+                             "with their number)")
     parser.add_argument("--plot", default=None, help="corner plot of both sides (PNG/PDF/SVG)")
     parser.add_argument("--hdf5", default=None,
                         help="keep the chain in this HDF5 file, group frame_KKKK (needs h5py)")
@@ -81,11 +87,25 @@ def _ancestor(text: str) -> str | int:
     return value
 
 
-def _path(value: str | None, metadata: dict, key: str, required: bool) -> str | None:
-    chosen = value if value is not None else metadata.get(key)
-    if chosen is None and required:
-        raise InputError(f"--{key} is required: the track file's metadata has no {key!r}")
-    return None if chosen is None else str(chosen)
+def _path(value: str | None, metadata: dict, key: str, required: bool,
+          track: str) -> str | None:
+    if value is not None:
+        return value
+    chosen = metadata.get(key)
+    if chosen is None:
+        if required:
+            raise InputError(f"--{key} is required: the track file's metadata has no {key!r}")
+        return None
+    chosen = Path(str(chosen))
+    # 'eigenwalk track' records paths as given, relative to where it ran; a check run
+    # elsewhere finds them next to the track file when they are not found from here.
+    beside = Path(track).parent / chosen
+    if not chosen.is_absolute() and not chosen.exists() and beside.exists():
+        return str(beside)
+    if not chosen.exists():
+        raise InputError(f"the track file's metadata {key!r} is {str(chosen)!r}, which "
+                         f"exists neither from here nor as {str(beside)!r}; pass --{key}")
+    return str(chosen)
 
 
 def _params(cls: type, values: Any, what: str) -> Any:
@@ -118,8 +138,8 @@ def rebuild_model(result: Any, *, prior_path: str | None, camera_path: str,
     Raises
     ------
     InputError
-        Missing seed or prior, an appearance-anchored likelihood (its template cannot be
-        rebuilt from the track file), or an unknown model kind.
+        Missing seed or prior, an appearance-anchored likelihood without its saved
+        template, a malformed template, or an unknown model kind.
     """
     from ..body import Body, Camera
     from ..tracking import (CyclicParams, CyclicTracker, LikelihoodParams, RandomWalkParams,
@@ -130,10 +150,10 @@ def rebuild_model(result: Any, *, prior_path: str | None, camera_path: str,
         raise InputError("the track file's metadata has no 'seed': the likelihood's surface "
                          "samples cannot be rebuilt (track with 'eigenwalk track --seed S')")
     likelihood = _params(LikelihoodParams, metadata.get("likelihood"), "likelihood")
-    if likelihood is not None and likelihood.anchor > 0:
-        raise InputError(f"the run used an appearance anchor ({likelihood.anchor}); its "
-                         "template cannot be rebuilt from the track file, so only anchor 0 "
-                         "runs can be checked")
+    anchored = likelihood is not None and likelihood.anchor > 0
+    if anchored and metadata.get("template") is None:
+        raise InputError(f"the run used an appearance anchor ({likelihood.anchor}) but the "
+                         "track file's metadata has no 'template' to rebuild it from")
     camera = Camera.load(camera_path)
     body = Body.from_asf(skeleton_path) if skeleton_path else Body.default()
     common = dict(n_particles=1, likelihood=likelihood,
@@ -155,8 +175,20 @@ def rebuild_model(result: Any, *, prior_path: str | None, camera_path: str,
                                                    "dynamics"), **common)
     else:
         raise InputError(f"unknown tracking model {result.model!r} in the track file")
+    if anchored:
+        try:
+            template = np.array([[np.nan if v is None else v for v in row]
+                                 for row in metadata["template"]], dtype=np.float64)
+        except (TypeError, ValueError) as error:
+            raise InputError(f"track metadata 'template' is not a table of grey levels: "
+                             f"{error}") from None
+        expected = (tracker.likelihood.n_limbs, tracker.likelihood.n_samples)
+        if template.shape != expected:
+            raise InputError(f"track metadata 'template' has shape {template.shape}, "
+                             f"expected {expected} (limbs, surface samples)")
+        tracker.likelihood.template = template
     return TrackingModel(tracker.dynamics, tracker.pose, body, tracker.likelihood,
-                         result.states[0])
+                         result.states[0], reference=metadata.get("reference", "ancestor"))
 
 
 def run(args: argparse.Namespace) -> int:
@@ -188,10 +220,10 @@ def run(args: argparse.Namespace) -> int:
         raise InputError(f"{args.track} has no particle set at frame(s) {missing} (it has "
                          f"{sorted(result.particle_sets)}); track with --keep-particles "
                          f"{args.frame - 1} {args.frame}")
-    video = _path(args.video, metadata, "video", True)
-    camera = _path(args.camera, metadata, "camera", True)
-    prior = _path(args.prior, metadata, "prior", result.model == "cyclic")
-    skeleton = _path(args.skeleton, metadata, "skeleton", False)
+    video = _path(args.video, metadata, "video", True, args.track)
+    camera = _path(args.camera, metadata, "camera", True, args.track)
+    prior = _path(args.prior, metadata, "prior", result.model == "cyclic", args.track)
+    skeleton = _path(args.skeleton, metadata, "skeleton", False, args.track)
     frames, _ = read_video(video)
     if frames.shape[0] != result.n_frames:
         raise InputError(f"{video} has {frames.shape[0]} frames, the track has "

@@ -228,6 +228,10 @@ class FilteringTarget:
         carry the sum (a narrow transition), exact for k >= M, and otherwise an
         approximation that can underrate states whose best-matching ancestor is not
         among the k (see :mod:`eigenwalk.diagnostics.tracking` for a measurement).
+        A model that also has ``prepare_previous(x_prev, **likelihood_kwargs) -> handle``
+        and ``log_likelihood_prepared(x, z, handle, index (n, k)) -> (n, k)`` (as
+        :class:`eigenwalk.tracking.TrackingModel`) gets its ancestor side computed once,
+        here, for the whole previous cloud; the values are those of ``log_likelihood``.
     max_pairs : int
         The sum over ancestors is computed in chunks of states so that at most this many
         (state, ancestor) rows are held at once; memory is about ``max_pairs * d * 8``
@@ -259,6 +263,8 @@ class FilteringTarget:
         Ancestors that carry the likelihood (0: all; from ``ancestor``).
     n_evaluations : int
         Number of states evaluated so far.
+    prepared : bool
+        Whether the model's ``prepare_previous`` computed the ancestor side once.
     """
 
     def __init__(self, model: Any, prev_particles: np.ndarray, prev_weights: np.ndarray,
@@ -325,6 +331,13 @@ class FilteringTarget:
         with np.errstate(divide="ignore"):
             self.log_prev_weights = np.log(weights)
         self.n_evaluations = 0
+        # The likelihood's dependence on the (fixed) ancestors is computed once, not in
+        # every call of the sampler.
+        self._previous = None
+        if self.needs_x_prev and callable(getattr(model, "prepare_previous", None)) \
+                and callable(getattr(model, "log_likelihood_prepared", None)):
+            self._previous = model.prepare_previous(particles, **self.likelihood_kwargs)
+        self.prepared = self._previous is not None
 
     def full_state(self, theta: np.ndarray) -> np.ndarray:
         """Embed sampled coordinates in full states and wrap the periodic dimensions.
@@ -382,27 +395,40 @@ class FilteringTarget:
         if not self.needs_x_prev:
             return _logsumexp_rows(terms) + self._likelihood(x)
         if self.top == 0:
-            log_lik = self._likelihood(states, x_prev=ancestors).reshape(b, n_prev)
-            return _logsumexp_rows(terms + np.where(np.isnan(log_lik), -np.inf, log_lik))
+            index = np.broadcast_to(np.arange(n_prev), (b, n_prev))
+            log_lik = self._likelihood_at(x, index)
+            return _logsumexp_rows(terms + log_lik)
         if self.top == 1:
             best = np.argmax(terms, axis=1)
-            return _logsumexp_rows(terms) + self._likelihood(x,
-                                                             x_prev=self.prev_particles[best])
+            return _logsumexp_rows(terms) + self._likelihood_at(x, best[:, None])[:, 0]
         # The ``top`` ancestors with the largest prior terms carry the likelihood; the rest
         # of the prior mass is kept with the likelihood of the best of them.
         top = min(self.top, n_prev)
         order = np.argsort(-terms, axis=1)[:, :top]
         top_terms = np.take_along_axis(terms, order, axis=1)
-        states = np.repeat(x, top, axis=0)
-        log_lik = self._likelihood(states, x_prev=self.prev_particles[order.ravel()])
-        log_lik = log_lik.reshape(b, top)
-        log_lik = np.where(np.isnan(log_lik), -np.inf, log_lik)
+        log_lik = self._likelihood_at(x, order)
         rest = np.full(b, -np.inf)
         if top < n_prev:
             rest_terms = terms.copy()
             np.put_along_axis(rest_terms, order, -np.inf, axis=1)
             rest = _logsumexp_rows(rest_terms) + log_lik[:, 0]
         return np.logaddexp(_logsumexp_rows(top_terms + log_lik), rest)
+
+    def _likelihood_at(self, x: np.ndarray, index: np.ndarray) -> np.ndarray:
+        """(b, k) log-likelihoods of states x (b, d) with ancestors prev_particles[index],
+        NaN mapped to -inf."""
+        b, k = index.shape
+        if self._previous is not None:
+            value = np.asarray(self.model.log_likelihood_prepared(x, self.z, self._previous,
+                                                                  np.ascontiguousarray(index)),
+                               dtype=np.float64)
+            if value.shape != (b, k):
+                raise InputError(f"{type(self.model).__name__}.log_likelihood_prepared "
+                                 f"returned shape {value.shape}, expected ({b}, {k})")
+        else:
+            value = self._likelihood(np.repeat(x, k, axis=0),
+                                     x_prev=self.prev_particles[index.ravel()]).reshape(b, k)
+        return np.where(np.isnan(value), -np.inf, value)
 
     def _likelihood(self, x: np.ndarray, **extra: Any) -> np.ndarray:
         value = np.asarray(self.model.log_likelihood(x, self.z, **extra,

@@ -5,16 +5,24 @@ state, so the exact filtering density is the ancestor mixture
 
     p(x | I_1..t)  ∝  sum_j w_j p(x | x_j) p(I_t | x, x_prev = x_j, I_t-1).
 
-Evaluating that costs one likelihood (a forward kinematics and two image gathers) per
-(state, ancestor) pair, far too slow for an MCMC run. :func:`check_track_frame` therefore
-evaluates the likelihood only for the k ancestors with the largest ``w_j p(x | x_j)``
-(``ancestor=k``, default 4) and gives the remaining ancestors' prior mass the likelihood of
-the first of them. Measured on a 13-D run (tests/test_diagnostics_tracking.py's scene, 1000
+The ancestors are fixed for the whole MCMC run, so the likelihood's t-1 side (projecting
+each ancestor's samples and reading I_t-1 there) is computed once
+(:meth:`eigenwalk.tracking.TrackingModel.prepare_previous`), and each state's t side
+(kinematics, occlusion, I_t) once per state for all its ancestors; what remains per
+(state, ancestor) pair is a gather and a sum. Even so the exact mixture costs a multiple of
+the distinct ancestors, so :func:`check_track_frame` by default evaluates the likelihood
+only for the k ancestors with the largest ``w_j p(x | x_j)`` (``ancestor=k``, default 4)
+and gives the remaining ancestors' prior mass the likelihood of the first of them.
+Measured on a 13-D run (tests/test_diagnostics_tracking.py's scene, 1000
 particles, 300 kept, 100 states of the cloud at K): against the exact mixture the log
 target is off by at most 6.4 with k = 1 (one state whose matching ancestor was not the
 most probable one held 99 % of the importance correction), by at most 0.005 with k = 4,
-and by < 0.0005 with k = 16. ``ancestor="mixture"`` gives the exact target at M times the
-cost.
+and by < 0.0005 with k = 16. ``ancestor="mixture"`` gives the exact target. On the
+synthetic benchmark (benchmarks/posterior_check.py: 35_05 rendered at 640x480, 1000
+particles, frame 10, 500 kept of which 63 distinct, 52 walkers, 1500 steps, 13
+dimensions; one shared 2-core machine) the whole check took 19 s with k = 4, 18 s with
+k = 1 and 42 s with the exact mixture (45 s with k = 4 before the ancestor side was
+prepared once).
 
 The saved clouds are random subsets (``n_keep``) of the filter's; the check uses the saved
 cloud at K-1 as the previous cloud (a Monte Carlo approximation of the full one) and
@@ -119,8 +127,18 @@ def check_track_frame(model: Any, result: Any, frames: np.ndarray, frame: int, *
                 indices.append(int(item))
     previous, current = sets[frame - 1], sets[frame]
     options.setdefault("backend_group", f"frame_{frame:04d}")
-    return posterior_check(
-        model, previous.particles, previous.weights, frames[frame], current.particles,
-        current.weights, n_walkers=n_walkers, n_steps=n_steps, rng=rng, dims=indices,
-        names=names, periodic=tracking_periodic_dims(model),
-        likelihood_kwargs={"z_prev": frames[frame - 1]}, ancestor=ancestor, **options)
+    # A "mean"-reference model places the samples in I_K-1 with the posterior mean at K-1,
+    # which the run recorded; the model's own value (the last tracked frame's) is restored.
+    mean_reference = getattr(model, "reference", None) == "mean"
+    kept_state = getattr(model, "previous_state", None)
+    if mean_reference:
+        model.previous_state = np.asarray(result.states[frame - 1], dtype=np.float64)
+    try:
+        return posterior_check(
+            model, previous.particles, previous.weights, frames[frame], current.particles,
+            current.weights, n_walkers=n_walkers, n_steps=n_steps, rng=rng, dims=indices,
+            names=names, periodic=tracking_periodic_dims(model),
+            likelihood_kwargs={"z_prev": frames[frame - 1]}, ancestor=ancestor, **options)
+    finally:
+        if mean_reference:
+            model.previous_state = kept_state

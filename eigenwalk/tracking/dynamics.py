@@ -91,8 +91,10 @@ class CyclicParams:
     16_15, 07_03, 08_04 and 39_03 with two seeds each at N = 1000. A smaller heading noise
     slows the heading drift that the image barely constrains (a turn moves the walker along
     the camera axis, where a monocular view is weakest). With the appearance anchor 0.5 the
-    mean 3D error over those 8 runs fell from 135 mm (0.005) to 98 mm (0.002), and 0.001
-    was worse again on 08_04 and 39_03 (129 mm against 100 mm).
+    mean 3D marker error over those 8 runs fell from 125 mm (0.005) to 98 mm (0.002);
+    0.001 was worse again on 08_04 and 39_03 (129 mm against 100 mm). With the paper's
+    likelihood (anchor 0) the change is smaller and noisier (192 mm against 231 mm over 6
+    runs). See :mod:`eigenwalk.tracking.tracker` for the other settings measured.
     """
 
     eps: float = 0.05

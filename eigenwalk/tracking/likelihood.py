@@ -43,6 +43,12 @@ cone's nearest point, and then only the front-facing, in-image samples whose pix
 in the cone's box and which are deeper than its nearest point, and not already hidden,
 go through the exact ray-cone intersection. If every particle shares one state at t-1
 (one reference pose for I_{t-1}), its samples are projected once.
+
+A caller that scores many states against the same fixed states at t-1 (an MCMC run on the
+filtering density) can compute the t-1 side once with
+:meth:`LimbMixtureLikelihood.prepare_previous` and score each state against several of
+those states with :meth:`LimbMixtureLikelihood.log_likelihood_prepared`, which computes
+the t side once per state; the values are those of the ordinary call.
 """
 
 from __future__ import annotations
@@ -54,7 +60,8 @@ import numpy as np
 
 from ..errors import InputError
 
-__all__ = ["LikelihoodParams", "LimbMixtureLikelihood", "check_frame", "ray_cone_hits"]
+__all__ = ["LikelihoodParams", "LimbMixtureLikelihood", "PreviousSide", "check_frame",
+           "ray_cone_hits"]
 
 _HALF_LOG_2PI = 0.5 * np.log(2.0 * np.pi)
 #: A hit at s >= 1 - _END_TOL of the camera-to-sample segment is the sample itself.
@@ -200,6 +207,25 @@ def _cone_hits(ox, oy, oz, dx, dy, dz, length: float, r0: float, r1: float) -> n
             found |= (s > 0) & (s < 1.0 - _END_TOL) & (z >= 0) & (z <= length)
     hit.ravel()[real[found]] = True
     return hit
+
+
+class PreviousSide(NamedTuple):
+    """The t-1 side of the likelihood for a set of previous states, computed once.
+
+    Made by :meth:`LimbMixtureLikelihood.prepare_previous`; read by
+    :meth:`LimbMixtureLikelihood.log_likelihood_prepared`.
+
+    Attributes
+    ----------
+    inside : ndarray of bool, shape (L, m, n_s)
+        Whether each sample of previous state i lies in front of the camera and inside the
+        image at t-1.
+    values : ndarray, shape (L, m, n_s)
+        I_{t-1} sampled bilinearly at those pixels (grey levels; 0 where not inside).
+    """
+
+    inside: np.ndarray
+    values: np.ndarray
 
 
 class _Geometry(NamedTuple):
@@ -594,6 +620,131 @@ class LimbMixtureLikelihood:
         ndarray, shape (n,)
         """
         return self._evaluate(transforms, transforms_prev, frame, frame_prev, details=False)
+
+    def prepare_previous(self, transforms_prev: np.ndarray, frame_prev: np.ndarray
+                         ) -> PreviousSide:
+        """Project m previous states and sample I_{t-1} at their samples, once.
+
+        A caller that scores many states at t against the same few states at t-1 (an MCMC
+        run on the filtering density) pays for the t-1 side once here instead of in every
+        call.
+
+        Parameters
+        ----------
+        transforms_prev : ndarray, shape (m, L, 4, 4)
+            Limb transforms of the previous states.
+        frame_prev : ndarray, shape (H, W)
+            I_{t-1}: uint8 or floating grey levels, the camera's size.
+
+        Returns
+        -------
+        PreviousSide
+        """
+        transforms_prev = self._check_transforms(transforms_prev, "transforms_prev")
+        image_prev = check_frame(frame_prev, self.size, "frame_prev")
+        inside = np.empty((self.n_limbs, transforms_prev.shape[0], self.n_samples), dtype=bool)
+        values = np.zeros(inside.shape)
+        step = self.params.chunk
+        for start in range(0, transforms_prev.shape[0], step):
+            block = transforms_prev[start:start + step]
+            u, v, depth = self._pixels(block.swapaxes(0, 1))
+            ok = self._inside(u, v, depth)
+            inside[:, start:start + step] = ok
+            values[:, start:start + step][ok] = _bilinear(image_prev, u[ok], v[ok])
+        return PreviousSide(inside, values)
+
+    def log_likelihood_prepared(self, transforms: np.ndarray, previous: PreviousSide,
+                                index: np.ndarray, frame: np.ndarray) -> np.ndarray:
+        """log p(I_t | phi_t) of each state against k prepared previous states each.
+
+        Equals ``self(transforms, transforms_prev[index[:, i]], frame, frame_prev)`` for
+        column i, where ``previous = self.prepare_previous(transforms_prev, frame_prev)``.
+        The t side (projection, facing and occlusion tests, I_t) is computed once per state
+        for all k columns: a sample is visible when it passes the t side's tests and is
+        inside the image at t-1, and the occlusion test does not depend on t-1.
+
+        Parameters
+        ----------
+        transforms : ndarray, shape (n, L, 4, 4)
+            Limb transforms of the states at t.
+        previous : PreviousSide
+            From :meth:`prepare_previous` (m previous states).
+        index : ndarray of int, shape (n, k) or (n,)
+            Which previous states (rows of ``previous``) each state is scored against.
+        frame : ndarray, shape (H, W)
+            I_t.
+
+        Returns
+        -------
+        ndarray, shape (n, k), or (n,) for a 1-D ``index``
+        """
+        transforms = self._check_transforms(transforms, "transforms")
+        image = check_frame(frame, self.size, "frame")
+        index = np.asarray(index)
+        flat_index = index.ndim == 1
+        index = index[:, None] if flat_index else index
+        n_prev = previous.inside.shape[1]
+        if index.ndim != 2 or index.shape[0] != transforms.shape[0] \
+                or not np.issubdtype(index.dtype, np.integer):
+            raise InputError(f"index must be an integer ({transforms.shape[0]}, k) array, got "
+                             f"dtype {index.dtype} and shape {index.shape}")
+        if index.size and (index.min() < 0 or index.max() >= n_prev):
+            raise InputError(f"index must lie in [0, {n_prev}) (the prepared previous "
+                             f"states), got values in [{index.min()}, {index.max()}]")
+        total = np.empty(index.shape)
+        step = self.params.chunk
+        for start in range(0, transforms.shape[0], step):
+            total[start:start + step] = self._block_prepared(
+                transforms[start:start + step], previous, index[start:start + step], image)
+        return total[:, 0] if flat_index else total
+
+    def _block_prepared(self, transforms, previous: PreviousSide, index, image) -> np.ndarray:
+        p = self.params
+        n_chunk = transforms.shape[0]
+        n_limbs, n_prev, n_s = previous.inside.shape
+        g = self._geometry(transforms)
+        tested = g.front & self._inside(g.u, g.v, g.depth)
+        # Occlusion of a sample depends on the t side only; testing the larger set once
+        # gives, on every subset, what the per-ancestor test would give.
+        seen = np.flatnonzero(tested & ~self._occluded(g, tested))  # into (L, c, n)
+        now = _bilinear(image, g.u.ravel()[seen], g.v.ravel()[seen])
+        limb = seen // (n_chunk * n_s)
+        particle = (seen // n_s) % n_chunk
+        # The same sample of the previous state: an index into the (L, m, n) arrays.
+        offset = limb * (n_prev * n_s) + seen % n_s
+        if p.anchor > 0 and self.template is not None:
+            template = self.template.ravel()[limb * n_s + seen % n_s]
+            known = np.isfinite(template)
+        inside_prev = previous.inside.ravel()
+        values_prev = previous.values.ravel()
+        n_front = g.front.sum(axis=2).T
+        cos_alpha = self._cos_alpha(transforms)
+        sigma = p.sigma / np.maximum(cos_alpha, p.cos_floor)
+        out = np.empty(index.shape)
+        n_pairs = n_limbs * n_chunk
+        for column in range(index.shape[1]):
+            at_prev = offset + index[particle, column] * n_s
+            keep = inside_prev[at_prev]
+            # Visible samples in (L, c, n) order, as the direct call sums them.
+            pair = seen[keep] // n_s
+            before = values_prev[at_prev[keep]]
+            if p.anchor > 0 and self.template is not None:
+                mark = known[keep]
+                before = np.where(mark, p.anchor * np.where(mark, template[keep], 0.0)
+                                  + (1 - p.anchor) * before, before)
+            summed = np.bincount(pair, weights=(now[keep] - before) ** 2,
+                                 minlength=n_pairs).reshape(n_limbs, n_chunk).T
+            n_visible = np.bincount(pair, minlength=n_pairs).reshape(n_limbs, n_chunk).T
+            hidden = (n_visible == 0) | (n_visible < p.min_visible * n_front)
+            scale = (1.0 if p.normalise else float(n_s)) / np.maximum(n_visible, 1)
+            energy = np.where(n_visible > 0, summed * scale, 0.0)
+            log_image = -energy / (2.0 * sigma * sigma) - np.log(sigma) - _HALF_LOG_2PI
+            q = np.where(hidden, 0.0, cos_alpha)
+            with np.errstate(divide="ignore"):
+                log_p = np.logaddexp(np.log(q) + log_image,
+                                     np.log1p(-q) + self.log_p_occluded)
+            out[:, column] = log_p.sum(axis=1)
+        return out
 
     def _evaluate(self, transforms, transforms_prev, frame, frame_prev, details: bool):
         transforms = self._check_transforms(transforms, "transforms")

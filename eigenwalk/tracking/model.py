@@ -3,7 +3,9 @@
 It joins a temporal prior (:mod:`eigenwalk.tracking.dynamics`), a mapping from states to
 body poses, the body's forward kinematics and the limb-mixture likelihood into the
 filter's model protocol: ``initial(n, rng)``, ``transition(x, rng)``,
-``log_likelihood(x, z, x_prev=...)`` and ``transition_log_density(x, x_prev)``.
+``log_likelihood(x, z, x_prev=...)`` and ``transition_log_density(x, x_prev)``; and, for
+posterior checks that score many states against one fixed cloud at t-1,
+``prepare_previous(x_prev)`` with ``log_likelihood_prepared(x, z, previous, index)``.
 
 The likelihood compares the observed frame z = I_t with the previous frame I_{t-1}; the
 model remembers the previous frame itself (:meth:`TrackingModel.set_previous_frame`,
@@ -25,7 +27,7 @@ from collections.abc import Callable
 import numpy as np
 
 from ..errors import InputError
-from .likelihood import LimbMixtureLikelihood, check_frame
+from .likelihood import LimbMixtureLikelihood, PreviousSide, check_frame
 
 __all__ = ["TrackingModel", "REFERENCES"]
 
@@ -141,3 +143,62 @@ class TrackingModel:
         else:
             previous = self.limb_transforms(x_prev)
         return self.likelihood(self.limb_transforms(x), previous, z, z_prev)
+
+    def prepare_previous(self, x_prev: np.ndarray, z_prev: np.ndarray | None = None
+                         ) -> PreviousSide:
+        """The t-1 side of :meth:`log_likelihood` for m previous states, computed once.
+
+        Parameters
+        ----------
+        x_prev : ndarray, shape (m, d)
+            States at t-1 (with ``reference == "mean"`` each row stands for
+            :attr:`previous_state` when set, as in :meth:`log_likelihood`).
+        z_prev : ndarray, shape (H, W), optional
+            I_{t-1}; defaults to the frame given to :meth:`set_previous_frame`.
+
+        Returns
+        -------
+        PreviousSide
+            For :meth:`log_likelihood_prepared`.
+        """
+        if z_prev is None:
+            if self.frame_prev is None:
+                raise InputError("no previous frame: call set_previous_frame first or pass "
+                                 "z_prev")
+            z_prev = self.frame_prev
+        x_prev = np.atleast_2d(np.asarray(x_prev, dtype=np.float64))
+        if x_prev.ndim != 2 or x_prev.shape[1] != self.dim:
+            raise InputError(f"x_prev must have shape (m, {self.dim}), got {x_prev.shape}")
+        if self.reference == "mean" and self.previous_state is not None:
+            # One state for every row, projected once as log_likelihood's shared path does.
+            one = self.likelihood.prepare_previous(self.limb_transforms(self.previous_state),
+                                                   z_prev)
+            return PreviousSide(*(np.repeat(a, x_prev.shape[0], axis=1) for a in one))
+        return self.likelihood.prepare_previous(self.limb_transforms(x_prev), z_prev)
+
+    def log_likelihood_prepared(self, x: np.ndarray, z: np.ndarray, previous: PreviousSide,
+                                index: np.ndarray) -> np.ndarray:
+        """:meth:`log_likelihood` of each state against k prepared previous states each.
+
+        Column i equals ``log_likelihood(x, z, x_prev=x_prev[index[:, i]], z_prev=z_prev)``
+        for ``previous = prepare_previous(x_prev, z_prev)``; the kinematics and the t side
+        of the likelihood run once per state.
+
+        Parameters
+        ----------
+        x : ndarray, shape (n, d)
+            States at t.
+        z : ndarray, shape (H, W)
+            The frame I_t.
+        previous : PreviousSide
+            From :meth:`prepare_previous`.
+        index : ndarray of int, shape (n, k) or (n,)
+            Rows of the prepared ``x_prev`` each state is scored against.
+
+        Returns
+        -------
+        ndarray, shape (n, k), or (n,) for a 1-D ``index``
+        """
+        x = np.atleast_2d(np.asarray(x, dtype=np.float64))
+        return self.likelihood.log_likelihood_prepared(self.limb_transforms(x), previous,
+                                                       index, z)

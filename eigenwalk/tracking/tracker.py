@@ -5,6 +5,36 @@ Both run a SIR :class:`~eigenwalk.filters.ParticleFilter` over a
 particles are drawn around the given state and frame 0 only becomes I_{t-1} of frame 1;
 every later frame is one ``predict`` + ``update``.
 
+Settings measured on training walks. All choices below were made on 30 frames/s renders
+(100 frames, 640x480, coffee.png, camera 6.5 m to the side, initialised at the true
+frame-0 pose plus noise) of CMU training walks 16_15, 07_03, 08_04 and 39_03, each tracked
+with a prior learned without its subject (and without the subject that may be the same
+person), two seeds each, N = 1000; figures are the mean 3D marker error over those 8 runs.
+The evaluation subjects were not looked at.
+
+* Heading and rotation noise (``CyclicParams.rotation_std``): 0.002 rad per frame instead
+  of 0.005. With the anchored likelihood: 98 mm against 125 mm.
+* Appearance anchor (``LikelihoodParams(anchor=0.5)``, an option beyond the paper; the
+  default stays 0, the paper's frame-to-frame model, which the posterior checks of
+  :mod:`eigenwalk.diagnostics` can rebuild): 98 mm against 204 mm for the paper's
+  likelihood with the old rotation noise; the worst run fell from 612 mm (drift ratio 11.6)
+  to 113 mm (1.1). A weight of 0.8 was no better (116 mm against 100 mm on 08_04 and
+  39_03). At N = 5000 (seed 0) the anchored tracker gave 59 mm on 16_15 and 132 mm on
+  07_03 (55 and 166 mm at N = 1000).
+* Likelihood temperature (``LikelihoodParams.sigma``, with E_j normalised by n_s): 10
+  grey levels stays. 20 and 40 raise the ESS (150-240 and about 500 of 1000) but the error
+  too (207 and 239 mm on 16_15 and 07_03 against 149 mm), and 5 or 7 also raise it (179,
+  156 mm). A flatter likelihood loses the image evidence, so the low ESS rather says that
+  the proposal (the temporal prior) is much wider than the posterior.
+* Not kept: ``reference="mean"`` (the posterior mean at t-1 places the samples in I_{t-1};
+  192 against 149 mm on 16_15 and 07_03), smaller translation noise (0.005 m, or 0.003 m
+  plus ``forward_std`` 0.01 m: worse on 07_03), ``forward_std`` 0.01 m alone (160 against
+  149 mm), ``ess_threshold`` 1.0 (identical: the ESS is always below N / 2, so every frame
+  resamples anyway).
+* The baseline's ``RandomWalkParams`` are unchanged: a rotation noise of 0.002 did not help
+  it (1502 and 1228 mm against 1160 and 1484 mm on 16_15 and 07_03, seed 0); the anchor
+  does (345 and 347 mm).
+
 Examples
 --------
 A streaming loop (``frames`` from a video reader)::
