@@ -102,6 +102,10 @@ def _bar(total: int, quiet: bool):
     return tqdm(total=total, desc="tracking", unit="frame", leave=False)
 
 
+def _absolute(path: str | None) -> str | None:
+    return None if path is None else str(Path(path).resolve())
+
+
 def run(args: argparse.Namespace) -> int:
     """Run ``eigenwalk track``; returns the exit status."""
     from ..body import Body, Camera
@@ -145,10 +149,12 @@ def run(args: argparse.Namespace) -> int:
     if bar is not None:
         bar.close()
     result = tracker.result()
-    # Paths and seed let 'eigenwalk check-posterior' rebuild the same model.
-    result.metadata.update({"video": str(args.video), "seed": args.seed,
-                            "video_fps": float(fps), "camera": str(args.camera),
-                            "prior": args.prior, "skeleton": args.skeleton})
+    # Absolute paths and the seed let 'eigenwalk check-posterior' rebuild the same model
+    # from any working directory.
+    result.metadata.update({"video": _absolute(args.video), "seed": args.seed,
+                            "video_fps": float(fps), "camera": _absolute(args.camera),
+                            "prior": _absolute(args.prior),
+                            "skeleton": _absolute(args.skeleton)})
     result.save(args.out)
     if args.overlay:
         transforms = body.limb_transforms(result.angles, result.translation, result.rotation)
