@@ -36,8 +36,10 @@ from pathlib import Path
 
 import numpy as np
 
-from eigenwalk.body import Body, Camera
+from eigenwalk.body import Body
+from eigenwalk.datasets import CMU_EVALUATION_SUBJECTS, CMU_TRAINING_SUBJECTS
 from eigenwalk.evaluate import evaluate
+from eigenwalk.pipeline import side_camera
 from eigenwalk.io import read_amc, read_cmu_walks
 from eigenwalk.learn import learn_prior
 from eigenwalk.render import render_walk, write_truth
@@ -49,26 +51,10 @@ __all__ = ["main", "plot_metrics", "TRAINING_SUBJECTS", "EVALUATION_SUBJECTS", "
 SHARED = Path(__file__).resolve().parents[2] / "shared" / "data"
 CMU = SHARED / "mocap" / "cmu"
 BACKGROUND = SHARED / "backgrounds" / "coffee.png"
-TRAINING_SUBJECTS = ("02", "05", "06", "07", "08", "10", "16", "38", "39")
-EVALUATION_SUBJECTS = ("32", "35", "43", "49", "55")
+TRAINING_SUBJECTS = CMU_TRAINING_SUBJECTS
+EVALUATION_SUBJECTS = CMU_EVALUATION_SUBJECTS
 #: Subjects that may be the same person (the mocap README): held out together.
 SAME_PERSON = {"07": {"38"}, "38": {"07"}, "08": {"39"}, "39": {"08"}}
-
-
-def side_camera(translation: np.ndarray, distance: float = 6.5,
-                size=(640, 480)) -> Camera:
-    """A camera looking at the middle of a walk's path from its side, at hip height."""
-    start, end = translation[0], translation[-1]
-    middle = 0.5 * (start + end)
-    direction = end - start
-    direction[1] = 0.0
-    direction /= np.linalg.norm(direction)
-    side = np.cross(direction, [0.0, 1.0, 0.0])
-    eye = middle + distance * side
-    eye[1] = 1.0
-    target = middle.copy()
-    target[1] = 0.9
-    return Camera.look_at(eye=eye, target=target, size=size)
 
 
 def noisy_pose(truth, rng: np.random.Generator):

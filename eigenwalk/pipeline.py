@@ -25,17 +25,35 @@ from pathlib import Path
 import numpy as np
 
 from ._random import as_generator
+from .datasets import CMU_TRAINING_SUBJECTS
 from .errors import InputError
 
-__all__ = ["run_tracking_demo", "stage_track", "TRAINING_SUBJECTS", "DEMO_WALK"]
+__all__ = ["run_tracking_demo", "stage_track", "side_camera", "TRAINING_SUBJECTS", "DEMO_WALK"]
 
 #: CMU subjects the demo's prior is learned on (../shared/data/mocap/README.md).
-TRAINING_SUBJECTS = ("02", "05", "06", "07", "08", "10", "16", "38", "39")
+TRAINING_SUBJECTS = CMU_TRAINING_SUBJECTS
 #: The held-out CMU walk the demo renders (evaluation subject 35; measured, never tuned on).
 DEMO_WALK = ("35", "35_01")
 
 
-def _side_camera(translation: np.ndarray, size: tuple[int, int], distance: float):
+def side_camera(translation: np.ndarray, size: tuple[int, int] = (640, 480),
+                distance: float = 6.5):
+    """A camera at hip height ``distance`` metres to the side of the middle of a walk.
+
+    Parameters
+    ----------
+    translation : ndarray, shape (T, 3)
+        Root positions of the walk, metres (y up).
+    size : (int, int)
+        Image width and height, pixels.
+    distance : float
+        Horizontal distance from the path's midpoint, metres.
+
+    Returns
+    -------
+    Camera
+        Looking at the path's midpoint at 0.9 m height, perpendicular to the walk.
+    """
     from .body import Camera
 
     start, end = translation[0], translation[-1]
@@ -157,7 +175,7 @@ def run_tracking_demo(out: str | PathLike, *, n_frames: int = 60, n_particles: i
     step = max(1, int(round(walk.fps / 30.0)))
     n_frames = min(int(n_frames), len(range(0, walk.n_frames, step)))
     root = walk.select(["root.tx", "root.ty", "root.tz"]).angles[::step][:n_frames]
-    camera = _side_camera(root, size, distance=6.0)
+    camera = side_camera(root, size, distance=6.0)
     rendering = render_walk(walk, body, camera, background=background, rng=rng,
                             frames=n_frames, step=step, supersample=2, quiet=quiet)
     truth = rendering.truth

@@ -21,10 +21,8 @@ CMU = SHARED / "data" / "mocap" / "cmu"
 CMU_BVH = SHARED / "data" / "mocap" / "cmu_bvh"
 BACKGROUNDS = SHARED / "data" / "backgrounds"
 
-#: Subjects the prior may be fitted on (../shared/data/mocap/README.md).
-TRAINING_SUBJECTS = ("02", "05", "06", "07", "08", "10", "16", "38", "39")
-#: Held-out subjects: measuring only, never fitting or tuning.
-EVALUATION_SUBJECTS = ("32", "35", "43", "49", "55")
+from eigenwalk.datasets import CMU_EVALUATION_SUBJECTS as EVALUATION_SUBJECTS  # noqa: E402
+from eigenwalk.datasets import CMU_TRAINING_SUBJECTS as TRAINING_SUBJECTS  # noqa: E402
 
 
 @pytest.fixture(scope="session")

@@ -15,6 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..body.rotations import euler_matrix as euler_xyz_matrix  # AMC root order: Rz Ry Rx
 from ..errors import InputError
 
 __all__ = ["CyclicLayout", "RandomWalkLayout", "euler_xyz_matrix", "N_BODY_ANGLES"]
@@ -142,32 +143,3 @@ class RandomWalkLayout:
     def names(self) -> list[str]:
         """Column names: ``a0 ... a18 tx ty tz rx ry rz``."""
         return [f"a{k}" for k in range(N_BODY_ANGLES)] + ["tx", "ty", "tz", "rx", "ry", "rz"]
-
-
-def euler_xyz_matrix(rotation: np.ndarray) -> np.ndarray:
-    """Rotation matrices of AMC root angles applied in X, Y, Z order.
-
-    Parameters
-    ----------
-    rotation : array_like, shape (..., 3)
-        rx, ry, rz in radians; the matrix is Rz(rz) @ Ry(ry) @ Rx(rx) (rotate about the
-        fixed x axis first), the ASF ``axis XYZ`` convention.
-
-    Returns
-    -------
-    ndarray, shape (..., 3, 3)
-    """
-    rotation = np.asarray(rotation, dtype=np.float64)
-    cx, cy, cz = np.cos(rotation[..., 0]), np.cos(rotation[..., 1]), np.cos(rotation[..., 2])
-    sx, sy, sz = np.sin(rotation[..., 0]), np.sin(rotation[..., 1]), np.sin(rotation[..., 2])
-    out = np.empty(rotation.shape[:-1] + (3, 3))
-    out[..., 0, 0] = cz * cy
-    out[..., 0, 1] = cz * sy * sx - sz * cx
-    out[..., 0, 2] = cz * sy * cx + sz * sx
-    out[..., 1, 0] = sz * cy
-    out[..., 1, 1] = sz * sy * sx + cz * cx
-    out[..., 1, 2] = sz * sy * cx - cz * sx
-    out[..., 2, 0] = -sy
-    out[..., 2, 1] = cy * sx
-    out[..., 2, 2] = cy * cx
-    return out
