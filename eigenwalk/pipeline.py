@@ -155,7 +155,8 @@ def run_tracking_demo(out: str | PathLike, *, n_frames: int = 60, n_particles: i
     from .learn import learn_prior
     from .render import render_walk, write_truth
     from .tracking import CyclicTracker, LikelihoodParams, RandomWalkTracker
-    from .tracking.overlay import draw_overlay, write_video
+    from .render import write_video
+    from .tracking.overlay import draw_overlay
 
     if int(n_frames) != n_frames or n_frames < 2:
         raise InputError(f"n_frames must be an integer >= 2, got {n_frames!r}")

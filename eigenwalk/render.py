@@ -30,6 +30,7 @@ from ._progress import progress
 from ._random import as_generator
 from .body import BODY_ANGLES, LIMB_NAMES, MARKER_NAMES, Body, Camera
 from .errors import InputError, ParseError
+from .io._npz import read_npz_arrays
 from .motion import MotionSequence
 
 __all__ = ["Renderer", "RenderedFrame", "Rendering", "Truth", "render_walk", "walk_from_prior",
@@ -858,23 +859,29 @@ def write_video(path: str | os.PathLike, frames: np.ndarray, fps: float,
         writer.release()
 
 
-def read_video(path: str | os.PathLike, colour: bool = False) -> tuple[np.ndarray, float]:
-    """Read every frame of a video file.
+def read_video(path: str | os.PathLike,
+               colour: bool = False) -> tuple[np.ndarray, float | None]:
+    """Read every frame of a video file, or frames saved as a numpy array.
 
     Parameters
     ----------
     path : str or path-like
+        A video file OpenCV reads, a ``.npy`` array (T, H, W) or (T, H, W, 3) RGB, or a
+        ``.npz`` holding such an array under ``frames``.
     colour : bool
         Return RGB (T, H, W, 3) instead of grey (T, H, W).
 
     Returns
     -------
     frames : ndarray, uint8
-    fps : float
+    fps : float or None
+        The video's frame rate; None for arrays, which record none.
     """
     path = Path(path)
     if not path.is_file():
         raise InputError(f"video {str(path)!r} does not exist")
+    if path.suffix.lower() in (".npy", ".npz"):
+        return _frames_from_array(path, colour), None
     capture = cv2.VideoCapture(str(path))
     if not capture.isOpened():
         raise ParseError("OpenCV cannot open this video", path=path)
@@ -892,6 +899,29 @@ def read_video(path: str | os.PathLike, colour: bool = False) -> tuple[np.ndarra
     if not frames:
         raise ParseError("the video has no readable frames", path=path)
     return np.stack(frames), fps
+
+
+def _frames_from_array(path: Path, colour: bool) -> np.ndarray:
+    if path.suffix.lower() == ".npz":
+        frames = read_npz_arrays(path, ["frames"])["frames"]
+    else:
+        try:
+            frames = np.load(path, allow_pickle=False)
+        except (ValueError, OSError) as error:
+            raise ParseError(f"not a numpy array file without pickled objects: {error}",
+                             path=path) from None
+    frames = np.asarray(frames)
+    if frames.ndim not in (3, 4) or (frames.ndim == 4 and frames.shape[-1] != 3) \
+            or len(frames) == 0:
+        raise ParseError(f"frames must have shape (T, H, W) or (T, H, W, 3), got "
+                         f"{frames.shape}", path=path)
+    if frames.dtype != np.uint8:
+        frames = np.clip(np.round(frames), 0, 255).astype(np.uint8)
+    if colour and frames.ndim == 3:
+        return np.repeat(frames[..., None], 3, axis=-1)
+    if not colour and frames.ndim == 4:
+        return np.stack([cv2.cvtColor(frame, cv2.COLOR_RGB2GRAY) for frame in frames])
+    return frames
 
 
 def write_truth(path: str | os.PathLike, truth: Truth, camera: Camera,

@@ -303,3 +303,50 @@ def test_from_asf_rejects_a_skeleton_without_the_body_bones(cmu_dir):
     no_dof["lradius"] = replace(no_dof["lradius"], dof=())
     with pytest.raises(InputError, match="lradius"):
         Body.from_asf(replace(skeleton, bones=no_dof))
+
+
+def test_other_rotation_orders_match_independent_fk(cmu_dir):
+    # CMU skeletons apply every rotation in the order x, y, z; the body must follow
+    # whatever order a skeleton gives its root and its bones (the fast path composes one
+    # axis at a time, in the order of the dof).
+    from dataclasses import replace
+
+    from eigenwalk.io import read_asf
+
+    asf = cmu_dir / SUBJECT / f"{SUBJECT}.asf"
+    bones, parents, root, scale = parse_asf(asf)
+    orders = {"lfemur": ["rz", "rx", "ry"], "rhumerus": ["ry", "rz", "rx"],
+              "upperneck": ["rz", "ry", "rx"]}
+    root["order"] = ["TX", "TY", "TZ", "RZ", "RX", "RY"]
+    for name, dof in orders.items():
+        bones[name]["dof"] = dof
+    skeleton = read_asf(asf)
+    skeleton = replace(skeleton, root_order=tuple(root["order"]), bones={
+        name: replace(bone, dof=tuple(orders.get(name, bone.dof)))
+        for name, bone in skeleton.bones.items()})
+    body = Body.from_asf(skeleton)
+    rng = np.random.default_rng(4)
+    n = 5
+    angles = rng.uniform(-1.5, 1.5, (n, len(BODY_ANGLES)))
+    rotation = rng.uniform(-np.pi, np.pi, (n, 3))
+    translation = rng.normal(size=(n, 3))
+    markers = body.markers(angles, translation, rotation)
+    T = body.limb_transforms(angles, translation, rotation)
+    for t in range(n):
+        frame = {name: [0.0] * len(bone["dof"]) for name, bone in bones.items()}
+        for value, angle in zip(angles[t], BODY_ANGLES):
+            name, dof = angle.split(".")
+            frame[name][bones[name]["dof"].index(dof)] = np.degrees(value)
+        channels = dict(zip(("TX", "TY", "TZ"), translation[t] / scale))
+        channels.update(zip(("RX", "RY", "RZ"), np.degrees(rotation[t])))
+        frame["root"] = [channels[c] for c in root["order"]]
+        start, end, _ = independent_fk(bones, parents, root, scale, frame)
+        for m, name in enumerate(MARKER_NAMES):
+            which, bone = MARKER_POINTS[name]
+            np.testing.assert_allclose(markers[t, m], (start if which == "start" else end)[bone],
+                                       rtol=0, atol=1e-9, err_msg=f"state {t} marker {name}")
+        for l, limb in enumerate(LIMB_NAMES):
+            first, last = LIMB_SPANS[limb]
+            origin = end["root"] if first == "root" else start[first]
+            np.testing.assert_allclose(T[t, l, :3, :3] @ [0, 0, body.limb_lengths[l]],
+                                       end[last] - origin, atol=1e-9, err_msg=limb)

@@ -40,9 +40,9 @@ from eigenwalk.body import Body
 from eigenwalk.datasets import CMU_TRAINING_SUBJECTS, find_cmu, synthetic_walks
 from eigenwalk.evaluate import evaluate
 from eigenwalk.io import read_amc, read_cmu_walks
-from eigenwalk.render import camera_for_walk, render_walk
+from eigenwalk.render import camera_for_walk, render_walk, write_video
 from eigenwalk.tracking import CyclicTracker, LikelihoodParams, RandomWalkTracker
-from eigenwalk.tracking.overlay import draw_overlay, write_video
+from eigenwalk.tracking.overlay import draw_overlay
 
 SMALL = os.environ.get("EIGENWALK_TUTORIAL_SMALL") == "1"
 N_FRAMES = 12 if SMALL else 100

@@ -45,19 +45,14 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import InputError
-from .rotations import check_order, cos_sin, euler_matrix
+from ..io.cmu import CMU_BODY_ANGLES
+from .rotations import check_order, euler_matrix
 from .surface import SurfaceSamples, sample_cone_surface
 
 __all__ = ["Body", "LIMB_NAMES", "MARKER_NAMES", "BODY_ANGLES", "DEFAULT_RADII", "BoneSpec"]
 
-#: The 19 joint angles (the order of :data:`eigenwalk.io.CMU_BODY_ANGLES`), radians.
-BODY_ANGLES = (
-    "upperneck.rx", "upperneck.ry", "upperneck.rz",
-    "lhumerus.rx", "lhumerus.ry", "lhumerus.rz", "lradius.rx",
-    "rhumerus.rx", "rhumerus.ry", "rhumerus.rz", "rradius.rx",
-    "lfemur.rx", "lfemur.ry", "lfemur.rz", "ltibia.rx",
-    "rfemur.rx", "rfemur.ry", "rfemur.rz", "rtibia.rx",
-)
+#: The 19 joint angles, radians: :data:`eigenwalk.io.CMU_BODY_ANGLES` itself.
+BODY_ANGLES = CMU_BODY_ANGLES
 
 #: The ten limbs, in the order of every limb axis.
 LIMB_NAMES = ("torso", "head", "lupperarm", "llowerarm", "rupperarm", "rlowerarm",
@@ -113,37 +108,67 @@ _MARKERS = {
 }
 
 
-def _vec_rz_ry_rx(c: np.ndarray, s: np.ndarray) -> np.ndarray:
-    """Row-major entries of ``Rz Ry Rx`` from cosines and sines (..., 3, n) -> (..., 9, n)."""
-    cx, cy, cz = c[..., 0, :], c[..., 1, :], c[..., 2, :]
-    sx, sy, sz = s[..., 0, :], s[..., 1, :], s[..., 2, :]
-    out = np.empty(c.shape[:-2] + (9, c.shape[-1]))
-    # every product written in place: temporaries would cost more than the arithmetic
-    czsy, szsy, scratch = out[..., 6, :], out[..., 7, :], out[..., 8, :]
-    np.multiply(cz, sy, out=czsy)
-    np.multiply(sz, sy, out=szsy)
-    np.multiply(cz, cy, out=out[..., 0, :])
-    np.multiply(czsy, sx, out=out[..., 1, :])
-    out[..., 1, :] -= np.multiply(sz, cx, out=scratch)
-    np.multiply(czsy, cx, out=out[..., 2, :])
-    out[..., 2, :] += np.multiply(sz, sx, out=scratch)
-    np.multiply(sz, cy, out=out[..., 3, :])
-    np.multiply(szsy, sx, out=out[..., 4, :])
-    out[..., 4, :] += np.multiply(cz, cx, out=scratch)
-    np.multiply(szsy, cx, out=out[..., 5, :])
-    out[..., 5, :] -= np.multiply(cz, sx, out=scratch)
-    np.negative(sy, out=out[..., 6, :])
-    np.multiply(cy, sx, out=out[..., 7, :])
-    np.multiply(cy, cx, out=out[..., 8, :])
-    return out
-
-
-def _slice_or_index(indices) -> slice | np.ndarray:
-    """A slice when ``indices`` are consecutive (views, not copies), else an index array."""
+def _as_slice(indices: Sequence[int]) -> slice:
+    """The slice of evenly spaced, increasing ``indices`` (a view where an index array
+    would copy)."""
     indices = [int(i) for i in indices]
-    if indices and indices == list(range(indices[0], indices[0] + len(indices))):
-        return slice(indices[0], indices[0] + len(indices))
-    return np.array(indices, dtype=np.intp)
+    step = indices[1] - indices[0] if len(indices) > 1 else 1
+    if step <= 0 or indices != list(range(indices[0], indices[-1] + 1, step)):
+        raise ValueError(f"indices {indices} are not evenly spaced")
+    return slice(indices[0], indices[-1] + 1, step)
+
+
+def _slice_or_index(indices: Sequence[int]) -> slice | np.ndarray:
+    """A slice when ``indices`` are evenly spaced and increasing, else an index array."""
+    try:
+        return _as_slice(indices)
+    except ValueError:
+        return np.array([int(i) for i in indices], dtype=np.intp)
+
+
+def _runs(members: Sequence[int], parents: Sequence[int], keys: Sequence) -> list[list[int]]:
+    """``members`` (increasing) cut into runs that are evenly spaced, share one key and
+    whose ``parents`` are one joint or evenly spaced too."""
+    def regular(values):
+        return len(set(values)) == 1 or all(
+            b - a == values[1] - values[0] > 0 for a, b in zip(values, values[1:]))
+
+    runs: list[list[int]] = []
+    start = 0
+    for i, member in enumerate(members):
+        if runs and keys[i] == keys[start] and regular(runs[-1] + [member]) \
+                and regular(list(parents[start:i + 1])):
+            runs[-1].append(member)
+            continue
+        runs.append([member])
+        start = i
+    return runs
+
+
+def _flat(array: np.ndarray) -> np.ndarray:
+    """A view of ``array`` with its last two axes merged (raises rather than copy, since
+    results are written through it)."""
+    view = array.view()
+    view.shape = array.shape[:-2] + (array.shape[-2] * array.shape[-1],)
+    return view
+
+
+class _Workspace:
+    """Arrays for blocks of ``n`` states of :meth:`Body._pose`, reused block after block
+    (allocated once per call, they stay hot in cache)."""
+
+    def __init__(self, n: int, n_limbs: int, n_rows: int, n_run: int, frames: bool) -> None:
+        self.cos = np.empty((n_rows, n))
+        self.sin = np.empty((n_rows, n))
+        self.sin[-1] = 0.0                            # the angle of dof held at zero
+        self.Yp = np.empty((n_limbs, 4, 3, n))
+        self.scratch = np.empty((2, n_run, 3, n))
+        if frames:                                    # for limb_transforms
+            self.frames = np.empty((n_limbs, 4, 4, n))
+            self.frames[:, 3, :3] = 0.0
+            self.frames[:, 3, 3] = 1.0
+        else:                                         # for markers
+            self.markers = np.empty((len(MARKER_NAMES), 3, n))
 
 
 # States per block of the forward kinematics (see Body._chunks).
@@ -391,71 +416,62 @@ class Body:
             order += "".join(a for a in "XYZ" if a not in order)
             orders.append(order)
 
-        # Limb frame F = G A, so F_child = F_parent (A_p^T C) M (C^T A): precompute the
-        # constant factors; a joint's local rotation is then N = P M Q.
-        P = np.empty_like(C)
+        # Limb frame F = G A, so F_child = F_parent (A_p^T C) M (C^T A). With F = Y Q,
+        # Q = C^T A, every joint's "pre-Q" frame is Y = Y_parent K M with the constant
+        # K = Q_parent A_p^T C (C for the root, whose Y_parent is I): each joint costs one
+        # BLAS product by K and one pass over two columns per rotation axis of M, and Q
+        # is applied once at the end. Offsets and markers fold Q in the same way.
+        Q = np.transpose(C, (0, 2, 1)) @ A
+        K = np.empty_like(C)
+        fold = np.empty((len(joints), 3))
         for j in range(len(joints)):
             p = self._joint_parent[j]
-            P[j] = C[j] if p < 0 else A[p].T @ C[j]
-        Q = np.transpose(C, (0, 2, 1)) @ A
-        # vec(P M Q) = kron(P, Q^T) vec(M) for row-major vec.
-        kron = np.stack([np.kron(P[j], Q[j].T) for j in range(len(joints))])
+            K[j] = C[j] if p < 0 else Q[p] @ A[p].T @ C[j]
+            fold[j] = 0.0 if p < 0 else Q[p] @ offsets[j]
+        # [[Q, 0], [0, 1]]^T: F = Y Q and p from work.Yp in one BLAS product
+        self._q_transposed = np.zeros((len(joints), 4, 4))
+        self._q_transposed[:, :3, :3] = np.transpose(Q, (0, 2, 1))
+        self._q_transposed[:, 3, 3] = 1.0
+        # Each joint's rotation axes in the order they multiply Y (M = R3 R2 R1 for the
+        # order "123" is applied as R3, then R2, then R1); dof held at zero are skipped.
+        axes = [tuple((int("XYZ".index(a)), int(source[j, "XYZ".index(a)]))
+                      for a in reversed(orders[j]) if source[j, "XYZ".index(a)] != zero)
+                for j in range(len(joints))]
         depth = np.zeros(len(joints), dtype=int)
         for j, parent in enumerate(self._joint_parent):
             if parent >= 0:
                 depth[j] = depth[parent] + 1
-        # Evaluation order: level by level, each level's joints in the order of their
-        # parents, so that the chain reads its parents as one slice (or one broadcast
-        # joint) and writes each level as one slice: no gather or scatter copies.
-        sequence = [0]
-        for d in range(1, depth.max() + 1):
+        # Joints are evaluated in limb order (so that a block is copied out in one
+        # transposing copy), level by level, in runs of evenly spaced joints with the
+        # same axes and evenly spaced (or one) parents: strided views, no copies.
+        # A run: (its joints, its parents: an index or a slice, K^T with the folded
+        # offsets below it (J, 4, 3), per axis (axis, rows of the angles)).
+        self._runs = []
+        for d in range(depth.max() + 1):
             members = [j for j in range(len(joints)) if depth[j] == d]
-            members.sort(key=lambda j: sequence.index(self._joint_parent[j]))
-            sequence.extend(members)
-        position = np.empty(len(joints), dtype=np.intp)
-        position[sequence] = np.arange(len(joints))
-        self._position = position
-        # (the level's slice of the sequence, its parents: one index or a slice or an
-        # index array, the offsets of its joints from their parents)
-        self._levels = []
-        start = 1
-        for d in range(1, depth.max() + 1):
-            members = [j for j in sequence if depth[j] == d]
-            above = [int(position[self._joint_parent[j]]) for j in members]
-            parent_at = above[0] if len(set(above)) == 1 else _slice_or_index(above)
-            self._levels.append((slice(start, start + len(members)), parent_at,
-                                 offsets[members]))
-            start += len(members)
-        # Joints turning about a single axis (elbows, knees) use Rodrigues' formula
-        # R(t) = I + sin t K + (1 - cos t) K^2, so N is linear in (1, sin t, 1 - cos t).
-        hinge, hinge_source, hinge_basis = [], [], []
-        for j in sequence:
-            used = np.flatnonzero(source[j] != zero)
-            if j > 0 and len(used) == 1:
-                axis = int(used[0])
-                K = np.zeros((3, 3))
-                K[(axis + 2) % 3, (axis + 1) % 3] = 1.0
-                K[(axis + 1) % 3, (axis + 2) % 3] = -1.0
-                terms = [np.eye(3), K, K @ K]
-                hinge.append(j)
-                hinge_source.append(source[j, axis])
-                hinge_basis.append(np.column_stack([(P[j] @ t @ Q[j]).ravel() for t in terms]))
-        self._hinge_at = _slice_or_index(position[hinge])
-        self._hinge_source = np.array(hinge_source, dtype=np.intp)
-        self._hinge_basis = np.array(hinge_basis).reshape(len(hinge), 9, 3)
-        others = [j for j in sequence if j not in hinge]
-        # (where in the sequence, angle rows, kron(P, Q^T), order) per Euler order
-        self._groups = []
-        for order in sorted({orders[j] for j in others}):
-            members = [j for j in others if orders[j] == order]
-            self._groups.append((_slice_or_index(position[members]), source[members],
-                                 kron[members], order))
+            for run in _runs(members, [int(self._joint_parent[j]) for j in members],
+                             [tuple(axis for axis, _ in axes[j]) for j in members]):
+                above = [int(self._joint_parent[j]) for j in run]
+                parent = above[0] if len(set(above)) == 1 else _as_slice(above)
+                turns = [(axis, _slice_or_index([axes[j][i][1] for j in run]))
+                         for i, (axis, _) in enumerate(axes[run[0]])]
+                # [K^T; offset^T]: one BLAS product gives Y's columns and the offset
+                weights = np.concatenate([np.transpose(K[run], (0, 2, 1)),
+                                          fold[run][:, None, :]], axis=1)
+                self._runs.append((_as_slice(run), parent, weights, turns))
 
-        # Markers: (joint, vector in that joint's limb frame).
-        self._marker_joint = np.array([joints.index(_MARKERS[m][0]) for m in MARKER_NAMES])
-        self._marker_offset = np.array([
-            A[joints.index(_MARKERS[m][0])].T @ chain_vector(_MARKERS[m][0], _MARKERS[m][1])
-            for m in MARKER_NAMES])
+        self._widest_run = max(len(range(len(joints))[run[0]]) for run in self._runs)
+
+        # Markers: per joint, the markers it carries (consecutive in MARKER_NAMES) and
+        # their offsets in its limb frame with Q folded in, and a 1 for the joint.
+        marker_joint = [joints.index(_MARKERS[m][0]) for m in MARKER_NAMES]
+        offset = np.array([
+            np.append(Q[j] @ A[j].T @ chain_vector(_MARKERS[m][0], _MARKERS[m][1]), 1.0)
+            for m, j in zip(MARKER_NAMES, marker_joint)])
+        self._marker_groups = []
+        for j in sorted(set(marker_joint)):
+            carried = [i for i, k in enumerate(marker_joint) if k == j]
+            self._marker_groups.append((j, _as_slice(carried), offset[carried]))
 
         self.limb_lengths = _read_only(lengths)
         self.limb_radii = _read_only(self._parse_radii(radii))
@@ -560,58 +576,62 @@ class Body:
         for start in range(0, n, _CHUNK):
             yield slice(start, min(start + _CHUNK, n))
 
-    def _frames(self, angles, translation, rotation, out: np.ndarray) -> np.ndarray:
-        """Limb transforms with the batch last, in evaluation order, from flat inputs.
+    def _pose(self, angles, translation, rotation, work: "_Workspace") -> None:
+        """Pre-Q frames and joint positions ``work.Yp`` of a block of flat inputs.
 
-        ``out`` (L, 4, 4, >= B) receives them (its last rows already hold 0 0 0 1); the
-        batch is the last (contiguous) axis so that every step is a few long vector
-        operations or one BLAS product per set of joints, whatever the batch size.
-        Returns the (L, 4, 4, B) view of ``out`` that was filled; limb l is at
-        ``self._position[l]``.
+        The batch is the last (contiguous) axis, so that every step is one vector
+        operation over the joints of a run, or one BLAS product per joint, whatever the
+        batch size. ``Yp[l, k, i, b]`` is entry (i, k) (column k first) of limb l's Y in
+        state b for k < 3, and coordinate i of its proximal joint for k = 3.
         """
-        n = len(angles)
         n_angles = len(BODY_ANGLES)
-        out = out[..., :n]
-        ext = np.empty((n_angles + 4, n))
-        ext[:n_angles] = angles.T
-        ext[n_angles:-1] = rotation.T
-        ext[-1] = 0.0
-        cos, sin = cos_sin(ext)                 # every angle's trigonometry in one pass
-        N = np.empty((len(self._joint_names), 9, n))
-        # One-axis joints: N = B0 + sin B1 + (1 - cos) B2 (Rodrigues), one BLAS product.
-        if len(self._hinge_source):
-            basis = np.empty((len(self._hinge_source), 3, n))
-            basis[:, 0] = 1.0
-            basis[:, 1] = sin[self._hinge_source]
-            np.subtract(1.0, cos[self._hinge_source], out=basis[:, 2])
-            N[self._hinge_at] = np.matmul(self._hinge_basis, basis)
-        # Other joints: the entries of M, then N = kron(P, Q^T) vec(M) per joint.
-        for at, source, kron, order in self._groups:
-            if order == "XYZ":
-                vec_m = _vec_rz_ry_rx(cos[source], sin[source])
+        cos, sin, Yp = work.cos, work.sin, work.Yp
+        # cos, sin from t = tan(a / 2), as rotations.cos_sin does, in the workspace (the
+        # last row, the angle of the dof held at zero, stays 0)
+        np.multiply(angles.T, 0.5, out=sin[:n_angles])
+        np.multiply(rotation.T, 0.5, out=sin[n_angles:-1])
+        np.tan(sin, out=sin)
+        np.multiply(sin, sin, out=cos)
+        cos += 1.0
+        np.divide(2.0, cos, out=cos)
+        sin *= cos
+        cos -= 1.0
+        for at, parent, weights, turns in self._runs:
+            Yr = Yp[at, :3]
+            if parent == -1:
+                Yr[...] = weights[:, :3, :, None]
+                Yp[at, 3] = translation.T
             else:
-                M = euler_matrix(np.moveaxis(ext[source], 1, -1), order)   # (G, n, 3, 3)
-                vec_m = np.moveaxis(M.reshape(M.shape[:-2] + (9,)), -1, 1)
-            N[at] = np.matmul(kron, vec_m)
-        N = N.reshape(len(self._joint_names), 3, 3, n)
-        F = out[:, :3, :3]
-        p = out[:, :3, 3]
-        F[0] = N[0]
-        p[0] = translation.T
-        for at, parent, offsets in self._levels:
-            # a level whose joints all hang from one joint broadcasts it, uncopied
-            j = "" if isinstance(parent, int) else "j"
-            np.einsum(f"{j}ikb,jklb->jilb", F[parent], N[at], out=F[at])
-            np.einsum(f"{j}ikb,jk->jib", F[parent], offsets, out=p[at])
-            p[at] += p[parent]
-        return out
+                above = parent if isinstance(parent, slice) else slice(parent, parent + 1)
+                # Y = Y_parent K (columns of Y are K's columns combined) and the offset
+                np.matmul(weights, _flat(Yp[above, :3]), out=_flat(Yp[at]))
+                Yp[at, 3] += Yp[above, 3]
+            # one rotation about a coordinate axis mixes two columns of Y
+            first, second = work.scratch[0, :Yr.shape[0]], work.scratch[1, :Yr.shape[0]]
+            for axis, rows in turns:
+                c, s = cos[rows][:, None], sin[rows][:, None]
+                u, v = Yr[:, (axis + 1) % 3], Yr[:, (axis + 2) % 3]
+                np.multiply(v, s, out=first)
+                np.multiply(u, s, out=second)
+                u *= c
+                u += first
+                v *= c
+                v -= second
 
-    def _buffer(self, n: int) -> np.ndarray:
-        """Space for one block of :meth:`_frames`, its last rows set to 0 0 0 1."""
-        buffer = np.empty((len(self._joint_names), 4, 4, min(n, _CHUNK)))
-        buffer[:, 3, :3] = 0.0
-        buffer[:, 3, 3] = 1.0
-        return buffer
+    def _blocks(self, n: int, frames: bool):
+        """(rows, workspace) of the blocks of a batch of ``n`` states, with space for the
+        limb transforms (``frames``) or the markers.
+
+        Every block has the same width, so that one workspace serves them all; the last
+        block overlaps the one before it, whose states it evaluates again, identically.
+        (A second workspace for a short last block made every call of 10^4 states take
+        its 12.8 MB output from fresh pages: 3300 page faults, +3 ms, measured.)
+        """
+        width = min(n, _CHUNK)
+        work = _Workspace(width, len(self._joint_names), len(BODY_ANGLES) + 4,
+                          self._widest_run, frames)
+        for rows in self._chunks(n):
+            yield slice(rows.stop - width, rows.stop), work
 
     def limb_transforms(self, angles: np.ndarray, translation: np.ndarray,
                         rotation: np.ndarray) -> np.ndarray:
@@ -638,13 +658,14 @@ class Body:
         (angles, translation, rotation), shape = self._inputs(angles, translation, rotation)
         n = len(angles)
         out = np.empty((n, self.n_limbs, 4, 4))
-        buffer = self._buffer(n)
-        for rows in self._chunks(n):
-            frames = self._frames(angles[rows], translation[rows], rotation[rows], buffer)
-            # one transposing copy per limb, while the block is still in cache
-            block = out[rows]
-            for limb, at in enumerate(self._position):
-                np.copyto(block[:, limb], np.moveaxis(frames[at], -1, 0))
+        for rows, work in self._blocks(n, frames=True):
+            self._pose(angles[rows], translation[rows], rotation[rows], work)
+            # row i of [F p] = [Y p] [[Q, 0], [0, 1]] (a column of work.Yp's layout)
+            frames = work.frames
+            np.matmul(self._q_transposed[:, None], work.Yp.transpose(0, 2, 1, 3),
+                      out=frames[:, :3])
+            # one transposing copy, while the block is in cache
+            np.copyto(out[rows], frames.transpose(3, 0, 1, 2))
         return out.reshape(shape + out.shape[1:])
 
     def markers(self, angles: np.ndarray, translation: np.ndarray,
@@ -667,13 +688,11 @@ class Body:
         (angles, translation, rotation), shape = self._inputs(angles, translation, rotation)
         n = len(angles)
         out = np.empty((n, len(MARKER_NAMES), 3))
-        buffer = self._buffer(n)
-        joint = self._position[self._marker_joint]
-        for rows in self._chunks(n):
-            frames = self._frames(angles[rows], translation[rows], rotation[rows], buffer)
-            F, p = frames[joint, :3, :3], frames[joint, :3, 3]
-            p += np.einsum("mikb,mk->mib", F, self._marker_offset)
-            out[rows] = np.moveaxis(p, -1, 0)
+        for rows, work in self._blocks(n, frames=False):
+            self._pose(angles[rows], translation[rows], rotation[rows], work)
+            for joint, carried, offsets in self._marker_groups:
+                np.matmul(offsets, _flat(work.Yp[joint]), out=_flat(work.markers[carried]))
+            np.copyto(out[rows], work.markers.transpose(2, 0, 1))
         return out.reshape(shape + out.shape[1:])
 
     def surface_samples(self, n_per_limb: int,

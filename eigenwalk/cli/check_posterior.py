@@ -207,7 +207,7 @@ def run(args: argparse.Namespace) -> int:
     """
     from ..diagnostics.tracking import check_track_frame
     from ..tracking import TrackResult
-    from ..tracking.overlay import read_video
+    from ..render import read_video
 
     result = TrackResult.load(args.track)
     metadata = result.metadata

@@ -110,7 +110,8 @@ def run(args: argparse.Namespace) -> int:
     """Run ``eigenwalk track``; returns the exit status."""
     from ..body import Body, Camera
     from ..tracking import CyclicTracker, LikelihoodParams, RandomWalkTracker
-    from ..tracking.overlay import draw_overlay, read_video, write_video
+    from ..render import read_video, write_video
+    from ..tracking.overlay import draw_overlay
 
     if args.particles < 1:
         raise InputError(f"--particles must be >= 1, got {args.particles}")
