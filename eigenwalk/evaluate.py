@@ -8,10 +8,11 @@ Three errors, each per frame and over the whole sequence:
 * the mean 2D marker error in pixels between the projections of the estimated markers and
   the true projected markers;
 * the root-mean-square joint-angle error in degrees over the 19 body angles, with each
-  difference wrapped to [-180, 180) so that angles a full turn apart count as equal.
+  difference wrapped to (-180, 180] so that angles a full turn apart count as equal.
 
-Markers whose true position is NaN (not known) are left out of the frame's mean and the
-count is reported; a frame with no known marker has a NaN error.
+Markers whose true position is NaN (not known) are left out of the frame's mean; a frame
+with no known marker has a NaN error. An estimate must be finite wherever the truth is
+known (a non-finite one raises InputError instead of being left out).
 """
 
 from __future__ import annotations
@@ -48,6 +49,16 @@ def _check_same(name_a: str, a: np.ndarray, name_b: str, b: np.ndarray) -> None:
         raise InputError(f"{name_a} has shape {a.shape} but {name_b} has shape {b.shape}")
 
 
+def _check_estimate(name: str, estimate: np.ndarray, truth: np.ndarray) -> None:
+    # NaN marks unknown truth only; a non-finite estimate of a known value is an error,
+    # since leaving it out of the mean would score a lost marker as no error at all.
+    bad = ~np.isfinite(estimate) & ~np.isnan(truth)
+    if bad.any():
+        where = tuple(int(i) for i in np.argwhere(bad)[0])
+        raise InputError(f"{name}[{', '.join(map(str, where))}] is {estimate[where]} where "
+                         "the truth is known; estimates must be finite")
+
+
 def _mean_distance(estimate: np.ndarray, truth: np.ndarray) -> np.ndarray:
     distance = np.linalg.norm(estimate - truth, axis=-1)
     known = np.isfinite(distance)
@@ -64,7 +75,8 @@ def marker_error_mm(markers: np.ndarray, true_markers: np.ndarray) -> np.ndarray
     ----------
     markers, true_markers : ndarray, shape (T, n_markers, 3)
         Marker positions in metres. NaN in ``true_markers`` marks an unknown marker,
-        left out of its frame's mean.
+        left out of its frame's mean; ``markers`` must be finite wherever the truth is
+        known (InputError otherwise).
 
     Returns
     -------
@@ -74,6 +86,7 @@ def marker_error_mm(markers: np.ndarray, true_markers: np.ndarray) -> np.ndarray
     markers = _as_markers("markers", markers, 3)
     true_markers = _as_markers("true_markers", true_markers, 3)
     _check_same("markers", markers, "true_markers", true_markers)
+    _check_estimate("markers", markers, true_markers)
     return 1000.0 * _mean_distance(markers, true_markers)
 
 
@@ -83,7 +96,8 @@ def marker_error_px(points_2d: np.ndarray, true_points_2d: np.ndarray) -> np.nda
     Parameters
     ----------
     points_2d, true_points_2d : ndarray, shape (T, n_markers, 2)
-        Pixel coordinates (x right, y down).
+        Pixel coordinates (x right, y down); NaN in ``true_points_2d`` marks an unknown
+        marker, and ``points_2d`` must be finite wherever the truth is known.
 
     Returns
     -------
@@ -93,6 +107,7 @@ def marker_error_px(points_2d: np.ndarray, true_points_2d: np.ndarray) -> np.nda
     points_2d = _as_markers("points_2d", points_2d, 2)
     true_points_2d = _as_markers("true_points_2d", true_points_2d, 2)
     _check_same("points_2d", points_2d, "true_points_2d", true_points_2d)
+    _check_estimate("points_2d", points_2d, true_points_2d)
     return _mean_distance(points_2d, true_points_2d)
 
 
@@ -108,13 +123,14 @@ def angle_rms_deg(angles: np.ndarray, true_angles: np.ndarray) -> np.ndarray:
     -------
     ndarray, shape (T,)
         RMS of the wrapped differences in degrees; NaN entries of ``true_angles`` are
-        left out.
+        left out (``angles`` must be finite wherever ``true_angles`` is known).
     """
     angles = np.asarray(angles, dtype=np.float64)
     true_angles = np.asarray(true_angles, dtype=np.float64)
     if angles.ndim != 2:
         raise InputError(f"angles must have shape (T, m), got {angles.shape}")
     _check_same("angles", angles, "true_angles", true_angles)
+    _check_estimate("angles", angles, true_angles)
     difference = np.degrees(np.angle(np.exp(1j * (angles - true_angles))))
     known = np.isfinite(difference)
     count = known.sum(axis=-1)

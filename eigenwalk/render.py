@@ -707,9 +707,10 @@ def walk_from_prior(prior, body: Body, n_frames: int,
     """A walk sampled from a cyclic prior, moving along its heading at its gait speed.
 
     The coefficients are drawn once, ``c ~ N(0, diag(coef_std^2))``, the phase starts
-    uniformly in [0, T) and advances by ``rho = T / mean_period`` samples per frame; the
-    root moves ``speed`` metres per frame along the facing direction ``(sin h, 0, cos h)``
-    (root.ry = ``heading``, root.rx = root.rz = 0).
+    uniformly in [0, T) and advances by ``rho = T / P`` samples per frame, where
+    ``P = mean_period * fps / prior.fps`` is the mean period in frames of the walk's rate;
+    the root moves ``speed`` metres per frame along the facing direction
+    ``(sin h, 0, cos h)`` (root.ry = ``heading``, root.rx = root.rz = 0).
 
     Parameters
     ----------
@@ -722,8 +723,8 @@ def walk_from_prior(prior, body: Body, n_frames: int,
         Frames (>= 1).
     rng : numpy.random.Generator, int or None
     speed : float, optional
-        Metres per frame; default ``stride_length / mean_period`` when the prior knows its
-        stride length, else 1.3 m/s.
+        Metres per frame; default ``stride_length / P`` when the prior knows its stride
+        length, else 1.3 m/s.
     heading : float
         Facing direction, radians about the vertical (0 faces +z).
     start : (float, float)
@@ -732,7 +733,7 @@ def walk_from_prior(prior, body: Body, n_frames: int,
         Root height in metres; default the body's hip-to-ankle height at rest plus 0.08 m
         for the foot.
     fps : float, optional
-        Frame rate of the walk, default the prior's.
+        Frame rate of the walk in frames per second, > 0; default the prior's.
 
     Returns
     -------
@@ -748,7 +749,10 @@ def walk_from_prior(prior, body: Body, n_frames: int,
         raise InputError(f"the prior has no angle(s) {', '.join(missing)}; it must model the "
                          f"19 body angles")
     fps = float(prior.fps if fps is None else fps)
-    period = float(prior.mean_period)
+    if not np.isfinite(fps) or fps <= 0:
+        raise InputError(f"fps must be > 0 frames per second, got {fps!r}")
+    # mean_period counts frames at the prior's rate; the walk's frames may be fewer.
+    period = float(prior.mean_period) * fps / float(prior.fps)
     n_samples = float(prior.n_samples)
     rho = n_samples / period
     coef_std = np.asarray(prior.coef_std, dtype=np.float64)

@@ -134,6 +134,11 @@ def test_circular_mean_and_unwrap_across_the_boundary():
     window = unwrap_around(values, centre, 2 * np.pi)
     assert np.ptp(window) < 0.4
     np.testing.assert_allclose(np.mod(window, 2 * np.pi), values)
+    for period in (0.0, -1.0, np.nan, np.inf):
+        with pytest.raises(InputError, match="period"):
+            circular_mean(values, period)
+        with pytest.raises(InputError, match="period"):
+            unwrap_around(values, 0.0, period)
 
 
 # --- the target ---------------------------------------------------------------------------
@@ -223,6 +228,28 @@ def test_target_fixed_dims_and_periodic_wrapping():
     np.testing.assert_allclose(cond(np.array([[0.1], [-1.0]])),
                                full(np.array([[0.7, 0.1], [0.7, -1.0]])))
 
+
+
+def test_target_rejects_bad_sample_dims_and_mismatched_coordinates():
+    lg = LinearGaussianModel(F=np.eye(3), Q=np.eye(3), H=[[1.0, 0.0, 0.0]], R=[[1.0]],
+                             x0=[0, 0, 0], P0=np.eye(3))
+    prev = np.random.default_rng(8).normal(size=(10, 3))
+    w = np.full(10, 0.1)
+    fixed = [0.7, 0.0, 0.0]
+    for dims in ([3], [-1], [0, 0, 1], [], [[0, 1]]):
+        with pytest.raises(InputError, match="sample_dims"):
+            FilteringTarget(lg, prev, w, [0.5], sample_dims=dims, fixed_state=fixed)
+    with pytest.raises(InputError, match="fixed_state"):
+        FilteringTarget(lg, prev, w, [0.5], sample_dims=[1], fixed_state=[0.7, 0.0])
+    target = FilteringTarget(lg, prev, w, [0.5], sample_dims=[1, 2], fixed_state=fixed)
+    # One column for two sampled dimensions would broadcast into both: refused.
+    with pytest.raises(InputError, match="theta"):
+        target(np.array([[0.1], [0.2]]))
+    with pytest.raises(InputError, match="theta"):
+        target(np.zeros((2, 3)))
+    full = FilteringTarget(lg, prev, w, [0.5])
+    np.testing.assert_allclose(target(np.array([[0.1, 0.2]])),
+                               full(np.array([[0.7, 0.1, 0.2]])))
 
 def test_target_thins_a_large_cloud_with_a_warning():
     rng = np.random.default_rng(6)

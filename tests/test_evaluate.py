@@ -107,3 +107,23 @@ def test_load_truth(tmp_path):
     path.write_text(json.dumps({"markers": markers.tolist(), "angles": [[0.0] * 19] * 3}))
     with pytest.raises(ParseError, match="different numbers of frames"):
         load_truth(path)
+
+
+def test_non_finite_estimates_at_known_truth_are_rejected_not_dropped():
+    # Dropping them would score a tracker that lost a marker better than one that kept it.
+    truth = np.zeros((3, 15, 3))
+    estimate = truth + 0.05
+    estimate[1, 4, 2] = np.nan
+    with pytest.raises(InputError, match=r"markers\[1, 4, 2\]"):
+        marker_error_mm(estimate, truth)
+    with pytest.raises(InputError, match=r"points_2d\[1, 4, 1\]"):
+        marker_error_px(np.where(np.isnan(estimate), np.inf, estimate)[..., 1:], truth[..., :2])
+    truth[1, 4] = np.nan  # unknown truth: the estimate there is not scored
+    np.testing.assert_allclose(marker_error_mm(estimate, truth), 1000 * 0.05 * np.sqrt(3))
+    angles = np.zeros((2, 19))
+    angles[0, 7] = np.nan
+    with pytest.raises(InputError, match=r"angles\[0, 7\]"):
+        angle_rms_deg(angles, np.zeros((2, 19)))
+    true_angles = np.zeros((2, 19))
+    true_angles[0, 7] = np.nan
+    np.testing.assert_allclose(angle_rms_deg(angles, true_angles), [0.0, 0.0])

@@ -144,3 +144,16 @@ def test_walk_from_prior_moves_along_its_heading():
     np.testing.assert_allclose(knee[125:], knee[:-125], atol=1e-9)
     with pytest.raises(InputError, match="n_frames"):
         walk_from_prior(FakePrior(), body, 0)
+
+
+def test_walk_from_prior_at_another_frame_rate_keeps_the_gait_in_seconds():
+    # The prior's 125-frame cycle at 120 frames/s lasts 125 / 120 s: 25 frames at 24 fps,
+    # over which the walker covers one stride of 1.4 m.
+    body = Body.default()
+    walk = walk_from_prior(FakePrior(), body, 80, rng=0, fps=24.0)
+    assert walk.fps == 24.0
+    step = np.diff(walk.select(list(ROOT_TRANSLATION)).angles, axis=0)
+    np.testing.assert_allclose(step, np.tile([0, 0, 1.4 / 25], (79, 1)), atol=1e-12)
+    neck = walk.column("upperneck.rx")
+    np.testing.assert_allclose(neck[25:], neck[:-25], atol=1e-9)
+    assert np.abs(neck[12:] - neck[:-12]).max() > 0.1  # not a shorter period

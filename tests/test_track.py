@@ -197,3 +197,40 @@ def test_prepared_previous_states_give_the_model_likelihood(world, reference):
         np.testing.assert_array_equal(got[:, column], want)
     with pytest.raises(InputError, match="x_prev must have shape"):
         model.prepare_previous(x_prev[:, :3], z_prev=frames[1])
+
+
+def test_initial_state_minimises_the_documented_penalised_objective(world):
+    # Brute force over the same phase grid: for each phase the MAP coefficients by an
+    # augmented least-squares solve, then the objective
+    # |theta(psi, c) - angles|^2 / angle_noise^2 + |c / lambda|^2 evaluated directly.
+    prior = small_prior(seed=0)
+    tracker = CyclicTracker(prior, *world, n_particles=10, fps=30, rng=0)
+    L = tracker.layout
+    rng = np.random.default_rng(0)
+    columns = [list(prior.names).index(name) for name in CMU_BODY_ANGLES]
+    lam = np.asarray(prior.coef_std)
+    q = lam.size
+    for trial in range(10):
+        x = L.pack(rng.normal(0, 3.0, q) * lam, rng.uniform(0, prior.n_samples), 0.8,
+                   [0, 0.9, 0], [0, 0, 0])
+        angles = tracker.pose(x[None])[0][0] + rng.normal(0, 0.2, 19)
+        noise = 0.3
+        best = (np.inf, None, None)
+        for psi in np.arange(prior.n_samples * 2) / 2:
+            base = prior.angles(psi, np.zeros(q))[columns]
+            A = np.stack([prior.angles(psi, np.eye(q)[k])[columns] - base for k in range(q)],
+                         axis=1)
+            design = np.vstack([A / noise, np.diag(1.0 / lam)])
+            target = np.concatenate([(angles - base) / noise, np.zeros(q)])
+            c = np.linalg.lstsq(design, target, rcond=None)[0]
+            value = (np.sum((prior.angles(psi, c)[columns] - angles) ** 2) / noise ** 2
+                     + np.sum((c / lam) ** 2))
+            if value < best[0]:
+                best = (value, psi, c)
+        init = tracker.initial_state(angles, [0, 0.9, 0], [0, 0, 0], angle_noise=noise,
+                                     oversample=2)
+        got = (np.sum((prior.angles(init[L.phase], init[L.coeffs])[columns] - angles) ** 2)
+               / noise ** 2 + np.sum((init[L.coeffs] / lam) ** 2))
+        assert got == pytest.approx(best[0], rel=1e-9), trial
+        assert init[L.phase] == pytest.approx(best[1], abs=1e-12)
+        np.testing.assert_allclose(init[L.coeffs], best[2], atol=1e-8)

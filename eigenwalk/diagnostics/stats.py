@@ -19,6 +19,13 @@ __all__ = [
 ]
 
 
+def _check_period(period: float) -> float:
+    value = float(period)
+    if not (np.isfinite(value) and value > 0):
+        raise InputError(f"period must be finite and > 0, got {period!r}")
+    return value
+
+
 def _check_sample(values: np.ndarray, weights: np.ndarray | None, name: str
                   ) -> tuple[np.ndarray, np.ndarray]:
     values = np.asarray(values, dtype=np.float64)
@@ -127,6 +134,7 @@ def circular_mean(values: np.ndarray, period: float, weights: np.ndarray | None 
         Non-negative weights; equal when omitted.
     """
     values, w = _check_sample(values, weights, "circular values")
+    period = _check_period(period)
     angle = 2.0 * np.pi * values / period
     mean_angle = np.arctan2(np.sum(w * np.sin(angle)), np.sum(w * np.cos(angle)))
     return float(np.mod(mean_angle * period / (2.0 * np.pi), period))
@@ -156,4 +164,5 @@ def unwrap_around(values: np.ndarray, centre: float, period: float) -> np.ndarra
     within half a period of ``centre``.
     """
     values = np.asarray(values, dtype=np.float64)
+    period = _check_period(period)
     return centre + np.mod(values - centre + 0.5 * period, period) - 0.5 * period

@@ -243,8 +243,9 @@ class FilteringTarget:
         systematic resampling; the target is then a Monte Carlo approximation of the
         exact one and :attr:`exact_cloud` is False. None keeps every particle.
     sample_dims : sequence of int, optional
-        The state dimensions a caller varies; the others stay at ``fixed_state``. The
-        callable then takes (n, len(sample_dims)) arrays. Default: all dimensions.
+        The state dimensions a caller varies (distinct, in [0, d)); the others stay at
+        ``fixed_state``. The callable then takes (n, len(sample_dims)) arrays. Default:
+        all dimensions.
     fixed_state : ndarray, shape (d,), optional
         Values of the dimensions not in ``sample_dims``; required when there are any.
     rng : numpy.random.Generator, optional
@@ -303,13 +304,25 @@ class FilteringTarget:
         self.ancestor = ancestor
         self.max_pairs = int(max_pairs)
         self.needs_x_prev = likelihood_needs_x_prev(model)
-        self.sample_dims = (np.arange(self.dim) if sample_dims is None
-                            else np.asarray(sample_dims, dtype=int))
+        if sample_dims is None:
+            self.sample_dims = np.arange(self.dim)
+        else:
+            dims = np.asarray(sample_dims)
+            if dims.ndim != 1 or dims.size == 0 or not np.issubdtype(dims.dtype, np.integer) \
+                    or dims.min() < 0 or dims.max() >= self.dim \
+                    or np.unique(dims).size != dims.size:
+                raise InputError(f"sample_dims must be distinct integers in [0, {self.dim}), "
+                                 f"at least one, got {sample_dims!r}")
+            self.sample_dims = dims.astype(int)
         if self.sample_dims.size < self.dim:
             if fixed_state is None:
                 raise InputError("fixed_state is required when sample_dims leaves "
                                  "dimensions out")
-            self.fixed_state = np.asarray(fixed_state, dtype=np.float64).reshape(self.dim)
+            fixed = np.asarray(fixed_state, dtype=np.float64)
+            if fixed.shape != (self.dim,):
+                raise InputError(f"fixed_state must have shape ({self.dim},), got "
+                                 f"{fixed.shape}")
+            self.fixed_state = fixed
         else:
             self.fixed_state = np.zeros(self.dim)
         self.exact_cloud = True
@@ -351,6 +364,9 @@ class FilteringTarget:
         ndarray, shape (n, d)
         """
         theta = np.atleast_2d(np.asarray(theta, dtype=np.float64))
+        if theta.ndim != 2 or theta.shape[1] != self.sample_dims.size:
+            raise InputError(f"theta must have shape (n, {self.sample_dims.size}) (one column "
+                             f"per sampled dimension), got {theta.shape}")
         x = np.repeat(self.fixed_state[None, :], theta.shape[0], axis=0)
         x[:, self.sample_dims] = theta
         for dim, period in self.periodic.items():

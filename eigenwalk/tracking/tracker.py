@@ -391,8 +391,8 @@ class CyclicTracker(_Tracker):
         rhs = np.einsum("gqm,gm->gq", basis, residual0)
         coeffs = np.linalg.solve(gram, rhs[..., None])[..., 0]
         fitted = residual0 - np.einsum("gq,gqm->gm", coeffs, basis)
-        cost = np.sum(fitted ** 2, axis=1) + np.sum(ridge * coeffs ** 2, axis=1) \
-            * angle_noise ** 2
+        # The objective times angle_noise^2: |fitted|^2 + angle_noise^2 |c / lambda|^2.
+        cost = np.sum(fitted ** 2, axis=1) + np.sum(ridge * coeffs ** 2, axis=1)
         best = int(np.argmin(cost))
         speed = self.mean_speed if speed is None else float(speed)
         return self.layout.pack(coeffs[best], grid[best], speed, translation, rotation)
