@@ -18,6 +18,7 @@ from typing import Any
 
 import numpy as np
 
+from .._random import as_generator
 from ..errors import InputError
 
 __all__ = ["FilteringTarget", "likelihood_needs_x_prev", "validate_cloud",
@@ -328,7 +329,7 @@ class FilteringTarget:
         self.exact_cloud = True
         particles, weights = merge_duplicates(particles, weights)
         if max_prev is not None and particles.shape[0] > int(max_prev):
-            generator = rng if rng is not None else np.random.default_rng()
+            generator = as_generator(rng)
             positions = (generator.random() + np.arange(int(max_prev))) / int(max_prev)
             cumulative = np.cumsum(weights)
             cumulative[-1] = 1.0
