@@ -134,7 +134,21 @@ class CyclicParams:
             object.__setattr__(self, "up", tuple(up / np.linalg.norm(up)))
 
 
-class CyclicDynamics:
+class _GaussianDynamics:
+    """What both temporal priors share: a ``layout`` and per-column noise ``_std``."""
+
+    @property
+    def dim(self) -> int:
+        """State dimension (q + 8 for the cyclic prior, 25 for the random walk)."""
+        return self.layout.dim
+
+    @property
+    def transition_std(self) -> np.ndarray:
+        """(d,) standard deviations of the transition noise, in state order."""
+        return self._std.copy()
+
+
+class CyclicDynamics(_GaussianDynamics):
     """The paper's temporal prior over phi = (c, psi, rho, tau, theta) (eqs 5-9).
 
     Parameters
@@ -193,16 +207,6 @@ class CyclicDynamics:
         """
         stride = prior.stride_length if stride_length is None else stride_length
         return cls(prior.n_samples, prior.coef_std, stride, params)
-
-    @property
-    def dim(self) -> int:
-        """State dimension q + 8."""
-        return self.layout.dim
-
-    @property
-    def transition_std(self) -> np.ndarray:
-        """(d,) standard deviations of the transition noise, in state order."""
-        return self._std.copy()
 
     def step_length(self, speed: np.ndarray) -> np.ndarray:
         """Metres walked in one frame at ``speed`` prior samples per frame."""
@@ -373,7 +377,7 @@ class RandomWalkParams:
                                                          getattr(self, name), 3)))
 
 
-class RandomWalkDynamics:
+class RandomWalkDynamics(_GaussianDynamics):
     """Independent Gaussian random walks on the 19 angles and the global pose.
 
     Parameters
@@ -389,16 +393,6 @@ class RandomWalkDynamics:
                                      p.rotation_std)
         self._init_std = self.layout.pack(np.full(N_BODY_ANGLES, p.init_angle_std),
                                           p.init_translation_std, p.init_rotation_std)
-
-    @property
-    def dim(self) -> int:
-        """State dimension 25."""
-        return self.layout.dim
-
-    @property
-    def transition_std(self) -> np.ndarray:
-        """(25,) standard deviations of the transition noise."""
-        return self._std.copy()
 
     def _check(self, x: np.ndarray, name: str) -> np.ndarray:
         x = np.asarray(x, dtype=np.float64)

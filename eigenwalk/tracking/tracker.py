@@ -82,6 +82,12 @@ class _Tracker:
 
     model_name = ""
 
+    @property
+    def layout(self):
+        """The state layout of the dynamics (:class:`~eigenwalk.tracking.state.CyclicLayout`
+        or :class:`~eigenwalk.tracking.state.RandomWalkLayout`)."""
+        return self.dynamics.layout
+
     def __init__(self, dynamics, body, camera, *, n_particles: int,
                  likelihood: LikelihoodParams | None, n_samples: int,
                  resample: str, ess_threshold: float, keep_particles: Iterable[int],
@@ -321,11 +327,6 @@ class CyclicTracker(_Tracker):
                          n_keep=n_keep, rng=rng, reference=reference)
 
     @property
-    def layout(self):
-        """The state layout (:class:`~eigenwalk.tracking.state.CyclicLayout`)."""
-        return self.dynamics.layout
-
-    @property
     def mean_speed(self) -> float:
         """Prior samples per video frame at the prior's mean period."""
         period_video_frames = self.prior.mean_period * self.fps / self.prior.fps
@@ -429,11 +430,6 @@ class RandomWalkTracker(_Tracker):
                          likelihood=likelihood, n_samples=n_samples, resample=resample,
                          ess_threshold=ess_threshold, keep_particles=keep_particles,
                          n_keep=n_keep, rng=rng, reference=reference)
-
-    @property
-    def layout(self):
-        """The state layout (:class:`~eigenwalk.tracking.state.RandomWalkLayout`)."""
-        return self.dynamics.layout
 
     def pose(self, x: np.ndarray):
         """Angles, translation and rotation columns of states (n, 25)."""
