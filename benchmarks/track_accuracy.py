@@ -17,7 +17,9 @@ The protocol of issue 5:
    likelihood (anchor 0) and the appearance-anchored one (anchor 0.5, the weight chosen on
    training walks 16_15, 07_03, 08_04, 39_03), each without and with the likelihood's
    background term (``--background none median``; "median" is the per-pixel temporal
-   median of the rendered frames, see :mod:`eigenwalk.tracking.likelihood`).
+   median of the rendered frames, see :mod:`eigenwalk.tracking.likelihood`), and with
+   ``--moves`` (Metropolis moves per frame after resampling, ``CyclicTracker(moves=...)``;
+   0, the default, is the paper's plain SIR).
 
 Evaluation subjects (32 35 43 49 55) are for measuring only: tune on training walks
 (``--walk 16_15`` learns the prior without subject 16).
@@ -26,7 +28,7 @@ Usage::
 
     python benchmarks/track_accuracy.py --out /tmp/accuracy [--walk 35_05]
         [--particles 250 1000 5000] [--models cyclic random_walk] [--anchor 0 0.5]
-        [--background none median] [--seed 0]
+        [--background none median] [--moves 0 2] [--seed 0]
 """
 
 from __future__ import annotations
@@ -76,14 +78,16 @@ def plot_metrics(metrics: dict, out: Path) -> None:
     import matplotlib.pyplot as plt
 
     runs = metrics["runs"]
-    keys = sorted({(r["model"], r["anchor"], r.get("background", "none")) for r in runs})
+    keys = sorted({(r["model"], r["anchor"], r.get("background", "none"), r.get("moves", 0))
+                   for r in runs})
     figure, axes = plt.subplots(figsize=(6.4, 4.0))
-    for model, anchor, background in keys:
+    for model, anchor, background, moves in keys:
         chosen = sorted((r["particles"], r["mean_marker_mm"]) for r in runs
                         if r["model"] == model and r["anchor"] == anchor
-                        and r.get("background", "none") == background)
+                        and r.get("background", "none") == background
+                        and r.get("moves", 0) == moves)
         axes.plot(*zip(*chosen), marker="o",
-                  label=f"{model}, anchor {anchor:g}, background {background}")
+                  label=f"{model}, anchor {anchor:g}, background {background}, moves {moves}")
     axes.axhline(60, color="grey", linestyle=":", label="goal 60 mm")
     axes.set_xscale("log")
     axes.set_yscale("log")
@@ -98,7 +102,8 @@ def plot_metrics(metrics: dict, out: Path) -> None:
     for r in runs:
         if r["particles"] == max(x["particles"] for x in runs):
             axes.plot(r["marker_mm"], label=f"{r['model']}, anchor {r['anchor']:g}, "
-                                            f"background {r.get('background', 'none')}")
+                                            f"background {r.get('background', 'none')}, "
+                                            f"moves {r.get('moves', 0)}")
     axes.set_yscale("log")
     axes.set_xlabel("frame")
     axes.set_ylabel("mean 3D marker error (mm)")
@@ -122,6 +127,8 @@ def main(argv=None) -> dict:
     parser.add_argument("--background", nargs="+", default=["none", "median"],
                         choices=("none", "median"),
                         help="likelihood background terms to run (none is the paper's)")
+    parser.add_argument("--moves", type=int, nargs="+", default=[0],
+                        help="Metropolis moves per frame to run (0 is the paper's SIR)")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--out", required=True)
     parser.add_argument("--replot", action="store_true",
@@ -156,12 +163,12 @@ def main(argv=None) -> dict:
     metrics = {"walk": args.walk, "prior_subjects": prior_subjects, "frames": args.frames,
                "fps": fps, "learn_seconds": learn_seconds, "background": BACKGROUND.name,
                "runs": []}
-    runs = [(a, b, m, n) for b in args.background for a in args.anchor for m in args.models
-            for n in args.particles]
-    for anchor, background, model, n in runs:
+    runs = [(a, b, k, m, n) for b in args.background for a in args.anchor
+            for k in args.moves for m in args.models for n in args.particles]
+    for anchor, background, moves, model, n in runs:
         likelihood = LikelihoodParams(anchor=anchor)
         common = dict(n_particles=n, likelihood=likelihood, rng=args.seed,
-                      background=None if background == "none" else background)
+                      background=None if background == "none" else background, moves=moves)
         if model == "cyclic":
             tracker = CyclicTracker(prior, body, camera, fps=fps, **common)
         else:
@@ -173,13 +180,15 @@ def main(argv=None) -> dict:
                               markers_2d=camera.project(result.markers),
                               true_markers_2d=truth.markers_2d)
         run = {"model": model, "particles": n, "anchor": anchor, "background": background,
+               "moves": moves,
                "frames_per_second": result.frames_per_second,
                "mean_ess": float(np.mean(result.ess[1:])),
                **evaluation.summary(),
                "marker_mm": evaluation.marker_mm.tolist()}
         metrics["runs"].append(run)
-        result.save(out / f"track_{model}_{n}_a{anchor:g}_{background}.json")
-        print(f"{model:12s} N={n:5d} anchor={anchor:g} background={background}: mean "
+        result.save(out / f"track_{model}_{n}_a{anchor:g}_{background}_m{moves}.json")
+        print(f"{model:12s} N={n:5d} anchor={anchor:g} background={background} moves={moves}: "
+              f"mean "
               f"{run['mean_marker_mm']:.1f} mm, drift {run['drift_ratio']:.2f}, 2D "
               f"{run['mean_marker_px']:.1f} px, angles {run['mean_angle_rms_deg']:.1f} deg, "
               f"{run['frames_per_second']:.2f} frames/s, ESS {run['mean_ess']:.0f}", flush=True)

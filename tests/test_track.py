@@ -269,3 +269,46 @@ def test_bad_background_argument_is_rejected(world):
         RandomWalkTracker(body, camera, n_particles=5, background="mean")
     with pytest.raises(InputError, match="background"):
         RandomWalkTracker(body, camera, n_particles=5, background=np.zeros((10, 10)))
+
+
+def test_moves_rejuvenate_the_cloud_reproducibly(world):
+    body, camera = world
+    prior = small_prior()
+    rng = np.random.default_rng(8)
+    frames = rng.integers(0, 256, size=(4, 120, 160), dtype=np.uint8)
+    results, trackers = [], []
+    for _ in range(2):
+        tracker = CyclicTracker(prior, body, camera, n_particles=40, rng=3, moves=2,
+                                keep_particles=(2,))
+        init = tracker.initial_state(np.zeros(19), [0, 0.9, 0], [0, 1.5, 0])
+        results.append(tracker.track(frames, init, quiet=True))
+        trackers.append(tracker)
+    np.testing.assert_array_equal(results[0].states, results[1].states)
+    meta = results[0].metadata
+    assert meta["moves"] == 2 and meta["move_scale"] == 0.25
+    assert len(meta["move_acceptance"]) == 3
+    assert all(0.0 <= a <= 1.0 for a in meta["move_acceptance"])
+    # each kept particle still sits within the transition noise of its own state at t-1
+    # (moves stay near the resampled copy, so a misaligned x_prev would show)
+    dynamics = trackers[0].dynamics
+    kept = results[0].particle_sets[2]
+    std = dynamics.transition_std
+    residual = kept.particles - dynamics.transition_mean(kept.x_prev)
+    phase = dynamics.layout.phase
+    T = dynamics.n_samples
+    residual[:, phase] = (residual[:, phase] + T / 2) % T - T / 2
+    assert np.abs(residual[:, std > 0] / std[std > 0]).max() < 8
+    assert ((kept.particles[:, phase] >= 0) & (kept.particles[:, phase] < T)).all()
+    # without moves the run differs; the step summary reports the acceptance
+    plain = CyclicTracker(prior, body, camera, n_particles=40, rng=3)
+    assert not np.array_equal(plain.track(frames, init, quiet=True).states, results[0].states)
+    assert 0.0 <= trackers[0].step(frames[0])["acceptance"] <= 1.0
+
+
+@pytest.mark.parametrize("kwargs, message", [({"moves": -1}, "moves"),
+                                             ({"moves": 1.5}, "moves"),
+                                             ({"move_scale": 0.0}, "move_scale")])
+def test_bad_move_arguments_are_rejected(world, kwargs, message):
+    body, camera = world
+    with pytest.raises(InputError, match=message):
+        RandomWalkTracker(body, camera, n_particles=5, **kwargs)

@@ -91,3 +91,18 @@ def test_track_with_background(files, capsys):
     assert main(base + ["--background", str(folder / "nope.png"),
                         "--out", str(folder / "x.json")]) == 2
     assert "nope.png" in capsys.readouterr().err
+
+
+def test_track_with_moves(files, capsys):
+    folder, _ = files
+    base = ["track", str(folder / "video.npy"), "--prior", str(folder / "prior.npz"),
+            "--camera", str(folder / "cam.json"), "--init", str(folder / "truth.json"),
+            "--particles", "30", "--seed", "1", "--fps", "30", "--quiet"]
+    assert main(base + ["--moves", "2", "--move-scale", "0.5",
+                        "--out", str(folder / "moves.json")]) == 0
+    meta = TrackResult.load(folder / "moves.json").metadata
+    assert meta["moves"] == 2 and meta["move_scale"] == 0.5
+    assert len(meta["move_acceptance"]) == 11
+    capsys.readouterr()
+    assert main(base + ["--moves", "-1", "--out", str(folder / "x.json")]) == 2
+    assert "moves" in capsys.readouterr().err

@@ -55,6 +55,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--background-weight", type=float, default=None,
                         help="weight per covered pixel w_b of the background term (default: "
                              "LikelihoodParams' background_weight)")
+    parser.add_argument("--moves", type=int, default=0, metavar="K",
+                        help="Metropolis moves per frame after resampling (resample-move; "
+                             "each costs one more likelihood evaluation; default 0, the "
+                             "paper's plain SIR filter)")
+    parser.add_argument("--move-scale", type=float, default=0.25,
+                        help="proposal standard deviation of the moves in units of the "
+                             "transition noise (default 0.25)")
     parser.add_argument("--keep-particles", type=int, nargs="*", default=(), metavar="FRAME",
                         help="frame indices whose particle clouds go into the JSON")
     parser.add_argument("--n-keep", type=int, default=1000,
@@ -172,7 +179,7 @@ def run(args: argparse.Namespace) -> int:
     keep = tuple(args.keep_particles)
     common = dict(n_particles=args.particles, likelihood=likelihood, n_samples=args.samples,
                   keep_particles=keep, n_keep=args.n_keep, rng=args.seed,
-                  background=background)
+                  background=background, moves=args.moves, move_scale=args.move_scale)
     if args.model == "cyclic":
         if not args.prior:
             raise InputError("--prior is required with --model cyclic")
@@ -194,7 +201,9 @@ def run(args: argparse.Namespace) -> int:
         if bar is not None:
             bar.update(1)
             rate = index / (time.perf_counter() - began)
-            bar.set_postfix(fps=f"{rate:.2f}", ess=f"{summary['ess']:.0f}")
+            extra = ({"accept": f"{summary['acceptance']:.2f}"} if "acceptance" in summary
+                     else {})
+            bar.set_postfix(fps=f"{rate:.2f}", ess=f"{summary['ess']:.0f}", **extra)
     if bar is not None:
         bar.close()
     result = tracker.result()

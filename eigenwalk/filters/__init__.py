@@ -11,16 +11,19 @@
   ``UnscentedKalmanFilter`` and :class:`ParticleFilter`.
 - :mod:`eigenwalk.filters.resampling`: systematic, stratified, residual and multinomial
   resampling, ``f(weights, rng) -> indexes``.
+- :func:`metropolis_move` (:mod:`eigenwalk.filters.moves`): random-walk Metropolis steps
+  with one target per particle, behind :meth:`ParticleFilter.move` (resample-move).
 
 This package knows nothing of bodies, images or motion priors.
 """
 
 from __future__ import annotations
 
-from . import resampling
+from . import moves, resampling
 from .errors import DegenerateWeightsError, ModelError
 from .interface import Filter, StateSpaceModel, TransitionDensity
 from .models import LinearGaussianModel, UnivariateGrowthModel
+from .moves import MoveResult, metropolis_move
 from .particle_filter import ParticleFilter
 from .resampling import RESAMPLERS
 from .run import run_filter
@@ -41,4 +44,7 @@ __all__ = [
     "ModelError",
     "RESAMPLERS",
     "resampling",
+    "metropolis_move",
+    "MoveResult",
+    "moves",
 ]

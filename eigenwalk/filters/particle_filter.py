@@ -10,6 +10,7 @@ import numpy as np
 
 from .._random import as_generator
 from ..errors import InputError
+from .moves import metropolis_move
 from .resampling import _Scratch, as_resampler
 from .run import run_filter
 from .sir import BoundModel, Weights, check_ess_threshold, resample_if_needed, reweight
@@ -141,7 +142,8 @@ class ParticleFilter:
     __slots__ = ("_bound", "_resample", "_ess_threshold", "_rng", "_n", "_particles",
                  "_x_prev", "_ancestors", "_resampled", "_neff",
                  "_log_likelihood", "_log_evidence", "_step", "_prior", "_post", "_current",
-                 "_identity", "_uniform", "_weights", "_scratch", "__dict__")
+                 "_identity", "_uniform", "_weights", "_scratch", "_before", "_before_index",
+                 "_updates", "_last_ll", "__dict__")
 
     def __init__(self, model: Any, n_particles: int, resample: str | Callable = "systematic",
                  ess_threshold: float = 0.5,
@@ -173,6 +175,14 @@ class ParticleFilter:
         self._step = 0
         cloud = _Cloud(particles, self._weights)
         self._prior = self._post = self._current = cloud
+        # For move(), all by reference: the cloud before the last predict and the last
+        # update's log-likelihoods (rows of the cloud before resampling, until move
+        # aligns them by _before_index, the resampling's indices), and the number of
+        # updates since that predict.
+        self._before: np.ndarray | None = None
+        self._before_index: np.ndarray | None = None
+        self._updates = 0
+        self._last_ll: np.ndarray | None = None
 
     def __repr__(self) -> str:
         return (f"ParticleFilter(model={type(self._bound.model).__name__}, "
@@ -192,6 +202,8 @@ class ParticleFilter:
         self._step = t
         if self._bound.likelihood_takes_x_prev:
             self._x_prev = self._particles
+        self._before = self._particles
+        self._updates = 0
         self._particles = new
         self._prior = self._current = _Cloud(new, self._weights)
 
@@ -213,8 +225,8 @@ class ParticleFilter:
         DegenerateWeightsError
             When every particle has log-likelihood -inf; the filter is left unchanged.
         """
-        weights, increment = reweight(self._bound, self._particles, self._weights, z,
-                                      self._x_prev, self._step, kw)
+        weights, increment, ll = reweight(self._bound, self._particles, self._weights, z,
+                                          self._x_prev, self._step, kw)
         idx, ess = resample_if_needed(weights, self._ess_threshold, self._resample, self._rng,
                                       self._scratch)
         self._post = self._current = _Cloud(self._particles, weights)
@@ -222,6 +234,9 @@ class ParticleFilter:
         self._log_likelihood = increment
         self._log_evidence += increment
         self._resampled = idx is not None
+        self._updates += 1
+        self._last_ll = ll
+        self._before_index = idx
         if idx is None:
             self._weights = weights
             self._ancestors = self._identity
@@ -232,6 +247,79 @@ class ParticleFilter:
                 self._x_prev = self._x_prev.take(idx, axis=0)
             self._weights = self._uniform
             self._ancestors = idx
+
+    def move(self, z: Any, n_steps: int = 1, step_std: Any = None,
+             wrap: Callable[[np.ndarray], np.ndarray] | None = None, **kw: Any) -> float:
+        """Rejuvenate the cloud with Metropolis moves after ``update(z)`` (resample-move).
+
+        Each particle takes ``n_steps`` random-walk Metropolis steps (see
+        :func:`~eigenwalk.filters.moves.metropolis_move`) whose target is its own
+        filtering density, p(x_t | x_{t-1}) p(z | x_t) with its own pre-transition state
+        x_{t-1}, so that the weighted cloud still estimates the same posterior while the
+        copies that resampling made move apart. The weights, ``log_likelihood``,
+        ``log_evidence``, ``x_post`` and ``P_post`` are unchanged; ``particles``, ``x`` and
+        ``P`` describe the moved cloud. Costs ``n_steps`` likelihood evaluations.
+
+        Parameters
+        ----------
+        z : object
+            The observation of the last ``update`` (the target's likelihood).
+        n_steps : int
+            Metropolis steps per particle, >= 1.
+        step_std : float or array_like, shape (d,)
+            Proposal standard deviation per coordinate (required; a fraction of the
+            transition noise is a good start).
+        wrap : callable, optional
+            Maps proposals (N, d) onto the state space, e.g. a phase modulo its period.
+        **kw
+            Passed to ``model.log_likelihood``, as in ``update``.
+
+        Returns
+        -------
+        float
+            The fraction of proposals accepted.
+
+        Raises
+        ------
+        TypeError
+            When the model has no ``transition_log_density``.
+        InputError
+            Unless exactly one ``update`` followed the last ``predict``, and for a bad
+            ``n_steps`` or ``step_std``.
+        """
+        if step_std is None:
+            raise InputError("move needs step_std, the proposal standard deviation per "
+                             "coordinate")
+        if self._before is None or self._updates != 1:
+            raise InputError(
+                f"move targets p(x_t | x_(t-1)) p(z | x_t): it needs one predict() and then "
+                f"exactly one update(z) (got {self._updates} update(s) since the last "
+                f"predict{'' if self._before is not None else ', and no predict'})")
+        bound, t = self._bound, self._step
+        if self._before_index is not None:
+            # align the pre-transition states and the likelihoods with the resampled
+            # cloud, once (later moves reuse them)
+            self._before = self._before.take(self._before_index, axis=0)
+            if self._last_ll is not None:
+                self._last_ll = self._last_ll.take(self._before_index)
+            self._before_index = None
+        x_prev = self._before
+
+        def log_target(x: np.ndarray) -> np.ndarray:
+            loglik = bound.log_likelihood(x, z, x_prev, t, kw)
+            if not (loglik < np.inf).all():
+                raise bound.invalid_values(loglik, t)
+            return bound.transition_log_density(x, x_prev, t) + loglik
+
+        current = None
+        if self._last_ll is not None:
+            current = bound.transition_log_density(self._particles, x_prev, t) + self._last_ll
+        result = metropolis_move(self._particles, log_target, step_std, self._rng,
+                                 n_steps, wrap, current)
+        self._particles = result.particles
+        self._last_ll = None
+        self._current = _Cloud(self._particles, self._weights)
+        return result.acceptance
 
     def batch_filter(self, zs: Iterable[Any], saver: Any = None) -> tuple[np.ndarray, np.ndarray]:
         """Run ``predict(); update(z)`` over ``zs``; see :func:`~eigenwalk.filters.run_filter`.

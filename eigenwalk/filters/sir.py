@@ -46,7 +46,8 @@ class BoundModel:
         The model; must have ``initial``, ``transition`` and ``log_likelihood``.
     """
 
-    __slots__ = ("model", "transition_takes_t", "likelihood_takes_t", "likelihood_takes_x_prev")
+    __slots__ = ("model", "transition_takes_t", "likelihood_takes_t", "likelihood_takes_x_prev",
+                 "density_takes_t")
 
     def __init__(self, model: Any) -> None:
         missing = [name for name in ("initial", "transition", "log_likelihood")
@@ -59,6 +60,8 @@ class BoundModel:
         self.transition_takes_t = _declares(model.transition, "t")
         self.likelihood_takes_t = _declares(model.log_likelihood, "t")
         self.likelihood_takes_x_prev = _declares(model.log_likelihood, "x_prev")
+        density = getattr(model, "transition_log_density", None)
+        self.density_takes_t = callable(density) and _declares(density, "t")
 
     def initial(self, n: int, rng: np.random.Generator) -> np.ndarray:
         """Initial cloud, checked to be (n, d) floats."""
@@ -94,6 +97,26 @@ class BoundModel:
                 f"{type(self.model).__name__}.log_likelihood returned shape {ll.shape} for "
                 f"{x.shape[0]} particles; expected ({x.shape[0]},) (step {t})")
         return ll
+
+    def transition_log_density(self, x: np.ndarray, x_prev: np.ndarray, t: int) -> np.ndarray:
+        """log p(x_t = x | x_{t-1} = x_prev) row by row (n,), checked for shape.
+
+        Raises
+        ------
+        TypeError
+            When the model has no ``transition_log_density``.
+        """
+        density = getattr(self.model, "transition_log_density", None)
+        if not callable(density):
+            raise TypeError(f"model {type(self.model).__name__} has no "
+                            "transition_log_density(x, x_prev), which Metropolis moves need")
+        out = np.asarray(density(x, x_prev, t=t) if self.density_takes_t
+                         else density(x, x_prev), dtype=float)
+        if out.shape != (x.shape[0],):
+            raise ModelError(
+                f"{type(self.model).__name__}.transition_log_density returned shape "
+                f"{out.shape} for {x.shape[0]} particles; expected ({x.shape[0]},) (step {t})")
+        return out
 
     def invalid_values(self, ll: np.ndarray, t: int) -> ModelError:
         """The error for NaN or +inf entries of ``ll`` (found by the caller)."""
@@ -235,11 +258,13 @@ def effective_sample_size(log_weights: np.ndarray) -> float:
 
 
 def reweight(bound: BoundModel, particles: np.ndarray, weights: Weights, z: Any,
-             x_prev: np.ndarray | None, t: int, kw: dict[str, Any]) -> tuple[Weights, float]:
+             x_prev: np.ndarray | None, t: int, kw: dict[str, Any]
+             ) -> tuple[Weights, float, np.ndarray]:
     """Multiply the weights by the likelihood of ``z``.
 
-    Returns the new weights and the log evidence of the step, log sum_i W_i p(z | x_i)
-    with W the incoming normalised weights.
+    Returns the new weights, the log evidence of the step, log sum_i W_i p(z | x_i)
+    with W the incoming normalised weights, and the log-likelihoods (N,) (the model's
+    array, not to be written to).
 
     Raises
     ------
@@ -267,7 +292,7 @@ def reweight(bound: BoundModel, particles: np.ndarray, weights: Weights, z: Any,
     else:
         np.subtract(combined, top, out=combined)
     new = Weights.from_shifted(combined)
-    return new, top + new.log_mass - weights.log_mass
+    return new, top + new.log_mass - weights.log_mass, ll
 
 
 _TRUSTED = frozenset(RESAMPLERS.values())
@@ -399,8 +424,8 @@ def sir_step(model: Any, particles: np.ndarray, log_weights: np.ndarray, z: Any,
         raise InputError(f"log_weights must have a finite maximum, got {top}")
     incoming = Weights.from_shifted(lw - top)
     predicted = bound.transition(x_prev, generator, t, dict(transition_kw or {}))
-    weights, increment = reweight(bound, predicted, incoming, z, x_prev, t,
-                                  dict(likelihood_kw or {}))
+    weights, increment, _ = reweight(bound, predicted, incoming, z, x_prev, t,
+                                     dict(likelihood_kw or {}))
     idx, ess = resample_if_needed(weights, threshold, resampler, generator)
     new_lw = weights.normalised_log()
     if idx is None:

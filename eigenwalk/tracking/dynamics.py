@@ -161,6 +161,10 @@ class _GaussianDynamics:
         """(d,) standard deviations of the transition noise, in state order."""
         return self._std.copy()
 
+    def wrap(self, x: np.ndarray) -> np.ndarray:
+        """States (n, d) mapped onto the state space (in place; returned)."""
+        return x
+
     def _check(self, x: np.ndarray, name: str) -> np.ndarray:
         x = np.asarray(x, dtype=np.float64)
         if x.ndim != 2 or x.shape[1] != self.dim:
@@ -292,6 +296,11 @@ class CyclicDynamics(_GaussianDynamics):
         ndarray, shape (n, d)
         """
         x = self._initial_gaussian(n, rng, center)
+        x[:, self.layout.phase] %= self.n_samples
+        return x
+
+    def wrap(self, x: np.ndarray) -> np.ndarray:
+        """States (n, d) with the phase taken modulo T (in place; returned)."""
         x[:, self.layout.phase] %= self.n_samples
         return x
 

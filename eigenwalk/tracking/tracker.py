@@ -67,6 +67,21 @@ The evaluation subjects were not looked at.
   the true pose both peak at the true depth. So the wrong depth is a self-consistent
   pose-and-depth optimum of the image evidence (a monocular ambiguity), which a term on
   the silhouette alone does not remove.
+* Metropolis moves after resampling (``moves``, an option beyond the paper, see
+  :meth:`eigenwalk.filters.ParticleFilter.move`; proposal ``move_scale`` 0.25 of the
+  transition noise per coordinate), measured with the anchor 0.5 and the median background
+  on seeds 0-1 (8 runs): 2 moves 102 mm (drift 1.82, worst run 155 mm; acceptance 0.41-0.50)
+  against 118 mm (2.07, 222 mm) without, at 3 times the CPU time; 1 move 128 mm and 4
+  moves 110 mm, so the gain is of the size of the run-to-run spread. Three times the
+  particles instead (N = 3000, no moves, about the same CPU time as 2 moves) gave 127 mm.
+  The state at the posterior mean is far less likely under the image evidence than the
+  true state (by 12-20 nats per frame over the last 20 frames of the two worst runs), so the
+  filter loses the mode rather than the likelihood misleading it; moves search around
+  each resampled copy. The default stays 0, the paper's plain SIR filter. With the true
+  root-rotation swing given to the tracker (an oracle that composes the state's rotation
+  with the walk's true rotation relative to its direction of travel: ry and rz swing 2-5
+  degrees with the gait, which a random walk of 0.002 rad per frame cannot follow) the same
+  8 runs gave 84 mm, which points at that swing as the next thing to learn.
 * The baseline's ``RandomWalkParams`` are unchanged: a rotation noise of 0.002 did not help
   it (1502 and 1228 mm against 1160 and 1484 mm on 16_15 and 07_03, seed 0); the anchor
   does (345 and 347 mm).
@@ -153,7 +168,7 @@ class _Tracker:
                  likelihood: LikelihoodParams | None, n_samples: int,
                  resample: str, ess_threshold: float, keep_particles: Iterable[int],
                  n_keep: int | None, rng, reference: str = "ancestor",
-                 background=None) -> None:
+                 background=None, moves: int = 0, move_scale: float = 0.25) -> None:
         if reference not in REFERENCES:
             raise InputError(f"reference must be one of {REFERENCES}, got {reference!r}")
         self.reference = reference
@@ -172,6 +187,14 @@ class _Tracker:
         if n_keep is not None and (int(n_keep) != n_keep or n_keep < 1):
             raise InputError(f"n_keep must be an integer >= 1 or None, got {n_keep!r}")
         self.n_keep = None if n_keep is None else int(n_keep)
+        if isinstance(moves, bool) or int(moves) != moves or moves < 0:
+            raise InputError(f"moves must be an integer >= 0, got {moves!r}")
+        if not (np.isfinite(move_scale) and move_scale > 0):
+            raise InputError(f"move_scale must be > 0, got {move_scale!r}")
+        #: Metropolis moves per frame after resampling (0: the paper's plain SIR).
+        self.moves = int(moves)
+        #: Proposal standard deviation of the moves, in units of the transition noise.
+        self.move_scale = float(move_scale)
         if isinstance(background, str):
             if background != MEDIAN:
                 raise InputError(f"background must be an image, {MEDIAN!r} or None, got "
@@ -203,6 +226,7 @@ class _Tracker:
         self._ess: list[float] = []
         self._loglik: list[float] = []
         self._seconds: list[float] = []
+        self._acceptance: list[float] = []
         self._sets: dict[int, ParticleSet] = {}
         self._frame_index = -1
 
@@ -257,7 +281,8 @@ class _Tracker:
         -------
         dict
             ``frame`` (index), ``state`` (posterior mean), ``ess``, ``log_likelihood``,
-            ``seconds``.
+            ``seconds``, and with ``moves`` > 0 ``acceptance`` (the moves' acceptance
+            rate).
         """
         if self.filter is None:
             raise InputError("call start(init, first_frame) (or track) before step")
@@ -266,15 +291,22 @@ class _Tracker:
         frame = check_frame(frame, self.likelihood.size)
         self.filter.predict()
         self.filter.update(frame)
-        self.model.set_previous_frame(frame)
-        self._frame_index += 1
         # The model saw each particle's pre-transition state; follow the resampling.
         x_prev = self.model.last_x_prev[np.asarray(self.filter.ancestors)]
+        summary = {}
+        if self.moves:
+            acceptance = self.filter.move(frame, self.moves,
+                                          self.move_scale * self.dynamics.transition_std,
+                                          wrap=self.dynamics.wrap)
+            self._acceptance.append(acceptance)
+            summary["acceptance"] = acceptance
+        self.model.set_previous_frame(frame)
+        self._frame_index += 1
         self._record(float(self.filter.neff), float(self.filter.log_likelihood),
                      time.perf_counter() - began, x_prev=x_prev)
         return {"frame": self._frame_index, "state": self._states[-1],
                 "ess": self._ess[-1], "log_likelihood": self._loglik[-1],
-                "seconds": self._seconds[-1]}
+                "seconds": self._seconds[-1], **summary}
 
     def _record(self, ess: float, loglik: float, seconds: float, x_prev) -> None:
         particles = np.asarray(self.filter.particles)
@@ -311,6 +343,8 @@ class _Tracker:
                     "n_samples": self.likelihood.n_samples, "resample": str(self.resample),
                     "reference": self.reference,
                     "ess_threshold": self.ess_threshold,
+                    "moves": self.moves, "move_scale": self.move_scale,
+                    "move_acceptance": [float(a) for a in self._acceptance],
                     "background": (self.background if self.background is None
                                    or isinstance(self.background, str) else "image")}
         if self.likelihood.template is not None and self.likelihood.params.anchor > 0:
@@ -406,7 +440,8 @@ class CyclicTracker(_Tracker):
                  fps: float | None = None, stride_length: float | None = None,
                  resample: str = "systematic", ess_threshold: float = 0.5,
                  keep_particles: Iterable[int] = (), n_keep: int | None = None,
-                 rng=None, reference: str = "ancestor", background=None) -> None:
+                 rng=None, reference: str = "ancestor", background=None, moves: int = 0,
+                 move_scale: float = 0.25) -> None:
         from ..io import CMU_BODY_ANGLES
 
         names = list(prior.names)
@@ -422,7 +457,8 @@ class CyclicTracker(_Tracker):
         super().__init__(dynamics, body, camera, n_particles=n_particles,
                          likelihood=likelihood, n_samples=n_samples, resample=resample,
                          ess_threshold=ess_threshold, keep_particles=keep_particles,
-                         n_keep=n_keep, rng=rng, reference=reference, background=background)
+                         n_keep=n_keep, rng=rng, reference=reference, background=background,
+                         moves=moves, move_scale=move_scale)
 
     @property
     def mean_speed(self) -> float:
@@ -511,7 +547,7 @@ class RandomWalkTracker(_Tracker):
     Parameters
     ----------
     body, camera, n_particles, likelihood, n_samples, resample, ess_threshold,
-    keep_particles, n_keep, rng, reference, background
+    keep_particles, n_keep, rng, reference, background, moves, move_scale
         As :class:`CyclicTracker`.
     params : RandomWalkParams, optional
     """
@@ -523,11 +559,13 @@ class RandomWalkTracker(_Tracker):
                  likelihood: LikelihoodParams | None = None, n_samples: int = 64,
                  resample: str = "systematic", ess_threshold: float = 0.5,
                  keep_particles: Iterable[int] = (), n_keep: int | None = None,
-                 rng=None, reference: str = "ancestor", background=None) -> None:
+                 rng=None, reference: str = "ancestor", background=None, moves: int = 0,
+                 move_scale: float = 0.25) -> None:
         super().__init__(RandomWalkDynamics(params), body, camera, n_particles=n_particles,
                          likelihood=likelihood, n_samples=n_samples, resample=resample,
                          ess_threshold=ess_threshold, keep_particles=keep_particles,
-                         n_keep=n_keep, rng=rng, reference=reference, background=background)
+                         n_keep=n_keep, rng=rng, reference=reference, background=background,
+                         moves=moves, move_scale=move_scale)
 
     def pose(self, x: np.ndarray):
         """Angles, translation and rotation columns of states (n, 25)."""
