@@ -19,7 +19,9 @@ The protocol of issue 5:
    background term (``--background none median``; "median" is the per-pixel temporal
    median of the rendered frames, see :mod:`eigenwalk.tracking.likelihood`), and with
    ``--moves`` (Metropolis moves per frame after resampling, ``CyclicTracker(moves=...)``;
-   0, the default, is the paper's plain SIR).
+   0, the default, is the paper's plain SIR). ``--root-swing`` learns the prior with the
+   root's rotation about its heading (:func:`eigenwalk.learn.add_root_swing`), which the
+   cyclic tracker then follows.
 
 Evaluation subjects (32 35 43 49 55) are for measuring only: tune on training walks
 (``--walk 16_15`` learns the prior without subject 16).
@@ -129,6 +131,9 @@ def main(argv=None) -> dict:
                         help="likelihood background terms to run (none is the paper's)")
     parser.add_argument("--moves", type=int, nargs="+", default=[0],
                         help="Metropolis moves per frame to run (0 is the paper's SIR)")
+    parser.add_argument("--root-swing", action="store_true",
+                        help="learn the prior with the root swing (learn_prior(..., "
+                             "root_swing=True)), which the cyclic tracker then follows")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--out", required=True)
     parser.add_argument("--replot", action="store_true",
@@ -145,7 +150,7 @@ def main(argv=None) -> dict:
     prior_subjects = [s for s in TRAINING_SUBJECTS if s not in held_out]
     began = time.perf_counter()
     prior = learn_prior(read_cmu_walks(CMU, subjects=prior_subjects, columns=None, quiet=True),
-                        quiet=True)
+                        quiet=True, root_swing=args.root_swing)
     learn_seconds = time.perf_counter() - began
     motion = read_amc(CMU / subject / f"{args.walk}.amc")
     body = Body.from_asf(CMU / subject / f"{subject}.asf")
@@ -162,6 +167,7 @@ def main(argv=None) -> dict:
     pose0 = noisy_pose(truth, rng)
     metrics = {"walk": args.walk, "prior_subjects": prior_subjects, "frames": args.frames,
                "fps": fps, "learn_seconds": learn_seconds, "background": BACKGROUND.name,
+               "root_swing": args.root_swing,
                "runs": []}
     runs = [(a, b, k, m, n) for b in args.background for a in args.anchor
             for k in args.moves for m in args.models for n in args.particles]

@@ -47,6 +47,26 @@ def test_learn_writes_prior_report_and_plots(walk_files, tmp_path, capsys):
     assert "learned" in capsys.readouterr().out
 
 
+def test_learn_root_swing_adds_the_swing_columns(walk_files, tmp_path, capsys):
+    from eigenwalk import learn_prior
+    from eigenwalk.learn import ROOT_SWING
+
+    folder, walks = walk_files
+    out = tmp_path / "swing.npz"
+    assert main(["learn", str(folder), "--out", str(out), "--components", "3",
+                 "--periods", "60:200", "--root-swing", "--quiet"]) == 0
+    prior = CyclicPrior.load(out)
+    assert prior.names == CMU_BODY_ANGLES + ROOT_SWING
+    assert prior.metadata["settings"]["root_swing"] is True
+    # the same model as the library call (the CLI reads the files in name order)
+    files = sorted(folder.iterdir())
+    order = [int(f.stem.removeprefix("walk")) for f in files]
+    direct = learn_prior([walks[i] for i in order], 3, range(60, 201), root_swing=True,
+                         quiet=True)
+    np.testing.assert_allclose(prior.mean, direct.mean, atol=1e-6)
+    capsys.readouterr()
+
+
 def test_learn_label_skips_other_motions_and_says_so(walk_files, tmp_path, capsys):
     folder, walks = walk_files
     save_npz(folder / "run.npz", dataclasses.replace(walks[0], label="run"))

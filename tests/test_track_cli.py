@@ -106,3 +106,27 @@ def test_track_with_moves(files, capsys):
     capsys.readouterr()
     assert main(base + ["--moves", "-1", "--out", str(folder / "x.json")]) == 2
     assert "moves" in capsys.readouterr().err
+
+
+def test_track_follows_a_swing_prior_unless_told_not_to(files, tmp_path):
+    from test_learn_swing import _swing_prior
+
+    folder, _ = files
+    _swing_prior().save(tmp_path / "swing.npz")
+    base = ["track", str(folder / "video.npy"), "--prior", str(tmp_path / "swing.npz"),
+            "--camera", str(folder / "cam.json"), "--init", str(folder / "truth.json"),
+            "--particles", "20", "--seed", "1", "--fps", "30", "--quiet"]
+    assert main(base + ["--out", str(tmp_path / "on.json")]) == 0
+    assert main(base + ["--no-root-swing", "--out", str(tmp_path / "off.json")]) == 0
+    on, off = (TrackResult.load(tmp_path / f"{k}.json") for k in ("on", "off"))
+    assert on.metadata["root_swing"] is True and off.metadata["root_swing"] is False
+    assert not np.allclose(on.rotation, off.rotation)
+    # check-posterior rebuilds the model with the run's choice
+    from eigenwalk.cli.check_posterior import rebuild_model
+
+    for result, follows in ((on, True), (off, False)):
+        model = rebuild_model(result, prior_path=str(tmp_path / "swing.npz"),
+                              camera_path=str(folder / "cam.json"), skeleton_path=None)
+        rotation = model.pose(result.states)[2]
+        np.testing.assert_allclose(rotation, result.rotation, atol=1e-12)
+        assert np.allclose(rotation, result.states[:, -3:]) is not follows

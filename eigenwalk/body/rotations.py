@@ -11,7 +11,7 @@ import numpy as np
 
 from ..errors import InputError
 
-__all__ = ["axis_rotation", "euler_matrix", "check_order", "cos_sin"]
+__all__ = ["axis_rotation", "euler_matrix", "check_order", "cos_sin", "xyz_angles"]
 
 _AXES = {"X": 0, "Y": 1, "Z": 2}
 
@@ -138,3 +138,37 @@ def _rz_ry_rx(angles: np.ndarray) -> np.ndarray:
     out[..., 2, 1] = cy * sx
     out[..., 2, 2] = cy * cx
     return out
+
+
+def xyz_angles(matrix: np.ndarray) -> np.ndarray:
+    """Euler angles of the order ``"XYZ"`` of rotation matrices: the inverse of
+    ``euler_matrix(angles, "XYZ")``.
+
+    Parameters
+    ----------
+    matrix : array_like, shape (..., 3, 3)
+        Rotation matrices ``Rz @ Ry @ Rx``.
+
+    Returns
+    -------
+    ndarray, shape (..., 3)
+        Angles about x, y and z in radians, with the y angle in [-pi/2, pi/2] and the
+        others in [-pi, pi] (any rotation has such angles; at y = +-pi/2, gimbal lock,
+        only x - z or x + z is defined and z = 0 is returned).
+    """
+    R = np.asarray(matrix, dtype=np.float64)
+    if R.shape[-2:] != (3, 3):
+        raise InputError(f"rotation matrices must have shape (..., 3, 3), got {R.shape}")
+    # Rz Ry Rx has -sin(y) at (2, 0), cos(y) sin(x) and cos(y) cos(x) at (2, 1) and
+    # (2, 2), sin(z) cos(y) and cos(z) cos(y) at (1, 0) and (0, 0)
+    y = -np.arcsin(np.clip(R[..., 2, 0], -1.0, 1.0))
+    x = np.arctan2(R[..., 2, 1], R[..., 2, 2])
+    z = np.arctan2(R[..., 1, 0], R[..., 0, 0])
+    # At the lock the (2, 1), (2, 2), (1, 0) and (0, 0) entries vanish; with z = 0 row 0
+    # holds sin(y) sin(x) and sin(y) cos(x) at (0, 1) and (0, 2).
+    locked = np.hypot(R[..., 2, 1], R[..., 2, 2]) < 1e-9
+    if np.any(locked):
+        sign = np.sign(-R[..., 2, 0])
+        x = np.where(locked, np.arctan2(sign * R[..., 0, 1], sign * R[..., 0, 2]), x)
+        z = np.where(locked, 0.0, z)
+    return np.stack([x, y, z], axis=-1)

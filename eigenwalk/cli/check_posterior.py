@@ -179,7 +179,8 @@ def rebuild_model(result: Any, *, prior_path: str | None, camera_path: str,
                                 params=_params(CyclicParams, metadata.get("dynamics"),
                                                "dynamics"),
                                 fps=metadata.get("fps"),
-                                stride_length=metadata.get("stride_length"), **common)
+                                stride_length=metadata.get("stride_length"),
+                                root_swing=metadata.get("root_swing"), **common)
     elif result.model == "random_walk":
         tracker = RandomWalkTracker(body, camera,
                                     params=_params(RandomWalkParams, metadata.get("dynamics"),

@@ -211,6 +211,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--plots", default=None, metavar="DIR",
                         help="also write PNG figures (SNR curves, aligned sequences, "
                              "components +- 2 sd, explained variance) to DIR")
+    parser.add_argument("--root-swing", action="store_true",
+                        help="also learn the root's rotation about its heading trend (three "
+                             "more cyclic columns, which the cyclic tracker then follows; "
+                             "needs the root columns)")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -227,17 +231,22 @@ def run(args: argparse.Namespace) -> int:
         0; bad input raises an :class:`~eigenwalk.errors.EigenwalkError` instead, which
         the dispatcher prints as one line.
     """
-    from ..learn.pipeline import fit_model, prior_from_model
+    from ..learn.pipeline import fit_model, prior_from_model, with_root_swing
 
     out = Path(args.out)
     if out.suffix.lower() != ".npz":
         raise InputError(f"--out must end in .npz, got {args.out!r}")
     seqs, skipped = read_inputs(args, NAME)
-    model = fit_model(seqs, args.components, args.periods,
+    columns, swing = None, {}
+    if args.root_swing:
+        seqs, columns = with_root_swing(seqs)
+        swing = {"root_swing": True, "swing_window": 1.0}
+    model = fit_model(seqs, args.components, args.periods, columns=columns,
                       quiet=True if args.quiet else None)
     prior = prior_from_model(model, seqs, settings={
         "n_components": args.components, "periods": [args.periods.start, args.periods.stop - 1],
-        "missing_value": args.missing_value, "label": args.label, "skipped": skipped})
+        "missing_value": args.missing_value, "label": args.label, "skipped": skipped,
+        **swing})
     out.parent.mkdir(parents=True, exist_ok=True)
     prior.save(out)
     if args.report:

@@ -62,6 +62,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--move-scale", type=float, default=0.25,
                         help="proposal standard deviation of the moves in units of the "
                              "transition noise (default 0.25)")
+    parser.add_argument("--no-root-swing", action="store_true",
+                        help="ignore the root swing of a prior learned with --root-swing "
+                             "(by default the cyclic tracker follows it)")
     parser.add_argument("--keep-particles", type=int, nargs="*", default=(), metavar="FRAME",
                         help="frame indices whose particle clouds go into the JSON")
     parser.add_argument("--n-keep", type=int, default=1000,
@@ -187,7 +190,8 @@ def run(args: argparse.Namespace) -> int:
 
         prior = CyclicPrior.load(args.prior)
         fps = args.fps or video_fps or prior.fps
-        tracker = CyclicTracker(prior, body, camera, fps=fps, **common)
+        tracker = CyclicTracker(prior, body, camera, fps=fps,
+                                root_swing=False if args.no_root_swing else None, **common)
         init = tracker.initial_state(angles, translation, rotation)
     else:
         fps = args.fps or video_fps or 30.0

@@ -19,8 +19,8 @@ from .period import DEFAULT_PERIODS, PeriodEstimate, estimate_period
 if TYPE_CHECKING:
     from ..prior import CyclicPrior
 
-__all__ = ["learn_prior", "learning_columns", "LearnedModel", "fit_model", "stride_lengths",
-           "prior_from_model"]
+__all__ = ["learn_prior", "learning_columns", "with_root_swing", "LearnedModel", "fit_model",
+           "stride_lengths", "prior_from_model"]
 
 _ROOT_PREFIX = "root."
 
@@ -66,6 +66,33 @@ def learning_columns(seqs: Sequence[MotionSequence],
             raise InputError(f"{seq.describe()} lacks column(s) {absent[:5]}; every sequence "
                              f"needs the learning columns")
     return columns
+
+
+def with_root_swing(seqs: Sequence[MotionSequence], columns: Sequence[str] | None = None,
+                    window: float = 1.0) -> tuple[list[MotionSequence], tuple[str, ...]]:
+    """Sequences and learning columns extended by the root swing.
+
+    Parameters
+    ----------
+    seqs : list of MotionSequence
+        With ``root.rx``, ``root.ry`` and ``root.rz``.
+    columns : sequence of str, optional
+        The learning columns without the swing (see :func:`learning_columns`).
+    window : float
+        Seconds of the heading trend's moving average
+        (:func:`~eigenwalk.learn.root_swing`).
+
+    Returns
+    -------
+    seqs : list of MotionSequence
+        Each with the columns :data:`~eigenwalk.learn.ROOT_SWING` appended.
+    columns : tuple of str
+        ``columns`` followed by :data:`~eigenwalk.learn.ROOT_SWING`.
+    """
+    from .swing import ROOT_SWING, add_root_swing
+
+    columns = tuple(c for c in learning_columns(seqs, columns) if c not in ROOT_SWING)
+    return [add_root_swing(seq, window) for seq in seqs], columns + ROOT_SWING
 
 
 def stride_lengths(seqs: Sequence[MotionSequence], periods: Sequence[int]) -> np.ndarray:
@@ -214,6 +241,7 @@ def learn_prior(seqs: Sequence[MotionSequence], n_components: int = 5,
                 periods: Iterable[int] = DEFAULT_PERIODS, *,
                 columns: Sequence[str] | None = None, n_samples: int = 100,
                 n_fourier: int = 20, n_knots: int = 20, tol: float = 1e-6,
+                root_swing: bool = False, swing_window: float = 1.0,
                 quiet: bool | None = None) -> CyclicPrior:
     """Learn a cyclic motion prior from motion sequences (paper section 3).
 
@@ -241,6 +269,14 @@ def learn_prior(seqs: Sequence[MotionSequence], n_components: int = 5,
         Knots of the periodic alignment reference (default 20).
     tol : float
         Relative improvement that stops alignment and FPCA (default 1e-6).
+    root_swing : bool
+        Also learn the root's rotation about its heading trend, the columns
+        :data:`~eigenwalk.learn.ROOT_SWING` (see :func:`~eigenwalk.learn.add_root_swing`;
+        the sequences need ``root.rx``, ``root.ry``, ``root.rz``). An extension beyond the
+        paper, which :class:`~eigenwalk.tracking.CyclicTracker` uses when the prior has
+        these columns.
+    swing_window : float
+        Seconds of the heading trend's moving average (about one gait cycle).
     quiet : bool or None
         Progress bars per stage: None shows them on a terminal only.
 
@@ -260,12 +296,17 @@ def learn_prior(seqs: Sequence[MotionSequence], n_components: int = 5,
     """
     # validated (whole frames, >= 2, not empty) by fit_model before min and max are taken
     candidates = list(periods)
+    settings = {}
+    if root_swing:
+        seqs, columns = with_root_swing(seqs, columns, swing_window)
+        settings = {"root_swing": True, "swing_window": float(swing_window)}
     model = fit_model(seqs, n_components, candidates, columns=columns, n_samples=n_samples,
                       n_fourier=n_fourier, n_knots=n_knots, tol=tol, quiet=quiet)
     return prior_from_model(model, seqs, settings={
         "n_components": n_components,
         "periods": [int(min(candidates)), int(max(candidates))],
-        "n_samples": n_samples, "n_fourier": n_fourier, "n_knots": n_knots, "tol": tol})
+        "n_samples": n_samples, "n_fourier": n_fourier, "n_knots": n_knots, "tol": tol,
+        **settings})
 
 
 def prior_from_model(model: LearnedModel, seqs: Sequence[MotionSequence],

@@ -82,6 +82,13 @@ The evaluation subjects were not looked at.
   with the walk's true rotation relative to its direction of travel: ry and rz swing 2-5
   degrees with the gait, which a random walk of 0.002 rad per frame cannot follow) the same
   8 runs gave 84 mm, which points at that swing as the next thing to learn.
+* The learned root swing (``learn_prior(..., root_swing=True)``, used by the tracker when
+  the prior has it; an extension beyond the paper) is not on by default. With the anchor
+  0.5 and the median background, over seeds 0-3 (16 runs): N = 5000, 95 -> 88 mm (median
+  89 -> 92 mm, mean drift ratio 1.47 -> 1.76: the first 20 frames improve most, 76 -> 62
+  mm, the last 20 frames 111 -> 106 mm); N = 1000, 113 -> 107 mm (drift 1.84 -> 2.23).
+  Seeds 0-1 and 2-3 disagree (N = 5000: 105 -> 82 mm and 85 -> 95 mm), so the gain is not
+  clear enough to make it the default.
 * The baseline's ``RandomWalkParams`` are unchanged: a rotation noise of 0.002 did not help
   it (1502 and 1228 mm against 1160 and 1484 mm on 16_15 and 07_03, seed 0); the anchor
   does (345 and 347 mm).
@@ -106,6 +113,7 @@ import numpy as np
 
 from .._progress import progress
 from .._random import as_generator
+from ..body.rotations import euler_matrix, xyz_angles
 from ..errors import InputError
 from .dynamics import CyclicDynamics, CyclicParams, RandomWalkDynamics, RandomWalkParams
 from .likelihood import LikelihoodParams, LimbMixtureLikelihood, check_frame
@@ -430,6 +438,23 @@ class CyclicTracker(_Tracker):
         size), or ``"median"``, the per-pixel temporal median of the frames given to
         :meth:`track` (:func:`median_background`; :meth:`start` and :meth:`step`, for
         streaming, need the image itself). None (the default) is the paper's likelihood.
+    moves : int
+        Metropolis moves per frame after resampling (resample-move, an option beyond the
+        paper; see :meth:`eigenwalk.filters.ParticleFilter.move`): each particle takes
+        ``moves`` random-walk Metropolis steps targeting its own filtering density, which
+        spreads the copies that resampling made. Each move costs one more likelihood
+        evaluation per frame. 0 (the default) is the paper's plain SIR filter.
+    move_scale : float
+        The moves' proposal standard deviation in units of the transition noise per
+        coordinate (:attr:`CyclicDynamics.transition_std`).
+    root_swing : bool or None
+        Whether the prior's root swing is used (an extension beyond the paper): with it,
+        the state's rotation theta is the walker's heading frame and the body's rotation
+        is R(theta) S(psi, c), S the root's rotation about its heading that the prior
+        learned as the columns :data:`eigenwalk.learn.ROOT_SWING`
+        (``learn_prior(..., root_swing=True)``), so that the pelvis swing follows the
+        phase instead of the rotation random walk. None (the default) uses it when the
+        prior has those columns.
     """
 
     model_name = "cyclic"
@@ -441,8 +466,9 @@ class CyclicTracker(_Tracker):
                  resample: str = "systematic", ess_threshold: float = 0.5,
                  keep_particles: Iterable[int] = (), n_keep: int | None = None,
                  rng=None, reference: str = "ancestor", background=None, moves: int = 0,
-                 move_scale: float = 0.25) -> None:
+                 move_scale: float = 0.25, root_swing: bool | None = None) -> None:
         from ..io import CMU_BODY_ANGLES
+        from ..learn.swing import ROOT_SWING
 
         names = list(prior.names)
         missing = [name for name in CMU_BODY_ANGLES if name not in names]
@@ -450,6 +476,15 @@ class CyclicTracker(_Tracker):
             raise InputError(f"the prior lacks the body angles {missing}")
         self.prior = prior
         self._columns = np.array([names.index(name) for name in CMU_BODY_ANGLES])
+        has_swing = all(name in names for name in ROOT_SWING)
+        if root_swing and not has_swing:
+            raise InputError(f"root_swing=True needs a prior with the columns {ROOT_SWING} "
+                             "(learn_prior(..., root_swing=True))")
+        #: Whether the body's rotation composes the state's heading rotation with the
+        #: prior's root swing (see the class notes).
+        self.root_swing = has_swing if root_swing is None else bool(root_swing)
+        self._swing = np.array([names.index(name) for name in ROOT_SWING]) \
+            if self.root_swing else None
         self.fps = float(prior.fps if fps is None else fps)
         if not np.isfinite(self.fps) or self.fps <= 0:
             raise InputError(f"fps must be > 0, got {fps!r}")
@@ -467,11 +502,18 @@ class CyclicTracker(_Tracker):
         return self.prior.n_samples / period_video_frames
 
     def pose(self, x: np.ndarray):
-        """Angles (n, 19) via ``prior.angles(psi, c)``, translation and rotation of states."""
+        """Angles (n, 19) via ``prior.angles(psi, c)``, translation and rotation of states.
+
+        With :attr:`root_swing` the rotation is the XYZ Euler angles of R(theta) S(psi, c).
+        """
         x = np.atleast_2d(x)
         L = self.layout
-        angles = self.prior.angles(x[:, L.phase], x[:, L.coeffs])[:, self._columns]
-        return angles, x[:, L.translation], x[:, L.rotation]
+        curves = self.prior.angles(x[:, L.phase], x[:, L.coeffs])
+        rotation = x[:, L.rotation]
+        if self.root_swing:
+            rotation = xyz_angles(euler_matrix(rotation, "XYZ")
+                                  @ euler_matrix(curves[:, self._swing], "XYZ"))
+        return curves[:, self._columns], x[:, L.translation], rotation
 
     def mean_state(self, particles: np.ndarray, weights: np.ndarray) -> np.ndarray:
         """Weighted mean with a circular mean for the phase."""
@@ -530,13 +572,18 @@ class CyclicTracker(_Tracker):
         cost = np.sum(fitted ** 2, axis=1) + np.sum(ridge * coeffs ** 2, axis=1)
         best = int(np.argmin(cost))
         speed = self.mean_speed if speed is None else float(speed)
+        if self.root_swing:
+            # the heading frame theta with R(theta) S(psi, c) equal to the given rotation
+            swing = self.prior.angles(grid[best:best + 1], coeffs[best:best + 1])[0, self._swing]
+            rotation = xyz_angles(euler_matrix(rotation, "XYZ")
+                                  @ euler_matrix(swing, "XYZ").T)
         return self.layout.pack(coeffs[best], grid[best], speed, translation, rotation)
 
     def _metadata(self) -> dict:
         p = self.dynamics.params
         return {"dynamics": {k: getattr(p, k) for k in p.__dataclass_fields__},
                 "fps": self.fps, "stride_length": self.dynamics.stride_length,
-                "prior_n_samples": self.prior.n_samples}
+                "prior_n_samples": self.prior.n_samples, "root_swing": self.root_swing}
 
 
 class RandomWalkTracker(_Tracker):

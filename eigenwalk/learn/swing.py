@@ -1,0 +1,110 @@
+"""The root's rotation relative to its walking direction: the gait's pelvis swing.
+
+A walker's root (pelvis) rotation is a slowly turning heading plus a swing with the gait:
+in CMU walks the rotation about the vertical and about the walking direction each swing
+2-5 degrees per cycle, and the pelvis leans forward by a walker-specific amount. The paper's
+prior models the joint angles only and leaves the root rotation to a random walk, which
+cannot follow a swing that reverses every half cycle. Learning the swing as three more
+cyclic channels lets the tracker predict it from the phase (an extension beyond the paper,
+see :class:`eigenwalk.tracking.CyclicTracker`).
+
+For root rotations R_t (AMC root rx, ry, rz, applied in the order XYZ: R = Rz Ry Rx) the
+heading is the angle about the vertical (+y) of the rotated forward axis (+z),
+h_t = atan2(f_x, f_z) with f = R_t (0, 0, 1); its trend is h_t unwrapped and averaged over
+a centred window of ``window`` seconds (about one gait cycle, so that the swing averages
+out); and the swing is the rotation left after undoing the trend, S_t = Ry(trend_t)^T R_t,
+as XYZ Euler angles (:func:`~eigenwalk.body.rotations.xyz_angles`), stored in the columns
+:data:`ROOT_SWING`. Then R_t = Ry(trend_t) S_t exactly.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..body.rotations import euler_matrix, xyz_angles
+from ..errors import InputError
+from ..motion import MotionSequence
+
+__all__ = ["ROOT_SWING", "ROOT_ROTATION", "root_swing", "add_root_swing"]
+
+#: Columns of the root's rotation relative to its heading trend (radians, XYZ Euler).
+ROOT_SWING = ("root.swing_rx", "root.swing_ry", "root.swing_rz")
+#: The AMC root rotation columns the swing is computed from.
+ROOT_ROTATION = ("root.rx", "root.ry", "root.rz")
+
+
+def _centred_mean(values: np.ndarray, width: int) -> np.ndarray:
+    """Mean over a centred window of ``width`` samples, the window shrinking at the ends
+    (so that a linear trend stays linear up to the ends' asymmetry)."""
+    cumulative = np.concatenate([[0.0], np.cumsum(values)])
+    index = np.arange(values.size)
+    low = np.clip(index - width // 2, 0, values.size)
+    high = np.clip(index - width // 2 + width, 0, values.size)
+    return (cumulative[high] - cumulative[low]) / (high - low)
+
+
+def root_swing(rotation: np.ndarray, fps: float, window: float = 1.0) -> np.ndarray:
+    """The swing S_t of root rotations about their heading trend (module notes).
+
+    Parameters
+    ----------
+    rotation : array_like, shape (T, 3)
+        AMC root rx, ry, rz per frame, radians (order XYZ, y up, forward +z). NaN rows
+        (missing frames) give NaN swing; the trend is interpolated over them.
+    fps : float
+        Frames per second.
+    window : float
+        Width of the trend's moving average, seconds (> 0; about one gait cycle).
+
+    Returns
+    -------
+    ndarray, shape (T, 3)
+        XYZ Euler angles of S_t, radians.
+    """
+    rotation = np.asarray(rotation, dtype=np.float64)
+    if rotation.ndim != 2 or rotation.shape[1] != 3:
+        raise InputError(f"rotation must have shape (T, 3), got {rotation.shape}")
+    if not (np.isfinite(fps) and fps > 0):
+        raise InputError(f"fps must be > 0, got {fps!r}")
+    if not (np.isfinite(window) and window > 0):
+        raise InputError(f"window must be > 0 seconds, got {window!r}")
+    seen = ~np.isnan(rotation).any(axis=1)
+    out = np.full(rotation.shape, np.nan)
+    if not seen.any():
+        return out
+    R = euler_matrix(rotation[seen], "XYZ")
+    heading = np.unwrap(np.arctan2(R[:, 0, 2], R[:, 2, 2]))
+    frames = np.flatnonzero(seen)
+    every = np.interp(np.arange(rotation.shape[0]), frames, heading)
+    trend = _centred_mean(every, max(1, int(round(window * fps))))[seen]
+    zeros = np.zeros_like(trend)
+    turn = euler_matrix(np.stack([zeros, trend, zeros], axis=1), "XYZ")
+    out[seen] = xyz_angles(np.swapaxes(turn, 1, 2) @ R)
+    return out
+
+
+def add_root_swing(seq: MotionSequence, window: float = 1.0) -> MotionSequence:
+    """``seq`` with the columns :data:`ROOT_SWING` appended (see :func:`root_swing`).
+
+    Parameters
+    ----------
+    seq : MotionSequence
+        Must have the columns ``root.rx``, ``root.ry``, ``root.rz`` (radians).
+    window : float
+        Seconds of the heading trend's moving average.
+
+    Returns
+    -------
+    MotionSequence
+        A new sequence; columns already named like :data:`ROOT_SWING` are replaced.
+    """
+    missing = [name for name in ROOT_ROTATION if name not in seq.names]
+    if missing:
+        raise InputError(f"{seq.describe()}: the root swing needs the columns {missing} "
+                         "(read the sequence with its root columns, e.g. columns=None)")
+    swing = root_swing(seq.select(list(ROOT_ROTATION)).angles, seq.fps, window)
+    keep = [i for i, name in enumerate(seq.names) if name not in ROOT_SWING]
+    return MotionSequence(np.concatenate([seq.angles[:, keep], swing], axis=1),
+                          tuple(seq.names[i] for i in keep) + ROOT_SWING, fps=seq.fps,
+                          subject=seq.subject, trial=seq.trial, label=seq.label,
+                          source=seq.source)
