@@ -52,8 +52,12 @@ def test_root_swing_recovers_a_planted_swing_on_a_turning_walk() -> None:
                         0.05 * np.sin(cycle)], axis=1)
     heading = 0.4 + 0.3 * t / fps
     got = root_swing(_walk_rotation(planted, heading), fps, window=1.0)
+    # the walker's mean posture (the planted angles' mean, to second order) is left out
+    posture = euler_matrix(planted.mean(axis=0))
+    want = xyz_angles(posture.T @ euler_matrix(planted))
     interior = slice(period // 2, n - period // 2)
-    assert np.abs(got[interior] - planted[interior]).max() < 2e-3
+    assert np.abs(got[interior] - want[interior]).max() < 2e-3
+    assert abs(want[:, 0].mean()) < 0.01 and np.ptp(want[:, 0]) > 0.09
     # a straight walk without swing has none
     still = root_swing(_walk_rotation(np.zeros((n, 3)), np.full(n, 2.5)), fps)
     np.testing.assert_allclose(still, 0.0, atol=1e-12)
@@ -87,14 +91,14 @@ def test_add_root_swing_appends_once() -> None:
 def test_learned_swing_matches_the_generators_pelvis_pitch() -> None:
     # synthetic_walks pitch the pelvis (root rx, the innermost rotation, so body-relative)
     # by 0.08 + 0.04 cos(2 (2 pi phase) + ...) rad: the prior's mean swing rx must have
-    # that mean and twice-per-cycle amplitude (within 0.01 rad), the body angles unchanged
+    # that twice-per-cycle amplitude (within 0.01 rad) and, the posture left out, mean 0
     walks = synthetic_walks(4, 3, rng=21, missing_fraction=0.0)
     prior = learn_prior(walks, root_swing=True, quiet=True)
     assert prior.names == tuple(CMU_BODY_ANGLES) + ROOT_SWING
     assert prior.metadata["settings"]["root_swing"] is True
     pitch = prior.mean[:, prior.names.index("root.swing_rx")]
     spectrum = np.fft.rfft(pitch) / pitch.size
-    assert abs(spectrum[0].real - 0.08) < 0.01
+    assert abs(spectrum[0].real) < 0.01
     assert abs(2 * abs(spectrum[2]) - 0.04) < 0.01
     plain = learn_prior(walks, quiet=True)
     np.testing.assert_allclose(prior.mean_period, plain.mean_period)

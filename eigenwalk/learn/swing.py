@@ -12,9 +12,19 @@ For root rotations R_t (AMC root rx, ry, rz, applied in the order XYZ: R = Rz Ry
 heading is the angle about the vertical (+y) of the rotated forward axis (+z),
 h_t = atan2(f_x, f_z) with f = R_t (0, 0, 1); its trend is h_t unwrapped and averaged over
 a centred window of ``window`` seconds (about one gait cycle, so that the swing averages
-out); and the swing is the rotation left after undoing the trend, S_t = Ry(trend_t)^T R_t,
-as XYZ Euler angles (:func:`~eigenwalk.body.rotations.xyz_angles`), stored in the columns
-:data:`ROOT_SWING`. Then R_t = Ry(trend_t) S_t exactly.
+out); the walker's posture P is the rotation of the mean XYZ Euler angles of
+Ry(trend_t)^T R_t over the sequence (how far this walker leans, a constant); and the swing
+is what is left, S_t = P^T Ry(trend_t)^T R_t, as XYZ Euler angles
+(:func:`~eigenwalk.body.rotations.xyz_angles`), stored in the columns :data:`ROOT_SWING`.
+Then R_t = Ry(trend_t) P S_t exactly. The posture is left out of the swing because it
+varies from walker to walker (the CMU walkers lean forward by 0 to 18 degrees): in the
+prior it would be tied to the joint angles through the components, and in the tracker it
+belongs with the slowly varying rotation of the state.
+
+Measured with the cyclic tracker on the LOSO training walks 16_15, 07_03, 08_04 and 39_03
+(anchor 0.5, median background; mean 3D marker error): at N = 1000, seeds 0-3 (16 runs),
+113 mm without the swing, 107 mm with the posture kept in it and 95 mm with it left out;
+see :mod:`eigenwalk.tracking.tracker` for the rest, which shows no clear gain.
 """
 
 from __future__ import annotations
@@ -44,7 +54,8 @@ def _centred_mean(values: np.ndarray, width: int) -> np.ndarray:
 
 
 def root_swing(rotation: np.ndarray, fps: float, window: float = 1.0) -> np.ndarray:
-    """The swing S_t of root rotations about their heading trend (module notes).
+    """The swing S_t of root rotations about their heading trend and mean posture (module
+    notes).
 
     Parameters
     ----------
@@ -79,7 +90,9 @@ def root_swing(rotation: np.ndarray, fps: float, window: float = 1.0) -> np.ndar
     trend = _centred_mean(every, max(1, int(round(window * fps))))[seen]
     zeros = np.zeros_like(trend)
     turn = euler_matrix(np.stack([zeros, trend, zeros], axis=1), "XYZ")
-    out[seen] = xyz_angles(np.swapaxes(turn, 1, 2) @ R)
+    relative = np.swapaxes(turn, 1, 2) @ R
+    posture = euler_matrix(xyz_angles(relative).mean(axis=0), "XYZ")
+    out[seen] = xyz_angles(posture.T @ relative)
     return out
 
 

@@ -77,18 +77,22 @@ The evaluation subjects were not looked at.
   The state at the posterior mean is far less likely under the image evidence than the
   true state (by 12-20 nats per frame over the last 20 frames of the two worst runs), so the
   filter loses the mode rather than the likelihood misleading it; moves search around
-  each resampled copy. The default stays 0, the paper's plain SIR filter. With the true
-  root-rotation swing given to the tracker (an oracle that composes the state's rotation
-  with the walk's true rotation relative to its direction of travel: ry and rz swing 2-5
-  degrees with the gait, which a random walk of 0.002 rad per frame cannot follow) the same
-  8 runs gave 84 mm, which points at that swing as the next thing to learn.
+  each resampled copy. The default stays 0, the paper's plain SIR filter.
 * The learned root swing (``learn_prior(..., root_swing=True)``, used by the tracker when
-  the prior has it; an extension beyond the paper) is not on by default. With the anchor
-  0.5 and the median background, over seeds 0-3 (16 runs): N = 5000, 95 -> 88 mm (median
-  89 -> 92 mm, mean drift ratio 1.47 -> 1.76: the first 20 frames improve most, 76 -> 62
-  mm, the last 20 frames 111 -> 106 mm); N = 1000, 113 -> 107 mm (drift 1.84 -> 2.23).
-  Seeds 0-1 and 2-3 disagree (N = 5000: 105 -> 82 mm and 85 -> 95 mm), so the gain is not
-  clear enough to make it the default.
+  the prior has it; an extension beyond the paper; see :mod:`eigenwalk.learn.swing`) is
+  not on by default: with the anchor 0.5 and the median background it shows no clear gain.
+  N = 1000, seeds 0-7 (32 runs): 108 mm without, 99 mm with (seeds 0-3: 113 -> 95 mm,
+  seeds 4-7: 103 -> 103 mm), mean drift ratio 1.79 -> 1.95. N = 5000, seeds 0-3 (16
+  runs): 95 -> 100 mm (median 89 -> 85 mm, drift 1.46 -> 1.85). A first form that kept
+  each walker's mean posture in the swing gave 107 mm (N = 1000) and 88 mm (N = 5000) on
+  seeds 0-3. On six other training walks, of five subjects (05_01, 06_01, 07_06, 10_04,
+  16_16, 39_02; seeds 0-2, N = 1000, 18 runs): 99 mm without, 122 mm with; better on 06_01,
+  07_06 and 10_04, about the same on 05_01 and 16_16, and much worse on 39_02 (97 -> 284 mm
+  over its three runs). An oracle that gives the tracker each walk's true swing (composing
+  the state's rotation with the walk's true rotation relative to its direction of travel:
+  ry and rz swing 2-5 degrees with the gait, which a random walk of 0.002 rad per frame
+  cannot follow) gave 84 mm against 118 mm (N = 1000, seeds 0-1), so the learned mean
+  swing does not capture enough of a walker's own.
 * The baseline's ``RandomWalkParams`` are unchanged: a rotation noise of 0.002 did not help
   it (1502 and 1228 mm against 1160 and 1484 mm on 16_15 and 07_03, seed 0); the anchor
   does (345 and 347 mm).
