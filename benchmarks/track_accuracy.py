@@ -18,7 +18,7 @@ The protocol of issue 5:
    training walks 16_15, 07_03, 08_04, 39_03), each without and with the likelihood's
    background term (``--background none median``; "median" is the per-pixel temporal
    median of the rendered frames, see :mod:`eigenwalk.tracking.likelihood`), and with
-   ``--moves`` (Metropolis moves per frame after resampling, ``CyclicTracker(moves=...)``;
+   ``--moves`` (Metropolis moves per frame after the update, ``CyclicTracker(moves=...)``;
    0, the default, is the paper's plain SIR). ``--root-swing`` learns the prior with the
    root's rotation about its heading (:func:`eigenwalk.learn.add_root_swing`), which the
    cyclic tracker then follows.

@@ -5,12 +5,15 @@ Seeded statistical tests; each tolerance is stated where it is used.
 
 from __future__ import annotations
 
+import copy
+
 import numpy as np
 import pytest
 from scipy.stats import kstest
 
 from eigenwalk import InputError
-from eigenwalk.filters import LinearGaussianModel, ParticleFilter, UnivariateGrowthModel
+from eigenwalk.filters import (LinearGaussianModel, ModelError, ParticleFilter,
+                               UnivariateGrowthModel)
 from eigenwalk.filters.moves import metropolis_move
 
 from test_filters import _cov_error, _mean_error_in_sd, cv_model, kalman_run
@@ -84,6 +87,7 @@ def test_wrapped_moves_stay_on_the_circle() -> None:
     ({"step_std": -1.0}, ">= 0"),
     ({"step_std": 0.0}, "not all 0"),
     ({"current": np.zeros(3)}, "current"),
+    ({"current": np.full(5, np.nan)}, "current"),
 ])
 def test_move_arguments_are_checked(kwargs, message) -> None:
     args = {"step_std": 1.0, "n_steps": 1}
@@ -91,6 +95,11 @@ def test_move_arguments_are_checked(kwargs, message) -> None:
     with pytest.raises(InputError, match=message):
         metropolis_move(np.zeros((5, 2)), lambda x: np.zeros(5), rng=np.random.default_rng(),
                         **args)
+
+
+def test_an_empty_cloud_is_refused() -> None:
+    with pytest.raises(InputError, match="empty"):
+        metropolis_move(np.zeros((0, 2)), lambda x: np.zeros(0), 1.0, np.random.default_rng())
 
 
 @pytest.mark.parametrize("bad, message", [(lambda x: np.zeros(4), "shape"),
@@ -200,4 +209,43 @@ def test_filter_move_needs_one_update_and_a_density() -> None:
     pf.predict()
     pf.update(np.array(0.0))
     with pytest.raises(TypeError, match="transition_log_density"):
+        pf.move(np.array(0.0), step_std=0.1)
+
+
+@pytest.mark.parametrize("threshold", [1.0, 0.0])
+def test_filter_move_is_the_kernel_on_the_aligned_target(threshold) -> None:
+    # ParticleFilter.move must be metropolis_move on p(x | x_prev) p(z | x) with each
+    # particle's own ancestor's x_prev, started from the values the update computed: run
+    # the kernel from scratch (current=None) with a twin of the generator and compare
+    # bit for bit, with resampling (threshold 1) and without (0). A misaligned x_prev, a
+    # missing density or a wrong saved value changes the accepted proposals.
+    model = _RandomWalkModel()
+    rng = np.random.default_rng(9)
+    pf = ParticleFilter(model, 500, ess_threshold=threshold, rng=rng)
+    before = np.array(pf.particles)
+    z = np.array(0.7)
+    pf.predict()
+    pf.update(z)
+    assert pf.resampled is (threshold == 1.0)
+    x_prev = before[np.asarray(pf.ancestors)]
+    start = np.array(pf.particles)
+    twin = copy.deepcopy(rng)
+    pf.move(z, n_steps=3, step_std=0.8)
+
+    def target(x):
+        return model.transition_log_density(x, x_prev) + model.log_likelihood(x, z)
+
+    reference = metropolis_move(start, target, 0.8, twin, n_steps=3)
+    np.testing.assert_array_equal(np.asarray(pf.particles), reference.particles)
+
+
+def test_bad_transition_densities_are_model_errors() -> None:
+    class NaNDensity(_RandomWalkModel):
+        def transition_log_density(self, x, x_prev):
+            return np.full(x.shape[0], np.nan)
+
+    pf = ParticleFilter(NaNDensity(), 20, rng=0)
+    pf.predict()
+    pf.update(np.array(0.0))
+    with pytest.raises(ModelError, match="transition_log_density.*NaN"):
         pf.move(np.array(0.0), step_std=0.1)

@@ -31,6 +31,14 @@ def test_xyz_angles_inverts_euler_matrix() -> None:
     np.testing.assert_allclose(euler_matrix(xyz_angles(R)), R, atol=1e-11)
     with pytest.raises(InputError, match="3, 3"):
         xyz_angles(np.eye(4))
+    # near the lock y keeps its digits
+    close = np.array([0.3, np.pi / 2 - 1e-8, -0.2])
+    assert abs(xyz_angles(euler_matrix(close))[1] - close[1]) < 1e-14
+    # with a reference, the triple nearest it (any branch, any 2 pi shift) comes back
+    angles = rng.uniform(-6.0, 6.0, (500, 3))
+    reference = angles + rng.normal(0, 0.1, angles.shape)
+    np.testing.assert_allclose(xyz_angles(euler_matrix(angles), near=reference), angles,
+                               atol=1e-12)
 
 
 def _walk_rotation(swing: np.ndarray, heading: np.ndarray) -> np.ndarray:
@@ -55,20 +63,29 @@ def test_root_swing_recovers_a_planted_swing_on_a_turning_walk() -> None:
     # the walker's mean posture (the planted angles' mean, to second order) is left out
     posture = euler_matrix(planted.mean(axis=0))
     want = xyz_angles(posture.T @ euler_matrix(planted))
-    interior = slice(period // 2, n - period // 2)
-    assert np.abs(got[interior] - want[interior]).max() < 2e-3
+    # half a window (60 frames) at either end has no whole window: missing, not biased
+    inside = slice(period // 2, n - period // 2)
+    assert np.isnan(got[:period // 2]).all() and np.isnan(got[n - period // 2:]).all()
+    assert np.isfinite(got[inside]).all()
+    assert np.abs(got[inside] - want[inside]).max() < 2e-3
     assert abs(want[:, 0].mean()) < 0.01 and np.ptp(want[:, 0]) > 0.09
     # a straight walk without swing has none
     still = root_swing(_walk_rotation(np.zeros((n, 3)), np.full(n, 2.5)), fps)
-    np.testing.assert_allclose(still, 0.0, atol=1e-12)
+    np.testing.assert_allclose(still[inside], 0.0, atol=1e-12)
 
 
 def test_root_swing_keeps_missing_frames_missing_and_checks_arguments() -> None:
-    rotation = _walk_rotation(np.zeros((200, 3)), np.linspace(0, 0.2, 200))
-    rotation[50:60] = np.nan
+    rotation = _walk_rotation(np.zeros((300, 3)), np.linspace(0, 0.2, 300))
+    rotation[100:110] = np.nan
     got = root_swing(rotation, 120.0)
-    assert np.isnan(got[50:60]).all() and np.isfinite(np.delete(got, range(50, 60), 0)).all()
-    for kwargs, message in (({"fps": 0.0}, "fps"), ({"window": -1.0}, "window")):
+    inside = np.zeros(300, dtype=bool)
+    inside[60:240] = True
+    inside[100:110] = False
+    assert np.isnan(got[~inside]).all() and np.isfinite(got[inside]).all()
+    # shorter than a window: nothing can be said
+    assert np.isnan(root_swing(rotation[:100], 120.0)).all()
+    for kwargs, message in (({"fps": 0.0}, "fps"), ({"window": -1.0}, "window"),
+                            ({"fps": None}, "fps"), ({"window": True}, "window")):
         with pytest.raises(InputError, match=message):
             root_swing(rotation, **{"fps": 120.0, **kwargs})
     with pytest.raises(InputError, match="shape"):
@@ -76,6 +93,16 @@ def test_root_swing_keeps_missing_frames_missing_and_checks_arguments() -> None:
     seq = MotionSequence(np.zeros((10, 2)), ("root.rx", "lfemur.rx"), source="walk.amc")
     with pytest.raises(InputError, match="walk.amc.*root.ry"):
         add_root_swing(seq)
+
+
+def test_with_root_swing_takes_columns_with_or_without_the_swing() -> None:
+    from eigenwalk.learn.pipeline import with_root_swing
+
+    walks = synthetic_walks(1, 2, rng=4)
+    for columns in (None, CMU_BODY_ANGLES, CMU_BODY_ANGLES + ROOT_SWING):
+        seqs, names = with_root_swing(walks, columns)
+        assert names == tuple(CMU_BODY_ANGLES) + ROOT_SWING
+        assert all(seq.names[-3:] == ROOT_SWING for seq in seqs)
 
 
 def test_add_root_swing_appends_once() -> None:
@@ -145,7 +172,11 @@ def test_tracker_composes_the_heading_with_the_learned_swing() -> None:
     np.testing.assert_allclose(plain.pose(state)[2][0], state[L.rotation])
     with pytest.raises(InputError, match="root_swing"):
         CyclicTracker(small_prior(), body, camera, n_particles=10, root_swing=True)
+    with pytest.raises(InputError, match="root_swing must be"):
+        CyclicTracker(prior, body, camera, n_particles=10, root_swing="no")
     frames = np.zeros((3, 120, 160), dtype=np.uint8)
     result = tracker.track(frames, state, quiet=True)
     assert result.metadata["root_swing"] is True
-    np.testing.assert_allclose(result.rotation, tracker.pose(result.states)[2])
+    # the angles stay on theta's branch (near the asked-for rotation), not a 2 pi jump away
+    assert np.abs(got[0] - rotation).max() < 0.5
+    assert np.abs(np.diff(result.rotation, axis=0)).max() < 0.5

@@ -288,8 +288,9 @@ def test_moves_rejuvenate_the_cloud_reproducibly(world):
     assert meta["moves"] == 2 and meta["move_scale"] == 0.25
     assert len(meta["move_acceptance"]) == 3
     assert all(0.0 <= a <= 1.0 for a in meta["move_acceptance"])
-    # each kept particle still sits within the transition noise of its own state at t-1
-    # (moves stay near the resampled copy, so a misaligned x_prev would show)
+    # each kept particle still sits within the transition noise of its recorded state at
+    # t-1 (a plausibility check of what the tracker records; the moves' own alignment is
+    # tested bit for bit in test_filters_moves)
     dynamics = trackers[0].dynamics
     kept = results[0].particle_sets[2]
     std = dynamics.transition_std
@@ -307,7 +308,10 @@ def test_moves_rejuvenate_the_cloud_reproducibly(world):
 
 @pytest.mark.parametrize("kwargs, message", [({"moves": -1}, "moves"),
                                              ({"moves": 1.5}, "moves"),
-                                             ({"move_scale": 0.0}, "move_scale")])
+                                             ({"moves": float("nan")}, "moves"),
+                                             ({"moves": None}, "moves"),
+                                             ({"move_scale": 0.0}, "move_scale"),
+                                             ({"move_scale": True}, "move_scale")])
 def test_bad_move_arguments_are_rejected(world, kwargs, message):
     body, camera = world
     with pytest.raises(InputError, match=message):

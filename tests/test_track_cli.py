@@ -120,6 +120,8 @@ def test_track_follows_a_swing_prior_unless_told_not_to(files, tmp_path):
     assert main(base + ["--no-root-swing", "--out", str(tmp_path / "off.json")]) == 0
     on, off = (TrackResult.load(tmp_path / f"{k}.json") for k in ("on", "off"))
     assert on.metadata["root_swing"] is True and off.metadata["root_swing"] is False
+    assert main(base[:-1] + ["--model", "random-walk", "--no-root-swing", "--quiet",
+                             "--out", str(tmp_path / "x.json")]) == 2
     assert not np.allclose(on.rotation, off.rotation)
     # check-posterior rebuilds the model with the run's choice
     from eigenwalk.cli.check_posterior import rebuild_model

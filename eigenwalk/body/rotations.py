@@ -140,7 +140,7 @@ def _rz_ry_rx(angles: np.ndarray) -> np.ndarray:
     return out
 
 
-def xyz_angles(matrix: np.ndarray) -> np.ndarray:
+def xyz_angles(matrix: np.ndarray, near: np.ndarray | None = None) -> np.ndarray:
     """Euler angles of the order ``"XYZ"`` of rotation matrices: the inverse of
     ``euler_matrix(angles, "XYZ")``.
 
@@ -148,27 +148,42 @@ def xyz_angles(matrix: np.ndarray) -> np.ndarray:
     ----------
     matrix : array_like, shape (..., 3, 3)
         Rotation matrices ``Rz @ Ry @ Rx``.
+    near : array_like, shape (..., 3), optional
+        Reference angles: of the angle triples of each rotation, the one nearest these is
+        returned (so that a sequence of nearby rotations gets continuous angles).
 
     Returns
     -------
     ndarray, shape (..., 3)
-        Angles about x, y and z in radians, with the y angle in [-pi/2, pi/2] and the
-        others in [-pi, pi] (any rotation has such angles; at y = +-pi/2, gimbal lock,
-        only x - z or x + z is defined and z = 0 is returned).
+        Angles about x, y and z in radians. Without ``near``: the y angle in
+        [-pi/2, pi/2], the others in [-pi, pi] (at y = +-pi/2, gimbal lock, only x - z or
+        x + z is defined and z = 0 is returned). With ``near``: the triple among
+        (x, y, z) and (x + pi, pi - y, z + pi), each angle shifted by a multiple of 2 pi,
+        closest to ``near`` in Euclidean distance.
     """
     R = np.asarray(matrix, dtype=np.float64)
     if R.shape[-2:] != (3, 3):
         raise InputError(f"rotation matrices must have shape (..., 3, 3), got {R.shape}")
     # Rz Ry Rx has -sin(y) at (2, 0), cos(y) sin(x) and cos(y) cos(x) at (2, 1) and
-    # (2, 2), sin(z) cos(y) and cos(z) cos(y) at (1, 0) and (0, 0)
-    y = -np.arcsin(np.clip(R[..., 2, 0], -1.0, 1.0))
+    # (2, 2), sin(z) cos(y) and cos(z) cos(y) at (1, 0) and (0, 0); arctan2 keeps y
+    # accurate near the lock, where arcsin(-R[2, 0]) loses half the digits
+    cos_y = np.hypot(R[..., 2, 1], R[..., 2, 2])
+    y = np.arctan2(-R[..., 2, 0], cos_y)
     x = np.arctan2(R[..., 2, 1], R[..., 2, 2])
     z = np.arctan2(R[..., 1, 0], R[..., 0, 0])
     # At the lock the (2, 1), (2, 2), (1, 0) and (0, 0) entries vanish; with z = 0 row 0
     # holds sin(y) sin(x) and sin(y) cos(x) at (0, 1) and (0, 2).
-    locked = np.hypot(R[..., 2, 1], R[..., 2, 2]) < 1e-9
+    locked = cos_y < 1e-9
     if np.any(locked):
         sign = np.sign(-R[..., 2, 0])
         x = np.where(locked, np.arctan2(sign * R[..., 0, 1], sign * R[..., 0, 2]), x)
         z = np.where(locked, 0.0, z)
-    return np.stack([x, y, z], axis=-1)
+    angles = np.stack([x, y, z], axis=-1)
+    if near is None:
+        return angles
+    near = np.broadcast_to(np.asarray(near, dtype=np.float64), angles.shape)
+    other = np.stack([x + np.pi, np.pi - y, z + np.pi], axis=-1)
+    candidates = [near + np.mod(c - near + np.pi, 2 * np.pi) - np.pi for c in (angles, other)]
+    closer = (np.sum((candidates[1] - near) ** 2, axis=-1)
+              < np.sum((candidates[0] - near) ** 2, axis=-1))
+    return np.where(closer[..., None], candidates[1], candidates[0])

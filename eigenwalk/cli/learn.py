@@ -239,8 +239,10 @@ def run(args: argparse.Namespace) -> int:
     seqs, skipped = read_inputs(args, NAME)
     columns, swing = None, {}
     if args.root_swing:
-        seqs, columns = with_root_swing(seqs)
-        swing = {"root_swing": True, "swing_window": 1.0}
+        from ..learn.swing import SWING_WINDOW
+
+        seqs, columns = with_root_swing(seqs, window=SWING_WINDOW)
+        swing = {"root_swing": True, "swing_window": SWING_WINDOW}
     model = fit_model(seqs, args.components, args.periods, columns=columns,
                       quiet=True if args.quiet else None)
     prior = prior_from_model(model, seqs, settings={

@@ -56,7 +56,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="weight per covered pixel w_b of the background term (default: "
                              "LikelihoodParams' background_weight)")
     parser.add_argument("--moves", type=int, default=0, metavar="K",
-                        help="Metropolis moves per frame after resampling (resample-move; "
+                        help="Metropolis moves per frame after the update (resample-move; "
                              "each costs one more likelihood evaluation; default 0, the "
                              "paper's plain SIR filter)")
     parser.add_argument("--move-scale", type=float, default=0.25,
@@ -183,6 +183,8 @@ def run(args: argparse.Namespace) -> int:
     common = dict(n_particles=args.particles, likelihood=likelihood, n_samples=args.samples,
                   keep_particles=keep, n_keep=args.n_keep, rng=args.seed,
                   background=background, moves=args.moves, move_scale=args.move_scale)
+    if args.no_root_swing and args.model != "cyclic":
+        raise InputError("--no-root-swing applies to --model cyclic only")
     if args.model == "cyclic":
         if not args.prior:
             raise InputError("--prior is required with --model cyclic")

@@ -58,7 +58,8 @@ def metropolis_move(particles: np.ndarray, log_target: Callable[[np.ndarray], np
     """Random-walk Metropolis steps, all rows at once, each row with its own target.
 
     Every step proposes ``x' = x + step_std * e`` with e standard normal (then
-    ``wrap(x')``, e.g. an angle taken modulo its period: the proposal stays symmetric) and
+    ``wrap(x')``, e.g. an angle taken modulo its period, which keeps the proposal
+    symmetric) and
     accepts row i with probability min(1, exp(log_target(x')_i - log_target(x)_i)).
 
     Parameters
@@ -74,8 +75,9 @@ def metropolis_move(particles: np.ndarray, log_target: Callable[[np.ndarray], np
     n_steps : int
         Number of steps, >= 1.
     wrap : callable, optional
-        Maps proposals (N, d) onto the state space (may work in place; returns the
-        array).
+        Maps proposals (N, d) onto the state space by periodicity, e.g. an angle taken
+        modulo its period (may work in place; returns the array). The proposal stays
+        symmetric only for such a wrap: a map that clips or reflects would bias the chain.
     current : ndarray, shape (N,), optional
         ``log_target(particles)`` when known (saves one evaluation).
 
@@ -107,12 +109,16 @@ def metropolis_move(particles: np.ndarray, log_target: Callable[[np.ndarray], np
                              "-inf for impossible states")
         return values
 
+    if x.shape[0] == 0:
+        raise InputError("particles is empty: nothing to move")
     if current is None:
         lt = evaluate(x)
     else:
         lt = np.array(current, dtype=np.float64)
         if lt.shape != (x.shape[0],):
             raise InputError(f"current must have shape ({x.shape[0]},), got {lt.shape}")
+        if not (lt < np.inf).all():
+            raise InputError("current must hold finite values or -inf (no NaN or +inf)")
     accepted = 0
     for _ in range(int(n_steps)):
         proposal = x + std * rng.standard_normal(x.shape)

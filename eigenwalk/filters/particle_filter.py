@@ -258,7 +258,10 @@ class ParticleFilter:
         x_{t-1}, so that the weighted cloud still estimates the same posterior while the
         copies that resampling made move apart. The weights, ``log_likelihood``,
         ``log_evidence``, ``x_post`` and ``P_post`` are unchanged; ``particles``, ``x`` and
-        ``P`` describe the moved cloud. Costs ``n_steps`` likelihood evaluations.
+        ``P`` describe the moved cloud. It may follow any update, resampled or not (the
+        kernel leaves each particle's target invariant, whatever the weights). Costs
+        ``n_steps`` likelihood evaluations, one more when ``move`` is called again
+        before the next ``predict``.
 
         Parameters
         ----------
@@ -270,7 +273,8 @@ class ParticleFilter:
             Proposal standard deviation per coordinate (required; a fraction of the
             transition noise is a good start).
         wrap : callable, optional
-            Maps proposals (N, d) onto the state space, e.g. a phase modulo its period.
+            Maps proposals (N, d) onto the state space by periodicity, e.g. a phase modulo
+            its period (a clipping map would bias the moves).
         **kw
             Passed to ``model.log_likelihood``, as in ``update``.
 

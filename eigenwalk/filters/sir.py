@@ -99,12 +99,14 @@ class BoundModel:
         return ll
 
     def transition_log_density(self, x: np.ndarray, x_prev: np.ndarray, t: int) -> np.ndarray:
-        """log p(x_t = x | x_{t-1} = x_prev) row by row (n,), checked for shape.
+        """log p(x_t = x | x_{t-1} = x_prev) row by row (n,), checked for shape and values.
 
         Raises
         ------
         TypeError
             When the model has no ``transition_log_density``.
+        ModelError
+            For a wrong shape, NaN or +inf.
         """
         density = getattr(self.model, "transition_log_density", None)
         if not callable(density):
@@ -116,6 +118,13 @@ class BoundModel:
             raise ModelError(
                 f"{type(self.model).__name__}.transition_log_density returned shape "
                 f"{out.shape} for {x.shape[0]} particles; expected ({x.shape[0]},) (step {t})")
+        if not (out < np.inf).all():
+            bad = ~(out < np.inf)
+            first = int(np.flatnonzero(bad)[0])
+            raise ModelError(
+                f"{type(self.model).__name__}.transition_log_density returned "
+                f"{int(bad.sum())} NaN or +inf value(s) at step {t} (first at particle "
+                f"{first}: {out[first]}); return -inf for impossible transitions instead")
         return out
 
     def invalid_values(self, ll: np.ndarray, t: int) -> ModelError:

@@ -15,6 +15,7 @@ from ..motion import MotionSequence
 from .align import Alignment, align
 from .fpca import FunctionalPCA
 from .period import DEFAULT_PERIODS, PeriodEstimate, estimate_period
+from .swing import SWING_WINDOW
 
 if TYPE_CHECKING:
     from ..prior import CyclicPrior
@@ -69,7 +70,7 @@ def learning_columns(seqs: Sequence[MotionSequence],
 
 
 def with_root_swing(seqs: Sequence[MotionSequence], columns: Sequence[str] | None = None,
-                    window: float = 1.0) -> tuple[list[MotionSequence], tuple[str, ...]]:
+                    window: float = SWING_WINDOW) -> tuple[list[MotionSequence], tuple[str, ...]]:
     """Sequences and learning columns extended by the root swing.
 
     Parameters
@@ -91,7 +92,9 @@ def with_root_swing(seqs: Sequence[MotionSequence], columns: Sequence[str] | Non
     """
     from .swing import ROOT_SWING, add_root_swing
 
-    columns = tuple(c for c in learning_columns(seqs, columns) if c not in ROOT_SWING)
+    if columns is not None and not isinstance(columns, str):
+        columns = [c for c in columns if c not in ROOT_SWING]
+    columns = learning_columns(seqs, columns)
     return [add_root_swing(seq, window) for seq in seqs], columns + ROOT_SWING
 
 
@@ -241,7 +244,7 @@ def learn_prior(seqs: Sequence[MotionSequence], n_components: int = 5,
                 periods: Iterable[int] = DEFAULT_PERIODS, *,
                 columns: Sequence[str] | None = None, n_samples: int = 100,
                 n_fourier: int = 20, n_knots: int = 20, tol: float = 1e-6,
-                root_swing: bool = False, swing_window: float = 1.0,
+                root_swing: bool = False, swing_window: float = SWING_WINDOW,
                 quiet: bool | None = None) -> CyclicPrior:
     """Learn a cyclic motion prior from motion sequences (paper section 3).
 

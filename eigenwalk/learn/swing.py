@@ -12,7 +12,8 @@ For root rotations R_t (AMC root rx, ry, rz, applied in the order XYZ: R = Rz Ry
 heading is the angle about the vertical (+y) of the rotated forward axis (+z),
 h_t = atan2(f_x, f_z) with f = R_t (0, 0, 1); its trend is h_t unwrapped and averaged over
 a centred window of ``window`` seconds (about one gait cycle, so that the swing averages
-out); the walker's posture P is the rotation of the mean XYZ Euler angles of
+out; the frames within half a window of either end, where no whole window fits, get a
+missing swing, which the FPCA imputes); the walker's posture P is the rotation of the mean XYZ Euler angles of
 Ry(trend_t)^T R_t over the sequence (how far this walker leans, a constant); and the swing
 is what is left, S_t = P^T Ry(trend_t)^T R_t, as XYZ Euler angles
 (:func:`~eigenwalk.body.rotations.xyz_angles`), stored in the columns :data:`ROOT_SWING`.
@@ -29,31 +30,36 @@ see :mod:`eigenwalk.tracking.tracker` for the rest, which shows no clear gain.
 
 from __future__ import annotations
 
+import numbers
+
 import numpy as np
 
 from ..body.rotations import euler_matrix, xyz_angles
 from ..errors import InputError
 from ..motion import MotionSequence
 
-__all__ = ["ROOT_SWING", "ROOT_ROTATION", "root_swing", "add_root_swing"]
+__all__ = ["ROOT_SWING", "ROOT_ROTATION", "SWING_WINDOW", "root_swing", "add_root_swing"]
 
 #: Columns of the root's rotation relative to its heading trend (radians, XYZ Euler).
 ROOT_SWING = ("root.swing_rx", "root.swing_ry", "root.swing_rz")
 #: The AMC root rotation columns the swing is computed from.
 ROOT_ROTATION = ("root.rx", "root.ry", "root.rz")
+#: Default width of the heading trend's moving average, seconds (about one gait cycle).
+SWING_WINDOW = 1.0
 
 
-def _centred_mean(values: np.ndarray, width: int) -> np.ndarray:
-    """Mean over a centred window of ``width`` samples, the window shrinking at the ends
-    (so that a linear trend stays linear up to the ends' asymmetry)."""
-    cumulative = np.concatenate([[0.0], np.cumsum(values)])
-    index = np.arange(values.size)
-    low = np.clip(index - width // 2, 0, values.size)
-    high = np.clip(index - width // 2 + width, 0, values.size)
-    return (cumulative[high] - cumulative[low]) / (high - low)
+def _centred_mean(values: np.ndarray, half: int) -> np.ndarray:
+    """Mean over the window of 2 half + 1 samples centred on each sample; NaN within
+    ``half`` samples of either end, where no whole window fits."""
+    out = np.full(values.size, np.nan)
+    width = 2 * half + 1
+    if values.size >= width:
+        cumulative = np.concatenate([[0.0], np.cumsum(values)])
+        out[half:values.size - half] = (cumulative[width:] - cumulative[:-width]) / width
+    return out
 
 
-def root_swing(rotation: np.ndarray, fps: float, window: float = 1.0) -> np.ndarray:
+def root_swing(rotation: np.ndarray, fps: float, window: float = SWING_WINDOW) -> np.ndarray:
     """The swing S_t of root rotations about their heading trend and mean posture (module
     notes).
 
@@ -70,15 +76,18 @@ def root_swing(rotation: np.ndarray, fps: float, window: float = 1.0) -> np.ndar
     Returns
     -------
     ndarray, shape (T, 3)
-        XYZ Euler angles of S_t, radians.
+        XYZ Euler angles of S_t, radians; NaN (missing, for the FPCA to impute) in the
+        frames within half a window of either end, where the moving average cannot
+        cover a whole window (a shorter one would lag behind a turning heading or follow
+        the swing itself), and where the rotation is missing.
     """
     rotation = np.asarray(rotation, dtype=np.float64)
     if rotation.ndim != 2 or rotation.shape[1] != 3:
         raise InputError(f"rotation must have shape (T, 3), got {rotation.shape}")
-    if not (np.isfinite(fps) and fps > 0):
-        raise InputError(f"fps must be > 0, got {fps!r}")
-    if not (np.isfinite(window) and window > 0):
-        raise InputError(f"window must be > 0 seconds, got {window!r}")
+    for name, value, unit in (("fps", fps, ""), ("window", window, " seconds")):
+        if isinstance(value, bool) or not isinstance(value, numbers.Real) \
+                or not (np.isfinite(value) and value > 0):
+            raise InputError(f"{name} must be > 0{unit}, got {value!r}")
     seen = ~np.isnan(rotation).any(axis=1)
     out = np.full(rotation.shape, np.nan)
     if not seen.any():
@@ -87,16 +96,20 @@ def root_swing(rotation: np.ndarray, fps: float, window: float = 1.0) -> np.ndar
     heading = np.unwrap(np.arctan2(R[:, 0, 2], R[:, 2, 2]))
     frames = np.flatnonzero(seen)
     every = np.interp(np.arange(rotation.shape[0]), frames, heading)
-    trend = _centred_mean(every, max(1, int(round(window * fps))))[seen]
+    trend = _centred_mean(every, int(round(window * fps / 2)))
+    kept = seen & ~np.isnan(trend)
+    if not kept.any():
+        return out
+    trend = trend[kept]
     zeros = np.zeros_like(trend)
     turn = euler_matrix(np.stack([zeros, trend, zeros], axis=1), "XYZ")
-    relative = np.swapaxes(turn, 1, 2) @ R
+    relative = np.swapaxes(turn, 1, 2) @ R[kept[seen]]
     posture = euler_matrix(xyz_angles(relative).mean(axis=0), "XYZ")
-    out[seen] = xyz_angles(posture.T @ relative)
+    out[kept] = xyz_angles(posture.T @ relative)
     return out
 
 
-def add_root_swing(seq: MotionSequence, window: float = 1.0) -> MotionSequence:
+def add_root_swing(seq: MotionSequence, window: float = SWING_WINDOW) -> MotionSequence:
     """``seq`` with the columns :data:`ROOT_SWING` appended (see :func:`root_swing`).
 
     Parameters

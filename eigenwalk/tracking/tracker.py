@@ -10,7 +10,8 @@ Settings measured on training walks. All choices below were made on 30 frames/s 
 frame-0 pose plus noise) of CMU training walks 16_15, 07_03, 08_04 and 39_03, each tracked
 with a prior learned without its subject (and without the subject that may be the same
 person), two seeds each, N = 1000; figures are the mean 3D marker error over those 8 runs.
-The evaluation subjects were not looked at.
+No choice below was made by looking at the evaluation subjects (the tracking page of the
+docs reports some measurements on them).
 
 * Heading and rotation noise (``CyclicParams.rotation_std``): 0.002 rad per frame instead
   of 0.005. With the anchored likelihood: 98 mm against 125 mm.
@@ -67,7 +68,7 @@ The evaluation subjects were not looked at.
   the true pose both peak at the true depth. So the wrong depth is a self-consistent
   pose-and-depth optimum of the image evidence (a monocular ambiguity), which a term on
   the silhouette alone does not remove.
-* Metropolis moves after resampling (``moves``, an option beyond the paper, see
+* Metropolis moves after each update (``moves``, an option beyond the paper, see
   :meth:`eigenwalk.filters.ParticleFilter.move`; proposal ``move_scale`` 0.25 of the
   transition noise per coordinate), measured with the anchor 0.5 and the median background
   on seeds 0-1 (8 runs): 2 moves 102 mm (drift 1.82, worst run 155 mm; acceptance 0.41-0.50)
@@ -110,6 +111,7 @@ A streaming loop (``frames`` from a video reader)::
 
 from __future__ import annotations
 
+import numbers
 import time
 from collections.abc import Iterable, Sequence
 
@@ -199,11 +201,12 @@ class _Tracker:
         if n_keep is not None and (int(n_keep) != n_keep or n_keep < 1):
             raise InputError(f"n_keep must be an integer >= 1 or None, got {n_keep!r}")
         self.n_keep = None if n_keep is None else int(n_keep)
-        if isinstance(moves, bool) or int(moves) != moves or moves < 0:
+        if isinstance(moves, bool) or not isinstance(moves, numbers.Integral) or moves < 0:
             raise InputError(f"moves must be an integer >= 0, got {moves!r}")
-        if not (np.isfinite(move_scale) and move_scale > 0):
-            raise InputError(f"move_scale must be > 0, got {move_scale!r}")
-        #: Metropolis moves per frame after resampling (0: the paper's plain SIR).
+        if isinstance(move_scale, bool) or not isinstance(move_scale, numbers.Real) \
+                or not (np.isfinite(move_scale) and move_scale > 0):
+            raise InputError(f"move_scale must be a number > 0, got {move_scale!r}")
+        #: Metropolis moves per frame after the update (0: the paper's plain SIR).
         self.moves = int(moves)
         #: Proposal standard deviation of the moves, in units of the transition noise.
         self.move_scale = float(move_scale)
@@ -295,6 +298,14 @@ class _Tracker:
             ``frame`` (index), ``state`` (posterior mean), ``ess``, ``log_likelihood``,
             ``seconds``, and with ``moves`` > 0 ``acceptance`` (the moves' acceptance
             rate).
+
+        Raises
+        ------
+        InputError
+            For a frame of the wrong size or dtype, before anything moves.
+        eigenwalk.filters.DegenerateWeightsError, eigenwalk.filters.ModelError
+            From the filter; the tracker is then mid-frame (the filter has moved, the
+            previous frame has not), so call :meth:`start` again before stepping on.
         """
         if self.filter is None:
             raise InputError("call start(init, first_frame) (or track) before step")
@@ -443,11 +454,14 @@ class CyclicTracker(_Tracker):
         :meth:`track` (:func:`median_background`; :meth:`start` and :meth:`step`, for
         streaming, need the image itself). None (the default) is the paper's likelihood.
     moves : int
-        Metropolis moves per frame after resampling (resample-move, an option beyond the
-        paper; see :meth:`eigenwalk.filters.ParticleFilter.move`): each particle takes
-        ``moves`` random-walk Metropolis steps targeting its own filtering density, which
-        spreads the copies that resampling made. Each move costs one more likelihood
-        evaluation per frame. 0 (the default) is the paper's plain SIR filter.
+        Metropolis moves per frame after the update and its resampling (resample-move,
+        an option beyond the paper; see :meth:`eigenwalk.filters.ParticleFilter.move`):
+        each particle takes ``moves`` random-walk Metropolis steps targeting its own
+        filtering density, which spreads the copies that resampling made. Each move
+        costs one more likelihood evaluation per frame (and a frame that does not
+        resample then has no runs of copies at t-1 for
+        :class:`~eigenwalk.tracking.TrackingModel` to share). 0 (the default) is the
+        paper's plain SIR filter.
     move_scale : float
         The moves' proposal standard deviation in units of the transition noise per
         coordinate (:attr:`CyclicDynamics.transition_std`).
@@ -481,6 +495,8 @@ class CyclicTracker(_Tracker):
         self.prior = prior
         self._columns = np.array([names.index(name) for name in CMU_BODY_ANGLES])
         has_swing = all(name in names for name in ROOT_SWING)
+        if root_swing is not None and not isinstance(root_swing, (bool, np.bool_)):
+            raise InputError(f"root_swing must be True, False or None, got {root_swing!r}")
         if root_swing and not has_swing:
             raise InputError(f"root_swing=True needs a prior with the columns {ROOT_SWING} "
                              "(learn_prior(..., root_swing=True))")
@@ -515,8 +531,9 @@ class CyclicTracker(_Tracker):
         curves = self.prior.angles(x[:, L.phase], x[:, L.coeffs])
         rotation = x[:, L.rotation]
         if self.root_swing:
+            # the angles nearest theta's: continuous over frames, like theta
             rotation = xyz_angles(euler_matrix(rotation, "XYZ")
-                                  @ euler_matrix(curves[:, self._swing], "XYZ"))
+                                  @ euler_matrix(curves[:, self._swing], "XYZ"), near=rotation)
         return curves[:, self._columns], x[:, L.translation], rotation
 
     def mean_state(self, particles: np.ndarray, weights: np.ndarray) -> np.ndarray:
@@ -554,6 +571,8 @@ class CyclicTracker(_Tracker):
         Returns
         -------
         ndarray, shape (q + 8,)
+            With :attr:`root_swing`, its rotation is the heading frame theta for which
+            R(theta) S(psi, c) is the given rotation.
         """
         angles, translation, rotation = _check_pose(angles, translation, rotation)
         if not angle_noise > 0:
@@ -580,7 +599,7 @@ class CyclicTracker(_Tracker):
             # the heading frame theta with R(theta) S(psi, c) equal to the given rotation
             swing = self.prior.angles(grid[best:best + 1], coeffs[best:best + 1])[0, self._swing]
             rotation = xyz_angles(euler_matrix(rotation, "XYZ")
-                                  @ euler_matrix(swing, "XYZ").T)
+                                  @ euler_matrix(swing, "XYZ").T, near=rotation)
         return self.layout.pack(coeffs[best], grid[best], speed, translation, rotation)
 
     def _metadata(self) -> dict:
