@@ -22,10 +22,8 @@ varies from walker to walker (the CMU walkers lean forward by 0 to 18 degrees): 
 prior it would be tied to the joint angles through the components, and in the tracker it
 belongs with the slowly varying rotation of the state.
 
-Measured with the cyclic tracker on the LOSO training walks 16_15, 07_03, 08_04 and 39_03
-(anchor 0.5, median background; mean 3D marker error): at N = 1000, seeds 0-3 (16 runs),
-113 mm without the swing, 107 mm with the posture kept in it and 95 mm with it left out;
-see :mod:`eigenwalk.tracking.tracker` for the rest, which shows no clear gain.
+The tracker's measurements with and without the swing are in
+:mod:`eigenwalk.tracking.tracker`: on the training walks it does not help on average.
 """
 
 from __future__ import annotations

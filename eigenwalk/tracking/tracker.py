@@ -81,19 +81,21 @@ docs reports some measurements on them).
   each resampled copy. The default stays 0, the paper's plain SIR filter.
 * The learned root swing (``learn_prior(..., root_swing=True)``, used by the tracker when
   the prior has it; an extension beyond the paper; see :mod:`eigenwalk.learn.swing`) is
-  not on by default: with the anchor 0.5 and the median background it shows no clear gain.
-  N = 1000, seeds 0-7 (32 runs): 108 mm without, 99 mm with (seeds 0-3: 113 -> 95 mm,
-  seeds 4-7: 103 -> 103 mm), mean drift ratio 1.79 -> 1.95. N = 5000, seeds 0-3 (16
-  runs): 95 -> 100 mm (median 89 -> 85 mm, drift 1.46 -> 1.85). A first form that kept
-  each walker's mean posture in the swing gave 107 mm (N = 1000) and 88 mm (N = 5000) on
-  seeds 0-3. On six other training walks, of five subjects (05_01, 06_01, 07_06, 10_04,
-  16_16, 39_02; seeds 0-2, N = 1000, 18 runs): 99 mm without, 122 mm with; better on 06_01,
-  07_06 and 10_04, about the same on 05_01 and 16_16, and much worse on 39_02 (97 -> 284 mm
-  over its three runs). An oracle that gives the tracker each walk's true swing (composing
-  the state's rotation with the walk's true rotation relative to its direction of travel:
-  ry and rz swing 2-5 degrees with the gait, which a random walk of 0.002 rad per frame
-  cannot follow) gave 84 mm against 118 mm (N = 1000, seeds 0-1), so the learned mean
-  swing does not capture enough of a walker's own.
+  not on by default: with the anchor 0.5 and the median background it made the training
+  walks worse on average. N = 1000, seeds 0-7 (32 runs): 108 mm without, 119 mm with
+  (mean drift ratio 1.79 -> 2.26). N = 5000, seeds 0-3 (16 runs): 95 -> 103 mm (median
+  89 -> 104 mm, drift 1.46 -> 1.92). Six other training walks, of five subjects (05_01,
+  06_01, 07_06, 10_04, 16_16, 39_02; seeds 0-2, N = 1000, 18 runs): 99 -> 142 mm (median
+  103 -> 93 mm): better on 06_01, 07_06 and 10_04, about the same on 16_16, worse on 05_01
+  and lost on 39_02 (97 -> 427 mm over its three runs). Two earlier forms did no better
+  on the training walks: keeping each walker's mean posture in the swing (107 mm at
+  N = 1000 and 88 mm at N = 5000, seeds 0-3), and a trend whose moving average shrank at
+  the ends and so lagged there (99 mm at N = 1000, seeds 0-7; 100 mm at N = 5000; 122 mm
+  on the six other walks). An oracle that gives the tracker each walk's true swing
+  (composing the state's rotation with the walk's true rotation relative to its direction
+  of travel: ry and rz swing 2-5 degrees with the gait, which a random walk of 0.002 rad
+  per frame cannot follow) gave 84 mm against 118 mm (N = 1000, seeds 0-1), so the learned
+  mean swing does not capture enough of a walker's own.
 * The baseline's ``RandomWalkParams`` are unchanged: a rotation noise of 0.002 did not help
   it (1502 and 1228 mm against 1160 and 1484 mm on 16_15 and 07_03, seed 0); the anchor
   does (345 and 347 mm).
