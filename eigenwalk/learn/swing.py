@@ -13,8 +13,9 @@ heading is the angle about the vertical (+y) of the rotated forward axis (+z),
 h_t = atan2(f_x, f_z) with f = R_t (0, 0, 1); its trend is h_t unwrapped and averaged over
 a centred window of ``window`` seconds (about one gait cycle, so that the swing averages
 out; the frames within half a window of either end, where no whole window fits, get a
-missing swing, which the FPCA imputes); the walker's posture P is the rotation of the mean XYZ Euler angles of
-Ry(trend_t)^T R_t over the sequence (how far this walker leans, a constant); and the swing
+missing swing, which the FPCA imputes); the walker's posture P is the rotation of the mean
+XYZ Euler angles of Ry(trend_t)^T R_t over the sequence (how far this walker leans, a
+constant); and the swing
 is what is left, S_t = P^T Ry(trend_t)^T R_t, as XYZ Euler angles
 (:func:`~eigenwalk.body.rotations.xyz_angles`), stored in the columns :data:`ROOT_SWING`.
 Then R_t = Ry(trend_t) P S_t exactly. The posture is left out of the swing because it
@@ -23,7 +24,7 @@ prior it would be tied to the joint angles through the components, and in the tr
 belongs with the slowly varying rotation of the state.
 
 The tracker's measurements with and without the swing are in
-:mod:`eigenwalk.tracking.tracker`: on the training walks it does not help on average.
+:mod:`eigenwalk.tracking.tracker`: on the training walks it made tracking worse on average.
 """
 
 from __future__ import annotations
