@@ -163,7 +163,14 @@ def test_tracker_composes_the_heading_with_the_learned_swing() -> None:
     np.testing.assert_allclose(euler_matrix(got[0]), euler_matrix(rotation), atol=1e-12)
     # and the state's rotation is the heading frame: R(theta) = R S^T
     L = tracker.layout
-    swing = prior.angles(state[L.phase:L.phase + 1], state[L.coeffs][None])[0, -3:]
+    # the swing is the mean cycle's (at a sample: the prior's mean row), whatever the
+    # coefficients
+    T = prior.mean.shape[0]
+    np.testing.assert_allclose(tracker.swing(np.arange(T)), prior.mean[:, -3:], atol=1e-12)
+    swing = tracker.swing(state[L.phase])[0]
+    moved = state.copy()
+    moved[L.coeffs] += 3.0
+    np.testing.assert_allclose(tracker.pose(moved)[2], got, atol=1e-12)
     np.testing.assert_allclose(euler_matrix(state[L.rotation]) @ euler_matrix(swing),
                                euler_matrix(rotation), atol=1e-12)
     assert np.abs(swing).max() > 0.01

@@ -81,21 +81,22 @@ docs reports some measurements on them).
   each resampled copy. The default stays 0, the paper's plain SIR filter.
 * The learned root swing (``learn_prior(..., root_swing=True)``, used by the tracker when
   the prior has it; an extension beyond the paper; see :mod:`eigenwalk.learn.swing`) is
-  not on by default: with the anchor 0.5 and the median background it made the training
-  walks worse on average. N = 1000, seeds 0-7 (32 runs): 108 mm without, 119 mm with
-  (mean drift ratio 1.79 -> 2.26). N = 5000, seeds 0-3 (16 runs): 95 -> 103 mm (median
-  89 -> 104 mm, drift 1.46 -> 1.92). Six other training walks, of five subjects (05_01,
-  06_01, 07_06, 10_04, 16_16, 39_02; seeds 0-2, N = 1000, 18 runs): 99 -> 142 mm (median
-  103 -> 93 mm): better on 06_01, 07_06 and 10_04, about the same on 16_16, worse on 05_01
-  and lost on 39_02 (97 -> 427 mm over its three runs). Two earlier forms did no better
-  on the training walks: keeping each walker's mean posture in the swing (107 mm at
-  N = 1000 and 88 mm at N = 5000, seeds 0-3), and a trend whose moving average shrank at
-  the ends and so lagged there (99 mm at N = 1000, seeds 0-7; 100 mm at N = 5000; 122 mm
-  on the six other walks). An oracle that gives the tracker each walk's true swing
-  (composing the state's rotation with the walk's true rotation relative to its direction
-  of travel: ry and rz swing 2-5 degrees with the gait, which a random walk of 0.002 rad
-  per frame cannot follow) gave 84 mm against 118 mm (N = 1000, seeds 0-1), so the learned
-  mean swing does not capture enough of a walker's own.
+  not on by default: with the anchor 0.5 and the median background it did not help on the
+  training walks. N = 1000, seeds 0-7 (32 runs): 108 mm without, 107 mm with (mean drift
+  ratio 1.79 -> 2.02). N = 5000, seeds 0-3 (16 runs): 95 -> 106 mm (drift 1.46 -> 1.93).
+  Six other training walks, of five subjects (05_01, 06_01, 07_06, 10_04, 16_16, 39_02;
+  seeds 0-2, N = 1000, 18 runs): 99 -> 124 mm, worse on 05_01 and 39_02 (97 -> 221 mm over
+  its three runs), better or the same on the others. Earlier forms did no better on the
+  training walks: the swing at the particle's coefficients rather than the mean cycle's
+  (119 mm at N = 1000, seeds 0-7; 103 mm at N = 5000; 142 mm on the six other walks, 39_02
+  lost with swings of 20 degrees and more), that with each walker's mean posture kept in
+  the swing (107 mm at N = 1000 and 88 mm at N = 5000, seeds 0-3), and a trend whose
+  moving average shrank at the ends and so lagged there (99 mm at N = 1000, seeds 0-7;
+  100 mm at N = 5000; 122 mm on the six other walks). An oracle that gives the tracker each
+  walk's true swing (composing the state's rotation with the walk's true rotation relative
+  to its direction of travel: ry and rz swing 2-5 degrees with the gait, which a random
+  walk of 0.002 rad per frame cannot follow) gave 84 mm against 118 mm (N = 1000, seeds
+  0-1), so a walker's own swing matters more than the mean one.
 * The baseline's ``RandomWalkParams`` are unchanged: a rotation noise of 0.002 did not help
   it (1502 and 1228 mm against 1160 and 1484 mm on 16_15 and 07_03, seed 0); the anchor
   does (345 and 347 mm).
@@ -470,8 +471,8 @@ class CyclicTracker(_Tracker):
     root_swing : bool or None
         Whether the prior's root swing is used (an extension beyond the paper): with it,
         the state's rotation theta is the walker's heading frame and the body's rotation
-        is R(theta) S(psi, c), S the root's rotation about its heading that the prior
-        learned as the columns :data:`eigenwalk.learn.ROOT_SWING`
+        is R(theta) S(psi), S the root's rotation about its heading in the prior's mean
+        cycle (:meth:`swing`), learned as the columns :data:`eigenwalk.learn.ROOT_SWING`
         (``learn_prior(..., root_swing=True)``), so that the pelvis swing follows the
         phase instead of the rotation random walk. None (the default) uses it when the
         prior has those columns.
@@ -526,17 +527,33 @@ class CyclicTracker(_Tracker):
     def pose(self, x: np.ndarray):
         """Angles (n, 19) via ``prior.angles(psi, c)``, translation and rotation of states.
 
-        With :attr:`root_swing` the rotation is the XYZ Euler angles of R(theta) S(psi, c).
+        With :attr:`root_swing` the rotation is the XYZ Euler angles of R(theta) S(psi)
+        (:meth:`swing`).
         """
         x = np.atleast_2d(x)
         L = self.layout
-        curves = self.prior.angles(x[:, L.phase], x[:, L.coeffs])
+        angles = self.prior.angles(x[:, L.phase], x[:, L.coeffs])[:, self._columns]
         rotation = x[:, L.rotation]
         if self.root_swing:
             # the angles nearest theta's: continuous over frames, like theta
             rotation = xyz_angles(euler_matrix(rotation, "XYZ")
-                                  @ euler_matrix(curves[:, self._swing], "XYZ"), near=rotation)
-        return curves[:, self._columns], x[:, L.translation], rotation
+                                  @ euler_matrix(self.swing(x[:, L.phase]), "XYZ"),
+                                  near=rotation)
+        return angles, x[:, L.translation], rotation
+
+    def swing(self, phase: np.ndarray) -> np.ndarray:
+        """The prior's mean root swing S(psi) at phases (n,), XYZ Euler angles (n, 3).
+
+        The mean cycle's swing, not the coefficients': the prior's components tie the
+        swing to the joint angles, and at the coefficients of an unusual walker they
+        predicted swings of 20 degrees and more (training walk 39_02, whose coefficient
+        c0 sits 3.6 standard deviations out), four times what the CMU walkers do.
+        """
+        if not self.root_swing:
+            raise InputError("this tracker does not use a root swing (root_swing=False)")
+        phase = np.atleast_1d(np.asarray(phase, dtype=np.float64))
+        zeros = np.zeros(phase.shape + (self.layout.n_components,))
+        return self.prior.angles(phase, zeros)[..., self._swing]
 
     def mean_state(self, particles: np.ndarray, weights: np.ndarray) -> np.ndarray:
         """Weighted mean with a circular mean for the phase."""
@@ -574,7 +591,7 @@ class CyclicTracker(_Tracker):
         -------
         ndarray, shape (q + 8,)
             With :attr:`root_swing`, its rotation is the heading frame theta for which
-            R(theta) S(psi, c) is the given rotation.
+            R(theta) S(psi) is the given rotation.
         """
         angles, translation, rotation = _check_pose(angles, translation, rotation)
         if not angle_noise > 0:
@@ -598,8 +615,8 @@ class CyclicTracker(_Tracker):
         best = int(np.argmin(cost))
         speed = self.mean_speed if speed is None else float(speed)
         if self.root_swing:
-            # the heading frame theta with R(theta) S(psi, c) equal to the given rotation
-            swing = self.prior.angles(grid[best:best + 1], coeffs[best:best + 1])[0, self._swing]
+            # the heading frame theta with R(theta) S(psi) equal to the given rotation
+            swing = self.swing(grid[best])[0]
             rotation = xyz_angles(euler_matrix(rotation, "XYZ")
                                   @ euler_matrix(swing, "XYZ").T, near=rotation)
         return self.layout.pack(coeffs[best], grid[best], speed, translation, rotation)
