@@ -86,7 +86,11 @@ docs reports some measurements on them).
   ratio 1.79 -> 2.02). N = 5000, seeds 0-3 (16 runs): 95 -> 106 mm (drift 1.46 -> 1.93).
   Six other training walks, of five subjects (05_01, 06_01, 07_06, 10_04, 16_16, 39_02;
   seeds 0-2, N = 1000, 18 runs): 99 -> 124 mm, worse on 05_01 and 39_02 (97 -> 221 mm over
-  its three runs), better or the same on the others. Earlier forms did no better on the
+  its three runs), better or the same on the others; four more (16_32, 16_47, 39_04,
+  39_05; 12 runs): 95 -> 153 mm, worse on all four, although on 16_32 and 16_47 the mean
+  swing at the tracked phase explains much of the true swing (rz residual 1.6-1.9 against
+  4.0-4.3 degrees), while on 39_04 it predicts rz wrongly (residual 4.9 against 2.3
+  degrees). Earlier forms did no better on the
   training walks: the swing at the particle's coefficients rather than the mean cycle's
   (119 mm at N = 1000, seeds 0-7; 103 mm at N = 5000; 142 mm on the six other walks, 39_02
   lost with swings of 20 degrees and more), that with each walker's mean posture kept in
