@@ -259,7 +259,8 @@ class CyclicPrior:
             raise InputError("phase and coeffs must be finite")
         lead = np.broadcast_shapes(phase.shape, coeffs.shape[:-1])
         phase = np.broadcast_to(phase, lead).reshape(-1)
-        coeffs = np.broadcast_to(coeffs, lead + (q,)).reshape(-1, q)
+        # (size, q), not (-1, q): a prior of no components (q = 0) has nothing to infer from
+        coeffs = np.broadcast_to(coeffs, lead + (q,)).reshape(phase.size, q)
         T = self.n_samples
         wrapped = np.mod(phase, T)
         # np.mod of a tiny negative number rounds to exactly T.

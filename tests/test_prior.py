@@ -67,6 +67,17 @@ def test_interpolation_converges_at_fourth_order_to_the_true_curve():
     assert 12 < errors[0] / errors[1] < 20  # cubic spline: error ~ h^4
 
 
+def test_a_prior_without_components_interpolates_its_mean():
+    # q = 0: the mean curve alone, with the same spline as a prior with components at
+    # coefficients 0 (which interpolates each curve on its own)
+    full = _prior()
+    bare = CyclicPrior(full.mean, np.zeros((0,) + full.mean.shape), np.zeros(0), np.zeros(0),
+                       full.names, mean_period=full.mean_period)
+    phase = np.random.default_rng(2).uniform(-50, 50, (7, 3))
+    np.testing.assert_allclose(bare.angles(phase, np.zeros((7, 3, 0))),
+                               full.angles(phase, np.zeros((7, 3, 2))), atol=1e-13)
+
+
 def test_periodic_across_the_wrap():
     prior = _prior(seed=3)
     coeffs = np.array([0.7, -0.4])

@@ -140,7 +140,7 @@ class ParticleFilter:
     CLOUD_ATTRIBUTES = ("particles", "weights", "log_weights", "ancestors")
 
     __slots__ = ("_bound", "_resample", "_ess_threshold", "_rng", "_n", "_particles",
-                 "_x_prev", "_ancestors", "_resampled", "_neff",
+                 "_ancestors", "_resampled", "_neff",
                  "_log_likelihood", "_log_evidence", "_step", "_prior", "_post", "_current",
                  "_identity", "_uniform", "_weights", "_scratch", "_before", "_before_index",
                  "_updates", "_last_ll", "__dict__")
@@ -165,8 +165,6 @@ class ParticleFilter:
         self._scratch = _Scratch(n)
         self._particles = particles
         self._weights = self._uniform
-        # kept only for models whose log_likelihood declares x_prev
-        self._x_prev = particles if self._bound.likelihood_takes_x_prev else None
         self._ancestors = self._identity
         self._resampled = False
         self._neff = float(n)
@@ -175,11 +173,12 @@ class ParticleFilter:
         self._step = 0
         cloud = _Cloud(particles, self._weights)
         self._prior = self._post = self._current = cloud
-        # For move(), all by reference: the cloud before the last predict and the last
-        # update's log-likelihoods (rows of the cloud before resampling, until move
-        # aligns them by _before_index, the resampling's indices), and the number of
-        # updates since that predict.
-        self._before: np.ndarray | None = None
+        # The states before the last predict (the initial cloud before any), by
+        # reference: row _before_index[i] belongs to particle i (all the resamplings
+        # since, composed; None for the identity), aligned only when someone asks
+        # (_previous). Then the number of updates since that predict and the last
+        # update's log-likelihoods, rows of the cloud before its resampling.
+        self._before = particles
         self._before_index: np.ndarray | None = None
         self._updates = 0
         self._last_ll: np.ndarray | None = None
@@ -200,9 +199,8 @@ class ParticleFilter:
         t = self._step + 1
         new = self._bound.transition(self._particles, self._rng, t, kw)
         self._step = t
-        if self._bound.likelihood_takes_x_prev:
-            self._x_prev = self._particles
         self._before = self._particles
+        self._before_index = None
         self._updates = 0
         self._particles = new
         self._prior = self._current = _Cloud(new, self._weights)
@@ -225,8 +223,9 @@ class ParticleFilter:
         DegenerateWeightsError
             When every particle has log-likelihood -inf; the filter is left unchanged.
         """
+        x_prev = self._previous() if self._bound.likelihood_takes_x_prev else None
         weights, increment, ll = reweight(self._bound, self._particles, self._weights, z,
-                                          self._x_prev, self._step, kw)
+                                          x_prev, self._step, kw)
         idx, ess = resample_if_needed(weights, self._ess_threshold, self._resample, self._rng,
                                       self._scratch)
         self._post = self._current = _Cloud(self._particles, weights)
@@ -236,17 +235,23 @@ class ParticleFilter:
         self._resampled = idx is not None
         self._updates += 1
         self._last_ll = ll
-        self._before_index = idx
         if idx is None:
             self._weights = weights
             self._ancestors = self._identity
         else:
             # take: several times faster than fancy indexing for (N, d) arrays
             self._particles = self._particles.take(idx, axis=0)
-            if self._x_prev is not None:
-                self._x_prev = self._x_prev.take(idx, axis=0)
+            self._before_index = idx if self._before_index is None \
+                else self._before_index.take(idx)
             self._weights = self._uniform
             self._ancestors = idx
+
+    def _previous(self) -> np.ndarray:
+        """The states before the last predict, row i that of particle i."""
+        if self._before_index is not None:
+            self._before = self._before.take(self._before_index, axis=0)
+            self._before_index = None
+        return self._before
 
     def move(self, z: Any, n_steps: int = 1, step_std: Any = None,
              wrap: Callable[[np.ndarray], np.ndarray] | None = None, **kw: Any) -> float:
@@ -294,20 +299,18 @@ class ParticleFilter:
         if step_std is None:
             raise InputError("move needs step_std, the proposal standard deviation per "
                              "coordinate")
-        if self._before is None or self._updates != 1:
+        if self._step == 0 or self._updates != 1:
             raise InputError(
                 f"move targets p(x_t | x_(t-1)) p(z | x_t): it needs one predict() and then "
                 f"exactly one update(z) (got {self._updates} update(s) since the last "
-                f"predict{'' if self._before is not None else ', and no predict'})")
+                f"predict{'' if self._step else ', and no predict'})")
         bound, t = self._bound, self._step
-        if self._before_index is not None:
-            # align the pre-transition states and the likelihoods with the resampled
-            # cloud, once (later moves reuse them)
-            self._before = self._before.take(self._before_index, axis=0)
-            if self._last_ll is not None:
-                self._last_ll = self._last_ll.take(self._before_index)
-            self._before_index = None
-        x_prev = self._before
+        # After one update the pending alignment is that update's resampling, which the
+        # likelihoods need too (once: later moves start from aligned arrays).
+        index = self._before_index
+        x_prev = self._previous()
+        if index is not None and self._last_ll is not None:
+            self._last_ll = self._last_ll.take(index)
 
         def log_target(x: np.ndarray) -> np.ndarray:
             loglik = bound.log_likelihood(x, z, x_prev, t, kw)

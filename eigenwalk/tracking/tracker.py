@@ -494,6 +494,7 @@ class CyclicTracker(_Tracker):
                  move_scale: float = 0.25, root_swing: bool | None = None) -> None:
         from ..io import CMU_BODY_ANGLES
         from ..learn.swing import ROOT_SWING
+        from ..prior import CyclicPrior
 
         names = list(prior.names)
         missing = [name for name in CMU_BODY_ANGLES if name not in names]
@@ -510,8 +511,15 @@ class CyclicTracker(_Tracker):
         #: Whether the body's rotation composes the state's heading rotation with the
         #: prior's root swing (see the class notes).
         self.root_swing = has_swing if root_swing is None else bool(root_swing)
-        self._swing = np.array([names.index(name) for name in ROOT_SWING]) \
-            if self.root_swing else None
+        # The mean cycle's swing alone, as a prior without components: its spline costs
+        # a 3-column gather where the full prior's would interpolate every curve again.
+        self._mean_swing = None
+        if self.root_swing:
+            swing = [names.index(name) for name in ROOT_SWING]
+            self._mean_swing = CyclicPrior(
+                prior.mean[:, swing], np.zeros((0, prior.n_samples, len(swing))),
+                np.zeros(0), np.zeros(0), ROOT_SWING, fps=prior.fps,
+                mean_period=prior.mean_period)
         self.fps = float(prior.fps if fps is None else fps)
         if not np.isfinite(self.fps) or self.fps <= 0:
             raise InputError(f"fps must be > 0, got {fps!r}")
@@ -556,8 +564,7 @@ class CyclicTracker(_Tracker):
         if not self.root_swing:
             raise InputError("this tracker does not use a root swing (root_swing=False)")
         phase = np.atleast_1d(np.asarray(phase, dtype=np.float64))
-        zeros = np.zeros(phase.shape + (self.layout.n_components,))
-        return self.prior.angles(phase, zeros)[..., self._swing]
+        return self._mean_swing.angles(phase, np.zeros(phase.shape + (0,)))
 
     def mean_state(self, particles: np.ndarray, weights: np.ndarray) -> np.ndarray:
         """Weighted mean with a circular mean for the phase."""
