@@ -29,6 +29,8 @@ import numpy as np
 from ._progress import progress
 from ._random import as_generator
 from .body import BODY_ANGLES, LIMB_NAMES, MARKER_NAMES, Body, Camera
+from .body.rotations import euler_matrix, xyz_angles
+from .learn.swing import ROOT_SWING
 from .errors import InputError, ParseError
 from .io._npz import read_npz_arrays
 from .motion import MotionSequence
@@ -710,7 +712,10 @@ def walk_from_prior(prior, body: Body, n_frames: int,
     uniformly in [0, T) and advances by ``rho = T / P`` samples per frame, where
     ``P = mean_period * fps / prior.fps`` is the mean period in frames of the walk's rate;
     the root moves ``speed`` metres per frame along the facing direction
-    ``(sin h, 0, cos h)`` (root.ry = ``heading``, root.rx = root.rz = 0).
+    ``(sin h, 0, cos h)``. The root rotation is the heading, root.ry = ``heading`` and
+    root.rx = root.rz = 0, or, for a prior learned with the root swing (the columns
+    :data:`~eigenwalk.learn.ROOT_SWING`), the heading composed with the sampled cycle's
+    swing S: R = Ry(h) S, as XYZ Euler angles.
 
     Parameters
     ----------
@@ -772,6 +777,10 @@ def walk_from_prior(prior, body: Body, n_frames: int,
     translation = (np.array([start[0], pelvis_height, start[1]])
                    + speed * np.arange(n_frames)[:, None] * direction)
     rotation = np.tile([0.0, float(heading), 0.0], (n_frames, 1))
+    if all(name in names for name in ROOT_SWING):
+        swing = values[:, [names.index(n) for n in ROOT_SWING]]
+        rotation = xyz_angles(euler_matrix(rotation, "XYZ") @ euler_matrix(swing, "XYZ"),
+                              near=rotation)
     return MotionSequence(np.hstack([angles, translation, rotation]),
                           BODY_ANGLES + ROOT_TRANSLATION + ROOT_ROTATION, fps=fps,
                           label="walk", source="prior sample")

@@ -216,8 +216,8 @@ def test_batch_and_single_agree():
 
 
 def test_blocks_of_a_large_batch_agree_with_single_states(trial):
-    # A batch is evaluated in blocks that share one buffer: every block, the short last
-    # one included, must give what each state gives alone (which the tests above check
+    # A batch is evaluated in blocks that share one buffer: every state, in the last
+    # block too (which overlaps the one before it), must give what it gives alone (which the tests above check
     # against the independent forward kinematics).
     from eigenwalk.body import body as body_module
 
@@ -230,8 +230,7 @@ def test_blocks_of_a_large_batch_agree_with_single_states(trial):
     batch = body.limb_transforms(angles, translation, rotation)
     markers = body.markers(angles, translation, rotation)
     assert batch.flags.c_contiguous and markers.flags.c_contiguous
-    edges = [0, body_module._CHUNK - 1, body_module._CHUNK, 2 * body_module._CHUNK, n - 1]
-    for i in edges + list(rng.choice(n, 15, replace=False)):
+    for i in range(n):
         np.testing.assert_allclose(
             batch[i], body.limb_transforms(angles[i], translation[i], rotation[i]), atol=1e-12)
         np.testing.assert_allclose(

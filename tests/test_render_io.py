@@ -10,6 +10,7 @@ import pytest
 
 from eigenwalk.body import BODY_ANGLES, Body, Camera
 from eigenwalk.errors import InputError, ParseError
+from eigenwalk.learn import ROOT_SWING
 from eigenwalk.motion import MotionSequence
 from eigenwalk.render import (ROOT_ROTATION, ROOT_TRANSLATION, camera_for_walk, load_background,
                               load_rendering, procedural_background, read_truth, read_video,
@@ -144,6 +145,43 @@ def test_walk_from_prior_moves_along_its_heading():
     np.testing.assert_allclose(knee[125:], knee[:-125], atol=1e-9)
     with pytest.raises(InputError, match="n_frames"):
         walk_from_prior(FakePrior(), body, 0)
+
+
+class SwingPrior(FakePrior):
+    """FakePrior plus the root swing columns: a roll of 0.1 rad and a yaw of 0.05 sin."""
+
+    names = BODY_ANGLES + ROOT_SWING
+
+    def angles(self, phase, coeffs):
+        phase = np.asarray(phase)
+        yaw = 0.05 * np.sin(2 * np.pi * phase / self.n_samples)
+        swing = np.stack([np.zeros_like(yaw), yaw, np.full_like(yaw, 0.1)], axis=-1)
+        return np.concatenate([super().angles(phase, coeffs), swing], axis=-1)
+
+
+def test_walk_from_prior_composes_the_heading_with_the_priors_swing():
+    body = Body.default()
+    heading = 2.5
+    walk = walk_from_prior(SwingPrior(), body, 60, rng=0, heading=heading)
+    assert walk.names[:19] == BODY_ANGLES
+    rx, ry, rz = walk.select(list(ROOT_ROTATION)).angles.T
+    # the yaw swing rides on the heading (its phase follows the body angles': 0.3 sin)
+    yaw = 0.05 * walk.column("upperneck.rx") / 0.3
+
+    def about(axis, angle):
+        c, s = np.cos(angle), np.sin(angle)
+        i, j = [(1, 2), (2, 0), (0, 1)][axis]
+        m = np.zeros(np.shape(angle) + (3, 3))
+        m[..., axis, axis] = 1.0
+        m[..., i, i] = m[..., j, j] = c
+        m[..., i, j], m[..., j, i] = -s, s
+        return m
+
+    # R = Ry(h) S with S = Rz(0.1) Ry(yaw), against the XYZ angles' own matrix Rz Ry Rx
+    expected = about(1, heading) @ about(2, 0.1) @ about(1, yaw)
+    got = about(2, rz) @ about(1, ry) @ about(0, rx)
+    np.testing.assert_allclose(got, expected, atol=1e-12)
+    assert np.abs(np.diff(ry)).max() < 0.1            # one Euler branch, no jumps
 
 
 def test_walk_from_prior_at_another_frame_rate_keeps_the_gait_in_seconds():

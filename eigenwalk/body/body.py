@@ -194,7 +194,7 @@ class _Workspace:
         self.marker_rows: list = []
 
 
-# States per block of the forward kinematics (see Body._chunks).
+# Most states per block of the forward kinematics (see Body._blocks).
 _CHUNK = 2048
 
 # Rows of _Workspace.state per limb: Y's three columns and the joint (3 numbers each),
@@ -652,12 +652,6 @@ class Body:
                 for v in (angles, translation, rotation)]
         return flat, shape
 
-    def _chunks(self, n: int):
-        # Blocks of states small enough for the intermediate arrays to stay in cache,
-        # which halves the time of large batches.
-        for start in range(0, n, _CHUNK):
-            yield slice(start, min(start + _CHUNK, n))
-
     def _pose(self, angles, translation, rotation, work: "_Workspace") -> None:
         """Pre-Q frames and joint positions ``work.Yp`` of a block of flat inputs.
 
@@ -729,16 +723,21 @@ class Body:
     def _blocks(self, n: int):
         """(rows, workspace) of the blocks of a batch of ``n`` states.
 
-        Every block has the same width, so that one workspace serves them all; the last
-        block overlaps the one before it, whose states it evaluates again, identically.
-        (A second workspace for a short last block made every call of 10^4 states take
-        its 12.8 MB output from fresh pages: 3300 page faults, +3 ms, measured.)
+        Blocks of at most ``_CHUNK`` states keep the intermediate arrays in cache, which
+        halves the time of large batches. They all have one width, so that one workspace
+        serves them all (a second workspace for a short last block made every call of
+        10^4 states take its 12.8 MB output from fresh pages: 3300 page faults, +3 ms,
+        measured), the nearest to ``n`` over the number of blocks: 10^4 states are five
+        blocks of 2000, where blocks of 2048 evaluated 240 states twice (2.5% of the
+        time). Where the width does not divide ``n``, the last block overlaps the one
+        before it, whose last states it evaluates again, identically.
         """
-        width = min(n, _CHUNK)
+        width = -(-n // -(-n // _CHUNK))
         work = _Workspace(width, len(self._joint_names), self._n_turns, self._widest_run)
         self._plan(work)
-        for rows in self._chunks(n):
-            yield slice(rows.stop - width, rows.stop), work
+        for start in range(0, n, width):
+            stop = min(start + width, n)
+            yield slice(stop - width, stop), work
 
     def limb_transforms(self, angles: np.ndarray, translation: np.ndarray,
                         rotation: np.ndarray) -> np.ndarray:
