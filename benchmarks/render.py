@@ -37,10 +37,14 @@ import numpy as np
 
 from eigenwalk.body import BODY_ANGLES, Body
 from eigenwalk.cli.render import parse_size
+from eigenwalk.datasets import find_cmu
 from eigenwalk.motion import MotionSequence
 from eigenwalk.render import (ROOT_ROTATION, ROOT_TRANSLATION, camera_for_walk, render_walk)
 
-SHARED = Path(__file__).resolve().parents[1].parent / "shared" / "data"
+#: The shared data: where ``EIGENWALK_CMU`` (see :func:`eigenwalk.datasets.find_cmu`)
+#: points when set, else ``shared/`` beside the checkout.
+CMU = find_cmu() or Path(__file__).resolve().parents[2] / "shared" / "data" / "mocap" / "cmu"
+SHARED = CMU.parents[1]
 
 
 def best(function, repeats: int) -> tuple[float, float]:
@@ -84,7 +88,7 @@ def main() -> None:
     args = parser.parse_args()
     size = parse_size(args.size)
 
-    subject = SHARED / "mocap" / "cmu" / "07"
+    subject = CMU / "07"
     amc, asf = subject / "07_01.amc", subject / "07.asf"
     photo = SHARED / "backgrounds" / "rocket.jpg"
     if amc.is_file() and asf.is_file():

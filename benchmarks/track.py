@@ -41,12 +41,16 @@ from pathlib import Path
 import numpy as np
 
 from eigenwalk.body import Body, Camera
+from eigenwalk.datasets import find_cmu
 from eigenwalk.tracking import RandomWalkTracker
 from eigenwalk.tracking.likelihood import LikelihoodParams
 
 __all__ = ["main"]
 
-BACKGROUNDS = Path(__file__).resolve().parents[2] / "shared" / "data" / "backgrounds"
+#: The shared backgrounds: beside the CMU data ``EIGENWALK_CMU`` points to (see
+#: :func:`eigenwalk.datasets.find_cmu`) when set, else in ``shared/`` beside the checkout.
+BACKGROUNDS = (find_cmu() or Path(__file__).resolve().parents[2] / "shared" / "data" / "mocap"
+               / "cmu").parents[1] / "backgrounds"
 
 
 def _frame(rng: np.random.Generator) -> np.ndarray:
