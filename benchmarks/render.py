@@ -4,10 +4,11 @@ Prints
 
 - the time of ``Body.limb_transforms`` (and ``Body.markers``) for ``--states`` random
   states at once (default 10^4; the goal of issue 4 is < 5 ms), wall-clock and CPU time
-  (best of 30 on the 2-core development machine, quiet, in 19 processes over an hour:
-  4.6-5.1 ms CPU, against 6.1-6.3 ms for the previous version, and 4.1-4.6 ms for the
-  markers; the same code moved by 0.5 ms with the host's state; ``--fk-only`` skips the
-  rendering);
+  (best of 30 on the 2-core development machine, quiet: with blocks of one even width,
+  five of 2000 states, 4.6-5.1 ms CPU in 6 of 8 processes and 5.6-6.4 ms in the other
+  two, and 4.1-4.5 ms for the markers; blocks of 2048, the last of them overlapping,
+  were 2.5% slower in an in-process comparison; the same code moves by 10% with the
+  host's state; ``--fk-only`` skips the rendering);
 - the frames per second of ``render_walk`` at ``--size`` (default 640x480; goal >= 30)
   for a CMU walk (subject 07, a training subject) over a background photograph when the
   shared data is there, else for a walk of the default body over a procedural

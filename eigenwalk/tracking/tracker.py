@@ -101,6 +101,27 @@ docs reports some measurements on them).
   to its direction of travel: ry and rz swing 2-5 degrees with the gait, which a random
   walk of 0.002 rad per frame cannot follow) gave 84 mm against 118 mm (N = 1000, seeds
   0-1), so a walker's own swing matters more than the mean one.
+* A fourth round, with the anchor 0.5 and the median background on seeds 0-3 of the four
+  walks (16 runs, N = 1000; 112.7 mm with the defaults; the run-to-run spread moves a
+  16-run mean by about 10 mm), changed nothing by more than that spread, and nothing was
+  kept: ``eps`` 0.01, 0.02, 0.1, 0.15 and 0.2 gave 122.6, 112.9, 97.7, 124.4 and 105.5 mm
+  (0.1 then 103.3 against 97.5 mm on the ten validation walks 05_01, 06_01, 07_06, 10_04,
+  16_16, 39_02, 16_32, 16_47, 39_04 and 39_05, seeds 0-2); ``n_samples`` 128 and 256,
+  109.0 and 104.5 mm; a vertical ``translation_std`` of 0.002 m, 114.8 mm; ``phase_std``
+  0.2 and 1.0, 108.4 and 123.8 mm; ``init_coeff_std`` 0.1, 112.1 mm; the yaw noise 0.0005
+  again, 113.8 mm (105.7 on the validation walks); :meth:`CyclicTracker.initial_state`'s
+  ``angle_noise`` 0.1 and 0.2, 97.0 and 102.3 mm (0.1: 104.9 on the validation walks); and
+  an oracle, the walk's own mean coefficients as the initial ones, 107.4 mm. Three changes
+  to the estimator did no better either: five independent trackers of N = 1000 averaged
+  (102.5 mm over seeds 0-1, against 104.9 mm for one tracker of N = 5000), a fixed-lag
+  smoother over the particles' lineages (lags 5 to 40 within 2 mm of the filter, the
+  lineages meeting within a few frames), and a new sample pattern every frame, drawn from a
+  pool of 1024 points per limb whose template was taken at the start (118.7 mm). The last
+  was tried because, on 07_03 seed 1, the tracked trajectory (99 mm) scores 0.7 nats per
+  frame better than the prior's per-frame fit to the true pose (35 mm) under the sample
+  pattern it was tracked with, but 3-4 nats per frame worse under three other patterns:
+  the filter also fits the pattern's noise (on 39_03 seed 0, at 222 mm, the wrong
+  trajectory scores better under every pattern in the last 20 frames, by 3-5 nats).
 * The baseline's ``RandomWalkParams`` are unchanged: a rotation noise of 0.002 did not help
   it (1502 and 1228 mm against 1160 and 1484 mm on 16_15 and 07_03, seed 0); the anchor
   does (345 and 347 mm).
