@@ -30,9 +30,9 @@ from ._progress import progress
 from ._random import as_generator
 from .body import BODY_ANGLES, LIMB_NAMES, MARKER_NAMES, Body, Camera
 from .body.rotations import euler_matrix, xyz_angles
-from .learn.swing import ROOT_SWING
 from .errors import InputError, ParseError
 from .io._npz import read_npz_arrays
+from .learn.swing import ROOT_SWING
 from .motion import MotionSequence
 
 __all__ = ["Renderer", "RenderedFrame", "Rendering", "Truth", "render_walk", "walk_from_prior",

@@ -727,9 +727,9 @@ class Body:
         halves the time of large batches. They all have one width, so that one workspace
         serves them all (a second workspace for a short last block made every call of
         10^4 states take its 12.8 MB output from fresh pages: 3300 page faults, +3 ms,
-        measured), the nearest to ``n`` over the number of blocks: 10^4 states are five
-        blocks of 2000, where blocks of 2048 evaluated 240 states twice (2.5% of the
-        time). Where the width does not divide ``n``, the last block overlaps the one
+        measured): ceil(n / m) for the fewest blocks m of at most ``_CHUNK``, so that 10^4
+        states are five blocks of 2000, where blocks of 2048 evaluated 240 states twice
+        (2.5% of the time). Where the width does not divide ``n``, the last block overlaps the one
         before it, whose last states it evaluates again, identically.
         """
         width = -(-n // -(-n // _CHUNK))
