@@ -112,8 +112,10 @@ docs reports some measurements on them).
   again, 113.8 mm (105.7 on the validation walks); :meth:`CyclicTracker.initial_state`'s
   ``angle_noise`` 0.1 and 0.2, 97.0 and 102.3 mm (0.1: 104.9 on the validation walks); a
   stratified sample pattern (a randomly shifted Fibonacci lattice in area and angle instead
-  of independent points), 107.1 mm (113.3 on the validation walks); and an oracle, the
-  walk's own mean coefficients as the initial ones, 107.4 mm. Three changes
+  of independent points), 107.1 mm (113.3 on the validation walks); the anchor 0.8 and 1.0
+  (the template alone), 105.5 and 105.2 mm (1.0: 111.4 mm on the validation walks, and
+  108.1 against 104.9 mm at N = 5000 on seeds 0-1); and an oracle, the walk's own mean
+  coefficients as the initial ones, 107.4 mm. Three changes
   to the estimator did no better either: five independent trackers of N = 1000 averaged
   (102.5 mm over seeds 0-1, against 104.9 mm for one tracker of N = 5000), a fixed-lag
   smoother over the particles' lineages (lags 5 to 40 within 2 mm of the filter, the
