@@ -24,6 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
+from . import _json
 from .errors import InputError, ParseError
 
 __all__ = [
@@ -265,7 +266,7 @@ def load_truth(path: str | PathLike) -> dict[str, np.ndarray]:
     """
     path = Path(path)
     try:
-        data = json.loads(path.read_text())
+        data = _json.loads(path.read_text())
     except json.JSONDecodeError as error:
         raise ParseError(f"not valid JSON: {error.msg}", path, error.lineno) from None
     if not isinstance(data, dict):

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
@@ -13,6 +14,17 @@ __all__ = ["MotionSequence", "TRANSLATION_SUFFIXES"]
 
 #: Column-name endings of the columns that hold positions in metres, not angles.
 TRANSLATION_SUFFIXES = (".tx", ".ty", ".tz")
+
+
+def _as_float(value) -> float:
+    """``value`` as a float, NaN unless it is a real number (not a bool or a string, not
+    an integer too large for a float)."""
+    if isinstance(value, (bool, np.bool_, str, bytes)):
+        return math.nan
+    try:
+        return float(value)
+    except (TypeError, ValueError, OverflowError):
+        return math.nan
 
 
 @dataclass(frozen=True, eq=False)
@@ -65,9 +77,13 @@ class MotionSequence:
             raise InputError(f"column names must be unique; repeated: {duplicates}")
         if np.isinf(angles).any():
             raise InputError("angles contain +-inf; use NaN for missing values")
-        fps = float(self.fps)
+        fps = _as_float(self.fps)
         if not np.isfinite(fps) or fps <= 0:
             raise InputError(f"fps must be a positive number, got {self.fps!r}")
+        for field_name in ("subject", "trial", "label", "source"):
+            value = getattr(self, field_name)
+            if value is not None and not isinstance(value, str):
+                raise InputError(f"{field_name} must be a string or None, got {value!r}")
         angles.setflags(write=False)
         object.__setattr__(self, "angles", angles)
         object.__setattr__(self, "names", names)

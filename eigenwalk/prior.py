@@ -18,6 +18,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import reprlib
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -25,6 +26,7 @@ from typing import Any
 import numpy as np
 from scipy.interpolate import CubicSpline
 
+from . import _json
 from ._random import as_generator
 from .errors import InputError, PriorFormatError
 from .io._npz import read_npz_arrays
@@ -48,6 +50,23 @@ def _float_array(value: Any, name: str, ndim: int) -> np.ndarray:
     if array.ndim != ndim:
         raise InputError(f"{name} must have {ndim} dimension(s), got shape {array.shape}")
     return array
+
+
+def _is_real_type(value: Any) -> bool:
+    """Whether ``value`` is a real number of a numeric type (a bool is not)."""
+    return (isinstance(value, (int, float, np.integer, np.floating))
+            and not isinstance(value, (bool, np.bool_)))
+
+
+def _real(value: Any) -> float:
+    """``value`` as a float: NaN when it is not a real number, +-inf for an integer too
+    large for a float (which JSON headers can hold)."""
+    if not _is_real_type(value):
+        return math.nan
+    try:
+        return float(value)
+    except OverflowError:
+        return math.inf if value > 0 else -math.inf
 
 
 def _finite(array: np.ndarray, name: str) -> None:
@@ -164,13 +183,14 @@ class CyclicPrior:
         if len(set(names)) != m:
             raise InputError(f"names must be unique, got {names}")
         for name, value in (("fps", fps), ("mean_period", mean_period)):
-            if not (isinstance(value, (int, float, np.integer, np.floating))
-                    and math.isfinite(value) and value > 0):
-                raise InputError(f"{name} must be a positive number, got {value!r}")
-        if not isinstance(stride_length, (int, float, np.integer, np.floating)) or \
-                math.isinf(stride_length) or stride_length < 0:
+            number = _real(value)
+            if not (math.isfinite(number) and number > 0):
+                raise InputError(f"{name} must be a positive number, got {reprlib.repr(value)}")
+        stride = _real(stride_length)
+        if math.isinf(stride) or stride < 0 or (math.isnan(stride)
+                                                and not _is_real_type(stride_length)):
             raise InputError(f"stride_length must be a number >= 0 or NaN, got "
-                             f"{stride_length!r}")
+                             f"{reprlib.repr(stride_length)}")
         metadata = {} if metadata is None else dict(metadata)
 
         for array in (mean, components, singular_values, coef_std, scores):
@@ -387,7 +407,7 @@ class CyclicPrior:
         path = Path(path)
         arrays = read_npz_arrays(path, _ARRAYS, PriorFormatError)
         try:
-            header = json.loads(str(arrays["header"][()]))
+            header = _json.loads(str(arrays["header"][()]), constants=False)
         except (json.JSONDecodeError, TypeError, ValueError) as exc:
             raise PriorFormatError(f"the header is not valid JSON ({exc})", path) from None
         if not isinstance(header, dict):

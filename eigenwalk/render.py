@@ -26,6 +26,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 
+from . import _json
 from ._progress import progress
 from ._random import as_generator
 from .body import BODY_ANGLES, LIMB_NAMES, MARKER_NAMES, Body, Camera
@@ -989,7 +990,7 @@ def read_truth(path: str | os.PathLike) -> tuple[Truth, Camera, dict]:
     """
     path = Path(path)
     try:
-        data = json.loads(path.read_text())
+        data = _json.loads(path.read_text())
     except OSError as error:
         raise ParseError(f"cannot read truth file: {error.strerror}", path=path) from None
     except json.JSONDecodeError as error:

@@ -126,6 +126,8 @@ CASES = [
     ("frame count", "Frames: 3", "Frames: 4", "Frames: 4", "'Frames: 4' but 3 frame lines"),
     ("bad frame time", "Frame Time: 0.01", "Frame Time: fast", "Frame Time: fast",
      "frame time"),
+    ("frame time whose rate overflows", "Frame Time: 0.01", "Frame Time: 1e-310",
+     "Frame Time: 1e-310", "finite frame rate"),
     ("no frame time", "Frame Time: 0.01\n", "", "1 2 3 10 20 30 1 2 3", "Frame Time"),
     ("unknown keyword", "    End Site", "    Finish Site", "    Finish Site",
      "unexpected 'Finish'"),

@@ -199,6 +199,16 @@ ASF_CASES = [
     ("bad angle unit", "angle deg", "angle grad", "angle grad", "angle unit"),
     ("missing end", "    limits (-10.0 170.0)\n  end\n", "    limits (-10.0 170.0)\n",
      ":hierarchy", "no 'end'"),
+    ("NaN in an axis", "axis 0 0 20  XYZ", "axis nan 0 20  XYZ", "axis nan",
+     "'nan' is not a finite number"),
+    ("NaN root position", "position 0 0 0", "position nan 0 0", "position nan",
+     "'nan' is not a finite number"),
+    ("infinite length unit", "length 0.45", "length inf", "length inf",
+     "'inf' is not a finite number"),
+    ("length unit whose scale overflows", "length 0.45", "length 1e-320", "length 1e-320",
+     "length unit must be > 0"),
+    ("reversed limits", "limits (-160.0 20.0)", "limits (20.0 -160.0)",
+     "limits (20.0 -160.0)", "limits of rx are reversed"),
 ]
 
 

@@ -77,6 +77,12 @@ def test_csv_fps_disagreeing_with_the_file(tmp_path, seq):
      "format_version"),
     ('# eigenwalk {"format": "eigenwalk.MotionSequence", "format_version": 1, "fps": 120}\n',
      2, "no header row"),
+    ('# eigenwalk {"format": "eigenwalk.MotionSequence", "format_version": 1, "fps": "abc"}'
+     '\na\n1\n', 1, "fps 'abc' is not a positive number"),
+    ('# eigenwalk {"format": "eigenwalk.MotionSequence", "format_version": 1, "fps": 120, '
+     '"subject": 7}\na\n1\n', 1, "subject 7 is not a string"),
+    # a Unicode line separator inside a row does not end the row
+    ("a.rx,b.rx\n1,2\u20283,4\n", 2, "row has 3 fields"),
 ])
 def test_csv_errors_name_file_and_line(tmp_path, text, line, match):
     path = tmp_path / "bad.csv"
@@ -86,14 +92,32 @@ def test_csv_errors_name_file_and_line(tmp_path, text, line, match):
     assert info.value.path == str(path) and info.value.line == line
 
 
+def test_csv_with_a_byte_order_mark(tmp_path):
+    path = tmp_path / "bom.csv"
+    path.write_bytes("\ufeffa.rx,b.rx\n1,2\n".encode("utf-8"))
+    assert read_csv(path, fps=120).names == ("a.rx", "b.rx")
+
+
+def test_motion_metadata_types(seq):
+    with pytest.raises(InputError, match="fps must be a positive number"):
+        MotionSequence(np.zeros((2, 1)), ["a.rx"], fps="120")
+    with pytest.raises(InputError, match="fps must be a positive number"):
+        MotionSequence(np.zeros((2, 1)), ["a.rx"], fps=True)
+    with pytest.raises(InputError, match="subject must be a string"):
+        MotionSequence(np.zeros((2, 1)), ["a.rx"], subject=7)
+
+
 def test_writers_check_their_arguments(tmp_path, seq):
     with pytest.raises(TypeError, match="swapped"):
         write_csv(seq, tmp_path / "m.csv")
     with pytest.raises(TypeError, match="swapped"):
         save_npz(seq, tmp_path / "m.npz")
-    odd = MotionSequence(np.zeros((2, 1)), ["a,b"])
-    with pytest.raises(InputError, match="cannot be written"):
-        write_csv(tmp_path / "m.csv", odd)
+    for name in ("a,b", "nan", "1"):
+        odd = MotionSequence(np.zeros((2, 1)), [name])
+        with pytest.raises(InputError, match="cannot be written"):
+            write_csv(tmp_path / "m.csv", odd)
+    with pytest.raises(InputError, match="without columns"):
+        write_csv(tmp_path / "m.csv", MotionSequence(np.zeros((2, 0)), []))
 
 
 def test_npz_round_trip_without_pickle(tmp_path, seq):

@@ -212,7 +212,47 @@ CORRUPTIONS = {
     "integer mean": (lambda p: _rewrite(p, mean=np.ones((40, 3), dtype=np.int64)),
                      "floating point"),
     "bad header number": (lambda p: _edit_header(p, fps="fast"), "'fps'"),
+    "header integer too large for a float": (lambda p: _edit_header(p, fps=10**400),
+                                             "fps must be a positive number"),
+    "NaN in the header": (lambda p: _replace_in_header(p, '"stride_length": ',
+                                                       '"stride_length": NaN, "x": '),
+                          "NaN is not JSON"),
+    "header nested too deeply": (lambda p: _replace_in_header(
+        p, '"metadata": ', '"metadata": ' + "[" * 100_000 + "]" * 100_000 + ', "x": '),
+        "nested too deeply"),
+    "member that is not an .npy array": (lambda p: _raw_member(p, "scores", b"raw bytes"),
+                                         "'scores' is not an .npy array"),
+    "member claiming a huge shape": (lambda p: _raw_member(p, "scores", _npy_claiming(
+        (10**12, 2))), "too large"),
 }
+
+
+def _replace_in_header(path, old, new):
+    text = str(_arrays(path)["header"])
+    assert old in text
+    _rewrite(path, header=np.array(text.replace(old, new, 1)))
+
+
+def _raw_member(path, key, content: bytes):
+    """Replace the archive's member ``key`` by ``content`` stored under the name ``key``
+    (no .npy suffix: numpy then hands back the bytes themselves)."""
+    arrays = _arrays(path)
+    with zipfile.ZipFile(path, "w") as archive:
+        for name, value in arrays.items():
+            if name == key:
+                archive.writestr(name, content)
+            else:
+                buffer = io.BytesIO()
+                np.save(buffer, value)
+                archive.writestr(f"{name}.npy", buffer.getvalue())
+
+
+def _npy_claiming(shape) -> bytes:
+    """A float64 .npy file whose header claims ``shape`` but which holds 16 bytes."""
+    buffer = io.BytesIO()
+    np.lib.format.write_array_header_1_0(
+        buffer, {"descr": "<f8", "fortran_order": False, "shape": shape})
+    return buffer.getvalue() + bytes(16)
 
 
 @pytest.mark.parametrize("case", sorted(CORRUPTIONS))

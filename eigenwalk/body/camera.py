@@ -9,6 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .. import _json
 from ..errors import InputError, ParseError
 
 __all__ = ["Camera", "CAMERA_FORMAT", "CAMERA_FORMAT_VERSION"]
@@ -229,7 +230,7 @@ class Camera:
         except OSError as error:
             raise ParseError(f"cannot read camera file: {error.strerror}", path=path) from None
         try:
-            data = json.loads(text)
+            data = _json.loads(text)
         except json.JSONDecodeError as error:
             raise ParseError(f"not valid JSON: {error.msg}", path=path,
                              line=error.lineno) from None

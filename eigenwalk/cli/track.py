@@ -10,6 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .. import _json
 from ..errors import InputError, ParseError
 
 __all__ = ["NAME", "HELP", "add_arguments", "run", "read_init", "read_background"]
@@ -88,7 +89,7 @@ def read_init(path: str | Path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """
     path = Path(path)
     try:
-        data = json.loads(path.read_text())
+        data = _json.loads(path.read_text())
     except json.JSONDecodeError as error:
         raise ParseError(f"not valid JSON: {error.msg}", path, error.lineno) from None
     if isinstance(data, dict) and isinstance(data.get("truth"), dict):

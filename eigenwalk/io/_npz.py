@@ -70,6 +70,13 @@ def read_npz_arrays(path: Path, keys: Collection[str],
             except (KeyError, *_DAMAGED) as exc:
                 raise error(f"array {key!r} cannot be read, possibly truncated or damaged "
                             f"({exc})", path) from None
+            except MemoryError:
+                # numpy allocates the shape a member's header claims before reading it
+                raise error(f"array {key!r} claims a shape too large to hold in memory; "
+                            "its header is damaged", path) from None
+            if not isinstance(arrays[key], np.ndarray):
+                # numpy hands back the raw bytes of a member that is not an .npy file
+                raise error(f"member {key!r} is not an .npy array", path)
     if "header" in arrays and (arrays["header"].shape != ()
                                or arrays["header"].dtype.kind != "U"):
         raise error("array 'header' must be one JSON string", path)

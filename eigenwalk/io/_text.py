@@ -10,7 +10,9 @@ __all__ = ["read_text"]
 
 
 def read_text(path: Path) -> str:
-    """The contents of a UTF-8 text file, with universal newlines (CRLF reads as LF).
+    """The contents of a UTF-8 text file, with universal newlines (CRLF reads as LF) and
+    without a leading byte-order mark (which some editors write and which would otherwise
+    join the first name or keyword).
 
     Parameters
     ----------
@@ -30,6 +32,6 @@ def read_text(path: Path) -> str:
     if not path.is_file():
         raise ParseError("no such file", path)
     try:
-        return path.read_text(encoding="utf-8")
+        return path.read_text(encoding="utf-8-sig")
     except UnicodeDecodeError as exc:
         raise ParseError(f"not a text file ({exc.reason})", path) from None

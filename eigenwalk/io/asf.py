@@ -169,15 +169,23 @@ class _ASFParser:
     def error(self, message: str, line: int | None) -> ParseError:
         return ParseError(message, self.path, line)
 
-    def floats(self, tokens: list[str], count: int, what: str, line: int) -> np.ndarray:
+    def floats(self, tokens: list[str], count: int, what: str, line: int,
+               infinite: bool = False) -> np.ndarray:
+        """``count`` numbers of a field: finite ones, or with ``infinite`` also +-inf (an
+        open joint limit); NaN is never a value."""
         if len(tokens) != count:
             raise self.error(f"{what} needs {count} number(s), found {len(tokens)}: "
                              f"{' '.join(tokens)!r}", line)
         try:
-            return np.array([float(t) for t in tokens])
+            values = np.array([float(t) for t in tokens])
         except ValueError:
             bad = next(t for t in tokens if not _is_float(t))
             raise self.error(f"{what}: {bad!r} is not a number", line) from None
+        allowed = ~np.isnan(values) if infinite else np.isfinite(values)
+        if not allowed.all():
+            bad = tokens[int(np.flatnonzero(~allowed)[0])]
+            raise self.error(f"{what}: {bad!r} is not a finite number", line)
+        return values
 
     def parse(self) -> Skeleton:
         section = None
@@ -260,8 +268,9 @@ class _ASFParser:
         name, value = tokens
         if name == "length":
             self.length_unit = float(self.floats([value], 1, "length unit", number)[0])
-            if not self.length_unit > 0:
-                raise self.error(f"length unit must be > 0, got {value}", number)
+            if not (self.length_unit > 0 and np.isfinite(inch_length_scale(self.length_unit))):
+                raise self.error(f"length unit must be > 0 (and not so small that its scale "
+                                 f"overflows), got {value}", number)
         elif name == "angle":
             try:
                 angle_factor(value)
@@ -376,7 +385,11 @@ class _ASFParser:
                 tokens, line = raw["limits_tokens"]
                 text = " ".join(tokens).replace("(", " ").replace(")", " ").split()
                 values = self.floats(text, 2 * len(dof), f"limits of the {len(dof)} dof of "
-                                     f"bone {name!r}", line).reshape(-1, 2)
+                                     f"bone {name!r}", line, infinite=True).reshape(-1, 2)
+                if (values[:, 0] > values[:, 1]).any():
+                    bad = int(np.flatnonzero(values[:, 0] > values[:, 1])[0])
+                    raise self.error(f"bone {name!r}: the limits of {dof[bad]} are reversed "
+                                     f"({values[bad, 0]:g} > {values[bad, 1]:g})", line)
                 rotation = np.array([d.startswith("r") for d in dof])
                 limits = np.where(rotation[:, None], values * angle, values * scale)
             elif dof:

@@ -217,9 +217,9 @@ def read_bvh(path: str | os.PathLike, *, drop_first_frame: bool | str = "auto",
         frame_time = float(time_text)
     except ValueError:
         frame_time = float("nan")
-    if not (np.isfinite(frame_time) and frame_time > 0):
-        raise ParseError(f"frame time {time_text!r} is not a positive number", path,
-                         motion + 3)
+    if not (np.isfinite(frame_time) and frame_time > 0 and np.isfinite(1.0 / frame_time)):
+        raise ParseError(f"frame time {time_text!r} is not a positive number (with a finite "
+                         "frame rate)", path, motion + 3)
     data_start = motion + 3
     data = lines[data_start:]
     while data and not data[-1].strip():

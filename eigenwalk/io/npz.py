@@ -13,6 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .. import _json
 from ..errors import InputError, ParseError
 from ..motion import MotionSequence
 from ._npz import read_npz_arrays
@@ -74,7 +75,7 @@ def load_npz(path: str | os.PathLike) -> MotionSequence:
     path = Path(path)
     arrays = read_npz_arrays(path, _KEYS)
     try:
-        header = json.loads(str(arrays["header"][()]))
+        header = _json.loads(str(arrays["header"][()]))
     except json.JSONDecodeError as exc:
         raise ParseError(f"the header is not valid JSON ({exc.msg})", path) from None
     if not isinstance(header, dict) or header.get("format") != _FORMAT:

@@ -26,6 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .. import _json
 from ..errors import InputError, ParseError
 from ..motion import MotionSequence
 from ._text import read_text
@@ -70,8 +71,12 @@ def write_csv(path: str | os.PathLike, seq: MotionSequence) -> Path:
         The file written.
     """
     path = _check_sequence(path, seq, "write_csv")
+    if not seq.names:
+        raise InputError("a sequence without columns cannot be written to CSV")
     for name in seq.names:
-        if any(c in name for c in ',"\n\r') or name != name.strip() or not name:
+        # what read_csv would split, strip or take for a number
+        if any(c in name for c in ',"\n\r') or name != name.strip() or not name \
+                or _is_number(name):
             raise InputError(f"column name {name!r} cannot be written to CSV")
     buffer = io.StringIO()
     buffer.write(_PREFIX + json.dumps(_metadata(seq)) + "\n")
@@ -112,7 +117,9 @@ def read_csv(path: str | os.PathLike, *, fps: float | None = None,
         value in a number field, or no frame rate.
     """
     path = Path(path)
-    lines = read_text(path).splitlines()
+    # Lines end at newlines only: str.splitlines also breaks at form feeds and Unicode
+    # separators, which would split a row in two and shift the line numbers.
+    lines = read_text(path).split("\n")
     if not any(line.strip() for line in lines):
         raise ParseError("empty file", path, 1)
     meta: dict = {}
@@ -121,7 +128,7 @@ def read_csv(path: str | os.PathLike, *, fps: float | None = None,
         first = 1
         if lines[0].startswith(_PREFIX):
             try:
-                meta = json.loads(lines[0][len(_PREFIX):])
+                meta = _json.loads(lines[0][len(_PREFIX):])
             except json.JSONDecodeError as exc:
                 raise ParseError(f"the metadata line is not valid JSON ({exc.msg})", path,
                                  1) from None
@@ -166,17 +173,32 @@ def read_csv(path: str | os.PathLike, *, fps: float | None = None,
                     raise ParseError(f"column {name!r}: {field!r} is not a finite number",
                                      path, first + 2 + offset)
     file_fps = meta.get("fps")
+    if file_fps is not None and not _positive_finite(file_fps):
+        raise ParseError(f"the metadata's fps {file_fps!r} is not a positive number", path, 1)
+    for key in ("subject", "trial", "label"):
+        if meta.get(key) is not None and not isinstance(meta[key], str):
+            raise ParseError(f"the metadata's {key} {meta[key]!r} is not a string", path, 1)
     if fps is None:
         fps = file_fps
     elif file_fps is not None and not math.isclose(float(fps), float(file_fps)):
         raise InputError(f"fps={fps} disagrees with the file's fps {file_fps} ({path})")
     if fps is None:
         raise ParseError("the file states no frame rate; pass fps=", path, 1)
-    if not isinstance(fps, (int, float)) or isinstance(fps, bool) or not fps > 0:
+    if not _positive_finite(fps):
         raise ParseError(f"bad frame rate {fps!r}", path, 1)
     return MotionSequence(values, names, fps=fps, subject=meta.get("subject"),
                           trial=meta.get("trial"), label=label or meta.get("label"),
                           source=str(path))
+
+
+def _positive_finite(value) -> bool:
+    """Whether ``value`` is a real number (not a bool), finite and > 0."""
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+        return False
+    try:
+        return math.isfinite(float(value)) and value > 0
+    except OverflowError:
+        return False
 
 
 def _is_number(text: str) -> bool:

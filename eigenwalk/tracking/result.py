@@ -9,6 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .. import _json
 from ..errors import ParseError
 
 __all__ = ["TrackResult", "ParticleSet", "FORMAT_VERSION"]
@@ -133,7 +134,7 @@ class TrackResult:
         """
         path = Path(path)
         try:
-            data = json.loads(path.read_text())
+            data = _json.loads(path.read_text())
         except json.JSONDecodeError as error:
             raise ParseError(f"not valid JSON: {error.msg}", path, error.lineno) from None
         if not isinstance(data, dict) or data.get("kind") != "eigenwalk.TrackResult":
