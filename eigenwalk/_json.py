@@ -3,9 +3,12 @@
 from __future__ import annotations
 
 import json
+from pathlib import Path
 from typing import Any
 
-__all__ = ["loads"]
+from .errors import ParseError
+
+__all__ = ["loads", "read"]
 
 
 def _no_constant(name: str) -> Any:
@@ -28,3 +31,31 @@ def loads(text: str, constants: bool = True) -> Any:
         if isinstance(exc, json.JSONDecodeError):
             raise
         raise json.JSONDecodeError(str(exc), text, 0) from None
+
+
+def read(path: Path, what: str = "file") -> Any:
+    """The JSON value of a UTF-8 text file, with every failure a ParseError naming it.
+
+    Parameters
+    ----------
+    path : pathlib.Path
+        The file.
+    what : str
+        What the file is, for the messages ("camera file", "truth file", ...).
+
+    Raises
+    ------
+    ParseError
+        When the file cannot be read, is not UTF-8 text (a PNG given for a JSON file), or
+        is not valid JSON (with the line).
+    """
+    try:
+        text = path.read_text(encoding="utf-8-sig")
+    except UnicodeDecodeError as error:
+        raise ParseError(f"not a text {what} ({error.reason}); expected JSON", path) from None
+    except OSError as error:
+        raise ParseError(f"cannot read {what}: {error.strerror}", path) from None
+    try:
+        return loads(text)
+    except json.JSONDecodeError as error:
+        raise ParseError(f"not valid JSON: {error.msg}", path, error.lineno) from None

@@ -6,6 +6,8 @@ import numbers
 
 import numpy as np
 
+from .errors import InputError
+
 __all__ = ["as_generator", "RandomLike"]
 
 RandomLike = "np.random.Generator | int | None"
@@ -23,6 +25,8 @@ def as_generator(rng: np.random.Generator | int | None) -> np.random.Generator:
     if isinstance(rng, np.random.Generator):
         return rng
     if rng is None or (isinstance(rng, numbers.Integral) and not isinstance(rng, bool)):
+        if rng is not None and rng < 0:
+            raise InputError(f"a seed must be an integer >= 0, got {rng}")
         return np.random.default_rng(rng)
     raise TypeError(
         f"rng must be a numpy.random.Generator, an int seed or None, not {type(rng).__name__}")

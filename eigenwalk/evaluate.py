@@ -17,7 +17,6 @@ known (a non-finite one raises InputError instead of being left out).
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass
 from os import PathLike
 from pathlib import Path
@@ -198,14 +197,26 @@ class Evaluation:
         return out
 
     def to_dict(self) -> dict:
-        """Summary plus the per-frame series, as a JSON-ready dict."""
-        out = self.summary()
-        out["per_frame"] = {"marker_mm": self.marker_mm.tolist()}
+        """Summary plus the per-frame series, as a JSON-ready dict (strict JSON: a value
+        that is undefined, such as the error of a frame without true markers, is None)."""
+        out = {key: _json_value(value) for key, value in self.summary().items()}
+        out["per_frame"] = {"marker_mm": _json_value(self.marker_mm)}
         if self.marker_px is not None:
-            out["per_frame"]["marker_px"] = self.marker_px.tolist()
+            out["per_frame"]["marker_px"] = _json_value(self.marker_px)
         if self.angle_deg is not None:
-            out["per_frame"]["angle_deg"] = self.angle_deg.tolist()
+            out["per_frame"]["angle_deg"] = _json_value(self.angle_deg)
         return out
+
+
+def _json_value(value):
+    """``value`` (a number or an array) for strict JSON: NaN and infinities become None."""
+    if isinstance(value, np.ndarray):
+        return [_json_value(v) for v in value.tolist()]
+    if isinstance(value, list):
+        return [_json_value(v) for v in value]
+    if isinstance(value, float) and not np.isfinite(value):
+        return None
+    return value
 
 
 def evaluate(markers: np.ndarray, true_markers: np.ndarray, *,
@@ -265,10 +276,7 @@ def load_truth(path: str | PathLike) -> dict[str, np.ndarray]:
     dict of str to ndarray
     """
     path = Path(path)
-    try:
-        data = _json.loads(path.read_text())
-    except json.JSONDecodeError as error:
-        raise ParseError(f"not valid JSON: {error.msg}", path, error.lineno) from None
+    data = _json.read(path, "truth file")
     if not isinstance(data, dict):
         raise ParseError("expected a JSON object at the top level", path)
     if "truth" in data and isinstance(data["truth"], dict):

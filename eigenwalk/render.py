@@ -424,6 +424,9 @@ class Renderer:
         -------
         RenderedFrame
         """
+        for name, value in (("noise", noise), ("blur", blur)):
+            if not (np.isfinite(value) and value >= 0):
+                raise InputError(f"{name} must be a finite number >= 0, got {value!r}")
         if transforms is None:
             transforms = self.body.limb_transforms(angles, translation, rotation)
         transforms = np.asarray(transforms, dtype=np.float64)
@@ -859,6 +862,12 @@ def write_video(path: str | os.PathLike, frames: np.ndarray, fps: float,
     if len(codec) != 4:
         raise InputError(f"codec must be a four-character code, got {codec!r}")
     height, width = frames.shape[1:3]
+    if width % 2 or height % 2:
+        # OpenCV's encoders round odd sizes down, so the video would not match its camera
+        raise InputError(f"video frames must have an even width and height, got "
+                         f"{width}x{height} (for {str(path)!r})")
+    if not Path(path).parent.is_dir():
+        raise InputError(f"the folder of {str(path)!r} does not exist")
     writer = cv2.VideoWriter(str(path), cv2.VideoWriter_fourcc(*codec), float(fps),
                              (width, height), True)
     if not writer.isOpened():
@@ -989,12 +998,7 @@ def read_truth(path: str | os.PathLike) -> tuple[Truth, Camera, dict]:
     metadata : dict
     """
     path = Path(path)
-    try:
-        data = _json.loads(path.read_text())
-    except OSError as error:
-        raise ParseError(f"cannot read truth file: {error.strerror}", path=path) from None
-    except json.JSONDecodeError as error:
-        raise ParseError(f"not valid JSON: {error.msg}", path=path, line=error.lineno) from None
+    data = _json.read(path, "truth file")
     if not isinstance(data, dict) or data.get("format") != TRUTH_FORMAT:
         raise ParseError(f"not an {TRUTH_FORMAT} file (format "
                          f"{data.get('format') if isinstance(data, dict) else None!r})", path=path)

@@ -50,13 +50,21 @@ def test_render_prior_sample(tmp_path):
 
 
 @pytest.mark.parametrize("extra, message", [
-    (["--frames", "0"], "--frames must be >= 1"),
+    (["--frames", "0"], "argument --frames: the value must be an integer >= 1, got 0"),
+    (["--step", "0"], "argument --step: the value must be an integer >= 1, got 0"),
+    (["--start", "-5"], "argument --start: the value must be an integer >= 0, got -5"),
+    (["--seed", "-1"], "argument --seed: a seed must be an integer >= 0, got -1"),
+    (["--noise", "nan", "--frames", "2"], "noise must be a finite number >= 0"),
+    (["--size", "321x241", "--frames", "2"], "even width and height, got 321x241"),
     (["--size", "64"], "--size must look like"),
     (["--background", "/no/such/image.png"], "does not exist"),
 ])
 def test_render_cli_errors(cmu_dir, tmp_path, capsys, extra, message):
-    status = main(["render", "--motion", str(cmu_dir / "07" / "07_01.amc"), "--out",
-                   str(tmp_path / "x.avi"), "--truth", str(tmp_path / "x.json"), "--quiet",
-                   *extra])
+    try:
+        status = main(["render", "--motion", str(cmu_dir / "07" / "07_01.amc"), "--out",
+                       str(tmp_path / "x.avi"), "--truth", str(tmp_path / "x.json"),
+                       "--quiet", *extra])
+    except SystemExit as exit_:           # argparse's own errors: bad option values
+        status = exit_.code
     assert status == 2
     assert message in capsys.readouterr().err

@@ -84,6 +84,16 @@ def test_truth_file_errors(tmp_path):
         read_video(tmp_path / "none.avi")
     with pytest.raises(InputError, match="uint8"):
         write_video(tmp_path / "x.avi", np.zeros((2, 4, 4)), 30)
+    # encoders round odd sizes down: such a video would not match its camera
+    with pytest.raises(InputError, match="even width and height, got 5x4"):
+        write_video(tmp_path / "x.avi", np.zeros((2, 4, 5), dtype=np.uint8), 30)
+    with pytest.raises(InputError, match="folder .* does not exist"):
+        write_video(tmp_path / "absent" / "x.avi", np.zeros((2, 4, 4), dtype=np.uint8), 30)
+    # a text JSON reader given an image
+    png = tmp_path / "image.png"
+    cv2.imwrite(str(png), np.zeros((4, 4), dtype=np.uint8))
+    with pytest.raises(ParseError, match="not a text truth file"):
+        read_truth(png)
 
 
 def test_backgrounds(backgrounds_dir):

@@ -67,6 +67,46 @@ def test_track_errors_are_one_line(files, capsys):
     assert status == 2 and "nope.avi" in capsys.readouterr().err
 
 
+@pytest.mark.parametrize("change, message", [
+    ({"--fps": "0"}, "--fps must be a positive number"),
+    ({"--out": "absent/x.json"}, "--out: the folder of"),
+    ({"--overlay": "absent/o.avi"}, "--overlay: the folder of"),
+    ({"--init": "image.png"}, "not a text init file"),
+    ({"--seed": "-1"}, "a seed must be an integer >= 0"),
+])
+def test_track_refuses_bad_options_before_tracking(files, capsys, change, message):
+    import cv2
+
+    folder, _ = files
+    cv2.imwrite(str(folder / "image.png"), np.zeros((4, 4), dtype=np.uint8))
+    options = {"--prior": "prior.npz", "--camera": "cam.json", "--init": "truth.json",
+               "--out": "x.json", **change}
+    argv = ["track", str(folder / "video.npy"), "--quiet", "--particles", "10"]
+    for option, value in options.items():
+        argv += [option, value if option in ("--fps", "--seed") else str(folder / value)]
+    try:
+        status = main(argv)
+    except SystemExit as exit_:            # argparse's own errors
+        status = exit_.code
+    assert status == 2 and message in capsys.readouterr().err
+
+
+def test_evaluate_writes_strict_json_for_frames_without_truth(files, tmp_path):
+    folder, rendering = files
+    out = tmp_path / "track.json"
+    assert main(["track", str(folder / "video.npy"), "--prior", str(folder / "prior.npz"),
+                 "--camera", str(folder / "cam.json"), "--init", str(folder / "truth.json"),
+                 "--particles", "10", "--fps", "30", "--out", str(out), "--quiet"]) == 0
+    truth = json.loads((folder / "truth.json").read_text())
+    truth["markers"][3] = [[None] * 3] * 15          # a frame whose markers are unknown
+    (tmp_path / "truth.json").write_text(json.dumps(truth))
+    assert main(["evaluate", str(out), str(tmp_path / "truth.json"), "--out",
+                 str(tmp_path / "m.json")]) == 0
+    text = (tmp_path / "m.json").read_text()
+    assert "NaN" not in text
+    assert json.loads(text)["per_frame"]["marker_mm"][3] is None
+
+
 def test_track_with_background(files, capsys):
     folder, rendering = files
     np.save(folder / "background.npy", np.median(rendering.frames, axis=0))

@@ -225,15 +225,7 @@ class Camera:
     def load(cls, path: str | os.PathLike) -> "Camera":
         """Read a camera written by :meth:`save`; a missing or bad field is a ParseError."""
         path = Path(path)
-        try:
-            text = path.read_text()
-        except OSError as error:
-            raise ParseError(f"cannot read camera file: {error.strerror}", path=path) from None
-        try:
-            data = _json.loads(text)
-        except json.JSONDecodeError as error:
-            raise ParseError(f"not valid JSON: {error.msg}", path=path,
-                             line=error.lineno) from None
+        data = _json.read(path, "camera file")
         return cls.from_dict(data, source=str(path))
 
     def __repr__(self) -> str:

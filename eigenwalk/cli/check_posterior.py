@@ -25,6 +25,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import InputError
+from ._args import seed
 
 __all__ = ["NAME", "HELP", "add_arguments", "run", "rebuild_model", "run_background"]
 
@@ -55,7 +56,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="MCMC steps per walker, burn-in (a quarter) included")
     parser.add_argument("--walkers", type=int, default=None,
                         help="number of walkers; omitted: max(32, 4 d), d the state dimension")
-    parser.add_argument("--seed", type=int, default=0, help="seed of the MCMC run")
+    parser.add_argument("--seed", type=seed, default=0, help="seed of the MCMC run")
     parser.add_argument("--ancestor", type=_ancestor, default=4,
                         help="likelihood's previous state: an integer k (the k most "
                              "probable ancestors, k likelihoods per state), 'best' (k = 1) "
@@ -211,6 +212,10 @@ def rebuild_model(result: Any, *, prior_path: str | None, camera_path: str,
                          result.states[0], reference=metadata.get("reference", "ancestor"))
 
 
+#: File types of --plot (those every matplotlib backend for files writes).
+_PLOT_FORMATS = frozenset({"png", "pdf", "svg", "jpg", "jpeg", "eps", "ps"})
+
+
 def run_background(recorded: str | None, given: str | None, frames: np.ndarray
                    ) -> np.ndarray | None:
     """The background image of a run's background term, from its metadata and the option.
@@ -262,6 +267,15 @@ def run(args: argparse.Namespace) -> int:
     from ..tracking import TrackResult
     from ..render import read_video
 
+    if args.plot is not None:
+        # checked before the MCMC run, which takes minutes, not after it
+        suffix = Path(args.plot).suffix.lower().lstrip(".")
+        if suffix not in _PLOT_FORMATS:
+            raise InputError(f"--plot {args.plot!r}: the file type must be one of "
+                             f"{', '.join(sorted(_PLOT_FORMATS))}")
+    for option, target in (("--out", args.out), ("--plot", args.plot)):
+        if target is not None and not Path(target).resolve().parent.is_dir():
+            raise InputError(f"{option}: the folder of {target!r} does not exist")
     result = TrackResult.load(args.track)
     metadata = result.metadata
     if args.steps < 2:

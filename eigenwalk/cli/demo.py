@@ -19,6 +19,7 @@ from typing import Any
 from .._progress import progress
 from ..datasets import CMU_TRAINING_SUBJECTS
 from ..pipeline import stage_track
+from ._args import seed
 
 __all__ = ["NAME", "HELP", "add_arguments", "run", "DemoContext", "STAGES",
            "CMU_TRAINING_SUBJECTS"]
@@ -145,7 +146,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="output folder (created)")
     parser.add_argument("--synthetic", action="store_true",
                         help="use synthetic walks even when the CMU data is found")
-    parser.add_argument("--seed", type=int, default=0, help="random seed")
+    parser.add_argument("--seed", type=seed, default=0, help="random seed")
     parser.add_argument("--quiet", action="store_true", help="no progress bars")
 
 

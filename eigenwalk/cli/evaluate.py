@@ -48,5 +48,5 @@ def run(args: argparse.Namespace) -> int:
         print(f"{key}: {value:.3f}" if isinstance(value, float) else f"{key}: {value}")
     if args.out:
         with open(args.out, "w") as handle:
-            json.dump(evaluation.to_dict(), handle)
+            json.dump(evaluation.to_dict(), handle, allow_nan=False)
     return 0

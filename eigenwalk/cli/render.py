@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import InputError
+from ._args import nonnegative_int, positive_int, seed
 
 __all__ = ["NAME", "HELP", "add_arguments", "run", "parse_size"]
 
@@ -53,11 +54,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "walk that sees all of it")
     parser.add_argument("--save-camera", metavar="CAM.json",
                         help="also write the camera used to this file")
-    parser.add_argument("--frames", type=int, default=None,
+    parser.add_argument("--frames", type=positive_int, default=None,
                         help="number of video frames, >= 1 (default: the whole motion; 240 "
                              "with --prior)")
-    parser.add_argument("--start", type=int, default=0, help="first motion frame (row) shown")
-    parser.add_argument("--step", type=int, default=1,
+    parser.add_argument("--start", type=nonnegative_int, default=0,
+                        help="first motion frame (row) shown")
+    parser.add_argument("--step", type=positive_int, default=1,
                         help="motion frames per video frame (4 turns 120 fps capture into "
                              "30 fps video)")
     parser.add_argument("--size", default=None,
@@ -79,7 +81,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--codec", default=None,
                         help="video FourCC (default: mp4v for .mp4, MJPG otherwise; FFV1 in "
                              ".avi is lossless)")
-    parser.add_argument("--seed", type=int, default=0, help="random seed")
+    parser.add_argument("--seed", type=seed, default=0, help="random seed")
     parser.add_argument("--out", required=True, metavar="VIDEO.avi", help="output video")
     parser.add_argument("--truth", required=True, metavar="TRUTH.json",
                         help="output ground truth (angles, root, markers 3D/2D, visibility, "
@@ -94,8 +96,6 @@ def run(args: argparse.Namespace) -> int:
 
     size = None if args.size is None else parse_size(args.size)
     rng = np.random.default_rng(args.seed)
-    if args.frames is not None and args.frames < 1:
-        raise InputError(f"--frames must be >= 1, got {args.frames}")
     if args.motion is not None:
         from ..io import read_amc
 

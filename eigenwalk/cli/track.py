@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 import time
 from pathlib import Path
@@ -12,6 +11,7 @@ import numpy as np
 
 from .. import _json
 from ..errors import InputError, ParseError
+from ._args import seed
 
 __all__ = ["NAME", "HELP", "add_arguments", "run", "read_init", "read_background"]
 
@@ -35,7 +35,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "its first frame is used")
     parser.add_argument("--out", required=True, help="output track JSON")
     parser.add_argument("--particles", type=int, default=1000, help="number of particles N")
-    parser.add_argument("--seed", type=int, default=0, help="random seed")
+    parser.add_argument("--seed", type=seed, default=0, help="random seed")
     parser.add_argument("--model", choices=("cyclic", "random-walk"), default="cyclic",
                         help="temporal prior")
     parser.add_argument("--skeleton", help="ASF skeleton for the body (default: the default "
@@ -88,10 +88,7 @@ def read_init(path: str | Path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     angles (19,), translation (3,), rotation (3,)
     """
     path = Path(path)
-    try:
-        data = _json.loads(path.read_text())
-    except json.JSONDecodeError as error:
-        raise ParseError(f"not valid JSON: {error.msg}", path, error.lineno) from None
+    data = _json.read(path, "init file")
     if isinstance(data, dict) and isinstance(data.get("truth"), dict):
         data = data["truth"]
     if not isinstance(data, dict):
@@ -168,6 +165,13 @@ def run(args: argparse.Namespace) -> int:
         raise InputError(f"--particles must be >= 1, got {args.particles}")
     if not 0 <= args.anchor <= 1:
         raise InputError(f"--anchor must be in [0, 1], got {args.anchor}")
+    if args.fps is not None and not (np.isfinite(args.fps) and args.fps > 0):
+        raise InputError(f"--fps must be a positive number of frames per second, got "
+                         f"{args.fps}")
+    # Before the work: a missing output folder would otherwise lose the whole run.
+    for option, target in (("--out", args.out), ("--overlay", args.overlay)):
+        if target is not None and not Path(target).resolve().parent.is_dir():
+            raise InputError(f"{option}: the folder of {target!r} does not exist")
     frames, video_fps = read_video(args.video)
     camera = Camera.load(args.camera)
     body = Body.from_asf(args.skeleton) if args.skeleton else Body.default()
@@ -228,7 +232,9 @@ def run(args: argparse.Namespace) -> int:
         transforms = body.limb_transforms(result.angles, result.translation, result.rotation)
         write_video(args.overlay, draw_overlay(frames, transforms, body.limb_lengths,
                                                body.limb_radii, camera), fps)
-    print(f"tracked {result.n_frames} frames with {args.particles} particles at "
-          f"{result.frames_per_second:.2f} frames/s, mean ESS {np.mean(result.ess[1:]):.0f}; "
+    speed = (f" at {result.frames_per_second:.2f} frames/s, mean ESS "
+             f"{np.mean(result.ess[1:]):.0f}" if result.n_frames > 1 else
+             " (frame 0 only: the initialisation)")
+    print(f"tracked {result.n_frames} frames with {args.particles} particles{speed}; "
           f"wrote {args.out}")
     return 0

@@ -133,10 +133,7 @@ class TrackResult:
             For invalid JSON, another format version, missing fields or bad shapes.
         """
         path = Path(path)
-        try:
-            data = _json.loads(path.read_text())
-        except json.JSONDecodeError as error:
-            raise ParseError(f"not valid JSON: {error.msg}", path, error.lineno) from None
+        data = _json.read(path, "track file")
         if not isinstance(data, dict) or data.get("kind") != "eigenwalk.TrackResult":
             raise ParseError("not an eigenwalk track file (kind != 'eigenwalk.TrackResult')",
                              path)
