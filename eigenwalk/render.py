@@ -938,7 +938,14 @@ def _frames_from_array(path: Path, colour: bool) -> np.ndarray:
             or len(frames) == 0:
         raise ParseError(f"frames must have shape (T, H, W) or (T, H, W, 3), got "
                          f"{frames.shape}", path=path)
+    if frames.dtype.kind not in "uif":
+        raise ParseError(f"frames must hold numbers (grey levels), got dtype {frames.dtype}",
+                         path=path)
     if frames.dtype != np.uint8:
+        if not np.isfinite(frames).all():
+            bad = tuple(int(i) for i in np.argwhere(~np.isfinite(frames))[0])
+            raise ParseError(f"frames must be finite grey levels; frames{list(bad)} = "
+                             f"{frames[bad]}", path=path)
         frames = np.clip(np.round(frames), 0, 255).astype(np.uint8)
     if colour and frames.ndim == 3:
         return np.repeat(frames[..., None], 3, axis=-1)

@@ -344,5 +344,11 @@ def test_rebuilt_model_restores_the_background_term(world, tmp_path):
                       background=background)
     with pytest.raises(InputError, match="pass it as --background"):
         run_background("image", None, frames)
+    # the path that 'eigenwalk track --background IMG' records is used when it exists
+    image = tmp_path / "background.npy"
+    np.save(image, median)
+    np.testing.assert_array_equal(run_background(str(image), None, frames), median)
+    with pytest.raises(InputError, match="pass it as --background"):
+        run_background(str(tmp_path / "absent.png"), None, frames)
     with pytest.raises(InputError, match="no background term"):
         run_background(None, "median", frames)

@@ -10,8 +10,9 @@ that does not exist from the current folder is looked up next to the track file,
 reproduces the likelihood's surface samples, which the tracker draws first from its
 generator; the run's ``reference`` and, for an appearance-anchored run, its saved template
 are restored too, as is the background of the likelihood's background term: the per-pixel
-median of the video for a run tracked with ``--background median``, the image given as
-``--background`` for a run tracked with an image (whose metadata records only "image").
+median of the video for a run tracked with ``--background median``, and for a run tracked
+with an image the one given as ``--background``, else the one whose path ``eigenwalk
+track`` recorded (a run tracked from Python records only "image": give it).
 """
 
 from __future__ import annotations
@@ -223,7 +224,9 @@ def run_background(recorded: str | None, given: str | None, frames: np.ndarray
     Parameters
     ----------
     recorded : str or None
-        The run's metadata ``background``: None (no term), ``"median"`` or ``"image"``.
+        The run's metadata ``background``: None (no term), ``"median"``, the image's path
+        (as ``eigenwalk track`` records it) or ``"image"`` (as a run tracked from Python
+        records it).
     given : str or None
         The ``--background`` option: None, ``"median"`` or an image path.
     frames : ndarray, shape (T, H, W)
@@ -241,10 +244,10 @@ def run_background(recorded: str | None, given: str | None, frames: np.ndarray
             raise InputError(f"--background {given!r}: the run used no background term")
         return None
     if given is None:
-        if recorded != "median":
+        if recorded == "image" or (recorded != "median" and not Path(recorded).is_file()):
             raise InputError(f"the run was tracked with a background image (metadata "
                              f"background {recorded!r}): pass it as --background")
-        given = "median"
+        given = recorded
     image = read_background(given)
     return median_background(frames) if isinstance(image, str) else image
 

@@ -111,11 +111,12 @@ def run(args: argparse.Namespace) -> int:
             motion = read_amc(path, skeleton)
             body = Body.from_asf(skeleton)
         else:
-            motion = read_amc(path)
             match = re.match(r"(\d+)_", path.name)
             asf = path.with_name(f"{match.group(1)}.asf") if match else None
             if asf is None or not asf.is_file():
-                raise InputError(f"no skeleton {str(asf)!r} beside {str(path)!r}; give --asf")
+                raise InputError(f"no skeleton {str(asf) if asf else 'SS.asf'!r} beside "
+                                 f"{str(path)!r}; give --asf")
+            motion = read_amc(path)
             body = Body.from_asf(asf)
     else:
         from ..prior import CyclicPrior

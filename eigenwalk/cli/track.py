@@ -172,8 +172,22 @@ def run(args: argparse.Namespace) -> int:
     for option, target in (("--out", args.out), ("--overlay", args.overlay)):
         if target is not None and not Path(target).resolve().parent.is_dir():
             raise InputError(f"{option}: the folder of {target!r} does not exist")
+    if args.model != "cyclic" and args.prior:
+        raise InputError("--prior is not used by --model random-walk (its prior is the "
+                         "random walk itself)")
+    if args.background_weight is not None and args.background is None:
+        raise InputError("--background-weight applies to the background term only: give "
+                         "--background IMG|median too")
     frames, video_fps = read_video(args.video)
     camera = Camera.load(args.camera)
+    if frames.shape[1:3] != (camera.size[1], camera.size[0]):
+        raise InputError(f"the frames of {args.video} are {frames.shape[2]}x{frames.shape[1]} "
+                         f"pixels but the camera {args.camera} is {camera.size[0]}x"
+                         f"{camera.size[1]}")
+    outside = sorted(k for k in args.keep_particles if not 0 <= k < len(frames))
+    if outside:
+        raise InputError(f"--keep-particles {outside}: the video has frames 0 to "
+                         f"{len(frames) - 1}")
     body = Body.from_asf(args.skeleton) if args.skeleton else Body.default()
     angles, translation, rotation = read_init(args.init)
     extra = {} if args.background_weight is None else {

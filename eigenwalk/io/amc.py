@@ -97,11 +97,13 @@ def read_amc(path: str | os.PathLike, skeleton: Skeleton | str | os.PathLike | N
     ident = split_cmu_name(path)
     if skeleton is None:
         if ident is None:
-            raise ParseError("cannot find the skeleton: the file is not named SS_TT.amc; "
-                             "pass skeleton=", path)
+            raise ParseError("cannot find the skeleton: the file is not named SS_TT.amc "
+                             "(CMU's subject_trial) with SS.asf beside it; rename it, or "
+                             "pass skeleton= (from Python)", path)
         asf = path.with_name(f"{ident[0]}.asf")
         if not asf.is_file():
-            raise ParseError(f"skeleton file {asf} not found; pass skeleton=", path)
+            raise ParseError(f"skeleton file {asf} not found; put the subject's ASF beside "
+                             f"the AMC, or pass skeleton= (from Python)", path)
         skeleton = read_asf(asf)
     elif not isinstance(skeleton, Skeleton):
         skeleton = read_asf(skeleton)
