@@ -63,8 +63,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="motion frames per video frame (4 turns 120 fps capture into "
                              "30 fps video)")
     parser.add_argument("--size", default=None,
-                        help="frame size WIDTHxHEIGHT in pixels (default: 640x480, or the "
-                             "size of --camera, which it must match)")
+                        help="frame size WIDTHxHEIGHT in pixels, both even (video encoders "
+                             "round odd sizes down) (default: 640x480, or the size of "
+                             "--camera, which it must match)")
     parser.add_argument("--focal", type=float, default=None,
                         help="focal length in pixels of the default camera (default 1.25 x "
                              "width)")

@@ -26,7 +26,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="video file (any format OpenCV reads), or a .npy (T, H, W) / "
                              ".npz ('frames') array of grey frames")
     parser.add_argument("--prior", help="prior .npz from 'eigenwalk learn' (required for "
-                                        "--model cyclic)")
+                                        "--model cyclic, refused with random-walk)")
     parser.add_argument("--camera", required=True, help="camera JSON (Camera.save)")
     parser.add_argument("--init", required=True,
                         help="JSON with the pose at frame 0: 'angles' (19, radians, "
