@@ -136,6 +136,17 @@ def test_subject_selection_and_columns(cmu_dir):
         read_cmu_walks(cmu_dir, subjects=["99"])
 
 
+def test_upper_case_amc_suffix_is_read(cmu_dir, tmp_path):
+    # some copies of the CMU data name the motion files .AMC; read_motion reads them too
+    subject = tmp_path / "07"
+    subject.mkdir()
+    for name in ("07.asf", "07_01.amc"):
+        (subject / name).write_bytes((cmu_dir / "07" / name).read_bytes())
+    (subject / "07_01.amc").rename(subject / "07_02.AMC")
+    (subject / "07_03.amc").write_bytes((cmu_dir / "07" / "07_03.amc").read_bytes())
+    assert [s.trial for s in read_cmu_walks(tmp_path, quiet=True)] == ["02", "03"]
+
+
 def test_root_travel_is_a_plausible_walk(cmu_dir):
     seq = read_amc(cmu_dir / "07" / "07_01.amc")
     x, z = seq.column("root.tx"), seq.column("root.tz")

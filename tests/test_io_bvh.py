@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pytest
 
-from eigenwalk.errors import ParseError
+from eigenwalk.errors import InputError, ParseError
 from eigenwalk.io import CMU_LENGTH_SCALE, read_amc, read_bvh
 
 DEG = math.pi / 180
@@ -109,6 +109,20 @@ def test_small_file(tmp_path):
     path.write_text(tpose)
     assert read_bvh(path).n_frames == 2
     assert read_bvh(path, drop_first_frame=False).n_frames == 3
+
+
+def test_length_scale_and_frames_left(tmp_path):
+    path = tmp_path / "walk.bvh"
+    path.write_text(SMALL)
+    for scale in (0.0, -1.0, float("nan"), float("inf"), "1"):
+        with pytest.raises(InputError, match="length_scale must be a finite number > 0"):
+            read_bvh(path, length_scale=scale)
+    one = SMALL.replace("Frames: 3", "Frames: 1")
+    one = one[: one.index("1.5 2 3 10 20 30")].rstrip("\n") + "\n"
+    path.write_text(one)
+    assert read_bvh(path).n_frames == 1
+    with pytest.raises(ParseError, match="no frames after the dropped T-pose"):
+        read_bvh(path, drop_first_frame=True)
 
 
 CASES = [

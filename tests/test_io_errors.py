@@ -209,6 +209,8 @@ ASF_CASES = [
      "length unit must be > 0"),
     ("reversed limits", "limits (-160.0 20.0)", "limits (20.0 -160.0)",
      "limits (20.0 -160.0)", "limits of rx are reversed"),
+    ("repeated root field", "   axis XYZ\n", "   axis XYZ\n   order RX RY RZ TX TY TZ\n",
+     "order RX RY RZ", "root field 'order' given twice"),
 ]
 
 

@@ -159,6 +159,7 @@ class _ASFParser:
         self.length_unit = 1.0
         self.angle_unit = "deg"
         self.root_order: tuple[str, ...] | None = None
+        self.root_fields: dict[str, int] = {}
         self.root_axis = "XYZ"
         self.root_position = np.zeros(3)
         self.root_orientation = np.zeros(3)
@@ -284,6 +285,12 @@ class _ASFParser:
 
     def root_line(self, tokens: list[str], number: int) -> None:
         key, rest = tokens[0], tokens[1:]
+        # as for bone fields, a second value would silently replace the first (a second
+        # order changes how every AMC line is read)
+        if key in self.root_fields:
+            raise self.error(f"root field {key!r} given twice (first at line "
+                             f"{self.root_fields[key]})", number)
+        self.root_fields[key] = number
         if key == "order":
             order = tuple(t.upper() for t in rest)
             if sorted(order) != sorted(ROOT_CHANNELS):

@@ -184,6 +184,10 @@ def read_bvh(path: str | os.PathLike, *, drop_first_frame: bool | str = "auto",
         a number field, or a frame count that does not match the data lines.
     """
     path = Path(path)
+    if isinstance(length_scale, bool) or not isinstance(length_scale, (int, float, np.number)) \
+            or not (np.isfinite(length_scale) and length_scale > 0):
+        raise InputError(f"length_scale must be a finite number > 0 (metres per BVH unit), "
+                         f"got {length_scale!r}")
     lines = read_text(path).split("\n")
     first = next((i for i, line in enumerate(lines) if line.strip()), None)
     if first is None:
@@ -260,6 +264,9 @@ def read_bvh(path: str | os.PathLike, *, drop_first_frame: bool | str = "auto",
         raise InputError(f"drop_first_frame must be True, False or 'auto', got {drop!r}")
     if drop:
         values = values[1:]
+    if len(values) == 0:
+        raise ParseError("no frames" + (" after the dropped T-pose frame" if drop else ""),
+                         path, motion + 2)
     position = np.array([c.startswith("t") for _, c in channels])
     values = values.copy()
     values[:, position] *= length_scale

@@ -66,7 +66,9 @@ def read_cmu_walks(folder: str | os.PathLike, subjects: Iterable[str | int] | No
     folder = Path(folder)
     if not folder.is_dir():
         raise InputError(f"CMU folder {folder} does not exist")
-    files = sorted({*folder.glob("*/*.amc"), *folder.glob("*.amc")},
+    # every case of the suffix, as read_motion accepts it (some copies have ".AMC")
+    files = sorted({p for p in (*folder.glob("*/*"), *folder.glob("*"))
+                    if p.suffix.lower() == ".amc" and p.is_file()},
                    key=lambda p: (split_cmu_name(p) or (p.stem, ""), str(p)))
     wanted = None if subjects is None else {_subject_id(s) for s in subjects}
     if wanted is not None:
