@@ -107,6 +107,22 @@ def test_evaluate_writes_strict_json_for_frames_without_truth(files, tmp_path):
     assert json.loads(text)["per_frame"]["marker_mm"][3] is None
 
 
+def test_evaluate_refuses_another_camera(files, tmp_path, capsys):
+    folder, _ = files
+    out = tmp_path / "track.json"
+    assert main(["track", str(folder / "video.npy"), "--prior", str(folder / "prior.npz"),
+                 "--camera", str(folder / "cam.json"), "--init", str(folder / "truth.json"),
+                 "--particles", "10", "--fps", "30", "--out", str(out), "--quiet"]) == 0
+    Camera.look_at(eye=(0.5, 1.0, 4.0), target=(0.2, 0.9, 0.0), size=(96, 72),
+                   focal=110).save(tmp_path / "other.json")
+    capsys.readouterr()
+    assert main(["evaluate", str(out), str(folder / "truth.json"), "--camera",
+                 str(tmp_path / "other.json")]) == 2
+    assert "is not the camera" in capsys.readouterr().err
+    assert main(["evaluate", str(out), str(folder / "truth.json"), "--camera",
+                 str(folder / "cam.json")]) == 0
+
+
 def test_track_with_background(files, capsys):
     folder, rendering = files
     np.save(folder / "background.npy", np.median(rendering.frames, axis=0))

@@ -4,6 +4,9 @@ from __future__ import annotations
 
 import argparse
 import json
+from pathlib import Path
+
+import numpy as np
 
 __all__ = ["NAME", "HELP", "add_arguments", "run"]
 
@@ -36,10 +39,19 @@ def run(args: argparse.Namespace) -> int:
     extra = {}
     if "angles" in truth:
         extra.update(angles=result.angles, true_angles=truth["angles"])
-    if args.camera and "markers_2d" in truth:
+    if args.camera:
+        from .. import _json
         from ..body import Camera
 
         camera = Camera.load(args.camera)
+        if "markers_2d" not in truth:
+            raise InputError(f"--camera: {args.truth} has no 'markers_2d' to compare the "
+                             f"projected markers with")
+        recorded = _json.read(Path(args.truth), "truth file").get("camera")
+        if isinstance(recorded, dict) and not _same_camera(
+                Camera.from_dict(recorded, source=args.truth), camera):
+            raise InputError(f"--camera {args.camera} is not the camera {args.truth} was "
+                             f"rendered with (its 'camera' entry)")
         extra.update(markers_2d=camera.project(result.markers),
                      true_markers_2d=truth["markers_2d"])
     evaluation = evaluate(result.markers, truth["markers"], **extra)
@@ -50,3 +62,9 @@ def run(args: argparse.Namespace) -> int:
         with open(args.out, "w") as handle:
             json.dump(evaluation.to_dict(), handle, allow_nan=False)
     return 0
+
+
+def _same_camera(a, b) -> bool:
+    """Whether two cameras project alike (sizes equal, matrices equal to round-off)."""
+    return a.size == b.size and all(np.allclose(x, y, rtol=1e-9, atol=1e-9)
+                                    for x, y in ((a.K, b.K), (a.R, b.R), (a.t, b.t)))
