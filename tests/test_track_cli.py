@@ -160,8 +160,10 @@ def test_track_with_moves(files, capsys):
     assert meta["moves"] == 2 and meta["move_scale"] == 0.5
     assert len(meta["move_acceptance"]) == 11
     capsys.readouterr()
-    assert main(base + ["--moves", "-1", "--out", str(folder / "x.json")]) == 2
-    assert "moves" in capsys.readouterr().err
+    with pytest.raises(SystemExit) as exit_:          # refused by the argument parser
+        main(base + ["--moves", "-1", "--out", str(folder / "x.json")])
+    assert exit_.value.code == 2
+    assert "argument --moves: the value must be an integer >= 0" in capsys.readouterr().err
 
 
 def test_track_follows_a_swing_prior_unless_told_not_to(files, tmp_path):

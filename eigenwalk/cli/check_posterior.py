@@ -26,7 +26,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import InputError
-from ._args import seed
+from ._args import positive_int, seed
 
 __all__ = ["NAME", "HELP", "add_arguments", "run", "rebuild_model", "run_background"]
 
@@ -55,7 +55,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "omitted: all. Every dimension is sampled either way")
     parser.add_argument("--steps", type=int, default=2000,
                         help="MCMC steps per walker, burn-in (a quarter) included")
-    parser.add_argument("--walkers", type=int, default=None,
+    parser.add_argument("--walkers", type=positive_int, default=None,
                         help="number of walkers; omitted: max(32, 4 d), d the state dimension")
     parser.add_argument("--seed", type=seed, default=0, help="seed of the MCMC run")
     parser.add_argument("--ancestor", type=_ancestor, default=4,

@@ -10,6 +10,7 @@ from pathlib import Path
 from .._progress import progress
 from ..errors import InputError
 from ..motion import MotionSequence
+from ._args import positive_int
 
 __all__ = ["NAME", "HELP", "add_arguments", "run", "parse_periods", "collect_files",
            "read_sequences", "read_inputs", "add_model_arguments"]
@@ -186,7 +187,7 @@ def add_model_arguments(parser: argparse.ArgumentParser) -> None:
                         help="candidate gait periods in frames, both ends included (50:250 "
                              "is 0.42-2.1 s at 120 fps); a sequence uses those with two "
                              "full cycles in it")
-    parser.add_argument("--components", type=int, default=5, metavar="Q",
+    parser.add_argument("--components", type=positive_int, default=5, metavar="Q",
                         help="number of eigencurves q (>= 1)")
     parser.add_argument("--label", default=None,
                         help="motion class (e.g. walk): files labelled otherwise are "

@@ -11,7 +11,7 @@ import numpy as np
 
 from .. import _json
 from ..errors import InputError, ParseError
-from ._args import seed
+from ._args import nonnegative_int, positive_int, seed
 
 __all__ = ["NAME", "HELP", "add_arguments", "run", "read_init", "read_background"]
 
@@ -34,7 +34,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "(3, radians); a ground-truth file (per-frame lists) also works, "
                              "its first frame is used")
     parser.add_argument("--out", required=True, help="output track JSON")
-    parser.add_argument("--particles", type=int, default=1000, help="number of particles N")
+    parser.add_argument("--particles", type=positive_int, default=1000, help="number of particles N")
     parser.add_argument("--seed", type=seed, default=0, help="random seed")
     parser.add_argument("--model", choices=("cyclic", "random-walk"), default="cyclic",
                         help="temporal prior")
@@ -43,7 +43,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--fps", type=float, default=None,
                         help="video frame rate in frames/s (default: the file's, else the "
                              "prior's)")
-    parser.add_argument("--samples", type=int, default=64,
+    parser.add_argument("--samples", type=positive_int, default=64,
                         help="surface samples per limb n_s")
     parser.add_argument("--anchor", type=float, default=0.0,
                         help="weight in [0, 1] of the initial appearance template (0: the "
@@ -56,7 +56,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--background-weight", type=float, default=None,
                         help="weight per covered pixel w_b of the background term (default: "
                              "LikelihoodParams' background_weight)")
-    parser.add_argument("--moves", type=int, default=0, metavar="K",
+    parser.add_argument("--moves", type=nonnegative_int, default=0, metavar="K",
                         help="Metropolis moves per frame after the update (resample-move; "
                              "each costs one more likelihood evaluation; default 0, the "
                              "paper's plain SIR filter)")
@@ -68,7 +68,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "(by default the cyclic tracker follows it)")
     parser.add_argument("--keep-particles", type=int, nargs="*", default=(), metavar="FRAME",
                         help="frame indices whose particle clouds go into the JSON")
-    parser.add_argument("--n-keep", type=int, default=1000,
+    parser.add_argument("--n-keep", type=positive_int, default=1000,
                         help="particles kept per saved cloud (a random subset)")
     parser.add_argument("--overlay", help="write an AVI with the limbs of the posterior mean "
                                           "drawn on the video")
@@ -161,8 +161,6 @@ def run(args: argparse.Namespace) -> int:
     from ..render import read_video, write_video
     from ..tracking.overlay import draw_overlay
 
-    if args.particles < 1:
-        raise InputError(f"--particles must be >= 1, got {args.particles}")
     if not 0 <= args.anchor <= 1:
         raise InputError(f"--anchor must be in [0, 1], got {args.anchor}")
     if args.fps is not None and not (np.isfinite(args.fps) and args.fps > 0):
