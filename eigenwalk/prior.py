@@ -419,9 +419,13 @@ class CyclicPrior:
         if version != FORMAT_VERSION:
             raise PriorFormatError(f"unsupported format_version {version!r} (this eigenwalk "
                                    f"reads {FORMAT_VERSION})", path)
-        for key in ("fps", "mean_period", "n_samples", "n_components", "n_angles"):
+        for key in ("fps", "mean_period"):
             if not isinstance(header.get(key), (int, float)) or isinstance(header[key], bool):
                 raise PriorFormatError(f"header entry {key!r} is missing or not a number", path)
+        for key in ("n_samples", "n_components", "n_angles"):
+            if not isinstance(header.get(key), int) or isinstance(header[key], bool):
+                raise PriorFormatError(f"header entry {key!r} is missing or not an integer",
+                                       path)
         expected = {
             "mean": (header["n_samples"], header["n_angles"]),
             "components": (header["n_components"], header["n_samples"], header["n_angles"]),

@@ -212,6 +212,8 @@ CORRUPTIONS = {
     "integer mean": (lambda p: _rewrite(p, mean=np.ones((40, 3), dtype=np.int64)),
                      "floating point"),
     "bad header number": (lambda p: _edit_header(p, fps="fast"), "'fps'"),
+    "header count not an integer": (lambda p: _edit_header(p, n_samples=40.0),
+                                    "'n_samples' is missing or not an integer"),
     "header integer too large for a float": (lambda p: _edit_header(p, fps=10**400),
                                              "fps must be a positive number"),
     "NaN in the header": (lambda p: _replace_in_header(p, '"stride_length": ',

@@ -362,12 +362,14 @@ class ParticleFilter:
 
     @property
     def x(self) -> np.ndarray:
-        """Weighted mean of the current cloud, shape (d,)."""
+        """Weighted mean, shape (d,): of the predicted cloud after ``predict``, of the
+        reweighted cloud before any resampling after ``update`` (``x_post``), of the moved
+        cloud after ``move``."""
         return self._current.mean()
 
     @property
     def P(self) -> np.ndarray:
-        """Weighted covariance of the current cloud, shape (d, d)."""
+        """Weighted covariance, shape (d, d), of the cloud :attr:`x` describes."""
         return self._current.cov()
 
     @property
