@@ -154,7 +154,7 @@ def test_tracker_composes_the_heading_with_the_learned_swing() -> None:
     camera = Camera.look_at(eye=(0.0, 1.0, 5.0), target=(0.0, 0.9, 0.0), size=(160, 120),
                             focal=200)
     prior = _swing_prior()
-    tracker = CyclicTracker(prior, body, camera, n_particles=10, rng=0)
+    tracker = CyclicTracker(prior, body, camera, fps=120, n_particles=10, rng=0)
     assert tracker.root_swing
     rotation = np.array([0.1, 2.0, -0.05])
     state = tracker.initial_state(np.zeros(19), [0, 0.9, 0], rotation)
@@ -175,7 +175,7 @@ def test_tracker_composes_the_heading_with_the_learned_swing() -> None:
                                euler_matrix(rotation), atol=1e-12)
     assert np.abs(swing).max() > 0.01
     # without the swing the state's rotation is the body's
-    plain = CyclicTracker(prior, body, camera, n_particles=10, rng=0, root_swing=False)
+    plain = CyclicTracker(prior, body, camera, fps=120, n_particles=10, rng=0, root_swing=False)
     np.testing.assert_allclose(plain.pose(state)[2][0], state[L.rotation])
     with pytest.raises(InputError, match="root_swing"):
         CyclicTracker(small_prior(), body, camera, n_particles=10, root_swing=True)

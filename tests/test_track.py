@@ -1,6 +1,7 @@
 """CyclicTracker / RandomWalkTracker pieces: initial state, pose, model protocol, results."""
 
 import json
+import warnings
 
 import numpy as np
 import pytest
@@ -173,7 +174,7 @@ def test_mean_reference_places_previous_samples_with_the_posterior_mean(world):
                                   frames[1])
     assert not np.allclose(got, ancestor)
     with pytest.raises(InputError, match="reference"):
-        CyclicTracker(prior, body, camera, n_particles=10, reference="previous")
+        CyclicTracker(prior, body, camera, fps=120, n_particles=10, reference="previous")
 
 
 @pytest.mark.parametrize("reference", ["ancestor", "mean"])
@@ -278,7 +279,7 @@ def test_moves_rejuvenate_the_cloud_reproducibly(world):
     frames = rng.integers(0, 256, size=(4, 120, 160), dtype=np.uint8)
     results, trackers = [], []
     for _ in range(2):
-        tracker = CyclicTracker(prior, body, camera, n_particles=40, rng=3, moves=2,
+        tracker = CyclicTracker(prior, body, camera, fps=120, n_particles=40, rng=3, moves=2,
                                 keep_particles=(2,))
         init = tracker.initial_state(np.zeros(19), [0, 0.9, 0], [0, 1.5, 0])
         results.append(tracker.track(frames, init, quiet=True))
@@ -301,7 +302,7 @@ def test_moves_rejuvenate_the_cloud_reproducibly(world):
     assert np.abs(residual[:, std > 0] / std[std > 0]).max() < 8
     assert ((kept.particles[:, phase] >= 0) & (kept.particles[:, phase] < T)).all()
     # without moves the run differs; the step summary reports the acceptance
-    plain = CyclicTracker(prior, body, camera, n_particles=40, rng=3)
+    plain = CyclicTracker(prior, body, camera, fps=120, n_particles=40, rng=3)
     assert not np.array_equal(plain.track(frames, init, quiet=True).states, results[0].states)
     assert 0.0 <= trackers[0].step(frames[0])["acceptance"] <= 1.0
 
@@ -316,3 +317,13 @@ def test_bad_move_arguments_are_rejected(world, kwargs, message):
     body, camera = world
     with pytest.raises(InputError, match=message):
         RandomWalkTracker(body, camera, n_particles=5, **kwargs)
+
+
+def test_a_missing_fps_is_warned_about_when_the_prior_runs_at_a_capture_rate(world):
+    prior = small_prior()                          # 120 frames/s, motion capture's rate
+    with pytest.warns(UserWarning, match="no fps given"):
+        tracker = CyclicTracker(prior, *world, n_particles=10)
+    assert tracker.fps == 120.0
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        CyclicTracker(prior, *world, n_particles=10, fps=30)

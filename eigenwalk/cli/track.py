@@ -209,6 +209,9 @@ def run(args: argparse.Namespace) -> int:
 
         prior = CyclicPrior.load(args.prior)
         fps = args.fps or video_fps or prior.fps
+        if args.fps is None and not video_fps:
+            print(f"note: {args.video} states no frame rate and --fps is not given: "
+                  f"tracking at the prior's {prior.fps:g} frames/s", file=sys.stderr)
         tracker = CyclicTracker(prior, body, camera, fps=fps,
                                 root_swing=False if args.no_root_swing else None, **common)
         init = tracker.initial_state(angles, translation, rotation)

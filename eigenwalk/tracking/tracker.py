@@ -134,7 +134,7 @@ Examples
 --------
 A streaming loop (``frames`` from a video reader)::
 
-    tracker = CyclicTracker(prior, body, camera, n_particles=1000, rng=0)
+    tracker = CyclicTracker(prior, body, camera, n_particles=1000, fps=30, rng=0)
     tracker.start(tracker.initial_state(angles0, translation0, rotation0), frames[0])
     for frame in frames[1:]:
         summary = tracker.step(frame)
@@ -145,6 +145,7 @@ from __future__ import annotations
 
 import numbers
 import time
+import warnings
 from collections.abc import Iterable, Sequence
 
 import numpy as np
@@ -161,6 +162,8 @@ from .state import N_BODY_ANGLES
 
 __all__ = ["CyclicTracker", "RandomWalkTracker", "median_background", "MEDIAN"]
 
+#: Above this frame rate (frames/s) a prior's rate is motion capture's, not a video's.
+_VIDEO_FPS_MAX = 60.0
 
 #: The ``background`` choice that takes the per-pixel temporal median of the frames.
 MEDIAN = "median"
@@ -548,6 +551,12 @@ class CyclicTracker(_Tracker):
         self.fps = float(prior.fps if fps is None else fps)
         if not np.isfinite(self.fps) or self.fps <= 0:
             raise InputError(f"fps must be > 0, got {fps!r}")
+        if fps is None and self.fps > _VIDEO_FPS_MAX:
+            # A 30 frames/s video tracked at motion capture's rate moves the gait four
+            # times too slowly (422 against 101 mm on a CMU render, measured).
+            warnings.warn(f"CyclicTracker: no fps given, so the video is taken to run at "
+                          f"the prior's {self.fps:g} frames/s (its motion capture rate); "
+                          f"pass fps=, the video's frame rate", UserWarning, stacklevel=2)
         dynamics = CyclicDynamics.from_prior(prior, params, stride_length)
         super().__init__(dynamics, body, camera, n_particles=n_particles,
                          likelihood=likelihood, n_samples=n_samples, resample=resample,
