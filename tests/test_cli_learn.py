@@ -87,6 +87,14 @@ def test_learn_bad_input_is_one_line_error(tmp_path, capsys):
     with pytest.raises(SystemExit):
         main(["learn", str(tmp_path), "--out", "p.npz", "--periods", "50-250"])
     assert "LO:HI" in capsys.readouterr().err
+    # output options are checked before any learning: nothing is left half-written
+    assert main(["learn", str(tmp_path / "notes.txt"), "--out", str(tmp_path / "p.npz"),
+                 "--plots", str(tmp_path / "notes.txt")]) == 2
+    assert "is a file; give a folder" in capsys.readouterr().err
+    assert main(["learn", str(tmp_path / "notes.txt"), "--out", str(tmp_path / "p.npz"),
+                 "--report", str(tmp_path)]) == 2
+    assert "is a folder; give a file name" in capsys.readouterr().err
+    assert not (tmp_path / "p.npz").exists()
 
 
 @pytest.mark.parametrize("command", ["learn", "fill"])

@@ -237,6 +237,12 @@ def run(args: argparse.Namespace) -> int:
     out = Path(args.out)
     if out.suffix.lower() != ".npz":
         raise InputError(f"--out must end in .npz, got {args.out!r}")
+    # checked before learning, so that a bad one leaves no partial output behind
+    for option, target in (("--out", args.out), ("--report", args.report)):
+        if target and Path(target).is_dir():
+            raise InputError(f"{option} {target!r} is a folder; give a file name")
+    if args.plots and Path(args.plots).exists() and not Path(args.plots).is_dir():
+        raise InputError(f"--plots {args.plots!r} is a file; give a folder")
     seqs, skipped = read_inputs(args, NAME)
     columns, swing = None, {}
     if args.root_swing:
