@@ -149,6 +149,10 @@ CASES = [
     ("no motion", "MOTION", "MOTIONS", "", "no 'MOTION'"),
     ("infinite value", "1.5 2 3 10 20 30 4 5 6", "1.5 2 3 10 inf 30 4 5 6",
      "1.5 2 3 10 inf 30 4 5 6", "non-finite"),
+    ("digit separator", "1.5 2 3 10 20 30 4 5 6", "1.5 2 3 10 2_0 30 4 5 6",
+     "1.5 2 3 10 2_0 30 4 5 6", "'2_0' is not a number"),
+    ("digit separator in an offset", "OFFSET 0 -10 0\n    CHANNELS",
+     "OFFSET 0 -1_0 0\n    CHANNELS", "OFFSET 0 -1_0 0", "'-1_0' is not a number"),
 ]
 
 

@@ -135,6 +135,8 @@ AMC_CASES = [
      "'two' is not a number"),
     ("non-finite", lambda t: t.replace("femur 1 2 3", "femur 1 inf 3"), "femur 1 inf 3",
      "non-finite"),
+    ("digit separator", lambda t: t.replace("tibia 44", "tibia 4_4"), "tibia 4_4",
+     "'4_4' is not a number"),
     ("unknown bone", lambda t: t.replace("tibia 44", "shin 44"), "shin 44", "unknown bone"),
     ("bad header", lambda t: t.replace(":DEGREES", ":DEGREEZ"), ":DEGREEZ", "bad header"),
     ("junk header", lambda t: t.replace(":FULLY-SPECIFIED", "hello world"), "hello world",
@@ -209,6 +211,7 @@ ASF_CASES = [
      "length unit must be > 0"),
     ("reversed limits", "limits (-160.0 20.0)", "limits (20.0 -160.0)",
      "limits (20.0 -160.0)", "limits of rx are reversed"),
+    ("digit separator", "length 7.5", "length 7_5", "length 7_5", "'7_5' is not a number"),
     ("repeated root field", "   axis XYZ\n", "   axis XYZ\n   order RX RY RZ TX TY TZ\n",
      "order RX RY RZ", "root field 'order' given twice"),
 ]

@@ -6,7 +6,7 @@ from pathlib import Path
 
 from ..errors import ParseError
 
-__all__ = ["read_text"]
+__all__ = ["read_text", "parse_number", "has_digit_separator"]
 
 
 def read_text(path: Path) -> str:
@@ -35,3 +35,25 @@ def read_text(path: Path) -> str:
         return path.read_text(encoding="utf-8-sig")
     except UnicodeDecodeError as exc:
         raise ParseError(f"not a text file ({exc.reason})", path) from None
+
+
+def parse_number(token: str) -> float:
+    """``float(token)``, except that digit separators are refused.
+
+    Python (and numpy, which converts text as Python does) reads ``"18_5852"`` as 185852;
+    in a motion file an underscore inside a number is damage, not a separator.
+
+    Raises
+    ------
+    ValueError
+        When ``token`` is not a number or holds an underscore.
+    """
+    if "_" in token:
+        raise ValueError(f"{token!r} holds an underscore")
+    return float(token)
+
+
+def has_digit_separator(tokens: list[str]) -> bool:
+    """Whether any of ``tokens`` holds an underscore (one pass in C over all of them), so
+    that a reader's fast conversion with numpy can be skipped for :func:`parse_number`."""
+    return "_" in "".join(tokens)

@@ -15,7 +15,7 @@ import numpy as np
 
 from ..errors import ParseError
 from ..motion import MotionSequence
-from ._text import read_text
+from ._text import has_digit_separator, parse_number, read_text
 from ._units import angle_factor
 from .asf import Skeleton, read_asf
 
@@ -49,7 +49,7 @@ def split_cmu_name(path: str | os.PathLike) -> tuple[str, str] | None:
 def _first_bad_number(tokens: list[str]) -> str | None:
     for token in tokens:
         try:
-            float(token)
+            parse_number(token)
         except ValueError:
             return token
     return None
@@ -215,7 +215,7 @@ def _parse_amc(path: Path, text: str, skeleton: Skeleton,
                          path, frame_lines[f])
 
     try:
-        flat = np.array(values, dtype=np.float64)
+        flat = None if has_digit_separator(values) else np.array(values, dtype=np.float64)
     except ValueError:
         flat = None
     count = np.array(line_count, dtype=np.int64)

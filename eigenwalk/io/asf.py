@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import ParseError
-from ._text import read_text
+from ._text import parse_number, read_text
 from ._units import angle_factor, inch_length_scale
 
 __all__ = ["Bone", "Skeleton", "read_asf", "DOF_NAMES", "ROOT_CHANNELS"]
@@ -178,7 +178,7 @@ class _ASFParser:
             raise self.error(f"{what} needs {count} number(s), found {len(tokens)}: "
                              f"{' '.join(tokens)!r}", line)
         try:
-            values = np.array([float(t) for t in tokens])
+            values = np.array([parse_number(t) for t in tokens])
         except ValueError:
             bad = next(t for t in tokens if not _is_float(t))
             raise self.error(f"{what}: {bad!r} is not a number", line) from None
@@ -432,7 +432,7 @@ def _check_tree(parents: dict[str, str], path: Path, line: int) -> None:
 
 def _is_float(token: str) -> bool:
     try:
-        float(token)
+        parse_number(token)
     except ValueError:
         return False
     return True

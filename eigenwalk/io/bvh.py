@@ -19,7 +19,7 @@ import numpy as np
 
 from ..errors import InputError, ParseError
 from ..motion import MotionSequence
-from ._text import read_text
+from ._text import has_digit_separator, parse_number, read_text
 from ._units import angle_factor, inch_length_scale
 from .amc import split_cmu_name
 
@@ -61,7 +61,7 @@ class _Tokens:
     def number(self, what: str) -> float:
         token, line = self.next(what)
         try:
-            value = float(token)
+            value = parse_number(token)
         except ValueError:
             raise ParseError(f"{what}: {token!r} is not a number", self.path, line) from None
         if not np.isfinite(value):
@@ -239,14 +239,15 @@ def read_bvh(path: str | os.PathLike, *, drop_first_frame: bool | str = "auto",
                          motion + 2)
     flat = [token for row in rows for token in row]
     try:
-        values = np.array(flat, dtype=np.float64).reshape(n_frames, width)
+        values = None if has_digit_separator(flat) else \
+            np.array(flat, dtype=np.float64).reshape(n_frames, width)
     except ValueError:
         values = None
     if values is None or not np.isfinite(values).all():
         for offset, row in enumerate(rows):
             for token in row:
                 try:
-                    ok = np.isfinite(float(token))
+                    ok = np.isfinite(parse_number(token))
                 except ValueError:
                     raise ParseError(f"{token!r} is not a number", path,
                                      data_start + offset + 1) from None

@@ -29,7 +29,7 @@ import numpy as np
 from .. import _json
 from ..errors import InputError, ParseError
 from ..motion import MotionSequence
-from ._text import read_text
+from ._text import has_digit_separator, parse_number, read_text
 
 __all__ = ["read_csv", "write_csv", "CSV_FORMAT_VERSION"]
 
@@ -162,7 +162,8 @@ def read_csv(path: str | os.PathLike, *, fps: float | None = None,
                              first + 2 + offset)
     fields = [field.strip() or "nan" for row in body for field in row]
     try:
-        values = np.array(fields, dtype=np.float64).reshape(len(body), width)
+        values = None if has_digit_separator(fields) else \
+            np.array(fields, dtype=np.float64).reshape(len(body), width)
     except ValueError:
         values = None
     if values is None or np.isinf(values).any():
@@ -203,7 +204,7 @@ def _positive_finite(value) -> bool:
 
 def _is_number(text: str) -> bool:
     try:
-        float(text)
+        parse_number(text)
     except ValueError:
         return False
     return True
