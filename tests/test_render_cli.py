@@ -29,7 +29,7 @@ def test_render_cmu_motion(cmu_dir, tmp_path, capsys):
     np.testing.assert_array_equal(read_truth(again)[0].markers_2d, rendering.truth.markers_2d)
 
 
-def test_render_prior_sample(tmp_path):
+def test_render_prior_sample(tmp_path, capsys):
     from eigenwalk.prior import CyclicPrior
 
     T, m = 20, len(BODY_ANGLES)
@@ -43,6 +43,7 @@ def test_render_prior_sample(tmp_path):
     out, truth = tmp_path / "p.avi", tmp_path / "p.json"
     assert main(["render", "--prior", str(tmp_path / "prior.npz"), "--frames", "3", "--size",
                  "96x72", "--out", str(out), "--truth", str(truth), "--quiet"]) == 0
+    assert "rendered 3 frames of 96x72" in capsys.readouterr().out   # --quiet: no bar only
     t, _, _ = read_truth(truth)
     # walks along +x (heading 90 degrees) at 1.3 m per 120 frames
     np.testing.assert_allclose(np.diff(t.translation, axis=0), [[1.3 / 120, 0, 0]] * 2,

@@ -150,7 +150,8 @@ def run(args: argparse.Namespace) -> int:
     if args.save_camera:
         camera.save(args.save_camera)
     n = rendering.truth.n_frames
-    if not args.quiet:
-        print(f"rendered {n} frames of {camera.size[0]}x{camera.size[1]} in {elapsed:.1f} s "
-              f"({n / elapsed:.0f} frames/s) -> {args.out}, truth {args.truth}")
+    # the summary stays with --quiet, which silences the progress bar only (as for learn
+    # and track)
+    print(f"rendered {n} frames of {camera.size[0]}x{camera.size[1]} in {elapsed:.1f} s "
+          f"({n / elapsed:.0f} frames/s) -> {args.out}, truth {args.truth}")
     return 0
