@@ -1,14 +1,18 @@
-"""JSON text parsed with one failure mode for every reader."""
+"""JSON for the readers and writers: one failure mode when parsing, strict values (no NaN)
+when writing."""
 
 from __future__ import annotations
 
 import json
+import math
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from .errors import ParseError
 
-__all__ = ["loads", "read"]
+__all__ = ["loads", "read", "nulls"]
 
 
 def _no_constant(name: str) -> Any:
@@ -31,6 +35,18 @@ def loads(text: str, constants: bool = True) -> Any:
         if isinstance(exc, json.JSONDecodeError):
             raise
         raise json.JSONDecodeError(str(exc), text, 0) from None
+
+
+def nulls(value: Any) -> Any:
+    """A number or an array (nested lists) for strict JSON: NaN and infinities, which it
+    has no words for, become None (null)."""
+    if isinstance(value, np.ndarray):
+        value = value.tolist()
+    if isinstance(value, list):
+        return [nulls(v) for v in value]
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
 
 
 def read(path: Path, what: str = "file") -> Any:

@@ -199,24 +199,13 @@ class Evaluation:
     def to_dict(self) -> dict:
         """Summary plus the per-frame series, as a JSON-ready dict (strict JSON: a value
         that is undefined, such as the error of a frame without true markers, is None)."""
-        out = {key: _json_value(value) for key, value in self.summary().items()}
-        out["per_frame"] = {"marker_mm": _json_value(self.marker_mm)}
+        out = {key: _json.nulls(value) for key, value in self.summary().items()}
+        out["per_frame"] = {"marker_mm": _json.nulls(self.marker_mm)}
         if self.marker_px is not None:
-            out["per_frame"]["marker_px"] = _json_value(self.marker_px)
+            out["per_frame"]["marker_px"] = _json.nulls(self.marker_px)
         if self.angle_deg is not None:
-            out["per_frame"]["angle_deg"] = _json_value(self.angle_deg)
+            out["per_frame"]["angle_deg"] = _json.nulls(self.angle_deg)
         return out
-
-
-def _json_value(value):
-    """``value`` (a number or an array) for strict JSON: NaN and infinities become None."""
-    if isinstance(value, np.ndarray):
-        return [_json_value(v) for v in value.tolist()]
-    if isinstance(value, list):
-        return [_json_value(v) for v in value]
-    if isinstance(value, float) and not np.isfinite(value):
-        return None
-    return value
 
 
 def evaluate(markers: np.ndarray, true_markers: np.ndarray, *,

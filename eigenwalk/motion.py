@@ -2,29 +2,18 @@
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
 
+from ._numbers import real
 from .errors import InputError
 
 __all__ = ["MotionSequence", "TRANSLATION_SUFFIXES"]
 
 #: Column-name endings of the columns that hold positions in metres, not angles.
 TRANSLATION_SUFFIXES = (".tx", ".ty", ".tz")
-
-
-def _as_float(value) -> float:
-    """``value`` as a float, NaN unless it is a real number (not a bool or a string, not
-    an integer too large for a float)."""
-    if isinstance(value, (bool, np.bool_, str, bytes)):
-        return math.nan
-    try:
-        return float(value)
-    except (TypeError, ValueError, OverflowError):
-        return math.nan
 
 
 @dataclass(frozen=True, eq=False)
@@ -77,7 +66,7 @@ class MotionSequence:
             raise InputError(f"column names must be unique; repeated: {duplicates}")
         if np.isinf(angles).any():
             raise InputError("angles contain +-inf; use NaN for missing values")
-        fps = _as_float(self.fps)
+        fps = real(self.fps)
         if not np.isfinite(fps) or fps <= 0:
             raise InputError(f"fps must be a positive number, got {self.fps!r}")
         for field_name in ("subject", "trial", "label", "source"):

@@ -27,6 +27,7 @@ import numpy as np
 from scipy.interpolate import CubicSpline
 
 from . import _json
+from ._numbers import positive, real
 from ._random import as_generator
 from .errors import InputError, PriorFormatError
 from .io._npz import read_npz_arrays
@@ -50,23 +51,6 @@ def _float_array(value: Any, name: str, ndim: int) -> np.ndarray:
     if array.ndim != ndim:
         raise InputError(f"{name} must have {ndim} dimension(s), got shape {array.shape}")
     return array
-
-
-def _is_real_type(value: Any) -> bool:
-    """Whether ``value`` is a real number of a numeric type (a bool is not)."""
-    return (isinstance(value, (int, float, np.integer, np.floating))
-            and not isinstance(value, (bool, np.bool_)))
-
-
-def _real(value: Any) -> float:
-    """``value`` as a float: NaN when it is not a real number, +-inf for an integer too
-    large for a float (which JSON headers can hold)."""
-    if not _is_real_type(value):
-        return math.nan
-    try:
-        return float(value)
-    except OverflowError:
-        return math.inf if value > 0 else -math.inf
 
 
 def _finite(array: np.ndarray, name: str) -> None:
@@ -183,12 +167,12 @@ class CyclicPrior:
         if len(set(names)) != m:
             raise InputError(f"names must be unique, got {names}")
         for name, value in (("fps", fps), ("mean_period", mean_period)):
-            number = _real(value)
-            if not (math.isfinite(number) and number > 0):
+            if not positive(value):
                 raise InputError(f"{name} must be a positive number, got {reprlib.repr(value)}")
-        stride = _real(stride_length)
-        if math.isinf(stride) or stride < 0 or (math.isnan(stride)
-                                                and not _is_real_type(stride_length)):
+        stride = real(stride_length)
+        # NaN (unknown) only as a float NaN, not as what is no number at all
+        if math.isinf(stride) or stride < 0 or (math.isnan(stride) and not isinstance(
+                stride_length, (float, np.floating))):
             raise InputError(f"stride_length must be a number >= 0 or NaN, got "
                              f"{reprlib.repr(stride_length)}")
         metadata = {} if metadata is None else dict(metadata)

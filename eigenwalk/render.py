@@ -30,10 +30,9 @@ from . import _json
 from ._progress import progress
 from ._random import as_generator
 from .body import BODY_ANGLES, LIMB_NAMES, MARKER_NAMES, Body, Camera
-from .body.rotations import euler_matrix, xyz_angles
 from .errors import InputError, ParseError
 from .io._npz import read_npz_arrays
-from .learn.swing import ROOT_SWING
+from .learn.swing import ROOT_SWING, compose_swing
 from .motion import MotionSequence
 
 __all__ = ["Renderer", "RenderedFrame", "Rendering", "Truth", "render_walk", "walk_from_prior",
@@ -782,9 +781,7 @@ def walk_from_prior(prior, body: Body, n_frames: int,
                    + speed * np.arange(n_frames)[:, None] * direction)
     rotation = np.tile([0.0, float(heading), 0.0], (n_frames, 1))
     if all(name in names for name in ROOT_SWING):
-        swing = values[:, [names.index(n) for n in ROOT_SWING]]
-        rotation = xyz_angles(euler_matrix(rotation, "XYZ") @ euler_matrix(swing, "XYZ"),
-                              near=rotation)
+        rotation = compose_swing(rotation, values[:, [names.index(n) for n in ROOT_SWING]])
     return MotionSequence(np.hstack([angles, translation, rotation]),
                           BODY_ANGLES + ROOT_TRANSLATION + ROOT_ROTATION, fps=fps,
                           label="walk", source="prior sample")

@@ -3,8 +3,11 @@
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
 
-__all__ = ["seed", "positive_int", "nonnegative_int"]
+from ..errors import InputError
+
+__all__ = ["seed", "positive_int", "nonnegative_int", "require_folders"]
 
 
 def seed(text: str) -> int:
@@ -30,3 +33,12 @@ def positive_int(text: str) -> int:
 def nonnegative_int(text: str) -> int:
     """An integer >= 0 (a first frame)."""
     return _integer(text, 0, "the value")
+
+
+def require_folders(**outputs: str | None) -> None:
+    """Refuse output files (option name without dashes -> path or None) whose folder does
+    not exist, before the command's work: a long run would otherwise be lost at the end.
+    """
+    for option, target in outputs.items():
+        if target is not None and not Path(target).resolve().parent.is_dir():
+            raise InputError(f"--{option}: the folder of {target!r} does not exist")

@@ -26,7 +26,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import InputError
-from ._args import positive_int, seed
+from ._args import positive_int, require_folders, seed
 
 __all__ = ["NAME", "HELP", "add_arguments", "run", "rebuild_model", "run_background"]
 
@@ -213,10 +213,6 @@ def rebuild_model(result: Any, *, prior_path: str | None, camera_path: str,
                          result.states[0], reference=metadata.get("reference", "ancestor"))
 
 
-#: File types of --plot (those every matplotlib backend for files writes).
-_PLOT_FORMATS = frozenset({"png", "pdf", "svg", "jpg", "jpeg", "eps", "ps"})
-
-
 def run_background(recorded: str | None, given: str | None, frames: np.ndarray
                    ) -> np.ndarray | None:
     """The background image of a run's background term, from its metadata and the option.
@@ -272,13 +268,13 @@ def run(args: argparse.Namespace) -> int:
 
     if args.plot is not None:
         # checked before the MCMC run, which takes minutes, not after it
-        suffix = Path(args.plot).suffix.lower().lstrip(".")
-        if suffix not in _PLOT_FORMATS:
+        from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+        formats = FigureCanvasAgg.get_supported_filetypes()
+        if Path(args.plot).suffix.lower().lstrip(".") not in formats:
             raise InputError(f"--plot {args.plot!r}: the file type must be one of "
-                             f"{', '.join(sorted(_PLOT_FORMATS))}")
-    for option, target in (("--out", args.out), ("--plot", args.plot)):
-        if target is not None and not Path(target).resolve().parent.is_dir():
-            raise InputError(f"{option}: the folder of {target!r} does not exist")
+                             f"{', '.join(sorted(formats))}")
+    require_folders(out=args.out, plot=args.plot)
     result = TrackResult.load(args.track)
     metadata = result.metadata
     if args.steps < 2:

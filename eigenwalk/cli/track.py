@@ -11,7 +11,7 @@ import numpy as np
 
 from .. import _json
 from ..errors import InputError, ParseError
-from ._args import nonnegative_int, positive_int, seed
+from ._args import nonnegative_int, positive_int, require_folders, seed
 
 __all__ = ["NAME", "HELP", "add_arguments", "run", "read_init", "read_background"]
 
@@ -166,10 +166,7 @@ def run(args: argparse.Namespace) -> int:
     if args.fps is not None and not (np.isfinite(args.fps) and args.fps > 0):
         raise InputError(f"--fps must be a positive number of frames per second, got "
                          f"{args.fps}")
-    # Before the work: a missing output folder would otherwise lose the whole run.
-    for option, target in (("--out", args.out), ("--overlay", args.overlay)):
-        if target is not None and not Path(target).resolve().parent.is_dir():
-            raise InputError(f"{option}: the folder of {target!r} does not exist")
+    require_folders(out=args.out, overlay=args.overlay)
     if args.model != "cyclic" and args.prior:
         raise InputError("--prior is not used by --model random-walk (its prior is the "
                          "random walk itself)")

@@ -119,22 +119,19 @@ class BoundModel:
                 f"{type(self.model).__name__}.transition_log_density returned shape "
                 f"{out.shape} for {x.shape[0]} particles; expected ({x.shape[0]},) (step {t})")
         if not (out < np.inf).all():
-            bad = ~(out < np.inf)
-            first = int(np.flatnonzero(bad)[0])
-            raise ModelError(
-                f"{type(self.model).__name__}.transition_log_density returned "
-                f"{int(bad.sum())} NaN or +inf value(s) at step {t} (first at particle "
-                f"{first}: {out[first]}); return -inf for impossible transitions instead")
+            raise self.invalid_values(out, t, "transition_log_density", "transitions")
         return out
 
-    def invalid_values(self, ll: np.ndarray, t: int) -> ModelError:
-        """The error for NaN or +inf entries of ``ll`` (found by the caller)."""
-        bad = ~(ll < np.inf)
+    def invalid_values(self, values: np.ndarray, t: int, method: str = "log_likelihood",
+                       impossible: str = "states") -> ModelError:
+        """The error for NaN or +inf entries of what ``method`` returned (found by the
+        caller), which should give -inf for impossible ``impossible``."""
+        bad = ~(values < np.inf)
         first = int(np.flatnonzero(bad)[0])
         return ModelError(
-            f"{type(self.model).__name__}.log_likelihood returned {int(bad.sum())} NaN or "
-            f"+inf value(s) at step {t} (first at particle {first}: {ll[first]}); return "
-            "-inf for impossible states instead")
+            f"{type(self.model).__name__}.{method} returned {int(bad.sum())} NaN or "
+            f"+inf value(s) at step {t} (first at particle {first}: {values[first]}); return "
+            f"-inf for impossible {impossible} instead")
 
 
 def normalise_log_weights(log_weights: np.ndarray) -> tuple[np.ndarray, float]:

@@ -6,7 +6,7 @@ from pathlib import Path
 
 from ..errors import ParseError
 
-__all__ = ["read_text", "parse_number", "has_digit_separator"]
+__all__ = ["read_text", "parse_number", "is_number", "has_digit_separator"]
 
 
 def read_text(path: Path) -> str:
@@ -51,6 +51,15 @@ def parse_number(token: str) -> float:
     if "_" in token:
         raise ValueError(f"{token!r} holds an underscore")
     return float(token)
+
+
+def is_number(token: str) -> bool:
+    """Whether :func:`parse_number` reads ``token``."""
+    try:
+        parse_number(token)
+    except ValueError:
+        return False
+    return True
 
 
 def has_digit_separator(tokens: list[str]) -> bool:

@@ -15,7 +15,7 @@ import numpy as np
 
 from ..errors import ParseError
 from ..motion import MotionSequence
-from ._text import has_digit_separator, parse_number, read_text
+from ._text import has_digit_separator, is_number, read_text
 from ._units import angle_factor
 from .asf import Skeleton, read_asf
 
@@ -44,15 +44,6 @@ def split_cmu_name(path: str | os.PathLike) -> tuple[str, str] | None:
     """
     match = _CMU_NAME.match(Path(path).stem)
     return (match.group(1), match.group(2)) if match else None
-
-
-def _first_bad_number(tokens: list[str]) -> str | None:
-    for token in tokens:
-        try:
-            parse_number(token)
-        except ValueError:
-            return token
-    return None
 
 
 def read_amc(path: str | os.PathLike, skeleton: Skeleton | str | os.PathLike | None = None,
@@ -243,7 +234,7 @@ def _raise_bad_value(path: Path, values: list[str], count: np.ndarray,
                      line_number: list[int], flat: np.ndarray | None) -> None:
     ends = np.cumsum(count)
     if flat is None:
-        bad = _first_bad_number(values)
+        bad = next(t for t in values if not is_number(t))
         index = values.index(bad)
         message = f"{bad!r} is not a number"
     else:

@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import ParseError
-from ._text import parse_number, read_text
+from ._text import is_number, parse_number, read_text
 from ._units import angle_factor, inch_length_scale
 
 __all__ = ["Bone", "Skeleton", "read_asf", "DOF_NAMES", "ROOT_CHANNELS"]
@@ -180,7 +180,7 @@ class _ASFParser:
         try:
             values = np.array([parse_number(t) for t in tokens])
         except ValueError:
-            bad = next(t for t in tokens if not _is_float(t))
+            bad = next(t for t in tokens if not is_number(t))
             raise self.error(f"{what}: {bad!r} is not a number", line) from None
         allowed = ~np.isnan(values) if infinite else np.isfinite(values)
         if not allowed.all():
@@ -429,13 +429,6 @@ def _check_tree(parents: dict[str, str], path: Path, line: int) -> None:
             seen.add(node)
             node = parents.get(node, "root")
 
-
-def _is_float(token: str) -> bool:
-    try:
-        parse_number(token)
-    except ValueError:
-        return False
-    return True
 
 
 def read_asf(path: str | os.PathLike) -> Skeleton:

@@ -17,6 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .._numbers import positive
 from ..errors import InputError, ParseError
 from ..motion import MotionSequence
 from ._text import has_digit_separator, parse_number, read_text
@@ -184,8 +185,7 @@ def read_bvh(path: str | os.PathLike, *, drop_first_frame: bool | str = "auto",
         a number field, or a frame count that does not match the data lines.
     """
     path = Path(path)
-    if isinstance(length_scale, bool) or not isinstance(length_scale, (int, float, np.number)) \
-            or not (np.isfinite(length_scale) and length_scale > 0):
+    if not positive(length_scale):
         raise InputError(f"length_scale must be a finite number > 0 (metres per BVH unit), "
                          f"got {length_scale!r}")
     lines = read_text(path).split("\n")

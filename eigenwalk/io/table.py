@@ -27,9 +27,10 @@ from pathlib import Path
 import numpy as np
 
 from .. import _json
+from .._numbers import positive
 from ..errors import InputError, ParseError
 from ..motion import MotionSequence
-from ._text import has_digit_separator, parse_number, read_text
+from ._text import has_digit_separator, is_number, read_text
 
 __all__ = ["read_csv", "write_csv", "CSV_FORMAT_VERSION"]
 
@@ -76,7 +77,7 @@ def write_csv(path: str | os.PathLike, seq: MotionSequence) -> Path:
     for name in seq.names:
         # what read_csv would split, strip or take for a number
         if any(c in name for c in ',"\n\r') or name != name.strip() or not name \
-                or _is_number(name):
+                or is_number(name):
             raise InputError(f"column name {name!r} cannot be written to CSV")
     buffer = io.StringIO()
     buffer.write(_PREFIX + json.dumps(_metadata(seq)) + "\n")
@@ -149,7 +150,7 @@ def read_csv(path: str | os.PathLike, *, fps: float | None = None,
     repeated = sorted({n for n in names if names.count(n) > 1})
     if repeated:
         raise ParseError(f"repeated column name(s) {repeated}", path, first + 1)
-    if any(_is_number(n) for n in names):
+    if any(is_number(n) for n in names):
         raise ParseError(f"the header row holds numbers, not names: {rows[0][:4]}", path,
                          first + 1)
     body = rows[1:]
@@ -170,11 +171,11 @@ def read_csv(path: str | os.PathLike, *, fps: float | None = None,
         for offset, row in enumerate(body):
             for name, field in zip(names, row):
                 text = field.strip() or "nan"
-                if not _is_number(text) or math.isinf(float(text)):
+                if not is_number(text) or math.isinf(float(text)):
                     raise ParseError(f"column {name!r}: {field!r} is not a finite number",
                                      path, first + 2 + offset)
     file_fps = meta.get("fps")
-    if file_fps is not None and not _positive_finite(file_fps):
+    if file_fps is not None and not positive(file_fps):
         raise ParseError(f"the metadata's fps {file_fps!r} is not a positive number", path, 1)
     for key in ("subject", "trial", "label"):
         if meta.get(key) is not None and not isinstance(meta[key], str):
@@ -185,26 +186,9 @@ def read_csv(path: str | os.PathLike, *, fps: float | None = None,
         raise InputError(f"fps={fps} disagrees with the file's fps {file_fps} ({path})")
     if fps is None:
         raise ParseError("the file states no frame rate; pass fps=", path, 1)
-    if not _positive_finite(fps):
+    if not positive(fps):
         raise ParseError(f"bad frame rate {fps!r}", path, 1)
     return MotionSequence(values, names, fps=fps, subject=meta.get("subject"),
                           trial=meta.get("trial"), label=label or meta.get("label"),
                           source=str(path))
 
-
-def _positive_finite(value) -> bool:
-    """Whether ``value`` is a real number (not a bool), finite and > 0."""
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
-        return False
-    try:
-        return math.isfinite(float(value)) and value > 0
-    except OverflowError:
-        return False
-
-
-def _is_number(text: str) -> bool:
-    try:
-        parse_number(text)
-    except ValueError:
-        return False
-    return True

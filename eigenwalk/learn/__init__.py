@@ -6,7 +6,8 @@
 - :func:`learn_prior`: the three in a row, giving a :class:`~eigenwalk.prior.CyclicPrior`;
 - :func:`fill_missing`: gap filling of motion capture from the same model;
 - :func:`add_root_swing`: the root's rotation about its heading trend as three more
-  cyclic channels (:data:`ROOT_SWING`), for ``learn_prior(..., root_swing=True)``.
+  cyclic channels (:data:`ROOT_SWING`), for ``learn_prior(..., root_swing=True)``;
+  :func:`compose_swing` puts a swing back on a heading.
 """
 
 from __future__ import annotations
@@ -16,8 +17,9 @@ from .fill import fill_missing
 from .fpca import FunctionalPCA
 from .period import DEFAULT_PERIODS, PeriodEstimate, estimate_period, snr_curve
 from .pipeline import LearnedModel, fit_model, learn_prior
-from .swing import ROOT_SWING, add_root_swing, root_swing
+from .swing import ROOT_SWING, add_root_swing, compose_swing, root_swing
 
 __all__ = ["snr_curve", "estimate_period", "PeriodEstimate", "DEFAULT_PERIODS", "align",
            "Alignment", "PeriodicSpline", "FunctionalPCA", "learn_prior", "fill_missing",
-           "fit_model", "LearnedModel", "ROOT_SWING", "add_root_swing", "root_swing"]
+           "fit_model", "LearnedModel", "ROOT_SWING", "add_root_swing", "compose_swing",
+           "root_swing"]

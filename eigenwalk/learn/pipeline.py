@@ -15,7 +15,7 @@ from ..motion import MotionSequence
 from .align import Alignment, align
 from .fpca import FunctionalPCA
 from .period import DEFAULT_PERIODS, PeriodEstimate, estimate_period
-from .swing import SWING_WINDOW
+from .swing import ROOT_SWING, SWING_WINDOW, add_root_swing
 
 if TYPE_CHECKING:
     from ..prior import CyclicPrior
@@ -90,8 +90,6 @@ def with_root_swing(seqs: Sequence[MotionSequence], columns: Sequence[str] | Non
     columns : tuple of str
         ``columns`` followed by :data:`~eigenwalk.learn.ROOT_SWING`.
     """
-    from .swing import ROOT_SWING, add_root_swing
-
     if columns is not None and not isinstance(columns, str):
         columns = [c for c in columns if c not in ROOT_SWING]
     columns = learning_columns(seqs, columns)

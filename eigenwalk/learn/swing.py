@@ -29,15 +29,15 @@ The tracker's measurements with and without the swing are in
 
 from __future__ import annotations
 
-import numbers
-
 import numpy as np
 
+from .._numbers import positive
 from ..body.rotations import euler_matrix, xyz_angles
 from ..errors import InputError
 from ..motion import MotionSequence
 
-__all__ = ["ROOT_SWING", "ROOT_ROTATION", "SWING_WINDOW", "root_swing", "add_root_swing"]
+__all__ = ["ROOT_SWING", "ROOT_ROTATION", "SWING_WINDOW", "root_swing", "add_root_swing",
+           "compose_swing"]
 
 #: Columns of the root's rotation relative to its heading trend (radians, XYZ Euler).
 ROOT_SWING = ("root.swing_rx", "root.swing_ry", "root.swing_rz")
@@ -84,8 +84,7 @@ def root_swing(rotation: np.ndarray, fps: float, window: float = SWING_WINDOW) -
     if rotation.ndim != 2 or rotation.shape[1] != 3:
         raise InputError(f"rotation must have shape (T, 3), got {rotation.shape}")
     for name, value, unit in (("fps", fps, ""), ("window", window, " seconds")):
-        if isinstance(value, bool) or not isinstance(value, numbers.Real) \
-                or not (np.isfinite(value) and value > 0):
+        if not positive(value):
             raise InputError(f"{name} must be > 0{unit}, got {value!r}")
     seen = ~np.isnan(rotation).any(axis=1)
     out = np.full(rotation.shape, np.nan)
@@ -106,6 +105,25 @@ def root_swing(rotation: np.ndarray, fps: float, window: float = SWING_WINDOW) -
     posture = euler_matrix(xyz_angles(relative).mean(axis=0), "XYZ")
     out[kept] = xyz_angles(posture.T @ relative)
     return out
+
+
+def compose_swing(heading: np.ndarray, swing: np.ndarray) -> np.ndarray:
+    """The root rotation R = H S of a heading frame H and a swing S (the inverse of
+    :func:`root_swing` up to the posture), as XYZ Euler angles.
+
+    Parameters
+    ----------
+    heading, swing : array_like, shape (..., 3)
+        XYZ Euler angles of H and S, radians.
+
+    Returns
+    -------
+    ndarray, shape (..., 3)
+        The angles of H S nearest ``heading``'s (so that they stay on its Euler branch,
+        continuous over frames as the heading is).
+    """
+    heading = np.asarray(heading, dtype=np.float64)
+    return xyz_angles(euler_matrix(heading, "XYZ") @ euler_matrix(swing, "XYZ"), near=heading)
 
 
 def add_root_swing(seq: MotionSequence, window: float = SWING_WINDOW) -> MotionSequence:

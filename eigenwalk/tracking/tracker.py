@@ -150,9 +150,12 @@ from collections.abc import Iterable, Sequence
 
 import numpy as np
 
+from .. import _json
+from .._numbers import positive
 from .._progress import progress
 from .._random import as_generator
 from ..body.rotations import euler_matrix, xyz_angles
+from ..learn.swing import ROOT_SWING, compose_swing
 from ..errors import InputError
 from .dynamics import CyclicDynamics, CyclicParams, RandomWalkDynamics, RandomWalkParams
 from .likelihood import LikelihoodParams, LimbMixtureLikelihood, check_frame
@@ -238,8 +241,7 @@ class _Tracker:
         self.n_keep = None if n_keep is None else int(n_keep)
         if isinstance(moves, bool) or not isinstance(moves, numbers.Integral) or moves < 0:
             raise InputError(f"moves must be an integer >= 0, got {moves!r}")
-        if isinstance(move_scale, bool) or not isinstance(move_scale, numbers.Real) \
-                or not (np.isfinite(move_scale) and move_scale > 0):
+        if not positive(move_scale):
             raise InputError(f"move_scale must be a number > 0, got {move_scale!r}")
         #: Metropolis moves per frame after the update (0: the paper's plain SIR).
         self.moves = int(moves)
@@ -408,8 +410,7 @@ class _Tracker:
         if self.likelihood.template is not None and self.likelihood.params.anchor > 0:
             # The appearance template (L, n_s) grey levels, null where not visible, so
             # that a saved anchored run's likelihood can be rebuilt.
-            metadata["template"] = [[None if np.isnan(v) else float(v) for v in row]
-                                    for row in self.likelihood.template]
+            metadata["template"] = _json.nulls(self.likelihood.template)
         metadata.update(self._metadata())
         return TrackResult(states=states, angles=angles, translation=translation,
                            rotation=rotation, markers=markers, ess=np.array(self._ess),
@@ -521,7 +522,6 @@ class CyclicTracker(_Tracker):
                  rng=None, reference: str = "ancestor", background=None, moves: int = 0,
                  move_scale: float = 0.25, root_swing: bool | None = None) -> None:
         from ..io import CMU_BODY_ANGLES
-        from ..learn.swing import ROOT_SWING
         from ..prior import CyclicPrior
 
         names = list(prior.names)
@@ -581,10 +581,7 @@ class CyclicTracker(_Tracker):
         angles = self.prior.angles(x[:, L.phase], x[:, L.coeffs])[:, self._columns]
         rotation = x[:, L.rotation]
         if self.root_swing:
-            # the angles nearest theta's: continuous over frames, like theta
-            rotation = xyz_angles(euler_matrix(rotation, "XYZ")
-                                  @ euler_matrix(self.swing(x[:, L.phase]), "XYZ"),
-                                  near=rotation)
+            rotation = compose_swing(rotation, self.swing(x[:, L.phase]))
         return angles, x[:, L.translation], rotation
 
     def swing(self, phase: np.ndarray) -> np.ndarray:
