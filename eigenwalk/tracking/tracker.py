@@ -126,6 +126,34 @@ docs reports some measurements on them).
   pattern it was tracked with, but 3-4 nats per frame worse under three other patterns:
   the filter also fits the pattern's noise (on 39_03 seed 0, at 222 mm, the wrong
   trajectory scores better under every pattern in the last 20 frames, by 3-5 nats).
+* A fifth round, set up as the fourth (16 runs, N = 1000; the defaults gave 112.7 mm again,
+  to the digit), tried the translation model and found nothing to keep either:
+
+  - The pelvis' sway, as a prototype outside the package. About a one-second moving
+    average, in the frame of the heading, the root of a CMU walk moves 10-17 mm (sd)
+    forward, vertically and sideways, and most of that is locked to the gait phase: the
+    sideways sway once per cycle (+-15 mm), the vertical bob and the forward surge twice.
+    Learned as three more cyclic channels, the mean of the other walkers' curves leaves
+    2-9 mm of it (16_15: 13.8 -> 3.6 mm sideways). Adding the mean cycle's sway to the
+    state's translation gave 101.3 mm on the four walks, but 111.2 against 97.5 mm on the
+    ten validation walks (30 runs), so it is not in the package.
+  - Less translation noise, with or without the sway: (0.005, 0.0025, 0.005) m per frame
+    129.3 mm with the sway and 128.5 without; (0.003, 0.002, 0.003) 128.1 mm with it; and
+    (0.003, 0.005, 0.003) with ``forward_std`` 0.008, so that the noise sideways to the
+    heading (depth, for this camera) is what is cut, 141.0 mm with it and 133.6 without
+    (mean drift ratios 2.6-3.2). Only a vertical 0.0025 m, with the sway, came near
+    (109.7 mm, drift 1.89). The filter needs the depth noise, although depth is where its
+    error lies.
+  - The walk's true stride (``stride_length``) as an oracle: 110.5 mm, and 120.0 and
+    124.3 mm with the two smaller translation noises. The stride is not what limits the
+    depth. Nor could a tracker predict it well: leaving one subject out at a time, a
+    linear fit of the 44 training sequences' strides to their mean coefficients misses by
+    7.2% (rms), to their cadence by 8.5%, against 9.6% for the mean stride, and a
+    walker's leg length does not explain it (subject 07 walks 1.54-2.19 leg lengths per
+    stride).
+  - Two Metropolis moves after each update at N = 5000 (seeds 0-3): 108.9 mm against 95.2 mm
+    without, at 3 times the CPU time (83 s a run against 28 s).
+
 * The baseline's ``RandomWalkParams`` are unchanged: a rotation noise of 0.002 did not help
   it (1502 and 1228 mm against 1160 and 1484 mm on 16_15 and 07_03, seed 0); the anchor
   does (345 and 347 mm).
