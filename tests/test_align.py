@@ -8,6 +8,7 @@ from scipy.interpolate import BSpline
 
 from eigenwalk import InputError, MotionSequence
 from eigenwalk.learn import PeriodicSpline, align, estimate_period
+from eigenwalk.learn.align import periodic_basis
 
 from conftest import TRAINING_SUBJECTS
 
@@ -94,6 +95,32 @@ def test_planted_offsets_are_recovered():
     assert min(misfit) < 0.03
 
 
+@pytest.mark.parametrize("seed", range(10))
+def test_planted_offsets_are_recovered_for_random_shapes(seed):
+    # Random smooth references of four harmonics: from all offsets 0 (the paper's start)
+    # the iteration ended far from the planted offsets on every such set tried.
+    rng = np.random.default_rng(seed)
+    harmonics = np.arange(1, 5)
+    amplitudes = rng.standard_normal((4, harmonics.size, 2)) / harmonics[:, None]
+
+    def reference(x):
+        w = 2 * np.pi * np.asarray(x)[:, None, None] * harmonics
+        return (amplitudes[..., 0] * np.cos(w) + amplitudes[..., 1] * np.sin(w)).sum(-1)
+
+    periods, offsets, seqs = [], [], []
+    for i in range(6):
+        p = int(rng.integers(100, 140))
+        o = int(rng.integers(0, p)) if i else 0
+        t = np.arange(int(rng.integers(3 * p, 5 * p)))
+        z = reference(((t + o) % p) / p) + 0.01 * rng.standard_normal((t.size, 4))
+        seqs.append(MotionSequence(z, [f"j{a}.rx" for a in range(4)]))
+        periods.append(p)
+        offsets.append(o)
+    result = align(seqs, periods)
+    assert result.converged
+    np.testing.assert_array_equal(result.offsets, offsets)
+
+
 def test_errors_non_increasing_and_equal_to_direct_residual():
     periods = [120, 131, 109, 140]
     seqs = make_sequences(periods, [0, 60, 20, 90], [400, 420, 380, 450], noise=0.2)
@@ -164,7 +191,22 @@ def test_cmu_training_alignment_converges(cmu_dir):
     result = align(seqs, periods)
     assert result.converged
     assert np.all(np.diff(result.errors) <= 1e-9 * result.errors[0])
-    assert result.errors[-1] < 0.6 * result.errors[0]
+    # against the least-squares reference of the unaligned walks (all offsets 0)
+    index, weight = [], []
+    for s, p in zip(seqs, periods):
+        i, w = periodic_basis((np.arange(s.n_frames) % p) / p, 20)
+        index.append(i)
+        weight.append(w)
+    index, weight = np.concatenate(index), np.concatenate(weight)
+    design = np.zeros((index.shape[0], 20))
+    np.add.at(design, (np.arange(index.shape[0])[:, None], index), weight)
+    angles = np.concatenate([s.angles for s in seqs])
+    unaligned = 0.0
+    for a in range(angles.shape[1]):
+        seen = ~np.isnan(angles[:, a])
+        fit = np.linalg.lstsq(design[seen], angles[seen, a], rcond=None)[0]
+        unaligned += np.sum((angles[seen, a] - design[seen] @ fit) ** 2)
+    assert result.errors[-1] < 0.6 * unaligned
     # after alignment the left knee flexes hardest at one common phase in every trial
     knee = seqs[0].index("ltibia.rx")
     peaks = []

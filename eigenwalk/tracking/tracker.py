@@ -11,7 +11,10 @@ frame-0 pose plus noise) of CMU training walks 16_15, 07_03, 08_04 and 39_03, ea
 with a prior learned without its subject (and without the subject that may be the same
 person), two seeds each, N = 1000; figures are the mean 3D marker error over those 8 runs.
 No choice below was made by looking at the evaluation subjects (the tracking page of the
-docs reports some measurements on them).
+docs reports some measurements on them). Every figure below was measured with priors whose
+alignment started from all offsets 0; since it starts from the first sequence
+(:func:`eigenwalk.learn.align`), the defaults give 113.3 mm on the 16 runs of the fourth
+round (112.7 mm before).
 
 * Heading and rotation noise (``CyclicParams.rotation_std``): 0.002 rad per frame instead
   of 0.005. With the anchored likelihood: 98 mm against 125 mm.
