@@ -8,6 +8,7 @@ from scipy.linalg import subspace_angles
 
 from eigenwalk import InputError, MotionSequence
 from eigenwalk.learn import FunctionalPCA
+from eigenwalk.learn.fpca import dissect_cycles
 
 T, M, Q = 100, 3, 3
 NAMES = ("a.rx", "b.rx", "c.rx")
@@ -189,6 +190,9 @@ def test_bad_parameters_are_rejected():
         FunctionalPCA().fit(seqs, periods, [0, 0, periods[2]])
     with pytest.raises(InputError, match="not fitted"):
         FunctionalPCA().transform(np.zeros((1, T, M)))
+    # the last samples of a cycle need the next cycle's first frame (was an IndexError)
+    with pytest.raises(InputError, match="margin must be an integer >= 1"):
+        dissect_cycles(seqs, periods, offsets, margin=0)
 
 
 def test_more_components_than_the_cycles_span_is_an_error():

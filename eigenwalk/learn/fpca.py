@@ -113,7 +113,8 @@ def dissect_cycles(seqs: Sequence[MotionSequence], periods: Sequence[int],
     n_intervals : int
         Spline intervals per cycle.
     margin : int
-        Frames of the neighbouring cycles included in each cycle's fit.
+        Frames of the neighbouring cycles included in each cycle's fit (>= 1: the samples
+        after the cycle's last frame interpolate towards the next cycle's first).
     penalty : float
         Weight of the squared second differences of the spline coefficients, relative to
         one observation.
@@ -137,7 +138,7 @@ def dissect_cycles(seqs: Sequence[MotionSequence], periods: Sequence[int],
                          f"{offsets!r}")
     n_samples = _check_count("n_samples", n_samples, 4)
     n_intervals = _check_count("n_intervals", n_intervals, 1)
-    margin = _check_count("margin", margin, 0)
+    margin = _check_count("margin", margin, 1)
     if not (isinstance(penalty, (int, float, np.integer, np.floating)) and penalty >= 0
             and np.isfinite(penalty)):
         raise InputError(f"penalty must be a finite number >= 0, got {penalty!r}")
