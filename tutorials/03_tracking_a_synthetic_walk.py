@@ -26,8 +26,10 @@
 # walks of different subjects (`EIGENWALK_TUTORIAL_SYNTHETIC=1` forces them). Set
 # `EIGENWALK_TUTORIAL_SMALL=1` for a quick run (12 frames at 320x240, 200 particles: a few
 # seconds). The full settings (100 frames at 640x480, 1000 particles, three trackers)
-# take a few minutes; in one run they gave a mean 3D marker error of 90 mm with the
-# paper's likelihood, 76 mm anchored and 954 mm for the random-walk baseline.
+# take under a minute on two cores; seeded as below, they give a mean 3D marker error of
+# 105 mm with the paper's likelihood, 70 mm anchored and 954 mm for the random-walk
+# baseline (other seeds differ by tens of millimetres: see the user guide's tracking
+# page).
 # With a static camera, the trackers' `background="median"` option adds a term that scores
 # samples against the scene without the person (the per-pixel median of the frames); it
 # helps the paper's likelihood and the baseline most (see the user guide's tracking page).

@@ -28,7 +28,8 @@ NAME = "demo"
 HELP = ("run the pipeline on the CMU training walks when found (else synthetic walks): learn "
         "a prior, render a held-out walk, track it with the prior and with the random-walk "
         "baseline, evaluate; writes prior.npz, report.json, plots/, video.avi, truth.json, "
-        "track.json, overlay.avi, error.png, ess.png and metrics.json to --out")
+        "camera.json, track.json, track_random_walk.json, overlay.avi, error.png, ess.png "
+        "and metrics.json to --out")
 
 
 @dataclass
