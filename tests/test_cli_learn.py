@@ -47,6 +47,25 @@ def test_learn_writes_prior_report_and_plots(walk_files, tmp_path, capsys):
     assert "learned" in capsys.readouterr().out
 
 
+def test_learn_reads_csv_without_metadata_given_fps(walk_files, tmp_path, capsys):
+    folder, walks = walk_files
+    plain = tmp_path / "plain"
+    plain.mkdir()
+    for i, walk in enumerate(walks):
+        lines = write_csv(tmp_path / "tmp.csv", walk).read_text().splitlines()
+        (plain / f"walk{i}.csv").write_text("\n".join(lines[1:]) + "\n")
+    out = tmp_path / "plain.npz"
+    args = ["learn", str(plain), "--out", str(out), "--components", "3", "--periods",
+            "60:200", "--quiet"]
+    assert main(args) == 2
+    assert "no frame rate" in capsys.readouterr().err
+    assert main(args + ["--fps", str(walks[0].fps)]) == 0
+    assert CyclicPrior.load(out).fps == walks[0].fps
+    with pytest.raises(SystemExit):
+        main(args + ["--fps", "0"])
+    assert "--fps" in capsys.readouterr().err
+
+
 def test_learn_root_swing_adds_the_swing_columns(walk_files, tmp_path, capsys):
     from eigenwalk import learn_prior
     from eigenwalk.learn import ROOT_SWING

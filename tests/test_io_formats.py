@@ -189,3 +189,16 @@ def test_read_motion_dispatch(tmp_path, seq, cmu_dir):
         read_motion(tmp_path / "m.csv", missing_value=0.0)
     with pytest.raises(ParseError, match="unknown motion file type"):
         read_motion(tmp_path / "m.txt")
+    with pytest.raises(ParseError, match="fps applies to CSV files only"):
+        read_motion(tmp_path / "m.npz", fps=120.0)
+
+
+def test_read_motion_passes_fps_to_a_csv_without_metadata(tmp_path, seq):
+    lines = write_csv(tmp_path / "m.csv", seq).read_text().splitlines()
+    plain = tmp_path / "plain.csv"
+    plain.write_text("\n".join(lines[1:]) + "\n")
+    with pytest.raises(ParseError, match="no frame rate"):
+        read_motion(plain)
+    got = read_motion(plain, fps=seq.fps)
+    assert got.fps == seq.fps and got.names == seq.names
+    np.testing.assert_allclose(got.angles, seq.angles, equal_nan=True)

@@ -5,9 +5,10 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from .._numbers import positive
 from ..errors import InputError
 
-__all__ = ["seed", "positive_int", "nonnegative_int", "require_folders"]
+__all__ = ["seed", "positive_int", "nonnegative_int", "positive_float", "require_folders"]
 
 
 def seed(text: str) -> int:
@@ -33,6 +34,17 @@ def positive_int(text: str) -> int:
 def nonnegative_int(text: str) -> int:
     """An integer >= 0 (a first frame)."""
     return _integer(text, 0, "the value")
+
+
+def positive_float(text: str) -> float:
+    """A finite number > 0 (a frame rate)."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if not positive(value):
+        raise argparse.ArgumentTypeError(f"the value must be a finite number > 0, got {text}")
+    return value
 
 
 def require_folders(**outputs: str | None) -> None:

@@ -10,7 +10,7 @@ from pathlib import Path
 from .._progress import progress
 from ..errors import InputError
 from ..motion import MotionSequence
-from ._args import positive_int
+from ._args import positive_float, positive_int
 
 __all__ = ["NAME", "HELP", "add_arguments", "run", "parse_periods", "collect_files",
            "read_sequences", "read_inputs", "add_model_arguments"]
@@ -96,7 +96,8 @@ def collect_files(paths: list[str]) -> list[Path]:
 
 
 def read_sequences(paths: list[str], missing_value: float | None, label: str | None,
-                   quiet: bool | None) -> tuple[list[MotionSequence], list[str]]:
+                   quiet: bool | None, fps: float | None = None
+                   ) -> tuple[list[MotionSequence], list[str]]:
     """Read every motion file of ``paths``.
 
     Parameters
@@ -111,6 +112,8 @@ def read_sequences(paths: list[str], missing_value: float | None, label: str | N
         takes ``label``; None keeps every file.
     quiet : bool or None
         Progress bar control (None: shown on a terminal only).
+    fps : float or None
+        Frame rate of CSV files without a metadata line (one with it must agree).
 
     Returns
     -------
@@ -130,8 +133,9 @@ def read_sequences(paths: list[str], missing_value: float | None, label: str | N
 
     sequences, skipped = [], []
     for path in progress(collect_files(paths), "read", quiet=quiet, unit="file"):
-        amc = path.suffix.lower() == ".amc"
-        seq = read_motion(path, missing_value=missing_value if amc else None)
+        suffix = path.suffix.lower()
+        seq = read_motion(path, missing_value=missing_value if suffix == ".amc" else None,
+                          fps=fps if suffix == ".csv" else None)
         if label is not None:
             if seq.label not in (None, label):
                 skipped.append(f"{path} (label {seq.label!r}, not {label!r})")
@@ -150,7 +154,7 @@ def read_inputs(args: argparse.Namespace,
     Parameters
     ----------
     args : argparse.Namespace
-        With ``paths``, ``missing_value``, ``label`` and ``quiet``.
+        With ``paths``, ``missing_value``, ``label``, ``fps`` and ``quiet``.
     command : str
         Subcommand name, prefixed to the note printed (to stderr) for each skipped file.
 
@@ -160,7 +164,8 @@ def read_inputs(args: argparse.Namespace,
         As :func:`read_sequences` returns them.
     """
     quiet = True if args.quiet else None
-    seqs, skipped = read_sequences(args.paths, args.missing_value, args.label, quiet)
+    seqs, skipped = read_sequences(args.paths, args.missing_value, args.label, quiet,
+                                   args.fps)
     for note in skipped:
         print(f"eigenwalk {command}: skipped {note}", file=sys.stderr)
     return seqs, skipped
@@ -192,6 +197,9 @@ def add_model_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--label", default=None,
                         help="motion class (e.g. walk): files labelled otherwise are "
                              "skipped and listed, unlabelled ones take it; None keeps all")
+    parser.add_argument("--fps", type=positive_float, default=None, metavar="HZ",
+                        help="frame rate of CSV files without the '# eigenwalk' metadata "
+                             "line (frames/s); one that has it must agree")
     parser.add_argument("--quiet", action="store_true", help="no progress bars")
 
 

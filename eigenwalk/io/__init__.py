@@ -48,7 +48,7 @@ __all__ = [
 
 
 def read_motion(path: str | os.PathLike, *, missing_value: float | None = None,
-                label: str | None = None) -> MotionSequence:
+                label: str | None = None, fps: float | None = None) -> MotionSequence:
     """Read one motion file, choosing the reader by extension.
 
     Parameters
@@ -60,6 +60,9 @@ def read_motion(path: str | os.PathLike, *, missing_value: float | None = None,
         since those write missing values as NaN already.
     label : str, optional
         Motion class recorded on the sequence (kept from the file when None).
+    fps : float, optional
+        For CSV only (see :func:`read_csv`): the frame rate of a file without the metadata
+        line; the other formats state theirs, so given for them it is an error.
 
     Returns
     -------
@@ -69,12 +72,15 @@ def read_motion(path: str | os.PathLike, *, missing_value: float | None = None,
     suffix = path.suffix.lower()
     if missing_value is not None and suffix != ".amc":
         raise ParseError(f"missing_value applies to AMC files only, not {suffix}", path)
+    if fps is not None and suffix != ".csv":
+        raise ParseError(f"fps applies to CSV files only, not {suffix} (which states its "
+                         "frame rate)", path)
     if suffix == ".amc":
         return read_amc(path, missing_value=missing_value, label=label)
     if suffix == ".bvh":
         return read_bvh(path, label=label)
     if suffix == ".csv":
-        return read_csv(path, label=label)
+        return read_csv(path, fps=fps, label=label)
     if suffix == ".npz":
         seq = load_npz(path)
         return seq if label is None else dataclasses.replace(seq, label=label)
