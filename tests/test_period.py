@@ -97,6 +97,17 @@ def test_three_times_the_period_is_reduced():
     assert est.period in (54, 55)
 
 
+@pytest.mark.parametrize("fundamental", [0.15, 0.3, 0.45])
+def test_dominant_second_harmonic_does_not_halve_the_period(fundamental):
+    # the phase means at 50 frames explain 0.83-0.98 of what those at 100 do, but the
+    # fundamental stands far above the noise: the cycle does not repeat within 100 frames
+    t = np.arange(700)
+    rng = np.random.default_rng(5)
+    z = (fundamental * np.sin(2 * np.pi * t / 100) + np.sin(4 * np.pi * t / 100)
+         + 0.02 * rng.standard_normal(t.size))[:, None]
+    assert estimate_period(z, range(30, 300)).period == 100
+
+
 def test_half_period_of_an_antisymmetric_pair_is_not_chosen():
     # left/right legs half a cycle apart: at p/2 they swap, which folds badly
     rng = np.random.default_rng(5)

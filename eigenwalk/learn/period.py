@@ -34,6 +34,21 @@ DEFAULT_PERIODS = range(50, 251)
 #: training walks (0.2 on synthetic ones).
 MULTIPLE_RATIO = 0.8
 
+#: ... and when the best candidate's cycle (its phase means) repeats j times within it:
+#: the part of the cycle outside the harmonics that a period of best / j allows is at most
+#: this fraction of the cycle's energy, or at most :data:`REPEAT_NOISE_RATIO` times what the
+#: noise of the phase means puts there. Without this test an angle whose second harmonic
+#: dominates had half its period taken: 0.45 sin(2 pi t / 100) + sin(4 pi t / 100) with
+#: noise 0.02 gave 50 frames (its phase means at 50 explain 0.83 of what those at 100 do);
+#: the CMU foot angle lfoot.rx alone gave half the period in 5 of the 44 training walks
+#: (1 with the test). A period that is not a whole number of frames still passes: its
+#: multiple's cycle is the period's cycle repeated, up to a fraction of a frame of drift
+#: (at most 1.3e-3 of the energy outside the allowed harmonics on synthetic walks of 4-40
+#: cycles of 54.2-120.7 frames).
+REPEAT_FRACTION = 0.01
+#: See :data:`REPEAT_FRACTION`; about 1 for a cycle that repeats exactly plus noise.
+REPEAT_NOISE_RATIO = 10.0
+
 
 def _as_array(seq: MotionSequence | np.ndarray) -> tuple[np.ndarray, tuple[str, ...], str]:
     if isinstance(seq, MotionSequence):
@@ -108,6 +123,43 @@ def _fold_matrix(n_frames: int, periods: np.ndarray) -> tuple[sp.csr_matrix, np.
     indices = row_phase[entry_row] + within * row_period[entry_row]
     fold = sp.csr_matrix((np.ones(nnz), indices, indptr), shape=(n_rows, n_frames))
     return fold, starts
+
+
+def _repeats_within(z: np.ndarray, period: int, j: int) -> bool:
+    """Whether the cycle of ``period`` frames is j repetitions of one of period / j frames,
+    up to :data:`REPEAT_FRACTION` of its energy or :data:`REPEAT_NOISE_RATIO` times the
+    noise of its phase means (see :data:`REPEAT_FRACTION`).
+
+    A cycle of period / j frames (a whole number or not) sampled over ``period`` frames has
+    energy only in the harmonics h of the longer cycle with h divisible by j.
+    """
+    observed = ~np.isnan(z)
+    centred = np.where(observed, z - np.nanmean(z, axis=0), 0.0)
+    phase = np.arange(z.shape[0]) % period
+    counts = np.zeros((period, z.shape[1]))
+    sums = np.zeros((period, z.shape[1]))
+    np.add.at(counts, phase, observed)
+    np.add.at(sums, phase, centred)
+    means = np.divide(sums, counts, out=np.zeros_like(sums), where=counts > 0)
+    residual = np.sum(np.where(observed, centred - means[phase], 0.0) ** 2, axis=0)
+    dof = observed.sum(axis=0) - (counts > 0).sum(axis=0)
+    noise = residual / np.maximum(dof, 1)
+    # each harmonic's share of sum_k means_k^2 (Parseval, real FFT)
+    spectrum = np.abs(np.fft.rfft(means, axis=0)) ** 2 / period
+    spectrum[1:(period + 1) // 2] *= 2.0
+    off = spectrum[np.arange(spectrum.shape[0]) % j != 0].sum(axis=0)
+    energy = spectrum.sum(axis=0)
+    if off.sum() <= REPEAT_FRACTION * energy.sum():
+        return True
+    used = (noise > 0) & (energy > 0)
+    if not used.any():
+        return False
+    # expected off-harmonic energy of pure noise: its share (1 - 1/j) of the variance of
+    # the phase means, sum_k noise / n_k
+    expected = (1.0 - 1.0 / j) * np.sum(np.divide(1.0, counts, out=np.zeros_like(counts),
+                                                  where=counts > 0), axis=0)
+    ratio = np.sum(off[used] / noise[used]) / np.sum(expected[used])
+    return bool(ratio <= REPEAT_NOISE_RATIO)
 
 
 def _fold_statistics(z: np.ndarray, periods: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -268,7 +320,9 @@ def estimate_period(seq: MotionSequence | np.ndarray,
     The maximiser ``best`` is therefore replaced by its sub-multiple of largest ``j``
     (the SNR's local maximum within 3% of ``best / j``) whose phase means explain at
     least :data:`MULTIPLE_RATIO` (0.8) of the variance fraction (mean over angles) that
-    the maximiser's explain.
+    the maximiser's explain, provided the maximiser's cycle is j repetitions of a shorter
+    one (see :data:`REPEAT_FRACTION`; an angle dominated by its second harmonic would
+    otherwise get half its period).
 
     Parameters
     ----------
@@ -297,7 +351,8 @@ def estimate_period(seq: MotionSequence | np.ndarray,
     for j in range(2, int(usable[best] // usable[0]) + 1):
         centre = usable[best] / j
         candidate = _local_max(usable, total, centre, max(1.0, 0.03 * centre))
-        if candidate >= 0 and explained[candidate] >= MULTIPLE_RATIO * explained[best]:
+        if (candidate >= 0 and explained[candidate] >= MULTIPLE_RATIO * explained[best]
+                and _repeats_within(z, int(usable[best]), j)):
             chosen = candidate
     return PeriodEstimate(period=int(usable[chosen]), periods=usable, snr=total,
                           snr_per_angle=per_angle, names=names, best=int(usable[best]))
