@@ -209,3 +209,29 @@ def test_more_components_than_the_cycles_span_is_an_error():
     repeated = np.repeat(rng.standard_normal((2, T, M)), 3, axis=0)
     with pytest.raises(InputError, match="fewer than n_components=2 directions"):
         FunctionalPCA(n_components=2)._fit_matrix(repeated, np.ones(repeated.shape, bool))
+
+
+def test_components_stay_orthonormal_when_one_singular_value_is_tiny():
+    # s_3 / s_1 about 3e-6: directions a' u / s from the Gram matrix were orthonormal to
+    # 1e-5 only, and CyclicPrior refused them
+    rng = np.random.default_rng(3)
+    n_rows, n_t, m, q = 60, 100, 3, 3
+    phase = np.arange(n_t) / n_t
+
+    def smooth():
+        out = np.zeros((n_t, m))
+        for a in range(m):
+            for f in range(8):
+                out[:, a] += rng.normal() / (1 + f) * np.cos(2 * np.pi * f * phase
+                                                            + rng.uniform(0, 6.3))
+        return out
+
+    mean = smooth()
+    basis = np.linalg.qr(np.stack([smooth() for _ in range(q)]).reshape(q, -1).T)[0].T
+    scores = rng.standard_normal((n_rows, q)) * np.array([3.0, 1.5, 1e-5])
+    x = mean + (scores @ basis).reshape(n_rows, n_t, m)
+    fpca = FunctionalPCA(n_components=q)._fit_matrix(x, np.ones(x.shape, bool))
+    flat = fpca.components_.reshape(q, -1)
+    np.testing.assert_allclose(flat @ flat.T, np.eye(q), atol=1e-12)
+    exact = np.linalg.svd((x - x.mean(axis=0)).reshape(n_rows, -1), compute_uv=False)[:q]
+    np.testing.assert_allclose(fpca.singular_values_, exact, rtol=1e-9)

@@ -45,21 +45,23 @@ def _cycle_basis(x: np.ndarray, low: float, high: float, n_intervals: int) -> np
 def _top_singular(a: np.ndarray, q: int) -> tuple[np.ndarray, np.ndarray]:
     """Leading q singular triplets of ``a`` (R, D) as scores ``U S`` (R, q) and ``V'`` (q, D).
 
-    Through the eigenvectors of the smaller Gram matrix: an order of magnitude faster than
-    a full SVD for the few hundred cycles of a training set, and accurate to rounding for
-    the well-separated leading values that matter here.
+    Through the eigenvectors of the smaller Gram matrix (an order of magnitude faster than
+    a full SVD for the few hundred cycles of a training set), which give the leading
+    subspace; an SVD of ``a`` projected onto it then gives the triplets. Without that last
+    step the directions ``a' u / s`` of the small Gram eigenvalues lose orthogonality as
+    the squared ratio of singular values: at s_q / s_1 = 3e-6 they were orthonormal to
+    1e-5 only, which the prior refuses.
     """
     gram = a @ a.T if a.shape[0] <= a.shape[1] else a.T @ a
     n = gram.shape[0]
     k = min(q, n)
     # only the k leading eigenpairs are computed (LAPACK's MRRR driver)
     values, vectors = scipy.linalg.eigh(gram, subset_by_index=[n - k, n - 1])
-    values, vectors = values[::-1], vectors[:, ::-1]
-    s = np.sqrt(np.maximum(values, 0.0))
-    if a.shape[0] <= a.shape[1]:
-        vt = (a.T @ vectors / np.where(s > 0, s, 1.0)).T
-        return vectors * s, vt
-    return a @ vectors, vectors.T
+    vectors = vectors[:, ::-1]
+    basis = a.T @ vectors if a.shape[0] <= a.shape[1] else vectors      # (D, k)
+    basis = np.linalg.qr(basis)[0]
+    u, s, w = np.linalg.svd(a @ basis, full_matrices=False)
+    return u * s, w @ basis.T
 
 
 @dataclass
