@@ -156,6 +156,9 @@ round (112.7 mm before).
     stride).
   - Two Metropolis moves after each update at N = 5000 (seeds 0-3): 108.9 mm against 95.2 mm
     without, at 3 times the CPU time (83 s a run against 28 s).
+  - Priors of 3 and 8 eigencurves instead of 5, with the alignment started from the first
+    sequence: 96.2 and 127.4 mm against 113.3 mm; on the ten validation walks 3 gave 110.4
+    against 100.0 mm (30 runs), so the prior keeps the paper's 5.
 
 * The baseline's ``RandomWalkParams`` are unchanged: a rotation noise of 0.002 did not help
   it (1502 and 1228 mm against 1160 and 1484 mm on 16_15 and 07_03, seed 0); the anchor
