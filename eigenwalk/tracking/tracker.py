@@ -159,6 +159,11 @@ round (112.7 mm before).
   - Priors of 3 and 8 eigencurves instead of 5, with the alignment started from the first
     sequence: 96.2 and 127.4 mm against 113.3 mm; on the ten validation walks 3 gave 110.4
     against 100.0 mm (30 runs), so the prior keeps the paper's 5.
+  - Requiring a sample to be visible at t-1 too (front-facing and not occluded at the
+    ancestor's state; at the true states 2.4% of the visible samples are not, with a mean
+    squared grey difference of about 1012 against 45): over 8 runs (seeds 0-1) 111 -> 146
+    mm with the anchor 0.5 and 232 -> 206 mm without, so the likelihood keeps testing
+    visibility at t only.
 
 * The baseline's ``RandomWalkParams`` are unchanged: a rotation noise of 0.002 did not help
   it (1502 and 1228 mm against 1160 and 1484 mm on 16_15 and 07_03, seed 0); the anchor
