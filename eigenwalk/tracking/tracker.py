@@ -164,6 +164,12 @@ round (112.7 mm before).
     squared grey difference of about 1012 against 45): over 8 runs (seeds 0-1) 111 -> 146
     mm with the anchor 0.5 and 232 -> 206 mm without, so the likelihood keeps testing
     visibility at t only.
+  - Five independent trackers of N = 1000 per run, keeping the one with the largest log
+    evidence (the sum of its per-frame ``log_likelihood``): 96.9 mm over the 16 runs,
+    against 117.4 mm for one of them, 103.5 mm for their markers averaged and 95.2 mm for
+    one tracker of N = 5000. The evidence ranks the five only weakly (Spearman
+    correlation with the error -0.15 on average; the best one is picked in 8 runs of 16),
+    although the best of the five would give 74.3 mm.
 
 * The baseline's ``RandomWalkParams`` are unchanged: a rotation noise of 0.002 did not help
   it (1502 and 1228 mm against 1160 and 1484 mm on 16_15 and 07_03, seed 0); the anchor
