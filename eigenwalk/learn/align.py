@@ -268,17 +268,25 @@ def _offset_errors(folded: _Folded, grid: np.ndarray) -> np.ndarray:
     return folded.total + wrapped.sum(axis=0)
 
 
-def _first_offsets(folded: list[_Folded], design: "_Design", starts: np.ndarray) -> np.ndarray:
-    """Offsets (n,) against the reference fitted to the first sequence alone (offset 0)."""
+def _first_sequence_grid(folded: list[_Folded], design: "_Design",
+                         starts: np.ndarray) -> np.ndarray:
+    """The reference fitted to the first sequence alone, at every sequence's phase grid."""
     values, counts = _stack(folded, np.zeros(len(folded), dtype=np.int64))
     # only the first sequence's rows of the stacked phase sums count
     values[starts[1]:] = 0.0
     counts[starts[1]:] = 0.0
-    grid = design.basis @ design.fit(values, counts).coefficients
-    offsets = np.zeros(len(folded), dtype=np.int64)
+    return design.basis @ design.fit(values, counts).coefficients
+
+
+def _improve_offsets(folded: list[_Folded], grid: np.ndarray, starts: np.ndarray,
+                     offsets: np.ndarray) -> None:
+    """Move every offset but the first (in place) to its least error against ``grid``."""
     for i in range(1, len(folded)):
-        offsets[i] = int(np.argmin(_offset_errors(folded[i], grid[starts[i]:starts[i + 1]])))
-    return offsets
+        candidate = _offset_errors(folded[i], grid[starts[i]:starts[i + 1]])
+        best = int(np.argmin(candidate))
+        # move only on a clear gain: rounding must not swap equal offsets
+        if candidate[best] < candidate[offsets[i]] - 1e-12 * max(folded[i].total, 1.0):
+            offsets[i] = best
 
 
 def align(seqs: Sequence[MotionSequence], periods: Sequence[int], n_knots: int = 20,
@@ -344,19 +352,15 @@ def align(seqs: Sequence[MotionSequence], periods: Sequence[int], n_knots: int =
         at_grid = design.basis @ fitted.coefficients      # the spline at every j / p(i)
         return fitted, at_grid, _error(folded, values, counts, at_grid)
 
-    offsets = _first_offsets(folded, design, starts)
+    offsets = np.zeros(len(data), dtype=np.int64)
+    _improve_offsets(folded, _first_sequence_grid(folded, design, starts), starts, offsets)
     reference, grid, error = refit(offsets)
     errors = [error]
     converged = False
     n_iter = 0
     while n_iter < max_iter:
         n_iter += 1
-        for i in range(1, len(data)):
-            candidate = _offset_errors(folded[i], grid[starts[i]:starts[i + 1]])
-            best = int(np.argmin(candidate))
-            # move only on a clear gain: rounding must not swap equal offsets
-            if candidate[best] < candidate[offsets[i]] - 1e-12 * max(folded[i].total, 1.0):
-                offsets[i] = best
+        _improve_offsets(folded, grid, starts, offsets)
         reference, grid, error = refit(offsets)
         errors.append(error)
         previous, current = errors[-2], errors[-1]

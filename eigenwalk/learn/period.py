@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from collections.abc import Iterable
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 import scipy.sparse as sp
@@ -125,25 +126,35 @@ def _fold_matrix(n_frames: int, periods: np.ndarray) -> tuple[sp.csr_matrix, np.
     return fold, starts
 
 
-def _repeats_within(z: np.ndarray, period: int, j: int) -> bool:
-    """Whether the cycle of ``period`` frames is j repetitions of one of period / j frames,
-    up to :data:`REPEAT_FRACTION` of its energy or :data:`REPEAT_NOISE_RATIO` times the
-    noise of its phase means (see :data:`REPEAT_FRACTION`).
+class _Folding(NamedTuple):
+    """Every candidate's fold: per candidate and angle (P, m) the ``snr`` (NaN where
+    undefined), the ``explained`` fraction of the variance and the ``noise``; per phase
+    row (sum of periods, m) the ``sums`` of the centred angles and their ``counts``;
+    candidate i owns rows ``starts[i]`` to ``starts[i] + periods[i]``."""
+
+    snr: np.ndarray
+    explained: np.ndarray
+    noise: np.ndarray
+    sums: np.ndarray
+    counts: np.ndarray
+    starts: np.ndarray
+    periods: np.ndarray
+
+
+def _repeats_within(folding: _Folding, index: int, j: int) -> bool:
+    """Whether the cycle of candidate ``index`` is j repetitions of one of period / j
+    frames, up to :data:`REPEAT_FRACTION` of its energy or :data:`REPEAT_NOISE_RATIO` times
+    the noise of its phase means (see :data:`REPEAT_FRACTION`).
 
     A cycle of period / j frames (a whole number or not) sampled over ``period`` frames has
     energy only in the harmonics h of the longer cycle with h divisible by j.
     """
-    observed = ~np.isnan(z)
-    centred = np.where(observed, z - np.nanmean(z, axis=0), 0.0)
-    phase = np.arange(z.shape[0]) % period
-    counts = np.zeros((period, z.shape[1]))
-    sums = np.zeros((period, z.shape[1]))
-    np.add.at(counts, phase, observed)
-    np.add.at(sums, phase, centred)
-    means = np.divide(sums, counts, out=np.zeros_like(sums), where=counts > 0)
-    residual = np.sum(np.where(observed, centred - means[phase], 0.0) ** 2, axis=0)
-    dof = observed.sum(axis=0) - (counts > 0).sum(axis=0)
-    noise = residual / np.maximum(dof, 1)
+    rows = slice(folding.starts[index], folding.starts[index] + folding.periods[index])
+    counts = folding.counts[rows]
+    means = np.divide(folding.sums[rows], counts, out=np.zeros_like(counts),
+                      where=counts > 0)
+    noise = folding.noise[index]
+    period = means.shape[0]
     # each harmonic's share of sum_k means_k^2 (Parseval, real FFT)
     spectrum = np.abs(np.fft.rfft(means, axis=0)) ** 2 / period
     spectrum[1:(period + 1) // 2] *= 2.0
@@ -162,9 +173,8 @@ def _repeats_within(z: np.ndarray, period: int, j: int) -> bool:
     return bool(ratio <= REPEAT_NOISE_RATIO)
 
 
-def _fold_statistics(z: np.ndarray, periods: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Signal-to-noise ratio (P, m) of every candidate and angle (NaN where undefined) and
-    the fraction (P, m) of each angle's variance that its phase means explain."""
+def _fold_statistics(z: np.ndarray, periods: np.ndarray) -> _Folding:
+    """Fold ``z`` at every candidate period (see :class:`_Folding`)."""
     observed = ~np.isnan(z)
     n_obs = observed.sum(axis=0)
     centred = np.where(observed, z, 0.0)
@@ -203,7 +213,8 @@ def _fold_statistics(z: np.ndarray, periods: np.ndarray) -> tuple[np.ndarray, np
     snr = np.where(total[None, :] > 0, signal / np.where(noise > 0, noise, 1.0), 0.0)
     fraction = np.where(total[None, :] > 0,
                         explained_sum / np.where(total > 0, total, 1.0)[None, :], 0.0)
-    return np.where(dof > 0, snr, np.nan), fraction
+    return _Folding(np.where(dof > 0, snr, np.nan), fraction, noise, sums, counts, starts,
+                    periods)
 
 
 def _checked(seq, periods) -> tuple[np.ndarray, tuple[str, ...], np.ndarray]:
@@ -264,7 +275,7 @@ def snr_curve(seq: MotionSequence | np.ndarray, periods: Iterable[int] = DEFAULT
     120
     """
     z, _, usable = _checked(seq, periods)
-    snr = _fold_statistics(z, usable)[0]
+    snr = _fold_statistics(z, usable).snr
     if per_angle:
         return usable, snr
     return usable, np.nansum(snr, axis=1)
@@ -343,16 +354,17 @@ def estimate_period(seq: MotionSequence | np.ndarray,
         As :func:`snr_curve`.
     """
     z, names, usable = _checked(seq, periods)
-    per_angle, explained = _fold_statistics(z, usable)
+    folding = _fold_statistics(z, usable)
+    per_angle = folding.snr
     total = np.nansum(per_angle, axis=1)
-    explained = explained.mean(axis=1)
+    explained = folding.explained.mean(axis=1)
     best = int(np.argmax(total))
     chosen = best
     for j in range(2, int(usable[best] // usable[0]) + 1):
         centre = usable[best] / j
         candidate = _local_max(usable, total, centre, max(1.0, 0.03 * centre))
         if (candidate >= 0 and explained[candidate] >= MULTIPLE_RATIO * explained[best]
-                and _repeats_within(z, int(usable[best]), j)):
+                and _repeats_within(folding, best, j)):
             chosen = candidate
     return PeriodEstimate(period=int(usable[chosen]), periods=usable, snr=total,
                           snr_per_angle=per_angle, names=names, best=int(usable[best]))
