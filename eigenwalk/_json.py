@@ -10,6 +10,7 @@ from typing import Any
 
 import numpy as np
 
+from ._files import read_text
 from .errors import ParseError
 
 __all__ = ["loads", "read", "nulls"]
@@ -54,23 +55,16 @@ def read(path: Path, what: str = "file") -> Any:
 
     Parameters
     ----------
-    path : pathlib.Path
-        The file.
-    what : str
-        What the file is, for the messages ("camera file", "truth file", ...).
+    path, what
+        As :func:`eigenwalk._files.read_text`.
 
     Raises
     ------
     ParseError
-        When the file cannot be read, is not UTF-8 text (a PNG given for a JSON file), or
-        is not valid JSON (with the line).
+        As :func:`eigenwalk._files.read_text`, or when the text is not valid JSON (with
+        the line).
     """
-    try:
-        text = path.read_text(encoding="utf-8-sig")
-    except UnicodeDecodeError as error:
-        raise ParseError(f"not a text {what} ({error.reason}); expected JSON", path) from None
-    except OSError as error:
-        raise ParseError(f"cannot read {what}: {error.strerror}", path) from None
+    text = read_text(path, what)
     try:
         return loads(text)
     except json.JSONDecodeError as error:
