@@ -729,10 +729,11 @@ class Body:
         10^4 states take its 12.8 MB output from fresh pages: 3300 page faults, +3 ms,
         measured): ceil(n / m) for the fewest blocks m of at most ``_CHUNK``, so that 10^4
         states are five blocks of 2000, where blocks of 2048 evaluated 240 states twice
-        (2.5% of the time). Where the width does not divide ``n``, the last block overlaps the one
-        before it, whose last states it evaluates again, identically.
+        (2.5% of the time). Where the width does not divide ``n``, the last block overlaps
+        the one before it, whose last states it evaluates again, identically.
         """
-        width = -(-n // -(-n // _CHUNK))
+        n_blocks = -(-n // _CHUNK)
+        width = -(-n // n_blocks)
         work = _Workspace(width, len(self._joint_names), self._n_turns, self._widest_run)
         self._plan(work)
         for start in range(0, n, width):
