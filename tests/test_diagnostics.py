@@ -416,3 +416,41 @@ def test_pf_ess_counts_duplicates_of_a_resampled_cloud(small_case):
     counts = np.bincount(index)
     assert check.pf_ess == pytest.approx(1 / np.sum((counts / x.shape[0]) ** 2))
     assert check.pf_ess < 0.8 * x.shape[0]
+
+
+def _ar1_chain(phi: float, n_steps: int, n_walkers: int, k: int, seed: int) -> np.ndarray:
+    rng = np.random.default_rng(seed)
+    noise = rng.standard_normal((n_steps, n_walkers, k)) * np.sqrt(1.0 - phi * phi)
+    chain = np.empty_like(noise)
+    chain[0] = rng.standard_normal((n_walkers, k))
+    for i in range(1, n_steps):
+        chain[i] = phi * chain[i - 1] + noise[i]
+    return chain
+
+
+def test_autocorrelation_of_ar1_chains_and_of_stuck_walkers() -> None:
+    import warnings
+
+    from eigenwalk.diagnostics.check import autocorrelation
+
+    # AR(1) chains have the integrated autocorrelation time (1 + phi) / (1 - phi).
+    phi, n_steps, n_walkers = 0.6, 20000, 8
+    chain = _ar1_chain(phi, n_steps, n_walkers, 2, seed=3)
+    tau, ess, too_short = autocorrelation(chain)
+    assert not too_short
+    np.testing.assert_allclose(tau, (1 + phi) / (1 - phi), rtol=0.1)
+    np.testing.assert_allclose(ess, n_steps * n_walkers / tau)
+    # A walker stuck in one dimension gave emcee's NaN (and a RuntimeWarning): it is left
+    # out of that dimension's estimate, counts as one draw, and the chain is too short.
+    chain[:, 2, 1] = chain[0, 2, 1]
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        tau_stuck, ess_stuck, too_short = autocorrelation(chain)
+    assert too_short and np.all(np.isfinite(tau_stuck))
+    assert tau_stuck[0] == tau[0] and ess_stuck[0] == ess[0]
+    np.testing.assert_allclose(tau_stuck[1], (1 + phi) / (1 - phi), rtol=0.1)
+    assert ess_stuck[1] == pytest.approx((n_walkers - 1) * n_steps / tau_stuck[1] + 1)
+    # No walker moved: tau is the chain's length and every walker one draw.
+    chain[:, :, 0] = chain[0, :, 0]
+    tau_none, ess_none, _ = autocorrelation(chain)
+    assert tau_none[0] == n_steps and ess_none[0] == n_walkers

@@ -29,7 +29,8 @@ from .stats import (circular_mean, effective_sample_size, unwrap_around, weighte
 from .target import (FilteringTarget, merge_duplicates, parse_ancestor, validate_cloud,
                      validate_periodic)
 
-__all__ = ["AgreementThresholds", "PosteriorCheck", "posterior_check", "FORMAT_VERSION"]
+__all__ = ["AgreementThresholds", "PosteriorCheck", "posterior_check", "autocorrelation",
+           "FORMAT_VERSION"]
 
 #: Version of the dictionary written by :meth:`PosteriorCheck.to_dict`.
 FORMAT_VERSION = 1
@@ -129,15 +130,17 @@ class PosteriorCheck:
     ks : ndarray, shape (k,)
         Two-sample KS statistics, PF side weighted.
     autocorr_time : ndarray, shape (k,)
-        emcee's integrated autocorrelation time, in steps.
+        emcee's integrated autocorrelation time, in steps, over the walkers that moved
+        (see :func:`autocorrelation`).
     chain_too_short : bool
         True when emcee judged the chain too short for a reliable autocorrelation time
-        (fewer than 50 times the estimate); ``autocorr_time`` then holds the unreliable
-        estimate and ``mcmc_ess`` is optimistic.
+        (fewer than 50 times the estimate) or a walker never moved in some dimension;
+        ``autocorr_time`` then holds the unreliable estimate and ``mcmc_ess`` is optimistic.
     acceptance_fraction : ndarray, shape (n_walkers,)
         Fraction of accepted proposals per walker.
     mcmc_ess : ndarray, shape (k,)
-        MCMC effective sample size, ``S / autocorr_time``.
+        MCMC effective sample size, ``S / autocorr_time`` for S samples when every walker
+        moved (see :func:`autocorrelation`).
     pf_ess : float
         The cloud's effective sample size ``1 / sum w^2`` after merging identical
         particles (their weights add), so that a resampled cloud, whose equal weights
@@ -354,6 +357,54 @@ def _make_backend(path: str | PathLike | None, group: str) -> tuple[Any, str | N
     return backend, str(path)
 
 
+def autocorrelation(chain: np.ndarray) -> tuple[np.ndarray, np.ndarray, bool]:
+    """emcee's integrated autocorrelation time and the effective sample size of a chain.
+
+    A walker that never moved in a dimension (every proposal rejected, common in short
+    chains of a peaked posterior) has no autocorrelation: emcee's estimate divides by its
+    zero variance and returns NaN for the whole dimension. Such walkers are left out of the
+    estimate and count as one independent draw each, and the chain is then reported as too
+    short; where every walker moved, the figures are emcee's own.
+
+    Parameters
+    ----------
+    chain : ndarray, shape (S, W, k)
+        S steps of W walkers in k dimensions (after burn-in).
+
+    Returns
+    -------
+    tau : ndarray, shape (k,)
+        Integrated autocorrelation time in steps (S where no walker moved).
+    ess : ndarray, shape (k,)
+        Effective sample size: (moving walkers) * S / tau plus one per stuck walker
+        (S * W where tau <= 0).
+    too_short : bool
+        True when emcee judged the chain too short (fewer than 50 times tau) or some
+        walker never moved in some dimension.
+    """
+    import emcee
+
+    n_steps, n_walkers, k = chain.shape
+    moved = np.ptp(chain, axis=0) > 0  # (W, k)
+    tau = np.empty(k)
+    ess = np.empty(k)
+    too_short = not moved.all()
+    for d in range(k):
+        walkers = np.flatnonzero(moved[:, d])
+        if walkers.size == 0:
+            tau[d], ess[d] = n_steps, n_walkers
+            continue
+        try:
+            tau[d] = emcee.autocorr.integrated_time(chain[:, walkers, d])[0]
+        except emcee.autocorr.AutocorrError as error:
+            tau[d] = float(np.asarray(error.tau).ravel()[0])
+            too_short = True
+        stuck = n_walkers - walkers.size
+        ess[d] = (walkers.size * n_steps / tau[d] + stuck if tau[d] > 0
+                  else float(n_steps * n_walkers))
+    return tau, ess, too_short
+
+
 def posterior_check(model: Any, prev_particles: np.ndarray, prev_weights: np.ndarray, z: Any,
                     pf_particles: np.ndarray, pf_weights: np.ndarray,
                     n_walkers: int | None = None, n_steps: int = 2000,
@@ -565,12 +616,7 @@ def posterior_check(model: Any, prev_particles: np.ndarray, prev_weights: np.nda
         pass
 
     chain = sampler.get_chain(discard=burn)
-    try:
-        tau_all = np.asarray(sampler.get_autocorr_time(discard=burn), dtype=float)
-        too_short = False
-    except emcee.autocorr.AutocorrError as error:
-        tau_all = np.asarray(error.tau, dtype=float)
-        too_short = True
+    tau_all, ess_all, too_short = autocorrelation(chain)
     column = {int(dim): i for i, dim in enumerate(sample_dims)}
     cols = [column[dim] for dim in dims_t]
     samples = chain.reshape(-1, k)[:, cols]
@@ -578,6 +624,7 @@ def posterior_check(model: Any, prev_particles: np.ndarray, prev_weights: np.nda
         if dim in periodic:
             samples[:, j] = unwrap_around(samples[:, j], centres[dim], periodic[dim])
     tau = tau_all[cols]
+    ess = ess_all[cols]
     mcmc_mean, mcmc_std = weighted_mean_std(samples)
     pf_samples = pf_lin[:, list(dims_t)]
     pf_mean, pf_std = pf_mean_all[list(dims_t)], pf_std_all[list(dims_t)]
@@ -586,7 +633,6 @@ def posterior_check(model: Any, prev_particles: np.ndarray, prev_weights: np.nda
     with np.errstate(divide="ignore", invalid="ignore"):
         smd = np.where(pooled > 0, diff / pooled, np.where(diff == 0, 0.0, np.inf))
         std_ratio = np.where(mcmc_std > 0, pf_std / mcmc_std, np.inf)
-        ess = np.where(tau > 0, samples.shape[0] / tau, float(samples.shape[0]))
     ks = np.array([weighted_ks_statistic(samples[:, j], pf_samples[:, j], None, pf_w)
                    for j in range(len(dims_t))])
     info = {
