@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 
-__all__ = ["real", "positive"]
+__all__ = ["real", "positive", "all_numbers"]
 
 
 def real(value) -> float:
@@ -26,3 +26,12 @@ def positive(value) -> bool:
     """Whether ``value`` is a real number, finite and > 0."""
     number = real(value)
     return math.isfinite(number) and number > 0
+
+
+def all_numbers(value) -> bool:
+    """Whether ``value`` is a number or nested lists of numbers, as JSON holds them: ints
+    and floats, never a bool, text or null (which numpy's conversion would turn into
+    1.0, a parsed number or NaN)."""
+    if isinstance(value, (list, tuple)):
+        return all(all_numbers(v) for v in value)
+    return isinstance(value, (int, float)) and not isinstance(value, bool)

@@ -27,6 +27,7 @@ import cv2
 import numpy as np
 
 from . import _json
+from ._numbers import positive, real
 from ._progress import progress
 from ._random import as_generator
 from .body import BODY_ANGLES, LIMB_NAMES, MARKER_NAMES, Body, Camera
@@ -36,9 +37,9 @@ from .learn.swing import ROOT_SWING, compose_swing
 from .motion import MotionSequence
 
 __all__ = ["Renderer", "RenderedFrame", "Rendering", "Truth", "render_walk", "walk_from_prior",
-           "camera_for_walk", "load_background", "procedural_background", "write_video",
-           "read_video", "write_truth", "read_truth", "load_rendering", "TRUTH_FORMAT",
-           "TRUTH_FORMAT_VERSION", "ROOT_TRANSLATION", "ROOT_ROTATION"]
+           "camera_for_walk", "load_background", "procedural_background", "check_video_output",
+           "write_video", "read_video", "write_truth", "read_truth", "load_rendering",
+           "TRUTH_FORMAT", "TRUTH_FORMAT_VERSION", "ROOT_TRANSLATION", "ROOT_ROTATION"]
 
 TRUTH_FORMAT = "eigenwalk-truth"
 TRUTH_FORMAT_VERSION = 1
@@ -437,6 +438,10 @@ class Renderer:
         zbuf = np.full((height, width), np.inf)
         owner = np.full((height, width), -1, dtype=np.int8)
         coverage = np.zeros(self.body.n_limbs, dtype=np.int64)
+        # The limb nearest at each pixel centre, for visibility: counted like coverage,
+        # so that a limb's visible pixels are a subset of its covered ones (the owner of
+        # the anti-aliased image, at least half a pixel, can take a few more).
+        centre = (np.full((height, width), np.inf), np.full((height, width), -1, dtype=np.int8))
         # far limbs first, so that a near limb's anti-aliased edge blends over them
         mid = transforms[:, :3, :3] @ np.array([0.0, 0.0, 1.0])
         centres = transforms[:, :3, 3] + 0.5 * self.body.limb_lengths[:, None] * mid
@@ -448,8 +453,9 @@ class Renderer:
                                  f"{sorted(chosen)}")
             order = [l for l in order if l in chosen]
         for l in order:
-            self._draw_limb(int(l), transforms[l], image, zbuf, owner, coverage)
-        visible = np.bincount(owner[owner >= 0], minlength=self.body.n_limbs)
+            self._draw_limb(int(l), transforms[l], image, zbuf, owner, coverage, centre)
+        nearest = centre[1]
+        visible = np.bincount(nearest[nearest >= 0], minlength=self.body.n_limbs)
         with np.errstate(divide="ignore", invalid="ignore"):
             visibility = np.where(coverage > 0, visible / np.maximum(coverage, 1), 0.0)
         if blur > 0:
@@ -458,9 +464,9 @@ class Renderer:
             rng = as_generator(rng)
             image = image + np.float32(noise) * rng.standard_normal(image.shape, dtype=np.float32)
         return RenderedFrame(image=image, limb_index=owner, depth=zbuf,
-                             visibility=np.minimum(visibility, 1.0), coverage=coverage)
+                             visibility=visibility, coverage=coverage)
 
-    def _draw_limb(self, l, T, image, zbuf, owner, coverage) -> None:
+    def _draw_limb(self, l, T, image, zbuf, owner, coverage, centre) -> None:
         R_cl, o_c, c, M = self._limb_setup(T, l)
         box = self._bbox(R_cl, o_c, l)
         if box is None:
@@ -480,6 +486,10 @@ class Renderer:
         sl = (slice(cy0 - y0, cy1 - y0), slice(cx0 - x0, cx1 - x0))
         hit, s, px, py, pz, cap = (a[sl] for a in (hit, s, px, py, pz, cap))
         region = (slice(cy0, cy1), slice(cx0, cx1))
+        centre_depth, centre_owner = (a[region] for a in centre)   # views
+        nearer = hit & (s < centre_depth)
+        centre_depth[nearer] = s[nearer]
+        centre_owner[nearer] = l
         alpha = hit.astype(np.float32)
         value = np.zeros(hit.shape + ((3,) if self.colour else ()), dtype=np.float32)
         if hit.any():
@@ -667,6 +677,9 @@ def render_walk(motion: MotionSequence, body: Body, camera: Camera, background=N
         if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < low:
             raise InputError(f"{what} must be an integer >= {low}, got {value!r}")
     available = len(range(start, motion.n_frames, step))
+    if available == 0:
+        raise InputError(f"start={start} is beyond the last frame of {motion.describe()} "
+                         f"({motion.n_frames} frames)")
     if frames is None:
         frames = available
     if isinstance(frames, bool) or not isinstance(frames, (int, np.integer)) or frames < 1:
@@ -776,6 +789,11 @@ def walk_from_prior(prior, body: Body, n_frames: int,
     if pelvis_height is None:
         rest = body.markers(np.zeros(19), np.zeros(3), np.zeros(3))
         pelvis_height = float(-rest[MARKER_NAMES.index("lankle"), 1]) + 0.08
+    for value, what in ((heading, "heading"), (pelvis_height, "pelvis_height")):
+        if not np.isfinite(real(value)):
+            raise InputError(f"{what} must be a finite number, got {value!r}")
+    if np.shape(start) != (2,) or not all(np.isfinite(real(v)) for v in start):
+        raise InputError(f"start must be two finite numbers (x, z) in metres, got {start!r}")
     direction = np.array([np.sin(heading), 0.0, np.cos(heading)])
     translation = (np.array([start[0], pelvis_height, start[1]])
                    + speed * np.arange(n_frames)[:, None] * direction)
@@ -835,6 +853,43 @@ def camera_for_walk(translation: np.ndarray, size: Sequence[int] = (640, 480),
 
 # -- files ----------------------------------------------------------------------------------
 
+def check_video_output(path: str | os.PathLike, size: tuple[int, int],
+                       codec: str | None = None) -> str:
+    """Refuse a video :func:`write_video` could not write, before any frame is made.
+
+    Parameters
+    ----------
+    path : str or path-like
+        The video file; its folder must exist.
+    size : (int, int)
+        Frame width and height in pixels; both must be even (OpenCV's encoders round odd
+        sizes down, so the video would not match its camera).
+    codec : str, optional
+        FourCC; None picks the default of :func:`write_video`.
+
+    Returns
+    -------
+    str
+        The codec to use.
+
+    Raises
+    ------
+    InputError
+        Naming what is wrong.
+    """
+    if codec is None:
+        codec = "mp4v" if Path(path).suffix.lower() == ".mp4" else "MJPG"
+    if len(codec) != 4:
+        raise InputError(f"codec must be a four-character code, got {codec!r}")
+    width, height = size
+    if width % 2 or height % 2:
+        raise InputError(f"video frames must have an even width and height, got "
+                         f"{width}x{height} (for {str(path)!r})")
+    if not Path(path).parent.is_dir():
+        raise InputError(f"the folder of {str(path)!r} does not exist")
+    return codec
+
+
 def write_video(path: str | os.PathLike, frames: np.ndarray, fps: float,
                 codec: str | None = None) -> None:
     """Write frames to a video file with OpenCV.
@@ -850,21 +905,12 @@ def write_video(path: str | os.PathLike, frames: np.ndarray, fps: float,
         FourCC; default ``"mp4v"`` for ``.mp4`` and ``"MJPG"`` (lossy) otherwise;
         ``"FFV1"`` in ``.avi`` is lossless where OpenCV's FFmpeg has it.
     """
-    if codec is None:
-        codec = "mp4v" if Path(path).suffix.lower() == ".mp4" else "MJPG"
     frames = np.asarray(frames)
     if frames.dtype != np.uint8 or frames.ndim not in (3, 4) or len(frames) == 0:
         raise InputError(f"frames must be a non-empty uint8 array (T, H, W[, 3]), got "
                          f"{frames.dtype} {frames.shape}")
-    if len(codec) != 4:
-        raise InputError(f"codec must be a four-character code, got {codec!r}")
     height, width = frames.shape[1:3]
-    if width % 2 or height % 2:
-        # OpenCV's encoders round odd sizes down, so the video would not match its camera
-        raise InputError(f"video frames must have an even width and height, got "
-                         f"{width}x{height} (for {str(path)!r})")
-    if not Path(path).parent.is_dir():
-        raise InputError(f"the folder of {str(path)!r} does not exist")
+    codec = check_video_output(path, (width, height), codec)
     writer = cv2.VideoWriter(str(path), cv2.VideoWriter_fourcc(*codec), float(fps),
                              (width, height), True)
     if not writer.isOpened():
@@ -1030,8 +1076,14 @@ def read_truth(path: str | os.PathLike) -> tuple[Truth, Camera, dict]:
                              f"({n},) + {shape}", path=path)
         arrays[key] = value
     camera = Camera.from_dict(data["camera"], source=str(path))
-    truth = Truth(fps=float(data["fps"]), **arrays)
-    return truth, camera, dict(data.get("metadata", {}))
+    if not positive(data["fps"]):
+        raise ParseError(f"field 'fps' must be a positive number, got {data['fps']!r}",
+                         path=path)
+    metadata = data.get("metadata", {})
+    if not isinstance(metadata, dict):
+        raise ParseError(f"field 'metadata' must be a JSON object, got "
+                         f"{type(metadata).__name__}", path=path)
+    return Truth(fps=float(data["fps"]), **arrays), camera, dict(metadata)
 
 
 def load_rendering(video: str | os.PathLike, truth: str | os.PathLike) -> Rendering:

@@ -213,6 +213,10 @@ def test_batch_and_single_agree():
     # leading shapes broadcast: one pose, many translations
     moved = body.limb_transforms(angles[0, 0], translation[:, 0], rotation[0, 0])
     np.testing.assert_allclose(moved[1, :, :3, :3], batch[0, 0, :, :3, :3], atol=1e-12)
+    # an empty batch is a batch too
+    empty = body.limb_transforms(angles[:0], translation[:0], rotation[:0])
+    assert empty.shape == (0, 3, 10, 4, 4)
+    assert body.markers(np.zeros((2, 0, 19)), np.zeros(3), np.zeros(3)).shape == (2, 0, 15, 3)
 
 
 def test_blocks_of_a_large_batch_agree_with_single_states(trial):
@@ -286,6 +290,10 @@ def test_bad_inputs():
     with pytest.raises(InputError, match="positive"):
         Body.default(radii={"torso": (0.1, -0.1)})
     assert Body.default(radii={"head": 0.1}).limb_radii[1].tolist() == [0.1, 0.1]
+    with pytest.raises(InputError, match="radius of 'torso' must be a number or two"):
+        Body.default(radii={"torso": (0.1, 0.2, 0.3)})
+    with pytest.raises(InputError, match="radius of 'torso'"):
+        Body.default(radii={"torso": "wide"})
 
 
 def test_non_finite_inputs_are_rejected_by_name_and_index():

@@ -77,6 +77,24 @@ def test_camera_json_missing_field(tmp_path, field):
         Camera.load(path)
 
 
+@pytest.mark.parametrize("field, value, message", [
+    ("size", "[Infinity, 480]", "size must be .width, height. in pixels, got .inf, 480"),
+    ("size", '["640", "480"]', "'size' must be numbers"),
+    ("size", "[true, true]", "'size' must be numbers"),
+    ("K", '[["800", 0, 320], [0, 800, 240], [0, 0, 1]]', "'K' must be numbers"),
+    ("t", "[0, 0, null]", "'t' must be numbers"),
+    ("R", "[[1, 0], [0, 1, 0], [0, 0, 1]]", "'R' must have shape"),
+])
+def test_camera_json_values_must_be_numbers(tmp_path, field, value, message):
+    # numpy would read text as numbers, true as 1 and null as NaN; inf once crashed int().
+    data = Camera.look_at((0, 1, 5), (0, 1, 0)).to_dict()
+    data[field] = "@"
+    path = tmp_path / "cam.json"
+    path.write_text(json.dumps(data).replace('"@"', value))
+    with pytest.raises(ParseError, match=f"cam.json: .*{message}"):
+        Camera.load(path)
+
+
 def test_camera_bad_files_and_values(tmp_path):
     path = tmp_path / "cam.json"
     path.write_text("{not json")

@@ -374,6 +374,43 @@ def test_weight_helpers() -> None:
     assert effective_sample_size(np.zeros(50)) == pytest.approx(50)
     normalised, total = normalise_log_weights(np.full(3, -np.inf))
     assert total == -np.inf and np.all(normalised == -np.inf)
+    # no weight at all has no effective sample size (it was NaN)
+    for bad in ([-np.inf, -np.inf], [np.nan, 0.0], [np.inf, 0.0], []):
+        with pytest.raises(InputError, match="finite maximum"):
+            effective_sample_size(bad)
+
+
+def test_resamplers_that_are_not_hashable_or_named() -> None:
+    # The filter compares a resampler with its own by identity (a dataclass with __eq__
+    # is unhashable) and names it in repr without assuming a __name__.
+    import functools
+    from dataclasses import dataclass
+
+    from eigenwalk.filters.resampling import stratified, systematic
+
+    @dataclass
+    class Shifted:
+        def __call__(self, weights, rng):
+            return systematic(weights, rng)
+
+    model = LinearGaussianModel([[1.0]], [[0.1]], [[1.0]], [[0.5]], [0.0], [[1.0]])
+    pf = ParticleFilter(model, 50, resample=Shifted(), ess_threshold=1.0, rng=0)
+    twin = ParticleFilter(model, 50, resample="systematic", ess_threshold=1.0, rng=0)
+    for f in (pf, twin):
+        f.predict()
+        f.update(np.array([0.3]))
+    assert pf.resampled
+    np.testing.assert_array_equal(pf.ancestors, twin.ancestors)
+    assert "Shifted()" in repr(pf)
+    partial = ParticleFilter(model, 50, resample=functools.partial(stratified), rng=0)
+    assert "functools.partial" in repr(partial)
+
+
+@pytest.mark.parametrize("threshold", ["half", None, 1.5])
+def test_ess_threshold_must_be_a_fraction(threshold) -> None:
+    model = LinearGaussianModel([[1.0]], [[0.1]], [[1.0]], [[0.5]], [0.0], [[1.0]])
+    with pytest.raises(InputError, match=f"ess_threshold must be in .0, 1.*got {threshold!r}"):
+        ParticleFilter(model, 10, ess_threshold=threshold)
 
 
 def test_weights_below_1e150_of_the_largest_are_exactly_zero() -> None:

@@ -95,6 +95,25 @@ def test_nearer_limb_hides_farther_one(body):
     assert both.visibility[LTHIGH] == pytest.approx(1.0 - hidden, abs=1e-12)
 
 
+def test_visibility_counts_pixel_centres_whatever_the_supersampling(body):
+    # Seen from the side, the near arm and thigh hide parts of the torso and of the far
+    # limbs. Visibility counts, at pixel centres, where a limb is nearest over where it
+    # covers the pixel on its own, so anti-aliasing cannot change it; without
+    # supersampling the limb owning each pixel is the one nearest at its centre.
+    angles = ZERO.copy()
+    angles[BODY_ANGLES.index("lhumerus.rx")] = -0.5
+    angles[BODY_ANGLES.index("lfemur.rx")] = 0.4
+    T = body.limb_transforms(angles, np.zeros(3), np.zeros(3))
+    camera = Camera.look_at([3.0, -0.2, 0.4], [0.0, -0.2, 0.0], size=(240, 320), focal=300)
+    frames = {k: Renderer(body, camera, np.zeros((320, 240)), supersample=k).render(
+        None, None, None, transforms=T) for k in (1, 4)}
+    np.testing.assert_array_equal(frames[4].coverage, frames[1].coverage)
+    np.testing.assert_array_equal(frames[4].visibility, frames[1].visibility)
+    owned = np.bincount(frames[1].limb_index[frames[1].limb_index >= 0], minlength=10)
+    np.testing.assert_allclose(frames[1].visibility, owned / frames[1].coverage, rtol=1e-15)
+    assert (frames[1].visibility < 0.99).sum() >= 2 and frames[1].visibility.max() == 1.0
+
+
 def test_texture_moves_with_the_limb(body):
     """Surface points projected with two poses see the same texture in the two images
     (up to the noise); the images differ elsewhere (the warp is not the identity)."""
@@ -215,6 +234,8 @@ def test_bad_inputs(body, tmp_path):
         render_walk(motion, body, camera, frames=0, quiet=True)
     with pytest.raises(InputError, match="only 6 frame"):
         render_walk(motion, body, camera, frames=7, quiet=True)
+    with pytest.raises(InputError, match="start=6 is beyond the last frame .*6 frames"):
+        render_walk(motion, body, camera, start=6, quiet=True)
     gappy = motion.with_angles(np.where(np.arange(25) == 3, np.nan, motion.angles))
     with pytest.raises(InputError, match="NaN"):
         render_walk(gappy, body, camera, quiet=True)

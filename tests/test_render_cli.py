@@ -69,3 +69,22 @@ def test_render_cli_errors(cmu_dir, tmp_path, capsys, extra, message):
         status = exit_.code
     assert status == 2
     assert message in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("extra, message", [
+    (["--truth", "{tmp}/no/such/folder/x.json"], "--truth: the folder of"),
+    (["--save-camera", "{tmp}/no/such/folder/c.json"], "--save-camera: the folder of"),
+    (["--out", "{tmp}/no/such/folder/x.avi"], "--out: the folder of"),
+    (["--size", "322x241"], "even width and height, got 322x241"),
+    (["--codec", "XVID2"], "four-character code"),
+])
+def test_render_cli_refuses_unwritable_outputs_before_rendering(cmu_dir, tmp_path, capsys,
+                                                                 extra, message):
+    # Found late, these cost a whole render and left a video without its truth file.
+    extra = [e.replace("{tmp}", str(tmp_path)) for e in extra]
+    status = main(["render", "--motion", str(cmu_dir / "07" / "07_01.amc"), "--out",
+                   str(tmp_path / "x.avi"), "--truth", str(tmp_path / "x.json"), "--quiet",
+                   *extra])
+    err = capsys.readouterr()
+    assert status == 2 and message in err.err
+    assert "rendered" not in err.out and not list(tmp_path.iterdir())

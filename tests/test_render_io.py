@@ -75,11 +75,18 @@ def test_truth_file_errors(tmp_path):
     camera = Camera.look_at((4.0, 1.0, 0.5), (0.1, 0.9, 0.0), size=(64, 48), focal=80)
     render_walk(small_walk(2), Body.default(), camera, rng=0, quiet=True).save(
         tmp_path / "v.avi", path)
-    data = json.loads(path.read_text())
+    text = path.read_text()
+    data = json.loads(text)
     del data["markers_2d"]
     path.write_text(json.dumps(data))
     with pytest.raises(ParseError, match="markers_2d"):
         read_truth(path)
+    for field, value, message in (("fps", None, "'fps' must be a positive number, got None"),
+                                  ("fps", -1, "'fps' must be a positive number, got -1"),
+                                  ("metadata", [1, 2], "'metadata' must be a JSON object")):
+        path.write_text(json.dumps({**json.loads(text), field: value}))
+        with pytest.raises(ParseError, match=message):
+            read_truth(path)
     with pytest.raises(InputError, match="does not exist"):
         read_video(tmp_path / "none.avi")
     with pytest.raises(InputError, match="uint8"):
@@ -155,6 +162,12 @@ def test_walk_from_prior_moves_along_its_heading():
     np.testing.assert_allclose(knee[125:], knee[:-125], atol=1e-9)
     with pytest.raises(InputError, match="n_frames"):
         walk_from_prior(FakePrior(), body, 0)
+    for bad, message in (({"heading": np.nan}, "heading must be a finite number"),
+                         ({"pelvis_height": np.inf}, "pelvis_height must be a finite"),
+                         ({"start": (0.0, np.nan)}, "start must be two finite numbers"),
+                         ({"start": (0.0, 1.0, 2.0)}, "start must be two finite numbers")):
+        with pytest.raises(InputError, match=message):
+            walk_from_prior(FakePrior(), body, 5, **bad)
 
 
 class SwingPrior(FakePrior):

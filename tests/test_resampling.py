@@ -343,3 +343,22 @@ def test_filter_fast_path_gives_the_public_indexes(cumsum_path: str) -> None:
         np.testing.assert_array_equal(idx, _reference("systematic", weights.w, seed))
         w = weights.w / weights.w.sum()
         assert ess == pytest.approx(1.0 / np.sum(w * w), rel=1e-12)
+
+
+@pytest.mark.parametrize("name", SCHEMES)
+@pytest.mark.parametrize("weights, expected", [
+    ([1e-320, 1e-320], [1, 1]),                 # subnormal: N / total overflowed
+    ([5e-324] * 4, [1, 1, 1, 1]),               # the smallest double
+    ([1e308] * 3, [1, 1, 1]),                   # the total overflows (was "sum to zero")
+])
+def test_only_the_ratios_of_the_weights_matter(name, weights, expected):
+    # "any positive total works": the counts of equal weights are exact for systematic,
+    # stratified and residual; multinomial draws by the same ratios (its mean over seeds).
+    w = np.array(weights)
+    if name == "multinomial":
+        counts = np.mean([np.bincount(RESAMPLERS[name](w, seed), minlength=w.size)
+                          for seed in range(2000)], axis=0)
+        np.testing.assert_allclose(counts, expected, atol=0.1)
+    else:
+        np.testing.assert_array_equal(np.bincount(RESAMPLERS[name](w, 0), minlength=w.size),
+                                      expected)

@@ -559,10 +559,17 @@ class Body:
             if unknown:
                 raise InputError(f"radii names unknown limbs {unknown}; limbs are {LIMB_NAMES}")
             for limb, value in radii.items():
-                pair = np.broadcast_to(np.asarray(value, dtype=np.float64), (2,))
+                try:
+                    pair = np.broadcast_to(np.asarray(value, dtype=np.float64), (2,))
+                except (TypeError, ValueError):
+                    raise InputError(f"radius of {limb!r} must be a number or two numbers "
+                                     f"(proximal, distal) in metres, got {value!r}") from None
                 table[LIMB_NAMES.index(limb)] = pair
         else:
-            values = np.asarray(radii, dtype=np.float64)
+            try:
+                values = np.asarray(radii, dtype=np.float64)
+            except (TypeError, ValueError):
+                raise InputError(f"radii must be numbers, got {radii!r}") from None
             if values.shape != (len(LIMB_NAMES), 2):
                 raise InputError(f"radii must be a mapping or an array of shape "
                                  f"({len(LIMB_NAMES)}, 2), got shape {values.shape}")
@@ -732,6 +739,8 @@ class Body:
         (2.5% of the time). Where the width does not divide ``n``, the last block overlaps
         the one before it, whose last states it evaluates again, identically.
         """
+        if n == 0:
+            return
         n_blocks = -(-n // _CHUNK)
         width = -(-n // n_blocks)
         work = _Workspace(width, len(self._joint_names), self._n_turns, self._widest_run)

@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 
 from .. import _json
+from .._numbers import all_numbers
 from ..errors import InputError, ParseError
 
 __all__ = ["Camera", "CAMERA_FORMAT", "CAMERA_FORMAT_VERSION"]
@@ -22,7 +23,7 @@ def _size(size: Sequence[int], what: str = "size") -> tuple[int, int]:
     try:
         width, height = (int(v) for v in size)
         ok = all(float(v) == int(v) for v in size)
-    except (TypeError, ValueError):
+    except (TypeError, ValueError, OverflowError):
         raise InputError(f"{what} must be (width, height) in pixels, got {size!r}") from None
     if not ok or width < 1 or height < 1:
         raise InputError(f"{what} must be two positive integers (width, height), got {size!r}")
@@ -205,15 +206,17 @@ class Camera:
             raise fail(f"camera is missing field(s) {', '.join(missing)} (needs K, R, t, size)")
         arrays = {}
         for key, shape in (("K", (3, 3)), ("R", (3, 3)), ("t", (3,)), ("size", (2,))):
+            if not all_numbers(data[key]):
+                raise fail(f"field {key!r} must be numbers, got {data[key]!r}")
             try:
                 value = np.array(data[key], dtype=np.float64)
-            except (TypeError, ValueError):
-                raise fail(f"field {key!r} must be numbers, got {data[key]!r}") from None
+            except ValueError:      # ragged lists
+                raise fail(f"field {key!r} must have shape {shape}, got {data[key]!r}") from None
             if value.shape != shape:
                 raise fail(f"field {key!r} must have shape {shape}, got {value.shape}")
             arrays[key] = value
         try:
-            return cls(arrays["K"], arrays["R"], arrays["t"], tuple(arrays["size"]))
+            return cls(arrays["K"], arrays["R"], arrays["t"], tuple(data["size"]))
         except InputError as error:
             raise fail(str(error)) from None
 

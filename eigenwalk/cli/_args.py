@@ -53,4 +53,5 @@ def require_folders(**outputs: str | None) -> None:
     """
     for option, target in outputs.items():
         if target is not None and not Path(target).resolve().parent.is_dir():
-            raise InputError(f"--{option}: the folder of {target!r} does not exist")
+            raise InputError(f"--{option.replace('_', '-')}: the folder of {target!r} does "
+                             "not exist")

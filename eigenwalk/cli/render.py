@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import InputError
-from ._args import nonnegative_int, positive_int, seed
+from ._args import nonnegative_int, positive_int, require_folders, seed
 
 __all__ = ["NAME", "HELP", "add_arguments", "run", "parse_size"]
 
@@ -93,8 +93,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     """Render the video and write the files; returns the exit status."""
     from ..body import Body, Camera
-    from ..render import ROOT_TRANSLATION, camera_for_walk, render_walk, walk_from_prior
+    from ..render import (ROOT_TRANSLATION, camera_for_walk, check_video_output, render_walk,
+                          walk_from_prior)
 
+    # Everything that would make the files unwritable is refused before the render.
+    require_folders(out=args.out, truth=args.truth, save_camera=args.save_camera)
     size = None if args.size is None else parse_size(args.size)
     rng = np.random.default_rng(args.seed)
     if args.motion is not None:
@@ -139,6 +142,7 @@ def run(args: argparse.Namespace) -> int:
             raise InputError(f"--start {args.start} is beyond the motion's "
                              f"{motion.n_frames} frames")
         camera = camera_for_walk(translation, size=size or (640, 480), focal=args.focal)
+    check_video_output(args.out, camera.size, args.codec)
     began = time.perf_counter()
     rendering = render_walk(motion, body, camera, background=args.background, rng=rng,
                             frames=args.frames, start=args.start, step=args.step,

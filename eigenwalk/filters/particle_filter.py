@@ -185,7 +185,8 @@ class ParticleFilter:
 
     def __repr__(self) -> str:
         return (f"ParticleFilter(model={type(self._bound.model).__name__}, "
-                f"n_particles={self._n}, resample={self._resample.__name__!r}, "
+                f"n_particles={self._n}, "
+                f"resample={getattr(self._resample, '__name__', self._resample)!r}, "
                 f"ess_threshold={self._ess_threshold}, step={self._step})")
 
     def predict(self, **kw: Any) -> None:

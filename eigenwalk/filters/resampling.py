@@ -55,22 +55,32 @@ __all__ = [
 Resampler = Callable[[np.ndarray, np.random.Generator], np.ndarray]
 
 
+#: Totals of weights used as they are; outside, the weights are rescaled by their largest
+#: (N / total, which the schemes compute, stays finite for N up to 10^290).
+_TOTAL_RANGE = (1e-290, 1e290)
+
+
 def _checked(weights: np.ndarray) -> tuple[np.ndarray, float]:
     """``weights`` as a 1-D float array, with its total, after checking that they are valid."""
     w = np.asarray(weights, dtype=float)
     if w.ndim != 1 or w.size == 0:
         raise InputError(f"weights must be a non-empty 1-D array, got shape {w.shape}")
-    total = float(np.add.reduce(w))
+    with np.errstate(over="ignore"):        # an overflowing total is rescaled below
+        total = float(np.add.reduce(w))
     # One cheap test on the hot path (NaN fails >= 0, inf makes the total infinite);
     # the specific message is worked out only when it fails.
-    if not (np.isfinite(total) and total > 0 and np.all(w >= 0)):
+    if not (_TOTAL_RANGE[0] < total < _TOTAL_RANGE[1] and np.all(w >= 0)):
         if not np.all(np.isfinite(w)):
             bad = int(np.flatnonzero(~np.isfinite(w))[0])
             raise InputError(f"weights must be finite; weights[{bad}] = {w[bad]}")
         if np.any(w < 0):
             bad = int(np.flatnonzero(w < 0)[0])
             raise InputError(f"weights must be non-negative; weights[{bad}] = {w[bad]}")
-        raise InputError("weights sum to zero; at least one weight must be positive")
+        if total == 0:
+            raise InputError("weights sum to zero; at least one weight must be positive")
+        # A total that overflows, or so small that N / total would: only ratios matter.
+        w = w / np.max(w)
+        total = float(np.add.reduce(w))
     return w, total
 
 
@@ -320,10 +330,9 @@ def residual(weights: np.ndarray, rng: np.random.Generator | int | None = None) 
     indexes : ndarray of intp, shape (N,)
         The deterministic copies (ascending) followed by the R random draws (ascending).
     """
-    w = np.asarray(weights, dtype=float)
-    c, _ = _cumulative(w)
-    n = c.size
-    scaled = w * (n / w.sum())
+    w, total = _checked(weights)
+    n = w.size
+    scaled = w * (n / total)
     copies = np.floor(scaled)
     # Round-off in the scaled weights could give one copy too many in all; dropping it
     # changes the counts by far less than the Monte Carlo error.

@@ -18,6 +18,7 @@ from typing import Any
 
 import numpy as np
 
+from .._numbers import real
 from .._random import as_generator
 from ..errors import InputError
 from .errors import DegenerateWeightsError, ModelError
@@ -260,7 +261,12 @@ def effective_sample_size(log_weights: np.ndarray) -> float:
     log_weights : array_like, shape (N,)
         Log-weights, normalised or not.
     """
-    return Weights.from_log(np.asarray(log_weights, dtype=float)).ess()
+    lw = np.asarray(log_weights, dtype=float)
+    if lw.ndim != 1 or not np.isfinite(np.max(lw, initial=-np.inf)):
+        raise InputError(f"log_weights must be a 1-D array with a finite maximum (at least "
+                         f"one positive weight), got shape {lw.shape}"
+                         + (f" and maximum {np.max(lw)}" if lw.size else ""))
+    return Weights.from_log(lw).ess()
 
 
 def reweight(bound: BoundModel, particles: np.ndarray, weights: Weights, z: Any,
@@ -301,7 +307,8 @@ def reweight(bound: BoundModel, particles: np.ndarray, weights: Weights, z: Any,
     return new, top + new.log_mass - weights.log_mass, ll
 
 
-_TRUSTED = frozenset(RESAMPLERS.values())
+# Compared by identity: a user's resampler need not be hashable.
+_TRUSTED = tuple(RESAMPLERS.values())
 _SYSTEMATIC = RESAMPLERS["systematic"]
 
 
@@ -321,7 +328,7 @@ def resample_if_needed(weights: Weights, ess_threshold: float, resample: Callabl
         return None, ess
     if resample is _SYSTEMATIC:
         return _systematic_trusted(weights.w, weights.mass, rng, scratch), ess
-    if resample in _TRUSTED:
+    if any(resample is trusted for trusted in _TRUSTED):
         return resample(weights.w, rng), ess
     idx = check_indexes(resample(weights.normalised(), rng), n,
                         getattr(resample, "__name__", repr(resample)))
@@ -330,7 +337,7 @@ def resample_if_needed(weights: Weights, ess_threshold: float, resample: Callabl
 
 def check_ess_threshold(ess_threshold: float) -> float:
     """Validate ``ess_threshold`` (a fraction of N in [0, 1])."""
-    value = float(ess_threshold)
+    value = real(ess_threshold)
     if not 0.0 <= value <= 1.0:
         raise InputError(
             f"ess_threshold must be in [0, 1] (a fraction of N; 0 never resamples, 1 "
