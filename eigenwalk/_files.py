@@ -32,6 +32,8 @@ def read_text(path: Path, what: str = "file") -> str:
         Naming the file when it does not exist, cannot be read or is not UTF-8 text (a PNG
         given for a JSON file).
     """
+    if path.is_dir():
+        raise ParseError(f"cannot read {what}: it is a folder, not a file", path)
     if not path.is_file():
         raise ParseError(f"cannot read {what}: no such file", path)
     try:

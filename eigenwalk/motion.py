@@ -57,6 +57,9 @@ class MotionSequence:
             angles = angles[:, None]
         if angles.ndim != 2:
             raise InputError(f"angles must be a (T, m) array, got shape {angles.shape}")
+        if isinstance(self.names, str):
+            raise InputError(f"names must be a sequence of column names, not the single "
+                             f"string {self.names!r}")
         names = tuple(str(n) for n in self.names)
         if len(names) != angles.shape[1]:
             raise InputError(
@@ -137,6 +140,9 @@ class MotionSequence:
     def __getitem__(self, frames: slice | Sequence[int] | np.ndarray) -> "MotionSequence":
         """Select frames (a slice, integer indices or a boolean mask over frames)."""
         if isinstance(frames, (int, np.integer)):
+            if not -self.n_frames <= frames < self.n_frames:
+                raise IndexError(f"frame {int(frames)} is out of range for "
+                                 f"{self.describe()} ({self.n_frames} frames)")
             frames = slice(int(frames), int(frames) + 1 if frames != -1 else None)
         return self._replace(angles=self.angles[frames])
 

@@ -150,6 +150,45 @@ def test_fill_writes_complete_sequences(walk_files, tmp_path, capsys):
     assert "filled" in capsys.readouterr().out
 
 
+def test_fill_checks_its_outputs_before_filling(walk_files, tmp_path, capsys, monkeypatch):
+    import eigenwalk.learn
+
+    def no_fit(*args, **kwargs):
+        raise AssertionError("the fit ran before the outputs were checked")
+
+    monkeypatch.setattr(eigenwalk.learn, "fill_missing", no_fit)
+    folder, _ = walk_files
+    (tmp_path / "taken").write_text("a file")
+    assert main(["fill", str(folder), "--out", str(tmp_path / "taken"), "--quiet"]) == 2
+    assert "is a file, not a folder" in capsys.readouterr().err
+    twin = tmp_path / "twin"
+    twin.mkdir()
+    write_csv(twin / "walk0.csv", walk_files[1][0])
+    assert main(["fill", str(folder), str(twin), "--out", str(tmp_path / "o"),
+                 "--quiet"]) == 2
+    assert "share the file name(s) ['walk0']" in capsys.readouterr().err
+    assert not (tmp_path / "o").exists()
+
+
+def test_learn_reads_a_file_named_twice_once(walk_files, tmp_path, capsys, monkeypatch):
+    folder, walks = walk_files
+    monkeypatch.chdir(tmp_path)
+    assert main(["learn", "walks", str(folder / "walk0.csv"), "./walks/../walks/walk1.npz",
+                 "--out", "p.npz", "--report", "r.json", "--components", "2",
+                 "--quiet"]) == 0
+    assert len(json.loads((tmp_path / "r.json").read_text())["sequences"]) == len(walks)
+
+
+@pytest.mark.parametrize("value", ["nan", "inf", "-inf", "x"])
+def test_missing_value_must_be_a_finite_number(value, tmp_path, capsys):
+    # NaN equals nothing (the option did nothing) and broke saving the prior at the end.
+    for command in ("learn", "fill"):
+        with pytest.raises(SystemExit):
+            main([command, str(tmp_path), "--out", str(tmp_path / "o"), "--missing-value",
+                  value])
+        assert "argument --missing-value" in capsys.readouterr().err
+
+
 def test_demo_learning_stages_on_synthetic_walks(tmp_path, monkeypatch):
     from eigenwalk.cli import demo
 

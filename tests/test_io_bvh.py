@@ -153,6 +153,16 @@ CASES = [
      "1.5 2 3 10 2_0 30 4 5 6", "'2_0' is not a number"),
     ("digit separator in an offset", "OFFSET 0 -10 0\n    CHANNELS",
      "OFFSET 0 -1_0 0\n    CHANNELS", "OFFSET 0 -1_0 0", "'-1_0' is not a number"),
+    # str.isdigit accepts superscripts, which int() refuses
+    ("superscript frame count", "Frames: 3", "Frames: \u00b3", "Frames: \u00b3",
+     "frame count '\u00b3' is not a whole number"),
+    ("superscript channel count", "CHANNELS 3 Zrotation", "CHANNELS \u00b3 Zrotation",
+     "CHANNELS \u00b3 Zrotation Yrotation Xrotation", "channel count '\u00b3'"),
+    ("channel listed twice", "CHANNELS 3 Zrotation Yrotation Xrotation",
+     "CHANNELS 3 Zrotation Zrotation Xrotation", "CHANNELS 3 Zrotation Zrotation Xrotation",
+     "channel Zrotation of joint 'Knee' listed twice"),
+    ("a joint named as the root is", "JOINT Knee", "JOINT root", "JOINT root",
+     "joint 'root' has the name given to the root joint 'Hips'"),
 ]
 
 

@@ -214,6 +214,9 @@ ASF_CASES = [
     ("digit separator", "length 7.5", "length 7_5", "length 7_5", "'7_5' is not a number"),
     ("repeated root field", "   axis XYZ\n", "   axis XYZ\n   order RX RY RZ TX TY TZ\n",
      "order RX RY RZ", "root field 'order' given twice"),
+    # a second length rescaled every bone without a word
+    ("repeated unit", "length 0.45", "length 0.45\n  length 1.0", "length 1.0",
+     "unit 'length' given twice .first at line"),
 ]
 
 

@@ -18,6 +18,22 @@ def test_slicing_keeps_metadata_and_values():
     assert part.subject == "01" and part.label == "walk"
 
 
+def test_one_frame_by_index_and_out_of_range():
+    seq = make()
+    np.testing.assert_array_equal(seq[3].angles, seq.angles[3:4])
+    np.testing.assert_array_equal(seq[-1].angles, seq.angles[-1:])
+    np.testing.assert_array_equal(seq[-10].angles, seq.angles[:1])
+    for bad in (10, -11, np.int64(1000)):
+        with pytest.raises(IndexError, match="out of range .*10 frames"):
+            seq[bad]
+
+
+def test_names_must_not_be_one_string():
+    # a string is a sequence of one-letter names, which it never means
+    with pytest.raises(InputError, match="not the single string 'ab'"):
+        MotionSequence(np.zeros((3, 2)), "ab")
+
+
 def test_select_reorders_columns():
     seq = make()
     sub = seq.select(["root.tx", "a.rx"])

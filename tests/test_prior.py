@@ -188,8 +188,10 @@ def _edit_header(path, **changes):
 CORRUPTIONS = {
     "truncated": (lambda p: p.write_bytes(p.read_bytes()[: len(p.read_bytes()) // 2]),
                   "truncated"),
-    "empty file": (lambda p: p.write_bytes(b""), "not a readable .npz"),
-    "not a zip": (lambda p: p.write_bytes(b"hello, world" * 20), "not a readable .npz"),
+    "empty file": (lambda p: p.write_bytes(b""), "not an .npz archive"),
+    "not a zip": (lambda p: p.write_bytes(b"hello, world" * 20), "not an .npz archive"),
+    # text, which numpy would take for a pickle and advise loading unsafely
+    "json": (lambda p: p.write_text('{"mean": [1, 2]}'), "not an .npz archive .no ZIP"),
     "edited shape": (lambda p: _rewrite(p, components=_arrays(p)["components"][:, :-1]),
                      "'components' has shape"),
     "edited mean shape": (lambda p: _rewrite(p, mean=_arrays(p)["mean"].T.copy()),

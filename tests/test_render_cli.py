@@ -88,3 +88,13 @@ def test_render_cli_refuses_unwritable_outputs_before_rendering(cmu_dir, tmp_pat
     err = capsys.readouterr()
     assert status == 2 and message in err.err
     assert "rendered" not in err.out and not list(tmp_path.iterdir())
+
+
+def test_render_cli_refuses_focal_with_a_camera_file(cmu_dir, tmp_path, capsys):
+    from eigenwalk.body import Camera
+
+    Camera.look_at((0.0, 1.0, 6.0), (0.0, 0.9, 0.0), size=(64, 48)).save(tmp_path / "c.json")
+    status = main(["render", "--motion", str(cmu_dir / "07" / "07_01.amc"), "--camera",
+                   str(tmp_path / "c.json"), "--focal", "5", "--out", str(tmp_path / "x.avi"),
+                   "--truth", str(tmp_path / "x.json"), "--quiet"])
+    assert status == 2 and "--focal sets the default camera" in capsys.readouterr().err

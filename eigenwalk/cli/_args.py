@@ -3,12 +3,14 @@
 from __future__ import annotations
 
 import argparse
+import math
 from pathlib import Path
 
 from .._numbers import positive
 from ..errors import InputError
 
-__all__ = ["seed", "positive_int", "nonnegative_int", "positive_float", "require_folders"]
+__all__ = ["seed", "positive_int", "nonnegative_int", "positive_float", "finite_float",
+           "require_folders"]
 
 
 def seed(text: str) -> int:
@@ -44,6 +46,17 @@ def positive_float(text: str) -> float:
         raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
     if not positive(value):
         raise argparse.ArgumentTypeError(f"the value must be a finite number > 0, got {text}")
+    return value
+
+
+def finite_float(text: str) -> float:
+    """Any finite number (a value that marks missing data: NaN equals nothing)."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"the value must be a finite number, got {text}")
     return value
 
 

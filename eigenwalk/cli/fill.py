@@ -56,16 +56,19 @@ def run(args: argparse.Namespace) -> int:
     from ..learn import fill_missing
 
     seqs = read_inputs(args, NAME)[0]
-    filled = fill_missing(seqs, args.components, args.periods, blend=args.blend,
-                          quiet=True if args.quiet else None)
     out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
+    # The outputs are checked before the fit, which a bad --out would otherwise waste.
+    if out.exists() and not out.is_dir():
+        raise InputError(f"--out {str(out)!r} is a file, not a folder")
     names = [Path(s.source).stem if s.source else f"sequence_{i:03d}"
              for i, s in enumerate(seqs)]
     if len(set(names)) != len(names):
         repeated = sorted({n for n in names if names.count(n) > 1})
         raise InputError(f"several inputs share the file name(s) {repeated}; their outputs "
                          f"would overwrite each other in {out}")
+    out.mkdir(parents=True, exist_ok=True)
+    filled = fill_missing(seqs, args.components, args.periods, blend=args.blend,
+                          quiet=True if args.quiet else None)
     total = 0
     for name, before, after in zip(names, seqs, filled):
         target = out / f"{name}.{args.format}"

@@ -10,7 +10,7 @@ from pathlib import Path
 from .._progress import progress
 from ..errors import InputError
 from ..motion import MotionSequence
-from ._args import positive_float, positive_int
+from ._args import finite_float, positive_float, positive_int
 
 __all__ = ["NAME", "HELP", "add_arguments", "run", "parse_periods", "collect_files",
            "read_sequences", "read_inputs", "add_model_arguments"]
@@ -92,7 +92,11 @@ def collect_files(paths: list[str]) -> list[Path]:
             files.append(path)
         else:
             raise InputError(f"{path} does not exist")
-    return list(dict.fromkeys(files))
+    # one file named two ways (relative and absolute, through a link) is still one file
+    unique: dict[Path, Path] = {}
+    for file in files:
+        unique.setdefault(file.resolve(), file)
+    return list(unique.values())
 
 
 def read_sequences(paths: list[str], missing_value: float | None, label: str | None,
@@ -182,7 +186,7 @@ def add_model_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("paths", nargs="+", metavar="PATH",
                         help="motion files (.amc with its SS.asf beside it, .bvh, .csv, .npz) "
                              "or folders searched recursively for them")
-    parser.add_argument("--missing-value", type=float, default=None, metavar="V",
+    parser.add_argument("--missing-value", type=finite_float, default=None, metavar="V",
                         help="value an AMC file writes for an occluded angle, in the "
                              "file's units (CMU: 0; other formats store NaN); None: every "
                              "value is an observation")

@@ -130,6 +130,9 @@ def run(args: argparse.Namespace) -> int:
         n_frames = (240 if args.frames is None else args.frames) * args.step + args.start
         motion = walk_from_prior(prior, body, n_frames, rng, heading=np.radians(args.heading))
     if args.camera is not None:
+        if args.focal is not None:
+            raise InputError("--focal sets the default camera's focal length; the camera of "
+                             f"--camera {args.camera} has its own (edit its K instead)")
         camera = Camera.load(args.camera)
         if size is not None and camera.size != size:
             raise InputError(f"--size {size[0]}x{size[1]} differs from the camera's "

@@ -40,8 +40,16 @@ def read_npz_arrays(path: Path, keys: Collection[str],
     dict of str to ndarray
         Every array of ``keys``, read into memory.
     """
+    if path.is_dir():
+        raise error("is a folder, not an .npz file", path)
     if not path.is_file():
         raise error("no such file", path)
+    # numpy reads a file that is neither .npy nor .npz as a pickle, which it then refuses
+    # with advice to load it unsafely: such a file gets its own message instead.
+    with open(path, "rb") as stream:
+        magic = stream.read(6)
+    if not (magic.startswith(b"PK") or magic == b"\x93NUMPY"):
+        raise error("not an .npz archive (no ZIP signature at its start)", path)
     try:
         archive = np.load(path, allow_pickle=False)
     except (ValueError, *_DAMAGED) as exc:

@@ -160,6 +160,7 @@ class _ASFParser:
         self.angle_unit = "deg"
         self.root_order: tuple[str, ...] | None = None
         self.root_fields: dict[str, int] = {}
+        self.unit_fields: dict[str, int] = {}
         self.root_axis = "XYZ"
         self.root_position = np.zeros(3)
         self.root_orientation = np.zeros(3)
@@ -267,6 +268,12 @@ class _ASFParser:
             raise self.error(f"a units line is 'name value', got {' '.join(tokens)!r}",
                              number)
         name, value = tokens
+        # a second value would silently replace the first (a second length rescales
+        # every bone), as for root and bone fields
+        if name in self.unit_fields:
+            raise self.error(f"unit {name!r} given twice (first at line "
+                             f"{self.unit_fields[name]})", number)
+        self.unit_fields[name] = number
         if name == "length":
             self.length_unit = float(self.floats([value], 1, "length unit", number)[0])
             if not (self.length_unit > 0 and np.isfinite(inch_length_scale(self.length_unit))):

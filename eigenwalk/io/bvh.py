@@ -71,10 +71,13 @@ class _Tokens:
 
 
 def _parse_joint(tokens: _Tokens, name: str, line: int, channels: list[tuple[str, str]],
-                 names: set[str]) -> None:
+                 names: dict[str, int]) -> None:
+    """Parse joint ``name`` (declared on ``line``) and its children, appending their
+    channels and recording every joint's line in ``names``."""
     if name in names:
-        raise ParseError(f"joint name {name!r} used twice", tokens.path, line)
-    names.add(name)
+        raise ParseError(f"joint name {name!r} used twice (first on line {names[name]})",
+                         tokens.path, line)
+    names[name] = line
     tokens.expect("{")
     tokens.expect("OFFSET")
     for axis in "xyz":
@@ -82,7 +85,7 @@ def _parse_joint(tokens: _Tokens, name: str, line: int, channels: list[tuple[str
     word, word_line = tokens.next("CHANNELS, JOINT, End or }")
     if word == "CHANNELS":
         count_token, count_line = tokens.next("the channel count")
-        if not count_token.isdigit():
+        if not (count_token.isascii() and count_token.isdigit()):
             raise ParseError(f"channel count {count_token!r} is not a whole number",
                              tokens.path, count_line)
         for _ in range(int(count_token)):
@@ -91,6 +94,9 @@ def _parse_joint(tokens: _Tokens, name: str, line: int, channels: list[tuple[str
                 raise ParseError(f"unknown channel {channel!r} of joint {name!r} (expected "
                                  f"one of {', '.join(_CHANNELS)}; is the count "
                                  f"{count_token} right?)", tokens.path, channel_line)
+            if (name, _CHANNELS[channel]) in channels:
+                raise ParseError(f"channel {channel} of joint {name!r} listed twice",
+                                 tokens.path, channel_line)
             channels.append((name, _CHANNELS[channel]))
         word, word_line = tokens.next("JOINT, End or }")
     while word != "}":
@@ -205,7 +211,12 @@ def read_bvh(path: str | os.PathLike, *, drop_first_frame: bool | str = "auto",
     channels: list[tuple[str, str]] = []
     tokens.expect("ROOT")
     root, root_line = tokens.next("the root joint's name")
-    _parse_joint(tokens, root, root_line, channels, set())
+    joints: dict[str, int] = {}
+    _parse_joint(tokens, root, root_line, channels, joints)
+    if root_name and root_name != root and root_name in joints:
+        raise ParseError(f"joint {root_name!r} has the name given to the root joint "
+                         f"{root!r} (root_name={root_name!r}); pass another root_name",
+                         path, joints[root_name])
     if tokens.position < len(tokens.items):
         token, line = tokens.items[tokens.position]
         raise ParseError(f"unexpected {token!r} after the root joint", path, line)
@@ -213,7 +224,7 @@ def read_bvh(path: str | os.PathLike, *, drop_first_frame: bool | str = "auto",
         raise ParseError("the hierarchy has no channels", path, motion + 1)
 
     frames_text = _header_value(path, lines, motion + 1, "Frames:")
-    if not frames_text.isdigit():
+    if not (frames_text.isascii() and frames_text.isdigit()):
         raise ParseError(f"frame count {frames_text!r} is not a whole number", path, motion + 2)
     n_frames = int(frames_text)
     time_text = _header_value(path, lines, motion + 2, "Frame Time:")
