@@ -327,3 +327,148 @@ def test_a_missing_fps_is_warned_about_when_the_prior_runs_at_a_capture_rate(wor
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         CyclicTracker(prior, *world, n_particles=10, fps=30)
+
+
+def _tracker(world, **kwargs):
+    body, camera = world
+    return CyclicTracker(small_prior(), body, camera, **{"n_particles": 50, "fps": 30,
+                                                          "rng": 0, **kwargs})
+
+
+def _walk_frames(n=4):
+    return np.random.default_rng(0).integers(0, 256, size=(n, 120, 160), dtype=np.uint8)
+
+
+def test_keeping_clouds_leaves_the_track_unchanged(world):
+    # The thinned subset had been drawn from the filter's own generator.
+    frames = _walk_frames()
+    plain = _tracker(world)
+    x0 = plain.layout.pack([0.0, 0.0, 0.0], 3.0, 0.8, [0, 0.9, 0], [0, 1.5, 0])
+    kept = _tracker(world, keep_particles=(1, 2), n_keep=10)
+    a, b = plain.track(frames, x0, quiet=True), kept.track(frames, x0, quiet=True)
+    np.testing.assert_array_equal(a.states, b.states)
+    assert b.particle_sets[1].particles.shape == (10, 11)
+    again = _tracker(world, keep_particles=(1, 2), n_keep=10).track(frames, x0, quiet=True)
+    np.testing.assert_array_equal(again.particle_sets[2].particles,
+                                  b.particle_sets[2].particles)
+
+
+def test_a_failed_start_leaves_the_run_in_progress(world):
+    frames = _walk_frames()
+    tracker = _tracker(world)
+    x0 = tracker.layout.pack([0.0, 0.0, 0.0], 3.0, 0.8, [0, 0.9, 0], [0, 1.5, 0])
+    twin = _tracker(world)
+    tracker.start(x0, frames[0])
+    twin.start(x0, frames[0])
+    tracker.step(frames[1])
+    twin.step(frames[1])
+    bad = x0.copy()
+    bad[4] = np.nan
+    for init, frame, message in ((x0, frames[0][:, :10], "shape"),
+                                 (bad, frames[0], "init must be a finite state"),
+                                 (x0[:-1], frames[0], r"init must be .* shape \(11,\)")):
+        with pytest.raises(InputError, match=message):
+            tracker.start(init, frame)
+    # the run goes on as if nothing had happened
+    np.testing.assert_array_equal(tracker.step(frames[2])["state"], twin.step(frames[2])["state"])
+    assert tracker.result().n_frames == 3
+
+
+def test_step_returns_a_copy_of_the_state(world):
+    frames = _walk_frames(3)
+    tracker = _tracker(world, reference="mean")
+    tracker.start(tracker.layout.pack([0.0] * 3, 3.0, 0.8, [0, 0.9, 0], [0, 1.5, 0]),
+                  frames[0])
+    summary = tracker.step(frames[1])
+    summary["state"][:] = 0.0
+    assert np.all(tracker.result().states[1] != 0.0)
+
+
+@pytest.mark.parametrize("kwargs, message", [
+    ({"keep_particles": (-1,)}, "keep_particles must be frame indices"),
+    ({"keep_particles": (1.5,)}, "keep_particles must be frame indices"),
+    ({"keep_particles": 5}, "keep_particles must be frame indices"),
+    ({"keep_particles": (True,)}, "keep_particles must be frame indices"),
+    ({"n_particles": True}, "n_particles must be an integer"),
+    ({"n_particles": float("nan")}, "n_particles must be an integer"),
+    ({"n_particles": None}, "n_particles must be an integer"),
+    ({"ess_threshold": 2.0}, "ess_threshold must be in"),
+    ({"resample": "bogus"}, "bogus"),
+])
+def test_tracker_arguments_are_checked_at_construction(world, kwargs, message):
+    with pytest.raises(InputError, match=message):
+        _tracker(world, **kwargs)
+
+
+def test_kept_frames_beyond_the_video_and_bad_initial_state_arguments(world):
+    tracker = _tracker(world, keep_particles=(1, 7))
+    x0 = tracker.layout.pack([0.0] * 3, 3.0, 0.8, [0, 0.9, 0], [0, 1.5, 0])
+    with pytest.raises(InputError, match=r"keep_particles \[7\] are beyond the 4 frames"):
+        tracker.track(_walk_frames(), x0, quiet=True)
+    pose = (np.zeros(19), [0, 0.9, 0], [0, 1.5, 0])
+    for kwargs, message in (({"speed": np.nan}, "speed must be a finite number >= 0"),
+                            ({"speed": -3.0}, "speed must be a finite number >= 0"),
+                            ({"angle_noise": np.inf}, "angle_noise must be a finite number")):
+        with pytest.raises(InputError, match=message):
+            tracker.initial_state(*pose, **kwargs)
+
+
+def test_initial_state_of_a_prior_without_components(world):
+    # The phase alone then explains the pose: the grid point nearest the planted phase.
+    body, camera = world
+    prior = small_prior()
+    flat = CyclicPrior(prior.mean, np.zeros((0,) + prior.mean.shape), np.zeros(0), np.zeros(0),
+                       prior.names, fps=120, mean_period=120, stride_length=1.3)
+    tracker = CyclicTracker(flat, body, camera, n_particles=20, fps=30, rng=0)
+    columns = [flat.names.index(n) for n in CMU_BODY_ANGLES]
+    angles = flat.angles(np.array([7.25]), np.zeros((1, 0)))[0, columns]
+    state = tracker.initial_state(angles, [0, 0.9, 0], [0, 1.5, 0])
+    assert state.shape == (8,) and state[tracker.layout.phase] == pytest.approx(7.25)
+
+
+def test_results_with_numpy_scalar_settings_save(world, tmp_path):
+    tracker = _tracker(world, ess_threshold=np.float32(0.5),
+                       likelihood=LikelihoodParams(anchor=np.float32(0.5), chunk=np.int64(64)))
+    x0 = tracker.layout.pack([0.0] * 3, 3.0, 0.8, [0, 0.9, 0], [0, 1.5, 0])
+    result = tracker.track(_walk_frames(2), x0, quiet=True)
+    result.save(tmp_path / "t.json")
+    back = TrackResult.load(tmp_path / "t.json")
+    assert back.metadata["likelihood"]["chunk"] == 64 and back.metadata["ess_threshold"] == 0.5
+
+
+@pytest.mark.parametrize("edit, message", [
+    (lambda d: d.update(angles=[row[:18] for row in d["angles"]]), "'angles' has shape"),
+    (lambda d: d.update(markers=[[m[:2] for m in f] for f in d["markers"]]), "'markers'"),
+    (lambda d: d.update(states=[row[:-1] for row in d["states"]]), "'states' has shape"),
+    (lambda d: d.pop("model"), "'model' must be"),
+    (lambda d: d.update(n_particles=2.7), "'n_particles' must be an integer"),
+    (lambda d: d.update(state_names="abc"), "'state_names' must be a list"),
+    (lambda d: d.update(metadata=[1, 2]), "'metadata' must be a JSON object"),
+    (lambda d: d["particle_sets"][0].update(log_weights=[0.0]), "particle set of frame 1"),
+    (lambda d: d["particle_sets"][0].update(particles=[1.0, 2.0]), "particle set of frame 1"),
+])
+def test_track_file_fields_are_checked(world, tmp_path, edit, message):
+    tracker = _tracker(world, keep_particles=(1,), n_keep=5)
+    x0 = tracker.layout.pack([0.0] * 3, 3.0, 0.8, [0, 0.9, 0], [0, 1.5, 0])
+    path = tmp_path / "t.json"
+    tracker.track(_walk_frames(2), x0, quiet=True).save(path)
+    data = json.loads(path.read_text())
+    edit(data)
+    path.write_text(json.dumps(data))
+    with pytest.raises(ParseError, match=message):
+        TrackResult.load(path)
+
+
+def test_overlay_skips_limbs_behind_the_camera(world):
+    from eigenwalk.tracking.overlay import draw_overlay, limb_outlines
+
+    body, camera = world                    # at z = 5, looking towards -z
+    behind = body.limb_transforms(np.zeros(19), [0, 0.9, 8.0], [0, 1.5, 0])
+    quads = limb_outlines(behind, body.limb_lengths, body.limb_radii, camera)
+    assert np.isnan(quads).all()
+    frames = np.zeros((1, 120, 160), dtype=np.uint8)
+    assert draw_overlay(frames, behind[None], body.limb_lengths, body.limb_radii,
+                        camera).max() == 0
+    ahead = body.limb_transforms(np.zeros(19), [0, 0.9, 0.0], [0, 1.5, 0])
+    assert draw_overlay(frames, ahead[None], body.limb_lengths, body.limb_radii,
+                        camera).max() > 0

@@ -190,3 +190,17 @@ def test_track_follows_a_swing_prior_unless_told_not_to(files, tmp_path):
         rotation = model.pose(result.states)[2]
         np.testing.assert_allclose(rotation, result.rotation, atol=1e-12)
         assert np.allclose(rotation, result.states[:, -3:]) is not follows
+
+
+def test_track_refuses_an_overlay_it_could_not_write_before_tracking(files, tmp_path, capsys):
+    # An odd-sized overlay failed after the whole run, with the track already written.
+    folder, rendering = files
+    np.save(tmp_path / "odd.npy", rendering.frames[:, :71, :95])
+    Camera.look_at(eye=(0.2, 1.0, 4.0), target=(0.2, 0.9, 0.0), size=(95, 71),
+                   focal=110).save(tmp_path / "odd.json")
+    status = main(["track", str(tmp_path / "odd.npy"), "--prior", str(folder / "prior.npz"),
+                   "--camera", str(tmp_path / "odd.json"), "--init", str(folder / "truth.json"),
+                   "--out", str(tmp_path / "t.json"), "--overlay", str(tmp_path / "o.avi"),
+                   "--particles", "10", "--quiet"])
+    assert status == 2 and "even width and height, got 95x71" in capsys.readouterr().err
+    assert not (tmp_path / "t.json").exists()

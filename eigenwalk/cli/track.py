@@ -158,7 +158,7 @@ def run(args: argparse.Namespace) -> int:
     """Run ``eigenwalk track``; returns the exit status."""
     from ..body import Body, Camera
     from ..tracking import CyclicTracker, LikelihoodParams, RandomWalkTracker
-    from ..render import read_video, write_video
+    from ..render import check_video_output, read_video, write_video
     from ..tracking.overlay import draw_overlay
 
     if not 0 <= args.anchor <= 1:
@@ -179,6 +179,8 @@ def run(args: argparse.Namespace) -> int:
         raise InputError(f"the frames of {args.video} are {frames.shape[2]}x{frames.shape[1]} "
                          f"pixels but the camera {args.camera} is {camera.size[0]}x"
                          f"{camera.size[1]}")
+    if args.overlay:
+        check_video_output(args.overlay, camera.size)
     outside = sorted(k for k in args.keep_particles if not 0 <= k < len(frames))
     if outside:
         raise InputError(f"--keep-particles {outside}: the video has frames 0 to "

@@ -27,7 +27,8 @@ def limb_outlines(transforms: np.ndarray, lengths: np.ndarray, radii: np.ndarray
     -------
     ndarray, shape (L, 4, 2)
         Pixel corners: proximal +, distal +, distal -, proximal - (offset across the axis
-        and the viewing ray by the radius).
+        and the viewing ray by the radius); NaN for a limb not wholly in front of the
+        camera (whose corners would project mirrored).
     """
     axis = transforms[:, :3, 2]
     start = transforms[:, :3, 3]
@@ -38,7 +39,10 @@ def limb_outlines(transforms: np.ndarray, lengths: np.ndarray, radii: np.ndarray
     side = np.where(norm > 0, side / np.where(norm > 0, norm, 1.0), 0.0)
     corners = np.stack([start + radii[:, :1] * side, end + radii[:, 1:] * side,
                         end - radii[:, 1:] * side, start - radii[:, :1] * side], axis=1)
-    return np.asarray(camera.project(corners))
+    pixels = np.array(camera.project(corners), dtype=np.float64)
+    behind = (np.asarray(camera.depth(corners)) <= 0).any(axis=1)
+    pixels[behind] = np.nan
+    return pixels
 
 
 def draw_overlay(frames: np.ndarray, transforms: np.ndarray, lengths: np.ndarray,

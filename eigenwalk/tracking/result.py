@@ -48,6 +48,15 @@ class ParticleSet:
 
 _SERIES = {"states": 2, "angles": 2, "translation": 2, "rotation": 2, "markers": 3,
            "ess": 1, "log_likelihood": 1, "seconds": 1}
+#: Trailing shapes of the series that do not depend on the state's dimension.
+_TRAILING = {"angles": (19,), "translation": (3,), "rotation": (3,), "markers": (15, 3)}
+
+
+def _plain(value):
+    """numpy scalars and arrays in settings (``ess_threshold=np.float32(0.5)``) as JSON."""
+    if isinstance(value, (np.generic, np.ndarray)):
+        return value.tolist()
+    raise TypeError(f"{type(value).__name__} is not JSON serialisable")
 
 
 @dataclass(frozen=True, eq=False)
@@ -121,7 +130,7 @@ class TrackResult:
 
     def save(self, path: str | PathLike) -> None:
         """Write the result as JSON (see :meth:`load`)."""
-        Path(path).write_text(json.dumps(self.to_dict()))
+        Path(path).write_text(json.dumps(self.to_dict(), default=_plain))
 
     @classmethod
     def load(cls, path: str | PathLike) -> TrackResult:
@@ -154,6 +163,28 @@ class TrackResult:
         n_frames = {key: value.shape[0] for key, value in arrays.items()}
         if len(set(n_frames.values())) != 1:
             raise ParseError(f"fields cover different numbers of frames: {n_frames}", path)
+        names = data.get("state_names")
+        if not (isinstance(names, list) and all(isinstance(n, str) for n in names)):
+            raise ParseError(f"field 'state_names' must be a list of strings, got {names!r}",
+                             path)
+        trailing = {"states": (len(names),), **_TRAILING}
+        for key, shape in trailing.items():
+            if arrays[key].shape[1:] != shape and arrays[key].size:
+                raise ParseError(f"field {key!r} has shape {arrays[key].shape}, expected "
+                                 f"(T, {', '.join(map(str, shape))})", path)
+        model = data.get("model")
+        if model not in ("cyclic", "random_walk"):
+            raise ParseError(f"field 'model' must be 'cyclic' or 'random_walk', got "
+                             f"{model!r}", path)
+        n_particles = data.get("n_particles")
+        if isinstance(n_particles, bool) or not isinstance(n_particles, int) \
+                or n_particles < 1:
+            raise ParseError(f"field 'n_particles' must be an integer >= 1, got "
+                             f"{n_particles!r}", path)
+        metadata = data.get("metadata", {})
+        if not isinstance(metadata, dict):
+            raise ParseError(f"field 'metadata' must be a JSON object, got "
+                             f"{type(metadata).__name__}", path)
         sets = {}
         for entry in data.get("particle_sets", []):
             try:
@@ -163,7 +194,14 @@ class TrackResult:
                                    np.array(entry["x_prev"], dtype=np.float64))
             except (KeyError, TypeError, ValueError) as error:
                 raise ParseError(f"bad particle set entry: {error}", path) from None
+            n = item.log_weights.shape[0] if item.log_weights.ndim == 1 else -1
+            if n < 1 or item.particles.shape != (n, len(names)) \
+                    or item.x_prev.shape != item.particles.shape:
+                raise ParseError(f"particle set of frame {item.frame}: particles "
+                                 f"{item.particles.shape}, log_weights "
+                                 f"{item.log_weights.shape} and x_prev {item.x_prev.shape} "
+                                 f"must be (n, {len(names)}), (n,) and (n, {len(names)})",
+                                 path)
             sets[item.frame] = item
-        return cls(**arrays, state_names=tuple(data.get("state_names", ())),
-                   model=str(data.get("model")), n_particles=int(data.get("n_particles", 0)),
-                   particle_sets=sets, metadata=dict(data.get("metadata", {})))
+        return cls(**arrays, state_names=tuple(names), model=model, n_particles=n_particles,
+                   particle_sets=sets, metadata=metadata)

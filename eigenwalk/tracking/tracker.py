@@ -196,12 +196,14 @@ from collections.abc import Iterable, Sequence
 import numpy as np
 
 from .. import _json
-from .._numbers import positive
+from .._numbers import positive, real
 from .._progress import progress
 from .._random import as_generator
 from ..body.rotations import euler_matrix, xyz_angles
 from ..learn.swing import ROOT_SWING, compose_swing
 from ..errors import InputError
+from ..filters.resampling import as_resampler
+from ..filters.sir import check_ess_threshold
 from .dynamics import CyclicDynamics, CyclicParams, RandomWalkDynamics, RandomWalkParams
 from .likelihood import LikelihoodParams, LimbMixtureLikelihood, check_frame
 from .model import REFERENCES, TrackingModel
@@ -269,18 +271,29 @@ class _Tracker:
         if reference not in REFERENCES:
             raise InputError(f"reference must be one of {REFERENCES}, got {reference!r}")
         self.reference = reference
-        if int(n_particles) != n_particles or n_particles < 1:
+        if (isinstance(n_particles, bool) or not isinstance(n_particles, numbers.Integral)
+                or n_particles < 1):
             raise InputError(f"n_particles must be an integer >= 1, got {n_particles!r}")
         self.rng = as_generator(rng)
+        # Thinning kept clouds draws from a stream of its own, so that asking for clouds
+        # leaves the track unchanged (spawning does not advance self.rng).
+        self._keep_rng = self.rng.spawn(1)[0]
         self.body = body
         self.camera = camera
         self.dynamics = dynamics
         self.n_particles = int(n_particles)
         self.likelihood = LimbMixtureLikelihood.from_body(body, camera, n_samples, self.rng,
                                                           likelihood)
+        # checked now rather than at the first start
+        as_resampler(resample)
         self.resample = resample
-        self.ess_threshold = ess_threshold
-        self.keep_particles = frozenset(int(k) for k in keep_particles)
+        self.ess_threshold = check_ess_threshold(ess_threshold)
+        kept = list(keep_particles) if isinstance(keep_particles, Iterable) else None
+        if kept is None or any(isinstance(k, bool) or not isinstance(k, numbers.Integral)
+                               or k < 0 for k in kept):
+            raise InputError(f"keep_particles must be frame indices (integers >= 0), got "
+                             f"{keep_particles!r}")
+        self.keep_particles = frozenset(int(k) for k in kept)
         if n_keep is not None and (int(n_keep) != n_keep or n_keep < 1):
             raise InputError(f"n_keep must be an integer >= 1 or None, got {n_keep!r}")
         self.n_keep = None if n_keep is None else int(n_keep)
@@ -353,13 +366,23 @@ class _Tracker:
         from ..filters import ParticleFilter
 
         began = time.perf_counter()
-        self.likelihood.set_background(background)
+        # Everything is checked before anything of a previous run is replaced.
+        frame = check_frame(frame, self.likelihood.size)
         init = np.asarray(init, dtype=np.float64)
-        self.model = TrackingModel(self.dynamics, self.pose, self.body, self.likelihood, init,
-                                   reference=self.reference)
-        self.model.set_previous_frame(frame)
+        size = self.layout.dim
+        if init.shape != (size,) or not np.isfinite(init).all():
+            raise InputError(f"init must be a finite state of shape ({size},) (from "
+                             f"initial_state), got shape {init.shape}"
+                             + ("" if init.shape != (size,) else " with non-finite entries"))
+        if background is not None:
+            background = check_frame(background, self.likelihood.size, "background")
+        self.likelihood.set_background(background)
+        model = TrackingModel(self.dynamics, self.pose, self.body, self.likelihood, init,
+                              reference=self.reference)
+        model.set_previous_frame(frame)
         if self.likelihood.params.anchor > 0:
-            self.likelihood.set_template(self.model.limb_transforms(init)[0], frame)
+            self.likelihood.set_template(model.limb_transforms(init)[0], frame)
+        self.model = model
         self.filter = ParticleFilter(self.model, self.n_particles, resample=self.resample,
                                      ess_threshold=self.ess_threshold, rng=self.rng)
         self._reset_records()
@@ -409,7 +432,7 @@ class _Tracker:
         self._frame_index += 1
         self._record(float(self.filter.neff), float(self.filter.log_likelihood),
                      time.perf_counter() - began, x_prev=x_prev)
-        return {"frame": self._frame_index, "state": self._states[-1],
+        return {"frame": self._frame_index, "state": self._states[-1].copy(),
                 "ess": self._ess[-1], "log_likelihood": self._loglik[-1],
                 "seconds": self._seconds[-1], **summary}
 
@@ -429,7 +452,7 @@ class _Tracker:
         if self.n_keep is None or self.n_keep >= n:
             index = np.arange(n)
         else:
-            index = np.sort(self.rng.choice(n, self.n_keep, replace=False))
+            index = np.sort(self._keep_rng.choice(n, self.n_keep, replace=False))
         kept = log_weights[index]
         kept = kept - np.logaddexp.reduce(kept)
         previous = particles if x_prev is None else np.asarray(x_prev)
@@ -485,6 +508,9 @@ class _Tracker:
         """
         if len(frames) < 1:
             raise InputError("frames is empty")
+        beyond = sorted(k for k in self.keep_particles if k >= len(frames))
+        if beyond:
+            raise InputError(f"keep_particles {beyond} are beyond the {len(frames)} frames")
         background = self.background
         if isinstance(background, str):
             background = median_background(frames)
@@ -521,7 +547,8 @@ class CyclicTracker(_Tracker):
     keep_particles : iterable of int
         Frame indices whose particle clouds are kept in the result.
     n_keep : int, optional
-        Keep at most this many particles of each kept cloud (a random subset).
+        Keep at most this many particles of each kept cloud (a random subset, drawn from
+        a stream spawned from ``rng``, so that keeping clouds leaves the track unchanged).
     rng : numpy.random.Generator, int or None
     reference : {"ancestor", "mean"}
         Which state at t-1 places the likelihood's samples in I_{t-1}: each particle's
@@ -681,16 +708,21 @@ class CyclicTracker(_Tracker):
             R(theta) S(psi) is the given rotation.
         """
         angles, translation, rotation = _check_pose(angles, translation, rotation)
-        if not angle_noise > 0:
-            raise InputError(f"angle_noise must be > 0 radians, got {angle_noise!r}")
+        if not positive(angle_noise):
+            raise InputError(f"angle_noise must be a finite number > 0 (radians), got "
+                             f"{angle_noise!r}")
+        if speed is not None and not (np.isfinite(real(speed)) and real(speed) >= 0):
+            raise InputError(f"speed must be a finite number >= 0 (prior samples per frame), "
+                             f"got {speed!r}")
         if int(oversample) != oversample or oversample < 1:
             raise InputError(f"oversample must be an integer >= 1, got {oversample!r}")
         q = self.layout.n_components
         T = self.prior.n_samples
         grid = np.arange(int(oversample) * T) / oversample
         mean = self.prior.angles(grid, np.zeros((grid.size, q)))[:, self._columns]
-        basis = np.stack([self.prior.angles(grid, np.tile(e, (grid.size, 1)))[:, self._columns]
-                          - mean for e in np.eye(q)], axis=1)            # (G, q, 19)
+        basis = np.array([self.prior.angles(grid, np.tile(e, (grid.size, 1)))[:, self._columns]
+                          - mean for e in np.eye(q)]).reshape(q, *mean.shape)
+        basis = np.swapaxes(basis, 0, 1)                                 # (G, q, 19)
         residual0 = angles - mean                                        # (G, 19)
         ridge = (angle_noise / np.maximum(self.prior.coef_std, 1e-12)) ** 2
         gram = basis @ np.swapaxes(basis, 1, 2) + np.diag(ridge)          # (G, q, q)
