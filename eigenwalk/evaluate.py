@@ -268,6 +268,9 @@ def load_truth(path: str | PathLike) -> dict[str, np.ndarray]:
     data = _json.read(path, "truth file")
     if not isinstance(data, dict):
         raise ParseError("expected a JSON object at the top level", path)
+    if data.get("kind") == "eigenwalk.TrackResult":
+        raise ParseError("this is a track file (eigenwalk track's output), not ground truth",
+                         path)
     if "truth" in data and isinstance(data["truth"], dict):
         data = data["truth"]
     if "markers" not in data:

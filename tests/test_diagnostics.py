@@ -400,6 +400,12 @@ def test_plot_and_hdf5_backend(small_case, tmp_path):
         np.testing.assert_allclose(f["frame_0001"]["chain"][12:].reshape(-1, 1),
                                    first.mcmc_samples)
         assert f["frame_0002"]["chain"].shape == (40, 32, 1)
+    # a group of that name is overwritten, whatever its shape was (emcee refused it)
+    again = posterior_check(model, prev, prev_w, z, x, w, n_steps=30, rng=3, backend=path,
+                            backend_group="frame_0001", n_walkers=34)
+    with h5py.File(path, "r") as f:
+        assert f["frame_0001"]["chain"].shape == (30, 34, 1)
+    assert again.n_walkers == 34
     memory = posterior_check(model, prev, prev_w, z, x, w, n_steps=50, rng=3)
     np.testing.assert_array_equal(memory.mcmc_samples, first.mcmc_samples)
     image = tmp_path / "check.png"
@@ -454,3 +460,24 @@ def test_autocorrelation_of_ar1_chains_and_of_stuck_walkers() -> None:
     chain[:, :, 0] = chain[0, :, 0]
     tau_none, ess_none, _ = autocorrelation(chain)
     assert tau_none[0] == n_steps and ess_none[0] == n_walkers
+
+
+def test_numpy_integer_ancestor_and_a_model_that_needs_t():
+    import json
+
+    from eigenwalk.filters import UnivariateGrowthModel
+
+    rng = np.random.default_rng(4)
+    prev = rng.normal(size=(30, 1))
+    prev_w = np.full(30, 1 / 30)
+    check = posterior_check(PreviousStateLikelihood(), prev, prev_w, 0.2, prev, prev_w,
+                            n_steps=20, rng=0, ancestor=np.int64(2), quiet=True)
+    assert json.loads(json.dumps(check.to_dict()))["info"]["ancestor"] == 2
+    # the growth model's transition density takes t by keyword: it was a TypeError from
+    # inside emcee
+    with pytest.raises(InputError, match="transition_log_density needs the time index"):
+        posterior_check(UnivariateGrowthModel(), prev, prev_w, 0.2, prev, prev_w,
+                        n_steps=20, rng=0, quiet=True)
+    growth = posterior_check(UnivariateGrowthModel(), prev, prev_w, 0.2, prev, prev_w,
+                             n_steps=20, rng=0, quiet=True, t=1)
+    assert np.isfinite(growth.mcmc_mean).all()

@@ -107,6 +107,10 @@ def test_load_truth(tmp_path):
     path.write_text(json.dumps({"markers": markers.tolist(), "angles": [[0.0] * 19] * 3}))
     with pytest.raises(ParseError, match="different numbers of frames"):
         load_truth(path)
+    # a track file has markers too: scoring one track against another was silent
+    path.write_text(json.dumps({"kind": "eigenwalk.TrackResult", "markers": markers.tolist()}))
+    with pytest.raises(ParseError, match="track file .* not ground truth"):
+        load_truth(path)
 
 
 def test_non_finite_estimates_at_known_truth_are_rejected_not_dropped():

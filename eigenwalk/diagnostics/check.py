@@ -605,10 +605,11 @@ def posterior_check(model: Any, prev_particles: np.ndarray, prev_weights: np.nda
         p0[bad] = pick + 0.1 * jitter * spread * generator.standard_normal((bad.size, k))
 
     backend_obj, backend_path = _make_backend(backend, backend_group)
+    if backend_obj is not None:
+        # before the sampler, which refuses a group left with another shape
+        backend_obj.reset(n_walkers, k)
     sampler = emcee.EnsembleSampler(n_walkers, k, target, vectorize=True, backend=backend_obj,
                                     moves=moves)
-    if backend_obj is not None:
-        backend_obj.reset(n_walkers, k)
     seed = int(generator.integers(2 ** 32))
     state = emcee.State(p0, random_state=np.random.RandomState(seed).get_state())
     for _ in progress(sampler.sample(state, iterations=n_steps), "posterior check",
@@ -641,7 +642,8 @@ def posterior_check(model: Any, prev_particles: np.ndarray, prev_weights: np.nda
         "n_prev_given": int(prev_x.shape[0]),
         "exact_cloud": bool(target.exact_cloud),
         "likelihood_uses_x_prev": bool(target.needs_x_prev),
-        "ancestor": ancestor if target.needs_x_prev else None,
+        "ancestor": ((ancestor if isinstance(ancestor, str) else int(ancestor))
+                     if target.needs_x_prev else None),
         "fix_other_dims": bool(fix_other_dims),
         "sampled_dims": [int(i) for i in sample_dims],
         "backend": backend_path,

@@ -36,6 +36,15 @@ def _declares(method: Any, name: str) -> bool:
         return False
 
 
+def _requires(method: Any, name: str) -> bool:
+    """Whether ``method`` has a parameter ``name`` without a default."""
+    try:
+        parameter = inspect.signature(method).parameters.get(name)
+    except (TypeError, ValueError):
+        return False
+    return parameter is not None and parameter.default is inspect.Parameter.empty
+
+
 def likelihood_needs_x_prev(model: Any) -> bool:
     """Whether ``model.log_likelihood`` declares a keyword parameter ``x_prev``.
 
@@ -302,6 +311,11 @@ class FilteringTarget:
                 self.likelihood_kwargs.setdefault("t", t)
             if _declares(model.transition_log_density, "t"):
                 self.transition_kwargs.setdefault("t", t)
+        for method, kwargs in ((model.log_likelihood, self.likelihood_kwargs),
+                               (model.transition_log_density, self.transition_kwargs)):
+            if _requires(method, "t") and "t" not in kwargs:
+                raise InputError(f"{type(model).__name__}.{method.__name__} needs the time "
+                                 "index: pass t=<the frame index of z>")
         self.ancestor = ancestor
         self.max_pairs = int(max_pairs)
         self.needs_x_prev = likelihood_needs_x_prev(model)
