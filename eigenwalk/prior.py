@@ -261,7 +261,11 @@ class CyclicPrior:
             raise InputError(f"coeffs must have shape (..., {q}), got {coeffs.shape}")
         if not (np.isfinite(phase).all() and np.isfinite(coeffs).all()):
             raise InputError("phase and coeffs must be finite")
-        lead = np.broadcast_shapes(phase.shape, coeffs.shape[:-1])
+        try:
+            lead = np.broadcast_shapes(phase.shape, coeffs.shape[:-1])
+        except ValueError:
+            raise InputError(f"phase {phase.shape} and coeffs {coeffs.shape} (without its "
+                             f"last axis) do not broadcast") from None
         phase = np.broadcast_to(phase, lead).reshape(-1)
         # (size, q), not (-1, q): a prior of no components (q = 0) has nothing to infer from
         coeffs = np.broadcast_to(coeffs, lead + (q,)).reshape(phase.size, q)

@@ -190,6 +190,9 @@ def test_bad_parameters_are_rejected():
         FunctionalPCA().fit(seqs, periods, [0, 0, periods[2]])
     with pytest.raises(InputError, match="not fitted"):
         FunctionalPCA().transform(np.zeros((1, T, M)))
+    fitted = FunctionalPCA(n_components=2).fit(seqs, periods, offsets)
+    with pytest.raises(InputError, match="coeffs must end in 2 components"):
+        fitted.inverse_transform(0.5)
     # the last samples of a cycle need the next cycle's first frame (was an IndexError)
     with pytest.raises(InputError, match="margin must be an integer >= 1"):
         dissect_cycles(seqs, periods, offsets, margin=0)

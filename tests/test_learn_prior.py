@@ -97,6 +97,10 @@ def test_bad_input_is_reported_clearly():
         learn_prior([walks[0], slow], quiet=True)
     with pytest.raises(InputError, match="non-empty"):
         learn_prior([], quiet=True)
+    with pytest.raises(InputError, match="columns is empty"):
+        learn_prior(walks, columns=[], quiet=True)
+    with pytest.raises(InputError, match="periods must be integers"):
+        learn_prior(walks, periods=[100, np.inf], quiet=True)
 
 
 @pytest.mark.cmu

@@ -187,3 +187,12 @@ def test_tracker_composes_the_heading_with_the_learned_swing() -> None:
     # the angles stay on theta's branch (near the asked-for rotation), not a 2 pi jump away
     assert np.abs(got[0] - rotation).max() < 0.5
     assert np.abs(np.diff(result.rotation, axis=0)).max() < 0.5
+
+
+def test_a_sequence_shorter_than_the_swing_window_is_named():
+    # The error blamed root.swing_* columns "with no observed value", which the user never
+    # chose; the sequence is shorter than the 1 s trend.
+    walk = synthetic_walks(1, 1, rng=2, n_frames=(300, 300))[0][:100]
+    with pytest.raises(InputError, match="100 frames; the root swing's 1 s trend needs "
+                                         "at least 121"):
+        add_root_swing(walk)

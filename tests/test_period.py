@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -31,7 +33,8 @@ def reference_snr(z: np.ndarray, periods) -> np.ndarray:
             signal = sum(v * v for v in means.values()) / len(means)
             residual = sum((x[t] - means[phase[t]]) ** 2 for t in np.flatnonzero(seen))
             dof = seen.sum() - len(means)
-            if dof > 0:
+            # too few residual degrees of freedom (a quarter of the phases): undefined
+            if dof >= max(1, 0.25 * len(means)):
                 out[i, a] = signal / (residual / dof)
     return out
 
@@ -138,8 +141,50 @@ def test_candidates_need_two_full_cycles():
 def test_period_of_exactly_two_full_cycles_is_found(n_frames, period):
     # the largest usable candidate: each phase mean rests on two frames
     z = walk(n_frames, period, np.random.default_rng(n_frames))
-    est = estimate_period(z)
-    assert est.periods[-1] == period and est.period == period
+    # a cycle that long cannot be told from a longer one: found, with a warning
+    with pytest.warns(UserWarning, match="may be longer than half the sequence"):
+        est = estimate_period(z)
+    assert est.periods[-1] == period and est.period == period and est.at_limit
+    # asked for candidates up to the limit only, it is taken as it is
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        assert estimate_period(z, range(50, period + 1)).period == period
+
+
+@pytest.mark.parametrize("n_frames, period", [(200, 120), (186, 118.8)])
+def test_a_cycle_longer_than_half_the_sequence_is_warned_about(n_frames, period):
+    # The summed ratio rises up to the longest candidate that fits two cycles, which
+    # was returned as the period without a word.
+    rng = np.random.default_rng(3)
+    t = np.arange(n_frames)
+    z = np.column_stack([np.sin(2 * np.pi * t / period + phase) for phase in (0.0, 1.0)])
+    z += 0.01 * rng.standard_normal(z.shape)
+    with pytest.warns(UserWarning, match=f"its {n_frames} frames .{n_frames // 2}."):
+        est = estimate_period(z)
+    assert est.at_limit and est.period == n_frames // 2
+    longer = np.column_stack([np.sin(2 * np.pi * np.arange(600) / period + phase)
+                              for phase in (0.0, 1.0)])
+    assert not estimate_period(longer).at_limit
+
+
+def test_missing_phases_and_sparse_angles_do_not_move_the_period():
+    # Occlusion runs left phases of the best candidate without observations (their mean
+    # of 0 put energy in every harmonic, so a doubled period was kept), and an angle seen
+    # in few frames had a noise estimate of one or two degrees of freedom whose chance
+    # smallness outweighed every other angle's ratio.
+    from eigenwalk.datasets import synthetic_walk_truth, synthetic_walks
+
+    wrong = []
+    for seed in range(4):
+        for fraction, run in ((0.2, (30, 120)), (0.2, (60, 200))):
+            kw = dict(missing_fraction=fraction, occlusion_run=run, include_root=False)
+            walks = synthetic_walks(2, 4, rng=seed, **kw)
+            truths = synthetic_walk_truth(2, 4, rng=seed, **kw)
+            for seq, truth in zip(walks, truths):
+                period = estimate_period(seq).period
+                if abs(period - truth.period) > 3:
+                    wrong.append((seed, fraction, run, period, round(truth.period, 1)))
+    assert wrong == []
 
 
 def test_too_short_sequence_is_an_error():

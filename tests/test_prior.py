@@ -322,6 +322,8 @@ def test_angles_rejects_bad_arguments():
         prior.angles(1.0, [1.0, 2.0, 3.0])
     with pytest.raises(InputError, match="finite"):
         prior.angles(np.nan, [1.0, 2.0])
+    with pytest.raises(InputError, match=r"phase \(3,\) and coeffs \(4, 2\).*do not broadcast"):
+        prior.angles(np.zeros(3), np.zeros((4, 2)))
     with pytest.raises(InputError):
         prior.sample(-1)
 

@@ -453,7 +453,7 @@ class FunctionalPCA:
         """
         self._check_fitted()
         c = np.asarray(coeffs, dtype=np.float64)
-        if c.shape[-1] != self.components_.shape[0]:
+        if c.ndim == 0 or c.shape[-1] != self.components_.shape[0]:
             raise InputError(f"coeffs must end in {self.components_.shape[0]} components, "
                              f"got shape {c.shape}")
         return self.mean_ + np.tensordot(c, self.components_, axes=(-1, 0))

@@ -9,6 +9,7 @@ signal-to-noise ratio is largest.
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Iterable
 from dataclasses import dataclass
 from typing import NamedTuple
@@ -50,6 +51,11 @@ REPEAT_FRACTION = 0.01
 #: See :data:`REPEAT_FRACTION`; about 1 for a cycle that repeats exactly plus noise.
 REPEAT_NOISE_RATIO = 10.0
 
+#: An angle's ratio at a candidate counts only with at least this fraction of the
+#: candidate's phases as residual degrees of freedom (observed frames minus observed
+#: phases); a complete sequence of two cycles has one per phase.
+MIN_DOF_FRACTION = 0.25
+
 
 def _as_array(seq: MotionSequence | np.ndarray) -> tuple[np.ndarray, tuple[str, ...], str]:
     if isinstance(seq, MotionSequence):
@@ -90,7 +96,8 @@ def candidate_periods(n_frames: int, periods: Iterable[int] = DEFAULT_PERIODS,
     requested = np.asarray(list(periods))
     if requested.size == 0:
         raise InputError("periods is empty; give candidate periods in frames, e.g. 50:250")
-    if not np.issubdtype(requested.dtype, np.number) or np.any(requested != np.round(requested)):
+    if (not np.issubdtype(requested.dtype, np.number) or not np.isfinite(requested).all()
+            or np.any(requested != np.round(requested))):
         raise InputError(f"periods must be integers (frames), got {requested[:5]}...")
     requested = np.unique(requested.astype(np.int64))
     if requested[0] < 2:
@@ -151,9 +158,16 @@ def _repeats_within(folding: _Folding, index: int, j: int) -> bool:
     """
     rows = slice(folding.starts[index], folding.starts[index] + folding.periods[index])
     counts = folding.counts[rows]
-    means = np.divide(folding.sums[rows], counts, out=np.zeros_like(counts),
-                      where=counts > 0)
     noise = folding.noise[index]
+    # A phase without observations would enter the spectrum as a mean of 0, energy at
+    # every harmonic: only angles observed at every phase are tested, when there are any.
+    complete = (counts > 0).all(axis=0)
+    if complete.any():
+        counts, noise = counts[:, complete], noise[complete]
+        sums = folding.sums[rows][:, complete]
+    else:
+        sums = folding.sums[rows]
+    means = np.divide(sums, counts, out=np.zeros_like(counts), where=counts > 0)
     period = means.shape[0]
     # each harmonic's share of sum_k means_k^2 (Parseval, real FFT)
     spectrum = np.abs(np.fft.rfft(means, axis=0)) ** 2 / period
@@ -213,7 +227,11 @@ def _fold_statistics(z: np.ndarray, periods: np.ndarray) -> _Folding:
     snr = np.where(total[None, :] > 0, signal / np.where(noise > 0, noise, 1.0), 0.0)
     fraction = np.where(total[None, :] > 0,
                         explained_sum / np.where(total > 0, total, 1.0)[None, :], 0.0)
-    return _Folding(np.where(dof > 0, snr, np.nan), fraction, noise, sums, counts, starts,
+    # With few residual degrees of freedom (an angle occluded for most of a short
+    # sequence) the noise is a chi-square of a few terms, by chance tiny, and one such
+    # ratio would outweigh all the others.
+    enough = dof >= np.maximum(1.0, MIN_DOF_FRACTION * n_phases)
+    return _Folding(np.where(enough, snr, np.nan), fraction, noise, sums, counts, starts,
                     periods)
 
 
@@ -257,8 +275,9 @@ def snr_curve(seq: MotionSequence | np.ndarray, periods: Iterable[int] = DEFAULT
         The candidates used (sorted, ``2 p <= T``).
     snr : ndarray, shape (P,) or (P, m)
         Summed ratio, or per-angle ratios (NaN where an angle has too few observations
-        for a candidate; such entries count as 0 in the sum). An angle with zero variance
-        has ratio 0.
+        for a candidate: fewer residual degrees of freedom, observed frames minus observed
+        phases, than a quarter of its observed phases (:data:`MIN_DOF_FRACTION`), or none;
+        such entries count as 0 in the sum). An angle with zero variance has ratio 0.
 
     Raises
     ------
@@ -299,6 +318,10 @@ class PeriodEstimate:
         Angle names (m,).
     best : int
         The candidate with the largest summed ratio (``period`` or a multiple of it).
+    at_limit : bool
+        True when ``period`` is the longest candidate that fits two cycles while longer
+        ones were asked for: the sequence may hold fewer than two of its true cycles
+        (:func:`estimate_period` warns).
     """
 
     period: int
@@ -307,6 +330,7 @@ class PeriodEstimate:
     snr_per_angle: np.ndarray
     names: tuple[str, ...]
     best: int
+    at_limit: bool = False
 
     @property
     def peak(self) -> float:
@@ -352,7 +376,15 @@ def estimate_period(seq: MotionSequence | np.ndarray,
     ------
     InputError
         As :func:`snr_curve`.
+
+    Warns
+    -----
+    UserWarning
+        When the estimate is the longest candidate that fits two cycles while longer ones
+        were asked for (``PeriodEstimate.at_limit``): a sequence shorter than two of its
+        cycles gives that limit, as the summed ratio rises up to it.
     """
+    periods = list(periods)
     z, names, usable = _checked(seq, periods)
     folding = _fold_statistics(z, usable)
     per_angle = folding.snr
@@ -366,5 +398,17 @@ def estimate_period(seq: MotionSequence | np.ndarray,
         if (candidate >= 0 and explained[candidate] >= MULTIPLE_RATIO * explained[best]
                 and _repeats_within(folding, best, j)):
             chosen = candidate
+    at_limit = bool(chosen == usable.size - 1 and max(periods) > usable[-1])
+    if at_limit:
+        # A cycle longer than half the sequence folds best at the longest candidate that
+        # fits two cycles: the ratio rises up to that limit. A cycle of exactly that
+        # length looks the same, so this is a warning, not an error.
+        warnings.warn(
+            f"{_as_array(seq)[2]}: the estimated period is the longest candidate that fits "
+            f"two cycles into its {z.shape[0]} frames ({usable[-1]}); the true cycle may "
+            f"be longer than half the sequence. Leave it out unless it holds two whole "
+            f"cycles (candidate periods up to {usable[-1]} frames accept it silently)",
+            stacklevel=2)
     return PeriodEstimate(period=int(usable[chosen]), periods=usable, snr=total,
-                          snr_per_angle=per_angle, names=names, best=int(usable[best]))
+                          snr_per_angle=per_angle, names=names, best=int(usable[best]),
+                          at_limit=at_limit)

@@ -61,6 +61,8 @@ def learning_columns(seqs: Sequence[MotionSequence],
     if isinstance(columns, str):
         raise InputError("columns must be a sequence of column names, not one string")
     columns = tuple(columns)
+    if not columns:
+        raise InputError("columns is empty; name the columns to learn from (or pass None)")
     for seq in seqs:
         absent = [c for c in columns if c not in seq.names]
         if absent:

@@ -145,6 +145,11 @@ def add_root_swing(seq: MotionSequence, window: float = SWING_WINDOW) -> MotionS
     if missing:
         raise InputError(f"{seq.describe()}: the root swing needs the columns {missing} "
                          "(read the sequence with its root columns, e.g. columns=None)")
+    needed = 2 * int(round(window * seq.fps / 2)) + 1
+    if seq.n_frames < needed:
+        raise InputError(f"{seq.describe()} has {seq.n_frames} frames; the root swing's "
+                         f"{window:g} s trend needs at least {needed} (learn without "
+                         f"root_swing, or with a shorter swing window)")
     swing = root_swing(seq.select(list(ROOT_ROTATION)).angles, seq.fps, window)
     keep = [i for i, name in enumerate(seq.names) if name not in ROOT_SWING]
     return MotionSequence(np.concatenate([seq.angles[:, keep], swing], axis=1),
