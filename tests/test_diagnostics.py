@@ -437,7 +437,7 @@ def _ar1_chain(phi: float, n_steps: int, n_walkers: int, k: int, seed: int) -> n
 def test_autocorrelation_of_ar1_chains_and_of_stuck_walkers() -> None:
     import warnings
 
-    from eigenwalk.diagnostics.check import autocorrelation
+    from eigenwalk.diagnostics import autocorrelation
 
     # AR(1) chains have the integrated autocorrelation time (1 + phi) / (1 - phi).
     phi, n_steps, n_walkers = 0.6, 20000, 8

@@ -11,7 +11,8 @@ autocorrelation time, acceptance and effective sample size, and a verdict
 
 from __future__ import annotations
 
-from .check import FORMAT_VERSION, AgreementThresholds, PosteriorCheck, posterior_check
+from .check import (FORMAT_VERSION, AgreementThresholds, PosteriorCheck, autocorrelation,
+                    posterior_check)
 from .plot import plot_check
 from .stats import (circular_mean, effective_sample_size, unwrap_around, weighted_ks_statistic,
                     weighted_mean_std)
@@ -29,6 +30,7 @@ __all__ = [
     "weighted_ks_statistic",
     "weighted_mean_std",
     "effective_sample_size",
+    "autocorrelation",
     "circular_mean",
     "unwrap_around",
     "likelihood_needs_x_prev",
