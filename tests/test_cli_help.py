@@ -106,3 +106,20 @@ def test_debug_shows_the_traceback(tmp_path):
     result = _eigenwalk("--debug", name, *BAD_INPUTS[name], cwd=tmp_path)
     assert result.returncode != 0
     assert "Traceback" in result.stderr
+
+
+def test_a_bug_exits_with_status_3_and_its_traceback(monkeypatch, capsys):
+    # An unexpected exception used to exit with Python's 1, check-posterior's "disagrees".
+    from eigenwalk import cli
+    from eigenwalk.cli import evaluate
+
+    def broken(args):
+        raise ZeroDivisionError("planted")
+
+    monkeypatch.setattr(evaluate, "run", broken)
+    assert cli.main(["evaluate", "a.json", "b.json"]) == 3
+    err = capsys.readouterr().err
+    assert "Traceback" in err and "ZeroDivisionError: planted" in err
+    assert "internal error (a bug in eigenwalk" in err
+    with pytest.raises(ZeroDivisionError):
+        cli.main(["--debug", "evaluate", "a.json", "b.json"])

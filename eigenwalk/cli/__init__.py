@@ -12,6 +12,7 @@ import argparse
 import importlib
 import os
 import sys
+import traceback
 
 # eigenwalk's matrices are small (a few hundred rows): on a machine with few cores a
 # multi-threaded OpenBLAS spends its time waiting for its threads, and made learning from
@@ -98,6 +99,15 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
         return 130
+    except Exception:
+        # A bug, not bad input: the traceback is shown, and the status is neither 1
+        # (check-posterior's "disagrees") nor 2 (an input error).
+        if args.debug:
+            raise
+        traceback.print_exc()
+        print(f"eigenwalk {args.command}: internal error (a bug in eigenwalk; please "
+              "report it with the traceback above)", file=sys.stderr)
+        return 3
 
 
 if __name__ == "__main__":  # pragma: no cover
