@@ -178,12 +178,14 @@ def time_eigenwalk(model: UnivariateGrowthModel, zs: np.ndarray, n: int, repeats
     """Best seconds per step of ParticleFilter and of the model alone, and the log evidence.
 
     The first observation conditions the initial cloud directly (an ``update`` before any
-    ``predict``), as particles' ``Bootstrap`` does with ``data[0]`` and X_0.
+    ``predict``), as particles' ``Bootstrap`` does with ``data[0]`` and X_0. The timed run
+    includes the filter's construction (its initial draw), as particles' run and both
+    model-only runs include X_0's.
     """
     best, best_model, log_evidence = float("inf"), float("inf"), float("nan")
     for r in range(repeats):
-        pf = ParticleFilter(model, n, resample="systematic", ess_threshold=0.5, rng=seed + r)
         start = time.process_time()
+        pf = ParticleFilter(model, n, resample="systematic", ess_threshold=0.5, rng=seed + r)
         pf.update(zs[0])
         for z in zs[1:]:
             pf.predict()

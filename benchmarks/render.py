@@ -17,7 +17,7 @@ Prints
 
 Timings are the best of ``--fk-repeats`` forward kinematics calls (default 30: a call
 takes milliseconds, and the best of a few varied by 0.5 ms between processes here) and of
-``--repeats`` renders. They are noisy on a shared machine: the CPU
+``max(1, --repeats // 3)`` renders (2 by default). They are noisy on a shared machine: the CPU
 time (``time.process_time``, one BLAS thread) is less affected by other processes than the
 wall-clock time; rerun when a figure matters.
 

@@ -6,7 +6,10 @@ Measures, in one run:
   frames/s it gives, and its CPU time (``time.process_time``, steadier than the wall time
   on a loaded machine; with one BLAS thread the two agree on an idle one);
 * the "gather floor": two ``cv2.remap`` calls (bilinear) over the same number of points
-  (N x L x n_s for I_t and again for I_{t-1}), and the ratio step / floor;
+  (N x L x n_s for I_t and again for I_{t-1}) on one OpenCV thread, as the step runs on
+  one thread (numpy; with OpenCV's default of every core the floor would shrink with the
+  core count), and the ratio step / floor; the floor on all of OpenCV's threads is
+  printed beside it;
 * the peak memory of a step (tracemalloc, which sees numpy's allocations) and the
   process's peak resident size;
 * how many distinct states at t-1 the timed steps had (after resampling, copies of few
@@ -14,6 +17,11 @@ Measures, in one run:
   :mod:`eigenwalk.tracking.model`), and the CPU time of the likelihood alone when every
   particle has its own state at t-1 (the direct path, the worst case);
 * optionally a cProfile of one step (``--profile``).
+
+The tracker timed is the random-walk baseline (default body, the camera 6 m away, the
+state at zero angles), so that no learned prior is needed: its step runs the same
+likelihood and filter as the cyclic tracker's, whose transition adds the prior's spline
+evaluation.
 
 Goals of the issue: >= 15 frames/s, ratio <= 2, peak < 1 GiB. Timings are noisy on a
 shared machine: run it alone when the figures matter.
@@ -64,8 +72,22 @@ def _frame(rng: np.random.Generator) -> np.ndarray:
 
 
 def gather_floor(n_points: int, frame: np.ndarray, rng: np.random.Generator,
+                 repeat: int, threads: int = 1) -> float:
+    """Best wall time of two bilinear ``cv2.remap`` calls over ``n_points`` points each,
+    on ``threads`` of OpenCV's threads (1: as the tracker step, which is single-threaded
+    numpy; OpenCV's default uses every core and would make the floor a multi-core one)."""
+    import cv2
+
+    before = cv2.getNumThreads()
+    cv2.setNumThreads(threads)
+    try:
+        return _best_remaps(n_points, frame, rng, repeat)
+    finally:
+        cv2.setNumThreads(before)
+
+
+def _best_remaps(n_points: int, frame: np.ndarray, rng: np.random.Generator,
                  repeat: int) -> float:
-    """Best wall time of two bilinear ``cv2.remap`` calls over ``n_points`` points each."""
     import cv2
 
     width = 1000
@@ -119,7 +141,10 @@ def main(argv=None) -> dict:
         tracker.likelihood(transforms, transforms, frame, frame)
         direct_cpu = min(direct_cpu, time.process_time() - began_cpu)
     n_points = args.particles * body.n_limbs * args.samples
+    import cv2
+
     floor = gather_floor(n_points, frame, rng, args.repeat)
+    floor_all = gather_floor(n_points, frame, rng, args.repeat, threads=cv2.getNumThreads())
     tracemalloc.start()
     tracker.step(frame)
     _, peak = tracemalloc.get_traced_memory()
@@ -131,6 +156,7 @@ def main(argv=None) -> dict:
                "distinct_previous_states": distinct,
                "likelihood_all_distinct_cpu_seconds": direct_cpu,
                "gather_floor_seconds": floor, "ratio_to_floor": step / floor,
+               "gather_floor_all_threads_seconds": floor_all,
                "peak_traced_MiB": peak / 2 ** 20,
                "max_rss_MiB": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}
     print(json.dumps(figures, indent=2))

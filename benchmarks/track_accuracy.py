@@ -123,7 +123,8 @@ def main(argv=None) -> dict:
     parser.add_argument("--frames", type=int, default=100)
     parser.add_argument("--step", type=int, default=4, help="mocap rows per video frame")
     parser.add_argument("--particles", type=int, nargs="+", default=[250, 1000, 5000])
-    parser.add_argument("--models", nargs="+", default=["cyclic", "random_walk"])
+    parser.add_argument("--models", nargs="+", default=["cyclic", "random_walk"],
+                        choices=("cyclic", "random_walk"))
     parser.add_argument("--anchor", type=float, nargs="+", default=[0.0, 0.5],
                         help="likelihood anchor weights to run (0 is the paper's model)")
     parser.add_argument("--background", nargs="+", default=["none", "median"],
