@@ -215,7 +215,9 @@ class CyclicPrior:
 
     @property
     def phase_speed(self) -> float:
-        """Phase advance per video frame at the mean period, ``T / mean_period`` samples."""
+        """Phase advance per frame at the prior's ``fps`` and the mean period,
+        ``T / mean_period`` samples (for a video at another frame rate see
+        :attr:`eigenwalk.tracking.CyclicTracker.mean_speed`)."""
         return self.n_samples / self.mean_period
 
     # -- evaluation --------------------------------------------------------------------

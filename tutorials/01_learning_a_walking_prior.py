@@ -64,8 +64,9 @@ print(f"{len(walks)} walks from {source}; {walks[0].n_angles} angles, "
 # For each candidate period $p$ the walk is folded onto the phases $t \bmod p$; the ratio
 # of the folded mean cycle's power (signal) to the variance left around it (noise),
 # summed over angles, peaks at the period. A multiple of the period scores about as
-# well; the estimate never returns one. Only candidates with two full cycles in the walk
-# are tried.
+# well; the estimate does not return one (except, rarely, in long recordings of a period
+# that is not a whole number of frames: see the user guide). Only candidates with two full
+# cycles in the walk are tried.
 
 # %%
 estimates = [estimate_period(w) for w in walks]

@@ -5,8 +5,9 @@ The run must have been saved with its particle sets at K-1 and K (``eigenwalk tr
 (model kind, seed, dynamics and likelihood parameters, fps, stride length) and from the
 prior, camera and video, whose paths come from the options or, when omitted, from the
 track file's metadata (keys ``prior``, ``camera``, ``skeleton``, ``video``; a relative path
-that does not exist from the current folder is looked up next to the track file, since
-``eigenwalk track`` records the paths as it was given them). Rebuilding with the run's seed
+that does not exist from the current folder is looked up next to the track file: ``eigenwalk
+track`` records absolute paths, so this serves a track file written by another tool or
+moved with its inputs). Rebuilding with the run's seed
 reproduces the likelihood's surface samples, which the tracker draws first from its
 generator; the run's ``reference`` and, for an appearance-anchored run, its saved template
 are restored too, as is the background of the likelihood's background term: the per-pixel
@@ -106,8 +107,8 @@ def _path(value: str | None, metadata: dict, key: str, required: bool,
             raise InputError(f"--{key} is required: the track file's metadata has no {key!r}")
         return None
     chosen = Path(str(chosen))
-    # 'eigenwalk track' records paths as given, relative to where it ran; a check run
-    # elsewhere finds them next to the track file when they are not found from here.
+    # 'eigenwalk track' records absolute paths; a relative one (another tool's, or files
+    # moved together) is found next to the track file when it is not found from here.
     beside = Path(track).parent / chosen
     if not chosen.is_absolute() and not chosen.exists() and beside.exists():
         return str(beside)

@@ -188,8 +188,8 @@ def add_model_arguments(parser: argparse.ArgumentParser) -> None:
                              "or folders searched recursively for them")
     parser.add_argument("--missing-value", type=finite_float, default=None, metavar="V",
                         help="value an AMC file writes for an occluded angle, in the "
-                             "file's units (CMU: 0; other formats store NaN); None: every "
-                             "value is an observation")
+                             "file's units (CMU: 0; other formats store NaN); not set: "
+                             "every value is an observation")
     # a string default goes through ``type`` too, and the help shows it as typed
     parser.add_argument("--periods", type=_periods_argument, default="50:250",
                         metavar="LO:HI",
@@ -200,7 +200,8 @@ def add_model_arguments(parser: argparse.ArgumentParser) -> None:
                         help="number of eigencurves q (>= 1)")
     parser.add_argument("--label", default=None,
                         help="motion class (e.g. walk): files labelled otherwise are "
-                             "skipped and listed, unlabelled ones take it; None keeps all")
+                             "skipped and listed, unlabelled ones take it; not set: all "
+                             "are kept")
     parser.add_argument("--fps", type=positive_float, default=None, metavar="HZ",
                         help="frame rate of CSV files without the '# eigenwalk' metadata "
                              "line (frames/s); one that has it must agree")

@@ -1,8 +1,8 @@
 """A MotionSequence as an ``.npz`` archive: ``angles``, ``names`` and a JSON ``header``.
 
 The arrays are plain (float64 ``angles`` (T, m), unicode ``names`` (m,)); the header is
-one string holding ``format``, ``format_version``, ``fps``, ``subject``, ``trial`` and
-``label``. Loading never unpickles (``allow_pickle=False``).
+one string holding ``format``, ``format_version``, ``fps``, ``subject``, ``trial``,
+``label`` and ``units``. Loading never unpickles (``allow_pickle=False``).
 """
 
 from __future__ import annotations
