@@ -3,10 +3,11 @@
 from __future__ import annotations
 
 import math
+import numbers
 
 import numpy as np
 
-__all__ = ["real", "positive", "all_numbers"]
+__all__ = ["real", "positive", "all_numbers", "whole"]
 
 
 def real(value) -> float:
@@ -35,3 +36,18 @@ def all_numbers(value) -> bool:
     if isinstance(value, (list, tuple)):
         return all(all_numbers(v) for v in value)
     return isinstance(value, (int, float)) and not isinstance(value, bool)
+
+
+def whole(value) -> int | None:
+    """``value`` as an int when it is a whole number (an integer, or a finite float with
+    no fraction, such as 64.0), else None (a bool, text, None, NaN or 2.5), so that a
+    check of a count reads ``n = whole(x); if n is None or n < 1: raise ...`` and never
+    fails inside ``int()``."""
+    if isinstance(value, (bool, np.bool_)):
+        return None
+    if isinstance(value, numbers.Integral):
+        return int(value)
+    number = real(value)
+    if math.isfinite(number) and number == math.floor(number):
+        return int(number)
+    return None

@@ -21,6 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ._numbers import whole
 from ._random import as_generator
 from .errors import InputError
 from .io.cmu import CMU_BODY_ANGLES, CMU_ROOT_COLUMNS
@@ -128,7 +129,7 @@ def _check_range(value, name: str, low: float, high: float | None = None,
     if pair[0] < low or (high is not None and pair[1] > high):
         allowed = f">= {low}" if high is None else f"in [{low}, {high}]"
         raise InputError(f"{name} must be {allowed}, got {value!r}")
-    if integer and any(int(v) != v for v in pair):
+    if integer and any(whole(v) is None for v in pair):
         raise InputError(f"{name} must be whole numbers, got {value!r}")
     return float(pair[0]), float(pair[1])
 

@@ -24,6 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ._numbers import whole
 from ._random import as_generator
 from .datasets import CMU_TRAINING_SUBJECTS
 from .errors import InputError
@@ -165,7 +166,7 @@ def run_tracking_demo(out: str | PathLike, *, n_frames: int = 60, n_particles: i
     from .render import write_video
     from .tracking.overlay import draw_overlay
 
-    if int(n_frames) != n_frames or n_frames < 2:
+    if whole(n_frames) is None or n_frames < 2:
         raise InputError(f"n_frames must be an integer >= 2, got {n_frames!r}")
     rng = as_generator(rng)
     out = Path(out)

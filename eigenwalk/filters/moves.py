@@ -15,6 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .._numbers import whole
 from ..errors import InputError
 
 __all__ = ["MoveResult", "metropolis_move"]
@@ -94,7 +95,7 @@ def metropolis_move(particles: np.ndarray, log_target: Callable[[np.ndarray], np
     x = np.array(particles, dtype=np.float64)
     if x.ndim != 2:
         raise InputError(f"particles must be (N, d), got shape {x.shape}")
-    if isinstance(n_steps, bool) or int(n_steps) != n_steps or n_steps < 1:
+    if whole(n_steps) is None or n_steps < 1:
         raise InputError(f"n_steps must be an integer >= 1, got {n_steps!r}")
     std = _check_step_std(step_std, x.shape[1])
 

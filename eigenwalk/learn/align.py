@@ -18,6 +18,7 @@ import numpy as np
 from numpy.lib.stride_tricks import as_strided
 import scipy.sparse as sp
 
+from .._numbers import whole
 from ..errors import InputError
 from ..motion import MotionSequence
 
@@ -335,11 +336,11 @@ def align(seqs: Sequence[MotionSequence], periods: Sequence[int], n_knots: int =
         observation, or bad ``n_knots``/``tol``/``max_iter``.
     """
     data, periods = _check_sequences(seqs, periods)
-    if int(n_knots) != n_knots or n_knots < 4:
+    if whole(n_knots) is None or n_knots < 4:
         raise InputError(f"n_knots must be an integer >= 4, got {n_knots!r}")
     if not tol > 0:
         raise InputError(f"tol must be > 0, got {tol!r}")
-    if int(max_iter) != max_iter or max_iter < 1:
+    if whole(max_iter) is None or max_iter < 1:
         raise InputError(f"max_iter must be an integer >= 1, got {max_iter!r}")
     n_knots = int(n_knots)
     folded = [_Folded(z, int(p)) for z, p in zip(data, periods)]

@@ -16,6 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg
 
+from .._numbers import whole
 from ..errors import InputError
 from ..motion import MotionSequence
 from .align import _bspline_weights, _check_sequences
@@ -26,7 +27,7 @@ _SQRT2 = np.sqrt(2.0)
 
 
 def _check_count(name: str, value, low: int) -> int:
-    if isinstance(value, bool) or int(value) != value or value < low:
+    if whole(value) is None or value < low:
         raise InputError(f"{name} must be an integer >= {low}, got {value!r}")
     return int(value)
 
@@ -272,8 +273,7 @@ class FunctionalPCA:
         _check_count("n_samples", self.n_samples, 4)
         _check_count("max_iter", self.max_iter, 1)
         limit = (self.n_samples - 1) // 2 + 1
-        if isinstance(self.n_fourier, bool) or int(self.n_fourier) != self.n_fourier \
-                or not 1 <= self.n_fourier <= limit:
+        if whole(self.n_fourier) is None or not 1 <= self.n_fourier <= limit:
             raise InputError(f"n_fourier must be an integer in 1..{limit} for n_samples="
                              f"{self.n_samples}, got {self.n_fourier!r}")
         if not self.tol > 0:

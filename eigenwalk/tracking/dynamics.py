@@ -29,6 +29,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .._numbers import whole
 from .._random import as_generator
 from ..errors import InputError
 from .state import N_BODY_ANGLES, CyclicLayout, RandomWalkLayout, euler_xyz_matrix
@@ -143,7 +144,7 @@ class CyclicParams:
 
 def _check_count(n) -> int:
     """``n`` as a number of states (an integer >= 0)."""
-    if isinstance(n, bool) or int(n) != n or n < 0:
+    if whole(n) is None or n < 0:
         raise InputError(f"n must be an integer >= 0 (a number of states), got {n!r}")
     return int(n)
 
@@ -200,7 +201,7 @@ class CyclicDynamics(_GaussianDynamics):
 
     def __init__(self, n_samples: int, coef_std, stride_length: float,
                  params: CyclicParams | None = None) -> None:
-        if int(n_samples) != n_samples or n_samples < 2:
+        if whole(n_samples) is None or n_samples < 2:
             raise InputError(f"n_samples must be an integer >= 2, got {n_samples!r}")
         coef_std = np.atleast_1d(np.asarray(coef_std, dtype=np.float64))
         if coef_std.ndim != 1 or not np.isfinite(coef_std).all() or (coef_std < 0).any():

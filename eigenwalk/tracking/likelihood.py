@@ -105,6 +105,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from .._numbers import whole
 from ..errors import InputError
 
 __all__ = ["LikelihoodParams", "LimbMixtureLikelihood", "PreviousSide", "check_frame",
@@ -177,9 +178,11 @@ class LikelihoodParams:
                              f"{self.min_visible!r}")
         if not 0 <= self.anchor <= 1:
             raise InputError(f"LikelihoodParams.anchor must be in [0, 1], got {self.anchor!r}")
-        if int(self.chunk) != self.chunk or self.chunk < 1:
+        if whole(self.chunk) is None or self.chunk < 1:
             raise InputError(f"LikelihoodParams.chunk must be an integer >= 1, got "
                              f"{self.chunk!r}")
+        # 256.0 is accepted, and stored as the int that range() and slicing need
+        object.__setattr__(self, "chunk", whole(self.chunk))
         if not np.isfinite(self.background_weight) or self.background_weight < 0:
             raise InputError(f"LikelihoodParams.background_weight must be >= 0, got "
                              f"{self.background_weight!r}")
@@ -534,7 +537,7 @@ class LimbMixtureLikelihood:
             Draws the samples.
         params : LikelihoodParams, optional
         """
-        if int(n_samples) != n_samples or n_samples < 1:
+        if whole(n_samples) is None or n_samples < 1:
             raise InputError(f"n_samples must be an integer >= 1, got {n_samples!r}")
         samples = body.surface_samples(int(n_samples), rng)
         return cls(samples.points, samples.normals, body.limb_lengths, body.limb_radii,

@@ -15,6 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .._numbers import whole
 from ..body.rotations import euler_matrix as euler_xyz_matrix  # AMC root order: Rz Ry Rx
 from ..errors import InputError
 
@@ -43,7 +44,7 @@ class CyclicLayout:
     n_components: int
 
     def __post_init__(self) -> None:
-        if int(self.n_components) != self.n_components or self.n_components < 0:
+        if whole(self.n_components) is None or self.n_components < 0:
             raise InputError(f"n_components must be an integer >= 0, got {self.n_components!r}")
 
     @property

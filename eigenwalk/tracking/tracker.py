@@ -196,7 +196,7 @@ from collections.abc import Iterable, Sequence
 import numpy as np
 
 from .. import _json
-from .._numbers import positive, real
+from .._numbers import positive, real, whole
 from .._progress import progress
 from .._random import as_generator
 from ..body.rotations import euler_matrix, xyz_angles
@@ -294,7 +294,7 @@ class _Tracker:
             raise InputError(f"keep_particles must be frame indices (integers >= 0), got "
                              f"{keep_particles!r}")
         self.keep_particles = frozenset(int(k) for k in kept)
-        if n_keep is not None and (int(n_keep) != n_keep or n_keep < 1):
+        if n_keep is not None and (whole(n_keep) is None or n_keep < 1):
             raise InputError(f"n_keep must be an integer >= 1 or None, got {n_keep!r}")
         self.n_keep = None if n_keep is None else int(n_keep)
         if isinstance(moves, bool) or not isinstance(moves, numbers.Integral) or moves < 0:
@@ -714,7 +714,7 @@ class CyclicTracker(_Tracker):
         if speed is not None and not (np.isfinite(real(speed)) and real(speed) >= 0):
             raise InputError(f"speed must be a finite number >= 0 (prior samples per frame), "
                              f"got {speed!r}")
-        if int(oversample) != oversample or oversample < 1:
+        if whole(oversample) is None or oversample < 1:
             raise InputError(f"oversample must be an integer >= 1, got {oversample!r}")
         q = self.layout.n_components
         T = self.prior.n_samples

@@ -1,0 +1,45 @@
+"""Counts given as NaN, None, text or bools get the checks' own errors, never int()'s."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from eigenwalk import InputError
+from eigenwalk._numbers import whole
+from eigenwalk.datasets import synthetic_walks
+from eigenwalk.filters.moves import metropolis_move
+from eigenwalk.learn import align
+from eigenwalk.learn.fpca import FunctionalPCA
+from eigenwalk.tracking import LikelihoodParams
+from eigenwalk.tracking.state import CyclicLayout
+
+
+def test_whole_numbers():
+    assert [whole(v) for v in (3, 3.0, np.int64(4), np.float32(2.0), -1)] == [3, 3, 4, 2, -1]
+    for value in (2.5, np.nan, np.inf, None, "3", True, np.bool_(False), [1]):
+        assert whole(value) is None
+
+
+@pytest.mark.parametrize("bad", [np.nan, None, "4", 2.5, True])
+def test_counts_are_refused_by_name(bad):
+    walks = synthetic_walks(1, 2, rng=0)
+    checks = [
+        (lambda: LikelihoodParams(chunk=bad), "chunk must be an integer"),
+        (lambda: CyclicLayout(bad), "n_components must be an integer"),
+        (lambda: align(walks, [120, 120], n_knots=bad), "n_knots must be an integer"),
+        (lambda: align(walks, [120, 120], max_iter=bad), "max_iter must be an integer"),
+        (lambda: FunctionalPCA(n_components=bad).fit(walks, [120, 120], [0, 0]),
+         "n_components must be an integer"),
+        (lambda: metropolis_move(np.zeros((3, 1)), lambda x: np.zeros(len(x)), 0.1,
+                                 np.random.default_rng(0), n_steps=bad),
+         "n_steps must be an integer"),
+    ]
+    for call, message in checks:
+        with pytest.raises(InputError, match=message):
+            call()
+
+
+def test_a_whole_float_chunk_is_stored_as_an_int():
+    assert LikelihoodParams(chunk=64.0).chunk == 64
+    assert type(LikelihoodParams(chunk=64.0).chunk) is int
