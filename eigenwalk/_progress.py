@@ -30,7 +30,10 @@ def progress(iterable: Iterable[T], desc: str, *, total: int | None = None,
         Unit name shown in the rate.
     """
     if quiet is None:
-        quiet = not sys.stderr.isatty()
+        try:
+            quiet = not sys.stderr.isatty()
+        except (AttributeError, ValueError, OSError):   # no stderr, or a closed one
+            quiet = True
     if quiet:
         yield from iterable
         return

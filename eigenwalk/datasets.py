@@ -21,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ._numbers import whole
+from ._numbers import positive, real, whole
 from ._random import as_generator
 from .errors import InputError
 from .io.cmu import CMU_BODY_ANGLES, CMU_ROOT_COLUMNS
@@ -149,8 +149,11 @@ def _generate(n_subjects: int, n_trials: int, rng, n_frames, period, stride_leng
                               ("offset_std", offset_std, None),
                               ("noise_std", noise_std, None),
                               ("missing_fraction", missing_fraction, 0.5)):
-        _check_range(value, name, 0.0, high)
-    if not np.isfinite(fps) or fps <= 0:
+        number = real(value)
+        if not (np.isfinite(number) and number >= 0 and (high is None or number <= high)):
+            allowed = ">= 0" if high is None else f"in [0, {high}]"
+            raise InputError(f"{name} must be a number {allowed}, got {value!r}")
+    if not positive(fps):
         raise InputError(f"fps must be > 0, got {fps!r}")
 
     rng = as_generator(rng)

@@ -89,10 +89,14 @@ def _data(rng: np.random.Generator, use_cmu: bool | None, need_training: bool):
         source = {"data": "CMU", "training_subjects": list(TRAINING_SUBJECTS),
                   "walk": trial, "background": None if background is None else photo.name}
         return training, walk, body, background, source
-    # Synthetic: the training set and the walk are separate draws of the generator, so the
-    # walker (its period, stride, amplitudes and posture) is one the prior never saw.
+    # Synthetic: the walker comes from a stream spawned from the generator, never from the
+    # stream the training set is drawn from (here or, by the demo, from the same seed), so
+    # that it (its period, stride, amplitudes and posture) is one the prior never saw.
+    # Drawn from ``rng`` itself after a prior learned from the same seed, it had been that
+    # prior's first training walker.
+    walker = rng.spawn(1)[0]
     training = synthetic_walks(5, 4, rng) if need_training else []
-    walk = synthetic_walks(1, 1, rng, n_frames=(300, 400), missing_fraction=0.0)[0]
+    walk = synthetic_walks(1, 1, walker, n_frames=(300, 400), missing_fraction=0.0)[0]
     source = {"data": "synthetic", "walk": "a synthetic walker drawn apart from the training "
                                            "set", "background": "procedural"}
     return training, walk, Body.default(), None, source

@@ -123,3 +123,16 @@ def test_a_bug_exits_with_status_3_and_its_traceback(monkeypatch, capsys):
     assert "internal error (a bug in eigenwalk" in err
     with pytest.raises(ZeroDivisionError):
         cli.main(["--debug", "evaluate", "a.json", "b.json"])
+
+
+@pytest.mark.parametrize("stream", ["none", "closed"])
+def test_progress_without_a_usable_stderr(monkeypatch, stream):
+    # pythonw and some service runners have no stderr; asking it isatty() crashed.
+    import io
+
+    from eigenwalk._progress import progress
+
+    closed = io.StringIO()
+    closed.close()
+    monkeypatch.setattr(sys, "stderr", None if stream == "none" else closed)
+    assert list(progress(range(3), "x")) == [0, 1, 2]

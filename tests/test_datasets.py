@@ -135,7 +135,11 @@ def test_occlusions_are_runs_over_whole_bones(fraction):
 @pytest.mark.parametrize("kwargs", [dict(n_subjects=0), dict(n_trials=1.5),
                                     dict(missing_fraction=0.7), dict(period=(140, 100)),
                                     dict(noise_std=-1), dict(n_frames=(1, 5)),
-                                    dict(occlusion_run=(0, 5))])
+                                    dict(occlusion_run=(0, 5)),
+                                    # scalars only: a pair passed and broke numpy later
+                                    dict(amplitude_std=(0.1, 0.2)),
+                                    dict(missing_fraction=(0.1, 0.2)),
+                                    dict(fps="120"), dict(fps=None)])
 def test_bad_arguments(kwargs):
     args = dict(n_subjects=1, n_trials=1, rng=0)
     args.update(kwargs)

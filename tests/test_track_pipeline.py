@@ -22,3 +22,25 @@ def test_tracking_demo_writes_everything(tmp_path):
     track = TrackResult.load(tmp_path / "track.json")
     assert track.n_frames == 8 and np.isfinite(track.markers).all()
     assert np.isfinite(metrics["models"]["cyclic"]["mean_marker_mm"])
+
+
+def test_the_synthetic_demo_walker_is_not_a_training_walker():
+    # The demo learns on synthetic_walks(5, 4, rng=seed) and then draws its walk from the
+    # same seed: the walk had been training walk s01_01 (cut shorter), with or without
+    # the training set drawn first.
+    from eigenwalk._random import as_generator
+    from eigenwalk.datasets import synthetic_walks
+    from eigenwalk.pipeline import _data
+
+    for seed in (0, 5):
+        training = synthetic_walks(5, 4, rng=seed)
+        for need_training in (False, True):
+            drawn, walk, *_ = _data(as_generator(seed), False, need_training)
+            if need_training:
+                assert [w.angles.tobytes() for w in drawn] == \
+                    [w.angles.tobytes() for w in training]
+            angles = walk.select(training[0].names[:19]).angles[:200]
+            for other in training:
+                gap = np.nanmax(np.abs(other.select(training[0].names[:19]).angles[:200]
+                                       - angles))
+                assert gap > 0.1, (seed, other.subject, other.trial)
