@@ -161,3 +161,13 @@ def test_forward_noise_moments_and_density():
         else:
             want = want + stats.norm.logpdf(few[:, k], x_prev[k], std[k])
     np.testing.assert_allclose(got, want, rtol=1e-10)
+
+
+def test_the_phase_stays_in_zero_to_t():
+    # np.mod of a tiny negative phase is T itself, outside the documented [0, T).
+    from eigenwalk.tracking.dynamics import CyclicDynamics
+
+    dynamics = CyclicDynamics(24, np.ones(3), 0.01)
+    x = np.zeros((3, dynamics.layout.dim))
+    x[:, dynamics.layout.phase] = [-1e-18, 23.9, 25.0]
+    np.testing.assert_array_equal(dynamics.wrap(x)[:, dynamics.layout.phase], [0.0, 23.9, 1.0])

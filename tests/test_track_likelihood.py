@@ -491,3 +491,16 @@ def test_bad_background_is_rejected():
         LikelihoodParams(background_sigma=0.0)
     with pytest.raises(InputError, match="background_outlier"):
         LikelihoodParams(background_outlier=0.0)
+
+
+def test_a_limb_around_the_camera_centre_leaves_the_likelihood_finite():
+    # Its viewing angle is 0/0: cos alpha was NaN, and NaN + log q = -inf gave NaN
+    # (ModelError in the filter) where the documented value is the occlusion component.
+    like, T, T_prev, image, image_prev = make_world(0, 2)
+    T = T.copy()
+    T[0, 1, :3, 3] = like.center - T[0, 1, :3, 2] * like.lengths[1] / 2
+    ll = like(T, T_prev, image, image_prev)
+    assert np.all(np.isfinite(ll))
+    parts = like.per_limb(T, T_prev, image, image_prev)
+    assert parts["q"][0, 1] == 0.0
+    np.testing.assert_allclose(parts["log_p"][0, 1], like.log_p_occluded)

@@ -296,13 +296,14 @@ class CyclicDynamics(_GaussianDynamics):
         -------
         ndarray, shape (n, d)
         """
-        x = self._initial_gaussian(n, rng, center)
-        x[:, self.layout.phase] %= self.n_samples
-        return x
+        return self.wrap(self._initial_gaussian(n, rng, center))
 
     def wrap(self, x: np.ndarray) -> np.ndarray:
-        """States (n, d) with the phase taken modulo T (in place; returned)."""
-        x[:, self.layout.phase] %= self.n_samples
+        """States (n, d) with the phase taken modulo T, into [0, T) (in place; returned)."""
+        phase = x[:, self.layout.phase]  # a view
+        np.mod(phase, self.n_samples, out=phase)
+        # the modulo of a tiny negative phase rounds to T itself
+        phase[phase >= self.n_samples] = 0.0
         return x
 
     def transition(self, x: np.ndarray, rng=None) -> np.ndarray:
@@ -324,8 +325,7 @@ class CyclicDynamics(_GaussianDynamics):
             along = self.params.forward_std * rng.standard_normal(x.shape[0])
             out[:, self.layout.translation] += along[:, None] * self.heading(
                 x[:, self.layout.rotation])
-        out[:, self.layout.phase] %= self.n_samples
-        return out
+        return self.wrap(out)
 
     def transition_log_density(self, x: np.ndarray, x_prev: np.ndarray) -> np.ndarray:
         """log p(phi_t = x | phi_{t-1} = x_prev), row by row.

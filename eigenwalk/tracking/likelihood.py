@@ -389,7 +389,9 @@ def _sphere_bounds(K: np.ndarray, centre: np.ndarray, radius) -> list[np.ndarray
     interval arithmetic, so skewed intrinsics are covered too.
     """
     X, Y, Z = centre[..., 0], centre[..., 1], centre[..., 2]
-    ahead = Z > radius * (1.0 + 1e-9)
+    # Within a relative 1e-6 of touching the camera plane, cancellation in the tangents
+    # below could make the box tighter than _BOX_MARGIN covers: such a box is infinite.
+    ahead = Z > radius * (1.0 + 1e-6)
     with np.errstate(divide="ignore", invalid="ignore"):
         spans = []
         depth2 = Z * Z - radius * radius
@@ -423,6 +425,13 @@ def _hull_bounds(K, origin, axis, heights, radii) -> list[np.ndarray]:
     ends = _sphere_bounds(K, centres, radii[..., None])
     return [np.minimum(b[:, 0], b[:, 1]) if i % 2 == 0 else np.maximum(b[:, 0], b[:, 1])
             for i, b in enumerate(ends)]
+
+
+def _visible_term(q: np.ndarray, log_image: np.ndarray) -> np.ndarray:
+    """log(q_j p_image): -inf for a hidden limb (q = 0) whatever its image term, which is
+    not defined for it (a limb seen from inside has none)."""
+    with np.errstate(divide="ignore"):
+        return np.where(q > 0, np.log(q) + log_image, -np.inf)
 
 
 def _bilinear(image: np.ndarray, u: np.ndarray, v: np.ndarray) -> np.ndarray:
@@ -707,11 +716,12 @@ class LimbMixtureLikelihood:
     def _cos_alpha(self, axis: np.ndarray, offset: np.ndarray) -> np.ndarray:
         """cos alpha_j, shape (c, L), from the limbs' z axes and origins (L, c, 3) in world
         coordinates: sin alpha = |axis . view| / (|axis| |view|) with view the ray from the
-        camera centre to the limb's midpoint."""
+        camera centre to the limb's midpoint; 0 (edge-on) for a midpoint at the centre,
+        where the angle is undefined."""
         view = offset + axis * (0.5 * self.lengths)[:, None, None] - self.center
         along = np.einsum("lci,lci->lc", axis, view)
-        sine2 = along * along / (np.einsum("lci,lci->lc", axis, axis)
-                                 * np.einsum("lci,lci->lc", view, view))
+        norms = np.einsum("lci,lci->lc", axis, axis) * np.einsum("lci,lci->lc", view, view)
+        sine2 = np.divide(along * along, norms, out=np.ones_like(norms), where=norms > 0)
         return np.sqrt(np.clip(1.0 - sine2, 0.0, 1.0)).T
 
     def _visible_now(self, transforms: np.ndarray):
@@ -990,7 +1000,7 @@ class LimbMixtureLikelihood:
                 log_image += self._background_term(pair, ratio[keep], n_pairs, n_front, area)
             q = np.where(hidden, 0.0, cos_alpha)
             with np.errstate(divide="ignore"):
-                log_p = np.logaddexp(np.log(q) + log_image,
+                log_p = np.logaddexp(_visible_term(q, log_image),
                                      np.log1p(-q) + self.log_p_occluded)
             out[:, column] = log_p.sum(axis=1)
         return out
@@ -1076,7 +1086,8 @@ class LimbMixtureLikelihood:
             log_image += background
         q = np.where(hidden, 0.0, cos_alpha)
         with np.errstate(divide="ignore"):
-            log_p = np.logaddexp(np.log(q) + log_image, np.log1p(-q) + self.log_p_occluded)
+            log_p = np.logaddexp(_visible_term(q, log_image),
+                                 np.log1p(-q) + self.log_p_occluded)
         return {"energy": energy, "background": background, "n_visible": n_visible,
                 "hidden": hidden,
                 "cos_alpha": cos_alpha, "q": q, "log_p": log_p}
