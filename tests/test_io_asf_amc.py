@@ -8,6 +8,7 @@ import math
 import numpy as np
 import pytest
 
+from eigenwalk.errors import InputError
 from eigenwalk.io import (CMU_BODY_ANGLES, CMU_ROOT_COLUMNS, read_amc, read_asf,
                           read_cmu_walks)
 
@@ -111,6 +112,23 @@ def test_all_69_files_read_with_manifest_frame_counts(cmu_dir):
         # Walking knees bend between a few and ~70 degrees: radians, not degrees.
         knee = seq.column("ltibia.rx")
         assert 0.4 < np.ptp(knee) < 2.0
+
+
+def test_upper_case_copies_and_subject_arguments(cmu_dir, tmp_path):
+    # An .AMC file was found but its .ASF skeleton looked up as 02.asf only.
+    (tmp_path / "02").mkdir()
+    (tmp_path / "02" / "02.ASF").write_bytes((cmu_dir / "02" / "02.asf").read_bytes())
+    (tmp_path / "02" / "02_01.AMC").write_bytes((cmu_dir / "02" / "02_01.amc").read_bytes())
+    original = read_amc(cmu_dir / "02" / "02_01.amc")
+    np.testing.assert_array_equal(read_amc(tmp_path / "02" / "02_01.AMC").angles,
+                                  original.angles)
+    [copy] = read_cmu_walks(tmp_path, quiet=True)
+    np.testing.assert_array_equal(copy.angles, original.select(list(copy.names)).angles)
+    # numpy integers are subject numbers; one string is not a list of subjects
+    assert len(read_cmu_walks(cmu_dir, subjects=[np.int64(7)], quiet=True)) == len(
+        read_cmu_walks(cmu_dir, subjects=["07"], quiet=True))
+    with pytest.raises(InputError, match="a list of subjects"):
+        read_cmu_walks(cmu_dir, subjects="07")
 
 
 def test_crlf_reads_like_lf(cmu_dir, tmp_path):

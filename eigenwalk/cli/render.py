@@ -102,6 +102,7 @@ def run(args: argparse.Namespace) -> int:
     rng = np.random.default_rng(args.seed)
     if args.motion is not None:
         from ..io import read_amc
+        from ..io.amc import skeleton_beside
 
         path = Path(args.motion)
         if path.suffix.lower() != ".amc":
@@ -116,7 +117,7 @@ def run(args: argparse.Namespace) -> int:
             body = Body.from_asf(skeleton)
         else:
             match = re.match(r"(\d+)_", path.name)
-            asf = path.with_name(f"{match.group(1)}.asf") if match else None
+            asf = skeleton_beside(path, match.group(1)) if match else None
             if asf is None or not asf.is_file():
                 raise InputError(f"no skeleton {str(asf) if asf else 'SS.asf'!r} beside "
                                  f"{str(path)!r}; give --asf")

@@ -19,7 +19,7 @@ from ._text import has_digit_separator, is_number, read_text
 from ._units import angle_factor
 from .asf import Skeleton, read_asf
 
-__all__ = ["read_amc", "CMU_FPS", "split_cmu_name"]
+__all__ = ["read_amc", "CMU_FPS", "split_cmu_name", "skeleton_beside"]
 
 #: Frame rate of every CMU take (Vicon MX-40 cameras at 120 Hz).
 CMU_FPS = 120.0
@@ -44,6 +44,18 @@ def split_cmu_name(path: str | os.PathLike) -> tuple[str, str] | None:
     """
     match = _CMU_NAME.match(Path(path).stem)
     return (match.group(1), match.group(2)) if match else None
+
+
+def skeleton_beside(path: str | os.PathLike, subject: str) -> Path:
+    """The subject's ASF next to ``path``: ``SS.asf`` in any case of the suffix (copies
+    with ``.AMC`` files have ``.ASF`` skeletons); ``SS.asf`` itself when there is none,
+    for the caller's message."""
+    path = Path(path)
+    asf = path.with_name(f"{subject}.asf")
+    if asf.is_file() or not path.parent.is_dir():
+        return asf
+    return next((p for p in sorted(path.parent.iterdir())
+                 if p.stem == subject and p.suffix.lower() == ".asf" and p.is_file()), asf)
 
 
 def read_amc(path: str | os.PathLike, skeleton: Skeleton | str | os.PathLike | None = None,
@@ -91,7 +103,7 @@ def read_amc(path: str | os.PathLike, skeleton: Skeleton | str | os.PathLike | N
             raise ParseError("cannot find the skeleton: the file is not named SS_TT.amc "
                              "(CMU's subject_trial) with SS.asf beside it; rename it, or "
                              "pass skeleton= (from Python)", path)
-        asf = path.with_name(f"{ident[0]}.asf")
+        asf = skeleton_beside(path, ident[0])
         if not asf.is_file():
             raise ParseError(f"skeleton file {asf} not found; put the subject's ASF beside "
                              f"the AMC, or pass skeleton= (from Python)", path)

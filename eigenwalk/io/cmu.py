@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import numbers
 import os
 from collections.abc import Iterable, Sequence
 from pathlib import Path
@@ -9,7 +10,7 @@ from pathlib import Path
 from .._progress import progress
 from ..errors import InputError, ParseError
 from ..motion import MotionSequence
-from .amc import read_amc, split_cmu_name
+from .amc import read_amc, skeleton_beside, split_cmu_name
 from .asf import Skeleton, read_asf
 
 __all__ = ["CMU_BODY_ANGLES", "CMU_ROOT_COLUMNS", "read_cmu_walks"]
@@ -29,9 +30,9 @@ CMU_ROOT_COLUMNS = ("root.tx", "root.ty", "root.tz", "root.rx", "root.ry", "root
 
 
 def _subject_id(subject: str | int) -> str:
-    if isinstance(subject, bool) or not isinstance(subject, (str, int)):
+    if isinstance(subject, bool) or not isinstance(subject, (str, numbers.Integral)):
         raise InputError(f"subjects must be strings like '07' or ints, got {subject!r}")
-    return f"{subject:02d}" if isinstance(subject, int) else subject
+    return subject if isinstance(subject, str) else f"{int(subject):02d}"
 
 
 def read_cmu_walks(folder: str | os.PathLike, subjects: Iterable[str | int] | None = None,
@@ -70,6 +71,10 @@ def read_cmu_walks(folder: str | os.PathLike, subjects: Iterable[str | int] | No
     files = sorted({p for p in (*folder.glob("*/*"), *folder.glob("*"))
                     if p.suffix.lower() == ".amc" and p.is_file()},
                    key=lambda p: (split_cmu_name(p) or (p.stem, ""), str(p)))
+    if isinstance(subjects, (str, numbers.Integral)):
+        # a string would be read letter by letter as subjects '0' and '7'
+        raise InputError(f"subjects must be a list of subjects, e.g. [{subjects!r}], not "
+                         f"one subject")
     wanted = None if subjects is None else {_subject_id(s) for s in subjects}
     if wanted is not None:
         files = [f for f in files if (split_cmu_name(f) or ("",))[0] in wanted]
@@ -85,7 +90,7 @@ def read_cmu_walks(folder: str | os.PathLike, subjects: Iterable[str | int] | No
         ident = split_cmu_name(path)
         if ident is None:
             raise ParseError("not named SS_TT.amc, so its skeleton is unknown", path)
-        asf = path.with_name(f"{ident[0]}.asf")
+        asf = skeleton_beside(path, ident[0])
         if asf not in skeletons:
             if not asf.is_file():
                 raise ParseError(f"skeleton file {asf} not found", path)
