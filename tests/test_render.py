@@ -192,20 +192,38 @@ def test_same_seed_gives_identical_frames(body):
 
 def test_truth_matches_the_body_and_camera(body):
     motion = make_motion()
+    # a root rotation of its own per axis, so that columns taken in the wrong order show
+    rotation = np.column_stack([np.full(6, 0.1), np.linspace(-0.3, 0.3, 6), np.full(6, -0.2)])
+    motion = motion.with_angles(np.hstack([motion.angles[:, :-3], rotation]))
     camera = small_camera()
     r = render_walk(motion, body, camera, rng=1, frames=4, start=1, step=1, quiet=True)
     truth = r.truth
     rows = [1, 2, 3, 4]
     np.testing.assert_array_equal(truth.frame_numbers, rows)
-    np.testing.assert_allclose(truth.angles, motion.select(list(BODY_ANGLES)).angles[rows])
+    by_name = {n: motion.column(n)[rows] for n in motion.names}
+    np.testing.assert_allclose(truth.angles, np.column_stack([by_name[n] for n in BODY_ANGLES]))
     np.testing.assert_allclose(truth.translation,
-                               motion.select(list(ROOT_TRANSLATION)).angles[rows])
-    markers = body.markers(truth.angles, truth.translation, truth.rotation)
+                               np.column_stack([by_name[n] for n in ROOT_TRANSLATION]))
+    np.testing.assert_allclose(truth.rotation,
+                               np.column_stack([by_name[n] for n in ROOT_ROTATION]))
+    markers = body.markers(np.column_stack([by_name[n] for n in BODY_ANGLES]),
+                           np.column_stack([by_name[n] for n in ROOT_TRANSLATION]),
+                           np.column_stack([by_name[n] for n in ROOT_ROTATION]))
     np.testing.assert_allclose(truth.markers, markers)
     np.testing.assert_allclose(truth.markers_2d, camera.project(markers))
-    assert truth.visibility.shape == (4, 10)
-    assert np.all((truth.visibility >= 0) & (truth.visibility <= 1))
+    # each frame's visibility is that of the pose rendered on its own
+    renderer = Renderer(body, camera, np.zeros((72, 96)))
+    for i, row in enumerate(rows):
+        frame = renderer.render(by_name_row(by_name, BODY_ANGLES, i),
+                                by_name_row(by_name, ROOT_TRANSLATION, i),
+                                by_name_row(by_name, ROOT_ROTATION, i))
+        np.testing.assert_array_equal(truth.visibility[i], frame.visibility)
+    assert truth.visibility.min() < 1.0
     assert truth.fps == 30
+
+
+def by_name_row(columns, names, i):
+    return np.array([columns[n][i] for n in names])
 
 
 def test_colour_frames(body):
@@ -241,3 +259,20 @@ def test_bad_inputs(body, tmp_path):
         render_walk(gappy, body, camera, quiet=True)
     with pytest.raises(InputError, match="shading"):
         Renderer(body, camera, shading=2.0)
+
+
+@pytest.mark.parametrize("noise", [0.0, 2.0, 5.0])
+def test_sensor_noise_has_the_documented_standard_deviation(body, noise):
+    # The same scene rendered with two seeds differs by the noise alone: two independent
+    # N(0, noise^2) draws per pixel, plus the rounding to whole grey levels (variance
+    # 1/12 per frame, when the noise spreads a pixel over several levels).
+    background = np.full((72, 96), 128.0)
+    frames = [render_walk(make_motion(2), body, small_camera(), background=background,
+                          rng=seed, noise=noise, quiet=True).frames.astype(float)
+              for seed in (1, 2)]
+    difference = frames[0] - frames[1]
+    if noise == 0.0:
+        assert np.all(difference == 0)
+    else:
+        expected = np.sqrt(2 * noise ** 2 + 2 / 12)
+        assert difference.std() == pytest.approx(expected, rel=0.05)

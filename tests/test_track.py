@@ -472,3 +472,34 @@ def test_overlay_skips_limbs_behind_the_camera(world):
     ahead = body.limb_transforms(np.zeros(19), [0, 0.9, 0.0], [0, 1.5, 0])
     assert draw_overlay(frames, ahead[None], body.limb_lengths, body.limb_radii,
                         camera).max() > 0
+
+
+def test_mean_state_takes_the_phase_as_a_circular_mean(world):
+    # A cloud straddling the wrap T -> 0 (once per gait cycle) has its mean phase near 0,
+    # not near T / 2 as a plain weighted mean would give.
+    tracker = _tracker(world)
+    T = tracker.prior.n_samples
+    L = tracker.layout
+    x = np.zeros((4, L.dim))
+    x[:, L.phase] = [0.2, 0.4, T - 0.2, T - 0.6]
+    x[:, L.speed] = [1.0, 2.0, 3.0, 4.0]
+    w = np.array([0.1, 0.2, 0.3, 0.4])
+    mean = tracker.mean_state(x, w)
+    # for a spread this small on a circle of 24 samples the circular mean is the weighted
+    # mean of the signed offsets from 0: 0.02 + 0.08 - 0.06 - 0.24 = -0.2
+    assert mean[L.phase] == pytest.approx(T - 0.2, abs=1e-3)
+    assert mean[L.speed] == pytest.approx(3.0)
+
+
+def test_kept_previous_states_are_rows_of_the_cloud_before(world):
+    # Every kept x_prev row at t is the pre-transition state of a particle: a row of the
+    # (resampled) cloud kept at t-1, not the particle's own state at t.
+    tracker = _tracker(world, keep_particles=(1, 2, 3))
+    x0 = tracker.layout.pack([0.0] * 3, 3.0, 0.8, [0, 0.9, 0], [0, 1.5, 0])
+    result = tracker.track(_walk_frames(4), x0, quiet=True)
+    for t in (2, 3):
+        before = result.particle_sets[t - 1].particles
+        now = result.particle_sets[t]
+        match = (now.x_prev[:, None, :] == before[None, :, :]).all(axis=2)
+        assert match.any(axis=1).all(), t
+        assert not (now.particles[:, None, :] == before[None, :, :]).all(axis=2).any()

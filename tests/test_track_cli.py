@@ -48,6 +48,14 @@ def test_track_then_evaluate(files, capsys):
     assert "mean_marker_mm" in printed and "mean_marker_px" in printed
     metrics = json.loads((folder / "metrics.json").read_text())
     assert len(metrics["per_frame"]["marker_mm"]) == 12
+    # the figures, from the files, by hand: 3D distances in mm and the camera's pixels
+    truth = json.loads((folder / "truth.json").read_text())
+    true_3d = np.array(truth["markers"])
+    mm = 1000 * np.linalg.norm(result.markers - true_3d, axis=-1).mean(axis=1)
+    np.testing.assert_allclose(metrics["per_frame"]["marker_mm"], mm, rtol=1e-9)
+    camera = Camera.load(folder / "cam.json")
+    px = np.linalg.norm(camera.project(result.markers) - np.array(truth["markers_2d"]), axis=-1)
+    assert metrics["mean_marker_px"] == pytest.approx(px.mean(), rel=1e-9)
 
 
 def test_track_errors_are_one_line(files, capsys):

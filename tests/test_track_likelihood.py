@@ -269,13 +269,37 @@ def test_off_image_samples_are_not_counted():
 
 
 def test_edge_on_limb_gets_wider_sigma():
-    like, _, _, image, image_prev = make_world(5, n=2)
-    T = np.tile(np.eye(4), (2, 5, 1, 1))
+    # Limb 0 of three particles at 90, 30 and 0 degrees to the image plane (the camera
+    # looks along +z from the origin): cos alpha from its definition, sigma / cos alpha
+    # in the visible component, and an edge-on limb left to the occlusion component.
+    like, _, _, image, image_prev = make_world(5, n=3)
+    T = np.tile(np.eye(4), (3, 5, 1, 1))
     T[:, :, :3, 3] = [0, 0, 3.0]
-    # particle 1: limb axis along the viewing ray (edge-on)
-    T[1, 0, :3, 3] = [0, 0, 3.0]
+    for i, beta in enumerate(np.radians([0.0, 60.0, 90.0])):
+        theta = np.pi / 2 - beta          # the limb's z axis turned to (cos beta, 0, sin beta)
+        T[i, 0, :3, :3] = [[np.cos(theta), 0, np.sin(theta)], [0, 1, 0],
+                           [-np.sin(theta), 0, np.cos(theta)]]
     details = like.per_limb(T, T, image, image_prev)
-    assert details["cos_alpha"][1, 0] < 1e-6
+    p = like.params
+    for i in range(3):
+        axis = T[i, 0, :3, 2]
+        view = T[i, 0, :3, 3] + axis * like.lengths[0] / 2
+        cos_alpha = np.sqrt(1 - (axis @ view) ** 2 / (view @ view))
+        assert details["cos_alpha"][i, 0] == pytest.approx(cos_alpha, abs=1e-12)
+        q = details["q"][i, 0]
+        if q == 0:
+            assert cos_alpha < 1e-6 or details["hidden"][i, 0]
+            assert details["log_p"][i, 0] == pytest.approx(like.log_p_occluded)
+            continue
+        sigma = p.sigma / max(cos_alpha, p.cos_floor)
+        log_image = (-details["energy"][i, 0] / (2 * sigma ** 2) - math.log(sigma)
+                     - 0.5 * math.log(2 * math.pi))
+        expected = np.logaddexp(math.log(q) + log_image,
+                                math.log1p(-q) + like.log_p_occluded)
+        assert details["log_p"][i, 0] == pytest.approx(expected, rel=1e-12)
+    assert details["cos_alpha"][0, 0] > 0.99 and 0.4 < details["cos_alpha"][1, 0] < 0.6
+    assert details["cos_alpha"][2, 0] < 1e-6 and details["q"][2, 0] == 0.0
+    assert details["q"][0, 0] > 0 and details["q"][1, 0] > 0     # both seen
 
 
 def test_bad_frames_are_rejected():

@@ -6,7 +6,9 @@ followed nothing (the initial pose held still) has a mean 3D marker error of sev
 hundred millimetres here, as the walker crosses about a metre; the tolerances below
 (mean 3D error under 150 mm and under a third of the held-still error, mean 2D error
 under 3 pixels; at this image size depth is the least certain part, so the 3D bound is
-loose and the 2D one tight) fail for such a tracker and for one that loses the legs.
+loose and the 2D one tight) fail for such a tracker. The prior's dynamics alone (the
+same run with a likelihood of 0) stay within them too, so the tracker must also beat
+that blind run by a quarter in 3D and in 2D.
 """
 
 import numpy as np
@@ -18,7 +20,7 @@ from eigenwalk.evaluate import evaluate
 from eigenwalk.io import read_amc, read_cmu_walks
 from eigenwalk.learn import learn_prior
 from eigenwalk.render import render_walk
-from eigenwalk.tracking import CyclicTracker, LikelihoodParams
+from eigenwalk.tracking import CyclicTracker, LikelihoodParams, TrackingModel
 
 N_FRAMES = 25
 
@@ -61,3 +63,22 @@ def test_cyclic_tracker_follows_a_held_out_walk(scene):
     assert errors.mean_marker_mm < 150.0
     assert errors.mean_marker_mm < held_still.mean_marker_mm / 3
     assert np.nanmean(errors.marker_px) < 3.0
+    # The same run blind (a likelihood of 0 everywhere: the prior's dynamics alone) comes
+    # within the bounds above too; the image must buy a clear part of the error.
+    blind_tracker = CyclicTracker(prior, body, camera, n_particles=300, fps=rendering.fps,
+                                  likelihood=LikelihoodParams(anchor=0.8), rng=0)
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(TrackingModel, "log_likelihood", _blind_log_likelihood)
+        blind = blind_tracker.track(rendering.frames, init, quiet=True)
+    blind_errors = evaluate(blind.markers, truth.markers,
+                            markers_2d=camera.project(blind.markers),
+                            true_markers_2d=truth.markers_2d)
+    assert errors.mean_marker_mm < 0.75 * blind_errors.mean_marker_mm
+    assert np.nanmean(errors.marker_px) < 0.75 * np.nanmean(blind_errors.marker_px)
+
+
+def _blind_log_likelihood(self, x, z, x_prev=None, z_prev=None):
+    """What a camera that sees nothing gives: log p = 0 for every particle (the states at
+    t-1 recorded as TrackingModel.log_likelihood records them)."""
+    self.last_x_prev = x if x_prev is None else x_prev
+    return np.zeros(len(x))
