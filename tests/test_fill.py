@@ -180,3 +180,47 @@ def test_fill_missing_blend_none_and_bad_blend():
         assert not np.isnan(p.select(CMU_BODY_ANGLES).angles).any()
     with pytest.raises(InputError, match="blend"):
         fill_missing(walks, blend="cubic")
+
+
+def test_linear_blend_adds_the_gap_end_residuals_interpolated():
+    # blend="linear" is the reconstruction plus, across each gap, the straight line
+    # between the residuals (observed - reconstruction) at its two observed neighbours;
+    # at an end of the sequence the one neighbour's residual, held. Written out here gap
+    # by gap, against the output.
+    from eigenwalk.datasets import synthetic_walks
+    from eigenwalk.learn import fit_model
+    from eigenwalk.learn.fill import reconstruct
+
+    walks = synthetic_walks(2, 3, rng=12, missing_fraction=0.1)
+    walks[0] = walks[0].with_angles(np.where(np.arange(walks[0].n_frames)[:, None] < 7,
+                                             np.nan, walks[0].angles))   # a leading gap
+    model = fit_model(walks, 2, quiet=True)
+    filled = fill_missing(walks, n_components=2, quiet=True)
+    n_gaps = 0
+    for i, (walk, out) in enumerate(zip(walks, filled)):
+        values = model.sequences[i].angles
+        fit = reconstruct(model, i)
+        got = out.select(list(model.columns)).angles
+        for j in range(values.shape[1]):
+            missing = np.isnan(values[:, j])
+            k = 0
+            while k < len(missing):
+                if not missing[k]:
+                    k += 1
+                    continue
+                start = k
+                while k < len(missing) and missing[k]:
+                    k += 1
+                before, after = start - 1, k          # the observed neighbours, if any
+                residual = {m: values[m, j] - fit[m, j] for m in (before, after)
+                            if 0 <= m < len(missing)}
+                frames = np.arange(start, k)
+                if len(residual) == 2:
+                    line = residual[before] + (residual[after] - residual[before]) * (
+                        frames - before) / (after - before)
+                else:
+                    line = np.full(frames.size, next(iter(residual.values())))
+                np.testing.assert_allclose(got[start:k, j], fit[start:k, j] + line,
+                                           rtol=0, atol=1e-12)
+                n_gaps += 1
+    assert n_gaps > 20

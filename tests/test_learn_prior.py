@@ -122,3 +122,23 @@ def test_learn_prior_on_cmu_training_walks(cmu_dir):
     # the mean cycle is a walk: the knees bend between 0 and about 70 degrees
     knee = np.degrees(prior.mean[:, CMU_BODY_ANGLES.index("ltibia.rx")])
     assert knee.min() > -5 and 40 < knee.max() < 90
+
+
+def test_the_learned_mean_cycle_is_the_generators_curve():
+    # Walkers of one shape (no amplitude or posture differences) at different periods and
+    # phases: the prior's mean cycle is the generator's template curve, up to where the
+    # alignment puts phase 0 (found by brute force over shifts of 1/100 sample). All-zero
+    # offsets, an alignment that did nothing, smear the mean and fail.
+    from eigenwalk.datasets import _curve, _template_curves
+
+    walks = synthetic_walks(3, 3, rng=31, amplitude_std=0.0, offset_std=0.0, noise_std=0.005,
+                            missing_fraction=0.0)
+    prior = learn_prior(walks, n_components=2, quiet=True)
+    means, harmonics = _template_curves()
+    samples = np.arange(prior.n_samples) / prior.n_samples
+    columns = [prior.names.index(n) for n in CMU_BODY_ANGLES]
+    errors = [np.sqrt(np.mean((_curve(samples + shift, means, harmonics)
+                               - prior.mean[:, columns]) ** 2))
+              for shift in np.arange(0, 1, 0.0001)]
+    assert min(errors) < 0.002             # radians, rms over the cycle and the 19 angles
+    assert np.ptp(errors) > 0.1             # the shift matters: the check can fail

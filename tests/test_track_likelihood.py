@@ -226,6 +226,16 @@ def test_anchored_likelihood_equals_reference():
     like, T, T_prev, image, image_prev = make_world(1, n=4, params=params)
     template = like.set_template(T[0], image_prev)
     assert np.isnan(template).any() and np.isfinite(template).any()
+    # the template, sample by sample: the grey level at each visible sample, else NaN
+    visible, _ = reference_visibility(like, T[0])
+    for j in range(like.n_limbs):
+        for s in range(like.n_samples):
+            if visible[j, s]:
+                u, v, _, _ = ref_project(like, T[0][j], like.points[j, s])
+                assert template[j, s] == pytest.approx(ref_bilinear(image_prev, u, v),
+                                                       abs=1e-9)
+            else:
+                assert np.isnan(template[j, s])
     np.testing.assert_allclose(like(T, T_prev, image, image_prev),
                                reference_log_likelihood(like, T, T_prev, image, image_prev),
                                atol=1e-9, rtol=0)
