@@ -489,6 +489,12 @@ def test_mean_state_takes_the_phase_as_a_circular_mean(world):
     # mean of the signed offsets from 0: 0.02 + 0.08 - 0.06 - 0.24 = -0.2
     assert mean[L.phase] == pytest.approx(T - 0.2, abs=1e-3)
     assert mean[L.speed] == pytest.approx(3.0)
+    # a mean a hair below 0 is 0, never T itself (the documented range is [0, T))
+    # (phases found by a search for pairs whose circular mean rounds to just below 0)
+    for pair in ([23.96815191563393, 0.03184808436607259],
+                 [23.99795132380319, 0.0020486761968098394]):
+        x[:2, L.phase] = pair
+        assert 0.0 <= tracker.mean_state(x[:2], np.array([0.5, 0.5]))[L.phase] < T
 
 
 def test_kept_previous_states_are_rows_of_the_cloud_before(world):

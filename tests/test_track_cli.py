@@ -212,3 +212,28 @@ def test_track_refuses_an_overlay_it_could_not_write_before_tracking(files, tmp_
                    "--particles", "10", "--quiet"])
     assert status == 2 and "even width and height, got 95x71" in capsys.readouterr().err
     assert not (tmp_path / "t.json").exists()
+
+
+def test_a_body_other_than_the_rendered_one_is_pointed_out(files, tmp_path, capsys):
+    # The truth file records the body it was rendered with; tracking and scoring another
+    # (the default adult for a CMU subject's video) adds tens of millimetres unseen.
+    import json as json_
+
+    folder, rendering = files
+    truth = json_.loads((folder / "truth.json").read_text())
+    lengths = rendering.metadata["limb_lengths"]
+    truth["metadata"] = {"body": "default", "limb_lengths": lengths}
+    (tmp_path / "same.json").write_text(json_.dumps(truth))
+    truth["metadata"] = {"body": "someone taller", "limb_lengths": [v * 1.1 for v in lengths]}
+    (tmp_path / "truth.json").write_text(json_.dumps(truth))
+    out = tmp_path / "t.json"
+    assert main(["track", str(folder / "video.npy"), "--prior", str(folder / "prior.npz"),
+                 "--camera", str(folder / "cam.json"), "--init", str(tmp_path / "truth.json"),
+                 "--particles", "10", "--fps", "30", "--out", str(out), "--quiet"]) == 0
+    err = capsys.readouterr().err
+    assert "rendered with body 'someone taller'" in err and "--skeleton" in err
+    assert main(["evaluate", str(out), str(tmp_path / "truth.json")]) == 0
+    assert "was tracked with body 'default'" in capsys.readouterr().err
+    # the body it was rendered with: no note
+    assert main(["evaluate", str(out), str(tmp_path / "same.json")]) == 0
+    assert "note" not in capsys.readouterr().err

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -54,6 +55,7 @@ def run(args: argparse.Namespace) -> int:
                              f"rendered with (its 'camera' entry)")
         extra.update(markers_2d=camera.project(result.markers),
                      true_markers_2d=truth["markers_2d"])
+    _warn_if_other_body(result.metadata, _json_metadata(args.truth), args.track, args.truth)
     evaluation = evaluate(result.markers, truth["markers"], **extra)
     summary = evaluation.summary()
     for key, value in summary.items():
@@ -68,3 +70,26 @@ def _same_camera(a, b) -> bool:
     """Whether two cameras project alike (sizes equal, matrices equal to round-off)."""
     return a.size == b.size and all(np.allclose(x, y, rtol=1e-9, atol=1e-9)
                                     for x, y in ((a.K, b.K), (a.R, b.R), (a.t, b.t)))
+
+
+def _json_metadata(path: str) -> dict:
+    from .. import _json
+
+    data = _json.read(Path(path), "truth file")
+    metadata = data.get("metadata") if isinstance(data, dict) else None
+    return metadata if isinstance(metadata, dict) else {}
+
+
+def _warn_if_other_body(track: dict, truth: dict, track_path: str, truth_path: str) -> None:
+    """Say so when the track's body is not the one the truth was rendered with: its
+    markers then differ from the truth even at the true pose (tens of millimetres)."""
+    ours, theirs = track.get("limb_lengths"), truth.get("limb_lengths")
+    if not (isinstance(ours, list) and isinstance(theirs, list)) or len(ours) != len(theirs):
+        return
+    gap = float(np.max(np.abs(np.subtract(ours, theirs))))
+    if gap > 1e-6:
+        print(f"eigenwalk evaluate: note: {track_path} was tracked with body "
+              f"{track.get('body')!r} but {truth_path} was rendered with "
+              f"{truth.get('body')!r} (limb lengths differ by up to {1000 * gap:.0f} mm): "
+              "the errors include that difference (track with --skeleton of the rendered "
+              "subject)", file=sys.stderr)

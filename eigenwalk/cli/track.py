@@ -75,6 +75,25 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
 
 
+def _note_other_body(init: str, body) -> None:
+    """Say so when ``--init`` is a truth file rendered with another body than ``body``:
+    the likelihood would then fit the default adult to another person's image."""
+    try:
+        data = _json.read(Path(init), "init file")
+    except ParseError:
+        return                                  # read_init reports it
+    metadata = data.get("metadata") if isinstance(data, dict) else None
+    lengths = metadata.get("limb_lengths") if isinstance(metadata, dict) else None
+    if not (isinstance(lengths, list) and len(lengths) == len(body.limb_lengths)):
+        return
+    gap = float(np.max(np.abs(np.subtract(lengths, body.limb_lengths))))
+    if gap > 1e-6:
+        print(f"eigenwalk track: note: {init} was rendered with body "
+              f"{metadata.get('body')!r}, whose limbs differ from the default body's by up "
+              f"to {1000 * gap:.0f} mm; give --skeleton with the subject's ASF to track it "
+              "with its own body", file=sys.stderr)
+
+
 def read_init(path: str | Path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Read the frame-0 pose of ``--init`` (see the option's help).
 
@@ -186,6 +205,8 @@ def run(args: argparse.Namespace) -> int:
         raise InputError(f"--keep-particles {outside}: the video has frames 0 to "
                          f"{len(frames) - 1}")
     body = Body.from_asf(args.skeleton) if args.skeleton else Body.default()
+    if not args.skeleton:
+        _note_other_body(args.init, body)
     angles, translation, rotation = read_init(args.init)
     extra = {} if args.background_weight is None else {
         "background_weight": args.background_weight}

@@ -474,7 +474,9 @@ class _Tracker:
                     "moves": self.moves, "move_scale": self.move_scale,
                     "move_acceptance": [float(a) for a in self._acceptance],
                     "background": (self.background if self.background is None
-                                   or isinstance(self.background, str) else "image")}
+                                   or isinstance(self.background, str) else "image"),
+                    # the body the markers are of, as a truth file records it
+                    "body": self.body.name, "limb_lengths": self.body.limb_lengths.tolist()}
         if self.likelihood.template is not None and self.likelihood.params.anchor > 0:
             # The appearance template (L, n_s) grey levels, null where not visible, so
             # that a saved anchored run's likelihood can be rebuilt.
@@ -676,6 +678,8 @@ class CyclicTracker(_Tracker):
         turn = 2.0 * np.pi / self.prior.n_samples
         phase = np.angle(weights @ np.exp(1j * turn * particles[:, L.phase]))
         out[L.phase] = np.mod(phase / turn, self.prior.n_samples)
+        if out[L.phase] >= self.prior.n_samples:    # the modulo of a tiny negative phase
+            out[L.phase] = 0.0
         return out
 
     def initial_state(self, angles, translation, rotation, speed: float | None = None,
