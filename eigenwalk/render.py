@@ -39,9 +39,13 @@ from .motion import MotionSequence
 __all__ = ["Renderer", "RenderedFrame", "Rendering", "Truth", "render_walk", "walk_from_prior",
            "camera_for_walk", "load_background", "procedural_background", "check_video_output",
            "write_video", "read_video", "write_truth", "read_truth", "load_rendering",
-           "TRUTH_FORMAT", "TRUTH_FORMAT_VERSION", "ROOT_TRANSLATION", "ROOT_ROTATION"]
+           "TRUTH_FORMAT", "TRUTH_FORMAT_VERSION", "ROOT_TRANSLATION", "ROOT_ROTATION",
+           "VIDEO_SUFFIXES"]
 
 TRUTH_FORMAT = "eigenwalk-truth"
+#: The containers :func:`write_video` writes (OpenCV's writers; ``read_video`` also reads
+#: ``.npy``/``.npz`` frame arrays).
+VIDEO_SUFFIXES = (".avi", ".mp4", ".mkv", ".mov")
 TRUTH_FORMAT_VERSION = 1
 #: Columns of a MotionSequence holding the root (pelvis) position, metres.
 ROOT_TRANSLATION = ("root.tx", "root.ty", "root.tz")
@@ -877,8 +881,12 @@ def check_video_output(path: str | os.PathLike, size: tuple[int, int],
     InputError
         Naming what is wrong.
     """
+    suffix = Path(path).suffix.lower()
+    if suffix not in VIDEO_SUFFIXES:
+        raise InputError(f"{str(path)!r}: videos are written as {', '.join(VIDEO_SUFFIXES)} "
+                         f"files, not {suffix or 'files without a suffix'}")
     if codec is None:
-        codec = "mp4v" if Path(path).suffix.lower() == ".mp4" else "MJPG"
+        codec = "mp4v" if suffix == ".mp4" else "MJPG"
     if len(codec) != 4:
         raise InputError(f"codec must be a four-character code, got {codec!r}")
     width, height = size

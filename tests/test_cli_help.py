@@ -45,7 +45,7 @@ def test_version():
 
 def test_no_command_prints_help_and_fails():
     result = _eigenwalk()
-    assert result.returncode == 1
+    assert result.returncode == 2              # a usage error, as argparse's own
     assert "usage: eigenwalk" in result.stdout
 
 
@@ -104,7 +104,7 @@ def test_debug_shows_the_traceback(tmp_path):
     if name is None:
         pytest.skip("no subcommand that reads files is available")
     result = _eigenwalk("--debug", name, *BAD_INPUTS[name], cwd=tmp_path)
-    assert result.returncode != 0
+    assert result.returncode == 2          # the status of the same error without --debug
     assert "Traceback" in result.stderr
 
 
@@ -121,8 +121,9 @@ def test_a_bug_exits_with_status_3_and_its_traceback(monkeypatch, capsys):
     err = capsys.readouterr().err
     assert "Traceback" in err and "ZeroDivisionError: planted" in err
     assert "internal error (a bug in eigenwalk" in err
-    with pytest.raises(ZeroDivisionError):
-        cli.main(["--debug", "evaluate", "a.json", "b.json"])
+    # --debug shows the traceback too, and keeps the status
+    assert cli.main(["--debug", "evaluate", "a.json", "b.json"]) == 3
+    assert "ZeroDivisionError: planted" in capsys.readouterr().err
 
 
 @pytest.mark.parametrize("stream", ["none", "closed"])

@@ -145,7 +145,8 @@ def test_cli_writes_json_and_plot(cli_run, tmp_path):
                    "--steps", "100", "--ancestor", "best", "--out", str(out), "--plot",
                    str(plot), "--quiet"])
     data = json.loads(out.read_text())
-    assert status == (0 if data["agrees"] else 1)
+    # agrees: 0, or 4 when the chain is too short to trust it; disagrees: 1
+    assert status == ((4 if data["chain_too_short"] else 0) if data["agrees"] else 1)
     assert data["names"] == ["c0", "c1", "phase", "speed"] and data["frame"] == 4
     assert data["info"]["ancestor"] == "best" and data["info"]["likelihood_uses_x_prev"]
     assert len(data["info"]["sampled_dims"]) == 13
@@ -224,7 +225,7 @@ def test_cli_finds_relative_paths_next_to_the_track_file(cli_run, tmp_path, monk
     out = tmp_path / "check.json"
     status = main(["check-posterior", str(relative), "--frame", "2", "--steps", "20",
                    "--ancestor", "best", "--out", str(out), "--quiet"])
-    assert status in (0, 1) and json.loads(out.read_text())["frame"] == 2
+    assert status in (0, 1, 4) and json.loads(out.read_text())["frame"] == 2
     data["metadata"]["camera"] = "nowhere.json"
     relative.write_text(json.dumps(data))
     assert main(["check-posterior", str(relative), "--frame", "2", "--steps", "20",
@@ -352,3 +353,19 @@ def test_rebuilt_model_restores_the_background_term(world, tmp_path):
         run_background(str(tmp_path / "absent.png"), None, frames)
     with pytest.raises(InputError, match="no background term"):
         run_background(None, "median", frames)
+
+
+def test_a_chain_too_short_to_trust_is_inconclusive(cli_run, tmp_path, capsys):
+    # The walkers start at the filter's particles: two steps "agree" with any cloud (the
+    # reversed video agreed too), so such a run must not exit 0.
+    paths, result = cli_run
+    out = tmp_path / "short.json"
+    status = main(["check-posterior", str(paths["track.json"]), "--frame", "4",
+                   "--video", str(paths["video.npy"]), "--prior", str(paths["prior.npz"]),
+                   "--camera", str(paths["camera.json"]), "--dims", "c0", "--steps", "2",
+                   "--out", str(out), "--quiet"])
+    data = json.loads(out.read_text())
+    assert data["chain_too_short"]
+    assert status == (4 if data["agrees"] else 1)
+    if data["agrees"]:
+        assert "inconclusive" in capsys.readouterr().err

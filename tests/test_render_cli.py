@@ -98,3 +98,11 @@ def test_render_cli_refuses_focal_with_a_camera_file(cmu_dir, tmp_path, capsys):
                    str(tmp_path / "c.json"), "--focal", "5", "--out", str(tmp_path / "x.avi"),
                    "--truth", str(tmp_path / "x.json"), "--quiet"])
     assert status == 2 and "--focal sets the default camera" in capsys.readouterr().err
+
+
+def test_render_cli_refuses_the_video_as_its_own_truth(cmu_dir, tmp_path, capsys):
+    video = str(tmp_path / "r.avi")
+    status = main(["render", "--motion", str(cmu_dir / "07" / "07_01.amc"), "--frames", "2",
+                   "--out", video, "--truth", video, "--quiet"])
+    assert status == 2 and f"--truth {video!r} is also --out" in capsys.readouterr().err
+    assert not list(tmp_path.iterdir())

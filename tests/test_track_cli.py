@@ -237,3 +237,81 @@ def test_a_body_other_than_the_rendered_one_is_pointed_out(files, tmp_path, caps
     # the body it was rendered with: no note
     assert main(["evaluate", str(out), str(tmp_path / "same.json")]) == 0
     assert "note" not in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("change, message", [
+    ({"--overlay": "video.avi"}, "--overlay 'VIDEO' is also the video"),
+    ({"--out": "prior.npz"}, "--out 'PRIOR' is also --prior"),
+    ({"--out": "folder"}, "is a folder; give a file name"),
+    ({"--overlay": "o.xyz"}, "videos are written as .avi"),
+])
+def test_track_refuses_outputs_that_would_destroy_inputs(files, tmp_path, capsys, change,
+                                                         message):
+    folder, rendering = files
+    np.save(tmp_path / "video.npy", rendering.frames)
+    (tmp_path / "video.avi").write_bytes(b"")   # the same name as the overlay wanted
+    (tmp_path / "folder").mkdir()
+    options = {"--prior": str(folder / "prior.npz"), "--camera": str(folder / "cam.json"),
+               "--init": str(folder / "truth.json"), "--out": str(tmp_path / "t.json")}
+    for option, value in change.items():
+        options[option] = {"video.avi": str(tmp_path / "video.npy"),
+                           "prior.npz": str(folder / "prior.npz")}.get(
+            value, str(tmp_path / value))
+    argv = ["track", str(tmp_path / "video.npy"), "--particles", "10", "--quiet"]
+    for option, value in options.items():
+        argv += [option, value]
+    assert main(argv) == 2
+    expected = message.replace("'VIDEO'", repr(str(tmp_path / "video.npy"))).replace(
+        "'PRIOR'", repr(str(folder / "prior.npz")))
+    assert expected in capsys.readouterr().err
+    assert not (tmp_path / "t.json").exists()
+
+
+def test_evaluate_and_check_posterior_refuse_outputs_over_inputs(files, tmp_path, capsys):
+    folder, _ = files
+    track = tmp_path / "t.json"
+    assert main(["track", str(folder / "video.npy"), "--prior", str(folder / "prior.npz"),
+                 "--camera", str(folder / "cam.json"), "--init", str(folder / "truth.json"),
+                 "--particles", "10", "--fps", "30", "--out", str(track), "--quiet",
+                 "--keep-particles", "1", "2"]) == 0
+    before = track.read_bytes()
+    capsys.readouterr()
+    assert main(["check-posterior", str(track), "--frame", "2", "--out", str(track),
+                 "--quiet"]) == 2
+    assert f"--out {str(track)!r} is also the track file" in capsys.readouterr().err
+    assert track.read_bytes() == before
+    assert main(["evaluate", str(track), str(folder / "truth.json"), "--out",
+                 str(tmp_path / "absent" / "m.json")]) == 2
+    captured = capsys.readouterr()
+    assert "--out: the folder of" in captured.err and "mean_marker_mm" not in captured.out
+
+
+def test_the_photograph_a_video_was_rendered_over_is_its_background(files, tmp_path):
+    # render fits the photo to the frame (scaled to cover, centre-cropped); track took it
+    # as it was and refused it for its size.
+    import cv2
+
+    from eigenwalk.cli.track import read_background
+    from eigenwalk.render import load_background
+
+    photo = tmp_path / "photo.png"
+    cv2.imwrite(str(photo), np.random.default_rng(0).integers(0, 256, (300, 500),
+                                                             dtype=np.uint8))
+    np.testing.assert_array_equal(read_background(str(photo), (96, 72)),
+                                  load_background(photo, (96, 72)))
+    assert read_background(str(photo)).shape == (300, 500)
+
+
+def test_check_posterior_refuses_another_kind_of_background(files, tmp_path, capsys):
+    folder, rendering = files
+    track = tmp_path / "t.json"
+    assert main(["track", str(folder / "video.npy"), "--prior", str(folder / "prior.npz"),
+                 "--camera", str(folder / "cam.json"), "--init", str(folder / "truth.json"),
+                 "--particles", "10", "--fps", "30", "--background", "median",
+                 "--keep-particles", "1", "2", "--out", str(track), "--quiet"]) == 0
+    np.save(tmp_path / "bg.npy", np.median(rendering.frames, axis=0))
+    capsys.readouterr()
+    assert main(["check-posterior", str(track), "--frame", "2", "--background",
+                 str(tmp_path / "bg.npy"), "--out", str(tmp_path / "c.json"),
+                 "--quiet"]) == 2
+    assert "tracked with the median as its background" in capsys.readouterr().err

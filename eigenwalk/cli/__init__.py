@@ -88,12 +88,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = parser.parse_args(argv)
     if args.command is None:
         parser.print_help()
-        return 1
+        return 2
     try:
         return int(args._run(args) or 0)
     except (EigenwalkError, OSError) as error:
+        # --debug adds the traceback; the status stays (1 is check-posterior's "disagrees")
         if args.debug:
-            raise
+            traceback.print_exc()
         print(f"eigenwalk {args.command}: error: {error}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
@@ -102,8 +103,6 @@ def main(argv: Sequence[str] | None = None) -> int:
     except Exception:
         # A bug, not bad input: the traceback is shown, and the status is neither 1
         # (check-posterior's "disagrees") nor 2 (an input error).
-        if args.debug:
-            raise
         traceback.print_exc()
         print(f"eigenwalk {args.command}: internal error (a bug in eigenwalk; please "
               "report it with the traceback above)", file=sys.stderr)

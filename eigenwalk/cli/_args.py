@@ -10,7 +10,7 @@ from .._numbers import positive
 from ..errors import InputError
 
 __all__ = ["seed", "positive_int", "nonnegative_int", "positive_float", "finite_float",
-           "require_folders"]
+           "require_folders", "require_distinct"]
 
 
 def seed(text: str) -> int:
@@ -65,6 +65,30 @@ def require_folders(**outputs: str | None) -> None:
     not exist, before the command's work: a long run would otherwise be lost at the end.
     """
     for option, target in outputs.items():
-        if target is not None and not Path(target).resolve().parent.is_dir():
-            raise InputError(f"--{option.replace('_', '-')}: the folder of {target!r} does "
-                             "not exist")
+        if target is None:
+            continue
+        name = f"--{option.replace('_', '-')}"
+        if Path(target).is_dir():
+            raise InputError(f"{name}: {target!r} is a folder; give a file name")
+        if not Path(target).resolve().parent.is_dir():
+            raise InputError(f"{name}: the folder of {target!r} does not exist")
+
+
+#: How require_distinct names the positional arguments (the others are options).
+_POSITIONAL = {"video": "the video", "track": "the track file", "truth": "the truth file"}
+
+
+def require_distinct(inputs: dict[str, str | None], outputs: dict[str, str | None]) -> None:
+    """Refuse an output file that is one of the inputs, or another output (option name
+    without dashes -> path or None): writing it would destroy what the command reads."""
+    seen: dict[Path, str] = {}
+    for kind, paths in (("input", inputs), ("output", outputs)):
+        for option, path in paths.items():
+            if path is None:
+                continue
+            key = Path(path).resolve()
+            name = _POSITIONAL.get(option, f"--{option.replace('_', '-')}")
+            if kind == "output" and key in seen:
+                raise InputError(f"--{option.replace('_', '-')} {str(path)!r} is also "
+                                 f"{seen[key]}; give another file name")
+            seen.setdefault(key, name)

@@ -21,20 +21,27 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
+import sys
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from ..errors import InputError
-from ._args import positive_int, require_folders, seed
+from ._args import positive_int, require_distinct, require_folders, seed
 
-__all__ = ["NAME", "HELP", "add_arguments", "run", "rebuild_model", "run_background"]
+__all__ = ["NAME", "HELP", "add_arguments", "run", "rebuild_model", "run_background",
+           "INCONCLUSIVE"]
+
+#: Exit status when the filter agrees with a chain too short to trust (0 agrees, 1 does
+#: not, 2 bad input, 3 a bug).
+INCONCLUSIVE = 4
 
 NAME = "check-posterior"
 HELP = ("check a tracking run's posterior at one frame against an emcee sample of the exact "
         "filtering density (needs the run's particle sets at K-1 and K); exit status 0 "
-        "when they agree, 1 when not")
+        "when they agree, 1 when not, 4 when they agree but the chain is too short for "
+        "the agreement to mean much")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -240,12 +247,17 @@ def run_background(recorded: str | None, given: str | None, frames: np.ndarray
         if given is not None:
             raise InputError(f"--background {given!r}: the run used no background term")
         return None
+    if given is not None and (given == "median") != (recorded == "median"):
+        # another background is another density than the one the run filtered with
+        raise InputError(f"--background {given!r}: the run was tracked with "
+                         f"{'the median' if recorded == 'median' else 'an image'} as its "
+                         f"background (metadata background {recorded!r})")
     if given is None:
         if recorded == "image" or (recorded != "median" and not Path(recorded).is_file()):
             raise InputError(f"the run was tracked with a background image (metadata "
                              f"background {recorded!r}): pass it as --background")
         given = recorded
-    image = read_background(given)
+    image = read_background(given, (frames.shape[2], frames.shape[1]))
     return median_background(frames) if isinstance(image, str) else image
 
 
@@ -260,8 +272,11 @@ def run(args: argparse.Namespace) -> int:
     Returns
     -------
     int
-        0 when the filter agrees with the MCMC sample, 1 when it does not (bad input
-        raises, which the dispatcher reports with status 2).
+        0 when the filter agrees with the MCMC sample, 1 when it does not, 4 when it
+        agrees but the chain is too short for a reliable autocorrelation time (fewer than
+        50 times it: the walkers start at the filter's particles, so a chain of a few
+        steps agrees with any cloud); bad input raises, which the dispatcher reports with
+        status 2.
     """
     from ..diagnostics.tracking import check_track_frame
     from ..tracking import TrackResult
@@ -275,7 +290,12 @@ def run(args: argparse.Namespace) -> int:
         if Path(args.plot).suffix.lower().lstrip(".") not in formats:
             raise InputError(f"--plot {args.plot!r}: the file type must be one of "
                              f"{', '.join(sorted(formats))}")
-    require_folders(out=args.out, plot=args.plot)
+    require_folders(out=args.out, plot=args.plot, hdf5=args.hdf5)
+    require_distinct(dict(track=args.track, video=args.video, prior=args.prior,
+                          camera=args.camera, skeleton=args.skeleton,
+                          background=None if args.background in (None, "median")
+                          else args.background),
+                     dict(out=args.out, plot=args.plot, hdf5=args.hdf5))
     result = TrackResult.load(args.track)
     metadata = result.metadata
     if args.steps < 2:
@@ -310,4 +330,10 @@ def run(args: argparse.Namespace) -> int:
         check.plot(args.plot)
     print(check.summary())
     print(f"wrote {args.out}" + (f" and {args.plot}" if args.plot else ""))
-    return 0 if check.agrees else 1
+    if not check.agrees:
+        return 1
+    if check.chain_too_short:
+        print(f"inconclusive: the chain of {args.steps} steps is too short to trust the "
+              "agreement; run more --steps", file=sys.stderr)
+        return INCONCLUSIVE
+    return 0

@@ -31,7 +31,11 @@ def run(args: argparse.Namespace) -> int:
     from ..errors import InputError
     from ..evaluate import evaluate, load_truth
     from ..tracking import TrackResult
+    from ._args import require_distinct, require_folders
 
+    require_folders(out=args.out)
+    require_distinct(dict(track=args.track, truth=args.truth, camera=args.camera),
+                     dict(out=args.out))
     result = TrackResult.load(args.track)
     truth = load_truth(args.truth)
     if truth["markers"].shape[0] != result.n_frames:

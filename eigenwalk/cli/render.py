@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import InputError
-from ._args import nonnegative_int, positive_int, require_folders, seed
+from ._args import nonnegative_int, positive_int, require_distinct, require_folders, seed
 
 __all__ = ["NAME", "HELP", "add_arguments", "run", "parse_size"]
 
@@ -98,6 +98,9 @@ def run(args: argparse.Namespace) -> int:
 
     # Everything that would make the files unwritable is refused before the render.
     require_folders(out=args.out, truth=args.truth, save_camera=args.save_camera)
+    require_distinct(dict(motion=args.motion, prior=args.prior, asf=args.asf,
+                          background=args.background, camera=args.camera),
+                     dict(out=args.out, truth=args.truth, save_camera=args.save_camera))
     size = None if args.size is None else parse_size(args.size)
     rng = np.random.default_rng(args.seed)
     if args.motion is not None:

@@ -11,7 +11,7 @@ import numpy as np
 
 from .. import _json
 from ..errors import InputError, ParseError
-from ._args import nonnegative_int, positive_int, require_folders, seed
+from ._args import nonnegative_int, positive_int, require_distinct, require_folders, seed
 
 __all__ = ["NAME", "HELP", "add_arguments", "run", "read_init", "read_background"]
 
@@ -129,7 +129,7 @@ def read_init(path: str | Path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return tuple(out)
 
 
-def read_background(source: str | None):
+def read_background(source: str | None, size: tuple[int, int] | None = None):
     """The ``--background`` value: None, ``"median"``, or the image read as grey levels.
 
     Parameters
@@ -137,6 +137,10 @@ def read_background(source: str | None):
     source : str or None
         ``"median"``, a path to an image file OpenCV reads (converted to grey) or to a
         ``.npy`` (H, W) array, or None.
+    size : (int, int), optional
+        The video's (width, height): an image file of another size is scaled to cover it
+        and centre-cropped, as ``eigenwalk render --background`` fits it, so that the
+        photograph a video was rendered over serves as its background.
 
     Returns
     -------
@@ -158,6 +162,10 @@ def read_background(source: str | None):
         image = cv2.imread(str(path), cv2.IMREAD_GRAYSCALE)
         if image is None:
             raise ParseError("could not be read as an image", path)
+        if size is not None and image.shape != (size[1], size[0]):
+            from ..render import load_background
+
+            image = load_background(path, size)
     return image
 
 
@@ -186,6 +194,11 @@ def run(args: argparse.Namespace) -> int:
         raise InputError(f"--fps must be a positive number of frames per second, got "
                          f"{args.fps}")
     require_folders(out=args.out, overlay=args.overlay)
+    require_distinct(dict(video=args.video, prior=args.prior, camera=args.camera,
+                          init=args.init, skeleton=args.skeleton,
+                          background=None if args.background in (None, "median")
+                          else args.background),
+                     dict(out=args.out, overlay=args.overlay))
     if args.model != "cyclic" and args.prior:
         raise InputError("--prior is not used by --model random-walk (its prior is the "
                          "random walk itself)")
@@ -211,7 +224,7 @@ def run(args: argparse.Namespace) -> int:
     extra = {} if args.background_weight is None else {
         "background_weight": args.background_weight}
     likelihood = LikelihoodParams(anchor=args.anchor, **extra)
-    background = read_background(args.background)
+    background = read_background(args.background, camera.size)
     if isinstance(background, str):
         from ..tracking.tracker import median_background
 

@@ -225,7 +225,8 @@ class PosteriorCheck:
     @property
     def pf_degenerate(self) -> bool:
         """True when the cloud's effective sample size is below ``thresholds.min_pf_ess``."""
-        return self.pf_ess < self.thresholds.min_pf_ess
+        # with a tolerance: a uniform cloud of 50 particles has an ESS of 49.99999999999999
+        return self.pf_ess < self.thresholds.min_pf_ess * (1.0 - 1e-9)
 
     @property
     def agrees(self) -> bool:
