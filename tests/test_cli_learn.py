@@ -216,3 +216,17 @@ def test_learn_reads_an_amc_folder_with_missing_value(cmu_dir, tmp_path):
     prior = CyclicPrior.load(out)
     assert prior.metadata["n_sequences"] == 12
     assert 1.0 < prior.stride_length < 1.8
+
+
+def test_learning_again_from_the_folder_of_its_prior(walk_files, tmp_path, capsys):
+    # learn DIR --out DIR/prior.npz a second time read its own prior as a motion file
+    # ("missing array(s) ['angles']").
+    folder, walks = walk_files
+    argv = ["learn", str(folder), "--out", str(folder / "prior.npz"), "--components", "2",
+            "--quiet"]
+    assert main(argv) == 0
+    first = CyclicPrior.load(folder / "prior.npz")
+    capsys.readouterr()
+    assert main(argv) == 0
+    assert f"skipped {folder / 'prior.npz'} (this command's output)" in capsys.readouterr().err
+    np.testing.assert_array_equal(CyclicPrior.load(folder / "prior.npz").mean, first.mean)

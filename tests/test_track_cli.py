@@ -315,3 +315,17 @@ def test_check_posterior_refuses_another_kind_of_background(files, tmp_path, cap
                  str(tmp_path / "bg.npy"), "--out", str(tmp_path / "c.json"),
                  "--quiet"]) == 2
     assert "tracked with the median as its background" in capsys.readouterr().err
+
+
+def test_a_frame_array_is_tracked_at_the_rate_of_its_truth_file(files, tmp_path, capsys):
+    # A .npy video has no frame rate; the prior's 120 frames/s (a quarter of the gait's
+    # real speed per frame here) had been used although the truth file states 30.
+    folder, rendering = files
+    out = tmp_path / "t.json"
+    assert main(["track", str(folder / "video.npy"), "--prior", str(folder / "prior.npz"),
+                 "--camera", str(folder / "cam.json"), "--init", str(folder / "truth.json"),
+                 "--particles", "10", "--out", str(out), "--quiet"]) == 0
+    assert "tracking at the rate of" in capsys.readouterr().err
+    result = TrackResult.load(out)
+    assert result.metadata["video_fps"] == rendering.fps == 30
+    assert result.metadata["fps"] == 30

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from collections.abc import Sequence
 from pathlib import Path
 
 from .._progress import progress
@@ -100,8 +101,8 @@ def collect_files(paths: list[str]) -> list[Path]:
 
 
 def read_sequences(paths: list[str], missing_value: float | None, label: str | None,
-                   quiet: bool | None, fps: float | None = None
-                   ) -> tuple[list[MotionSequence], list[str]]:
+                   quiet: bool | None, fps: float | None = None,
+                   outputs: Sequence[str | None] = ()) -> tuple[list[MotionSequence], list[str]]:
     """Read every motion file of ``paths``.
 
     Parameters
@@ -118,6 +119,9 @@ def read_sequences(paths: list[str], missing_value: float | None, label: str | N
         Progress bar control (None: shown on a terminal only).
     fps : float or None
         Frame rate of CSV files without a metadata line (one with it must agree).
+    outputs : sequence of str or None
+        Files the command writes: skipped (and listed) when a folder holds them, as the
+        prior of an earlier ``learn DIR --out DIR/prior.npz``.
 
     Returns
     -------
@@ -136,7 +140,11 @@ def read_sequences(paths: list[str], missing_value: float | None, label: str | N
     from ..io import read_motion
 
     sequences, skipped = [], []
+    written = {Path(p).resolve() for p in outputs if p is not None}
     for path in progress(collect_files(paths), "read", quiet=quiet, unit="file"):
+        if path.resolve() in written:
+            skipped.append(f"{path} (this command's output)")
+            continue
         suffix = path.suffix.lower()
         seq = read_motion(path, missing_value=missing_value if suffix == ".amc" else None,
                           fps=fps if suffix == ".csv" else None)
@@ -151,8 +159,8 @@ def read_sequences(paths: list[str], missing_value: float | None, label: str | N
     return sequences, skipped
 
 
-def read_inputs(args: argparse.Namespace,
-                command: str) -> tuple[list[MotionSequence], list[str]]:
+def read_inputs(args: argparse.Namespace, command: str,
+                outputs: Sequence[str | None] = ()) -> tuple[list[MotionSequence], list[str]]:
     """Read the sequences named by the options of :func:`add_model_arguments`.
 
     Parameters
@@ -161,6 +169,8 @@ def read_inputs(args: argparse.Namespace,
         With ``paths``, ``missing_value``, ``label``, ``fps`` and ``quiet``.
     command : str
         Subcommand name, prefixed to the note printed (to stderr) for each skipped file.
+    outputs : sequence of str or None
+        Files the command writes (see :func:`read_sequences`).
 
     Returns
     -------
@@ -169,7 +179,7 @@ def read_inputs(args: argparse.Namespace,
     """
     quiet = True if args.quiet else None
     seqs, skipped = read_sequences(args.paths, args.missing_value, args.label, quiet,
-                                   args.fps)
+                                   args.fps, outputs)
     for note in skipped:
         print(f"eigenwalk {command}: skipped {note}", file=sys.stderr)
     return seqs, skipped
@@ -256,7 +266,7 @@ def run(args: argparse.Namespace) -> int:
             raise InputError(f"{option} {target!r} is a folder; give a file name")
     if args.plots and Path(args.plots).exists() and not Path(args.plots).is_dir():
         raise InputError(f"--plots {args.plots!r} is a file; give a folder")
-    seqs, skipped = read_inputs(args, NAME)
+    seqs, skipped = read_inputs(args, NAME, outputs=(args.out, args.report))
     columns, swing = None, {}
     if args.root_swing:
         from ..learn.swing import SWING_WINDOW

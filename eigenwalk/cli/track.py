@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 
 from .. import _json
+from .._numbers import positive
 from ..errors import InputError, ParseError
 from ._args import nonnegative_int, positive_int, require_distinct, require_folders, seed
 
@@ -41,8 +42,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--skeleton", help="ASF skeleton for the body (default: the default "
                                            "adult body)")
     parser.add_argument("--fps", type=float, default=None,
-                        help="video frame rate in frames/s (default: the file's, else the "
-                             "prior's)")
+                        help="video frame rate in frames/s (default: the file's, else that "
+                             "of a truth file given to --init, else the prior's)")
     parser.add_argument("--samples", type=positive_int, default=64,
                         help="surface samples per limb n_s")
     parser.add_argument("--anchor", type=float, default=0.0,
@@ -73,6 +74,16 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--overlay", help="write an AVI with the limbs of the posterior mean "
                                           "drawn on the video")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
+
+
+def _truth_fps(init: str) -> float | None:
+    """The frame rate a truth file given to ``--init`` states (None for a pose file)."""
+    try:
+        data = _json.read(Path(init), "init file")
+    except ParseError:
+        return None                             # read_init reports it
+    fps = data.get("fps") if isinstance(data, dict) and "camera" in data else None
+    return float(fps) if positive(fps) else None
 
 
 def _note_other_body(init: str, body) -> None:
@@ -241,10 +252,14 @@ def run(args: argparse.Namespace) -> int:
         from ..prior import CyclicPrior
 
         prior = CyclicPrior.load(args.prior)
-        fps = args.fps or video_fps or prior.fps
+        # a frame array (.npy) has no rate; the truth file given to --init may state it
+        init_fps = _truth_fps(args.init)
+        fps = args.fps or video_fps or init_fps or prior.fps
         if args.fps is None and not video_fps:
+            source = (f"the rate of {args.init}, {init_fps:g}" if init_fps
+                      else f"the prior's {prior.fps:g}")
             print(f"note: {args.video} states no frame rate and --fps is not given: "
-                  f"tracking at the prior's {prior.fps:g} frames/s", file=sys.stderr)
+                  f"tracking at {source} frames/s", file=sys.stderr)
         tracker = CyclicTracker(prior, body, camera, fps=fps,
                                 root_swing=False if args.no_root_swing else None, **common)
         init = tracker.initial_state(angles, translation, rotation)
