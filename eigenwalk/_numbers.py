@@ -32,7 +32,11 @@ def positive(value) -> bool:
 def all_numbers(value) -> bool:
     """Whether ``value`` is a number or nested lists of numbers, as JSON holds them: ints
     and floats, never a bool, text or null (which numpy's conversion would turn into
-    1.0, a parsed number or NaN)."""
+    1.0, a parsed number or NaN); or a numpy array or scalar of an integer or floating
+    dtype."""
+    if isinstance(value, (np.ndarray, np.generic)):
+        # arrays given from Python: integer or floating dtypes, never bool or text
+        return value.dtype.kind in "iuf"
     if isinstance(value, (list, tuple)):
         return all(all_numbers(v) for v in value)
     return isinstance(value, (int, float)) and not isinstance(value, bool)

@@ -8,7 +8,7 @@ import numpy as np
 
 from .errors import InputError
 
-__all__ = ["as_generator", "RandomLike"]
+__all__ = ["as_generator", "spawn", "RandomLike"]
 
 RandomLike = "np.random.Generator | int | None"
 
@@ -30,3 +30,17 @@ def as_generator(rng: np.random.Generator | int | None) -> np.random.Generator:
         return np.random.default_rng(rng)
     raise TypeError(
         f"rng must be a numpy.random.Generator, an int seed or None, not {type(rng).__name__}")
+
+
+def spawn(rng: np.random.Generator) -> np.random.Generator:
+    """A generator whose stream is independent of ``rng``'s, which it leaves where it is.
+
+    ``rng.spawn(1)[0]`` (numpy >= 1.25), written with the bit generator's seed sequence so
+    that older numpy gives the same stream; a generator without a seed sequence to spawn
+    from is seeded from one draw of ``rng`` instead.
+    """
+    bit = rng.bit_generator
+    sequence = getattr(bit, "seed_seq", None) or getattr(bit, "_seed_seq", None)
+    if isinstance(sequence, np.random.SeedSequence):
+        return np.random.Generator(type(bit)(sequence.spawn(1)[0]))
+    return np.random.default_rng(int(rng.integers(2 ** 63)))

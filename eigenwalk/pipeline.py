@@ -25,7 +25,7 @@ from pathlib import Path
 import numpy as np
 
 from ._numbers import whole
-from ._random import as_generator
+from ._random import as_generator, spawn
 from .datasets import CMU_TRAINING_SUBJECTS
 from .errors import InputError
 
@@ -94,7 +94,7 @@ def _data(rng: np.random.Generator, use_cmu: bool | None, need_training: bool):
     # that it (its period, stride, amplitudes and posture) is one the prior never saw.
     # Drawn from ``rng`` itself after a prior learned from the same seed, it had been that
     # prior's first training walker.
-    walker = rng.spawn(1)[0]
+    walker = spawn(rng)
     training = synthetic_walks(5, 4, rng) if need_training else []
     walk = synthetic_walks(1, 1, walker, n_frames=(300, 400), missing_fraction=0.0)[0]
     source = {"data": "synthetic", "walk": "a synthetic walker drawn apart from the training "

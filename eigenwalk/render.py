@@ -40,12 +40,12 @@ __all__ = ["Renderer", "RenderedFrame", "Rendering", "Truth", "render_walk", "wa
            "camera_for_walk", "load_background", "procedural_background", "check_video_output",
            "write_video", "read_video", "write_truth", "read_truth", "load_rendering",
            "TRUTH_FORMAT", "TRUTH_FORMAT_VERSION", "ROOT_TRANSLATION", "ROOT_ROTATION",
-           "VIDEO_SUFFIXES"]
+           "NOT_VIDEO_SUFFIXES"]
 
 TRUTH_FORMAT = "eigenwalk-truth"
-#: The containers :func:`write_video` writes (OpenCV's writers; ``read_video`` also reads
-#: ``.npy``/``.npz`` frame arrays).
-VIDEO_SUFFIXES = (".avi", ".mp4", ".mkv", ".mov")
+#: Suffixes that are not videos (frame arrays, which ``read_video`` reads but OpenCV's
+#: writers do not write, and files of other kinds): refused before a render or a track.
+NOT_VIDEO_SUFFIXES = ("", ".npy", ".npz", ".json", ".txt", ".csv", ".png", ".jpg", ".jpeg")
 TRUTH_FORMAT_VERSION = 1
 #: Columns of a MotionSequence holding the root (pelvis) position, metres.
 ROOT_TRANSLATION = ("root.tx", "root.ty", "root.tz")
@@ -882,9 +882,10 @@ def check_video_output(path: str | os.PathLike, size: tuple[int, int],
         Naming what is wrong.
     """
     suffix = Path(path).suffix.lower()
-    if suffix not in VIDEO_SUFFIXES:
-        raise InputError(f"{str(path)!r}: videos are written as {', '.join(VIDEO_SUFFIXES)} "
-                         f"files, not {suffix or 'files without a suffix'}")
+    if suffix in NOT_VIDEO_SUFFIXES:
+        raise InputError(f"{str(path)!r}: videos are written with a video container's "
+                         f"suffix (.avi, .mp4, ...), not "
+                         f"{suffix or 'without a suffix'}")
     if codec is None:
         codec = "mp4v" if suffix == ".mp4" else "MJPG"
     if len(codec) != 4:
@@ -895,6 +896,18 @@ def check_video_output(path: str | os.PathLike, size: tuple[int, int],
                          f"{width}x{height} (for {str(path)!r})")
     if not Path(path).parent.is_dir():
         raise InputError(f"the folder of {str(path)!r} does not exist")
+    # Whether OpenCV writes this container with this codec is known only by trying: a
+    # writer opened on a scratch file beside the target, removed at once.
+    probe = Path(path).parent / f".eigenwalk-probe-{os.getpid()}{Path(path).suffix}"
+    try:
+        writer = cv2.VideoWriter(str(probe), cv2.VideoWriter_fourcc(*codec), 30.0,
+                                 (width, height), True)
+        opened = writer.isOpened()
+        writer.release()
+    finally:
+        probe.unlink(missing_ok=True)
+    if not opened:
+        raise InputError(f"OpenCV cannot write {str(path)!r} with codec {codec!r}")
     return codec
 
 

@@ -95,6 +95,15 @@ def test_camera_json_values_must_be_numbers(tmp_path, field, value, message):
         Camera.load(path)
 
 
+def test_camera_from_a_dict_of_arrays():
+    # from Python the fields are often numpy arrays, which JSON never holds
+    camera = Camera.look_at((0, 1, 5), (0, 1, 0), size=(160, 120))
+    back = Camera.from_dict({"K": camera.K, "R": camera.R, "t": camera.t,
+                             "size": np.array(camera.size)})
+    assert back.size == (160, 120)
+    np.testing.assert_array_equal(back.K, camera.K)
+
+
 def test_camera_bad_files_and_values(tmp_path):
     path = tmp_path / "cam.json"
     path.write_text("{not json")

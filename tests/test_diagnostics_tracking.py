@@ -145,8 +145,10 @@ def test_cli_writes_json_and_plot(cli_run, tmp_path):
                    "--steps", "100", "--ancestor", "best", "--out", str(out), "--plot",
                    str(plot), "--quiet"])
     data = json.loads(out.read_text())
-    # agrees: 0, or 4 when the chain is too short to trust it; disagrees: 1
-    assert status == ((4 if data["chain_too_short"] else 0) if data["agrees"] else 1)
+    # agrees: 0, or 4 when the chain spans fewer than 10 autocorrelation times; disagrees: 1
+    tau = max(data["autocorr_time"])
+    short = data["n_steps"] - data["burn"] < 10 * tau
+    assert status == ((4 if short else 0) if data["agrees"] else 1)
     assert data["names"] == ["c0", "c1", "phase", "speed"] and data["frame"] == 4
     assert data["info"]["ancestor"] == "best" and data["info"]["likelihood_uses_x_prev"]
     assert len(data["info"]["sampled_dims"]) == 13
@@ -368,4 +370,4 @@ def test_a_chain_too_short_to_trust_is_inconclusive(cli_run, tmp_path, capsys):
     assert data["chain_too_short"]
     assert status == (4 if data["agrees"] else 1)
     if data["agrees"]:
-        assert "inconclusive" in capsys.readouterr().err
+        assert "fewer than 10 autocorrelation times" in capsys.readouterr().err

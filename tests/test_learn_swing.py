@@ -196,3 +196,6 @@ def test_a_sequence_shorter_than_the_swing_window_is_named():
     with pytest.raises(InputError, match="100 frames; the root swing's 1 s trend needs "
                                          "at least 121"):
         add_root_swing(walk)
+    for window in (np.nan, np.inf, None, "1"):
+        with pytest.raises(InputError, match="window must be > 0 seconds"):
+            add_root_swing(walk, window)

@@ -106,3 +106,15 @@ def test_render_cli_refuses_the_video_as_its_own_truth(cmu_dir, tmp_path, capsys
                    "--out", video, "--truth", video, "--quiet"])
     assert status == 2 and f"--truth {video!r} is also --out" in capsys.readouterr().err
     assert not list(tmp_path.iterdir())
+
+
+def test_render_cli_may_write_its_camera_back(cmu_dir, tmp_path):
+    from eigenwalk.body import Camera
+
+    camera = Camera.look_at((3.0, 1.0, 3.0), (0.0, 0.9, 0.0), size=(64, 48))
+    camera.save(tmp_path / "c.json")
+    assert main(["render", "--motion", str(cmu_dir / "07" / "07_01.amc"), "--frames", "2",
+                 "--camera", str(tmp_path / "c.json"), "--save-camera", str(tmp_path / "c.json"),
+                 "--out", str(tmp_path / "r.avi"), "--truth", str(tmp_path / "r.json"),
+                 "--quiet"]) == 0
+    np.testing.assert_array_equal(Camera.load(tmp_path / "c.json").K, camera.K)

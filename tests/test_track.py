@@ -384,6 +384,11 @@ def test_step_returns_a_copy_of_the_state(world):
     assert np.all(tracker.result().states[1] != 0.0)
 
 
+def test_whole_float_counts_are_counts(world):
+    tracker = _tracker(world, n_particles=60.0, keep_particles=np.array([1.0, 2.0]))
+    assert tracker.n_particles == 60 and tracker.keep_particles == {1, 2}
+
+
 @pytest.mark.parametrize("kwargs, message", [
     ({"keep_particles": (-1,)}, "keep_particles must be frame indices"),
     ({"keep_particles": (1.5,)}, "keep_particles must be frame indices"),

@@ -36,12 +36,18 @@ __all__ = ["NAME", "HELP", "add_arguments", "run", "rebuild_model", "run_backgro
 #: Exit status when the filter agrees with a chain too short to trust (0 agrees, 1 does
 #: not, 2 bad input, 3 a bug).
 INCONCLUSIVE = 4
+#: Autocorrelation times the chain must span after burn-in for an agreement to count.
+#: emcee's own warning asks for 50 (``chain_too_short``), which the default 2000 steps
+#: rarely give for a tracker's state (about 135 steps each on a random-walk track); the
+#: walkers start at the filter's particles, so a chain of a few steps agrees with any
+#: cloud (two steps agreed with a reversed video).
+MIN_AUTOCORR_TIMES = 10
 
 NAME = "check-posterior"
 HELP = ("check a tracking run's posterior at one frame against an emcee sample of the exact "
         "filtering density (needs the run's particle sets at K-1 and K); exit status 0 "
-        "when they agree, 1 when not, 4 when they agree but the chain is too short for "
-        "the agreement to mean much")
+        "when they agree, 1 when not, 4 when they agree but the chain spans fewer than "
+        "10 autocorrelation times")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -273,10 +279,10 @@ def run(args: argparse.Namespace) -> int:
     -------
     int
         0 when the filter agrees with the MCMC sample, 1 when it does not, 4 when it
-        agrees but the chain is too short for a reliable autocorrelation time (fewer than
-        50 times it: the walkers start at the filter's particles, so a chain of a few
-        steps agrees with any cloud); bad input raises, which the dispatcher reports with
-        status 2.
+        agrees but the chain after burn-in spans fewer than :data:`MIN_AUTOCORR_TIMES`
+        autocorrelation times (the walkers start at the filter's particles, so a chain
+        of a few steps agrees with any cloud); bad input raises, which the dispatcher
+        reports with status 2.
     """
     from ..diagnostics.tracking import check_track_frame
     from ..tracking import TrackResult
@@ -332,8 +338,11 @@ def run(args: argparse.Namespace) -> int:
     print(f"wrote {args.out}" + (f" and {args.plot}" if args.plot else ""))
     if not check.agrees:
         return 1
-    if check.chain_too_short:
-        print(f"inconclusive: the chain of {args.steps} steps is too short to trust the "
-              "agreement; run more --steps", file=sys.stderr)
+    kept = check.n_steps - check.burn
+    tau = float(np.max(check.autocorr_time))
+    if not kept >= MIN_AUTOCORR_TIMES * tau:
+        print(f"inconclusive: the chain's {kept} steps after burn-in are fewer than "
+              f"{MIN_AUTOCORR_TIMES} autocorrelation times ({tau:.0f} steps); run more "
+              "--steps before trusting the agreement", file=sys.stderr)
         return INCONCLUSIVE
     return 0

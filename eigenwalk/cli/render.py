@@ -98,8 +98,11 @@ def run(args: argparse.Namespace) -> int:
 
     # Everything that would make the files unwritable is refused before the render.
     require_folders(out=args.out, truth=args.truth, save_camera=args.save_camera)
+    # --save-camera may name --camera: the same camera is written back
+    same = args.save_camera is not None and args.camera is not None and \
+        Path(args.save_camera).resolve() == Path(args.camera).resolve()
     require_distinct(dict(motion=args.motion, prior=args.prior, asf=args.asf,
-                          background=args.background, camera=args.camera),
+                          background=args.background, camera=None if same else args.camera),
                      dict(out=args.out, truth=args.truth, save_camera=args.save_camera))
     size = None if args.size is None else parse_size(args.size)
     rng = np.random.default_rng(args.seed)

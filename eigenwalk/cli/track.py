@@ -43,7 +43,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                                            "adult body)")
     parser.add_argument("--fps", type=float, default=None,
                         help="video frame rate in frames/s (default: the file's, else that "
-                             "of a truth file given to --init, else the prior's)")
+                             "of a truth file given to --init, else the prior's, or 30 "
+                             "for --model random-walk)")
     parser.add_argument("--samples", type=positive_int, default=64,
                         help="surface samples per limb n_s")
     parser.add_argument("--anchor", type=float, default=0.0,
@@ -264,7 +265,7 @@ def run(args: argparse.Namespace) -> int:
                                 root_swing=False if args.no_root_swing else None, **common)
         init = tracker.initial_state(angles, translation, rotation)
     else:
-        fps = args.fps or video_fps or 30.0
+        fps = args.fps or video_fps or _truth_fps(args.init) or 30.0
         tracker = RandomWalkTracker(body, camera, **common)
         init = tracker.initial_state(angles, translation, rotation)
     bar = _bar(len(frames) - 1, args.quiet)

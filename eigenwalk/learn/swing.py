@@ -145,6 +145,8 @@ def add_root_swing(seq: MotionSequence, window: float = SWING_WINDOW) -> MotionS
     if missing:
         raise InputError(f"{seq.describe()}: the root swing needs the columns {missing} "
                          "(read the sequence with its root columns, e.g. columns=None)")
+    if not positive(window):
+        raise InputError(f"window must be > 0 seconds, got {window!r}")
     needed = 2 * int(round(window * seq.fps / 2)) + 1
     if seq.n_frames < needed:
         raise InputError(f"{seq.describe()} has {seq.n_frames} frames; the root swing's "

@@ -198,7 +198,7 @@ import numpy as np
 from .. import _json
 from .._numbers import positive, real, whole
 from .._progress import progress
-from .._random import as_generator
+from .._random import as_generator, spawn
 from ..body.rotations import euler_matrix, xyz_angles
 from ..learn.swing import ROOT_SWING, compose_swing
 from ..errors import InputError
@@ -271,17 +271,16 @@ class _Tracker:
         if reference not in REFERENCES:
             raise InputError(f"reference must be one of {REFERENCES}, got {reference!r}")
         self.reference = reference
-        if (isinstance(n_particles, bool) or not isinstance(n_particles, numbers.Integral)
-                or n_particles < 1):
+        if whole(n_particles) is None or n_particles < 1:
             raise InputError(f"n_particles must be an integer >= 1, got {n_particles!r}")
         self.rng = as_generator(rng)
         # Thinning kept clouds draws from a stream of its own, so that asking for clouds
         # leaves the track unchanged (spawning does not advance self.rng).
-        self._keep_rng = self.rng.spawn(1)[0]
+        self._keep_rng = spawn(self.rng)
         self.body = body
         self.camera = camera
         self.dynamics = dynamics
-        self.n_particles = int(n_particles)
+        self.n_particles = whole(n_particles)
         self.likelihood = LimbMixtureLikelihood.from_body(body, camera, n_samples, self.rng,
                                                           likelihood)
         # checked now rather than at the first start
@@ -289,11 +288,10 @@ class _Tracker:
         self.resample = resample
         self.ess_threshold = check_ess_threshold(ess_threshold)
         kept = list(keep_particles) if isinstance(keep_particles, Iterable) else None
-        if kept is None or any(isinstance(k, bool) or not isinstance(k, numbers.Integral)
-                               or k < 0 for k in kept):
+        if kept is None or any(whole(k) is None or k < 0 for k in kept):
             raise InputError(f"keep_particles must be frame indices (integers >= 0), got "
                              f"{keep_particles!r}")
-        self.keep_particles = frozenset(int(k) for k in kept)
+        self.keep_particles = frozenset(whole(k) for k in kept)
         if n_keep is not None and (whole(n_keep) is None or n_keep < 1):
             raise InputError(f"n_keep must be an integer >= 1 or None, got {n_keep!r}")
         self.n_keep = None if n_keep is None else int(n_keep)
