@@ -118,3 +118,11 @@ def test_render_cli_may_write_its_camera_back(cmu_dir, tmp_path):
                  "--out", str(tmp_path / "r.avi"), "--truth", str(tmp_path / "r.json"),
                  "--quiet"]) == 0
     np.testing.assert_array_equal(Camera.load(tmp_path / "c.json").K, camera.K)
+
+
+def test_render_cli_refuses_a_heading_for_a_captured_walk(cmu_dir, tmp_path, capsys):
+    # --heading steered --prior walks only, and was silently ignored with --motion
+    assert main(["render", "--motion", str(cmu_dir / "07" / "07_01.amc"), "--heading", "45",
+                 "--out", str(tmp_path / "r.avi"), "--truth", str(tmp_path / "r.json"),
+                 "--quiet"]) == 2
+    assert "--heading sets the direction of a --prior walk" in capsys.readouterr().err

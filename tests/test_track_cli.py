@@ -330,3 +330,17 @@ def test_a_frame_array_is_tracked_at_the_rate_of_its_truth_file(files, tmp_path,
     result = TrackResult.load(out)
     assert result.metadata["video_fps"] == rendering.fps == 30
     assert result.metadata["fps"] == 30
+
+
+@pytest.mark.parametrize("extra, message", [
+    (["--move-scale", "0.5"], "--move-scale sets the proposal of --moves K"),
+    (["--n-keep", "5"], "--n-keep thins the clouds of --keep-particles"),
+])
+def test_options_of_absent_options_are_refused(files, tmp_path, capsys, extra, message):
+    # they were accepted and did nothing
+    folder, _ = files
+    assert main(["track", str(folder / "video.npy"), "--prior", str(folder / "prior.npz"),
+                 "--camera", str(folder / "cam.json"), "--init", str(folder / "truth.json"),
+                 "--particles", "10", "--out", str(tmp_path / "t.json"), "--quiet",
+                 *extra]) == 2
+    assert message in capsys.readouterr().err

@@ -69,9 +69,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--focal", type=float, default=None,
                         help="focal length in pixels of the default camera (default 1.25 x "
                              "width)")
-    parser.add_argument("--heading", type=float, default=90.0,
+    parser.add_argument("--heading", type=float, default=None,
                         help="walking direction with --prior, degrees about the vertical "
-                             "(0 walks towards +z, 90 towards +x)")
+                             "(0 walks towards +z, 90 towards +x; default 90)")
     parser.add_argument("--noise", type=float, default=2.0,
                         help="sensor noise standard deviation, grey levels")
     parser.add_argument("--blur", type=float, default=0.6,
@@ -106,6 +106,9 @@ def run(args: argparse.Namespace) -> int:
                      dict(out=args.out, truth=args.truth, save_camera=args.save_camera))
     size = None if args.size is None else parse_size(args.size)
     rng = np.random.default_rng(args.seed)
+    if args.motion is not None and args.heading is not None:
+        raise InputError("--heading sets the direction of a --prior walk; a --motion walk "
+                         "goes where its capture went")
     if args.motion is not None:
         from ..io import read_amc
         from ..io.amc import skeleton_beside
@@ -135,7 +138,8 @@ def run(args: argparse.Namespace) -> int:
         prior = CyclicPrior.load(args.prior)
         body = Body.from_asf(args.asf) if args.asf is not None else Body.default()
         n_frames = (240 if args.frames is None else args.frames) * args.step + args.start
-        motion = walk_from_prior(prior, body, n_frames, rng, heading=np.radians(args.heading))
+        heading = 90.0 if args.heading is None else args.heading
+        motion = walk_from_prior(prior, body, n_frames, rng, heading=np.radians(heading))
     if args.camera is not None:
         if args.focal is not None:
             raise InputError("--focal sets the default camera's focal length; the camera of "

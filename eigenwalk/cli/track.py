@@ -21,6 +21,11 @@ HELP = ("track a walking person in a grey video with the cyclic prior (or the ra
         "baseline) and write the posterior mean per frame as JSON")
 
 
+#: Particles kept per saved cloud, and the moves' proposal scale, when not given.
+DEFAULT_N_KEEP = 1000
+DEFAULT_MOVE_SCALE = 0.25
+
+
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Declare the options of ``eigenwalk track``."""
     parser.add_argument("video", metavar="VIDEO",
@@ -62,7 +67,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="Metropolis moves per frame after the update (resample-move; "
                              "each costs one more likelihood evaluation; default 0, the "
                              "paper's plain SIR filter)")
-    parser.add_argument("--move-scale", type=float, default=0.25,
+    parser.add_argument("--move-scale", type=float, default=None,
                         help="proposal standard deviation of the moves in units of the "
                              "transition noise (default 0.25)")
     parser.add_argument("--no-root-swing", action="store_true",
@@ -70,8 +75,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "(by default the cyclic tracker follows it)")
     parser.add_argument("--keep-particles", type=int, nargs="*", default=(), metavar="FRAME",
                         help="frame indices whose particle clouds go into the JSON")
-    parser.add_argument("--n-keep", type=positive_int, default=1000,
-                        help="particles kept per saved cloud (a random subset)")
+    parser.add_argument("--n-keep", type=positive_int, default=None,
+                        help="particles kept per saved cloud (a random subset; default "
+                             "1000), with --keep-particles")
     parser.add_argument("--overlay", help="write an AVI with the limbs of the posterior mean "
                                           "drawn on the video")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -202,6 +208,11 @@ def run(args: argparse.Namespace) -> int:
 
     if not 0 <= args.anchor <= 1:
         raise InputError(f"--anchor must be in [0, 1], got {args.anchor}")
+    # options of another option, refused alone rather than silently doing nothing
+    if args.move_scale is not None and args.moves == 0:
+        raise InputError("--move-scale sets the proposal of --moves K; give --moves too")
+    if args.n_keep is not None and not args.keep_particles:
+        raise InputError("--n-keep thins the clouds of --keep-particles; give it too")
     if args.fps is not None and not (np.isfinite(args.fps) and args.fps > 0):
         raise InputError(f"--fps must be a positive number of frames per second, got "
                          f"{args.fps}")
@@ -243,8 +254,9 @@ def run(args: argparse.Namespace) -> int:
         background = median_background(frames)
     keep = tuple(args.keep_particles)
     common = dict(n_particles=args.particles, likelihood=likelihood, n_samples=args.samples,
-                  keep_particles=keep, n_keep=args.n_keep, rng=args.seed,
-                  background=background, moves=args.moves, move_scale=args.move_scale)
+                  keep_particles=keep, n_keep=args.n_keep or DEFAULT_N_KEEP, rng=args.seed,
+                  background=background, moves=args.moves,
+                  move_scale=DEFAULT_MOVE_SCALE if args.move_scale is None else args.move_scale)
     if args.no_root_swing and args.model != "cyclic":
         raise InputError("--no-root-swing applies to --model cyclic only")
     if args.model == "cyclic":
