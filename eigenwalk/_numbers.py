@@ -7,7 +7,7 @@ import numbers
 
 import numpy as np
 
-__all__ = ["real", "positive", "all_numbers", "whole"]
+__all__ = ["real", "positive", "all_numbers", "whole", "wrap_into"]
 
 
 def real(value) -> float:
@@ -55,3 +55,10 @@ def whole(value) -> int | None:
     if math.isfinite(number) and number == math.floor(number):
         return int(number)
     return None
+
+
+def wrap_into(values, period: float) -> np.ndarray:
+    """``values`` modulo ``period``, in [0, period): ``np.mod`` of a tiny negative value
+    rounds to ``period`` itself, which is taken as 0."""
+    wrapped = np.mod(values, period)
+    return np.where(wrapped >= period, 0.0, wrapped)

@@ -27,7 +27,7 @@ import numpy as np
 from scipy.interpolate import CubicSpline
 
 from . import _json
-from ._numbers import positive, real
+from ._numbers import positive, real, wrap_into
 from ._random import as_generator
 from .errors import InputError, PriorFormatError
 from .io._npz import read_npz_arrays
@@ -272,9 +272,7 @@ class CyclicPrior:
         # (size, q), not (-1, q): a prior of no components (q = 0) has nothing to infer from
         coeffs = np.broadcast_to(coeffs, lead + (q,)).reshape(phase.size, q)
         T = self.n_samples
-        wrapped = np.mod(phase, T)
-        # np.mod of a tiny negative number rounds to exactly T.
-        wrapped[wrapped >= T] = 0.0
+        wrapped = wrap_into(phase, T)
         index = wrapped.astype(np.intp)
         u = wrapped - index
         powers = u[:, None] ** np.arange(4)                                 # (N, 4)

@@ -6,11 +6,13 @@ import argparse
 import math
 from pathlib import Path
 
+import numpy as np
+
 from .._numbers import positive
 from ..errors import InputError
 
 __all__ = ["seed", "positive_int", "nonnegative_int", "positive_float", "finite_float",
-           "require_folders", "require_distinct"]
+           "require_folders", "require_distinct", "limb_length_gap"]
 
 
 def seed(text: str) -> int:
@@ -38,26 +40,33 @@ def nonnegative_int(text: str) -> int:
     return _integer(text, 0, "the value")
 
 
-def positive_float(text: str) -> float:
-    """A finite number > 0 (a frame rate)."""
+def _number(text: str, accept, what: str) -> float:
     try:
         value = float(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
-    if not positive(value):
-        raise argparse.ArgumentTypeError(f"the value must be a finite number > 0, got {text}")
+    if not accept(value):
+        raise argparse.ArgumentTypeError(f"the value must be {what}, got {text}")
     return value
+
+
+def positive_float(text: str) -> float:
+    """A finite number > 0 (a frame rate)."""
+    return _number(text, positive, "a finite number > 0")
 
 
 def finite_float(text: str) -> float:
     """Any finite number (a value that marks missing data: NaN equals nothing)."""
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
-    if not math.isfinite(value):
-        raise argparse.ArgumentTypeError(f"the value must be a finite number, got {text}")
-    return value
+    return _number(text, math.isfinite, "a finite number")
+
+
+def limb_length_gap(metadata: object, lengths) -> float:
+    """Largest difference (metres) between the limb lengths a file's ``metadata`` records
+    (a truth or track file's) and ``lengths``; 0 when it records none to compare."""
+    recorded = metadata.get("limb_lengths") if isinstance(metadata, dict) else None
+    if not (isinstance(recorded, list) and len(recorded) == len(lengths)):
+        return 0.0
+    return float(np.max(np.abs(np.subtract(recorded, lengths))))
 
 
 def require_folders(**outputs: str | None) -> None:

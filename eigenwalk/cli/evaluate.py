@@ -9,6 +9,8 @@ from pathlib import Path
 
 import numpy as np
 
+from ._args import limb_length_gap, require_distinct, require_folders
+
 __all__ = ["NAME", "HELP", "add_arguments", "run"]
 
 NAME = "evaluate"
@@ -28,16 +30,17 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Run ``eigenwalk evaluate``; returns the exit status."""
+    from .. import _json
     from ..errors import InputError
     from ..evaluate import evaluate, load_truth
     from ..tracking import TrackResult
-    from ._args import require_distinct, require_folders
 
     require_folders(out=args.out)
     require_distinct(dict(track=args.track, truth=args.truth, camera=args.camera),
                      dict(out=args.out))
     result = TrackResult.load(args.track)
     truth = load_truth(args.truth)
+    recorded = _json.read(Path(args.truth), "truth file")
     if truth["markers"].shape[0] != result.n_frames:
         raise InputError(f"{args.track} has {result.n_frames} frames but {args.truth} has "
                          f"{truth['markers'].shape[0]}")
@@ -45,21 +48,20 @@ def run(args: argparse.Namespace) -> int:
     if "angles" in truth:
         extra.update(angles=result.angles, true_angles=truth["angles"])
     if args.camera:
-        from .. import _json
         from ..body import Camera
 
         camera = Camera.load(args.camera)
         if "markers_2d" not in truth:
             raise InputError(f"--camera: {args.truth} has no 'markers_2d' to compare the "
                              f"projected markers with")
-        recorded = _json.read(Path(args.truth), "truth file").get("camera")
-        if isinstance(recorded, dict) and not _same_camera(
-                Camera.from_dict(recorded, source=args.truth), camera):
+        rendered_with = recorded.get("camera")
+        if isinstance(rendered_with, dict) and not _same_camera(
+                Camera.from_dict(rendered_with, source=args.truth), camera):
             raise InputError(f"--camera {args.camera} is not the camera {args.truth} was "
                              f"rendered with (its 'camera' entry)")
         extra.update(markers_2d=camera.project(result.markers),
                      true_markers_2d=truth["markers_2d"])
-    _warn_if_other_body(result.metadata, _json_metadata(args.truth), args.track, args.truth)
+    _warn_if_other_body(result.metadata, recorded.get("metadata"), args.track, args.truth)
     evaluation = evaluate(result.markers, truth["markers"], **extra)
     summary = evaluation.summary()
     for key, value in summary.items():
@@ -76,21 +78,13 @@ def _same_camera(a, b) -> bool:
                                     for x, y in ((a.K, b.K), (a.R, b.R), (a.t, b.t)))
 
 
-def _json_metadata(path: str) -> dict:
-    from .. import _json
-
-    data = _json.read(Path(path), "truth file")
-    metadata = data.get("metadata") if isinstance(data, dict) else None
-    return metadata if isinstance(metadata, dict) else {}
-
-
-def _warn_if_other_body(track: dict, truth: dict, track_path: str, truth_path: str) -> None:
+def _warn_if_other_body(track: dict, truth, track_path: str, truth_path: str) -> None:
     """Say so when the track's body is not the one the truth was rendered with: its
     markers then differ from the truth even at the true pose (tens of millimetres)."""
-    ours, theirs = track.get("limb_lengths"), truth.get("limb_lengths")
-    if not (isinstance(ours, list) and isinstance(theirs, list)) or len(ours) != len(theirs):
+    ours = track.get("limb_lengths")
+    if not isinstance(ours, list) or not isinstance(truth, dict):
         return
-    gap = float(np.max(np.abs(np.subtract(ours, theirs))))
+    gap = limb_length_gap(truth, ours)
     if gap > 1e-6:
         print(f"eigenwalk evaluate: note: {track_path} was tracked with body "
               f"{track.get('body')!r} but {truth_path} was rendered with "

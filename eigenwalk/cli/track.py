@@ -12,7 +12,8 @@ import numpy as np
 from .. import _json
 from .._numbers import positive
 from ..errors import InputError, ParseError
-from ._args import nonnegative_int, positive_int, require_distinct, require_folders, seed
+from ._args import (limb_length_gap, nonnegative_int, positive_int, require_distinct,
+                    require_folders, seed)
 
 __all__ = ["NAME", "HELP", "add_arguments", "run", "read_init", "read_background"]
 
@@ -83,28 +84,18 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
 
 
-def _truth_fps(init: str) -> float | None:
+def _truth_fps(data) -> float | None:
     """The frame rate a truth file given to ``--init`` states (None for a pose file)."""
-    try:
-        data = _json.read(Path(init), "init file")
-    except ParseError:
-        return None                             # read_init reports it
     fps = data.get("fps") if isinstance(data, dict) and "camera" in data else None
     return float(fps) if positive(fps) else None
 
 
-def _note_other_body(init: str, body) -> None:
-    """Say so when ``--init`` is a truth file rendered with another body than ``body``:
-    the likelihood would then fit the default adult to another person's image."""
-    try:
-        data = _json.read(Path(init), "init file")
-    except ParseError:
-        return                                  # read_init reports it
+def _note_other_body(data, init: str, body) -> None:
+    """Say so when ``--init`` (its JSON ``data``) is a truth file rendered with another
+    body than ``body``: the likelihood would then fit the default adult to another
+    person's image."""
     metadata = data.get("metadata") if isinstance(data, dict) else None
-    lengths = metadata.get("limb_lengths") if isinstance(metadata, dict) else None
-    if not (isinstance(lengths, list) and len(lengths) == len(body.limb_lengths)):
-        return
-    gap = float(np.max(np.abs(np.subtract(lengths, body.limb_lengths))))
+    gap = limb_length_gap(metadata, body.limb_lengths)
     if gap > 1e-6:
         print(f"eigenwalk track: note: {init} was rendered with body "
               f"{metadata.get('body')!r}, whose limbs differ from the default body's by up "
@@ -125,7 +116,11 @@ def read_init(path: str | Path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     angles (19,), translation (3,), rotation (3,)
     """
     path = Path(path)
-    data = _json.read(path, "init file")
+    return _pose_of(_json.read(path, "init file"), path)
+
+
+def _pose_of(data, path: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The frame-0 pose in the JSON ``data`` of the init file ``path``."""
     if isinstance(data, dict) and isinstance(data.get("truth"), dict):
         data = data["truth"]
     if not isinstance(data, dict):
@@ -241,9 +236,10 @@ def run(args: argparse.Namespace) -> int:
         raise InputError(f"--keep-particles {outside}: the video has frames 0 to "
                          f"{len(frames) - 1}")
     body = Body.from_asf(args.skeleton) if args.skeleton else Body.default()
+    init_data = _json.read(Path(args.init), "init file")
     if not args.skeleton:
-        _note_other_body(args.init, body)
-    angles, translation, rotation = read_init(args.init)
+        _note_other_body(init_data, args.init, body)
+    angles, translation, rotation = _pose_of(init_data, Path(args.init))
     extra = {} if args.background_weight is None else {
         "background_weight": args.background_weight}
     likelihood = LikelihoodParams(anchor=args.anchor, **extra)
@@ -266,7 +262,7 @@ def run(args: argparse.Namespace) -> int:
 
         prior = CyclicPrior.load(args.prior)
         # a frame array (.npy) has no rate; the truth file given to --init may state it
-        init_fps = _truth_fps(args.init)
+        init_fps = _truth_fps(init_data)
         fps = args.fps or video_fps or init_fps or prior.fps
         if args.fps is None and not video_fps:
             source = (f"the rate of {args.init}, {init_fps:g}" if init_fps
@@ -277,7 +273,7 @@ def run(args: argparse.Namespace) -> int:
                                 root_swing=False if args.no_root_swing else None, **common)
         init = tracker.initial_state(angles, translation, rotation)
     else:
-        fps = args.fps or video_fps or _truth_fps(args.init) or 30.0
+        fps = args.fps or video_fps or _truth_fps(init_data) or 30.0
         tracker = RandomWalkTracker(body, camera, **common)
         init = tracker.initial_state(angles, translation, rotation)
     bar = _bar(len(frames) - 1, args.quiet)

@@ -29,7 +29,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._numbers import whole
+from .._numbers import whole, wrap_into
 from .._random import as_generator
 from ..errors import InputError
 from .state import N_BODY_ANGLES, CyclicLayout, RandomWalkLayout, euler_xyz_matrix
@@ -300,10 +300,7 @@ class CyclicDynamics(_GaussianDynamics):
 
     def wrap(self, x: np.ndarray) -> np.ndarray:
         """States (n, d) with the phase taken modulo T, into [0, T) (in place; returned)."""
-        phase = x[:, self.layout.phase]  # a view
-        np.mod(phase, self.n_samples, out=phase)
-        # the modulo of a tiny negative phase rounds to T itself
-        phase[phase >= self.n_samples] = 0.0
+        x[:, self.layout.phase] = wrap_into(x[:, self.layout.phase], self.n_samples)
         return x
 
     def transition(self, x: np.ndarray, rng=None) -> np.ndarray:

@@ -196,7 +196,7 @@ from collections.abc import Iterable, Sequence
 import numpy as np
 
 from .. import _json
-from .._numbers import positive, real, whole
+from .._numbers import positive, real, whole, wrap_into
 from .._progress import progress
 from .._random import as_generator, spawn
 from ..body.rotations import euler_matrix, xyz_angles
@@ -372,9 +372,7 @@ class _Tracker:
             raise InputError(f"init must be a finite state of shape ({size},) (from "
                              f"initial_state), got shape {init.shape}"
                              + ("" if init.shape != (size,) else " with non-finite entries"))
-        if background is not None:
-            background = check_frame(background, self.likelihood.size, "background")
-        self.likelihood.set_background(background)
+        self.likelihood.set_background(background)       # checks the image first
         model = TrackingModel(self.dynamics, self.pose, self.body, self.likelihood, init,
                               reference=self.reference)
         model.set_previous_frame(frame)
@@ -675,9 +673,7 @@ class CyclicTracker(_Tracker):
         out = weights @ particles
         turn = 2.0 * np.pi / self.prior.n_samples
         phase = np.angle(weights @ np.exp(1j * turn * particles[:, L.phase]))
-        out[L.phase] = np.mod(phase / turn, self.prior.n_samples)
-        if out[L.phase] >= self.prior.n_samples:    # the modulo of a tiny negative phase
-            out[L.phase] = 0.0
+        out[L.phase] = wrap_into(phase / turn, self.prior.n_samples)
         return out
 
     def initial_state(self, angles, translation, rotation, speed: float | None = None,
