@@ -28,7 +28,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     """
     add_model_arguments(parser)
     parser.add_argument("--out", required=True, default=argparse.SUPPRESS, metavar="DIR",
-                        help="folder for the filled sequences (created)")
+                        help="folder for the filled sequences (created; never one where "
+                             "they would overwrite their inputs)")
     parser.add_argument("--format", choices=("csv", "npz"), default="csv",
                         help="file format of the filled sequences (angles in radians, "
                              "root translation in metres)")
@@ -66,12 +67,17 @@ def run(args: argparse.Namespace) -> int:
         repeated = sorted({n for n in names if names.count(n) > 1})
         raise InputError(f"several inputs share the file name(s) {repeated}; their outputs "
                          f"would overwrite each other in {out}")
+    targets = [out / f"{name}.{args.format}" for name in names]
+    sources = {Path(s.source).resolve() for s in seqs if s.source}
+    overwritten = [str(t) for t in targets if t.resolve() in sources]
+    if overwritten:
+        raise InputError(f"--out {str(out)!r} would overwrite the input(s) {overwritten} "
+                         f"with their filled copies; give another folder")
     out.mkdir(parents=True, exist_ok=True)
     filled = fill_missing(seqs, args.components, args.periods, blend=args.blend,
                           quiet=True if args.quiet else None)
     total = 0
-    for name, before, after in zip(names, seqs, filled):
-        target = out / f"{name}.{args.format}"
+    for target, before, after in zip(targets, seqs, filled):
         if args.format == "csv":
             write_csv(target, after)
         else:
