@@ -121,7 +121,7 @@ def test_help_states_units_and_defaults(command, capsys):
     with pytest.raises(SystemExit):
         main([command, "--help"])
     text = " ".join(capsys.readouterr().out.split())
-    assert "in frames" in text and "(default: 50:250)" in text
+    assert "in frames" in text and "(default: 0.42-2.08 s at the data's frame rate" in text
     assert "(default: 5)" in text and "file's units" in text
     # one default per option, as the user would type it
     assert "range(" not in text and "default: none" not in text
@@ -168,6 +168,23 @@ def test_fill_checks_its_outputs_before_filling(walk_files, tmp_path, capsys, mo
                  "--quiet"]) == 2
     assert "share the file name(s) ['walk0']" in capsys.readouterr().err
     assert not (tmp_path / "o").exists()
+    # filled copies written over their own inputs would lose the observed gaps' record
+    before = {p.name: p.read_bytes() for p in folder.iterdir()}
+    assert main(["fill", str(folder), "--out", str(folder), "--quiet"]) == 2
+    assert "would overwrite the input(s)" in capsys.readouterr().err
+    assert {p.name: p.read_bytes() for p in folder.iterdir()} == before
+    # the other format beside CSV inputs overwrites nothing
+    monkeypatch.undo()
+    texts = tmp_path / "texts"
+    texts.mkdir()
+    for i in (0, 2, 4):
+        (texts / f"walk{i}.csv").write_bytes(before[f"walk{i}.csv"])
+    assert main(["fill", str(texts), "--out", str(texts), "--format", "npz",
+                 "--components", "3", "--quiet"]) == 0
+    assert sorted(p.name for p in texts.iterdir()) == [
+        "walk0.csv", "walk0.npz", "walk2.csv", "walk2.npz", "walk4.csv", "walk4.npz"]
+    assert all((texts / f"walk{i}.csv").read_bytes() == before[f"walk{i}.csv"]
+               for i in (0, 2, 4))
 
 
 def test_learn_reads_a_file_named_twice_once(walk_files, tmp_path, capsys, monkeypatch):

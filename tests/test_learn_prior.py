@@ -142,3 +142,24 @@ def test_the_learned_mean_cycle_is_the_generators_curve():
               for shift in np.arange(0, 1, 0.0001)]
     assert min(errors) < 0.002             # radians, rms over the cycle and the 19 angles
     assert np.ptp(errors) > 0.1             # the shift matters: the check can fail
+
+
+def test_walks_at_30_fps_are_learned_with_candidates_of_their_rate(tmp_path):
+    from eigenwalk.cli import main
+    from eigenwalk.io import write_csv
+
+    # 0.8-1.2 s cycles at 30 fps: 24-36 frames, all below the 120 fps candidates 50..250
+    walks = synthetic_walks(3, 2, rng=4, fps=30.0, n_frames=(160, 200), period=(24.0, 36.0),
+                            occlusion_run=(3, 10))
+    truth = synthetic_walk_truth(3, 2, rng=4, fps=30.0, n_frames=(160, 200),
+                                 period=(24.0, 36.0), occlusion_run=(3, 10))
+    prior = learn_prior(walks, quiet=True)
+    periods = np.array([s["period"] for s in prior.metadata["report"]["sequences"]])
+    assert np.abs(periods - [t.period for t in truth]).max() <= 1.0
+    assert prior.fps == 30.0 and prior.metadata["settings"]["periods"] == [13, 62]
+    for i, w in enumerate(walks):
+        write_csv(tmp_path / f"w{i}.csv", w)
+    assert main(["learn", str(tmp_path), "--out", str(tmp_path / "p.npz"), "--quiet"]) == 0
+    learned = CyclicPrior.load(tmp_path / "p.npz")
+    assert learned.metadata["settings"]["periods"] == [13, 62]
+    np.testing.assert_allclose(learned.mean_period, periods.mean())

@@ -257,3 +257,51 @@ def test_cmu_training_periods_agree_with_independent_estimate(cmu_dir):
     assert np.mean(gap <= 1) >= 0.9
     # never a multiple: CMU walking cycles are 1 to 1.4 s
     assert ours.min() >= 100 and ours.max() <= 170
+
+
+def test_default_periods_span_the_same_seconds_at_every_frame_rate():
+    from eigenwalk.learn import DEFAULT_PERIODS, default_periods
+
+    assert default_periods(120) == DEFAULT_PERIODS == range(50, 251)
+    for fps in (24, 25, 29.97, 30, 50, 60, 100, 240):
+        periods = default_periods(fps)
+        # every whole frame within 50/120 s .. 250/120 s, and none outside
+        inside = [p for p in range(2, 1000) if 50 / 120 <= p / fps <= 250 / 120]
+        assert list(periods) == inside, fps
+    assert default_periods(1)[0] == 2
+    for bad in (0, -30, float("nan"), "30"):
+        with pytest.raises(InputError, match="fps"):
+            default_periods(bad)
+
+
+@pytest.mark.parametrize("fps", [24.0, 30.0, 60.0])
+def test_period_of_a_low_frame_rate_walk_is_found_in_frames_of_its_rate(fps):
+    # a 1.1 s cycle: 26.4, 33 and 66 frames, the first two below the 120 fps defaults
+    period = 1.1 * fps
+    seq = MotionSequence(walk(int(12 * period), period, np.random.default_rng(3)),
+                         ["a.rx", "b.rx", "c.rx", "d.rx"], fps=fps)
+    assert abs(estimate_period(seq).period - period) <= 1
+    used, _ = snr_curve(seq)
+    assert used[0] == np.ceil(50 / 120 * fps) and used[-1] <= 250 / 120 * fps
+    # an array has no frame rate: the 120 fps candidates, which miss cycles this short
+    if period < 50:
+        assert estimate_period(seq.angles).period >= 50
+
+
+@pytest.mark.cmu
+def test_cmu_walks_at_lower_frame_rates_keep_their_period_in_seconds(cmu_dir):
+    """Every 2nd or 4th frame of training walks: the period in frames divides by 2 or 4
+    (the 120 fps candidates of before gave 50-59 frames at 30 fps for cycles of 32-40)."""
+    from eigenwalk.io import read_cmu_walks
+
+    seqs = [s for s in read_cmu_walks(cmu_dir, ["07", "08", "16", "39"], quiet=True)
+            if s.trial in ("03", "04", "15")]
+    assert len(seqs) >= 4
+    for seq in seqs:
+        full = estimate_period(seq).period
+        for step in (2, 4):
+            thinned = MotionSequence(seq.angles[::step], seq.names, fps=seq.fps / step)
+            with warnings.catch_warnings():
+                warnings.simplefilter("error")
+                got = estimate_period(thinned).period
+            assert abs(got - full / step) <= 1, (seq.describe(), step, got, full / step)

@@ -96,11 +96,13 @@ def stage_data(ctx: DemoContext) -> None:
 
 def stage_learn(ctx: DemoContext) -> None:
     """Period, alignment and functional PCA; the prior."""
-    from ..learn.pipeline import fit_model, prior_from_model
+    from ..learn.pipeline import candidates_for, fit_model, prior_from_model
 
-    ctx.model = fit_model(ctx.sequences, quiet=ctx.quiet)
+    periods = candidates_for(ctx.sequences)
+    ctx.model = fit_model(ctx.sequences, periods=periods, quiet=ctx.quiet)
     ctx.prior = prior_from_model(ctx.model, ctx.sequences,
-                                 settings={"n_components": 5, "periods": [50, 250],
+                                 settings={"n_components": 5,
+                                           "periods": [min(periods), max(periods)],
                                            "source": ctx.source})
     report = ctx.prior.metadata["report"]
     fps = ctx.prior.fps

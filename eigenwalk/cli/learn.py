@@ -200,11 +200,11 @@ def add_model_arguments(parser: argparse.ArgumentParser) -> None:
                         help="value an AMC file writes for an occluded angle, in the "
                              "file's units (CMU: 0; other formats store NaN); not set: "
                              "every value is an observation")
-    # a string default goes through ``type`` too, and the help shows it as typed
-    parser.add_argument("--periods", type=_periods_argument, default="50:250",
+    parser.add_argument("--periods", type=_periods_argument, default=None,
                         metavar="LO:HI",
-                        help="candidate gait periods in frames, both ends included (50:250 "
-                             "is 0.42-2.1 s at 120 fps); a sequence uses those with two "
+                        help="candidate gait periods in frames, both ends included "
+                             "(default: 0.42-2.08 s at the data's frame rate, 50:250 at "
+                             "120 fps and 13:62 at 30 fps); a sequence uses those with two "
                              "full cycles in it")
     parser.add_argument("--components", type=positive_int, default=5, metavar="Q",
                         help="number of eigencurves q (>= 1)")
@@ -255,7 +255,8 @@ def run(args: argparse.Namespace) -> int:
         0; bad input raises an :class:`~eigenwalk.errors.EigenwalkError` instead, which
         the dispatcher prints as one line.
     """
-    from ..learn.pipeline import fit_model, prior_from_model, with_root_swing
+    from ..learn.pipeline import (candidates_for, fit_model, prior_from_model,
+                                  with_root_swing)
 
     out = Path(args.out)
     if out.suffix.lower() != ".npz":
@@ -273,10 +274,11 @@ def run(args: argparse.Namespace) -> int:
 
         seqs, columns = with_root_swing(seqs, window=SWING_WINDOW)
         swing = {"root_swing": True, "swing_window": SWING_WINDOW}
-    model = fit_model(seqs, args.components, args.periods, columns=columns,
+    periods = candidates_for(seqs, args.periods)
+    model = fit_model(seqs, args.components, periods, columns=columns,
                       quiet=True if args.quiet else None)
     prior = prior_from_model(model, seqs, settings={
-        "n_components": args.components, "periods": [args.periods.start, args.periods.stop - 1],
+        "n_components": args.components, "periods": [min(periods), max(periods)],
         "missing_value": args.missing_value, "label": args.label, "skipped": skipped,
         **swing})
     out.parent.mkdir(parents=True, exist_ok=True)

@@ -8,7 +8,6 @@ import numpy as np
 
 from ..errors import InputError
 from ..motion import MotionSequence
-from .period import DEFAULT_PERIODS
 from .pipeline import LearnedModel, fit_model
 
 __all__ = ["fill_missing", "reconstruct"]
@@ -81,7 +80,7 @@ def _blend(values: np.ndarray, fit: np.ndarray) -> np.ndarray:
 
 
 def fill_missing(seqs: Sequence[MotionSequence], n_components: int = 5,
-                 periods: Iterable[int] = DEFAULT_PERIODS, *,
+                 periods: Iterable[int] | None = None, *,
                  columns: Sequence[str] | None = None, blend: str = "linear",
                  n_samples: int = 100, n_fourier: int = 20, n_knots: int = 20,
                  tol: float = 1e-6, quiet: bool | None = None) -> list[MotionSequence]:

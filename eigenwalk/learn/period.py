@@ -9,6 +9,7 @@ signal-to-noise ratio is largest.
 
 from __future__ import annotations
 
+import math
 import warnings
 from collections.abc import Iterable
 from dataclasses import dataclass
@@ -17,13 +18,19 @@ from typing import NamedTuple
 import numpy as np
 import scipy.sparse as sp
 
+from .._numbers import real
 from ..errors import InputError
 from ..motion import MotionSequence
 
 __all__ = ["snr_curve", "estimate_period", "PeriodEstimate", "DEFAULT_PERIODS",
-           "candidate_periods"]
+           "DEFAULT_PERIOD_SECONDS", "default_periods", "candidate_periods"]
 
-#: Default candidate periods in frames (0.42 s to 2.1 s at 120 fps), as in the paper.
+#: Default span of candidate periods in seconds, both ends included: the paper's 50 to
+#: 250 frames at CMU's 120 frames/s (0.42 s to 2.08 s), which hold a walking cycle.
+DEFAULT_PERIOD_SECONDS = (50 / 120, 250 / 120)
+
+#: The default candidate periods in frames at 120 frames/s. Sequences get
+#: :func:`default_periods` of their own frame rate; a plain array, which has none, these.
 DEFAULT_PERIODS = range(50, 251)
 
 #: A sub-multiple ``p / j`` of the best candidate replaces it when the fraction of the
@@ -68,6 +75,42 @@ def _as_array(seq: MotionSequence | np.ndarray) -> tuple[np.ndarray, tuple[str, 
     if np.isinf(z).any():
         raise InputError("seq contains +-inf; use NaN for missing values")
     return z, tuple(f"column {a}" for a in range(z.shape[1])), "sequence"
+
+
+def default_periods(fps: float) -> range:
+    """The default candidate periods in whole frames at a frame rate.
+
+    Parameters
+    ----------
+    fps : float
+        Frames per second, > 0.
+
+    Returns
+    -------
+    range
+        The whole frames within :data:`DEFAULT_PERIOD_SECONDS` (at least 2): 50..250 at
+        120 frames/s, 13..62 at 30.
+
+    Examples
+    --------
+    >>> default_periods(120), default_periods(30)
+    (range(50, 251), range(13, 63))
+    """
+    rate = real(fps)
+    if not np.isfinite(rate) or rate <= 0:
+        raise InputError(f"fps must be a positive number, got {fps!r}")
+    low, high = DEFAULT_PERIOD_SECONDS
+    # the tolerance keeps 50 / 120 * 120 = 50.000000000000007 a candidate
+    first = max(2, math.ceil(low * rate - 1e-9))
+    last = max(first, math.floor(high * rate + 1e-9))
+    return range(first, last + 1)
+
+
+def _periods_for(seq, periods: Iterable[int] | None) -> Iterable[int]:
+    """``periods``, or the default candidates at ``seq``'s frame rate when None."""
+    if periods is not None:
+        return periods
+    return default_periods(seq.fps) if isinstance(seq, MotionSequence) else DEFAULT_PERIODS
 
 
 def candidate_periods(n_frames: int, periods: Iterable[int] = DEFAULT_PERIODS,
@@ -237,7 +280,7 @@ def _fold_statistics(z: np.ndarray, periods: np.ndarray) -> _Folding:
 
 def _checked(seq, periods) -> tuple[np.ndarray, tuple[str, ...], np.ndarray]:
     z, names, where = _as_array(seq)
-    usable = candidate_periods(z.shape[0], periods, where)
+    usable = candidate_periods(z.shape[0], _periods_for(seq, periods), where)
     empty = np.flatnonzero(np.isnan(z).all(axis=0))
     if empty.size:
         raise InputError(
@@ -246,7 +289,7 @@ def _checked(seq, periods) -> tuple[np.ndarray, tuple[str, ...], np.ndarray]:
     return z, names, usable
 
 
-def snr_curve(seq: MotionSequence | np.ndarray, periods: Iterable[int] = DEFAULT_PERIODS,
+def snr_curve(seq: MotionSequence | np.ndarray, periods: Iterable[int] | None = None,
               *, per_angle: bool = False) -> tuple[np.ndarray, np.ndarray]:
     """Signal-to-noise ratio of folding ``seq`` at each candidate period.
 
@@ -263,8 +306,9 @@ def snr_curve(seq: MotionSequence | np.ndarray, periods: Iterable[int] = DEFAULT
     ----------
     seq : MotionSequence or array_like, shape (T, m)
         Angles in radians (any unit works: the ratio is scale free), NaN = missing.
-    periods : iterable of int
-        Candidate periods in frames; default 50..250.
+    periods : iterable of int, optional
+        Candidate periods in frames; default :func:`default_periods` at the sequence's
+        frame rate (50..250 at 120 frames/s; :data:`DEFAULT_PERIODS` for an array).
     per_angle : bool
         False (default): return the ratio summed over angles, the paper's eq. (1).
         True: return one curve per angle.
@@ -346,7 +390,7 @@ def _local_max(periods: np.ndarray, snr: np.ndarray, centre: float, half_width: 
 
 
 def estimate_period(seq: MotionSequence | np.ndarray,
-                    periods: Iterable[int] = DEFAULT_PERIODS) -> PeriodEstimate:
+                    periods: Iterable[int] | None = None) -> PeriodEstimate:
     """Estimate the cycle length of ``seq`` as the maximiser of the summed SNR curve.
 
     A multiple ``j p`` of the true period folds the data as well as ``p`` does, so its
@@ -363,9 +407,11 @@ def estimate_period(seq: MotionSequence | np.ndarray,
     ----------
     seq : MotionSequence or array_like, shape (T, m)
         Angles, NaN = missing.
-    periods : iterable of int
-        Candidate periods in frames (default 50..250); only those with two full cycles
-        in the sequence are used (see :func:`snr_curve`).
+    periods : iterable of int, optional
+        Candidate periods in frames; default :func:`default_periods` at the sequence's
+        frame rate (0.42 s to 2.08 s: 50..250 at 120 frames/s; :data:`DEFAULT_PERIODS`
+        for an array). Only those with two full cycles in the sequence are used (see
+        :func:`snr_curve`).
 
     Returns
     -------
@@ -384,7 +430,7 @@ def estimate_period(seq: MotionSequence | np.ndarray,
         were asked for (``PeriodEstimate.at_limit``): a sequence shorter than two of its
         cycles gives that limit, as the summed ratio rises up to it.
     """
-    periods = list(periods)
+    periods = list(_periods_for(seq, periods))
     z, names, usable = _checked(seq, periods)
     folding = _fold_statistics(z, usable)
     per_angle = folding.snr

@@ -14,16 +14,21 @@ from ..errors import InputError
 from ..motion import MotionSequence
 from .align import Alignment, align
 from .fpca import FunctionalPCA
-from .period import DEFAULT_PERIODS, PeriodEstimate, estimate_period
+from .period import PeriodEstimate, default_periods, estimate_period
 from .swing import ROOT_SWING, SWING_WINDOW, add_root_swing
 
 if TYPE_CHECKING:
     from ..prior import CyclicPrior
 
 __all__ = ["learn_prior", "learning_columns", "with_root_swing", "LearnedModel", "fit_model",
-           "stride_lengths", "prior_from_model"]
+           "stride_lengths", "prior_from_model", "candidates_for"]
 
 _ROOT_PREFIX = "root."
+
+
+def _check_sequences(seqs) -> None:
+    if isinstance(seqs, MotionSequence) or len(seqs) == 0:
+        raise InputError("seqs must be a non-empty list of MotionSequence")
 
 
 def learning_columns(seqs: Sequence[MotionSequence],
@@ -47,8 +52,7 @@ def learning_columns(seqs: Sequence[MotionSequence],
     """
     from ..io import CMU_BODY_ANGLES
 
-    if isinstance(seqs, MotionSequence) or len(seqs) == 0:
-        raise InputError("seqs must be a non-empty list of MotionSequence")
+    _check_sequences(seqs)
     if columns is None:
         if all(set(CMU_BODY_ANGLES) <= set(s.names) for s in seqs):
             columns = CMU_BODY_ANGLES
@@ -197,8 +201,43 @@ class LearnedModel:
         }
 
 
+def _frame_rate(seqs: Sequence[MotionSequence]) -> float:
+    """The one frame rate of ``seqs`` (periods are in frames: mixed rates are an error)."""
+    rates = sorted({s.fps for s in seqs})
+    if len(rates) > 1:
+        raise InputError(f"sequences have different frame rates {rates}; periods are in "
+                         f"frames, so resample them to one rate first")
+    return rates[0]
+
+
+def candidates_for(seqs: Sequence[MotionSequence],
+                   periods: Iterable[int] | None = None) -> list[int]:
+    """The candidate periods (frames) a model of ``seqs`` is learned with.
+
+    Parameters
+    ----------
+    seqs : list of MotionSequence
+        Sequences of one frame rate.
+    periods : iterable of int, optional
+        Candidates in frames; default :func:`~eigenwalk.learn.default_periods` at the
+        sequences' frame rate (50..250 at 120 frames/s).
+
+    Returns
+    -------
+    list of int
+
+    Raises
+    ------
+    InputError
+        When the sequences have different frame rates or none is given.
+    """
+    _check_sequences(seqs)
+    fps = _frame_rate(seqs)
+    return list(default_periods(fps) if periods is None else periods)
+
+
 def fit_model(seqs: Sequence[MotionSequence], n_components: int = 5,
-              periods: Iterable[int] = DEFAULT_PERIODS, *,
+              periods: Iterable[int] | None = None, *,
               columns: Sequence[str] | None = None, n_samples: int = 100,
               n_fourier: int = 20, n_knots: int = 20, tol: float = 1e-6,
               quiet: bool | None = None) -> LearnedModel:
@@ -220,12 +259,8 @@ def fit_model(seqs: Sequence[MotionSequence], n_components: int = 5,
         As :func:`learn_prior`.
     """
     columns = learning_columns(seqs, columns)
-    rates = sorted({s.fps for s in seqs})
-    if len(rates) > 1:
-        raise InputError(f"sequences have different frame rates {rates}; periods are in "
-                         f"frames, so resample them to one rate first")
+    candidates = candidates_for(seqs, periods)
     selected = [seq.select(columns) for seq in seqs]
-    candidates = list(periods)
     estimates = [estimate_period(seq, candidates)
                  for seq in progress(selected, "periods", quiet=quiet, unit="seq")]
     found = [e.period for e in estimates]
@@ -241,7 +276,7 @@ def fit_model(seqs: Sequence[MotionSequence], n_components: int = 5,
 
 
 def learn_prior(seqs: Sequence[MotionSequence], n_components: int = 5,
-                periods: Iterable[int] = DEFAULT_PERIODS, *,
+                periods: Iterable[int] | None = None, *,
                 columns: Sequence[str] | None = None, n_samples: int = 100,
                 n_fourier: int = 20, n_knots: int = 20, tol: float = 1e-6,
                 root_swing: bool = False, swing_window: float = SWING_WINDOW,
@@ -258,9 +293,10 @@ def learn_prior(seqs: Sequence[MotionSequence], n_components: int = 5,
         Training sequences of one motion class (angles in radians, NaN = missing).
     n_components : int
         Eigencurves q (default 5).
-    periods : iterable of int
-        Candidate periods in frames (default 50..250; those with two full cycles in a
-        sequence are used for it).
+    periods : iterable of int, optional
+        Candidate periods in frames; default :func:`~eigenwalk.learn.default_periods` at
+        the sequences' frame rate (0.42 s to 2.08 s: 50..250 at 120 frames/s). Those with
+        two full cycles in a sequence are used for it.
     columns : sequence of str, optional
         Columns to model (see :func:`learning_columns`; default the 19 CMU body angles).
         ``root.tx``/``root.tz``, when present, give the stride length only.
@@ -298,7 +334,7 @@ def learn_prior(seqs: Sequence[MotionSequence], n_components: int = 5,
         with no observation in some sequence, columns that differ between sequences.
     """
     # validated (whole frames, >= 2, not empty) by fit_model before min and max are taken
-    candidates = list(periods)
+    candidates = candidates_for(seqs, periods)
     settings = {}
     if root_swing:
         seqs, columns = with_root_swing(seqs, columns, swing_window)
