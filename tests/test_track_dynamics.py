@@ -89,6 +89,28 @@ def test_cyclic_log_density_matches_scipy():
     np.testing.assert_allclose(got, want, rtol=1e-10)
 
 
+@pytest.mark.parametrize("phase_std", [15.0, 40.0, 120.0])
+def test_wide_phase_noise_density_is_the_wrapped_normal(phase_std):
+    """A phase noise of a large part of the cycle T = 100 still sums every wrap that
+    matters (three wraps miss 1% of the density at T / 2)."""
+    params = CyclicParams(phase_std=phase_std)
+    dyn = CyclicDynamics(100, [2.0, 1.0, 0.5], stride_length=1.3, params=params)
+    L = dyn.layout
+    x_prev = np.tile(L.pack([0.0, 0.0, 0.0], 30.0, 3.0, [0, 0, 0], [0, 0, 0]), (400, 1))
+    x = dyn.transition(x_prev, rng=8)
+    x[:, L.phase] = np.linspace(0.0, 100.0, 400, endpoint=False)
+    mean = dyn.transition_mean(x_prev)[0, L.phase]
+    others = np.delete(np.arange(dyn.dim), L.phase)
+    rest = np.sum(stats.norm.logpdf(x[:, others], dyn.transition_mean(x_prev)[:, others],
+                                    dyn.transition_std[others]), axis=1)
+    phase = dyn.transition_log_density(x, x_prev) - rest
+    direct = np.log(sum(stats.norm.pdf(x[:, L.phase] + 100 * j, mean, phase_std)
+                        for j in range(-60, 61)))
+    np.testing.assert_allclose(phase, direct, rtol=1e-10)
+    # and it is a density on [0, T): the midpoint rule on 400 cells integrates it to 1
+    np.testing.assert_allclose(np.exp(phase).sum() * 100 / 400, 1.0, rtol=1e-9)
+
+
 def test_initial_is_gaussian_around_center():
     dyn = make_dynamics()
     center = dyn.layout.pack([0.1, 0.2, 0.3], 50.0, 3.0, [1, 2, 3], [0, 1, 0])

@@ -25,6 +25,7 @@ Both start from a Gaussian around a given state, as the paper does at t = 0.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -327,8 +328,9 @@ class CyclicDynamics(_GaussianDynamics):
     def transition_log_density(self, x: np.ndarray, x_prev: np.ndarray) -> np.ndarray:
         """log p(phi_t = x | phi_{t-1} = x_prev), row by row.
 
-        The phase density is the wrapped normal on [0, T), summed over the three nearest
-        wraps (exact to machine precision while s_psi < T / 10). Components with zero
+        The phase density is the wrapped normal on [0, T), summed over the nearest
+        2 k + 1 wraps, k = max(1, ceil(9 s_psi / T)): the wraps left out lie more than
+        8.5 standard deviations away, below the round-off of the sum. Components with zero
         standard deviation are left out (a degenerate density).
 
         Parameters
@@ -367,7 +369,8 @@ class CyclicDynamics(_GaussianDynamics):
         if s > 0:
             base = np.mod(residual[:, L.phase] + 0.5 * self.n_samples, self.n_samples) \
                 - 0.5 * self.n_samples
-            wraps = base[:, None] + self.n_samples * np.array([-1.0, 0.0, 1.0])
+            k = max(1, math.ceil(9.0 * s / self.n_samples))
+            wraps = base[:, None] + self.n_samples * np.arange(-k, k + 1.0)
             terms = -0.5 * (wraps / s) ** 2
             out = out + np.logaddexp.reduce(terms, axis=1) - np.log(s) - 0.5 * _LOG_2PI
         return out
