@@ -28,13 +28,17 @@ from .io.cmu import CMU_BODY_ANGLES, CMU_ROOT_COLUMNS
 from .motion import MotionSequence
 
 __all__ = ["synthetic_walks", "synthetic_walk_truth", "WalkTruth", "find_cmu",
-           "GAIT_TEMPLATE", "CMU_TRAINING_SUBJECTS", "CMU_EVALUATION_SUBJECTS"]
+           "GAIT_TEMPLATE", "CMU_TRAINING_SUBJECTS", "CMU_EVALUATION_SUBJECTS",
+           "SYNTHETIC_PERIOD_SECONDS"]
 
 #: CMU walking subjects a prior may be fitted and tuned on. {07, 38} and {08, 39} may be
 #: the same people, so they stay on the same side (../shared/data/mocap/README.md).
 CMU_TRAINING_SUBJECTS = ("02", "05", "06", "07", "08", "10", "16", "38", "39")
 #: Held-out CMU walking subjects: for measuring only, never for fitting or tuning.
 CMU_EVALUATION_SUBJECTS = ("32", "35", "43", "49", "55")
+#: Default range of the synthetic subjects' gait periods, seconds: 100 to 140 frames at
+#: 120 fps.
+SYNTHETIC_PERIOD_SECONDS = (100 / 120, 140 / 120)
 
 #: Left-side (and neck) gait template: angle -> (mean, ((amplitude, phase), ...)) for
 #: harmonics k = 1..4, radians, the curve being
@@ -142,6 +146,11 @@ def _generate(n_subjects: int, n_trials: int, rng, n_frames, period, stride_leng
         if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
             raise InputError(f"{name} must be a positive integer, got {value!r}")
     frames_lo, frames_hi = _check_range(n_frames, "n_frames", 2, integer=True)
+    if period is None:
+        rate = real(fps)
+        if not np.isfinite(rate) or rate <= 0:
+            raise InputError(f"fps must be a positive number, got {fps!r}")
+        period = tuple(seconds * rate for seconds in SYNTHETIC_PERIOD_SECONDS)
     period_lo, period_hi = _check_range(period, "period", 2.0)
     stride_lo, stride_hi = _check_range(stride_length, "stride_length", 0.0)
     run_lo, run_hi = _check_range(occlusion_run, "occlusion_run", 1, integer=True)
@@ -237,7 +246,7 @@ def _occlude(block: np.ndarray, groups: list[np.ndarray], fraction: float, run_l
 def synthetic_walks(n_subjects: int = 5, n_trials: int = 4,
                     rng: np.random.Generator | int | None = None, *,
                     n_frames: int | tuple[int, int] = (300, 500),
-                    period: float | tuple[float, float] = (100.0, 140.0),
+                    period: float | tuple[float, float] | None = None,
                     stride_length: float | tuple[float, float] = (1.2, 1.5),
                     amplitude_std: float = 0.1, offset_std: float = 0.05,
                     noise_std: float = 0.01, missing_fraction: float = 0.05,
@@ -260,8 +269,9 @@ def synthetic_walks(n_subjects: int = 5, n_trials: int = 4,
         Random source.
     n_frames : int or (int, int)
         Trial length in frames, or the inclusive range to draw it from.
-    period : float or (float, float)
-        Range of the subjects' gait periods, frames (100-140 at 120 fps is 0.8-1.2 s).
+    period : float or (float, float), optional
+        Range of the subjects' gait periods, frames; default :data:`SYNTHETIC_PERIOD_SECONDS`
+        (0.83 s to 1.17 s) at ``fps``: 100-140 frames at 120 fps, 25-35 at 30.
     stride_length : float or (float, float)
         Range of horizontal root travel per gait cycle, metres.
     amplitude_std : float

@@ -172,3 +172,17 @@ def test_find_cmu(tmp_path, monkeypatch):
     monkeypatch.setattr(datasets, "__file__", str(pkg / "datasets.py"))
     (tmp_path / "work" / "shared" / "data" / "mocap" / "cmu").mkdir(parents=True)
     assert find_cmu() == (tmp_path / "work" / "shared" / "data" / "mocap" / "cmu").resolve()
+
+
+@pytest.mark.parametrize("fps", [30.0, 60.0, 120.0])
+def test_default_periods_are_seconds_at_the_frame_rate(fps):
+    truth = synthetic_walk_truth(4, 3, rng=9, fps=fps)
+    periods = np.array([t.period for t in truth]) / fps
+    # subjects within 100/120 .. 140/120 s, trials within 2 % (clipped to 0.9-1.1 of it)
+    assert periods.min() >= 0.9 * 100 / 120 and periods.max() <= 1.1 * 140 / 120
+    assert np.ptp(periods) > 0.1
+    walks = synthetic_walks(4, 3, rng=9, fps=fps)
+    assert all(w.fps == fps for w in walks)
+    # the same cycles as the 120 fps walks, sampled at the other rate
+    at_120 = np.array([t.period for t in synthetic_walk_truth(4, 3, rng=9)])
+    np.testing.assert_allclose(periods, at_120 / 120, rtol=1e-12)
