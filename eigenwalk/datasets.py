@@ -21,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ._numbers import positive, real, whole
+from ._numbers import real, whole
 from ._random import as_generator
 from .errors import InputError
 from .io.cmu import CMU_BODY_ANGLES, CMU_ROOT_COLUMNS
@@ -29,16 +29,21 @@ from .motion import MotionSequence
 
 __all__ = ["synthetic_walks", "synthetic_walk_truth", "WalkTruth", "find_cmu",
            "GAIT_TEMPLATE", "CMU_TRAINING_SUBJECTS", "CMU_EVALUATION_SUBJECTS",
-           "SYNTHETIC_PERIOD_SECONDS"]
+           "SYNTHETIC_PERIOD_SECONDS", "SYNTHETIC_LENGTH_SECONDS",
+           "SYNTHETIC_OCCLUSION_SECONDS"]
 
 #: CMU walking subjects a prior may be fitted and tuned on. {07, 38} and {08, 39} may be
 #: the same people, so they stay on the same side (../shared/data/mocap/README.md).
 CMU_TRAINING_SUBJECTS = ("02", "05", "06", "07", "08", "10", "16", "38", "39")
 #: Held-out CMU walking subjects: for measuring only, never for fitting or tuning.
 CMU_EVALUATION_SUBJECTS = ("32", "35", "43", "49", "55")
-#: Default range of the synthetic subjects' gait periods, seconds: 100 to 140 frames at
-#: 120 fps.
+#: Default ranges of :func:`synthetic_walks`, in seconds, so that walks at any frame rate
+#: are the same cycles sampled at that rate: the subjects' gait periods (100 to 140
+#: frames at 120 fps), the trials' lengths (300 to 500 frames) and the occlusion runs
+#: (10 to 60 frames).
 SYNTHETIC_PERIOD_SECONDS = (100 / 120, 140 / 120)
+SYNTHETIC_LENGTH_SECONDS = (300 / 120, 500 / 120)
+SYNTHETIC_OCCLUSION_SECONDS = (10 / 120, 60 / 120)
 
 #: Left-side (and neck) gait template: angle -> (mean, ((amplitude, phase), ...)) for
 #: harmonics k = 1..4, radians, the curve being
@@ -145,12 +150,17 @@ def _generate(n_subjects: int, n_trials: int, rng, n_frames, period, stride_leng
     for name, value in (("n_subjects", n_subjects), ("n_trials", n_trials)):
         if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
             raise InputError(f"{name} must be a positive integer, got {value!r}")
-    frames_lo, frames_hi = _check_range(n_frames, "n_frames", 2, integer=True)
+    rate = real(fps)
+    if not np.isfinite(rate) or rate <= 0:
+        raise InputError(f"fps must be a positive number, got {fps!r}")
+    if n_frames is None:
+        n_frames = tuple(round(seconds * rate) for seconds in SYNTHETIC_LENGTH_SECONDS)
     if period is None:
-        rate = real(fps)
-        if not np.isfinite(rate) or rate <= 0:
-            raise InputError(f"fps must be a positive number, got {fps!r}")
         period = tuple(seconds * rate for seconds in SYNTHETIC_PERIOD_SECONDS)
+    if occlusion_run is None:
+        occlusion_run = tuple(max(1, round(seconds * rate))
+                              for seconds in SYNTHETIC_OCCLUSION_SECONDS)
+    frames_lo, frames_hi = _check_range(n_frames, "n_frames", 2, integer=True)
     period_lo, period_hi = _check_range(period, "period", 2.0)
     stride_lo, stride_hi = _check_range(stride_length, "stride_length", 0.0)
     run_lo, run_hi = _check_range(occlusion_run, "occlusion_run", 1, integer=True)
@@ -162,8 +172,6 @@ def _generate(n_subjects: int, n_trials: int, rng, n_frames, period, stride_leng
         if not (np.isfinite(number) and number >= 0 and (high is None or number <= high)):
             allowed = ">= 0" if high is None else f"in [0, {high}]"
             raise InputError(f"{name} must be a number {allowed}, got {value!r}")
-    if not positive(fps):
-        raise InputError(f"fps must be > 0, got {fps!r}")
 
     rng = as_generator(rng)
     # Three independent streams: changing noise_std or missing_fraction leaves the clean
@@ -245,12 +253,12 @@ def _occlude(block: np.ndarray, groups: list[np.ndarray], fraction: float, run_l
 
 def synthetic_walks(n_subjects: int = 5, n_trials: int = 4,
                     rng: np.random.Generator | int | None = None, *,
-                    n_frames: int | tuple[int, int] = (300, 500),
+                    n_frames: int | tuple[int, int] | None = None,
                     period: float | tuple[float, float] | None = None,
                     stride_length: float | tuple[float, float] = (1.2, 1.5),
                     amplitude_std: float = 0.1, offset_std: float = 0.05,
                     noise_std: float = 0.01, missing_fraction: float = 0.05,
-                    occlusion_run: int | tuple[int, int] = (10, 60),
+                    occlusion_run: int | tuple[int, int] | None = None,
                     include_root: bool = True, fps: float = 120.0) -> list[MotionSequence]:
     """Generate walking sequences that look like CMU walks, with known ground truth.
 
@@ -267,8 +275,10 @@ def synthetic_walks(n_subjects: int = 5, n_trials: int = 4,
         Number of subjects and trials per subject (sequences: ``n_subjects * n_trials``).
     rng : numpy.random.Generator, int or None
         Random source.
-    n_frames : int or (int, int)
-        Trial length in frames, or the inclusive range to draw it from.
+    n_frames : int or (int, int), optional
+        Trial length in frames, or the inclusive range to draw it from; default
+        :data:`SYNTHETIC_LENGTH_SECONDS` (2.5 s to 4.2 s) at ``fps``: 300-500 frames at
+        120 fps.
     period : float or (float, float), optional
         Range of the subjects' gait periods, frames; default :data:`SYNTHETIC_PERIOD_SECONDS`
         (0.83 s to 1.17 s) at ``fps``: 100-140 frames at 120 fps, 25-35 at 30.
@@ -284,8 +294,10 @@ def synthetic_walks(n_subjects: int = 5, n_trials: int = 4,
         Fraction of body-angle entries written as missing (NaN), in [0, 0.5]; reached
         (to within one run) by runs of ``occlusion_run`` frames over all dof of a bone.
         The root is never occluded.
-    occlusion_run : int or (int, int)
-        Length range of the occlusion runs, frames.
+    occlusion_run : int or (int, int), optional
+        Length range of the occlusion runs, frames; default
+        :data:`SYNTHETIC_OCCLUSION_SECONDS` (0.08 s to 0.5 s) at ``fps``: 10-60 frames at
+        120 fps.
     include_root : bool
         Prefix the columns with :data:`~eigenwalk.io.CMU_ROOT_COLUMNS`.
     fps : float

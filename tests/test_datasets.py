@@ -183,6 +183,16 @@ def test_default_periods_are_seconds_at_the_frame_rate(fps):
     assert np.ptp(periods) > 0.1
     walks = synthetic_walks(4, 3, rng=9, fps=fps)
     assert all(w.fps == fps for w in walks)
-    # the same cycles as the 120 fps walks, sampled at the other rate
-    at_120 = np.array([t.period for t in synthetic_walk_truth(4, 3, rng=9)])
-    np.testing.assert_allclose(periods, at_120 / 120, rtol=1e-12)
+    # the same cycles as the 120 fps walks, sampled at the other rate, over the same time
+    at_120 = synthetic_walk_truth(4, 3, rng=9)
+    np.testing.assert_allclose(periods, np.array([t.period for t in at_120]) / 120,
+                               rtol=1e-12)
+    seconds = np.array([w.n_frames for w in walks]) / fps
+    assert seconds.min() >= 300 / 120 - 1 / fps and seconds.max() <= 500 / 120 + 1 / fps
+    # occlusion runs last 10/120 s to 60/120 s: every missing run of a bone, in seconds
+    lengths = []
+    for w in walks:
+        hidden = np.isnan(w.select(["lfemur.rx"]).angles[:, 0])
+        edges = np.flatnonzero(np.diff(np.r_[0, hidden.astype(int), 0]))
+        lengths += list((edges[1::2] - edges[::2]) / fps)
+    assert lengths and min(lengths) >= round(10 / 120 * fps) / fps - 1e-12
