@@ -8,11 +8,11 @@ import json
 import numpy as np
 import pytest
 
-from eigenwalk import CyclicPrior, InputError
+from eigenwalk import CyclicPrior, InputError, learn_prior
 from eigenwalk.cli import main
 from eigenwalk.cli.learn import parse_periods
 from eigenwalk.datasets import synthetic_walks
-from eigenwalk.io import CMU_BODY_ANGLES, read_csv, save_npz, write_csv
+from eigenwalk.io import CMU_BODY_ANGLES, read_amc, read_csv, save_npz, write_csv
 
 
 @pytest.fixture()
@@ -247,3 +247,41 @@ def test_learning_again_from_the_folder_of_its_prior(walk_files, tmp_path, capsy
     assert main(argv) == 0
     assert f"skipped {folder / 'prior.npz'} (this command's output)" in capsys.readouterr().err
     np.testing.assert_array_equal(CyclicPrior.load(folder / "prior.npz").mean, first.mean)
+
+
+def _thinned_amc(source, target, step):
+    """Every ``step``-th frame of an AMC file, renumbered from 1 (a slower capture)."""
+    lines = source.read_text().splitlines()
+    first = next(i for i, line in enumerate(lines) if line.strip().isdigit())
+    header, frames, current = lines[:first], [], None
+    for line in lines[first:]:
+        if line.strip().isdigit():
+            current = []
+            frames.append(current)
+        else:
+            current.append(line)
+    kept = frames[::step]
+    body = [line for k, frame in enumerate(kept, 1) for line in [str(k), *frame]]
+    target.write_text("\n".join(header + body) + "\n")
+    return len(kept)
+
+
+@pytest.mark.cmu
+def test_learn_reads_amc_files_at_the_rate_given(cmu_dir, tmp_path):
+    """AMC files state no frame rate: 30 fps captures learned as 120 fps got 50-64 frame
+    periods for their 32-40 frame cycles (or were too short for any candidate)."""
+    folder = tmp_path / "amc30"
+    folder.mkdir()
+    (folder / "16.asf").write_bytes((cmu_dir / "16" / "16.asf").read_bytes())
+    for trial in ("16_15", "16_16", "16_21"):
+        _thinned_amc(cmu_dir / "16" / f"{trial}.amc", folder / f"{trial}.amc", 4)
+    full = learn_prior([read_amc(cmu_dir / "16" / f"{trial}.amc", missing_value=0.0)
+                        for trial in ("16_15", "16_16", "16_21")], quiet=True)
+    out = tmp_path / "p.npz"
+    assert main(["learn", str(folder), "--fps", "30", "--missing-value", "0", "--out",
+                 str(out), "--quiet"]) == 0
+    prior = CyclicPrior.load(out)
+    assert prior.fps == 30.0 and prior.metadata["settings"]["periods"] == [13, 62]
+    periods = [s["period"] for s in prior.metadata["report"]["sequences"]]
+    expected = [s["period"] / 4 for s in full.metadata["report"]["sequences"]]
+    np.testing.assert_allclose(periods, expected, atol=1.0)

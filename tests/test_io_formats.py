@@ -189,8 +189,13 @@ def test_read_motion_dispatch(tmp_path, seq, cmu_dir):
         read_motion(tmp_path / "m.csv", missing_value=0.0)
     with pytest.raises(ParseError, match="unknown motion file type"):
         read_motion(tmp_path / "m.txt")
-    with pytest.raises(ParseError, match="fps applies to CSV files only"):
+    with pytest.raises(ParseError, match="fps applies to AMC and CSV files only"):
         read_motion(tmp_path / "m.npz", fps=120.0)
+    # an AMC file states no frame rate: CMU's 120 unless told
+    assert amc.fps == 120.0
+    slow = read_motion(cmu_dir / "07" / "07_01.amc", missing_value=0.0, fps=30.0)
+    assert slow.fps == 30.0
+    np.testing.assert_array_equal(slow.angles, amc.angles)
 
 
 def test_read_motion_passes_fps_to_a_csv_without_metadata(tmp_path, seq):

@@ -126,3 +126,18 @@ def test_render_cli_refuses_a_heading_for_a_captured_walk(cmu_dir, tmp_path, cap
                  "--out", str(tmp_path / "r.avi"), "--truth", str(tmp_path / "r.json"),
                  "--quiet"]) == 2
     assert "--heading sets the direction of a --prior walk" in capsys.readouterr().err
+
+
+def test_render_cli_takes_the_frame_rate_of_an_amc_capture(cmu_dir, tmp_path, capsys):
+    amc = str(cmu_dir / "07" / "07_01.amc")
+    common = ["--frames", "3", "--step", "2", "--size", "160x120", "--quiet"]
+    assert main(["render", "--motion", amc, "--fps", "60", *common, "--out",
+                 str(tmp_path / "a.avi"), "--truth", str(tmp_path / "a.json")]) == 0
+    truth, _, _ = read_truth(tmp_path / "a.json")
+    assert truth.fps == 30
+    prior = tmp_path / "p.npz"
+    assert main(["learn", str(cmu_dir / "07" / "07_01.amc"), str(cmu_dir / "07" / "07_02.amc"),
+                 "--out", str(prior), "--quiet"]) == 0
+    assert main(["render", "--prior", str(prior), "--fps", "60", *common, "--out",
+                 str(tmp_path / "b.avi"), "--truth", str(tmp_path / "b.json")]) == 2
+    assert "--fps is the frame rate of a --motion capture" in capsys.readouterr().err

@@ -118,7 +118,8 @@ def read_sequences(paths: list[str], missing_value: float | None, label: str | N
     quiet : bool or None
         Progress bar control (None: shown on a terminal only).
     fps : float or None
-        Frame rate of CSV files without a metadata line (one with it must agree).
+        Frame rate of AMC files (None: 120) and of CSV files without a metadata line (one
+        with it must agree).
     outputs : sequence of str or None
         Files the command writes: skipped (and listed) when a folder holds them, as the
         prior of an earlier ``learn DIR --out DIR/prior.npz``.
@@ -147,7 +148,7 @@ def read_sequences(paths: list[str], missing_value: float | None, label: str | N
             continue
         suffix = path.suffix.lower()
         seq = read_motion(path, missing_value=missing_value if suffix == ".amc" else None,
-                          fps=fps if suffix == ".csv" else None)
+                          fps=fps if suffix in (".amc", ".csv") else None)
         if label is not None:
             if seq.label not in (None, label):
                 skipped.append(f"{path} (label {seq.label!r}, not {label!r})")
@@ -213,8 +214,9 @@ def add_model_arguments(parser: argparse.ArgumentParser) -> None:
                              "skipped and listed, unlabelled ones take it; not set: all "
                              "are kept")
     parser.add_argument("--fps", type=positive_float, default=None, metavar="HZ",
-                        help="frame rate of CSV files without the '# eigenwalk' metadata "
-                             "line (frames/s); one that has it must agree")
+                        help="frame rate (frames/s) of AMC files, which state none (not "
+                             "set: 120, CMU's), and of CSV files without the '# eigenwalk' "
+                             "metadata line (one that has it must agree)")
     parser.add_argument("--quiet", action="store_true", help="no progress bars")
 
 

@@ -10,7 +10,8 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import InputError
-from ._args import nonnegative_int, positive_int, require_distinct, require_folders, seed
+from ._args import (nonnegative_int, positive_float, positive_int, require_distinct,
+                    require_folders, seed)
 
 __all__ = ["NAME", "HELP", "add_arguments", "run", "parse_size"]
 
@@ -54,6 +55,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "walk that sees all of it")
     parser.add_argument("--save-camera", metavar="CAM.json",
                         help="also write the camera used to this file")
+    parser.add_argument("--fps", type=positive_float, default=None, metavar="HZ",
+                        help="frame rate of the --motion capture (frames/s), which an AMC "
+                             "file does not state (not set: 120, CMU's); the video's is it "
+                             "divided by --step")
     parser.add_argument("--frames", type=positive_int, default=None,
                         help="number of video frames, >= 1 (default: the whole motion; 240 "
                              "with --prior)")
@@ -109,6 +114,10 @@ def run(args: argparse.Namespace) -> int:
     if args.motion is not None and args.heading is not None:
         raise InputError("--heading sets the direction of a --prior walk; a --motion walk "
                          "goes where its capture went")
+    if args.prior is not None and args.fps is not None:
+        raise InputError("--fps is the frame rate of a --motion capture; a --prior walk "
+                         "has the prior's")
+    rate = {} if args.fps is None else {"fps": args.fps}
     if args.motion is not None:
         from ..io import read_amc
         from ..io.amc import skeleton_beside
@@ -122,7 +131,7 @@ def run(args: argparse.Namespace) -> int:
             from ..io import read_asf
 
             skeleton = read_asf(args.asf)
-            motion = read_amc(path, skeleton)
+            motion = read_amc(path, skeleton, **rate)
             body = Body.from_asf(skeleton)
         else:
             match = re.match(r"(\d+)_", path.name)
@@ -130,7 +139,7 @@ def run(args: argparse.Namespace) -> int:
             if asf is None or not asf.is_file():
                 raise InputError(f"no skeleton {str(asf) if asf else 'SS.asf'!r} beside "
                                  f"{str(path)!r}; give --asf")
-            motion = read_amc(path)
+            motion = read_amc(path, **rate)
             body = Body.from_asf(asf)
     else:
         from ..prior import CyclicPrior

@@ -61,8 +61,9 @@ def read_motion(path: str | os.PathLike, *, missing_value: float | None = None,
     label : str, optional
         Motion class recorded on the sequence (kept from the file when None).
     fps : float, optional
-        For CSV only (see :func:`read_csv`): the frame rate of a file without the metadata
-        line; the other formats state theirs, so given for them it is an error.
+        For AMC, which states no frame rate (default :data:`CMU_FPS`, 120), and for a CSV
+        file without the metadata line (see :func:`read_csv`; one with it must agree).
+        BVH and NPZ files state theirs, so given for them it is an error.
 
     Returns
     -------
@@ -72,11 +73,12 @@ def read_motion(path: str | os.PathLike, *, missing_value: float | None = None,
     suffix = path.suffix.lower()
     if missing_value is not None and suffix != ".amc":
         raise ParseError(f"missing_value applies to AMC files only, not {suffix}", path)
-    if fps is not None and suffix != ".csv":
-        raise ParseError(f"fps applies to CSV files only, not {suffix} (which states its "
-                         "frame rate)", path)
+    if fps is not None and suffix in (".bvh", ".npz"):
+        raise ParseError(f"fps applies to AMC and CSV files only, not {suffix} (which "
+                         "states its frame rate)", path)
     if suffix == ".amc":
-        return read_amc(path, missing_value=missing_value, label=label)
+        return read_amc(path, missing_value=missing_value, label=label,
+                        **({} if fps is None else {"fps": fps}))
     if suffix == ".bvh":
         return read_bvh(path, label=label)
     if suffix == ".csv":
