@@ -179,7 +179,7 @@ def main(argv=None) -> dict:
         if model == "cyclic":
             tracker = CyclicTracker(prior, body, camera, fps=fps, **common)
         else:
-            tracker = RandomWalkTracker(body, camera, **common)
+            tracker = RandomWalkTracker(body, camera, fps=fps, **common)
         init = tracker.initial_state(*pose0)
         result = tracker.track(rendering.frames, init, quiet=True)
         evaluation = evaluate(result.markers, truth.markers, angles=result.angles,

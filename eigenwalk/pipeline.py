@@ -212,7 +212,7 @@ def run_tracking_demo(out: str | PathLike, *, n_frames: int = 60, n_particles: i
         if name == "cyclic":
             tracker = CyclicTracker(prior, body, camera, fps=rendering.fps, **common)
         else:
-            tracker = RandomWalkTracker(body, camera, **common)
+            tracker = RandomWalkTracker(body, camera, fps=rendering.fps, **common)
         result = tracker.track(rendering.frames, tracker.initial_state(*pose0), quiet=quiet)
         results[name] = result
         evaluations[name] = evaluate(result.markers, truth.markers, angles=result.angles,

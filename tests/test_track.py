@@ -10,8 +10,8 @@ from eigenwalk import InputError, ParseError
 from eigenwalk.body import Body, Camera
 from eigenwalk.io import CMU_BODY_ANGLES
 from eigenwalk.prior import CyclicPrior
-from eigenwalk.tracking import (CyclicTracker, LikelihoodParams, RandomWalkTracker,
-                                TrackResult)
+from eigenwalk.tracking import (CyclicParams, CyclicTracker, LikelihoodParams,
+                                RandomWalkTracker, TrackResult)
 
 
 def small_prior(seed=0, T=24, q=3):
@@ -319,7 +319,7 @@ def test_bad_move_arguments_are_rejected(world, kwargs, message):
         RandomWalkTracker(body, camera, n_particles=5, **kwargs)
 
 
-def test_a_missing_fps_is_warned_about_when_the_prior_runs_at_a_capture_rate(world):
+def test_a_missing_fps_is_warned_about(world):
     prior = small_prior()                          # 120 frames/s, motion capture's rate
     with pytest.warns(UserWarning, match="no fps given"):
         tracker = CyclicTracker(prior, *world, n_particles=10)
@@ -327,6 +327,40 @@ def test_a_missing_fps_is_warned_about_when_the_prior_runs_at_a_capture_rate(wor
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         CyclicTracker(prior, *world, n_particles=10, fps=30)
+    # a prior of 60 frames/s capture is no video's rate either (it went unwarned)
+    slower = CyclicPrior(prior.mean, prior.components, prior.singular_values,
+                         prior.coef_std, prior.names, fps=60, mean_period=60,
+                         stride_length=1.3)
+    with pytest.warns(UserWarning, match="no fps given"):
+        CyclicTracker(slower, *world, n_particles=10)
+
+
+def test_the_trackers_convert_their_noise_to_the_video_rate(world):
+    """Per-frame noise is for 30 frames/s; a 120 frames/s video gets the same per second,
+    and what a track file records rebuilds the same dynamics (as check-posterior does)."""
+    prior = small_prior()
+    slow = CyclicTracker(prior, *world, n_particles=10, fps=30)
+    fast = CyclicTracker(prior, *world, n_particles=10, fps=120)
+    assert slow.dynamics.params == CyclicParams()
+    assert fast.dynamics.params == CyclicParams().at_frame_rate(120)
+    # the speed column is in samples per frame: its per-second variance in samples/s
+    speed = fast.layout.speed
+    per_second = {t: t.dynamics.transition_std ** 2 * t.fps for t in (slow, fast)}
+    per_second = {t: np.where(np.arange(v.size) == speed, v * t.fps ** 2, v)
+                  for t, v in per_second.items()}
+    np.testing.assert_allclose(per_second[fast], per_second[slow], rtol=1e-12)
+    assert fast.mean_speed == pytest.approx(slow.mean_speed / 4)
+    recorded = fast._metadata()
+    again = CyclicTracker(prior, *world, n_particles=10, fps=recorded["fps"],
+                          params=CyclicParams(**recorded["dynamics"]))
+    np.testing.assert_array_equal(again.dynamics.transition_std,
+                                  fast.dynamics.transition_std)
+    walk = RandomWalkTracker(*world, n_particles=10, fps=120)
+    np.testing.assert_allclose(walk.dynamics.transition_std,
+                               RandomWalkTracker(*world, n_particles=10).dynamics.transition_std
+                               / 2, rtol=1e-12)
+    assert walk._metadata()["fps"] == 120.0
+    assert RandomWalkTracker(*world, n_particles=10).fps == 30.0
 
 
 def _tracker(world, **kwargs):

@@ -193,3 +193,52 @@ def test_the_phase_stays_in_zero_to_t():
     x = np.zeros((3, dynamics.layout.dim))
     x[:, dynamics.layout.phase] = [-1e-18, 23.9, 25.0]
     np.testing.assert_array_equal(dynamics.wrap(x)[:, dynamics.layout.phase], [0.0, 23.9, 1.0])
+
+
+def test_params_at_another_frame_rate_keep_each_random_walk_per_second():
+    base = CyclicParams(forward_std=0.004)
+    fast = base.at_frame_rate(120)
+    assert fast.fps == 120.0 and base.at_frame_rate(30) is base
+    # closed forms: sqrt(30 / 120) = 1/2 for the walks, (1/4) ** 1.5 = 1/8 for the speed's
+    assert fast.eps == base.eps / 2 and fast.phase_std == base.phase_std / 2
+    assert fast.speed_std == pytest.approx(base.speed_std / 8)
+    assert fast.init_speed_std == pytest.approx(base.init_speed_std / 4)
+    np.testing.assert_allclose(fast.translation_std, np.array(base.translation_std) / 2)
+    np.testing.assert_allclose(fast.rotation_std, np.array(base.rotation_std) / 2)
+    assert fast.forward_std == pytest.approx(base.forward_std / 2)
+    for name in ("init_coeff_std", "init_phase_std", "init_translation_std",
+                 "init_rotation_std", "forward", "up"):
+        assert getattr(fast, name) == getattr(base, name), name
+    back = fast.at_frame_rate(30)
+    for name in base.__dataclass_fields__:
+        np.testing.assert_allclose(getattr(back, name), getattr(base, name), rtol=1e-12)
+    walk = RandomWalkParams().at_frame_rate(7.5)
+    assert walk.angle_std == pytest.approx(0.06) and walk.init_angle_std == 0.05
+    np.testing.assert_allclose(walk.rotation_std, 2 * np.array(RandomWalkParams().rotation_std))
+    for bad in (0, -1, float("nan"), "30"):
+        with pytest.raises(InputError, match="fps"):
+            base.at_frame_rate(bad)
+        with pytest.raises(InputError, match="fps"):
+            CyclicParams(fps=bad)
+        with pytest.raises(InputError, match="fps"):
+            RandomWalkParams(fps=bad)
+
+
+def test_one_second_of_the_converted_prior_spreads_as_one_second_at_30_fps():
+    """Simulated: 30 steps at 30 frames/s and 120 steps at 120 frames/s from one state give
+    the same spread of heading, position and gait frequency (cycles per second)."""
+    n = 20000
+    spread = {}
+    for fps, steps in ((30, 30), (120, 120)):
+        params = CyclicParams(eps=0.0, phase_std=0.0).at_frame_rate(fps)
+        dyn = CyclicDynamics(100, [2.0, 1.0, 0.5], stride_length=1.3, params=params)
+        L = dyn.layout
+        x = np.tile(L.pack([0, 0, 0], 0.0, 100.0 / (1.1 * fps), [0, 0.9, 0], [0, 0, 0]),
+                    (n, 1))
+        rng = np.random.default_rng(fps)
+        for _ in range(steps):
+            x = dyn.transition(x, rng=rng)
+        spread[fps] = np.r_[x[:, L.rotation].std(0), x[:, L.translation].std(0),
+                            (x[:, L.speed] * fps / 100).std()]
+    # standard errors of a standard deviation from n draws: 1 / sqrt(2 n), about 0.5%
+    np.testing.assert_allclose(spread[120], spread[30], rtol=0.03)

@@ -145,7 +145,8 @@ anchored_tracker = CyclicTracker(prior, body, camera, n_particles=N_PARTICLES,
                                  rng=2)
 anchored = errors_of(anchored_tracker.track(
     rendering.frames, anchored_tracker.initial_state(*start_pose), quiet=True))
-baseline_tracker = RandomWalkTracker(body, camera, n_particles=N_PARTICLES, rng=2)
+baseline_tracker = RandomWalkTracker(body, camera, n_particles=N_PARTICLES, fps=rendering.fps,
+                                   rng=2)
 baseline = errors_of(baseline_tracker.track(
     rendering.frames, baseline_tracker.initial_state(*start_pose), quiet=True))
 for name, run in [("cyclic prior", cyclic), ("cyclic prior, anchored", anchored),

@@ -200,7 +200,8 @@ def rebuild_model(result: Any, *, prior_path: str | None, camera_path: str,
     elif result.model == "random_walk":
         tracker = RandomWalkTracker(body, camera,
                                     params=_params(RandomWalkParams, metadata.get("dynamics"),
-                                                   "dynamics"), **common)
+                                                   "dynamics"),
+                                    fps=metadata.get("fps"), **common)
     else:
         raise InputError(f"unknown tracking model {result.model!r} in the track file")
     if anchored:

@@ -274,7 +274,7 @@ def run(args: argparse.Namespace) -> int:
         init = tracker.initial_state(angles, translation, rotation)
     else:
         fps = args.fps or video_fps or _truth_fps(init_data) or 30.0
-        tracker = RandomWalkTracker(body, camera, **common)
+        tracker = RandomWalkTracker(body, camera, fps=fps, **common)
         init = tracker.initial_state(angles, translation, rotation)
     bar = _bar(len(frames) - 1, args.quiet)
     began = time.perf_counter()

@@ -25,12 +25,13 @@ Both start from a Gaussian around a given state, as the paper does at t = 0.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
 import numpy as np
 
-from .._numbers import whole, wrap_into
+from .._numbers import real, whole, wrap_into
 from .._random import as_generator
 from ..errors import InputError
 from .state import N_BODY_ANGLES, CyclicLayout, RandomWalkLayout, euler_xyz_matrix
@@ -56,7 +57,7 @@ def _gaussian_log_density(residual: np.ndarray, std: np.ndarray) -> np.ndarray:
 
 @dataclass(frozen=True)
 class CyclicParams:
-    """Standard deviations of the cyclic temporal prior, per video frame.
+    """Standard deviations of the cyclic temporal prior, per video frame at ``fps``.
 
     Attributes
     ----------
@@ -85,6 +86,10 @@ class CyclicParams:
         Initial spread of psi (samples) and rho (samples per frame).
     init_translation_std, init_rotation_std : tuple of 3 floats
         Initial spread of tau (metres) and theta (radians).
+    fps : float
+        The frame rate (frames/s) the per-frame values are for, 30 by default. The
+        trackers convert them to their video's rate with :meth:`at_frame_rate`, so the
+        defaults keep their meaning per second at any frame rate.
 
     The defaults were chosen on 30 frames/s renders (100 frames, 640x480, coffee.png
     background, camera 6.5 m to the side) of training walks only, each with a prior learned
@@ -119,8 +124,10 @@ class CyclicParams:
     init_speed_std: float = 0.1
     init_translation_std: tuple[float, float, float] = (0.02, 0.01, 0.02)
     init_rotation_std: tuple[float, float, float] = (0.02, 0.03, 0.02)
+    fps: float = 30.0
 
     def __post_init__(self) -> None:
+        _check_rate(self.fps, "CyclicParams.fps")
         for name in ("eps", "phase_std", "speed_std", "forward_std", "init_coeff_std",
                      "init_phase_std", "init_speed_std"):
             value = getattr(self, name)
@@ -141,6 +148,44 @@ class CyclicParams:
                 raise InputError(f"CyclicParams.up must be a non-zero 3-vector or None, got "
                                  f"{self.up!r}")
             object.__setattr__(self, "up", tuple(up / np.linalg.norm(up)))
+
+    def at_frame_rate(self, fps: float) -> "CyclicParams":
+        """The same prior for a video at ``fps`` frames/s.
+
+        Each random walk keeps its variance per second: its standard deviation per frame
+        scales by sqrt(self.fps / fps), the speed's (in prior samples per frame, itself
+        scaled by self.fps / fps) by (self.fps / fps) ** 1.5. The initial spreads keep
+        their values, except the speed's, which scales by self.fps / fps.
+
+        Parameters
+        ----------
+        fps : float
+            The video's frame rate, > 0.
+
+        Returns
+        -------
+        CyclicParams
+            With ``fps`` set to the new rate (this object when it is the same).
+        """
+        ratio = self.fps / _check_rate(fps, "fps")
+        if ratio == 1.0:
+            return self
+        walk = math.sqrt(ratio)
+        return dataclasses.replace(
+            self, eps=self.eps * walk, phase_std=self.phase_std * walk,
+            speed_std=self.speed_std * ratio * walk,
+            translation_std=tuple(walk * v for v in self.translation_std),
+            rotation_std=tuple(walk * v for v in self.rotation_std),
+            forward_std=self.forward_std * walk, init_speed_std=self.init_speed_std * ratio,
+            fps=float(fps))
+
+
+def _check_rate(fps, what: str) -> float:
+    """``fps`` as a positive finite float (frames/s)."""
+    rate = real(fps)
+    if not (np.isfinite(rate) and rate > 0):
+        raise InputError(f"{what} must be a positive number of frames/s, got {fps!r}")
+    return rate
 
 
 def _check_count(n) -> int:
@@ -378,7 +423,7 @@ class CyclicDynamics(_GaussianDynamics):
 
 @dataclass(frozen=True)
 class RandomWalkParams:
-    """Standard deviations of the random-walk baseline, per video frame.
+    """Standard deviations of the random-walk baseline, per video frame at ``fps``.
 
     Attributes
     ----------
@@ -388,6 +433,9 @@ class RandomWalkParams:
         Root translation (metres) and rotation (radians).
     init_angle_std, init_translation_std, init_rotation_std
         Spread of the initial Gaussian.
+    fps : float
+        The frame rate (frames/s) the per-frame values are for, 30 by default (see
+        :meth:`at_frame_rate`).
 
     The defaults were chosen on a 30 frames/s render of training walk 16_15.
     """
@@ -398,8 +446,10 @@ class RandomWalkParams:
     init_angle_std: float = 0.05
     init_translation_std: tuple[float, float, float] = (0.02, 0.01, 0.02)
     init_rotation_std: tuple[float, float, float] = (0.02, 0.03, 0.02)
+    fps: float = 30.0
 
     def __post_init__(self) -> None:
+        _check_rate(self.fps, "RandomWalkParams.fps")
         for name in ("angle_std", "init_angle_std"):
             value = getattr(self, name)
             if not np.isfinite(value) or value < 0:
@@ -409,6 +459,19 @@ class RandomWalkParams:
                      "init_rotation_std"):
             object.__setattr__(self, name, tuple(_vector(f"RandomWalkParams.{name}",
                                                          getattr(self, name), 3)))
+
+    def at_frame_rate(self, fps: float) -> "RandomWalkParams":
+        """The same random walks for a video at ``fps`` frames/s: each standard deviation
+        per frame scales by sqrt(self.fps / fps), so that its variance per second is kept;
+        the initial spreads keep their values (see :meth:`CyclicParams.at_frame_rate`)."""
+        ratio = self.fps / _check_rate(fps, "fps")
+        if ratio == 1.0:
+            return self
+        walk = math.sqrt(ratio)
+        return dataclasses.replace(
+            self, angle_std=self.angle_std * walk,
+            translation_std=tuple(walk * v for v in self.translation_std),
+            rotation_std=tuple(walk * v for v in self.rotation_std), fps=float(fps))
 
 
 class RandomWalkDynamics(_GaussianDynamics):

@@ -171,6 +171,15 @@ round (112.7 mm before).
     correlation with the error -0.15 on average; the best one is picked in 8 runs of 16),
     although the best of the five would give 74.3 mm.
 
+* A sixth round tried a ground contact, as a prototype outside the package: a Gaussian
+  factor on the lower ankle's height, centred on the height of the initial pose's
+  (the floor a known first pose gives) or, as an oracle, on its true mean over the walk.
+  The error is mostly depth along the camera axis (a body too far away and too low
+  projects almost as the true one), so a floor could pin it. With a standard deviation
+  of 2 cm from the initial pose: 101.7 mm on the 16 runs of the fourth round, whose
+  defaults gave 113.3 mm again, and 96.1 against 100.0 mm on the ten validation walks
+  (30 runs; paired difference -3.9 +- 6.6 mm, better in 18 of 30). The oracle floor gave
+  102.1 mm at 1 cm and 133.9 mm at 2 cm. Within the run-to-run spread, so not kept.
 * The baseline's ``RandomWalkParams`` are unchanged: a rotation noise of 0.002 did not help
   it (1502 and 1228 mm against 1160 and 1484 mm on 16_15 and 07_03, seed 0); the anchor
   does (345 and 347 mm).
@@ -211,9 +220,6 @@ from .result import ParticleSet, TrackResult
 from .state import N_BODY_ANGLES
 
 __all__ = ["CyclicTracker", "RandomWalkTracker", "median_background", "MEDIAN"]
-
-#: Above this frame rate (frames/s) a prior's rate is motion capture's, not a video's.
-_VIDEO_FPS_MAX = 60.0
 
 #: The ``background`` choice that takes the per-pixel temporal median of the frames.
 MEDIAN = "median"
@@ -535,7 +541,8 @@ class CyclicTracker(_Tracker):
     n_samples : int
         Surface samples per limb n_s.
     fps : float, optional
-        Video frame rate; defaults to the prior's (sets the initial speed).
+        Video frame rate; defaults to the prior's, with a warning. It sets the initial
+        speed, and ``params`` are converted to it (:meth:`CyclicParams.at_frame_rate`).
     stride_length : float, optional
         Metres per cycle, overriding the prior's (needed when the prior has NaN).
     resample : str
@@ -621,12 +628,14 @@ class CyclicTracker(_Tracker):
         self.fps = float(prior.fps if fps is None else fps)
         if not np.isfinite(self.fps) or self.fps <= 0:
             raise InputError(f"fps must be > 0, got {fps!r}")
-        if fps is None and self.fps > _VIDEO_FPS_MAX:
-            # A 30 frames/s video tracked at motion capture's rate moves the gait four
-            # times too slowly (422 against 101 mm on a CMU render, measured).
+        if fps is None:
+            # Frames carry no rate. A 30 frames/s video tracked at motion capture's rate
+            # moves the gait four times too slowly (422 against 101 mm on a CMU render,
+            # measured), and a prior of 60 frames/s capture is no video's rate either.
             warnings.warn(f"CyclicTracker: no fps given, so the video is taken to run at "
                           f"the prior's {self.fps:g} frames/s (its motion capture rate); "
                           f"pass fps=, the video's frame rate", UserWarning, stacklevel=2)
+        params = (CyclicParams() if params is None else params).at_frame_rate(self.fps)
         dynamics = CyclicDynamics.from_prior(prior, params, stride_length)
         super().__init__(dynamics, body, camera, n_particles=n_particles,
                          likelihood=likelihood, n_samples=n_samples, resample=resample,
@@ -756,6 +765,10 @@ class RandomWalkTracker(_Tracker):
     keep_particles, n_keep, rng, reference, background, moves, move_scale
         As :class:`CyclicTracker`.
     params : RandomWalkParams, optional
+    fps : float, optional
+        Video frame rate; ``params`` are converted to it
+        (:meth:`RandomWalkParams.at_frame_rate`). None keeps them as they are (30
+        frames/s for the defaults).
     """
 
     model_name = "random_walk"
@@ -766,7 +779,12 @@ class RandomWalkTracker(_Tracker):
                  resample: str = "systematic", ess_threshold: float = 0.5,
                  keep_particles: Iterable[int] = (), n_keep: int | None = None,
                  rng=None, reference: str = "ancestor", background=None, moves: int = 0,
-                 move_scale: float = 0.25) -> None:
+                 move_scale: float = 0.25, fps: float | None = None) -> None:
+        params = RandomWalkParams() if params is None else params
+        if fps is not None:
+            params = params.at_frame_rate(fps)
+        #: Video frame rate (frames/s) the random walks are per frame of.
+        self.fps = params.fps
         super().__init__(RandomWalkDynamics(params), body, camera, n_particles=n_particles,
                          likelihood=likelihood, n_samples=n_samples, resample=resample,
                          ess_threshold=ess_threshold, keep_particles=keep_particles,
@@ -785,4 +803,5 @@ class RandomWalkTracker(_Tracker):
 
     def _metadata(self) -> dict:
         p = self.dynamics.params
-        return {"dynamics": {k: getattr(p, k) for k in p.__dataclass_fields__}}
+        return {"dynamics": {k: getattr(p, k) for k in p.__dataclass_fields__},
+                "fps": self.fps}
