@@ -122,7 +122,8 @@ def candidate_periods(n_frames: int, periods: Iterable[int] = DEFAULT_PERIODS,
     n_frames : int
         Sequence length T in frames.
     periods : iterable of int
-        Requested candidates in frames, each >= 2.
+        Requested candidates in frames, each >= 2 (default :data:`DEFAULT_PERIODS`, the
+        120 fps range: this function knows no frame rate; see :func:`default_periods`).
     where : str
         Name of the sequence, for the error message.
 
