@@ -1010,6 +1010,16 @@ def _frames_from_array(path: Path, colour: bool) -> np.ndarray:
             bad = tuple(int(i) for i in np.argwhere(~np.isfinite(frames))[0])
             raise ParseError(f"frames must be finite grey levels; frames{list(bad)} = "
                              f"{frames[bad]}", path=path)
+        low, top = float(frames.min()), float(frames.max())
+        # Rounding intensities in [0, 1] would leave 0s and 1s, clipping 16-bit levels a
+        # white image: neither is a video of grey levels 0-255. Noise a little outside
+        # the range is clipped.
+        if 0.0 < top <= 1.0 and frames.dtype.kind == "f":
+            raise ParseError(f"frames hold floats up to {top:g}: grey levels must be on the "
+                             f"0-255 scale (multiply intensities in [0, 1] by 255)", path=path)
+        if low < -64 or top > 320:
+            raise ParseError(f"frames must be grey levels 0-255, got values from {low:g} to "
+                             f"{top:g}", path=path)
         frames = np.clip(np.round(frames), 0, 255).astype(np.uint8)
     if colour and frames.ndim == 3:
         return np.repeat(frames[..., None], 3, axis=-1)

@@ -89,6 +89,18 @@ def test_truth_file_errors(tmp_path):
             read_truth(path)
     with pytest.raises(InputError, match="does not exist"):
         read_video(tmp_path / "none.avi")
+    # frame arrays: intensities in [0, 1] were rounded to 0s and 1s, 16-bit levels clipped
+    # white; grey levels as floats, with noise a little outside 0-255, are read
+    levels = np.random.default_rng(0).uniform(0, 255, (2, 4, 6))
+    for array, message in ((levels / 255, "0-255 scale"),
+                           ((levels * 257).astype(np.uint16), "grey levels 0-255, got values from")):
+        np.save(tmp_path / "bad.npy", array)
+        with pytest.raises(ParseError, match=message):
+            read_video(tmp_path / "bad.npy")
+    np.save(tmp_path / "noisy.npy", levels + [[[-3.0]], [[4.0]]])
+    frames, _ = read_video(tmp_path / "noisy.npy")
+    np.testing.assert_array_equal(frames, np.clip(np.round(levels + [[[-3.0]], [[4.0]]]),
+                                                  0, 255).astype(np.uint8))
     with pytest.raises(InputError, match="uint8"):
         write_video(tmp_path / "x.avi", np.zeros((2, 4, 4)), 30)
     # encoders round odd sizes down: such a video would not match its camera

@@ -324,6 +324,16 @@ def test_bad_frames_are_rejected():
         like(T[:, :3], T_prev, image, image_prev)
     with pytest.raises(InputError, match="sigma"):
         LikelihoodParams(sigma=0)
+    # intensities in [0, 1] are not grey levels: sigma (10 levels) would make the image
+    # term vanish (shifts of the true pose by 10 cm changed it by 0.00 nats, a review found)
+    with pytest.raises(InputError, match="0-255 scale"):
+        like(T, T_prev, image / 255.0, image_prev)
+    with pytest.raises(InputError, match="0-255 scale"):
+        like(T, T_prev, image, np.asarray(image_prev, dtype=np.float32) / 255)
+    # the same frames as floats on the 0-255 scale, and a black one, are fine
+    np.testing.assert_allclose(like(T, T_prev, image.astype(float), image_prev),
+                               like(T, T_prev, image, image_prev), rtol=1e-12)
+    like(T, T_prev, np.zeros((48, 64)), image_prev)
 
 
 def test_normalise_divides_energy_by_n_samples():

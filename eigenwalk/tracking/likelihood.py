@@ -200,7 +200,8 @@ def check_frame(frame, size: tuple[int, int], name: str = "frame") -> np.ndarray
     Parameters
     ----------
     frame : ndarray, shape (H, W)
-        uint8 (0-255) or floating grey levels on the same scale.
+        uint8 (0-255) or floating grey levels on the same scale (floats all within
+        (0, 1] are refused: intensities, not grey levels).
     size : (int, int)
         Expected (width, height), the camera's image size.
     name : str
@@ -224,6 +225,13 @@ def check_frame(frame, size: tuple[int, int], name: str = "frame") -> np.ndarray
     out = frame.astype(np.float64)
     if not np.isfinite(out).all():
         raise InputError(f"{name} contains NaN or infinite values")
+    if frame.dtype != np.uint8:
+        top = float(out.max())
+        # sigma and the other settings are in grey levels of 0-255: intensities in [0, 1]
+        # would make the image term vanish and leave the prior alone, silently
+        if 0.0 < top <= 1.0:
+            raise InputError(f"{name} holds floats up to {top:g}: grey levels must be on the "
+                             f"0-255 scale (multiply intensities in [0, 1] by 255)")
     return out
 
 
