@@ -636,6 +636,26 @@ def _motion_state(motion: MotionSequence) -> tuple[np.ndarray, np.ndarray, np.nd
     return angles, translation, rotation
 
 
+def _check_in_view(camera: Camera, markers: np.ndarray) -> None:
+    """Refuse a walk of which no marker (T, 15, 3) is ever in front of the camera and
+    inside its image."""
+    width, height = camera.size
+    pixels, depth = camera.project(markers), camera.depth(markers)
+    with np.errstate(invalid="ignore"):
+        seen = ((depth > 0) & (pixels[..., 0] >= 0) & (pixels[..., 0] <= width - 1)
+                & (pixels[..., 1] >= 0) & (pixels[..., 1] <= height - 1))
+    if seen.any():
+        return
+    middle = markers[len(markers) // 2, 0]
+    raise InputError(
+        f"the camera sees the walk in no frame: the pelvis of its middle frame is "
+        f"{float(camera.depth(middle)):.2f} m deep"
+        + (f" at pixel ({', '.join(f'{v:.0f}' for v in camera.project(middle))})"
+           if camera.depth(middle) > 0 else ", behind the camera")
+        + f", the image {width}x{height}. The camera must map world to camera coordinates "
+        f"(x_cam = R x + t, t in metres) and the motion's translation be in metres")
+
+
 def render_walk(motion: MotionSequence, body: Body, camera: Camera, background=None,
                 rng: np.random.Generator | int | None = None, *, frames: int | None = None,
                 start: int = 0, step: int = 1, noise: float = 2.0, blur: float = 0.6,
@@ -674,6 +694,13 @@ def render_walk(motion: MotionSequence, body: Body, camera: Camera, background=N
     Returns
     -------
     Rendering
+
+    Raises
+    ------
+    InputError
+        For bad arguments, and when no marker of the body is in view in any frame (a
+        camera in the camera-to-world convention or a motion in other units than metres
+        would otherwise give a video without the person).
     """
     rng = as_generator(rng)
     angles, translation, rotation = _motion_state(motion)
@@ -699,6 +726,7 @@ def render_walk(motion: MotionSequence, body: Body, camera: Camera, background=N
     transforms = body.limb_transforms(angles, translation, rotation)
     markers = body.markers(angles, translation, rotation)
     width, height = camera.size
+    _check_in_view(camera, markers)
     out = np.empty((frames, height, width) + ((3,) if colour else ()), dtype=np.uint8)
     visibility = np.empty((frames, body.n_limbs))
     for t in progress(range(frames), "render", total=frames, quiet=quiet, unit="frame"):

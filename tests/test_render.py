@@ -276,3 +276,22 @@ def test_sensor_noise_has_the_documented_standard_deviation(body, noise):
     else:
         expected = np.sqrt(2 * noise ** 2 + 2 / 12)
         assert difference.std() == pytest.approx(expected, rel=0.05)
+
+
+def test_a_walk_out_of_view_is_refused():
+    body = Body.default()
+    n = 4
+    angles = np.zeros((n, 19))
+    root = np.column_stack([np.linspace(0, 0.3, n), np.full(n, 0.9), np.zeros((n, 4))])
+    motion = MotionSequence(np.hstack([angles, root]),
+                            [*BODY_ANGLES, *ROOT_TRANSLATION, *ROOT_ROTATION], fps=30)
+    camera = Camera.look_at(eye=(3.0, 1.0, 4.0), target=(0.0, 0.9, 0.0), size=(64, 48),
+                            focal=60)
+    assert render_walk(motion, body, camera, rng=0, quiet=True).truth.visibility.max() > 0
+    inverted = Camera(camera.K, camera.R.T, camera.center, camera.size)
+    with pytest.raises(InputError, match="sees the walk in no frame.*at pixel"):
+        render_walk(motion, body, inverted, rng=0, quiet=True)
+    far = MotionSequence(motion.angles * np.r_[np.ones(19), 1000, 1000, 1000, np.ones(3)],
+                         motion.names, fps=30)
+    with pytest.raises(InputError, match="sees the walk in no frame"):
+        render_walk(far, body, camera, rng=0, quiet=True)

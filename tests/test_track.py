@@ -548,3 +548,24 @@ def test_kept_previous_states_are_rows_of_the_cloud_before(world):
         match = (now.x_prev[:, None, :] == before[None, :, :]).all(axis=2)
         assert match.any(axis=1).all(), t
         assert not (now.particles[:, None, :] == before[None, :, :]).all(axis=2).any()
+
+
+def test_an_initial_pose_the_camera_cannot_see_is_refused(world):
+    """A camera in the camera-to-world convention, or a translation in centimetres, left
+    every limb unseen: the filter then followed the prior alone (ESS = N every frame)."""
+    body = world[0]
+    camera = Camera.look_at(eye=(3.0, 1.0, 4.0), target=(0.0, 0.9, 0.0), size=(160, 120),
+                            focal=200)
+    tracker = CyclicTracker(small_prior(), body, camera, n_particles=20, fps=30, rng=0)
+    pose = (np.zeros(19), np.array([0.0, 0.9, 0.0]), np.zeros(3))
+    frames = _walk_frames(2)
+    tracker.track(frames, tracker.initial_state(*pose), quiet=True)
+    inverted = Camera(camera.K, camera.R.T, camera.center, camera.size)
+    # the pelvis at pixel (229, 64) of a 160x120 image; in centimetres 90 m up, off the top
+    for bad_camera, bad_pose, where in ((inverted, pose, r"at pixel \(229, 64\)"),
+                                        (camera, (pose[0], 100 * pose[1], pose[2]),
+                                         r"at pixel \(80, -5475\)")):
+        other = CyclicTracker(small_prior(), body, bad_camera, n_particles=20, fps=30,
+                              rng=0)
+        with pytest.raises(InputError, match=f"sees no limb of the initial pose.*{where}"):
+            other.track(frames, other.initial_state(*bad_pose), quiet=True)

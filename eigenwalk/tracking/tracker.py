@@ -378,6 +378,7 @@ class _Tracker:
             raise InputError(f"init must be a finite state of shape ({size},) (from "
                              f"initial_state), got shape {init.shape}"
                              + ("" if init.shape != (size,) else " with non-finite entries"))
+        self._check_seen(init)
         self.likelihood.set_background(background)       # checks the image first
         model = TrackingModel(self.dynamics, self.pose, self.body, self.likelihood, init,
                               reference=self.reference)
@@ -391,6 +392,28 @@ class _Tracker:
         self._frame_index = 0
         self._record(float(self.n_particles), 0.0, time.perf_counter() - began,
                      x_prev=self.filter.particles)
+
+    def _check_seen(self, init: np.ndarray) -> None:
+        """Refuse an initial state of which the camera sees no limb.
+
+        The likelihood is then blind and the filter follows the prior alone, which no
+        result would show: the usual causes are a camera in the camera-to-world
+        convention or a pose in other units than metres.
+        """
+        angles, translation, rotation = self.pose(init[None])
+        visible, _ = self.likelihood.visibility(
+            self.body.limb_transforms(angles, translation, rotation))
+        if visible.any():
+            return
+        pelvis = self.body.markers(angles, translation, rotation)[0, 0]
+        depth = float(self.camera.depth(pelvis))
+        where = (f"at pixel ({', '.join(f'{v:.0f}' for v in self.camera.project(pelvis))})"
+                 if depth > 0 else "behind the camera")
+        raise InputError(
+            f"the camera sees no limb of the initial pose: its pelvis {where}, {depth:.2f} m "
+            f"deep, the image {self.camera.size[0]}x{self.camera.size[1]}. The camera must "
+            f"map world to camera coordinates (x_cam = R x + t, t in metres) and the pose's "
+            f"translation be in metres")
 
     def step(self, frame: np.ndarray) -> dict:
         """Track one more frame.
