@@ -851,7 +851,8 @@ def camera_for_walk(translation: np.ndarray, size: Sequence[int] = (640, 480),
     focal : float, optional
         Focal length in pixels (default 1.25 x width).
     height : float
-        Camera height above the lowest point of the body path, metres.
+        Camera height above the floor, metres, the floor taken as 0.95 m below the lowest
+        root (pelvis) position of the path.
     margin : float
         Metres of space kept around the walk on each side.
 

@@ -207,3 +207,17 @@ def test_read_motion_passes_fps_to_a_csv_without_metadata(tmp_path, seq):
     got = read_motion(plain, fps=seq.fps)
     assert got.fps == seq.fps and got.names == seq.names
     np.testing.assert_allclose(got.angles, seq.angles, equal_nan=True)
+
+
+def test_motion_files_in_other_units_are_refused(tmp_path, seq):
+    text = write_csv(tmp_path / "m.csv", seq).read_text()
+    assert '"units": "radians; metres for .tx/.ty/.tz columns"' in text
+    (tmp_path / "deg.csv").write_text(text.replace('"units": "radians;', '"units": "degrees;'))
+    with pytest.raises(ParseError, match=r"deg\.csv:1: the header states units 'degrees"):
+        read_csv(tmp_path / "deg.csv")
+    header = json.loads(np.load(save_npz(tmp_path / "m.npz", seq))["header"][()])
+    header["units"] = "degrees"
+    np.savez(tmp_path / "deg.npz", angles=seq.angles, names=np.array(seq.names),
+             header=np.array(json.dumps(header)))
+    with pytest.raises(ParseError, match="units 'degrees'"):
+        load_npz(tmp_path / "deg.npz")

@@ -163,3 +163,17 @@ def test_walks_at_30_fps_are_learned_with_candidates_of_their_rate(tmp_path):
     learned = CyclicPrior.load(tmp_path / "p.npz")
     assert learned.metadata["settings"]["periods"] == [13, 62]
     np.testing.assert_allclose(learned.mean_period, periods.mean())
+
+
+def test_angles_in_degrees_are_refused_before_learning():
+    """Degrees were learned into a prior 57 times too wide, which saved, loaded and
+    tracked (369 mm against 70 mm, a review measured)."""
+    walks = synthetic_walks(2, 2, rng=5)
+    degrees = [MotionSequence(np.degrees(w.angles), w.names, fps=w.fps, subject=w.subject,
+                              trial=w.trial) for w in walks]
+    with pytest.raises(InputError, match=r"column '.+' reaches .*full turn.*radians"):
+        learn_prior(degrees, quiet=True)
+    # the root's translation (metres) and heading may be large; they are not learned
+    moved = [MotionSequence(w.angles + np.r_[100.0, 0, 100.0, 0, 20.0, 0, np.zeros(19)],
+                            w.names, fps=w.fps) for w in walks]
+    learn_prior(moved, quiet=True)

@@ -569,3 +569,13 @@ def test_an_initial_pose_the_camera_cannot_see_is_refused(world):
                               rng=0)
         with pytest.raises(InputError, match=f"sees no limb of the initial pose.*{where}"):
             other.track(frames, other.initial_state(*bad_pose), quiet=True)
+
+
+def test_an_initial_pose_in_degrees_is_refused(world):
+    tracker = CyclicTracker(small_prior(), *world, n_particles=10, fps=30, rng=0)
+    angles = np.zeros(19)
+    angles[CMU_BODY_ANGLES.index("lfemur.rx")] = -25.0
+    for make in (tracker.initial_state,
+                 RandomWalkTracker(*world, n_particles=10).initial_state):
+        with pytest.raises(InputError, match="lfemur.rx is -25, more than a full turn"):
+            make(angles, [0.0, 0.9, 0.0], np.zeros(3))

@@ -17,7 +17,7 @@ from .. import _json
 from ..errors import InputError, ParseError
 from ..motion import MotionSequence
 from ._npz import read_npz_arrays
-from .table import _check_sequence
+from .table import MOTION_UNITS, _check_sequence, check_units
 
 __all__ = ["save_npz", "load_npz", "NPZ_FORMAT_VERSION"]
 
@@ -45,7 +45,7 @@ def save_npz(path: str | os.PathLike, seq: MotionSequence) -> Path:
     path = _check_sequence(path, seq, "save_npz")
     header = {"format": _FORMAT, "format_version": NPZ_FORMAT_VERSION, "fps": seq.fps,
               "subject": seq.subject, "trial": seq.trial, "label": seq.label,
-              "units": "radians; metres for .tx/.ty/.tz columns"}
+              "units": MOTION_UNITS}
     with open(path, "wb") as handle:
         np.savez(handle, angles=seq.angles, names=np.array(seq.names, dtype=str),
                  header=np.array(json.dumps(header)))
@@ -85,6 +85,7 @@ def load_npz(path: str | os.PathLike) -> MotionSequence:
     if header.get("format_version") != NPZ_FORMAT_VERSION:
         raise ParseError(f"unsupported format_version {header.get('format_version')!r} "
                          f"(this eigenwalk reads {NPZ_FORMAT_VERSION})", path)
+    check_units(header.get("units"), path)
     angles, names = arrays["angles"], arrays["names"]
     if angles.dtype.kind != "f" or angles.ndim != 2:
         raise ParseError(f"'angles' must be a 2-d float array, got {angles.dtype} "

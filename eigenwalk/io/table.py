@@ -38,13 +38,22 @@ __all__ = ["read_csv", "write_csv", "CSV_FORMAT_VERSION"]
 CSV_FORMAT_VERSION = 1
 _FORMAT = "eigenwalk.MotionSequence"
 _PREFIX = "# eigenwalk "
-_UNITS = "radians; metres for .tx/.ty/.tz columns"
+#: The units the motion files' headers state, the only ones the readers accept there.
+MOTION_UNITS = "radians; metres for .tx/.ty/.tz columns"
 
 
 def _metadata(seq: MotionSequence) -> dict:
     return {"format": _FORMAT, "format_version": CSV_FORMAT_VERSION, "fps": seq.fps,
             "subject": seq.subject, "trial": seq.trial, "label": seq.label,
-            "units": _UNITS}
+            "units": MOTION_UNITS}
+
+
+def check_units(units, path, line: int | None = None) -> None:
+    """Refuse a motion file whose header states other units than :data:`MOTION_UNITS`
+    (None, a header without the field, is accepted)."""
+    if units is not None and units != MOTION_UNITS:
+        raise ParseError(f"the header states units {units!r}; eigenwalk reads "
+                         f"{MOTION_UNITS!r} (convert the angles to radians first)", path, line)
 
 
 def _check_sequence(path, seq, function: str) -> Path:
@@ -174,6 +183,7 @@ def read_csv(path: str | os.PathLike, *, fps: float | None = None,
                 if not is_number(text) or math.isinf(float(text)):
                     raise ParseError(f"column {name!r}: {field!r} is not a finite number",
                                      path, first + 2 + offset)
+    check_units(meta.get("units"), path, 1)
     file_fps = meta.get("fps")
     if file_fps is not None and not positive(file_fps):
         raise ParseError(f"the metadata's fps {file_fps!r} is not a positive number", path, 1)

@@ -201,6 +201,19 @@ class LearnedModel:
         }
 
 
+def _check_radians(seqs: Sequence[MotionSequence]) -> None:
+    """Refuse learning columns that reach more than a full turn: degrees, most likely,
+    which would be learned into a prior 57 times too wide, silently."""
+    for seq in seqs:
+        with np.errstate(invalid="ignore"):
+            widest = np.nanmax(np.abs(seq.angles), axis=0, initial=0.0)
+        if widest.max() > 2 * np.pi:
+            column = int(np.argmax(widest))
+            raise InputError(f"{seq.describe()}: column {seq.names[column]!r} reaches "
+                             f"{widest[column]:g}, more than a full turn: angles must be "
+                             f"radians (degrees?)")
+
+
 def _frame_rate(seqs: Sequence[MotionSequence]) -> float:
     """The one frame rate of ``seqs`` (periods are in frames: mixed rates are an error)."""
     rates = sorted({s.fps for s in seqs})
@@ -261,6 +274,7 @@ def fit_model(seqs: Sequence[MotionSequence], n_components: int = 5,
     columns = learning_columns(seqs, columns)
     candidates = candidates_for(seqs, periods)
     selected = [seq.select(columns) for seq in seqs]
+    _check_radians(selected)
     estimates = [estimate_period(seq, candidates)
                  for seq in progress(selected, "periods", quiet=quiet, unit="seq")]
     found = [e.period for e in estimates]
@@ -331,7 +345,8 @@ def learn_prior(seqs: Sequence[MotionSequence], n_components: int = 5,
     ------
     InputError
         A sequence too short for two cycles of every candidate period, a learning column
-        with no observation in some sequence, columns that differ between sequences.
+        with no observation in some sequence or with values beyond a full turn (degrees,
+        not radians), columns that differ between sequences.
     """
     # validated (whole frames, >= 2, not empty) by fit_model before min and max are taken
     candidates = candidates_for(seqs, periods)

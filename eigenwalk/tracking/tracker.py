@@ -255,6 +255,12 @@ def _check_pose(angles, translation, rotation):
         if value.shape != (size,) or not np.isfinite(value).all():
             raise InputError(f"{name} must be a finite ({size},) array, got shape "
                              f"{value.shape}")
+    widest = int(np.argmax(np.abs(angles)))
+    if abs(angles[widest]) > 2 * np.pi:
+        from ..io import CMU_BODY_ANGLES
+
+        raise InputError(f"angles must be radians: {CMU_BODY_ANGLES[widest]} is "
+                         f"{angles[widest]:g}, more than a full turn (degrees?)")
     return angles, translation, rotation
 
 
