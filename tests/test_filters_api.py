@@ -450,3 +450,25 @@ def test_tiny_weights_are_zero_but_log_weights_exact() -> None:
     assert pf.weights[0] == 0.0
     np.testing.assert_allclose(pf.weights[1:], 1 / 3)
     assert pf.log_weights[0] == pytest.approx(-720.0 - np.log(3), rel=1e-12)
+
+
+def test_the_mean_does_not_depend_on_the_blas_thread_count():
+    """OpenBLAS splits dot products of more than 10^4 terms across its threads: a BLAS mean
+    of 12000 one-dimensional particles differed in its last bits between 1 and 2 threads."""
+    import os
+    import subprocess
+    import sys
+
+    script = (
+        "import numpy as np\n"
+        "from eigenwalk.filters import ParticleFilter, UnivariateGrowthModel\n"
+        "pf = ParticleFilter(UnivariateGrowthModel(), 12000, rng=3)\n"
+        "pf.update(np.array([0.4]))\n"
+        "print(pf.x.tobytes().hex())\n")
+    outputs = set()
+    for threads in ("1", "2"):
+        env = {**os.environ, "OPENBLAS_NUM_THREADS": threads, "OMP_NUM_THREADS": threads}
+        done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
+                              env=env, check=True)
+        outputs.add(done.stdout)
+    assert len(outputs) == 1

@@ -579,3 +579,31 @@ def test_an_initial_pose_in_degrees_is_refused(world):
                  RandomWalkTracker(*world, n_particles=10).initial_state):
         with pytest.raises(InputError, match="lfemur.rx is -25, more than a full turn"):
             make(angles, [0.0, 0.9, 0.0], np.zeros(3))
+
+
+def test_a_seeded_tracker_repeats_its_run_and_a_generator_continues():
+    """track() twice on a tracker seeded with an int gave 83.0 and 55.7 mm (a review)."""
+    body = Body.default()
+    camera = Camera.look_at(eye=(0.0, 1.0, 5.0), target=(0.0, 0.9, 0.0), size=(160, 120),
+                            focal=200)
+    frames = _walk_frames(4)
+    pose = (np.zeros(19), np.array([0.0, 0.9, 0.0]), np.zeros(3))
+    for make in (lambda rng: CyclicTracker(small_prior(), body, camera, n_particles=40,
+                                           fps=30, rng=rng, keep_particles=(2,), n_keep=10),
+                 lambda rng: RandomWalkTracker(body, camera, n_particles=40, rng=rng)):
+        seeded = make(7)
+        first = seeded.track(frames, seeded.initial_state(*pose), quiet=True)
+        second = seeded.track(frames, seeded.initial_state(*pose), quiet=True)
+        fresh = make(7)
+        third = fresh.track(frames, fresh.initial_state(*pose), quiet=True)
+        for other in (second, third):
+            np.testing.assert_array_equal(other.states, first.states)
+            np.testing.assert_array_equal(other.ess, first.ess)
+        for frame, kept in first.particle_sets.items():
+            np.testing.assert_array_equal(second.particle_sets[frame].particles,
+                                          kept.particles)
+        streamed = make(np.random.default_rng(7))
+        once = streamed.track(frames, streamed.initial_state(*pose), quiet=True)
+        np.testing.assert_array_equal(once.states, first.states)
+        again = streamed.track(frames, streamed.initial_state(*pose), quiet=True)
+        assert not np.array_equal(again.states, first.states)

@@ -35,9 +35,13 @@ class _Cloud:
         self._mean: np.ndarray | None = None
         self._cov: np.ndarray | None = None
 
+    # The mean by einsum, not BLAS: OpenBLAS splits sums of more than 10^4 terms across
+    # its threads, which made x depend on the thread count in the last bits (and with it
+    # a tracker whose likelihood reads the mean). P keeps the BLAS product, three times
+    # faster than einsum's at N = 10^5.
     def mean(self) -> np.ndarray:
         if self._mean is None:
-            self._mean = (self.weights.w @ self.particles) / self.weights.mass
+            self._mean = np.einsum("n,nd->d", self.weights.w, self.particles) / self.weights.mass
         return self._mean.copy()
 
     def cov(self) -> np.ndarray:

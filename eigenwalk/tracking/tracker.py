@@ -295,6 +295,11 @@ class _Tracker:
         self.n_particles = whole(n_particles)
         self.likelihood = LimbMixtureLikelihood.from_body(body, camera, n_samples, self.rng,
                                                           likelihood)
+        # An int seed, as in scikit-learn, makes every run start from the same state: a
+        # second track() on this tracker repeats the first. A Generator keeps its stream.
+        self._replay = None
+        if isinstance(rng, numbers.Integral) and not isinstance(rng, (bool, np.bool_)):
+            self._replay = (self.rng.bit_generator.state, self._keep_rng.bit_generator.state)
         # checked now rather than at the first start
         as_resampler(resample)
         self.resample = resample
@@ -335,7 +340,9 @@ class _Tracker:
 
     def mean_state(self, particles: np.ndarray, weights: np.ndarray) -> np.ndarray:
         """Weighted mean of a cloud, shape (d,)."""
-        return weights @ particles
+        # einsum, not BLAS: OpenBLAS splits reductions over more than 10^4 terms across
+        # its threads, so that the mean would depend on the thread count in the last bit
+        return np.einsum("n,nd->d", weights, particles)
 
     def _metadata(self) -> dict:
         return {}
@@ -392,6 +399,8 @@ class _Tracker:
         if self.likelihood.params.anchor > 0:
             self.likelihood.set_template(model.limb_transforms(init)[0], frame)
         self.model = model
+        if self._replay is not None:
+            self.rng.bit_generator.state, self._keep_rng.bit_generator.state = self._replay
         self.filter = ParticleFilter(self.model, self.n_particles, resample=self.resample,
                                      ess_threshold=self.ess_threshold, rng=self.rng)
         self._reset_records()
@@ -584,6 +593,10 @@ class CyclicTracker(_Tracker):
         Keep at most this many particles of each kept cloud (a random subset, drawn from
         a stream spawned from ``rng``, so that keeping clouds leaves the track unchanged).
     rng : numpy.random.Generator, int or None
+        Randomness of the surface samples and of the filter. With an int seed every run
+        (:meth:`track` or :meth:`start`) of this tracker starts from the same state, so
+        a second run repeats the first, as in scikit-learn; a Generator is used as it is,
+        so a second run continues its stream.
     reference : {"ancestor", "mean"}
         Which state at t-1 places the likelihood's samples in I_{t-1}: each particle's
         ancestor (the paper) or the posterior mean at t-1 (see
@@ -708,9 +721,9 @@ class CyclicTracker(_Tracker):
     def mean_state(self, particles: np.ndarray, weights: np.ndarray) -> np.ndarray:
         """Weighted mean with a circular mean for the phase."""
         L = self.layout
-        out = weights @ particles
+        out = super().mean_state(particles, weights)
         turn = 2.0 * np.pi / self.prior.n_samples
-        phase = np.angle(weights @ np.exp(1j * turn * particles[:, L.phase]))
+        phase = np.angle(np.einsum("n,n->", weights, np.exp(1j * turn * particles[:, L.phase])))
         out[L.phase] = wrap_into(phase / turn, self.prior.n_samples)
         return out
 
