@@ -315,6 +315,34 @@ def test_prior_format_page_matches_the_files_written(tmp_path):
     assert header["format_version"] == int(re.search(r"format_version (\d+)", text)[1])
 
 
+def test_camera_format_page_matches_the_files_written(tmp_path):
+    import json
+
+    import cv2
+    import numpy as np
+
+    from eigenwalk.body import Camera
+
+    text = (DOCS / "camera_format.rst").read_text(encoding="utf-8")
+    example = json.loads(text.split(".. code-block:: json")[1].split("\n\n.. ")[0])
+    fields = re.findall(r"\* - ``(\w+)``", text.split(".. list-table::")[1])
+    camera = Camera.look_at(eye=(0, 1, 5), target=(0, 1, 0), size=(640, 480), focal=800)
+    camera.save(tmp_path / "cam.json")
+    written = json.loads((tmp_path / "cam.json").read_text())
+    assert sorted(written) == sorted(fields) == sorted(example)
+    assert example["format_version"] == int(re.search(r"format_version (\d+)", text)[1])
+    # the page's example is that camera, and projects as OpenCV does from rvec, tvec
+    loaded = Camera.load(tmp_path / "cam.json")
+    (tmp_path / "example.json").write_text(json.dumps(example))
+    documented = Camera.load(tmp_path / "example.json")
+    for key in ("K", "R", "t"):
+        np.testing.assert_allclose(getattr(documented, key), getattr(loaded, key), atol=1e-12)
+    point = np.array([[0.3, 1.4, -0.5]])
+    rvec, _ = cv2.Rodrigues(documented.R)
+    pixels, _ = cv2.projectPoints(point, rvec, documented.t, documented.K, None)
+    np.testing.assert_allclose(documented.project(point), pixels[:, 0], atol=1e-9)
+
+
 def test_prior_format_reader_example_agrees_with_cyclicprior(tmp_path, monkeypatch):
     import numpy as np
 
