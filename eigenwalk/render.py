@@ -818,12 +818,19 @@ def walk_from_prior(prior, body: Body, n_frames: int,
         speed = stride / period if np.isfinite(stride) and stride > 0 else 1.3 / fps
     if not np.isfinite(speed) or speed < 0:
         raise InputError(f"speed must be a non-negative number of metres per frame, got {speed!r}")
+    # Usain Bolt peaks near 12 m/s: a faster walk is a speed in other units (m/s, say)
+    if speed * fps > 12.0:
+        raise InputError(f"speed is metres per frame: {speed:g} at {fps:g} frames/s is "
+                         f"{speed * fps:g} m/s (for a speed in m/s pass it divided by fps)")
     if pelvis_height is None:
         rest = body.markers(np.zeros(19), np.zeros(3), np.zeros(3))
         pelvis_height = float(-rest[MARKER_NAMES.index("lankle"), 1]) + 0.08
     for value, what in ((heading, "heading"), (pelvis_height, "pelvis_height")):
         if not np.isfinite(real(value)):
             raise InputError(f"{what} must be a finite number, got {value!r}")
+    if abs(heading) > 2 * np.pi:
+        raise InputError(f"heading must be radians, got {heading!r}, more than a full turn "
+                         f"(degrees?)")
     if np.shape(start) != (2,) or not all(np.isfinite(real(v)) for v in start):
         raise InputError(f"start must be two finite numbers (x, z) in metres, got {start!r}")
     direction = np.array([np.sin(heading), 0.0, np.cos(heading)])

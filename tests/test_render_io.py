@@ -177,7 +177,10 @@ def test_walk_from_prior_moves_along_its_heading():
     for bad, message in (({"heading": np.nan}, "heading must be a finite number"),
                          ({"pelvis_height": np.inf}, "pelvis_height must be a finite"),
                          ({"start": (0.0, np.nan)}, "start must be two finite numbers"),
-                         ({"start": (0.0, 1.0, 2.0)}, "start must be two finite numbers")):
+                         ({"start": (0.0, 1.0, 2.0)}, "start must be two finite numbers"),
+                         # degrees and metres per second, which passed silently
+                         ({"heading": 90.0}, "heading must be radians, got 90.0"),
+                         ({"speed": 1.3}, "1.3 at 120 frames/s is 156 m/s")):
         with pytest.raises(InputError, match=message):
             walk_from_prior(FakePrior(), body, 5, **bad)
 

@@ -148,7 +148,7 @@ def run(args: argparse.Namespace) -> int:
         body = Body.from_asf(args.asf) if args.asf is not None else Body.default()
         n_frames = (240 if args.frames is None else args.frames) * args.step + args.start
         heading = 90.0 if args.heading is None else args.heading
-        motion = walk_from_prior(prior, body, n_frames, rng, heading=np.radians(heading))
+        motion = walk_from_prior(prior, body, n_frames, rng, heading=np.radians(heading % 360.0))
     if args.camera is not None:
         if args.focal is not None:
             raise InputError("--focal sets the default camera's focal length; the camera of "
