@@ -136,6 +136,29 @@ def test_rebuilt_model_is_the_model_that_tracked(cli_run, world):
                          - model.log_likelihood(*args, **kwargs))) > 1e-3
 
 
+def test_rebuilt_dynamics_are_the_ones_a_run_used_at_its_rate(cli_run):
+    """Settings are stored with the rate they are for. A file written before that (no
+    "fps" in its dynamics) used them per video frame as they were: at 120 frames/s they
+    were rebuilt converted, with an 8 times narrower speed noise (a review found)."""
+    from eigenwalk.tracking import CyclicParams
+
+    paths, result = cli_run
+    common = dict(prior_path=str(paths["prior.npz"]), camera_path=str(paths["camera.json"]),
+                  skeleton_path=None)
+    fast = CyclicParams().at_frame_rate(120)
+    stored = {k: getattr(fast, k) for k in fast.__dataclass_fields__}
+    new = TrackResult(**{**result.__dict__, "metadata": {
+        **result.metadata, "fps": 120.0, "dynamics": stored}})
+    assert rebuild_model(new, **common).dynamics.params == fast
+    old_values = {k: v for k, v in result.metadata["dynamics"].items() if k != "fps"}
+    old = TrackResult(**{**result.__dict__, "metadata": {
+        **result.metadata, "fps": 120.0, "dynamics": old_values}})
+    rebuilt = rebuild_model(old, **common).dynamics.params
+    assert rebuilt.fps == 120.0
+    assert (rebuilt.eps, rebuilt.phase_std, rebuilt.speed_std) == (
+        CyclicParams().eps, CyclicParams().phase_std, CyclicParams().speed_std)
+
+
 def test_cli_writes_json_and_plot(cli_run, tmp_path):
     paths, result = cli_run
     out, plot = tmp_path / "check.json", tmp_path / "check.png"

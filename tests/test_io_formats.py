@@ -215,6 +215,10 @@ def test_motion_files_in_other_units_are_refused(tmp_path, seq):
     (tmp_path / "deg.csv").write_text(text.replace('"units": "radians;', '"units": "degrees;'))
     with pytest.raises(ParseError, match=r"deg\.csv:1: the header states units 'degrees"):
         read_csv(tmp_path / "deg.csv")
+    # a header that says radians in its own words is read
+    (tmp_path / "rad.csv").write_text(text.replace(
+        '"units": "radians; metres for .tx/.ty/.tz columns"', '"units": "Radians "'))
+    _same(read_csv(tmp_path / "rad.csv"), seq)
     header = json.loads(np.load(save_npz(tmp_path / "m.npz", seq))["header"][()])
     header["units"] = "degrees"
     np.savez(tmp_path / "deg.npz", angles=seq.angles, names=np.array(seq.names),

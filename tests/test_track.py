@@ -607,3 +607,17 @@ def test_a_seeded_tracker_repeats_its_run_and_a_generator_continues():
         np.testing.assert_array_equal(once.states, first.states)
         again = streamed.track(frames, streamed.initial_state(*pose), quiet=True)
         assert not np.array_equal(again.states, first.states)
+
+
+def test_a_dark_uint8_frame_is_tracked(world):
+    """A frame of 0s and 1s (a dark or dropped frame) is grey levels: the trackers convert
+    frames to floats, and the check for intensities in [0, 1] refused it there."""
+    tracker = CyclicTracker(small_prior(), *world, n_particles=20, fps=30, rng=0,
+                            likelihood=LikelihoodParams(anchor=0.5))
+    frames = _walk_frames(4)
+    frames[2] = frames[2] > 128
+    pose = (np.zeros(19), np.array([0.0, 0.9, 0.0]), np.zeros(3))
+    result = tracker.track(frames, tracker.initial_state(*pose), quiet=True)
+    assert np.isfinite(result.log_likelihood).all()
+    with pytest.raises(InputError, match="0-255 scale"):
+        tracker.track(frames / 255.0, tracker.initial_state(*pose), quiet=True)

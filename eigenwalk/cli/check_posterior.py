@@ -191,9 +191,13 @@ def rebuild_model(result: Any, *, prior_path: str | None, camera_path: str,
                              "metadata has no 'prior')")
         from ..prior import CyclicPrior
 
+        dynamics = metadata.get("dynamics")
+        if isinstance(dynamics, dict) and "fps" not in dynamics and metadata.get("fps"):
+            # Written before the settings stated their rate: they were used per frame of
+            # the video as they are, so they are at its rate and nothing is converted.
+            dynamics = {**dynamics, "fps": metadata["fps"]}
         tracker = CyclicTracker(CyclicPrior.load(prior_path), body, camera,
-                                params=_params(CyclicParams, metadata.get("dynamics"),
-                                               "dynamics"),
+                                params=_params(CyclicParams, dynamics, "dynamics"),
                                 fps=metadata.get("fps"),
                                 stride_length=metadata.get("stride_length"),
                                 root_swing=metadata.get("root_swing"), **common)

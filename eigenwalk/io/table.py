@@ -49,9 +49,10 @@ def _metadata(seq: MotionSequence) -> dict:
 
 
 def check_units(units, path, line: int | None = None) -> None:
-    """Refuse a motion file whose header states other units than :data:`MOTION_UNITS`
-    (None, a header without the field, is accepted)."""
-    if units is not None and units != MOTION_UNITS:
+    """Refuse a motion file whose header states angles in other units than radians (the
+    text of :data:`MOTION_UNITS` starts with them; None, no such field, is accepted)."""
+    if units is not None and not (isinstance(units, str)
+                                  and units.strip().lower().startswith(("radian", "rad;"))):
         raise ParseError(f"the header states units {units!r}; eigenwalk reads "
                          f"{MOTION_UNITS!r} (convert the angles to radians first)", path, line)
 

@@ -201,7 +201,7 @@ def check_frame(frame, size: tuple[int, int], name: str = "frame") -> np.ndarray
     ----------
     frame : ndarray, shape (H, W)
         uint8 (0-255) or floating grey levels on the same scale (floats all within
-        (0, 1] are refused: intensities, not grey levels).
+        (0, 1], not all whole, are refused: intensities, not grey levels).
     size : (int, int)
         Expected (width, height), the camera's image size.
     name : str
@@ -228,8 +228,10 @@ def check_frame(frame, size: tuple[int, int], name: str = "frame") -> np.ndarray
     if frame.dtype != np.uint8:
         top = float(out.max())
         # sigma and the other settings are in grey levels of 0-255: intensities in [0, 1]
-        # would make the image term vanish and leave the prior alone, silently
-        if 0.0 < top <= 1.0:
+        # would make the image term vanish and leave the prior alone, silently. Whole
+        # levels 0 and 1 are a dark frame of grey levels (a uint8 frame the trackers
+        # have converted already), not intensities.
+        if 0.0 < top <= 1.0 and not np.all(out == np.round(out)):
             raise InputError(f"{name} holds floats up to {top:g}: grey levels must be on the "
                              f"0-255 scale (multiply intensities in [0, 1] by 255)")
     return out
