@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import json
 import os
+import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -893,8 +894,14 @@ def camera_for_walk(translation: np.ndarray, size: Sequence[int] = (640, 480),
 
 # -- files ----------------------------------------------------------------------------------
 
+def _opencv_path(path: str | os.PathLike) -> str:
+    """The absolute path OpenCV should be given: FFmpeg reads a relative name with a
+    colon, ``cam1:walk.avi`` or ``2024-05-01T10:22:18.mp4``, as a protocol and fails."""
+    return os.fspath(Path(path).resolve())
+
+
 def check_video_output(path: str | os.PathLike, size: tuple[int, int],
-                       codec: str | None = None) -> str:
+                       codec: str | None = None, fps: float = 30.0) -> str:
     """Refuse a video :func:`write_video` could not write, before any frame is made.
 
     Parameters
@@ -906,6 +913,8 @@ def check_video_output(path: str | os.PathLike, size: tuple[int, int],
         sizes down, so the video would not match its camera).
     codec : str, optional
         FourCC; None picks the default of :func:`write_video`.
+    fps : float
+        The frame rate it will be written at (MPEG-4 takes at most 65535).
 
     Returns
     -------
@@ -934,9 +943,13 @@ def check_video_output(path: str | os.PathLike, size: tuple[int, int],
         raise InputError(f"the folder of {str(path)!r} does not exist")
     # Whether OpenCV writes this container with this codec is known only by trying: a
     # writer opened on a scratch file beside the target, removed at once.
+    rate = real(fps)
+    if not (np.isfinite(rate) and rate > 0):
+        raise InputError(f"the frame rate of {str(path)!r} must be a positive number of "
+                         f"frames/s, got {fps!r}")
     probe = Path(path).parent / f".eigenwalk-probe-{os.getpid()}{Path(path).suffix}"
     try:
-        writer = cv2.VideoWriter(str(probe), cv2.VideoWriter_fourcc(*codec), 30.0,
+        writer = cv2.VideoWriter(_opencv_path(probe), cv2.VideoWriter_fourcc(*codec), rate,
                                  (width, height), True)
         opened = writer.isOpened()
         writer.release()
@@ -967,8 +980,8 @@ def write_video(path: str | os.PathLike, frames: np.ndarray, fps: float,
         raise InputError(f"frames must be a non-empty uint8 array (T, H, W[, 3]), got "
                          f"{frames.dtype} {frames.shape}")
     height, width = frames.shape[1:3]
-    codec = check_video_output(path, (width, height), codec)
-    writer = cv2.VideoWriter(str(path), cv2.VideoWriter_fourcc(*codec), float(fps),
+    codec = check_video_output(path, (width, height), codec, fps)
+    writer = cv2.VideoWriter(_opencv_path(path), cv2.VideoWriter_fourcc(*codec), float(fps),
                              (width, height), True)
     if not writer.isOpened():
         raise InputError(f"OpenCV cannot write {str(path)!r} with codec {codec!r}")
@@ -998,19 +1011,26 @@ def read_video(path: str | os.PathLike,
     -------
     frames : ndarray, uint8
     fps : float or None
-        The video's frame rate; None for arrays, which record none.
+        The frame rate the container states; None for arrays, which record none, and for
+        a container stating none that is positive and finite.
+
+    Warns
+    -----
+    UserWarning
+        When fewer frames decode than the container states.
     """
     path = Path(path)
     if not path.is_file():
         raise InputError(f"video {str(path)!r} does not exist")
     if path.suffix.lower() in (".npy", ".npz"):
         return _frames_from_array(path, colour), None
-    capture = cv2.VideoCapture(str(path))
+    capture = cv2.VideoCapture(_opencv_path(path))
     if not capture.isOpened():
         raise ParseError("OpenCV cannot open this video", path=path)
     frames = []
     try:
         fps = float(capture.get(cv2.CAP_PROP_FPS))
+        stated = int(capture.get(cv2.CAP_PROP_FRAME_COUNT))
         while True:
             ok, frame = capture.read()
             if not ok:
@@ -1021,7 +1041,11 @@ def read_video(path: str | os.PathLike,
         capture.release()
     if not frames:
         raise ParseError("the video has no readable frames", path=path)
-    return np.stack(frames), fps
+    if stated > len(frames):
+        # decoding stops at the first frame it cannot read: a damaged or truncated file
+        warnings.warn(f"{path}: {len(frames)} frames decoded of the {stated} the container "
+                      f"states (damaged or truncated?)", UserWarning, stacklevel=2)
+    return np.stack(frames), (fps if np.isfinite(fps) and fps > 0 else None)
 
 
 def _frames_from_array(path: Path, colour: bool) -> np.ndarray:

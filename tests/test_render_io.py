@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import warnings
 
 import cv2
 import numpy as np
@@ -103,6 +104,9 @@ def test_truth_file_errors(tmp_path):
                                                   0, 255).astype(np.uint8))
     with pytest.raises(InputError, match="uint8"):
         write_video(tmp_path / "x.avi", np.zeros((2, 4, 4)), 30)
+    for bad in (0, -5, float("nan")):
+        with pytest.raises(InputError, match="frame rate .* positive number"):
+            write_video(tmp_path / "x.avi", np.zeros((2, 4, 4), dtype=np.uint8), bad)
     # encoders round odd sizes down: such a video would not match its camera
     with pytest.raises(InputError, match="even width and height, got 5x4"):
         write_video(tmp_path / "x.avi", np.zeros((2, 4, 5), dtype=np.uint8), 30)
@@ -233,3 +237,21 @@ def test_walk_from_prior_at_another_frame_rate_keeps_the_gait_in_seconds():
     neck = walk.column("upperneck.rx")
     np.testing.assert_allclose(neck[25:], neck[:-25], atol=1e-9)
     assert np.abs(neck[12:] - neck[:-12]).max() > 0.1  # not a shorter period
+
+
+def test_a_truncated_video_is_warned_about(tmp_path):
+    """Decoding stops at the first frame it cannot read: half a file gave half the frames
+    without a word (a review)."""
+    frames = np.random.default_rng(1).integers(0, 256, (40, 48, 64), dtype=np.uint8)
+    path = tmp_path / "walk.avi"
+    write_video(path, frames, 30.0, codec="MJPG")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        whole, fps = read_video(path)
+    assert len(whole) == 40 and fps == 30.0
+    data = path.read_bytes()
+    cut = tmp_path / "cut.avi"
+    cut.write_bytes(data[: len(data) // 2])
+    with pytest.warns(UserWarning, match=r"frames decoded of the 40 the container states"):
+        part, _ = read_video(cut)
+    assert 0 < len(part) < 40

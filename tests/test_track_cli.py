@@ -344,3 +344,30 @@ def test_options_of_absent_options_are_refused(files, tmp_path, capsys, extra, m
                  "--particles", "10", "--out", str(tmp_path / "t.json"), "--quiet",
                  *extra]) == 2
     assert message in capsys.readouterr().err
+
+
+def test_track_notes_a_doubtful_frame_rate(files, tmp_path, capsys, monkeypatch):
+    """A container's rate was used unchecked: a 30 fps walk stated at 1000 fps (as
+    browsers' WebM files are) tracked at 866 mm against 71, silently (a review)."""
+    from eigenwalk.render import write_video
+
+    folder, rendering = files
+    monkeypatch.chdir(tmp_path)
+    # a relative name with a colon: FFmpeg took "cam1:" for a protocol and failed
+    write_video("cam1:walk.avi", rendering.frames, 1000.0, codec="FFV1")
+    common = ["--prior", str(folder / "prior.npz"), "--camera", str(folder / "cam.json"),
+              "--particles", "10", "--quiet", "--out", str(tmp_path / "t.json")]
+    assert main(["track", "cam1:walk.avi", "--init", str(folder / "truth.json"),
+                 *common]) == 0
+    assert ("states 1000 frames/s but " + str(folder / "truth.json") + " 30"
+            in capsys.readouterr().err)
+    init = tmp_path / "init.json"
+    truth = json.loads((folder / "truth.json").read_text())
+    init.write_text(json.dumps({k: truth[k][0] for k in ("angles", "translation",
+                                                          "rotation")}))
+    assert main(["track", "cam1:walk.avi", "--init", str(init), *common]) == 0
+    assert "states 1000 frames/s, no camera's rate" in capsys.readouterr().err
+    assert TrackResult.load(tmp_path / "t.json").metadata["video_fps"] == 1000.0
+    assert main(["track", "cam1:walk.avi", "--init", str(init), "--fps", "30",
+                 *common]) == 0
+    assert "note" not in capsys.readouterr().err

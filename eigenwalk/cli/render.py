@@ -165,7 +165,7 @@ def run(args: argparse.Namespace) -> int:
             raise InputError(f"--start {args.start} is beyond the motion's "
                              f"{motion.n_frames} frames")
         camera = camera_for_walk(translation, size=size or (640, 480), focal=args.focal)
-    check_video_output(args.out, camera.size, args.codec)
+    check_video_output(args.out, camera.size, args.codec, motion.fps / args.step)
     began = time.perf_counter()
     rendering = render_walk(motion, body, camera, background=args.background, rng=rng,
                             frames=args.frames, start=args.start, step=args.step,

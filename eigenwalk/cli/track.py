@@ -84,6 +84,30 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
 
 
+def _frame_rate(args, video_fps: float | None, init_data, fallback: float,
+                fallback_what: str) -> float:
+    """The video's frame rate: --fps, else the file's, else that of a truth file given
+    to --init, else ``fallback``; a note on stderr says when it is a guess or doubtful."""
+    if args.fps is not None:
+        return float(args.fps)
+    # a frame array (.npy) has no rate; the truth file given to --init may state it
+    init_fps = _truth_fps(init_data)
+    if not video_fps:
+        source = (f"the rate of {args.init}, {init_fps:g}" if init_fps
+                  else f"{fallback_what} {fallback:g}")
+        print(f"note: {args.video} states no frame rate and --fps is not given: "
+              f"tracking at {source} frames/s", file=sys.stderr)
+        return float(init_fps or fallback)
+    if init_fps and abs(video_fps - init_fps) > 0.01 * init_fps:
+        print(f"note: {args.video} states {video_fps:g} frames/s but {args.init} "
+              f"{init_fps:g}; tracking at the video's (give --fps to choose)", file=sys.stderr)
+    elif not 1.0 <= video_fps <= 240.0:
+        # browsers' WebM files state 1000, for one
+        print(f"note: {args.video} states {video_fps:g} frames/s, no camera's rate; "
+              f"tracking at it (give --fps for the true rate)", file=sys.stderr)
+    return float(video_fps)
+
+
 def _truth_fps(data) -> float | None:
     """The frame rate a truth file given to ``--init`` states (None for a pose file)."""
     fps = data.get("fps") if isinstance(data, dict) and "camera" in data else None
@@ -223,6 +247,8 @@ def run(args: argparse.Namespace) -> int:
     if args.background_weight is not None and args.background is None:
         raise InputError("--background-weight applies to the background term only: give "
                          "--background IMG|median too")
+    if args.model == "cyclic" and not args.prior:
+        raise InputError("--prior is required with --model cyclic")
     frames, video_fps = read_video(args.video)
     camera = Camera.load(args.camera)
     if frames.shape[1:3] != (camera.size[1], camera.size[0]):
@@ -230,7 +256,7 @@ def run(args: argparse.Namespace) -> int:
                          f"pixels but the camera {args.camera} is {camera.size[0]}x"
                          f"{camera.size[1]}")
     if args.overlay:
-        check_video_output(args.overlay, camera.size)
+        check_video_output(args.overlay, camera.size, fps=args.fps or video_fps or 30.0)
     outside = sorted(k for k in args.keep_particles if not 0 <= k < len(frames))
     if outside:
         raise InputError(f"--keep-particles {outside}: the video has frames 0 to "
@@ -256,24 +282,15 @@ def run(args: argparse.Namespace) -> int:
     if args.no_root_swing and args.model != "cyclic":
         raise InputError("--no-root-swing applies to --model cyclic only")
     if args.model == "cyclic":
-        if not args.prior:
-            raise InputError("--prior is required with --model cyclic")
         from ..prior import CyclicPrior
 
         prior = CyclicPrior.load(args.prior)
-        # a frame array (.npy) has no rate; the truth file given to --init may state it
-        init_fps = _truth_fps(init_data)
-        fps = args.fps or video_fps or init_fps or prior.fps
-        if args.fps is None and not video_fps:
-            source = (f"the rate of {args.init}, {init_fps:g}" if init_fps
-                      else f"the prior's {prior.fps:g}")
-            print(f"note: {args.video} states no frame rate and --fps is not given: "
-                  f"tracking at {source} frames/s", file=sys.stderr)
+        fps = _frame_rate(args, video_fps, init_data, prior.fps, "the prior's")
         tracker = CyclicTracker(prior, body, camera, fps=fps,
                                 root_swing=False if args.no_root_swing else None, **common)
         init = tracker.initial_state(angles, translation, rotation)
     else:
-        fps = args.fps or video_fps or _truth_fps(init_data) or 30.0
+        fps = _frame_rate(args, video_fps, init_data, 30.0, "the random walks'")
         tracker = RandomWalkTracker(body, camera, fps=fps, **common)
         init = tracker.initial_state(angles, translation, rotation)
     bar = _bar(len(frames) - 1, args.quiet)
