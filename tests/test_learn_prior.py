@@ -177,3 +177,22 @@ def test_angles_in_degrees_are_refused_before_learning():
     moved = [MotionSequence(w.angles + np.r_[100.0, 0, 100.0, 0, 20.0, 0, np.zeros(19)],
                             w.names, fps=w.fps) for w in walks]
     learn_prior(moved, quiet=True)
+
+
+def test_wrapped_duplicated_and_outlying_sequences_are_warned_about():
+    """Each went into the prior silently (a review measured a wrapped hip's mean cycle
+    0.83 rad wrong, and doubled periods from standing starts)."""
+    walks = synthetic_walks(2, 2, rng=6)
+    column = walks[0].names.index("lfemur.rx")
+    wrapped = walks[0].angles.copy()
+    wrapped[:, column] = np.angle(np.exp(1j * (wrapped[:, column] + np.pi)))
+    bent = MotionSequence(wrapped, walks[0].names, fps=120, subject="s09", trial="01")
+    with pytest.warns(UserWarning, match=r"s09_01.*lfemur\.rx jump\(s\) by more than pi"):
+        learn_prior([bent, *walks[1:]], quiet=True)
+    with pytest.warns(UserWarning, match="has the same values as"):
+        learn_prior([*walks, walks[2]], quiet=True)
+    slow = synthetic_walks(1, 1, rng=7, period=(240.0, 250.0), n_frames=(600, 600))[0]
+    slow = MotionSequence(slow.angles, slow.names, fps=120, subject="s08", trial="02")
+    with pytest.warns(UserWarning, match=r"s08_02: period 2\d\d frames against the set's "
+                                         r"median 1\d\d"):
+        learn_prior([*walks, slow], quiet=True)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import warnings
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
@@ -214,6 +215,47 @@ def _check_radians(seqs: Sequence[MotionSequence]) -> None:
                              f"radians (degrees?)")
 
 
+def _warn_wraps(seqs: Sequence[MotionSequence]) -> None:
+    """Warn about columns that jump by more than pi between frames: an angle wrapping
+    between +pi and -pi, which the folding and the FPCA take for motion (a hip angle
+    wrapped around pi had its mean cycle wrong by 0.83 rad, a review measured)."""
+    for seq in seqs:
+        with np.errstate(invalid="ignore"):
+            jumps = np.abs(np.diff(seq.angles, axis=0)) > np.pi
+        wrapped = [seq.names[j] for j in np.flatnonzero(jumps.any(axis=0))]
+        if wrapped:
+            warnings.warn(f"{seq.describe()}: {', '.join(wrapped)} jump(s) by more than pi "
+                          f"between frames, an angle wrapping between +pi and -pi; unwrap "
+                          f"it (numpy.unwrap) or leave the column out", UserWarning,
+                          stacklevel=4)
+
+
+def _warn_duplicates(seqs: Sequence[MotionSequence]) -> None:
+    """Warn about sequences with identical values: a trial given twice weighs twice."""
+    seen: dict[bytes, str] = {}
+    for seq in seqs:
+        key = seq.angles.tobytes() + str(seq.angles.shape).encode()
+        if key in seen:
+            warnings.warn(f"{seq.describe()} has the same values as {seen[key]}: a trial "
+                          f"given twice counts twice in the model", UserWarning, stacklevel=4)
+        else:
+            seen[key] = seq.describe()
+
+
+def _warn_period_outliers(seqs: Sequence[MotionSequence], periods: Sequence[int]) -> None:
+    """Warn about periods near twice or half the set's median: a doubled estimate (a
+    standing start or stop makes a multiple fold well) or a different motion."""
+    if len(periods) < 3:
+        return
+    middle = float(np.median(periods))
+    for seq, period in zip(seqs, periods):
+        if not 0.6 * middle <= period <= 1.7 * middle:
+            warnings.warn(f"{seq.describe()}: period {period} frames against the set's "
+                          f"median {middle:g}; a standing start or stop, a turn or another "
+                          f"motion can give a multiple or a fraction of the cycle: trim the "
+                          f"sequence or leave it out", UserWarning, stacklevel=4)
+
+
 def _frame_rate(seqs: Sequence[MotionSequence]) -> float:
     """The one frame rate of ``seqs`` (periods are in frames: mixed rates are an error)."""
     rates = sorted({s.fps for s in seqs})
@@ -275,9 +317,12 @@ def fit_model(seqs: Sequence[MotionSequence], n_components: int = 5,
     candidates = candidates_for(seqs, periods)
     selected = [seq.select(columns) for seq in seqs]
     _check_radians(selected)
+    _warn_wraps(selected)
+    _warn_duplicates(selected)
     estimates = [estimate_period(seq, candidates)
                  for seq in progress(selected, "periods", quiet=quiet, unit="seq")]
     found = [e.period for e in estimates]
+    _warn_period_outliers(selected, found)
     alignment = None
     for _ in progress(range(1), "align", quiet=quiet):
         alignment = align(selected, found, n_knots=n_knots, tol=tol)
