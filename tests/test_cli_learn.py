@@ -285,3 +285,24 @@ def test_learn_reads_amc_files_at_the_rate_given(cmu_dir, tmp_path):
     periods = [s["period"] for s in prior.metadata["report"]["sequences"]]
     expected = [s["period"] / 4 for s in full.metadata["report"]["sequences"]]
     np.testing.assert_allclose(periods, expected, atol=1.0)
+
+
+def test_learn_and_fill_take_the_columns_to_model(walk_files, tmp_path, capsys):
+    folder, _ = walk_files
+    legs = "lfemur.rx,ltibia.rx,rfemur.rx,rtibia.rx"
+    out = tmp_path / "legs.npz"
+    assert main(["learn", str(folder), "--columns", legs, "--components", "2",
+                 "--out", str(out), "--quiet"]) == 0
+    assert CyclicPrior.load(out).names == tuple(legs.split(","))
+    assert main(["fill", str(folder), "--columns", legs, "--components", "2",
+                 "--out", str(tmp_path / "filled"), "--quiet"]) == 0
+    filled = read_csv(tmp_path / "filled" / "walk0.csv")
+    assert not np.isnan(filled.select(legs.split(",")).angles).any()
+    # the other columns were not modelled, so they keep their gaps
+    assert np.isnan(filled.select(["lhumerus.rx"]).angles).any()
+    assert main(["learn", str(folder), "--columns", "lfemur.rx,nope.rx", "--out",
+                 str(tmp_path / "x.npz"), "--quiet"]) == 2
+    assert "nope.rx" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        main(["learn", str(folder), "--columns", "lfemur.rx,,", "--out", "x.npz"])
+    assert "names separated by commas" in capsys.readouterr().err

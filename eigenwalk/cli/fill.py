@@ -74,7 +74,8 @@ def run(args: argparse.Namespace) -> int:
         raise InputError(f"--out {str(out)!r} would overwrite the input(s) {overwritten} "
                          f"with their filled copies; give another folder")
     out.mkdir(parents=True, exist_ok=True)
-    filled = fill_missing(seqs, args.components, args.periods, blend=args.blend,
+    filled = fill_missing(seqs, args.components, args.periods, columns=args.columns,
+                          blend=args.blend,
                           quiet=True if args.quiet else None)
     total = 0
     for target, before, after in zip(targets, seqs, filled):

@@ -53,6 +53,14 @@ def parse_periods(text: str) -> range:
     return range(low, high + 1)
 
 
+def _columns_argument(text: str) -> tuple[str, ...]:
+    names = tuple(name.strip() for name in text.split(","))
+    if not all(names):
+        raise argparse.ArgumentTypeError(f"--columns must be names separated by commas, "
+                                         f"got {text!r}")
+    return names
+
+
 def _periods_argument(text: str) -> range:
     try:
         return parse_periods(text)
@@ -207,6 +215,11 @@ def add_model_arguments(parser: argparse.ArgumentParser) -> None:
                              "(default: 0.42-2.08 s at the data's frame rate, 50:250 at "
                              "120 fps and 13:62 at 30 fps); a sequence uses those with two "
                              "full cycles in it")
+    parser.add_argument("--columns", type=_columns_argument, default=None,
+                        metavar="NAME,...",
+                        help="comma-separated columns to learn (not set: the 19 CMU body "
+                             "angles when every file has them, else every angle column "
+                             "but the root's, BVH hand and finger channels included)")
     parser.add_argument("--components", type=positive_int, default=5, metavar="Q",
                         help="number of eigencurves q (>= 1)")
     parser.add_argument("--label", default=None,
@@ -270,11 +283,11 @@ def run(args: argparse.Namespace) -> int:
     if args.plots and Path(args.plots).exists() and not Path(args.plots).is_dir():
         raise InputError(f"--plots {args.plots!r} is a file; give a folder")
     seqs, skipped = read_inputs(args, NAME, outputs=(args.out, args.report))
-    columns, swing = None, {}
+    columns, swing = args.columns, {}
     if args.root_swing:
         from ..learn.swing import SWING_WINDOW
 
-        seqs, columns = with_root_swing(seqs, window=SWING_WINDOW)
+        seqs, columns = with_root_swing(seqs, columns, window=SWING_WINDOW)
         swing = {"root_swing": True, "swing_window": SWING_WINDOW}
     periods = candidates_for(seqs, args.periods)
     model = fit_model(seqs, args.components, periods, columns=columns,
