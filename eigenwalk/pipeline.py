@@ -168,7 +168,7 @@ def run_tracking_demo(out: str | PathLike, *, n_frames: int = 60, n_particles: i
     from .render import render_walk, write_truth
     from .tracking import CyclicTracker, LikelihoodParams, RandomWalkTracker
     from .render import write_video
-    from .tracking.overlay import draw_overlay
+    from .tracking.overlay import iter_overlay
 
     if whole(n_frames) is None or n_frames < 2:
         raise InputError(f"n_frames must be an integer >= 2, got {n_frames!r}")
@@ -226,7 +226,7 @@ def run_tracking_demo(out: str | PathLike, *, n_frames: int = 60, n_particles: i
     began = time.perf_counter()
     mean = results["cyclic"]
     transforms = body.limb_transforms(mean.angles, mean.translation, mean.rotation)
-    write_video(out / "overlay.avi", draw_overlay(rendering.frames, transforms,
+    write_video(out / "overlay.avi", iter_overlay(rendering.frames, transforms,
                                                   body.limb_lengths, body.limb_radii, camera),
                 rendering.fps)
     _plot(out / "error.png", {name: e.marker_mm for name, e in evaluations.items()},

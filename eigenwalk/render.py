@@ -17,6 +17,7 @@ and :func:`write_truth` / :func:`read_truth` put both on disk (an MJPG ``.avi`` 
 
 from __future__ import annotations
 
+import itertools
 import json
 import os
 import warnings
@@ -969,24 +970,42 @@ def write_video(path: str | os.PathLike, frames: np.ndarray, fps: float,
     path : str or path-like
         Output file, e.g. ``walk.avi`` (MJPG in AVI) or ``walk.mp4`` (MPEG-4 part 2);
         both play in common players.
-    frames : ndarray, uint8, shape (T, H, W) or (T, H, W, 3) (RGB)
+    frames : ndarray, uint8, shape (T, H, W) or (T, H, W, 3) (RGB), or an iterable of
+        such (H, W) or (H, W, 3) frames
+        An iterable (e.g. :func:`~eigenwalk.tracking.overlay.iter_overlay`) is written
+        frame by frame, so that a long video need not be held in memory.
     fps : float
     codec : str, optional
         FourCC; default ``"mp4v"`` for ``.mp4`` and ``"MJPG"`` (lossy) otherwise;
         ``"FFV1"`` in ``.avi`` is lossless where OpenCV's FFmpeg has it.
     """
-    frames = np.asarray(frames)
-    if frames.dtype != np.uint8 or frames.ndim not in (3, 4) or len(frames) == 0:
-        raise InputError(f"frames must be a non-empty uint8 array (T, H, W[, 3]), got "
-                         f"{frames.dtype} {frames.shape}")
-    height, width = frames.shape[1:3]
+    if isinstance(frames, np.ndarray):
+        if frames.dtype != np.uint8 or frames.ndim not in (3, 4) or len(frames) == 0:
+            raise InputError(f"frames must be a non-empty uint8 array (T, H, W[, 3]), got "
+                             f"{frames.dtype} {frames.shape}")
+        stream = iter(frames)
+    else:
+        stream = iter(frames)
+    first = next(stream, None)
+    if first is None:
+        raise InputError("frames is empty: a video needs at least one frame")
+    first = np.asarray(first)
+    if first.dtype != np.uint8 or first.ndim not in (2, 3) or \
+            (first.ndim == 3 and first.shape[2] != 3):
+        raise InputError(f"frames must be uint8 (H, W) or (H, W, 3) images, got "
+                         f"{first.dtype} {first.shape}")
+    height, width = first.shape[:2]
     codec = check_video_output(path, (width, height), codec, fps)
     writer = cv2.VideoWriter(_opencv_path(path), cv2.VideoWriter_fourcc(*codec), float(fps),
                              (width, height), True)
     if not writer.isOpened():
         raise InputError(f"OpenCV cannot write {str(path)!r} with codec {codec!r}")
     try:
-        for frame in frames:
+        for index, frame in enumerate(itertools.chain([first], stream)):
+            frame = np.asarray(frame)
+            if frame.shape != first.shape or frame.dtype != np.uint8:
+                raise InputError(f"frame {index} is {frame.dtype} {frame.shape}, the first "
+                                 f"was {first.dtype} {first.shape}")
             if frame.ndim == 2:
                 writer.write(cv2.cvtColor(frame, cv2.COLOR_GRAY2BGR))
             else:

@@ -255,3 +255,21 @@ def test_a_truncated_video_is_warned_about(tmp_path):
     with pytest.warns(UserWarning, match=r"frames decoded of the 40 the container states"):
         part, _ = read_video(cut)
     assert 0 < len(part) < 40
+
+
+def test_write_video_takes_frames_one_at_a_time(tmp_path):
+    """An iterable is written frame by frame (a five-minute overlay drawn at once took
+    three times the grey video's memory, some 8 GB at 640x480)."""
+    frames = np.random.default_rng(2).integers(0, 256, (5, 24, 32), dtype=np.uint8)
+    write_video(tmp_path / "array.avi", frames, 25.0, codec="FFV1")
+    write_video(tmp_path / "stream.avi", (f for f in frames), 25.0, codec="FFV1")
+    for name in ("array.avi", "stream.avi"):
+        back, fps = read_video(tmp_path / name)
+        np.testing.assert_array_equal(back, frames)
+        assert fps == 25.0
+    with pytest.raises(InputError, match="frames is empty"):
+        write_video(tmp_path / "e.avi", iter([]), 25.0)
+    with pytest.raises(InputError, match="frame 2 is uint8 \\(24, 30\\), the first was"):
+        write_video(tmp_path / "m.avi", [frames[0], frames[1], frames[2][:, :30]], 25.0)
+    with pytest.raises(InputError, match="uint8 \\(H, W\\) or \\(H, W, 3\\)"):
+        write_video(tmp_path / "f.avi", [frames[0].astype(float)], 25.0)

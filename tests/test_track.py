@@ -499,7 +499,7 @@ def test_track_file_fields_are_checked(world, tmp_path, edit, message):
 
 
 def test_overlay_skips_limbs_behind_the_camera(world):
-    from eigenwalk.tracking.overlay import draw_overlay, limb_outlines
+    from eigenwalk.tracking.overlay import draw_overlay, iter_overlay, limb_outlines
 
     body, camera = world                    # at z = 5, looking towards -z
     behind = body.limb_transforms(np.zeros(19), [0, 0.9, 8.0], [0, 1.5, 0])
@@ -509,8 +509,15 @@ def test_overlay_skips_limbs_behind_the_camera(world):
     assert draw_overlay(frames, behind[None], body.limb_lengths, body.limb_radii,
                         camera).max() == 0
     ahead = body.limb_transforms(np.zeros(19), [0, 0.9, 0.0], [0, 1.5, 0])
-    assert draw_overlay(frames, ahead[None], body.limb_lengths, body.limb_radii,
-                        camera).max() > 0
+    drawn = draw_overlay(frames, ahead[None], body.limb_lengths, body.limb_radii, camera)
+    assert drawn.max() > 0
+    # one frame at a time, the same frames; bad arguments are refused before any is drawn
+    np.testing.assert_array_equal(
+        np.stack(list(iter_overlay(frames, ahead[None], body.limb_lengths, body.limb_radii,
+                                   camera))), drawn)
+    with pytest.raises(InputError, match="one transform set per frame"):
+        iter_overlay(frames, np.stack([ahead, ahead]), body.limb_lengths, body.limb_radii,
+                     camera)
 
 
 def test_mean_state_takes_the_phase_as_a_circular_mean(world):

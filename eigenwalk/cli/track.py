@@ -223,7 +223,7 @@ def run(args: argparse.Namespace) -> int:
     from ..body import Body, Camera
     from ..tracking import CyclicTracker, LikelihoodParams, RandomWalkTracker
     from ..render import check_video_output, read_video, write_video
-    from ..tracking.overlay import draw_overlay
+    from ..tracking.overlay import iter_overlay
 
     if not 0 <= args.anchor <= 1:
         raise InputError(f"--anchor must be in [0, 1], got {args.anchor}")
@@ -319,7 +319,7 @@ def run(args: argparse.Namespace) -> int:
     result.save(args.out)
     if args.overlay:
         transforms = body.limb_transforms(result.angles, result.translation, result.rotation)
-        write_video(args.overlay, draw_overlay(frames, transforms, body.limb_lengths,
+        write_video(args.overlay, iter_overlay(frames, transforms, body.limb_lengths,
                                                body.limb_radii, camera), fps)
     speed = (f" at {result.frames_per_second:.2f} frames/s, mean ESS "
              f"{np.mean(result.ess[1:]):.0f}" if result.n_frames > 1 else

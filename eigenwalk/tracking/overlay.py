@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
+from collections.abc import Iterator
+
 import numpy as np
 
 from ..errors import InputError
 
-__all__ = ["limb_outlines", "draw_overlay"]
+__all__ = ["limb_outlines", "draw_overlay", "iter_overlay"]
 
 
 def limb_outlines(transforms: np.ndarray, lengths: np.ndarray, radii: np.ndarray,
@@ -47,9 +49,11 @@ def limb_outlines(transforms: np.ndarray, lengths: np.ndarray, radii: np.ndarray
 
 def draw_overlay(frames: np.ndarray, transforms: np.ndarray, lengths: np.ndarray,
                  radii: np.ndarray, camera, colour=(0, 255, 0)) -> np.ndarray:
-    """Grey frames turned to RGB with every limb's outline drawn.
+    """Grey frames turned to RGB with every limb's outline drawn, all at once.
 
-    Write the result with :func:`eigenwalk.render.write_video`.
+    Write the result with :func:`eigenwalk.render.write_video`; for a long video give
+    that :func:`iter_overlay` instead, which makes one frame at a time (the frames drawn
+    at once take three times the memory of the grey video).
 
     Parameters
     ----------
@@ -66,19 +70,43 @@ def draw_overlay(frames: np.ndarray, transforms: np.ndarray, lengths: np.ndarray
     -------
     ndarray, shape (T, H, W, 3), uint8
     """
-    import cv2
+    frames = np.asarray(frames)
+    images = iter_overlay(frames, transforms, lengths, radii, camera, colour)
+    out = np.empty(frames.shape + (3,), dtype=np.uint8)
+    for index, image in enumerate(images):
+        out[index] = image
+    return out
 
+
+def iter_overlay(frames: np.ndarray, transforms: np.ndarray, lengths: np.ndarray,
+                 radii: np.ndarray, camera, colour=(0, 255, 0)) -> Iterator[np.ndarray]:
+    """The frames of :func:`draw_overlay`, one at a time.
+
+    Parameters
+    ----------
+    frames, transforms, lengths, radii, camera, colour
+        As :func:`draw_overlay`.
+
+    Returns
+    -------
+    iterator of ndarray, shape (H, W, 3), uint8
+        The arguments are checked at once, the frames drawn as they are taken.
+    """
     frames = np.asarray(frames)
     if frames.ndim != 3 or len(transforms) != len(frames):
         raise InputError(f"frames must be (T, H, W) with one transform set per frame, got "
                          f"{frames.shape} and {np.shape(transforms)}")
-    out = np.empty(frames.shape + (3,), dtype=np.uint8)
-    for index, (frame, pose) in enumerate(zip(frames, transforms)):
+    return _overlay_frames(frames, transforms, lengths, radii, camera, colour)
+
+
+def _overlay_frames(frames, transforms, lengths, radii, camera, colour):
+    import cv2
+
+    for frame, pose in zip(frames, transforms):
         image = cv2.cvtColor(np.clip(frame, 0, 255).astype(np.uint8), cv2.COLOR_GRAY2RGB)
         quads = limb_outlines(pose, lengths, radii, camera)
         finite = np.isfinite(quads).all(axis=(1, 2)) & (np.abs(quads) < 1e5).all(axis=(1, 2))
         polygons = [np.round(q).astype(np.int32) for q in quads[finite]]
         cv2.polylines(image, polygons, isClosed=True, color=colour, thickness=1,
                       lineType=cv2.LINE_AA)
-        out[index] = image
-    return out
+        yield image
