@@ -46,7 +46,8 @@ __all__ = ["Renderer", "RenderedFrame", "Rendering", "Truth", "render_walk", "wa
 
 TRUTH_FORMAT = "eigenwalk-truth"
 #: Suffixes that are not videos (frame arrays, which ``read_video`` reads but OpenCV's
-#: writers do not write, and files of other kinds): refused before a render or a track.
+#: writers do not write, and files of other kinds): refused as the output of a render or
+#: a track, and, but for the arrays, by ``read_video``.
 NOT_VIDEO_SUFFIXES = ("", ".npy", ".npz", ".json", ".txt", ".csv", ".png", ".jpg", ".jpeg")
 TRUTH_FORMAT_VERSION = 1
 #: Columns of a MotionSequence holding the root (pelvis) position, metres.
@@ -1043,6 +1044,10 @@ def read_video(path: str | os.PathLike,
         raise InputError(f"video {str(path)!r} does not exist")
     if path.suffix.lower() in (".npy", ".npz"):
         return _frames_from_array(path, colour), None
+    if path.suffix.lower() in NOT_VIDEO_SUFFIXES:
+        # FFmpeg decodes text as frames of lettering and an image as a one-frame video
+        raise ParseError(f"a {path.suffix or 'suffix-less'} file is not a video (give a "
+                         f"video file, or frames as .npy or .npz)", path=path)
     capture = cv2.VideoCapture(_opencv_path(path))
     if not capture.isOpened():
         raise ParseError("OpenCV cannot open this video", path=path)

@@ -90,6 +90,11 @@ def test_truth_file_errors(tmp_path):
             read_truth(path)
     with pytest.raises(InputError, match="does not exist"):
         read_video(tmp_path / "none.avi")
+    # FFmpeg read a text file as 3 frames of lettering, an image as a one-frame video
+    for name in ("notes.txt", "photo.png", "frames"):
+        (tmp_path / name).write_bytes(b"not a video")
+        with pytest.raises(ParseError, match="file is not a video"):
+            read_video(tmp_path / name)
     # frame arrays: intensities in [0, 1] were rounded to 0s and 1s, 16-bit levels clipped
     # white; grey levels as floats, with noise a little outside 0-255, are read
     levels = np.random.default_rng(0).uniform(0, 255, (2, 4, 6))
