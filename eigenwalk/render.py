@@ -896,10 +896,15 @@ def camera_for_walk(translation: np.ndarray, size: Sequence[int] = (640, 480),
 
 # -- files ----------------------------------------------------------------------------------
 
+#: Containers whose header or index states the number of frames.
+_COUNTED_CONTAINERS = (".avi", ".mp4", ".mov", ".m4v")
+
+
 def _opencv_path(path: str | os.PathLike) -> str:
     """The absolute path OpenCV should be given: FFmpeg reads a relative name with a
     colon, ``cam1:walk.avi`` or ``2024-05-01T10:22:18.mp4``, as a protocol and fails."""
-    return os.fspath(Path(path).resolve())
+    # absolute without resolving links: OpenCV picks the container from the name given
+    return os.path.abspath(os.fspath(path))
 
 
 def check_video_output(path: str | os.PathLike, size: tuple[int, int],
@@ -997,22 +1002,32 @@ def write_video(path: str | os.PathLike, frames: np.ndarray, fps: float,
                          f"{first.dtype} {first.shape}")
     height, width = first.shape[:2]
     codec = check_video_output(path, (width, height), codec, fps)
-    writer = cv2.VideoWriter(_opencv_path(path), cv2.VideoWriter_fourcc(*codec), float(fps),
+    # Written beside the target and moved over it when complete: a stream that fails
+    # midway leaves neither a short video that looks whole nor a lost earlier one.
+    name = Path(_opencv_path(path))
+    # a link keeps pointing where it did: the video replaces what it points to
+    target = Path(os.path.realpath(name))
+    partial = target.parent / f".eigenwalk-partial-{os.getpid()}{name.suffix}"
+    writer = cv2.VideoWriter(os.fspath(partial), cv2.VideoWriter_fourcc(*codec), float(fps),
                              (width, height), True)
     if not writer.isOpened():
         raise InputError(f"OpenCV cannot write {str(path)!r} with codec {codec!r}")
     try:
-        for index, frame in enumerate(itertools.chain([first], stream)):
-            frame = np.asarray(frame)
-            if frame.shape != first.shape or frame.dtype != np.uint8:
-                raise InputError(f"frame {index} is {frame.dtype} {frame.shape}, the first "
-                                 f"was {first.dtype} {first.shape}")
-            if frame.ndim == 2:
-                writer.write(cv2.cvtColor(frame, cv2.COLOR_GRAY2BGR))
-            else:
-                writer.write(cv2.cvtColor(frame, cv2.COLOR_RGB2BGR))
+        try:
+            for index, frame in enumerate(itertools.chain([first], stream)):
+                frame = np.asarray(frame)
+                if frame.shape != first.shape or frame.dtype != np.uint8:
+                    raise InputError(f"frame {index} is {frame.dtype} {frame.shape}, the "
+                                     f"first was {first.dtype} {first.shape}")
+                if frame.ndim == 2:
+                    writer.write(cv2.cvtColor(frame, cv2.COLOR_GRAY2BGR))
+                else:
+                    writer.write(cv2.cvtColor(frame, cv2.COLOR_RGB2BGR))
+        finally:
+            writer.release()
+        os.replace(partial, target)
     finally:
-        writer.release()
+        partial.unlink(missing_ok=True)
 
 
 def read_video(path: str | os.PathLike,
@@ -1037,17 +1052,18 @@ def read_video(path: str | os.PathLike,
     Warns
     -----
     UserWarning
-        When fewer frames decode than the container states.
+        When fewer frames decode than an AVI, MP4 or MOV container states (damaged or
+        truncated; other containers estimate their count).
     """
     path = Path(path)
     if not path.is_file():
         raise InputError(f"video {str(path)!r} does not exist")
     if path.suffix.lower() in (".npy", ".npz"):
         return _frames_from_array(path, colour), None
-    if path.suffix.lower() in NOT_VIDEO_SUFFIXES:
+    if path.suffix and path.suffix.lower() in NOT_VIDEO_SUFFIXES:
         # FFmpeg decodes text as frames of lettering and an image as a one-frame video
-        raise ParseError(f"a {path.suffix or 'suffix-less'} file is not a video (give a "
-                         f"video file, or frames as .npy or .npz)", path=path)
+        raise ParseError(f"a {path.suffix} file is not a video (give a video file, or "
+                         f"frames as .npy or .npz)", path=path)
     capture = cv2.VideoCapture(_opencv_path(path))
     if not capture.isOpened():
         raise ParseError("OpenCV cannot open this video", path=path)
@@ -1065,8 +1081,10 @@ def read_video(path: str | os.PathLike,
         capture.release()
     if not frames:
         raise ParseError("the video has no readable frames", path=path)
-    if stated > len(frames):
-        # decoding stops at the first frame it cannot read: a damaged or truncated file
+    # Decoding stops at the first frame it cannot read, a damaged or truncated file. Only
+    # containers with a frame index state a count to trust: Matroska, WebM and MPEG
+    # streams estimate theirs from a duration (40 frames were stated as 41-274).
+    if path.suffix.lower() in _COUNTED_CONTAINERS and stated > len(frames):
         warnings.warn(f"{path}: {len(frames)} frames decoded of the {stated} the container "
                       f"states (damaged or truncated?)", UserWarning, stacklevel=2)
     return np.stack(frames), (fps if np.isfinite(fps) and fps > 0 else None)

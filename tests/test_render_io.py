@@ -91,7 +91,7 @@ def test_truth_file_errors(tmp_path):
     with pytest.raises(InputError, match="does not exist"):
         read_video(tmp_path / "none.avi")
     # FFmpeg read a text file as 3 frames of lettering, an image as a one-frame video
-    for name in ("notes.txt", "photo.png", "frames"):
+    for name in ("notes.txt", "photo.png"):
         (tmp_path / name).write_bytes(b"not a video")
         with pytest.raises(ParseError, match="file is not a video"):
             read_video(tmp_path / name)
@@ -278,3 +278,30 @@ def test_write_video_takes_frames_one_at_a_time(tmp_path):
         write_video(tmp_path / "m.avi", [frames[0], frames[1], frames[2][:, :30]], 25.0)
     with pytest.raises(InputError, match="uint8 \\(H, W\\) or \\(H, W, 3\\)"):
         write_video(tmp_path / "f.avi", [frames[0].astype(float)], 25.0)
+
+
+def test_a_failed_write_leaves_the_earlier_video(tmp_path):
+    """A stream failing midway left a short video that read as whole, over the old one."""
+    frames = np.random.default_rng(3).integers(0, 256, (6, 24, 32), dtype=np.uint8)
+    path = tmp_path / "walk.avi"
+    write_video(path, frames, 25.0, codec="FFV1")
+
+    def failing():
+        yield from frames[:3]
+        raise RuntimeError("drawing failed")
+
+    with pytest.raises(RuntimeError, match="drawing failed"):
+        write_video(path, failing(), 25.0, codec="FFV1")
+    np.testing.assert_array_equal(read_video(path)[0], frames)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["walk.avi"]
+
+
+def test_videos_through_links_and_without_suffix(tmp_path):
+    frames = np.random.default_rng(4).integers(0, 256, (3, 24, 32), dtype=np.uint8)
+    # the container follows the name given, not the link's target (which has no suffix)
+    (tmp_path / "out.avi").symlink_to(tmp_path / "blob")
+    write_video(tmp_path / "out.avi", frames, 25.0, codec="FFV1")
+    assert (tmp_path / "out.avi").is_symlink()
+    np.testing.assert_array_equal(read_video(tmp_path / "blob")[0], frames)
+    # and a video without a suffix is read
+    np.testing.assert_array_equal(read_video(tmp_path / "out.avi")[0], frames)

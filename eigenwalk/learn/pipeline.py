@@ -225,9 +225,10 @@ def _warn_wraps(seqs: Sequence[MotionSequence]) -> None:
         wrapped = [seq.names[j] for j in np.flatnonzero(jumps.any(axis=0))]
         if wrapped:
             warnings.warn(f"{seq.describe()}: {', '.join(wrapped)} jump(s) by more than pi "
-                          f"between frames, an angle wrapping between +pi and -pi; unwrap "
-                          f"it (numpy.unwrap) or leave the column out", UserWarning,
-                          stacklevel=4)
+                          f"between frames: an angle wrapping between +pi and -pi (unwrap a "
+                          f"lone column with numpy.unwrap) or an Euler-angle flip near +-90 "
+                          f"degrees (all three of a joint jump); else leave the columns out "
+                          f"(columns=, --columns)", UserWarning, stacklevel=4)
 
 
 def _warn_duplicates(seqs: Sequence[MotionSequence]) -> None:
