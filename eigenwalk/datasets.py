@@ -301,7 +301,9 @@ def synthetic_walks(n_subjects: int = 5, n_trials: int = 4,
     include_root : bool
         Prefix the columns with :data:`~eigenwalk.io.CMU_ROOT_COLUMNS`.
     fps : float
-        Frame rate stored on the sequences.
+        Frame rate of the walks, stored on them and used to turn the default ranges in
+        seconds (:data:`SYNTHETIC_PERIOD_SECONDS`, :data:`SYNTHETIC_LENGTH_SECONDS`,
+        :data:`SYNTHETIC_OCCLUSION_SECONDS`) into frames.
 
     Returns
     -------

@@ -780,9 +780,10 @@ def walk_from_prior(prior, body: Body, n_frames: int,
     rng : numpy.random.Generator, int or None
     speed : float, optional
         Metres per frame; default ``stride_length / P`` when the prior knows its stride
-        length, else 1.3 m/s.
+        length, else 1.3 m/s. Over 12 m/s at ``fps`` is refused.
     heading : float
-        Facing direction, radians about the vertical (0 faces +z).
+        Facing direction, radians about the vertical (0 faces +z), at most a full turn
+        in magnitude (a larger value, degrees most likely, is refused).
     start : (float, float)
         Initial root x and z in metres.
     pelvis_height : float, optional
@@ -795,6 +796,12 @@ def walk_from_prior(prior, body: Body, n_frames: int,
     -------
     MotionSequence
         Columns :data:`~eigenwalk.body.BODY_ANGLES` then the six root columns.
+
+    Raises
+    ------
+    InputError
+        For a prior without the 19 body angles, bad counts or rates, non-finite values,
+        a heading beyond a full turn or a speed over 12 m/s.
     """
     rng = as_generator(rng)
     if isinstance(n_frames, bool) or not isinstance(n_frames, (int, np.integer)) or n_frames < 1:
@@ -981,9 +988,16 @@ def write_video(path: str | os.PathLike, frames: np.ndarray, fps: float,
         An iterable (e.g. :func:`~eigenwalk.tracking.overlay.iter_overlay`) is written
         frame by frame, so that a long video need not be held in memory.
     fps : float
+        Frames per second, > 0 (at most 65535 for MPEG-4).
     codec : str, optional
         FourCC; default ``"mp4v"`` for ``.mp4`` and ``"MJPG"`` (lossy) otherwise;
         ``"FFV1"`` in ``.avi`` is lossless where OpenCV's FFmpeg has it.
+
+    Raises
+    ------
+    InputError
+        No frames, a frame that differs from the first in shape or dtype, a bad rate, or
+        a container and codec OpenCV cannot write (the file is then left as it was).
     """
     if isinstance(frames, np.ndarray):
         if frames.dtype != np.uint8 or frames.ndim not in (3, 4) or len(frames) == 0:
@@ -1046,8 +1060,17 @@ def read_video(path: str | os.PathLike,
     -------
     frames : ndarray, uint8
     fps : float or None
-        The frame rate the container states; None for arrays, which record none, and for
-        a container stating none that is positive and finite.
+        The frame rate the container states; None for arrays, which record none, and when
+        the container states no positive, finite rate.
+
+    Raises
+    ------
+    InputError
+        For a missing file.
+    ParseError
+        For a file of a non-video kind (.txt, .png, .json, ...), one OpenCV cannot open,
+        and a frame array of floats within (0, 1] (not all whole levels) or with values
+        far outside the 0-255 scale (16-bit levels).
 
     Warns
     -----
@@ -1116,7 +1139,8 @@ def _frames_from_array(path: Path, colour: bool) -> np.ndarray:
         # Rounding intensities in [0, 1] would leave 0s and 1s, clipping 16-bit levels a
         # white image: neither is a video of grey levels 0-255. Noise a little outside
         # the range is clipped.
-        if 0.0 < top <= 1.0 and frames.dtype.kind == "f":
+        if 0.0 < top <= 1.0 and frames.dtype.kind == "f" and \
+                not np.all(frames == np.round(frames)):
             raise ParseError(f"frames hold floats up to {top:g}: grey levels must be on the "
                              f"0-255 scale (multiply intensities in [0, 1] by 255)", path=path)
         if low < -64 or top > 320:

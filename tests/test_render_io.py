@@ -103,6 +103,10 @@ def test_truth_file_errors(tmp_path):
         np.save(tmp_path / "bad.npy", array)
         with pytest.raises(ParseError, match=message):
             read_video(tmp_path / "bad.npy")
+    # floats of whole levels 0 and 1 are a dark video, as the likelihood reads them
+    dark = (levels > 128).astype(np.float64)
+    np.save(tmp_path / "dark.npy", dark)
+    np.testing.assert_array_equal(read_video(tmp_path / "dark.npy")[0], dark)
     np.save(tmp_path / "noisy.npy", levels + [[[-3.0]], [[4.0]]])
     frames, _ = read_video(tmp_path / "noisy.npy")
     np.testing.assert_array_equal(frames, np.clip(np.round(levels + [[[-3.0]], [[4.0]]]),

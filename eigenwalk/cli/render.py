@@ -76,7 +76,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "width)")
     parser.add_argument("--heading", type=float, default=None,
                         help="walking direction with --prior, degrees about the vertical "
-                             "(0 walks towards +z, 90 towards +x; default 90)")
+                             "(0 walks towards +z, 90 towards +x, wrapped into 0-360; "
+                             "default 90)")
     parser.add_argument("--noise", type=float, default=2.0,
                         help="sensor noise standard deviation, grey levels")
     parser.add_argument("--blur", type=float, default=0.6,

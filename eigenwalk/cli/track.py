@@ -31,7 +31,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Declare the options of ``eigenwalk track``."""
     parser.add_argument("video", metavar="VIDEO",
                         help="video file (any format OpenCV reads), or a .npy (T, H, W) / "
-                             ".npz ('frames') array of grey frames")
+                             ".npz ('frames') array of grey frames (levels 0-255)")
     parser.add_argument("--prior", help="prior .npz from 'eigenwalk learn' (required for "
                                         "--model cyclic, refused with random-walk)")
     parser.add_argument("--camera", required=True, help="camera JSON (Camera.save)")

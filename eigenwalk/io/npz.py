@@ -70,7 +70,8 @@ def load_npz(path: str | os.PathLike) -> MotionSequence:
     ParseError
         Naming the file: missing, truncated or not an archive, other arrays than
         ``angles``/``names``/``header``, an object (pickle) array, a bad header, an
-        unknown version, mismatched shapes or dtypes, or infinite values.
+        unknown version, a header whose units are not radians, mismatched shapes or
+        dtypes, or infinite values.
     """
     path = Path(path)
     arrays = read_npz_arrays(path, _KEYS)

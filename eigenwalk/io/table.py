@@ -125,7 +125,7 @@ def read_csv(path: str | os.PathLike, *, fps: float | None = None,
     ParseError
         Naming the file and line for an empty file, a bad metadata line, a missing,
         empty or repeated column name, a row of the wrong width, text or an infinite
-        value in a number field, or no frame rate.
+        value in a number field, no frame rate, or a header whose units are not radians.
     """
     path = Path(path)
     # Lines end at newlines only: str.splitlines also breaks at form feeds and Unicode

@@ -393,6 +393,13 @@ def learn_prior(seqs: Sequence[MotionSequence], n_components: int = 5,
         A sequence too short for two cycles of every candidate period, a learning column
         with no observation in some sequence or with values beyond a full turn (degrees,
         not radians), columns that differ between sequences.
+
+    Warns
+    -----
+    UserWarning
+        A learning column that jumps by more than pi between frames (a wrapped angle or
+        an Euler flip), two sequences with identical values, and, with three or more
+        sequences, a period below 0.6 or above 1.7 times the set's median.
     """
     # validated (whole frames, >= 2, not empty) by fit_model before min and max are taken
     candidates = candidates_for(seqs, periods)

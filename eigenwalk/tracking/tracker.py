@@ -365,13 +365,16 @@ class _Tracker:
         init : array_like, shape (d,)
             A state from :meth:`initial_state`.
         frame : ndarray, shape (H, W)
-            Frame 0, uint8 or floating grey levels of the camera's size.
+            Frame 0, uint8 or floating grey levels 0-255 of the camera's size.
 
         Raises
         ------
         InputError
             With ``background="median"``, which needs the whole sequence (:meth:`track`
-            computes it; for streaming pass the background image itself).
+            computes it; for streaming pass the background image itself); when the camera
+            sees no limb of the initial pose (a camera-to-world camera, a translation not
+            in metres); for frames of floats all within (0, 1] (intensities, not grey
+            levels 0-255).
         """
         if isinstance(self.background, str):
             raise InputError("background='median' needs the whole sequence: call "
@@ -547,6 +550,11 @@ class _Tracker:
         Returns
         -------
         TrackResult
+
+        Raises
+        ------
+        InputError
+            As :meth:`start`, and for frames of the wrong size or kind.
         """
         if len(frames) < 1:
             raise InputError("frames is empty")
@@ -755,6 +763,12 @@ class CyclicTracker(_Tracker):
         ndarray, shape (q + 8,)
             With :attr:`root_swing`, its rotation is the heading frame theta for which
             R(theta) S(psi) is the given rotation.
+
+        Raises
+        ------
+        InputError
+            Non-finite or mis-shaped inputs, a joint angle beyond a full turn (degrees,
+            not radians), a bad ``angle_noise``, ``speed`` or ``oversample``.
         """
         angles, translation, rotation = _check_pose(angles, translation, rotation)
         if not positive(angle_noise):
@@ -840,7 +854,8 @@ class RandomWalkTracker(_Tracker):
         return x[:, L.angles], x[:, L.translation], x[:, L.rotation]
 
     def initial_state(self, angles, translation, rotation) -> np.ndarray:
-        """The (25,) state of a pose (angles in ``CMU_BODY_ANGLES`` order, radians)."""
+        """The (25,) state of a pose (angles in ``CMU_BODY_ANGLES`` order, radians; a joint
+        angle beyond a full turn, degrees most likely, is an InputError)."""
         return self.layout.pack(*_check_pose(angles, translation, rotation))
 
     def _metadata(self) -> dict:
