@@ -42,6 +42,14 @@ def all_numbers(value) -> bool:
     return isinstance(value, (int, float)) and not isinstance(value, bool)
 
 
+def intensities(image: np.ndarray) -> bool:
+    """Whether floating grey values are intensities in (0, 1] rather than levels 0-255:
+    the largest is in (0, 1] and not all are whole (whole levels 0 and 1 are a dark frame
+    of grey levels, as a uint8 frame converted to floats is)."""
+    top = float(np.max(image))
+    return 0.0 < top <= 1.0 and not np.all(image == np.round(image))
+
+
 def whole(value) -> int | None:
     """``value`` as an int when it is a whole number (an integer, or a finite float with
     no fraction, such as 64.0), else None (a bool, text, None, NaN or 2.5), so that a

@@ -21,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ._numbers import real, whole
+from ._numbers import positive, real, whole
 from ._random import as_generator
 from .errors import InputError
 from .io.cmu import CMU_BODY_ANGLES, CMU_ROOT_COLUMNS
@@ -150,9 +150,9 @@ def _generate(n_subjects: int, n_trials: int, rng, n_frames, period, stride_leng
     for name, value in (("n_subjects", n_subjects), ("n_trials", n_trials)):
         if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
             raise InputError(f"{name} must be a positive integer, got {value!r}")
-    rate = real(fps)
-    if not np.isfinite(rate) or rate <= 0:
+    if not positive(fps):
         raise InputError(f"fps must be a positive number, got {fps!r}")
+    rate = float(fps)
     if n_frames is None:
         n_frames = tuple(round(seconds * rate) for seconds in SYNTHETIC_LENGTH_SECONDS)
     if period is None:

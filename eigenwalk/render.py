@@ -29,7 +29,7 @@ import cv2
 import numpy as np
 
 from . import _json
-from ._numbers import positive, real
+from ._numbers import intensities, positive, real
 from ._progress import progress
 from ._random import as_generator
 from .body import BODY_ANGLES, LIMB_NAMES, MARKER_NAMES, Body, Camera
@@ -649,14 +649,8 @@ def _check_in_view(camera: Camera, markers: np.ndarray) -> None:
                 & (pixels[..., 1] >= 0) & (pixels[..., 1] <= height - 1))
     if seen.any():
         return
-    middle = markers[len(markers) // 2, 0]
-    raise InputError(
-        f"the camera sees the walk in no frame: the pelvis of its middle frame is "
-        f"{float(camera.depth(middle)):.2f} m deep"
-        + (f" at pixel ({', '.join(f'{v:.0f}' for v in camera.project(middle))})"
-           if camera.depth(middle) > 0 else ", behind the camera")
-        + f", the image {width}x{height}. The camera must map world to camera coordinates "
-        f"(x_cam = R x + t, t in metres) and the motion's translation be in metres")
+    raise InputError(f"the camera sees the walk in no frame: the pelvis of its middle "
+                     f"frame is {camera.where_is(markers[len(markers) // 2, 0])}")
 
 
 def render_walk(motion: MotionSequence, body: Body, camera: Camera, background=None,
@@ -957,13 +951,12 @@ def check_video_output(path: str | os.PathLike, size: tuple[int, int],
         raise InputError(f"the folder of {str(path)!r} does not exist")
     # Whether OpenCV writes this container with this codec is known only by trying: a
     # writer opened on a scratch file beside the target, removed at once.
-    rate = real(fps)
-    if not (np.isfinite(rate) and rate > 0):
+    if not positive(fps):
         raise InputError(f"the frame rate of {str(path)!r} must be a positive number of "
                          f"frames/s, got {fps!r}")
     probe = Path(path).parent / f".eigenwalk-probe-{os.getpid()}{Path(path).suffix}"
     try:
-        writer = cv2.VideoWriter(_opencv_path(probe), cv2.VideoWriter_fourcc(*codec), rate,
+        writer = cv2.VideoWriter(_opencv_path(probe), cv2.VideoWriter_fourcc(*codec), float(fps),
                                  (width, height), True)
         opened = writer.isOpened()
         writer.release()
@@ -999,13 +992,11 @@ def write_video(path: str | os.PathLike, frames: np.ndarray, fps: float,
         No frames, a frame that differs from the first in shape or dtype, a bad rate, or
         a container and codec OpenCV cannot write (the file is then left as it was).
     """
-    if isinstance(frames, np.ndarray):
-        if frames.dtype != np.uint8 or frames.ndim not in (3, 4) or len(frames) == 0:
-            raise InputError(f"frames must be a non-empty uint8 array (T, H, W[, 3]), got "
-                             f"{frames.dtype} {frames.shape}")
-        stream = iter(frames)
-    else:
-        stream = iter(frames)
+    if isinstance(frames, np.ndarray) and (
+            frames.dtype != np.uint8 or frames.ndim not in (3, 4) or len(frames) == 0):
+        raise InputError(f"frames must be a non-empty uint8 array (T, H, W[, 3]), got "
+                         f"{frames.dtype} {frames.shape}")
+    stream = iter(frames)
     first = next(stream, None)
     if first is None:
         raise InputError("frames is empty: a video needs at least one frame")
@@ -1139,8 +1130,7 @@ def _frames_from_array(path: Path, colour: bool) -> np.ndarray:
         # Rounding intensities in [0, 1] would leave 0s and 1s, clipping 16-bit levels a
         # white image: neither is a video of grey levels 0-255. Noise a little outside
         # the range is clipped.
-        if 0.0 < top <= 1.0 and frames.dtype.kind == "f" and \
-                not np.all(frames == np.round(frames)):
+        if frames.dtype.kind == "f" and intensities(frames):
             raise ParseError(f"frames hold floats up to {top:g}: grey levels must be on the "
                              f"0-255 scale (multiply intensities in [0, 1] by 255)", path=path)
         if low < -64 or top > 320:

@@ -146,6 +146,17 @@ class Camera:
         """Mean focal length in pixels, ``(fx + fy) / 2``."""
         return 0.5 * float(self.K[0, 0] + self.K[1, 1])
 
+    def where_is(self, point: np.ndarray) -> str:
+        """Where a world point (3,) lands, for messages about a body out of view: its
+        pixel (or "behind the camera"), its depth and the image size, followed by the
+        conventions a camera or pose in the wrong one breaks."""
+        depth = float(self.depth(point))
+        where = (f"at pixel ({', '.join(f'{v:.0f}' for v in self.project(point))})"
+                 if depth > 0 else "behind the camera")
+        return (f"{where}, {depth:.2f} m deep, the image {self.size[0]}x{self.size[1]}. "
+                f"The camera must map world to camera coordinates (x_cam = R x + t, t in "
+                f"metres) and the translation be in metres")
+
     def to_camera(self, points: np.ndarray) -> np.ndarray:
         """Camera coordinates ``R X + t`` of world points (..., 3) -> (..., 3), metres."""
         points = np.asarray(points, dtype=np.float64)

@@ -31,7 +31,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._numbers import real, whole, wrap_into
+from .._numbers import positive, whole, wrap_into
 from .._random import as_generator
 from ..errors import InputError
 from .state import N_BODY_ANGLES, CyclicLayout, RandomWalkLayout, euler_xyz_matrix
@@ -182,10 +182,9 @@ class CyclicParams:
 
 def _check_rate(fps, what: str) -> float:
     """``fps`` as a positive finite float (frames/s)."""
-    rate = real(fps)
-    if not (np.isfinite(rate) and rate > 0):
+    if not positive(fps):
         raise InputError(f"{what} must be a positive number of frames/s, got {fps!r}")
-    return rate
+    return float(fps)
 
 
 def _check_count(n) -> int:

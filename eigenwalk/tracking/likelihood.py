@@ -105,7 +105,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .._numbers import whole
+from .._numbers import intensities, whole
 from ..errors import InputError
 
 __all__ = ["LikelihoodParams", "LimbMixtureLikelihood", "PreviousSide", "check_frame",
@@ -225,15 +225,11 @@ def check_frame(frame, size: tuple[int, int], name: str = "frame") -> np.ndarray
     out = frame.astype(np.float64)
     if not np.isfinite(out).all():
         raise InputError(f"{name} contains NaN or infinite values")
-    if frame.dtype != np.uint8:
-        top = float(out.max())
-        # sigma and the other settings are in grey levels of 0-255: intensities in [0, 1]
-        # would make the image term vanish and leave the prior alone, silently. Whole
-        # levels 0 and 1 are a dark frame of grey levels (a uint8 frame the trackers
-        # have converted already), not intensities.
-        if 0.0 < top <= 1.0 and not np.all(out == np.round(out)):
-            raise InputError(f"{name} holds floats up to {top:g}: grey levels must be on the "
-                             f"0-255 scale (multiply intensities in [0, 1] by 255)")
+    # sigma and the other settings are in grey levels of 0-255: intensities in [0, 1]
+    # would make the image term vanish and leave the prior alone, silently
+    if frame.dtype != np.uint8 and intensities(out):
+        raise InputError(f"{name} holds floats up to {float(out.max()):g}: grey levels must "
+                         f"be on the 0-255 scale (multiply intensities in [0, 1] by 255)")
     return out
 
 

@@ -424,14 +424,8 @@ class _Tracker:
         if visible.any():
             return
         pelvis = self.body.markers(angles, translation, rotation)[0, 0]
-        depth = float(self.camera.depth(pelvis))
-        where = (f"at pixel ({', '.join(f'{v:.0f}' for v in self.camera.project(pelvis))})"
-                 if depth > 0 else "behind the camera")
-        raise InputError(
-            f"the camera sees no limb of the initial pose: its pelvis {where}, {depth:.2f} m "
-            f"deep, the image {self.camera.size[0]}x{self.camera.size[1]}. The camera must "
-            f"map world to camera coordinates (x_cam = R x + t, t in metres) and the pose's "
-            f"translation be in metres")
+        raise InputError(f"the camera sees no limb of the initial pose: its pelvis "
+                         f"{self.camera.where_is(pelvis)}")
 
     def step(self, frame: np.ndarray) -> dict:
         """Track one more frame.
