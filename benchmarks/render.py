@@ -4,11 +4,12 @@ Prints
 
 - the time of ``Body.limb_transforms`` (and ``Body.markers``) for ``--states`` random
   states at once (default 10^4; the goal of issue 4 is < 5 ms), wall-clock and CPU time
-  (best of 30 on the 2-core development machine, quiet: with blocks of one even width,
-  five of 2000 states, 4.6-5.1 ms CPU in 6 of 8 processes and 5.6-6.4 ms in the other
-  two, and 4.1-4.5 ms for the markers; blocks of 2048, the last of them overlapping,
-  were 2.5% slower in an in-process comparison; the same code moves by 10% with the
-  host's state; ``--fk-only`` skips the rendering);
+  (summed over threads), on :func:`eigenwalk._threads.n_threads` threads
+  (``EIGENWALK_NUM_THREADS``; 2 on the 2-core development machine, where the best of 30
+  took 3.6-4.1 ms wall for the transforms and 3.5-3.7 ms for the markers in five
+  processes) and on one (4.5-5.0 ms and 4.2-4.3 ms there; the same code moves by 10% with
+  the host's state);
+  ``--fk-only`` skips the rendering;
 - the frames per second of ``render_walk`` at ``--size`` (default 640x480; goal >= 30)
   for a CMU walk (subject 07, a training subject) over a background photograph when the
   shared data is there, else for a walk of the default body over a procedural
@@ -17,9 +18,9 @@ Prints
 
 Timings are the best of ``--fk-repeats`` forward kinematics calls (default 30: a call
 takes milliseconds, and the best of a few varied by 0.5 ms between processes here) and of
-``max(1, --repeats // 3)`` renders (2 by default). They are noisy on a shared machine: the CPU
-time (``time.process_time``, one BLAS thread) is less affected by other processes than the
-wall-clock time; rerun when a figure matters.
+``max(1, --repeats // 3)`` renders (2 by default). They are noisy on a shared machine: on one
+thread the CPU time (``time.process_time``, one BLAS thread) is less affected by other
+processes than the wall-clock time; rerun when a figure matters.
 
 Usage::
 
@@ -31,11 +32,13 @@ Usage::
 from __future__ import annotations
 
 import argparse
+import os
 import time
 from pathlib import Path
 
 import numpy as np
 
+from eigenwalk._threads import n_threads
 from eigenwalk.body import BODY_ANGLES, Body
 from eigenwalk.cli.render import parse_size
 from eigenwalk.datasets import find_cmu
@@ -106,11 +109,15 @@ def main() -> None:
     translation = rng.normal(size=(n, 3))
     rotation = rng.uniform(-np.pi, np.pi, (n, 3))
     body.limb_transforms(angles, translation, rotation)          # warm up
-    for name, function in (("limb_transforms", body.limb_transforms),
-                           ("markers", body.markers)):
-        wall, cpu = best(lambda: function(angles, translation, rotation), args.fk_repeats)
-        print(f"FK {name:15s} {n} states: {1e3 * wall:7.2f} ms wall, {1e3 * cpu:7.2f} ms CPU "
-              f"(goal < 5 ms for 10^4)")
+    threads = n_threads()
+    for count in sorted({threads, 1}, reverse=True):
+        os.environ["EIGENWALK_NUM_THREADS"] = str(count)
+        for name, function in (("limb_transforms", body.limb_transforms),
+                               ("markers", body.markers)):
+            wall, cpu = best(lambda: function(angles, translation, rotation), args.fk_repeats)
+            print(f"FK {name:15s} {n} states, {count} thread(s): {1e3 * wall:7.2f} ms wall, "
+                  f"{1e3 * cpu:7.2f} ms CPU (goal < 5 ms for 10^4)")
+    os.environ["EIGENWALK_NUM_THREADS"] = str(threads)
     if args.fk_only:
         return
 

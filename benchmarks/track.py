@@ -3,13 +3,14 @@
 Measures, in one run:
 
 * the wall time of ``tracker.step(frame)`` (predict + likelihood + update) and the
-  frames/s it gives, and its CPU time (``time.process_time``, steadier than the wall time
-  on a loaded machine; with one BLAS thread the two agree on an idle one);
+  frames/s it gives, and its CPU time (``time.process_time``, summed over the threads; the
+  step deals its likelihood chunks and forward kinematics out to
+  :func:`eigenwalk._threads.n_threads` threads, ``EIGENWALK_NUM_THREADS``, 2 on the
+  development machine);
 * the "gather floor": two ``cv2.remap`` calls (bilinear) over the same number of points
-  (N x L x n_s for I_t and again for I_{t-1}) on one OpenCV thread, as the step runs on
-  one thread (numpy; with OpenCV's default of every core the floor would shrink with the
-  core count), and the ratio step / floor; the floor on all of OpenCV's threads is
-  printed beside it;
+  (N x L x n_s for I_t and again for I_{t-1}) on as many OpenCV threads as the step
+  uses, and the ratio step / floor; the floor and the ratio on one thread are printed
+  beside them;
 * the peak memory of a step (tracemalloc, which sees numpy's allocations) and the
   process's peak resident size;
 * how many distinct states at t-1 the timed steps had (after resampling, copies of few
@@ -48,6 +49,7 @@ from pathlib import Path
 
 import numpy as np
 
+from eigenwalk._threads import n_threads
 from eigenwalk.body import Body, Camera
 from eigenwalk.datasets import find_cmu
 from eigenwalk.tracking import RandomWalkTracker
@@ -74,8 +76,7 @@ def _frame(rng: np.random.Generator) -> np.ndarray:
 def gather_floor(n_points: int, frame: np.ndarray, rng: np.random.Generator,
                  repeat: int, threads: int = 1) -> float:
     """Best wall time of two bilinear ``cv2.remap`` calls over ``n_points`` points each,
-    on ``threads`` of OpenCV's threads (1: as the tracker step, which is single-threaded
-    numpy; OpenCV's default uses every core and would make the floor a multi-core one)."""
+    on ``threads`` of OpenCV's threads."""
     import cv2
 
     before = cv2.getNumThreads()
@@ -141,22 +142,22 @@ def main(argv=None) -> dict:
         tracker.likelihood(transforms, transforms, frame, frame)
         direct_cpu = min(direct_cpu, time.process_time() - began_cpu)
     n_points = args.particles * body.n_limbs * args.samples
-    import cv2
-
-    floor = gather_floor(n_points, frame, rng, args.repeat)
-    floor_all = gather_floor(n_points, frame, rng, args.repeat, threads=cv2.getNumThreads())
+    threads = n_threads()
+    floor = gather_floor(n_points, frame, rng, args.repeat, threads=threads)
+    floor_one = gather_floor(n_points, frame, rng, args.repeat, threads=1)
     tracemalloc.start()
     tracker.step(frame)
     _, peak = tracemalloc.get_traced_memory()
     tracemalloc.stop()
     figures = {"particles": args.particles, "limbs": body.n_limbs, "samples": args.samples,
-               "chunk": tracker.likelihood.params.chunk,
+               "chunk": tracker.likelihood.params.chunk, "threads": threads,
                "image": [640, 480], "step_seconds": step, "frames_per_second": 1.0 / step,
                "step_cpu_seconds": step_cpu, "cpu_frames_per_second": 1.0 / step_cpu,
                "distinct_previous_states": distinct,
                "likelihood_all_distinct_cpu_seconds": direct_cpu,
                "gather_floor_seconds": floor, "ratio_to_floor": step / floor,
-               "gather_floor_all_threads_seconds": floor_all,
+               "gather_floor_one_thread_seconds": floor_one,
+               "ratio_to_one_thread_floor": step / floor_one,
                "peak_traced_MiB": peak / 2 ** 20,
                "max_rss_MiB": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}
     print(json.dumps(figures, indent=2))

@@ -219,12 +219,15 @@ def test_batch_and_single_agree():
     assert body.markers(np.zeros((2, 0, 19)), np.zeros(3), np.zeros(3)).shape == (2, 0, 15, 3)
 
 
-def test_blocks_of_a_large_batch_agree_with_single_states(trial):
-    # A batch is evaluated in blocks that share one buffer: every state, in the last
-    # block too (which overlaps the one before it), must give what it gives alone (which the tests above check
-    # against the independent forward kinematics).
+@pytest.mark.parametrize("threads", ["1", "2", "3"])
+def test_blocks_of_a_large_batch_agree_with_single_states(trial, threads, monkeypatch):
+    # A batch is evaluated in blocks that share one buffer per thread: every state, in
+    # the last block too (which overlaps the one before it), must give what it gives
+    # alone (which the tests above check against the independent forward kinematics),
+    # on one thread or dealt out to several.
     from eigenwalk.body import body as body_module
 
+    monkeypatch.setenv("EIGENWALK_NUM_THREADS", threads)
     body = Body.from_asf(trial[0])
     n = 2 * body_module._CHUNK + 37
     rng = np.random.default_rng(3)

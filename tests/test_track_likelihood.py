@@ -375,6 +375,39 @@ def test_prepared_previous_side_equals_direct_call(params):
         atol=1e-9, rtol=0)
 
 
+@pytest.mark.parametrize("threads", ["1", "3"])
+def test_chunks_on_threads_give_what_one_thread_gives(threads, monkeypatch):
+    # Chunks of a call are dealt out to threads: every path must give, for every
+    # particle, what the reference gives, and what one thread gives, to the bit.
+    params = LikelihoodParams(anchor=0.6, chunk=3, background_weight=0.2)
+    like, T, T_prev, image, image_prev = make_world(5, n=17, params=params)
+    like.set_template(T[0], image_prev)
+    like.set_background(np.clip(image - 20.0, 0, 255))
+    index = np.random.default_rng(6).integers(0, len(T_prev), size=(len(T), 2))
+
+    def evaluate():
+        previous = like.prepare_previous(T_prev, image_prev)
+        return (like(T, T_prev, image, image_prev),
+                like.per_limb(T, T_prev, image, image_prev),
+                previous.inside, previous.values,
+                like.log_likelihood_prepared(T, previous, index, image))
+
+    monkeypatch.setenv("EIGENWALK_NUM_THREADS", "1")
+    alone = evaluate()
+    monkeypatch.setenv("EIGENWALK_NUM_THREADS", threads)
+    dealt = evaluate()
+    np.testing.assert_allclose(dealt[0], reference_log_likelihood(like, T, T_prev, image,
+                                                                  image_prev),
+                               atol=1e-9, rtol=0)
+    np.testing.assert_array_equal(dealt[0], alone[0])
+    assert dealt[1].keys() == alone[1].keys()
+    for key in alone[1]:
+        assert dealt[1][key].shape[0] == len(T)
+        np.testing.assert_array_equal(dealt[1][key], alone[1][key], err_msg=key)
+    for got, want in zip(dealt[2:], alone[2:]):
+        np.testing.assert_array_equal(got, want)
+
+
 def test_prepared_previous_side_rejects_bad_index():
     like, T, T_prev, image, image_prev = make_world(0, n=3)
     previous = like.prepare_previous(T_prev, image_prev)

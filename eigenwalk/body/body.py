@@ -39,11 +39,13 @@ the limb's rest direction. Lengths are the distances between the ends of each sp
 from __future__ import annotations
 
 import os
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
+from functools import partial
 
 import numpy as np
 
+from .._threads import n_threads, run_all
 from ..errors import InputError
 from ..io.cmu import CMU_BODY_ANGLES
 from .rotations import check_order, euler_matrix
@@ -194,8 +196,11 @@ class _Workspace:
         self.marker_rows: list = []
 
 
-# Most states per block of the forward kinematics (see Body._blocks).
+# Most states per block of the forward kinematics on one thread, and on several, and the
+# smallest batch dealt out to threads (see Body._each_block).
 _CHUNK = 2048
+_THREADED_CHUNK = 2560
+_THREADED_FROM = 2 * _CHUNK
 
 # Rows of _Workspace.state per limb: Y's three columns and the joint (3 numbers each),
 # and a 1.
@@ -727,27 +732,43 @@ class Body:
                  Yr[:, (axis + 2) % 3], first, second) for axis, rows in turns]))
         work.plan = plan
 
-    def _blocks(self, n: int):
-        """(rows, workspace) of the blocks of a batch of ``n`` states.
+    def _each_block(self, n: int, evaluate: Callable[[slice, "_Workspace"], None]) -> None:
+        """Call ``evaluate(rows, workspace)`` for the blocks of a batch of ``n`` states.
 
         Blocks of at most ``_CHUNK`` states keep the intermediate arrays in cache, which
         halves the time of large batches. They all have one width, so that one workspace
-        serves them all (a second workspace for a short last block made every call of
-        10^4 states take its 12.8 MB output from fresh pages: 3300 page faults, +3 ms,
-        measured): ceil(n / m) for the fewest blocks m of at most ``_CHUNK``, so that 10^4
-        states are five blocks of 2000, where blocks of 2048 evaluated 240 states twice
-        (2.5% of the time). Where the width does not divide ``n``, the last block overlaps
-        the one before it, whose last states it evaluates again, identically.
+        serves all the blocks of a thread (a second workspace for a short last block made
+        every call of 10^4 states take its 12.8 MB output from fresh pages: 3300 page
+        faults, +3 ms, measured): ceil(n / m) for the fewest blocks m of at most
+        ``_CHUNK``, so that 10^4 states are five blocks of 2000, where blocks of 2048
+        evaluated 240 states twice (2.5% of the time). Where the width does not divide
+        ``n``, the last block overlaps the one before it, whose last states it evaluates
+        again, identically.
+
+        From ``_THREADED_FROM`` states on, the blocks are dealt out to
+        :func:`eigenwalk._threads.n_threads` threads, each with its own workspace, in a
+        multiple of that many blocks of at most ``_THREADED_CHUNK`` (10^4 states: four
+        blocks of 2500 on two threads, 3.8 ms against 4.1 ms for six of 1667, measured).
         """
         if n == 0:
             return
-        n_blocks = -(-n // _CHUNK)
+        threads = n_threads() if n >= _THREADED_FROM else 1
+        if threads > 1:
+            n_blocks = threads * -(-n // (threads * _THREADED_CHUNK))
+        else:
+            n_blocks = -(-n // _CHUNK)
         width = -(-n // n_blocks)
-        work = _Workspace(width, len(self._joint_names), self._n_turns, self._widest_run)
-        self._plan(work)
-        for start in range(0, n, width):
-            stop = min(start + width, n)
-            yield slice(stop - width, stop), work
+        starts = range(0, n, width)
+
+        def blocks(first: int) -> None:
+            work = _Workspace(width, len(self._joint_names), self._n_turns,
+                              self._widest_run)
+            self._plan(work)
+            for start in starts[first::threads]:
+                stop = min(start + width, n)
+                evaluate(slice(stop - width, stop), work)
+
+        run_all([partial(blocks, first) for first in range(min(threads, len(starts)))])
 
     def limb_transforms(self, angles: np.ndarray, translation: np.ndarray,
                         rotation: np.ndarray) -> np.ndarray:
@@ -781,12 +802,15 @@ class Body:
         n = len(angles)
         out = np.empty((n, self.n_limbs, 4, 4))
         entries = _flat(out).transpose(1, 0, 2)       # (L, n, 16), a view
-        for rows, work in self._blocks(n):
+
+        def evaluate(rows: slice, work: _Workspace) -> None:
             self._pose(angles[rows], translation[rows], rotation[rows], work)
             # One BLAS product per limb maps its state rows, read across (a transposed
             # operand), to its 16 entries in every state of the block, written straight
             # into the output: Q is applied and the batch brought to the front at once.
             np.matmul(work.rows, self._frame_weights, out=entries[:, rows])
+
+        self._each_block(n, evaluate)
         return out.reshape(shape + out.shape[1:])
 
     def markers(self, angles: np.ndarray, translation: np.ndarray,
@@ -816,11 +840,14 @@ class Body:
         out = np.empty((n, len(MARKER_NAMES), 3))
         targets = [_marker_view(out, first, step, len(weights), size)
                    for _, first, step, size, weights in self._marker_runs]
-        for rows, work in self._blocks(n):
+
+        def evaluate(rows: slice, work: _Workspace) -> None:
             self._pose(angles[rows], translation[rows], rotation[rows], work)
             for (*_, weights), state, target in zip(self._marker_runs, work.marker_rows,
                                                     targets):
                 np.matmul(state, weights, out=target[:, rows])
+
+        self._each_block(n, evaluate)
         return out.reshape(shape + out.shape[1:])
 
     def surface_samples(self, n_per_limb: int,

@@ -100,12 +100,15 @@ the t side once per state; the values are those of the ordinary call.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
+from functools import partial
 from typing import NamedTuple
 
 import numpy as np
 
 from .._numbers import intensities, whole
+from .._threads import n_threads, run_all
 from ..errors import InputError
 
 __all__ = ["LikelihoodParams", "LimbMixtureLikelihood", "PreviousSide", "check_frame",
@@ -141,7 +144,10 @@ class LikelihoodParams:
     anchor : float
         Weight of the initial appearance template, in [0, 1]; 0 is the paper's model.
     chunk : int
-        Particles per vectorised block (memory grows linearly with it).
+        Particles per vectorised block (memory grows linearly with it); the blocks are
+        dealt out to ``EIGENWALK_NUM_THREADS`` threads (see the installation page).
+        512 and 256 took about as long on one thread (0.46-0.49 s a step of 10^4
+        particles), 512 a little less on two (0.35-0.41 s against 0.42-0.45 s).
     background_weight : float
         w_b >= 0, the weight per covered pixel of the background term (module notes); it
         applies only when a background image is set
@@ -159,7 +165,7 @@ class LikelihoodParams:
     min_visible: float = 0.25
     normalise: bool = True
     anchor: float = 0.0
-    chunk: int = 256
+    chunk: int = 512
     background_weight: float = 0.002
     background_sigma: float = 3.0
     background_outlier: float = 0.01
@@ -899,13 +905,14 @@ class LimbMixtureLikelihood:
         image_prev = check_frame(frame_prev, self.size, "frame_prev")
         inside = np.empty((self.n_limbs, transforms_prev.shape[0], self.n_samples), dtype=bool)
         values = np.zeros(inside.shape)
-        step = self.params.chunk
-        for start in range(0, transforms_prev.shape[0], step):
-            block = transforms_prev[start:start + step]
-            u, v, depth = self._pixels(block.swapaxes(0, 1))
+
+        def evaluate(rows: slice) -> None:
+            u, v, depth = self._pixels(transforms_prev[rows].swapaxes(0, 1))
             ok = self._inside(u, v, depth)
-            inside[:, start:start + step] = ok
-            values[:, start:start + step][ok] = _bilinear(image_prev, u[ok], v[ok])
+            inside[:, rows] = ok
+            values[:, rows][ok] = _bilinear(image_prev, u[ok], v[ok])
+
+        self._each_chunk(transforms_prev.shape[0], evaluate)
         return PreviousSide(inside, values)
 
     def log_likelihood_prepared(self, transforms: np.ndarray, previous: PreviousSide,
@@ -948,11 +955,12 @@ class LimbMixtureLikelihood:
                              f"states), got values in [{index.min()}, {index.max()}]")
         total = np.empty(index.shape)
         difference = self._difference(image)
-        step = self.params.chunk
-        for start in range(0, transforms.shape[0], step):
-            total[start:start + step] = self._block_prepared(
-                transforms[start:start + step], previous, index[start:start + step], image,
-                difference)
+
+        def evaluate(rows: slice) -> None:
+            total[rows] = self._block_prepared(transforms[rows], previous, index[rows],
+                                               image, difference)
+
+        self._each_chunk(transforms.shape[0], evaluate)
         return total[:, 0] if flat_index else total
 
     def _block_prepared(self, transforms, previous: PreviousSide, index, image,
@@ -1029,22 +1037,40 @@ class LimbMixtureLikelihood:
         image_prev = check_frame(frame_prev, self.size, "frame_prev")
         n = transforms.shape[0]
         keys = ("energy", "background", "n_visible", "hidden", "cos_alpha", "q", "log_p")
-        parts = {key: [] for key in keys}
+        blocks: dict[int, dict[str, np.ndarray]] = {}
         total = np.empty(n)
         difference = self._difference(image)
-        step = self.params.chunk
-        for start in range(0, n, step):
-            block = self._block(transforms[start:start + step],
-                                transforms_prev[start:start + step], image, image_prev,
+
+        def evaluate(rows: slice) -> None:
+            block = self._block(transforms[rows], transforms_prev[rows], image, image_prev,
                                 difference)
-            total[start:start + step] = block["log_p"].sum(axis=1)
+            total[rows] = block["log_p"].sum(axis=1)
             if details:
-                for key in keys:
-                    parts[key].append(block[key])
+                blocks[rows.start] = block
+
+        self._each_chunk(n, evaluate)
         if details:
-            return {key: np.concatenate(value) if value else np.empty((0, self.n_limbs))
-                    for key, value in parts.items()}
+            ordered = [blocks[start] for start in sorted(blocks)]
+            return {key: np.concatenate([block[key] for block in ordered]) if ordered
+                    else np.empty((0, self.n_limbs)) for key in keys}
         return total
+
+    def _each_chunk(self, n: int, evaluate: Callable[[slice], None]) -> None:
+        """Call ``evaluate(rows)`` for the chunks of ``chunk`` of ``n`` particles.
+
+        The chunks are independent, and numpy releases the GIL in most of their work, so
+        they are dealt out to :func:`eigenwalk._threads.n_threads` threads, in turn (see
+        :mod:`eigenwalk._threads` for the figures).
+        """
+        step = self.params.chunk
+        starts = range(0, n, step)
+        threads = min(n_threads(), len(starts))
+
+        def chunks(first: int) -> None:
+            for start in starts[first::threads]:
+                evaluate(slice(start, start + step))
+
+        run_all([partial(chunks, first) for first in range(threads)])
 
     def _block(self, transforms, transforms_prev, image, image_prev,
                difference) -> dict[str, np.ndarray]:

@@ -1,0 +1,77 @@
+"""The worker threads of batch loops: their setting, errors and forked processes."""
+
+from __future__ import annotations
+
+import multiprocessing
+import threading
+
+import numpy as np
+import pytest
+
+from eigenwalk import _threads
+from eigenwalk.body import Body
+from eigenwalk.errors import InputError
+
+
+@pytest.mark.parametrize("value", ["0", "-1", "two", "1.5"])
+def test_a_bad_thread_count_is_refused_by_name(value, monkeypatch):
+    monkeypatch.setenv("EIGENWALK_NUM_THREADS", value)
+    with pytest.raises(InputError, match="EIGENWALK_NUM_THREADS"):
+        _threads.n_threads()
+
+
+def test_the_thread_count_follows_the_setting(monkeypatch):
+    monkeypatch.setenv("EIGENWALK_NUM_THREADS", "3")
+    assert _threads.n_threads() == 3
+    monkeypatch.delenv("EIGENWALK_NUM_THREADS")
+    assert 1 <= _threads.n_threads() <= _threads.MAX_THREADS
+
+
+def test_every_job_runs_once_on_distinct_threads_and_errors_come_back():
+    ran, names, gate = [], set(), threading.Barrier(3, timeout=10)
+
+    def job(k):
+        def run():
+            gate.wait()         # all three at once: they cannot share a thread
+            names.add(threading.get_ident())
+            ran.append(k)
+        return run
+
+    _threads.run_all([job(k) for k in range(3)])
+    assert sorted(ran) == [0, 1, 2] and len(names) == 3
+
+    finished = []
+
+    def slow():
+        threading.Event().wait(0.2)
+        finished.append(True)
+
+    def fails():
+        raise ValueError("from a worker")
+
+    # the error of a worker is raised after every job has finished
+    with pytest.raises(ValueError, match="from a worker"):
+        _threads.run_all([lambda: None, fails, slow])
+    assert finished == [True]
+
+
+def _markers_in_child(queue):
+    body = Body.default()
+    queue.put(body.markers(np.full((5000, 19), 0.1), np.zeros(3), np.zeros(3))[-1, 0])
+
+
+@pytest.mark.skipif("fork" not in multiprocessing.get_all_start_methods(),
+                    reason="no fork on this platform")
+def test_a_forked_process_gets_threads_of_its_own(monkeypatch):
+    # A child inherits the parent's executor but not its threads: work submitted to it
+    # would never run.
+    monkeypatch.setenv("EIGENWALK_NUM_THREADS", "2")
+    body = Body.default()
+    expected = body.markers(np.full((5000, 19), 0.1), np.zeros(3), np.zeros(3))[-1, 0]
+    context = multiprocessing.get_context("fork")
+    queue = context.Queue()
+    child = context.Process(target=_markers_in_child, args=(queue,))
+    child.start()
+    child.join(timeout=60)
+    assert child.exitcode == 0, "the forked child hung or failed"
+    np.testing.assert_array_equal(queue.get(timeout=5), expected)
