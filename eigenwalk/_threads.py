@@ -18,7 +18,7 @@ from __future__ import annotations
 import os
 import threading
 from collections.abc import Callable, Sequence
-from concurrent.futures import ThreadPoolExecutor
+from concurrent.futures import Future, ThreadPoolExecutor
 
 from .errors import InputError
 
@@ -46,14 +46,17 @@ def n_threads() -> int:
     """Threads a batch may use: ``EIGENWALK_NUM_THREADS``, else the CPUs available to this
     process, at most :data:`MAX_THREADS`.
 
+    A count set by hand is used as it is: more threads than CPUs only wait for each
+    other (and for the GIL).
+
     Raises
     ------
     InputError
-        When ``EIGENWALK_NUM_THREADS`` is set but not a whole number >= 1.
+        When ``EIGENWALK_NUM_THREADS`` is set but not a whole number >= 1 (ASCII digits).
     """
     value = os.environ.get("EIGENWALK_NUM_THREADS", "").strip()
     if value:
-        if not value.isdigit() or int(value) < 1:
+        if not (value.isascii() and value.isdigit()) or int(value) < 1:
             raise InputError(f"EIGENWALK_NUM_THREADS must be a whole number >= 1, got "
                              f"{value!r}")
         return int(value)
@@ -64,34 +67,45 @@ def n_threads() -> int:
     return max(1, min(cpus, MAX_THREADS))
 
 
-def _executor(workers: int) -> ThreadPoolExecutor:
+def _submit(jobs: Sequence[Callable[[], None]]) -> list[Future]:
+    """Futures of as many of ``jobs`` as the pool (grown to their number when needed)
+    takes, in order: all of them, unless the interpreter is shutting down (as in an
+    atexit handler), when the pool takes no more work and the caller runs the rest."""
     global _pool
+    # Submitted under the lock: a pool replaced by a larger one is shut down, and no
+    # other caller may still be about to submit to it.
     with _lock:
-        if _pool is None or _pool[0] < workers:
+        if _pool is None or _pool[0] < len(jobs):
             if _pool is not None:
                 _pool[1].shutdown(wait=False)
-            _pool = (workers, ThreadPoolExecutor(max_workers=workers,
-                                                 thread_name_prefix="eigenwalk"))
-        return _pool[1]
+            _pool = (len(jobs), ThreadPoolExecutor(max_workers=len(jobs),
+                                                   thread_name_prefix="eigenwalk"))
+        futures: list[Future] = []
+        for job in jobs:
+            try:
+                futures.append(_pool[1].submit(job))
+            except RuntimeError:
+                break
+        return futures
 
 
 def run_all(jobs: Sequence[Callable[[], None]]) -> None:
     """Run ``jobs`` at once: the first on this thread, the others on worker threads.
 
-    Returns when all have finished; the first exception raised by any of them is
-    raised again then.
+    Returns when all have finished. When any raised, the exception of the first of them
+    in the order of ``jobs`` is raised then (after every job has finished, since they
+    may write into shared arrays).
     """
-    if not jobs:
-        return
-    executor = _executor(len(jobs) - 1) if len(jobs) > 1 else None
-    futures = [executor.submit(job) for job in jobs[1:]] if executor else []
-    error: BaseException | None = None
-    try:
-        jobs[0]()
-    except BaseException as exc:      # the workers still write into shared arrays: wait
-        error = exc
-    for future in futures:
+    futures = _submit(jobs[1:]) if len(jobs) > 1 else []
+    errors: dict[int, BaseException] = {}
+    for index in [0, *range(1 + len(futures), len(jobs))][:len(jobs)]:
+        try:
+            jobs[index]()
+        except BaseException as exc:
+            errors[index] = exc
+    for index, future in enumerate(futures, start=1):
         exc = future.exception()
-        error = error or exc
-    if error is not None:
-        raise error
+        if exc is not None:
+            errors[index] = exc
+    if errors:
+        raise errors[min(errors)]

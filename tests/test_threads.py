@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import multiprocessing
+import subprocess
+import sys
 import threading
 
 import numpy as np
@@ -13,7 +15,7 @@ from eigenwalk.body import Body
 from eigenwalk.errors import InputError
 
 
-@pytest.mark.parametrize("value", ["0", "-1", "two", "1.5"])
+@pytest.mark.parametrize("value", ["0", "-1", "two", "1.5", "\u00b2", "\uff13"])
 def test_a_bad_thread_count_is_refused_by_name(value, monkeypatch):
     monkeypatch.setenv("EIGENWALK_NUM_THREADS", value)
     with pytest.raises(InputError, match="EIGENWALK_NUM_THREADS"):
@@ -75,3 +77,56 @@ def test_a_forked_process_gets_threads_of_its_own(monkeypatch):
     child.join(timeout=60)
     assert child.exitcode == 0, "the forked child hung or failed"
     np.testing.assert_array_equal(queue.get(timeout=5), expected)
+
+
+def test_callers_on_two_threads_while_the_pool_grows():
+    # A pool replaced by a larger one is shut down: a caller that got the old one just
+    # before must not be left submitting to it.
+    errors, stop = [], threading.Event()
+
+    def small():
+        while not stop.is_set():
+            try:
+                _threads.run_all([lambda: None] * 2)
+            except Exception as exc:     # noqa: BLE001 -- any error fails the test
+                errors.append(exc)
+                return
+
+    def grow():
+        for _ in range(5):
+            _threads._pool = None
+            for k in range(3, 40):
+                _threads.run_all([lambda: None] * k)
+        stop.set()
+
+    interval = sys.getswitchinterval()
+    sys.setswitchinterval(1e-5)
+    try:
+        threads = [threading.Thread(target=small), threading.Thread(target=grow)]
+        for thread in threads:
+            thread.start()
+        for thread in threads:
+            thread.join(timeout=60)
+    finally:
+        stop.set()
+        sys.setswitchinterval(interval)
+    assert not errors
+
+
+def test_batches_still_run_in_an_atexit_handler():
+    # Once the interpreter shuts down the pool takes no work: the caller does it all.
+    script = (
+        "import atexit, os, numpy as np\n"
+        "os.environ['EIGENWALK_NUM_THREADS'] = '2'\n"
+        "from eigenwalk.body import Body\n"
+        "body = Body.default()\n"
+        "def at_exit():\n"
+        "    out = body.limb_transforms(np.full((6000, 19), 0.2), np.zeros(3), np.zeros(3))\n"
+        "    single = body.limb_transforms(np.full(19, 0.2), np.zeros(3), np.zeros(3))\n"
+        "    print('same', bool(np.allclose(out, single, atol=1e-12, rtol=0)))\n"
+        "atexit.register(at_exit)\n"
+        "body.limb_transforms(np.zeros((6000, 19)), np.zeros(3), np.zeros(3))\n")
+    done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
+                          timeout=120)
+    assert done.returncode == 0, done.stderr
+    assert "same True" in done.stdout, done.stderr

@@ -732,8 +732,11 @@ class Body:
                  Yr[:, (axis + 2) % 3], first, second) for axis, rows in turns]))
         work.plan = plan
 
-    def _each_block(self, n: int, evaluate: Callable[[slice, "_Workspace"], None]) -> None:
-        """Call ``evaluate(rows, workspace)`` for the blocks of a batch of ``n`` states.
+    def _each_block(self, n: int,
+                    evaluate: Callable[[slice, int, "_Workspace"], None]) -> None:
+        """Call ``evaluate(rows, skip, workspace)`` for the blocks of a batch of ``n``
+        states: ``rows`` are the block's states, of which the first ``skip`` belong to the
+        block before it and are not to be written again.
 
         Blocks of at most ``_CHUNK`` states keep the intermediate arrays in cache, which
         halves the time of large batches. They all have one width, so that one workspace
@@ -743,16 +746,18 @@ class Body:
         ``_CHUNK``, so that 10^4 states are five blocks of 2000, where blocks of 2048
         evaluated 240 states twice (2.5% of the time). Where the width does not divide
         ``n``, the last block overlaps the one before it, whose last states it evaluates
-        again, identically.
+        again but does not write (on another thread the two blocks may run at once).
 
         From ``_THREADED_FROM`` states on, the blocks are dealt out to
         :func:`eigenwalk._threads.n_threads` threads, each with its own workspace, in a
         multiple of that many blocks of at most ``_THREADED_CHUNK`` (10^4 states: four
         blocks of 2500 on two threads, 3.8 ms against 4.1 ms for six of 1667, measured).
         """
+        threads = n_threads()   # read on every call, so that a bad setting fails at once
+        if n < _THREADED_FROM:
+            threads = 1
         if n == 0:
             return
-        threads = n_threads() if n >= _THREADED_FROM else 1
         if threads > 1:
             n_blocks = threads * -(-n // (threads * _THREADED_CHUNK))
         else:
@@ -766,7 +771,7 @@ class Body:
             self._plan(work)
             for start in starts[first::threads]:
                 stop = min(start + width, n)
-                evaluate(slice(stop - width, stop), work)
+                evaluate(slice(stop - width, stop), start - (stop - width), work)
 
         run_all([partial(blocks, first) for first in range(min(threads, len(starts)))])
 
@@ -803,12 +808,13 @@ class Body:
         out = np.empty((n, self.n_limbs, 4, 4))
         entries = _flat(out).transpose(1, 0, 2)       # (L, n, 16), a view
 
-        def evaluate(rows: slice, work: _Workspace) -> None:
+        def evaluate(rows: slice, skip: int, work: _Workspace) -> None:
             self._pose(angles[rows], translation[rows], rotation[rows], work)
             # One BLAS product per limb maps its state rows, read across (a transposed
             # operand), to its 16 entries in every state of the block, written straight
             # into the output: Q is applied and the batch brought to the front at once.
-            np.matmul(work.rows, self._frame_weights, out=entries[:, rows])
+            np.matmul(work.rows[:, skip:], self._frame_weights,
+                      out=entries[:, rows.start + skip:rows.stop])
 
         self._each_block(n, evaluate)
         return out.reshape(shape + out.shape[1:])
@@ -841,11 +847,12 @@ class Body:
         targets = [_marker_view(out, first, step, len(weights), size)
                    for _, first, step, size, weights in self._marker_runs]
 
-        def evaluate(rows: slice, work: _Workspace) -> None:
+        def evaluate(rows: slice, skip: int, work: _Workspace) -> None:
             self._pose(angles[rows], translation[rows], rotation[rows], work)
             for (*_, weights), state, target in zip(self._marker_runs, work.marker_rows,
                                                     targets):
-                np.matmul(state, weights, out=target[:, rows])
+                np.matmul(state[:, skip:], weights,
+                          out=target[:, rows.start + skip:rows.stop])
 
         self._each_block(n, evaluate)
         return out.reshape(shape + out.shape[1:])

@@ -144,10 +144,12 @@ class LikelihoodParams:
     anchor : float
         Weight of the initial appearance template, in [0, 1]; 0 is the paper's model.
     chunk : int
-        Particles per vectorised block (memory grows linearly with it); the blocks are
-        dealt out to ``EIGENWALK_NUM_THREADS`` threads (see the installation page).
-        512 and 256 took about as long on one thread (0.46-0.49 s a step of 10^4
-        particles), 512 a little less on two (0.35-0.41 s against 0.42-0.45 s).
+        Particles per vectorised block; the blocks are dealt out to
+        ``EIGENWALK_NUM_THREADS`` threads (see the installation page), so memory grows
+        with chunk x threads (peak of a call for 4000 particles: 35 MiB on one thread, 70
+        MiB on two, 125 MiB on four). 512 and 256 took about as long on one thread
+        (0.46-0.49 s a step of 10^4 particles), 512 a little less on two (0.35-0.41 s
+        against 0.42-0.45 s).
     background_weight : float
         w_b >= 0, the weight per covered pixel of the background term (module notes); it
         applies only when a background image is set
