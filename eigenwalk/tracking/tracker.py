@@ -180,6 +180,18 @@ round (112.7 mm before).
   defaults gave 113.3 mm again, and 96.1 against 100.0 mm on the ten validation walks
   (30 runs; paired difference -3.9 +- 6.6 mm, better in 18 of 30). The oracle floor gave
   102.1 mm at 1 cm and 133.9 mm at 2 cm. Within the run-to-run spread, so not kept.
+* A seventh round tried the direction of travel, which follows the pelvis' yaw (eq 8),
+  as a prototype outside the package. Over six training walks (16_15, 07_03, 08_04, 39_03,
+  05_01, 06_01) the pelvis' levelled forward direction differs from the direction of
+  travel (over a one-second window) by 2.1-4.6 degrees (sd, locked to the gait) and on
+  average by -1.0 to 6.4 degrees (08_04), so a translation along it moves the walker
+  along the camera axis. On the 16 runs of the fourth round (the defaults: 113.3 mm, depth
+  error of the markers' mean 82 mm): the walk's true direction of travel held fixed, an
+  oracle, gave 88.9 mm (depth 52 mm); the initial state's heading held fixed, 107.7 mm; a
+  heading of its own in the state, decoupled from the pelvis, 113.3 mm (initial spread
+  0.03 rad, random walk 0.001 rad per frame), 139.4 mm (0.05 and 0.002) and 121.7 mm (0.03,
+  fixed per particle). The image hardly tells the filter the direction of travel, so the
+  state has none and the translation follows the pelvis, as in the paper.
 * The baseline's ``RandomWalkParams`` are unchanged: a rotation noise of 0.002 did not help
   it (1502 and 1228 mm against 1160 and 1484 mm on 16_15 and 07_03, seed 0); the anchor
   does (345 and 347 mm).
