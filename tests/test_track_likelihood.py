@@ -376,11 +376,13 @@ def test_prepared_previous_side_equals_direct_call(params):
 
 
 @pytest.mark.parametrize("threads", ["1", "3"])
-def test_chunks_on_threads_give_what_one_thread_gives(threads, monkeypatch):
-    # Chunks of a call are dealt out to threads: every path must give, for every
-    # particle, what the reference gives, and what one thread gives, to the bit.
-    params = LikelihoodParams(anchor=0.6, chunk=3, background_weight=0.2)
-    like, T, T_prev, image, image_prev = make_world(5, n=17, params=params)
+@pytest.mark.parametrize("chunk, n", [(3, 17), (512, 150)])
+def test_chunks_on_threads_give_what_one_thread_gives(threads, chunk, n, monkeypatch):
+    # Chunks of a call are dealt out to threads (a batch smaller than a chunk per thread
+    # is split among them): every path must give, for every particle, what the
+    # reference gives, and what one thread gives, to the bit.
+    params = LikelihoodParams(anchor=0.6, chunk=chunk, background_weight=0.2)
+    like, T, T_prev, image, image_prev = make_world(5, n=n, params=params)
     like.set_template(T[0], image_prev)
     like.set_background(np.clip(image - 20.0, 0, 255))
     index = np.random.default_rng(6).integers(0, len(T_prev), size=(len(T), 2))

@@ -123,6 +123,9 @@ _BOX_MARGIN = 1e-6
 #: Grey levels of the uniform foreground density of the background term.
 _GREY_LEVELS = 256.0
 
+# Fewest particles per chunk when a batch is split among threads.
+_SMALLEST_SPLIT = 64
+
 
 @dataclass(frozen=True)
 class LikelihoodParams:
@@ -144,7 +147,7 @@ class LikelihoodParams:
     anchor : float
         Weight of the initial appearance template, in [0, 1]; 0 is the paper's model.
     chunk : int
-        Particles per vectorised block; the blocks are dealt out to
+        Most particles per vectorised block; the blocks are dealt out to
         ``EIGENWALK_NUM_THREADS`` threads (see the installation page), so memory grows
         with chunk x threads (peak of a call for 4000 particles: 35 MiB on one thread, 70
         MiB on two, 125 MiB on four). 512 and 256 took about as long on one thread
@@ -1058,15 +1061,23 @@ class LimbMixtureLikelihood:
         return total
 
     def _each_chunk(self, n: int, evaluate: Callable[[slice], None]) -> None:
-        """Call ``evaluate(rows)`` for the chunks of ``chunk`` of ``n`` particles.
+        """Call ``evaluate(rows)`` for chunks of at most ``chunk`` of ``n`` particles.
 
         The chunks are independent, and numpy releases the GIL in most of their work, so
         they are dealt out to :func:`eigenwalk._threads.n_threads` threads, in turn (see
-        :mod:`eigenwalk._threads` for the figures).
+        :mod:`eigenwalk._threads` for the figures), in a multiple of that many chunks of
+        one size, so that a batch of fewer than ``chunk`` per thread is split among them
+        too (the demo's 500 particles: 1.5-1.75 s per track on two threads against
+        1.75-1.9 s on one).
         """
-        step = self.params.chunk
+        threads = n_threads()
+        # A multiple of `threads` chunks of equal size keeps the threads equally busy
+        # (results do not depend on the chunks), none below _SMALLEST_SPLIT particles
+        # unless `chunk` is.
+        n_chunks = threads * -(-n // (threads * self.params.chunk))
+        step = min(self.params.chunk, max(_SMALLEST_SPLIT, -(-n // max(n_chunks, 1))))
         starts = range(0, n, step)
-        threads = min(n_threads(), len(starts))
+        threads = min(threads, len(starts))
 
         def chunks(first: int) -> None:
             for start in starts[first::threads]:
