@@ -6,7 +6,7 @@ Prints
   states at once (default 10^4; the goal of issue 4 is < 5 ms), wall-clock and CPU time
   (summed over threads), on :func:`eigenwalk._threads.n_threads` threads
   (``EIGENWALK_NUM_THREADS``; 2 on the 2-core development machine, where the best of 30
-  took 3.6-4.1 ms wall for the transforms and 3.5-3.7 ms for the markers in five
+  took 3.4-4.2 ms wall for the transforms and 3.3-3.7 ms for the markers in eleven
   processes) and on one (4.5-5.0 ms and 4.2-4.3 ms there; the same code moves by 10% with
   the host's state);
   ``--fk-only`` skips the rendering;
@@ -109,15 +109,18 @@ def main() -> None:
     translation = rng.normal(size=(n, 3))
     rotation = rng.uniform(-np.pi, np.pi, (n, 3))
     body.limb_transforms(angles, translation, rotation)          # warm up
-    threads = n_threads()
-    for count in sorted({threads, 1}, reverse=True):
+    setting = os.environ.get("EIGENWALK_NUM_THREADS")
+    for count in sorted({n_threads(), 1}, reverse=True):
         os.environ["EIGENWALK_NUM_THREADS"] = str(count)
         for name, function in (("limb_transforms", body.limb_transforms),
                                ("markers", body.markers)):
             wall, cpu = best(lambda: function(angles, translation, rotation), args.fk_repeats)
             print(f"FK {name:15s} {n} states, {count} thread(s): {1e3 * wall:7.2f} ms wall, "
                   f"{1e3 * cpu:7.2f} ms CPU (goal < 5 ms for 10^4)")
-    os.environ["EIGENWALK_NUM_THREADS"] = str(threads)
+    if setting is None:
+        del os.environ["EIGENWALK_NUM_THREADS"]
+    else:
+        os.environ["EIGENWALK_NUM_THREADS"] = setting
     if args.fk_only:
         return
 

@@ -2,44 +2,97 @@
 
 numpy releases the GIL inside its ufunc loops and matrix products, so blocks of a
 batch evaluated on two threads overlap wherever Python is not dispatching the next call:
-the forward kinematics of 10^4 states take 3.6-4.1 ms on the two cores of the
+the forward kinematics of 10^4 states take 3.4-4.1 ms on the two cores of the
 development machine against 4.5-5.0 ms on one (``benchmarks/render.py``), and a tracker
-step of 10^4 particles 0.35-0.42 s against 0.46-0.49 s (``benchmarks/track.py``). The
-likelihood's chunks are the same on any number of threads; the blocks of the forward
-kinematics are wider on several, which changed no bit of the results here (OpenBLAS 0.3,
-batches of 4096 to 10^5 states on 1 to 4 threads).
+step of 10^4 particles 0.35-0.42 s against 0.46-0.49 s (``benchmarks/track.py``).
 
-``EIGENWALK_NUM_THREADS`` sets how many threads a batch may use (1 turns threading off);
-by default, the CPUs this process may run on, at most :data:`MAX_THREADS`.
+The results do not depend on the thread count: every particle's likelihood and every
+state's kinematics are computed alone (the likelihood's chunks and the kinematics'
+blocks change size with the thread count, which changed no bit of the results here:
+OpenBLAS 0.3, batches of 4096 to 10^5 states and 1 to 1025 particles on 1 to 5 threads).
+
+``EIGENWALK_NUM_THREADS`` sets how many threads a batch may use (1 turns threading off,
+at most :data:`MOST_THREADS`); by default, the CPUs this process may run on, at most
+:data:`MAX_THREADS`.
+
+The workers are daemon threads of this module's own (not a ``concurrent.futures``
+executor, which refuses work once the interpreter begins to shut down, as in an atexit
+handler, and which queues a job before it starts the thread that may fail to start).
 """
 
 from __future__ import annotations
 
 import os
+import queue
 import threading
 from collections.abc import Callable, Sequence
-from concurrent.futures import Future, ThreadPoolExecutor
 
 from .errors import InputError
 
-__all__ = ["MAX_THREADS", "n_threads", "run_all"]
+__all__ = ["MAX_THREADS", "MOST_THREADS", "n_threads", "run_all"]
 
 #: Most threads by default: beyond a few, the threads wait on each other for the GIL.
 MAX_THREADS = 4
 
-_lock = threading.Lock()
-_pool: tuple[int, ThreadPoolExecutor] | None = None     # (workers, executor)
+#: Most threads ``EIGENWALK_NUM_THREADS`` may ask for.
+MOST_THREADS = 64
 
 
-def _forget_pool() -> None:
-    # A forked child inherits the executor but not its threads, and would wait for ever
-    # on work submitted to it (and the lock, if a thread held it): it makes its own.
-    global _lock, _pool
-    _lock, _pool = threading.Lock(), None
+class _Job:
+    """A job for a worker, and what became of it."""
+
+    __slots__ = ("run", "done", "error")
+
+    def __init__(self, run: Callable[[], None]) -> None:
+        self.run = run
+        self.done = threading.Event()
+        self.error: BaseException | None = None
+
+
+class _Workers:
+    """Daemon threads that take jobs from one queue, started as more are needed."""
+
+    def __init__(self) -> None:
+        self.jobs: queue.SimpleQueue[_Job] = queue.SimpleQueue()
+        self.size = 0
+        self.lock = threading.Lock()
+
+    def grow(self, size: int) -> int:
+        """Start threads until there are ``size`` (fewer when the system refuses more);
+        returns how many there are."""
+        with self.lock:
+            while self.size < size:
+                try:
+                    threading.Thread(target=self._work, name=f"eigenwalk-{self.size}",
+                                     daemon=True).start()
+                except RuntimeError:        # "can't start new thread"
+                    break
+                self.size += 1
+            return self.size
+
+    def _work(self) -> None:
+        while True:
+            job = self.jobs.get()
+            try:
+                job.run()
+            except BaseException as exc:    # raised again by run_all, on the caller
+                job.error = exc
+            finally:
+                job.done.set()
+
+
+_workers = _Workers()
+
+
+def _forget_workers() -> None:
+    # A forked child inherits the queue but not the threads, and would wait for ever on
+    # the jobs it queues (or on the lock, if a thread held it): it starts its own.
+    global _workers
+    _workers = _Workers()
 
 
 if hasattr(os, "register_at_fork"):
-    os.register_at_fork(after_in_child=_forget_pool)
+    os.register_at_fork(after_in_child=_forget_workers)
 
 
 def n_threads() -> int:
@@ -49,16 +102,22 @@ def n_threads() -> int:
     A count set by hand is used as it is: more threads than CPUs only wait for each
     other (and for the GIL).
 
+    Returns
+    -------
+    int
+        At least 1.
+
     Raises
     ------
     InputError
-        When ``EIGENWALK_NUM_THREADS`` is set but not a whole number >= 1 (ASCII digits).
+        When ``EIGENWALK_NUM_THREADS`` is set but not a whole number from 1 to
+        :data:`MOST_THREADS` (ASCII digits).
     """
     value = os.environ.get("EIGENWALK_NUM_THREADS", "").strip()
     if value:
-        if not (value.isascii() and value.isdigit()) or int(value) < 1:
-            raise InputError(f"EIGENWALK_NUM_THREADS must be a whole number >= 1, got "
-                             f"{value!r}")
+        if not (value.isascii() and value.isdigit()) or not 1 <= int(value) <= MOST_THREADS:
+            raise InputError(f"EIGENWALK_NUM_THREADS must be a whole number from 1 to "
+                             f"{MOST_THREADS}, got {value!r}")
         return int(value)
     try:
         cpus = len(os.sched_getaffinity(0))
@@ -67,45 +126,41 @@ def n_threads() -> int:
     return max(1, min(cpus, MAX_THREADS))
 
 
-def _submit(jobs: Sequence[Callable[[], None]]) -> list[Future]:
-    """Futures of as many of ``jobs`` as the pool (grown to their number when needed)
-    takes, in order: all of them, unless the interpreter is shutting down (as in an
-    atexit handler), when the pool takes no more work and the caller runs the rest."""
-    global _pool
-    # Submitted under the lock: a pool replaced by a larger one is shut down, and no
-    # other caller may still be about to submit to it.
-    with _lock:
-        if _pool is None or _pool[0] < len(jobs):
-            if _pool is not None:
-                _pool[1].shutdown(wait=False)
-            _pool = (len(jobs), ThreadPoolExecutor(max_workers=len(jobs),
-                                                   thread_name_prefix="eigenwalk"))
-        futures: list[Future] = []
-        for job in jobs:
-            try:
-                futures.append(_pool[1].submit(job))
-            except RuntimeError:
-                break
-        return futures
-
-
 def run_all(jobs: Sequence[Callable[[], None]]) -> None:
     """Run ``jobs`` at once: the first on this thread, the others on worker threads.
 
-    Returns when all have finished. When any raised, the exception of the first of them
-    in the order of ``jobs`` is raised then (after every job has finished, since they
-    may write into shared arrays).
+    Parameters
+    ----------
+    jobs : sequence of callables
+        Each is called once, with no arguments.
+
+    Raises
+    ------
+    BaseException
+        When any job raised: the exception of the first of them in the order of
+        ``jobs``, once every job has finished (they may write into shared arrays).
     """
-    futures = _submit(jobs[1:]) if len(jobs) > 1 else []
+    if not jobs:
+        return
+    queued = [_Job(run) for run in jobs[1:]]
+    if queued and _workers.grow(len(queued)) == 0:
+        # the system starts no thread: the caller runs every job
+        inline, queued = list(jobs), []
+    else:
+        # as many workers as jobs, or fewer when the system refuses more (they share
+        # the queue)
+        inline = [jobs[0]]
+        for job in queued:
+            _workers.jobs.put(job)
     errors: dict[int, BaseException] = {}
-    for index in [0, *range(1 + len(futures), len(jobs))][:len(jobs)]:
+    for index, run in enumerate(inline):
         try:
-            jobs[index]()
+            run()
         except BaseException as exc:
             errors[index] = exc
-    for index, future in enumerate(futures, start=1):
-        exc = future.exception()
-        if exc is not None:
-            errors[index] = exc
+    for index, job in enumerate(queued, start=1):
+        job.done.wait()
+        if job.error is not None:
+            errors[index] = job.error
     if errors:
         raise errors[min(errors)]

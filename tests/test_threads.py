@@ -15,7 +15,7 @@ from eigenwalk.body import Body
 from eigenwalk.errors import InputError
 
 
-@pytest.mark.parametrize("value", ["0", "-1", "two", "1.5", "\u00b2", "\uff13"])
+@pytest.mark.parametrize("value", ["0", "-1", "two", "1.5", "\u00b2", "\uff13", "65"])
 def test_a_bad_thread_count_is_refused_by_name(value, monkeypatch):
     monkeypatch.setenv("EIGENWALK_NUM_THREADS", value)
     with pytest.raises(InputError, match="EIGENWALK_NUM_THREADS"):
@@ -79,9 +79,7 @@ def test_a_forked_process_gets_threads_of_its_own(monkeypatch):
     np.testing.assert_array_equal(queue.get(timeout=5), expected)
 
 
-def test_callers_on_two_threads_while_the_pool_grows():
-    # A pool replaced by a larger one is shut down: a caller that got the old one just
-    # before must not be left submitting to it.
+def test_callers_on_two_threads_while_the_workers_grow():
     errors, stop = [], threading.Event()
 
     def small():
@@ -93,10 +91,8 @@ def test_callers_on_two_threads_while_the_pool_grows():
                 return
 
     def grow():
-        for _ in range(5):
-            _threads._pool = None
-            for k in range(3, 40):
-                _threads.run_all([lambda: None] * k)
+        for k in range(3, 40):
+            _threads.run_all([lambda: None] * k)
         stop.set()
 
     interval = sys.getswitchinterval()
@@ -111,6 +107,37 @@ def test_callers_on_two_threads_while_the_pool_grows():
         stop.set()
         sys.setswitchinterval(interval)
     assert not errors
+
+
+@pytest.mark.parametrize("started", [0, 1])
+def test_jobs_run_once_when_the_system_starts_too_few_threads(started, monkeypatch):
+    # Near the system's thread limit a worker may fail to start: every job must still
+    # run exactly once, and all of them before run_all returns.
+    monkeypatch.setattr(_threads, "_workers", _threads._Workers())
+    start = threading.Thread.start
+    count = [0]
+
+    def refuse(self):
+        if self.name.startswith("eigenwalk-"):
+            if count[0] >= started:
+                raise RuntimeError("can't start new thread")
+            count[0] += 1
+        start(self)
+
+    monkeypatch.setattr(threading.Thread, "start", refuse)
+    ran = []
+
+    def job(k, pause):
+        def run():
+            threading.Event().wait(pause)
+            ran.append(k)
+        return run
+
+    _threads.run_all([job(0, 0.0), job(1, 0.2), job(2, 0.0), job(3, 0.0)])
+    assert sorted(ran) == [0, 1, 2, 3]
+    threading.Event().wait(0.3)
+    assert sorted(ran) == [0, 1, 2, 3]
+    assert _threads._workers.size == started
 
 
 def test_batches_still_run_in_an_atexit_handler():

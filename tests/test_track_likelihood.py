@@ -375,8 +375,8 @@ def test_prepared_previous_side_equals_direct_call(params):
         atol=1e-9, rtol=0)
 
 
-@pytest.mark.parametrize("threads", ["1", "3"])
-@pytest.mark.parametrize("chunk, n", [(3, 17), (512, 150)])
+@pytest.mark.parametrize("threads", ["2", "3"])
+@pytest.mark.parametrize("chunk, n", [(3, 17), (512, 150), (512, 65)])
 def test_chunks_on_threads_give_what_one_thread_gives(threads, chunk, n, monkeypatch):
     # Chunks of a call are dealt out to threads (a batch smaller than a chunk per thread
     # is split among them): every path must give, for every particle, what the

@@ -149,8 +149,8 @@ class LikelihoodParams:
     chunk : int
         Most particles per vectorised block; the blocks are dealt out to
         ``EIGENWALK_NUM_THREADS`` threads (see the installation page), so memory grows
-        with chunk x threads (peak of a call for 4000 particles: 35 MiB on one thread, 70
-        MiB on two, 125 MiB on four). 512 and 256 took about as long on one thread
+        with chunk x threads (peak of a call for 4000 particles: 35 MiB on one thread, 64
+        MiB on two, 113 MiB on four). 512 and 256 took about as long on one thread
         (0.46-0.49 s a step of 10^4 particles), 512 a little less on two (0.35-0.41 s
         against 0.42-0.45 s).
     background_weight : float
@@ -1065,15 +1065,15 @@ class LimbMixtureLikelihood:
 
         The chunks are independent, and numpy releases the GIL in most of their work, so
         they are dealt out to :func:`eigenwalk._threads.n_threads` threads, in turn (see
-        :mod:`eigenwalk._threads` for the figures), in a multiple of that many chunks of
-        one size, so that a batch of fewer than ``chunk`` per thread is split among them
-        too (the demo's 500 particles: 1.5-1.75 s per track on two threads against
+        :mod:`eigenwalk._threads` for the figures), in about a multiple of that many
+        chunks of one size (the last may be shorter), so that a batch of fewer than
+        ``chunk`` per thread is split among them too (the demo's 500 particles: 1.5-1.75 s per track on two threads against
         1.75-1.9 s on one).
         """
         threads = n_threads()
-        # A multiple of `threads` chunks of equal size keeps the threads equally busy
-        # (results do not depend on the chunks), none below _SMALLEST_SPLIT particles
-        # unless `chunk` is.
+        # About a multiple of `threads` chunks of one size keeps the threads equally
+        # busy (results do not depend on the chunks); a chunk has at most `chunk` and,
+        # but for the last, at least _SMALLEST_SPLIT particles (or `chunk`, when less).
         n_chunks = threads * -(-n // (threads * self.params.chunk))
         step = min(self.params.chunk, max(_SMALLEST_SPLIT, -(-n // max(n_chunks, 1))))
         starts = range(0, n, step)
