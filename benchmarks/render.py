@@ -6,8 +6,8 @@ Prints
   states at once (default 10^4; the goal of issue 4 is < 5 ms), wall-clock and CPU time
   (summed over threads), on :func:`eigenwalk._threads.n_threads` threads
   (``EIGENWALK_NUM_THREADS``; 2 on the 2-core development machine, where the best of 30
-  took 3.4-4.2 ms wall for the transforms and 3.3-3.7 ms for the markers in eleven
-  processes) and on one (4.5-5.0 ms and 4.2-4.3 ms there; the same code moves by 10% with
+  took 3.8-4.5 ms wall for the transforms and 3.2-4.3 ms for the markers in eleven
+  processes) and on one (4.6-5.9 ms and 4.2-4.5 ms there; the same code moves by 20% with
   the host's state);
   ``--fk-only`` skips the rendering;
 - the frames per second of ``render_walk`` at ``--size`` (default 640x480; goal >= 30)

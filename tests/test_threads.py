@@ -157,3 +157,39 @@ def test_batches_still_run_in_an_atexit_handler():
                           timeout=120)
     assert done.returncode == 0, done.stderr
     assert "same True" in done.stdout, done.stderr
+
+
+def test_one_body_on_several_caller_threads_at_once():
+    # Each thread keeps its own workspace: callers on two threads, with different batch
+    # sizes and inputs, must each get what a lone call gives.
+    body = Body.default()
+    rng = np.random.default_rng(7)
+    inputs = [(rng.uniform(-1, 1, (n, 19)), rng.normal(size=(n, 3)),
+               rng.uniform(-3, 3, (n, 3))) for n in (6000, 4500, 300)]
+    expected = [(body.limb_transforms(*x), body.markers(*x)) for x in inputs]
+    failures = []
+
+    def caller(k):
+        for _ in range(15):
+            got = (body.limb_transforms(*inputs[k]), body.markers(*inputs[k]))
+            if not all(np.array_equal(g, e) for g, e in zip(got, expected[k])):
+                failures.append(k)
+                return
+
+    threads = [threading.Thread(target=caller, args=(k,)) for k in range(3)]
+    for thread in threads:
+        thread.start()
+    for thread in threads:
+        thread.join(timeout=120)
+    assert not failures
+
+
+def test_a_body_that_has_run_pickles_and_copies():
+    import copy
+    import pickle
+
+    body = Body.default()
+    x = (np.full((5000, 19), 0.3), np.zeros(3), np.zeros(3))
+    want = body.limb_transforms(*x)
+    for twin in (pickle.loads(pickle.dumps(body)), copy.deepcopy(body)):
+        np.testing.assert_array_equal(twin.limb_transforms(*x), want)

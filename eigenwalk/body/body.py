@@ -39,6 +39,7 @@ the limb's rest direction. Lengths are the distances between the ends of each sp
 from __future__ import annotations
 
 import os
+import threading
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from functools import partial
@@ -183,6 +184,7 @@ class _Workspace:
     """
 
     def __init__(self, n: int, n_limbs: int, n_rows: int, n_run: int) -> None:
+        self.width = n
         self.cos = np.empty((n_rows, n))
         self.sin = np.empty((n_rows, n))
         self.state = np.empty((n_limbs, _STATE_ROWS, n))
@@ -550,6 +552,8 @@ class Body:
                 step = carried[run[1]][0] - first if len(run) > 1 else 0
                 self._marker_runs.append((_as_slice(run), first, step, size, weights))
 
+        # this thread's workspace of the last call (see _workspace)
+        self._kept = threading.local()
         self.limb_lengths = _read_only(lengths)
         self.limb_radii = _read_only(self._parse_radii(radii))
 
@@ -732,6 +736,30 @@ class Body:
                  Yr[:, (axis + 2) % 3], first, second) for axis, rows in turns]))
         work.plan = plan
 
+    def __getstate__(self) -> dict:
+        # the kept workspaces are per thread and per process: a copy makes its own
+        state = self.__dict__.copy()
+        del state["_kept"]
+        return state
+
+    def __setstate__(self, state: dict) -> None:
+        self.__dict__.update(state)
+        self._kept = threading.local()
+
+    def _workspace(self, width: int) -> "_Workspace":
+        """This thread's workspace for blocks of ``width`` states, kept for the next call.
+
+        A fresh one costs its arrays' first touch, page faults that took 0.3-0.5 ms of a
+        call of 10^4 states on two threads (measured); one per thread, since the threads
+        of a call, and callers on several threads, evaluate blocks at once.
+        """
+        kept = getattr(self._kept, "work", None)
+        if kept is None or kept.width != width:
+            kept = _Workspace(width, len(self._joint_names), self._n_turns, self._widest_run)
+            self._plan(kept)
+            self._kept.work = kept
+        return kept
+
     def _each_block(self, n: int,
                     evaluate: Callable[[slice, int, "_Workspace"], None]) -> None:
         """Call ``evaluate(rows, skip, workspace)`` for the blocks of a batch of ``n``
@@ -766,9 +794,7 @@ class Body:
         starts = range(0, n, width)
 
         def blocks(first: int) -> None:
-            work = _Workspace(width, len(self._joint_names), self._n_turns,
-                              self._widest_run)
-            self._plan(work)
+            work = self._workspace(width)
             for start in starts[first::threads]:
                 stop = min(start + width, n)
                 evaluate(slice(stop - width, stop), start - (stop - width), work)
