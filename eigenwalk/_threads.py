@@ -4,7 +4,7 @@ numpy releases the GIL inside its ufunc loops and matrix products, so blocks of 
 batch evaluated on two threads overlap wherever Python is not dispatching the next call:
 the forward kinematics of 10^4 states take 3.8-4.5 ms on the two cores of the
 development machine against 4.6-5.9 ms on one (``benchmarks/render.py``), and a tracker
-step of 10^4 particles 0.35-0.42 s against 0.46-0.49 s (``benchmarks/track.py``).
+step of 10^4 particles 0.34-0.42 s against 0.46-0.49 s (``benchmarks/track.py``).
 
 The results do not depend on the thread count: every particle's likelihood and every
 state's kinematics are computed alone (the likelihood's chunks and the kinematics'
