@@ -132,7 +132,8 @@ def run_all(jobs: Sequence[Callable[[], None]]) -> None:
     Parameters
     ----------
     jobs : sequence of callables
-        Each is called once, with no arguments.
+        Each is called once, with no arguments. A job must not call ``run_all`` itself:
+        its jobs would queue behind the workers that wait for them.
 
     Raises
     ------
