@@ -17,6 +17,7 @@ known (a non-finite one raises InputError instead of being left out).
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass
 from os import PathLike
 from pathlib import Path
@@ -164,36 +165,58 @@ class Evaluation:
 
     @property
     def mean_marker_mm(self) -> float:
-        """Mean over frames of :attr:`marker_mm` (frames with NaN left out)."""
-        return float(np.nanmean(self.marker_mm))
+        """Mean over frames of :attr:`marker_mm` (frames with NaN left out; NaN when
+        every frame is)."""
+        known = self.marker_mm[np.isfinite(self.marker_mm)]
+        return float(known.mean()) if known.size else float("nan")
 
     def drift_ratio(self, window: int = 20) -> float:
         """Mean marker error over the last ``window`` frames over that of the first.
 
+        Frames without a known true marker (NaN error) are left out: the windows are the
+        first and the last ``window`` frames with an error.
+
         Parameters
         ----------
         window : int
-            Frames at each end, 1 <= window <= T.
+            Frames at each end, 1 <= window <= the number of frames with an error.
+
+        Returns
+        -------
+        float
+            inf when the first window's error is 0 and the last's is not.
         """
-        if not 1 <= window <= self.n_frames:
-            raise InputError(f"window must be in [1, {self.n_frames}], got {window}")
-        first = np.nanmean(self.marker_mm[:window])
-        last = np.nanmean(self.marker_mm[-window:])
-        return float(last / first)
+        known = self.marker_mm[np.isfinite(self.marker_mm)]
+        if not 1 <= window <= known.size:
+            raise InputError(f"window must be in [1, {known.size}] (the frames with a known "
+                             f"true marker), got {window}")
+        with np.errstate(divide="ignore", invalid="ignore"):
+            return float(np.mean(known[-window:]) / np.mean(known[:window]))
 
     def summary(self) -> dict:
-        """Overall figures as a JSON-ready dict (millimetres, pixels, degrees)."""
-        out = {"n_frames": self.n_frames, "mean_marker_mm": self.mean_marker_mm,
-               "median_marker_mm": float(np.nanmedian(self.marker_mm)),
-               "max_marker_mm": float(np.nanmax(self.marker_mm))}
-        if self.n_frames >= 2:
-            window = min(20, self.n_frames // 2)
+        """Overall figures as a JSON-ready dict (millimetres, pixels, degrees).
+
+        The drift ratio's window (``drift_window``) is 20 frames, or half the frames
+        with a known true marker when there are fewer than 40; with fewer than two there
+        is none.
+        """
+        known = int(np.isfinite(self.marker_mm).sum())
+        with np.errstate(invalid="ignore"), warnings.catch_warnings():
+            # a sequence without any known marker has NaN errors, not warnings
+            warnings.simplefilter("ignore", RuntimeWarning)
+            out = {"n_frames": self.n_frames, "mean_marker_mm": self.mean_marker_mm,
+                   "median_marker_mm": float(np.nanmedian(self.marker_mm)),
+                   "max_marker_mm": float(np.nanmax(self.marker_mm)) if known
+                   else float("nan")}
+        if known >= 2:
+            window = min(20, known // 2)
             out["drift_window"] = window
             out["drift_ratio"] = self.drift_ratio(window)
-        if self.marker_px is not None:
-            out["mean_marker_px"] = float(np.nanmean(self.marker_px))
-        if self.angle_deg is not None:
-            out["mean_angle_rms_deg"] = float(np.nanmean(self.angle_deg))
+        for key, series in (("mean_marker_px", self.marker_px),
+                            ("mean_angle_rms_deg", self.angle_deg)):
+            if series is not None:
+                finite = series[np.isfinite(series)]
+                out[key] = float(finite.mean()) if finite.size else float("nan")
         return out
 
     def to_dict(self) -> dict:
@@ -232,6 +255,8 @@ def evaluate(markers: np.ndarray, true_markers: np.ndarray, *,
     if (markers_2d is None) != (true_markers_2d is None):
         raise InputError("give both markers_2d and true_markers_2d, or neither")
     marker_mm = marker_error_mm(markers, true_markers)
+    if marker_mm.shape[0] == 0:
+        raise InputError("markers cover no frame (T = 0): there is nothing to evaluate")
     angle = None if angles is None else angle_rms_deg(angles, true_angles)
     pixel = None if markers_2d is None else marker_error_px(markers_2d, true_markers_2d)
     for name, series in (("angles", angle), ("markers_2d", pixel)):
@@ -254,7 +279,10 @@ def load_truth(path: str | PathLike) -> dict[str, np.ndarray]:
     ``markers_2d`` (T, 15, 2) pixels, ``angles`` (T, 19) radians, ``translation`` (T, 3)
     metres and ``rotation`` (T, 3) radians, as nested lists; ``markers`` is required.
     Unknown keys are ignored (a truth file may carry more, such as visibility); ``null``
-    entries read as NaN.
+    entries read as NaN. ``marker_names`` and ``angle_names``, when present (as
+    :func:`eigenwalk.render.write_truth` writes them), must name each of
+    :data:`~eigenwalk.body.MARKER_NAMES` and :data:`~eigenwalk.body.BODY_ANGLES` once;
+    the arrays are returned in those orders.
 
     Parameters
     ----------
@@ -292,4 +320,29 @@ def load_truth(path: str | PathLike) -> dict[str, np.ndarray]:
     lengths = {key: value.shape[0] for key, value in out.items()}
     if len(set(lengths.values())) > 1:
         raise ParseError(f"fields cover different numbers of frames: {lengths}", path)
+    _in_body_order(out, data, path)
     return out
+
+
+def _in_body_order(arrays: dict[str, np.ndarray], data: dict, path: Path) -> None:
+    """Reorder the markers and angles of a truth file by its ``marker_names`` and
+    ``angle_names`` (when given) into :data:`~eigenwalk.body.MARKER_NAMES` and
+    :data:`~eigenwalk.body.BODY_ANGLES` order, in place."""
+    from .body import BODY_ANGLES, MARKER_NAMES
+
+    for names_key, order, keys in (("marker_names", MARKER_NAMES, ("markers", "markers_2d")),
+                                   ("angle_names", BODY_ANGLES, ("angles",))):
+        if names_key not in data:
+            continue
+        names = data[names_key]
+        if not (isinstance(names, list) and all(isinstance(n, str) for n in names)
+                and sorted(names) == sorted(order)):
+            raise ParseError(f"field {names_key!r} must name each of {list(order)} once, "
+                             f"got {names!r}", path)
+        position = [names.index(name) for name in order]
+        for key in keys:
+            if key in arrays:
+                if arrays[key].shape[1] != len(names):
+                    raise ParseError(f"field {key!r} has {arrays[key].shape[1]} columns but "
+                                     f"{names_key!r} names {len(names)}", path)
+                arrays[key] = arrays[key][:, position]

@@ -131,3 +131,22 @@ def test_non_finite_estimates_at_known_truth_are_rejected_not_dropped():
     true_angles = np.zeros((2, 19))
     true_angles[0, 7] = np.nan
     np.testing.assert_allclose(angle_rms_deg(angles, true_angles), [0.0, 0.0])
+
+
+def test_drift_windows_skip_frames_without_truth_and_warn_nothing(recwarn):
+    truth = np.zeros((30, 15, 3))
+    estimate = truth.copy()
+    estimate[:, :, 0] = np.linspace(0.01, 0.04, 30)[:, None]
+    truth[:6] = np.nan                      # the first frames have no known marker
+    result = evaluate(estimate, truth)
+    known = 1000 * np.linspace(0.01, 0.04, 30)[6:]
+    summary = result.summary()
+    assert summary["drift_window"] == 12
+    assert summary["drift_ratio"] == pytest.approx(known[-12:].mean() / known[:12].mean())
+    with pytest.raises(InputError, match=r"window must be in \[1, 24\]"):
+        result.drift_ratio(25)
+    none = evaluate(estimate, np.full(truth.shape, np.nan)).summary()
+    assert math.isnan(none["mean_marker_mm"]) and "drift_ratio" not in none
+    assert not recwarn.list
+    with pytest.raises(InputError, match="no frame"):
+        evaluate(np.zeros((0, 15, 3)), np.zeros((0, 15, 3)))

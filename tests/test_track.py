@@ -485,6 +485,22 @@ def test_results_with_numpy_scalar_settings_save(world, tmp_path):
     (lambda d: d.update(metadata=[1, 2]), "'metadata' must be a JSON object"),
     (lambda d: d["particle_sets"][0].update(log_weights=[0.0]), "particle set of frame 1"),
     (lambda d: d["particle_sets"][0].update(particles=[1.0, 2.0]), "particle set of frame 1"),
+    (lambda d: d.update(states=[[] for _ in d["states"]]), "'states' has shape"),
+    (lambda d: d.update(angles=[[] for _ in d["angles"]]), "'angles' has shape"),
+    (lambda d: d.update(particle_sets=None), "'particle_sets' must be a list"),
+    (lambda d: d.update(particle_sets=5), "'particle_sets' must be a list"),
+    (lambda d: d.update(particle_sets=[7]), "'frame' must be a frame number"),
+    (lambda d: d["particle_sets"][0].update(frame=float("inf")), "'frame' must be"),
+    (lambda d: d["particle_sets"][0].update(frame=1.0), "'frame' must be"),
+    (lambda d: d["particle_sets"][0].update(frame="1"), "'frame' must be"),
+    (lambda d: d["particle_sets"][0].update(frame=2), r"in \[0, 2\)"),
+    (lambda d: d["particle_sets"][0].update(frame=-1), "'frame' must be"),
+    (lambda d: d["particle_sets"].append(dict(d["particle_sets"][0])), "two particle sets"),
+    (lambda d: d["particle_sets"][0].update(log_weights=[0.0] * 5), "must be normalised"),
+    (lambda d: d["particle_sets"][0].update(log_weights=[float("nan")] * 5), "normalised"),
+    (lambda d: d.update(n_particles=3), "n_particles = 3"),
+    (lambda d: d["particle_sets"][0]["particles"][0].__setitem__(0, float("nan")),
+     "states must be finite"),
 ])
 def test_track_file_fields_are_checked(world, tmp_path, edit, message):
     tracker = _tracker(world, keep_particles=(1,), n_keep=5)

@@ -371,3 +371,67 @@ def test_track_notes_a_doubtful_frame_rate(files, tmp_path, capsys, monkeypatch)
     assert main(["track", "cam1:walk.avi", "--init", str(init), "--fps", "30",
                  *common]) == 0
     assert "note" not in capsys.readouterr().err
+
+
+def _small_track(files, out):
+    folder, _ = files
+    assert main(["track", str(folder / "video.npy"), "--prior", str(folder / "prior.npz"),
+                 "--camera", str(folder / "cam.json"), "--init", str(folder / "truth.json"),
+                 "--particles", "10", "--fps", "30", "--out", str(out), "--quiet"]) == 0
+
+
+def test_evaluate_reads_a_truth_file_in_its_own_marker_and_angle_order(files, tmp_path,
+                                                                        capsys):
+    folder, _ = files
+    out = tmp_path / "track.json"
+    _small_track(files, out)
+    capsys.readouterr()
+    assert main(["evaluate", str(out), str(folder / "truth.json"), "--camera",
+                 str(folder / "cam.json")]) == 0
+    want = capsys.readouterr().out
+    truth = json.loads((folder / "truth.json").read_text())
+    for names, keys in (("marker_names", ("markers", "markers_2d")),
+                        ("angle_names", ("angles",))):
+        truth[names] = truth[names][::-1]
+        for key in keys:
+            truth[key] = [frame[::-1] for frame in truth[key]]
+    (tmp_path / "reversed.json").write_text(json.dumps(truth))
+    assert main(["evaluate", str(out), str(tmp_path / "reversed.json"), "--camera",
+                 str(folder / "cam.json")]) == 0
+    assert capsys.readouterr().out == want
+    truth["marker_names"][0] = "nose"
+    (tmp_path / "odd.json").write_text(json.dumps(truth))
+    assert main(["evaluate", str(out), str(tmp_path / "odd.json")]) == 2
+    assert "'marker_names' must name each of" in capsys.readouterr().err
+
+
+def test_evaluate_gives_no_2d_error_for_markers_behind_the_camera(files, tmp_path, capsys):
+    folder, _ = files
+    out = tmp_path / "track.json"
+    _small_track(files, out)
+    data = json.loads(out.read_text())
+    camera = Camera.load(folder / "cam.json")
+    # the truth mirrored through the camera centre projects onto the truth itself
+    truth = np.array(json.loads((folder / "truth.json").read_text())["markers"])
+    data["markers"] = (2 * camera.center - truth).tolist()
+    out.write_text(json.dumps(data))
+    capsys.readouterr()
+    assert main(["evaluate", str(out), str(folder / "truth.json"), "--camera",
+                 str(folder / "cam.json")]) == 0
+    printed = capsys.readouterr()
+    assert "behind the camera" in printed.err and "mean_marker_px" not in printed.out
+
+
+def test_track_refuses_an_init_rotation_in_degrees_naming_the_file(files, tmp_path, capsys):
+    folder, _ = files
+    truth = json.loads((folder / "truth.json").read_text())
+    init = {"angles": truth["angles"][0], "translation": truth["translation"][0],
+            "rotation": [0.0, 90.0, 0.0]}
+    (tmp_path / "init.json").write_text(json.dumps(init))
+    capsys.readouterr()
+    assert main(["track", str(folder / "video.npy"), "--prior", str(folder / "prior.npz"),
+                 "--camera", str(folder / "cam.json"), "--init", str(tmp_path / "init.json"),
+                 "--particles", "10", "--fps", "30", "--out", str(tmp_path / "t.json"),
+                 "--quiet"]) == 2
+    err = capsys.readouterr().err
+    assert "init.json" in err and "rotation must be radians" in err

@@ -44,6 +44,9 @@ def run(args: argparse.Namespace) -> int:
     if truth["markers"].shape[0] != result.n_frames:
         raise InputError(f"{args.track} has {result.n_frames} frames but {args.truth} has "
                          f"{truth['markers'].shape[0]}")
+    if truth["markers"].shape[1] != result.markers.shape[1]:
+        raise InputError(f"{args.track} has {result.markers.shape[1]} markers per frame but "
+                         f"{args.truth} has {truth['markers'].shape[1]}")
     extra = {}
     if "angles" in truth:
         extra.update(angles=result.angles, true_angles=truth["angles"])
@@ -59,8 +62,16 @@ def run(args: argparse.Namespace) -> int:
                 Camera.from_dict(rendered_with, source=args.truth), camera):
             raise InputError(f"--camera {args.camera} is not the camera {args.truth} was "
                              f"rendered with (its 'camera' entry)")
-        extra.update(markers_2d=camera.project(result.markers),
-                     true_markers_2d=truth["markers_2d"])
+        behind = (camera.depth(result.markers) <= 0) \
+            & np.isfinite(truth["markers_2d"]).all(axis=-1)
+        if behind.any():
+            # a projection from behind the camera lands anywhere, even on the truth
+            frames = np.flatnonzero(behind.any(axis=1))
+            print(f"note: {int(behind.sum())} tracked marker(s) lie behind the camera (frames "
+                  f"{_frame_list(frames)}): no 2D error", file=sys.stderr)
+        else:
+            extra.update(markers_2d=camera.project(result.markers),
+                         true_markers_2d=truth["markers_2d"])
     _warn_if_other_body(result.metadata, recorded.get("metadata"), args.track, args.truth)
     evaluation = evaluate(result.markers, truth["markers"], **extra)
     summary = evaluation.summary()
@@ -70,6 +81,12 @@ def run(args: argparse.Namespace) -> int:
         with open(args.out, "w") as handle:
             json.dump(evaluation.to_dict(), handle, allow_nan=False)
     return 0
+
+
+def _frame_list(frames: np.ndarray, most: int = 8) -> str:
+    """Frame numbers for a message, the first ``most`` of them."""
+    shown = ", ".join(str(int(f)) for f in frames[:most])
+    return shown + (f" and {len(frames) - most} more" if len(frames) > most else "")
 
 
 def _same_camera(a, b) -> bool:

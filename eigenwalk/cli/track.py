@@ -157,12 +157,22 @@ def _pose_of(data, path: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
             value = np.array(data[key], dtype=np.float64)
         except (TypeError, ValueError):
             raise ParseError(f"field {key!r} is not numeric", path) from None
-        if value.ndim == 2:
+        shape = value.shape
+        if value.ndim == 2:     # a truth file's series: frame 0
             value = value[0]
-        if value.shape != (size,) or not np.isfinite(value).all():
-            raise ParseError(f"field {key!r} must hold {size} finite numbers, got shape "
-                             f"{value.shape}", path)
+        if value.shape != (size,):
+            raise ParseError(f"field {key!r} must hold {size} numbers (or a (T, {size}) "
+                             f"series), got shape {shape}", path)
+        if not np.isfinite(value).all():
+            raise ParseError(f"field {key!r} must hold finite numbers, got {value.tolist()}",
+                             path)
         out.append(value)
+    from ..tracking.tracker import _check_pose
+
+    try:
+        _check_pose(*out)      # radians, not degrees
+    except InputError as error:
+        raise ParseError(str(error), path) from None
     return tuple(out)
 
 

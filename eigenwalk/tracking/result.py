@@ -168,8 +168,9 @@ class TrackResult:
             raise ParseError(f"field 'state_names' must be a list of strings, got {names!r}",
                              path)
         trailing = {"states": (len(names),), **_TRAILING}
+        n_frames = arrays["states"].shape[0]
         for key, shape in trailing.items():
-            if arrays[key].shape[1:] != shape and arrays[key].size:
+            if arrays[key].shape[1:] != shape and n_frames:
                 raise ParseError(f"field {key!r} has shape {arrays[key].shape}, expected "
                                  f"(T, {', '.join(map(str, shape))})", path)
         model = data.get("model")
@@ -185,23 +186,50 @@ class TrackResult:
         if not isinstance(metadata, dict):
             raise ParseError(f"field 'metadata' must be a JSON object, got "
                              f"{type(metadata).__name__}", path)
+        entries = data.get("particle_sets", [])
+        if not isinstance(entries, list):
+            raise ParseError(f"field 'particle_sets' must be a list, got "
+                             f"{type(entries).__name__}", path)
         sets = {}
-        for entry in data.get("particle_sets", []):
+        for entry in entries:
+            frame = entry.get("frame") if isinstance(entry, dict) else None
+            if isinstance(frame, bool) or not isinstance(frame, int) \
+                    or not 0 <= frame < n_frames:
+                raise ParseError(f"a particle set's 'frame' must be a frame number in [0, "
+                                 f"{n_frames}), got {frame!r}", path)
+            if frame in sets:
+                raise ParseError(f"two particle sets for frame {frame}", path)
             try:
-                item = ParticleSet(int(entry["frame"]),
-                                   np.array(entry["particles"], dtype=np.float64),
+                item = ParticleSet(frame, np.array(entry["particles"], dtype=np.float64),
                                    np.array(entry["log_weights"], dtype=np.float64),
                                    np.array(entry["x_prev"], dtype=np.float64))
             except (KeyError, TypeError, ValueError) as error:
-                raise ParseError(f"bad particle set entry: {error}", path) from None
-            n = item.log_weights.shape[0] if item.log_weights.ndim == 1 else -1
-            if n < 1 or item.particles.shape != (n, len(names)) \
-                    or item.x_prev.shape != item.particles.shape:
-                raise ParseError(f"particle set of frame {item.frame}: particles "
-                                 f"{item.particles.shape}, log_weights "
-                                 f"{item.log_weights.shape} and x_prev {item.x_prev.shape} "
-                                 f"must be (n, {len(names)}), (n,) and (n, {len(names)})",
-                                 path)
-            sets[item.frame] = item
+                raise ParseError(f"bad particle set entry of frame {frame}: {error}",
+                                 path) from None
+            _check_particle_set(item, len(names), n_particles, path)
+            sets[frame] = item
         return cls(**arrays, state_names=tuple(names), model=model, n_particles=n_particles,
                    particle_sets=sets, metadata=metadata)
+
+
+def _check_particle_set(item: ParticleSet, dim: int, n_particles: int, path: Path) -> None:
+    """Refuse a particle set of the wrong shapes, with non-finite states or log-weights
+    that are NaN, +inf or not normalised."""
+    n = item.log_weights.shape[0] if item.log_weights.ndim == 1 else -1
+    if not 1 <= n <= n_particles or item.particles.shape != (n, dim) \
+            or item.x_prev.shape != item.particles.shape:
+        raise ParseError(f"particle set of frame {item.frame}: particles "
+                         f"{item.particles.shape}, log_weights {item.log_weights.shape} and "
+                         f"x_prev {item.x_prev.shape} must be (n, {dim}), (n,) and (n, {dim}) "
+                         f"with 1 <= n <= n_particles = {n_particles}", path)
+    if not (np.isfinite(item.particles).all() and np.isfinite(item.x_prev).all()):
+        raise ParseError(f"particle set of frame {item.frame}: the states must be finite",
+                         path)
+    lw = item.log_weights
+    valid = bool((lw < np.inf).all() and lw.max() > -np.inf)     # no NaN, +inf, all -inf
+    total = float(np.logaddexp.reduce(lw)) if valid else None
+    if total is None or abs(total) > 1e-6:
+        raise ParseError(f"particle set of frame {item.frame}: log_weights must be "
+                         f"normalised (log-sum-exp 0, no NaN or +inf), got "
+                         + ("NaN, +inf or only -inf" if total is None
+                            else f"log-sum-exp {total}"), path)

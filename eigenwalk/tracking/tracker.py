@@ -273,6 +273,10 @@ def _check_pose(angles, translation, rotation):
 
         raise InputError(f"angles must be radians: {CMU_BODY_ANGLES[widest]} is "
                          f"{angles[widest]:g}, more than a full turn (degrees?)")
+    widest = int(np.argmax(np.abs(rotation)))
+    if abs(rotation[widest]) > 2 * np.pi:
+        raise InputError(f"rotation must be radians: its {'xyz'[widest]} angle is "
+                         f"{rotation[widest]:g}, more than a full turn (degrees?)")
     return angles, translation, rotation
 
 
