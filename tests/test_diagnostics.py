@@ -460,6 +460,12 @@ def test_autocorrelation_of_ar1_chains_and_of_stuck_walkers() -> None:
     chain[:, :, 0] = chain[0, :, 0]
     tau_none, ess_none, _ = autocorrelation(chain)
     assert tau_none[0] == n_steps and ess_none[0] == n_walkers
+    # A few steps in which every walker moved: emcee's estimate falls to about 0, but no
+    # chain has fewer than one step per independent draw, and it is too short.
+    for steps in (2, 3, 4, 9):
+        short = _ar1_chain(phi, steps, 32, 2, seed=steps)
+        tau_short, ess_short, too_short = autocorrelation(short)
+        assert too_short and (tau_short >= 1).all() and (ess_short <= steps * 32).all()
 
 
 def test_numpy_integer_ancestor_and_a_model_that_needs_t():
@@ -481,3 +487,18 @@ def test_numpy_integer_ancestor_and_a_model_that_needs_t():
     growth = posterior_check(UnivariateGrowthModel(), prev, prev_w, 0.2, prev, prev_w,
                              n_steps=20, rng=0, quiet=True, t=1)
     assert np.isfinite(growth.mcmc_mean).all()
+
+
+def test_weighted_statistics_refuse_bad_samples_and_weights():
+    from eigenwalk.diagnostics import circular_mean, weighted_ks_statistic, weighted_mean_std
+
+    values = np.array([1.0, 2.0, 3.0])
+    for weights in ([np.nan, 1, 1], [0, 0, 0], [-1, 1, 1], [1, 1]):
+        with pytest.raises(InputError, match="weights"):
+            weighted_mean_std(values, np.array(weights, dtype=float))
+    mean, std = weighted_mean_std(values, np.array([1.0, 1.0, 2.0]))
+    assert mean == pytest.approx(9 / 4) and std == pytest.approx(np.sqrt(11 / 16))
+    with pytest.raises(InputError, match="finite; entry 1"):
+        weighted_ks_statistic(np.array([1.0, np.nan, 3.0]), np.array([1.0, 2.0]))
+    with pytest.raises(InputError, match="finite"):
+        circular_mean(np.array([0.1, np.inf]), 1.0)

@@ -187,7 +187,14 @@ def test_cli_bad_input(cli_run, tmp_path, capsys):
     assert main(base + ["--frame", str(N_FRAMES)]) == 2
     assert "--frame must be in [1, 5]" in capsys.readouterr().err
     assert main(base + ["--frame", "2", "--dims", "c0,nope"]) == 2
-    assert "unknown state dimension 'nope'" in capsys.readouterr().err
+    assert "(unknown: nope)" in capsys.readouterr().err
+    # refused by their option names, before the video is read
+    early = list(base)
+    early[early.index("--video") + 1] = str(tmp_path / "no-video.npy")
+    assert main(early + ["--frame", "2", "--dims", "c0,c0"]) == 2
+    assert "--dims 'c0,c0' must name distinct state dimensions" in capsys.readouterr().err
+    assert main(early + ["--frame", "2", "--walkers", "5"]) == 2
+    assert "--walkers must be even and >= " in capsys.readouterr().err
     data = json.loads(paths["track.json"].read_text())
     data["particle_sets"] = [s for s in data["particle_sets"] if s["frame"] != 2]
     partial = tmp_path / "partial.json"
@@ -394,3 +401,12 @@ def test_a_chain_too_short_to_trust_is_inconclusive(cli_run, tmp_path, capsys):
     assert status == (4 if data["agrees"] else 1)
     if data["agrees"]:
         assert "fewer than 10 autocorrelation times" in capsys.readouterr().err
+    # Frame 2's cloud is not degenerate: its 3-step chain agrees, so only the length of
+    # the chain (emcee's tau of about 0 for so few steps) keeps it from passing.
+    status = main(["check-posterior", str(paths["track.json"]), "--frame", "2",
+                   "--video", str(paths["video.npy"]), "--prior", str(paths["prior.npz"]),
+                   "--camera", str(paths["camera.json"]), "--steps", "3",
+                   "--out", str(out), "--quiet"])
+    data = json.loads(out.read_text())
+    assert status == (4 if data["agrees"] else 1) and data["chain_too_short"]
+    assert min(data["per_dim"][name]["autocorr_time"] for name in data["per_dim"]) >= 1

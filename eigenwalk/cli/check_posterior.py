@@ -70,7 +70,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--steps", type=int, default=2000,
                         help="MCMC steps per walker, burn-in (a quarter) included")
     parser.add_argument("--walkers", type=positive_int, default=None,
-                        help="number of walkers; omitted: max(32, 4 d), d the state dimension")
+                        help="number of walkers, even and >= 2 d + 2; omitted: max(32, 4 d), "
+                             "d the state dimension")
     parser.add_argument("--seed", type=seed, default=0, help="seed of the MCMC run")
     parser.add_argument("--ancestor", type=_ancestor, default=4,
                         help="likelihood's previous state: an integer k (the k most "
@@ -318,6 +319,18 @@ def run(args: argparse.Namespace) -> int:
         raise InputError(f"{args.track} has no particle set at frame(s) {missing} (it has "
                          f"{sorted(result.particle_sets)}); track with --keep-particles "
                          f"{args.frame - 1} {args.frame}")
+    # checked before the video is read and the model rebuilt
+    dims = None if args.dims is None else [d.strip() for d in args.dims.split(",") if d.strip()]
+    if dims is not None:
+        unknown = [d for d in dims if d not in result.state_names]
+        if unknown or not dims or len(set(dims)) != len(dims):
+            raise InputError(f"--dims {args.dims!r} must name distinct state dimensions of "
+                             f"{args.track}: {', '.join(result.state_names)}"
+                             + (f" (unknown: {', '.join(unknown)})" if unknown else ""))
+    n_dims = len(result.state_names)
+    if args.walkers is not None and (args.walkers % 2 or args.walkers < 2 * n_dims + 2):
+        raise InputError(f"--walkers must be even and >= {2 * n_dims + 2} for the {n_dims} "
+                         f"state dimensions, got {args.walkers}")
     video = _path(args.video, metadata, "video", True, args.track)
     camera = _path(args.camera, metadata, "camera", True, args.track)
     prior = _path(args.prior, metadata, "prior", result.model == "cyclic", args.track)
@@ -329,7 +342,6 @@ def run(args: argparse.Namespace) -> int:
     background = run_background(metadata.get("background"), args.background, frames)
     model = rebuild_model(result, prior_path=prior, camera_path=camera, skeleton_path=skeleton,
                           background=background)
-    dims = None if args.dims is None else [d.strip() for d in args.dims.split(",") if d.strip()]
     check = check_track_frame(model, result, frames, args.frame, dims=dims,
                               n_steps=args.steps, n_walkers=args.walkers, rng=args.seed,
                               ancestor=args.ancestor, backend=args.hdf5, quiet=args.quiet)

@@ -358,6 +358,10 @@ def _make_backend(path: str | PathLike | None, group: str) -> tuple[Any, str | N
     return backend, str(path)
 
 
+#: Autocorrelation times a chain must span for emcee to trust its estimate of tau.
+_EMCEE_TOLERANCE = 50
+
+
 def autocorrelation(chain: np.ndarray) -> tuple[np.ndarray, np.ndarray, bool]:
     """emcee's integrated autocorrelation time and the effective sample size of a chain.
 
@@ -365,7 +369,10 @@ def autocorrelation(chain: np.ndarray) -> tuple[np.ndarray, np.ndarray, bool]:
     chains of a peaked posterior) has no autocorrelation: emcee's estimate divides by its
     zero variance and returns NaN for the whole dimension. Such walkers are left out of the
     estimate and count as one independent draw each, and the chain is then reported as too
-    short; where every walker moved, the figures are emcee's own.
+    short; where every walker moved, the figures are emcee's own, except that tau is at
+    least 1 step: for chains of a few steps emcee's estimate falls to about 0 (0.0, 2e-16,
+    -1e-16 for 2-3 steps), which would make a chain of any length look long enough and
+    its effective sample size absurd (1.8e17 for 4 steps of 32 walkers).
 
     Parameters
     ----------
@@ -377,11 +384,11 @@ def autocorrelation(chain: np.ndarray) -> tuple[np.ndarray, np.ndarray, bool]:
     tau : ndarray, shape (k,)
         Integrated autocorrelation time in steps (S where no walker moved).
     ess : ndarray, shape (k,)
-        Effective sample size: (moving walkers) * S / tau plus one per stuck walker
-        (S * W where tau <= 0).
+        Effective sample size: (moving walkers) * S / tau plus one per stuck walker, at
+        most S * W.
     too_short : bool
-        True when emcee judged the chain too short (fewer than 50 times tau) or some
-        walker never moved in some dimension.
+        True when the chain is shorter than 50 times tau (emcee's rule) or some walker
+        never moved in some dimension.
     """
     import emcee
 
@@ -399,10 +406,10 @@ def autocorrelation(chain: np.ndarray) -> tuple[np.ndarray, np.ndarray, bool]:
             tau[d] = emcee.autocorr.integrated_time(chain[:, walkers, d])[0]
         except emcee.autocorr.AutocorrError as error:
             tau[d] = float(np.asarray(error.tau).ravel()[0])
-            too_short = True
+        tau[d] = max(tau[d], 1.0)
+        too_short = too_short or n_steps < _EMCEE_TOLERANCE * tau[d]
         stuck = n_walkers - walkers.size
-        ess[d] = (walkers.size * n_steps / tau[d] + stuck if tau[d] > 0
-                  else float(n_steps * n_walkers))
+        ess[d] = walkers.size * n_steps / tau[d] + stuck
     return tau, ess, too_short
 
 

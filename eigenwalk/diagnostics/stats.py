@@ -31,17 +31,22 @@ def _check_sample(values: np.ndarray, weights: np.ndarray | None, name: str
     values = np.asarray(values, dtype=np.float64)
     if values.ndim != 1 or values.size == 0:
         raise InputError(f"{name} must be a non-empty 1-D array, got shape {values.shape}")
+    if not np.isfinite(values).all():
+        first = int(np.argmin(np.isfinite(values)))
+        raise InputError(f"{name} must be finite; entry {first} is {values[first]}")
+    return values, _normalised_weights(weights, values.shape[0], name)
+
+
+def _normalised_weights(weights: np.ndarray | None, n: int, name: str) -> np.ndarray:
+    """``weights`` (n,) checked and divided by their sum; equal weights for None."""
     if weights is None:
-        weights = np.full(values.size, 1.0 / values.size)
-    else:
-        weights = np.asarray(weights, dtype=np.float64)
-        if weights.shape != values.shape:
-            raise InputError(f"{name} weights have shape {weights.shape}, "
-                             f"expected {values.shape}")
-        if not np.all(np.isfinite(weights)) or np.any(weights < 0) or weights.sum() <= 0:
-            raise InputError(f"{name} weights must be finite, >= 0 and not all zero")
-        weights = weights / weights.sum()
-    return values, weights
+        return np.full(n, 1.0 / n)
+    weights = np.asarray(weights, dtype=np.float64)
+    if weights.shape != (n,):
+        raise InputError(f"{name} weights have shape {weights.shape}, expected ({n},)")
+    if not np.all(np.isfinite(weights)) or np.any(weights < 0) or weights.sum() <= 0:
+        raise InputError(f"{name} weights must be finite, >= 0 and not all zero")
+    return weights / weights.sum()
 
 
 def weighted_mean_std(values: np.ndarray, weights: np.ndarray | None = None,
@@ -66,7 +71,9 @@ def weighted_mean_std(values: np.ndarray, weights: np.ndarray | None = None,
     """
     values = np.moveaxis(np.asarray(values, dtype=np.float64), axis, 0)
     n = values.shape[0]
-    w = np.full(n, 1.0 / n) if weights is None else np.asarray(weights, float) / np.sum(weights)
+    if n == 0:
+        raise InputError("values hold no sample along axis")
+    w = _normalised_weights(weights, n, "values'")
     w = w.reshape((n,) + (1,) * (values.ndim - 1))
     mean = np.sum(w * values, axis=0)
     var = np.sum(w * (values - mean) ** 2, axis=0)
