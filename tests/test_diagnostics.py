@@ -366,6 +366,8 @@ def test_thresholds_can_be_changed_after_the_fact(small_case):
     lax = check.with_thresholds(AgreementThresholds(max_abs_smd=10, max_ks=1,
                                                     max_std_ratio=100, min_pf_ess=0))
     assert lax.agrees
+    with pytest.raises(InputError, match="unknown bound.*max_kss"):
+        check.with_thresholds(max_kss=0.1)
 
 
 def test_periodic_dimension_across_the_wrap():

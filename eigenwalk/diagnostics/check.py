@@ -15,7 +15,7 @@ import math
 import time
 import warnings
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field, fields, replace
 from os import PathLike
 from typing import Any
 
@@ -254,6 +254,11 @@ class PosteriorCheck:
         ``check.with_thresholds(max_ks=0.1).agrees``
         """
         base = thresholds if thresholds is not None else self.thresholds
+        known = {f.name for f in fields(AgreementThresholds)}
+        unknown = sorted(set(bounds) - known)
+        if unknown:
+            raise InputError(f"with_thresholds: unknown bound(s) {', '.join(unknown)}; the "
+                             f"bounds are {', '.join(sorted(known))}")
         return replace(self, thresholds=replace(base, **bounds))
 
     def to_dict(self, include_samples: bool = False) -> dict[str, Any]:
