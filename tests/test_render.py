@@ -95,6 +95,51 @@ def test_nearer_limb_hides_farther_one(body):
     assert both.visibility[LTHIGH] == pytest.approx(1.0 - hidden, abs=1e-12)
 
 
+def _limb_frame(start, direction):
+    """A limb transform with its axis (+z) along ``direction`` from ``start``."""
+    z = np.asarray(direction, float) / np.linalg.norm(direction)
+    x = np.cross([0.0, 0.0, 1.0], z) if abs(z[2]) < 0.9 else np.array([1.0, 0.0, 0.0])
+    x /= np.linalg.norm(x)
+    T = np.eye(4)
+    T[:3, :3] = np.column_stack([x, np.cross(z, x), z])
+    T[:3, 3] = start
+    return T
+
+
+def test_each_pixel_belongs_to_the_limb_nearest_there_even_in_a_cycle(body):
+    # Three limbs in a pinwheel, each tilted in depth so that it passes in front of the
+    # next and behind the one before: no order of drawing whole limbs gets all three
+    # crossings right, only a depth test at every pixel does.
+    limbs = [LIMB_NAMES.index(n) for n in ("torso", "lthigh", "rthigh")]
+    T = np.tile(np.eye(4), (len(LIMB_NAMES), 1, 1))
+    T[:, :3, 3] = [0.0, 0.0, -50.0]          # the other limbs far behind the camera's view
+    for k, limb in enumerate(limbs):
+        angle = np.pi / 2 + 2 * np.pi * k / 3
+        along = np.array([np.cos(angle), np.sin(angle), 0.0])
+        centre = 0.08 * np.array([np.cos(angle - np.pi / 2), np.sin(angle - np.pi / 2), 0.0])
+        half = body.limb_lengths[limb] / 2
+        direction = 2 * half * along + [0.0, 0.0, 0.3]      # rises towards the camera
+        T[limb] = _limb_frame(centre - direction / 2, direction)
+    camera = Camera.look_at([0.0, 0.0, 3.0], [0.0, 0.0, 0.0], size=(200, 200), focal=400)
+    renderer = Renderer(body, camera, np.zeros((200, 200)), supersample=1)
+    alone = {l: renderer.render(None, None, None, transforms=T, limbs=[l]) for l in limbs}
+    both = renderer.render(None, None, None, transforms=T, limbs=limbs)
+    covers = np.stack([alone[l].limb_index == l for l in limbs])
+    depths = np.where(covers, np.stack([alone[l].depth for l in limbs]), np.inf)
+    nearest = np.array(limbs)[np.argmin(depths, axis=0)]
+    shared = covers.sum(axis=0) >= 2
+    np.testing.assert_array_equal(both.limb_index[shared], nearest[shared])
+    in_front = set()
+    for i, a in enumerate(limbs):
+        b = limbs[(i + 1) % 3]
+        overlap = covers[i] & covers[(i + 1) % 3] & ~covers[(i + 2) % 3]
+        assert overlap.sum() > 20
+        winner = a if (nearest[overlap] == a).mean() > 0.5 else b
+        in_front.add((winner, b if winner == a else a))
+    # the crossings form a cycle: every limb is in front of one and behind another
+    assert {w for w, _ in in_front} == set(limbs) == {l for _, l in in_front}
+
+
 def test_visibility_counts_pixel_centres_whatever_the_supersampling(body):
     # Seen from the side, the near arm and thigh hide parts of the torso and of the far
     # limbs. Visibility counts, at pixel centres, where a limb is nearest over where it
