@@ -250,3 +250,34 @@ def test_model_sampling_moments() -> None:
     np.testing.assert_array_less(np.abs(y.mean(axis=0) - model.F @ start[0]),
                                  5 * np.sqrt(np.diag(model.Q) / n))
     np.testing.assert_allclose(np.cov(y.T), model.Q, atol=0.05 * np.abs(model.Q).max())
+
+
+def test_a_missing_measurement_is_skipped_as_filterpy_skips_it():
+    # filterpy's update(None): no correction, the posterior is the prior. The particle
+    # filter must follow the Kalman filter through the gap, and its evidence must count
+    # the observed steps only.
+    model = cv_model()
+    _, zs = model.simulate(12, rng=4)
+    observed = [None if t in (4, 5, 9) else z for t, z in enumerate(zs)]
+    kf = kalman_for(model)
+    kf_means = []
+    for z in observed:
+        kf.predict()
+        kf.update(z)
+        kf_means.append(kf.x.ravel().copy())
+    pf = ParticleFilter(model, 20000, rng=5)
+    means, covs = pf.batch_filter(observed)
+    sd = np.sqrt(np.diagonal(covs, axis1=1, axis2=2))
+    assert np.mean(np.abs(means - np.array(kf_means)) / sd) < 0.1
+    # the skipped step itself: posterior = prior, no evidence, no resampling
+    pf = ParticleFilter(model, 500, rng=6)
+    pf.predict()
+    pf.update(zs[0])
+    evidence = pf.log_evidence
+    pf.predict()
+    prior = pf.particles.copy()
+    pf.update(None)
+    np.testing.assert_array_equal(pf.particles, prior)
+    np.testing.assert_array_equal(pf.x_post, pf.x_prior)
+    assert pf.log_likelihood == 0.0 and pf.log_evidence == evidence and not pf.resampled
+    np.testing.assert_array_equal(pf.ancestors, np.arange(500))

@@ -321,7 +321,7 @@ def test_some_minus_inf_particles_are_dropped() -> None:
 
     pf = ParticleFilter(HalfImpossible(), 1000, ess_threshold=1.0, rng=0)
     pf.predict()
-    pf.update(None)
+    pf.update(0.0)
     assert np.all(pf.particles[:, 0] > 0)
     assert np.isfinite(pf.log_likelihood) and pf.log_likelihood == pytest.approx(np.log(0.5),
                                                                                  abs=0.1)
@@ -446,7 +446,7 @@ def test_tiny_weights_are_zero_but_log_weights_exact() -> None:
             return np.where(x[:, 0] == 0, -720.0, 0.0)
 
     pf = ParticleFilter(Fixed(), 4, ess_threshold=0.0, rng=0)
-    pf.update(None)
+    pf.update(0.0)
     assert pf.weights[0] == 0.0
     np.testing.assert_allclose(pf.weights[1:], 1 / 3)
     assert pf.log_weights[0] == pytest.approx(-720.0 - np.log(3), rel=1e-12)

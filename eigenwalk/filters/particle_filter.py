@@ -216,7 +216,10 @@ class ParticleFilter:
         Parameters
         ----------
         z : object
-            The observation, passed to ``model.log_likelihood``.
+            The observation, passed to ``model.log_likelihood``. None, as in filterpy,
+            is a missing measurement: nothing is reweighted or resampled, ``x_post`` and
+            ``P_post`` are the prior's, ``log_likelihood`` is 0 and ``log_evidence``
+            stays as it was.
         **kw
             Passed to ``model.log_likelihood`` (with ``x_prev`` and ``t`` when declared).
 
@@ -228,6 +231,14 @@ class ParticleFilter:
         DegenerateWeightsError
             When every particle has log-likelihood -inf; the filter is left unchanged.
         """
+        if z is None:
+            self._post = self._current
+            self._neff = self._weights.ess()
+            self._log_likelihood = 0.0
+            self._resampled = False
+            self._ancestors = self._identity
+            self._last_ll = None
+            return
         x_prev = self._previous() if self._bound.likelihood_takes_x_prev else None
         weights, increment, ll = reweight(self._bound, self._particles, self._weights, z,
                                           x_prev, self._step, kw)
