@@ -249,6 +249,21 @@ def test_registry_and_adapters() -> None:
     with pytest.raises(TypeError, match="signature"):
         as_resampler(three_required)
 
+    # an option with a default is not the random source: filterpy's f(weights) form
+    def with_option(weights, n=None):
+        assert n is None
+        return np.zeros(len(weights), dtype=int)
+
+    np.testing.assert_array_equal(as_resampler(with_option)(np.ones(3), np.random.default_rng(0)),
+                                  [0, 0, 0])
+
+    def seeded(weights, rng=None):
+        return np.full(len(weights), int(rng.integers(0, len(weights))))
+
+    rng_a, rng_b = np.random.default_rng(3), np.random.default_rng(3)
+    np.testing.assert_array_equal(as_resampler(seeded)(np.ones(5), rng_a),
+                                  seeded(np.ones(5), rng_b))
+
 
 def test_check_indexes() -> None:
     np.testing.assert_array_equal(check_indexes(np.array([0, 2, 2], dtype=np.int32), 3, "f"),

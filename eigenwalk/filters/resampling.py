@@ -358,6 +358,10 @@ RESAMPLERS: dict[str, Resampler] = {
 }
 
 
+#: Names of a resampler's second parameter that make it the (weights, rng) form.
+_RNG_NAMES = ("rng", "random_state", "generator", "random", "seed")
+
+
 def as_resampler(resample: str | Callable) -> Resampler:
     """Return a ``f(weights, rng) -> indexes`` function for a name or a callable.
 
@@ -367,6 +371,9 @@ def as_resampler(resample: str | Callable) -> Resampler:
         A key of :data:`RESAMPLERS`, a callable ``f(weights, rng)``, or a filterpy-style
         callable ``f(weights)`` (which then draws from its own random source, usually
         numpy's global state, so it is reproducible only through ``numpy.random.seed``).
+        A callable that takes one argument and a second with a default is taken for
+        ``f(weights)`` unless that second parameter is named ``rng`` (or
+        ``random_state``, ``generator``, ``random``, ``seed``).
 
     Returns
     -------
@@ -396,18 +403,25 @@ def as_resampler(resample: str | Callable) -> Resampler:
     except (TypeError, ValueError):
         # Builtins without a signature: assume the documented two-argument form.
         return resample
+    def binds(*arguments) -> bool:
+        try:
+            signature.bind(*arguments)
+        except TypeError:
+            return False
+        return True
+
     probe = np.ones(1)
-    try:
-        signature.bind(probe, None)
+    takes_one, takes_two = binds(probe), binds(probe, None)
+    positional = [p for p in signature.parameters.values()
+                  if p.kind in (p.POSITIONAL_ONLY, p.POSITIONAL_OR_KEYWORD)]
+    varargs = any(p.kind is p.VAR_POSITIONAL for p in signature.parameters.values())
+    # f(weights, n=None) is filterpy's one-argument form with an option, not f(weights, rng)
+    if takes_two and (not takes_one or varargs or positional[1].name in _RNG_NAMES):
         return resample
-    except TypeError:
-        pass
-    try:
-        signature.bind(probe)
-    except TypeError:
+    if not takes_one:
         raise TypeError(
             f"resample callable {getattr(resample, '__name__', resample)!r} must accept "
-            f"(weights, rng) or (weights); its signature is {signature}") from None
+            f"(weights, rng) or (weights); its signature is {signature}")
 
     def with_own_rng(weights: np.ndarray, rng: np.random.Generator) -> np.ndarray:
         return resample(weights)
