@@ -111,6 +111,22 @@ def test_dominant_second_harmonic_does_not_halve_the_period(fundamental):
     assert estimate_period(z, range(30, 300)).period == 100
 
 
+@pytest.mark.parametrize("period, seed", [(133.4, 0), (133.4, 1), (97.3, 0), (61.7, 2)])
+def test_a_harmonic_of_one_angle_does_not_make_three_halves_of_the_period(period, seed):
+    # Angle a is a pure second harmonic, angle b a clear fundamental. The summed SNR peaks
+    # at an odd multiple of a's half period close to whole frames (3/2 or 5/2 of the
+    # period), where b hardly folds, and whose sub-multiples miss the period.
+    n = int(5.2 * period)
+    t = np.arange(n)
+    rng = np.random.default_rng(seed)
+    z = np.c_[np.sin(4 * np.pi * t / period), 0.3 * np.sin(2 * np.pi * t / period + 1)]
+    z = z + 0.02 * rng.standard_normal(z.shape)
+    estimate = estimate_period(z)
+    cycles = estimate.best / period
+    assert abs(cycles - round(cycles)) > 0.4          # the maximiser is no multiple
+    assert abs(estimate.period - period) <= 1.0
+
+
 def test_half_period_of_an_antisymmetric_pair_is_not_chosen():
     # left/right legs half a cycle apart: at p/2 they swap, which folds badly
     rng = np.random.default_rng(5)

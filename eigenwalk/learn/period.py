@@ -55,6 +55,22 @@ MULTIPLE_RATIO = 0.8
 #: (at most 1.3e-3 of the energy outside the allowed harmonics on synthetic walks of 4-40
 #: cycles of 54.2-120.7 frames).
 REPEAT_FRACTION = 0.01
+
+#: An angle dominated by its second harmonic folds nearly perfectly at multiples of half
+#: the period, and one of them that is close to whole frames, 3/2 of the period, can
+#: carry the summed SNR although the other angles hardly fold there: its sub-multiples
+#: are then half the period or less. A fraction k/j of the SNR's maximiser (k >= 2)
+#: whose residual noise variances are smaller by this factor or more (geometric mean over
+#: the angles) is taken instead. The true period left 2-13 times less noise than its 3/2
+#: in such cases (synthetic: one angle a pure second harmonic, one a fundamental at 15
+#: times the noise; and 6 of 10 random three-angle cases that gave 3/2 of the period,
+#: where the other 4 have fundamentals of a few per cent of the variance). No fraction
+#: came near on the 44 CMU training walks at 120, 60 and 30 frames/s (its noise was 1.7
+#: times the maximiser's or more) nor on the synthetic walks (45 times or more).
+FRACTION_GAIN = 1.25
+
+# Largest denominator j of the fractions k/j tried (2/3 ... 5/6).
+_MOST_PARTS = 6
 #: See :data:`REPEAT_FRACTION`; about 1 for a cycle that repeats exactly plus noise.
 REPEAT_NOISE_RATIO = 10.0
 
@@ -390,6 +406,30 @@ def _local_max(periods: np.ndarray, snr: np.ndarray, centre: float, half_width: 
     return int(near[np.argmax(snr[near])])
 
 
+def _fraction_folding_more(periods: np.ndarray, snr: np.ndarray, noise: np.ndarray,
+                           best: int) -> int:
+    """The candidate to look for sub-multiples from: ``best``, unless the SNR's local
+    maximum near a fraction k/j of it (2 <= k < j <= 6, coprime) leaves less residual
+    noise: its per-angle noise variances, over those of ``best``, have a geometric mean
+    of at most 1 / :data:`FRACTION_GAIN` (the least such)."""
+    chosen, least = best, -math.log(FRACTION_GAIN)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        for j in range(3, _MOST_PARTS + 1):
+            for k in range(2, j):
+                if math.gcd(k, j) != 1:
+                    continue
+                centre = periods[best] * k / j
+                candidate = _local_max(periods, snr, centre, max(1.0, 0.03 * centre))
+                if candidate < 0:
+                    continue
+                ratio = np.log(noise[candidate] / noise[best])
+                change = float(np.mean(ratio[np.isfinite(ratio)])) if np.isfinite(
+                    ratio).any() else 0.0
+                if change <= least:
+                    chosen, least = candidate, change
+    return chosen
+
+
 def estimate_period(seq: MotionSequence | np.ndarray,
                     periods: Iterable[int] | None = None) -> PeriodEstimate:
     """Estimate the cycle length of ``seq`` as the maximiser of the summed SNR curve.
@@ -402,7 +442,9 @@ def estimate_period(seq: MotionSequence | np.ndarray,
     least :data:`MULTIPLE_RATIO` (0.8) of the variance fraction (mean over angles) that
     the maximiser's explain, provided the maximiser's cycle is j repetitions of a shorter
     one (see :data:`REPEAT_FRACTION`; an angle dominated by its second harmonic would
-    otherwise get half its period).
+    otherwise get half its period). Before that, a fraction ``k / j`` of ``best`` whose
+    residual noise is :data:`FRACTION_GAIN` (1.25) times smaller or more takes its place
+    (a second harmonic can make 3/2 of the period the maximiser).
 
     Parameters
     ----------
@@ -438,12 +480,13 @@ def estimate_period(seq: MotionSequence | np.ndarray,
     total = np.nansum(per_angle, axis=1)
     explained = folding.explained.mean(axis=1)
     best = int(np.argmax(total))
-    chosen = best
-    for j in range(2, int(usable[best] // usable[0]) + 1):
-        centre = usable[best] / j
+    start = _fraction_folding_more(usable, total, folding.noise, best)
+    chosen = start
+    for j in range(2, int(usable[start] // usable[0]) + 1):
+        centre = usable[start] / j
         candidate = _local_max(usable, total, centre, max(1.0, 0.03 * centre))
-        if (candidate >= 0 and explained[candidate] >= MULTIPLE_RATIO * explained[best]
-                and _repeats_within(folding, best, j)):
+        if (candidate >= 0 and explained[candidate] >= MULTIPLE_RATIO * explained[start]
+                and _repeats_within(folding, start, j)):
             chosen = candidate
     at_limit = bool(chosen == usable.size - 1 and max(periods) > usable[-1])
     if at_limit:
