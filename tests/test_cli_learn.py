@@ -306,3 +306,38 @@ def test_learn_and_fill_take_the_columns_to_model(walk_files, tmp_path, capsys):
     with pytest.raises(SystemExit):
         main(["learn", str(folder), "--columns", "lfemur.rx,,", "--out", "x.npz"])
     assert "names separated by commas" in capsys.readouterr().err
+
+
+def test_learn_refuses_outputs_over_named_inputs_or_each_other(walk_files, tmp_path, capsys):
+    folder, _ = walk_files
+    inputs = [str(p) for p in sorted(folder.iterdir())]
+    before = {p: open(p, "rb").read() for p in inputs}
+    learn = ["learn", *inputs, "--components", "2", "--quiet"]
+    assert main(learn + ["--out", str(tmp_path / "p.npz"), "--report", inputs[0]]) == 2
+    assert "--report" in (err := capsys.readouterr().err) and "one of the input files" in err
+    npz = next(p for p in inputs if p.endswith(".npz"))
+    assert main(learn + ["--out", npz]) == 2
+    assert "--out" in (err := capsys.readouterr().err) and "one of the input files" in err
+    assert {p: open(p, "rb").read() for p in inputs} == before
+    same = str(tmp_path / "same.npz")
+    assert main(learn + ["--out", same, "--report", same]) == 2
+    assert "is also --out" in capsys.readouterr().err and not (tmp_path / "same.npz").exists()
+
+
+def test_a_folder_learned_from_again_skips_the_earlier_prior(walk_files, capsys):
+    folder, _ = walk_files
+    assert main(["learn", str(folder), "--components", "2", "--quiet",
+                 "--out", str(folder / "prior.npz")]) == 0
+    capsys.readouterr()
+    assert main(["learn", str(folder), "--components", "2", "--quiet",
+                 "--out", str(folder / "prior2.npz")]) == 0
+    assert "prior.npz (an eigenwalk prior, not a motion sequence)" in capsys.readouterr().err
+
+
+def test_fill_run_again_skips_its_earlier_copies(walk_files, capsys):
+    folder, walks = walk_files
+    for _ in range(2):
+        assert main(["fill", str(folder), "--out", str(folder / "filled"), "--components",
+                     "2", "--quiet"]) == 0
+    assert "in this command's output folder" in capsys.readouterr().err
+    assert len(list((folder / "filled").iterdir())) == len(walks)

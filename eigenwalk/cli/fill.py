@@ -56,7 +56,7 @@ def run(args: argparse.Namespace) -> int:
     from ..io import save_npz, write_csv
     from ..learn import fill_missing
 
-    seqs = read_inputs(args, NAME)[0]
+    seqs = read_inputs(args, NAME, output_folders=[args.out])[0]
     out = Path(args.out)
     # The outputs are checked before the fit, which a bad --out would otherwise waste.
     if out.exists() and not out.is_dir():

@@ -108,9 +108,23 @@ def collect_files(paths: list[str]) -> list[Path]:
     return list(unique.values())
 
 
+def _is_prior(path: Path) -> bool:
+    """Whether the .npz archive ``path`` holds a prior's arrays (read without pickle)."""
+    import zipfile
+
+    try:
+        with zipfile.ZipFile(path) as archive:
+            members = {Path(name).stem for name in archive.namelist()}
+    except (OSError, zipfile.BadZipFile):
+        return False
+    return {"mean", "components", "singular_values"} <= members
+
+
 def read_sequences(paths: list[str], missing_value: float | None, label: str | None,
                    quiet: bool | None, fps: float | None = None,
-                   outputs: Sequence[str | None] = ()) -> tuple[list[MotionSequence], list[str]]:
+                   outputs: Sequence[str | None] = (),
+                   output_folders: Sequence[str] = ()
+                   ) -> tuple[list[MotionSequence], list[str]]:
     """Read every motion file of ``paths``.
 
     Parameters
@@ -131,6 +145,12 @@ def read_sequences(paths: list[str], missing_value: float | None, label: str | N
     outputs : sequence of str or None
         Files the command writes: skipped (and listed) when a folder holds them, as the
         prior of an earlier ``learn DIR --out DIR/prior.npz``.
+    output_folders : sequence of str
+        Folders the command writes into: files found under them (as ``fill DIR --out
+        DIR/filled`` finds the copies of an earlier run) are skipped and listed, unless
+        the folder is itself one of ``paths``. So are
+        eigenwalk priors a folder holds (``.npz`` files named on the command line are
+        read as motion).
 
     Returns
     -------
@@ -150,11 +170,22 @@ def read_sequences(paths: list[str], missing_value: float | None, label: str | N
 
     sequences, skipped = [], []
     written = {Path(p).resolve() for p in outputs if p is not None}
+    named = {Path(p).resolve() for p in paths if Path(p).is_file()}
+    # an output folder that is itself an input (fill DIR --out DIR --format npz beside
+    # CSV files) is read as given
+    given = {Path(p).resolve() for p in paths}
+    folders = [Path(f).resolve() for f in output_folders if Path(f).resolve() not in given]
     for path in progress(collect_files(paths), "read", quiet=quiet, unit="file"):
         if path.resolve() in written:
             skipped.append(f"{path} (this command's output)")
             continue
+        if any(folder in path.resolve().parents for folder in folders):
+            skipped.append(f"{path} (in this command's output folder)")
+            continue
         suffix = path.suffix.lower()
+        if suffix == ".npz" and path.resolve() not in named and _is_prior(path):
+            skipped.append(f"{path} (an eigenwalk prior, not a motion sequence)")
+            continue
         seq = read_motion(path, missing_value=missing_value if suffix == ".amc" else None,
                           fps=fps if suffix in (".amc", ".csv") else None)
         if label is not None:
@@ -164,12 +195,16 @@ def read_sequences(paths: list[str], missing_value: float | None, label: str | N
             seq = dataclasses.replace(seq, label=label)
         sequences.append(seq)
     if not sequences:
-        raise InputError(f"no sequence labelled {label!r} among {len(skipped)} file(s)")
+        shown = "; ".join(skipped[:3]) + ("; ..." if len(skipped) > 3 else "")
+        raise InputError(f"no sequence left among {len(skipped)} file(s)"
+                         + (f" labelled {label!r}" if label is not None else "")
+                         + f": skipped {shown}")
     return sequences, skipped
 
 
 def read_inputs(args: argparse.Namespace, command: str,
-                outputs: Sequence[str | None] = ()) -> tuple[list[MotionSequence], list[str]]:
+                outputs: Sequence[str | None] = (), output_folders: Sequence[str] = ()
+                ) -> tuple[list[MotionSequence], list[str]]:
     """Read the sequences named by the options of :func:`add_model_arguments`.
 
     Parameters
@@ -180,6 +215,8 @@ def read_inputs(args: argparse.Namespace, command: str,
         Subcommand name, prefixed to the note printed (to stderr) for each skipped file.
     outputs : sequence of str or None
         Files the command writes (see :func:`read_sequences`).
+    output_folders : sequence of str
+        Folders the command writes into (see :func:`read_sequences`).
 
     Returns
     -------
@@ -188,7 +225,7 @@ def read_inputs(args: argparse.Namespace, command: str,
     """
     quiet = True if args.quiet else None
     seqs, skipped = read_sequences(args.paths, args.missing_value, args.label, quiet,
-                                   args.fps, outputs)
+                                   args.fps, outputs, output_folders)
     for note in skipped:
         print(f"eigenwalk {command}: skipped {note}", file=sys.stderr)
     return seqs, skipped
@@ -280,6 +317,13 @@ def run(args: argparse.Namespace) -> int:
     for option, target in (("--out", args.out), ("--report", args.report)):
         if target and Path(target).is_dir():
             raise InputError(f"{option} {target!r} is a folder; give a file name")
+    named = {Path(p).resolve(): p for p in args.paths if Path(p).is_file()}
+    for option, target in (("--out", args.out), ("--report", args.report)):
+        if target and Path(target).resolve() in named:
+            raise InputError(f"{option} {target!r} is one of the input files; learning "
+                             f"would overwrite it: give another file name")
+    if args.report and Path(args.report).resolve() == out.resolve():
+        raise InputError(f"--report {args.report!r} is also --out; give another file name")
     if args.plots and Path(args.plots).exists() and not Path(args.plots).is_dir():
         raise InputError(f"--plots {args.plots!r} is a file; give a folder")
     seqs, skipped = read_inputs(args, NAME, outputs=(args.out, args.report))

@@ -164,7 +164,9 @@ def read_bvh(path: str | os.PathLike, *, drop_first_frame: bool | str = "auto",
         The cgspeed conversion of the CMU data prepends a T-pose as frame 1, so the CMU
         take is frames 2..N. True drops the first frame, False keeps it, ``"auto"``
         (default) drops it only when it has the cgspeed T-pose signature (see
-        :func:`is_cgspeed_tpose`).
+        :func:`is_cgspeed_tpose`). A file of another origin whose root is still at its
+        first frame, with rotations of whole degrees there (a keyframed file, say), has
+        that signature too: read it with ``drop_first_frame=False``.
     length_scale : float
         Metres per file unit for the position channels; default the CMU factor
         0.056444 (use 0.01 for a BVH in centimetres).
