@@ -148,9 +148,8 @@ def read_sequences(paths: list[str], missing_value: float | None, label: str | N
     output_folders : sequence of str
         Folders the command writes into: files found under them (as ``fill DIR --out
         DIR/filled`` finds the copies of an earlier run) are skipped and listed, unless
-        the folder is itself one of ``paths``. So are
-        eigenwalk priors a folder holds (``.npz`` files named on the command line are
-        read as motion).
+        the folder is itself one of ``paths``. So are eigenwalk priors a folder holds
+        (``.npz`` files named on the command line are read as motion).
 
     Returns
     -------

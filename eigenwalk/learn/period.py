@@ -56,23 +56,24 @@ MULTIPLE_RATIO = 0.8
 #: cycles of 54.2-120.7 frames).
 REPEAT_FRACTION = 0.01
 
+#: See :data:`REPEAT_FRACTION`; about 1 for a cycle that repeats exactly plus noise.
+REPEAT_NOISE_RATIO = 10.0
+
 #: An angle dominated by its second harmonic folds nearly perfectly at multiples of half
 #: the period, and one of them that is close to whole frames, 3/2 of the period, can
 #: carry the summed SNR although the other angles hardly fold there: its sub-multiples
 #: are then half the period or less. A fraction k/j of the SNR's maximiser (k >= 2)
 #: whose residual noise variances are smaller by this factor or more (geometric mean over
-#: the angles) is taken instead. The true period left 2-13 times less noise than its 3/2
-#: in such cases (synthetic: one angle a pure second harmonic, one a fundamental at 15
-#: times the noise; and 6 of 10 random three-angle cases that gave 3/2 of the period,
-#: where the other 4 have fundamentals of a few per cent of the variance). No fraction
+#: the angles) is taken instead. The true period left 5.2-8.5 times less noise than the
+#: maximiser where one angle is a pure second harmonic and one a fundamental at 15 times
+#: the noise, and 1.6-7.0 times less in 6 of 10 random three-angle cases that gave 3/2 of
+#: the period (the other 4 have fundamentals of a few per cent of the variance). No fraction
 #: came near on the 44 CMU training walks at 120, 60 and 30 frames/s (its noise was 1.7
 #: times the maximiser's or more) nor on the synthetic walks (45 times or more).
 FRACTION_GAIN = 1.25
 
 # Largest denominator j of the fractions k/j tried (2/3 ... 5/6).
 _MOST_PARTS = 6
-#: See :data:`REPEAT_FRACTION`; about 1 for a cycle that repeats exactly plus noise.
-REPEAT_NOISE_RATIO = 10.0
 
 #: An angle's ratio at a candidate counts only with at least this fraction of the
 #: candidate's phases as residual degrees of freedom (observed frames minus observed
@@ -406,7 +407,7 @@ def _local_max(periods: np.ndarray, snr: np.ndarray, centre: float, half_width: 
     return int(near[np.argmax(snr[near])])
 
 
-def _fraction_folding_more(periods: np.ndarray, snr: np.ndarray, noise: np.ndarray,
+def _fraction_with_less_noise(periods: np.ndarray, snr: np.ndarray, noise: np.ndarray,
                            best: int) -> int:
     """The candidate to look for sub-multiples from: ``best``, unless the SNR's local
     maximum near a fraction k/j of it (2 <= k < j <= 6, coprime) leaves less residual
@@ -480,7 +481,7 @@ def estimate_period(seq: MotionSequence | np.ndarray,
     total = np.nansum(per_angle, axis=1)
     explained = folding.explained.mean(axis=1)
     best = int(np.argmax(total))
-    start = _fraction_folding_more(usable, total, folding.noise, best)
+    start = _fraction_with_less_noise(usable, total, folding.noise, best)
     chosen = start
     for j in range(2, int(usable[start] // usable[0]) + 1):
         centre = usable[start] / j
