@@ -26,10 +26,12 @@ import os
 import queue
 import threading
 from collections.abc import Callable, Sequence
+from functools import partial
+from typing import Any
 
 from .errors import InputError
 
-__all__ = ["MAX_THREADS", "MOST_THREADS", "n_threads", "run_all"]
+__all__ = ["MAX_THREADS", "MOST_THREADS", "n_threads", "run_all", "for_each"]
 
 #: Most threads by default: beyond a few, the threads wait on each other for the GIL.
 MAX_THREADS = 4
@@ -165,3 +167,15 @@ def run_all(jobs: Sequence[Callable[[], None]]) -> None:
             errors[index] = job.error
     if errors:
         raise errors[min(errors)]
+
+
+def for_each(items: Sequence[Any], function: Callable[[Any], None], threads: int) -> None:
+    """Call ``function(item)`` for every item, the items dealt in turn to ``threads``
+    threads (at most one per item; the first is this thread), through :func:`run_all`."""
+    count = min(threads, len(items))
+    run_all([partial(_each_of, items[first::count], function) for first in range(count)])
+
+
+def _each_of(items: Sequence[Any], function: Callable[[Any], None]) -> None:
+    for item in items:
+        function(item)

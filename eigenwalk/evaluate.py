@@ -17,7 +17,6 @@ known (a non-finite one raises InputError instead of being left out).
 
 from __future__ import annotations
 
-import warnings
 from dataclasses import dataclass
 from os import PathLike
 from pathlib import Path
@@ -167,8 +166,7 @@ class Evaluation:
     def mean_marker_mm(self) -> float:
         """Mean over frames of :attr:`marker_mm` (frames with NaN left out; NaN when
         every frame is)."""
-        known = self.marker_mm[np.isfinite(self.marker_mm)]
-        return float(known.mean()) if known.size else float("nan")
+        return _mean_of_known(self.marker_mm)
 
     def drift_ratio(self, window: int = 20) -> float:
         """Mean marker error over the last ``window`` frames over that of the first.
@@ -200,23 +198,19 @@ class Evaluation:
         with a known true marker when there are fewer than 40; with fewer than two there
         is none.
         """
-        known = int(np.isfinite(self.marker_mm).sum())
-        with np.errstate(invalid="ignore"), warnings.catch_warnings():
-            # a sequence without any known marker has NaN errors, not warnings
-            warnings.simplefilter("ignore", RuntimeWarning)
-            out = {"n_frames": self.n_frames, "mean_marker_mm": self.mean_marker_mm,
-                   "median_marker_mm": float(np.nanmedian(self.marker_mm)),
-                   "max_marker_mm": float(np.nanmax(self.marker_mm)) if known
-                   else float("nan")}
-        if known >= 2:
-            window = min(20, known // 2)
+        known = self.marker_mm[np.isfinite(self.marker_mm)]
+        # a sequence without any known marker has NaN errors, not numpy's warnings
+        out = {"n_frames": self.n_frames, "mean_marker_mm": _mean_of_known(known),
+               "median_marker_mm": float(np.median(known)) if known.size else float("nan"),
+               "max_marker_mm": float(known.max()) if known.size else float("nan")}
+        if known.size >= 2:
+            window = min(20, known.size // 2)
             out["drift_window"] = window
             out["drift_ratio"] = self.drift_ratio(window)
         for key, series in (("mean_marker_px", self.marker_px),
                             ("mean_angle_rms_deg", self.angle_deg)):
             if series is not None:
-                finite = series[np.isfinite(series)]
-                out[key] = float(finite.mean()) if finite.size else float("nan")
+                out[key] = _mean_of_known(series)
         return out
 
     def to_dict(self) -> dict:
@@ -229,6 +223,12 @@ class Evaluation:
         if self.angle_deg is not None:
             out["per_frame"]["angle_deg"] = _json.nulls(self.angle_deg)
         return out
+
+
+def _mean_of_known(series: np.ndarray) -> float:
+    """Mean of the finite entries of ``series`` (NaN where none is, without a warning)."""
+    known = series[np.isfinite(series)]
+    return float(known.mean()) if known.size else float("nan")
 
 
 def evaluate(markers: np.ndarray, true_markers: np.ndarray, *,

@@ -40,6 +40,19 @@ FORMAT_VERSION = 1
 FORMAT_NAME = "eigenwalk.CyclicPrior"
 
 _ARRAYS = ("mean", "components", "singular_values", "coef_std", "scores", "names", "header")
+
+
+def _is_prior_archive(path: str | os.PathLike) -> bool:
+    """Whether ``path`` is an .npz archive of exactly a prior's arrays (its index only is
+    read; a file that is no archive is not one)."""
+    import zipfile
+
+    try:
+        with zipfile.ZipFile(path) as archive:
+            members = {name.removesuffix(".npy") for name in archive.namelist()}
+    except (OSError, zipfile.BadZipFile):
+        return False
+    return members == set(_ARRAYS)
 _ORTHONORMAL_TOL = 1e-6
 
 

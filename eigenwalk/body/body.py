@@ -42,11 +42,10 @@ import os
 import threading
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
-from functools import partial
 
 import numpy as np
 
-from .._threads import n_threads, run_all
+from .._threads import for_each, n_threads
 from ..errors import InputError
 from ..io.cmu import CMU_BODY_ANGLES
 from .rotations import check_order, euler_matrix
@@ -791,15 +790,13 @@ class Body:
         else:
             n_blocks = -(-n // _CHUNK)
         width = -(-n // n_blocks)
-        starts = range(0, n, width)
 
-        def blocks(first: int) -> None:
-            work = self._workspace(width)
-            for start in starts[first::threads]:
-                stop = min(start + width, n)
-                evaluate(slice(stop - width, stop), start - (stop - width), work)
+        def block(start: int) -> None:
+            stop = min(start + width, n)
+            evaluate(slice(stop - width, stop), start - (stop - width),
+                     self._workspace(width))
 
-        run_all([partial(blocks, first) for first in range(min(threads, len(starts)))])
+        for_each(range(0, n, width), block, threads)
 
     def limb_transforms(self, angles: np.ndarray, translation: np.ndarray,
                         rotation: np.ndarray) -> np.ndarray:

@@ -108,18 +108,6 @@ def collect_files(paths: list[str]) -> list[Path]:
     return list(unique.values())
 
 
-def _is_prior(path: Path) -> bool:
-    """Whether the .npz archive ``path`` holds a prior's arrays (read without pickle)."""
-    import zipfile
-
-    try:
-        with zipfile.ZipFile(path) as archive:
-            members = {Path(name).stem for name in archive.namelist()}
-    except (OSError, zipfile.BadZipFile):
-        return False
-    return {"mean", "components", "singular_values"} <= members
-
-
 def read_sequences(paths: list[str], missing_value: float | None, label: str | None,
                    quiet: bool | None, fps: float | None = None,
                    outputs: Sequence[str | None] = (),
@@ -166,6 +154,7 @@ def read_sequences(paths: list[str], missing_value: float | None, label: str | N
     import dataclasses
 
     from ..io import read_motion
+    from ..prior import _is_prior_archive
 
     sequences, skipped = [], []
     written = {Path(p).resolve() for p in outputs if p is not None}
@@ -182,7 +171,7 @@ def read_sequences(paths: list[str], missing_value: float | None, label: str | N
             skipped.append(f"{path} (in this command's output folder)")
             continue
         suffix = path.suffix.lower()
-        if suffix == ".npz" and path.resolve() not in named and _is_prior(path):
+        if suffix == ".npz" and path.resolve() not in named and _is_prior_archive(path):
             skipped.append(f"{path} (an eigenwalk prior, not a motion sequence)")
             continue
         seq = read_motion(path, missing_value=missing_value if suffix == ".amc" else None,

@@ -102,13 +102,12 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
-from functools import partial
 from typing import NamedTuple
 
 import numpy as np
 
 from .._numbers import intensities, whole
-from .._threads import n_threads, run_all
+from .._threads import for_each, n_threads
 from ..errors import InputError
 
 __all__ = ["LikelihoodParams", "LimbMixtureLikelihood", "PreviousSide", "check_frame",
@@ -1067,8 +1066,8 @@ class LimbMixtureLikelihood:
         they are dealt out to :func:`eigenwalk._threads.n_threads` threads, in turn (see
         :mod:`eigenwalk._threads` for the figures), in about a multiple of that many
         chunks of one size (the last may be shorter), so that a batch of fewer than
-        ``chunk`` per thread is split among them too (the demo's 500 particles: 1.5-1.75 s per track on two threads against
-        1.75-1.9 s on one).
+        ``chunk`` per thread is split among them too (the demo's 500 particles: 1.5-1.75 s
+        per track on two threads against 1.75-1.9 s on one).
         """
         threads = n_threads()
         # About a multiple of `threads` chunks of one size keeps the threads equally
@@ -1076,14 +1075,8 @@ class LimbMixtureLikelihood:
         # but for the last, at least _SMALLEST_SPLIT particles (or `chunk`, when less).
         n_chunks = threads * -(-n // (threads * self.params.chunk))
         step = min(self.params.chunk, max(_SMALLEST_SPLIT, -(-n // max(n_chunks, 1))))
-        starts = range(0, n, step)
-        threads = min(threads, len(starts))
-
-        def chunks(first: int) -> None:
-            for start in starts[first::threads]:
-                evaluate(slice(start, start + step))
-
-        run_all([partial(chunks, first) for first in range(threads)])
+        for_each(range(0, n, step), lambda start: evaluate(slice(start, start + step)),
+                 threads)
 
     def _block(self, transforms, transforms_prev, image, image_prev,
                difference) -> dict[str, np.ndarray]:

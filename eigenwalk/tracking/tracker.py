@@ -267,16 +267,14 @@ def _check_pose(angles, translation, rotation):
         if value.shape != (size,) or not np.isfinite(value).all():
             raise InputError(f"{name} must be a finite ({size},) array, got shape "
                              f"{value.shape}")
-    widest = int(np.argmax(np.abs(angles)))
-    if abs(angles[widest]) > 2 * np.pi:
-        from ..io import CMU_BODY_ANGLES
+    from ..io import CMU_BODY_ANGLES
 
-        raise InputError(f"angles must be radians: {CMU_BODY_ANGLES[widest]} is "
-                         f"{angles[widest]:g}, more than a full turn (degrees?)")
-    widest = int(np.argmax(np.abs(rotation)))
-    if abs(rotation[widest]) > 2 * np.pi:
-        raise InputError(f"rotation must be radians: its {'xyz'[widest]} angle is "
-                         f"{rotation[widest]:g}, more than a full turn (degrees?)")
+    for name, value, labels in (("angles", angles, CMU_BODY_ANGLES),
+                                ("rotation", rotation, ("rx", "ry", "rz"))):
+        widest = int(np.argmax(np.abs(value)))
+        if abs(value[widest]) > 2 * np.pi:
+            raise InputError(f"{name} must be radians: {labels[widest]} is "
+                             f"{value[widest]:g}, more than a full turn (degrees?)")
     return angles, translation, rotation
 
 
