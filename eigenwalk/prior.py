@@ -56,11 +56,17 @@ def _is_prior_archive(path: str | os.PathLike) -> bool:
 _ORTHONORMAL_TOL = 1e-6
 
 
-def _float_array(value: Any, name: str, ndim: int) -> np.ndarray:
+def _real_values(value: Any, name: str) -> np.ndarray:
+    """``value`` as float64, refusing what numpy would convert silently: strings (parsed),
+    complex numbers (imaginary part dropped) and booleans."""
     array = np.asarray(value)
-    if array.dtype.kind not in "fiu" or array.dtype == bool:
+    if array.dtype.kind not in "fiu":
         raise InputError(f"{name} must hold real numbers, got dtype {array.dtype}")
-    array = np.array(array, dtype=np.float64)
+    return array.astype(np.float64, copy=False)
+
+
+def _float_array(value: Any, name: str, ndim: int) -> np.ndarray:
+    array = np.array(_real_values(value, name), dtype=np.float64)
     if array.ndim != ndim:
         raise InputError(f"{name} must have {ndim} dimension(s), got shape {array.shape}")
     return array
@@ -267,10 +273,11 @@ class CyclicPrior:
         Raises
         ------
         InputError
-            For non-finite values or a last axis of ``coeffs`` other than q.
+            For values that are not real numbers (strings, complex, booleans) or not
+            finite, and for a last axis of ``coeffs`` other than q.
         """
-        phase = np.asarray(phase, dtype=np.float64)
-        coeffs = np.asarray(coeffs, dtype=np.float64)
+        phase = _real_values(phase, "phase")
+        coeffs = _real_values(coeffs, "coeffs")
         q = self.n_components
         if coeffs.ndim == 0 or coeffs.shape[-1] != q:
             raise InputError(f"coeffs must have shape (..., {q}), got {coeffs.shape}")
@@ -310,7 +317,7 @@ class CyclicPrior:
         ndarray, shape (..., T, m)
             ``mean + sum_k coeffs_k components_k``, radians.
         """
-        coeffs = np.asarray(coeffs, dtype=np.float64)
+        coeffs = _real_values(coeffs, "coeffs")
         if coeffs.ndim == 0 or coeffs.shape[-1] != self.n_components:
             raise InputError(f"coeffs must have shape (..., {self.n_components}), got "
                              f"{coeffs.shape}")

@@ -328,6 +328,22 @@ def test_angles_rejects_bad_arguments():
         prior.sample(-1)
 
 
+@pytest.mark.parametrize("phase, coeffs, name", [
+    ("1.5", [1.0, 2.0], "phase"),                      # numpy would parse the string
+    (1.5, np.array([1.0 + 2.0j, 2.0]), "coeffs"),      # and drop the imaginary part
+    (np.array([True]), [1.0, 2.0], "phase"),
+])
+def test_angles_and_cycle_refuse_what_is_not_real_numbers(phase, coeffs, name):
+    prior = _prior()
+    with pytest.raises(InputError, match=f"{name} must hold real numbers, got dtype"):
+        prior.angles(phase, coeffs)
+    if name == "coeffs":
+        with pytest.raises(InputError, match="coeffs must hold real numbers"):
+            prior.cycle(coeffs)
+    # integers are real numbers
+    np.testing.assert_allclose(prior.angles(1, [1, 2]), prior.angles(1.0, [1.0, 2.0]))
+
+
 def test_unserialisable_metadata_is_an_input_error(tmp_path):
     prior = _prior(metadata={"f": object()})
     with pytest.raises(InputError, match="JSON"):
