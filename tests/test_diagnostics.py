@@ -504,3 +504,19 @@ def test_weighted_statistics_refuse_bad_samples_and_weights():
         weighted_ks_statistic(np.array([1.0, np.nan, 3.0]), np.array([1.0, 2.0]))
     with pytest.raises(InputError, match="finite"):
         circular_mean(np.array([0.1, np.inf]), 1.0)
+
+
+@pytest.mark.parametrize("values, weights", [
+    (np.array([0.0, 0.5]), None),                           # opposite points
+    (np.arange(8) / 8, None),                               # evenly spread
+    (np.array([0.0, 0.25, 0.5]), np.array([1.0, 0.0, 1.0])),  # opposite once weighted
+])
+def test_circular_mean_without_a_direction_is_an_error(values, weights):
+    with pytest.raises(InputError, match="no direction"):
+        circular_mean(values, 1.0, weights)
+    # a small push off balance gives the direction of the push
+    nudged = np.append(values, 0.3)
+    w = None if weights is None else np.append(weights, 1e-3)
+    if weights is None:
+        w = np.append(np.ones(values.size), 1e-3)
+    assert circular_mean(nudged, 1.0, w) == pytest.approx(0.3, abs=1e-9)

@@ -6,6 +6,8 @@ against SciPy's unweighted versions and against repeated samples (integer weight
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from ..errors import InputError
@@ -17,6 +19,9 @@ __all__ = [
     "circular_mean",
     "unwrap_around",
 ]
+
+#: Mean resultant length below which a circular mean's direction is round-off.
+_UNDIRECTED = 1e-9
 
 
 def _check_period(period: float) -> float:
@@ -139,12 +144,24 @@ def circular_mean(values: np.ndarray, period: float, weights: np.ndarray | None 
         Circumference, > 0, in the units of ``values``.
     weights : ndarray, shape (n,), optional
         Non-negative weights; equal when omitted.
+
+    Raises
+    ------
+    InputError
+        When the mean has no direction: the weighted mean of the unit vectors at
+        ``values`` is shorter than ``1e-9`` (e.g. two opposite points, or points spread
+        evenly around the circle), so that its angle would be set by round-off.
     """
     values, w = _check_sample(values, weights, "circular values")
     period = _check_period(period)
     angle = 2.0 * np.pi * values / period
-    mean_angle = np.arctan2(np.sum(w * np.sin(angle)), np.sum(w * np.cos(angle)))
-    return float(np.mod(mean_angle * period / (2.0 * np.pi), period))
+    sin, cos = np.sum(w * np.sin(angle)), np.sum(w * np.cos(angle))
+    if math.hypot(sin, cos) < _UNDIRECTED * np.sum(w):
+        raise InputError(
+            f"the circular mean of {values.size} value(s) on a circle of length {period:g} "
+            f"has no direction: they are spread evenly around it (mean resultant length "
+            f"{math.hypot(sin, cos) / np.sum(w):.2g})")
+    return float(np.mod(np.arctan2(sin, cos) * period / (2.0 * np.pi), period))
 
 
 def unwrap_around(values: np.ndarray, centre: float, period: float) -> np.ndarray:
