@@ -287,6 +287,49 @@ def test_wrong_shapes_from_model() -> None:
         pf.update(np.zeros(2))
 
 
+@pytest.mark.parametrize("name", ["F", "Q", "H", "R"])
+def test_filterpy_model_attributes_are_refused_not_ignored(name: str) -> None:
+    # pf.R = ... would do nothing (the model holds the noise): say so instead.
+    model = LinearGaussianModel(F=[[1.0]], Q=[[0.1]], H=[[1.0]], R=[[0.5]], x0=[0.0],
+                                P0=[[1.0]])
+    pf = ParticleFilter(model, 50, rng=0)
+    with pytest.raises(AttributeError, match=f"no '{name}' to set: .*those of its model"):
+        setattr(pf, name, np.eye(1))
+    assert not hasattr(pf, name)
+    assert name not in vars(pf)
+    pf.label = "run 1"   # attributes of the user's own stay possible
+    assert pf.label == "run 1"
+
+
+class InPlace:
+    """A random walk that adds its noise into the incoming cloud (or a view of it)."""
+
+    def __init__(self, view: bool) -> None:
+        self.view = view
+
+    def initial(self, n, rng):
+        return rng.normal(size=(n, 2))
+
+    def transition(self, x, rng):
+        x += rng.normal(size=x.shape)
+        return x[:, :] if self.view else x
+
+    def log_likelihood(self, x, z):
+        return -0.5 * np.sum((x - z) ** 2, axis=1)
+
+
+@pytest.mark.parametrize("view", [False, True])
+def test_a_transition_that_writes_into_its_input_is_a_model_error(view: bool) -> None:
+    # Written into, the incoming cloud would no longer be the previous posterior.
+    pf = ParticleFilter(InPlace(view), 20, rng=0)
+    pf.update(np.zeros(2))
+    with pytest.raises(ModelError, match=r"InPlace.transition returned its input array "
+                                         r"\(or a view of it\) at step 1"):
+        pf.predict()
+    with pytest.raises(ModelError, match="x \\+ noise, not x \\+= noise"):
+        sir_step(InPlace(view), np.zeros((5, 2)), np.zeros(5), np.zeros(2), rng=0)
+
+
 @pytest.mark.parametrize("fault", ["nan", "posinf"])
 def test_nan_log_likelihood_names_the_step(fault: str) -> None:
     pf = ParticleFilter(Broken(fault), 20, rng=0)

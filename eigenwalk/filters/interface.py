@@ -41,7 +41,11 @@ class StateSpaceModel(Protocol):
         ...
 
     def transition(self, x: np.ndarray, rng: np.random.Generator, **kw: Any) -> np.ndarray:
-        """Draw one successor of each row of ``x`` (n, d); returns shape (n, d)."""
+        """Draw one successor of each row of ``x`` (n, d); returns a new array (n, d).
+
+        ``x`` must not be written to: the filter keeps it (the previous posterior, and
+        ``x_prev`` of a likelihood that takes one).
+        """
         ...
 
     def log_likelihood(self, x: np.ndarray, z: Any, **kw: Any) -> np.ndarray:

@@ -52,6 +52,29 @@ class _Cloud:
         return self._cov.copy()
 
 
+class _ModelAttribute:
+    """A filterpy attribute that the filter has not: reading or setting it says why.
+
+    A class-level descriptor rather than a ``__setattr__``: the filter's own slots are
+    written several times a step, and a ``__setattr__`` would slow every write.
+    """
+
+    def __init__(self, name: str) -> None:
+        self.name = name
+
+    def __get__(self, instance: Any, owner: type | None = None) -> Any:
+        if instance is None:
+            return self
+        raise AttributeError(f"ParticleFilter has no {self.name!r}: {self._why}")
+
+    def __set__(self, instance: Any, value: Any) -> None:
+        raise AttributeError(f"ParticleFilter has no {self.name!r} to set: {self._why}")
+
+    _why = ("the transition noise and the measurement model are those of its model (e.g. "
+            "LinearGaussianModel(F, Q, H, R, x0, P0)); build a new filter around a changed "
+            "model instead")
+
+
 class ParticleFilter:
     """Sequential importance resampling (bootstrap) filter with filterpy's attribute names.
 
@@ -124,6 +147,9 @@ class ParticleFilter:
     saver holds every step's (N, d) cloud (by reference: the filter never writes into an
     array it has handed out) and a fresh (N,) array per weight attribute.
 
+    filterpy's model attributes (``F``, ``Q``, ``H``, ``R``, ... :attr:`MODEL_ATTRIBUTES`)
+    cannot be set on the filter, where they would be ignored: they belong to the model.
+
     ``update`` may be called before the first ``predict`` (to condition the initial cloud
     on an observation of x_0, as ``particles`` does) and more than once per ``predict``;
     ``x_prev`` is then the initial cloud, or stays aligned through every resampling.
@@ -142,6 +168,11 @@ class ParticleFilter:
 
     #: Properties holding (N, ...) arrays; pass as ``Saver(pf, ignore=...)``.
     CLOUD_ATTRIBUTES = ("particles", "weights", "log_weights", "ancestors")
+
+    #: filterpy's model and gain attributes, which a ParticleFilter takes from its model
+    #: or has none of: setting one would change nothing, so it is refused.
+    MODEL_ATTRIBUTES = ("F", "B", "H", "Q", "R", "M", "u", "z", "K", "y", "S", "SI",
+                        "alpha", "fx", "hx", "dim_z", "inv")
 
     __slots__ = ("_bound", "_resample", "_ess_threshold", "_rng", "_n", "_particles",
                  "_ancestors", "_resampled", "_neff",
@@ -456,3 +487,8 @@ class ParticleFilter:
     def log_evidence(self) -> float:
         """Running sum of ``log_likelihood``: log of the estimate of p(z_1..z_t)."""
         return self._log_evidence
+
+
+for _name in ParticleFilter.MODEL_ATTRIBUTES:
+    setattr(ParticleFilter, _name, _ModelAttribute(_name))
+del _name
