@@ -12,8 +12,8 @@ blocks change size with the thread count, which changed no bit of the results he
 OpenBLAS 0.3, batches of 4096 to 10^5 states and 1 to 1025 particles on 1 to 5 threads).
 
 ``EIGENWALK_NUM_THREADS`` sets how many threads a batch may use (1 turns threading off,
-at most :data:`MOST_THREADS`); by default, the CPUs this process may run on, at most
-:data:`MAX_THREADS`.
+at most :data:`MOST_THREADS`); by default, the CPUs this process may run on (within its control group's CPU quota,
+:func:`cgroup_cpu_quota`), at most :data:`MAX_THREADS`.
 
 The workers are daemon threads of this module's own (not a ``concurrent.futures``
 executor, which refuses work once the interpreter begins to shut down, as in an atexit
@@ -22,16 +22,19 @@ handler, and which queues a job before it starts the thread that may fail to sta
 
 from __future__ import annotations
 
+import math
 import os
 import queue
 import threading
 from collections.abc import Callable, Sequence
-from functools import partial
+from functools import lru_cache, partial
+from pathlib import Path
 from typing import Any
 
 from .errors import InputError
 
-__all__ = ["MAX_THREADS", "MOST_THREADS", "n_threads", "run_all", "for_each"]
+__all__ = ["MAX_THREADS", "MOST_THREADS", "n_threads", "cgroup_cpu_quota", "run_all",
+           "for_each"]
 
 #: Most threads by default: beyond a few, the threads wait on each other for the GIL.
 MAX_THREADS = 4
@@ -99,7 +102,8 @@ if hasattr(os, "register_at_fork"):
 
 def n_threads() -> int:
     """Threads a batch may use: ``EIGENWALK_NUM_THREADS``, else the CPUs available to this
-    process, at most :data:`MAX_THREADS`.
+    process (its affinity mask, within its control group's CPU quota), at most
+    :data:`MAX_THREADS`.
 
     A count set by hand is used as it is: more threads than CPUs only wait for each
     other (and for the GIL).
@@ -121,11 +125,45 @@ def n_threads() -> int:
             raise InputError(f"EIGENWALK_NUM_THREADS must be a whole number from 1 to "
                              f"{MOST_THREADS}, got {value!r}")
         return int(value)
+    return max(1, min(_cpus_available(), MAX_THREADS))
+
+
+@lru_cache(maxsize=1)
+def _cpus_available() -> int:
+    """The CPUs this process may run on, within its control group's CPU quota."""
     try:
         cpus = len(os.sched_getaffinity(0))
     except AttributeError:      # not on Linux
         cpus = os.cpu_count() or 1
-    return max(1, min(cpus, MAX_THREADS))
+    quota = cgroup_cpu_quota()
+    return cpus if quota is None else min(cpus, max(1, math.ceil(quota)))
+
+
+def cgroup_cpu_quota(root: str | os.PathLike = "/sys/fs/cgroup") -> float | None:
+    """The CPU quota of this process' control group, in CPUs, or None without one.
+
+    A container started with a CPU limit (``docker run --cpus 2``) still sees every CPU
+    of its host in its affinity mask; its threads beyond the quota are only throttled.
+    Reads cgroup v2's ``cpu.max`` ("quota period", or "max") and else cgroup v1's
+    ``cpu/cpu.cfs_quota_us`` and ``cpu/cpu.cfs_period_us`` (quota -1: none) under
+    ``root``; a file that is missing or unreadable counts as no quota.
+    """
+    root = Path(root)
+    try:
+        quota, period = (root / "cpu.max").read_text().split()[:2]
+    except (OSError, ValueError):
+        try:
+            quota = (root / "cpu" / "cpu.cfs_quota_us").read_text().strip()
+            period = (root / "cpu" / "cpu.cfs_period_us").read_text().strip()
+        except OSError:
+            return None
+    try:
+        quota_us, period_us = float(quota), float(period)
+    except ValueError:          # "max": no quota
+        return None
+    if not (quota_us > 0 and period_us > 0 and math.isfinite(quota_us / period_us)):
+        return None
+    return quota_us / period_us
 
 
 def run_all(jobs: Sequence[Callable[[], None]]) -> None:

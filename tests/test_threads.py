@@ -29,6 +29,32 @@ def test_the_thread_count_follows_the_setting(monkeypatch):
     assert 1 <= _threads.n_threads() <= _threads.MAX_THREADS
 
 
+@pytest.mark.parametrize("files, quota", [
+    ({"cpu.max": "200000 100000\n"}, 2.0),                  # cgroup v2, docker --cpus 2
+    ({"cpu.max": "150000 100000\n"}, 1.5),
+    ({"cpu.max": "max 100000\n"}, None),                    # v2 without a limit
+    ({"cpu/cpu.cfs_quota_us": "300000\n", "cpu/cpu.cfs_period_us": "100000\n"}, 3.0),
+    ({"cpu/cpu.cfs_quota_us": "-1\n", "cpu/cpu.cfs_period_us": "100000\n"}, None),
+    ({"cpu.max": "garbage"}, None),
+    ({}, None),                                              # no cgroup files at all
+])
+def test_the_cgroup_cpu_quota_is_read_from_v2_or_v1_files(tmp_path, files, quota):
+    for name, text in files.items():
+        (tmp_path / name).parent.mkdir(parents=True, exist_ok=True)
+        (tmp_path / name).write_text(text)
+    assert _threads.cgroup_cpu_quota(tmp_path) == quota
+
+
+def test_the_default_thread_count_keeps_within_the_cpu_quota(monkeypatch):
+    monkeypatch.delenv("EIGENWALK_NUM_THREADS", raising=False)
+    monkeypatch.setattr(_threads.os, "sched_getaffinity", lambda pid: set(range(16)))
+    for quota, expected in ((None, _threads.MAX_THREADS), (1.5, 2), (0.5, 1), (3.0, 3)):
+        monkeypatch.setattr(_threads, "cgroup_cpu_quota", lambda quota=quota: quota)
+        _threads._cpus_available.cache_clear()
+        assert _threads.n_threads() == expected
+    _threads._cpus_available.cache_clear()
+
+
 def test_every_job_runs_once_on_distinct_threads_and_errors_come_back():
     ran, names, gate = [], set(), threading.Barrier(3, timeout=10)
 
