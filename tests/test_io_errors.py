@@ -127,6 +127,21 @@ def test_missing_value_maps_angle_zeros_only(files):
     assert not np.isnan(read_amc(files / "01_02.amc").angles).any()
 
 
+
+def test_amc_comments_are_skipped_anywhere(files):
+    # between frames, inside a frame and after the last one, as editors leave them
+    amc = (AMC.replace("2\nroot", "# frame two follows\n2\nroot")
+           .replace("femur 1 2 3", "  #femur 9 9 9\nfemur 1 2 3") + "# end of take\n")
+    (files / "01_02.amc").write_text(amc)
+    np.testing.assert_array_equal(read_amc(files / "01_02.amc").angles,
+                                  read_amc(files / "01_01.amc").angles)
+    # errors after a comment still name their own line in the file
+    bad = amc.replace("tibia 44", "tibia x")
+    path = files / "01_03.amc"
+    path.write_text(bad)
+    _expect(path, bad.splitlines().index("tibia x") + 1, "'x' is not a number")
+
+
 AMC_CASES = [
     ("wrong dof count", lambda t: t.replace("tibia 45", "tibia 45 3"), "tibia 45 3", "1 dof"),
     ("too few values", lambda t: t.replace("femur 0 -2.5 3", "femur 0 -2.5"), "femur 0 -2.5",

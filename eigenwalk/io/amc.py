@@ -66,7 +66,8 @@ def read_amc(path: str | os.PathLike, skeleton: Skeleton | str | os.PathLike | N
     Parameters
     ----------
     path : str or path-like
-        The ``.amc`` file (LF or CRLF line endings).
+        The ``.amc`` file (LF or CRLF line endings). A line whose first word starts with
+        ``#`` is a comment wherever it stands, before or between frames.
     skeleton : Skeleton, path-like or None
         The subject's skeleton, or the path of its ASF file. None reads the ASF of the
         same subject from the same folder (``SS_TT.amc`` -> ``SS.asf``).
@@ -153,14 +154,16 @@ def _parse_amc(path: Path, text: str, skeleton: Skeleton,
         if not tokens:
             continue
         head = tokens[0]
+        # a comment carries no data wherever it stands (editors and converters add them
+        # between frames); skipping it here keeps ``number`` the line in the file
+        if head.startswith("#"):
+            continue
         if len(tokens) == 1 and head.isascii() and head.isdigit():
             frame += 1
             frame_numbers.append(int(head))
             frame_lines.append(number)
             continue
         if frame < 0:
-            if head.startswith("#"):
-                continue
             if head.startswith(":"):
                 if len(tokens) != 1 or head.upper() not in _HEADER_KEYWORDS:
                     raise ParseError(f"bad header line {line.strip()!r} (expected "
