@@ -142,6 +142,35 @@ def test_amc_comments_are_skipped_anywhere(files):
     _expect(path, bad.splitlines().index("tibia x") + 1, "'x' is not a number")
 
 
+
+@pytest.mark.parametrize("asf_unit, header, expected", [
+    ("angle rad", ":RADIANS", "rad"), ("angle rad", "", "rad"), ("", ":RADIANS", "rad"),
+    ("", ":DEGREES", "deg"), ("", "", "deg"), ("angle deg", ":DEGREES", "deg"),
+    ("angle radians", ":RADIANS", "rad")])
+def test_amc_angle_unit_from_the_asf_and_the_header(files, asf_unit, header, expected):
+    (files / "01.asf").write_text(ASF.replace("angle deg", asf_unit))
+    (files / "01_01.amc").write_text(AMC.replace(":DEGREES", header))
+    seq = read_amc(files / "01_01.amc")
+    factor = 1.0 if expected == "rad" else math.pi / 180
+    assert seq.angles[0, seq.names.index("tibia.rx")] == pytest.approx(45 * factor)
+
+
+@pytest.mark.parametrize("asf_unit, header", [("angle rad", ":DEGREES"),
+                                              ("angle deg", ":RADIANS")])
+def test_amc_header_contradicting_the_asf_unit_is_refused(files, asf_unit, header):
+    # the header used to win over the ASF silently, reading radians as degrees
+    (files / "01.asf").write_text(ASF.replace("angle deg", asf_unit))
+    (files / "01_01.amc").write_text(AMC.replace(":DEGREES", header))
+    error = _expect(files / "01_01.amc", 3, header)
+    assert f"{files / '01.asf'}:{_line_of(ASF, 'angle deg')}" in str(error)
+    assert f"'{asf_unit}'" in str(error)
+
+
+def test_amc_headers_of_two_units_are_refused(files):
+    (files / "01_01.amc").write_text(AMC.replace(":DEGREES", ":DEGREES\n:RADIANS"))
+    _expect(files / "01_01.amc", 4, ":RADIANS contradicts :DEGREES on line 3")
+
+
 AMC_CASES = [
     ("wrong dof count", lambda t: t.replace("tibia 45", "tibia 45 3"), "tibia 45 3", "1 dof"),
     ("too few values", lambda t: t.replace("femur 0 -2.5 3", "femur 0 -2.5"), "femur 0 -2.5",

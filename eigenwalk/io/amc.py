@@ -89,13 +89,21 @@ def read_amc(path: str | os.PathLike, skeleton: Skeleton | str | os.PathLike | N
         a ``tx``/``ty``/``tz`` dof in metres). One row per frame. ``subject`` and
         ``trial`` come from a ``SS_TT`` file name.
 
+        The file's angles are in the unit that the ASF's ``:units`` section (``angle
+        deg`` or ``angle rad``) and the AMC header (``:DEGREES`` or ``:RADIANS``)
+        state: either one when the other is silent, degrees (Acclaim's default) when
+        both are. Where the two disagree neither is taken, since either may be the
+        mistaken one: the file is refused.
+
     Raises
     ------
     ParseError
         Naming the file and line for an empty file, an unknown header line, a bone line
         before the first frame number, an unknown bone, a wrong number of values on a
         bone line, text or a non-finite value in a number field, a frame that lacks a
-        bone or lists one twice, and frame numbers that are not consecutive.
+        bone or lists one twice, frame numbers that are not consecutive, and an angle
+        unit of the header that contradicts the ASF's (naming both files and lines) or
+        an earlier header line.
     """
     path = Path(path)
     ident = split_cmu_name(path)
@@ -137,7 +145,7 @@ def _layout(skeleton: Skeleton) -> tuple[dict, list[str], np.ndarray, np.ndarray
 def _parse_amc(path: Path, text: str, skeleton: Skeleton,
                missing_value: float | None) -> tuple[np.ndarray, list[str]]:
     spec, names, order, translation = _layout(skeleton)
-    angle_unit = skeleton.angle_unit
+    stated: tuple[str, int, str] | None = None     # (unit, line, text) of the AMC header
     lines = text.split("\n")
 
     frame_numbers: list[int] = []
@@ -170,7 +178,11 @@ def _parse_amc(path: Path, text: str, skeleton: Skeleton,
                                      f"{', '.join(_HEADER_KEYWORDS)} or a # comment)",
                                      path, number)
                 unit = _HEADER_KEYWORDS[head.upper()]
-                angle_unit = unit or angle_unit
+                if unit is not None:
+                    if stated is not None and stated[0] != unit:
+                        raise ParseError(f"{head} contradicts {stated[2]} on line "
+                                         f"{stated[1]}", path, number)
+                    stated = (unit, number, head)
                 continue
             if head in spec:
                 raise ParseError(f"bone line {head!r} before the first frame number",
@@ -241,8 +253,24 @@ def _parse_amc(path: Path, text: str, skeleton: Skeleton,
         angle_block[angle_block == missing_value] = np.nan
         data[:, ~translation] = angle_block
     data[:, translation] *= skeleton.length_scale
-    data[:, ~translation] *= angle_factor(angle_unit)
+    data[:, ~translation] *= angle_factor(_angle_unit(path, skeleton, stated))
     return data, names
+
+
+def _angle_unit(path: Path, skeleton: Skeleton, stated: tuple[str, int, str] | None) -> str:
+    """The unit of the AMC's angles: the one the ASF's ``:units`` and the AMC header
+    state, refusing the two when they disagree (either may be the one in error, so
+    neither is taken over the other)."""
+    if stated is None:
+        return skeleton.angle_unit
+    unit, line, text = stated
+    if skeleton.angle_unit_line is not None and \
+            angle_factor(skeleton.angle_unit) != angle_factor(unit):
+        asf = skeleton.source or f"skeleton {skeleton.name!r}"
+        raise ParseError(f"{text} contradicts the skeleton {asf}:{skeleton.angle_unit_line}"
+                         f" ('angle {skeleton.angle_unit}' in its :units); correct the one "
+                         f"that is wrong", path, line)
+    return unit
 
 
 def _raise_bad_value(path: Path, values: list[str], count: np.ndarray,

@@ -99,9 +99,13 @@ class Skeleton:
         Metres per ASF length unit, ``(1 / length) * 2.54 / 100`` (CMU's lengths are
         inches times the declared ``length``; 0.056444 for ``length 0.45``).
     angle_unit : str
-        The angle unit the file declares (``"deg"`` for CMU); AMC values use it too.
+        The angle unit of the file's ``:units`` section (``"deg"`` for CMU; degrees, the
+        Acclaim default, when it states none); AMC values use it too.
     source : str or None
         The file read.
+    angle_unit_line : int or None
+        The line of the ``:units`` section's ``angle`` entry; None when the file states
+        no angle unit, so that an AMC header (``:DEGREES``/``:RADIANS``) may state one.
     """
 
     name: str
@@ -114,6 +118,7 @@ class Skeleton:
     length_scale: float
     angle_unit: str = "deg"
     source: str | None = field(default=None, repr=False)
+    angle_unit_line: int | None = field(default=None, repr=False)
 
     def children(self, name: str) -> tuple[str, ...]:
         """The bones attached to one bone.
@@ -423,7 +428,8 @@ class _ASFParser:
                         root_position=_frozen(self.root_position * scale),
                         root_orientation=_frozen(self.root_orientation * angle),
                         length_scale=scale, angle_unit=self.angle_unit,
-                        source=str(self.path))
+                        source=str(self.path),
+                        angle_unit_line=self.unit_fields.get("angle"))
 
 
 def _check_tree(parents: dict[str, str], path: Path, line: int) -> None:
