@@ -66,6 +66,26 @@ def test_learn_reads_csv_without_metadata_given_fps(walk_files, tmp_path, capsys
     assert "--fps" in capsys.readouterr().err
 
 
+
+@pytest.mark.parametrize("command", ["learn", "fill"])
+def test_fps_disagreeing_with_a_bvh_or_npz_file_is_refused(command, walk_files, cmu_bvh_dir,
+                                                           tmp_path, capsys):
+    # --fps was dropped for these files, which were learned at their own rate, exit 0
+    folder, walks = walk_files
+    npz = sorted(folder.glob("*.npz"))[0]
+    bvh = sorted(cmu_bvh_dir.rglob("*.bvh"))[0]
+    out = ["--out", str(tmp_path / ("p.npz" if command == "learn" else "filled"))]
+    for path, rate in ((npz, walks[1].fps), (bvh, 120)):
+        assert main([command, str(path), "--fps", "60", "--quiet", *out]) == 2
+        err = capsys.readouterr().err
+        assert f"--fps 60 disagrees with {path}, which states {rate:g} frames/s" in err
+    assert not any(tmp_path.glob("p.npz")) and not (tmp_path / "filled").exists()
+    if command == "learn":
+        # a rate that agrees with every file is accepted
+        assert main([command, str(folder), "--fps", str(walks[0].fps), "--components", "3",
+                     "--periods", "60:200", "--quiet", *out]) == 0
+
+
 def test_learn_root_swing_adds_the_swing_columns(walk_files, tmp_path, capsys):
     from eigenwalk import learn_prior
     from eigenwalk.learn import ROOT_SWING

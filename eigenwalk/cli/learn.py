@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -128,8 +129,9 @@ def read_sequences(paths: list[str], missing_value: float | None, label: str | N
     quiet : bool or None
         Progress bar control (None: shown on a terminal only).
     fps : float or None
-        Frame rate of AMC files (None: 120) and of CSV files without a metadata line (one
-        with it must agree).
+        Frame rate of AMC files (None: 120) and of CSV files without a metadata line;
+        every file that states its own (BVH, NPZ, CSV with the metadata line) must
+        agree with it.
     outputs : sequence of str or None
         Files the command writes: skipped (and listed) when a folder holds them, as the
         prior of an earlier ``learn DIR --out DIR/prior.npz``.
@@ -149,7 +151,8 @@ def read_sequences(paths: list[str], missing_value: float | None, label: str | N
     Raises
     ------
     InputError
-        When no sequence is left.
+        When no sequence is left, or a file states another frame rate than ``fps``
+        (naming the file and both rates).
     """
     import dataclasses
 
@@ -176,6 +179,14 @@ def read_sequences(paths: list[str], missing_value: float | None, label: str | N
             continue
         seq = read_motion(path, missing_value=missing_value if suffix == ".amc" else None,
                           fps=fps if suffix in (".amc", ".csv") else None)
+        # a BVH or NPZ file keeps its own rate; one that differs from --fps would be
+        # learned at another rate than the user said, so it is refused as the CSV
+        # reader refuses a metadata line that disagrees
+        if fps is not None and not math.isclose(seq.fps, fps):
+            raise InputError(f"--fps {fps:g} disagrees with {path}, which states "
+                             f"{seq.fps:g} frames/s; leave --fps out to learn each file "
+                             f"at its own rate (.bvh, .npz, .csv with metadata), or "
+                             f"convert the file")
         if label is not None:
             if seq.label not in (None, label):
                 skipped.append(f"{path} (label {seq.label!r}, not {label!r})")
@@ -254,7 +265,9 @@ def add_model_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--fps", type=positive_float, default=None, metavar="HZ",
                         help="frame rate (frames/s) of AMC files, which state none (not "
                              "set: 120, CMU's), and of CSV files without the '# eigenwalk' "
-                             "metadata line (one that has it must agree)")
+                             "metadata line; BVH, NPZ and CSV files with that line state "
+                             "their own, which must agree (an error names a file that "
+                             "does not)")
     parser.add_argument("--quiet", action="store_true", help="no progress bars")
 
 
