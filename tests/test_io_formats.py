@@ -84,6 +84,13 @@ def test_csv_fps_disagreeing_with_the_file(tmp_path, seq):
      '"subject": 7}\na\n1\n', 1, "subject 7 is not a string"),
     # a Unicode line separator inside a row does not end the row
     ("a.rx,b.rx\n1,2\u20283,4\n", 2, "row has 3 fields"),
+    # a header nothing reads, a damaged or misplaced metadata line: never dropped
+    ("# fsp: 120\na.rx,b.rx\n1,2\n", 1, "unknown header key 'fsp'"),
+    ("# taken by hand\n#fps=120\na.rx\n1\n", 2, "unknown header key 'fps'"),
+    ('#eigenwalk {"format": "eigenwalk.MotionSequence", "format_version": 1}\na\n1\n', 1,
+     "bad metadata line"),
+    ('# taken by hand\n# eigenwalk {"format": "eigenwalk.MotionSequence", '
+     '"format_version": 1, "fps": 120}\na\n1\n', 2, "must be the first line"),
 ])
 def test_csv_errors_name_file_and_line(tmp_path, text, line, match):
     path = tmp_path / "bad.csv"
@@ -91,6 +98,15 @@ def test_csv_errors_name_file_and_line(tmp_path, text, line, match):
     with pytest.raises(ParseError, match=match) as info:
         read_csv(path, fps=None if text.startswith("#") else 120)
     assert info.value.path == str(path) and info.value.line == line
+
+
+def test_csv_free_text_comments_above_the_names_are_skipped(tmp_path, seq):
+    lines = write_csv(tmp_path / "m.csv", seq).read_text().split("\n")
+    notes = ["# taken by hand, 2 June", "#", "# see the notes at 10:30"]
+    (tmp_path / "n.csv").write_text("\n".join(lines[:1] + notes + lines[1:]))
+    _same(read_csv(tmp_path / "n.csv"), seq)
+    (tmp_path / "plain.csv").write_text("\n".join(notes + lines[1:]))
+    assert read_csv(tmp_path / "plain.csv", fps=60).names == seq.names
 
 
 def test_csv_with_a_byte_order_mark(tmp_path):

@@ -8,7 +8,9 @@ Layout written by :func:`write_csv` (and read back exactly by :func:`read_csv`):
     ...
 
 The first line is optional on reading: a ``#`` comment holding a JSON object with
-``fps``, ``subject``, ``trial``, ``label`` and ``units``. Values are radians (metres for
+``fps``, ``subject``, ``trial``, ``label`` and ``units``. Other ``#`` lines above the
+names are free-text comments and are skipped, except one of header form (``# fps: 120``,
+``# fps=120``), which nothing would read and is refused. Values are radians (metres for
 ``.tx``/``.ty``/``.tz`` columns), written with Python's shortest round-trip
 representation, so a write/read round trip is exact. An empty field (or ``nan``) is a
 missing value; a one-column file writes ``nan``, since its empty field would be an empty
@@ -22,6 +24,7 @@ import io
 import json
 import math
 import os
+import re
 from pathlib import Path
 
 import numpy as np
@@ -40,6 +43,10 @@ _FORMAT = "eigenwalk.MotionSequence"
 _PREFIX = "# eigenwalk "
 #: The units the motion files' headers state, the only ones the readers accept there.
 MOTION_UNITS = "radians; metres for .tx/.ty/.tz columns"
+#: A comment line that means to be the metadata line ("#eigenwalk{...}" included).
+_METADATA_LIKE = re.compile(r"#\s*eigenwalk\b", re.IGNORECASE)
+#: A comment line of header form, "# fps: 120" or "# fps=120": its key.
+_KEY_VALUE = re.compile(r"#\s*([A-Za-z_][\w.-]*)\s*[:=]")
 
 
 def _metadata(seq: MotionSequence) -> dict:
@@ -100,6 +107,39 @@ def write_csv(path: str | os.PathLike, seq: MotionSequence) -> Path:
     return path
 
 
+def _comment_line(path: Path, line: str, number: int) -> dict | None:
+    """The metadata of a ``#`` line above the column names: a dict for the ``# eigenwalk``
+    line (on line 1 only), None for a free-text comment. A line of ``key: value`` (or
+    ``key=value``) form would be a header that nothing reads, so it is refused, as is a
+    damaged or misplaced metadata line: dropped, either would change the reading
+    without a word."""
+    if _METADATA_LIKE.match(line):
+        if not line.startswith(_PREFIX):
+            raise ParseError(f"bad metadata line {line.strip()[:40]!r} (expected "
+                             f"{_PREFIX!r} and a JSON object)", path, number)
+        if number != 1:
+            raise ParseError("the metadata line must be the first line of the file", path,
+                             number)
+        try:
+            meta = _json.loads(line[len(_PREFIX):])
+        except json.JSONDecodeError as exc:
+            raise ParseError(f"the metadata line is not valid JSON ({exc.msg})", path,
+                             1) from None
+        if not isinstance(meta, dict) or meta.get("format") != _FORMAT:
+            raise ParseError(f"the metadata line is not an {_FORMAT} header", path, 1)
+        if meta.get("format_version") != CSV_FORMAT_VERSION:
+            raise ParseError(f"unsupported format_version {meta.get('format_version')!r}"
+                             f" (this eigenwalk reads {CSV_FORMAT_VERSION})", path, 1)
+        return meta
+    match = _KEY_VALUE.match(line)
+    if match:
+        raise ParseError(f"unknown header key {match.group(1)!r} in {line.strip()[:40]!r}: "
+                         f"the only header is the {_PREFIX.strip()!r} metadata line (a "
+                         f"comment that is not a header must not start with 'key:')",
+                         path, number)
+    return None
+
+
 def read_csv(path: str | os.PathLike, *, fps: float | None = None,
              label: str | None = None) -> MotionSequence:
     """Read a CSV motion file.
@@ -109,7 +149,9 @@ def read_csv(path: str | os.PathLike, *, fps: float | None = None,
     path : str or path-like
         A file as written by :func:`write_csv`, or any CSV whose first row holds unique
         column names and whose other rows hold numbers in radians (metres for
-        ``.tx``/``.ty``/``.tz`` columns); empty fields and ``nan`` are missing.
+        ``.tx``/``.ty``/``.tz`` columns); empty fields and ``nan`` are missing. Lines
+        starting with ``#`` above the names are the metadata line (first line only)
+        and free-text comments, which are skipped.
     fps : float, optional
         Frame rate; required when the file has no metadata line, and must agree with it
         when it has one.
@@ -123,7 +165,8 @@ def read_csv(path: str | os.PathLike, *, fps: float | None = None,
     Raises
     ------
     ParseError
-        Naming the file and line for an empty file, a bad metadata line, a missing,
+        Naming the file and line for an empty file, a bad or misplaced metadata line, a
+        ``#`` line of ``key: value`` or ``key=value`` form (naming the key), a missing,
         empty or repeated column name, a row of the wrong width, text or an infinite
         value in a number field, no frame rate, or a header whose units are not radians.
     """
@@ -135,19 +178,9 @@ def read_csv(path: str | os.PathLike, *, fps: float | None = None,
         raise ParseError("empty file", path, 1)
     meta: dict = {}
     first = 0
-    if lines[0].startswith("#"):
-        first = 1
-        if lines[0].startswith(_PREFIX):
-            try:
-                meta = _json.loads(lines[0][len(_PREFIX):])
-            except json.JSONDecodeError as exc:
-                raise ParseError(f"the metadata line is not valid JSON ({exc.msg})", path,
-                                 1) from None
-            if not isinstance(meta, dict) or meta.get("format") != _FORMAT:
-                raise ParseError(f"the metadata line is not an {_FORMAT} header", path, 1)
-            if meta.get("format_version") != CSV_FORMAT_VERSION:
-                raise ParseError(f"unsupported format_version {meta.get('format_version')!r}"
-                                 f" (this eigenwalk reads {CSV_FORMAT_VERSION})", path, 1)
+    while first < len(lines) and lines[first].startswith("#"):
+        first += 1
+        meta = _comment_line(path, lines[first - 1], first) or meta
     if first >= len(lines) or not lines[first].strip():
         raise ParseError("no header row of column names", path, first + 1)
     try:
