@@ -192,3 +192,37 @@ def test_empty_and_truncated(tmp_path):
     with pytest.raises(ParseError, match="ends early") as info:
         read_bvh(path)
     assert info.value.line == cut.split("\n").index("MOTION") + 1
+
+
+def test_reading_a_cmu_file_takes_a_few_times_its_size(cmu_bvh_dir):
+    # a string object and a list per value took 12.7 times the size of 05_01.bvh
+    import tracemalloc
+
+    path = max(cmu_bvh_dir.rglob("*.bvh"), key=lambda p: p.stat().st_size)
+    tracemalloc.start()
+    try:
+        read_bvh(path)
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    assert peak < 6 * path.stat().st_size
+
+
+@pytest.mark.parametrize("old, new, match", [
+    ("1.5 2 3 10 20 30 4 5 6\n", "1.5 2 3 10 20 30 4 5 6\n\n", "has 0 values"),
+    ("2 2 3 11 21 31 7 8 9", "2 2 3 11 21 31 7 8 9 1", "has 10 values"),
+    ("4 5 6\n", "4 5\n", "has 8 values"),
+])
+def test_frame_lines_numpy_skips_or_splits_are_refused(tmp_path, old, new, match):
+    path = tmp_path / "bad.bvh"
+    path.write_text(SMALL.replace(old, new, 1))
+    with pytest.raises(ParseError, match=match):
+        read_bvh(path)
+
+
+def test_digits_that_float_reads_are_read_as_before(tmp_path):
+    # numpy's reader refuses Arabic-Indic digits, which float() (and so read_bvh) reads
+    path = tmp_path / "digits.bvh"
+    path.write_text(SMALL.replace("4 5 6\n", "4 5 \u0666\n", 1))
+    np.testing.assert_array_equal(read_bvh(path, length_scale=0.01).angles[1, -3:],
+                                  np.array([4, 5, 6]) * DEG)

@@ -122,6 +122,58 @@ def _header_value(path: Path, lines: list[str], number: int, label: str) -> str:
     return lines[number].strip()[len(label):].strip()
 
 
+def _frame_block(data: list[str], n_frames: int, width: int) -> np.ndarray | None:
+    """The frame lines as an ``(n_frames, width)`` array, or None when any of them is
+    amiss (a count, a width, a value) or read otherwise than Python's ``float`` would.
+
+    numpy's text reader converts as ``float`` does but without a string object per
+    value: reading CMU's 05_01.bvh peaked at 3.4 times the file's size, not 12.7. It
+    skips blank lines and refuses digits of other scripts, which ``float`` reads, so
+    such files go to :func:`_checked_frame_block`.
+    """
+    if n_frames == 0 or len(data) != n_frames:
+        return None
+    try:
+        values = np.loadtxt(data, dtype=np.float64, comments=None, ndmin=2)
+    except ValueError:
+        return None
+    if values.shape != (n_frames, width) or not np.isfinite(values).all():
+        return None
+    return values
+
+
+def _checked_frame_block(path: Path, data: list[str], data_start: int, n_frames: int,
+                         width: int, motion: int) -> np.ndarray:
+    """The frame lines as an array, token by token, raising the :class:`ParseError` of
+    the first bad line."""
+    rows = [line.split() for line in data]
+    for offset, row in enumerate(rows):
+        if len(row) != width:
+            raise ParseError(f"frame line has {len(row)} values, the hierarchy declares "
+                             f"{width} channels", path, data_start + offset + 1)
+    if len(rows) != n_frames:
+        raise ParseError(f"'Frames: {n_frames}' but {len(rows)} frame lines follow", path,
+                         motion + 2)
+    flat = [token for row in rows for token in row]
+    try:
+        values = None if has_digit_separator(flat) else \
+            np.array(flat, dtype=np.float64).reshape(n_frames, width)
+    except ValueError:
+        values = None
+    if values is None or not np.isfinite(values).all():
+        for offset, row in enumerate(rows):
+            for token in row:
+                try:
+                    ok = np.isfinite(parse_number(token))
+                except ValueError:
+                    raise ParseError(f"{token!r} is not a number", path,
+                                     data_start + offset + 1) from None
+                if not ok:
+                    raise ParseError(f"non-finite value {token!r}", path,
+                                     data_start + offset + 1)
+    return values
+
+
 def is_cgspeed_tpose(first: np.ndarray, second: np.ndarray, names: list[str]) -> bool:
     """Whether raw frame ``first`` is the T-pose frame the cgspeed converter prepends.
 
@@ -241,32 +293,10 @@ def read_bvh(path: str | os.PathLike, *, drop_first_frame: bool | str = "auto",
     data = lines[data_start:]
     while data and not data[-1].strip():
         data.pop()
-    rows = [line.split() for line in data]
     width = len(channels)
-    for offset, row in enumerate(rows):
-        if len(row) != width:
-            raise ParseError(f"frame line has {len(row)} values, the hierarchy declares "
-                             f"{width} channels", path, data_start + offset + 1)
-    if len(rows) != n_frames:
-        raise ParseError(f"'Frames: {n_frames}' but {len(rows)} frame lines follow", path,
-                         motion + 2)
-    flat = [token for row in rows for token in row]
-    try:
-        values = None if has_digit_separator(flat) else \
-            np.array(flat, dtype=np.float64).reshape(n_frames, width)
-    except ValueError:
-        values = None
-    if values is None or not np.isfinite(values).all():
-        for offset, row in enumerate(rows):
-            for token in row:
-                try:
-                    ok = np.isfinite(parse_number(token))
-                except ValueError:
-                    raise ParseError(f"{token!r} is not a number", path,
-                                     data_start + offset + 1) from None
-                if not ok:
-                    raise ParseError(f"non-finite value {token!r}", path,
-                                     data_start + offset + 1)
+    values = _frame_block(data, n_frames, width)
+    if values is None:
+        values = _checked_frame_block(path, data, data_start, n_frames, width, motion)
 
     joint_names = [root_name if (root_name and joint == root) else joint
                    for joint, _ in channels]
