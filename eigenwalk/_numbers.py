@@ -7,7 +7,9 @@ import numbers
 
 import numpy as np
 
-__all__ = ["real", "positive", "all_numbers", "whole", "wrap_into"]
+from .errors import InputError
+
+__all__ = ["real", "positive", "all_numbers", "real_array", "whole", "wrap_into"]
 
 
 def real(value) -> float:
@@ -40,6 +42,26 @@ def all_numbers(value) -> bool:
     if isinstance(value, (list, tuple)):
         return all(all_numbers(v) for v in value)
     return isinstance(value, (int, float)) and not isinstance(value, bool)
+
+
+def real_array(value, name: str) -> np.ndarray:
+    """``value`` as a float64 array, refusing what numpy would convert without a word:
+    text (parsed), complex numbers (imaginary part dropped), booleans and objects such
+    as None (NaN). Integers count as real numbers.
+
+    Raises
+    ------
+    InputError
+        Naming ``name``, for any other dtype or for nested lists of unequal lengths.
+    """
+    try:
+        array = np.asarray(value)
+    except ValueError:          # ragged nested lists
+        raise InputError(f"{name} must be an array of real numbers; got nested sequences "
+                         "of unequal lengths") from None
+    if array.dtype.kind not in "fiu":
+        raise InputError(f"{name} must hold real numbers, got dtype {array.dtype}")
+    return array.astype(np.float64, copy=False)
 
 
 def intensities(image: np.ndarray) -> bool:

@@ -7,7 +7,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ._numbers import real
+from ._numbers import real, real_array
 from .errors import InputError
 
 __all__ = ["MotionSequence", "TRANSLATION_SUFFIXES"]
@@ -23,7 +23,8 @@ class MotionSequence:
     Parameters
     ----------
     angles : array_like, shape (T, m)
-        Joint angles in radians, one row per frame; NaN marks a missing value. Columns
+        Joint angles in radians, one row per frame; NaN marks a missing value (None,
+        text, booleans and complex numbers are refused, not converted). Columns
         whose names end in ``.tx``, ``.ty`` or ``.tz`` (the root translation of CMU
         data) hold positions in metres instead.
     names : sequence of str, length m
@@ -52,7 +53,7 @@ class MotionSequence:
     source: str | None = field(default=None, repr=False)
 
     def __post_init__(self) -> None:
-        angles = np.array(self.angles, dtype=np.float64)
+        angles = np.array(real_array(self.angles, "angles"))
         if angles.ndim == 1:
             angles = angles[:, None]
         if angles.ndim != 2:

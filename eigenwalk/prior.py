@@ -27,7 +27,7 @@ import numpy as np
 from scipy.interpolate import CubicSpline
 
 from . import _json
-from ._numbers import positive, real, wrap_into
+from ._numbers import positive, real, real_array, wrap_into
 from ._random import as_generator
 from .errors import InputError, PriorFormatError
 from .io._npz import read_npz_arrays
@@ -56,17 +56,8 @@ def _is_prior_archive(path: str | os.PathLike) -> bool:
 _ORTHONORMAL_TOL = 1e-6
 
 
-def _real_values(value: Any, name: str) -> np.ndarray:
-    """``value`` as float64, refusing what numpy would convert silently: strings (parsed),
-    complex numbers (imaginary part dropped) and booleans."""
-    array = np.asarray(value)
-    if array.dtype.kind not in "fiu":
-        raise InputError(f"{name} must hold real numbers, got dtype {array.dtype}")
-    return array.astype(np.float64, copy=False)
-
-
 def _float_array(value: Any, name: str, ndim: int) -> np.ndarray:
-    array = np.array(_real_values(value, name), dtype=np.float64)
+    array = np.array(real_array(value, name), dtype=np.float64)
     if array.ndim != ndim:
         raise InputError(f"{name} must have {ndim} dimension(s), got shape {array.shape}")
     return array
@@ -276,8 +267,8 @@ class CyclicPrior:
             For values that are not real numbers (strings, complex, booleans) or not
             finite, and for a last axis of ``coeffs`` other than q.
         """
-        phase = _real_values(phase, "phase")
-        coeffs = _real_values(coeffs, "coeffs")
+        phase = real_array(phase, "phase")
+        coeffs = real_array(coeffs, "coeffs")
         q = self.n_components
         if coeffs.ndim == 0 or coeffs.shape[-1] != q:
             raise InputError(f"coeffs must have shape (..., {q}), got {coeffs.shape}")
@@ -317,7 +308,7 @@ class CyclicPrior:
         ndarray, shape (..., T, m)
             ``mean + sum_k coeffs_k components_k``, radians.
         """
-        coeffs = _real_values(coeffs, "coeffs")
+        coeffs = real_array(coeffs, "coeffs")
         if coeffs.ndim == 0 or coeffs.shape[-1] != self.n_components:
             raise InputError(f"coeffs must have shape (..., {self.n_components}), got "
                              f"{coeffs.shape}")

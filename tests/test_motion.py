@@ -71,3 +71,19 @@ def test_values_are_read_only():
     seq = make()
     with pytest.raises(ValueError):
         seq.angles[0, 0] = 1.0
+
+
+@pytest.mark.parametrize("angles, message", [
+    ([[True, False]], "dtype bool"),
+    ([["1.5", "2"]], "dtype <U"),
+    ([[None, 1.0]], "dtype object"),
+    (np.array([[1.0 + 1.0j, 2.0]]), "dtype complex"),
+    ([[1.0, 2.0], [3.0]], "unequal lengths"),
+])
+def test_angles_that_are_not_real_numbers_are_refused(angles, message):
+    # numpy would take True as 1, parse "1.5", read None as NaN (a missing value) and
+    # drop an imaginary part
+    with pytest.raises(InputError, match=f"angles must .*{message}"):
+        MotionSequence(angles, ["a.rx", "b.rx"], fps=120)
+    seq = MotionSequence([[1, 2]], ["a.rx", "b.rx"], fps=120)   # integers are numbers
+    assert seq.angles.dtype == np.float64
