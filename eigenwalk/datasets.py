@@ -15,6 +15,7 @@ used.
 from __future__ import annotations
 
 import inspect
+import math
 import os
 from dataclasses import dataclass
 from pathlib import Path
@@ -131,13 +132,24 @@ class WalkTruth:
 
 
 def _check_range(value, name: str, low: float, high: float | None = None,
-                 integer: bool = False) -> tuple[float, float]:
-    pair = (value, value) if np.isscalar(value) else tuple(value)
-    if len(pair) != 2 or not all(np.isfinite(float(v)) for v in pair) or pair[0] > pair[1]:
+                 integer: bool = False, default_at: float | None = None
+                 ) -> tuple[float, float]:
+    """``value`` (a number or a (low, high) pair) as a pair of floats; ``default_at`` is
+    the frame rate when ``value`` is the default converted from seconds, which an error
+    then names, since the caller gave no such value."""
+    try:
+        pair = (value, value) if np.isscalar(value) else tuple(value)
+    except TypeError:           # None, or another object that is no number or pair
+        pair = ()
+    numbers = [real(v) for v in pair]
+    if len(pair) != 2 or not all(math.isfinite(v) for v in numbers) or numbers[0] > numbers[1]:
         raise InputError(f"{name} must be a number or a (low, high) pair, got {value!r}")
-    if pair[0] < low or (high is not None and pair[1] > high):
+    if numbers[0] < low or (high is not None and numbers[1] > high):
         allowed = f">= {low}" if high is None else f"in [{low}, {high}]"
-        raise InputError(f"{name} must be {allowed}, got {value!r}")
+        given = (f"the default {name} is {value!r} frames at fps {default_at:g}; give "
+                 f"{name} in frames or a higher fps" if default_at is not None
+                 else f"got {value!r}")
+        raise InputError(f"{name} must be {allowed}, {given}")
     if integer and any(whole(v) is None for v in pair):
         raise InputError(f"{name} must be whole numbers, got {value!r}")
     return float(pair[0]), float(pair[1])
@@ -153,6 +165,8 @@ def _generate(n_subjects: int, n_trials: int, rng, n_frames, period, stride_leng
     if not positive(fps):
         raise InputError(f"fps must be a positive number, got {fps!r}")
     rate = float(fps)
+    defaulted = {name: rate if value is None else None for name, value in (
+        ("n_frames", n_frames), ("period", period), ("occlusion_run", occlusion_run))}
     if n_frames is None:
         n_frames = tuple(round(seconds * rate) for seconds in SYNTHETIC_LENGTH_SECONDS)
     if period is None:
@@ -160,10 +174,12 @@ def _generate(n_subjects: int, n_trials: int, rng, n_frames, period, stride_leng
     if occlusion_run is None:
         occlusion_run = tuple(max(1, round(seconds * rate))
                               for seconds in SYNTHETIC_OCCLUSION_SECONDS)
-    frames_lo, frames_hi = _check_range(n_frames, "n_frames", 2, integer=True)
-    period_lo, period_hi = _check_range(period, "period", 2.0)
+    frames_lo, frames_hi = _check_range(n_frames, "n_frames", 2, integer=True,
+                                        default_at=defaulted["n_frames"])
+    period_lo, period_hi = _check_range(period, "period", 2.0, default_at=defaulted["period"])
     stride_lo, stride_hi = _check_range(stride_length, "stride_length", 0.0)
-    run_lo, run_hi = _check_range(occlusion_run, "occlusion_run", 1, integer=True)
+    run_lo, run_hi = _check_range(occlusion_run, "occlusion_run", 1, integer=True,
+                                  default_at=defaulted["occlusion_run"])
     for name, value, high in (("amplitude_std", amplitude_std, None),
                               ("offset_std", offset_std, None),
                               ("noise_std", noise_std, None),

@@ -139,12 +139,24 @@ def test_occlusions_are_runs_over_whole_bones(fraction):
                                     # scalars only: a pair passed and broke numpy later
                                     dict(amplitude_std=(0.1, 0.2)),
                                     dict(missing_fraction=(0.1, 0.2)),
-                                    dict(fps="120"), dict(fps=None)])
+                                    dict(fps="120"), dict(fps=None),
+                                    # raw TypeError and ValueError before
+                                    dict(stride_length=None), dict(stride_length="abc"),
+                                    dict(period=[100, None])])
 def test_bad_arguments(kwargs):
     args = dict(n_subjects=1, n_trials=1, rng=0)
     args.update(kwargs)
     with pytest.raises(InputError):
         synthetic_walks(**args)
+
+
+def test_a_default_range_that_the_frame_rate_makes_too_short_says_so():
+    # the caller gave no period: the error must not read as if it had
+    with pytest.raises(InputError, match=r"the default period is .* frames at fps 1; give "
+                                         r"period in frames or a higher fps"):
+        synthetic_walks(1, 1, rng=0, fps=1, n_frames=50)
+    with pytest.raises(InputError, match=r"period must be >= 2.0, got 1\.5"):
+        synthetic_walks(1, 1, rng=0, fps=1, n_frames=50, period=1.5)
 
 
 def test_truth_rejects_unknown_options():
