@@ -78,7 +78,11 @@ def test_camera_json_missing_field(tmp_path, field):
 
 
 @pytest.mark.parametrize("field, value, message", [
-    ("size", "[Infinity, 480]", "size must be .width, height. in pixels, got .inf, 480"),
+    ("size", "[Infinity, 480]", "size must be two whole numbers from 1 to 2147483647 "
+                                ".width, height., got .inf, 480"),
+    ("size", "[1e400, 480]", "size must be two whole numbers"),
+    ("t", "[0, 0, 1" + "0" * 400 + "]", "'t' holds a number too large for a float"),
+    ("size", "[1" + "0" * 400 + ", 480]", "'size' holds a number too large for a float"),
     ("size", '["640", "480"]', "'size' must be numbers"),
     ("size", "[true, true]", "'size' must be numbers"),
     ("K", '[["800", 0, 320], [0, 800, 240], [0, 0, 1]]', "'K' must be numbers"),
@@ -93,6 +97,26 @@ def test_camera_json_values_must_be_numbers(tmp_path, field, value, message):
     path.write_text(json.dumps(data).replace('"@"', value))
     with pytest.raises(ParseError, match=f"cam.json: .*{message}"):
         Camera.load(path)
+
+
+@pytest.mark.parametrize("extra", ["distortion", "Size"])
+def test_camera_json_with_an_unknown_field_is_refused(tmp_path, extra):
+    # a lens distortion (or a misspelt field) read as nothing would render another camera
+    data = Camera.look_at((0, 1, 5), (0, 1, 0)).to_dict()
+    data[extra] = [0.3, 0.1, 0.0, 0.0]
+    path = tmp_path / "cam.json"
+    path.write_text(json.dumps(data))
+    with pytest.raises(ParseError, match=f"cam.json: camera has unknown field.s. '{extra}': "
+                                         "a camera holds format, format_version, K, R, t, "
+                                         "size only"):
+        Camera.load(path)
+
+
+@pytest.mark.parametrize("size", [(True, 5), (640, False), (2**31, 480), (640, 10**400)])
+def test_camera_size_must_be_whole_numbers_in_range(size):
+    # bool is an int in Python: True became a width of 1
+    with pytest.raises(InputError, match="size must be two whole numbers from 1 to"):
+        Camera.look_at((0, 1, 5), (0, 1, 0), size=size)
 
 
 def test_camera_from_a_dict_of_arrays():

@@ -4,13 +4,14 @@ from __future__ import annotations
 
 import json
 import os
+import reprlib
 from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
 
 from .. import _json
-from .._numbers import all_numbers
+from .._numbers import all_numbers, whole
 from ..errors import InputError, ParseError
 
 __all__ = ["Camera", "CAMERA_FORMAT", "CAMERA_FORMAT_VERSION"]
@@ -21,12 +22,13 @@ CAMERA_FORMAT_VERSION = 1
 
 def _size(size: Sequence[int], what: str = "size") -> tuple[int, int]:
     try:
-        width, height = (int(v) for v in size)
-        ok = all(float(v) == int(v) for v in size)
-    except (TypeError, ValueError, OverflowError):
+        width, height = (whole(v) for v in size)
+    except (TypeError, ValueError):
         raise InputError(f"{what} must be (width, height) in pixels, got {size!r}") from None
-    if not ok or width < 1 or height < 1:
-        raise InputError(f"{what} must be two positive integers (width, height), got {size!r}")
+    # (OpenCV's images index pixels with 32-bit integers)
+    if width is None or height is None or not (1 <= width < 2**31 and 1 <= height < 2**31):
+        raise InputError(f"{what} must be two whole numbers from 1 to {2**31 - 1} (width, "
+                         f"height), got {reprlib.repr(size)}")
     return width, height
 
 
@@ -198,6 +200,9 @@ class Camera:
                 "K": self.K.tolist(), "R": self.R.tolist(), "t": self.t.tolist(),
                 "size": list(self.size)}
 
+    #: The fields of a camera's JSON object.
+    _FIELDS = ("format", "format_version", "K", "R", "t", "size")
+
     @classmethod
     def from_dict(cls, data: dict, source: str | None = None) -> "Camera":
         """The camera a :meth:`to_dict` dictionary describes; errors name the field."""
@@ -215,12 +220,18 @@ class Camera:
         missing = [k for k in ("K", "R", "t", "size") if k not in data]
         if missing:
             raise fail(f"camera is missing field(s) {', '.join(missing)} (needs K, R, t, size)")
+        unknown = sorted(set(data) - set(cls._FIELDS))
+        if unknown:
+            raise fail(f"camera has unknown field(s) {', '.join(map(repr, unknown))}: a camera "
+                       f"holds {', '.join(cls._FIELDS)} only (a pinhole: no lens distortion)")
         arrays = {}
         for key, shape in (("K", (3, 3)), ("R", (3, 3)), ("t", (3,)), ("size", (2,))):
             if not all_numbers(data[key]):
                 raise fail(f"field {key!r} must be numbers, got {data[key]!r}")
             try:
                 value = np.array(data[key], dtype=np.float64)
+            except OverflowError:   # an integer beyond float range
+                raise fail(f"field {key!r} holds a number too large for a float") from None
             except ValueError:      # ragged lists
                 raise fail(f"field {key!r} must have shape {shape}, got {data[key]!r}") from None
             if value.shape != shape:
