@@ -13,7 +13,7 @@ import numpy as np
 from ._files import read_text
 from .errors import ParseError
 
-__all__ = ["loads", "read", "nulls"]
+__all__ = ["loads", "read", "nulls", "dumps"]
 
 
 def _no_constant(name: str) -> Any:
@@ -39,15 +39,37 @@ def loads(text: str, constants: bool = True) -> Any:
 
 
 def nulls(value: Any) -> Any:
-    """A number or an array (nested lists) for strict JSON: NaN and infinities, which it
-    has no words for, become None (null)."""
-    if isinstance(value, np.ndarray):
+    """A value for strict JSON: NaN and infinities, which it has no words for, become None
+    (null), also inside lists, tuples, dicts and numpy arrays; numpy scalars become Python
+    numbers."""
+    if isinstance(value, (np.ndarray, np.generic)):
         value = value.tolist()
-    if isinstance(value, list):
+    if isinstance(value, (list, tuple)):
         return [nulls(v) for v in value]
+    if isinstance(value, dict):
+        return {k: nulls(v) for k, v in value.items()}
     if isinstance(value, float) and not math.isfinite(value):
         return None
     return value
+
+
+def dumps(value: Any, **kwargs: Any) -> str:
+    """Strict JSON text of ``value`` (as :func:`nulls` makes it), which any JSON parser
+    reads: no ``NaN``, ``Infinity`` or ``-Infinity`` tokens.
+
+    Parameters
+    ----------
+    value
+        JSON-ready data; numpy scalars and arrays are taken.
+    **kwargs
+        Passed to ``json.dumps`` (``indent``).
+
+    Raises
+    ------
+    TypeError
+        For a value JSON cannot hold (as ``json.dumps``).
+    """
+    return json.dumps(nulls(value), allow_nan=False, **kwargs)
 
 
 def read(path: Path, what: str = "file") -> Any:

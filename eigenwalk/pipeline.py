@@ -17,13 +17,13 @@ sample size per frame) and ``metrics.json``. :func:`stage_track` is the same as 
 
 from __future__ import annotations
 
-import json
 import time
 from os import PathLike
 from pathlib import Path
 
 import numpy as np
 
+from . import _json
 from ._numbers import whole
 from ._random import as_generator, spawn
 from .datasets import CMU_TRAINING_SUBJECTS
@@ -244,7 +244,7 @@ def run_tracking_demo(out: str | PathLike, *, n_frames: int = 60, n_particles: i
                                  "mean_ess": float(np.mean(results[name].ess[1:]))}
                           for name in results},
                "seconds": seconds, "files": [path.name for path in written]}
-    (out / "metrics.json").write_text(json.dumps(metrics, indent=1))
+    (out / "metrics.json").write_text(_json.dumps(metrics, indent=1))
     return metrics
 
 

@@ -18,7 +18,6 @@ and :func:`write_truth` / :func:`read_truth` put both on disk (an MJPG ``.avi`` 
 from __future__ import annotations
 
 import itertools
-import json
 import os
 import warnings
 from collections.abc import Sequence
@@ -1172,7 +1171,7 @@ def write_truth(path: str | os.PathLike, truth: Truth, camera: Camera,
             "rotation": truth.rotation.tolist(), "markers": truth.markers.tolist(),
             "markers_2d": truth.markers_2d.tolist(), "visibility": truth.visibility.tolist(),
             "metadata": metadata or {}}
-    Path(path).write_text(json.dumps(data) + "\n")
+    Path(path).write_text(_json.dumps(data) + "\n")
 
 
 _TRUTH_SHAPES = {"angles": (len(BODY_ANGLES),), "translation": (3,), "rotation": (3,),

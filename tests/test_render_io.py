@@ -15,7 +15,8 @@ from eigenwalk.learn import ROOT_SWING
 from eigenwalk.motion import MotionSequence
 from eigenwalk.render import (ROOT_ROTATION, ROOT_TRANSLATION, camera_for_walk, load_background,
                               load_rendering, procedural_background, read_truth, read_video,
-                              render_walk, walk_from_prior, write_video)
+                              render_walk, walk_from_prior, write_truth,
+                              write_video)
 
 
 def small_walk(n=5):
@@ -44,6 +45,27 @@ def test_video_and_truth_round_trip(tmp_path):
         np.testing.assert_array_equal(getattr(back.truth, name), getattr(rendering.truth, name))
     np.testing.assert_array_equal(back.camera.K, camera.K)
     assert back.truth.fps == 30 and back.metadata["noise"] == 2.0
+
+
+def test_truth_files_are_strict_json(tmp_path):
+    # A marker behind the camera projects to NaN or inf pixels, which json.dumps wrote as
+    # NaN and Infinity tokens.
+    from dataclasses import replace
+
+    def refuse(name):
+        raise ValueError(f"{name} is not strict JSON")
+
+    camera = Camera.look_at((4.0, 1.0, 0.5), (0.1, 0.9, 0.0), size=(96, 80), focal=120)
+    rendering = render_walk(small_walk(2), Body.default(), camera, rng=2, quiet=True)
+    pixels = rendering.truth.markers_2d.copy()
+    pixels[0, 0] = [np.nan, np.inf]
+    truth = tmp_path / "walk.json"
+    write_truth(truth, replace(rendering.truth, markers_2d=pixels), camera)
+    data = json.loads(truth.read_text(), parse_constant=refuse)
+    assert data["markers_2d"][0][0] == [None, None]
+    back, _, _ = read_truth(truth)
+    assert np.isnan(back.markers_2d[0, 0]).all()
+    np.testing.assert_array_equal(back.markers_2d[1:], pixels[1:])
 
 
 def test_mp4_opens_with_video_capture(tmp_path):

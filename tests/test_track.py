@@ -514,6 +514,43 @@ def test_track_file_fields_are_checked(world, tmp_path, edit, message):
         TrackResult.load(path)
 
 
+def _no_constant(name):
+    raise ValueError(f"{name} is not strict JSON")
+
+
+def test_track_files_are_strict_json_and_read_back(world, tmp_path):
+    # Weight-0 particles of a kept cloud have log-weight -inf, which json.dumps wrote as
+    # -Infinity: no strict parser (JavaScript, jq) reads that.
+    from dataclasses import replace
+
+    from eigenwalk.tracking import ParticleSet
+
+    tracker = _tracker(world, keep_particles=(1,), n_keep=5)
+    x0 = tracker.layout.pack([0.0] * 3, 3.0, 0.8, [0, 0.9, 0], [0, 1.5, 0])
+    result = tracker.track(_walk_frames(2), x0, quiet=True)
+    kept = result.particle_sets[1]
+    zero = ParticleSet(1, kept.particles, np.array([0.0] + [-np.inf] * 4), kept.x_prev)
+    result = replace(result, log_likelihood=np.array([0.0, -np.inf]),
+                     ess=np.array([np.nan, 3.0]), particle_sets={1: zero})
+    path = tmp_path / "t.json"
+    result.save(path)
+    data = json.loads(path.read_text(), parse_constant=_no_constant)
+    assert data["particle_sets"][0]["log_weights"][1:] == [None] * 4
+    back = TrackResult.load(path)
+    for key in ("log_likelihood", "ess", "states", "markers"):
+        np.testing.assert_array_equal(getattr(back, key), getattr(result, key))
+    np.testing.assert_array_equal(back.particle_sets[1].log_weights, zero.log_weights)
+    # files of earlier versions, with -Infinity and NaN tokens, still load
+    path.write_text(json.dumps(result.to_dict()))
+    old = TrackResult.load(path)
+    np.testing.assert_array_equal(old.particle_sets[1].log_weights, zero.log_weights)
+    np.testing.assert_array_equal(old.ess, result.ess)
+    # a value whose null would read back as another is refused, naming the field
+    for key, values in (("log_likelihood", [0.0, np.nan]), ("ess", [np.inf, 3.0])):
+        with pytest.raises(InputError, match=f"t.json: field '{key}' holds"):
+            replace(result, **{key: np.array(values)}).save(path)
+
+
 def test_overlay_skips_limbs_behind_the_camera(world):
     from eigenwalk.tracking.overlay import draw_overlay, iter_overlay, limb_outlines
 

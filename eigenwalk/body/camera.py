@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 import os
 import reprlib
 from collections.abc import Sequence
@@ -244,7 +243,7 @@ class Camera:
 
     def save(self, path: str | os.PathLike) -> None:
         """Write the camera as JSON (format ``eigenwalk-camera``, version 1)."""
-        Path(path).write_text(json.dumps(self.to_dict(), indent=2) + "\n")
+        Path(path).write_text(_json.dumps(self.to_dict(), indent=2) + "\n")
 
     @classmethod
     def load(cls, path: str | os.PathLike) -> "Camera":

@@ -20,13 +20,13 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import json
 import sys
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from .. import _json
 from ..errors import InputError
 from ._args import positive_int, require_distinct, require_folders, seed
 
@@ -348,7 +348,7 @@ def run(args: argparse.Namespace) -> int:
     out = check.to_dict()
     out["track"] = str(args.track)
     out["frame"] = int(args.frame)
-    Path(args.out).write_text(json.dumps(out, indent=1, allow_nan=False))
+    Path(args.out).write_text(_json.dumps(out, indent=1))
     if args.plot:
         check.plot(args.plot)
     print(check.summary())

@@ -9,13 +9,13 @@ Later parts of the pipeline add stages to the list.
 from __future__ import annotations
 
 import argparse
-import json
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from .. import _json
 from .._progress import progress
 from ..datasets import CMU_TRAINING_SUBJECTS
 from ..pipeline import stage_track
@@ -128,8 +128,8 @@ def stage_write_prior(ctx: DemoContext) -> None:
 
     ctx.outputs.append(ctx.prior.save(ctx.out / "prior.npz"))
     report = ctx.out / "report.json"
-    report.write_text(json.dumps({**ctx.prior.metadata["report"],
-                                  "settings": ctx.prior.metadata["settings"]}, indent=1))
+    report.write_text(_json.dumps({**ctx.prior.metadata["report"],
+                                   "settings": ctx.prior.metadata["settings"]}, indent=1))
     ctx.outputs.append(report)
     ctx.outputs.extend(write_plots(ctx.model, ctx.prior, ctx.out / "plots"))
 
@@ -167,7 +167,7 @@ def run(args: argparse.Namespace) -> int:
     metrics = ctx.out / "metrics.json"
     ctx.outputs.append(metrics)
     ctx.metrics["outputs"] = [str(p.relative_to(ctx.out)) for p in ctx.outputs]
-    metrics.write_text(json.dumps(ctx.metrics, indent=1))
+    metrics.write_text(_json.dumps(ctx.metrics, indent=1))
     learned = ctx.metrics.get("learn", {})
     print(f"eigenwalk demo: {ctx.metrics['data']['n_sequences']} {ctx.source} walks, mean "
           f"period {learned.get('mean_period_frames', float('nan')):.1f} frames, "

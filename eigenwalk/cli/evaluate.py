@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from pathlib import Path
 
@@ -78,8 +77,7 @@ def run(args: argparse.Namespace) -> int:
     for key, value in summary.items():
         print(f"{key}: {value:.3f}" if isinstance(value, float) else f"{key}: {value}")
     if args.out:
-        with open(args.out, "w") as handle:
-            json.dump(evaluation.to_dict(), handle, allow_nan=False)
+        Path(args.out).write_text(_json.dumps(evaluation.to_dict()))
     return 0
 
 

@@ -3,12 +3,12 @@
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import sys
 from collections.abc import Sequence
 from pathlib import Path
 
+from .. import _json
 from .._progress import progress
 from ..errors import InputError
 from ..motion import MotionSequence
@@ -346,8 +346,8 @@ def run(args: argparse.Namespace) -> int:
     if args.report:
         report = Path(args.report)
         report.parent.mkdir(parents=True, exist_ok=True)
-        report.write_text(json.dumps({**prior.metadata["report"],
-                                      "settings": prior.metadata["settings"]}, indent=1))
+        report.write_text(_json.dumps({**prior.metadata["report"],
+                                       "settings": prior.metadata["settings"]}, indent=1))
     if args.plots:
         from ..learn.plots import write_plots
 

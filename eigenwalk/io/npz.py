@@ -48,7 +48,7 @@ def save_npz(path: str | os.PathLike, seq: MotionSequence) -> Path:
               "units": MOTION_UNITS}
     with open(path, "wb") as handle:
         np.savez(handle, angles=seq.angles, names=np.array(seq.names, dtype=str),
-                 header=np.array(json.dumps(header)))
+                 header=np.array(_json.dumps(header)))
     return path
 
 

@@ -97,7 +97,7 @@ def write_csv(path: str | os.PathLike, seq: MotionSequence) -> Path:
                 or is_number(name):
             raise InputError(f"column name {name!r} cannot be written to CSV")
     buffer = io.StringIO()
-    buffer.write(_PREFIX + json.dumps(_metadata(seq)) + "\n")
+    buffer.write(_PREFIX + _json.dumps(_metadata(seq)) + "\n")
     buffer.write(",".join(seq.names) + "\n")
     # one column: an empty field would make an empty line, which reads as no row at all
     missing = "nan" if seq.n_angles == 1 else ""

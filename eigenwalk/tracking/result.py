@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass, field
 from os import PathLike
 from pathlib import Path
@@ -10,7 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from .. import _json
-from ..errors import ParseError
+from ..errors import InputError, ParseError
 
 __all__ = ["TrackResult", "ParticleSet", "FORMAT_VERSION"]
 
@@ -52,11 +51,27 @@ _SERIES = {"states": 2, "angles": 2, "translation": 2, "rotation": 2, "markers":
 _TRAILING = {"angles": (19,), "translation": (3,), "rotation": (3,), "markers": (15, 3)}
 
 
-def _plain(value):
-    """numpy scalars and arrays in settings (``ess_threshold=np.float32(0.5)``) as JSON."""
-    if isinstance(value, (np.generic, np.ndarray)):
-        return value.tolist()
-    raise TypeError(f"{type(value).__name__} is not JSON serialisable")
+#: Fields whose JSON null is -inf, the log of a zero weight or likelihood; elsewhere null
+#: is NaN.
+_LOG_FIELDS = ("log_likelihood", "log_weights")
+
+
+def _check_encodable(key: str, values: np.ndarray, path: Path) -> None:
+    """Refuse the non-finite values that a null in field ``key`` would not bring back."""
+    values = np.asarray(values, dtype=np.float64)
+    kept = np.isneginf(values) if key in _LOG_FIELDS else np.isnan(values)
+    lost = ~np.isfinite(values) & ~kept
+    if lost.any():
+        raise InputError(f"{path}: field {key!r} holds {values[lost][0]}, which a track file cannot "
+                         f"hold (JSON has no such number; null there is "
+                         f"{'-inf' if key in _LOG_FIELDS else 'NaN'})")
+
+
+def _log_values(values):
+    """A log field's list as read from JSON, its nulls -inf (old files wrote -Infinity)."""
+    if isinstance(values, list):
+        return [-np.inf if v is None else v for v in values]
+    return values
 
 
 @dataclass(frozen=True, eq=False)
@@ -129,8 +144,23 @@ class TrackResult:
         return out
 
     def save(self, path: str | PathLike) -> None:
-        """Write the result as JSON (see :meth:`load`)."""
-        Path(path).write_text(json.dumps(self.to_dict(), default=_plain))
+        """Write the result as strict JSON (see :meth:`load`).
+
+        JSON has no NaN or infinities: they are written as null, which :meth:`load` reads
+        as -inf in ``log_likelihood`` and in the particle sets' ``log_weights`` (a weight of
+        0) and as NaN in the other series; non-finite numbers in ``metadata`` become null.
+
+        Raises
+        ------
+        InputError
+            For a value that null would not bring back: NaN or +inf in ``log_likelihood``
+            or ``log_weights``, an infinity in another series.
+        """
+        for key in _SERIES:
+            _check_encodable(key, getattr(self, key), path)
+        for kept in self.particle_sets.values():
+            _check_encodable("log_weights", kept.log_weights, path)
+        Path(path).write_text(_json.dumps(self.to_dict()))
 
     @classmethod
     def load(cls, path: str | PathLike) -> TrackResult:
@@ -139,7 +169,8 @@ class TrackResult:
         Raises
         ------
         ParseError
-            For invalid JSON, another format version, missing fields or bad shapes.
+            For invalid JSON, another format version, missing fields or bad shapes. Files
+            with the ``-Infinity`` and ``NaN`` tokens of earlier versions are read.
         """
         path = Path(path)
         data = _json.read(path, "track file")
@@ -154,7 +185,8 @@ class TrackResult:
             if key not in data:
                 raise ParseError(f"missing field {key!r}", path)
             try:
-                arrays[key] = np.array(data[key], dtype=np.float64)
+                values = _log_values(data[key]) if key in _LOG_FIELDS else data[key]
+                arrays[key] = np.array(values, dtype=np.float64)
             except (TypeError, ValueError):
                 raise ParseError(f"field {key!r} is not a numeric array", path) from None
             if arrays[key].ndim != ndim:
@@ -201,7 +233,8 @@ class TrackResult:
                 raise ParseError(f"two particle sets for frame {frame}", path)
             try:
                 item = ParticleSet(frame, np.array(entry["particles"], dtype=np.float64),
-                                   np.array(entry["log_weights"], dtype=np.float64),
+                                   np.array(_log_values(entry["log_weights"]),
+                                            dtype=np.float64),
                                    np.array(entry["x_prev"], dtype=np.float64))
             except (KeyError, TypeError, ValueError) as error:
                 raise ParseError(f"bad particle set entry of frame {frame}: {error}",
