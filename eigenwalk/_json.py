@@ -13,7 +13,7 @@ import numpy as np
 from ._files import read_text
 from .errors import ParseError
 
-__all__ = ["loads", "read", "nulls", "dumps"]
+__all__ = ["loads", "read", "nulls", "dumps", "check_version"]
 
 
 def _no_constant(name: str) -> Any:
@@ -70,6 +70,38 @@ def dumps(value: Any, **kwargs: Any) -> str:
         For a value JSON cannot hold (as ``json.dumps``).
     """
     return json.dumps(nulls(value), allow_nan=False, **kwargs)
+
+
+def check_version(header: dict, supported: int, path: Path | str | None,
+                  error: type[ParseError] = ParseError, line: int | None = None,
+                  optional: bool = False) -> None:
+    """Refuse a file whose ``format_version`` is not the integer ``supported``.
+
+    ``true`` and ``1.0`` equal 1 in Python, but no writer wrote them: a file that holds
+    them was made or edited by something else.
+
+    Parameters
+    ----------
+    header : dict
+        The file's JSON object (or its header).
+    supported : int
+        The version this eigenwalk reads.
+    path, line
+        Where the header is, for the error.
+    error : type
+        ParseError or a subclass of it, raised.
+    optional : bool
+        Whether a missing field means ``supported``.
+
+    Raises
+    ------
+    ParseError
+        (``error``) naming the file and the field.
+    """
+    version = header.get("format_version", supported if optional else None)
+    if isinstance(version, bool) or not isinstance(version, int) or version != supported:
+        raise error(f"unsupported format_version {version!r}: this eigenwalk reads the "
+                    f"integer {supported}", path, line)
 
 
 def read(path: Path, what: str = "file") -> Any:

@@ -414,10 +414,7 @@ class CyclicPrior:
         if header.get("format") != FORMAT_NAME:
             raise PriorFormatError(f"format is {header.get('format')!r}, expected "
                                    f"{FORMAT_NAME!r}", path)
-        version = header.get("format_version")
-        if version != FORMAT_VERSION:
-            raise PriorFormatError(f"unsupported format_version {version!r} (this eigenwalk "
-                                   f"reads {FORMAT_VERSION})", path)
+        _json.check_version(header, FORMAT_VERSION, path, PriorFormatError)
         for key in ("fps", "mean_period"):
             if not isinstance(header.get(key), (int, float)) or isinstance(header[key], bool):
                 raise PriorFormatError(f"header entry {key!r} is missing or not a number", path)

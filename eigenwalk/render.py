@@ -1198,9 +1198,7 @@ def read_truth(path: str | os.PathLike) -> tuple[Truth, Camera, dict]:
     if not isinstance(data, dict) or data.get("format") != TRUTH_FORMAT:
         raise ParseError(f"not an {TRUTH_FORMAT} file (format "
                          f"{data.get('format') if isinstance(data, dict) else None!r})", path=path)
-    if data.get("format_version") != TRUTH_FORMAT_VERSION:
-        raise ParseError(f"format_version {data.get('format_version')!r} is not supported",
-                         path=path)
+    _json.check_version(data, TRUTH_FORMAT_VERSION, path)
     missing = [k for k in ("fps", "camera", *_TRUTH_SHAPES) if k not in data]
     if missing:
         raise ParseError(f"truth is missing field(s) {', '.join(missing)}", path=path)

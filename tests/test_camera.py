@@ -77,6 +77,18 @@ def test_camera_json_missing_field(tmp_path, field):
         Camera.load(path)
 
 
+@pytest.mark.parametrize("version", ["true", "1.0", "2"])
+def test_camera_json_version_is_the_integer(tmp_path, version):
+    # true and 1.0 equal 1 in Python; also in a truth file's camera
+    data = Camera.look_at((0, 1, 5), (0, 1, 0)).to_dict()
+    data["format_version"] = "@"
+    path = tmp_path / "cam.json"
+    path.write_text(json.dumps(data).replace('"@"', version))
+    with pytest.raises(ParseError, match=f"cam.json: unsupported format_version "
+                                         f"{json.loads(version)!r}"):
+        Camera.load(path)
+
+
 @pytest.mark.parametrize("field, value, message", [
     ("size", "[Infinity, 480]", "size must be two whole numbers from 1 to 2147483647 "
                                 ".width, height., got .inf, 480"),

@@ -76,6 +76,11 @@ def test_csv_fps_disagreeing_with_the_file(tmp_path, seq):
     ("# eigenwalk {bad json\na\n1\n", 1, "JSON"),
     ('# eigenwalk {"format": "eigenwalk.MotionSequence", "format_version": 9}\na\n1\n', 1,
      "format_version"),
+    # true and 1.0 equal 1 in Python
+    ('# eigenwalk {"format": "eigenwalk.MotionSequence", "format_version": true, "fps": 120}'
+     '\na\n1\n', 1, "format_version True: this eigenwalk reads the integer 1"),
+    ('# eigenwalk {"format": "eigenwalk.MotionSequence", "format_version": 1.0, "fps": 120}'
+     '\na\n1\n', 1, "format_version 1.0: this eigenwalk reads the integer 1"),
     ('# eigenwalk {"format": "eigenwalk.MotionSequence", "format_version": 1, "fps": 120}\n',
      2, "no header row"),
     ('# eigenwalk {"format": "eigenwalk.MotionSequence", "format_version": 1, "fps": "abc"}'
@@ -161,6 +166,10 @@ def _rewrite(path, **changes):
     (dict(angles=np.zeros((2, 3), dtype=np.int32)), "float"),
     (dict(header=np.array('{"format": "eigenwalk.MotionSequence", "format_version": 2}')),
      "format_version"),
+    (dict(header=np.array('{"format": "eigenwalk.MotionSequence", "format_version": true}')),
+     "format_version True"),
+    (dict(header=np.array('{"format": "eigenwalk.MotionSequence", "format_version": 1.0}')),
+     "format_version 1.0"),
     (dict(header=np.array('["a"]')), "not an eigenwalk"),
     (dict(header=None), "missing array"),
     (dict(extra=np.zeros(1)), "unexpected array"),

@@ -200,6 +200,8 @@ CORRUPTIONS = {
                                                      dtype=object)), "Python objects"),
     "wrong version": (lambda p: _edit_header(p, format_version=FORMAT_VERSION + 1),
                       "unsupported format_version"),
+    "version true": (lambda p: _edit_header(p, format_version=True), "format_version True"),
+    "version 1.0": (lambda p: _edit_header(p, format_version=1.0), "format_version 1.0"),
     "wrong format": (lambda p: _edit_header(p, format="something.else"), "format is"),
     "nan": (lambda p: _rewrite(p, mean=np.where(np.eye(40, 3) > 0, np.nan,
                                                 _arrays(p)["mean"])), "non-finite"),

@@ -106,7 +106,11 @@ def test_truth_file_errors(tmp_path):
         read_truth(path)
     for field, value, message in (("fps", None, "'fps' must be a positive number, got None"),
                                   ("fps", -1, "'fps' must be a positive number, got -1"),
-                                  ("metadata", [1, 2], "'metadata' must be a JSON object")):
+                                  ("metadata", [1, 2], "'metadata' must be a JSON object"),
+                                  ("format_version", True, "t.json: unsupported format_version "
+                                   "True"),
+                                  ("format_version", 1.0, "t.json: unsupported format_version "
+                                   "1.0")):
         path.write_text(json.dumps({**json.loads(text), field: value}))
         with pytest.raises(ParseError, match=message):
             read_truth(path)

@@ -499,6 +499,9 @@ def test_results_with_numpy_scalar_settings_save(world, tmp_path):
     (lambda d: d["particle_sets"][0].update(log_weights=[0.0] * 5), "must be normalised"),
     (lambda d: d["particle_sets"][0].update(log_weights=[float("nan")] * 5), "normalised"),
     (lambda d: d.update(n_particles=3), "n_particles = 3"),
+    # true and 1.0 equal 1 in Python
+    (lambda d: d.update(format_version=True), "t.json: unsupported format_version True"),
+    (lambda d: d.update(format_version=1.0), "t.json: unsupported format_version 1.0"),
     (lambda d: d["particle_sets"][0]["particles"][0].__setitem__(0, float("nan")),
      "states must be finite"),
 ])

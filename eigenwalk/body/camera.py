@@ -212,10 +212,7 @@ class Camera:
             raise fail(f"a camera must be a JSON object, got {type(data).__name__}")
         if data.get("format", CAMERA_FORMAT) != CAMERA_FORMAT:
             raise fail(f"format is {data.get('format')!r}, expected {CAMERA_FORMAT!r}")
-        version = data.get("format_version", CAMERA_FORMAT_VERSION)
-        if version != CAMERA_FORMAT_VERSION:
-            raise fail(f"format_version {version!r} is not supported (this eigenwalk reads "
-                       f"{CAMERA_FORMAT_VERSION})")
+        _json.check_version(data, CAMERA_FORMAT_VERSION, source, optional=True)
         missing = [k for k in ("K", "R", "t", "size") if k not in data]
         if missing:
             raise fail(f"camera is missing field(s) {', '.join(missing)} (needs K, R, t, size)")

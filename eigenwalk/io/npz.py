@@ -83,9 +83,7 @@ def load_npz(path: str | os.PathLike) -> MotionSequence:
         raise ParseError(f"not an {_FORMAT} archive (header format "
                          f"{header.get('format') if isinstance(header, dict) else header!r})",
                          path)
-    if header.get("format_version") != NPZ_FORMAT_VERSION:
-        raise ParseError(f"unsupported format_version {header.get('format_version')!r} "
-                         f"(this eigenwalk reads {NPZ_FORMAT_VERSION})", path)
+    _json.check_version(header, NPZ_FORMAT_VERSION, path)
     check_units(header.get("units"), path)
     angles, names = arrays["angles"], arrays["names"]
     if angles.dtype.kind != "f" or angles.ndim != 2:

@@ -127,9 +127,7 @@ def _comment_line(path: Path, line: str, number: int) -> dict | None:
                              1) from None
         if not isinstance(meta, dict) or meta.get("format") != _FORMAT:
             raise ParseError(f"the metadata line is not an {_FORMAT} header", path, 1)
-        if meta.get("format_version") != CSV_FORMAT_VERSION:
-            raise ParseError(f"unsupported format_version {meta.get('format_version')!r}"
-                             f" (this eigenwalk reads {CSV_FORMAT_VERSION})", path, 1)
+        _json.check_version(meta, CSV_FORMAT_VERSION, path, line=1)
         return meta
     match = _KEY_VALUE.match(line)
     if match:

@@ -177,9 +177,7 @@ class TrackResult:
         if not isinstance(data, dict) or data.get("kind") != "eigenwalk.TrackResult":
             raise ParseError("not an eigenwalk track file (kind != 'eigenwalk.TrackResult')",
                              path)
-        if data.get("format_version") != FORMAT_VERSION:
-            raise ParseError(f"format_version {data.get('format_version')!r} is not the "
-                             f"supported {FORMAT_VERSION}", path)
+        _json.check_version(data, FORMAT_VERSION, path)
         arrays = {}
         for key, ndim in _SERIES.items():
             if key not in data:
