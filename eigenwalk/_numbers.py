@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 import numbers
+from collections.abc import Sequence
 
 import numpy as np
 
@@ -64,12 +65,14 @@ def real_array(value, name: str) -> np.ndarray:
     return array.astype(np.float64, copy=False)
 
 
-def intensities(image: np.ndarray) -> bool:
+def intensities(image: np.ndarray | Sequence[np.ndarray]) -> bool:
     """Whether floating grey values are intensities in (0, 1] rather than levels 0-255:
     the largest is in (0, 1] and not all are whole (whole levels 0 and 1 are a dark frame
-    of grey levels, as a uint8 frame converted to floats is)."""
-    top = float(np.max(image))
-    return 0.0 < top <= 1.0 and not np.all(image == np.round(image))
+    of grey levels, as a uint8 frame converted to floats is). ``image`` is an array or a
+    sequence of the blocks of one (of a memory-mapped file, checked block by block)."""
+    blocks = [image] if isinstance(image, np.ndarray) else image
+    top = max(float(np.max(block)) for block in blocks)
+    return 0.0 < top <= 1.0 and not all(np.all(b == np.round(b)) for b in blocks)
 
 
 def whole(value) -> int | None:

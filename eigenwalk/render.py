@@ -20,7 +20,7 @@ from __future__ import annotations
 import itertools
 import os
 import warnings
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -39,7 +39,7 @@ from .motion import MotionSequence
 
 __all__ = ["Renderer", "RenderedFrame", "Rendering", "Truth", "render_walk", "walk_from_prior",
            "camera_for_walk", "load_background", "procedural_background", "check_video_output",
-           "write_video", "read_video", "write_truth", "read_truth", "load_rendering",
+           "write_video", "read_video", "iter_video", "VideoFrames", "write_truth", "read_truth", "load_rendering",
            "TRUTH_FORMAT", "TRUTH_FORMAT_VERSION", "ROOT_TRANSLATION", "ROOT_ROTATION",
            "NOT_VIDEO_SUFFIXES"]
 
@@ -1034,6 +1034,129 @@ def write_video(path: str | os.PathLike, frames: np.ndarray, fps: float,
         partial.unlink(missing_ok=True)
 
 
+class VideoFrames:
+    """The frames of a video file or frame array, read one at a time on each iteration.
+
+    The file is checked when the object is made, with the errors of :func:`read_video`;
+    each iteration reads it again from the start, so that a video too long for memory can
+    be taken in several passes. A ``.npy`` array is memory-mapped, a ``.npz`` archive read
+    whole (numpy maps no member of a zip archive).
+
+    Parameters
+    ----------
+    path : str or path-like
+        As :func:`read_video`.
+    colour : bool
+        Yield RGB (H, W, 3) frames instead of grey (H, W).
+
+    Attributes
+    ----------
+    fps : float or None
+        As :func:`read_video`.
+    n_frames : int or None
+        The number of frames of an array; the count an AVI, MP4 or MOV container states
+        (which a damaged or truncated file may not reach); None for other containers,
+        which estimate theirs.
+    shape : (int, int)
+        (H, W) of the first frame.
+
+    Raises
+    ------
+    InputError, ParseError
+        As :func:`read_video`.
+    """
+
+    def __init__(self, path: str | os.PathLike, colour: bool = False) -> None:
+        path = Path(path)
+        self.path, self.colour = path, colour
+        if not path.is_file():
+            raise InputError(f"video {str(path)!r} does not exist")
+        if path.suffix.lower() in (".npy", ".npz"):
+            self._array = _frame_array(path)
+            self.fps, self.n_frames = None, len(self._array)
+            self.shape = tuple(self._array.shape[1:3])
+            return
+        if path.suffix and path.suffix.lower() in NOT_VIDEO_SUFFIXES:
+            # FFmpeg decodes text as frames of lettering and an image as a one-frame video
+            raise ParseError(f"a {path.suffix} file is not a video (give a video file, or "
+                             f"frames as .npy or .npz)", path=path)
+        self._array = None
+        capture = self._open()
+        try:
+            fps = float(capture.get(cv2.CAP_PROP_FPS))
+            stated = int(capture.get(cv2.CAP_PROP_FRAME_COUNT))
+            ok, first = capture.read()
+        finally:
+            capture.release()
+        if not ok:
+            raise ParseError("the video has no readable frames", path=path)
+        self.fps = fps if np.isfinite(fps) and fps > 0 else None
+        # Only containers with a frame index state a count to trust: Matroska, WebM and
+        # MPEG streams estimate theirs from a duration (40 frames were stated as 41-274).
+        self.n_frames = stated if path.suffix.lower() in _COUNTED_CONTAINERS \
+            and stated > 0 else None
+        self.shape = tuple(first.shape[:2])
+
+    def _open(self):
+        capture = cv2.VideoCapture(_opencv_path(self.path))
+        if not capture.isOpened():
+            raise ParseError("OpenCV cannot open this video", path=self.path)
+        return capture
+
+    def __iter__(self) -> Iterator[np.ndarray]:
+        """Frames as uint8 (H, W), or (H, W, 3) RGB with ``colour``.
+
+        Warns
+        -----
+        UserWarning
+            At the end of a video of fewer frames than :attr:`n_frames`.
+        """
+        if self._array is not None:
+            yield from (_levels(frame, self.colour) for frame in self._array)
+            return
+        code = cv2.COLOR_BGR2RGB if self.colour else cv2.COLOR_BGR2GRAY
+        capture = self._open()
+        read = 0
+        try:
+            while True:
+                ok, frame = capture.read()
+                if not ok:
+                    break
+                read += 1
+                yield cv2.cvtColor(frame, code)
+        finally:
+            capture.release()
+        if not read:
+            raise ParseError("the video has no readable frames", path=self.path)
+        # Decoding stops at the first frame it cannot read, a damaged or truncated file.
+        if self.n_frames is not None and self.n_frames > read:
+            warnings.warn(f"{self.path}: {read} frames decoded of the {self.n_frames} the "
+                          f"container states (damaged or truncated?)", UserWarning,
+                          stacklevel=2)
+
+
+def iter_video(path: str | os.PathLike, colour: bool = False) -> Iterator[np.ndarray]:
+    """The frames of :func:`read_video`, one at a time (see :class:`VideoFrames`).
+
+    Parameters
+    ----------
+    path : str or path-like
+    colour : bool
+        As :func:`read_video`.
+
+    Returns
+    -------
+    iterator of ndarray, shape (H, W) or (H, W, 3), uint8
+        The file is checked at once, the frames read as they are taken.
+
+    Raises
+    ------
+    InputError, ParseError
+        As :func:`read_video`.
+    """
+    return iter(VideoFrames(path, colour))
+
+
 def read_video(path: str | os.PathLike,
                colour: bool = False) -> tuple[np.ndarray, float | None]:
     """Read every frame of a video file, or frames saved as a numpy array.
@@ -1067,52 +1190,29 @@ def read_video(path: str | os.PathLike,
     UserWarning
         When fewer frames decode than an AVI, MP4 or MOV container states (damaged or
         truncated; other containers estimate their count).
+
+    See Also
+    --------
+    iter_video : the frames one at a time, for videos too long for memory.
     """
-    path = Path(path)
-    if not path.is_file():
-        raise InputError(f"video {str(path)!r} does not exist")
-    if path.suffix.lower() in (".npy", ".npz"):
-        return _frames_from_array(path, colour), None
-    if path.suffix and path.suffix.lower() in NOT_VIDEO_SUFFIXES:
-        # FFmpeg decodes text as frames of lettering and an image as a one-frame video
-        raise ParseError(f"a {path.suffix} file is not a video (give a video file, or "
-                         f"frames as .npy or .npz)", path=path)
-    capture = cv2.VideoCapture(_opencv_path(path))
-    if not capture.isOpened():
-        raise ParseError("OpenCV cannot open this video", path=path)
-    frames = []
-    try:
-        fps = float(capture.get(cv2.CAP_PROP_FPS))
-        stated = int(capture.get(cv2.CAP_PROP_FRAME_COUNT))
-        while True:
-            ok, frame = capture.read()
-            if not ok:
-                break
-            code = cv2.COLOR_BGR2RGB if colour else cv2.COLOR_BGR2GRAY
-            frames.append(cv2.cvtColor(frame, code))
-    finally:
-        capture.release()
-    if not frames:
-        raise ParseError("the video has no readable frames", path=path)
-    # Decoding stops at the first frame it cannot read, a damaged or truncated file. Only
-    # containers with a frame index state a count to trust: Matroska, WebM and MPEG
-    # streams estimate theirs from a duration (40 frames were stated as 41-274).
-    if path.suffix.lower() in _COUNTED_CONTAINERS and stated > len(frames):
-        warnings.warn(f"{path}: {len(frames)} frames decoded of the {stated} the container "
-                      f"states (damaged or truncated?)", UserWarning, stacklevel=2)
-    return np.stack(frames), (fps if np.isfinite(fps) and fps > 0 else None)
+    video = VideoFrames(path, colour)
+    return np.stack(list(video)), video.fps
 
 
-def _frames_from_array(path: Path, colour: bool) -> np.ndarray:
+#: Frames of an array checked at a time, so that the checks take no copy of it whole.
+_CHECK_BLOCK = 64
+
+
+def _frame_array(path: Path) -> np.ndarray:
+    """The checked (T, H, W) or (T, H, W, 3) frame array of a .npy (mapped) or .npz file."""
     if path.suffix.lower() == ".npz":
         frames = read_npz_arrays(path, ["frames"])["frames"]
     else:
         try:
-            frames = np.load(path, allow_pickle=False)
+            frames = np.load(path, mmap_mode="r", allow_pickle=False)
         except (ValueError, OSError) as error:
             raise ParseError(f"not a numpy array file without pickled objects: {error}",
                              path=path) from None
-    frames = np.asarray(frames)
     if frames.ndim not in (3, 4) or (frames.ndim == 4 and frames.shape[-1] != 3) \
             or len(frames) == 0:
         raise ParseError(f"frames must have shape (T, H, W) or (T, H, W, 3), got "
@@ -1120,27 +1220,38 @@ def _frames_from_array(path: Path, colour: bool) -> np.ndarray:
     if frames.dtype.kind not in "uif":
         raise ParseError(f"frames must hold numbers (grey levels), got dtype {frames.dtype}",
                          path=path)
-    if frames.dtype != np.uint8:
-        if not np.isfinite(frames).all():
-            bad = tuple(int(i) for i in np.argwhere(~np.isfinite(frames))[0])
+    if frames.dtype == np.uint8:
+        return frames
+    blocks = [frames[i:i + _CHECK_BLOCK] for i in range(0, len(frames), _CHECK_BLOCK)]
+    for start, block in zip(range(0, len(frames), _CHECK_BLOCK), blocks):
+        if not np.isfinite(block).all():
+            bad = tuple(int(i) for i in np.argwhere(~np.isfinite(block))[0])
+            bad = (bad[0] + start,) + bad[1:]
             raise ParseError(f"frames must be finite grey levels; frames{list(bad)} = "
                              f"{frames[bad]}", path=path)
-        low, top = float(frames.min()), float(frames.max())
-        # Rounding intensities in [0, 1] would leave 0s and 1s, clipping 16-bit levels a
-        # white image: neither is a video of grey levels 0-255. Noise a little outside
-        # the range is clipped.
-        if frames.dtype.kind == "f" and intensities(frames):
-            raise ParseError(f"frames hold floats up to {top:g}: grey levels must be on the "
-                             f"0-255 scale (multiply intensities in [0, 1] by 255)", path=path)
-        if low < -64 or top > 320:
-            raise ParseError(f"frames must be grey levels 0-255, got values from {low:g} to "
-                             f"{top:g}", path=path)
-        frames = np.clip(np.round(frames), 0, 255).astype(np.uint8)
-    if colour and frames.ndim == 3:
-        return np.repeat(frames[..., None], 3, axis=-1)
-    if not colour and frames.ndim == 4:
-        return np.stack([cv2.cvtColor(frame, cv2.COLOR_RGB2GRAY) for frame in frames])
+    low = min(float(block.min()) for block in blocks)
+    top = max(float(block.max()) for block in blocks)
+    # Rounding intensities in [0, 1] would leave 0s and 1s, clipping 16-bit levels a
+    # white image: neither is a video of grey levels 0-255. Noise a little outside the
+    # range is clipped.
+    if frames.dtype.kind == "f" and intensities(blocks):
+        raise ParseError(f"frames hold floats up to {top:g}: grey levels must be on the "
+                         f"0-255 scale (multiply intensities in [0, 1] by 255)", path=path)
+    if low < -64 or top > 320:
+        raise ParseError(f"frames must be grey levels 0-255, got values from {low:g} to "
+                         f"{top:g}", path=path)
     return frames
+
+
+def _levels(frame: np.ndarray, colour: bool) -> np.ndarray:
+    """One frame of a checked array as uint8 grey (H, W) or RGB (H, W, 3), in memory."""
+    frame = np.clip(np.round(frame), 0, 255).astype(np.uint8) if frame.dtype != np.uint8 \
+        else np.array(frame)
+    if colour and frame.ndim == 2:
+        return np.repeat(frame[..., None], 3, axis=-1)
+    if not colour and frame.ndim == 3:
+        return cv2.cvtColor(frame, cv2.COLOR_RGB2GRAY)
+    return frame
 
 
 def write_truth(path: str | os.PathLike, truth: Truth, camera: Camera,

@@ -335,3 +335,26 @@ def test_videos_through_links_and_without_suffix(tmp_path):
     np.testing.assert_array_equal(read_video(tmp_path / "blob")[0], frames)
     # and a video without a suffix is read
     np.testing.assert_array_equal(read_video(tmp_path / "out.avi")[0], frames)
+
+
+def test_frames_one_at_a_time(tmp_path):
+    # iter_video reads an array file mapped, a video as it decodes, with read_video's
+    # checks before the first frame and its frames
+    from eigenwalk.render import VideoFrames, iter_video
+
+    frames = np.random.default_rng(3).integers(0, 256, (6, 24, 32), dtype=np.uint8)
+    np.save(tmp_path / "v.npy", frames)
+    write_video(tmp_path / "v.avi", frames, 25.0, codec="MJPG")
+    for name in ("v.npy", "v.avi"):
+        stream = iter_video(tmp_path / name)
+        first = next(stream)
+        assert first.shape == (24, 32) and first.dtype == np.uint8
+        np.testing.assert_array_equal(np.stack([first, *stream]),
+                                      read_video(tmp_path / name)[0])
+    assert VideoFrames(tmp_path / "v.npy").n_frames == 6
+    assert VideoFrames(tmp_path / "v.avi").n_frames == 6
+    np.save(tmp_path / "bad.npy", frames / 255.0)
+    with pytest.raises(ParseError, match="0-255 scale"):
+        iter_video(tmp_path / "bad.npy")
+    with pytest.raises(InputError, match="does not exist"):
+        iter_video(tmp_path / "none.avi")

@@ -517,6 +517,17 @@ def test_track_file_fields_are_checked(world, tmp_path, edit, message):
         TrackResult.load(path)
 
 
+def test_spaced_frames_for_the_median_of_a_stream():
+    from eigenwalk.tracking.tracker import median_background, spaced_frames
+
+    frames = np.random.default_rng(4).integers(0, 256, (500, 3, 4), dtype=np.uint8)
+    short = spaced_frames(iter(frames[:200]), most=200)
+    np.testing.assert_array_equal(median_background(short), median_background(frames[:200]))
+    kept = spaced_frames(iter(frames), most=200)        # every 4th: 125 frames
+    np.testing.assert_array_equal(np.stack(kept), frames[::4])
+    assert len(spaced_frames(iter(frames[:201]), most=200)) == 101
+
+
 def _no_constant(name):
     raise ValueError(f"{name} is not strict JSON")
 

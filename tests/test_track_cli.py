@@ -7,7 +7,7 @@ import pytest
 
 from eigenwalk.body import Body, Camera
 from eigenwalk.cli import main
-from eigenwalk.render import render_walk, walk_from_prior, write_truth
+from eigenwalk.render import render_walk, walk_from_prior, write_truth, write_video
 from eigenwalk.tracking import TrackResult
 from test_track import small_prior
 
@@ -435,3 +435,82 @@ def test_track_refuses_an_init_rotation_in_degrees_naming_the_file(files, tmp_pa
                  "--quiet"]) == 2
     err = capsys.readouterr().err
     assert "init.json" in err and "rotation must be radians" in err
+
+
+def _track_argv(folder, video, out, *extra):
+    return ["track", str(video), "--prior", str(folder / "prior.npz"), "--camera",
+            str(folder / "cam.json"), "--init", str(folder / "truth.json"), "--particles", "40",
+            "--seed", "3", "--fps", "30", "--out", str(out), "--quiet", *extra]
+
+
+def test_track_reads_the_video_as_it_tracks(files, tmp_path):
+    """The command read every frame before tracking: 5.5 GB for ten minutes at 640x480.
+    Its peak memory now does not grow with the video's length."""
+    import tracemalloc
+
+    folder, rendering = files
+    camera = Camera.look_at(eye=(0.2, 1.0, 4.0), target=(0.2, 0.9, 0.0), size=(320, 240),
+                            focal=360)
+    camera.save(tmp_path / "cam.json")
+    for name in ("prior.npz", "truth.json"):
+        (tmp_path / name).write_bytes((folder / name).read_bytes())
+    noise = np.random.default_rng(0).integers(0, 256, (160, 240, 320), dtype=np.uint8)
+    peaks = {}
+    for n in (40, 160):
+        np.save(tmp_path / f"v{n}.npy", noise[:n])
+        argv = _track_argv(tmp_path, tmp_path / f"v{n}.npy", tmp_path / f"t{n}.json",
+                           "--particles", "10", "--overlay", str(tmp_path / f"o{n}.avi"))
+        tracemalloc.start()
+        try:
+            assert main(argv) == 0
+            peaks[n] = tracemalloc.get_traced_memory()[1]
+        finally:
+            tracemalloc.stop()
+    # 120 more frames are 9.2 MB; the track's own series grow by some 0.1 MB
+    assert peaks[160] - peaks[40] < 1e6, peaks
+
+
+def test_streamed_track_equals_the_whole_video_tracked(files, tmp_path):
+    # The command's passes over the file (median, frames, overlay) give the track of the
+    # frames read whole, as CyclicTracker.track takes them.
+    from eigenwalk.cli.track import DEFAULT_MOVE_SCALE, DEFAULT_N_KEEP
+    from eigenwalk.prior import CyclicPrior
+    from eigenwalk.render import read_truth, read_video
+    from eigenwalk.tracking import CyclicTracker, LikelihoodParams
+
+    folder, rendering = files
+    video = tmp_path / "video.avi"
+    write_video(video, rendering.frames, 30.0, codec="MJPG")
+    out = tmp_path / "track.json"
+    assert main(_track_argv(folder, video, out, "--background", "median",
+                            "--keep-particles", "4", "11")) == 0
+    streamed = TrackResult.load(out)
+    truth, camera, _ = read_truth(folder / "truth.json")
+    tracker = CyclicTracker(CyclicPrior.load(folder / "prior.npz"), Body.default(), camera,
+                            fps=30.0, n_particles=40, rng=3, background="median",
+                            likelihood=LikelihoodParams(anchor=0.0), keep_particles=(4, 11),
+                            n_keep=DEFAULT_N_KEEP, move_scale=DEFAULT_MOVE_SCALE)
+    init = tracker.initial_state(truth.angles[0], truth.translation[0], truth.rotation[0])
+    whole = tracker.track(read_video(video)[0], init, quiet=True)
+    for key in ("states", "markers", "ess", "log_likelihood"):
+        np.testing.assert_array_equal(getattr(streamed, key), getattr(whole, key))
+    for frame in (4, 11):
+        np.testing.assert_array_equal(streamed.particle_sets[frame].particles,
+                                      whole.particle_sets[frame].particles)
+
+
+def test_track_of_a_video_shorter_than_its_container_states(files, tmp_path, capsys):
+    # The container's count serves the progress bar and the --keep-particles check until
+    # the frames are read; a truncated file's frames are fewer.
+    folder, rendering = files
+    frames = np.concatenate([rendering.frames] * 4)
+    whole = tmp_path / "whole.avi"
+    write_video(whole, frames, 30.0, codec="MJPG")
+    cut = tmp_path / "cut.avi"
+    data = whole.read_bytes()
+    cut.write_bytes(data[: len(data) // 2])
+    with pytest.warns(UserWarning, match="frames decoded of the 48 the container states"):
+        status = main(_track_argv(folder, cut, tmp_path / "t.json", "--keep-particles", "47"))
+    assert status != 0
+    error = capsys.readouterr().err
+    assert "--keep-particles [47]" in error and "its container states 48" in error

@@ -60,7 +60,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="turn on the likelihood's background term (static camera): a "
                              "grey image of the scene without the person, the video's size "
                              "(an image file, or a .npy (H, W) array), or 'median' for the "
-                             "per-pixel temporal median of the video's frames")
+                             "per-pixel temporal median of the video's frames (of at most 200 "
+                             "evenly spaced ones: every frame of a shorter video)")
     parser.add_argument("--background-weight", type=float, default=None,
                         help="weight per covered pixel w_b of the background term (default: "
                              "LikelihoodParams' background_weight)")
@@ -216,7 +217,18 @@ def read_background(source: str | None, size: tuple[int, int] | None = None):
     return image
 
 
-def _bar(total: int, quiet: bool):
+def _check_kept(kept, n_frames, video) -> None:
+    """Refuse ``--keep-particles`` frames outside the video's ``n_frames`` (inf: unknown)."""
+    outside = sorted(k for k in kept if not 0 <= k < n_frames)
+    if outside:
+        stated = ("" if video.n_frames in (None, n_frames)
+                  else f" (its container states {video.n_frames})")
+        last = "the end" if n_frames == np.inf else n_frames - 1
+        raise InputError(f"--keep-particles {outside}: the video {video.path} has frames 0 "
+                         f"to {last}{stated}")
+
+
+def _bar(total: int | None, quiet: bool):
     if quiet or not sys.stderr.isatty():
         return None
     from tqdm.auto import tqdm
@@ -232,7 +244,7 @@ def run(args: argparse.Namespace) -> int:
     """Run ``eigenwalk track``; returns the exit status."""
     from ..body import Body, Camera
     from ..tracking import CyclicTracker, LikelihoodParams, RandomWalkTracker
-    from ..render import check_video_output, read_video, write_video
+    from ..render import VideoFrames, check_video_output, write_video
     from ..tracking.overlay import iter_overlay
 
     if not 0 <= args.anchor <= 1:
@@ -259,18 +271,19 @@ def run(args: argparse.Namespace) -> int:
                          "--background IMG|median too")
     if args.model == "cyclic" and not args.prior:
         raise InputError("--prior is required with --model cyclic")
-    frames, video_fps = read_video(args.video)
+    # Read as it is tracked, in passes (median, track, overlay): a 10-minute 640x480
+    # video read whole took 5.5 GB.
+    video = VideoFrames(args.video)
+    video_fps = video.fps
     camera = Camera.load(args.camera)
-    if frames.shape[1:3] != (camera.size[1], camera.size[0]):
-        raise InputError(f"the frames of {args.video} are {frames.shape[2]}x{frames.shape[1]} "
+    if video.shape != (camera.size[1], camera.size[0]):
+        raise InputError(f"the frames of {args.video} are {video.shape[1]}x{video.shape[0]} "
                          f"pixels but the camera {args.camera} is {camera.size[0]}x"
                          f"{camera.size[1]}")
     if args.overlay:
         check_video_output(args.overlay, camera.size, fps=args.fps or video_fps or 30.0)
-    outside = sorted(k for k in args.keep_particles if not 0 <= k < len(frames))
-    if outside:
-        raise InputError(f"--keep-particles {outside}: the video has frames 0 to "
-                         f"{len(frames) - 1}")
+    # A count the file does not state is checked once the frames are read.
+    _check_kept(args.keep_particles, video.n_frames or np.inf, video)
     body = Body.from_asf(args.skeleton) if args.skeleton else Body.default()
     init_data = _json.read(Path(args.init), "init file")
     if not args.skeleton:
@@ -281,9 +294,9 @@ def run(args: argparse.Namespace) -> int:
     likelihood = LikelihoodParams(anchor=args.anchor, **extra)
     background = read_background(args.background, camera.size)
     if isinstance(background, str):
-        from ..tracking.tracker import median_background
+        from ..tracking.tracker import median_background, spaced_frames
 
-        background = median_background(frames)
+        background = median_background(spaced_frames(video))
     keep = tuple(args.keep_particles)
     common = dict(n_particles=args.particles, likelihood=likelihood, n_samples=args.samples,
                   keep_particles=keep, n_keep=args.n_keep or DEFAULT_N_KEEP, rng=args.seed,
@@ -303,11 +316,12 @@ def run(args: argparse.Namespace) -> int:
         fps = _frame_rate(args, video_fps, init_data, 30.0, "the random walks'")
         tracker = RandomWalkTracker(body, camera, fps=fps, **common)
         init = tracker.initial_state(angles, translation, rotation)
-    bar = _bar(len(frames) - 1, args.quiet)
+    bar = _bar(video.n_frames - 1 if video.n_frames else None, args.quiet)
     began = time.perf_counter()
-    tracker.start(init, frames[0])
-    for index in range(1, len(frames)):
-        summary = tracker.step(frames[index])
+    frames = iter(video)
+    tracker.start(init, next(frames))
+    for index, frame in enumerate(frames, 1):
+        summary = tracker.step(frame)
         if bar is not None:
             bar.update(1)
             rate = index / (time.perf_counter() - began)
@@ -317,6 +331,7 @@ def run(args: argparse.Namespace) -> int:
     if bar is not None:
         bar.close()
     result = tracker.result()
+    _check_kept(args.keep_particles, result.n_frames, video)
     # Absolute paths and the seed let 'eigenwalk check-posterior' rebuild the same model
     # from any working directory.
     result.metadata.update({"video": _absolute(args.video), "seed": args.seed,
@@ -329,7 +344,7 @@ def run(args: argparse.Namespace) -> int:
     result.save(args.out)
     if args.overlay:
         transforms = body.limb_transforms(result.angles, result.translation, result.rotation)
-        write_video(args.overlay, iter_overlay(frames, transforms, body.limb_lengths,
+        write_video(args.overlay, iter_overlay(video, transforms, body.limb_lengths,
                                                body.limb_radii, camera), fps)
     speed = (f" at {result.frames_per_second:.2f} frames/s, mean ESS "
              f"{np.mean(result.ess[1:]):.0f}" if result.n_frames > 1 else

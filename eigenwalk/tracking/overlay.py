@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Iterator
+from collections.abc import Iterable, Iterator
 
 import numpy as np
 
@@ -78,31 +78,45 @@ def draw_overlay(frames: np.ndarray, transforms: np.ndarray, lengths: np.ndarray
     return out
 
 
-def iter_overlay(frames: np.ndarray, transforms: np.ndarray, lengths: np.ndarray,
-                 radii: np.ndarray, camera, colour=(0, 255, 0)) -> Iterator[np.ndarray]:
+def iter_overlay(frames: np.ndarray | Iterable[np.ndarray], transforms: np.ndarray,
+                 lengths: np.ndarray, radii: np.ndarray, camera,
+                 colour=(0, 255, 0)) -> Iterator[np.ndarray]:
     """The frames of :func:`draw_overlay`, one at a time.
 
     Parameters
     ----------
-    frames, transforms, lengths, radii, camera, colour
+    frames : ndarray, shape (T, H, W), or an iterable of T (H, W) frames
+        An iterable (e.g. :func:`eigenwalk.render.iter_video`) is read as the frames are
+        drawn, each checked as it is taken.
+    transforms, lengths, radii, camera, colour
         As :func:`draw_overlay`.
 
     Returns
     -------
     iterator of ndarray, shape (H, W, 3), uint8
         The arguments are checked at once, the frames drawn as they are taken.
+
+    Raises
+    ------
+    InputError
+        For frames that are not (H, W), or not one per transform set (for an iterable,
+        when the frame that is wrong or missing is reached).
     """
-    frames = np.asarray(frames)
-    if frames.ndim != 3 or len(transforms) != len(frames):
+    if isinstance(frames, np.ndarray) and (frames.ndim != 3 or len(transforms) != len(frames)):
         raise InputError(f"frames must be (T, H, W) with one transform set per frame, got "
                          f"{frames.shape} and {np.shape(transforms)}")
-    return _overlay_frames(frames, transforms, lengths, radii, camera, colour)
+    return _overlay_frames(iter(frames), transforms, lengths, radii, camera, colour)
 
 
 def _overlay_frames(frames, transforms, lengths, radii, camera, colour):
     import cv2
 
-    for frame, pose in zip(frames, transforms):
+    for index, pose in enumerate(transforms):
+        frame = next(frames, None)
+        if frame is None or np.ndim(frame) != 2:
+            raise InputError(f"frame {index} of the overlay is "
+                             f"{'missing' if frame is None else np.shape(frame)}: the frames "
+                             f"must be (H, W), one per transform set ({len(transforms)})")
         image = cv2.cvtColor(np.clip(frame, 0, 255).astype(np.uint8), cv2.COLOR_GRAY2RGB)
         quads = limb_outlines(pose, lengths, radii, camera)
         finite = np.isfinite(quads).all(axis=(1, 2)) & (np.abs(quads) < 1e5).all(axis=(1, 2))
@@ -110,3 +124,5 @@ def _overlay_frames(frames, transforms, lengths, radii, camera, colour):
         cv2.polylines(image, polygons, isClosed=True, color=colour, thickness=1,
                       lineType=cv2.LINE_AA)
         yield image
+    if next(frames, None) is not None:
+        raise InputError(f"more frames than the {len(transforms)} transform sets")

@@ -231,7 +231,8 @@ from .model import REFERENCES, TrackingModel
 from .result import ParticleSet, TrackResult
 from .state import N_BODY_ANGLES
 
-__all__ = ["CyclicTracker", "RandomWalkTracker", "median_background", "MEDIAN"]
+__all__ = ["CyclicTracker", "RandomWalkTracker", "median_background", "spaced_frames", "MEDIAN",
+           "MEDIAN_FRAMES"]
 
 #: The ``background`` choice that takes the per-pixel temporal median of the frames.
 MEDIAN = "median"
@@ -255,7 +256,42 @@ def median_background(frames: Sequence[np.ndarray] | np.ndarray) -> np.ndarray:
     if len(shapes) != 1 or len(next(iter(shapes))) != 2:
         raise InputError(f"the frames must be grey (H, W) images of one size, got shapes "
                          f"{sorted(shapes)}")
-    return np.median(np.asarray(frames), axis=0).astype(np.float64)
+    # A sequence's stack is this function's own: the median may sort it in place rather
+    # than in a third copy of the frames.
+    return np.median(np.asarray(frames), axis=0,
+                     overwrite_input=not isinstance(frames, np.ndarray)).astype(np.float64)
+
+
+#: The most frames :func:`spaced_frames` keeps for the median background of a stream.
+MEDIAN_FRAMES = 200
+
+
+def spaced_frames(frames: Iterable[np.ndarray], most: int = MEDIAN_FRAMES) -> list[np.ndarray]:
+    """Evenly spaced frames of a stream, at most ``most`` of them, for
+    :func:`median_background` of a video too long for memory.
+
+    Every frame while there are at most ``most``; after that every ``s``-th from frame 0,
+    ``s`` the smallest power of 2 that keeps at most ``most``. The count need not be known
+    beforehand (a container's may be wrong), and no more than ``most + 1`` frames are held.
+
+    Parameters
+    ----------
+    frames : iterable of ndarray, shape (H, W)
+    most : int
+
+    Returns
+    -------
+    list of ndarray, shape (H, W)
+        Frames 0, s, 2s, ...
+    """
+    kept, stride = [], 1
+    for index, frame in enumerate(frames):
+        if index % stride == 0:
+            kept.append(frame)
+            if len(kept) > most:
+                # the kept frames are multiples of the stride: every other one, of twice it
+                kept, stride = kept[::2], 2 * stride
+    return kept
 
 
 def _check_pose(angles, translation, rotation):
