@@ -32,16 +32,19 @@ def positive(value) -> bool:
     return math.isfinite(number) and number > 0
 
 
-def all_numbers(value) -> bool:
+def all_numbers(value, nulls: bool = False) -> bool:
     """Whether ``value`` is a number or nested lists of numbers, as JSON holds them: ints
     and floats, never a bool, text or null (which numpy's conversion would turn into
     1.0, a parsed number or NaN); or a numpy array or scalar of an integer or floating
-    dtype."""
+    dtype. With ``nulls=True`` a null (None) counts too, for files that write an unknown
+    value as null."""
     if isinstance(value, (np.ndarray, np.generic)):
         # arrays given from Python: integer or floating dtypes, never bool or text
         return value.dtype.kind in "iuf"
     if isinstance(value, (list, tuple)):
-        return all(all_numbers(v) for v in value)
+        return all(all_numbers(v, nulls) for v in value)
+    if value is None:
+        return nulls
     return isinstance(value, (int, float)) and not isinstance(value, bool)
 
 

@@ -28,7 +28,7 @@ import cv2
 import numpy as np
 
 from . import _json
-from ._numbers import intensities, positive, real
+from ._numbers import all_numbers, intensities, positive, real
 from ._progress import progress
 from ._random import as_generator
 from .body import BODY_ANGLES, LIMB_NAMES, MARKER_NAMES, Body, Camera
@@ -39,15 +39,23 @@ from .motion import MotionSequence
 
 __all__ = ["Renderer", "RenderedFrame", "Rendering", "Truth", "render_walk", "walk_from_prior",
            "camera_for_walk", "load_background", "procedural_background", "check_video_output",
-           "write_video", "read_video", "iter_video", "VideoFrames", "write_truth", "read_truth", "load_rendering",
-           "TRUTH_FORMAT", "TRUTH_FORMAT_VERSION", "ROOT_TRANSLATION", "ROOT_ROTATION",
-           "NOT_VIDEO_SUFFIXES"]
+           "write_video", "read_video", "iter_video", "VideoFrames", "write_truth",
+           "read_truth", "load_rendering", "TRUTH_FORMAT", "TRUTH_FORMAT_VERSION",
+           "ROOT_TRANSLATION", "ROOT_ROTATION", "NOT_VIDEO_SUFFIXES", "VIDEO_SUFFIXES",
+           "MOST_FPS"]
 
 TRUTH_FORMAT = "eigenwalk-truth"
 #: Suffixes that are not videos (frame arrays, which ``read_video`` reads but OpenCV's
 #: writers do not write, and files of other kinds): refused as the output of a render or
 #: a track, and, but for the arrays, by ``read_video``.
 NOT_VIDEO_SUFFIXES = ("", ".npy", ".npz", ".json", ".txt", ".csv", ".png", ".jpg", ".jpeg")
+#: Suffixes of the video containers :func:`write_video` writes. Any other is refused: for
+#: an image suffix (.gif, .bmp, .tif, .webp, ...) OpenCV opens an image-sequence writer
+#: that keeps one frame, or numbers the frames into files of their own.
+VIDEO_SUFFIXES = (".avi", ".mp4", ".m4v", ".mov", ".mkv", ".webm", ".mpg", ".mpeg", ".wmv",
+                  ".flv", ".ogv")
+#: The largest frame rate a video's header holds (AVI's rate is a 32-bit integer).
+MOST_FPS = 2**31 - 1
 TRUTH_FORMAT_VERSION = 1
 #: Columns of a MotionSequence holding the root (pelvis) position, metres.
 ROOT_TRANSLATION = ("root.tx", "root.ty", "root.tz")
@@ -107,8 +115,14 @@ def load_background(source: str | os.PathLike | np.ndarray, size: Sequence[int],
                 or min(image.shape[:2]) < 1:
             raise InputError(f"background array must be (H, W) or (H, W, 3), got shape "
                              f"{image.shape}")
+        if image.dtype.kind not in "uif":
+            raise InputError(f"background array must hold grey levels (numbers), got dtype "
+                             f"{image.dtype}")
         if not np.all(np.isfinite(image)):
             raise InputError("background array has non-finite values")
+        problem = _scale_problem([image], image.dtype, "background values")
+        if problem:
+            raise InputError(problem)
     image = np.asarray(image, dtype=np.float32)
     if colour and image.ndim == 2:
         image = np.repeat(image[..., None], 3, axis=2)
@@ -554,7 +568,7 @@ class Truth:
     markers : ndarray, shape (T, 15, 3)
         World positions of :data:`~eigenwalk.body.MARKER_NAMES`, metres.
     markers_2d : ndarray, shape (T, 15, 2)
-        Their pixels (x right, y down).
+        Their pixels (x right, y down); NaN for a marker at or behind the camera.
     visibility : ndarray, shape (T, L)
         Visible fraction of each limb (see :class:`RenderedFrame`).
     fps : float
@@ -731,8 +745,12 @@ def render_walk(motion: MotionSequence, body: Body, camera: Camera, background=N
         np.clip(frame.image, 0, 255, out=frame.image)
         out[t] = np.rint(frame.image).astype(np.uint8)
         visibility[t] = frame.visibility
+    # a marker at or behind the camera has no pixel: unknown (NaN), not the meaningless
+    # point its projection gives
+    pixels = camera.project(markers)
+    pixels[camera.depth(markers) <= 0] = np.nan
     truth = Truth(angles=angles, translation=translation, rotation=rotation, markers=markers,
-                  markers_2d=camera.project(markers), visibility=visibility,
+                  markers_2d=pixels, visibility=visibility,
                   fps=motion.fps / step, frame_numbers=rows)
     metadata = {"motion": motion.describe(), "subject": motion.subject, "trial": motion.trial,
                 "background": None if background is None or not isinstance(
@@ -934,9 +952,9 @@ def check_video_output(path: str | os.PathLike, size: tuple[int, int],
         Naming what is wrong.
     """
     suffix = Path(path).suffix.lower()
-    if suffix in NOT_VIDEO_SUFFIXES:
+    if suffix not in VIDEO_SUFFIXES:
         raise InputError(f"{str(path)!r}: videos are written with a video container's "
-                         f"suffix (.avi, .mp4, ...), not "
+                         f"suffix ({', '.join(VIDEO_SUFFIXES)}), not "
                          f"{suffix or 'without a suffix'}")
     if codec is None:
         codec = "mp4v" if suffix == ".mp4" else "MJPG"
@@ -950,9 +968,9 @@ def check_video_output(path: str | os.PathLike, size: tuple[int, int],
         raise InputError(f"the folder of {str(path)!r} does not exist")
     # Whether OpenCV writes this container with this codec is known only by trying: a
     # writer opened on a scratch file beside the target, removed at once.
-    if not positive(fps):
+    if not positive(fps) or fps > MOST_FPS:
         raise InputError(f"the frame rate of {str(path)!r} must be a positive number of "
-                         f"frames/s, got {fps!r}")
+                         f"frames/s, at most {MOST_FPS}, got {fps!r}")
     probe = Path(path).parent / f".eigenwalk-probe-{os.getpid()}{Path(path).suffix}"
     try:
         writer = cv2.VideoWriter(_opencv_path(probe), cv2.VideoWriter_fourcc(*codec), float(fps),
@@ -1229,18 +1247,28 @@ def _frame_array(path: Path) -> np.ndarray:
             bad = (bad[0] + start,) + bad[1:]
             raise ParseError(f"frames must be finite grey levels; frames{list(bad)} = "
                              f"{frames[bad]}", path=path)
+    problem = _scale_problem(blocks, frames.dtype, "frames")
+    if problem:
+        raise ParseError(problem, path=path)
+    return frames
+
+
+def _scale_problem(blocks: Sequence[np.ndarray], dtype: np.dtype, what: str) -> str | None:
+    """What is wrong with the scale of finite grey levels (an array, or an array's blocks
+    in a list), as a message about ``what``; None when they are levels 0-255.
+
+    Rounding intensities in [0, 1] would leave 0s and 1s, clipping 16-bit levels a white
+    image: neither is an image of grey levels 0-255. Noise a little outside the range is
+    clipped.
+    """
     low = min(float(block.min()) for block in blocks)
     top = max(float(block.max()) for block in blocks)
-    # Rounding intensities in [0, 1] would leave 0s and 1s, clipping 16-bit levels a
-    # white image: neither is a video of grey levels 0-255. Noise a little outside the
-    # range is clipped.
-    if frames.dtype.kind == "f" and intensities(blocks):
-        raise ParseError(f"frames hold floats up to {top:g}: grey levels must be on the "
-                         f"0-255 scale (multiply intensities in [0, 1] by 255)", path=path)
+    if dtype.kind == "f" and intensities(list(blocks)):
+        return (f"{what} hold floats up to {top:g}: grey levels must be on the 0-255 scale "
+                f"(multiply intensities in [0, 1] by 255)")
     if low < -64 or top > 320:
-        raise ParseError(f"frames must be grey levels 0-255, got values from {low:g} to "
-                         f"{top:g}", path=path)
-    return frames
+        return f"{what} must be grey levels 0-255, got values from {low:g} to {top:g}"
+    return None
 
 
 def _levels(frame: np.ndarray, colour: bool) -> np.ndarray:
@@ -1315,21 +1343,43 @@ def read_truth(path: str | os.PathLike) -> tuple[Truth, Camera, dict]:
         raise ParseError(f"truth is missing field(s) {', '.join(missing)}", path=path)
     for key, expected in (("angle_names", BODY_ANGLES), ("marker_names", MARKER_NAMES),
                           ("limb_names", LIMB_NAMES)):
-        if tuple(data.get(key, expected)) != expected:
-            raise ParseError(f"{key} {data[key]!r} differ from this eigenwalk's {expected!r}",
+        names = data.get(key, list(expected))
+        if not isinstance(names, list) or tuple(names) != expected:
+            raise ParseError(f"{key} {names!r} differ from this eigenwalk's {expected!r}",
                              path=path)
     arrays = {}
     n = None
     for key, shape in _TRUTH_SHAPES.items():
+        counts = key == "frame_numbers"
+        # null is an unknown value (a marker behind the camera has no pixel), written as
+        # such; a frame number is never unknown
+        if not all_numbers(data[key], nulls=not counts):
+            raise ParseError(f"field {key!r} must be numbers"
+                             + ("" if counts else " (or null for an unknown value)"),
+                             path=path)
         try:
-            value = np.array(data[key], dtype=np.int64 if key == "frame_numbers" else np.float64)
-        except (TypeError, ValueError):
-            raise ParseError(f"field {key!r} must be numbers", path=path) from None
+            value = np.array(data[key], dtype=np.float64)
+        except OverflowError:
+            raise ParseError(f"field {key!r} holds a number too large for a float",
+                             path=path) from None
+        except ValueError:      # ragged lists
+            raise ParseError(f"field {key!r} must be a table of numbers of shape "
+                             f"(n_frames,) + {shape}", path=path) from None
         n = len(value) if n is None else n
         if value.shape != (n,) + shape:
             raise ParseError(f"field {key!r} has shape {value.shape}, expected "
                              f"({n},) + {shape}", path=path)
+        if counts:
+            if not (np.all(value == np.round(value)) and np.all((value >= 0) & (value < 2**53))):
+                raise ParseError("field 'frame_numbers' must be whole numbers from 0 to 2^53",
+                                 path=path)
+            value = value.astype(np.int64)
+        elif key == "visibility" and not np.all((value >= 0) & (value <= 1)):
+            raise ParseError("field 'visibility' must hold fractions in [0, 1]", path=path)
         arrays[key] = value
+    if "n_frames" in data and (isinstance(data["n_frames"], bool) or data["n_frames"] != n):
+        raise ParseError(f"field 'n_frames' is {data['n_frames']!r} but the arrays hold {n} "
+                         "frames", path=path)
     camera = Camera.from_dict(data["camera"], source=str(path))
     if not positive(data["fps"]):
         raise ParseError(f"field 'fps' must be a positive number, got {data['fps']!r}",

@@ -358,3 +358,105 @@ def test_frames_one_at_a_time(tmp_path):
         iter_video(tmp_path / "bad.npy")
     with pytest.raises(InputError, match="does not exist"):
         iter_video(tmp_path / "none.avi")
+
+
+@pytest.mark.parametrize("suffix", [".gif", ".bmp", ".tif", ".webp", ".pgm", ".png", ""])
+def test_a_video_is_not_written_under_an_image_suffix(tmp_path, suffix):
+    # OpenCV wrote .gif and .webp as numbered one-frame files (one renamed into place, the
+    # others left behind) and .bmp, .tif and .pgm as one JPEG overwritten by every frame
+    frames = np.random.default_rng(5).integers(0, 256, (4, 24, 32), dtype=np.uint8)
+    with pytest.raises(InputError, match=r"container's suffix \(.avi, .mp4, .*\), not"):
+        write_video(tmp_path / f"walk{suffix}", frames, 25.0)
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_a_frame_rate_beyond_a_video_header_is_refused(tmp_path):
+    # at 1e308 FFmpeg failed, OpenCV's own writer took over and stated 2147483647 frames/s
+    frames = np.zeros((2, 24, 32), dtype=np.uint8)
+    with pytest.raises(InputError, match="at most 2147483647, got 1e"):
+        write_video(tmp_path / "walk.avi", frames, 1e308)
+    assert list(tmp_path.iterdir()) == []
+
+
+def _truth_with(tmp_path, edit):
+    """A truth file of two frames with ``edit(data)`` applied to its JSON object."""
+    camera = Camera.look_at((4.0, 1.0, 0.5), (0.1, 0.9, 0.0), size=(64, 48), focal=80)
+    path = tmp_path / "t.json"
+    write_truth(path, render_walk(small_walk(2), Body.default(), camera, rng=0,
+                                  quiet=True).truth, camera)
+    data = json.loads(path.read_text())
+    edit(data)
+    path.write_text(json.dumps(data))
+    return path
+
+
+def _set(key, *index_and_value):
+    def edit(data):
+        *index, value = index_and_value
+        target = data[key] if index else data
+        for i in index[:-1]:
+            target = target[i]
+        target[index[-1] if index else key] = value
+    return edit
+
+
+@pytest.mark.parametrize("edit, message", [
+    # numpy took true as 1.0 and parsed "1.5"
+    (_set("angles", 0, 0, True), "field 'angles' must be numbers .or null"),
+    (_set("angles", 0, 0, "1.5"), "field 'angles' must be numbers .or null"),
+    (_set("angles", 0, 0, 10**400), "field 'angles' holds a number too large for a float"),
+    # int() truncated 1.7 to 1 and took true, -5 and 1e30
+    (_set("frame_numbers", 0, 1.7), "'frame_numbers' must be whole numbers from 0"),
+    (_set("frame_numbers", 0, True), "field 'frame_numbers' must be numbers"),
+    (_set("frame_numbers", 0, None), "field 'frame_numbers' must be numbers"),
+    (_set("frame_numbers", 0, -5), "'frame_numbers' must be whole numbers from 0"),
+    (_set("frame_numbers", 0, 10**30), "'frame_numbers' must be whole numbers from 0"),
+    (_set("visibility", 0, 0, 7.0), "'visibility' must hold fractions in .0, 1."),
+    (_set("n_frames", 999), "'n_frames' is 999 but the arrays hold 2 frames"),
+    (_set("limb_names", 5), "limb_names 5 differ"),          # a raw TypeError before
+    (_set("angles", [[0.0] * 19, [0.0] * 3]), "field 'angles' must be a table"),
+])
+def test_truth_values_are_checked(tmp_path, edit, message):
+    with pytest.raises(ParseError, match=f"t.json: .*{message}"):
+        read_truth(_truth_with(tmp_path, edit))
+
+
+def test_truth_keeps_null_as_an_unknown_value(tmp_path):
+    truth, _, _ = read_truth(_truth_with(tmp_path, _set("markers_2d", 1, 3, [None, None])))
+    assert np.isnan(truth.markers_2d[1, 3]).all()
+    assert np.isfinite(truth.markers_2d[0]).all()
+    assert truth.frame_numbers.dtype == np.int64
+
+
+def test_markers_behind_the_camera_have_no_pixels(tmp_path):
+    # a camera standing on the walking path, looking along it: the walker passes it
+    walk = small_walk(5)
+    camera = Camera.look_at((0.1, 1.0, 0.0), (1.1, 1.0, 0.0), size=(64, 48), focal=40)
+    rendering = render_walk(walk, Body.default(), camera, rng=0, quiet=True)
+    depth = camera.depth(rendering.truth.markers)
+    behind = depth <= 0
+    assert behind.any() and (~behind).any()
+    assert np.isnan(rendering.truth.markers_2d[behind]).all()
+    np.testing.assert_array_equal(rendering.truth.markers_2d[~behind],
+                                  camera.project(rendering.truth.markers[~behind]))
+    write_truth(tmp_path / "t.json", rendering.truth, camera)
+    back, _, _ = read_truth(tmp_path / "t.json")
+    np.testing.assert_array_equal(back.markers_2d, rendering.truth.markers_2d)
+
+
+@pytest.mark.parametrize("array, message", [
+    # intensities in [0, 1] came out near black, 16-bit levels clipped to white
+    (np.full((12, 16), 0.8), "background values hold floats up to 0.8: grey levels must be"),
+    (np.full((12, 16), 40000, dtype=np.uint16), "background values must be grey levels "
+                                                "0-255, got values from 40000"),
+    (np.ones((12, 16), dtype=complex), "must hold grey levels .numbers., got dtype complex"),
+    (np.ones((12, 16), dtype=bool), "must hold grey levels .numbers., got dtype bool"),
+    (np.full((12, 16), "a"), "must hold grey levels .numbers., got dtype <U1"),
+])
+def test_a_background_array_must_hold_grey_levels(array, message):
+    with pytest.raises(InputError, match=message):
+        load_background(array, (16, 12))
+    # grey levels as floats, noise a little outside 0-255 included, are taken
+    levels = np.random.default_rng(0).uniform(-3, 258, (12, 16))
+    np.testing.assert_allclose(load_background(levels, (16, 12)), np.clip(levels, 0, 255),
+                               atol=1e-4)

@@ -243,7 +243,8 @@ def test_a_body_other_than_the_rendered_one_is_pointed_out(files, tmp_path, caps
     ({"--overlay": "video.avi"}, "--overlay 'VIDEO' is also the video"),
     ({"--out": "prior.npz"}, "--out 'PRIOR' is also --prior"),
     ({"--out": "folder"}, "is a folder; give a file name"),
-    ({"--overlay": "o.xyz"}, "OpenCV cannot write"),
+    ({"--overlay": "o.xyz"}, "videos are written with a video container's suffix"),
+    ({"--overlay": "o.webm"}, "OpenCV cannot write"),     # WebM takes no MJPG
     ({"--overlay": "o.npy"}, "not .npy"),
 ])
 def test_track_refuses_outputs_that_would_destroy_inputs(files, tmp_path, capsys, change,
