@@ -21,6 +21,7 @@ from typing import Any
 
 import numpy as np
 
+from .. import _json
 from .._progress import progress
 from .._random import as_generator
 from ..errors import InputError
@@ -91,12 +92,11 @@ class AgreementThresholds:
 
 
 def _json_float(value: float) -> float | None:
-    value = float(value)
-    return value if math.isfinite(value) else None
+    return _json.nulls(float(value))
 
 
 def _json_array(values: np.ndarray) -> list:
-    return [_json_float(v) for v in np.asarray(values, dtype=float).ravel()]
+    return _json.nulls(np.asarray(values, dtype=float).ravel())
 
 
 @dataclass(frozen=True, eq=False)
