@@ -302,32 +302,57 @@ def test_filterpy_model_attributes_are_refused_not_ignored(name: str) -> None:
 
 
 class InPlace:
-    """A random walk that adds its noise into the incoming cloud (or a view of it)."""
+    """A random walk that adds its noise into the incoming cloud (returning it or a copy)."""
 
-    def __init__(self, view: bool) -> None:
-        self.view = view
+    def __init__(self, copy: bool) -> None:
+        self.copy = copy
 
     def initial(self, n, rng):
         return rng.normal(size=(n, 2))
 
     def transition(self, x, rng):
         x += rng.normal(size=x.shape)
-        return x[:, :] if self.view else x
+        return x.copy() if self.copy else x
 
     def log_likelihood(self, x, z):
         return -0.5 * np.sum((x - z) ** 2, axis=1)
 
 
-@pytest.mark.parametrize("view", [False, True])
-def test_a_transition_that_writes_into_its_input_is_a_model_error(view: bool) -> None:
+@pytest.mark.parametrize("copy", [False, True])
+def test_a_transition_that_writes_into_its_input_is_a_model_error(copy: bool) -> None:
     # Written into, the incoming cloud would no longer be the previous posterior.
-    pf = ParticleFilter(InPlace(view), 20, rng=0)
+    pf = ParticleFilter(InPlace(copy), 20, rng=0)
     pf.update(np.zeros(2))
-    with pytest.raises(ModelError, match=r"InPlace.transition returned its input array "
-                                         r"\(or a view of it\) at step 1"):
+    before = pf.particles.copy()
+    with pytest.raises(ModelError, match=r"InPlace.transition wrote into its input at step 1"):
         pf.predict()
+    np.testing.assert_array_equal(pf.particles, before)
+    cloud = np.zeros((5, 2))
     with pytest.raises(ModelError, match="x \\+ noise, not x \\+= noise"):
-        sir_step(InPlace(view), np.zeros((5, 2)), np.zeros(5), np.zeros(2), rng=0)
+        sir_step(InPlace(copy), cloud, np.zeros(5), np.zeros(2), rng=0)
+    assert not cloud.any() and cloud.flags.writeable    # the caller's array is untouched
+
+
+class Static:
+    """A static state (the transition returns its input): all is learned from the data."""
+
+    def initial(self, n, rng):
+        return rng.normal(size=(n, 1))
+
+    def transition(self, x, rng):
+        return x
+
+    def log_likelihood(self, x, z):
+        return -0.5 * (x[:, 0] - z) ** 2
+
+
+def test_a_transition_may_return_its_input_unchanged() -> None:
+    pf = ParticleFilter(Static(), 2000, rng=0)
+    for z in (0.3, 0.5, 0.1):
+        pf.predict()
+        pf.update(z)
+    # prior N(0, 1) and three unit-variance observations: posterior mean 0.9 / 4
+    assert pf.x[0] == pytest.approx(0.9 / 4, abs=0.05)
 
 
 @pytest.mark.parametrize("fault", ["nan", "posinf"])

@@ -75,21 +75,27 @@ class BoundModel:
 
     def transition(self, x: np.ndarray, rng: np.random.Generator, t: int,
                    kw: dict[str, Any]) -> np.ndarray:
-        """Successor cloud, checked to have the shape of ``x`` and to be a new array."""
+        """Successor cloud, checked to have the shape of ``x``; ``x`` is not written to."""
         if self.transition_takes_t:
             kw = {"t": t, **kw}
-        out = np.asarray(self.model.transition(x, rng, **kw), dtype=float)
+        # The incoming cloud stays in use (x_prev of the likelihood, the posterior of the
+        # previous step), so the model gets a read-only view: a transition that wrote its
+        # result into it would change both. Returning it unchanged (a static state) is fine.
+        incoming = x.view()
+        incoming.flags.writeable = False
+        try:
+            out = np.asarray(self.model.transition(incoming, rng, **kw), dtype=float)
+        except ValueError as error:
+            if "read-only" not in str(error):
+                raise
+            raise ModelError(
+                f"{type(self.model).__name__}.transition wrote into its input at step {t} "
+                f"({error}); return a new array (x + noise, not x += noise): the filter "
+                "keeps the incoming particles") from error
         if out.shape != x.shape:
             raise ModelError(
                 f"{type(self.model).__name__}.transition returned shape {out.shape} for "
                 f"particles of shape {x.shape}; expected {x.shape} (step {t})")
-        # The incoming cloud stays in use (x_prev of the likelihood, the posterior of
-        # the previous step): a transition that wrote its result into it changed both.
-        if np.may_share_memory(out, x):
-            raise ModelError(
-                f"{type(self.model).__name__}.transition returned its input array (or a "
-                f"view of it) at step {t}; return a new array (x + noise, not x += noise): "
-                "the filter keeps the incoming particles")
         return out
 
     def log_likelihood(self, x: np.ndarray, z: Any, x_prev: np.ndarray, t: int,
