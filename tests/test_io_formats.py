@@ -90,8 +90,9 @@ def test_csv_fps_disagreeing_with_the_file(tmp_path, seq):
     # a Unicode line separator inside a row does not end the row
     ("a.rx,b.rx\n1,2\u20283,4\n", 2, "row has 3 fields"),
     # a header nothing reads, a damaged or misplaced metadata line: never dropped
-    ("# fsp: 120\na.rx,b.rx\n1,2\n", 1, "unknown header key 'fsp'"),
-    ("# taken by hand\n#fps=120\na.rx\n1\n", 2, "unknown header key 'fps'"),
+    ("# fsp: 120\na.rx,b.rx\n1,2\n", 1, "header key 'fsp' .* is not read: .* holds 'fps'"),
+    ("# taken by hand\n#fps=120\na.rx\n1\n", 2, "header key 'fps' .* is not read"),
+    ("# Subject: 07\na.rx\n1\n", 1, "header key 'Subject' .* holds 'subject'"),
     ('#eigenwalk {"format": "eigenwalk.MotionSequence", "format_version": 1}\na\n1\n', 1,
      "bad metadata line"),
     ('# taken by hand\n# eigenwalk {"format": "eigenwalk.MotionSequence", '
@@ -107,7 +108,10 @@ def test_csv_errors_name_file_and_line(tmp_path, text, line, match):
 
 def test_csv_free_text_comments_above_the_names_are_skipped(tmp_path, seq):
     lines = write_csv(tmp_path / "m.csv", seq).read_text().split("\n")
-    notes = ["# taken by hand, 2 June", "#", "# see the notes at 10:30"]
+    notes = ["# taken by hand, 2 June", "#", "# see the notes at 10:30",
+             # words of a comment's own, though they stand where a header key would
+             "# http://mocap.cs.cmu.edu subject 07", "# Source: CMU 07_01, converted",
+             "# EigenWalk export, subject 7", "# PS: frame 3 is blurred", "# Notes: none"]
     (tmp_path / "n.csv").write_text("\n".join(lines[:1] + notes + lines[1:]))
     _same(read_csv(tmp_path / "n.csv"), seq)
     (tmp_path / "plain.csv").write_text("\n".join(notes + lines[1:]))

@@ -9,8 +9,9 @@ Layout written by :func:`write_csv` (and read back exactly by :func:`read_csv`):
 
 The first line is optional on reading: a ``#`` comment holding a JSON object with
 ``fps``, ``subject``, ``trial``, ``label`` and ``units``. Other ``#`` lines above the
-names are free-text comments and are skipped, except one of header form (``# fps: 120``,
-``# fps=120``), which nothing would read and is refused. Values are radians (metres for
+names are free-text comments and are skipped, except one of header form whose key is one
+of those or one typo from it (``# fps: 120``, ``# fsp=120``), which nothing would read
+and is refused. Values are radians (metres for
 ``.tx``/``.ty``/``.tz`` columns), written with Python's shortest round-trip
 representation, so a write/read round trip is exact. An empty field (or ``nan``) is a
 missing value; a one-column file writes ``nan``, since its empty field would be an empty
@@ -44,9 +45,11 @@ _PREFIX = "# eigenwalk "
 #: The units the motion files' headers state, the only ones the readers accept there.
 MOTION_UNITS = "radians; metres for .tx/.ty/.tz columns"
 #: A comment line that means to be the metadata line ("#eigenwalk{...}" included).
-_METADATA_LIKE = re.compile(r"#\s*eigenwalk\b", re.IGNORECASE)
-#: A comment line of header form, "# fps: 120" or "# fps=120": its key.
-_KEY_VALUE = re.compile(r"#\s*([A-Za-z_][\w.-]*)\s*[:=]")
+_METADATA_LIKE = re.compile(r"#\s*eigenwalk\s*\{", re.IGNORECASE)
+#: A comment line of header form, "# fps: 120" or "# fps=120" (not a URL): its key.
+_KEY_VALUE = re.compile(r"#\s*([A-Za-z_][\w.-]*)\s*[:=](?!//)")
+#: The metadata line's keys, which a comment of header form may mean to set.
+_HEADER_KEYS = ("fps", "subject", "trial", "label", "units", "format", "format_version")
 
 
 def _metadata(seq: MotionSequence) -> dict:
@@ -110,9 +113,9 @@ def write_csv(path: str | os.PathLike, seq: MotionSequence) -> Path:
 def _comment_line(path: Path, line: str, number: int) -> dict | None:
     """The metadata of a ``#`` line above the column names: a dict for the ``# eigenwalk``
     line (on line 1 only), None for a free-text comment. A line of ``key: value`` (or
-    ``key=value``) form would be a header that nothing reads, so it is refused, as is a
-    damaged or misplaced metadata line: dropped, either would change the reading
-    without a word."""
+    ``key=value``) form whose key is, or is one typo from, a metadata key would be a
+    header that nothing reads, so it is refused, as is a damaged or misplaced metadata
+    line: dropped, either would change the reading without a word."""
     if _METADATA_LIKE.match(line):
         if not line.startswith(_PREFIX):
             raise ParseError(f"bad metadata line {line.strip()[:40]!r} (expected "
@@ -130,12 +133,36 @@ def _comment_line(path: Path, line: str, number: int) -> dict | None:
         _json.check_version(meta, CSV_FORMAT_VERSION, path, line=1)
         return meta
     match = _KEY_VALUE.match(line)
-    if match:
-        raise ParseError(f"unknown header key {match.group(1)!r} in {line.strip()[:40]!r}: "
-                         f"the only header is the {_PREFIX.strip()!r} metadata line (a "
-                         f"comment that is not a header must not start with 'key:')",
-                         path, number)
+    meant = match and _meant_key(match.group(1))
+    if meant:
+        raise ParseError(f"header key {match.group(1)!r} in {line.strip()[:40]!r} is not "
+                         f"read: the only header is the {_PREFIX.strip()!r} metadata line, "
+                         f"which holds {meant!r} (see write_csv)", path, number)
     return None
+
+
+def _meant_key(word: str) -> str | None:
+    """The metadata key a comment's ``word:`` means (the key itself, or one edit or swap
+    of neighbours away from a key: '# fsp: 120'); None for a comment's own words
+    ('# Source: ...', '# PS: ...')."""
+    word = word.lower()
+    for key in _HEADER_KEYS:
+        if word == key or (len(word) >= 3 and _edits_apart(word, key) <= 1):
+            return key
+    return None
+
+
+def _edits_apart(a: str, b: str) -> int:
+    """Edits (insertion, deletion, substitution, swap of neighbours) from ``a`` to ``b``."""
+    previous, row = None, list(range(len(b) + 1))
+    for i, ca in enumerate(a, 1):
+        current = [i] + [0] * len(b)
+        for j, cb in enumerate(b, 1):
+            current[j] = min(row[j] + 1, current[j - 1] + 1, row[j - 1] + (ca != cb))
+            if previous is not None and i > 1 and j > 1 and ca == b[j - 2] and a[i - 2] == cb:
+                current[j] = min(current[j], previous[j - 2] + 1)
+        previous, row = row, current
+    return row[-1]
 
 
 def read_csv(path: str | os.PathLike, *, fps: float | None = None,
@@ -164,7 +191,8 @@ def read_csv(path: str | os.PathLike, *, fps: float | None = None,
     ------
     ParseError
         Naming the file and line for an empty file, a bad or misplaced metadata line, a
-        ``#`` line of ``key: value`` or ``key=value`` form (naming the key), a missing,
+        ``#`` line of ``key: value`` or ``key=value`` form for a metadata key (naming
+        the key; a typo of one counts), a missing,
         empty or repeated column name, a row of the wrong width, text or an infinite
         value in a number field, no frame rate, or a header whose units are not radians.
     """
