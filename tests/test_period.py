@@ -321,3 +321,25 @@ def test_cmu_walks_at_lower_frame_rates_keep_their_period_in_seconds(cmu_dir):
                 warnings.simplefilter("error")
                 got = estimate_period(thinned).period
             assert abs(got - full / step) <= 1, (seq.describe(), step, got, full / step)
+
+
+def test_a_constant_sequence_has_no_period():
+    # every ratio was 0 and the shortest candidate came back as the period
+    with pytest.raises(InputError, match="no angle varies"):
+        estimate_period(np.ones((300, 2)))
+
+
+@pytest.mark.parametrize("n_frames, m", [(600, 3), (1200, 19)])
+def test_white_noise_is_warned_about_as_perhaps_not_periodic(n_frames, m):
+    # noise got a period (248 frames) with no word: its folded cycle explains about
+    # 1 / (number of cycles) of the noise
+    z = np.random.default_rng(0).standard_normal((n_frames, m))
+    with pytest.warns(UserWarning, match="the folded cycle varies less than the noise "
+                                         "around it .* may not be periodic"):
+        estimate_period(z)
+    # a noisy but clear cycle is not warned about
+    t = np.arange(n_frames)
+    clear = 2.0 * np.sin(2 * np.pi * t / 120)[:, None] + z
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        assert abs(estimate_period(clear).period - 120) <= 1

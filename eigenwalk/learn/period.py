@@ -80,6 +80,12 @@ _MOST_PARTS = 6
 #: phases); a complete sequence of two cycles has one per phase.
 MIN_DOF_FRACTION = 0.25
 
+#: Mean per-angle ratio at the estimated period below which the sequence is warned about
+#: as perhaps not periodic: its folded cycle then varies less than the noise around it.
+#: White noise gives about 1 / (number of cycles), at most 1/2 (0.13-0.54 measured), and
+#: the 44 CMU training walks 1.7 (10_04) to 91.
+WEAK_RATIO = 1.0
+
 
 def _as_array(seq: MotionSequence | np.ndarray) -> tuple[np.ndarray, tuple[str, ...], str]:
     if isinstance(seq, MotionSequence):
@@ -465,20 +471,25 @@ def estimate_period(seq: MotionSequence | np.ndarray,
     Raises
     ------
     InputError
-        As :func:`snr_curve`.
+        As :func:`snr_curve`, and when no angle varies.
 
     Warns
     -----
     UserWarning
         When the estimate is the longest candidate that fits two cycles while longer ones
         were asked for (``PeriodEstimate.at_limit``): a sequence shorter than two of its
-        cycles gives that limit, as the summed ratio rises up to it.
+        cycles gives that limit, as the summed ratio rises up to it. Also when the mean
+        per-angle ratio at the estimate is below :data:`WEAK_RATIO` (the sequence may not
+        be periodic: white noise gets a period too).
     """
     periods = list(_periods_for(seq, periods))
     z, names, usable = _checked(seq, periods)
     folding = _fold_statistics(z, usable)
     per_angle = folding.snr
     total = np.nansum(per_angle, axis=1)
+    if not np.any(total > 0):
+        raise InputError(f"{_as_array(seq)[2]}: no angle varies (every column is constant "
+                         f"where observed), so it has no period")
     explained = folding.explained.mean(axis=1)
     best = int(np.argmax(total))
     start = _fraction_with_less_noise(usable, total, folding.noise, best)
@@ -500,6 +511,13 @@ def estimate_period(seq: MotionSequence | np.ndarray,
             f"be longer than half the sequence. Leave it out unless it holds two whole "
             f"cycles (candidate periods up to {usable[-1]} frames accept it silently)",
             stacklevel=2)
+    weak = float(np.nanmean(per_angle[chosen]))
+    if weak < WEAK_RATIO:
+        warnings.warn(
+            f"{_as_array(seq)[2]}: at the estimated period ({usable[chosen]} frames) the "
+            f"folded cycle varies less than the noise around it (mean ratio {weak:.2f} per "
+            f"angle, below {WEAK_RATIO:g}; white noise gives about 1 / the number of "
+            f"cycles): the sequence may not be periodic", stacklevel=2)
     return PeriodEstimate(period=int(usable[chosen]), periods=usable, snr=total,
                           snr_per_angle=per_angle, names=names, best=int(usable[best]),
                           at_limit=at_limit)
