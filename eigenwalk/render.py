@@ -1089,6 +1089,8 @@ class VideoFrames:
         self.path, self.colour = path, colour
         if not path.is_file():
             raise InputError(f"video {str(path)!r} does not exist")
+        self._stamp = _file_stamp(path)
+        self._warned = False
         if path.suffix.lower() in (".npy", ".npz"):
             self._array = _frame_array(path)
             self.fps, self.n_frames = None, len(self._array)
@@ -1127,8 +1129,18 @@ class VideoFrames:
         Warns
         -----
         UserWarning
-            At the end of a video of fewer frames than :attr:`n_frames`.
+            At the end of a video of fewer frames than :attr:`n_frames` (once).
+
+        Raises
+        ------
+        ParseError
+            When the file has changed since the object was made (another pass would
+            read other frames, or a memory-mapped array cut short would crash).
         """
+        if _file_stamp(self.path) != self._stamp:
+            raise ParseError("the video changed on disk while it was being read (its size, "
+                             "modification time or inode differ from when it was opened)",
+                             path=self.path)
         if self._array is not None:
             yield from (_levels(frame, self.colour) for frame in self._array)
             return
@@ -1147,10 +1159,17 @@ class VideoFrames:
         if not read:
             raise ParseError("the video has no readable frames", path=self.path)
         # Decoding stops at the first frame it cannot read, a damaged or truncated file.
-        if self.n_frames is not None and self.n_frames > read:
+        if self.n_frames is not None and self.n_frames > read and not self._warned:
+            self._warned = True
             warnings.warn(f"{self.path}: {read} frames decoded of the {self.n_frames} the "
                           f"container states (damaged or truncated?)", UserWarning,
                           stacklevel=2)
+
+
+def _file_stamp(path: Path) -> tuple[int, int, int]:
+    """What changes when a file is rewritten: (inode, size, modification time in ns)."""
+    info = path.stat()
+    return info.st_ino, info.st_size, info.st_mtime_ns
 
 
 def iter_video(path: str | os.PathLike, colour: bool = False) -> Iterator[np.ndarray]:

@@ -290,6 +290,33 @@ def test_a_truncated_video_is_warned_about(tmp_path):
     with pytest.warns(UserWarning, match=r"frames decoded of the 40 the container states"):
         part, _ = read_video(cut)
     assert 0 < len(part) < 40
+    # a reader taken in several passes (the track command's) says so once
+    from eigenwalk.render import VideoFrames
+
+    video = VideoFrames(cut)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        for _ in range(3):
+            assert sum(1 for _ in video) == len(part)
+    assert len([w for w in caught if "frames decoded" in str(w.message)]) == 1
+
+
+@pytest.mark.parametrize("name", ["walk.npy", "walk.avi"])
+def test_a_video_changed_between_passes_is_an_error(tmp_path, name):
+    # a .npy rewritten in place while mapped crashed the process with SIGBUS; a video
+    # rewritten gave the later passes (the overlay's) other frames than the tracking's
+    from eigenwalk.render import VideoFrames
+
+    frames = np.random.default_rng(1).integers(0, 256, (6, 24, 32), dtype=np.uint8)
+    path = tmp_path / name
+    save = (lambda f: np.save(path, f)) if name.endswith(".npy") else \
+        (lambda f: write_video(path, f, 30.0, codec="FFV1"))
+    save(frames)
+    video = VideoFrames(path)
+    assert len(list(video)) == 6
+    save(frames[:3])
+    with pytest.raises(ParseError, match="the video changed on disk while it was being read"):
+        list(video)
 
 
 def test_write_video_takes_frames_one_at_a_time(tmp_path):

@@ -535,6 +535,38 @@ def test_spaced_frames_for_the_median_of_a_stream():
     kept = spaced_frames(iter(frames), most=200)        # every 4th: 125 frames
     np.testing.assert_array_equal(np.stack(kept), frames[::4])
     assert len(spaced_frames(iter(frames[:201]), most=200)) == 101
+    # with the count known, as close to the most as the spacing allows (101 and 125 were
+    # kept of 201 and 500 frames)
+    np.testing.assert_array_equal(np.stack(spaced_frames(iter(frames[:201]), 200, 201)),
+                                  frames[:201:2])
+    np.testing.assert_array_equal(np.stack(spaced_frames(iter(frames), 200, 500)),
+                                  frames[::3])
+    # a stream longer than its stated count still keeps at most most + 1 frames
+    assert len(spaced_frames(iter(frames), 200, 100)) <= 201
+
+
+def test_the_median_does_not_sort_an_array_like_it_was_given():
+    from eigenwalk.tracking.tracker import median_background
+
+    class Frames:
+        """An array-like whose __array__ hands over its own buffer (as xarray's may)."""
+
+        def __init__(self, data):
+            self.data = data
+
+        def __array__(self, dtype=None, copy=None):
+            return self.data
+
+        def __len__(self):
+            return len(self.data)
+
+        def __iter__(self):
+            return iter(self.data)
+
+    data = np.random.default_rng(5).integers(0, 256, (9, 3, 4)).astype(np.float64)
+    before = data.copy()
+    np.testing.assert_array_equal(median_background(Frames(data)), np.median(before, axis=0))
+    np.testing.assert_array_equal(data, before)
 
 
 def _no_constant(name):

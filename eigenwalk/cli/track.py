@@ -296,7 +296,7 @@ def run(args: argparse.Namespace) -> int:
     if isinstance(background, str):
         from ..tracking.tracker import median_background, spaced_frames
 
-        background = median_background(spaced_frames(video))
+        background = median_background(spaced_frames(video, count=video.n_frames))
     keep = tuple(args.keep_particles)
     common = dict(n_particles=args.particles, likelihood=likelihood, n_samples=args.samples,
                   keep_particles=keep, n_keep=args.n_keep or DEFAULT_N_KEEP, rng=args.seed,

@@ -256,35 +256,40 @@ def median_background(frames: Sequence[np.ndarray] | np.ndarray) -> np.ndarray:
     if len(shapes) != 1 or len(next(iter(shapes))) != 2:
         raise InputError(f"the frames must be grey (H, W) images of one size, got shapes "
                          f"{sorted(shapes)}")
-    # A sequence's stack is this function's own: the median may sort it in place rather
-    # than in a third copy of the frames.
+    # A list's stack is this function's own: the median may sort it in place rather than
+    # in a third copy of the frames (an array-like other than a list may hand over its
+    # own buffer, which must not be sorted).
     return np.median(np.asarray(frames), axis=0,
-                     overwrite_input=not isinstance(frames, np.ndarray)).astype(np.float64)
+                     overwrite_input=isinstance(frames, (list, tuple))).astype(np.float64)
 
 
 #: The most frames :func:`spaced_frames` keeps for the median background of a stream.
 MEDIAN_FRAMES = 200
 
 
-def spaced_frames(frames: Iterable[np.ndarray], most: int = MEDIAN_FRAMES) -> list[np.ndarray]:
+def spaced_frames(frames: Iterable[np.ndarray], most: int = MEDIAN_FRAMES,
+                  count: int | None = None) -> list[np.ndarray]:
     """Evenly spaced frames of a stream, at most ``most`` of them, for
     :func:`median_background` of a video too long for memory.
 
-    Every frame while there are at most ``most``; after that every ``s``-th from frame 0,
-    ``s`` the smallest power of 2 that keeps at most ``most``. The count need not be known
-    beforehand (a container's may be wrong), and no more than ``most + 1`` frames are held.
+    Every ``s``-th frame from frame 0, ``s = ceil(count / most)`` for a stream of
+    ``count`` frames (every frame of one of at most ``most``). When the count is not
+    known (or the stream runs past it: a container's may be wrong) ``s`` doubles whenever
+    more than ``most`` frames are kept, so that no more than ``most + 1`` are held.
 
     Parameters
     ----------
     frames : iterable of ndarray, shape (H, W)
     most : int
+    count : int, optional
+        The number of frames the stream is expected to hold.
 
     Returns
     -------
     list of ndarray, shape (H, W)
         Frames 0, s, 2s, ...
     """
-    kept, stride = [], 1
+    kept, stride = [], 1 if not count else max(1, -(-count // most))
     for index, frame in enumerate(frames):
         if index % stride == 0:
             kept.append(frame)
