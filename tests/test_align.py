@@ -180,6 +180,14 @@ def test_bad_input_is_rejected():
         align([seqs[0], seqs[1].with_angles(z)], [120, 130])
     with pytest.raises(InputError, match="n_knots"):
         align(seqs, [120, 130], n_knots=3)
+    # raw TypeErrors before (found by a review)
+    with pytest.raises(InputError, match="tol must be a number > 0, got 'a'"):
+        align(seqs, [120, 130], tol="a")
+    with pytest.raises(InputError, match="periods must be 2 integers"):
+        align(seqs, ["120", "130"])
+    # less than one cycle: the offsets it gave meant nothing
+    with pytest.raises(InputError, match="300 frames, less than one cycle of its period 400"):
+        align(seqs, [120, 400])
 
 
 @pytest.mark.cmu

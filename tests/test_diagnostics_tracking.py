@@ -255,9 +255,11 @@ def test_cli_finds_relative_paths_next_to_the_track_file(cli_run, tmp_path, monk
     relative.write_text(json.dumps(data))
     monkeypatch.chdir(tmp_path)
     out = tmp_path / "check.json"
+    # without --quiet, but not on a terminal: no progress bar (one was drawn into pipes)
     status = main(["check-posterior", str(relative), "--frame", "2", "--steps", "20",
-                   "--ancestor", "best", "--out", str(out), "--quiet"])
+                   "--ancestor", "best", "--out", str(out)])
     assert status in (0, 1, 4) and json.loads(out.read_text())["frame"] == 2
+    assert "posterior check" not in capsys.readouterr().err
     data["metadata"]["camera"] = "nowhere.json"
     relative.write_text(json.dumps(data))
     assert main(["check-posterior", str(relative), "--frame", "2", "--steps", "20",

@@ -186,6 +186,8 @@ def test_bad_parameters_are_rejected():
         FunctionalPCA(n_fourier=51).fit(seqs, periods, offsets)
     with pytest.raises(InputError, match="n_components"):
         FunctionalPCA(n_components=0).fit(seqs, periods, offsets)
+    with pytest.raises(InputError, match="tol must be a number > 0, got 'x'"):
+        FunctionalPCA(tol="x").fit(seqs, periods, offsets)
     with pytest.raises(InputError, match="offsets"):
         FunctionalPCA().fit(seqs, periods, [0, 0, periods[2]])
     with pytest.raises(InputError, match="not fitted"):

@@ -344,7 +344,8 @@ def run(args: argparse.Namespace) -> int:
                           background=background)
     check = check_track_frame(model, result, frames, args.frame, dims=dims,
                               n_steps=args.steps, n_walkers=args.walkers, rng=args.seed,
-                              ancestor=args.ancestor, backend=args.hdf5, quiet=args.quiet)
+                              ancestor=args.ancestor, backend=args.hdf5,
+                              quiet=True if args.quiet else None)
     out = check.to_dict()
     out["track"] = str(args.track)
     out["frame"] = int(args.frame)

@@ -18,7 +18,7 @@ import numpy as np
 from numpy.lib.stride_tricks import as_strided
 import scipy.sparse as sp
 
-from .._numbers import whole
+from .._numbers import positive, whole
 from ..errors import InputError
 from ..motion import MotionSequence
 
@@ -175,11 +175,16 @@ def _check_sequences(seqs: Sequence[MotionSequence], periods) -> tuple[list[np.n
                              f"{seqs[0].describe()} has {names[:4]}...; select the same "
                              f"columns in every sequence")
     periods = np.asarray(periods)
-    if periods.shape != (len(seqs),) or np.any(periods != np.round(periods)) \
+    if periods.dtype.kind not in "iuf" or periods.shape != (len(seqs),) \
+            or not np.all(np.isfinite(periods)) or np.any(periods != np.round(periods)) \
             or np.any(periods < 2):
         raise InputError(f"periods must be {len(seqs)} integers >= 2 (one per sequence), "
                          f"got {periods!r}")
     periods = periods.astype(np.int64)
+    for seq, period in zip(seqs, periods):
+        if period > seq.n_frames:
+            raise InputError(f"{seq.describe()} has {seq.n_frames} frames, less than one "
+                             f"cycle of its period {period}")
     for seq in seqs:
         empty = np.flatnonzero(~seq.mask.any(axis=0))
         if empty.size:
@@ -338,8 +343,8 @@ def align(seqs: Sequence[MotionSequence], periods: Sequence[int], n_knots: int =
     data, periods = _check_sequences(seqs, periods)
     if whole(n_knots) is None or n_knots < 4:
         raise InputError(f"n_knots must be an integer >= 4, got {n_knots!r}")
-    if not tol > 0:
-        raise InputError(f"tol must be > 0, got {tol!r}")
+    if not positive(tol):
+        raise InputError(f"tol must be a number > 0, got {tol!r}")
     if whole(max_iter) is None or max_iter < 1:
         raise InputError(f"max_iter must be an integer >= 1, got {max_iter!r}")
     n_knots = int(n_knots)

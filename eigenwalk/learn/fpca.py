@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg
 
-from .._numbers import whole
+from .._numbers import positive, whole
 from ..errors import InputError
 from ..motion import MotionSequence
 from .align import _bspline_weights, _check_sequences
@@ -276,8 +276,8 @@ class FunctionalPCA:
         if whole(self.n_fourier) is None or not 1 <= self.n_fourier <= limit:
             raise InputError(f"n_fourier must be an integer in 1..{limit} for n_samples="
                              f"{self.n_samples}, got {self.n_fourier!r}")
-        if not self.tol > 0:
-            raise InputError(f"tol must be > 0, got {self.tol!r}")
+        if not positive(self.tol):
+            raise InputError(f"tol must be a number > 0, got {self.tol!r}")
 
     def fit(self, seqs: Sequence[MotionSequence], periods: Sequence[int],
             offsets: Sequence[int]) -> "FunctionalPCA":
