@@ -167,6 +167,9 @@ def test_period_of_exactly_two_full_cycles_is_found(n_frames, period):
         assert estimate_period(z, range(50, period + 1)).period == period
 
 
+# At the limit of 93 frames a cycle of 118.8 folds worse than its noise: it is also warned
+# about as perhaps not periodic, which test_white_noise_is_warned_about... covers.
+@pytest.mark.filterwarnings("ignore:.*may not be periodic:UserWarning")
 @pytest.mark.parametrize("n_frames, period", [(200, 120), (186, 118.8)])
 def test_a_cycle_longer_than_half_the_sequence_is_warned_about(n_frames, period):
     # The summed ratio rises up to the longest candidate that fits two cycles, which
