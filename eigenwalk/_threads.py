@@ -12,8 +12,8 @@ blocks change size with the thread count, which changed no bit of the results he
 OpenBLAS 0.3, batches of 4096 to 10^5 states and 1 to 1025 particles on 1 to 5 threads).
 
 ``EIGENWALK_NUM_THREADS`` sets how many threads a batch may use (1 turns threading off,
-at most :data:`MOST_THREADS`); by default, the CPUs this process may run on (within its control group's CPU quota,
-:func:`cgroup_cpu_quota`), at most :data:`MAX_THREADS`.
+at most :data:`MOST_THREADS`); by default, the CPUs this process may run on (within its
+control group's CPU quota, :func:`cgroup_cpu_quota`), at most :data:`MAX_THREADS`.
 
 The workers are daemon threads of this module's own (not a ``concurrent.futures``
 executor, which refuses work once the interpreter begins to shut down, as in an atexit

@@ -41,7 +41,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "(3, radians); a ground-truth file (per-frame lists) also works, "
                              "its first frame is used")
     parser.add_argument("--out", required=True, help="output track JSON")
-    parser.add_argument("--particles", type=positive_int, default=1000, help="number of particles N")
+    parser.add_argument("--particles", type=positive_int, default=1000,
+                        help="number of particles N")
     parser.add_argument("--seed", type=seed, default=0, help="random seed")
     parser.add_argument("--model", choices=("cyclic", "random-walk"), default="cyclic",
                         help="temporal prior")

@@ -63,8 +63,8 @@ def _check_encodable(key: str, values: np.ndarray, path: Path) -> None:
     kept = np.isneginf(values) if key in _LOG_FIELDS else np.isnan(values)
     lost = ~np.isfinite(values) & ~kept
     if lost.any():
-        raise InputError(f"{path}: field {key!r} holds {values[lost][0]}, which a track file cannot "
-                         f"hold (JSON has no such number; null there is "
+        raise InputError(f"{path}: field {key!r} holds {values[lost][0]}, which a track file "
+                         f"cannot hold (JSON has no such number; null there is "
                          f"{'-inf' if key in _LOG_FIELDS else 'NaN'})")
 
 
