@@ -13,6 +13,7 @@ import importlib
 import os
 import sys
 import traceback
+import warnings
 
 # eigenwalk's matrices are small (a few hundred rows): on a machine with few cores a
 # multi-threaded OpenBLAS spends its time waiting for its threads, and made learning from
@@ -22,6 +23,7 @@ import traceback
 for _variable in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_variable, "1")
 from collections.abc import Sequence
+from functools import partial
 
 from .._version import __version__
 from ..errors import EigenwalkError
@@ -76,6 +78,14 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _show_warning(command: str, message, category, filename, lineno, file=None,
+                  line=None) -> None:
+    """A warning as a command's line of its own: the source line and path of the code
+    that warned (Python's default) mean nothing to a user of the command line."""
+    kind = "" if category is UserWarning else f" ({category.__name__})"
+    print(f"eigenwalk {command}: warning{kind}: {message}", file=file or sys.stderr)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the ``eigenwalk`` command line; returns the exit status.
 
@@ -90,7 +100,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         parser.print_help()
         return 2
     try:
-        return int(args._run(args) or 0)
+        with warnings.catch_warnings():
+            if not args.debug:
+                warnings.showwarning = partial(_show_warning, args.command)
+            return int(args._run(args) or 0)
     except (EigenwalkError, OSError) as error:
         # --debug adds the traceback; the status stays (1 is check-posterior's "disagrees")
         if args.debug:
