@@ -361,3 +361,28 @@ def test_fill_run_again_skips_its_earlier_copies(walk_files, capsys):
                      "2", "--quiet"]) == 0
     assert "in this command's output folder" in capsys.readouterr().err
     assert len(list((folder / "filled").iterdir())) == len(walks)
+
+
+def test_fill_reads_files_named_inside_its_output_folder(walk_files, capsys):
+    # a named file is an input, even in --out's folder: only files found there by a
+    # folder scan may be an earlier run's copies (a user's walkthrough got "no sequence
+    # left ... (in this command's output folder)")
+    folder, walks = walk_files
+    named = [str(folder / f"walk{i}.csv") for i in (0, 2, 4)]
+    assert main(["fill", *named, "--out", str(folder), "--format", "npz", "--components",
+                 "2", "--quiet"]) == 0
+    out = capsys.readouterr().out
+    assert all(f"walk{i}.npz: filled " in out for i in (0, 2, 4))
+    assert out.rstrip().endswith("in 3 sequences")
+
+
+@pytest.mark.cmu
+def test_fill_of_amc_files_with_nothing_missing_says_how_to_mark_zeros(cmu_dir, tmp_path,
+                                                                     capsys):
+    # CMU writes occluded angles as 0: "filled 0 entries" without a hint looked broken
+    amc = [str(cmu_dir / "07" / f"07_0{i}.amc") for i in (1, 2)]
+    assert main(["fill", *amc, "--out", str(tmp_path / "f"), "--components", "2",
+                 "--quiet"]) == 0
+    captured = capsys.readouterr()
+    assert "filled 0 entries in 2 sequences" in captured.out
+    assert "give --missing-value 0 to fill those" in captured.err

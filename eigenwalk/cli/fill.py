@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -86,7 +87,17 @@ def run(args: argparse.Namespace) -> int:
         count = int(np.isnan(before.angles).sum() - np.isnan(after.angles).sum())
         total += count
         left = int(np.isnan(after.angles).sum())
-        note = f", {left} left missing in unmodelled columns" if left else ""
-        print(f"{target}: filled {count} entries{note}")
-    print(f"filled {total} entries in {len(filled)} sequences")
+        note = (f", {_entries(left)} left missing in columns the model leaves out (see "
+                f"--columns)" if left else "")
+        print(f"{target}: filled {_entries(count)}{note}")
+    print(f"filled {_entries(total)} in {len(filled)} sequence{'s' * (len(filled) != 1)}")
+    if total == 0 and args.missing_value is None and any(
+            s.source and s.source.lower().endswith(".amc") for s in seqs):
+        # CMU's AMC files mark an occluded angle with 0, which is read as a value
+        print("note: nothing was missing; AMC files write occluded angles as 0 (CMU's "
+              "convention): give --missing-value 0 to fill those", file=sys.stderr)
     return 0
+
+
+def _entries(count: int) -> str:
+    return f"{count} entr{'y' if count == 1 else 'ies'}"

@@ -170,7 +170,10 @@ def read_sequences(paths: list[str], missing_value: float | None, label: str | N
         if path.resolve() in written:
             skipped.append(f"{path} (this command's output)")
             continue
-        if any(folder in path.resolve().parents for folder in folders):
+        # found in a folder, a file there may be an earlier run's output; named, it is
+        # an input
+        if path.resolve() not in named and any(folder in path.resolve().parents
+                                               for folder in folders):
             skipped.append(f"{path} (in this command's output folder)")
             continue
         suffix = path.suffix.lower()
