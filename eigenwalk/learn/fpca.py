@@ -313,7 +313,8 @@ class FunctionalPCA:
             raise InputError(f"n_components={q} exceeds what {n_rows} cycles and "
                              f"n_fourier={self.n_fourier} can give (at most "
                              f"{min(n_rows - 1, (2 * int(self.n_fourier) - 1) * m)}); use "
-                             f"fewer components or more (or longer) sequences")
+                             f"fewer components (--components on the command line) or "
+                             f"more (or longer) sequences")
         observed = np.where(mask, values, 0.0)
         # start from the per-entry mean of the observed cycles (angle mean where none)
         counts = mask.sum(axis=0)
