@@ -386,3 +386,27 @@ def test_fill_of_amc_files_with_nothing_missing_says_how_to_mark_zeros(cmu_dir, 
     captured = capsys.readouterr()
     assert "filled 0 entries in 2 sequences" in captured.out
     assert "give --missing-value 0 to fill those" in captured.err
+
+
+def test_learn_says_when_its_prior_cannot_drive_render_and_track(tmp_path, capsys):
+    # a BVH folder learned its 90 columns of another skeleton without a word, and render
+    # refused the prior later
+    walks = synthetic_walks(1, 3, rng=5)
+    for i, walk in enumerate(walks):
+        body = walk.select(CMU_BODY_ANGLES)
+        renamed = dataclasses.replace(body, names=tuple(f"joint{j}.rx"
+                                                        for j in range(body.n_angles)))
+        write_csv(tmp_path / f"angles{i}.csv", body)
+        write_csv(tmp_path / f"other{i}.csv", renamed)
+        write_csv(tmp_path / f"full{i}.csv", walk)
+    common = ["--components", "2", "--quiet"]
+    assert main(["learn", *(str(tmp_path / f"angles{i}.csv") for i in range(3)),
+                 "--out", str(tmp_path / "a.npz"), *common]) == 0
+    err = capsys.readouterr().err
+    assert "no root translation (root.tx, root.tz)" in err and "lacks" not in err
+    assert main(["learn", *(str(tmp_path / f"other{i}.csv") for i in range(3)),
+                 "--out", str(tmp_path / "b.npz"), *common]) == 0
+    assert "lacks 19 of the 19 CMU body angles" in capsys.readouterr().err
+    assert main(["learn", *(str(tmp_path / f"full{i}.csv") for i in range(3)),
+                 "--out", str(tmp_path / "c.npz"), *common]) == 0
+    assert "note:" not in capsys.readouterr().err

@@ -359,4 +359,24 @@ def run(args: argparse.Namespace) -> int:
     print(f"learned {out} from {len(seqs)} sequences: mean period {prior.mean_period:.1f} "
           f"frames, {args.components} components explaining {100 * ratio:.1f}% of the "
           f"variance")
+    for note in _tracking_notes(prior):
+        print(f"note: {note}", file=sys.stderr)
     return 0
+
+
+def _tracking_notes(prior) -> list[str]:
+    """What keeps ``prior`` from driving ``eigenwalk render`` and ``track``, which animate
+    the 19 body angles of a CMU skeleton walking at the prior's stride."""
+    from ..io import CMU_BODY_ANGLES
+
+    notes = []
+    missing = [name for name in CMU_BODY_ANGLES if name not in prior.names]
+    if missing:
+        notes.append(f"the prior lacks {len(missing)} of the 19 CMU body angles that render "
+                     f"and track animate ({', '.join(missing[:3])}{', ...' * (len(missing) > 3)}"
+                     f"), so it serves analysis only (cgspeed's BVH files name their joints "
+                     f"otherwise; learn from CMU AMC files to track)")
+    if math.isnan(prior.stride_length):
+        notes.append("the data had no root translation (root.tx, root.tz), so the prior "
+                     "has no stride length: tracking with it needs one given by hand")
+    return notes
