@@ -384,31 +384,36 @@ def test_readme_quick_start_is_the_two_commands():
 @pytest.mark.cmu
 @pytest.mark.slow
 def test_readme_example_runs(cmu_dir, tmp_path, monkeypatch):
-    """The README's example, on a short render of a held-out walk, with few particles."""
+    """The README's example, top to bottom, on a short walk with few particles."""
     from eigenwalk.body import Body
     from eigenwalk.io import read_amc
     from eigenwalk.render import camera_for_walk, render_walk
 
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "cmu").symlink_to(cmu_dir)
+    code = _readme_example()
+    small = code.replace('subjects=["07", "08", "16", "38", "39"]', 'subjects=["16"]')
+    small = small.replace("n_particles=1000", "n_particles=50")
+    # 40 frames: drift_ratio compares the first and last 20
+    small = small.replace("n_frames=90", "n_frames=40")
+    assert small.count("n_particles=50") == 1 and 'subjects=["16"]' in small
+    assert small.count("n_frames=40") == 1
+    namespace = {"__name__": "__readme__"}
+    exec(compile(small, "README.md", "exec"), namespace)
+    from eigenwalk.tracking import TrackResult
+
+    result = TrackResult.load(tmp_path / "track.json")
+    assert result.markers.shape == (40, 15, 3)
+    assert (tmp_path / "prior.npz").is_file()
+    assert namespace["errors"].mean_marker_mm > 0
+
+    # The tracking page's example, on a short render of a held-out walk.
     walk = read_amc(cmu_dir / "35" / "35_01.amc")
     root = walk.select(["root.tx", "root.ty", "root.tz"]).angles[::4][:6]
     body = Body.default()
     camera = camera_for_walk(root, size=(160, 120))
     rendering = render_walk(walk, body, camera, rng=0, frames=6, step=4, quiet=True)
-    monkeypatch.chdir(tmp_path)
-    rendering.save("walk.avi", "truth.json")
-    (tmp_path / "cmu").symlink_to(cmu_dir)
-    code = _readme_example()
-    small = code.replace('subjects=["07", "08", "16", "38", "39"]', 'subjects=["16"]')
-    small = small.replace("n_particles=1000", "n_particles=50")
-    assert small.count("n_particles=50") == 1 and 'subjects=["16"]' in small
-    exec(compile(small, "README.md", "exec"), {"__name__": "__readme__"})
-    from eigenwalk.tracking import TrackResult
 
-    result = TrackResult.load(tmp_path / "track.json")
-    assert result.markers.shape == (6, 15, 3)
-    assert (tmp_path / "prior.npz").is_file()
-
-    # The example of the tracking page, on the same video and prior.
     camera.save(tmp_path / "camera.json")
     (block,) = _code_blocks(DOCS / "tracking.rst")
     block = block.replace("n_particles=2000", "n_particles=50")
