@@ -3,14 +3,19 @@
 from __future__ import annotations
 
 import argparse
+import inspect
 import os
+import re
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 
 import eigenwalk
 from eigenwalk.cli import build_parser
+
+REPO = Path(__file__).resolve().parents[1]
 
 
 def _eigenwalk(*args: str, cwd=None) -> subprocess.CompletedProcess:
@@ -70,6 +75,102 @@ def test_subcommand_help_shows_every_option_with_its_default(name):
         if action.option_strings and not action.required:
             assert "default" in expanded.lower(), (
                 f"eigenwalk {name}: {label} does not say its default: {expanded!r}")
+
+
+#: "(default: X)", X with at most one level of parentheses inside.
+_STATED_DEFAULT = re.compile(r"\(default: ((?:[^()]|\([^()]*\))+)\)")
+#: Defaults stated otherwise ("the default camera" is a camera, not a default).
+_OTHER_STYLES = re.compile(r"\bdefault\b\s*(:|\d)|\bby default\b|\bomitted\b", re.I)
+#: Python reprs of an empty or absent value, which say nothing to a reader.
+_REPRS = {"()", "[]", "{}", "None", "''", "set()"}
+
+
+def _options(name: str):
+    """(label, help as shown) of each option of ``name`` that is neither required nor
+    -h/--version: those say no default."""
+    parser = _subparsers()[name]
+    formatter = parser._get_formatter()
+    for action in parser._actions:
+        if (not action.option_strings or action.required
+                or isinstance(action, (argparse._HelpAction, argparse._VersionAction))):
+            continue
+        yield action, " ".join(formatter._expand_help(action).split())
+
+
+@pytest.mark.parametrize("name", SUBCOMMANDS)
+def test_every_default_is_stated_once_in_one_style_with_a_readable_value(name):
+    # Defaults were written "default 0", "; default: ...", "omitted: ..." or not at all,
+    # and shown as "(default: ())" or as the name of a class field without its value.
+    for action, text in _options(name):
+        label = action.option_strings[0]
+        stated = _STATED_DEFAULT.findall(text)
+        assert len(stated) == 1, f"eigenwalk {name} {label}: {text!r}"
+        rest = _STATED_DEFAULT.sub("", text)
+        assert not _OTHER_STYLES.search(rest), (
+            f"eigenwalk {name} {label} states its default outside '(default: ...)': {text!r}")
+        value = stated[0].strip()
+        assert value not in _REPRS and "%(" not in value, f"eigenwalk {name} {label}: {value!r}"
+        assert not re.search(r"\b[A-Z][a-z]+[A-Z]\w*", value), (
+            f"eigenwalk {name} {label} names a class instead of a value: {value!r}")
+        if isinstance(action.default, (int, float)) and not isinstance(action.default, bool):
+            assert value.startswith(str(action.default)), (
+                f"eigenwalk {name} {label} defaults to {action.default}, says {value!r}")
+
+
+def test_track_states_the_defaults_it_takes_from_the_code():
+    from eigenwalk.cli import track
+    from eigenwalk.tracking import LikelihoodParams
+
+    shown = {action.option_strings[0]: text for action, text in _options("track")}
+    assert shown["--background-weight"].endswith(
+        f"(default: {LikelihoodParams.background_weight})")
+    assert LikelihoodParams.background_weight == 0.002
+    assert shown["--move-scale"].endswith(f"(default: {track.DEFAULT_MOVE_SCALE:g})")
+    assert shown["--n-keep"].endswith(f"(default: {track.DEFAULT_N_KEEP})")
+
+
+def test_an_option_has_one_metavar_in_every_command():
+    # track said --prior PRIOR, --camera CAMERA, --fps FPS where render and learn said
+    # PRIOR.npz, CAM.json, HZ. --out names each command's own output and render's
+    # --background takes no 'median': those differ.
+    metavars: dict[str, dict[str, object]] = {}
+    for name, parser in _subparsers().items():
+        for action in parser._actions:
+            if action.metavar is not None:
+                assert "_" not in str(action.metavar), (
+                    f"eigenwalk {name}: {action.metavar} is a variable name")
+            for option in action.option_strings:
+                if option not in ("--out", "--background"):
+                    metavars.setdefault(option, {})[name] = action.metavar
+    for option, by_command in metavars.items():
+        assert len(set(by_command.values())) == 1, f"{option}: {by_command}"
+    assert metavars["--skeleton"]["render"] == "SKELETON.asf"
+    assert metavars["--camera"]["track"] == "CAM.json"
+
+
+def test_track_help_names_the_demos_settings():
+    from eigenwalk.pipeline import run_tracking_demo
+
+    result = _eigenwalk("track", "--help")
+    text = " ".join(result.stdout.split())
+    defaults = inspect.signature(run_tracking_demo).parameters
+    demo = (f"the demo tracks with --anchor {defaults['anchor'].default:g} --background "
+            f"{defaults['background'].default}")
+    assert demo in text
+    assert "recommends an anchor of 0.5 to 0.8 with the median background" in text
+    assert "0.5 to 0.8" in (REPO / "docs" / "tracking.rst").read_text()
+    # the paper's model stays the default
+    parser = _subparsers()["track"]
+    assert parser.parse_args(["v", "--camera", "c", "--init", "i", "--out", "o"]).anchor == 0
+    assert parser.parse_args(["v", "--camera", "c", "--init", "i", "--out", "o"]).background is None
+
+
+def test_written_names_every_file():
+    from eigenwalk.cli._args import written
+
+    assert written("t.json", None) == "wrote t.json"
+    assert written("t.json", "o.avi") == "wrote t.json and o.avi"
+    assert written("v.avi", "t.json", "c.json") == "wrote v.avi, t.json and c.json"
 
 
 def _one_line_error(result: subprocess.CompletedProcess, name: str) -> None:

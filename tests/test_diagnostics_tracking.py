@@ -8,6 +8,7 @@ limb-mixture likelihood something to lock on to; the prior is a small hand-made 
 
 from __future__ import annotations
 
+import importlib.util
 import json
 
 import numpy as np
@@ -24,6 +25,7 @@ from eigenwalk.prior import CyclicPrior
 from eigenwalk.tracking import CyclicTracker, LikelihoodParams, TrackResult
 
 cv2 = pytest.importorskip("cv2")
+h5py = importlib.util.find_spec("h5py")
 
 N_FRAMES = 6
 SIZE = (160, 120)
@@ -159,15 +161,19 @@ def test_rebuilt_dynamics_are_the_ones_a_run_used_at_its_rate(cli_run):
         CyclicParams().eps, CyclicParams().phase_std, CyclicParams().speed_std)
 
 
-def test_cli_writes_json_and_plot(cli_run, tmp_path):
+def test_cli_writes_json_and_plot(cli_run, tmp_path, capsys):
     paths, result = cli_run
-    out, plot = tmp_path / "check.json", tmp_path / "check.png"
+    out, plot, chain = tmp_path / "check.json", tmp_path / "check.png", tmp_path / "chain.h5"
     status = main(["check-posterior", str(paths["track.json"]), "--frame", "4",
                    "--video", str(paths["video.npy"]), "--prior", str(paths["prior.npz"]),
                    "--camera", str(paths["camera.json"]), "--dims", "c0,c1,phase,speed",
                    "--steps", "100", "--ancestor", "best", "--out", str(out), "--plot",
-                   str(plot), "--quiet"])
+                   str(plot), "--quiet"] + (["--hdf5", str(chain)] if h5py else []))
     data = json.loads(out.read_text())
+    # the last line names every file written (it left out the chain)
+    written = [out, plot] + ([chain] if h5py else [])
+    assert capsys.readouterr().out.strip().splitlines()[-1] == (
+        "wrote " + ", ".join(map(str, written[:-1])) + f" and {written[-1]}")
     # agrees: 0, or 4 when the chain spans fewer than 10 autocorrelation times; disagrees: 1
     tau = max(data["autocorr_time"])
     short = data["n_steps"] - data["burn"] < 10 * tau

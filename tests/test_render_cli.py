@@ -27,6 +27,26 @@ def test_render_cmu_motion(cmu_dir, tmp_path, capsys):
                  "--step", "10", "--camera", str(cam), "--seed", "3", "--out",
                  str(tmp_path / "again.avi"), "--truth", str(again), "--quiet"]) == 0
     np.testing.assert_array_equal(read_truth(again)[0].markers_2d, rendering.truth.markers_2d)
+    # the last line names every file written, the camera too
+    assert capsys.readouterr().out.splitlines()[0].endswith(
+        f"; wrote {out}, {truth} and {cam}")
+
+
+@pytest.mark.parametrize("option", ["--skeleton", "--asf"])
+def test_render_takes_the_skeleton_as_track_does(cmu_dir, tmp_path, option):
+    # render had only --asf where track and check-posterior say --skeleton; --asf stays
+    # for the scripts that use it
+    from eigenwalk.render import load_rendering as load
+
+    common = ["render", "--motion", str(cmu_dir / "07" / "07_01.amc"), "--frames", "2",
+              "--size", "64x48", "--quiet"]
+    assert main([*common, option, str(cmu_dir / "35" / "35.asf"), "--out",
+                 str(tmp_path / "a.avi"), "--truth", str(tmp_path / "a.json")]) == 0
+    assert main([*common, "--out", str(tmp_path / "b.avi"), "--truth",
+                 str(tmp_path / "b.json")]) == 0
+    other = load(tmp_path / "a.avi", tmp_path / "a.json").truth
+    own = load(tmp_path / "b.avi", tmp_path / "b.json").truth
+    assert not np.allclose(other.markers, own.markers)     # another subject's limbs
 
 
 def test_render_prior_sample(tmp_path, capsys):

@@ -41,7 +41,9 @@ def test_track_then_evaluate(files, capsys):
     assert result.n_frames == 12 and set(result.particle_sets) == {4, 5}
     assert result.particle_sets[5].particles.shape == (10, result.states.shape[1])
     assert (folder / "overlay.avi").stat().st_size > 0
-    capsys.readouterr()
+    # the last line names the overlay too, not only the track
+    assert capsys.readouterr().out.strip().endswith(
+        f"wrote {out} and {folder / 'overlay.avi'}")
     assert main(["evaluate", str(out), str(folder / "truth.json"), "--camera",
                  str(folder / "cam.json"), "--out", str(folder / "metrics.json")]) == 0
     printed = capsys.readouterr().out

@@ -12,7 +12,7 @@ from .._numbers import positive
 from ..errors import InputError
 
 __all__ = ["seed", "positive_int", "nonnegative_int", "positive_float", "finite_float",
-           "require_folders", "require_distinct", "limb_length_gap"]
+           "require_folders", "require_distinct", "limb_length_gap", "written"]
 
 
 def seed(text: str) -> int:
@@ -101,3 +101,11 @@ def require_distinct(inputs: dict[str, str | None], outputs: dict[str, str | Non
                 raise InputError(f"--{option.replace('_', '-')} {str(path)!r} is also "
                                  f"{seen[key]}; give another file name")
             seen.setdefault(key, name)
+
+
+def written(*paths: str | None) -> str:
+    """``"wrote A, B and C"`` for the files a command wrote (None: an output not asked for),
+    so that each command's last line names every one of them."""
+    names = [str(path) for path in paths if path is not None]
+    listed = names[0] if len(names) == 1 else f"{', '.join(names[:-1])} and {names[-1]}"
+    return f"wrote {listed}"

@@ -28,7 +28,7 @@ import numpy as np
 
 from .. import _json
 from ..errors import InputError
-from ._args import positive_int, require_distinct, require_folders, seed
+from ._args import positive_int, require_distinct, require_folders, seed, written
 
 __all__ = ["NAME", "HELP", "add_arguments", "run", "rebuild_model", "run_background",
            "INCONCLUSIVE"]
@@ -58,42 +58,45 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser : argparse.ArgumentParser
         The subcommand's parser.
     """
-    parser.add_argument("track", metavar="TRACK_JSON",
+    parser.add_argument("track", metavar="TRACK.json",
                         help="track file written by 'eigenwalk track ... --keep-particles "
                              "K-1 K'")
     parser.add_argument("--frame", type=int, required=True, metavar="K",
                         help="checked frame index K (>= 1, 0-based)")
-    parser.add_argument("--out", required=True, help="output JSON of the check")
-    parser.add_argument("--dims", default=None,
+    parser.add_argument("--out", required=True, metavar="CHECK.json",
+                        help="output JSON of the check")
+    parser.add_argument("--dims", default=None, metavar="NAME,...",
                         help="comma-separated state names to compare, e.g. c0,c1,phase; "
-                             "omitted: all. Every dimension is sampled either way")
-    parser.add_argument("--steps", type=int, default=2000,
+                             "every dimension is sampled either way (default: all)")
+    parser.add_argument("--steps", type=int, default=2000, metavar="N",
                         help="MCMC steps per walker, burn-in (a quarter) included")
-    parser.add_argument("--walkers", type=positive_int, default=None,
-                        help="number of walkers, even and >= 2 d + 2; omitted: max(32, 4 d), "
-                             "d the state dimension")
+    parser.add_argument("--walkers", type=positive_int, default=None, metavar="N",
+                        help="number of walkers, even and >= 2 d + 2, d the state dimension "
+                             "(default: max(32, 4 d))")
     parser.add_argument("--seed", type=seed, default=0, help="seed of the MCMC run")
-    parser.add_argument("--ancestor", type=_ancestor, default=4,
+    parser.add_argument("--ancestor", type=_ancestor, default=4, metavar="K|best|mixture",
                         help="likelihood's previous state: an integer k (the k most "
                              "probable ancestors, k likelihoods per state), 'best' (k = 1) "
                              "or 'mixture' (every distinct ancestor: exact, its cost grows "
                              "with their number)")
-    parser.add_argument("--plot", default=None, help="corner plot of both sides (PNG/PDF/SVG)")
-    parser.add_argument("--hdf5", default=None,
+    parser.add_argument("--plot", default=None, metavar="PLOT.png",
+                        help="corner plot of both sides (PNG/PDF/SVG)")
+    parser.add_argument("--hdf5", default=None, metavar="CHAIN.h5",
                         help="keep the chain in this HDF5 file, group frame_KKKK (needs h5py)")
-    parser.add_argument("--video", default=None,
-                        help="the tracked video; omitted: the track file's metadata 'video'")
-    parser.add_argument("--prior", default=None,
-                        help="the prior .npz; omitted: metadata 'prior' (cyclic runs only)")
-    parser.add_argument("--camera", default=None,
-                        help="camera JSON; omitted: metadata 'camera'")
-    parser.add_argument("--skeleton", default=None,
-                        help="ASF skeleton of the body; omitted: metadata 'skeleton', else "
-                             "the default body")
+    parser.add_argument("--video", default=None, metavar="VIDEO",
+                        help="the tracked video (default: the track file's metadata 'video')")
+    parser.add_argument("--prior", default=None, metavar="PRIOR.npz",
+                        help="the prior, cyclic runs only (default: the track file's metadata "
+                             "'prior')")
+    parser.add_argument("--camera", default=None, metavar="CAM.json",
+                        help="camera JSON (default: the track file's metadata 'camera')")
+    parser.add_argument("--skeleton", default=None, metavar="SKELETON.asf",
+                        help="ASF skeleton of the body (default: the track file's metadata "
+                             "'skeleton', else the default adult body)")
     parser.add_argument("--background", default=None, metavar="IMG|median",
                         help="background of the likelihood's background term: required for "
-                             "a run tracked with a background image (an image file or .npy); "
-                             "omitted: as the run's metadata says (none, or the median of "
+                             "a run tracked with a background image (an image file or .npy) "
+                             "(default: as the run's metadata says: none, or the median of "
                              "the video)")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
 
@@ -353,7 +356,7 @@ def run(args: argparse.Namespace) -> int:
     if args.plot:
         check.plot(args.plot)
     print(check.summary())
-    print(f"wrote {args.out}" + (f" and {args.plot}" if args.plot else ""))
+    print(written(args.out, args.plot, args.hdf5))
     if not check.agrees:
         return 1
     kept = check.n_steps - check.burn

@@ -19,12 +19,14 @@ HELP = ("compare a track JSON with a ground-truth JSON: mean 3D marker error (mm
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Declare the options of ``eigenwalk evaluate``."""
-    parser.add_argument("track", metavar="TRACK", help="track JSON from 'eigenwalk track'")
-    parser.add_argument("truth", metavar="TRUTH",
+    parser.add_argument("track", metavar="TRACK.json", help="track JSON from 'eigenwalk track'")
+    parser.add_argument("truth", metavar="TRUTH.json",
                         help="ground-truth JSON with per-frame 'markers' (metres) and "
                              "optionally 'markers_2d' (pixels) and 'angles' (radians)")
-    parser.add_argument("--camera", help="camera JSON, for the 2D error")
-    parser.add_argument("--out", help="also write the metrics (with per-frame series) here")
+    parser.add_argument("--camera", metavar="CAM.json",
+                        help="camera JSON, for the 2D error (default: none, no 2D error)")
+    parser.add_argument("--out", metavar="METRICS.json",
+                        help="also write the metrics (with per-frame series) here")
 
 
 def run(args: argparse.Namespace) -> int:

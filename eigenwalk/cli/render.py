@@ -10,14 +10,18 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import InputError
+from ..io.amc import CMU_FPS
 from ._args import (nonnegative_int, positive_float, positive_int, require_distinct,
-                    require_folders, seed)
+                    require_folders, seed, written)
 
 __all__ = ["NAME", "HELP", "add_arguments", "run", "parse_size"]
 
 NAME = "render"
 HELP = ("render a video of the cylinder body walking (a CMU AMC motion or a sample of a "
         "learned prior) over a background, with a ground-truth JSON")
+
+#: Walking direction of a --prior walk when not given, degrees about the vertical (+x).
+DEFAULT_HEADING = 90.0
 
 
 def parse_size(text: str) -> tuple[int, int]:
@@ -38,54 +42,57 @@ def parse_size(text: str) -> tuple[int, int]:
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Declare the options of ``eigenwalk render``."""
     source = parser.add_mutually_exclusive_group(required=True)
-    source.add_argument("--motion", metavar="FILE.amc",
+    source.add_argument("--motion", metavar="MOTION.amc",
                         help="CMU AMC motion (its subject's ASF is read from the same folder "
-                             "unless --asf is given); root position and rotation drive the walk")
+                             "unless --skeleton is given); root position and rotation drive "
+                             "the walk")
     source.add_argument("--prior", metavar="PRIOR.npz",
                         help="prior from 'eigenwalk learn': one walk is sampled from it and "
                              "moved along --heading at the prior's stride length per cycle")
-    parser.add_argument("--asf", metavar="FILE.asf",
-                        help="skeleton for the body (default: the AMC's subject skeleton with "
-                             "--motion, the default adult body with --prior)")
+    # --asf was this option's first name; scripts still pass it
+    parser.add_argument("--skeleton", "--asf", dest="skeleton", metavar="SKELETON.asf",
+                        help="ASF skeleton for the body; --asf is an alias (default: the "
+                             "AMC's subject skeleton with --motion, the default adult body "
+                             "with --prior)")
     parser.add_argument("--background", metavar="IMG",
                         help="background photograph, scaled to cover the frame and cropped "
                              "(default: a procedural cluttered background)")
     parser.add_argument("--camera", metavar="CAM.json",
-                        help="camera JSON (Camera.save); default: a fixed camera beside the "
-                             "walk that sees all of it")
+                        help="camera JSON (Camera.save) (default: a fixed camera beside the "
+                             "walk that sees all of it)")
     parser.add_argument("--save-camera", metavar="CAM.json",
                         help="also write the camera used to this file")
     parser.add_argument("--fps", type=positive_float, default=None, metavar="HZ",
                         help="frame rate of the --motion capture (frames/s), which an AMC "
-                             "file does not state (not set: 120, CMU's); the video's is it "
-                             "divided by --step")
-    parser.add_argument("--frames", type=positive_int, default=None,
+                             "file does not state; the video's is it divided by --step "
+                             f"(default: {CMU_FPS:g}, CMU's)")
+    parser.add_argument("--frames", type=positive_int, default=None, metavar="N",
                         help="number of video frames, >= 1 (default: the whole motion; 240 "
                              "with --prior)")
-    parser.add_argument("--start", type=nonnegative_int, default=0,
+    parser.add_argument("--start", type=nonnegative_int, default=0, metavar="FRAME",
                         help="first motion frame (row) shown")
-    parser.add_argument("--step", type=positive_int, default=1,
+    parser.add_argument("--step", type=positive_int, default=1, metavar="K",
                         help="motion frames per video frame (4 turns 120 fps capture into "
                              "30 fps video)")
-    parser.add_argument("--size", default=None,
+    parser.add_argument("--size", default=None, metavar="WxH",
                         help="frame size WIDTHxHEIGHT in pixels, both even (video encoders "
                              "round odd sizes down) (default: 640x480, or the size of "
                              "--camera, which it must match)")
-    parser.add_argument("--focal", type=float, default=None,
-                        help="focal length in pixels of the default camera (default 1.25 x "
-                             "width)")
-    parser.add_argument("--heading", type=float, default=None,
+    parser.add_argument("--focal", type=float, default=None, metavar="PIXELS",
+                        help="focal length in pixels of the default camera (default: 1.25 x "
+                             "the width)")
+    parser.add_argument("--heading", type=float, default=None, metavar="DEGREES",
                         help="walking direction with --prior, degrees about the vertical "
-                             "(0 walks towards +z, 90 towards +x, wrapped into 0-360; "
-                             "default 90)")
-    parser.add_argument("--noise", type=float, default=2.0,
+                             "(0 walks towards +z, 90 towards +x, wrapped into 0-360) "
+                             f"(default: {DEFAULT_HEADING:g})")
+    parser.add_argument("--noise", type=float, default=2.0, metavar="SD",
                         help="sensor noise standard deviation, grey levels")
-    parser.add_argument("--blur", type=float, default=0.6,
+    parser.add_argument("--blur", type=float, default=0.6, metavar="SD",
                         help="Gaussian blur standard deviation, pixels (0: none)")
-    parser.add_argument("--shading", type=float, default=0.4,
+    parser.add_argument("--shading", type=float, default=0.4, metavar="W",
                         help="weight in [0, 1] of Lambertian shading (0: flat limbs)")
     parser.add_argument("--colour", action="store_true", help="write colour (RGB) frames")
-    parser.add_argument("--codec", default=None,
+    parser.add_argument("--codec", default=None, metavar="FOURCC",
                         help="video FourCC (default: mp4v for .mp4, MJPG otherwise; FFV1 in "
                              ".avi is lossless)")
     parser.add_argument("--seed", type=seed, default=0, help="random seed")
@@ -107,7 +114,7 @@ def run(args: argparse.Namespace) -> int:
     # --save-camera may name --camera: the same camera is written back
     same = args.save_camera is not None and args.camera is not None and \
         Path(args.save_camera).resolve() == Path(args.camera).resolve()
-    require_distinct(dict(motion=args.motion, prior=args.prior, asf=args.asf,
+    require_distinct(dict(motion=args.motion, prior=args.prior, skeleton=args.skeleton,
                           background=args.background, camera=None if same else args.camera),
                      dict(out=args.out, truth=args.truth, save_camera=args.save_camera))
     size = None if args.size is None else parse_size(args.size)
@@ -128,10 +135,10 @@ def run(args: argparse.Namespace) -> int:
             raise InputError(f"--motion must be a CMU .amc file, got {str(path)!r}")
         if not path.is_file():
             raise InputError(f"--motion file {str(path)!r} does not exist")
-        if args.asf is not None:
+        if args.skeleton is not None:
             from ..io import read_asf
 
-            skeleton = read_asf(args.asf)
+            skeleton = read_asf(args.skeleton)
             motion = read_amc(path, skeleton, **rate)
             body = Body.from_asf(skeleton)
         else:
@@ -139,16 +146,16 @@ def run(args: argparse.Namespace) -> int:
             asf = skeleton_beside(path, match.group(1)) if match else None
             if asf is None or not asf.is_file():
                 raise InputError(f"no skeleton {str(asf) if asf else 'SS.asf'!r} beside "
-                                 f"{str(path)!r}; give --asf")
+                                 f"{str(path)!r}; give --skeleton")
             motion = read_amc(path, **rate)
             body = Body.from_asf(asf)
     else:
         from ..prior import CyclicPrior
 
         prior = CyclicPrior.load(args.prior)
-        body = Body.from_asf(args.asf) if args.asf is not None else Body.default()
+        body = Body.from_asf(args.skeleton) if args.skeleton is not None else Body.default()
         n_frames = (240 if args.frames is None else args.frames) * args.step + args.start
-        heading = 90.0 if args.heading is None else args.heading
+        heading = DEFAULT_HEADING if args.heading is None else args.heading
         motion = walk_from_prior(prior, body, n_frames, rng, heading=np.radians(heading % 360.0))
     if args.camera is not None:
         if args.focal is not None:
@@ -181,5 +188,5 @@ def run(args: argparse.Namespace) -> int:
     # the summary stays with --quiet, which silences the progress bar only (as for learn
     # and track)
     print(f"rendered {n} frames of {camera.size[0]}x{camera.size[1]} in {elapsed:.1f} s "
-          f"({n / elapsed:.0f} frames/s) -> {args.out}, truth {args.truth}")
+          f"({n / elapsed:.0f} frames/s); {written(args.out, args.truth, args.save_camera)}")
     return 0

@@ -13,7 +13,7 @@ from .. import _json
 from .._numbers import positive
 from ..errors import InputError, ParseError
 from ._args import (limb_length_gap, nonnegative_int, positive_int, require_distinct,
-                    require_folders, seed)
+                    require_folders, seed, written)
 
 __all__ = ["NAME", "HELP", "add_arguments", "run", "read_init", "read_background"]
 
@@ -26,35 +26,64 @@ HELP = ("track a walking person in a grey video with the cyclic prior (or the ra
 DEFAULT_N_KEEP = 1000
 DEFAULT_MOVE_SCALE = 0.25
 
+#: What the description adds to HELP: the defaults are the paper's model, which the demo
+#: and docs/tracking.rst improve on.
+SETTINGS = ("The defaults are the paper's likelihood (--anchor 0, no background term); "
+            "the demo tracks with --anchor 0.8 --background median, and the tracking guide "
+            "recommends an anchor of 0.5 to 0.8 with the median background for a static "
+            "camera.")
+
+
+class _BackgroundWeight(argparse.Action):
+    """--background-weight, whose help states LikelihoodParams' default: the tracking
+    package is imported only when the help is shown, since it doubles the start-up time of
+    every command (0.2 to 0.45 s)."""
+
+    @property
+    def help(self) -> str:
+        from ..tracking import LikelihoodParams
+
+        return self._help.format(LikelihoodParams.background_weight)
+
+    @help.setter
+    def help(self, text: str) -> None:
+        self._help = text
+
+    def __call__(self, parser, namespace, values, option_string=None) -> None:
+        setattr(namespace, self.dest, values)
+
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Declare the options of ``eigenwalk track``."""
+    parser.description = f"{HELP}. {SETTINGS}"
     parser.add_argument("video", metavar="VIDEO",
                         help="video file (any format OpenCV reads), or a .npy (T, H, W) / "
                              ".npz ('frames') array of grey frames (levels 0-255)")
-    parser.add_argument("--prior", help="prior .npz from 'eigenwalk learn' (required for "
-                                        "--model cyclic, refused with random-walk)")
-    parser.add_argument("--camera", required=True, help="camera JSON (Camera.save)")
-    parser.add_argument("--init", required=True,
+    parser.add_argument("--prior", metavar="PRIOR.npz",
+                        help="prior from 'eigenwalk learn' (required for --model cyclic, "
+                             "refused with random-walk)")
+    parser.add_argument("--camera", required=True, metavar="CAM.json",
+                        help="camera JSON (Camera.save)")
+    parser.add_argument("--init", required=True, metavar="POSE.json",
                         help="JSON with the pose at frame 0: 'angles' (19, radians, "
                              "CMU_BODY_ANGLES order), 'translation' (3, metres), 'rotation' "
                              "(3, radians); a ground-truth file (per-frame lists) also works, "
                              "its first frame is used")
-    parser.add_argument("--out", required=True, help="output track JSON")
-    parser.add_argument("--particles", type=positive_int, default=1000,
+    parser.add_argument("--out", required=True, metavar="TRACK.json", help="output track JSON")
+    parser.add_argument("--particles", type=positive_int, default=1000, metavar="N",
                         help="number of particles N")
     parser.add_argument("--seed", type=seed, default=0, help="random seed")
     parser.add_argument("--model", choices=("cyclic", "random-walk"), default="cyclic",
                         help="temporal prior")
-    parser.add_argument("--skeleton", help="ASF skeleton for the body (default: the default "
-                                           "adult body)")
-    parser.add_argument("--fps", type=float, default=None,
+    parser.add_argument("--skeleton", metavar="SKELETON.asf",
+                        help="ASF skeleton for the body (default: the default adult body)")
+    parser.add_argument("--fps", type=float, default=None, metavar="HZ",
                         help="video frame rate in frames/s (default: the file's, else that "
                              "of a truth file given to --init, else the prior's, or 30 "
                              "for --model random-walk)")
-    parser.add_argument("--samples", type=positive_int, default=64,
+    parser.add_argument("--samples", type=positive_int, default=64, metavar="N",
                         help="surface samples per limb n_s")
-    parser.add_argument("--anchor", type=float, default=0.0,
+    parser.add_argument("--anchor", type=float, default=0.0, metavar="W",
                         help="weight in [0, 1] of the initial appearance template (0: the "
                              "paper's frame-to-frame likelihood)")
     parser.add_argument("--background", metavar="IMG|median",
@@ -63,26 +92,29 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "(an image file, or a .npy (H, W) array), or 'median' for the "
                              "per-pixel temporal median of the video's frames (of at most 200 "
                              "evenly spaced ones: every frame of a shorter video)")
-    parser.add_argument("--background-weight", type=float, default=None,
-                        help="weight per covered pixel w_b of the background term (default: "
-                             "LikelihoodParams' background_weight)")
+    parser.add_argument("--background-weight", action=_BackgroundWeight, type=float,
+                        default=None, metavar="W",
+                        help="weight per covered pixel w_b of the background term "
+                             "(default: {})")
     parser.add_argument("--moves", type=nonnegative_int, default=0, metavar="K",
                         help="Metropolis moves per frame after the update (resample-move; "
-                             "each costs one more likelihood evaluation; default 0, the "
+                             "each costs one more likelihood evaluation) (default: 0, the "
                              "paper's plain SIR filter)")
-    parser.add_argument("--move-scale", type=float, default=None,
+    parser.add_argument("--move-scale", type=float, default=None, metavar="S",
                         help="proposal standard deviation of the moves in units of the "
-                             "transition noise (default 0.25)")
+                             f"transition noise (default: {DEFAULT_MOVE_SCALE:g})")
     parser.add_argument("--no-root-swing", action="store_true",
-                        help="ignore the root swing of a prior learned with --root-swing "
-                             "(by default the cyclic tracker follows it)")
+                        help="ignore the root swing of a prior learned with --root-swing, "
+                             "which the cyclic tracker otherwise follows")
     parser.add_argument("--keep-particles", type=int, nargs="*", default=(), metavar="FRAME",
-                        help="frame indices whose particle clouds go into the JSON")
-    parser.add_argument("--n-keep", type=positive_int, default=None,
-                        help="particles kept per saved cloud (a random subset; default "
-                             "1000), with --keep-particles")
-    parser.add_argument("--overlay", help="write an AVI with the limbs of the posterior mean "
-                                          "drawn on the video")
+                        help="frame indices whose particle clouds go into the JSON "
+                             "(default: none)")
+    parser.add_argument("--n-keep", type=positive_int, default=None, metavar="N",
+                        help="particles kept per saved cloud (a random subset), with "
+                             f"--keep-particles (default: {DEFAULT_N_KEEP})")
+    parser.add_argument("--overlay", metavar="VIDEO.avi",
+                        help="write an AVI with the limbs of the posterior mean drawn on the "
+                             "video")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
 
 
@@ -351,5 +383,5 @@ def run(args: argparse.Namespace) -> int:
              f"{np.mean(result.ess[1:]):.0f}" if result.n_frames > 1 else
              " (frame 0 only: the initialisation)")
     print(f"tracked {result.n_frames} frames with {args.particles} particles{speed}; "
-          f"wrote {args.out}")
+          f"{written(args.out, args.overlay)}")
     return 0
