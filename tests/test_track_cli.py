@@ -512,8 +512,10 @@ def test_track_of_a_video_shorter_than_its_container_states(files, tmp_path, cap
     cut = tmp_path / "cut.avi"
     data = whole.read_bytes()
     cut.write_bytes(data[: len(data) // 2])
-    with pytest.warns(UserWarning, match="frames decoded of the 48 the container states"):
-        status = main(_track_argv(folder, cut, tmp_path / "t.json", "--keep-particles", "47"))
+    status = main(_track_argv(folder, cut, tmp_path / "t.json", "--keep-particles", "47"))
     assert status != 0
     error = capsys.readouterr().err
+    # the command prints the warning as a line of its own
+    assert "eigenwalk track: warning: " in error
+    assert "frames decoded of the 48 the container states" in error
     assert "--keep-particles [47]" in error and "its container states 48" in error

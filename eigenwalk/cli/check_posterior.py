@@ -46,8 +46,9 @@ MIN_AUTOCORR_TIMES = 10
 NAME = "check-posterior"
 HELP = ("check a tracking run's posterior at one frame against an emcee sample of the exact "
         "filtering density (needs the run's particle sets at K-1 and K); exit status 0 "
-        "when they agree, 1 when not, 4 when they agree but the chain spans fewer than "
-        "10 autocorrelation times")
+        "when they agree, 1 when not (whatever the chain's length: a short one errs "
+        "towards agreement), 4 when they agree but the chain spans fewer than 10 "
+        "autocorrelation times")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
