@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -28,8 +29,23 @@ def walk_files(tmp_path):
     return folder, walks
 
 
-def test_learn_writes_prior_report_and_plots(walk_files, tmp_path, capsys):
+def record_figures(monkeypatch) -> dict:
+    """The figures that the code saves from now on, by file name (filled as it saves)."""
+    from matplotlib.figure import Figure
+
+    saved, save = {}, Figure.savefig
+
+    def record(figure, path, *args, **kwargs):
+        saved[Path(path).name] = figure
+        return save(figure, path, *args, **kwargs)
+
+    monkeypatch.setattr(Figure, "savefig", record)
+    return saved
+
+
+def test_learn_writes_prior_report_and_plots(walk_files, tmp_path, capsys, monkeypatch):
     folder, walks = walk_files
+    saved = record_figures(monkeypatch)
     out = tmp_path / "out" / "prior.npz"
     status = main(["learn", str(folder), "--out", str(out), "--report",
                    str(tmp_path / "report.json"), "--plots", str(tmp_path / "plots"),
@@ -45,6 +61,51 @@ def test_learn_writes_prior_report_and_plots(walk_files, tmp_path, capsys):
     assert pngs == ["alignment.png", "components.png", "explained_variance.png", "snr.png"]
     assert all((tmp_path / "plots" / p).stat().st_size > 5000 for p in pngs)
     assert "learned" in capsys.readouterr().out
+    check_learning_figures(saved, len(walks))
+
+
+def check_learning_figures(saved, n_walks):
+    """What each learning figure tells: which data, how much of it, in which units."""
+    from eigenwalk.learn.plots import FIGURE_ANGLES
+
+    def legend(where):
+        return [t.get_text() for t in where.get_legend().get_texts()]
+
+    snr = saved["snr.png"]
+    assert f"sequence 1 of {n_walks}" in snr.get_suptitle()
+    assert "8 of 19 angles shown" in snr.get_suptitle()
+    assert snr.get_supylabel() == "SNR (signal / noise variance)"
+    *angles, total, every = snr.axes
+    assert [ax.get_ylabel() for ax in angles] == list(FIGURE_ANGLES)
+    assert total.get_xlabel() == every.get_xlabel() == "period (frames)"
+    assert total.get_ylabel() == "sum of all\n19 angles"
+    assert legend(total)[1].startswith("estimated period")
+    assert len(every.lines) == n_walks + 1
+
+    alignment = saved["alignment.png"]
+    assert "8 of 19 angles shown" in alignment.get_suptitle()
+    assert alignment.get_supylabel() == "angle (degrees)"
+    assert [ax.get_ylabel() for ax in alignment.axes] == list(FIGURE_ANGLES)
+    assert legend(alignment.axes[0]) == ["aligned sequences", "periodic reference"]
+    # the knee flexes by some 60 degrees, about 1 in radians
+    knee = alignment.axes[-1].lines[-1].get_ydata()
+    assert np.ptp(knee) > 20
+
+    components = saved["components.png"]
+    assert "4 of 19 angles shown (degrees)" in components.get_suptitle()
+    # the rows in the order of the other figures (the hip came first)
+    rows = [ax.get_ylabel() for ax in components.axes[::3]]
+    assert rows == [f"{n}\n(degrees)" for n in ("lhumerus.rx", "lradius.rx", "lfemur.rx",
+                                                 "ltibia.rx")]
+    assert [t.get_text() for t in components.legends[0].get_texts()] == \
+        ["mean", "mean + 2 sd of the component", "mean - 2 sd of the component"]
+
+    variance = saved["explained_variance.png"]
+    (ax,) = variance.axes
+    assert ax.get_xlabel() == "principal component"
+    variance.canvas.draw()
+    # drawn inside the image, not cut off at its lower edge
+    assert ax.xaxis.label.get_window_extent().y0 >= 0
 
 
 def test_learn_reads_csv_without_metadata_given_fps(walk_files, tmp_path, capsys):
