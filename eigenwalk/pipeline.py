@@ -102,7 +102,12 @@ def _data(rng: np.random.Generator, use_cmu: bool | None, need_training: bool):
     return training, walk, Body.default(), None, source
 
 
-def _plot(path: Path, series: dict[str, np.ndarray], ylabel: str, title: str) -> None:
+#: Legend label of each tracker (the keys are those of the files and metrics).
+_LABELS = {"cyclic": "cyclic prior", "random_walk": "random walk (baseline)"}
+
+
+def _plot(path: Path, series: dict[str, np.ndarray], ylabel: str, title: str, *,
+          log: bool = False) -> None:
     import matplotlib
 
     matplotlib.use("Agg", force=False)
@@ -113,6 +118,8 @@ def _plot(path: Path, series: dict[str, np.ndarray], ylabel: str, title: str) ->
         axes.plot(np.arange(len(values)), values, label=label)
     axes.set_xlabel("frame")
     axes.set_ylabel(ylabel)
+    if log:
+        axes.set_yscale("log")
     axes.set_title(title)
     axes.grid(alpha=0.3)
     axes.legend()
@@ -229,10 +236,12 @@ def run_tracking_demo(out: str | PathLike, *, n_frames: int = 60, n_particles: i
     write_video(out / "overlay.avi", iter_overlay(rendering.frames, transforms,
                                                   body.limb_lengths, body.limb_radii, camera),
                 rendering.fps)
-    _plot(out / "error.png", {name: e.marker_mm for name, e in evaluations.items()},
-          "mean 3D marker error (mm)", f"{source['walk']}, N = {n_particles}")
-    _plot(out / "ess.png", {name: r.ess for name, r in results.items()},
-          "effective sample size", f"N = {n_particles}")
+    title = f"{source['walk']}, N = {n_particles} particles"
+    _plot(out / "error.png", {_LABELS[name]: e.marker_mm for name, e in evaluations.items()},
+          "mean 3D marker error (mm)", title)
+    # log: frame 0's ESS is N, far above the tens of particles that carry the later frames
+    _plot(out / "ess.png", {_LABELS[name]: r.ess for name, r in results.items()},
+          "effective sample size (particles)", title, log=True)
     written += [out / "overlay.avi", out / "error.png", out / "ess.png", out / "metrics.json"]
     seconds["outputs"] = time.perf_counter() - began
 

@@ -16,6 +16,7 @@ from eigenwalk.diagnostics import (AgreementThresholds, FilteringTarget, Posteri
                                    unwrap_around, weighted_ks_statistic, weighted_mean_std)
 from eigenwalk.errors import InputError
 from eigenwalk.filters import LinearGaussianModel
+from test_cli_learn import record_figures
 
 
 class ScalarRandomWalk:
@@ -389,7 +390,7 @@ def test_periodic_dimension_across_the_wrap():
     assert check.agrees, check.summary()
 
 
-def test_plot_and_hdf5_backend(small_case, tmp_path):
+def test_plot_and_hdf5_backend(small_case, tmp_path, monkeypatch):
     h5py = pytest.importorskip("h5py")
     model, prev, prev_w, z, x, w = small_case
     path = tmp_path / "chains.h5"
@@ -411,8 +412,14 @@ def test_plot_and_hdf5_backend(small_case, tmp_path):
     memory = posterior_check(model, prev, prev_w, z, x, w, n_steps=50, rng=3)
     np.testing.assert_array_equal(memory.mcmc_samples, first.mcmc_samples)
     image = tmp_path / "check.png"
+    saved = record_figures(monkeypatch)
     first.plot(image)
     assert image.stat().st_size > 5000
+    (ax,) = [ax for ax in saved["check.png"].axes if ax.get_visible()]
+    assert [t.get_text() for t in ax.get_legend().get_texts()] == \
+        ["MCMC sample", "filter cloud (by weight)"]
+    assert ax.get_ylabel() == "density" and ax.get_xlabel() == "x0"
+    assert "smd: standardized mean difference" in saved["check.png"].get_suptitle()
 
 
 def test_pf_ess_counts_duplicates_of_a_resampled_cloud(small_case):

@@ -6,9 +6,11 @@ import numpy as np
 
 from eigenwalk.pipeline import run_tracking_demo
 from eigenwalk.tracking import TrackResult
+from test_cli_learn import record_figures
 
 
-def test_tracking_demo_writes_everything(tmp_path):
+def test_tracking_demo_writes_everything(tmp_path, monkeypatch):
+    saved = record_figures(monkeypatch)
     metrics = run_tracking_demo(tmp_path, n_frames=8, n_particles=40, size=(96, 72),
                                 use_cmu=False, rng=0, quiet=True)
     for name in ("prior.npz", "video.avi", "truth.json", "camera.json", "track.json",
@@ -22,6 +24,14 @@ def test_tracking_demo_writes_everything(tmp_path):
     track = TrackResult.load(tmp_path / "track.json")
     assert track.n_frames == 8 and np.isfinite(track.markers).all()
     assert np.isfinite(metrics["models"]["cyclic"]["mean_marker_mm"])
+    for name in ("error.png", "ess.png"):
+        (axes,) = saved[name].axes
+        assert metrics["source"]["walk"] in axes.get_title(), name
+        assert [t.get_text() for t in axes.get_legend().get_texts()] == \
+            ["cyclic prior", "random walk (baseline)"], name
+    # frame 0's ESS is N, tens of times the later ones
+    assert saved["ess.png"].axes[0].get_yscale() == "log"
+    assert saved["ess.png"].axes[0].get_ylabel() == "effective sample size (particles)"
 
 
 def test_the_synthetic_demo_walker_is_not_a_training_walker():

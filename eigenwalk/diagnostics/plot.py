@@ -23,7 +23,7 @@ def plot_check(check: PosteriorCheck, path: str | PathLike, max_points: int = 20
     The diagonal shows each dimension's marginal histogram from both sides (MCMC
     sample in blue, the filter's weighted cloud in red, as densities over the same
     bins), titled with the standardized mean difference and KS statistic (in red when
-    the dimension disagrees). Below the diagonal, each pair of dimensions as a scatter
+    the dimension disagrees); the axes are in the state's units. Below the diagonal, each pair of dimensions as a scatter
     of at most ``max_points`` points per side (filter particles drawn by weight).
 
     Parameters
@@ -42,7 +42,7 @@ def plot_check(check: PosteriorCheck, path: str | PathLike, max_points: int = 20
 
     k = len(check.dims)
     size = max(2.0, min(2.2, 14.0 / k))
-    figure = Figure(figsize=(size * k + 0.5, size * k + 0.5))
+    figure = Figure(figsize=(size * k + 0.5, size * k + 1.1))
     FigureCanvasAgg(figure)
     axes = figure.subplots(k, k, squeeze=False)
     # A fixed generator: the picture of a given check is always the same.
@@ -66,10 +66,10 @@ def plot_check(check: PosteriorCheck, path: str | PathLike, max_points: int = 20
                     low, high = low - 0.5, high + 0.5
                 bins = np.linspace(low, high, 41)
                 ax.hist(mcmc[:, row], bins=bins, density=True, histtype="stepfilled",
-                        alpha=0.4, color=_MCMC_COLOUR, label="MCMC")
+                        alpha=0.4, color=_MCMC_COLOUR, label="MCMC sample")
                 ax.hist(check.pf_samples[:, row], bins=bins, weights=check.pf_weights,
                         density=True, histtype="step", lw=1.5, color=_PF_COLOUR,
-                        label="filter")
+                        label="filter cloud (by weight)")
                 ax.set_yticks([])
                 name = check.names[row]
                 ax.set_title(f"{name}: smd {check.smd[row]:.2f}, ks {check.ks[row]:.2f}",
@@ -83,16 +83,27 @@ def plot_check(check: PosteriorCheck, path: str | PathLike, max_points: int = 20
                 ax.set_xlabel(check.names[col], fontsize=8)
             else:
                 ax.set_xticklabels([])
-            if col == 0 and row > 0:
-                ax.set_ylabel(check.names[row], fontsize=8)
+            if col == 0:
+                ax.set_ylabel(check.names[row] if row else "density", fontsize=8)
             elif col > 0:
                 ax.set_yticklabels([])
             ax.tick_params(labelsize=6)
-    axes[0, 0].legend(fontsize=7, loc="upper right")
     reasons = list(check.disagreeing_dims)
     if check.pf_degenerate:
         reasons.append("degenerate cloud")
     verdict = "agrees" if check.agrees else "disagrees: " + ", ".join(reasons)
-    figure.suptitle(f"posterior check ({verdict}; filter ESS {check.pf_ess:.0f})", fontsize=9)
+    # a line per term: a one-dimensional check's figure is 2.7 inches wide
+    figure.suptitle(f"posterior check ({verdict}; filter ESS {check.pf_ess:.0f})\n"
+                    "diagonal: marginal densities\nsmd: standardized mean difference\n"
+                    "ks: Kolmogorov-Smirnov statistic", fontsize=9)
     figure.tight_layout()
+    # after the layout, which leaves a figure legend out: in the empty upper triangle
+    # when there is one, else over the only panel
+    handles = axes[0, 0].get_legend_handles_labels()
+    if k > 1:
+        right = axes[0, -1].get_position()
+        figure.legend(*handles, fontsize=8, loc="upper right",
+                      bbox_to_anchor=(right.x1, right.y1))
+    else:
+        axes[0, 0].legend(*handles, fontsize=7, loc="upper right")
     figure.savefig(path, dpi=dpi)
