@@ -10,7 +10,8 @@ import numpy as np
 
 from .errors import InputError
 
-__all__ = ["real", "positive", "all_numbers", "real_array", "whole", "wrap_into"]
+__all__ = ["real", "positive", "all_numbers", "real_array", "whole", "wrap_into",
+           "float_fields"]
 
 
 def real(value) -> float:
@@ -66,6 +67,25 @@ def real_array(value, name: str) -> np.ndarray:
     if array.dtype.kind not in "fiu":
         raise InputError(f"{name} must hold real numbers, got dtype {array.dtype}")
     return array.astype(np.float64, copy=False)
+
+
+def float_fields(obj, names, owner: str) -> None:
+    """Store the named fields of a frozen dataclass ``obj`` as floats, refusing what is no
+    number (None, text, a bool), so that its checks compare numbers and never raise a
+    TypeError of their own (``None <= 1``); NaN and infinities are left for those checks.
+
+    Raises
+    ------
+    InputError
+        Naming ``owner.name`` and the value.
+    """
+    for name in names:
+        value = getattr(obj, name)
+        number = real(value)
+        if math.isnan(number) and not (isinstance(value, (float, np.floating))
+                                       and math.isnan(value)):
+            raise InputError(f"{owner}.{name} must be a number, got {value!r}")
+        object.__setattr__(obj, name, number)
 
 
 def intensities(image: np.ndarray | Sequence[np.ndarray]) -> bool:

@@ -11,7 +11,7 @@ from eigenwalk.body import Body, Camera
 from eigenwalk.io import CMU_BODY_ANGLES
 from eigenwalk.prior import CyclicPrior
 from eigenwalk.tracking import (CyclicParams, CyclicTracker, LikelihoodParams,
-                                RandomWalkTracker, TrackResult)
+                                RandomWalkParams, RandomWalkTracker, TrackResult)
 
 
 def small_prior(seed=0, T=24, q=3):
@@ -736,3 +736,70 @@ def test_a_dark_uint8_frame_is_tracked(world):
     assert np.isfinite(result.log_likelihood).all()
     with pytest.raises(InputError, match="0-255 scale"):
         tracker.track(frames / 255.0, tracker.initial_state(*pose), quiet=True)
+
+
+@pytest.mark.parametrize("make, message", [
+    # the 5th positional argument is params, not likelihood
+    (lambda prior, body, camera: CyclicTracker(prior, body, camera, 30,
+                                               LikelihoodParams(anchor=0.5), fps=30),
+     "params must be a CyclicParams .or None., got LikelihoodParams"),
+    (lambda prior, body, camera: RandomWalkTracker(body, camera, 30,
+                                                   LikelihoodParams(anchor=0.5)),
+     "params must be a RandomWalkParams .or None., got LikelihoodParams"),
+    (lambda prior, body, camera: CyclicTracker(prior, body, camera, 30,
+                                               params=RandomWalkParams(), fps=30),
+     "params must be a CyclicParams"),
+    (lambda prior, body, camera: CyclicTracker(prior, body, camera, 30, fps=30,
+                                               likelihood={"anchor": 0.5}),
+     "likelihood must be a LikelihoodParams .or None., got dict"),
+    (lambda prior, body, camera: CyclicTracker(prior, body, camera, 30, fps=True),
+     "fps must be a positive number of frames/s, got True"),
+    (lambda prior, body, camera: CyclicTracker(prior, body, camera, 30, fps="30"),
+     "fps must be a positive number of frames/s, got '30'"),
+])
+def test_tracker_settings_of_the_wrong_kind_are_refused_at_once(world, make, message):
+    # an AttributeError came from deep inside, at construction or only at track()
+    body, camera = world
+    with pytest.raises(InputError, match=message):
+        make(small_prior(), body, camera)
+
+
+@pytest.mark.parametrize("make, message", [
+    (lambda: LikelihoodParams(sigma=None), "LikelihoodParams.sigma must be a number, got None"),
+    (lambda: LikelihoodParams(anchor=None), "LikelihoodParams.anchor must be a number"),
+    (lambda: LikelihoodParams(normalise="no"), "normalise must be True or False, got 'no'"),
+    (lambda: CyclicParams(eps=None), "CyclicParams.eps must be a number, got None"),
+    (lambda: CyclicParams(eps="0.1"), "CyclicParams.eps must be a number, got '0.1'"),
+    (lambda: CyclicParams(rotation_std=(1, 2)), "rotation_std must be one number or 3"),
+    (lambda: CyclicParams(translation_std="0.01"), "translation_std must hold real numbers"),
+    (lambda: RandomWalkParams(angle_std=True), "RandomWalkParams.angle_std must be a number"),
+])
+def test_settings_that_are_not_numbers_are_refused_by_name(make, message):
+    # TypeErrors of the checks themselves (None <= 1), or "no" taken as True
+    with pytest.raises(InputError, match=message):
+        make()
+    assert LikelihoodParams(sigma=10).sigma == 10.0 and CyclicParams(eps=1).eps == 1.0
+
+
+def test_track_takes_a_video_reader_and_a_stream(world, tmp_path):
+    from eigenwalk.render import VideoFrames
+    from eigenwalk.tracking.tracker import median_background
+
+    frames = _walk_frames(5)
+    np.save(tmp_path / "v.npy", frames)
+    x0 = _tracker(world).layout.pack([0.0] * 3, 3.0, 0.8, [0, 0.9, 0], [0, 1.5, 0])
+    whole = _tracker(world, background="median", keep_particles=(3,)).track(frames, x0,
+                                                                            quiet=True)
+    for source in (VideoFrames(tmp_path / "v.npy"), [f for f in frames]):
+        again = _tracker(world, background="median", keep_particles=(3,)).track(
+            source, x0, quiet=True)
+        np.testing.assert_array_equal(again.states, whole.states)
+    stream = _tracker(world).track((f for f in frames), x0, quiet=True)
+    np.testing.assert_array_equal(stream.states, _tracker(world).track(frames, x0,
+                                                                       quiet=True).states)
+    with pytest.raises(InputError, match="reads the frames twice"):
+        _tracker(world, background="median").track((f for f in frames), x0)
+    with pytest.raises(InputError, match=r"keep_particles \[7\] are beyond the 5 frames read"):
+        _tracker(world, keep_particles=(7,)).track((f for f in frames), x0, quiet=True)
+    with pytest.raises(InputError, match="pass spaced_frames.stream."):
+        median_background(f for f in frames)

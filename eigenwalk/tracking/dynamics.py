@@ -31,7 +31,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._numbers import positive, whole, wrap_into
+from .._numbers import float_fields, positive, real_array, whole, wrap_into
 from .._random import as_generator
 from ..errors import InputError
 from .state import N_BODY_ANGLES, CyclicLayout, RandomWalkLayout, euler_xyz_matrix
@@ -42,7 +42,11 @@ _LOG_2PI = np.log(2.0 * np.pi)
 
 
 def _vector(name: str, value, size: int) -> np.ndarray:
-    array = np.broadcast_to(np.asarray(value, dtype=np.float64), (size,)).copy()
+    array = real_array(value, name)
+    try:
+        array = np.broadcast_to(array, (size,)).copy()
+    except ValueError:          # a length other than 1 or size
+        raise InputError(f"{name} must be one number or {size}, got {value!r}") from None
     if not np.all(np.isfinite(array)) or np.any(array < 0):
         raise InputError(f"{name} must be finite and >= 0, got {value!r}")
     return array
@@ -128,8 +132,10 @@ class CyclicParams:
 
     def __post_init__(self) -> None:
         _check_rate(self.fps, "CyclicParams.fps")
-        for name in ("eps", "phase_std", "speed_std", "forward_std", "init_coeff_std",
-                     "init_phase_std", "init_speed_std"):
+        scalars = ("eps", "phase_std", "speed_std", "forward_std", "init_coeff_std",
+                   "init_phase_std", "init_speed_std")
+        float_fields(self, scalars, "CyclicParams")
+        for name in scalars:
             value = getattr(self, name)
             if not np.isfinite(value) or value < 0:
                 raise InputError(f"CyclicParams.{name} must be finite and >= 0, got {value!r}")
@@ -451,6 +457,7 @@ class RandomWalkParams:
 
     def __post_init__(self) -> None:
         _check_rate(self.fps, "RandomWalkParams.fps")
+        float_fields(self, ("angle_std", "init_angle_std"), "RandomWalkParams")
         for name in ("angle_std", "init_angle_std"):
             value = getattr(self, name)
             if not np.isfinite(value) or value < 0:

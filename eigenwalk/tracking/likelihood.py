@@ -106,7 +106,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .._numbers import intensities, whole
+from .._numbers import float_fields, intensities, whole
 from .._threads import for_each, n_threads
 from ..errors import InputError
 
@@ -175,6 +175,14 @@ class LikelihoodParams:
     background_outlier: float = 0.01
 
     def __post_init__(self) -> None:
+        float_fields(self, ("sigma", "cos_floor", "occluded_z", "min_visible", "anchor",
+                            "background_weight", "background_sigma", "background_outlier"),
+                     "LikelihoodParams")
+        # used as a truth value: "no" would mean True
+        if not isinstance(self.normalise, (bool, np.bool_)):
+            raise InputError(f"LikelihoodParams.normalise must be True or False, got "
+                             f"{self.normalise!r}")
+        object.__setattr__(self, "normalise", bool(self.normalise))
         if not np.isfinite(self.sigma) or self.sigma <= 0:
             raise InputError(f"LikelihoodParams.sigma must be > 0 grey levels, got {self.sigma!r}")
         if not 0 < self.cos_floor <= 1:
@@ -517,6 +525,8 @@ class LimbMixtureLikelihood:
         self.R = np.asarray(R, dtype=np.float64).reshape(3, 3)
         self.t = np.asarray(t, dtype=np.float64).reshape(3)
         self.size = (int(size[0]), int(size[1]))
+        if params is not None and not isinstance(params, LikelihoodParams):
+            raise InputError(f"params must be a LikelihoodParams, got {type(params).__name__}")
         self.params = LikelihoodParams() if params is None else params
         self.center = -self.R.T @ self.t
         # world -> homogeneous pixels, (3, 4)

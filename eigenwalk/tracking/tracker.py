@@ -225,7 +225,8 @@ from ..learn.swing import ROOT_SWING, compose_swing
 from ..errors import InputError
 from ..filters.resampling import as_resampler
 from ..filters.sir import check_ess_threshold
-from .dynamics import CyclicDynamics, CyclicParams, RandomWalkDynamics, RandomWalkParams
+from .dynamics import (CyclicDynamics, CyclicParams, RandomWalkDynamics, RandomWalkParams,
+                       _check_rate)
 from .likelihood import LikelihoodParams, LimbMixtureLikelihood, check_frame
 from .model import REFERENCES, TrackingModel
 from .result import ParticleSet, TrackResult
@@ -250,6 +251,10 @@ def median_background(frames: Sequence[np.ndarray] | np.ndarray) -> np.ndarray:
     -------
     ndarray, shape (H, W), float64 grey levels
     """
+    if not hasattr(frames, "__len__"):
+        raise InputError("median_background takes an array or a sequence of frames; for a "
+                         "stream (a VideoFrames reader, a generator), pass "
+                         "spaced_frames(stream)")
     if len(frames) < 1:
         raise InputError("frames is empty")
     shapes = {np.shape(frame) for frame in frames}
@@ -319,6 +324,14 @@ def _check_pose(angles, translation, rotation):
     return angles, translation, rotation
 
 
+def _check_type(value, kind: type, name: str) -> None:
+    """Refuse a settings object of another kind (a LikelihoodParams given as the 5th
+    positional argument, ``params``), which would fail later on a missing attribute."""
+    if value is not None and not isinstance(value, kind):
+        raise InputError(f"{name} must be a {kind.__name__} (or None), got "
+                         f"{type(value).__name__}")
+
+
 class _Tracker:
     """Filter loop, per-frame summaries and particle-set recording shared by the trackers."""
 
@@ -335,6 +348,7 @@ class _Tracker:
                  resample: str, ess_threshold: float, keep_particles: Iterable[int],
                  n_keep: int | None, rng, reference: str = "ancestor",
                  background=None, moves: int = 0, move_scale: float = 0.25) -> None:
+        _check_type(likelihood, LikelihoodParams, "likelihood")
         if reference not in REFERENCES:
             raise InputError(f"reference must be one of {REFERENCES}, got {reference!r}")
         self.reference = reference
@@ -588,9 +602,12 @@ class _Tracker:
 
         Parameters
         ----------
-        frames : ndarray, shape (T, H, W), or a sequence of (H, W) frames
-            Grey frames (``Rendering.frames`` or frames read from a video), T >= 1. With
-            ``background="median"`` their per-pixel median is the background image.
+        frames : ndarray, shape (T, H, W), a sequence of (H, W) frames, or an iterable
+            Grey frames (``Rendering.frames``, frames read from a video, or a
+            :class:`~eigenwalk.render.VideoFrames` reader, which a long video needs), T >= 1.
+            With ``background="median"`` their per-pixel median is the background image
+            (of at most :data:`MEDIAN_FRAMES` evenly spaced frames of an iterable, which
+            must then be one that can be read twice, not a one-pass iterator).
         init : array_like, shape (d,)
             The state at frame 0 (from :meth:`initial_state`).
         quiet : bool or None
@@ -605,19 +622,36 @@ class _Tracker:
         InputError
             As :meth:`start`, and for frames of the wrong size or kind.
         """
-        if len(frames) < 1:
+        # the frames' count where they have one (a container's count is checked below)
+        count = len(frames) if hasattr(frames, "__len__") else getattr(frames, "n_frames", None)
+        if count is not None and count < 1:
             raise InputError("frames is empty")
-        beyond = sorted(k for k in self.keep_particles if k >= len(frames))
+        beyond = sorted(k for k in self.keep_particles if count is not None and k >= count)
         if beyond:
-            raise InputError(f"keep_particles {beyond} are beyond the {len(frames)} frames")
+            raise InputError(f"keep_particles {beyond} are beyond the {count} frames")
         background = self.background
         if isinstance(background, str):
-            background = median_background(frames)
-        self._start(init, frames[0], background)
-        for index in progress(range(1, len(frames)), f"tracking ({self.model_name})",
-                              quiet=quiet, unit="frame"):
-            self.step(frames[index])
-        return self.result()
+            if iter(frames) is frames:
+                raise InputError("background='median' reads the frames twice (for the "
+                                 "median, then to track): give an array, a list or a "
+                                 "VideoFrames reader, not a one-pass iterator")
+            background = median_background(
+                frames if hasattr(frames, "__len__") else spaced_frames(frames, count=count))
+        stream = iter(frames)
+        first = next(stream, None)
+        if first is None:
+            raise InputError("frames is empty")
+        self._start(init, first, background)
+        for frame in progress(stream, f"tracking ({self.model_name})",
+                              total=None if count is None else count - 1, quiet=quiet,
+                              unit="frame"):
+            self.step(frame)
+        result = self.result()
+        beyond = sorted(k for k in self.keep_particles if k >= result.n_frames)
+        if beyond:
+            raise InputError(f"keep_particles {beyond} are beyond the {result.n_frames} "
+                             f"frames read")
+        return result
 
 
 class CyclicTracker(_Tracker):
@@ -724,9 +758,8 @@ class CyclicTracker(_Tracker):
                 prior.mean[:, swing], np.zeros((0, prior.n_samples, len(swing))),
                 np.zeros(0), np.zeros(0), ROOT_SWING, fps=prior.fps,
                 mean_period=prior.mean_period)
-        self.fps = float(prior.fps if fps is None else fps)
-        if not np.isfinite(self.fps) or self.fps <= 0:
-            raise InputError(f"fps must be > 0, got {fps!r}")
+        _check_type(params, CyclicParams, "params")
+        self.fps = float(prior.fps) if fps is None else _check_rate(fps, "fps")
         if fps is None:
             # Frames carry no rate. A 30 frames/s video tracked at motion capture's rate
             # moves the gait four times too slowly (422 against 101 mm on a CMU render,
@@ -885,6 +918,7 @@ class RandomWalkTracker(_Tracker):
                  keep_particles: Iterable[int] = (), n_keep: int | None = None,
                  rng=None, reference: str = "ancestor", background=None, moves: int = 0,
                  move_scale: float = 0.25, fps: float | None = None) -> None:
+        _check_type(params, RandomWalkParams, "params")
         params = RandomWalkParams() if params is None else params
         if fps is not None:
             params = params.at_frame_rate(fps)
