@@ -112,7 +112,9 @@ for i, w in enumerate(walks):
     axes[1].plot(alignment.phases(i, w.n_frames), np.degrees(w.angles[:, column]), ".",
                  ms=1)
 grid = np.linspace(0, 1, 200)
-axes[1].plot(grid, np.degrees(alignment.reference(grid)[:, column]), "k-", lw=2)
+axes[1].plot(grid, np.degrees(alignment.reference(grid)[:, column]), "k-", lw=2,
+             label="periodic reference")
+axes[1].legend(fontsize=8)
 axes[0].set_xlabel("frames / period (unaligned)")
 axes[1].set_xlabel("aligned phase")
 axes[0].set_ylabel("lfemur.rx (degrees)")
@@ -141,15 +143,16 @@ for row, name in enumerate(shown):
     for k in range(3):
         ax = axes[row, k]
         delta = 2 * spread[k] * fpca.components_[k, :, a]
-        ax.plot(phase, np.degrees(fpca.mean_[:, a]), "k-")
-        ax.plot(phase, np.degrees(fpca.mean_[:, a] + delta), "r--", lw=1)
-        ax.plot(phase, np.degrees(fpca.mean_[:, a] - delta), "b--", lw=1)
+        ax.plot(phase, np.degrees(fpca.mean_[:, a]), "k-", label="mean")
+        ax.plot(phase, np.degrees(fpca.mean_[:, a] + delta), "r--", lw=1, label="mean + 2 sd")
+        ax.plot(phase, np.degrees(fpca.mean_[:, a] - delta), "b--", lw=1, label="mean - 2 sd")
         if row == 0:
             ax.set_title(f"component {k + 1}: mean +- 2 sd")
         if k == 0:
             ax.set_ylabel(f"{name} (deg)")
 for ax in axes[-1]:
     ax.set_xlabel("phase")
+axes[0, 0].legend(fontsize=7)
 fig.tight_layout()
 fig.savefig("components.png", dpi=70)
 
@@ -205,8 +208,9 @@ for method, values in errors.items():
     print(f"{method:22s} RMS error on the knocked-out values: {rms:.2f} degrees")
 
 # %% [markdown]
-# With all the training walks the filled values are about three times closer to the
-# truth than linear interpolation (in one run here: 2.9 against 9.7 degrees). With the
+# With all the training walks the filled values are about three and a half times closer
+# to the truth than linear interpolation (2.7 against 9.7 degrees when this was written).
+# With the
 # few walks of the small run the model has little to learn from and the two are close:
 # the functional PCA borrows strength from the other cycles, so it needs many of them.
 

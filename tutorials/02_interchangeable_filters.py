@@ -111,8 +111,9 @@ for name, f in [("KalmanFilter", kf), ("UnscentedKalmanFilter", ukf),
 # The particle filter's mean differs from the Kalman filter's by a small fraction of the
 # posterior standard deviation, its variances by a few percent, and its evidence
 # (the sum of the per-step `log_likelihood`, which `pf.log_evidence` also keeps) by a
-# nat or two, less with more particles: the particle filter's estimate of $p(z_{1:T})$ is
-# unbiased, so its logarithm is slightly low on average.
+# fraction of a nat here (0.3 when this was written), less with more particles: the
+# particle filter's estimate of $p(z_{1:T})$ is unbiased, so its logarithm is slightly
+# low on average.
 
 # %%
 exact = results["KalmanFilter"]
@@ -139,6 +140,7 @@ ax[0].legend(fontsize=8)
 ax[1].plot(sd[:, 0], "b-", label="KF posterior sd of x")
 ax[1].plot(np.sqrt(particle["covs"][:, 0, 0]), "r:", label="PF posterior sd of x")
 ax[1].set_xlabel("step")
+ax[1].set_ylabel("posterior standard deviation of x")
 ax[1].legend(fontsize=8)
 fig.tight_layout()
 fig.savefig("interchangeable_filters.png", dpi=80)
@@ -168,8 +170,11 @@ print("filterpy residual      ", theirs.round(3))
 
 # %% [markdown]
 # The evidence estimate is a random variable; its spread over seeds is one way to compare
-# resamplers on a model (smaller is better, the mean is the same for all unbiased
-# schemes).
+# resamplers on a model (smaller is better). The evidence itself is unbiased under every
+# scheme here, not its logarithm: the log of an estimate that varies more is lower on
+# average (by about half its variance), so a scheme that varies more tends to a lower
+# mean log evidence (multinomial, the widest, is lowest here; over a few seeds the
+# others' means lie within their Monte Carlo error of each other).
 
 # %%
 seeds = range(3 if SMALL else 10)

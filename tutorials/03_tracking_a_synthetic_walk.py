@@ -166,9 +166,11 @@ ax[0].plot(baseline.marker_mm, label="random walk")
 ax[0].set_xlabel("frame")
 ax[0].set_ylabel("mean marker error (mm)")
 ax[0].legend()
-ax[1].plot(result.ess)
+ax[1].plot(result.ess, label="cyclic prior")
+ax[1].set_yscale("log")   # frame 0's ESS of N would squash the rest
 ax[1].set_xlabel("frame")
-ax[1].set_ylabel("effective sample size")
+ax[1].set_ylabel("effective sample size (particles)")
+ax[1].legend()
 fig.tight_layout()
 fig.savefig("tracking_errors.png", dpi=80)
 
