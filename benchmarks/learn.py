@@ -36,7 +36,8 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--threads", default="1",
                         help="BLAS threads (default 1; 'keep' leaves the environment alone)")
-    parser.add_argument("--repeat", type=int, default=5, help="runs per timing (best kept)")
+    parser.add_argument("--repeat", type=int, default=5,
+                        help="runs per timing (best kept; default: 5)")
     args = parser.parse_args()
     if args.threads != "keep":
         for name in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):

@@ -44,17 +44,21 @@ def main(argv=None) -> dict:
     from eigenwalk.render import render_walk
     from eigenwalk.tracking import CyclicTracker
 
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--walk", default="35_05")
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0],
+                                     formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+    parser.add_argument("--walk", default="35_05", help="CMU trial SS_TT to render")
     parser.add_argument("--frame", type=int, default=10, help="checked frame K")
     parser.add_argument("--frames", type=int, default=12, help="frames rendered and tracked")
     parser.add_argument("--step", type=int, default=4, help="mocap rows per video frame")
-    parser.add_argument("--particles", type=int, default=1000)
-    parser.add_argument("--n-keep", type=int, default=500)
-    parser.add_argument("--steps", type=int, default=1500)
+    parser.add_argument("--particles", type=int, default=1000, help="tracker particles N")
+    parser.add_argument("--n-keep", type=int, default=500,
+                        help="particles kept of the clouds at K-1 and K")
+    parser.add_argument("--steps", type=int, default=1500, help="emcee steps")
     parser.add_argument("--ancestor", default="4", help="'best', 'mixture' or a count k")
-    parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--out", required=True)
+    parser.add_argument("--seed", type=int, default=0,
+                        help="seed of the render and the tracker; seed + 1 draws the "
+                             "initial pose's noise, as in track_accuracy.py")
+    parser.add_argument("--out", required=True, help="output folder")
     args = parser.parse_args(argv)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -81,7 +85,7 @@ def main(argv=None) -> dict:
     began = time.perf_counter()
     result = tracker.track(rendering.frames,
                            tracker.initial_state(*noisy_pose(rendering.truth,
-                                                             np.random.default_rng(1))),
+                                                             np.random.default_rng(args.seed + 1))),
                            quiet=True)
     track_seconds = time.perf_counter() - began
     # What 'eigenwalk track' records, so that the check rebuilds the same model.

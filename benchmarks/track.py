@@ -107,12 +107,18 @@ def _best_remaps(n_points: int, frame: np.ndarray, rng: np.random.Generator,
 
 def main(argv=None) -> dict:
     """Run the benchmark, print and return the figures."""
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--particles", type=int, default=10_000)
-    parser.add_argument("--samples", type=int, default=64)
-    parser.add_argument("--repeat", type=int, default=3)
-    parser.add_argument("--chunk", type=int, default=None)
-    parser.add_argument("--profile", action="store_true")
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0],
+                                     formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+    parser.add_argument("--particles", type=int, default=10_000, help="particles N")
+    parser.add_argument("--samples", type=int, default=64,
+                        help="surface samples per limb n_s")
+    parser.add_argument("--repeat", type=int, default=3,
+                        help="timed steps (and floor measurements); the fastest is reported")
+    parser.add_argument("--chunk", type=int, default=None,
+                        help="particles per likelihood chunk (None: LikelihoodParams')")
+    parser.add_argument("--profile", action="store_true",
+                        help="also print a cProfile of one step (12 functions of most "
+                             "own time)")
     args = parser.parse_args(argv)
     rng = np.random.default_rng(0)
     body = Body.default()
