@@ -679,7 +679,9 @@ class CyclicTracker(_Tracker):
     ess_threshold : float
         Resample when ESS < ess_threshold * N.
     keep_particles : iterable of int
-        Frame indices whose particle clouds are kept in the result.
+        Frame indices whose particle clouds are kept in the result. :meth:`track`
+        refuses indices beyond its frames; a run by :meth:`start` and :meth:`step` keeps
+        those it reaches (:meth:`result` is a snapshot at any frame).
     n_keep : int, optional
         Keep at most this many particles of each kept cloud (a random subset, drawn from
         a stream spawned from ``rng``, so that keeping clouds leaves the track unchanged).
