@@ -11,7 +11,7 @@ import numpy as np
 from .errors import InputError
 
 __all__ = ["real", "positive", "all_numbers", "real_array", "whole", "wrap_into",
-           "float_fields"]
+           "float_fields", "frame_rate", "instance_of"]
 
 
 def real(value) -> float:
@@ -67,6 +67,34 @@ def real_array(value, name: str) -> np.ndarray:
     if array.dtype.kind not in "fiu":
         raise InputError(f"{name} must hold real numbers, got dtype {array.dtype}")
     return array.astype(np.float64, copy=False)
+
+
+def frame_rate(value, what: str = "fps") -> float:
+    """``value`` as a frame rate: a positive, finite float (frames/s), never a bool.
+
+    Raises
+    ------
+    InputError
+        Naming ``what`` and the value.
+    """
+    if not positive(value):
+        raise InputError(f"{what} must be a positive number of frames/s, got {value!r}")
+    return float(value)
+
+
+def instance_of(value, kind: type, name: str) -> None:
+    """Refuse a settings object of another kind than ``kind`` (None passes: the default),
+    which would otherwise fail later on a missing attribute, far from the call.
+
+    Raises
+    ------
+    InputError
+        Naming ``name``, the kind expected and the kind given.
+    """
+    if value is not None and not isinstance(value, kind):
+        article = "an" if kind.__name__[:1] in "AEIOU" else "a"
+        raise InputError(f"{name} must be {article} {kind.__name__} (or None), got "
+                         f"{type(value).__name__}")
 
 
 def float_fields(obj, names, owner: str) -> None:

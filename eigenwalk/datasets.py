@@ -22,7 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ._numbers import positive, real, whole
+from ._numbers import frame_rate, real, whole
 from ._random import as_generator
 from .errors import InputError
 from .io.cmu import CMU_BODY_ANGLES, CMU_ROOT_COLUMNS
@@ -162,9 +162,7 @@ def _generate(n_subjects: int, n_trials: int, rng, n_frames, period, stride_leng
     for name, value in (("n_subjects", n_subjects), ("n_trials", n_trials)):
         if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
             raise InputError(f"{name} must be a positive integer, got {value!r}")
-    if not positive(fps):
-        raise InputError(f"fps must be a positive number, got {fps!r}")
-    rate = float(fps)
+    rate = frame_rate(fps)
     defaulted = {name: rate if value is None else None for name, value in (
         ("n_frames", n_frames), ("period", period), ("occlusion_run", occlusion_run))}
     if n_frames is None:

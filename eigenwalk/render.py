@@ -28,7 +28,7 @@ import cv2
 import numpy as np
 
 from . import _json
-from ._numbers import all_numbers, intensities, positive, real
+from ._numbers import all_numbers, frame_rate, intensities, positive, real
 from ._progress import progress
 from ._random import as_generator
 from .body import BODY_ANGLES, LIMB_NAMES, MARKER_NAMES, Body, Camera
@@ -822,9 +822,7 @@ def walk_from_prior(prior, body: Body, n_frames: int,
     if missing:
         raise InputError(f"the prior has no angle(s) {', '.join(missing)}; it must model the "
                          f"19 body angles")
-    fps = float(prior.fps if fps is None else fps)
-    if not np.isfinite(fps) or fps <= 0:
-        raise InputError(f"fps must be > 0 frames per second, got {fps!r}")
+    fps = float(prior.fps) if fps is None else frame_rate(fps)
     # mean_period counts frames at the prior's rate; the walk's frames may be fewer.
     period = float(prior.mean_period) * fps / float(prior.fps)
     n_samples = float(prior.n_samples)

@@ -527,3 +527,11 @@ def test_circular_mean_without_a_direction_is_an_error(values, weights):
     if weights is None:
         w = np.append(np.ones(values.size), 1e-3)
     assert circular_mean(nudged, 1.0, w) == pytest.approx(0.3, abs=1e-9)
+
+
+def test_thresholds_take_numpy_numbers_and_refuse_other_kinds():
+    from eigenwalk.diagnostics import AgreementThresholds
+
+    assert AgreementThresholds(max_ks=np.float32(0.25)).max_ks == pytest.approx(0.25)
+    with pytest.raises(InputError, match="AgreementThresholds.max_ks must be a number, got None"):
+        AgreementThresholds(max_ks=None)

@@ -272,6 +272,10 @@ def test_walk_from_prior_at_another_frame_rate_keeps_the_gait_in_seconds():
     neck = walk.column("upperneck.rx")
     np.testing.assert_allclose(neck[25:], neck[:-25], atol=1e-9)
     assert np.abs(neck[12:] - neck[:-12]).max() > 0.1  # not a shorter period
+    # True is an int in Python: it was taken as 1 frame/s
+    for bad in (True, "24", 0.0):
+        with pytest.raises(InputError, match="fps must be a positive number of frames/s"):
+            walk_from_prior(FakePrior(), body, 80, rng=0, fps=bad)
 
 
 def test_a_truncated_video_is_warned_about(tmp_path):

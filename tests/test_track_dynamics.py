@@ -242,3 +242,16 @@ def test_one_second_of_the_converted_prior_spreads_as_one_second_at_30_fps():
                             (x[:, L.speed] * fps / 100).std()]
     # standard errors of a standard deviation from n draws: 1 / sqrt(2 n), about 0.5%
     np.testing.assert_allclose(spread[120], spread[30], rtol=0.03)
+
+
+def test_dynamics_refuse_settings_of_another_kind():
+    # an AttributeError ('dict' object has no attribute 'angle_std') came from inside
+    from eigenwalk.tracking import CyclicParams, RandomWalkParams
+    from eigenwalk.tracking.dynamics import CyclicDynamics, RandomWalkDynamics
+
+    with pytest.raises(InputError, match="params must be a RandomWalkParams .or None., got dict"):
+        RandomWalkDynamics(params={"angle_std": 0.1})
+    with pytest.raises(InputError, match="params must be a CyclicParams .or None., got "
+                                         "RandomWalkParams"):
+        CyclicDynamics(24, [1.0, 0.5], 1.4, params=RandomWalkParams())
+    assert CyclicDynamics(24, [1.0, 0.5], 1.4, params=CyclicParams()).params == CyclicParams()

@@ -22,6 +22,7 @@ from typing import Any
 import numpy as np
 
 from .. import _json
+from .._numbers import float_fields, instance_of
 from .._progress import progress
 from .._random import as_generator
 from ..errors import InputError
@@ -83,7 +84,9 @@ class AgreementThresholds:
     noise_z: float = 2.0
 
     def __post_init__(self) -> None:
-        for name in ("max_abs_smd", "max_ks", "max_std_ratio", "min_pf_ess", "noise_z"):
+        names = ("max_abs_smd", "max_ks", "max_std_ratio", "min_pf_ess", "noise_z")
+        float_fields(self, names, "AgreementThresholds")
+        for name in names:
             value = getattr(self, name)
             if not isinstance(value, (int, float)) or not math.isfinite(value) or value < 0:
                 raise InputError(f"{name} must be a finite number >= 0, got {value!r}")
@@ -564,10 +567,8 @@ def posterior_check(model: Any, prev_particles: np.ndarray, prev_weights: np.nda
             raise InputError(f"dims must be distinct integers in [0, {d}), got {list(dims)}")
     if not (isinstance(jitter, (int, float)) and math.isfinite(jitter) and jitter > 0):
         raise InputError(f"jitter must be a finite number > 0, got {jitter!r}")
+    instance_of(thresholds, AgreementThresholds, "thresholds")
     thresholds = AgreementThresholds() if thresholds is None else thresholds
-    if not isinstance(thresholds, AgreementThresholds):
-        raise InputError("thresholds must be an AgreementThresholds, got "
-                         f"{type(thresholds).__name__}")
     generator = as_generator(rng)
 
     # Periodic coordinates are sampled on the line, in the window centred on the filter's

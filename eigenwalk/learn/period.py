@@ -18,7 +18,7 @@ from typing import NamedTuple
 import numpy as np
 import scipy.sparse as sp
 
-from .._numbers import positive
+from .._numbers import frame_rate
 from ..errors import InputError
 from ..motion import MotionSequence
 
@@ -119,9 +119,7 @@ def default_periods(fps: float) -> range:
     >>> default_periods(120), default_periods(30)
     (range(50, 251), range(13, 63))
     """
-    if not positive(fps):
-        raise InputError(f"fps must be a positive number, got {fps!r}")
-    rate = float(fps)
+    rate = frame_rate(fps)
     low, high = DEFAULT_PERIOD_SECONDS
     # the tolerance keeps 50 / 120 * 120 = 50.000000000000007 a candidate
     first = max(2, math.ceil(low * rate - 1e-9))

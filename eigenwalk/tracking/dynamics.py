@@ -31,7 +31,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._numbers import float_fields, positive, real_array, whole, wrap_into
+from .._numbers import float_fields, frame_rate, instance_of, real_array, whole, wrap_into
 from .._random import as_generator
 from ..errors import InputError
 from .state import N_BODY_ANGLES, CyclicLayout, RandomWalkLayout, euler_xyz_matrix
@@ -131,7 +131,7 @@ class CyclicParams:
     fps: float = 30.0
 
     def __post_init__(self) -> None:
-        _check_rate(self.fps, "CyclicParams.fps")
+        frame_rate(self.fps, "CyclicParams.fps")
         scalars = ("eps", "phase_std", "speed_std", "forward_std", "init_coeff_std",
                    "init_phase_std", "init_speed_std")
         float_fields(self, scalars, "CyclicParams")
@@ -173,7 +173,7 @@ class CyclicParams:
         CyclicParams
             With ``fps`` set to the new rate (this object when it is the same).
         """
-        ratio = self.fps / _check_rate(fps, "fps")
+        ratio = self.fps / frame_rate(fps, "fps")
         if ratio == 1.0:
             return self
         walk = math.sqrt(ratio)
@@ -184,13 +184,6 @@ class CyclicParams:
             rotation_std=tuple(walk * v for v in self.rotation_std),
             forward_std=self.forward_std * walk, init_speed_std=self.init_speed_std * ratio,
             fps=float(fps))
-
-
-def _check_rate(fps, what: str) -> float:
-    """``fps`` as a positive finite float (frames/s)."""
-    if not positive(fps):
-        raise InputError(f"{what} must be a positive number of frames/s, got {fps!r}")
-    return float(fps)
 
 
 def _check_count(n) -> int:
@@ -266,6 +259,7 @@ class CyclicDynamics(_GaussianDynamics):
         self.n_samples = int(n_samples)
         self.coef_std = coef_std
         self.stride_length = float(stride_length)
+        instance_of(params, CyclicParams, "params")
         self.params = CyclicParams() if params is None else params
         self.layout = CyclicLayout(coef_std.shape[0])
         p = self.params
@@ -456,7 +450,7 @@ class RandomWalkParams:
     fps: float = 30.0
 
     def __post_init__(self) -> None:
-        _check_rate(self.fps, "RandomWalkParams.fps")
+        frame_rate(self.fps, "RandomWalkParams.fps")
         float_fields(self, ("angle_std", "init_angle_std"), "RandomWalkParams")
         for name in ("angle_std", "init_angle_std"):
             value = getattr(self, name)
@@ -472,7 +466,7 @@ class RandomWalkParams:
         """The same random walks for a video at ``fps`` frames/s: each standard deviation
         per frame scales by sqrt(self.fps / fps), so that its variance per second is kept;
         the initial spreads keep their values (see :meth:`CyclicParams.at_frame_rate`)."""
-        ratio = self.fps / _check_rate(fps, "fps")
+        ratio = self.fps / frame_rate(fps, "fps")
         if ratio == 1.0:
             return self
         walk = math.sqrt(ratio)
@@ -491,6 +485,7 @@ class RandomWalkDynamics(_GaussianDynamics):
     """
 
     def __init__(self, params: RandomWalkParams | None = None) -> None:
+        instance_of(params, RandomWalkParams, "params")
         self.params = RandomWalkParams() if params is None else params
         self.layout = RandomWalkLayout()
         p = self.params

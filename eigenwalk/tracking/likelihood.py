@@ -106,7 +106,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .._numbers import float_fields, intensities, whole
+from .._numbers import float_fields, instance_of, intensities, whole
 from .._threads import for_each, n_threads
 from ..errors import InputError
 
@@ -525,8 +525,7 @@ class LimbMixtureLikelihood:
         self.R = np.asarray(R, dtype=np.float64).reshape(3, 3)
         self.t = np.asarray(t, dtype=np.float64).reshape(3)
         self.size = (int(size[0]), int(size[1]))
-        if params is not None and not isinstance(params, LikelihoodParams):
-            raise InputError(f"params must be a LikelihoodParams, got {type(params).__name__}")
+        instance_of(params, LikelihoodParams, "params")
         self.params = LikelihoodParams() if params is None else params
         self.center = -self.R.T @ self.t
         # world -> homogeneous pixels, (3, 4)

@@ -217,7 +217,7 @@ from collections.abc import Iterable, Sequence
 import numpy as np
 
 from .. import _json
-from .._numbers import positive, real, whole, wrap_into
+from .._numbers import frame_rate, instance_of, positive, real, whole, wrap_into
 from .._progress import progress
 from .._random import as_generator, spawn
 from ..body.rotations import euler_matrix, xyz_angles
@@ -225,8 +225,7 @@ from ..learn.swing import ROOT_SWING, compose_swing
 from ..errors import InputError
 from ..filters.resampling import as_resampler
 from ..filters.sir import check_ess_threshold
-from .dynamics import (CyclicDynamics, CyclicParams, RandomWalkDynamics, RandomWalkParams,
-                       _check_rate)
+from .dynamics import CyclicDynamics, CyclicParams, RandomWalkDynamics, RandomWalkParams
 from .likelihood import LikelihoodParams, LimbMixtureLikelihood, check_frame
 from .model import REFERENCES, TrackingModel
 from .result import ParticleSet, TrackResult
@@ -324,14 +323,6 @@ def _check_pose(angles, translation, rotation):
     return angles, translation, rotation
 
 
-def _check_type(value, kind: type, name: str) -> None:
-    """Refuse a settings object of another kind (a LikelihoodParams given as the 5th
-    positional argument, ``params``), which would fail later on a missing attribute."""
-    if value is not None and not isinstance(value, kind):
-        raise InputError(f"{name} must be a {kind.__name__} (or None), got "
-                         f"{type(value).__name__}")
-
-
 class _Tracker:
     """Filter loop, per-frame summaries and particle-set recording shared by the trackers."""
 
@@ -348,7 +339,7 @@ class _Tracker:
                  resample: str, ess_threshold: float, keep_particles: Iterable[int],
                  n_keep: int | None, rng, reference: str = "ancestor",
                  background=None, moves: int = 0, move_scale: float = 0.25) -> None:
-        _check_type(likelihood, LikelihoodParams, "likelihood")
+        instance_of(likelihood, LikelihoodParams, "likelihood")
         if reference not in REFERENCES:
             raise InputError(f"reference must be one of {REFERENCES}, got {reference!r}")
         self.reference = reference
@@ -596,7 +587,7 @@ class _Tracker:
                            model=self.model_name, n_particles=self.n_particles,
                            particle_sets=dict(self._sets), metadata=metadata)
 
-    def track(self, frames: Sequence[np.ndarray] | np.ndarray, init, *,
+    def track(self, frames: Iterable[np.ndarray], init, *,
               quiet: bool | None = None) -> TrackResult:
         """Track a whole sequence.
 
@@ -760,8 +751,8 @@ class CyclicTracker(_Tracker):
                 prior.mean[:, swing], np.zeros((0, prior.n_samples, len(swing))),
                 np.zeros(0), np.zeros(0), ROOT_SWING, fps=prior.fps,
                 mean_period=prior.mean_period)
-        _check_type(params, CyclicParams, "params")
-        self.fps = float(prior.fps) if fps is None else _check_rate(fps, "fps")
+        instance_of(params, CyclicParams, "params")
+        self.fps = float(prior.fps) if fps is None else frame_rate(fps)
         if fps is None:
             # Frames carry no rate. A 30 frames/s video tracked at motion capture's rate
             # moves the gait four times too slowly (422 against 101 mm on a CMU render,
@@ -920,7 +911,7 @@ class RandomWalkTracker(_Tracker):
                  keep_particles: Iterable[int] = (), n_keep: int | None = None,
                  rng=None, reference: str = "ancestor", background=None, moves: int = 0,
                  move_scale: float = 0.25, fps: float | None = None) -> None:
-        _check_type(params, RandomWalkParams, "params")
+        instance_of(params, RandomWalkParams, "params")
         params = RandomWalkParams() if params is None else params
         if fps is not None:
             params = params.at_frame_rate(fps)
