@@ -11,9 +11,10 @@ from typing import Any
 import numpy as np
 
 from ._files import read_text
+from ._numbers import all_numbers
 from .errors import ParseError
 
-__all__ = ["loads", "read", "nulls", "dumps", "check_version"]
+__all__ = ["loads", "read", "nulls", "dumps", "check_version", "number_array"]
 
 
 def _no_constant(name: str) -> Any:
@@ -70,6 +71,41 @@ def dumps(value: Any, **kwargs: Any) -> str:
         For a value JSON cannot hold (as ``json.dumps``).
     """
     return json.dumps(nulls(value), allow_nan=False, **kwargs)
+
+
+def number_array(value: Any, what: str, path: Path | str | None, *,
+                 nulls: bool = False) -> np.ndarray:
+    """A JSON number or nested lists of numbers, as read from a file, as a float64 array.
+
+    Text and booleans, which numpy would parse or take as 1, are refused, as is null
+    unless ``nulls`` (then it is NaN, an unknown value). The caller checks the shape.
+
+    Parameters
+    ----------
+    value
+        The parsed JSON value.
+    what : str
+        Names the value in errors, e.g. ``"field 'K'"``.
+    path
+        The file, for the error.
+    nulls : bool
+        Whether null stands for an unknown value.
+
+    Raises
+    ------
+    ParseError
+        Naming ``what``: for values that are not numbers, a number too large for a float
+        and rows of unequal lengths.
+    """
+    if not all_numbers(value, nulls=nulls):
+        raise ParseError(f"{what} must be numbers" + (" (or null for an unknown value)"
+                                                      if nulls else ""), path)
+    try:
+        return np.array(value, dtype=np.float64)
+    except OverflowError:       # an integer beyond float range
+        raise ParseError(f"{what} holds a number too large for a float", path) from None
+    except ValueError:          # ragged lists
+        raise ParseError(f"{what} has rows of unequal lengths", path) from None
 
 
 def check_version(header: dict, supported: int, path: Path | str | None,

@@ -28,7 +28,7 @@ import cv2
 import numpy as np
 
 from . import _json
-from ._numbers import all_numbers, frame_rate, intensities, positive, real
+from ._numbers import frame_rate, intensities, positive, real
 from ._progress import progress
 from ._random import as_generator
 from .body import BODY_ANGLES, LIMB_NAMES, MARKER_NAMES, Body, Camera
@@ -1370,18 +1370,7 @@ def read_truth(path: str | os.PathLike) -> tuple[Truth, Camera, dict]:
         counts = key == "frame_numbers"
         # null is an unknown value (a marker behind the camera has no pixel), written as
         # such; a frame number is never unknown
-        if not all_numbers(data[key], nulls=not counts):
-            raise ParseError(f"field {key!r} must be numbers"
-                             + ("" if counts else " (or null for an unknown value)"),
-                             path=path)
-        try:
-            value = np.array(data[key], dtype=np.float64)
-        except OverflowError:
-            raise ParseError(f"field {key!r} holds a number too large for a float",
-                             path=path) from None
-        except ValueError:      # ragged lists
-            raise ParseError(f"field {key!r} must be a table of numbers of shape "
-                             f"(n_frames,) + {shape}", path=path) from None
+        value = _json.number_array(data[key], f"field {key!r}", path, nulls=not counts)
         n = len(value) if n is None else n
         if value.shape != (n,) + shape:
             raise ParseError(f"field {key!r} has shape {value.shape}, expected "

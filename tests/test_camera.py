@@ -99,7 +99,7 @@ def test_camera_json_version_is_the_integer(tmp_path, version):
     ("size", "[true, true]", "'size' must be numbers"),
     ("K", '[["800", 0, 320], [0, 800, 240], [0, 0, 1]]', "'K' must be numbers"),
     ("t", "[0, 0, null]", "'t' must be numbers"),
-    ("R", "[[1, 0], [0, 1, 0], [0, 0, 1]]", "'R' must have shape"),
+    ("R", "[[1, 0], [0, 1, 0], [0, 0, 1]]", "'R' has rows of unequal lengths"),
 ])
 def test_camera_json_values_must_be_numbers(tmp_path, field, value, message):
     # numpy would read text as numbers, true as 1 and null as NaN; inf once crashed int().

@@ -445,7 +445,7 @@ def _set(key, *index_and_value):
     (_set("visibility", 0, 0, 7.0), "'visibility' must hold fractions in .0, 1."),
     (_set("n_frames", 999), "'n_frames' is 999 but the arrays hold 2 frames"),
     (_set("limb_names", 5), "limb_names 5 differ"),          # a raw TypeError before
-    (_set("angles", [[0.0] * 19, [0.0] * 3]), "field 'angles' must be a table"),
+    (_set("angles", [[0.0] * 19, [0.0] * 3]), "field 'angles' has rows of unequal lengths"),
 ])
 def test_truth_values_are_checked(tmp_path, edit, message):
     with pytest.raises(ParseError, match=f"t.json: .*{message}"):

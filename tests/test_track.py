@@ -505,12 +505,12 @@ def test_results_with_numpy_scalar_settings_save(world, tmp_path):
     (lambda d: d["particle_sets"][0]["particles"][0].__setitem__(0, float("nan")),
      "states must be finite"),
     # numpy parsed "1.5" and took true as 1
-    (lambda d: d["angles"][0].__setitem__(0, "1.5"), "'angles' is not a numeric array"),
-    (lambda d: d["ess"].__setitem__(0, True), "'ess' is not a numeric array"),
+    (lambda d: d["angles"][0].__setitem__(0, "1.5"), "'angles' must be numbers .or null"),
+    (lambda d: d["ess"].__setitem__(0, True), "'ess' must be numbers .or null"),
     (lambda d: d["particle_sets"][0]["particles"][0].__setitem__(0, "0.5"),
-     "frame 1: field 'particles' is not a numeric array"),
+     "frame 1: field 'particles' must be numbers"),
     (lambda d: d["particle_sets"][0]["x_prev"][0].__setitem__(0, False),
-     "frame 1: field 'x_prev' is not a numeric array"),
+     "frame 1: field 'x_prev' must be numbers"),
     (lambda d: d["particle_sets"][0].pop("x_prev"), "frame 1 lacks 'x_prev'"),
     (lambda d: d["ess"].__setitem__(0, 10**400), "'ess' holds a number too large"),
 ])

@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 
 from .. import _json
-from .._numbers import all_numbers, whole
+from .._numbers import whole
 from ..errors import InputError, ParseError
 
 __all__ = ["Camera", "CAMERA_FORMAT", "CAMERA_FORMAT_VERSION"]
@@ -222,14 +222,7 @@ class Camera:
                        f"holds {', '.join(cls._FIELDS)} only (a pinhole: no lens distortion)")
         arrays = {}
         for key, shape in (("K", (3, 3)), ("R", (3, 3)), ("t", (3,)), ("size", (2,))):
-            if not all_numbers(data[key]):
-                raise fail(f"field {key!r} must be numbers, got {data[key]!r}")
-            try:
-                value = np.array(data[key], dtype=np.float64)
-            except OverflowError:   # an integer beyond float range
-                raise fail(f"field {key!r} holds a number too large for a float") from None
-            except ValueError:      # ragged lists
-                raise fail(f"field {key!r} must have shape {shape}, got {data[key]!r}") from None
+            value = _json.number_array(data[key], f"field {key!r}", source)
             if value.shape != shape:
                 raise fail(f"field {key!r} must have shape {shape}, got {value.shape}")
             arrays[key] = value

@@ -9,7 +9,6 @@ from pathlib import Path
 import numpy as np
 
 from .. import _json
-from .._numbers import all_numbers
 from ..errors import InputError, ParseError
 
 __all__ = ["TrackResult", "ParticleSet", "FORMAT_VERSION"]
@@ -66,20 +65,6 @@ def _check_encodable(key: str, values: np.ndarray, path: Path) -> None:
         raise InputError(f"{path}: field {key!r} holds {values[lost][0]}, which a track file "
                          f"cannot hold (JSON has no such number; null there is "
                          f"{'-inf' if key in _LOG_FIELDS else 'NaN'})")
-
-
-def _numeric(values, what: str, path: Path) -> np.ndarray:
-    """A JSON array of numbers (null: NaN) as floats; text and booleans, which numpy would
-    parse or take as 1, are refused."""
-    if not all_numbers(values, nulls=True):
-        raise ParseError(f"{what} is not a numeric array (numbers, or null)", path)
-    try:
-        return np.array(values, dtype=np.float64)
-    except OverflowError:
-        raise ParseError(f"{what} holds a number too large for a float", path) from None
-    except ValueError:          # ragged lists
-        raise ParseError(f"{what} is not a numeric array (rows of unequal lengths)",
-                         path) from None
 
 
 def _log_values(values):
@@ -198,7 +183,7 @@ class TrackResult:
             if key not in data:
                 raise ParseError(f"missing field {key!r}", path)
             values = _log_values(data[key]) if key in _LOG_FIELDS else data[key]
-            arrays[key] = _numeric(values, f"field {key!r}", path)
+            arrays[key] = _json.number_array(values, f"field {key!r}", path, nulls=True)
             if arrays[key].ndim != ndim:
                 raise ParseError(f"field {key!r} has {arrays[key].ndim} dimensions, expected "
                                  f"{ndim}", path)
@@ -246,10 +231,11 @@ class TrackResult:
                 raise ParseError(f"the particle set of frame {frame} lacks "
                                  f"{', '.join(map(repr, missing))}", path)
             what = f"the particle set of frame {frame}: field"
-            item = ParticleSet(frame, _numeric(entry["particles"], f"{what} 'particles'", path),
-                               _numeric(_log_values(entry["log_weights"]),
-                                        f"{what} 'log_weights'", path),
-                               _numeric(entry["x_prev"], f"{what} 'x_prev'", path))
+            numbers = {key: _json.number_array(_log_values(entry[key]) if key in _LOG_FIELDS
+                                               else entry[key], f"{what} {key!r}", path)
+                       for key in ("particles", "log_weights", "x_prev")}
+            item = ParticleSet(frame, numbers["particles"], numbers["log_weights"],
+                               numbers["x_prev"])
             _check_particle_set(item, len(names), n_particles, path)
             sets[frame] = item
         return cls(**arrays, state_names=tuple(names), model=model, n_particles=n_particles,
