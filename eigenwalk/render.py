@@ -45,9 +45,9 @@ __all__ = ["Renderer", "RenderedFrame", "Rendering", "Truth", "render_walk", "wa
            "MOST_FPS"]
 
 TRUTH_FORMAT = "eigenwalk-truth"
-#: Suffixes that are not videos (frame arrays, which ``read_video`` reads but OpenCV's
-#: writers do not write, and files of other kinds): refused as the output of a render or
-#: a track, and, but for the arrays, by ``read_video``.
+#: Suffixes that are not videos (frame arrays, which ``read_video`` reads, and files of
+#: other kinds): refused, but for the arrays, by ``read_video``. Outputs take
+#: :data:`VIDEO_SUFFIXES` only.
 NOT_VIDEO_SUFFIXES = ("", ".npy", ".npz", ".json", ".txt", ".csv", ".png", ".jpg", ".jpeg")
 #: Suffixes of the video containers :func:`write_video` writes. Any other is refused: for
 #: an image suffix (.gif, .bmp, .tif, .webp, ...) OpenCV opens an image-sequence writer
@@ -1171,7 +1171,9 @@ def _file_stamp(path: Path) -> tuple[int, int, int]:
 
 
 def iter_video(path: str | os.PathLike, colour: bool = False) -> Iterator[np.ndarray]:
-    """The frames of :func:`read_video`, one at a time (see :class:`VideoFrames`).
+    """The frames of :func:`read_video`, one at a time, in one pass (a
+    :class:`VideoFrames` reader takes several: the track command's median, track and
+    overlay).
 
     Parameters
     ----------

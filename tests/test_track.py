@@ -801,5 +801,6 @@ def test_track_takes_a_video_reader_and_a_stream(world, tmp_path):
         _tracker(world, background="median").track((f for f in frames), x0)
     with pytest.raises(InputError, match=r"keep_particles \[7\] are beyond the 5 frames read"):
         _tracker(world, keep_particles=(7,)).track((f for f in frames), x0, quiet=True)
-    with pytest.raises(InputError, match="pass spaced_frames.stream."):
-        median_background(f for f in frames)
+    # a stream's median is that of its spaced frames (all of them, up to 200)
+    np.testing.assert_array_equal(median_background(f for f in frames),
+                                  median_background(frames))

@@ -327,9 +327,9 @@ def run(args: argparse.Namespace) -> int:
     likelihood = LikelihoodParams(anchor=args.anchor, **extra)
     background = read_background(args.background, camera.size)
     if isinstance(background, str):
-        from ..tracking.tracker import median_background, spaced_frames
+        from ..tracking import median_background
 
-        background = median_background(spaced_frames(video, count=video.n_frames))
+        background = median_background(video)
     keep = tuple(args.keep_particles)
     common = dict(n_particles=args.particles, likelihood=likelihood, n_samples=args.samples,
                   keep_particles=keep, n_keep=args.n_keep or DEFAULT_N_KEEP, rng=args.seed,

@@ -23,8 +23,9 @@ def plot_check(check: PosteriorCheck, path: str | PathLike, max_points: int = 20
     The diagonal shows each dimension's marginal histogram from both sides (MCMC
     sample in blue, the filter's weighted cloud in red, as densities over the same
     bins), titled with the standardized mean difference and KS statistic (in red when
-    the dimension disagrees); the axes are in the state's units. Below the diagonal, each pair of dimensions as a scatter
-    of at most ``max_points`` points per side (filter particles drawn by weight).
+    the dimension disagrees); the axes are in the state's units. Below the diagonal,
+    each pair of dimensions as a scatter of at most ``max_points`` points per side
+    (filter particles drawn by weight).
 
     Parameters
     ----------

@@ -17,12 +17,15 @@ from .likelihood import LikelihoodParams, LimbMixtureLikelihood
 from .model import TrackingModel
 from .result import ParticleSet, TrackResult
 from .state import CyclicLayout, RandomWalkLayout
-from .tracker import CyclicTracker, RandomWalkTracker, median_background
+from .tracker import (MEDIAN_FRAMES, CyclicTracker, RandomWalkTracker, median_background,
+                      spaced_frames)
 
 __all__ = [
     "CyclicTracker",
     "RandomWalkTracker",
     "median_background",
+    "spaced_frames",
+    "MEDIAN_FRAMES",
     "TrackResult",
     "ParticleSet",
     "TrackingModel",

@@ -86,8 +86,8 @@ def iter_overlay(frames: np.ndarray | Iterable[np.ndarray], transforms: np.ndarr
     Parameters
     ----------
     frames : ndarray, shape (T, H, W), or an iterable of T (H, W) frames
-        An iterable (e.g. :func:`eigenwalk.render.iter_video`) is read as the frames are
-        drawn, each checked as it is taken.
+        An iterable (e.g. a :class:`eigenwalk.render.VideoFrames` reader) is read as the
+        frames are drawn, each checked as it is taken.
     transforms, lengths, radii, camera, colour
         As :func:`draw_overlay`.
 

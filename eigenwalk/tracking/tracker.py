@@ -212,7 +212,7 @@ from __future__ import annotations
 import numbers
 import time
 import warnings
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable
 
 import numpy as np
 
@@ -238,22 +238,24 @@ __all__ = ["CyclicTracker", "RandomWalkTracker", "median_background", "spaced_fr
 MEDIAN = "median"
 
 
-def median_background(frames: Sequence[np.ndarray] | np.ndarray) -> np.ndarray:
+def median_background(frames: Iterable[np.ndarray]) -> np.ndarray:
     """The per-pixel temporal median of grey frames, a background estimate for a static
     camera (the walker covers each pixel in less than half of the frames).
 
     Parameters
     ----------
-    frames : ndarray, shape (T, H, W), or a sequence of (H, W) frames
+    frames : ndarray, shape (T, H, W), a sequence of (H, W) frames, or a stream
+        A stream without ``len`` (a :class:`~eigenwalk.render.VideoFrames` reader, a
+        generator) gives the median of at most :data:`MEDIAN_FRAMES` of its frames,
+        evenly spaced (:func:`spaced_frames`).
 
     Returns
     -------
     ndarray, shape (H, W), float64 grey levels
     """
     if not hasattr(frames, "__len__"):
-        raise InputError("median_background takes an array or a sequence of frames; for a "
-                         "stream (a VideoFrames reader, a generator), pass "
-                         "spaced_frames(stream)")
+        # a stream (a VideoFrames reader, a generator) may be too long for memory
+        frames = spaced_frames(frames, count=getattr(frames, "n_frames", None))
     if len(frames) < 1:
         raise InputError("frames is empty")
     shapes = {np.shape(frame) for frame in frames}
@@ -626,8 +628,7 @@ class _Tracker:
                 raise InputError("background='median' reads the frames twice (for the "
                                  "median, then to track): give an array, a list or a "
                                  "VideoFrames reader, not a one-pass iterator")
-            background = median_background(
-                frames if hasattr(frames, "__len__") else spaced_frames(frames, count=count))
+            background = median_background(frames)
         stream = iter(frames)
         first = next(stream, None)
         if first is None:
