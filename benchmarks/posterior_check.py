@@ -37,6 +37,7 @@ def main(argv=None) -> dict:
     from track_accuracy import (BACKGROUND, CMU, SAME_PERSON, TRAINING_SUBJECTS, noisy_pose,
                                 side_camera)
 
+    from eigenwalk import _json
     from eigenwalk.body import Body
     from eigenwalk.cli import main as cli
     from eigenwalk.io import read_amc, read_cmu_walks
@@ -108,7 +109,7 @@ def main(argv=None) -> dict:
                "chain_too_short": check["chain_too_short"],
                "max_ks": max(check["ks"]), "max_abs_smd": max(abs(v) for v in check["smd"]),
                "ess_track": result.ess.tolist()}
-    (out / "figures.json").write_text(json.dumps(figures, indent=1))
+    (out / "figures.json").write_text(_json.dumps(figures, indent=1))   # strict: no NaN
     print(json.dumps({k: v for k, v in figures.items() if k != "ess_track"}, indent=1))
     return figures
 

@@ -42,6 +42,7 @@ from pathlib import Path
 
 import numpy as np
 
+from eigenwalk import _json
 from eigenwalk.body import Body
 from eigenwalk.datasets import CMU_EVALUATION_SUBJECTS, CMU_TRAINING_SUBJECTS, find_cmu
 from eigenwalk.evaluate import evaluate
@@ -199,7 +200,7 @@ def main(argv=None) -> dict:
               f"{run['mean_marker_mm']:.1f} mm, drift {run['drift_ratio']:.2f}, 2D "
               f"{run['mean_marker_px']:.1f} px, angles {run['mean_angle_rms_deg']:.1f} deg, "
               f"{run['frames_per_second']:.2f} frames/s, ESS {run['mean_ess']:.0f}", flush=True)
-        (out / "metrics.json").write_text(json.dumps(metrics, indent=1))
+        (out / "metrics.json").write_text(_json.dumps(metrics, indent=1))   # strict: no NaN
     plot_metrics(metrics, out)
     return metrics
 

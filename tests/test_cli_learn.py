@@ -60,7 +60,11 @@ def test_learn_writes_prior_report_and_plots(walk_files, tmp_path, capsys, monke
     pngs = sorted(p.name for p in (tmp_path / "plots").iterdir())
     assert pngs == ["alignment.png", "components.png", "explained_variance.png", "snr.png"]
     assert all((tmp_path / "plots" / p).stat().st_size > 5000 for p in pngs)
-    assert "learned" in capsys.readouterr().out
+    out_text = capsys.readouterr().out
+    assert "learned" in out_text
+    # the last line names every file written
+    assert out_text.rstrip().endswith(f"wrote {tmp_path / 'report.json'} and the plots in "
+                                      f"{tmp_path / 'plots'}")
     check_learning_figures(saved, len(walks))
 
 

@@ -101,7 +101,7 @@ def test_track_refuses_bad_options_before_tracking(files, capsys, change, messag
     assert status == 2 and message in capsys.readouterr().err
 
 
-def test_evaluate_writes_strict_json_for_frames_without_truth(files, tmp_path):
+def test_evaluate_writes_strict_json_for_frames_without_truth(files, tmp_path, capsys):
     folder, rendering = files
     out = tmp_path / "track.json"
     assert main(["track", str(folder / "video.npy"), "--prior", str(folder / "prior.npz"),
@@ -110,8 +110,10 @@ def test_evaluate_writes_strict_json_for_frames_without_truth(files, tmp_path):
     truth = json.loads((folder / "truth.json").read_text())
     truth["markers"][3] = [[None] * 3] * 15          # a frame whose markers are unknown
     (tmp_path / "truth.json").write_text(json.dumps(truth))
+    capsys.readouterr()
     assert main(["evaluate", str(out), str(tmp_path / "truth.json"), "--out",
                  str(tmp_path / "m.json")]) == 0
+    assert capsys.readouterr().out.rstrip().endswith(f"wrote {tmp_path / 'm.json'}")
     text = (tmp_path / "m.json").read_text()
     assert "NaN" not in text
     assert json.loads(text)["per_frame"]["marker_mm"][3] is None

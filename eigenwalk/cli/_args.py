@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import sys
 import math
 from pathlib import Path
 
@@ -101,6 +102,12 @@ def require_distinct(inputs: dict[str, str | None], outputs: dict[str, str | Non
                 raise InputError(f"--{option.replace('_', '-')} {str(path)!r} is also "
                                  f"{seen[key]}; give another file name")
             seen.setdefault(key, name)
+
+
+def note(command: str, text: str) -> None:
+    """Print a note of ``eigenwalk COMMAND`` to stderr, in the form of its warnings and
+    errors (``eigenwalk COMMAND: note: ...``)."""
+    print(f"eigenwalk {command}: note: {text}", file=sys.stderr)
 
 
 def written(*paths: str | None) -> str:

@@ -3,12 +3,11 @@
 from __future__ import annotations
 
 import argparse
-import sys
 from pathlib import Path
 
 import numpy as np
 
-from ._args import limb_length_gap, require_distinct, require_folders
+from ._args import limb_length_gap, note, require_distinct, require_folders, written
 
 __all__ = ["NAME", "HELP", "add_arguments", "run"]
 
@@ -68,8 +67,8 @@ def run(args: argparse.Namespace) -> int:
         if behind.any():
             # a projection from behind the camera lands anywhere, even on the truth
             frames = np.flatnonzero(behind.any(axis=1))
-            print(f"note: {int(behind.sum())} tracked marker(s) lie behind the camera (frames "
-                  f"{_frame_list(frames)}): no 2D error", file=sys.stderr)
+            note(NAME, f"{int(behind.sum())} tracked marker(s) lie behind the camera (frames "
+                       f"{_frame_list(frames)}): no 2D error")
         else:
             extra.update(markers_2d=camera.project(result.markers),
                          true_markers_2d=truth["markers_2d"])
@@ -80,6 +79,7 @@ def run(args: argparse.Namespace) -> int:
         print(f"{key}: {value:.3f}" if isinstance(value, float) else f"{key}: {value}")
     if args.out:
         Path(args.out).write_text(_json.dumps(evaluation.to_dict()))
+        print(written(args.out))
     return 0
 
 
@@ -103,8 +103,7 @@ def _warn_if_other_body(track: dict, truth, track_path: str, truth_path: str) ->
         return
     gap = limb_length_gap(truth, ours)
     if gap > 1e-6:
-        print(f"eigenwalk evaluate: note: {track_path} was tracked with body "
-              f"{track.get('body')!r} but {truth_path} was rendered with "
-              f"{truth.get('body')!r} (limb lengths differ by up to {1000 * gap:.0f} mm): "
-              "the errors include that difference (track with --skeleton of the rendered "
-              "subject)", file=sys.stderr)
+        note(NAME, f"{track_path} was tracked with body {track.get('body')!r} but "
+                   f"{truth_path} was rendered with {truth.get('body')!r} (limb lengths "
+                   f"differ by up to {1000 * gap:.0f} mm): the errors include that "
+                   "difference (track with --skeleton of the rendered subject)")

@@ -12,7 +12,7 @@ from .. import _json
 from .._progress import progress
 from ..errors import InputError
 from ..motion import MotionSequence
-from ._args import finite_float, positive_float, positive_int
+from ._args import finite_float, note, positive_float, positive_int, written
 
 __all__ = ["NAME", "HELP", "add_arguments", "run", "parse_periods", "collect_files",
            "read_sequences", "read_inputs", "add_model_arguments"]
@@ -228,8 +228,8 @@ def read_inputs(args: argparse.Namespace, command: str,
     quiet = True if args.quiet else None
     seqs, skipped = read_sequences(args.paths, args.missing_value, args.label, quiet,
                                    args.fps, outputs, output_folders)
-    for note in skipped:
-        print(f"eigenwalk {command}: skipped {note}", file=sys.stderr)
+    for reason in skipped:
+        print(f"eigenwalk {command}: skipped {reason}", file=sys.stderr)
     return seqs, skipped
 
 
@@ -359,8 +359,10 @@ def run(args: argparse.Namespace) -> int:
     print(f"learned {out} from {len(seqs)} sequences: mean period {prior.mean_period:.1f} "
           f"frames, {args.components} components explaining {100 * ratio:.1f}% of the "
           f"variance")
-    for note in _tracking_notes(prior):
-        print(f"note: {note}", file=sys.stderr)
+    if args.report or args.plots:
+        print(written(args.report, args.plots and f"the plots in {args.plots}"))
+    for text in _tracking_notes(prior):
+        note(NAME, text)
     return 0
 
 

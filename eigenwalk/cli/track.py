@@ -12,7 +12,7 @@ import numpy as np
 from .. import _json
 from .._numbers import positive
 from ..errors import InputError, ParseError
-from ._args import (limb_length_gap, nonnegative_int, positive_int, require_distinct,
+from ._args import (limb_length_gap, nonnegative_int, note, positive_int, require_distinct,
                     require_folders, seed, written)
 
 __all__ = ["NAME", "HELP", "add_arguments", "run", "read_init", "read_background"]
@@ -129,16 +129,16 @@ def _frame_rate(args, video_fps: float | None, init_data, fallback: float,
     if not video_fps:
         source = (f"the rate of {args.init}, {init_fps:g}" if init_fps
                   else f"{fallback_what} {fallback:g}")
-        print(f"note: {args.video} states no frame rate and --fps is not given: "
-              f"tracking at {source} frames/s", file=sys.stderr)
+        note(NAME, f"{args.video} states no frame rate and --fps is not given: tracking at "
+                   f"{source} frames/s")
         return float(init_fps or fallback)
     if init_fps and abs(video_fps - init_fps) > 0.01 * init_fps:
-        print(f"note: {args.video} states {video_fps:g} frames/s but {args.init} "
-              f"{init_fps:g}; tracking at the video's (give --fps to choose)", file=sys.stderr)
+        note(NAME, f"{args.video} states {video_fps:g} frames/s but {args.init} "
+                   f"{init_fps:g}; tracking at the video's (give --fps to choose)")
     elif not 1.0 <= video_fps <= 240.0:
         # browsers' WebM files state 1000, for one
-        print(f"note: {args.video} states {video_fps:g} frames/s, no camera's rate; "
-              f"tracking at it (give --fps for the true rate)", file=sys.stderr)
+        note(NAME, f"{args.video} states {video_fps:g} frames/s, no camera's rate; "
+                   f"tracking at it (give --fps for the true rate)")
     return float(video_fps)
 
 
@@ -155,10 +155,9 @@ def _note_other_body(data, init: str, body) -> None:
     metadata = data.get("metadata") if isinstance(data, dict) else None
     gap = limb_length_gap(metadata, body.limb_lengths)
     if gap > 1e-6:
-        print(f"eigenwalk track: note: {init} was rendered with body "
-              f"{metadata.get('body')!r}, whose limbs differ from the default body's by up "
-              f"to {1000 * gap:.0f} mm; give --skeleton with the subject's ASF to track it "
-              "with its own body", file=sys.stderr)
+        note(NAME, f"{init} was rendered with body {metadata.get('body')!r}, whose limbs "
+                   f"differ from the default body's by up to {1000 * gap:.0f} mm; give "
+                   "--skeleton with the subject's ASF to track it with its own body")
 
 
 def read_init(path: str | Path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
