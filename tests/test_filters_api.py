@@ -324,7 +324,8 @@ def test_a_transition_that_writes_into_its_input_is_a_model_error(copy: bool) ->
     pf = ParticleFilter(InPlace(copy), 20, rng=0)
     pf.update(np.zeros(2))
     before = pf.particles.copy()
-    with pytest.raises(ModelError, match=r"InPlace.transition wrote into its input at step 1"):
+    with pytest.raises(ModelError, match=r"InPlace.transition needs to write into its input "
+                                         r"at step 1 .*, which it gets read-only"):
         pf.predict()
     np.testing.assert_array_equal(pf.particles, before)
     cloud = np.zeros((5, 2))
@@ -353,6 +354,22 @@ def test_a_transition_may_return_its_input_unchanged() -> None:
         pf.update(z)
     # prior N(0, 1) and three unit-variance observations: posterior mean 0.9 / 4
     assert pf.x[0] == pytest.approx(0.9 / 4, abs=0.05)
+    # and the cloud goes on as the caller's writable array, not the read-only view
+    cloud = np.zeros((5, 1))
+    step = sir_step(Static(), cloud, np.zeros(5), 0.3, rng=0, ess_threshold=0.0)
+    assert step.predicted is cloud and step.predicted.flags.writeable
+
+
+def test_a_transition_that_hands_its_input_to_native_code_is_told_to_copy() -> None:
+    class Native(Static):
+        def transition(self, x, rng):
+            np.ctypeslib.as_ctypes(x)       # as a C function taking a double* would
+            return x + rng.normal(size=x.shape)
+
+    pf = ParticleFilter(Native(), 10, rng=0)
+    with pytest.raises(ModelError, match="or copy x first where code it calls needs a "
+                                         "writable buffer"):
+        pf.predict()
 
 
 @pytest.mark.parametrize("fault", ["nan", "posinf"])

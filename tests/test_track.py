@@ -804,3 +804,37 @@ def test_track_takes_a_video_reader_and_a_stream(world, tmp_path):
     # a stream's median is that of its spaced frames (all of them, up to 200)
     np.testing.assert_array_equal(median_background(f for f in frames),
                                   median_background(frames))
+
+
+def test_the_median_background_is_of_spaced_frames_for_arrays_and_streams(tmp_path):
+    # track(array) took every frame's median and track(VideoFrames) 200 spaced ones, so
+    # check-posterior (frames in memory) rebuilt another background than the command used
+    from eigenwalk.render import VideoFrames
+    from eigenwalk.tracking.tracker import median_background
+
+    frames = np.random.default_rng(6).integers(0, 256, (450, 6, 8), dtype=np.uint8)
+    np.save(tmp_path / "v.npy", frames)
+    expected = np.median(frames[::3], axis=0)             # ceil(450 / 200) = 3
+    np.testing.assert_array_equal(median_background(frames), expected)
+    np.testing.assert_array_equal(median_background(list(frames)), expected)
+    np.testing.assert_array_equal(median_background(VideoFrames(tmp_path / "v.npy")), expected)
+    np.testing.assert_array_equal(median_background(frames[:200]),
+                                  np.median(frames[:200], axis=0))
+
+
+def test_track_reads_a_sequence_by_its_length(world):
+    # iter() stops only at an IndexError, which a reader past its end need not raise
+    frames = _walk_frames(4)
+
+    class Reader:
+        def __len__(self):
+            return len(frames)
+
+        def __getitem__(self, index):
+            if not 0 <= index < len(frames):
+                raise KeyError(index)
+            return frames[index]
+
+    x0 = _tracker(world).layout.pack([0.0] * 3, 3.0, 0.8, [0, 0.9, 0], [0, 1.5, 0])
+    np.testing.assert_array_equal(_tracker(world).track(Reader(), x0, quiet=True).states,
+                                  _tracker(world).track(frames, x0, quiet=True).states)

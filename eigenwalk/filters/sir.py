@@ -85,13 +85,18 @@ class BoundModel:
         incoming.flags.writeable = False
         try:
             out = np.asarray(self.model.transition(incoming, rng, **kw), dtype=float)
-        except ValueError as error:
-            if "read-only" not in str(error):
+        except (ValueError, TypeError) as error:
+            # numpy says "read-only", ctypes and buffer consumers "readonly"
+            if not any(word in str(error) for word in ("read-only", "readonly")):
                 raise
             raise ModelError(
-                f"{type(self.model).__name__}.transition wrote into its input at step {t} "
-                f"({error}); return a new array (x + noise, not x += noise): the filter "
-                "keeps the incoming particles") from error
+                f"{type(self.model).__name__}.transition needs to write into its input at "
+                f"step {t} ({error}), which it gets read-only: the filter keeps the incoming "
+                "particles. Return a new array (x + noise, not x += noise), or copy x first "
+                "where code it calls needs a writable buffer") from error
+        if out is incoming:
+            # a static state, returned as it came: the cloud goes on as the caller's array
+            return x
         if out.shape != x.shape:
             raise ModelError(
                 f"{type(self.model).__name__}.transition returned shape {out.shape} for "

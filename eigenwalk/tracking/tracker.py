@@ -245,9 +245,11 @@ def median_background(frames: Iterable[np.ndarray]) -> np.ndarray:
     Parameters
     ----------
     frames : ndarray, shape (T, H, W), a sequence of (H, W) frames, or a stream
-        A stream without ``len`` (a :class:`~eigenwalk.render.VideoFrames` reader, a
-        generator) gives the median of at most :data:`MEDIAN_FRAMES` of its frames,
-        evenly spaced (:func:`spaced_frames`).
+        The median is that of at most :data:`MEDIAN_FRAMES` of them, evenly spaced
+        (:func:`spaced_frames`; every frame of a shorter video), whether they come as an
+        array or as a stream without ``len`` (a :class:`~eigenwalk.render.VideoFrames`
+        reader, a generator), so that a run tracked from a file and the posterior check
+        that rebuilds it from the frames in memory use one background.
 
     Returns
     -------
@@ -256,6 +258,8 @@ def median_background(frames: Iterable[np.ndarray]) -> np.ndarray:
     if not hasattr(frames, "__len__"):
         # a stream (a VideoFrames reader, a generator) may be too long for memory
         frames = spaced_frames(frames, count=getattr(frames, "n_frames", None))
+    elif len(frames) > MEDIAN_FRAMES:
+        frames = spaced_frames(_by_index(frames), count=len(frames))
     if len(frames) < 1:
         raise InputError("frames is empty")
     shapes = {np.shape(frame) for frame in frames}
@@ -267,6 +271,12 @@ def median_background(frames: Iterable[np.ndarray]) -> np.ndarray:
     # own buffer, which must not be sorted).
     return np.median(np.asarray(frames), axis=0,
                      overwrite_input=isinstance(frames, (list, tuple))).astype(np.float64)
+
+
+def _by_index(frames) -> Iterable[np.ndarray]:
+    """The frames of a sequence, frames[0] to frames[len - 1]: iter() would stop only at
+    an IndexError, which a sequence-like reader need not raise past its end."""
+    return (frames[index] for index in range(len(frames)))
 
 
 #: The most frames :func:`spaced_frames` keeps for the median background of a stream.
@@ -629,7 +639,7 @@ class _Tracker:
                                  "median, then to track): give an array, a list or a "
                                  "VideoFrames reader, not a one-pass iterator")
             background = median_background(frames)
-        stream = iter(frames)
+        stream = _by_index(frames) if hasattr(frames, "__len__") else iter(frames)
         first = next(stream, None)
         if first is None:
             raise InputError("frames is empty")
