@@ -11,7 +11,7 @@ import numpy as np
 from .errors import InputError
 
 __all__ = ["real", "positive", "all_numbers", "real_array", "whole", "wrap_into",
-           "float_fields", "frame_rate", "instance_of"]
+           "float_fields", "frame_rate", "instance_of", "grey_level_problem"]
 
 
 def real(value) -> float:
@@ -124,6 +124,26 @@ def intensities(image: np.ndarray | Sequence[np.ndarray]) -> bool:
     blocks = [image] if isinstance(image, np.ndarray) else image
     top = max(float(np.max(block)) for block in blocks)
     return 0.0 < top <= 1.0 and not all(np.all(b == np.round(b)) for b in blocks)
+
+
+def grey_level_problem(blocks, dtype: np.dtype, what: str, plural: bool = False
+                       ) -> str | None:
+    """What is wrong with the scale of finite grey levels (an image, or an image stack's
+    blocks in a list), as a message about ``what``; None when they are levels 0-255.
+
+    Rounding intensities in [0, 1] would leave 0s and 1s, and clipping 16-bit levels a
+    white image: neither is an image of grey levels 0-255, on whose scale the
+    likelihood's settings are. Noise a little outside the range (-64 to 320) is taken.
+    """
+    blocks = list(blocks)
+    low = min(float(np.min(block)) for block in blocks)
+    top = max(float(np.max(block)) for block in blocks)
+    if np.dtype(dtype).kind == "f" and intensities(blocks):
+        return (f"{what} {'hold' if plural else 'holds'} floats up to {top:g}: grey levels "
+                f"must be on the 0-255 scale (multiply intensities in [0, 1] by 255)")
+    if low < -64 or top > 320:
+        return f"{what} must be grey levels 0-255, got values from {low:g} to {top:g}"
+    return None
 
 
 def whole(value) -> int | None:

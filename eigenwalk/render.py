@@ -28,7 +28,7 @@ import cv2
 import numpy as np
 
 from . import _json
-from ._numbers import frame_rate, intensities, positive, real
+from ._numbers import frame_rate, grey_level_problem, positive, real
 from ._progress import progress
 from ._random import as_generator
 from .body import BODY_ANGLES, LIMB_NAMES, MARKER_NAMES, Body, Camera
@@ -120,7 +120,7 @@ def load_background(source: str | os.PathLike | np.ndarray, size: Sequence[int],
                              f"{image.dtype}")
         if not np.all(np.isfinite(image)):
             raise InputError("background array has non-finite values")
-        problem = _scale_problem([image], image.dtype, "background values")
+        problem = grey_level_problem([image], image.dtype, "background values", plural=True)
         if problem:
             raise InputError(problem)
     image = np.asarray(image, dtype=np.float32)
@@ -1266,28 +1266,10 @@ def _frame_array(path: Path) -> np.ndarray:
             bad = (bad[0] + start,) + bad[1:]
             raise ParseError(f"frames must be finite grey levels; frames{list(bad)} = "
                              f"{frames[bad]}", path=path)
-    problem = _scale_problem(blocks, frames.dtype, "frames")
+    problem = grey_level_problem(blocks, frames.dtype, "frames", plural=True)
     if problem:
         raise ParseError(problem, path=path)
     return frames
-
-
-def _scale_problem(blocks: Sequence[np.ndarray], dtype: np.dtype, what: str) -> str | None:
-    """What is wrong with the scale of finite grey levels (an array, or an array's blocks
-    in a list), as a message about ``what``; None when they are levels 0-255.
-
-    Rounding intensities in [0, 1] would leave 0s and 1s, clipping 16-bit levels a white
-    image: neither is an image of grey levels 0-255. Noise a little outside the range is
-    clipped.
-    """
-    low = min(float(block.min()) for block in blocks)
-    top = max(float(block.max()) for block in blocks)
-    if dtype.kind == "f" and intensities(list(blocks)):
-        return (f"{what} hold floats up to {top:g}: grey levels must be on the 0-255 scale "
-                f"(multiply intensities in [0, 1] by 255)")
-    if low < -64 or top > 320:
-        return f"{what} must be grey levels 0-255, got values from {low:g} to {top:g}"
-    return None
 
 
 def _levels(frame: np.ndarray, colour: bool) -> np.ndarray:

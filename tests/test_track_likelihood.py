@@ -330,6 +330,9 @@ def test_bad_frames_are_rejected():
         like(T, T_prev, image / 255.0, image_prev)
     with pytest.raises(InputError, match="0-255 scale"):
         like(T, T_prev, image, np.asarray(image_prev, dtype=np.float32) / 255)
+    # 16-bit levels as floats would make the image term overwhelm the prior
+    with pytest.raises(InputError, match="frame must be grey levels 0-255, got values from"):
+        like(T, T_prev, image.astype(float) * 257, image_prev)
     # the same frames as floats on the 0-255 scale, and a black one, are fine
     np.testing.assert_allclose(like(T, T_prev, image.astype(float), image_prev),
                                like(T, T_prev, image, image_prev), rtol=1e-12)

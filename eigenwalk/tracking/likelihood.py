@@ -106,7 +106,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .._numbers import float_fields, instance_of, intensities, whole
+from .._numbers import float_fields, grey_level_problem, instance_of, whole
 from .._threads import for_each, n_threads
 from ..errors import InputError
 
@@ -219,7 +219,8 @@ def check_frame(frame, size: tuple[int, int], name: str = "frame") -> np.ndarray
     ----------
     frame : ndarray, shape (H, W)
         uint8 (0-255) or floating grey levels on the same scale (floats all within
-        (0, 1], not all whole, are refused: intensities, not grey levels).
+        (0, 1], not all whole, are refused: intensities, not grey levels; so are values
+        below -64 or above 320, such as 16-bit levels).
     size : (int, int)
         Expected (width, height), the camera's image size.
     name : str
@@ -244,10 +245,11 @@ def check_frame(frame, size: tuple[int, int], name: str = "frame") -> np.ndarray
     if not np.isfinite(out).all():
         raise InputError(f"{name} contains NaN or infinite values")
     # sigma and the other settings are in grey levels of 0-255: intensities in [0, 1]
-    # would make the image term vanish and leave the prior alone, silently
-    if frame.dtype != np.uint8 and intensities(out):
-        raise InputError(f"{name} holds floats up to {float(out.max()):g}: grey levels must "
-                         f"be on the 0-255 scale (multiply intensities in [0, 1] by 255)")
+    # would make the image term vanish and leave the prior alone, silently, and 16-bit
+    # levels as floats make it overwhelm the prior
+    problem = None if frame.dtype == np.uint8 else grey_level_problem([out], frame.dtype, name)
+    if problem:
+        raise InputError(problem)
     return out
 
 
