@@ -104,6 +104,12 @@ def require_distinct(inputs: dict[str, str | None], outputs: dict[str, str | Non
             seen.setdefault(key, name)
 
 
+def bars(args) -> bool | None:
+    """The ``quiet`` of the progress bars for a command's ``--quiet`` flag: True hides
+    them, None shows them on a terminal only (False would force them into pipes)."""
+    return True if args.quiet else None
+
+
 def note(command: str, text: str) -> None:
     """Print a note of ``eigenwalk COMMAND`` to stderr, in the form of its warnings and
     errors (``eigenwalk COMMAND: note: ...``)."""

@@ -28,7 +28,7 @@ import numpy as np
 
 from .. import _json
 from ..errors import InputError
-from ._args import positive_int, require_distinct, require_folders, seed, written
+from ._args import bars, positive_int, require_distinct, require_folders, seed, written
 
 __all__ = ["NAME", "HELP", "add_arguments", "run", "rebuild_model", "run_background",
            "INCONCLUSIVE"]
@@ -349,7 +349,7 @@ def run(args: argparse.Namespace) -> int:
     check = check_track_frame(model, result, frames, args.frame, dims=dims,
                               n_steps=args.steps, n_walkers=args.walkers, rng=args.seed,
                               ancestor=args.ancestor, backend=args.hdf5,
-                              quiet=True if args.quiet else None)
+                              quiet=bars(args))
     out = check.to_dict()
     out["track"] = str(args.track)
     out["frame"] = int(args.frame)

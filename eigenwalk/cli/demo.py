@@ -19,7 +19,7 @@ from .. import _json
 from .._progress import progress
 from ..datasets import CMU_TRAINING_SUBJECTS
 from ..pipeline import stage_track
-from ._args import seed
+from ._args import bars, seed
 
 __all__ = ["NAME", "HELP", "add_arguments", "run", "DemoContext", "STAGES",
            "CMU_TRAINING_SUBJECTS"]
@@ -155,7 +155,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Run every stage, then write metrics.json; returns the exit status."""
-    ctx = DemoContext(out=Path(args.out), quiet=True if args.quiet else None,
+    ctx = DemoContext(out=Path(args.out), quiet=bars(args),
                       rng_seed=args.seed, synthetic=args.synthetic)
     ctx.out.mkdir(parents=True, exist_ok=True)
     timings = {}

@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import InputError
-from ._args import note
+from ._args import bars, note
 from .learn import add_model_arguments, read_inputs
 
 __all__ = ["NAME", "HELP", "add_arguments", "run"]
@@ -77,7 +77,7 @@ def run(args: argparse.Namespace) -> int:
     out.mkdir(parents=True, exist_ok=True)
     filled = fill_missing(seqs, args.components, args.periods, columns=args.columns,
                           blend=args.blend,
-                          quiet=True if args.quiet else None)
+                          quiet=bars(args))
     total = 0
     for target, before, after in zip(targets, seqs, filled):
         if args.format == "csv":

@@ -12,7 +12,7 @@ from .. import _json
 from .._progress import progress
 from ..errors import InputError
 from ..motion import MotionSequence
-from ._args import finite_float, note, positive_float, positive_int, written
+from ._args import bars, finite_float, note, positive_float, positive_int, written
 
 __all__ = ["NAME", "HELP", "add_arguments", "run", "parse_periods", "collect_files",
            "read_sequences", "read_inputs", "add_model_arguments"]
@@ -225,7 +225,7 @@ def read_inputs(args: argparse.Namespace, command: str,
     sequences, skipped : list of MotionSequence, list of str
         As :func:`read_sequences` returns them.
     """
-    quiet = True if args.quiet else None
+    quiet = bars(args)
     seqs, skipped = read_sequences(args.paths, args.missing_value, args.label, quiet,
                                    args.fps, outputs, output_folders)
     for reason in skipped:
@@ -339,7 +339,7 @@ def run(args: argparse.Namespace) -> int:
         swing = {"root_swing": True, "swing_window": SWING_WINDOW}
     periods = candidates_for(seqs, args.periods)
     model = fit_model(seqs, args.components, periods, columns=columns,
-                      quiet=True if args.quiet else None)
+                      quiet=bars(args))
     prior = prior_from_model(model, seqs, settings={
         "n_components": args.components, "periods": [min(periods), max(periods)],
         "missing_value": args.missing_value, "label": args.label, "skipped": skipped,

@@ -11,7 +11,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..io.amc import CMU_FPS
-from ._args import (nonnegative_int, positive_float, positive_int, require_distinct,
+from ._args import (bars, nonnegative_int, positive_float, positive_int, require_distinct,
                     require_folders, seed, written)
 
 __all__ = ["NAME", "HELP", "add_arguments", "run", "parse_size"]
@@ -178,7 +178,7 @@ def run(args: argparse.Namespace) -> int:
     rendering = render_walk(motion, body, camera, background=args.background, rng=rng,
                             frames=args.frames, start=args.start, step=args.step,
                             noise=args.noise, blur=args.blur, shading=args.shading,
-                            colour=args.colour, quiet=True if args.quiet else None)
+                            colour=args.colour, quiet=bars(args))
     elapsed = time.perf_counter() - began
     rendering.metadata["seed"] = args.seed
     rendering.save(args.out, args.truth, codec=args.codec)
