@@ -218,8 +218,12 @@ def test_read_motion_dispatch(tmp_path, seq, cmu_dir):
         read_motion(tmp_path / "m.csv", missing_value=0.0)
     with pytest.raises(ParseError, match="unknown motion file type"):
         read_motion(tmp_path / "m.txt")
-    with pytest.raises(ParseError, match="fps applies to AMC and CSV files only"):
-        read_motion(tmp_path / "m.npz", fps=120.0)
+    # a file that states its rate takes an fps that agrees, as learn --fps does
+    rate = read_motion(tmp_path / "m.npz").fps
+    assert read_motion(tmp_path / "m.npz", fps=rate).fps == rate
+    with pytest.raises(ParseError, match=f"fps 7.0 disagrees with the {rate:g} frames/s the "
+                                         f".npz file states"):
+        read_motion(tmp_path / "m.npz", fps=7.0)
     # an AMC file states no frame rate: CMU's 120 unless told
     assert amc.fps == 120.0
     slow = read_motion(cmu_dir / "07" / "07_01.amc", missing_value=0.0, fps=30.0)

@@ -16,9 +16,11 @@ metres, converted in :mod:`eigenwalk.io._units` only.
 from __future__ import annotations
 
 import dataclasses
+import math
 import os
 from pathlib import Path
 
+from .._numbers import frame_rate
 from ..errors import ParseError
 from ..motion import MotionSequence
 from .amc import CMU_FPS, read_amc
@@ -63,7 +65,7 @@ def read_motion(path: str | os.PathLike, *, missing_value: float | None = None,
     fps : float, optional
         For AMC, which states no frame rate (default :data:`CMU_FPS`, 120), and for a CSV
         file without the metadata line (see :func:`read_csv`; one with it must agree).
-        BVH and NPZ files state theirs, so given for them it is an error.
+        BVH and NPZ files state theirs, which it must agree with (as ``learn --fps``).
 
     Returns
     -------
@@ -73,18 +75,19 @@ def read_motion(path: str | os.PathLike, *, missing_value: float | None = None,
     suffix = path.suffix.lower()
     if missing_value is not None and suffix != ".amc":
         raise ParseError(f"missing_value applies to AMC files only, not {suffix}", path)
-    if fps is not None and suffix in (".bvh", ".npz"):
-        raise ParseError(f"fps applies to AMC and CSV files only, not {suffix} (which "
-                         "states its frame rate)", path)
+    if suffix in (".bvh", ".npz"):
+        seq = read_bvh(path, label=label) if suffix == ".bvh" else load_npz(path)
+        if fps is not None and not math.isclose(seq.fps, frame_rate(fps)):
+            raise ParseError(f"fps {fps!r} disagrees with the {seq.fps:g} frames/s the "
+                             f"{suffix} file states (leave fps out to read it at its own)",
+                             path)
+        if suffix == ".npz" and label is not None:
+            seq = dataclasses.replace(seq, label=label)
+        return seq
     if suffix == ".amc":
         return read_amc(path, missing_value=missing_value, label=label,
                         **({} if fps is None else {"fps": fps}))
-    if suffix == ".bvh":
-        return read_bvh(path, label=label)
     if suffix == ".csv":
         return read_csv(path, fps=fps, label=label)
-    if suffix == ".npz":
-        seq = load_npz(path)
-        return seq if label is None else dataclasses.replace(seq, label=label)
     raise ParseError(f"unknown motion file type {suffix!r} (expected .amc, .bvh, .csv or "
                      ".npz)", path)
