@@ -307,10 +307,8 @@ def load_truth(path: str | PathLike) -> dict[str, np.ndarray]:
     for key, tail in TRUTH_KEYS.items():
         if key not in data:
             continue
-        try:
-            array = np.array(data[key], dtype=np.float64)
-        except (TypeError, ValueError):
-            raise ParseError(f"field {key!r} is not a numeric array", path) from None
+        # null is an unknown value (a marker behind the camera), read as NaN
+        array = _json.number_array(data[key], f"field {key!r}", path, nulls=True)
         if array.ndim != 1 + len(tail) or any(
                 want is not None and have != want for want, have in zip(tail, array.shape[1:])):
             raise ParseError(f"field {key!r} has shape {array.shape}, expected (T, "

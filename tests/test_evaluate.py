@@ -107,6 +107,14 @@ def test_load_truth(tmp_path):
     path.write_text(json.dumps({"markers": markers.tolist(), "angles": [[0.0] * 19] * 3}))
     with pytest.raises(ParseError, match="different numbers of frames"):
         load_truth(path)
+    # numpy read "0.5" and true as numbers; null is an unknown marker
+    path.write_text(json.dumps({"markers": markers.tolist(), "angles": [["0.5"] * 19] * 2}))
+    with pytest.raises(ParseError, match="field 'angles' must be numbers"):
+        load_truth(path)
+    unknown = markers.tolist()
+    unknown[1][3] = [None] * 3
+    path.write_text(json.dumps({"markers": unknown}))
+    assert np.isnan(load_truth(path)["markers"][1, 3]).all()
     # a track file has markers too: scoring one track against another was silent
     path.write_text(json.dumps({"kind": "eigenwalk.TrackResult", "markers": markers.tolist()}))
     with pytest.raises(ParseError, match="track file .* not ground truth"):

@@ -521,3 +521,26 @@ def test_track_of_a_video_shorter_than_its_container_states(files, tmp_path, cap
     assert "eigenwalk track: warning: " in error
     assert "frames decoded of the 48 the container states" in error
     assert "--keep-particles [47]" in error and "its container states 48" in error
+
+
+def test_an_init_file_is_read_by_its_angle_names_and_holds_numbers(files, tmp_path):
+    # the columns were taken as they stood, whatever angle_names said (a format review)
+    from eigenwalk.body import BODY_ANGLES
+    from eigenwalk.cli.track import read_init
+    from eigenwalk.errors import ParseError
+
+    folder, _ = files
+    truth = json.loads((folder / "truth.json").read_text())
+    angles = np.array(truth["angles"][0])
+    order = list(range(19))
+    order[0], order[-1] = order[-1], order[0]
+    swapped = {"angles": angles[order].tolist(), "angle_names": [BODY_ANGLES[i] for i in order],
+               "translation": truth["translation"][0], "rotation": truth["rotation"][0]}
+    (tmp_path / "init.json").write_text(json.dumps(swapped))
+    np.testing.assert_array_equal(read_init(tmp_path / "init.json")[0], angles)
+    # text and booleans are no numbers (numpy read "0.1" and true as 0.1 and 1.0)
+    for key, value in (("angles", ["0.1"] * 19), ("translation", [True, 0, 0])):
+        (tmp_path / "bad.json").write_text(json.dumps({**swapped, key: value,
+                                                       "angle_names": BODY_ANGLES}))
+        with pytest.raises(ParseError, match=f"bad.json: field '{key}' must be numbers"):
+            read_init(tmp_path / "bad.json")

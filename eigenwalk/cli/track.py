@@ -182,17 +182,21 @@ def _pose_of(data, path: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         data = data["truth"]
     if not isinstance(data, dict):
         raise ParseError("expected a JSON object", path)
-    out = []
-    for key, size in (("angles", 19), ("translation", 3), ("rotation", 3)):
+    from ..evaluate import _in_body_order
+
+    out, fields = [], {}
+    for key in ("angles", "translation", "rotation"):
         if key not in data:
             raise ParseError(f"missing field {key!r}", path)
-        try:
-            value = np.array(data[key], dtype=np.float64)
-        except (TypeError, ValueError):
-            raise ParseError(f"field {key!r} is not numeric", path) from None
-        shape = value.shape
-        if value.ndim == 2:     # a truth file's series: frame 0
-            value = value[0]
+        fields[key] = _json.number_array(data[key], f"field {key!r}", path)
+    # a pose (19,) as the one frame of a series, so that angle_names reorder it as they
+    # do a truth file's (T, 19) columns
+    series = {key: value[None] if value.ndim == 1 else value for key, value in fields.items()}
+    if all(value.ndim == 2 for value in series.values()):
+        _in_body_order(series, data, path)
+    for key, size in (("angles", 19), ("translation", 3), ("rotation", 3)):
+        shape = fields[key].shape
+        value = series[key][0] if series[key].ndim == 2 else series[key]
         if value.shape != (size,):
             raise ParseError(f"field {key!r} must hold {size} numbers (or a (T, {size}) "
                              f"series), got shape {shape}", path)
