@@ -252,6 +252,12 @@ def test_motion_files_in_other_units_are_refused(tmp_path, seq):
     (tmp_path / "rad.csv").write_text(text.replace(
         '"units": "radians; metres for .tx/.ty/.tz columns"', '"units": "Radians "'))
     _same(read_csv(tmp_path / "rad.csv"), seq)
+    # lengths in millimetres were read as metres: the angle half alone was checked
+    for stated in ("radians; millimetres for .tx/.ty/.tz columns", "rad; cm"):
+        (tmp_path / "mm.csv").write_text(text.replace(
+            '"units": "radians; metres for .tx/.ty/.tz columns"', f'"units": "{stated}"'))
+        with pytest.raises(ParseError, match=f"units '{stated}'.*lengths to metres"):
+            read_csv(tmp_path / "mm.csv")
     header = json.loads(np.load(save_npz(tmp_path / "m.npz", seq))["header"][()])
     header["units"] = "degrees"
     np.savez(tmp_path / "deg.npz", angles=seq.angles, names=np.array(seq.names),

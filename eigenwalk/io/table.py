@@ -59,12 +59,18 @@ def _metadata(seq: MotionSequence) -> dict:
 
 
 def check_units(units, path, line: int | None = None) -> None:
-    """Refuse a motion file whose header states angles in other units than radians (the
-    text of :data:`MOTION_UNITS` starts with them; None, no such field, is accepted)."""
-    if units is not None and not (isinstance(units, str)
-                                  and units.strip().lower().startswith(("radian", "rad;"))):
+    """Refuse a motion file whose header states other units than radians for its angles
+    and metres for its ``.tx``/``.ty``/``.tz`` columns, as :data:`MOTION_UNITS` says
+    (None, no such field, is accepted; so is ``"radians"`` alone, stating no length).
+    A length in millimetres read as metres would put the walker a thousand times as far."""
+    text = units.strip().lower() if isinstance(units, str) else None
+    angles, _, lengths = (text or "").partition(";")
+    lengths = lengths.split(" for ")[0].strip()
+    if units is not None and not (angles.strip() in ("radians", "radian", "rad")
+                                  and lengths in ("", "metres", "meters", "metre", "meter", "m")):
         raise ParseError(f"the header states units {units!r}; eigenwalk reads "
-                         f"{MOTION_UNITS!r} (convert the angles to radians first)", path, line)
+                         f"{MOTION_UNITS!r} (convert the angles to radians and the lengths "
+                         f"to metres first)", path, line)
 
 
 def _check_sequence(path, seq, function: str) -> Path:
