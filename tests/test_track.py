@@ -604,6 +604,16 @@ def test_track_files_are_strict_json_and_read_back(world, tmp_path):
     for key, values in (("log_likelihood", [0.0, np.nan]), ("ess", [np.inf, 3.0])):
         with pytest.raises(InputError, match=f"t.json: field '{key}' holds"):
             replace(result, **{key: np.array(values)}).save(path)
+    # as are files that load would refuse (a format review found both written)
+    broken = ParticleSet(1, np.full_like(kept.particles, np.nan), kept.log_weights,
+                         kept.x_prev)
+    with pytest.raises(InputError, match="frame 1 holds non-finite particles"):
+        replace(result, particle_sets={1: broken}).save(path)
+    empty = replace(result, **{key: getattr(result, key)[:0] for key in (
+        "states", "angles", "translation", "rotation", "markers", "ess", "log_likelihood",
+        "seconds")}, particle_sets={})
+    with pytest.raises(InputError, match="a result of no frames is not a track file"):
+        empty.save(path)
 
 
 def test_overlay_skips_limbs_behind_the_camera(world):

@@ -154,12 +154,20 @@ class TrackResult:
         ------
         InputError
             For a value that null would not bring back: NaN or +inf in ``log_likelihood``
-            or ``log_weights``, an infinity in another series.
+            or ``log_weights``, an infinity in another series; non-finite states in a
+            particle set, and a result of no frames, which :meth:`load` refuses.
         """
+        if self.n_frames == 0:
+            raise InputError(f"{path}: a result of no frames is not a track file (load "
+                             f"would refuse it)")
         for key in _SERIES:
             _check_encodable(key, getattr(self, key), path)
         for kept in self.particle_sets.values():
             _check_encodable("log_weights", kept.log_weights, path)
+            for key in ("particles", "x_prev"):
+                if not np.isfinite(getattr(kept, key)).all():
+                    raise InputError(f"{path}: the particle set of frame {kept.frame} holds "
+                                     f"non-finite {key}, which load would refuse")
         Path(path).write_text(_json.dumps(self.to_dict()))
 
     @classmethod
