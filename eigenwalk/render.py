@@ -1291,8 +1291,15 @@ def write_truth(path: str | os.PathLike, truth: Truth, camera: Camera,
     ``angle_names`` / ``marker_names`` / ``limb_names``, ``camera`` (as
     :meth:`~eigenwalk.body.Camera.to_dict`), ``metadata``, and per-frame lists
     ``frame_numbers`` (T), ``angles`` (T, 19, radians), ``translation`` (T, 3, metres),
-    ``rotation`` (T, 3, radians), ``markers`` (T, 15, 3, metres), ``markers_2d``
-    (T, 15, 2, pixels) and ``visibility`` (T, L, fractions).
+    ``rotation`` (T, 3, radians, the AMC root's rx, ry, rz), ``markers`` (T, 15, 3,
+    metres), ``markers_2d`` (T, 15, 2, pixels; null for a marker at or behind the
+    camera) and ``visibility`` (T, 10, fractions, one per ``LIMB_NAMES``). On reading,
+    ``angle_names`` and ``marker_names`` give the columns' order (default eigenwalk's),
+    ``limb_names`` must be eigenwalk's, ``n_frames`` and ``metadata`` may be missing, and
+    null in any series but ``frame_numbers`` is an unknown value (NaN). The metadata's
+    ``colour`` says whether the video is RGB (:func:`load_rendering`), and its ``body``
+    and ``limb_lengths`` which body it was rendered with (``track`` and ``evaluate``
+    warn of another).
 
     Parameters
     ----------
@@ -1342,12 +1349,10 @@ def read_truth(path: str | os.PathLike) -> tuple[Truth, Camera, dict]:
     missing = [k for k in ("fps", "camera", *_TRUTH_SHAPES) if k not in data]
     if missing:
         raise ParseError(f"truth is missing field(s) {', '.join(missing)}", path=path)
-    for key, expected in (("angle_names", BODY_ANGLES), ("marker_names", MARKER_NAMES),
-                          ("limb_names", LIMB_NAMES)):
-        names = data.get(key, list(expected))
-        if not isinstance(names, list) or tuple(names) != expected:
-            raise ParseError(f"{key} {names!r} differ from this eigenwalk's {expected!r}",
-                             path=path)
+    names = data.get("limb_names", list(LIMB_NAMES))
+    if not isinstance(names, list) or tuple(names) != LIMB_NAMES:
+        raise ParseError(f"limb_names {names!r} differ from this eigenwalk's {LIMB_NAMES!r}",
+                         path=path)
     arrays = {}
     n = None
     for key, shape in _TRUTH_SHAPES.items():
@@ -1370,6 +1375,10 @@ def read_truth(path: str | os.PathLike) -> tuple[Truth, Camera, dict]:
     if "n_frames" in data and (isinstance(data["n_frames"], bool) or data["n_frames"] != n):
         raise ParseError(f"field 'n_frames' is {data['n_frames']!r} but the arrays hold {n} "
                          "frames", path=path)
+    from .evaluate import _in_body_order
+
+    # angle_names and marker_names give the columns' order, as for evaluate and --init
+    _in_body_order(arrays, data, path)
     camera = Camera.from_dict(data["camera"], source=str(path))
     if not positive(data["fps"]):
         raise ParseError(f"field 'fps' must be a positive number, got {data['fps']!r}",

@@ -491,3 +491,23 @@ def test_a_background_array_must_hold_grey_levels(array, message):
     levels = np.random.default_rng(0).uniform(-3, 258, (12, 16))
     np.testing.assert_allclose(load_background(levels, (16, 12)), np.clip(levels, 0, 255),
                                atol=1e-4)
+
+
+def test_truth_columns_are_read_by_their_names(tmp_path):
+    # the spec says angle_names and marker_names give the order; read_truth refused any
+    # other order while evaluate reordered
+    from eigenwalk.body import BODY_ANGLES
+
+    plain, _, _ = read_truth(_truth_with(tmp_path, lambda data: None))
+
+    def swap(data):
+        for row in data["angles"]:
+            row[0], row[-1] = row[-1], row[0]
+        names = list(BODY_ANGLES)
+        names[0], names[-1] = names[-1], names[0]
+        data["angle_names"] = names
+
+    swapped, _, _ = read_truth(_truth_with(tmp_path, swap))
+    np.testing.assert_array_equal(swapped.angles, plain.angles)
+    with pytest.raises(ParseError, match="'angle_names' must name each of"):
+        read_truth(_truth_with(tmp_path, _set("angle_names", ["x"] * 19)))
