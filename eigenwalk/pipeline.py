@@ -234,7 +234,8 @@ def run_tracking_demo(out: str | PathLike, *, n_frames: int = 60, n_particles: i
     mean = results["cyclic"]
     transforms = body.limb_transforms(mean.angles, mean.translation, mean.rotation)
     write_video(out / "overlay.avi", iter_overlay(rendering.frames, transforms,
-                                                  body.limb_lengths, body.limb_radii, camera),
+                                                  body.limb_lengths, body.limb_radii, camera,
+                                                  label=f"{_LABELS['cyclic']}, posterior mean"),
                 rendering.fps)
     title = f"{source['walk']}, N = {n_particles} particles"
     _plot(out / "error.png", {_LABELS[name]: e.marker_mm for name, e in evaluations.items()},

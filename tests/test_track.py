@@ -636,6 +636,15 @@ def test_overlay_skips_limbs_behind_the_camera(world):
     with pytest.raises(InputError, match="one transform set per frame"):
         iter_overlay(frames, np.stack([ahead, ahead]), body.limb_lengths, body.limb_radii,
                      camera)
+    # a label says what is drawn (the demo's overlay showed a model without naming it),
+    # in the top-left corner only
+    labelled = draw_overlay(frames, ahead[None], body.limb_lengths, body.limb_radii, camera,
+                            label="cyclic prior, posterior mean")
+    corner = (slice(0, 24), slice(None))
+    assert drawn[0][corner].max() == 0 and labelled[0][corner].max() > 200
+    outside = np.ones(drawn.shape[1:3], dtype=bool)
+    outside[corner] = False
+    np.testing.assert_array_equal(labelled[0][outside], drawn[0][outside])
 
 
 def test_mean_state_takes_the_phase_as_a_circular_mean(world):

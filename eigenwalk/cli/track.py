@@ -380,8 +380,9 @@ def run(args: argparse.Namespace) -> int:
     result.save(args.out)
     if args.overlay:
         transforms = body.limb_transforms(result.angles, result.translation, result.rotation)
+        label = f"{args.model} model, posterior mean"
         write_video(args.overlay, iter_overlay(video, transforms, body.limb_lengths,
-                                               body.limb_radii, camera), fps)
+                                               body.limb_radii, camera, label=label), fps)
     speed = (f" at {result.frames_per_second:.2f} frames/s, mean ESS "
              f"{np.mean(result.ess[1:]):.0f}" if result.n_frames > 1 else
              " (frame 0 only: the initialisation)")

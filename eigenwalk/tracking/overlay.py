@@ -48,7 +48,8 @@ def limb_outlines(transforms: np.ndarray, lengths: np.ndarray, radii: np.ndarray
 
 
 def draw_overlay(frames: np.ndarray, transforms: np.ndarray, lengths: np.ndarray,
-                 radii: np.ndarray, camera, colour=(0, 255, 0)) -> np.ndarray:
+                 radii: np.ndarray, camera, colour=(0, 255, 0),
+                 label: str | None = None) -> np.ndarray:
     """Grey frames turned to RGB with every limb's outline drawn, all at once.
 
     Write the result with :func:`eigenwalk.render.write_video`; for a long video give
@@ -65,13 +66,16 @@ def draw_overlay(frames: np.ndarray, transforms: np.ndarray, lengths: np.ndarray
     camera : eigenwalk.body.Camera
     colour : tuple of 3 ints
         RGB line colour.
+    label : str, optional
+        Written in the top-left corner of every frame with the frame number (what is
+        drawn, e.g. ``"cyclic prior, posterior mean"``); None writes nothing.
 
     Returns
     -------
     ndarray, shape (T, H, W, 3), uint8
     """
     frames = np.asarray(frames)
-    images = iter_overlay(frames, transforms, lengths, radii, camera, colour)
+    images = iter_overlay(frames, transforms, lengths, radii, camera, colour, label)
     out = np.empty(frames.shape + (3,), dtype=np.uint8)
     for index, image in enumerate(images):
         out[index] = image
@@ -80,7 +84,7 @@ def draw_overlay(frames: np.ndarray, transforms: np.ndarray, lengths: np.ndarray
 
 def iter_overlay(frames: np.ndarray | Iterable[np.ndarray], transforms: np.ndarray,
                  lengths: np.ndarray, radii: np.ndarray, camera,
-                 colour=(0, 255, 0)) -> Iterator[np.ndarray]:
+                 colour=(0, 255, 0), label: str | None = None) -> Iterator[np.ndarray]:
     """The frames of :func:`draw_overlay`, one at a time.
 
     Parameters
@@ -88,7 +92,7 @@ def iter_overlay(frames: np.ndarray | Iterable[np.ndarray], transforms: np.ndarr
     frames : ndarray, shape (T, H, W), or an iterable of T (H, W) frames
         An iterable (e.g. a :class:`eigenwalk.render.VideoFrames` reader) is read as the
         frames are drawn, each checked as it is taken.
-    transforms, lengths, radii, camera, colour
+    transforms, lengths, radii, camera, colour, label
         As :func:`draw_overlay`.
 
     Returns
@@ -105,10 +109,10 @@ def iter_overlay(frames: np.ndarray | Iterable[np.ndarray], transforms: np.ndarr
     if isinstance(frames, np.ndarray) and (frames.ndim != 3 or len(transforms) != len(frames)):
         raise InputError(f"frames must be (T, H, W) with one transform set per frame, got "
                          f"{frames.shape} and {np.shape(transforms)}")
-    return _overlay_frames(iter(frames), transforms, lengths, radii, camera, colour)
+    return _overlay_frames(iter(frames), transforms, lengths, radii, camera, colour, label)
 
 
-def _overlay_frames(frames, transforms, lengths, radii, camera, colour):
+def _overlay_frames(frames, transforms, lengths, radii, camera, colour, label):
     import cv2
 
     for index, pose in enumerate(transforms):
@@ -123,6 +127,20 @@ def _overlay_frames(frames, transforms, lengths, radii, camera, colour):
         polygons = [np.round(q).astype(np.int32) for q in quads[finite]]
         cv2.polylines(image, polygons, isClosed=True, color=colour, thickness=1,
                       lineType=cv2.LINE_AA)
+        if label is not None:
+            _write_label(image, f"{label}, frame {index}")
         yield image
     if next(frames, None) is not None:
         raise InputError(f"more frames than the {len(transforms)} transform sets")
+
+
+def _write_label(image: np.ndarray, text: str) -> None:
+    """``text`` in the top-left corner, white on a black box so that it reads over any
+    background; its size follows the image's height (legible from 120 to 1080 lines)."""
+    import cv2
+
+    scale = max(0.4, image.shape[0] / 600)
+    (width, height), below = cv2.getTextSize(text, cv2.FONT_HERSHEY_SIMPLEX, scale, 1)
+    cv2.rectangle(image, (0, 0), (width + 6, height + below + 6), (0, 0, 0), cv2.FILLED)
+    cv2.putText(image, text, (3, height + 3), cv2.FONT_HERSHEY_SIMPLEX, scale,
+                (255, 255, 255), 1, cv2.LINE_AA)
