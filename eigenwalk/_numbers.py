@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import math
 import numbers
-from collections.abc import Sequence
 
 import numpy as np
 
@@ -116,16 +115,6 @@ def float_fields(obj, names, owner: str) -> None:
         object.__setattr__(obj, name, number)
 
 
-def intensities(image: np.ndarray | Sequence[np.ndarray]) -> bool:
-    """Whether floating grey values are intensities in (0, 1] rather than levels 0-255:
-    the largest is in (0, 1] and not all are whole (whole levels 0 and 1 are a dark frame
-    of grey levels, as a uint8 frame converted to floats is). ``image`` is an array or a
-    sequence of the blocks of one (of a memory-mapped file, checked block by block)."""
-    blocks = [image] if isinstance(image, np.ndarray) else image
-    top = max(float(np.max(block)) for block in blocks)
-    return 0.0 < top <= 1.0 and not all(np.all(b == np.round(b)) for b in blocks)
-
-
 def grey_level_problem(blocks, dtype: np.dtype, what: str, plural: bool = False
                        ) -> str | None:
     """What is wrong with the scale of finite grey levels (an image, or an image stack's
@@ -133,12 +122,15 @@ def grey_level_problem(blocks, dtype: np.dtype, what: str, plural: bool = False
 
     Rounding intensities in [0, 1] would leave 0s and 1s, and clipping 16-bit levels a
     white image: neither is an image of grey levels 0-255, on whose scale the
-    likelihood's settings are. Noise a little outside the range (-64 to 320) is taken.
+    likelihood's settings are. Floats are intensities when the largest is in (0, 1] and
+    not all are whole (whole levels 0 and 1 are a dark frame of grey levels, as a uint8
+    frame converted to floats is). Noise a little outside the range (-64 to 320) is taken.
     """
     blocks = list(blocks)
     low = min(float(np.min(block)) for block in blocks)
     top = max(float(np.max(block)) for block in blocks)
-    if np.dtype(dtype).kind == "f" and intensities(blocks):
+    if np.dtype(dtype).kind == "f" and 0.0 < top <= 1.0 and not all(
+            np.all(block == np.round(block)) for block in blocks):
         return (f"{what} {'hold' if plural else 'holds'} floats up to {top:g}: grey levels "
                 f"must be on the 0-255 scale (multiply intensities in [0, 1] by 255)")
     if low < -64 or top > 320:

@@ -1233,7 +1233,18 @@ def read_video(path: str | os.PathLike,
     iter_video : the frames one at a time, for videos too long for memory.
     """
     video = VideoFrames(path, colour)
-    return np.stack(list(video)), video.fps
+    if video.n_frames is None:
+        return np.stack(list(video)), video.fps
+    # filled in place where the count is known: a list of frames stacked at the end
+    # would hold the video twice
+    out = np.empty((video.n_frames,) + video.shape + ((3,) if colour else ()), np.uint8)
+    extra, read = [], 0
+    for read, frame in enumerate(video, 1):
+        if read <= len(out):
+            out[read - 1] = frame
+        else:               # a container that stated too few
+            extra.append(frame)
+    return (np.concatenate([out, np.stack(extra)]) if extra else out[:read]), video.fps
 
 
 #: Frames of an array checked at a time, so that the checks take no copy of it whole.

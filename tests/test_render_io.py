@@ -511,3 +511,17 @@ def test_truth_columns_are_read_by_their_names(tmp_path):
     np.testing.assert_array_equal(swapped.angles, plain.angles)
     with pytest.raises(ParseError, match="'angle_names' must name each of"):
         read_truth(_truth_with(tmp_path, _set("angle_names", ["x"] * 19)))
+
+
+def test_read_video_holds_the_frames_once(tmp_path):
+    # a list of the frames stacked at the end held the video twice
+    import tracemalloc
+
+    frames = np.random.default_rng(7).integers(0, 256, (60, 48, 64), dtype=np.uint8)
+    np.save(tmp_path / "v.npy", frames)
+    tracemalloc.start()
+    back, _ = read_video(tmp_path / "v.npy")
+    peak = tracemalloc.get_traced_memory()[1]
+    tracemalloc.stop()
+    np.testing.assert_array_equal(back, frames)
+    assert peak < 1.5 * frames.nbytes
