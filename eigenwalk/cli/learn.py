@@ -161,23 +161,23 @@ def read_sequences(paths: list[str], missing_value: float | None, label: str | N
 
     sequences, skipped = [], []
     written = {Path(p).resolve() for p in outputs if p is not None}
-    named = {Path(p).resolve() for p in paths if Path(p).is_file()}
+    given = {Path(p).resolve() for p in paths}
+    named = {p for p in given if p.is_file()}
     # an output folder that is itself an input (fill DIR --out DIR --format npz beside
     # CSV files) is read as given
-    given = {Path(p).resolve() for p in paths}
-    folders = [Path(f).resolve() for f in output_folders if Path(f).resolve() not in given]
+    folders = [f for f in (Path(f).resolve() for f in output_folders) if f not in given]
     for path in progress(collect_files(paths), "read", quiet=quiet, unit="file"):
-        if path.resolve() in written:
+        resolved = path.resolve()
+        if resolved in written:
             skipped.append(f"{path} (this command's output)")
             continue
         # found in a folder, a file there may be an earlier run's output; named, it is
         # an input
-        if path.resolve() not in named and any(folder in path.resolve().parents
-                                               for folder in folders):
+        if resolved not in named and any(folder in resolved.parents for folder in folders):
             skipped.append(f"{path} (in this command's output folder)")
             continue
         suffix = path.suffix.lower()
-        if suffix == ".npz" and path.resolve() not in named and _is_prior_archive(path):
+        if suffix == ".npz" and resolved not in named and _is_prior_archive(path):
             skipped.append(f"{path} (an eigenwalk prior, not a motion sequence)")
             continue
         seq = read_motion(path, missing_value=missing_value if suffix == ".amc" else None,

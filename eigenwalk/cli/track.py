@@ -347,11 +347,10 @@ def run(args: argparse.Namespace) -> int:
         fps = _frame_rate(args, video_fps, init_data, prior.fps, "the prior's")
         tracker = CyclicTracker(prior, body, camera, fps=fps,
                                 root_swing=False if args.no_root_swing else None, **common)
-        init = tracker.initial_state(angles, translation, rotation)
     else:
         fps = _frame_rate(args, video_fps, init_data, 30.0, "the random walks'")
         tracker = RandomWalkTracker(body, camera, fps=fps, **common)
-        init = tracker.initial_state(angles, translation, rotation)
+    init = tracker.initial_state(angles, translation, rotation)
     bar = _bar(video.n_frames - 1 if video.n_frames else None, args.quiet)
     began = time.perf_counter()
     frames = iter(video)
