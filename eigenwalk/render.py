@@ -34,6 +34,7 @@ from ._random import as_generator
 from .body import BODY_ANGLES, LIMB_NAMES, MARKER_NAMES, Body, Camera
 from .errors import InputError, ParseError
 from .io._npz import read_npz_arrays
+from .io.cmu import body_angle_columns
 from .learn.swing import ROOT_SWING, compose_swing
 from .motion import MotionSequence
 
@@ -818,10 +819,7 @@ def walk_from_prior(prior, body: Body, n_frames: int,
     if isinstance(n_frames, bool) or not isinstance(n_frames, (int, np.integer)) or n_frames < 1:
         raise InputError(f"n_frames must be an integer >= 1, got {n_frames!r}")
     names = tuple(prior.names)
-    missing = [n for n in BODY_ANGLES if n not in names]
-    if missing:
-        raise InputError(f"the prior has no angle(s) {', '.join(missing)}; it must model the "
-                         f"19 body angles")
+    columns = body_angle_columns(names)
     fps = float(prior.fps) if fps is None else frame_rate(fps)
     # mean_period counts frames at the prior's rate; the walk's frames may be fewer.
     period = float(prior.mean_period) * fps / float(prior.fps)
@@ -831,7 +829,7 @@ def walk_from_prior(prior, body: Body, n_frames: int,
     coeffs = rng.normal(0.0, 1.0, coef_std.shape) * coef_std
     phase = (rng.uniform(0.0, n_samples) + rho * np.arange(n_frames)) % n_samples
     values = np.asarray(prior.angles(phase, np.broadcast_to(coeffs, (n_frames,) + coeffs.shape)))
-    angles = values[:, [names.index(n) for n in BODY_ANGLES]]
+    angles = values[:, columns]
     if speed is None:
         stride = float(getattr(prior, "stride_length", np.nan))
         speed = stride / period if np.isfinite(stride) and stride > 0 else 1.3 / fps

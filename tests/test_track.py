@@ -857,3 +857,21 @@ def test_track_reads_a_sequence_by_its_length(world):
     x0 = _tracker(world).layout.pack([0.0] * 3, 3.0, 0.8, [0, 0.9, 0], [0, 1.5, 0])
     np.testing.assert_array_equal(_tracker(world).track(Reader(), x0, quiet=True).states,
                                   _tracker(world).track(frames, x0, quiet=True).states)
+
+
+def test_prior_without_every_body_angle_is_refused_naming_the_missing(world):
+    from eigenwalk.render import walk_from_prior
+
+    full = small_prior()
+    keep = [j for j, name in enumerate(full.names) if name not in ("ltibia.rx", "rradius.rx")]
+    q = full.n_components
+    flat, _ = np.linalg.qr(full.components[:, :, keep].reshape(q, -1).T)
+    partial = CyclicPrior(full.mean[:, keep], flat.T.reshape(q, full.n_samples, len(keep)),
+                          full.singular_values, full.coef_std,
+                          [full.names[j] for j in keep], fps=120, mean_period=120,
+                          stride_length=1.3)
+    for make in (lambda: CyclicTracker(partial, *world, n_particles=10, fps=30, rng=0),
+                 lambda: walk_from_prior(partial, world[0], 5, rng=0)):
+        with pytest.raises(InputError, match=r"lacks 2 of the 19 body angles "
+                                             r"\(rradius.rx, ltibia.rx\)"):
+            make()

@@ -369,10 +369,10 @@ def run(args: argparse.Namespace) -> int:
 def _tracking_notes(prior) -> list[str]:
     """What keeps ``prior`` from driving ``eigenwalk render`` and ``track``, which animate
     the 19 body angles of a CMU skeleton walking at the prior's stride."""
-    from ..io import CMU_BODY_ANGLES
+    from ..io.cmu import missing_body_angles
 
     notes = []
-    missing = [name for name in CMU_BODY_ANGLES if name not in prior.names]
+    missing = missing_body_angles(prior.names)
     if missing:
         notes.append(f"the prior lacks {len(missing)} of the 19 CMU body angles that render "
                      f"and track animate ({', '.join(missing[:3])}{', ...' * (len(missing) > 3)}"

@@ -13,7 +13,8 @@ from ..motion import MotionSequence
 from .amc import read_amc, skeleton_beside, split_cmu_name
 from .asf import Skeleton, read_asf
 
-__all__ = ["CMU_BODY_ANGLES", "CMU_ROOT_COLUMNS", "read_cmu_walks"]
+__all__ = ["CMU_BODY_ANGLES", "CMU_ROOT_COLUMNS", "read_cmu_walks", "missing_body_angles",
+           "body_angle_columns"]
 
 #: The 19 joint angles of the paper's body (neck 3, shoulders 3 + 3, elbows 1 + 1, hips
 #: 3 + 3, knees 1 + 1) as CMU AMC columns, in radians.
@@ -27,6 +28,36 @@ CMU_BODY_ANGLES = (
 
 #: The root's columns: position in metres, then rotation in radians.
 CMU_ROOT_COLUMNS = ("root.tx", "root.ty", "root.tz", "root.rx", "root.ry", "root.rz")
+
+
+def missing_body_angles(names: Sequence[str]) -> list[str]:
+    """The entries of :data:`CMU_BODY_ANGLES` that ``names`` lacks, in that order."""
+    present = set(names)
+    return [name for name in CMU_BODY_ANGLES if name not in present]
+
+
+def body_angle_columns(names: Sequence[str], what: str = "the prior") -> list[int]:
+    """The index in ``names`` of each of :data:`CMU_BODY_ANGLES`, in that order.
+
+    Parameters
+    ----------
+    names : sequence of str
+        Column names (a prior's or a motion's).
+    what : str
+        What has the columns, for the error message.
+
+    Raises
+    ------
+    InputError
+        When some body angle is not among ``names``; the message names them.
+    """
+    missing = missing_body_angles(names)
+    if missing:
+        shown = ", ".join(missing[:5]) + (", ..." if len(missing) > 5 else "")
+        raise InputError(f"{what} lacks {len(missing)} of the 19 body angles ({shown}); "
+                         "it must model all of CMU_BODY_ANGLES")
+    names = list(names)
+    return [names.index(name) for name in CMU_BODY_ANGLES]
 
 
 def _subject_id(subject: str | int) -> str:

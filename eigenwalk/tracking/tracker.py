@@ -735,15 +735,12 @@ class CyclicTracker(_Tracker):
                  keep_particles: Iterable[int] = (), n_keep: int | None = None,
                  rng=None, reference: str = "ancestor", background=None, moves: int = 0,
                  move_scale: float = 0.25, root_swing: bool | None = None) -> None:
-        from ..io import CMU_BODY_ANGLES
+        from ..io.cmu import body_angle_columns
         from ..prior import CyclicPrior
 
         names = list(prior.names)
-        missing = [name for name in CMU_BODY_ANGLES if name not in names]
-        if missing:
-            raise InputError(f"the prior lacks the body angles {missing}")
+        self._columns = np.array(body_angle_columns(names))
         self.prior = prior
-        self._columns = np.array([names.index(name) for name in CMU_BODY_ANGLES])
         has_swing = all(name in names for name in ROOT_SWING)
         if root_swing is not None and not isinstance(root_swing, (bool, np.bool_)):
             raise InputError(f"root_swing must be True, False or None, got {root_swing!r}")
