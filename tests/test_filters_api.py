@@ -191,11 +191,11 @@ def test_same_seed_same_output(walk_data) -> None:
 def test_saver_records_moments_without_copying_the_cloud(walk_data) -> None:
     model, zs = walk_data
     pf = ParticleFilter(model, 700, rng=4)
-    saver = Saver(pf, ignore=ParticleFilter.CLOUD_ATTRIBUTES)
+    saver = Saver(pf, ignore=ParticleFilter.SAVER_IGNORE)
     means, covs = pf.batch_filter(zs, saver=saver)
     saver.to_array()
     assert len(saver) == 12
-    for name in ParticleFilter.CLOUD_ATTRIBUTES:
+    for name in ParticleFilter.SAVER_IGNORE:
         assert name not in saver.keys
     np.testing.assert_array_equal(saver.x, means)
     np.testing.assert_array_equal(saver.P, covs)
@@ -557,3 +557,192 @@ def test_the_mean_does_not_depend_on_the_blas_thread_count():
                               env=env, check=True)
         outputs.add(done.stdout)
     assert len(outputs) == 1
+
+
+class _RuledOut:
+    """A random walk whose transition marks states left of 0 as NaN, with likelihood -inf."""
+
+    def initial(self, n, rng):
+        return rng.uniform(0.5, 1.5, (n, 1))
+
+    def transition(self, x, rng):
+        y = x + rng.normal(size=x.shape)
+        return np.where(y > 0, y, np.nan)
+
+    def log_likelihood(self, x, z):
+        return np.where(np.isnan(x[:, 0]), -np.inf, -0.5 * (z - x[:, 0]) ** 2)
+
+
+def test_moments_skip_ruled_out_particles_of_weight_zero() -> None:
+    pf = ParticleFilter(_RuledOut(), 2000, ess_threshold=0.0, rng=0)
+    pf.predict()
+    pf.update(1.0)
+    x, w = pf.particles[:, 0], pf.weights
+    assert np.isnan(x).any()
+    keep = w > 0
+    # an independent weighted mean and variance over the particles that carry weight
+    mean = np.sum(w[keep] * x[keep]) / np.sum(w[keep])
+    var = np.sum(w[keep] * (x[keep] - mean) ** 2) / np.sum(w[keep])
+    np.testing.assert_allclose(pf.x, [mean], rtol=1e-12)
+    np.testing.assert_allclose(pf.P, [[var]], rtol=1e-10)
+    np.testing.assert_allclose(pf.x_post, [mean], rtol=1e-12)
+
+
+def test_sir_step_takes_none_as_a_missing_measurement(walk_data) -> None:
+    model, _ = walk_data
+    x = model.initial(50, np.random.default_rng(1))
+    lw = np.random.default_rng(2).normal(size=50)
+    step = sir_step(model, x, lw, None, np.random.default_rng(3))
+    np.testing.assert_array_equal(step.predicted, model.transition(x, np.random.default_rng(3)))
+    np.testing.assert_array_equal(step.particles, step.predicted)
+    np.testing.assert_allclose(step.log_weights, lw - np.log(np.sum(np.exp(lw))), atol=1e-12)
+    assert step.log_likelihood == 0.0 and not step.resampled
+    w = np.exp(lw)
+    assert step.neff == pytest.approx(w.sum() ** 2 / np.sum(w * w), rel=1e-12)
+
+
+@pytest.mark.parametrize("z", [[np.nan, 0.0], [0.1, np.inf]])
+def test_models_refuse_observations_that_are_not_finite(z) -> None:
+    with pytest.raises(InputError, match="missing measurement is None"):
+        random_walk().log_likelihood(np.zeros((3, 2)), z)
+    with pytest.raises(InputError, match="finite"):
+        UnivariateGrowthModel().log_likelihood(np.zeros((3, 1)), np.inf)
+
+
+def test_states_that_are_not_real_numbers_are_refused() -> None:
+    class Complex:
+        def initial(self, n, rng):
+            return np.zeros((n, 1), dtype=complex)
+
+        def transition(self, x, rng):
+            return x + 1j
+
+        def log_likelihood(self, x, z):
+            return np.zeros(len(x))
+
+    with pytest.raises(ModelError, match="Complex.initial returned states of dtype complex"):
+        ParticleFilter(Complex(), 5, rng=0)
+
+    class LaterComplex(Complex):
+        def initial(self, n, rng):
+            return np.zeros((n, 1))
+
+    pf = ParticleFilter(LaterComplex(), 5, rng=0)
+    with pytest.raises(ModelError, match="transition returned states of dtype complex.* step 1"):
+        pf.predict()
+
+
+def test_moments_cannot_be_set_or_written_into(walk_data) -> None:
+    model, zs = walk_data
+    pf = ParticleFilter(model, 100, rng=0)
+    pf.predict()
+    pf.update(zs[0])
+    for name in ParticleFilter.MOMENTS:
+        with pytest.raises(AttributeError, match=f"{name} cannot be set.*model.initial"):
+            setattr(pf, name, np.zeros(2))
+    before = np.array(pf.x)
+    with pytest.raises(ValueError, match="read-only"):
+        pf.x[0] = 100.0
+    with pytest.raises(ValueError, match="read-only"):
+        pf.P[0, 0] = 100.0
+    np.testing.assert_array_equal(pf.x, before)
+
+
+def test_run_filter_passes_keywords_to_an_extended_kalman_filter(walk_data) -> None:
+    from filterpy.kalman import ExtendedKalmanFilter
+
+    model, zs = walk_data
+
+    def make():
+        ekf = ExtendedKalmanFilter(dim_x=2, dim_z=2)
+        ekf.F, ekf.Q, ekf.R, ekf.P = model.F, model.Q, model.R, model.P0.copy()
+        ekf.x = model.x0.reshape(2, 1).copy()
+        return ekf
+
+    def jacobian(x):
+        return model.H
+
+    def measure(x):
+        return model.H @ x
+
+    # filterpy's EKF wants column-vector observations, as its x is a column
+    columns = zs.reshape(len(zs), 2, 1)
+    means, covs = run_filter(make(), columns, update_kw=dict(HJacobian=jacobian, Hx=measure))
+    # filterpy's own loop as the reference
+    ekf = make()
+    for z, mean, cov in zip(columns, means, covs):
+        ekf.predict()
+        ekf.update(z, HJacobian=jacobian, Hx=measure)
+        np.testing.assert_allclose(mean, ekf.x.ravel(), rtol=1e-12)
+        np.testing.assert_allclose(cov, ekf.P, rtol=1e-12)
+
+
+def test_batch_filter_passes_keywords_to_the_model() -> None:
+    class Controlled:
+        def initial(self, n, rng):
+            return np.zeros((n, 1))
+
+        def transition(self, x, rng, *, u):
+            return x + u
+
+        def log_likelihood(self, x, z, *, scale):
+            return -0.5 * ((z - x[:, 0]) / scale) ** 2
+
+    pf = ParticleFilter(Controlled(), 10, rng=0)
+    means, _ = pf.batch_filter([1.0, 2.0, 3.0], predict_kw={"u": 2.0}, update_kw={"scale": 1.0})
+    np.testing.assert_allclose(means[:, 0], [2.0, 4.0, 6.0])
+
+
+def test_saver_ignore_list_takes_a_model_that_is_a_sequence() -> None:
+    from typing import NamedTuple
+
+    class Walk(NamedTuple):
+        step: float = 0.3
+
+        def initial(self, n, rng):
+            return rng.normal(size=(n, 1))
+
+        def transition(self, x, rng):
+            return x + self.step * rng.normal(size=x.shape)
+
+        def log_likelihood(self, x, z):
+            return -0.5 * (z - x[:, 0]) ** 2
+
+    pf = ParticleFilter(Walk(), 50, rng=0)
+    saver = Saver(pf, ignore=ParticleFilter.SAVER_IGNORE)
+    pf.batch_filter([0.1, 0.2, 0.3], saver=saver)
+    saver.to_array()
+    assert saver.x.shape == (3, 1) and "model" not in saver.keys
+
+
+def test_degenerate_weights_message_counts_the_weighted_particles() -> None:
+    class Switch:
+        calls = 0
+
+        def initial(self, n, rng):
+            return np.zeros((n, 1))
+
+        def transition(self, x, rng):
+            return x
+
+        def log_likelihood(self, x, z):
+            self.calls += 1
+            first = np.array([0.0, -np.inf, -np.inf, -np.inf])
+            return first if self.calls == 1 else np.array([-np.inf, 0.0, 0.0, 0.0])
+
+    pf = ParticleFilter(Switch(), 4, ess_threshold=0.0, rng=0)
+    pf.update(0.0)
+    with pytest.raises(DegenerateWeightsError, match="every one of the 1 particles of positive "
+                                                     "weight has log-likelihood -inf"):
+        pf.update(0.0)
+
+
+def test_normalise_log_weights_refuses_nan_and_plus_inf() -> None:
+    for bad in ([0.0, np.nan], [np.inf, 0.0]):
+        with pytest.raises(InputError, match="NaN or \\+inf"):
+            normalise_log_weights(np.array(bad))
+
+
+def test_linear_gaussian_model_takes_a_scalar_x0_for_one_dimension() -> None:
+    model = LinearGaussianModel(F=1.0, Q=0.1, H=1.0, R=0.5, x0=2.0, P0=1.0)
+    np.testing.assert_array_equal(model.x0, [2.0])

@@ -90,14 +90,14 @@ pf = ParticleFilter(model, N_PARTICLES, resample="systematic", ess_threshold=0.5
 #
 # `Saver` deep-copies the filter's `__dict__` at every `save()` and records its
 # properties. The particle filter keeps its state in slots, outside `__dict__`, so the
-# copy is cheap; `ignore=ParticleFilter.CLOUD_ATTRIBUTES` (particles, weights,
-# log-weights, ancestors) keeps the saver from holding every step's `(N, d)` cloud.
+# copy is cheap; `ignore=ParticleFilter.SAVER_IGNORE` (particles, weights, log-weights,
+# ancestors and the model) keeps the saver from holding every step's `(N, d)` cloud.
 
 # %%
 results = {}
 for name, f in [("KalmanFilter", kf), ("UnscentedKalmanFilter", ukf),
                 ("ParticleFilter", pf)]:
-    ignore = ParticleFilter.CLOUD_ATTRIBUTES if isinstance(f, ParticleFilter) else ()
+    ignore = ParticleFilter.SAVER_IGNORE if isinstance(f, ParticleFilter) else ()
     saver = Saver(f, ignore=ignore)
     means, covs = run_filter(f, zs, saver=saver)
     log_evidence = float(np.sum(saver.log_likelihood))

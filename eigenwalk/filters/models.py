@@ -18,6 +18,7 @@ from typing import Any
 import numpy as np
 from scipy.linalg import solve_triangular
 
+from .._numbers import real_array
 from .._random import as_generator
 from ..errors import InputError
 
@@ -34,6 +35,16 @@ def _matrix(value: Any, name: str, shape: tuple[int | None, int | None]) -> np.n
     if not np.all(np.isfinite(a)):
         raise InputError(f"{name} must be finite, got {a}")
     return a
+
+
+def _finite_observation(z: Any) -> np.ndarray:
+    """``z`` as floats, refused unless every entry is a finite real number."""
+    obs = np.asarray(real_array(z, "observation z"), dtype=float)
+    if not np.isfinite(obs).all():
+        raise InputError(f"observation z must hold finite numbers, got {z!r}; a missing "
+                         "measurement is None (ParticleFilter.update(None), sir_step(..., "
+                         "None, ...)), which skips the reweighting")
+    return obs
 
 
 def _sqrt_psd(a: np.ndarray, name: str) -> np.ndarray:
@@ -119,7 +130,9 @@ class LinearGaussianModel:
         self.H = _matrix(H, "H", (None, d))
         k = self.H.shape[0]
         self.R = _matrix(R, "R", (k, k))
-        x0 = np.asarray(x0, dtype=float)
+        # a scalar for a 1-D state, as F, Q, H, R and P0 may be
+        x0 = np.asarray(x0, dtype=float).reshape(-1) if np.ndim(x0) == 0 else \
+            np.asarray(x0, dtype=float)
         if x0.shape not in ((d,), (d, 1)):
             raise InputError(f"x0 must have shape ({d},), got {x0.shape}")
         self.x0 = x0.reshape(d)
@@ -157,7 +170,7 @@ class LinearGaussianModel:
         return x @ self.F.T + noise @ self._q_factor.T
 
     def _observation(self, z: Any) -> np.ndarray:
-        obs = np.asarray(z, dtype=float)
+        obs = _finite_observation(z)
         if obs.size != self.dim_z or obs.ndim > 2:
             raise InputError(
                 f"observation z must have {self.dim_z} element(s) (shape ({self.dim_z},)), "
@@ -254,7 +267,7 @@ class UnivariateGrowthModel:
 
     def log_likelihood(self, x: np.ndarray, z: Any) -> np.ndarray:
         """log N(z; x^2/20, sigma_w^2) for each row of ``x`` (n, 1); shape (n,)."""
-        obs = np.asarray(z, dtype=float)
+        obs = _finite_observation(z)
         if obs.size != 1:
             raise InputError(f"observation z must be a scalar, got shape {obs.shape}")
         r = (float(obs.reshape(())) - x[:, 0] ** 2 / 20.0) / self.sigma_w

@@ -35,21 +35,36 @@ class _Cloud:
         self._mean: np.ndarray | None = None
         self._cov: np.ndarray | None = None
 
+    def _support(self) -> tuple[np.ndarray, np.ndarray]:
+        """The particles and weights that the moments sum over: all of them, unless a
+        particle of weight 0 has a non-finite state (a model may mark states it has
+        ruled out so), which would make 0 * NaN = NaN of the sums."""
+        w = self.weights.w
+        if np.isfinite(self.particles).all():
+            return self.particles, w
+        keep = w > 0
+        return self.particles[keep], w[keep]
+
     # The mean by einsum, not BLAS: OpenBLAS splits sums of more than 10^4 terms across
     # its threads, which made x depend on the thread count in the last bits (and with it
     # a tracker whose likelihood reads the mean). P keeps the BLAS product, three times
-    # faster than einsum's at N = 10^5.
+    # faster than einsum's at N = 10^5. Both are handed out read-only: writing into them
+    # could not change the cloud, so it is an error rather than lost silently.
     def mean(self) -> np.ndarray:
         if self._mean is None:
-            self._mean = np.einsum("n,nd->d", self.weights.w, self.particles) / self.weights.mass
-        return self._mean.copy()
+            particles, w = self._support()
+            self._mean = np.einsum("n,nd->d", w, particles) / self.weights.mass
+            self._mean.flags.writeable = False
+        return self._mean
 
     def cov(self) -> np.ndarray:
         if self._cov is None:
-            centred = self.particles - self.mean()
-            cov = (centred * self.weights.w[:, None]).T @ centred / self.weights.mass
+            particles, w = self._support()
+            centred = particles - self.mean()
+            cov = (centred * w[:, None]).T @ centred / self.weights.mass
             self._cov = 0.5 * (cov + cov.T)
-        return self._cov.copy()
+            self._cov.flags.writeable = False
+        return self._cov
 
 
 class _ModelAttribute:
@@ -142,10 +157,16 @@ class ParticleFilter:
     The state lives in slots, outside the instance ``__dict__``, so
     ``filterpy.common.Saver`` (which deep-copies ``__dict__`` every ``save()``) copies
     nothing large; it records every property by reference. Pass
-    ``ignore=ParticleFilter.CLOUD_ATTRIBUTES`` (``particles``, ``weights``,
-    ``log_weights``, ``ancestors``) to keep only the moments and scalars; without it the
+    ``ignore=ParticleFilter.SAVER_IGNORE`` (``particles``, ``weights``, ``log_weights``,
+    ``ancestors`` and ``model``) to keep only the moments and scalars; without it the
     saver holds every step's (N, d) cloud (by reference: the filter never writes into an
-    array it has handed out) and a fresh (N,) array per weight attribute.
+    array it has handed out), a fresh (N,) array per weight attribute and the model,
+    which ``Saver.to_array`` cannot always turn into an array.
+
+    The moments ``x``, ``P`` and their ``_prior`` and ``_post`` forms are read-only
+    arrays and cannot be set (filterpy's ``kf.x = ...`` idiom): they are the cloud's
+    weighted mean and covariance, and the initial cloud is the model's
+    (``model.initial``; ``LinearGaussianModel(..., x0, P0)``).
 
     filterpy's model attributes (``F``, ``Q``, ``H``, ``R``, ... :attr:`MODEL_ATTRIBUTES`)
     cannot be set on the filter, where they would be ignored: they belong to the model.
@@ -166,8 +187,15 @@ class ParticleFilter:
     ((1,), (1, 1))
     """
 
-    #: Properties holding (N, ...) arrays; pass as ``Saver(pf, ignore=...)``.
+    #: Properties holding (N, ...) arrays.
     CLOUD_ATTRIBUTES = ("particles", "weights", "log_weights", "ancestors")
+
+    #: What ``filterpy.common.Saver(pf, ignore=...)`` should skip: the cloud, and the
+    #: model (an object, which ``Saver.to_array`` may fail to turn into an array).
+    SAVER_IGNORE = CLOUD_ATTRIBUTES + ("model",)
+
+    #: The moments, which follow from the cloud: they cannot be set.
+    MOMENTS = ("x", "P", "x_prior", "P_prior", "x_post", "P_post")
 
     #: filterpy's model and gain attributes, which a ParticleFilter takes from its model
     #: or has none of: setting one would change nothing, so it is refused.
@@ -375,8 +403,11 @@ class ParticleFilter:
         self._current = _Cloud(self._particles, self._weights)
         return result.acceptance
 
-    def batch_filter(self, zs: Iterable[Any], saver: Any = None) -> tuple[np.ndarray, np.ndarray]:
-        """Run ``predict(); update(z)`` over ``zs``; see :func:`~eigenwalk.filters.run_filter`.
+    def batch_filter(self, zs: Iterable[Any], saver: Any = None, *,
+                     predict_kw: dict[str, Any] | None = None,
+                     update_kw: dict[str, Any] | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """Run ``predict(**predict_kw); update(z, **update_kw)`` over ``zs``; see
+        :func:`~eigenwalk.filters.run_filter`.
 
         Returns
         -------
@@ -385,7 +416,7 @@ class ParticleFilter:
         covs : ndarray, shape (T, d, d)
             ``P_post`` of each step.
         """
-        return run_filter(self, zs, saver=saver)
+        return run_filter(self, zs, saver=saver, predict_kw=predict_kw, update_kw=update_kw)
 
     @property
     def model(self) -> Any:
@@ -489,6 +520,17 @@ class ParticleFilter:
         return self._log_evidence
 
 
+def _moment_setter(name: str) -> Callable[[ParticleFilter, Any], None]:
+    def refuse(self: ParticleFilter, value: Any) -> None:
+        raise AttributeError(
+            f"ParticleFilter.{name} cannot be set: it is a moment of the particle cloud. "
+            "The initial cloud comes from model.initial (LinearGaussianModel's x0 and P0): "
+            "build the filter around a model with the state you want")
+    return refuse
+
+
 for _name in ParticleFilter.MODEL_ATTRIBUTES:
     setattr(ParticleFilter, _name, _ModelAttribute(_name))
+for _name in ParticleFilter.MOMENTS:
+    setattr(ParticleFilter, _name, ParticleFilter.__dict__[_name].setter(_moment_setter(_name)))
 del _name

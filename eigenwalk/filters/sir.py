@@ -64,9 +64,20 @@ class BoundModel:
         density = getattr(model, "transition_log_density", None)
         self.density_takes_t = callable(density) and _declares(density, "t")
 
+    def _states(self, value: Any, method: str, t: int | None) -> np.ndarray:
+        """``value`` as float64 states; complex, text or object states are refused (a
+        cast would drop their imaginary part or fail later, far from the model)."""
+        raw = np.asarray(value)
+        if raw.dtype.kind not in "biuf":
+            at = "" if t is None else f" at step {t}"
+            raise ModelError(
+                f"{type(self.model).__name__}.{method} returned states of dtype {raw.dtype}"
+                f"{at}; states are real numbers, kept as float64")
+        return raw if raw.dtype == np.float64 else raw.astype(np.float64)
+
     def initial(self, n: int, rng: np.random.Generator) -> np.ndarray:
-        """Initial cloud, checked to be (n, d) floats."""
-        x = np.asarray(self.model.initial(n, rng), dtype=float)
+        """Initial cloud, checked to be (n, d) real numbers (kept as float64)."""
+        x = self._states(self.model.initial(n, rng), "initial", None)
         if x.ndim != 2 or x.shape[0] != n:
             raise ModelError(
                 f"{type(self.model).__name__}.initial({n}, rng) returned shape {x.shape}; "
@@ -84,7 +95,7 @@ class BoundModel:
         incoming = x.view()
         incoming.flags.writeable = False
         try:
-            out = np.asarray(self.model.transition(incoming, rng, **kw), dtype=float)
+            result = self.model.transition(incoming, rng, **kw)
         except (ValueError, TypeError) as error:
             # numpy says "read-only", ctypes and buffer consumers "readonly"
             if not any(word in str(error) for word in ("read-only", "readonly")):
@@ -94,9 +105,10 @@ class BoundModel:
                 f"step {t} ({error}), which it gets read-only: the filter keeps the incoming "
                 "particles. Return a new array (x + noise, not x += noise), or copy x first "
                 "where code it calls needs a writable buffer") from error
-        if out is incoming:
+        if result is incoming:
             # a static state, returned as it came: the cloud goes on as the caller's array
             return x
+        out = self._states(result, "transition", t)
         if out.shape != x.shape:
             raise ModelError(
                 f"{type(self.model).__name__}.transition returned shape {out.shape} for "
@@ -167,11 +179,18 @@ def normalise_log_weights(log_weights: np.ndarray) -> tuple[np.ndarray, float]:
         ``log_weights - logsumexp(log_weights)``.
     logsumexp : float
         The log of the total weight; ``-inf`` when every entry is ``-inf``.
+
+    Raises
+    ------
+    InputError
+        For NaN or +inf entries.
     """
     lw = np.asarray(log_weights, dtype=float)
     top = float(np.max(lw))
     if top == -np.inf:
         return np.full_like(lw, -np.inf), -np.inf
+    if not top < np.inf:
+        raise InputError(f"log_weights must not hold NaN or +inf, got maximum {top}")
     weights = Weights.from_shifted(lw - top)
     return weights.normalised_log(), top + weights.log_mass
 
@@ -312,9 +331,13 @@ def reweight(bound: BoundModel, particles: np.ndarray, weights: Weights, z: Any,
     if not top < np.inf:
         raise bound.invalid_values(ll, t)
     if top == -np.inf:
+        alive = int(np.count_nonzero(weights.w)) if not isinstance(weights, _UniformWeights) \
+            else ll.size
+        which = "every particle has" if alive == ll.size else \
+            f"every one of the {alive} particles of positive weight has"
         raise DegenerateWeightsError(
-            f"every particle has log-likelihood -inf at step {t} (N = {ll.size}); the "
-            "observation is impossible under every particle: widen the likelihood or the "
+            f"{which} log-likelihood -inf at step {t} (N = {ll.size}); the observation is "
+            "impossible under every weighted particle: widen the likelihood or the "
             "transition, or use more particles", step=t)
     if combined is ll:
         # the model's array: never written to
@@ -405,7 +428,10 @@ def sir_step(model: Any, particles: np.ndarray, log_weights: np.ndarray, z: Any,
              likelihood_kw: dict[str, Any] | None = None) -> SIRStep:
     """One bootstrap-filter step: transition, reweight by p(z | x), resample if ESS is low.
 
-    Pure: the inputs are not modified and the only state used is ``rng``.
+    Pure: the inputs are not modified and the only random source is ``rng`` (but for a
+    filterpy-style resampler ``f(weights)``, which draws from its own). Pass one
+    ``numpy.random.Generator`` through a loop of steps: an int seeds a new generator on
+    every call, which would give every step the same noise.
 
     Parameters
     ----------
@@ -417,7 +443,9 @@ def sir_step(model: Any, particles: np.ndarray, log_weights: np.ndarray, z: Any,
     log_weights : ndarray, shape (N,)
         Its log-weights (normalised or not: only differences matter).
     z : object
-        The observation at time t, passed to ``model.log_likelihood``.
+        The observation at time t, passed to ``model.log_likelihood``. None is a missing
+        measurement, as for :meth:`ParticleFilter.update`: the step only moves the
+        particles (no reweighting or resampling; ``log_likelihood`` 0).
     rng : numpy.random.Generator, int or None
         Random source for the transition and the resampling.
     resample : str or callable
@@ -426,7 +454,8 @@ def sir_step(model: Any, particles: np.ndarray, log_weights: np.ndarray, z: Any,
     ess_threshold : float
         Resample when the effective sample size is below ``ess_threshold * N``.
     t : int
-        Time index of the new state, passed to model methods that declare ``t``.
+        Time index of the new state, passed to model methods that declare ``t``; a loop
+        over a time-varying model must pass it (the default 1 is the first step).
     transition_kw, likelihood_kw : dict, optional
         Extra keyword arguments for ``model.transition`` and ``model.log_likelihood``.
 
@@ -455,6 +484,10 @@ def sir_step(model: Any, particles: np.ndarray, log_weights: np.ndarray, z: Any,
         raise InputError(f"log_weights must have a finite maximum, got {top}")
     incoming = Weights.from_shifted(lw - top)
     predicted = bound.transition(x_prev, generator, t, dict(transition_kw or {}))
+    if z is None:
+        kept = incoming.normalised_log()
+        return SIRStep(predicted, kept, np.arange(lw.size), False, 0.0, incoming.ess(),
+                       predicted, kept)
     weights, increment, _ = reweight(bound, predicted, incoming, z, x_prev, t,
                                      dict(likelihood_kw or {}))
     idx, ess = resample_if_needed(weights, threshold, resampler, generator)
