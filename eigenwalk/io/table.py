@@ -7,7 +7,8 @@ Layout written by :func:`write_csv` (and read back exactly by :func:`read_csv`):
     0.5881172399999999,0.94289316,...,
     ...
 
-The first line is optional on reading: a ``#`` comment holding a JSON object with
+The first line is optional on reading: a ``#`` comment ``# eigenwalk`` and a JSON object
+with ``format`` and ``format_version`` (both required when the line is there) and
 ``fps``, ``subject``, ``trial``, ``label`` and ``units``. Other ``#`` lines above the
 names are free-text comments and are skipped, except one of header form whose key is one
 of those or one typo from it (``# fps: 120``, ``# fsp=120``), which nothing would read

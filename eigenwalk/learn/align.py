@@ -326,8 +326,9 @@ def align(seqs: Sequence[MotionSequence], periods: Sequence[int], n_knots: int =
     tol : float
         Relative improvement below which the iteration stops.
     max_iter : int
-        Most offset updates (default 500; the CMU training walks take about 90, each
-        iteration moving a few offsets by a frame or two).
+        Most offset updates (default 500; the CMU training walks take 3 from the first
+        sequence's start, and took about 90 from all offsets 0, each iteration moving a
+        few offsets by a frame or two).
 
     Returns
     -------
