@@ -16,8 +16,21 @@ import pytest
 matplotlib.use("Agg")
 
 REPO = Path(__file__).resolve().parents[1]
-SHARED = Path(os.environ.get("EIGENWALK_SHARED", REPO.parent / "shared"))
-CMU = SHARED / "data" / "mocap" / "cmu"
+# The CMU folder is found as the package finds it (eigenwalk.datasets.find_cmu and the
+# README): ``EIGENWALK_CMU`` names the ``SS/SS.asf`` folder itself and wins when set; else
+# ``shared/data/mocap/cmu`` under ``EIGENWALK_SHARED`` or beside the checkout. The BVH
+# files and the backgrounds lie beside it in the same ``shared/data`` tree (as the
+# benchmarks find them), unless ``EIGENWALK_SHARED`` names that tree outright.
+_CONFIGURED_CMU = os.environ.get("EIGENWALK_CMU") or None
+if "EIGENWALK_SHARED" in os.environ:
+    SHARED = Path(os.environ["EIGENWALK_SHARED"]).expanduser()
+elif _CONFIGURED_CMU:
+    _parents = Path(_CONFIGURED_CMU).expanduser().resolve().parents
+    SHARED = _parents[min(2, len(_parents) - 1)]
+else:
+    SHARED = REPO.parent / "shared"
+CMU = (Path(_CONFIGURED_CMU).expanduser() if _CONFIGURED_CMU
+       else SHARED / "data" / "mocap" / "cmu")
 CMU_BVH = SHARED / "data" / "mocap" / "cmu_bvh"
 BACKGROUNDS = SHARED / "data" / "backgrounds"
 
@@ -27,7 +40,12 @@ from eigenwalk.datasets import CMU_TRAINING_SUBJECTS as TRAINING_SUBJECTS  # noq
 
 @pytest.fixture(scope="session")
 def cmu_dir() -> Path:
-    """The CMU ASF/AMC folder; the test is skipped when the shared data is absent."""
+    """The CMU ASF/AMC folder; the test is skipped when the shared data is absent.
+
+    An ``EIGENWALK_CMU`` that names no folder fails instead (a typo should not skip every
+    CMU test silently; find_cmu refuses it the same way)."""
+    if _CONFIGURED_CMU and not CMU.is_dir():
+        pytest.fail(f"EIGENWALK_CMU={_CONFIGURED_CMU!r} is not a folder")
     if not CMU.is_dir():
         pytest.skip(f"CMU data not found at {CMU}")
     return CMU
