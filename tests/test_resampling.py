@@ -377,3 +377,32 @@ def test_only_the_ratios_of_the_weights_matter(name, weights, expected):
     else:
         np.testing.assert_array_equal(np.bincount(RESAMPLERS[name](w, 0), minlength=w.size),
                                       expected)
+
+
+@pytest.mark.parametrize("name", SCHEMES)
+def test_top_uniforms_never_pass_the_last_positive_weight(name: str, cumsum_path: str) -> None:
+    # Hundreds of Dirichlet weight vectors with trailing zeros, every uniform at the top
+    # of [0, 1) (_TopGenerator): whatever the cumulative sum rounds to, every index must
+    # be a valid one of positive weight. In exact arithmetic the top point, (U + N - 1) / N
+    # = 1 - 2**-53 / N for systematic and stratified and 1 for the sorted uniforms of
+    # multinomial, belongs to the last positive weight (each is far above 2**-53 here),
+    # so that is the largest index. (Residual's top draw lands on the last positive
+    # residual, which need not be that particle.) The first case is Dirichlet(1, ..., 1)
+    # of 5 weights, seed 1, and 2 zeros: the systematic counts run to index 7 of 7
+    # without their round-off guard.
+    rng = np.random.default_rng(2024)
+    cases = [np.concatenate([np.random.default_rng(1).dirichlet(np.ones(5)), np.zeros(2)])]
+    for _ in range(400):
+        k = int(rng.integers(1, 41))
+        alpha = float(rng.choice([0.3, 1.0, 5.0]))
+        cases.append(np.concatenate([rng.dirichlet(np.full(k, alpha)),
+                                     np.zeros(int(rng.integers(1, 6)))]))
+    for w in cases:
+        n = w.size
+        last_positive = int(np.flatnonzero(w > 0)[-1])
+        idx = RESAMPLERS[name](w, _TopGenerator(np.random.PCG64(0)))
+        assert idx.shape == (n,)
+        assert idx.min() >= 0 and idx.max() < n, (w, idx)
+        assert np.all(w[idx] > 0), (w, idx)
+        if name != "residual":
+            assert idx.max() == last_positive, (w, idx)
