@@ -224,3 +224,45 @@ def test_linear_blend_adds_the_gap_end_residuals_interpolated():
                                            rtol=0, atol=1e-12)
                 n_gaps += 1
     assert n_gaps > 20
+
+
+def test_reconstruct_is_the_periodic_linear_interpolation_of_the_cycle_fits():
+    # reconstruct(model, i) at frame t is cycle k = (t + o) // p's rank-q fit, mean_ +
+    # scores @ components_ (written out here), at phase ((t + o) mod p) / p, interpolated
+    # linearly between the n_samples phase samples and past the last sample back to the
+    # first: np.interp on the curve with its first sample appended at phase 1. A cycle
+    # with no observation (a whole period knocked out of walk 1) takes the mean scores
+    # of the walk's observed cycles.
+    from eigenwalk.datasets import synthetic_walks
+    from eigenwalk.learn.fill import reconstruct
+
+    walks = synthetic_walks(2, 2, rng=21, missing_fraction=0.1, n_frames=400)
+    model = fit_model(walks, 2, quiet=True)
+    p1, o1 = int(model.fpca.periods_[1]), int(model.fpca.offsets_[1])
+    first = (p1 - o1 % p1) % p1 + p1            # a frame where a cycle begins
+    angles = walks[1].angles.copy()
+    angles[first:first + p1] = np.nan           # one whole cycle of walk 1
+    walks[1] = walks[1].with_angles(angles)
+    model = fit_model(walks, 2, quiet=True)
+    fpca = model.fpca
+    n_t = fpca.mean_.shape[0]
+    grid = np.arange(n_t + 1)
+    n_wrap, n_unobserved = 0, 0
+    for i in range(len(walks)):
+        p, o = int(fpca.periods_[i]), int(fpca.offsets_[i])
+        rows = {int(c): r for r, (s, c) in enumerate(fpca.cycles_) if s == i}
+        mean_scores = np.mean([fpca.scores_[r] for r in rows.values()], axis=0)
+        got = reconstruct(model, i)
+        expected = np.empty_like(got)
+        for t in range(got.shape[0]):
+            k, phase = divmod(t + o, p)
+            scores = fpca.scores_[rows[k]] if k in rows else mean_scores
+            n_unobserved += k not in rows
+            curve = fpca.mean_ + np.einsum("q,qtm->tm", scores, fpca.components_)
+            position = phase / p * n_t
+            n_wrap += position > n_t - 1
+            for j in range(curve.shape[1]):
+                expected[t, j] = np.interp(position, grid,
+                                           np.append(curve[:, j], curve[0, j]))
+        np.testing.assert_allclose(got, expected, rtol=0, atol=1e-12)
+    assert n_wrap > 0 and n_unobserved > 0, (n_wrap, n_unobserved)
