@@ -97,6 +97,59 @@ def test_asf_units_and_structure(cmu_dir):
     assert len(skeleton.columns) == 62
 
 
+_TRANSLATING_ASF = """\
+:version 1.10
+:name SLIDER
+:units
+  mass 1.0
+  length {length}
+  angle {angle}
+:root
+   order TX TY TZ RX RY RZ
+   axis XYZ
+   position 0 0 0
+   orientation 0 0 0
+:bonedata
+  begin
+     id 1
+     name slider
+     direction 1 0 0
+     length 3
+     axis 0 0 0 XYZ
+    dof tx rx
+    limits (-1 2) ({low} {high})
+  end
+:hierarchy
+  begin
+    root slider
+  end
+"""
+
+
+@pytest.mark.parametrize("length", [0.45, 1.0, 0.2])
+@pytest.mark.parametrize("angle, low, high, radians", [
+    ("deg", -10, 20, [-10 * DEG, 20 * DEG]),
+    ("rad", -0.5, 0.25, [-0.5, 0.25]),
+])
+def test_translation_limits_are_lengths_and_rotation_limits_angles(tmp_path, length, angle,
+                                                                   low, high, radians):
+    # A hand-written ASF with a translating and a rotating dof. docs/data.rst: the ASF
+    # length unit is 1 / length inches, (1 / length) * 2.54 / 100 metres (0.056444 for
+    # CMU's "length 0.45"): the tx limits (-1 2) are lengths in that unit, the rx limits
+    # angles in the declared angle unit.
+    path = tmp_path / "slider.asf"
+    path.write_text(_TRANSLATING_ASF.format(length=length, angle=angle, low=low, high=high))
+    skeleton = read_asf(path)
+    metres_per_unit = (1 / length) * 2.54 / 100
+    assert skeleton.length_scale == pytest.approx(metres_per_unit, rel=1e-12)
+    bone = skeleton.bones["slider"]
+    assert bone.dof == ("tx", "rx")
+    assert bone.length == pytest.approx(3 * metres_per_unit, rel=1e-12)
+    np.testing.assert_allclose(bone.limits[0], [-1 * metres_per_unit, 2 * metres_per_unit],
+                               rtol=1e-12)
+    np.testing.assert_allclose(bone.limits[1], radians, rtol=1e-12)
+
+
 def test_all_69_files_read_with_manifest_frame_counts(cmu_dir):
     manifest = cmu_dir.parent / "MANIFEST.tsv"
     with open(manifest, newline="") as handle:
