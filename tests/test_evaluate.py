@@ -1,5 +1,6 @@
 import json
 import math
+import statistics
 
 import numpy as np
 import pytest
@@ -79,6 +80,41 @@ def test_evaluation_summary_and_drift():
     assert summary["drift_ratio"] == pytest.approx(3.0)
     assert summary["mean_angle_rms_deg"] == 0.0
     json.dumps(result.to_dict())
+
+
+def test_summary_statistics_of_a_skewed_error_series_match_brute_force():
+    # Per-frame errors from a heavy right tail (a few frames far off, most close), so
+    # that mean, median and max all differ and min is far from max; an even number of
+    # frames with a known marker (the median averages the middle two), and frames
+    # without one left out. The references: the brute-force per-frame errors above,
+    # statistics.mean / statistics.median and max over them.
+    rng = np.random.default_rng(4)
+    n = 33
+    truth = rng.normal(size=(n, 15, 3))
+    spread = 0.002 * np.exp(rng.normal(scale=1.5, size=(n, 1, 1)))   # log-normal, skewed
+    estimate = truth + spread * rng.normal(size=truth.shape)
+    truth[[3, 17, 30]] = np.nan                 # no known marker: 30 frames are scored
+    truth[5, 2] = np.nan
+    angles, true_angles = rng.normal(size=(n, 19)), rng.normal(size=(n, 19))
+    result = evaluate(estimate, truth, angles=angles, true_angles=true_angles,
+                      markers_2d=estimate[..., :2], true_markers_2d=truth[..., :2])
+    summary = result.summary()
+    per_frame = [e for e in brute_marker_error(estimate, truth, 1000.0) if not math.isnan(e)]
+    assert len(per_frame) == 30
+    assert statistics.mean(per_frame) > 1.2 * statistics.median(per_frame)   # skewed
+    assert summary["n_frames"] == n
+    assert summary["mean_marker_mm"] == pytest.approx(statistics.mean(per_frame), rel=1e-12)
+    assert summary["median_marker_mm"] == pytest.approx(statistics.median(per_frame),
+                                                        rel=1e-12)
+    assert summary["max_marker_mm"] == pytest.approx(max(per_frame), rel=1e-12)
+    px = [e for e in brute_marker_error(estimate[..., :2], truth[..., :2], 1.0)
+          if not math.isnan(e)]
+    assert summary["mean_marker_px"] == pytest.approx(statistics.mean(px), rel=1e-12)
+    assert summary["mean_angle_rms_deg"] == pytest.approx(
+        statistics.mean(brute_angle_rms(angles, true_angles)), rel=1e-9)
+    assert summary["drift_window"] == 15
+    assert summary["drift_ratio"] == pytest.approx(
+        statistics.mean(per_frame[-15:]) / statistics.mean(per_frame[:15]), rel=1e-12)
 
 
 def test_bad_shapes_are_rejected():
