@@ -60,8 +60,63 @@ def test_prior_statistics_are_consistent(synthetic):
     _, _, prior = synthetic
     flat = prior.components.reshape(5, -1)
     np.testing.assert_allclose(flat @ flat.T, np.eye(5), atol=1e-10)
+    # The file's documented relations between its arrays (docs/prior_format.rst); whether
+    # the values are right is checked against the generator's truth in the next test.
     np.testing.assert_allclose(prior.coef_std, prior.scores.std(axis=0, ddof=1))
     np.testing.assert_allclose(prior.singular_values, np.sqrt((prior.scores ** 2).sum(0)))
+
+
+def test_prior_spread_recovers_the_generators_posture_offsets():
+    # Known truth: with amplitude_std=0 every subject's cycle is the gait template plus
+    # its own constant per-angle offset (synthetic_walks' documented model), so across
+    # the aligned cycles the curves vary only by those constants, in as many directions
+    # as there are subjects less one (3 subjects: 2). The offsets are recovered from the
+    # generator's truth alone: each clean trial is, at its known phase phase0 + t /
+    # period, a constant plus four harmonics per angle, so least squares on that basis
+    # gives the constant exactly. Each cycle's true deviation from the mean is that
+    # constant, repeated at the n_t phase samples (squared norm n_t |d|^2).
+    # Tolerances: what the aligned, integer-period cycles leave over (measured: the
+    # offsets lie within 6% of the span of the first two components, their spreads
+    # within 2.5%, and the scores within 8% rms of the truth).
+    options = dict(amplitude_std=0.0, offset_std=0.08, noise_std=0.0, missing_fraction=0.0)
+    n_subjects, n_trials = 3, 3
+    walks = synthetic_walks(n_subjects, n_trials, rng=5, **options)
+    truth = synthetic_walk_truth(n_subjects, n_trials, rng=5, **options)
+    prior = learn_prior(walks, quiet=True)
+    columns = [walks[0].index(name) for name in CMU_BODY_ANGLES]
+    levels = []
+    for walk, t in zip(walks, truth):
+        phase = t.phase0 + np.arange(walk.n_frames) / t.period
+        waves = 2 * np.pi * phase[:, None] * np.arange(1, 5)
+        basis = np.hstack([np.ones((walk.n_frames, 1)), np.cos(waves), np.sin(waves)])
+        levels.append(np.linalg.lstsq(basis, t.clean[:, columns], rcond=None)[0][0])
+    levels = np.array(levels)
+    # one offset per subject: the trials of a subject share it
+    np.testing.assert_allclose(levels.reshape(n_subjects, n_trials, -1),
+                               np.repeat(levels[::n_trials, None], n_trials, axis=1),
+                               atol=1e-9)
+    n_cycles = [s["n_cycles"] for s in prior.metadata["report"]["sequences"]]
+    assert sum(n_cycles) == prior.scores.shape[0]
+    n_t = prior.mean.shape[0]
+    deviation = np.repeat(levels, n_cycles, axis=0)
+    deviation -= deviation.mean(axis=0)
+    true_curves = np.repeat(deviation[:, None, :], n_t, axis=1).reshape(len(deviation), -1)
+    # the standard deviations of the cycles' true deviations along their principal axes
+    covariance = deviation.T @ deviation * n_t / (len(deviation) - 1)
+    spread = np.sqrt(np.clip(np.linalg.eigvalsh(covariance)[::-1], 0.0, None))
+    assert spread[2] < 1e-6 * spread[0]              # rank 2, as the generator says
+    flat = prior.components.reshape(prior.components.shape[0], -1)
+    top = flat[:2]
+    for s in range(n_subjects):
+        u = np.tile(levels[s * n_trials] - levels[::n_trials].mean(axis=0), n_t)
+        left = u - top.T @ (top @ u)
+        assert np.linalg.norm(left) < 0.1 * np.linalg.norm(u), s
+    np.testing.assert_allclose(prior.coef_std[:2], spread[:2], rtol=0.05)
+    np.testing.assert_allclose(prior.singular_values[:2],
+                               spread[:2] * np.sqrt(len(deviation) - 1), rtol=0.05)
+    error = prior.scores[:, :2] - true_curves @ top.T
+    rms = np.sqrt(np.mean(error ** 2, axis=0))
+    assert np.all(rms < 0.15 * spread[:2]), rms / spread[:2]
 
 
 def test_save_load_round_trip(synthetic, tmp_path):
