@@ -31,15 +31,22 @@ def _subparsers() -> dict[str, argparse.ArgumentParser]:
     return {}
 
 
-SUBCOMMANDS = sorted(_subparsers())
+#: The subcommands the documentation promises (README, docs/cli.rst and the guides),
+#: written out rather than read from the parser under test: a dropped subcommand must
+#: fail these tests, not shrink their parameter lists.
+SUBCOMMANDS = ("check-posterior", "demo", "evaluate", "fill", "learn", "render", "track")
+
+
+def test_the_parser_has_exactly_the_documented_subcommands():
+    assert sorted(_subparsers()) == sorted(SUBCOMMANDS)
 
 
 def test_top_level_help_lists_every_subcommand():
     result = _eigenwalk("--help")
     assert result.returncode == 0, result.stderr
     assert result.stdout.startswith("usage: eigenwalk")
-    for name in SUBCOMMANDS:
-        assert name in result.stdout
+    for name in SUBCOMMANDS:         # each at the start of its own line of the list
+        assert re.search(rf"^\s+{re.escape(name)}(\s|$)", result.stdout, re.M), name
 
 
 def test_version():
@@ -193,17 +200,13 @@ BAD_INPUTS = {
 
 @pytest.mark.parametrize("name", sorted(BAD_INPUTS))
 def test_bad_input_is_one_line_without_traceback(name, tmp_path):
-    if name not in SUBCOMMANDS:
-        pytest.skip(f"eigenwalk {name} is not available")
     result = _eigenwalk(name, *BAD_INPUTS[name], cwd=tmp_path)
     _one_line_error(result, name)
     assert "does-not-exist" in result.stderr or "no-" in result.stderr
 
 
 def test_debug_shows_the_traceback(tmp_path):
-    name = next((n for n in sorted(BAD_INPUTS) if n in SUBCOMMANDS), None)
-    if name is None:
-        pytest.skip("no subcommand that reads files is available")
+    name = "evaluate"
     result = _eigenwalk("--debug", name, *BAD_INPUTS[name], cwd=tmp_path)
     assert result.returncode == 2          # the status of the same error without --debug
     assert "Traceback" in result.stderr
