@@ -55,6 +55,44 @@ def make_world(seed=0, n=6, params=None):
     return like, T, T_prev, images[0], images[1]
 
 
+def with_edge_on_limbs(like, T, T_prev, seed=0):
+    """Copies of T and T_prev with one limb of each particle turned nearly edge-on.
+
+    Limb ``i mod (L - 1)`` of particle i keeps its midpoint but its axis is turned to
+    lie within a small angle of the viewing ray to it: cos alpha drawn from [0.02, 0.18],
+    below the default cos_floor of 0.2, so that sigma_j takes the floor. Its previous
+    state is the same pose a centimetre or so away.
+    """
+    rng = np.random.default_rng(seed)
+    T, T_prev = T.copy(), T_prev.copy()
+    C = -like.R.T @ like.t
+    for i in range(len(T)):
+        j = i % (like.n_limbs - 1)
+        h = like.lengths[j]
+        middle = T[i, j, :3, 3] + T[i, j, :3, 2] * h / 2
+        ray = (middle - C) / np.linalg.norm(middle - C)
+        across = np.cross(ray, rng.normal(size=3))
+        across /= np.linalg.norm(across)
+        cos_alpha = rng.uniform(0.02, 0.18)
+        axis = (math.sqrt(1 - cos_alpha ** 2) * rng.choice([-1.0, 1.0]) * ray
+                + cos_alpha * across)
+        x = np.cross(axis, rng.normal(size=3))
+        x /= np.linalg.norm(x)
+        T[i, j, :3, :3] = np.column_stack([x, np.cross(axis, x), axis])
+        T[i, j, :3, 3] = middle - axis * h / 2
+        T_prev[i, j] = T[i, j]
+        T_prev[i, j, :3, 3] += rng.normal(scale=0.01, size=3)
+    return T, T_prev
+
+
+def assert_edge_on_limbs_are_seen(like, T, T_prev, image, image_prev):
+    """Some limb with cos alpha below the floor is visible (not hidden), so the floor of
+    sigma_j enters the likelihood."""
+    details = like.per_limb(T, T_prev, image, image_prev)
+    floored = (details["cos_alpha"] < like.params.cos_floor) & ~details["hidden"]
+    assert floored.sum() >= 3, details["cos_alpha"]
+
+
 # ---------------------------------------------------------------- slow reference
 def ref_bilinear(image, u, v):
     height, width = image.shape
@@ -189,12 +227,16 @@ def reference_log_likelihood(like, T_all, T_prev_all, image, image_prev):
 ])
 def test_fast_equals_reference_on_random_states(params):
     like, T, T_prev, image, image_prev = make_world(0, n=6, params=params)
+    # The random poses alone have no visible limb below cos_floor: add edge-on ones.
+    T, T_prev = with_edge_on_limbs(like, T, T_prev)
     fast = like(T, T_prev, image, image_prev)
     slow = reference_log_likelihood(like, T, T_prev, image, image_prev)
     np.testing.assert_allclose(fast, slow, rtol=0, atol=1e-9)
     details = like.per_limb(T, T_prev, image, image_prev)
-    # The random scenes must exercise hidden limbs, partial occlusion and the image edge.
+    # The random scenes must exercise hidden limbs, partial occlusion, the image edge and
+    # visible edge-on limbs (the floor of sigma_j).
     assert details["hidden"].any() and not details["hidden"].all()
+    assert_edge_on_limbs_are_seen(like, T, T_prev, image, image_prev)
     visible, front = like.visibility(T)
     assert (front & ~visible).any()
 
@@ -360,6 +402,8 @@ def test_prepared_previous_side_equals_direct_call(params):
     # Every state scored against several prepared previous states must get exactly what
     # the ordinary call gives with those states as transforms_prev.
     like, T, T_prev, image, image_prev = make_world(3, n=7, params=params)
+    T, T_prev = with_edge_on_limbs(like, T, T_prev, seed=3)
+    assert_edge_on_limbs_are_seen(like, T, T_prev, image, image_prev)
     if params.anchor > 0:
         like.set_template(T[0], image_prev)
     pool = np.concatenate([T_prev, random_transforms(5, 5, np.random.default_rng(9), off=2)])
