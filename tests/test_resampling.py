@@ -199,9 +199,12 @@ def cumsum_path(request, monkeypatch) -> str:
 
 @pytest.mark.parametrize("name", SCHEMES)
 def test_round_off_guard(name: str, cumsum_path: str) -> None:
-    # Ten weights of 0.1 sum to 0.9999999999999999 and (U + 9) / 10 rounds to 1.0 for the
-    # largest U (as do the sorted uniforms of _TopGenerator): without the guard a point
-    # runs past the end or lands on a trailing zero weight.
+    # Ten weights of 0.1 have a running sum (np.cumsum) of 0.9999999999999999 and
+    # (U + 9) / 10 rounds to 1.0 for the largest U (as do the sorted uniforms of
+    # _TopGenerator): without the guard a point runs past the end or lands on a trailing
+    # zero weight. The blocked sum of the systematic path totals them exactly to 1.0;
+    # the guard of that path is tested on random weights
+    # (test_top_uniforms_never_pass_the_last_positive_weight).
     w = np.concatenate([np.full(10, 0.1), np.zeros(3)])
     assert np.cumsum(w)[-1] < 1.0
     idx = RESAMPLERS[name](w, _TopGenerator(np.random.PCG64(0)))
