@@ -151,6 +151,21 @@ CASES = [
      "1.5 2 3 10 inf 30 4 5 6", "non-finite"),
     ("digit separator", "1.5 2 3 10 20 30 4 5 6", "1.5 2 3 10 2_0 30 4 5 6",
      "1.5 2 3 10 2_0 30 4 5 6", "'2_0' is not a number"),
+    # float() reads digits of other scripts (numpy's loadtxt does not)
+    ("Arabic-Indic digit", "4 5 6\n", "4 5 \u0666\n", "1.5 2 3 10 20 30 4 5 \u0666",
+     "'\u0666' is not a number"),
+    ("fullwidth digit in an offset", "OFFSET 0 -10 0\n    CHANNELS",
+     "OFFSET 0 -\uff11\uff10 0\n    CHANNELS", "OFFSET 0 -\uff11\uff10 0",
+     "'-\uff11\uff10' is not a number"),
+    ("digit separator in the frame time", "Frame Time: 0.01", "Frame Time: 0.00_3333",
+     "Frame Time: 0.00_3333", "frame time '0.00_3333' is not a number"),
+    # a frame rate written as the time: 0.0083 frames/s
+    ("frame time of a frame rate", "Frame Time: 0.01", "Frame Time: 120",
+     "Frame Time: 120", "frame time '120' .* at least 1 frame/s"),
+    ("zero frame time", "Frame Time: 0.01", "Frame Time: 0", "Frame Time: 0",
+     "frame time '0' is not"),
+    ("negative frame time", "Frame Time: 0.01", "Frame Time: -0.01", "Frame Time: -0.01",
+     "frame time '-0.01' is not"),
     ("digit separator in an offset", "OFFSET 0 -10 0\n    CHANNELS",
      "OFFSET 0 -1_0 0\n    CHANNELS", "OFFSET 0 -1_0 0", "'-1_0' is not a number"),
     # str.isdigit accepts superscripts, which int() refuses
@@ -220,9 +235,8 @@ def test_frame_lines_numpy_skips_or_splits_are_refused(tmp_path, old, new, match
         read_bvh(path)
 
 
-def test_digits_that_float_reads_are_read_as_before(tmp_path):
-    # numpy's reader refuses Arabic-Indic digits, which float() (and so read_bvh) reads
-    path = tmp_path / "digits.bvh"
-    path.write_text(SMALL.replace("4 5 6\n", "4 5 \u0666\n", 1))
-    np.testing.assert_array_equal(read_bvh(path, length_scale=0.01).angles[1, -3:],
-                                  np.array([4, 5, 6]) * DEG)
+def test_a_frame_time_of_one_second_is_read(tmp_path):
+    # the longest frame time read: 1 frame/s
+    path = tmp_path / "slow.bvh"
+    path.write_text(SMALL.replace("Frame Time: 0.01", "Frame Time: 1"))
+    assert read_bvh(path).fps == 1.0

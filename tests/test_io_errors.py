@@ -181,6 +181,11 @@ AMC_CASES = [
      "non-finite"),
     ("digit separator", lambda t: t.replace("tibia 44", "tibia 4_4"), "tibia 4_4",
      "'4_4' is not a number"),
+    # float() reads digits of other scripts: Arabic-Indic 44 and a fullwidth 2
+    ("Arabic-Indic digits", lambda t: t.replace("tibia 44", "tibia \u0664\u0664"),
+     "tibia \u0664\u0664", "'\u0664\u0664' is not a number"),
+    ("fullwidth digit", lambda t: t.replace("femur 1 2 3", "femur 1 \uff12 3"),
+     "femur 1 \uff12 3", "'\uff12' is not a number"),
     ("unknown bone", lambda t: t.replace("tibia 44", "shin 44"), "shin 44", "unknown bone"),
     ("bad header", lambda t: t.replace(":DEGREES", ":DEGREEZ"), ":DEGREEZ", "bad header"),
     ("junk header", lambda t: t.replace(":FULLY-SPECIFIED", "hello world"), "hello world",
@@ -256,6 +261,10 @@ ASF_CASES = [
     ("reversed limits", "limits (-160.0 20.0)", "limits (20.0 -160.0)",
      "limits (20.0 -160.0)", "limits of rx are reversed"),
     ("digit separator", "length 7.5", "length 7_5", "length 7_5", "'7_5' is not a number"),
+    ("Arabic-Indic digits", "length 7.5", "length \u0667.\u0665", "length \u0667.\u0665",
+     "'\u0667.\u0665' is not a number"),
+    ("fullwidth digit in a direction", "direction 0 -2 0", "direction 0 -\uff12 0",
+     "direction 0 -\uff12 0", "'-\uff12' is not a number"),
     ("repeated root field", "   axis XYZ\n", "   axis XYZ\n   order RX RY RZ TX TY TZ\n",
      "order RX RY RZ", "root field 'order' given twice"),
     # a second length rescaled every bone without a word

@@ -69,6 +69,8 @@ def test_csv_fps_disagreeing_with_the_file(tmp_path, seq):
     ("a.rx,b.rx\n1,2\n3,x\n", 3, "'x' is not a finite number"),
     ("a.rx,b.rx\n1,inf\n", 2, "not a finite number"),
     ("a.rx,b.rx\n1,2_0\n", 2, "'2_0' is not a finite number"),
+    ("a.rx,b.rx\n1,2\n\u0663,4\n", 3, "'\u0663' is not a finite number"),
+    ("a.rx,b.rx\n1,\uff12\n", 2, "'\uff12' is not a finite number"),
     ("a.rx,a.rx\n1,2\n", 1, "repeated"),
     ("a.rx,\n1,2\n", 1, "empty column name"),
     ("1,2\n3,4\n", 1, "holds numbers"),

@@ -15,7 +15,7 @@ import numpy as np
 
 from ..errors import ParseError
 from ..motion import MotionSequence
-from ._text import has_digit_separator, is_number, read_text
+from ._text import is_number, needs_parse_number, read_text
 from ._units import angle_factor
 from .asf import Skeleton, read_asf
 
@@ -233,7 +233,7 @@ def _parse_amc(path: Path, text: str, skeleton: Skeleton,
                          path, frame_lines[f])
 
     try:
-        flat = None if has_digit_separator(values) else np.array(values, dtype=np.float64)
+        flat = None if needs_parse_number(values) else np.array(values, dtype=np.float64)
     except ValueError:
         flat = None
     count = np.array(line_count, dtype=np.int64)

@@ -20,7 +20,7 @@ import numpy as np
 from .._numbers import positive
 from ..errors import InputError, ParseError
 from ..motion import MotionSequence
-from ._text import has_digit_separator, parse_number, read_text
+from ._text import needs_parse_number, parse_number, read_text
 from ._units import angle_factor, inch_length_scale
 from .amc import split_cmu_name
 
@@ -29,6 +29,9 @@ __all__ = ["read_bvh", "CMU_LENGTH_SCALE", "is_cgspeed_tpose"]
 #: Metres per unit of the CMU data (ASF ``length 0.45``; the cgspeed BVH keeps the units
 #: of the AMC root, so the same factor applies).
 CMU_LENGTH_SCALE = inch_length_scale(0.45)
+
+#: The longest ``Frame Time:`` read, in seconds: a rate under 1 frame/s is no capture.
+_MAX_FRAME_TIME = 1.0
 
 _CHANNELS = {"Xposition": "tx", "Yposition": "ty", "Zposition": "tz",
              "Xrotation": "rx", "Yrotation": "ry", "Zrotation": "rz"}
@@ -128,8 +131,8 @@ def _frame_block(data: list[str], n_frames: int, width: int) -> np.ndarray | Non
 
     numpy's text reader converts as ``float`` does but without a string object per
     value: reading CMU's 05_01.bvh peaked at 3.4 times the file's size, not 12.7. It
-    skips blank lines and refuses digits of other scripts, which ``float`` reads, so
-    such files go to :func:`_checked_frame_block`.
+    skips blank lines and refuses digits of other scripts, so such files go to
+    :func:`_checked_frame_block`, which names the line of the first bad one.
     """
     if n_frames == 0 or len(data) != n_frames:
         return None
@@ -156,7 +159,7 @@ def _checked_frame_block(path: Path, data: list[str], data_start: int, n_frames:
                          motion + 2)
     flat = [token for row in rows for token in row]
     try:
-        values = None if has_digit_separator(flat) else \
+        values = None if needs_parse_number(flat) else \
             np.array(flat, dtype=np.float64).reshape(n_frames, width)
     except ValueError:
         values = None
@@ -242,7 +245,9 @@ def read_bvh(path: str | os.PathLike, *, drop_first_frame: bool | str = "auto",
         Naming the file and line for an empty file, a missing ``HIERARCHY``/``MOTION``/
         ``Frames:``/``Frame Time:``, an unknown channel or keyword, a channel count that
         does not match the names, a frame line with the wrong number of values, text in
-        a number field, or a frame count that does not match the data lines.
+        a number field (digits outside ASCII count as text), a frame time that is not
+        in (0, 1] seconds (under 1 frame/s), or a frame count that does not match the
+        data lines.
     """
     path = Path(path)
     if not positive(length_scale):
@@ -283,12 +288,17 @@ def read_bvh(path: str | os.PathLike, *, drop_first_frame: bool | str = "auto",
     n_frames = int(frames_text)
     time_text = _header_value(path, lines, motion + 2, "Frame Time:")
     try:
-        frame_time = float(time_text)
+        frame_time = parse_number(time_text)
     except ValueError:
         frame_time = float("nan")
-    if not (np.isfinite(frame_time) and frame_time > 0 and np.isfinite(1.0 / frame_time)):
-        raise ParseError(f"frame time {time_text!r} is not a positive number (with a finite "
-                         "frame rate)", path, motion + 3)
+    # Seconds per frame, cgspeed's .0083333 for 120 frames/s: a time over 1 s is most
+    # likely a frame rate written in its place ('Frame Time: 120'), no capture's rate.
+    if not (np.isfinite(frame_time) and 0 < frame_time <= _MAX_FRAME_TIME
+            and np.isfinite(1.0 / frame_time)):
+        raise ParseError(f"frame time {time_text!r} is not a number of seconds per frame "
+                         f"in (0, {_MAX_FRAME_TIME:g}], a finite frame rate of at least "
+                         f"1 frame/s (CMU's cgspeed files state .0083333, 120 frames/s)",
+                         path, motion + 3)
     data_start = motion + 3
     data = lines[data_start:]
     while data and not data[-1].strip():

@@ -35,7 +35,7 @@ from .. import _json
 from .._numbers import positive
 from ..errors import InputError, ParseError
 from ..motion import MotionSequence
-from ._text import has_digit_separator, is_number, read_text
+from ._text import is_number, needs_parse_number, read_text
 
 __all__ = ["read_csv", "write_csv", "CSV_FORMAT_VERSION"]
 
@@ -239,7 +239,7 @@ def read_csv(path: str | os.PathLike, *, fps: float | None = None,
                              first + 2 + offset)
     fields = [field.strip() or "nan" for row in body for field in row]
     try:
-        values = None if has_digit_separator(fields) else \
+        values = None if needs_parse_number(fields) else \
             np.array(fields, dtype=np.float64).reshape(len(body), width)
     except ValueError:
         values = None
