@@ -224,3 +224,15 @@ def test_root_travel_is_a_plausible_walk(cmu_dir):
     speed = np.hypot(np.diff(x), np.diff(z)).sum() / seq.duration
     assert 0.5 < speed < 2.0  # metres per second
     assert 0.7 < np.median(seq.column("root.ty")) < 1.2  # pelvis height in metres
+
+
+def test_07_01_cut_inside_its_last_number_warns(cmu_dir, tmp_path):
+    # the last 4 bytes off turn "ltoes -11.395" into -11.0
+    text = (cmu_dir / "07" / "07_01.amc").read_bytes()
+    path = tmp_path / "07_01.amc"
+    path.write_bytes(text[:-4])
+    lines = text.decode().split("\n")
+    assert lines[-2].startswith("ltoes") and text.endswith(b"\n")
+    with pytest.warns(UserWarning, match=f"{path}:{len(lines) - 1}: the last line has no "
+                      "line end: the file may have been cut short"):
+        read_amc(path, cmu_dir / "07" / "07.asf")

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import csv
 import math
+import warnings
 
 import numpy as np
 import pytest
@@ -109,6 +110,21 @@ def test_small_file(tmp_path):
     path.write_text(tpose)
     assert read_bvh(path).n_frames == 2
     assert read_bvh(path, drop_first_frame=False).n_frames == 3
+
+
+def test_a_file_cut_inside_its_last_number_warns(tmp_path):
+    # a cut between values leaves a short frame line, which is refused; a cut inside the
+    # last number ("9.5" to "9.") reads as another value
+    path = tmp_path / "cut.bvh"
+    text = SMALL.replace("7 8 9\n", "7 8 9.5\n")
+    path.write_text(text[:-2])
+    with pytest.warns(UserWarning, match=f"{path}:{text.count(chr(10))}: the last line has "
+                      "no line end: the file may have been cut short"):
+        assert read_bvh(path).angles[-1, -1] == pytest.approx(9 * DEG)
+    path.write_text(SMALL)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        read_bvh(path)
 
 
 def test_length_scale_and_frames_left(tmp_path):

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import warnings
 
 import numpy as np
 import pytest
@@ -113,6 +114,22 @@ def test_the_small_files_are_valid(files):
     skeleton = read_asf(files / "01.asf")
     np.testing.assert_allclose(skeleton.bones["femur"].direction, [0, -1, 0])
     assert skeleton.bones["tibia"].length == pytest.approx(7.5 * scale)
+
+
+def test_an_amc_cut_inside_its_last_number_warns(files):
+    # "tibia 44" cut to "tibia 4" read as 4 degrees without a word
+    path = files / "01_02.amc"
+    path.write_text(AMC[:-2])
+    with pytest.warns(UserWarning, match=f"{path}:{AMC.count(chr(10))}: the last line has "
+                      "no line end: the file may have been cut short, and its last value "
+                      "may be incomplete"):
+        assert read_amc(path).angles[2, -1] == pytest.approx(4 * math.pi / 180)
+    # a whitespace-only last line is no cut number
+    path.write_text(AMC + "  ")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        read_amc(path)
+        read_amc(files / "01_01.amc")
 
 
 def test_missing_value_maps_angle_zeros_only(files):

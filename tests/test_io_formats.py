@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import csv
 import json
+import warnings
 
 import numpy as np
 import pytest
@@ -46,6 +47,21 @@ def test_csv_one_column_missing_rows_round_trip(tmp_path, column):
     _same(read_csv(path), seq)
     assert path.read_text().splitlines()[2:] == ["nan" if np.isnan(v) else repr(v)
                                                  for v in column]
+
+
+def test_csv_cut_inside_its_last_number_warns(tmp_path, seq):
+    path = write_csv(tmp_path / "m.csv", seq)
+    text = path.read_text()
+    assert text.endswith(",-0.0\n")
+    path.write_text(text[:-3])           # -0.0 cut to -0
+    with pytest.warns(UserWarning, match=f"{path}:{text.count(chr(10))}: the last line has "
+                      "no line end: the file may have been cut short, and its last value "
+                      "may be incomplete"):
+        read_csv(path)
+    path.write_text(text)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        read_csv(path)
 
 
 def test_csv_without_metadata_needs_fps(tmp_path):

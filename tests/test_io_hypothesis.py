@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import warnings
 
 import numpy as np
 import pytest
@@ -136,7 +137,10 @@ def _write_corrupted(path, text, edits):
 
 def _parse_or_parse_error(read, path):
     try:
-        result = read(path)
+        # a corruption that drops the final newline is read with a warning, asked for
+        with warnings.catch_warnings():
+            warnings.filterwarnings("ignore", ".*the last line has no line end", UserWarning)
+            result = read(path)
     except ParseError as exc:
         assert exc.path == str(path)
         return None

@@ -1,10 +1,50 @@
-"""Text for the parsers: the file (:func:`eigenwalk._files.read_text`) and its numbers."""
+"""Text for the parsers: the file (:func:`eigenwalk._files.read_text`), its lines and its
+numbers."""
 
 from __future__ import annotations
 
+import warnings
+from pathlib import Path
+
 from .._files import read_text
 
-__all__ = ["read_text", "parse_number", "is_number", "needs_parse_number"]
+__all__ = ["read_text", "read_lines", "parse_number", "is_number", "needs_parse_number"]
+
+
+def read_lines(path: Path) -> list[str]:
+    """The lines of a motion file (AMC, BVH, CSV), split at newlines only.
+
+    :meth:`str.splitlines` also breaks at form feeds and Unicode separators, which would
+    split a line in two and shift the line numbers of the messages.
+
+    A last line with text and no line end is read, with a ``UserWarning`` naming the file
+    and the line: the CMU files, cgspeed's BVH and :func:`~eigenwalk.io.write_csv` all
+    end with a newline, so such a file may have been cut short, and a number cut inside
+    (``-11.395`` cut to ``-11.``) reads as another value. It is no error, since a file
+    written by hand may lack the final newline.
+
+    Parameters
+    ----------
+    path : pathlib.Path
+        The file.
+
+    Returns
+    -------
+    list of str
+        Its lines; the last is empty when the file ends with a newline.
+
+    Raises
+    ------
+    ParseError
+        As :func:`read_text`.
+    """
+    lines = read_text(path).split("\n")
+    if lines[-1].strip():
+        # stacklevel: the caller of the reader that called this
+        warnings.warn(f"{path}:{len(lines)}: the last line has no line end: the file may "
+                      f"have been cut short, and its last value may be incomplete",
+                      UserWarning, stacklevel=3)
+    return lines
 
 
 def parse_number(token: str) -> float:

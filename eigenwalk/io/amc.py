@@ -15,7 +15,7 @@ import numpy as np
 
 from ..errors import ParseError
 from ..motion import MotionSequence
-from ._text import is_number, needs_parse_number, read_text
+from ._text import is_number, needs_parse_number, read_lines
 from ._units import angle_factor
 from .asf import Skeleton, read_asf
 
@@ -104,6 +104,12 @@ def read_amc(path: str | os.PathLike, skeleton: Skeleton | str | os.PathLike | N
         bone or lists one twice, frame numbers that are not consecutive, and an angle
         unit of the header that contradicts the ASF's (naming both files and lines) or
         an earlier header line.
+
+    Warns
+    -----
+    UserWarning
+        Naming the file and line when the last line has text but no line end: the file
+        may have been cut short inside its last value.
     """
     path = Path(path)
     ident = split_cmu_name(path)
@@ -119,7 +125,7 @@ def read_amc(path: str | os.PathLike, skeleton: Skeleton | str | os.PathLike | N
         skeleton = read_asf(asf)
     elif not isinstance(skeleton, Skeleton):
         skeleton = read_asf(skeleton)
-    angles, names = _parse_amc(path, read_text(path), skeleton, missing_value)
+    angles, names = _parse_amc(path, read_lines(path), skeleton, missing_value)
     subject, trial = ident if ident is not None else (None, path.stem)
     return MotionSequence(angles, names, fps=fps, subject=subject, trial=trial, label=label,
                           source=str(path))
@@ -142,11 +148,10 @@ def _layout(skeleton: Skeleton) -> tuple[dict, list[str], np.ndarray, np.ndarray
     return spec, names, order, translation
 
 
-def _parse_amc(path: Path, text: str, skeleton: Skeleton,
+def _parse_amc(path: Path, lines: list[str], skeleton: Skeleton,
                missing_value: float | None) -> tuple[np.ndarray, list[str]]:
     spec, names, order, translation = _layout(skeleton)
     stated: tuple[str, int, str] | None = None     # (unit, line, text) of the AMC header
-    lines = text.split("\n")
 
     frame_numbers: list[int] = []
     frame_lines: list[int] = []

@@ -20,7 +20,7 @@ import numpy as np
 from .._numbers import positive
 from ..errors import InputError, ParseError
 from ..motion import MotionSequence
-from ._text import needs_parse_number, parse_number, read_text
+from ._text import needs_parse_number, parse_number, read_lines
 from ._units import angle_factor, inch_length_scale
 from .amc import split_cmu_name
 
@@ -248,12 +248,18 @@ def read_bvh(path: str | os.PathLike, *, drop_first_frame: bool | str = "auto",
         a number field (digits outside ASCII count as text), a frame time that is not
         in (0, 1] seconds (under 1 frame/s), or a frame count that does not match the
         data lines.
+
+    Warns
+    -----
+    UserWarning
+        Naming the file and line when the last line has text but no line end: the file
+        may have been cut short inside its last value.
     """
     path = Path(path)
     if not positive(length_scale):
         raise InputError(f"length_scale must be a finite number > 0 (metres per BVH unit), "
                          f"got {length_scale!r}")
-    lines = read_text(path).split("\n")
+    lines = read_lines(path)
     first = next((i for i, line in enumerate(lines) if line.strip()), None)
     if first is None:
         raise ParseError("empty file", path, 1)

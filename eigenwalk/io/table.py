@@ -35,7 +35,7 @@ from .. import _json
 from .._numbers import positive
 from ..errors import InputError, ParseError
 from ..motion import MotionSequence
-from ._text import is_number, needs_parse_number, read_text
+from ._text import is_number, needs_parse_number, read_lines
 
 __all__ = ["read_csv", "write_csv", "CSV_FORMAT_VERSION"]
 
@@ -202,11 +202,15 @@ def read_csv(path: str | os.PathLike, *, fps: float | None = None,
         the key; a typo of one counts), a missing,
         empty or repeated column name, a row of the wrong width, text or an infinite
         value in a number field, no frame rate, or a header whose units are not radians.
+
+    Warns
+    -----
+    UserWarning
+        Naming the file and line when the last line has text but no line end: the file
+        may have been cut short inside its last value.
     """
     path = Path(path)
-    # Lines end at newlines only: str.splitlines also breaks at form feeds and Unicode
-    # separators, which would split a row in two and shift the line numbers.
-    lines = read_text(path).split("\n")
+    lines = read_lines(path)
     if not any(line.strip() for line in lines):
         raise ParseError("empty file", path, 1)
     meta: dict = {}
