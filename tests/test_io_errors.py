@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import re
 import warnings
 
 import numpy as np
@@ -298,6 +299,22 @@ def test_malformed_asf(tmp_path, case, old, new, fragment, match):
     path = tmp_path / "01.asf"
     path.write_text(text)
     _expect(path, _line_of(text, fragment), match)
+
+
+@pytest.mark.parametrize("field, old", [
+    # an axis left out was taken as (0, 0, 0): another body, without a word
+    ("axis", "     axis 0 0 20 XYZ\n"),
+    ("length", "     length 7.5\n"),
+])
+def test_asf_bone_without_a_required_field(tmp_path, field, old):
+    assert old in ASF
+    text = ASF.replace(old, "", 1)
+    path = tmp_path / "01.asf"
+    path.write_text(text)
+    begin = _line_of(text, "id 3") - 1
+    end = begin + text.splitlines()[begin:].index("  end")
+    _expect(path, end + 1, re.escape(f"bone 'tibia' (bone block opened at line {begin}) "
+                                     f"lacks '{field}'"))
 
 
 def test_asf_bone_without_parent(tmp_path):

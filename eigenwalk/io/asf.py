@@ -382,10 +382,14 @@ class _ASFParser:
         bones: dict[str, Bone] = {}
         for raw in self.raw_bones:
             end = raw["end_line"]
-            for required in ("name", "direction", "length"):
+            # without its axis a bone's local frame would be the global one: a body
+            # built from the skeleton bends its joints about other axes
+            for required in ("name", "direction", "length", "axis"):
                 if required not in raw:
-                    raise self.error(f"bone block opened at line {raw['line']} lacks "
-                                     f"{required!r}", end)
+                    block = f"bone block opened at line {raw['line']}"
+                    if "name" in raw:
+                        block = f"bone {raw['name']!r} ({block})"
+                    raise self.error(f"{block} lacks {required!r}", end)
             name = raw["name"]
             if name in bones or name == "root":
                 raise self.error(f"bone name {name!r} used twice", raw["line"])
@@ -397,7 +401,7 @@ class _ASFParser:
             if not raw["length"] >= 0 or not np.isfinite(raw["length"]):
                 raise self.error(f"bone {name!r}: length must be >= 0, got {raw['length']}",
                                  end)
-            axis, axis_order = raw.get("axis", (np.zeros(3), "XYZ"))
+            axis, axis_order = raw["axis"]
             dof = raw.get("dof", ())
             limits = np.empty((0, 2))
             if "limits_tokens" in raw:
@@ -462,8 +466,9 @@ def read_asf(path: str | os.PathLike) -> Skeleton:
     ------
     ParseError
         Naming the file and line for an empty file, an unknown section or field, a wrong
-        number of values, text in a number field, limits that do not match the dof, an
-        unknown bone in the hierarchy or a bone without a parent.
+        number of values, text in a number field, limits that do not match the dof, a
+        bone without its ``name``, ``direction``, ``length`` or ``axis``, an unknown bone
+        in the hierarchy or a bone without a parent.
 
     Examples
     --------
