@@ -87,6 +87,14 @@ def test_csv_fps_disagreeing_with_the_file(tmp_path, seq):
     ("a.rx,b.rx\n1,2_0\n", 2, "'2_0' is not a finite number"),
     ("a.rx,b.rx\n1,2\n\u0663,4\n", 3, "'\u0663' is not a finite number"),
     ("a.rx,b.rx\n1,\uff12\n", 2, "'\uff12' is not a finite number"),
+    # no frames: BVH and AMC files refuse them too
+    ("a.rx,b.rx\n", 1, "no data rows after the header row"),
+    ("a.rx,b.rx\n\n  \n", 1, "no data rows after the header row"),
+    ('# eigenwalk {"format": "eigenwalk.MotionSequence", "format_version": 1, "fps": 120}'
+     '\na.rx\n', 2, "no data rows after the header row"),
+    # a blank line is no frame, in a one-column file too (where it read as NaN)
+    ("a\n0.1\n   \n0.3\n", 3, "blank line among the rows"),
+    ("a.rx,b.rx\n1,2\n\n3,4\n", 3, "blank line among the rows"),
     ("a.rx,a.rx\n1,2\n", 1, "repeated"),
     ("a.rx,\n1,2\n", 1, "empty column name"),
     ("1,2\n3,4\n", 1, "holds numbers"),
@@ -122,6 +130,22 @@ def test_csv_errors_name_file_and_line(tmp_path, text, line, match):
     with pytest.raises(ParseError, match=match) as info:
         read_csv(path, fps=None if text.startswith("#") else 120)
     assert info.value.path == str(path) and info.value.line == line
+
+
+def test_csv_cut_inside_its_header_row(tmp_path, seq):
+    path = write_csv(tmp_path / "m.csv", seq)
+    text = path.read_text()
+    path.write_text(text[:text.index("lfemur") + 3])
+    with pytest.warns(UserWarning, match="cut short"):
+        with pytest.raises(ParseError, match="no data rows after the header row") as info:
+            read_csv(path)
+    assert info.value.path == str(path) and info.value.line == 2
+
+
+def test_csv_blank_lines_at_the_end_are_no_rows(tmp_path):
+    path = tmp_path / "m.csv"
+    path.write_text("a\n0.1\n0.3\n\n   \n")
+    np.testing.assert_array_equal(read_csv(path, fps=1).angles, [[0.1], [0.3]])
 
 
 def test_csv_free_text_comments_above_the_names_are_skipped(tmp_path, seq):
@@ -162,6 +186,10 @@ def test_writers_check_their_arguments(tmp_path, seq):
             write_csv(tmp_path / "m.csv", odd)
     with pytest.raises(InputError, match="without columns"):
         write_csv(tmp_path / "m.csv", MotionSequence(np.zeros((2, 0)), []))
+    empty = MotionSequence(np.zeros((0, 1)), ["a.rx"])
+    for write in (write_csv, save_npz):
+        with pytest.raises(InputError, match="a sequence of no frames cannot be written"):
+            write(tmp_path / "m", empty)
 
 
 def test_npz_round_trip_without_pickle(tmp_path, seq):
@@ -186,6 +214,7 @@ def _rewrite(path, **changes):
     (dict(names=np.array(["a", "b"])), "'names' must be 3"),
     (dict(angles=np.full((2, 3), np.inf)), "inf"),
     (dict(angles=np.zeros((2, 3), dtype=np.int32)), "float"),
+    (dict(angles=np.zeros((0, 3))), r"'angles' holds no frames \(shape \(0, 3\)\)"),
     (dict(header=np.array('{"format": "eigenwalk.MotionSequence", "format_version": 2}')),
      "format_version"),
     (dict(header=np.array('{"format": "eigenwalk.MotionSequence", "format_version": true}')),

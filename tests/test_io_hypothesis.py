@@ -175,7 +175,7 @@ text_field = st.none() | st.text(max_size=8)
 @st.composite
 def sequences(draw):
     cols = draw(names)
-    n = draw(st.integers(0, 8))
+    n = draw(st.integers(1, 8))     # the readers refuse a file of no frames
     values = draw(st.lists(st.lists(maybe_missing, min_size=len(cols), max_size=len(cols)),
                            min_size=n, max_size=n))
     angles = np.array(values, dtype=np.float64).reshape(n, len(cols))

@@ -35,7 +35,8 @@ def save_npz(path: str | os.PathLike, seq: MotionSequence) -> Path:
     path : str or path-like
         Target ``.npz`` file; overwritten if present.
     seq : MotionSequence
-        The sequence (radians; metres for ``.tx``/``.ty``/``.tz`` columns; NaN = missing).
+        The sequence, of one frame or more (radians; metres for ``.tx``/``.ty``/``.tz``
+        columns; NaN = missing).
 
     Returns
     -------
@@ -71,7 +72,7 @@ def load_npz(path: str | os.PathLike) -> MotionSequence:
         Naming the file: missing, truncated or not an archive, other arrays than
         ``angles``/``names``/``header``, an object (pickle) array, a bad header, an
         unknown version, a header whose units are not radians, mismatched shapes or
-        dtypes, or infinite values.
+        dtypes, no frames, or infinite values.
     """
     path = Path(path)
     arrays = read_npz_arrays(path, _KEYS)
@@ -89,6 +90,8 @@ def load_npz(path: str | os.PathLike) -> MotionSequence:
     if angles.dtype.kind != "f" or angles.ndim != 2:
         raise ParseError(f"'angles' must be a 2-d float array, got {angles.dtype} "
                          f"{angles.shape}", path)
+    if len(angles) == 0:
+        raise ParseError(f"'angles' holds no frames (shape {angles.shape})", path)
     if names.dtype.kind != "U" or names.shape != (angles.shape[1],):
         raise ParseError(f"'names' must be {angles.shape[1]} strings, got {names.dtype} "
                          f"{names.shape}", path)

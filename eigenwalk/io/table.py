@@ -79,6 +79,9 @@ def _check_sequence(path, seq, function: str) -> Path:
         raise TypeError(f"{function} takes (path, sequence); the arguments are swapped")
     if not isinstance(seq, MotionSequence):
         raise TypeError(f"{function} writes a MotionSequence, got {type(seq).__name__}")
+    if seq.n_frames == 0:
+        # read_csv and load_npz refuse a file of no frames, as the other readers do
+        raise InputError(f"{function}: a sequence of no frames cannot be written")
     return Path(path)
 
 
@@ -90,8 +93,8 @@ def write_csv(path: str | os.PathLike, seq: MotionSequence) -> Path:
     path : str or path-like
         File to write.
     seq : MotionSequence
-        The sequence; NaN is written as an empty field (as ``nan`` in a one-column
-        file, where an empty field would be an empty line).
+        The sequence, of one frame or more; NaN is written as an empty field (as
+        ``nan`` in a one-column file, where an empty field would be an empty line).
 
     Returns
     -------
@@ -172,6 +175,11 @@ def _edits_apart(a: str, b: str) -> int:
     return row[-1]
 
 
+def _blank(row: list[str]) -> bool:
+    """Whether a row of :func:`csv.reader` is a blank line (nothing or spaces only)."""
+    return len(row) <= 1 and not "".join(row).strip()
+
+
 def read_csv(path: str | os.PathLike, *, fps: float | None = None,
              label: str | None = None) -> MotionSequence:
     """Read a CSV motion file.
@@ -200,8 +208,9 @@ def read_csv(path: str | os.PathLike, *, fps: float | None = None,
         Naming the file and line for an empty file, a bad or misplaced metadata line, a
         ``#`` line of ``key: value`` or ``key=value`` form for a metadata key (naming
         the key; a typo of one counts), a missing,
-        empty or repeated column name, a row of the wrong width, text or an infinite
-        value in a number field, no frame rate, or a header whose units are not radians.
+        empty or repeated column name, no data rows, a blank line among the rows, a row
+        of the wrong width, text or an infinite value in a number field, no frame rate,
+        or a header whose units are not radians.
 
     Warns
     -----
@@ -234,10 +243,19 @@ def read_csv(path: str | os.PathLike, *, fps: float | None = None,
         raise ParseError(f"the header row holds numbers, not names: {rows[0][:4]}", path,
                          first + 1)
     body = rows[1:]
-    while body and body[-1] == []:
+    while body and _blank(body[-1]):
         body.pop()
+    if not body:
+        raise ParseError("no data rows after the header row (a motion has at least one "
+                         "frame)", path, first + 1)
     width = len(names)
     for offset, row in enumerate(body):
+        if _blank(row):
+            # in a one-column file a blank line would be one empty field, a missing
+            # value, which write_csv writes as nan: a line left blank is no frame
+            raise ParseError("blank line among the rows (a missing value is an empty "
+                             "field, or nan in a one-column file)", path,
+                             first + 2 + offset)
         if len(row) != width:
             raise ParseError(f"row has {len(row)} fields, the header has {width}", path,
                              first + 2 + offset)
