@@ -33,7 +33,7 @@ from ._progress import progress
 from ._random import as_generator
 from .body import BODY_ANGLES, LIMB_NAMES, MARKER_NAMES, Body, Camera
 from .errors import InputError, ParseError
-from .io._npz import read_npz_arrays
+from .io._npz import read_npy, read_npz_arrays
 from .io.cmu import body_angle_columns
 from .learn.swing import ROOT_SWING, compose_swing
 from .motion import MotionSequence
@@ -1254,11 +1254,7 @@ def _frame_array(path: Path) -> np.ndarray:
     if path.suffix.lower() == ".npz":
         frames = read_npz_arrays(path, ["frames"])["frames"]
     else:
-        try:
-            frames = np.load(path, mmap_mode="r", allow_pickle=False)
-        except (ValueError, OSError) as error:
-            raise ParseError(f"not a numpy array file without pickled objects: {error}",
-                             path=path) from None
+        frames = read_npy(path, mmap_mode="r")
     if frames.ndim not in (3, 4) or (frames.ndim == 4 and frames.shape[-1] != 3) \
             or len(frames) == 0:
         raise ParseError(f"frames must have shape (T, H, W) or (T, H, W, 3), got "

@@ -525,3 +525,26 @@ def test_read_video_holds_the_frames_once(tmp_path):
     tracemalloc.stop()
     np.testing.assert_array_equal(back, frames)
     assert peak < 1.5 * frames.nbytes
+
+
+@pytest.mark.parametrize("content, match", [
+    # numpy raised a bare EOFError for an empty file, and read a short one as a pickle
+    (b"", "empty file, not a .npy array"),
+    (b"\x93NUM", "not a .npy array .no NUMPY signature"),
+    (b"P6 not numpy", "not a .npy array .no NUMPY signature"),
+])
+def test_a_frame_array_file_that_is_no_npy_is_a_parse_error(tmp_path, content, match):
+    path = tmp_path / "e.npy"
+    path.write_bytes(content)
+    with pytest.raises(ParseError, match=match) as info:
+        read_video(path)
+    assert info.value.path == str(path)
+
+
+def test_a_truncated_frame_array_is_a_parse_error(tmp_path):
+    path = tmp_path / "cut.npy"
+    np.save(path, np.zeros((4, 6, 8), dtype=np.uint8))
+    path.write_bytes(path.read_bytes()[:150])
+    with pytest.raises(ParseError, match="not a readable .npy array .* truncated") as info:
+        read_video(path)
+    assert info.value.path == str(path)

@@ -7,6 +7,7 @@ import pytest
 
 from eigenwalk.body import Body, Camera
 from eigenwalk.cli import main
+from eigenwalk.errors import ParseError
 from eigenwalk.render import render_walk, walk_from_prior, write_truth, write_video
 from eigenwalk.tracking import TrackResult
 from test_track import small_prior
@@ -306,6 +307,17 @@ def test_the_photograph_a_video_was_rendered_over_is_its_background(files, tmp_p
     np.testing.assert_array_equal(read_background(str(photo), (96, 72)),
                                   load_background(photo, (96, 72)))
     assert read_background(str(photo)).shape == (300, 500)
+
+
+def test_an_empty_npy_background_is_a_parse_error(tmp_path):
+    # numpy's bare EOFError escaped: 'eigenwalk track' crashed with status 3
+    from eigenwalk.cli.track import read_background
+
+    path = tmp_path / "empty.npy"
+    path.write_bytes(b"")
+    with pytest.raises(ParseError, match="empty file, not a .npy array") as info:
+        read_background(str(path), (96, 72))
+    assert info.value.path == str(path)
 
 
 def test_check_posterior_refuses_another_kind_of_background(files, tmp_path, capsys):

@@ -12,6 +12,7 @@ import numpy as np
 from .. import _json
 from .._numbers import positive
 from ..errors import InputError, ParseError
+from ..io._npz import read_npy
 from ._args import (limb_length_gap, nonnegative_int, note, positive_int, require_distinct,
                     require_folders, seed, written)
 
@@ -236,10 +237,7 @@ def read_background(source: str | None, size: tuple[int, int] | None = None):
     if not path.is_file():
         raise InputError(f"--background {source!r}: no such file (or use 'median')")
     if path.suffix.lower() == ".npy":
-        try:
-            image = np.load(path, allow_pickle=False)
-        except ValueError as error:
-            raise ParseError(f"not a .npy array: {error}", path) from None
+        image = read_npy(path)
     else:
         import cv2
 

@@ -1,4 +1,5 @@
-"""Reading ``.npz`` archives safely: no pickle, a fixed set of arrays, one error type."""
+"""Reading ``.npz`` archives and ``.npy`` arrays safely: no pickle, a fixed set of arrays,
+one error type."""
 
 from __future__ import annotations
 
@@ -11,7 +12,7 @@ import numpy as np
 
 from ..errors import ParseError
 
-__all__ = ["read_npz_arrays"]
+__all__ = ["read_npz_arrays", "read_npy"]
 
 # What a damaged archive raises from zipfile, zlib or numpy's header parser: a corrupted
 # zip header can also claim a zip version or compression method that zipfile does not
@@ -89,3 +90,40 @@ def read_npz_arrays(path: Path, keys: Collection[str],
                                or arrays["header"].dtype.kind != "U"):
         raise error("array 'header' must be one JSON string", path)
     return arrays
+
+
+def read_npy(path: Path, mmap_mode: str | None = None) -> np.ndarray:
+    """The array of a ``.npy`` file, never unpickled.
+
+    Parameters
+    ----------
+    path : pathlib.Path
+        The file.
+    mmap_mode : {None, "r"}
+        ``"r"`` maps the file instead of reading it (a video's frames).
+
+    Returns
+    -------
+    ndarray
+
+    Raises
+    ------
+    ParseError
+        Naming the file when it is empty, is no ``.npy`` file, is truncated or damaged
+        or holds Python objects; numpy raises an ``EOFError`` for an empty file and
+        reads one of another kind as a pickle, which it then refuses.
+    """
+    try:
+        with open(path, "rb") as stream:
+            magic = stream.read(6)
+    except OSError as error:
+        raise ParseError(f"cannot read the .npy file: {error.strerror}", path) from None
+    if not magic:
+        raise ParseError("empty file, not a .npy array", path)
+    if magic != b"\x93NUMPY":
+        raise ParseError("not a .npy array (no NUMPY signature at its start)", path)
+    try:
+        return np.load(path, mmap_mode=mmap_mode, allow_pickle=False)
+    except (ValueError, *_DAMAGED) as error:
+        raise ParseError(f"not a readable .npy array without pickled objects, possibly "
+                         f"truncated or damaged ({error})", path) from None
