@@ -1,13 +1,14 @@
 """``eigenwalk track`` and ``eigenwalk evaluate`` on a small synthetic render."""
 
 import json
+import re
 
 import numpy as np
 import pytest
 
 from eigenwalk.body import Body, Camera
 from eigenwalk.cli import main
-from eigenwalk.errors import ParseError
+from eigenwalk.errors import InputError, ParseError
 from eigenwalk.render import render_walk, walk_from_prior, write_truth, write_video
 from eigenwalk.tracking import TrackResult
 from test_track import small_prior
@@ -320,6 +321,20 @@ def test_an_empty_npy_background_is_a_parse_error(tmp_path):
     assert info.value.path == str(path)
 
 
+@pytest.mark.parametrize("image, match", [
+    (np.zeros((3, 3)), r"has shape \(3, 3\) but the camera expects"),
+    (np.full((72, 96), np.nan), "contains NaN"),
+])
+def test_a_bad_background_is_named(tmp_path, image, match):
+    # the tracker's check said "background has shape (3, 3)", without the file
+    from eigenwalk.cli.track import read_background
+
+    path = tmp_path / "bg.npy"
+    np.save(path, image)
+    with pytest.raises(InputError, match=f"^--background {re.escape(str(path))} {match}"):
+        read_background(str(path), (96, 72))
+
+
 def test_check_posterior_refuses_another_kind_of_background(files, tmp_path, capsys):
     folder, rendering = files
     track = tmp_path / "t.json"
@@ -539,7 +554,6 @@ def test_an_init_file_is_read_by_its_angle_names_and_holds_numbers(files, tmp_pa
     # the columns were taken as they stood, whatever angle_names said (a format review)
     from eigenwalk.body import BODY_ANGLES
     from eigenwalk.cli.track import read_init
-    from eigenwalk.errors import ParseError
 
     folder, _ = files
     truth = json.loads((folder / "truth.json").read_text())

@@ -230,6 +230,14 @@ def read_background(source: str | None, size: tuple[int, int] | None = None):
     Returns
     -------
     None, str or ndarray, shape (H, W)
+
+    Raises
+    ------
+    InputError
+        Naming the file, when it does not exist or, with ``size``, when the image is
+        not grey levels 0-255 of that size (a ``.npy`` of another shape, or with NaN).
+    ParseError
+        Naming the file, when it cannot be read as an image or a ``.npy`` array.
     """
     if source is None or source == "median":
         return source
@@ -248,6 +256,12 @@ def read_background(source: str | None, size: tuple[int, int] | None = None):
             from ..render import load_background
 
             image = load_background(path, size)
+    if size is not None:
+        from ..tracking.likelihood import check_frame
+
+        # checked here, where the file is known: the tracker's own check names only
+        # "background"
+        check_frame(image, size, f"--background {source}")
     return image
 
 
