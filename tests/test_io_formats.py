@@ -160,6 +160,19 @@ def test_csv_free_text_comments_above_the_names_are_skipped(tmp_path, seq):
     assert read_csv(tmp_path / "plain.csv", fps=60).names == seq.names
 
 
+@pytest.mark.parametrize("start, newline", [(b"", b"\n"), (b"\xef\xbb\xbf", b"\r\n"),
+                                            (b"", b"\r")])
+def test_a_byte_that_is_not_utf8_is_named_by_its_line(tmp_path, start, newline):
+    # the message named no line; a text stream's decoder knows only its chunk's offset
+    path = tmp_path / "m.csv"
+    rows = [b"a.rx,b.rx"] + [b"0.5,1.5"] * 5000 + [b"0.5,\xb0"] + [b"1,2"] * 3
+    path.write_bytes(start + newline.join(rows) + newline)
+    with pytest.raises(ParseError, match=r"not a text file \(invalid start byte, byte "
+                       r"0xb0\)") as info:
+        read_csv(path, fps=120)
+    assert info.value.path == str(path) and info.value.line == 5002
+
+
 def test_csv_with_a_byte_order_mark(tmp_path):
     path = tmp_path / "bom.csv"
     path.write_bytes("\ufeffa.rx,b.rx\n1,2\n".encode("utf-8"))
