@@ -225,6 +225,25 @@ def test_empty_and_truncated(tmp_path):
     assert info.value.line == cut.split("\n").index("MOTION") + 1
 
 
+def test_a_hierarchy_deeper_than_the_recursion_limit(tmp_path):
+    # a joint a call: 2000 nested joints raised RecursionError ('eigenwalk learn': status 3)
+    depth = 2000
+    opening = "".join(f"JOINT j{i}\n{{\nOFFSET 0 -1 0\nCHANNELS 1 Xrotation\n"
+                      for i in range(depth))
+    text = ("HIERARCHY\nROOT Hips\n{\nOFFSET 0 0 0\nCHANNELS 3 Xposition Yposition "
+            "Zposition\n" + opening + "End Site\n{\nOFFSET 0 -1 0\n}\n" + "}\n" * depth
+            + "}\nMOTION\nFrames: 1\nFrame Time: 0.01\n"
+            + " ".join(["1"] * (3 + depth)) + "\n")
+    path = tmp_path / "deep.bvh"
+    path.write_text(text)
+    seq = read_bvh(path)
+    assert seq.names[3] == "j0.rx" and seq.names[-1] == f"j{depth - 1}.rx"
+    path.write_text(text.replace("}\n}\nMOTION", "}\nMOTION"))
+    with pytest.raises(ParseError, match="the hierarchy ends early; expected JOINT, End "
+                       "or }"):
+        read_bvh(path)
+
+
 def test_reading_a_cmu_file_takes_a_few_times_its_size(cmu_bvh_dir):
     # a string object and a list per value took 12.7 times the size of 05_01.bvh
     import tracemalloc

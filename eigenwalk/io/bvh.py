@@ -73,39 +73,27 @@ class _Tokens:
         return value
 
 
-def _parse_joint(tokens: _Tokens, name: str, line: int, channels: list[tuple[str, str]],
-                 names: dict[str, int]) -> None:
-    """Parse joint ``name`` (declared on ``line``) and its children, appending their
-    channels and recording every joint's line in ``names``."""
-    if name in names:
-        raise ParseError(f"joint name {name!r} used twice (first on line {names[name]})",
-                         tokens.path, line)
-    names[name] = line
-    tokens.expect("{")
-    tokens.expect("OFFSET")
-    for axis in "xyz":
-        tokens.number(f"OFFSET {axis} of joint {name!r}")
-    word, word_line = tokens.next("CHANNELS, JOINT, End or }")
-    if word == "CHANNELS":
-        count_token, count_line = tokens.next("the channel count")
-        if not (count_token.isascii() and count_token.isdigit()):
-            raise ParseError(f"channel count {count_token!r} is not a whole number",
-                             tokens.path, count_line)
-        for _ in range(int(count_token)):
-            channel, channel_line = tokens.next(f"{count_token} channel names")
-            if channel not in _CHANNELS:
-                raise ParseError(f"unknown channel {channel!r} of joint {name!r} (expected "
-                                 f"one of {', '.join(_CHANNELS)}; is the count "
-                                 f"{count_token} right?)", tokens.path, channel_line)
-            if (name, _CHANNELS[channel]) in channels:
-                raise ParseError(f"channel {channel} of joint {name!r} listed twice",
-                                 tokens.path, channel_line)
-            channels.append((name, _CHANNELS[channel]))
-        word, word_line = tokens.next("JOINT, End or }")
-    while word != "}":
-        if word == "JOINT":
+def _parse_hierarchy(tokens: _Tokens, root: str, root_line: int,
+                     channels: list[tuple[str, str]], names: dict[str, int]) -> None:
+    """Parse joint ``root`` (declared on ``root_line``) and every joint inside it,
+    appending their channels and recording every joint's line in ``names``.
+
+    The joints still open are a stack, not a recursion: a file nested a thousand joints
+    deep would exceed Python's recursion limit.
+    """
+    open_joints = [root]
+    word, word_line = _open_joint(tokens, root, root_line, channels, names)
+    while True:
+        name = open_joints[-1]
+        if word == "}":
+            open_joints.pop()
+            if not open_joints:
+                return
+        elif word == "JOINT":
             child, child_line = tokens.next("a joint name")
-            _parse_joint(tokens, child, child_line, channels, names)
+            open_joints.append(child)
+            word, word_line = _open_joint(tokens, child, child_line, channels, names)
+            continue
         elif word == "End":
             tokens.expect("Site")
             tokens.expect("{")
@@ -116,6 +104,38 @@ def _parse_joint(tokens: _Tokens, name: str, line: int, channels: list[tuple[str
         else:
             raise ParseError(f"unexpected {word!r} in joint {name!r}", tokens.path, word_line)
         word, word_line = tokens.next("JOINT, End or }")
+
+
+def _open_joint(tokens: _Tokens, name: str, line: int, channels: list[tuple[str, str]],
+                names: dict[str, int]) -> tuple[str, int]:
+    """Parse the opening of joint ``name`` (declared on ``line``): its brace, offset and
+    channels. Returns the word after them, with its line."""
+    if name in names:
+        raise ParseError(f"joint name {name!r} used twice (first on line {names[name]})",
+                         tokens.path, line)
+    names[name] = line
+    tokens.expect("{")
+    tokens.expect("OFFSET")
+    for axis in "xyz":
+        tokens.number(f"OFFSET {axis} of joint {name!r}")
+    word, word_line = tokens.next("CHANNELS, JOINT, End or }")
+    if word != "CHANNELS":
+        return word, word_line
+    count_token, count_line = tokens.next("the channel count")
+    if not (count_token.isascii() and count_token.isdigit()):
+        raise ParseError(f"channel count {count_token!r} is not a whole number",
+                         tokens.path, count_line)
+    for _ in range(int(count_token)):
+        channel, channel_line = tokens.next(f"{count_token} channel names")
+        if channel not in _CHANNELS:
+            raise ParseError(f"unknown channel {channel!r} of joint {name!r} (expected "
+                             f"one of {', '.join(_CHANNELS)}; is the count "
+                             f"{count_token} right?)", tokens.path, channel_line)
+        if (name, _CHANNELS[channel]) in channels:
+            raise ParseError(f"channel {channel} of joint {name!r} listed twice",
+                             tokens.path, channel_line)
+        channels.append((name, _CHANNELS[channel]))
+    return tokens.next("JOINT, End or }")
 
 
 def _header_value(path: Path, lines: list[str], number: int, label: str) -> str:
@@ -277,7 +297,7 @@ def read_bvh(path: str | os.PathLike, *, drop_first_frame: bool | str = "auto",
     tokens.expect("ROOT")
     root, root_line = tokens.next("the root joint's name")
     joints: dict[str, int] = {}
-    _parse_joint(tokens, root, root_line, channels, joints)
+    _parse_hierarchy(tokens, root, root_line, channels, joints)
     if root_name and root_name != root and root_name in joints:
         raise ParseError(f"joint {root_name!r} has the name given to the root joint "
                          f"{root!r} (root_name={root_name!r}); pass another root_name",
