@@ -54,6 +54,10 @@ def _is_prior_archive(path: str | os.PathLike) -> bool:
         return False
     return members == set(_ARRAYS)
 _ORTHONORMAL_TOL = 1e-6
+#: The largest magnitude of a value of the mean: no gait has an angle (radians) or a
+#: root position (metres) beyond it, and a periodic spline through values near the
+#: float limit overflows (scipy's CubicSpline then refuses the prior at its first use).
+_MEAN_BOUND = 1e6
 
 
 def _float_array(value: Any, name: str, ndim: int) -> np.ndarray:
@@ -87,7 +91,7 @@ class CyclicPrior:
     ----------
     mean : array_like, shape (T, m)
         Mean cycle at ``T`` equally spaced phases, radians (metres for translation
-        columns).
+        columns), each within +-1e6 (no angle or position of a gait is larger).
     components : array_like, shape (q, T, m)
         Eigencurves, orthonormal as flattened ``T * m`` vectors (checked to 1e-6).
     singular_values : array_like, shape (q,)
@@ -161,6 +165,11 @@ class CyclicPrior:
                             ("singular_values", singular_values), ("coef_std", coef_std),
                             ("scores", scores)):
             _finite(value, name)
+        if (np.abs(mean) > _MEAN_BOUND).any():
+            bad = np.argwhere(np.abs(mean) > _MEAN_BOUND)[0]
+            raise InputError(f"mean has the value {mean[tuple(bad)]:g} at index "
+                             f"{tuple(int(i) for i in bad)}, beyond +-{_MEAN_BOUND:g}: no "
+                             f"angle (radians) or position (metres) of a gait")
         if (singular_values < 0).any() or (coef_std < 0).any():
             raise InputError("singular_values and coef_std must be >= 0, got "
                              f"{singular_values.tolist()} and {coef_std.tolist()}")
@@ -401,7 +410,7 @@ class CyclicPrior:
             Naming the file and the problem: missing, truncated or not an ``.npz`` file,
             missing or extra arrays, an array holding Python objects (pickle is never
             loaded), a bad JSON header, an unknown format or version, shapes that do not
-            fit together, or non-finite values.
+            fit together, non-finite values, or a mean value beyond +-1e6.
         """
         path = Path(path)
         arrays = read_npz_arrays(path, _ARRAYS, PriorFormatError)

@@ -205,6 +205,10 @@ CORRUPTIONS = {
     "wrong format": (lambda p: _edit_header(p, format="something.else"), "format is"),
     "nan": (lambda p: _rewrite(p, mean=np.where(np.eye(40, 3) > 0, np.nan,
                                                 _arrays(p)["mean"])), "non-finite"),
+    # finite, but the spline through it overflowed in scipy at the first use
+    "huge mean": (lambda p: _rewrite(p, mean=np.where(np.eye(40, 3) > 0, 1e308,
+                                                      _arrays(p)["mean"])),
+                  r"mean has the value 1e\+308 at index \(0, 0\), beyond \+-1e\+06"),
     "inf score": (lambda p: _rewrite(p, scores=_arrays(p)["scores"] * np.inf), "non-finite"),
     "missing array": (lambda p: _rewrite(p, coef_std=None), "missing array"),
     "extra array": (lambda p: _rewrite(p, extra=np.zeros(3)), "unexpected array"),
@@ -305,6 +309,7 @@ def test_pickle_is_never_executed(tmp_path):
     (dict(mean_period=0), "mean_period"),
     (dict(fps=math.inf), "fps"),
     (dict(scores=np.full((3, 2), np.nan)), "non-finite"),
+    (dict(mean=np.full((40, 3), -2e6)), "mean has the value -2e"),
     (dict(stride_length=-1.0), "stride_length"),
 ])
 def test_constructor_validates(change, message):
