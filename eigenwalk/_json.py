@@ -21,22 +21,60 @@ def _no_constant(name: str) -> Any:
     raise ValueError(f"{name} is not JSON")
 
 
+class _Unplaced(json.JSONDecodeError):
+    """A refused value whose place in the text the parser does not tell: no line."""
+
+    def __init__(self, msg: str, doc: str) -> None:
+        super().__init__(msg, doc, 0)
+        self.lineno = None
+        self.args = (msg,)
+
+
+def _unique(pairs: list[tuple[str, Any]]) -> dict:
+    """A JSON object's dict, refusing a key that appears twice: Python's parser keeps the
+    last value without a word, and a reader would then read another file than the one
+    someone edited."""
+    out = dict(pairs)
+    if len(out) < len(pairs):
+        keys = [key for key, _ in pairs]
+        repeated = next(key for index, key in enumerate(keys) if key in keys[:index])
+        raise ValueError(f"key {repeated!r} appears twice in one object")
+    return out
+
+
 def loads(text: str, constants: bool = True) -> Any:
     """``json.loads``, raising only ``json.JSONDecodeError`` for text it cannot parse.
 
     A value nested thousands of levels deep makes the standard parser raise
     ``RecursionError``; it becomes a ``JSONDecodeError`` at position 0, so that a reader's
-    handler for malformed JSON also covers it. With ``constants=False`` the non-standard
-    ``NaN``, ``Infinity`` and ``-Infinity`` that Python's parser accepts are refused too.
+    handler for malformed JSON also covers it. A key that appears twice in an object is
+    refused (the standard parser keeps the last value).
+
+    Parameters
+    ----------
+    text : str
+        The JSON text.
+    constants : bool
+        Whether the non-standard ``NaN``, ``Infinity`` and ``-Infinity`` tokens that
+        Python's parser accepts are read (as floats); refused otherwise.
+
+    Raises
+    ------
+    json.JSONDecodeError
+        Its ``lineno`` is None for a repeated key or a refused token, which the parser
+        does not place.
     """
+    options = dict(object_pairs_hook=_unique)
+    if not constants:
+        options["parse_constant"] = _no_constant
     try:
-        return json.loads(text) if constants else json.loads(text, parse_constant=_no_constant)
+        return json.loads(text, **options)
     except RecursionError:
         raise json.JSONDecodeError("values nested too deeply", text, 0) from None
     except ValueError as exc:
         if isinstance(exc, json.JSONDecodeError):
             raise
-        raise json.JSONDecodeError(str(exc), text, 0) from None
+        raise _Unplaced(str(exc), text) from None
 
 
 def nulls(value: Any) -> Any:

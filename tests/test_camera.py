@@ -77,6 +77,14 @@ def test_camera_json_missing_field(tmp_path, field):
         Camera.load(path)
 
 
+def test_camera_json_with_a_field_twice_is_refused(tmp_path):
+    path = tmp_path / "cam.json"
+    path.write_text(json.dumps(Camera.look_at((0, 1, 5), (0, 1, 0)).to_dict()).replace(
+        '"K": ', '"t": [0, 0, 0], "K": ', 1))
+    with pytest.raises(ParseError, match="cam.json: not valid JSON: key 't' appears twice"):
+        Camera.load(path)
+
+
 @pytest.mark.parametrize("version", ["true", "1.0", "2"])
 def test_camera_json_version_is_the_integer(tmp_path, version):
     # true and 1.0 equal 1 in Python; also in a truth file's camera

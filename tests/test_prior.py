@@ -227,6 +227,9 @@ CORRUPTIONS = {
     "NaN in the header": (lambda p: _replace_in_header(p, '"stride_length": ',
                                                        '"stride_length": NaN, "x": '),
                           "NaN is not JSON"),
+    "header key twice": (lambda p: _replace_in_header(p, '"stride_length": ',
+                                                      '"fps": 60, "stride_length": '),
+                         "key 'fps' appears twice in one object"),
     "header nested too deeply": (lambda p: _replace_in_header(
         p, '"metadata": ', '"metadata": ' + "[" * 100_000 + "]" * 100_000 + ', "x": '),
         "nested too deeply"),

@@ -68,6 +68,27 @@ def test_truth_files_are_strict_json(tmp_path):
     np.testing.assert_array_equal(back.markers_2d[1:], pixels[1:])
 
 
+def _truth_text(tmp_path):
+    """A truth file of two frames, and its text."""
+    camera = Camera.look_at((4.0, 1.0, 0.5), (0.1, 0.9, 0.0), size=(64, 48), focal=80)
+    path = tmp_path / "t.json"
+    render_walk(small_walk(2), Body.default(), camera, rng=0, quiet=True).save(
+        tmp_path / "v.avi", path)
+    return path, path.read_text()
+
+
+def test_truth_file_with_a_key_twice_is_refused(tmp_path):
+    # Python's parser kept the last one: an edit above the writer's value did nothing
+    from eigenwalk.evaluate import load_truth
+
+    path, text = _truth_text(tmp_path)
+    path.write_text(text.replace('{"format": ', '{"fps": 1, "format": ', 1))
+    for reader in (read_truth, load_truth):
+        with pytest.raises(ParseError, match="t.json: not valid JSON: key 'fps' appears "
+                                             "twice in one object"):
+            reader(path)
+
+
 def test_mp4_opens_with_video_capture(tmp_path):
     frames = np.repeat(np.linspace(0, 250, 4).astype(np.uint8)[:, None, None], 48 * 64,
                        axis=1).reshape(4, 48, 64)

@@ -526,6 +526,19 @@ def test_track_file_fields_are_checked(world, tmp_path, edit, message):
         TrackResult.load(path)
 
 
+def test_track_file_with_a_key_twice_is_refused(world, tmp_path):
+    # in a particle set too: its second 'frame' moved the cloud to another frame
+    tracker = _tracker(world, keep_particles=(1,), n_keep=5)
+    x0 = tracker.layout.pack([0.0] * 3, 3.0, 0.8, [0, 0.9, 0], [0, 1.5, 0])
+    path = tmp_path / "t.json"
+    tracker.track(_walk_frames(2), x0, quiet=True).save(path)
+    text = path.read_text()
+    assert text.count('{"frame": 1, ') == 1
+    path.write_text(text.replace('{"frame": 1, ', '{"frame": 1, "frame": 0, '))
+    with pytest.raises(ParseError, match="t.json: not valid JSON: key 'frame' appears twice"):
+        TrackResult.load(path)
+
+
 def test_spaced_frames_for_the_median_of_a_stream():
     from eigenwalk.tracking.tracker import median_background, spaced_frames
 
