@@ -30,6 +30,16 @@ class _Unplaced(json.JSONDecodeError):
         self.args = (msg,)
 
 
+class _Huge(float):
+    """A number beyond the range of a float, read as inf but told apart from the
+    ``Infinity`` token so that the error can say where it is."""
+
+    def __new__(cls, text: str) -> "_Huge":
+        value = super().__new__(cls, text)
+        value.text = text
+        return value
+
+
 def _unique(pairs: list[tuple[str, Any]]) -> dict:
     """A JSON object's dict, refusing a key that appears twice: Python's parser keeps the
     last value without a word, and a reader would then read another file than the one
@@ -42,7 +52,21 @@ def _unique(pairs: list[tuple[str, Any]]) -> dict:
     return out
 
 
-def loads(text: str, constants: bool = True) -> Any:
+def _find_huge(value: Any, where: str) -> tuple[str, _Huge] | None:
+    """The place (``a.b[2]``) and value of the first :class:`_Huge` in ``value``."""
+    if isinstance(value, _Huge):
+        return where, value
+    items = (value.items() if isinstance(value, dict)
+             else enumerate(value) if isinstance(value, list) else ())
+    for key, item in items:
+        found = _find_huge(item, f"{where}[{key}]" if isinstance(key, int)
+                           else f"{where}.{key}" if where else key)
+        if found:
+            return found
+    return None
+
+
+def loads(text: str, constants: bool = True, overflow: bool = True) -> Any:
     """``json.loads``, raising only ``json.JSONDecodeError`` for text it cannot parse.
 
     A value nested thousands of levels deep makes the standard parser raise
@@ -57,24 +81,45 @@ def loads(text: str, constants: bool = True) -> Any:
     constants : bool
         Whether the non-standard ``NaN``, ``Infinity`` and ``-Infinity`` tokens that
         Python's parser accepts are read (as floats); refused otherwise.
+    overflow : bool
+        Whether a number beyond the range of a float (``1e400``) is read as an infinity,
+        as Python's parser does; refused otherwise, naming where it is (``a.b[2]``).
 
     Raises
     ------
     json.JSONDecodeError
-        Its ``lineno`` is None for a repeated key or a refused token, which the parser
-        does not place.
+        Its ``lineno`` is None for a repeated key and a number beyond range, which the
+        parser does not place.
     """
+    huge = []
+
+    def parse_float(number: str) -> float:
+        value = float(number)
+        if math.isinf(value):
+            value = _Huge(number)
+            huge.append(value)
+        return value
+
     options = dict(object_pairs_hook=_unique)
     if not constants:
         options["parse_constant"] = _no_constant
+    if not overflow:
+        options["parse_float"] = parse_float
     try:
-        return json.loads(text, **options)
+        value = json.loads(text, **options)
+        found = _find_huge(value, "") if huge else None
     except RecursionError:
         raise json.JSONDecodeError("values nested too deeply", text, 0) from None
     except ValueError as exc:
         if isinstance(exc, json.JSONDecodeError):
             raise
         raise _Unplaced(str(exc), text) from None
+    if found:
+        where, number = found
+        raise _Unplaced(f"the number {number.text}"
+                        + (f" at {where}" if where else "")
+                        + " is beyond the range of a float", text)
+    return value
 
 
 def nulls(value: Any) -> Any:
@@ -178,13 +223,16 @@ def check_version(header: dict, supported: int, path: Path | str | None,
                     f"integer {supported}", path, line)
 
 
-def read(path: Path, what: str = "file") -> Any:
+def read(path: Path, what: str = "file", constants: bool = True,
+         overflow: bool = True) -> Any:
     """The JSON value of a UTF-8 text file, with every failure a ParseError naming it.
 
     Parameters
     ----------
     path, what
         As :func:`eigenwalk._files.read_text`.
+    constants, overflow
+        As :func:`loads`.
 
     Raises
     ------
@@ -194,6 +242,6 @@ def read(path: Path, what: str = "file") -> Any:
     """
     text = read_text(path, what)
     try:
-        return loads(text)
+        return loads(text, constants, overflow)
     except json.JSONDecodeError as error:
         raise ParseError(f"not valid JSON: {error.msg}", path, error.lineno) from None

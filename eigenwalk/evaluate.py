@@ -279,7 +279,8 @@ def load_truth(path: str | PathLike) -> dict[str, np.ndarray]:
     ``markers_2d`` (T, 15, 2) pixels, ``angles`` (T, 19) radians, ``translation`` (T, 3)
     metres and ``rotation`` (T, 3) radians, as nested lists; ``markers`` is required.
     Unknown keys are ignored (a truth file may carry more, such as visibility); ``null``
-    entries read as NaN. ``marker_names`` and ``angle_names``, when present (as
+    entries read as NaN, and the ``NaN`` and ``Infinity`` tokens and numbers beyond the
+    range of a float are refused. ``marker_names`` and ``angle_names``, when present (as
     :func:`eigenwalk.render.write_truth` writes them), must name each of
     :data:`~eigenwalk.body.MARKER_NAMES` and :data:`~eigenwalk.body.BODY_ANGLES` once;
     the arrays are returned in those orders.
@@ -293,7 +294,7 @@ def load_truth(path: str | PathLike) -> dict[str, np.ndarray]:
     dict of str to ndarray
     """
     path = Path(path)
-    data = _json.read(path, "truth file")
+    data = _json.read(path, "truth file", constants=False, overflow=False)
     if not isinstance(data, dict):
         raise ParseError("expected a JSON object at the top level", path)
     if data.get("kind") == "eigenwalk.TrackResult":

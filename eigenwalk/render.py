@@ -1300,8 +1300,10 @@ def write_truth(path: str | os.PathLike, truth: Truth, camera: Camera,
     metres), ``markers_2d`` (T, 15, 2, pixels; null for a marker at or behind the
     camera) and ``visibility`` (T, 10, fractions, one per ``LIMB_NAMES``). On reading,
     ``angle_names`` and ``marker_names`` give the columns' order (default eigenwalk's),
-    ``limb_names`` must be eigenwalk's, ``n_frames`` and ``metadata`` may be missing, and
-    null in any series but ``frame_numbers`` is an unknown value (NaN). The metadata's
+    ``limb_names`` must be eigenwalk's, ``n_frames`` and ``metadata`` may be missing,
+    null in any series but ``frame_numbers`` is an unknown value (NaN), and the ``NaN``
+    and ``Infinity`` tokens and numbers beyond the range of a float are refused. The
+    metadata's
     ``colour`` says whether the video is RGB (:func:`load_rendering`), and its ``body``
     and ``limb_lengths`` which body it was rendered with (``track`` and ``evaluate``
     warn of another).
@@ -1346,7 +1348,7 @@ def read_truth(path: str | os.PathLike) -> tuple[Truth, Camera, dict]:
     metadata : dict
     """
     path = Path(path)
-    data = _json.read(path, "truth file")
+    data = _json.read(path, "truth file", constants=False, overflow=False)
     if not isinstance(data, dict) or data.get("format") != TRUTH_FORMAT:
         raise ParseError(f"not an {TRUTH_FORMAT} file (format "
                          f"{data.get('format') if isinstance(data, dict) else None!r})", path=path)

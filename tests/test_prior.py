@@ -227,6 +227,9 @@ CORRUPTIONS = {
     "NaN in the header": (lambda p: _replace_in_header(p, '"stride_length": ',
                                                        '"stride_length": NaN, "x": '),
                           "NaN is not JSON"),
+    "number beyond range in the header": (lambda p: _replace_in_header(
+        p, '"stride_length": ', '"stride_length": 1e400, "x": '),
+        "the number 1e400 at stride_length is beyond the range of a float"),
     "header key twice": (lambda p: _replace_in_header(p, '"stride_length": ',
                                                       '"fps": 60, "stride_length": '),
                          "key 'fps' appears twice in one object"),

@@ -89,6 +89,24 @@ def test_truth_file_with_a_key_twice_is_refused(tmp_path):
             reader(path)
 
 
+@pytest.mark.parametrize("number, message", [
+    ("NaN", "NaN is not JSON"), ("Infinity", "Infinity is not JSON"),
+    ("-Infinity", "-Infinity is not JSON"),
+    # read as inf, an unknown marker to evaluate, which left it out of the error
+    ("1e400", r"the number 1e400 at markers\[1\]\[3\]\[0\] is beyond the range of a float"),
+])
+def test_truth_file_numbers_are_finite(tmp_path, number, message):
+    from eigenwalk.evaluate import load_truth
+
+    path, text = _truth_text(tmp_path)
+    data = json.loads(text)
+    data["markers"][1][3][0] = "@"
+    path.write_text(json.dumps(data).replace('"@"', number))
+    for reader in (read_truth, load_truth):
+        with pytest.raises(ParseError, match=f"t.json: not valid JSON: {message}"):
+            reader(path)
+
+
 def test_mp4_opens_with_video_capture(tmp_path):
     frames = np.repeat(np.linspace(0, 250, 4).astype(np.uint8)[:, None, None], 48 * 64,
                        axis=1).reshape(4, 48, 64)

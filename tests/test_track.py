@@ -1,6 +1,7 @@
 """CyclicTracker / RandomWalkTracker pieces: initial state, pose, model protocol, results."""
 
 import json
+import re
 import warnings
 
 import numpy as np
@@ -513,6 +514,14 @@ def test_results_with_numpy_scalar_settings_save(world, tmp_path):
      "frame 1: field 'x_prev' must be numbers"),
     (lambda d: d["particle_sets"][0].pop("x_prev"), "frame 1 lacks 'x_prev'"),
     (lambda d: d["ess"].__setitem__(0, 10**400), "'ess' holds a number too large"),
+    # which save refuses: only -inf in the log fields and NaN elsewhere are what a null
+    # (or an earlier version's -Infinity and NaN tokens) stands for
+    (lambda d: d["states"][1].__setitem__(0, float("inf")), "field 'states' holds inf"),
+    (lambda d: d["ess"].__setitem__(1, -float("inf")), "field 'ess' holds -inf"),
+    (lambda d: d["log_likelihood"].__setitem__(1, float("nan")),
+     "field 'log_likelihood' holds nan"),
+    (lambda d: d["log_likelihood"].__setitem__(1, float("inf")),
+     "field 'log_likelihood' holds inf"),
 ])
 def test_track_file_fields_are_checked(world, tmp_path, edit, message):
     tracker = _tracker(world, keep_particles=(1,), n_keep=5)
@@ -536,6 +545,24 @@ def test_track_file_with_a_key_twice_is_refused(world, tmp_path):
     assert text.count('{"frame": 1, ') == 1
     path.write_text(text.replace('{"frame": 1, ', '{"frame": 1, "frame": 0, '))
     with pytest.raises(ParseError, match="t.json: not valid JSON: key 'frame' appears twice"):
+        TrackResult.load(path)
+
+
+@pytest.mark.parametrize("field", ["states", "log_likelihood"])
+def test_track_file_numbers_beyond_range_are_refused(world, tmp_path, field):
+    # 1e400 was read as inf, -1e400 in a log field as the -inf of an earlier -Infinity
+    tracker = _tracker(world)
+    x0 = tracker.layout.pack([0.0] * 3, 3.0, 0.8, [0, 0.9, 0], [0, 1.5, 0])
+    path = tmp_path / "t.json"
+    tracker.track(_walk_frames(2), x0, quiet=True).save(path)
+    data = json.loads(path.read_text())
+    row = data[field] if field == "log_likelihood" else data[field][1]
+    row[-1] = "@"
+    path.write_text(json.dumps(data).replace('"@"', "-1e400"))
+    place = f"{field}[1]" + ("" if field == "log_likelihood" else f"[{len(row) - 1}]")
+    with pytest.raises(ParseError, match=re.escape(
+            f"t.json: not valid JSON: the number -1e400 at {place} is beyond the range of a "
+            f"float")):
         TrackResult.load(path)
 
 

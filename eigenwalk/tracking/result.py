@@ -56,15 +56,23 @@ _TRAILING = {"angles": (19,), "translation": (3,), "rotation": (3,), "markers": 
 _LOG_FIELDS = ("log_likelihood", "log_weights")
 
 
-def _check_encodable(key: str, values: np.ndarray, path: Path) -> None:
-    """Refuse the non-finite values that a null in field ``key`` would not bring back."""
+def _unencodable(key: str, values: np.ndarray) -> str | None:
+    """Which non-finite value of field ``key`` a null would not bring back, and why, or
+    None."""
     values = np.asarray(values, dtype=np.float64)
     kept = np.isneginf(values) if key in _LOG_FIELDS else np.isnan(values)
     lost = ~np.isfinite(values) & ~kept
-    if lost.any():
-        raise InputError(f"{path}: field {key!r} holds {values[lost][0]}, which a track file "
-                         f"cannot hold (JSON has no such number; null there is "
-                         f"{'-inf' if key in _LOG_FIELDS else 'NaN'})")
+    if not lost.any():
+        return None
+    return (f"field {key!r} holds {values[lost][0]}, which a track file cannot hold (JSON "
+            f"has no such number; null there is {'-inf' if key in _LOG_FIELDS else 'NaN'})")
+
+
+def _check_encodable(key: str, values: np.ndarray, path: Path) -> None:
+    """Refuse the non-finite values that a null in field ``key`` would not bring back."""
+    problem = _unencodable(key, values)
+    if problem:
+        raise InputError(f"{path}: {problem}")
 
 
 def _log_values(values):
@@ -177,11 +185,14 @@ class TrackResult:
         Raises
         ------
         ParseError
-            For invalid JSON, another format version, missing fields or bad shapes. Files
-            with the ``-Infinity`` and ``NaN`` tokens of earlier versions are read.
+            For invalid JSON, another format version, missing fields, bad shapes,
+            numbers beyond the range of a float, and values that :meth:`save` refuses.
+            Files with the ``-Infinity`` and ``NaN`` tokens of earlier versions are read.
         """
         path = Path(path)
-        data = _json.read(path, "track file")
+        # Earlier versions wrote -Infinity and NaN tokens (the only non-finite values a
+        # null stands for, checked below), never a number beyond range.
+        data = _json.read(path, "track file", overflow=False)
         if not isinstance(data, dict) or data.get("kind") != "eigenwalk.TrackResult":
             raise ParseError("not an eigenwalk track file (kind != 'eigenwalk.TrackResult')",
                              path)
@@ -192,6 +203,9 @@ class TrackResult:
                 raise ParseError(f"missing field {key!r}", path)
             values = _log_values(data[key]) if key in _LOG_FIELDS else data[key]
             arrays[key] = _json.number_array(values, f"field {key!r}", path, nulls=True)
+            problem = _unencodable(key, arrays[key])
+            if problem:
+                raise ParseError(problem, path)
             if arrays[key].ndim != ndim:
                 raise ParseError(f"field {key!r} has {arrays[key].ndim} dimensions, expected "
                                  f"{ndim}", path)
