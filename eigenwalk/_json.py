@@ -3,10 +3,11 @@ when writing."""
 
 from __future__ import annotations
 
+import difflib
 import json
 import math
 from pathlib import Path
-from typing import Any
+from typing import Any, Iterable
 
 import numpy as np
 
@@ -14,7 +15,8 @@ from ._files import read_text
 from ._numbers import all_numbers
 from .errors import ParseError
 
-__all__ = ["loads", "read", "nulls", "dumps", "check_version", "number_array"]
+__all__ = ["loads", "read", "nulls", "dumps", "check_version", "check_fields",
+           "number_array"]
 
 
 def _no_constant(name: str) -> Any:
@@ -221,6 +223,44 @@ def check_version(header: dict, supported: int, path: Path | str | None,
     if isinstance(version, bool) or not isinstance(version, int) or version != supported:
         raise error(f"unsupported format_version {version!r}: this eigenwalk reads the "
                     f"integer {supported}", path, line)
+
+
+def check_fields(data: dict, known: Iterable[str], what: str, path: Path | str | None,
+                 holds: str | None = None, error: type[ParseError] = ParseError) -> None:
+    """Refuse keys of ``data`` outside ``known``: a misspelt field read as nothing would
+    change the reading without a word.
+
+    Parameters
+    ----------
+    data : dict
+        A JSON object of a file.
+    known : iterable of str
+        The fields its format has.
+    what : str
+        Names the object in the error, e.g. ``"track file"``.
+    path
+        The file, for the error.
+    holds : str, optional
+        What the error says the object holds (default: its fields).
+    error : type
+        ParseError or a subclass of it, raised.
+
+    Raises
+    ------
+    ParseError
+        (``error``) naming the unknown keys, and the field each one is a near miss of.
+    """
+    known = list(known)
+    unknown = [key for key in data if key not in known]
+    if not unknown:
+        return
+    lower = {key.lower(): key for key in known}
+    near = {key: difflib.get_close_matches(key.lower(), lower, n=1) for key in unknown}
+    hints = [repr(lower[match[0]]) + ("" if len(unknown) == 1 else f" for {key!r}")
+             for key, match in near.items() if match]
+    raise error(f"{what} has unknown field(s) {', '.join(map(repr, unknown))}: "
+                + (holds or f"it holds {', '.join(known)}")
+                + (f"; did you mean {', '.join(hints)}?" if hints else ""), path)
 
 
 def read(path: Path, what: str = "file", constants: bool = True,

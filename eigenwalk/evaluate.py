@@ -271,6 +271,11 @@ def evaluate(markers: np.ndarray, true_markers: np.ndarray, *,
 TRUTH_KEYS = {"markers": (None, 3), "markers_2d": (None, 2), "angles": (None,),
               "translation": (3,), "rotation": (3,)}
 
+#: Every field of a truth file, as :func:`eigenwalk.render.write_truth` writes them.
+TRUTH_FIELDS = ("format", "format_version", "fps", "n_frames", "angle_names", "marker_names",
+                "limb_names", "camera", "frame_numbers", "angles", "translation", "rotation",
+                "markers", "markers_2d", "visibility", "metadata")
+
 
 def load_truth(path: str | PathLike) -> dict[str, np.ndarray]:
     """Read a ground-truth JSON file.
@@ -278,9 +283,10 @@ def load_truth(path: str | PathLike) -> dict[str, np.ndarray]:
     The file holds one object whose keys are among ``markers`` (T, 15, 3) metres,
     ``markers_2d`` (T, 15, 2) pixels, ``angles`` (T, 19) radians, ``translation`` (T, 3)
     metres and ``rotation`` (T, 3) radians, as nested lists; ``markers`` is required.
-    Unknown keys are ignored (a truth file may carry more, such as visibility); ``null``
-    entries read as NaN, and the ``NaN`` and ``Infinity`` tokens and numbers beyond the
-    range of a float are refused. ``marker_names`` and ``angle_names``, when present (as
+    The other fields of :func:`eigenwalk.render.write_truth`'s file (such as
+    ``visibility``) are read past, any other is refused, as are the ``NaN`` and
+    ``Infinity`` tokens and numbers beyond the range of a float; ``null`` entries read as
+    NaN. ``marker_names`` and ``angle_names``, when present (as
     :func:`eigenwalk.render.write_truth` writes them), must name each of
     :data:`~eigenwalk.body.MARKER_NAMES` and :data:`~eigenwalk.body.BODY_ANGLES` once;
     the arrays are returned in those orders.
@@ -302,6 +308,7 @@ def load_truth(path: str | PathLike) -> dict[str, np.ndarray]:
                          path)
     if "truth" in data and isinstance(data["truth"], dict):
         data = data["truth"]
+    _json.check_fields(data, TRUTH_FIELDS, "truth file", path)
     if "markers" not in data:
         raise ParseError("missing the required key 'markers'", path)
     out = {}

@@ -40,6 +40,9 @@ FORMAT_VERSION = 1
 FORMAT_NAME = "eigenwalk.CyclicPrior"
 
 _ARRAYS = ("mean", "components", "singular_values", "coef_std", "scores", "names", "header")
+#: The entries of the JSON header, as :meth:`CyclicPrior.save` writes them.
+_HEADER_FIELDS = ("format", "format_version", "fps", "mean_period", "n_samples",
+                  "n_components", "n_angles", "stride_length", "metadata")
 
 
 def _is_prior_archive(path: str | os.PathLike) -> bool:
@@ -424,6 +427,7 @@ class CyclicPrior:
             raise PriorFormatError(f"format is {header.get('format')!r}, expected "
                                    f"{FORMAT_NAME!r}", path)
         _json.check_version(header, FORMAT_VERSION, path, PriorFormatError)
+        _json.check_fields(header, _HEADER_FIELDS, "the header", path, error=PriorFormatError)
         for key in ("fps", "mean_period"):
             if not isinstance(header.get(key), (int, float)) or isinstance(header[key], bool):
                 raise PriorFormatError(f"header entry {key!r} is missing or not a number", path)

@@ -1301,9 +1301,9 @@ def write_truth(path: str | os.PathLike, truth: Truth, camera: Camera,
     camera) and ``visibility`` (T, 10, fractions, one per ``LIMB_NAMES``). On reading,
     ``angle_names`` and ``marker_names`` give the columns' order (default eigenwalk's),
     ``limb_names`` must be eigenwalk's, ``n_frames`` and ``metadata`` may be missing,
-    null in any series but ``frame_numbers`` is an unknown value (NaN), and the ``NaN``
-    and ``Infinity`` tokens and numbers beyond the range of a float are refused. The
-    metadata's
+    null in any series but ``frame_numbers`` is an unknown value (NaN), and other fields,
+    the ``NaN`` and ``Infinity`` tokens and numbers beyond the range of a float are
+    refused (the metadata's keys are free). The metadata's
     ``colour`` says whether the video is RGB (:func:`load_rendering`), and its ``body``
     and ``limb_lengths`` which body it was rendered with (``track`` and ``evaluate``
     warn of another).
@@ -1347,12 +1347,15 @@ def read_truth(path: str | os.PathLike) -> tuple[Truth, Camera, dict]:
     camera : Camera
     metadata : dict
     """
+    from .evaluate import TRUTH_FIELDS, _in_body_order
+
     path = Path(path)
     data = _json.read(path, "truth file", constants=False, overflow=False)
     if not isinstance(data, dict) or data.get("format") != TRUTH_FORMAT:
         raise ParseError(f"not an {TRUTH_FORMAT} file (format "
                          f"{data.get('format') if isinstance(data, dict) else None!r})", path=path)
     _json.check_version(data, TRUTH_FORMAT_VERSION, path)
+    _json.check_fields(data, TRUTH_FIELDS, "truth file", path)
     missing = [k for k in ("fps", "camera", *_TRUTH_SHAPES) if k not in data]
     if missing:
         raise ParseError(f"truth is missing field(s) {', '.join(missing)}", path=path)
@@ -1382,8 +1385,6 @@ def read_truth(path: str | os.PathLike) -> tuple[Truth, Camera, dict]:
     if "n_frames" in data and (isinstance(data["n_frames"], bool) or data["n_frames"] != n):
         raise ParseError(f"field 'n_frames' is {data['n_frames']!r} but the arrays hold {n} "
                          "frames", path=path)
-    from .evaluate import _in_body_order
-
     # angle_names and marker_names give the columns' order, as for evaluate and --init
     _in_body_order(arrays, data, path)
     camera = Camera.from_dict(data["camera"], source=str(path))

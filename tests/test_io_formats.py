@@ -235,6 +235,10 @@ def _rewrite(path, **changes):
     (dict(header=np.array('{"format": "eigenwalk.MotionSequence", "format_version": 1.0}')),
      "format_version 1.0"),
     (dict(header=np.array('["a"]')), "not an eigenwalk"),
+    # a misspelt key read as nothing: the sequence's frame rate came from elsewhere
+    (dict(header=np.array('{"format": "eigenwalk.MotionSequence", "format_version": 1, '
+                          '"fsp": 120}')),
+     "the header has unknown field.s. 'fsp': it holds format, .*; did you mean 'fps'.$"),
     (dict(header=None), "missing array"),
     (dict(extra=np.zeros(1)), "unexpected array"),
 ])

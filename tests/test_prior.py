@@ -230,6 +230,9 @@ CORRUPTIONS = {
     "number beyond range in the header": (lambda p: _replace_in_header(
         p, '"stride_length": ', '"stride_length": 1e400, "x": '),
         "the number 1e400 at stride_length is beyond the range of a float"),
+    "unknown header key": (lambda p: _edit_header(p, mean_periods=90.0),
+                           "the header has unknown field.s. 'mean_periods': it holds format, "
+                           ".*; did you mean 'mean_period'.$"),
     "header key twice": (lambda p: _replace_in_header(p, '"stride_length": ',
                                                       '"fps": 60, "stride_length": '),
                          "key 'fps' appears twice in one object"),

@@ -107,6 +107,25 @@ def test_truth_file_numbers_are_finite(tmp_path, number, message):
             reader(path)
 
 
+def test_truth_file_with_an_unknown_field_is_refused(tmp_path):
+    # read as nothing, a misspelt field changed the reading without a word; the
+    # metadata's keys (render_walk's noise, here) are free
+    from eigenwalk.evaluate import load_truth
+
+    path, text = _truth_text(tmp_path)
+    data = json.loads(text)
+    assert data["metadata"]
+    read_truth(path)
+    data["marker"] = data.pop("markers_2d")
+    data["notes"] = "by hand"
+    path.write_text(json.dumps(data))
+    for reader in (read_truth, load_truth):
+        with pytest.raises(ParseError, match="t.json: truth file has unknown field.s. "
+                                             "'marker', 'notes': it holds format, .*; did "
+                                             "you mean 'markers' for 'marker'.$"):
+            reader(path)
+
+
 def test_mp4_opens_with_video_capture(tmp_path):
     frames = np.repeat(np.linspace(0, 250, 4).astype(np.uint8)[:, None, None], 48 * 64,
                        axis=1).reshape(4, 48, 64)

@@ -514,6 +514,13 @@ def test_results_with_numpy_scalar_settings_save(world, tmp_path):
      "frame 1: field 'x_prev' must be numbers"),
     (lambda d: d["particle_sets"][0].pop("x_prev"), "frame 1 lacks 'x_prev'"),
     (lambda d: d["ess"].__setitem__(0, 10**400), "'ess' holds a number too large"),
+    # a misspelt field read as nothing: no particle sets at all, without a word
+    (lambda d: d.__setitem__("particle_set", d.pop("particle_sets")),
+     "t.json: track file has unknown field.s. 'particle_set': it holds format_version, "
+     ".*; did you mean 'particle_sets'.$"),
+    (lambda d: d["particle_sets"][0].__setitem__("weights", [0.2] * 5),
+     "the particle set of frame 1 has unknown field.s. 'weights': it holds frame, "
+     "particles, log_weights, x_prev; did you mean 'log_weights'.$"),
     # which save refuses: only -inf in the log fields and NaN elsewhere are what a null
     # (or an earlier version's -Infinity and NaN tokens) stands for
     (lambda d: d["states"][1].__setitem__(0, float("inf")), "field 'states' holds inf"),

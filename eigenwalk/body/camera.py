@@ -216,10 +216,9 @@ class Camera:
         missing = [k for k in ("K", "R", "t", "size") if k not in data]
         if missing:
             raise fail(f"camera is missing field(s) {', '.join(missing)} (needs K, R, t, size)")
-        unknown = sorted(set(data) - set(cls._FIELDS))
-        if unknown:
-            raise fail(f"camera has unknown field(s) {', '.join(map(repr, unknown))}: a camera "
-                       f"holds {', '.join(cls._FIELDS)} only (a pinhole: no lens distortion)")
+        _json.check_fields(data, cls._FIELDS, "camera", source,
+                           f"a camera holds {', '.join(cls._FIELDS)} only (a pinhole: no "
+                           f"lens distortion)")
         arrays = {}
         for key, shape in (("K", (3, 3)), ("R", (3, 3)), ("t", (3,)), ("size", (2,))):
             value = _json.number_array(data[key], f"field {key!r}", source)

@@ -25,6 +25,8 @@ __all__ = ["save_npz", "load_npz", "NPZ_FORMAT_VERSION"]
 NPZ_FORMAT_VERSION = 1
 _FORMAT = "eigenwalk.MotionSequence"
 _KEYS = ("angles", "names", "header")
+#: The entries of the JSON header, as :func:`save_npz` writes them.
+_HEADER_FIELDS = ("format", "format_version", "fps", "subject", "trial", "label", "units")
 
 
 def save_npz(path: str | os.PathLike, seq: MotionSequence) -> Path:
@@ -85,6 +87,7 @@ def load_npz(path: str | os.PathLike) -> MotionSequence:
                          f"{header.get('format') if isinstance(header, dict) else header!r})",
                          path)
     _json.check_version(header, NPZ_FORMAT_VERSION, path)
+    _json.check_fields(header, _HEADER_FIELDS, "the header", path)
     check_units(header.get("units"), path)
     angles, names = arrays["angles"], arrays["names"]
     if angles.dtype.kind != "f" or angles.ndim != 2:

@@ -47,6 +47,11 @@ class ParticleSet:
 
 _SERIES = {"states": 2, "angles": 2, "translation": 2, "rotation": 2, "markers": 3,
            "ess": 1, "log_likelihood": 1, "seconds": 1}
+#: Every field of a track file and of one of its particle sets, as :meth:`to_dict`
+#: writes them.
+_FIELDS = ("format_version", "kind", "model", "n_particles", "state_names", "metadata",
+           *_SERIES, "particle_sets")
+_SET_FIELDS = ("frame", "particles", "log_weights", "x_prev")
 #: Trailing shapes of the series that do not depend on the state's dimension.
 _TRAILING = {"angles": (19,), "translation": (3,), "rotation": (3,), "markers": (15, 3)}
 
@@ -185,9 +190,10 @@ class TrackResult:
         Raises
         ------
         ParseError
-            For invalid JSON, another format version, missing fields, bad shapes,
-            numbers beyond the range of a float, and values that :meth:`save` refuses.
-            Files with the ``-Infinity`` and ``NaN`` tokens of earlier versions are read.
+            For invalid JSON, another format version, missing or unknown fields, bad
+            shapes, numbers beyond the range of a float, and values that :meth:`save`
+            refuses. Files with the ``-Infinity`` and ``NaN`` tokens of earlier versions
+            are read.
         """
         path = Path(path)
         # Earlier versions wrote -Infinity and NaN tokens (the only non-finite values a
@@ -197,6 +203,7 @@ class TrackResult:
             raise ParseError("not an eigenwalk track file (kind != 'eigenwalk.TrackResult')",
                              path)
         _json.check_version(data, FORMAT_VERSION, path)
+        _json.check_fields(data, _FIELDS, "track file", path)
         arrays = {}
         for key, ndim in _SERIES.items():
             if key not in data:
@@ -248,10 +255,11 @@ class TrackResult:
                                  f"{n_frames}), got {frame!r}", path)
             if frame in sets:
                 raise ParseError(f"two particle sets for frame {frame}", path)
-            missing = [k for k in ("particles", "log_weights", "x_prev") if k not in entry]
+            missing = [k for k in _SET_FIELDS if k not in entry]
             if missing:
                 raise ParseError(f"the particle set of frame {frame} lacks "
                                  f"{', '.join(map(repr, missing))}", path)
+            _json.check_fields(entry, _SET_FIELDS, f"the particle set of frame {frame}", path)
             what = f"the particle set of frame {frame}: field"
             numbers = {key: _json.number_array(_log_values(entry[key]) if key in _LOG_FIELDS
                                                else entry[key], f"{what} {key!r}", path)
