@@ -1370,6 +1370,9 @@ def read_truth(path: str | os.PathLike) -> tuple[Truth, Camera, dict]:
         # null is an unknown value (a marker behind the camera has no pixel), written as
         # such; a frame number is never unknown
         value = _json.number_array(data[key], f"field {key!r}", path, nulls=not counts)
+        if value.ndim == 0:
+            raise ParseError(f"field {key!r} must be a list, one entry per frame, got a "
+                             f"number", path=path)
         n = len(value) if n is None else n
         if value.shape != (n,) + shape:
             raise ParseError(f"field {key!r} has shape {value.shape}, expected "

@@ -126,6 +126,16 @@ def test_truth_file_with_an_unknown_field_is_refused(tmp_path):
             reader(path)
 
 
+@pytest.mark.parametrize("field", ["angles", "frame_numbers", "visibility"])
+def test_truth_field_that_is_a_number_is_refused(tmp_path, field):
+    # len() of the first series raised TypeError; a later one got a shape error
+    path, text = _truth_text(tmp_path)
+    path.write_text(json.dumps({**json.loads(text), field: 0}))
+    with pytest.raises(ParseError, match=f"t.json: field '{field}' must be a list, one "
+                                         f"entry per frame, got a number"):
+        read_truth(path)
+
+
 def test_mp4_opens_with_video_capture(tmp_path):
     frames = np.repeat(np.linspace(0, 250, 4).astype(np.uint8)[:, None, None], 48 * 64,
                        axis=1).reshape(4, 48, 64)
