@@ -303,9 +303,7 @@ def load_truth(path: str | PathLike) -> dict[str, np.ndarray]:
     data = _json.read(path, "truth file", constants=False, overflow=False)
     if not isinstance(data, dict):
         raise ParseError("expected a JSON object at the top level", path)
-    if data.get("kind") == "eigenwalk.TrackResult":
-        raise ParseError("this is a track file (eigenwalk track's output), not ground truth",
-                         path)
+    _refuse_track_file(data, path)
     if "truth" in data and isinstance(data["truth"], dict):
         data = data["truth"]
     _json.check_fields(data, TRUTH_FIELDS, "truth file", path)
@@ -328,6 +326,14 @@ def load_truth(path: str | PathLike) -> dict[str, np.ndarray]:
         raise ParseError(f"fields cover different numbers of frames: {lengths}", path)
     _in_body_order(out, data, path)
     return out
+
+
+def _refuse_track_file(data, path: Path) -> None:
+    """Refuse the JSON ``data`` of a track file where ground truth is read: it has markers
+    and a pose too, and scoring (or starting) one track from another was silent."""
+    if isinstance(data, dict) and data.get("kind") == "eigenwalk.TrackResult":
+        raise ParseError("this is a track file (eigenwalk track's output), not ground truth",
+                         path)
 
 
 def _in_body_order(arrays: dict[str, np.ndarray], data: dict, path: Path) -> None:

@@ -79,6 +79,26 @@ def test_track_errors_are_one_line(files, capsys):
     assert status == 2 and "nope.avi" in capsys.readouterr().err
 
 
+def test_track_refuses_a_track_file_as_init(files, tmp_path, capsys):
+    # its first frame passed for a pose, as a truth file's would: one track started another
+    from eigenwalk.cli.track import read_init
+
+    folder, rendering = files
+    truth = rendering.truth
+    track = tmp_path / "track.json"
+    track.write_text(json.dumps({"kind": "eigenwalk.TrackResult", "format_version": 1,
+                                 "angles": truth.angles[:1].tolist(),
+                                 "translation": truth.translation[:1].tolist(),
+                                 "rotation": truth.rotation[:1].tolist()}))
+    message = "track.json: this is a track file (eigenwalk track's output), not ground truth"
+    with pytest.raises(ParseError, match=re.escape(message)):
+        read_init(track)
+    assert main(["track", str(folder / "video.npy"), "--prior", str(folder / "prior.npz"),
+                 "--camera", str(folder / "cam.json"), "--init", str(track), "--out",
+                 str(tmp_path / "x.json"), "--quiet"]) == 2
+    assert message in capsys.readouterr().err
+
+
 @pytest.mark.parametrize("change, message", [
     ({"--fps": "0"}, "--fps must be a positive number"),
     ({"--out": "absent/x.json"}, "--out: the folder of"),

@@ -69,7 +69,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="JSON with the pose at frame 0: 'angles' (19, radians, "
                              "CMU_BODY_ANGLES order), 'translation' (3, metres), 'rotation' "
                              "(3, radians); a ground-truth file (per-frame lists) also works, "
-                             "its first frame is used")
+                             "its first frame is used (a track file is refused)")
     parser.add_argument("--out", required=True, metavar="TRACK.json", help="output track JSON")
     parser.add_argument("--particles", type=positive_int, default=1000, metavar="N",
                         help="number of particles N")
@@ -179,11 +179,14 @@ def read_init(path: str | Path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
 def _pose_of(data, path: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The frame-0 pose in the JSON ``data`` of the init file ``path``."""
+    from ..evaluate import _in_body_order, _refuse_track_file
+
+    # a track file's per-frame angles, translation and rotation pass for a truth file's
+    _refuse_track_file(data, path)
     if isinstance(data, dict) and isinstance(data.get("truth"), dict):
         data = data["truth"]
     if not isinstance(data, dict):
         raise ParseError("expected a JSON object", path)
-    from ..evaluate import _in_body_order
 
     out, fields = [], {}
     for key in ("angles", "translation", "rotation"):
