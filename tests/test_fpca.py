@@ -240,3 +240,18 @@ def test_components_stay_orthonormal_when_one_singular_value_is_tiny():
     np.testing.assert_allclose(flat @ flat.T, np.eye(q), atol=1e-12)
     exact = np.linalg.svd((x - x.mean(axis=0)).reshape(n_rows, -1), compute_uv=False)[:q]
     np.testing.assert_allclose(fpca.singular_values_, exact, rtol=1e-9)
+
+
+def test_an_angle_seen_on_one_frame_of_a_cycle_counts_as_missing_there():
+    # the roughness penalty leaves straight lines free: one observed frame in a cycle's
+    # window left its fit singular (LinAlgError: Singular matrix)
+    t = np.arange(298)
+    z = np.c_[np.sin(2 * np.pi * t / 118), np.cos(2 * np.pi * t / 118)]
+    z[241:297, 1] = np.nan
+    seq = MotionSequence(z, ["a.rx", "b.rx"])
+    fpca = FunctionalPCA(1).fit([seq, seq], [118, 118], [110, 110])
+    assert np.isfinite(fpca.X_).all() and np.isfinite(fpca.mean_).all()
+    cycles = dissect_cycles([seq], [118], [110])
+    # the last cycle's window holds frame 297 of b.rx alone: missing there, a.rx kept
+    last = cycles.cycles[:, 1] == 3
+    assert not cycles.mask[last, :, 1].any() and cycles.mask[last, :, 0].any()

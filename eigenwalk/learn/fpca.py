@@ -103,7 +103,9 @@ def dissect_cycles(seqs: Sequence[MotionSequence], periods: Sequence[int],
     side, so that the fit does not flare at the cycle ends) with a small second-difference
     ``penalty`` that keeps coefficients over gaps defined; the fit is evaluated at phases
     ``j / n_samples``. A phase counts as observed only when the frames on both sides of it
-    (or the frame on it) are observed.
+    (or the frame on it) are observed. An angle with fewer than two observed frames in a
+    cycle's window counts as missing in that whole cycle: one frame leaves the penalised
+    fit singular (the penalty does not constrain a straight line's slope).
 
     Parameters
     ----------
@@ -160,11 +162,17 @@ def dissect_cycles(seqs: Sequence[MotionSequence], periods: Sequence[int],
         inside = (frame >= 0) & (frame < n_frames)
         window = np.where(inside[:, :, None], z[np.clip(frame, 0, n_frames - 1)], np.nan)
         seen = ~np.isnan(window)                                     # (K, L, m)
+        # The penalty leaves straight lines free, so a window with one observation (or
+        # none) leaves the fit singular: such an angle counts as missing in that cycle,
+        # its coefficients fixed at 0 by an identity in place of the data.
+        sparse = seen.sum(axis=1) < 2                                # (K, m)
+        seen &= ~sparse[:, None, :]
         x = (np.arange(width) - margin) / p
         basis = _cycle_basis(x, x[0], x[-1], n_intervals)           # (L, nb)
         outer = (basis[:, :, None] * basis[:, None, :]).reshape(width, -1)
         gram = (seen.transpose(0, 2, 1).reshape(-1, width).astype(np.float64) @ outer)
         gram = gram.reshape(n_k * m, n_basis, n_basis) + roughness
+        gram[sparse.ravel()] += np.eye(n_basis)
         rhs = np.einsum("lb,klm->kmb", basis, np.where(seen, window, 0.0))
         coef = np.linalg.solve(gram, rhs.reshape(n_k * m, n_basis, 1))[..., 0]
         grid = np.arange(n_samples) / n_samples
