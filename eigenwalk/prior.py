@@ -19,6 +19,7 @@ import json
 import math
 import os
 import reprlib
+import secrets
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -27,7 +28,7 @@ import numpy as np
 from scipy.interpolate import CubicSpline
 
 from . import _json
-from ._numbers import positive, real, real_array, wrap_into
+from ._numbers import positive, real, real_array, whole, wrap_into
 from ._random import as_generator
 from .errors import InputError, PriorFormatError
 from .io._npz import read_npz_arrays
@@ -291,6 +292,8 @@ class CyclicPrior:
         except ValueError:
             raise InputError(f"phase {phase.shape} and coeffs {coeffs.shape} (without its "
                              f"last axis) do not broadcast") from None
+        if math.prod(lead) == 0:        # an empty batch: no angles, of the right shape
+            return np.zeros(lead + (self.n_angles,))
         phase = np.broadcast_to(phase, lead).reshape(-1)
         # (size, q), not (-1, q): a prior of no components (q = 0) has nothing to infer from
         coeffs = np.broadcast_to(coeffs, lead + (q,)).reshape(phase.size, q)
@@ -319,11 +322,19 @@ class CyclicPrior:
         -------
         ndarray, shape (..., T, m)
             ``mean + sum_k coeffs_k components_k``, radians.
+
+        Raises
+        ------
+        InputError
+            As :meth:`angles`: values that are not real numbers or not finite, a last
+            axis other than q.
         """
         coeffs = real_array(coeffs, "coeffs")
         if coeffs.ndim == 0 or coeffs.shape[-1] != self.n_components:
             raise InputError(f"coeffs must have shape (..., {self.n_components}), got "
                              f"{coeffs.shape}")
+        if not np.isfinite(coeffs).all():
+            raise InputError("coeffs must be finite")
         return self.mean + np.tensordot(coeffs, self.components, axes=(-1, 0))
 
     def sample(self, n: int, rng: np.random.Generator | int | None = None
@@ -333,7 +344,8 @@ class CyclicPrior:
         Parameters
         ----------
         n : int
-            Number of draws.
+            Number of draws (a whole float such as 3.0 counts, as for the counts that
+            learning takes).
         rng : numpy.random.Generator, int or None
             Random source.
 
@@ -346,11 +358,12 @@ class CyclicPrior:
             ``prior.angles(phase, coeffs)`` gives the corresponding (n, m) angles and
             ``prior.cycle(coeffs)`` whole (n, T, m) cycles.
         """
-        if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 0:
+        count = whole(n)
+        if count is None or count < 0:
             raise InputError(f"n must be a non-negative integer, got {n!r}")
         rng = as_generator(rng)
-        phase = rng.uniform(0.0, self.n_samples, size=int(n))
-        coeffs = rng.standard_normal((int(n), self.n_components)) * self.coef_std
+        phase = rng.uniform(0.0, self.n_samples, size=count)
+        coeffs = rng.standard_normal((count, self.n_components)) * self.coef_std
         return phase, coeffs
 
     # -- persistence -------------------------------------------------------------------
@@ -377,20 +390,41 @@ class CyclicPrior:
         Parameters
         ----------
         path : str or path-like
-            Target file; overwritten if present.
+            Target file; overwritten if present. The prior is written to a temporary file
+            in the same folder first and then renamed onto ``path``, so a failed save
+            leaves an earlier file there as it was.
 
         Returns
         -------
         pathlib.Path
             The file written.
+
+        Raises
+        ------
+        InputError
+            When ``path`` is a folder, or its folder does not exist.
         """
         path = Path(path)
+        if path.is_dir():
+            raise InputError(f"cannot save the prior to {str(path)!r}: it is a folder; give "
+                             f"a file name")
+        if not path.parent.is_dir():
+            raise InputError(f"cannot save the prior to {str(path)!r}: folder "
+                             f"{str(path.parent)!r} does not exist")
         arrays = dict(mean=self.mean, components=self.components,
                       singular_values=self.singular_values, coef_std=self.coef_std,
                       scores=self.scores, names=np.array(self.names, dtype=str),
                       header=np.array(self._header()))
-        with open(path, "wb") as handle:
-            np.savez(handle, **arrays)
+        # opened by name (not mkstemp), so that the file gets the umask's mode, as a
+        # file written in place does
+        temporary = path.with_name(f".{path.name}.{secrets.token_hex(6)}.tmp")
+        try:
+            with open(temporary, "xb") as stream:
+                np.savez(stream, **arrays)
+            os.replace(temporary, path)
+        except BaseException:
+            Path(temporary).unlink(missing_ok=True)
+            raise
         return path
 
     @classmethod

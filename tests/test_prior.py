@@ -364,3 +364,56 @@ def test_unserialisable_metadata_is_an_input_error(tmp_path):
     prior = _prior(metadata={"f": object()})
     with pytest.raises(InputError, match="JSON"):
         prior.save(tmp_path / "p.npz")
+
+
+def test_an_empty_batch_gives_empty_angles_of_the_right_shape():
+    # a batch of no phases raised numpy's "cannot reshape array of size 0"
+    prior = _prior(T=40, m=3, q=2)
+    assert prior.angles(np.zeros(0), np.zeros(2)).shape == (0, 3)
+    assert prior.angles(np.zeros((0, 4)), np.zeros(2)).shape == (0, 4, 3)
+    assert prior.angles(1.5, np.zeros((0, 2))).shape == (0, 3)
+    assert prior.cycle(np.zeros((0, 2))).shape == (0, 40, 3)
+
+
+@pytest.mark.parametrize("bad", [math.nan, math.inf, -math.inf])
+def test_cycle_refuses_non_finite_coefficients_as_angles_does(bad):
+    prior = _prior(q=2)
+    with pytest.raises(InputError, match="finite"):
+        prior.cycle([0.0, bad])
+    with pytest.raises(InputError, match="finite"):
+        prior.angles(0.0, [0.0, bad])
+
+
+def test_sample_takes_a_whole_float_count_as_the_learning_counts_do():
+    prior = _prior(q=2)
+    phase, coeffs = prior.sample(3.0, rng=0)
+    assert phase.shape == (3,) and coeffs.shape == (3, 2)
+    assert np.array_equal(coeffs, prior.sample(3, rng=0)[1])
+    for bad in (2.5, True, "3", -1):
+        with pytest.raises(InputError, match="non-negative integer"):
+            prior.sample(bad)
+
+
+def test_save_to_a_folder_is_an_input_error(tmp_path):
+    with pytest.raises(InputError, match="folder"):
+        _prior().save(tmp_path)
+    with pytest.raises(InputError, match="does not exist"):
+        _prior().save(tmp_path / "absent" / "prior.npz")
+
+
+def test_a_failed_save_leaves_the_earlier_prior_as_it_was(tmp_path, monkeypatch):
+    target = tmp_path / "prior.npz"
+    first = _prior(seed=0)
+    first.save(target)
+    before = target.read_bytes()
+
+    def broken(*args, **kwargs):
+        raise OSError("disk full")
+
+    monkeypatch.setattr(np, "savez", broken)
+    with pytest.raises(OSError, match="disk full"):
+        _prior(seed=1).save(target)
+    assert target.read_bytes() == before
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["prior.npz"]
+    monkeypatch.undo()
+    assert np.array_equal(CyclicPrior.load(target).mean, first.mean)
