@@ -346,3 +346,17 @@ def test_white_noise_is_warned_about_as_perhaps_not_periodic(n_frames, m):
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         assert abs(estimate_period(clear).period - 120) <= 1
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_a_coarse_grid_of_candidates_does_not_give_a_multiple_of_the_period(seed):
+    from eigenwalk.datasets import synthetic_walks
+
+    # every 10th frame: best / 2 lies 5 frames from the nearest candidates, beyond the 3%
+    # searched; 104 and 113 frames gave 210 and 230
+    for period in (104, 113, 127, 126):
+        seq = synthetic_walks(1, 1, rng=seed, period=float(period), n_frames=500)[0]
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            found = estimate_period(seq, range(50, 251, 10)).period
+        assert abs(found - period) < 10, (period, found)

@@ -404,11 +404,46 @@ class PeriodEstimate:
         return float(self.snr[np.searchsorted(self.periods, self.period)])
 
 
-def _local_max(periods: np.ndarray, snr: np.ndarray, centre: float, half_width: float) -> int:
+def _spacing(periods: np.ndarray, centre: float) -> float:
+    """The gap between the candidates on either side of ``centre`` (at either end of the
+    candidates, the gap of the last two; 1 for a single candidate)."""
+    if periods.size < 2:
+        return 1.0
+    index = int(np.clip(np.searchsorted(periods, centre), 1, periods.size - 1))
+    return float(periods[index] - periods[index - 1])
+
+
+def _local_max(periods: np.ndarray, snr: np.ndarray, centre: float) -> int:
+    """The candidate of largest ``snr`` within 3% of ``centre`` (at least 1 frame), or
+    within the local spacing of the candidates where that is wider: on a grid coarser than
+    3% (every 10th frame, say) the nearest candidates to ``centre`` lie further off, and a
+    multiple of the period was returned for want of them. -1 when there is none."""
+    half_width = max(1.0, 0.03 * centre, _spacing(periods, centre))
     near = np.flatnonzero(np.abs(periods - centre) <= half_width)
     if near.size == 0:
         return -1
     return int(near[np.argmax(snr[near])])
+
+
+def _explained_near(z: np.ndarray, periods: np.ndarray, snr: np.ndarray,
+                    explained: np.ndarray, centre: float) -> float:
+    """The variance fraction (mean over angles) explained at the SNR's local maximum
+    within 3% of ``centre`` (at least 1 frame), folding at those whole periods afresh
+    where no candidate lies that near (a coarse grid): a candidate a few frames off the
+    cycle drifts through the sequence and explains far less (true periods of 104-127
+    frames on a grid of every 10th frame gave their doubles)."""
+    half_width = max(1.0, 0.03 * centre)
+    near = np.flatnonzero(np.abs(periods - centre) <= half_width)
+    if near.size:
+        return float(explained[near[np.argmax(snr[near])]])
+    fine = np.arange(max(2, math.ceil(centre - half_width)),
+                     math.floor(centre + half_width) + 1)
+    fine = fine[2 * fine <= z.shape[0]]
+    if fine.size == 0:
+        return 0.0
+    folding = _fold_statistics(z, fine)
+    index = int(np.argmax(np.nansum(folding.snr, axis=1)))
+    return float(folding.explained[index].mean())
 
 
 def _fraction_with_less_noise(periods: np.ndarray, snr: np.ndarray, noise: np.ndarray,
@@ -424,7 +459,7 @@ def _fraction_with_less_noise(periods: np.ndarray, snr: np.ndarray, noise: np.nd
                 if math.gcd(k, j) != 1:
                     continue
                 centre = periods[best] * k / j
-                candidate = _local_max(periods, snr, centre, max(1.0, 0.03 * centre))
+                candidate = _local_max(periods, snr, centre)
                 if candidate < 0:
                     continue
                 ratio = np.log(noise[candidate] / noise[best])
@@ -443,7 +478,8 @@ def estimate_period(seq: MotionSequence | np.ndarray,
     ratio is about as high, or higher (each phase mean rests on fewer frames, and a
     period that is not a whole number of frames folds better at a multiple).
     The maximiser ``best`` is therefore replaced by its sub-multiple of largest ``j``
-    (the SNR's local maximum within 3% of ``best / j``) whose phase means explain at
+    (the SNR's local maximum within 3% of ``best / j``, or within the spacing of the
+    candidates around it where that is wider) whose phase means explain at
     least :data:`MULTIPLE_RATIO` (0.8) of the variance fraction (mean over angles) that
     the maximiser's explain, provided the maximiser's cycle is j repetitions of a shorter
     one (see :data:`REPEAT_FRACTION`; an angle dominated by its second harmonic would
@@ -494,9 +530,9 @@ def estimate_period(seq: MotionSequence | np.ndarray,
     chosen = start
     for j in range(2, int(usable[start] // usable[0]) + 1):
         centre = usable[start] / j
-        candidate = _local_max(usable, total, centre, max(1.0, 0.03 * centre))
-        if (candidate >= 0 and explained[candidate] >= MULTIPLE_RATIO * explained[start]
-                and _repeats_within(folding, start, j)):
+        candidate = _local_max(usable, total, centre)
+        if (candidate >= 0 and _explained_near(z, usable, total, explained, centre)
+                >= MULTIPLE_RATIO * explained[start] and _repeats_within(folding, start, j)):
             chosen = candidate
     at_limit = bool(chosen == usable.size - 1 and max(periods) > usable[-1])
     if at_limit:
