@@ -332,6 +332,7 @@ def test_a_constant_sequence_has_no_period():
         estimate_period(np.ones((300, 2)))
 
 
+@pytest.mark.filterwarnings("ignore:.*outside that range:UserWarning")
 @pytest.mark.parametrize("n_frames, m", [(600, 3), (1200, 19)])
 def test_white_noise_is_warned_about_as_perhaps_not_periodic(n_frames, m):
     # noise got a period (248 frames) with no word: its folded cycle explains about
@@ -360,3 +361,22 @@ def test_a_coarse_grid_of_candidates_does_not_give_a_multiple_of_the_period(seed
             warnings.simplefilter("ignore")
             found = estimate_period(seq, range(50, 251, 10)).period
         assert abs(found - period) < 10, (period, found)
+
+
+def test_an_estimate_at_an_end_of_the_candidates_below_a_better_fold_is_warned_about():
+    # a cycle of 128 frames asked for candidates up to 125 came back as 125 silently
+    from eigenwalk.datasets import synthetic_walks
+
+    seq = synthetic_walks(1, 1, rng=0, period=127.0, n_frames=500)[0]
+    assert estimate_period(seq).period == 128
+    for periods, end in ((range(50, 126), 125), (range(130, 200), 130)):
+        with pytest.warns(UserWarning, match=f"estimated period \\({end} frames\\) is the "
+                                             f"(longest|shortest) candidate"):
+            est = estimate_period(seq, periods)
+        assert est.period == end and est.at_edge and not est.at_limit
+    # inside the range, or at an end with nothing better beyond it: no word
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        assert not estimate_period(seq, range(100, 129)).at_edge
+        assert not estimate_period(seq, range(128, 200)).at_edge
+        assert not estimate_period(seq).at_edge

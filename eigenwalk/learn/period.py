@@ -388,6 +388,11 @@ class PeriodEstimate:
         True when ``period`` is the longest candidate that fits two cycles while longer
         ones were asked for: the sequence may hold fewer than two of its true cycles
         (:func:`estimate_period` warns).
+    at_edge : bool
+        True when ``period`` is the shortest or the longest of two or more requested
+        candidates and a whole period just beyond that end (within 3%) folds the data
+        better: the true cycle may lie outside the range asked for
+        (:func:`estimate_period` warns).
     """
 
     period: int
@@ -397,6 +402,7 @@ class PeriodEstimate:
     names: tuple[str, ...]
     best: int
     at_limit: bool = False
+    at_edge: bool = False
 
     @property
     def peak(self) -> float:
@@ -444,6 +450,28 @@ def _explained_near(z: np.ndarray, periods: np.ndarray, snr: np.ndarray,
     folding = _fold_statistics(z, fine)
     index = int(np.argmax(np.nansum(folding.snr, axis=1)))
     return float(folding.explained[index].mean())
+
+
+def _better_outside(z: np.ndarray, requested: np.ndarray, period: int,
+                    peak: float) -> int | None:
+    """A whole period just outside the requested candidates (within 3%, at least 1
+    frame, of the end that ``period`` is at) whose summed SNR beats ``peak``; None when
+    ``period`` is at neither end of two or more candidates, or nothing there scores
+    higher or fits two cycles. A cycle beyond the range makes the SNR rise up to its
+    end: true 127 frames asked for 50..120 gave 120 with no word."""
+    if requested.size < 2 or requested[0] < period < requested[-1]:
+        return None
+    reach = max(1, math.ceil(0.03 * period))
+    if period == requested[0]:
+        beyond = np.arange(max(2, period - reach), period)
+    else:
+        beyond = np.arange(period + 1, period + reach + 1)
+    beyond = beyond[2 * beyond <= z.shape[0]]
+    if beyond.size == 0:
+        return None
+    scores = np.nansum(_fold_statistics(z, beyond).snr, axis=1)
+    best = int(np.argmax(scores))
+    return int(beyond[best]) if scores[best] > peak else None
 
 
 def _fraction_with_less_noise(periods: np.ndarray, snr: np.ndarray, noise: np.ndarray,
@@ -512,7 +540,10 @@ def estimate_period(seq: MotionSequence | np.ndarray,
     UserWarning
         When the estimate is the longest candidate that fits two cycles while longer ones
         were asked for (``PeriodEstimate.at_limit``): a sequence shorter than two of its
-        cycles gives that limit, as the summed ratio rises up to it. Also when the mean
+        cycles gives that limit, as the summed ratio rises up to it. When it is the
+        shortest or the longest of the requested candidates and a period just beyond
+        that end scores higher (``PeriodEstimate.at_edge``): the cycle may lie outside
+        them. Also when the mean
         per-angle ratio at the estimate is below :data:`WEAK_RATIO` (the sequence may not
         be periodic: white noise gets a period too).
     """
@@ -545,6 +576,16 @@ def estimate_period(seq: MotionSequence | np.ndarray,
             f"be longer than half the sequence. Leave it out unless it holds two whole "
             f"cycles (candidate periods up to {usable[-1]} frames accept it silently)",
             stacklevel=2)
+    requested = np.unique(np.asarray(periods).astype(np.int64))
+    outside = _better_outside(z, requested, int(usable[chosen]), float(total[chosen]))
+    at_edge = outside is not None
+    if at_edge:
+        side = "shortest" if usable[chosen] == requested[0] else "longest"
+        warnings.warn(
+            f"{_as_array(seq)[2]}: the estimated period ({usable[chosen]} frames) is the "
+            f"{side} candidate asked for ({requested[0]}..{requested[-1]}), and the data "
+            f"fold better at {outside} frames, outside that range: the true cycle may lie "
+            f"there; widen the candidate periods", stacklevel=2)
     weak = float(np.nanmean(per_angle[chosen]))
     if weak < WEAK_RATIO:
         warnings.warn(
@@ -554,4 +595,4 @@ def estimate_period(seq: MotionSequence | np.ndarray,
             f"cycles): the sequence may not be periodic", stacklevel=2)
     return PeriodEstimate(period=int(usable[chosen]), periods=usable, snr=total,
                           snr_per_angle=per_angle, names=names, best=int(usable[best]),
-                          at_limit=at_limit)
+                          at_limit=at_limit, at_edge=at_edge)
