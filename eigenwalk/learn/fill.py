@@ -34,7 +34,9 @@ def reconstruct(model: LearnedModel, index: int) -> np.ndarray:
     Returns
     -------
     ndarray, shape (T_i, m)
-        Reconstructed angles (radians) of every frame, in ``model.columns`` order.
+        Reconstructed angles (radians) of every frame, in ``model.columns`` order, on
+        the branch the model was learned on (``model.sequences``; subtract
+        ``model.shift(index)`` for the sequence's own).
     """
     fpca = model.fpca
     seq = model.sequences[index]
@@ -124,8 +126,10 @@ def fill_missing(seqs: Sequence[MotionSequence], n_components: int = 5,
                       n_fourier=n_fourier, n_knots=n_knots, tol=tol, quiet=quiet)
     filled = []
     for i, seq in enumerate(seqs):
-        values = model.sequences[i].angles
-        fit = reconstruct(model, i)
+        # the input's own values, and the fit moved back onto their branch (the model
+        # may have learned this sequence shifted by whole turns)
+        values = seq.select(model.columns).angles
+        fit = reconstruct(model, i) - model.shift(i)
         if blend == "linear":
             new = _blend(values, fit)
         else:

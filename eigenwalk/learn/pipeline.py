@@ -22,7 +22,7 @@ if TYPE_CHECKING:
     from ..prior import CyclicPrior
 
 __all__ = ["learn_prior", "learning_columns", "with_root_swing", "LearnedModel", "fit_model",
-           "stride_lengths", "prior_from_model", "candidates_for"]
+           "stride_lengths", "prior_from_model", "candidates_for", "same_branch"]
 
 _ROOT_PREFIX = "root."
 
@@ -150,6 +150,10 @@ class LearnedModel:
     fpca : FunctionalPCA
     strides : ndarray, shape (n,)
         Stride length per sequence (metres, NaN when unknown).
+    turns : ndarray of int, shape (n, m), optional
+        Whole turns (2 pi) added to each sequence's angle columns to bring them onto the
+        first sequence's branch (see :func:`same_branch`); ``sequences`` hold the
+        shifted values. None: no shift (all zero).
     """
 
     sequences: list[MotionSequence]
@@ -158,6 +162,13 @@ class LearnedModel:
     alignment: Alignment
     fpca: FunctionalPCA
     strides: np.ndarray
+    turns: np.ndarray | None = None
+
+    def shift(self, index: int) -> np.ndarray:
+        """Radians (m,) added to sequence ``index``'s columns: ``2 pi turns[index]``."""
+        if self.turns is None:
+            return np.zeros(len(self.columns))
+        return 2 * np.pi * self.turns[index]
 
     def report(self) -> dict:
         """JSON-ready summary of the fit.
@@ -167,7 +178,9 @@ class LearnedModel:
         dict
             ``columns``; ``sequences`` (per sequence: source, subject, trial, label,
             frames, missing fraction, period and SNR-maximising period in frames, SNR
-            peak, offset in frames, cycles kept, stride length in metres or None);
+            peak, offset in frames, cycles kept, stride length in metres or None,
+            ``turns``: the whole turns added to a column to bring it onto the first
+            sequence's branch, by column name, where any);
             ``alignment`` and ``fpca`` (iterations, convergence, errors, explained
             variance ratio, singular values, settings).
         """
@@ -184,6 +197,9 @@ class LearnedModel:
                 "n_cycles": int(rows_per_seq[i]),
                 "stride_length": None if math.isnan(self.strides[i]) else float(self.strides[i]),
             })
+            if self.turns is not None and self.turns[i].any():
+                sequences[-1]["turns"] = {name: int(k) for name, k in
+                                          zip(self.columns, self.turns[i]) if k}
         return {
             "columns": list(self.columns),
             "sequences": sequences,
@@ -229,6 +245,41 @@ def _warn_wraps(seqs: Sequence[MotionSequence]) -> None:
                           f"lone column with numpy.unwrap) or an Euler-angle flip near +-90 "
                           f"degrees (all three of a joint jump); else leave the columns out "
                           f"(columns=, --columns)", UserWarning, stacklevel=4)
+
+
+def same_branch(seqs: Sequence[MotionSequence]) -> tuple[list[MotionSequence], np.ndarray]:
+    """Move each sequence's angle columns by whole turns onto the first sequence's branch.
+
+    An angle near +-pi, wrapped and then unwrapped with ``numpy.unwrap``, lands on the
+    branch of its first frame: near -pi in one sequence and near +pi in another. Their
+    mean cycle would be the average of the two, a curve neither walked (six walks of
+    pi + 20 degrees sin, four starting near -pi, gave a mean of -1.3 to -0.6 rad). Each
+    column of each sequence gets the multiple ``k`` of 2 pi that brings its mean nearest
+    the first sequence's mean of that column.
+
+    Parameters
+    ----------
+    seqs : list of MotionSequence
+        With the same columns.
+
+    Returns
+    -------
+    seqs : list of MotionSequence
+        The shifted sequences (the same objects where nothing moved).
+    turns : ndarray of int, shape (n, m)
+        ``k`` of each sequence and column (0 for the first sequence and for columns that
+        are no angles).
+    """
+    turns = np.zeros((len(seqs), seqs[0].n_angles), dtype=np.int64)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)     # a column with no value
+        means = np.array([np.nanmean(s.angles, axis=0) for s in seqs])
+    angle = np.asarray(seqs[0].angle_columns, dtype=bool)
+    difference = np.where(np.isfinite(means), means[:1] - means, 0.0)
+    turns[:, angle] = np.round(difference[:, angle] / (2 * np.pi)).astype(np.int64)
+    shifted = [seq if not k.any() else seq.with_angles(seq.angles + 2 * np.pi * k)
+               for seq, k in zip(seqs, turns)]
+    return shifted, turns
 
 
 def _warn_duplicates(seqs: Sequence[MotionSequence]) -> None:
@@ -320,6 +371,7 @@ def fit_model(seqs: Sequence[MotionSequence], n_components: int = 5,
     _check_radians(selected)
     _warn_wraps(selected)
     _warn_duplicates(selected)
+    selected, turns = same_branch(selected)
     estimates = [estimate_period(seq, candidates)
                  for seq in progress(selected, "periods", quiet=quiet, unit="seq")]
     found = [e.period for e in estimates]
@@ -332,7 +384,7 @@ def fit_model(seqs: Sequence[MotionSequence], n_components: int = 5,
     for _ in progress(range(1), "fpca", quiet=quiet):
         fpca.fit(selected, alignment.periods, alignment.offsets)
     return LearnedModel(selected, columns, estimates, alignment, fpca,
-                        stride_lengths(seqs, found))
+                        stride_lengths(seqs, found), turns)
 
 
 def learn_prior(seqs: Sequence[MotionSequence], n_components: int = 5,
@@ -400,6 +452,13 @@ def learn_prior(seqs: Sequence[MotionSequence], n_components: int = 5,
         A learning column that jumps by more than pi between frames (a wrapped angle or
         an Euler flip), two sequences with identical values, and, with three or more
         sequences, a period below 0.6 or above 1.7 times the set's median.
+
+    Notes
+    -----
+    Each sequence's angle columns are first moved by whole turns (2 pi) so that their
+    means lie nearest the first sequence's (:func:`same_branch`): unwrapped columns on
+    different branches would otherwise be averaged into a cycle none walked. The turns
+    added are in the report (``turns`` of each sequence, where any).
     """
     # validated (whole frames, >= 2, not empty) by fit_model before min and max are taken
     candidates = candidates_for(seqs, periods)

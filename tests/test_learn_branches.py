@@ -1,0 +1,59 @@
+"""Learning from angles unwrapped onto different branches of 2 pi (numpy.unwrap)."""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+
+from eigenwalk import MotionSequence
+from eigenwalk.learn import fill_missing, learn_prior
+
+PERIOD = 120
+AMPLITUDE = np.deg2rad(20)
+
+
+def _unwrapped_walks(n_frames: int = 400):
+    """Six sequences of pi + 20 degrees sin (and a plain angle), wrapped into (-pi, pi]
+    and unwrapped: four start above pi (so near -pi after wrapping), two below."""
+    t = np.arange(n_frames)
+    seqs, truths = [], []
+    for i, start in enumerate((0.05, 0.1, 0.2, 0.3, 0.6, 0.7)):   # cycles
+        phase = 2 * np.pi * (t / PERIOD + start)
+        truth = np.pi + AMPLITUDE * np.sin(phase)
+        wrapped = np.angle(np.exp(1j * truth))
+        other = 0.4 * np.cos(phase) + 0.02 * i
+        seqs.append(MotionSequence(np.c_[np.unwrap(wrapped), other], ["a.rx", "b.rx"],
+                                   fps=120.0, source=f"walk{i}"))
+        truths.append(truth)
+    return seqs, truths
+
+
+def test_columns_on_different_branches_are_learned_on_one():
+    # the mean was the average of the branches, -1.3 to -0.6 rad, a curve none walked
+    seqs, _ = _unwrapped_walks()
+    assert sum(s.angles[0, 0] < 0 for s in seqs) == 4
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        prior = learn_prior(seqs, n_components=1, quiet=True)
+    mean = prior.mean[:, 0]
+    # on the first sequence's branch (near -pi), pi + 20 degrees either side
+    centre = -np.pi
+    assert np.abs(mean - centre).max() < AMPLITUDE + 0.05
+    assert mean.max() - mean.min() > 1.8 * AMPLITUDE
+    turns = [s.get("turns", {}).get("a.rx", 0) for s in prior.report["sequences"]]
+    assert turns == [0, 0, 0, 0, -1, -1]
+
+
+def test_filling_keeps_each_sequence_on_its_own_branch():
+    seqs, truths = _unwrapped_walks()
+    holed = []
+    for seq in seqs:
+        angles = seq.angles.copy()
+        angles[150:190, 0] = np.nan
+        holed.append(seq.with_angles(angles))
+    filled = fill_missing(holed, n_components=1, quiet=True)
+    for before, after, seq in zip(holed, filled, seqs):
+        seen = ~np.isnan(before.angles)
+        assert np.array_equal(after.angles[seen], before.angles[seen])
+        assert np.abs(after.angles[150:190, 0] - seq.angles[150:190, 0]).max() < 0.05
