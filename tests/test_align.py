@@ -225,3 +225,18 @@ def test_cmu_training_alignment_converges(cmu_dir):
     centre = np.angle(np.mean(np.exp(2j * np.pi * np.array(peaks)))) / (2 * np.pi)
     spread = np.abs((np.array(peaks) - centre + 0.5) % 1 - 0.5)
     assert spread.max() <= 0.1
+
+
+def test_an_alignment_stopped_at_max_iter_is_warned_about():
+    import warnings
+
+    from eigenwalk.datasets import synthetic_walks
+
+    seqs = synthetic_walks(3, 3, rng=3)
+    periods = [estimate_period(s).period for s in seqs]
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        assert align(seqs, periods).n_iter == 3
+    with pytest.warns(UserWarning, match="alignment stopped after max_iter=1 offset "
+                                         "updates without converging"):
+        assert not align(seqs, periods, max_iter=1).converged

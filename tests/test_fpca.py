@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 import pytest
 from scipy.linalg import subspace_angles
@@ -255,3 +257,22 @@ def test_an_angle_seen_on_one_frame_of_a_cycle_counts_as_missing_there():
     # the last cycle's window holds frame 297 of b.rx alone: missing there, a.rx kept
     last = cycles.cycles[:, 1] == 3
     assert not cycles.mask[last, :, 1].any() and cycles.mask[last, :, 0].any()
+
+
+def test_an_unconverged_fit_is_warned_about():
+    # 40% missing with 10 components ran 1001 iterations to converged_=False silently
+    rng = np.random.default_rng(3)
+    t = np.arange(480)
+    seqs = []
+    for s in range(4):
+        z = np.c_[np.sin(2 * np.pi * t / 120 + 0.1 * s), np.cos(4 * np.pi * t / 120) * (1 + s)]
+        z = z + 0.01 * rng.standard_normal(z.shape)
+        z[rng.random(z.shape) < 0.3] = np.nan
+        seqs.append(MotionSequence(z, ["a.rx", "b.rx"]))
+    with pytest.warns(UserWarning, match="functional PCA stopped after max_iter=2 "
+                                         "iterations without converging"):
+        fpca = FunctionalPCA(2, max_iter=2).fit(seqs, [120] * 4, [0] * 4)
+    assert not fpca.converged_
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        assert FunctionalPCA(2).fit(seqs, [120] * 4, [0] * 4).converged_

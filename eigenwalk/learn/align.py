@@ -11,6 +11,7 @@ exhaustive search of each offset (reference fixed). Neither step can raise the e
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -340,6 +341,12 @@ def align(seqs: Sequence[MotionSequence], periods: Sequence[int], n_knots: int =
     InputError
         Different columns, a period that is not an integer >= 2, an angle with no
         observation, or bad ``n_knots``/``tol``/``max_iter``.
+
+    Warns
+    -----
+    UserWarning
+        When ``max_iter`` updates did not bring the improvement below ``tol``
+        (``Alignment.converged`` is False).
     """
     data, periods = _check_sequences(seqs, periods)
     if whole(n_knots) is None or n_knots < 4:
@@ -374,6 +381,11 @@ def align(seqs: Sequence[MotionSequence], periods: Sequence[int], n_knots: int =
         if previous <= 0 or (previous - current) <= tol * previous:
             converged = True
             break
+    if not converged:
+        warnings.warn(f"alignment stopped after max_iter={max_iter} offset updates without "
+                      f"converging (last relative improvement "
+                      f"{(errors[-2] - errors[-1]) / errors[-2]:.3g}, tol {tol:g}): raise "
+                      f"max_iter or tol", UserWarning, stacklevel=2)
     return Alignment(offsets=offsets, periods=periods, reference=reference,
                      errors=np.asarray(errors), n_iter=n_iter, converged=converged,
                      names=seqs[0].names)

@@ -85,7 +85,8 @@ def fill_missing(seqs: Sequence[MotionSequence], n_components: int = 5,
                  periods: Iterable[int] | None = None, *,
                  columns: Sequence[str] | None = None, blend: str = "linear",
                  n_samples: int = 100, n_fourier: int = 20, n_knots: int = 20,
-                 tol: float = 1e-6, quiet: bool | None = None) -> list[MotionSequence]:
+                 tol: float = 1e-6, quiet: bool | None = None,
+                 max_iter: int | None = None) -> list[MotionSequence]:
     """Fill the missing entries of cyclic motion sequences from their functional PCA.
 
     Runs period estimation, alignment and :class:`~eigenwalk.learn.FunctionalPCA` on all
@@ -98,7 +99,7 @@ def fill_missing(seqs: Sequence[MotionSequence], n_components: int = 5,
     seqs : list of MotionSequence
         Sequences of one cyclic motion (radians, NaN = missing); more sequences give a
         better model.
-    n_components, periods, columns, n_samples, n_fourier, n_knots, tol, quiet
+    n_components, periods, columns, n_samples, n_fourier, n_knots, tol, quiet, max_iter
         As for :func:`~eigenwalk.learn_prior`.
     blend : {"linear", "none"}
         "linear" (default): add to the reconstruction the residual (observed minus
@@ -123,7 +124,8 @@ def fill_missing(seqs: Sequence[MotionSequence], n_components: int = 5,
     if blend not in _BLENDS:
         raise InputError(f"blend must be one of {_BLENDS}, got {blend!r}")
     model = fit_model(seqs, n_components, periods, columns=columns, n_samples=n_samples,
-                      n_fourier=n_fourier, n_knots=n_knots, tol=tol, quiet=quiet)
+                      n_fourier=n_fourier, n_knots=n_knots, tol=tol, quiet=quiet,
+                      max_iter=max_iter)
     filled = []
     for i, seq in enumerate(seqs):
         # the input's own values, and the fit moved back onto their branch (the model

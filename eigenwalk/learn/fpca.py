@@ -10,6 +10,8 @@ the eigencurves periodic and smooth.
 
 from __future__ import annotations
 
+import math
+import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -301,6 +303,12 @@ class FunctionalPCA:
         Returns
         -------
         self
+
+        Warns
+        -----
+        UserWarning
+            When ``max_iter`` iterations did not bring the improvement below ``tol``
+            (``converged_`` is False).
         """
         self._check_parameters()
         cycles = dissect_cycles(seqs, periods, offsets, self.n_samples, self.n_intervals)
@@ -358,6 +366,13 @@ class FunctionalPCA:
             extrapolated = np.where(mask, values, x - 2 * alpha * r + alpha ** 2 * v)
             x3, residual3 = step(extrapolated)
             x = x3 if residual3 <= residual1 else x2
+        if not converged:
+            change = (errors[-2] - errors[-1]) / errors[-2] if len(errors) > 1 else math.nan
+            warnings.warn(f"the functional PCA stopped after max_iter={self.max_iter} "
+                          f"iterations without converging (last relative improvement "
+                          f"{change:.3g}, tol {self.tol:g}; {100 * (1 - mask.mean()):.0f}% of "
+                          f"the design matrix missing): raise max_iter or tol, or use fewer "
+                          f"components", UserWarning, stacklevel=3)
         mean, scores, basis, fit = self._truncated_svd(x, q)
         final = float(np.sqrt(np.sum(np.where(mask, x - fit, 0.0) ** 2)))
         if final < errors[-1]:

@@ -347,12 +347,12 @@ def fit_model(seqs: Sequence[MotionSequence], n_components: int = 5,
               periods: Iterable[int] | None = None, *,
               columns: Sequence[str] | None = None, n_samples: int = 100,
               n_fourier: int = 20, n_knots: int = 20, tol: float = 1e-6,
-              quiet: bool | None = None) -> LearnedModel:
+              quiet: bool | None = None, max_iter: int | None = None) -> LearnedModel:
     """Run period estimation, alignment and functional PCA on ``seqs``.
 
     Parameters
     ----------
-    seqs, n_components, periods, columns, n_samples, n_fourier, n_knots, tol, quiet
+    seqs, n_components, periods, columns, n_samples, n_fourier, n_knots, tol, quiet, max_iter
         As for :func:`learn_prior`.
 
     Returns
@@ -376,11 +376,12 @@ def fit_model(seqs: Sequence[MotionSequence], n_components: int = 5,
                  for seq in progress(selected, "periods", quiet=quiet, unit="seq")]
     found = [e.period for e in estimates]
     _warn_period_outliers(selected, found)
+    limits = {} if max_iter is None else {"max_iter": max_iter}
     alignment = None
     for _ in progress(range(1), "align", quiet=quiet):
-        alignment = align(selected, found, n_knots=n_knots, tol=tol)
+        alignment = align(selected, found, n_knots=n_knots, tol=tol, **limits)
     fpca = FunctionalPCA(n_components=n_components, n_samples=n_samples,
-                         n_fourier=n_fourier, tol=tol)
+                         n_fourier=n_fourier, tol=tol, **limits)
     for _ in progress(range(1), "fpca", quiet=quiet):
         fpca.fit(selected, alignment.periods, alignment.offsets)
     return LearnedModel(selected, columns, estimates, alignment, fpca,
@@ -392,7 +393,7 @@ def learn_prior(seqs: Sequence[MotionSequence], n_components: int = 5,
                 columns: Sequence[str] | None = None, n_samples: int = 100,
                 n_fourier: int = 20, n_knots: int = 20, tol: float = 1e-6,
                 root_swing: bool = False, swing_window: float = SWING_WINDOW,
-                quiet: bool | None = None) -> CyclicPrior:
+                quiet: bool | None = None, max_iter: int | None = None) -> CyclicPrior:
     """Learn a cyclic motion prior from motion sequences (paper section 3).
 
     Chains :func:`~eigenwalk.learn.estimate_period` (per sequence),
@@ -430,6 +431,9 @@ def learn_prior(seqs: Sequence[MotionSequence], n_components: int = 5,
         Seconds of the heading trend's moving average (about one gait cycle).
     quiet : bool or None
         Progress bars per stage: None shows them on a terminal only.
+    max_iter : int, optional
+        Most iterations of the alignment and of the FPCA each; None (default): 500 and
+        1000 (:func:`~eigenwalk.learn.align`, :class:`~eigenwalk.learn.FunctionalPCA`).
 
     Returns
     -------
@@ -451,7 +455,8 @@ def learn_prior(seqs: Sequence[MotionSequence], n_components: int = 5,
     UserWarning
         A learning column that jumps by more than pi between frames (a wrapped angle or
         an Euler flip), two sequences with identical values, and, with three or more
-        sequences, a period below 0.6 or above 1.7 times the set's median.
+        sequences, a period below 0.6 or above 1.7 times the set's median; an alignment
+        or FPCA that stopped at ``max_iter`` unconverged.
 
     Notes
     -----
@@ -467,7 +472,10 @@ def learn_prior(seqs: Sequence[MotionSequence], n_components: int = 5,
         seqs, columns = with_root_swing(seqs, columns, swing_window)
         settings = {"root_swing": True, "swing_window": float(swing_window)}
     model = fit_model(seqs, n_components, candidates, columns=columns, n_samples=n_samples,
-                      n_fourier=n_fourier, n_knots=n_knots, tol=tol, quiet=quiet)
+                      n_fourier=n_fourier, n_knots=n_knots, tol=tol, quiet=quiet,
+                      max_iter=max_iter)
+    if max_iter is not None:
+        settings["max_iter"] = max_iter
     return prior_from_model(model, seqs, settings={
         "n_components": n_components,
         "periods": [int(min(candidates)), int(max(candidates))],

@@ -1,0 +1,22 @@
+"""learn_prior and fill_missing: iteration limits and the inputs they take."""
+
+from __future__ import annotations
+
+import pytest
+
+from eigenwalk import InputError
+from eigenwalk.datasets import synthetic_walks
+from eigenwalk.learn import fill_missing, learn_prior
+
+
+def test_max_iter_reaches_both_stages_and_is_recorded():
+    seqs = synthetic_walks(2, 3, rng=0)
+    with pytest.warns(UserWarning, match="functional PCA stopped after max_iter=1"):
+        prior = learn_prior(seqs, n_components=2, max_iter=1, quiet=True)
+    assert prior.report["alignment"]["n_iter"] == 1
+    assert not prior.report["fpca"]["converged"]
+    assert prior.metadata["settings"]["max_iter"] == 1
+    with pytest.warns(UserWarning, match="functional PCA stopped after max_iter=1"):
+        fill_missing(seqs, n_components=2, max_iter=1, quiet=True)
+    with pytest.raises(InputError, match="max_iter"):
+        learn_prior(seqs, n_components=2, max_iter=0, quiet=True)
