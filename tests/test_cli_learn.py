@@ -475,3 +475,12 @@ def test_learn_says_when_its_prior_cannot_drive_render_and_track(tmp_path, capsy
     assert main(["learn", *(str(tmp_path / f"full{i}.csv") for i in range(3)),
                  "--out", str(tmp_path / "c.npz"), *common]) == 0
     assert "note:" not in capsys.readouterr().err
+
+
+def test_learn_from_one_file_says_one_sequence(tmp_path, capsys):
+    walk = synthetic_walks(1, 1, rng=4, n_frames=600)[0]
+    path = tmp_path / "walk.csv"
+    write_csv(path, walk)
+    assert main(["learn", str(path), "--out", str(tmp_path / "p.npz"), "--components",
+                 "2", "--quiet"]) == 0
+    assert "from 1 sequence: mean period" in capsys.readouterr().out

@@ -20,3 +20,16 @@ def test_max_iter_reaches_both_stages_and_is_recorded():
         fill_missing(seqs, n_components=2, max_iter=1, quiet=True)
     with pytest.raises(InputError, match="max_iter"):
         learn_prior(seqs, n_components=2, max_iter=0, quiet=True)
+
+
+def test_what_is_no_list_of_sequences_is_an_input_error():
+    seqs = synthetic_walks(2, 2, rng=0)
+    # a generator raised TypeError (no len())
+    with pytest.raises(InputError, match="got generator; pass list"):
+        learn_prior((s for s in seqs), n_components=2, quiet=True)
+    with pytest.raises(InputError, match="item 1 is a ndarray"):
+        learn_prior([seqs[0], seqs[1].angles], n_components=2, quiet=True)
+    with pytest.raises(InputError, match="got generator"):
+        fill_missing((s for s in seqs), n_components=2, quiet=True)
+    # a whole float counts, as CyclicPrior.sample takes it
+    assert learn_prior(seqs, n_components=2.0, quiet=True).n_components == 2

@@ -356,7 +356,7 @@ def run(args: argparse.Namespace) -> int:
 
         write_plots(model, prior, args.plots)
     ratio = sum(prior.metadata["report"]["fpca"]["explained_variance_ratio"])
-    print(f"learned {out} from {len(seqs)} sequences: mean period {prior.mean_period:.1f} "
+    print(f"learned {out} from {len(seqs)} sequence{'s' * (len(seqs) != 1)}: mean period {prior.mean_period:.1f} "
           f"frames, {args.components} components explaining {100 * ratio:.1f}% of the "
           f"variance")
     if args.report or args.plots:

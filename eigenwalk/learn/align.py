@@ -165,10 +165,23 @@ class Alignment:
         return ((np.arange(n_frames) + int(self.offsets[index])) % p) / p
 
 
+def check_sequence_list(seqs) -> None:
+    """Refuse what is not a non-empty list (or tuple) of MotionSequence: one sequence, a
+    generator (which has no length, and would be used up by the first stage), others."""
+    if isinstance(seqs, MotionSequence) or not isinstance(seqs, Sequence) or len(seqs) == 0:
+        hint = ("; pass list(...)" if not isinstance(seqs, (MotionSequence, Sequence))
+                else "")
+        raise InputError(f"seqs must be a non-empty list of MotionSequence, got "
+                         f"{type(seqs).__name__}{hint}")
+    for index, seq in enumerate(seqs):
+        if not isinstance(seq, MotionSequence):
+            raise InputError(f"seqs must be a list of MotionSequence; item {index} is a "
+                             f"{type(seq).__name__}")
+
+
 def _check_sequences(seqs: Sequence[MotionSequence], periods) -> tuple[list[np.ndarray],
                                                                         np.ndarray]:
-    if isinstance(seqs, MotionSequence) or len(seqs) == 0:
-        raise InputError("seqs must be a non-empty list of MotionSequence")
+    check_sequence_list(seqs)
     names = seqs[0].names
     for seq in seqs[1:]:
         if seq.names != names:

@@ -13,7 +13,7 @@ import numpy as np
 from .._progress import progress
 from ..errors import InputError
 from ..motion import MotionSequence
-from .align import Alignment, align
+from .align import Alignment, align, check_sequence_list
 from .fpca import FunctionalPCA
 from .period import PeriodEstimate, default_periods, estimate_period
 from .swing import ROOT_SWING, SWING_WINDOW, add_root_swing
@@ -25,11 +25,6 @@ __all__ = ["learn_prior", "learning_columns", "with_root_swing", "LearnedModel",
            "stride_lengths", "prior_from_model", "candidates_for", "same_branch"]
 
 _ROOT_PREFIX = "root."
-
-
-def _check_sequences(seqs) -> None:
-    if isinstance(seqs, MotionSequence) or len(seqs) == 0:
-        raise InputError("seqs must be a non-empty list of MotionSequence")
 
 
 def learning_columns(seqs: Sequence[MotionSequence],
@@ -53,7 +48,7 @@ def learning_columns(seqs: Sequence[MotionSequence],
     """
     from ..io import CMU_BODY_ANGLES
 
-    _check_sequences(seqs)
+    check_sequence_list(seqs)
     if columns is None:
         if all(set(CMU_BODY_ANGLES) <= set(s.names) for s in seqs):
             columns = CMU_BODY_ANGLES
@@ -338,7 +333,7 @@ def candidates_for(seqs: Sequence[MotionSequence],
     InputError
         When the sequences have different frame rates or none is given.
     """
-    _check_sequences(seqs)
+    check_sequence_list(seqs)
     fps = _frame_rate(seqs)
     return list(default_periods(fps) if periods is None else periods)
 
