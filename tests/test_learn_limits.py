@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 
 from eigenwalk import InputError
@@ -33,3 +34,14 @@ def test_what_is_no_list_of_sequences_is_an_input_error():
         fill_missing((s for s in seqs), n_components=2, quiet=True)
     # a whole float counts, as CyclicPrior.sample takes it
     assert learn_prior(seqs, n_components=2.0, quiet=True).n_components == 2
+
+
+def test_a_sequence_shorter_than_two_cycles_gets_the_others_median_period():
+    # it entered the model with the longest candidate fitting two cycles as its period
+    seqs = synthetic_walks(3, 2, rng=1, period=(118.0, 122.0), n_frames=480)
+    seqs[0] = seqs[0][:200]
+    with pytest.warns(UserWarning, match="shorter than two of its cycles"):
+        prior = learn_prior(seqs, n_components=2, quiet=True)
+    periods = [s["period"] for s in prior.report["sequences"]]
+    assert periods[0] == int(round(float(np.median(periods[1:])))) and periods[0] > 100
+    assert prior.mean_period == pytest.approx(np.mean(periods))

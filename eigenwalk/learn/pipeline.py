@@ -187,7 +187,7 @@ class LearnedModel:
                 "source": seq.source, "subject": seq.subject, "trial": seq.trial,
                 "label": seq.label, "n_frames": seq.n_frames,
                 "missing_fraction": round(seq.missing_fraction, 6),
-                "period": int(est.period), "best_snr_period": int(est.best),
+                "period": int(al.periods[i]), "best_snr_period": int(est.best),
                 "snr_peak": float(est.peak), "offset": int(al.offsets[i]),
                 "n_cycles": int(rows_per_seq[i]),
                 "stride_length": None if math.isnan(self.strides[i]) else float(self.strides[i]),
@@ -303,6 +303,31 @@ def _warn_period_outliers(seqs: Sequence[MotionSequence], periods: Sequence[int]
                           f"sequence or leave it out", UserWarning, stacklevel=4)
 
 
+def _short_periods(seqs: Sequence[MotionSequence],
+                   estimates: Sequence[PeriodEstimate]) -> list[int]:
+    """The periods to learn with: the estimates, except that a sequence shorter than two
+    of its cycles (``at_limit``: its estimate is only the longest candidate that fits
+    two) gets the median period of the other sequences, when two or more have one.
+
+    Measured on 13 training walks (subjects 02, 05, 06, 07) with 02_01 cut to 200
+    frames (period 133, estimated 100 at the limit): its wrong period moved the
+    coefficient spreads by x0.88-1.13, leaving it out by x0.83-1.10, the others' median
+    (134) by x0.98-1.02 of the full set's."""
+    found = [int(e.period) for e in estimates]
+    whole = [p for p, e in zip(found, estimates) if not e.at_limit]
+    if len(whole) < 2:
+        return found
+    middle = int(round(float(np.median(whole))))
+    for index, (seq, estimate) in enumerate(zip(seqs, estimates)):
+        if estimate.at_limit and middle <= seq.n_frames:
+            found[index] = middle
+            warnings.warn(f"{seq.describe()}: shorter than two of its cycles (estimate "
+                          f"{estimate.period} frames at the limit); learned with the other "
+                          f"sequences' median period, {middle} frames", UserWarning,
+                          stacklevel=4)
+    return found
+
+
 def _frame_rate(seqs: Sequence[MotionSequence]) -> float:
     """The one frame rate of ``seqs`` (periods are in frames: mixed rates are an error)."""
     rates = sorted({s.fps for s in seqs})
@@ -369,7 +394,7 @@ def fit_model(seqs: Sequence[MotionSequence], n_components: int = 5,
     selected, turns = same_branch(selected)
     estimates = [estimate_period(seq, candidates)
                  for seq in progress(selected, "periods", quiet=quiet, unit="seq")]
-    found = [e.period for e in estimates]
+    found = _short_periods(selected, estimates)
     _warn_period_outliers(selected, found)
     limits = {} if max_iter is None else {"max_iter": max_iter}
     alignment = None
@@ -504,7 +529,7 @@ def prior_from_model(model: LearnedModel, seqs: Sequence[MotionSequence],
     known = ~np.isnan(model.strides)
     stride = (float(np.average(model.strides[known], weights=frames[known]))
               if known.any() else math.nan)
-    found = np.array([e.period for e in model.estimates], dtype=np.float64)
+    found = np.asarray(model.alignment.periods, dtype=np.float64)
     labels = sorted({s.label for s in seqs if s.label})
     metadata = {"report": model.report(), "settings": settings, "labels": labels,
                 "n_sequences": len(seqs),
