@@ -40,7 +40,8 @@ def test_a_sequence_shorter_than_two_cycles_gets_the_others_median_period():
     # it entered the model with the longest candidate fitting two cycles as its period
     seqs = synthetic_walks(3, 2, rng=1, period=(118.0, 122.0), n_frames=480)
     seqs[0] = seqs[0][:200]
-    with pytest.warns(UserWarning, match="shorter than two of its cycles"):
+    with pytest.warns(UserWarning, match="shorter than two of its cycles"), \
+            pytest.warns(UserWarning, match="longest candidate that fits two cycles"):
         prior = learn_prior(seqs, n_components=2, quiet=True)
     periods = [s["period"] for s in prior.report["sequences"]]
     assert periods[0] == int(round(float(np.median(periods[1:])))) and periods[0] > 100

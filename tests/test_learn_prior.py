@@ -66,6 +66,12 @@ def test_prior_statistics_are_consistent(synthetic):
     np.testing.assert_allclose(prior.singular_values, np.sqrt((prior.scores ** 2).sum(0)))
 
 
+# Synthetic walks with a quarter of the design matrix missing: the FPCA's slow last
+# iterations stop at max_iter, which learn_prior says; these tests are about other things.
+_SLOW_FPCA = pytest.mark.filterwarnings("ignore:the functional PCA stopped after max_iter")
+
+
+@_SLOW_FPCA
 def test_prior_spread_recovers_the_generators_posture_offsets():
     # Known truth: with amplitude_std=0 every subject's cycle is the gait template plus
     # its own constant per-angle offset (synthetic_walks' documented model), so across
@@ -220,6 +226,7 @@ def test_walks_at_30_fps_are_learned_with_candidates_of_their_rate(tmp_path):
     np.testing.assert_allclose(learned.mean_period, periods.mean())
 
 
+@_SLOW_FPCA
 def test_angles_in_degrees_are_refused_before_learning():
     """Degrees were learned into a prior 57 times too wide, which saved, loaded and
     tracked (369 mm against 70 mm, a review measured)."""
@@ -234,6 +241,7 @@ def test_angles_in_degrees_are_refused_before_learning():
     learn_prior(moved, quiet=True)
 
 
+@_SLOW_FPCA
 def test_wrapped_duplicated_and_outlying_sequences_are_warned_about():
     """Each went into the prior silently (a review measured a wrapped hip's mean cycle
     0.83 rad wrong, and doubled periods from standing starts)."""
