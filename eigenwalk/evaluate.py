@@ -17,9 +17,11 @@ known (a non-finite one raises InputError instead of being left out).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from os import PathLike
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -33,6 +35,7 @@ __all__ = [
     "angle_rms_deg",
     "evaluate",
     "load_truth",
+    "require_same_rate",
 ]
 
 
@@ -275,6 +278,39 @@ TRUTH_KEYS = {"markers": (None, 3), "markers_2d": (None, 2), "angles": (None,),
 TRUTH_FIELDS = ("format", "format_version", "fps", "n_frames", "angle_names", "marker_names",
                 "limb_names", "camera", "frame_numbers", "angles", "translation", "rotation",
                 "markers", "markers_2d", "visibility", "metadata")
+
+
+def require_same_rate(track_fps: Any, truth_fps: Any, track: str, truth: str) -> None:
+    """Refuse to compare a track and a ground truth recorded at different frame rates.
+
+    Frame i of the one is then not the instant of frame i of the other (a 120 fps track
+    against a 60 fps truth with equal frame counts covers half the motion), so a
+    frame-by-frame comparison is meaningless. A rate that either side does not record
+    (None) is not checked.
+
+    Parameters
+    ----------
+    track_fps, truth_fps : float or None
+        The rates the two files record (the track's metadata ``fps``, the truth's ``fps``).
+    track, truth : str
+        The files' names, for the message.
+
+    Raises
+    ------
+    InputError
+        Both rates recorded and different (relative tolerance 1e-9).
+    """
+    if track_fps is None or truth_fps is None:
+        return
+    try:
+        a, b = float(track_fps), float(truth_fps)
+    except (TypeError, ValueError):
+        raise InputError(f"frame rates must be numbers: {track} records fps {track_fps!r}, "
+                         f"{truth} records {truth_fps!r}") from None
+    if not math.isclose(a, b, rel_tol=1e-9):
+        raise InputError(f"{track} was tracked at {a:g} fps but {truth} records {b:g} fps: "
+                         "their frames are not the same instants (re-track at the truth's "
+                         "rate, or render the truth at the track's)")
 
 
 def load_truth(path: str | PathLike) -> dict[str, np.ndarray]:

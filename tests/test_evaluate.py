@@ -194,3 +194,15 @@ def test_drift_windows_skip_frames_without_truth_and_warn_nothing(recwarn):
     assert not recwarn.list
     with pytest.raises(InputError, match="no frame"):
         evaluate(np.zeros((0, 15, 3)), np.zeros((0, 15, 3)))
+
+
+def test_different_frame_rates_are_refused_naming_both():
+    from eigenwalk.evaluate import require_same_rate
+
+    with pytest.raises(InputError, match=r"track.json was tracked at 120 fps but "
+                                         r"truth.json records 60 fps"):
+        require_same_rate(120, 60.0, "track.json", "truth.json")
+    # the same rate, or a rate that one side does not record, is not an error
+    require_same_rate(60, 60.0, "track.json", "truth.json")
+    require_same_rate(None, 60.0, "track.json", "truth.json")
+    require_same_rate(120.0, None, "track.json", "truth.json")

@@ -123,12 +123,17 @@ def test_track_refuses_bad_options_before_tracking(files, capsys, change, messag
     assert status == 2 and message in capsys.readouterr().err
 
 
-def test_evaluate_writes_strict_json_for_frames_without_truth(files, tmp_path, capsys):
-    folder, rendering = files
-    out = tmp_path / "track.json"
+def _track_ten_particles(folder, out):
+    """Track the fixture's video at 30 fps, its rate, with 10 particles into ``out``."""
     assert main(["track", str(folder / "video.npy"), "--prior", str(folder / "prior.npz"),
                  "--camera", str(folder / "cam.json"), "--init", str(folder / "truth.json"),
                  "--particles", "10", "--fps", "30", "--out", str(out), "--quiet"]) == 0
+
+
+def test_evaluate_writes_strict_json_for_frames_without_truth(files, tmp_path, capsys):
+    folder, rendering = files
+    out = tmp_path / "track.json"
+    _track_ten_particles(folder, out)
     truth = json.loads((folder / "truth.json").read_text())
     truth["markers"][3] = [[None] * 3] * 15          # a frame whose markers are unknown
     (tmp_path / "truth.json").write_text(json.dumps(truth))
@@ -144,9 +149,7 @@ def test_evaluate_writes_strict_json_for_frames_without_truth(files, tmp_path, c
 def test_evaluate_refuses_another_camera(files, tmp_path, capsys):
     folder, _ = files
     out = tmp_path / "track.json"
-    assert main(["track", str(folder / "video.npy"), "--prior", str(folder / "prior.npz"),
-                 "--camera", str(folder / "cam.json"), "--init", str(folder / "truth.json"),
-                 "--particles", "10", "--fps", "30", "--out", str(out), "--quiet"]) == 0
+    _track_ten_particles(folder, out)
     Camera.look_at(eye=(0.5, 1.0, 4.0), target=(0.2, 0.9, 0.0), size=(96, 72),
                    focal=110).save(tmp_path / "other.json")
     capsys.readouterr()
@@ -155,6 +158,22 @@ def test_evaluate_refuses_another_camera(files, tmp_path, capsys):
     assert "is not the camera" in capsys.readouterr().err
     assert main(["evaluate", str(out), str(folder / "truth.json"), "--camera",
                  str(folder / "cam.json")]) == 0
+
+
+def test_evaluate_refuses_a_truth_at_another_frame_rate(files, tmp_path, capsys):
+    # equal frame counts, so before this was checked the frames were compared one by one
+    folder, _ = files
+    out = tmp_path / "track.json"
+    _track_ten_particles(folder, out)
+    truth = json.loads((folder / "truth.json").read_text())
+    assert truth["fps"] == 30
+    truth["fps"] = 60.0
+    (tmp_path / "truth60.json").write_text(json.dumps(truth))
+    capsys.readouterr()
+    assert main(["evaluate", str(out), str(tmp_path / "truth60.json")]) == 2
+    err = capsys.readouterr().err
+    assert f"{out} was tracked at 30 fps but {tmp_path / 'truth60.json'} records 60 fps" in err
+    assert main(["evaluate", str(out), str(folder / "truth.json")]) == 0
 
 
 def test_track_with_background(files, capsys):
@@ -427,9 +446,7 @@ def test_track_notes_a_doubtful_frame_rate(files, tmp_path, capsys, monkeypatch)
 
 def _small_track(files, out):
     folder, _ = files
-    assert main(["track", str(folder / "video.npy"), "--prior", str(folder / "prior.npz"),
-                 "--camera", str(folder / "cam.json"), "--init", str(folder / "truth.json"),
-                 "--particles", "10", "--fps", "30", "--out", str(out), "--quiet"]) == 0
+    _track_ten_particles(folder, out)
 
 
 def test_evaluate_reads_a_truth_file_in_its_own_marker_and_angle_order(files, tmp_path,

@@ -32,7 +32,7 @@ def run(args: argparse.Namespace) -> int:
     """Run ``eigenwalk evaluate``; returns the exit status."""
     from .. import _json
     from ..errors import InputError
-    from ..evaluate import evaluate, load_truth
+    from ..evaluate import evaluate, load_truth, require_same_rate
     from ..tracking import TrackResult
 
     require_folders(out=args.out)
@@ -41,6 +41,9 @@ def run(args: argparse.Namespace) -> int:
     result = TrackResult.load(args.track)
     truth = load_truth(args.truth)
     recorded = _json.read(Path(args.truth), "truth file")
+    nested = recorded.get("truth") if isinstance(recorded.get("truth"), dict) else {}
+    require_same_rate(result.metadata.get("fps"), recorded.get("fps", nested.get("fps")),
+                      args.track, args.truth)
     if truth["markers"].shape[0] != result.n_frames:
         raise InputError(f"{args.track} has {result.n_frames} frames but {args.truth} has "
                          f"{truth['markers'].shape[0]}")
