@@ -330,6 +330,19 @@ def test_target_minus_inf_everywhere_is_an_error(small_case):
         posterior_check(Impossible(), prev, prev_w, 0.0, x, w, n_steps=10, rng=0)
 
 
+def test_target_plus_inf_is_an_error_that_says_so(small_case):
+    # +inf was reported as "-inf at every starting walker"
+    model, prev, prev_w, z, x, w = small_case
+
+    class Infinite(ScalarRandomWalk):
+        def log_likelihood(self, x, z):
+            return np.full(x.shape[0], np.inf)
+
+    with pytest.raises(InputError, match=r"\+inf at \d+ of \d+ states: Infinite"
+                                         r".log_likelihood or transition_log_density"):
+        posterior_check(Infinite(), prev, prev_w, z, x, w, n_steps=10, rng=0)
+
+
 def test_bad_thresholds():
     with pytest.raises(InputError, match="max_ks"):
         AgreementThresholds(max_ks=-1)

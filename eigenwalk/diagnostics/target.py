@@ -400,6 +400,12 @@ class FilteringTarget:
         -------
         ndarray, shape (n,)
             NaN from the model is mapped to -inf.
+
+        Raises
+        ------
+        InputError
+            The model gave +inf somewhere (a density cannot be infinite; a sampler would
+            stay at such a state).
         """
         n = x.shape[0]
         out = np.empty(n)
@@ -408,6 +414,12 @@ class FilteringTarget:
         for start in range(0, n, chunk):
             out[start:start + chunk] = self._log_prob_chunk(x[start:start + chunk])
         self.n_evaluations += n
+        if np.any(out == np.inf):
+            bad = int(np.count_nonzero(out == np.inf))
+            raise InputError(
+                f"the filtering target is +inf at {bad} of {n} states: "
+                f"{type(self.model).__name__}.log_likelihood or transition_log_density "
+                "returned +inf; a log-density must be finite or -inf")
         return np.where(np.isnan(out), -np.inf, out)
 
     def _log_prob_chunk(self, x: np.ndarray) -> np.ndarray:
