@@ -11,11 +11,12 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from eigenwalk.diagnostics import (AgreementThresholds, FilteringTarget, PosteriorCheck,
-                                   circular_mean, effective_sample_size, posterior_check,
-                                   unwrap_around, weighted_ks_statistic, weighted_mean_std)
+from eigenwalk.diagnostics import (MAX_RHAT, AgreementThresholds, FilteringTarget,
+                                   PosteriorCheck, circular_mean, effective_sample_size,
+                                   posterior_check, split_rhat, unwrap_around,
+                                   weighted_ks_statistic, weighted_mean_std)
 from eigenwalk.errors import InputError
-from eigenwalk.filters import LinearGaussianModel
+from eigenwalk.filters import LinearGaussianModel, ParticleFilter
 from test_cli_learn import record_figures
 
 
@@ -488,6 +489,100 @@ def test_autocorrelation_of_ar1_chains_and_of_stuck_walkers() -> None:
         short = _ar1_chain(phi, steps, 32, 2, seed=steps)
         tau_short, ess_short, too_short = autocorrelation(short)
         assert too_short and (tau_short >= 1).all() and (ess_short <= steps * 32).all()
+
+
+class TwoModes:
+    """x0 seen directly, x1 through x1^2 (modes at +-3 that no walker crosses)."""
+
+    def initial(self, n, rng):
+        return rng.standard_normal((n, 2)) * [1.0, 3.0]
+
+    def transition(self, x, rng):
+        return x + rng.standard_normal(x.shape) * [0.3, 3.0]
+
+    def transition_log_density(self, x, x_prev):
+        return -0.5 * (((x - x_prev) / [0.3, 3.0]) ** 2).sum(axis=1)
+
+    def log_likelihood(self, x, z):
+        return -0.5 * ((x[:, 0] - z[0]) / 0.3) ** 2 - 0.5 * ((x[:, 1] ** 2 - z[1]) / 0.5) ** 2
+
+
+@pytest.fixture(scope="module")
+def two_modes():
+    """The review's mode.py: a filter's cloud at K and the same cloud with 75 % of its
+    weight in the negative mode of x1, and the exact P(x1 < 0) by quadrature."""
+    model, z = TwoModes(), np.array([0.0, 9.0])
+    pf = ParticleFilter(model, 1000, rng=1)
+    for _ in range(2):
+        pf.predict()
+        pf.update(z)
+    prev = pf.particles.copy(), pf.weights.copy()
+    pf.predict()
+    pf.update(z)
+    x, w = pf.particles.copy(), pf.weights.copy()
+    negative = x[:, 1] < 0
+    wrong = np.where(negative, w * 3 * (1 - w @ negative) / (w @ negative), w)
+    grid = np.linspace(-6, 6, 1201)
+    log_p = np.logaddexp.reduce(np.log(prev[1])[None] - 0.5 * (
+        (grid[:, None] - prev[0][None, :, 1]) / 3.0) ** 2, axis=1) \
+        - 0.5 * ((grid ** 2 - z[1]) / 0.5) ** 2
+    density = np.exp(log_p - log_p.max())
+    return model, prev, z, (x, w), (x, wrong / wrong.sum()), density[grid < 0].sum() \
+        / density.sum()
+
+
+def test_walkers_start_independently_of_the_checked_cloud(two_modes):
+    # They started at the checked cloud's particles: walkers never change mode here, so
+    # the chain kept the cloud's split of the modes and "agreed" with it (5 of 6 seeds
+    # of a cloud with 75 % where the exact target had 38 %).
+    model, prev, z, right, wrong, exact = two_modes
+    assert abs(exact - 0.55) < 0.05 and wrong[1] @ (wrong[0][:, 1] < 0) == pytest.approx(0.75)
+    a = posterior_check(model, *prev, z, *right, n_steps=60, rng=5, quiet=True)
+    b = posterior_check(model, *prev, z, *wrong, n_steps=60, rng=5, quiet=True)
+    np.testing.assert_array_equal(a.mcmc_samples, b.mcmc_samples)
+
+
+def test_walkers_that_stay_in_their_modes_make_the_chain_too_short(two_modes):
+    model, prev, z, right, wrong, exact = two_modes
+    for cloud in (right, wrong):
+        check = posterior_check(model, *prev, z, *cloud, n_steps=1600, rng=6, quiet=True)
+        samples = check.mcmc_samples[:, 1].reshape(-1, check.n_walkers)
+        # no walker changes mode, so the chain's split of the modes is its start's
+        assert not np.any(np.any(samples < 0, axis=0) & np.any(samples > 0, axis=0))
+        # emcee's tau, per walker, is short enough for check-posterior's 10-tau rule...
+        assert check.n_steps - check.burn > 10 * check.autocorr_time.max()
+        # ...but the walkers disagree with each other
+        assert check.rhat[1] > 10 and check.info["max_rhat"] == check.rhat[1]
+        assert check.chain_too_short and check.rhat[0] < MAX_RHAT
+
+
+def test_split_rhat_of_mixed_and_of_stuck_walkers():
+    phi, n_steps, n_walkers = 0.6, 2000, 32
+    chain = _ar1_chain(phi, n_steps, n_walkers, 2, seed=4)
+    tau = (1 + phi) / (1 - phi)
+    # mixed walkers: about sqrt(1 + 2 tau / n) (the variance of half-walker means)
+    np.testing.assert_allclose(split_rhat(chain), np.sqrt(1 + 2 * tau / n_steps), atol=0.01)
+    # half the walkers shifted by 2 sd, as walkers left in two modes
+    chain[:, ::2, 1] += 2.0
+    rhat = split_rhat(chain)
+    assert rhat[0] < 1.01 and rhat[1] > 1.3
+    # every half-walker constant: inf where their means differ, 1 where all are equal
+    still = np.zeros((10, 4, 2))
+    still[:, :2, 0] = 1.0
+    np.testing.assert_array_equal(split_rhat(still), [np.inf, 1.0])
+    assert np.isnan(split_rhat(chain[:3])).all()
+
+
+def test_chain_health_covers_every_sampled_dimension(two_modes):
+    # Every dimension is sampled whatever dims compares: the chain is the same, and the
+    # largest tau and R-hat (which check-posterior's exit status reads) are over all of
+    # them, not only the compared ones.
+    model, prev, z, right, _, _ = two_modes
+    one = posterior_check(model, *prev, z, *right, n_steps=200, rng=7, dims=[0], quiet=True)
+    both = posterior_check(model, *prev, z, *right, n_steps=200, rng=7, quiet=True)
+    np.testing.assert_array_equal(one.mcmc_samples[:, 0], both.mcmc_samples[:, 0])
+    assert one.info["max_autocorr_time"] == both.autocorr_time.max()
+    assert one.info["max_rhat"] == both.rhat.max() > one.rhat.max()
 
 
 def test_numpy_integer_ancestor_and_a_model_that_needs_t():

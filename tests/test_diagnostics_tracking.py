@@ -174,10 +174,15 @@ def test_cli_writes_json_and_plot(cli_run, tmp_path, capsys):
     written = [out, plot] + ([chain] if h5py else [])
     assert capsys.readouterr().out.strip().splitlines()[-1] == (
         "wrote " + ", ".join(map(str, written[:-1])) + f" and {written[-1]}")
-    # agrees: 0, or 4 when the chain spans fewer than 10 autocorrelation times; disagrees: 1
-    tau = max(data["autocorr_time"])
-    short = data["n_steps"] - data["burn"] < 10 * tau
-    assert status == ((4 if short else 0) if data["agrees"] else 1)
+    # 4 when the chain spans fewer than 10 autocorrelation times of any sampled dimension
+    # or its walkers have not mixed, whatever the verdict; else 0 agrees, 1 disagrees
+    # (1 too for a degenerate cloud, whatever the chain)
+    tau = data["info"]["max_autocorr_time"]
+    assert tau >= max(data["autocorr_time"]) and len(data["rhat"]) == 4
+    untrusted = (data["n_steps"] - data["burn"] < 10 * tau
+                 or not data["info"]["max_rhat"] <= 1.1)
+    assert status == (1 if data["pf_degenerate"] else 4 if untrusted
+                      else 0 if data["agrees"] else 1)
     assert data["names"] == ["c0", "c1", "phase", "speed"] and data["frame"] == 4
     assert data["info"]["ancestor"] == "best" and data["info"]["likelihood_uses_x_prev"]
     assert len(data["info"]["sampled_dims"]) == 13
@@ -396,8 +401,10 @@ def test_rebuilt_model_restores_the_background_term(world, tmp_path):
 
 
 def test_a_chain_too_short_to_trust_is_inconclusive(cli_run, tmp_path, capsys):
-    # The walkers start at the filter's particles: two steps "agree" with any cloud (the
-    # reversed video agreed too), so such a run must not exit 0.
+    # A chain of two or three steps says nothing about the cloud: it must not exit 0 (when
+    # the walkers started at the filter's particles such a chain "agreed" with any cloud,
+    # a reversed video's too), nor 1 (now that they start from the predictive density it
+    # is still near it), but 4, unless the cloud is degenerate, which needs no chain.
     paths, result = cli_run
     out = tmp_path / "short.json"
     status = main(["check-posterior", str(paths["track.json"]), "--frame", "4",
@@ -405,16 +412,44 @@ def test_a_chain_too_short_to_trust_is_inconclusive(cli_run, tmp_path, capsys):
                    "--camera", str(paths["camera.json"]), "--dims", "c0", "--steps", "2",
                    "--out", str(out), "--quiet"])
     data = json.loads(out.read_text())
-    assert data["chain_too_short"]
-    assert status == (4 if data["agrees"] else 1)
-    if data["agrees"]:
-        assert "fewer than 10 autocorrelation times" in capsys.readouterr().err
-    # Frame 2's cloud is not degenerate: its 3-step chain agrees, so only the length of
-    # the chain (emcee's tau of about 0 for so few steps) keeps it from passing.
+    assert data["chain_too_short"] and data["pf_degenerate"]
+    assert status == 1
+    # Frame 2's cloud is not degenerate: its 3-step chain is inconclusive whatever it says
+    # (emcee's tau of about 0 for so few steps would have let an agreement pass).
     status = main(["check-posterior", str(paths["track.json"]), "--frame", "2",
                    "--video", str(paths["video.npy"]), "--prior", str(paths["prior.npz"]),
                    "--camera", str(paths["camera.json"]), "--steps", "3",
                    "--out", str(out), "--quiet"])
     data = json.loads(out.read_text())
-    assert status == (4 if data["agrees"] else 1) and data["chain_too_short"]
+    assert status == 4 and data["chain_too_short"] and not data["pf_degenerate"]
+    assert "inconclusive" in capsys.readouterr().err
     assert min(data["per_dim"][name]["autocorr_time"] for name in data["per_dim"]) >= 1
+
+
+@pytest.mark.parametrize("health, status, message", [
+    (dict(max_rhat=1.0, max_autocorr_time=1.0), 0, None),
+    # walkers that did not mix with each other, whatever emcee's per-walker tau says
+    (dict(max_rhat=30.0, max_autocorr_time=1.0), 4, "have not mixed with each other (largest split R-hat 30 > 1.1)"),
+    # a long tau in a sampled dimension that --dims does not compare
+    (dict(max_rhat=1.0, max_autocorr_time=1e4), 4, "13 sampled dimensions: 10000 steps"),
+])
+def test_cli_exit_status_reads_the_health_of_every_sampled_dimension(
+        cli_run, tmp_path, capsys, monkeypatch, health, status, message):
+    import eigenwalk.diagnostics.tracking as tracking
+
+    def judged(*args, **kwargs):
+        # the real check, then an agreeing verdict and the chain health under test
+        check = check_track_frame(*args, **kwargs).with_thresholds(
+            max_abs_smd=1e9, max_ks=1.0, max_std_ratio=1e9, min_pf_ess=0.0)
+        check.autocorr_time[:] = 1.0
+        check.info.update(health)
+        return check
+
+    monkeypatch.setattr(tracking, "check_track_frame", judged)
+    paths, _ = cli_run
+    assert main(["check-posterior", str(paths["track.json"]), "--frame", "2",
+                 "--video", str(paths["video.npy"]), "--prior", str(paths["prior.npz"]),
+                 "--camera", str(paths["camera.json"]), "--dims", "c0", "--steps", "20",
+                 "--out", str(tmp_path / "c.json"), "--quiet"]) == status
+    err = capsys.readouterr().err
+    assert (message in err) if message else "inconclusive" not in err

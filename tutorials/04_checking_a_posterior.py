@@ -109,9 +109,12 @@ filters = {
 # %% [markdown]
 # ## The checks
 #
-# Each check gets the true `model`, whatever the filter used. The broken filters'
-# clouds are the starting points of the walkers (with jitter), so the sampler starts
-# where the filter is, right or wrong.
+# Each check gets the true `model`, whatever the filter used. The walkers start from
+# the predictive density, the cloud at frame $t-1$ pushed through `model.transition`,
+# not from the cloud under test: walkers started there could keep its mistakes (a
+# wrong split between two modes that no walker crosses). The split R-hat over walkers,
+# `check.rhat`, says whether they have mixed with each other; above 1.1,
+# `chain_too_short` is set.
 
 # %%
 checks = {}
@@ -141,6 +144,7 @@ assert healthy.agrees and not any(c.agrees for c in checks.values() if c is not 
 print("Kalman mean", kf.x.ravel().round(3), " MCMC mean", healthy.mcmc_mean.round(3))
 print("Kalman sd  ", np.sqrt(np.diag(kf.P)).round(3), " MCMC sd  ", healthy.mcmc_std.round(3))
 print("autocorrelation time", healthy.autocorr_time.round(1),
+      "split R-hat", healthy.rhat.round(3),
       "acceptance", healthy.acceptance_fraction.mean().round(2),
       "chain too short:", healthy.chain_too_short)
 

@@ -33,22 +33,23 @@ from ._args import bars, positive_int, require_distinct, require_folders, seed, 
 __all__ = ["NAME", "HELP", "add_arguments", "run", "rebuild_model", "run_background",
            "INCONCLUSIVE"]
 
-#: Exit status when the filter agrees with a chain too short to trust (0 agrees, 1 does
-#: not, 2 bad input, 3 a bug).
+#: Exit status when the chain is too short or its walkers have not mixed, whatever the
+#: verdict (0 agrees, 1 does not, 2 bad input, 3 a bug).
 INCONCLUSIVE = 4
-#: Autocorrelation times the chain must span after burn-in for an agreement to count.
-#: emcee's own warning asks for 50 (``chain_too_short``), which the default 2000 steps
-#: rarely give for a tracker's state (about 135 steps each on a random-walk track); the
-#: walkers start at the filter's particles, so a chain of a few steps agrees with any
-#: cloud (two steps agreed with a reversed video).
+#: Autocorrelation times (the largest over every sampled dimension) the chain must span
+#: after burn-in for a verdict to count. emcee's own warning asks for 50
+#: (``chain_too_short``), which the default 2000 steps rarely give for a tracker's state
+#: (about 135 steps each on a random-walk track). The walkers start from the predictive
+#: density, not at the filter's particles, so a chain that has not reached the target
+#: says nothing about the cloud either way.
 MIN_AUTOCORR_TIMES = 10
 
 NAME = "check-posterior"
-HELP = ("check a tracking run's posterior at one frame against an emcee sample of the exact "
-        "filtering density (needs the run's particle sets at K-1 and K); exit status 0 "
-        "when they agree, 1 when not (whatever the chain's length: a short one errs "
-        "towards agreement), 4 when they agree but the chain spans fewer than 10 "
-        "autocorrelation times")
+HELP = ("check a tracking run's cloud at frame K against an emcee sample of the one-step "
+        "filtering density built from the run's own cloud at K-1 (needs the run's particle "
+        "sets at K-1 and K; errors made before K-1 are not seen); exit status 0 when they "
+        "agree, 1 when not, 4 when the chain spans fewer than 10 autocorrelation times or "
+        "its walkers have not mixed (split R-hat above 1.1), whatever the verdict")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -288,12 +289,14 @@ def run(args: argparse.Namespace) -> int:
     Returns
     -------
     int
-        0 when the filter agrees with the MCMC sample, 1 when it does not, 4 when it
-        agrees but the chain after burn-in spans fewer than :data:`MIN_AUTOCORR_TIMES`
-        autocorrelation times (the walkers start at the filter's particles, so a chain
-        of a few steps agrees with any cloud); bad input raises, which the dispatcher
-        reports with status 2.
+        0 when the filter agrees with the MCMC sample, 1 when it does not (or its cloud
+        is degenerate), 4 when the chain after burn-in spans fewer than
+        :data:`MIN_AUTOCORR_TIMES` autocorrelation times (the largest over every sampled
+        dimension) or its walkers have not mixed (split R-hat above
+        :data:`~eigenwalk.diagnostics.check.MAX_RHAT`), whatever the verdict; bad input
+        raises, which the dispatcher reports with status 2.
     """
+    from ..diagnostics.check import MAX_RHAT
     from ..diagnostics.tracking import check_track_frame
     from ..tracking import TrackResult
     from ..render import read_video
@@ -358,13 +361,27 @@ def run(args: argparse.Namespace) -> int:
         check.plot(args.plot)
     print(check.summary())
     print(written(args.out, args.plot, args.hdf5))
-    if not check.agrees:
-        return 1
+    if check.pf_degenerate:
+        return 1  # whatever the chain: the cloud itself is degenerate
     kept = check.n_steps - check.burn
-    tau = float(np.max(check.autocorr_time))
+    # every dimension is sampled, so every one must have mixed, not only the compared ones
+    tau = float(check.info["max_autocorr_time"])
+    rhat = float(check.info["max_rhat"])
+    reasons = []
     if not kept >= MIN_AUTOCORR_TIMES * tau:
-        print(f"inconclusive: the chain's {kept} steps after burn-in are fewer than "
-              f"{MIN_AUTOCORR_TIMES} autocorrelation times ({tau:.0f} steps); run more "
-              "--steps before trusting the agreement", file=sys.stderr)
+        reasons.append(f"the chain's {kept} steps after burn-in are fewer than "
+                       f"{MIN_AUTOCORR_TIMES} autocorrelation times (the largest over the "
+                       f"{len(check.info['sampled_dims'])} sampled dimensions: {tau:.0f} "
+                       "steps)")
+    if np.isnan(rhat):
+        reasons.append("too few steps after burn-in to tell whether the walkers have mixed "
+                       "(a split R-hat needs 4)")
+    elif not rhat <= MAX_RHAT:
+        reasons.append(f"the walkers have not mixed with each other (largest split R-hat "
+                       f"{rhat:.3g} > {MAX_RHAT})")
+    if reasons:
+        print(f"inconclusive ({'agrees' if check.agrees else 'disagrees'} on a chain that "
+              f"cannot be trusted): {'; '.join(reasons)}; run more --steps before "
+              "trusting the verdict", file=sys.stderr)
         return INCONCLUSIVE
-    return 0
+    return 0 if check.agrees else 1

@@ -11,8 +11,8 @@ autocorrelation time, acceptance and effective sample size, and a verdict
 
 from __future__ import annotations
 
-from .check import (FORMAT_VERSION, AgreementThresholds, PosteriorCheck, autocorrelation,
-                    posterior_check)
+from .check import (FORMAT_VERSION, MAX_RHAT, AgreementThresholds, PosteriorCheck,
+                    autocorrelation, posterior_check, split_rhat)
 from .plot import plot_check
 from .stats import (circular_mean, effective_sample_size, unwrap_around, weighted_ks_statistic,
                     weighted_mean_std)
@@ -31,6 +31,8 @@ __all__ = [
     "weighted_mean_std",
     "effective_sample_size",
     "autocorrelation",
+    "split_rhat",
+    "MAX_RHAT",
     "circular_mean",
     "unwrap_around",
     "likelihood_needs_x_prev",

@@ -28,11 +28,11 @@ from .._random import as_generator
 from ..errors import InputError
 from .stats import (circular_mean, effective_sample_size, unwrap_around, weighted_ks_statistic,
                     weighted_mean_std)
-from .target import (FilteringTarget, merge_duplicates, parse_ancestor, validate_cloud,
-                     validate_periodic)
+from .target import (FilteringTarget, _declares, _requires, merge_duplicates, parse_ancestor,
+                     validate_cloud, validate_periodic)
 
 __all__ = ["AgreementThresholds", "PosteriorCheck", "posterior_check", "autocorrelation",
-           "FORMAT_VERSION"]
+           "split_rhat", "MAX_RHAT", "FORMAT_VERSION"]
 
 #: Version of the dictionary written by :meth:`PosteriorCheck.to_dict`.
 FORMAT_VERSION = 1
@@ -137,8 +137,11 @@ class PosteriorCheck:
         (see :func:`autocorrelation`).
     chain_too_short : bool
         True when emcee judged the chain too short for a reliable autocorrelation time
-        (fewer than 50 times the estimate) or a walker never moved in some dimension;
-        ``autocorr_time`` then holds the unreliable estimate and ``mcmc_ess`` is optimistic.
+        (fewer than 50 times the estimate), a walker never moved in some dimension, or the
+        walkers have not mixed with each other (split R-hat above :data:`MAX_RHAT` in
+        some sampled dimension); ``autocorr_time`` then holds the unreliable estimate,
+        ``mcmc_ess`` is optimistic, and the MCMC side may still be where the walkers
+        started rather than the target.
     acceptance_fraction : ndarray, shape (n_walkers,)
         Fraction of accepted proposals per walker.
     mcmc_ess : ndarray, shape (k,)
@@ -156,7 +159,10 @@ class PosteriorCheck:
         For periodic checked dimensions: the centre of the reporting window.
     info : dict
         Other facts about the run (target evaluations, size of the previous cloud used,
-        whether it was exact, ancestor mode, backend file and group, seconds).
+        whether it was exact, ancestor mode, the largest autocorrelation time and R-hat
+        over every sampled dimension, backend file and group, seconds).
+    rhat : ndarray, shape (k,)
+        Between-walker split R-hat (:func:`split_rhat`) of the checked dimensions.
     """
 
     dims: tuple[int, ...]
@@ -182,6 +188,7 @@ class PosteriorCheck:
     burn: int = 0
     centres: dict[int, float] = field(default_factory=dict)
     info: dict[str, Any] = field(default_factory=dict, repr=False)
+    rhat: np.ndarray = field(default_factory=lambda: np.empty(0))
 
     @property
     def _noise_unit(self) -> np.ndarray:
@@ -294,7 +301,7 @@ class PosteriorCheck:
                      for k, v in self.info.items()},
         }
         for name in ("mcmc_mean", "mcmc_std", "pf_mean", "pf_std", "smd", "std_ratio", "ks",
-                     "ks_noise", "autocorr_time", "mcmc_ess"):
+                     "ks_noise", "autocorr_time", "mcmc_ess", "rhat"):
             out[name] = _json_array(getattr(self, name))
         out["per_dim"] = {
             n: {"mcmc_mean": _json_float(self.mcmc_mean[i]),
@@ -304,7 +311,8 @@ class PosteriorCheck:
                 "ks_noise": _json_float(self.ks_noise[i]),
                 "std_ratio": _json_float(self.std_ratio[i]),
                 "autocorr_time": _json_float(self.autocorr_time[i]),
-                "mcmc_ess": _json_float(self.mcmc_ess[i])}
+                "mcmc_ess": _json_float(self.mcmc_ess[i]),
+                "rhat": _json_float(self.rhat[i])}
             for i, n in enumerate(self.names)}
         if include_samples:
             out["mcmc_samples"] = [_json_array(row) for row in self.mcmc_samples]
@@ -318,15 +326,16 @@ class PosteriorCheck:
                      f"{self.thresholds.min_pf_ess:g})")
         lines = [f"posterior check: {head} (pf ESS {self.pf_ess:.1f}, mean acceptance "
                  f"{np.mean(self.acceptance_fraction):.2f}"
-                 + (", chain too short for a reliable autocorrelation time" if
+                 + (", chain too short or walkers not mixed: see tau and rhat" if
                     self.chain_too_short else "") + ")",
                  f"{'dim':>10} {'mcmc mean':>11} {'pf mean':>11} {'mcmc std':>10} "
-                 f"{'pf std':>10} {'smd':>7} {'ks':>6} {'tau':>7}"]
+                 f"{'pf std':>10} {'smd':>7} {'ks':>6} {'tau':>7} {'rhat':>6}"]
         bad = set(self.disagreeing_dims)
         for i, name in enumerate(self.names):
             lines.append(f"{name:>10} {self.mcmc_mean[i]:11.4g} {self.pf_mean[i]:11.4g} "
                          f"{self.mcmc_std[i]:10.3g} {self.pf_std[i]:10.3g} "
-                         f"{self.smd[i]:7.3f} {self.ks[i]:6.3f} {self.autocorr_time[i]:7.1f}"
+                         f"{self.smd[i]:7.3f} {self.ks[i]:6.3f} {self.autocorr_time[i]:7.1f} "
+                         f"{self.rhat[i]:6.3f}"
                          + ("  <-" if name in bad else ""))
         return "\n".join(lines)
 
@@ -368,6 +377,25 @@ def _make_backend(path: str | PathLike | None, group: str) -> tuple[Any, str | N
 
 #: Autocorrelation times a chain must span for emcee to trust its estimate of tau.
 _EMCEE_TOLERANCE = 50
+#: Rounds of fresh predictive draws for starting walkers where the target is -inf.
+_START_REDRAWS = 10
+
+
+def _predictive_draws(model: Any, prev_x: np.ndarray, prev_w: np.ndarray, n: int,
+                      generator: np.random.Generator, t: int | None) -> np.ndarray:
+    """n draws from sum_j w_j p(x | x_j): ancestors by weight, then ``model.transition``."""
+    ancestors = prev_x[generator.choice(prev_x.shape[0], size=n, p=prev_w)]
+    kwargs = {}
+    if t is not None and _declares(model.transition, "t"):
+        kwargs["t"] = t
+    elif t is None and _requires(model.transition, "t"):
+        raise InputError(f"{type(model).__name__}.transition needs the time index: pass "
+                         "t=<the frame index of z>")
+    drawn = np.array(model.transition(ancestors, generator, **kwargs), dtype=np.float64)
+    if drawn.shape != ancestors.shape:
+        raise InputError(f"{type(model).__name__}.transition returned shape {drawn.shape}, "
+                         f"expected {ancestors.shape}")
+    return drawn
 
 
 def autocorrelation(chain: np.ndarray) -> tuple[np.ndarray, np.ndarray, bool]:
@@ -421,6 +449,49 @@ def autocorrelation(chain: np.ndarray) -> tuple[np.ndarray, np.ndarray, bool]:
     return tau, ess, too_short
 
 
+#: Largest between-walker split-R-hat (:func:`split_rhat`) of a chain whose walkers count
+#: as mixed. A chain whose walkers have all visited the whole target has R-hat about
+#: ``sqrt(1 + 2 tau / n)`` after n kept steps (1.02 at emcee's 50 tau, 1.1 at 10 tau);
+#: walkers that stay in the mode they started in give far more (about 30 on the two
+#: modes of tests/test_diagnostics.py's bimodal target).
+MAX_RHAT = 1.1
+
+
+def split_rhat(chain: np.ndarray) -> np.ndarray:
+    """Gelman-Rubin potential scale reduction over walkers, each walker's chain split in two.
+
+    emcee's autocorrelation time is computed per walker and averaged, so it cannot see
+    walkers that never leave the region they started in (each one mixes well inside its
+    own mode); R-hat compares the walkers with each other: the variance of the (half-)walker
+    means against the variance within them (Gelman et al., Bayesian Data Analysis, 3rd
+    ed., section 11.4).
+
+    Parameters
+    ----------
+    chain : ndarray, shape (S, W, k)
+        S >= 4 steps of W walkers in k dimensions (after burn-in).
+
+    Returns
+    -------
+    ndarray, shape (k,)
+        R-hat per dimension: 1 for walkers that agree, larger when they do not; inf where
+        no half-walker moved but their means differ, 1 where every value is the same, NaN
+        for fewer than 4 steps.
+    """
+    n_steps = chain.shape[0]
+    half = n_steps // 2
+    if half < 2:
+        return np.full(chain.shape[2], np.nan)
+    halves = np.concatenate([chain[:half], chain[n_steps - half:]], axis=1)  # (half, 2W, k)
+    means = halves.mean(axis=0)
+    within = halves.var(axis=0, ddof=1).mean(axis=0)
+    between = half * means.var(axis=0, ddof=1)
+    pooled = (half - 1) / half * within + between / half
+    with np.errstate(divide="ignore", invalid="ignore"):
+        rhat = np.sqrt(pooled / within)
+    return np.where(within > 0, rhat, np.where(between > 0, np.inf, 1.0))
+
+
 def posterior_check(model: Any, prev_particles: np.ndarray, prev_weights: np.ndarray, z: Any,
                     pf_particles: np.ndarray, pf_weights: np.ndarray,
                     n_walkers: int | None = None, n_steps: int = 2000,
@@ -448,9 +519,9 @@ def posterior_check(model: Any, prev_particles: np.ndarray, prev_weights: np.nda
     Parameters
     ----------
     model : object
-        Filter model with ``log_likelihood(x, z, **kw)`` and
-        ``transition_log_density(x, x_prev) -> (n,)`` (optional in the filter protocol,
-        required here).
+        Filter model with ``transition(x, rng)`` (given ``t=`` where it declares it),
+        ``log_likelihood(x, z, **kw)`` and ``transition_log_density(x, x_prev) -> (n,)``
+        (optional in the filter protocol, required here).
     prev_particles : array_like, shape (M, d)
         The filter's cloud after its update at the previous frame.
     prev_weights : array_like, shape (M,)
@@ -468,7 +539,7 @@ def posterior_check(model: Any, prev_particles: np.ndarray, prev_weights: np.nda
     n_steps : int
         Steps per walker, including burn-in (default 2000).
     rng : numpy.random.Generator, int or None
-        Draws the starting walkers, seeds emcee's internal ``RandomState`` and thins the
+        Draws the starting walkers (passed to ``model.transition``), seeds emcee's internal ``RandomState`` and thins the
         previous cloud; the same seed gives the same result.
     burn : int, optional
         Steps discarded at the start; default ``n_steps // 4``.
@@ -488,10 +559,13 @@ def posterior_check(model: Any, prev_particles: np.ndarray, prev_weights: np.nda
         density given them; cheaper in high dimension, but narrower than the marginal
         when the dimensions are correlated, so use it only for weakly coupled blocks.
     jitter : float
-        Starting walkers are filter particles drawn by weight plus Gaussian noise of
-        ``jitter`` times the per-dimension spread: the filter's standard deviation,
-        floored at 1e-3 times the previous cloud's (a collapsed cloud would otherwise
-        give linearly dependent walkers).
+        Starting walkers are draws from the predictive density ``sum_j w_j p(x | x_j)``
+        (previous particles drawn by weight and moved by ``model.transition``), which
+        does not depend on the cloud under test, plus Gaussian noise of ``jitter`` times
+        the per-dimension spread of those draws, floored at 1e-3 times the previous
+        cloud's (a transition that leaves a dimension of a collapsed cloud unchanged
+        would otherwise give linearly dependent walkers). Draws where the target is -inf
+        are replaced by fresh ones (10 rounds), then by neighbours of finite ones.
     thresholds : AgreementThresholds, optional
         Bounds for ``agrees``; default ``AgreementThresholds()``.
     t : int, optional
@@ -528,8 +602,8 @@ def posterior_check(model: Any, prev_particles: np.ndarray, prev_weights: np.nda
     ------
     InputError
         Mismatched shapes, non-finite states, negative or all-zero weights, a model
-        without ``transition_log_density``, bad settings, or a target that is -inf at
-        every starting walker.
+        without ``transition`` or ``transition_log_density``, bad settings, a target that
+        is -inf at every starting walker, or a model that returns +inf.
 
     Examples
     --------
@@ -544,6 +618,9 @@ def posterior_check(model: Any, prev_particles: np.ndarray, prev_weights: np.nda
         raise InputError(
             f"model {type(model).__name__} has no transition_log_density(x, x_prev); the "
             "posterior check needs the transition density p(x_t | x_t-1)")
+    if not callable(getattr(model, "transition", None)):
+        raise InputError(f"model {type(model).__name__} has no transition(x, rng); the "
+                         "posterior check draws its starting walkers with it")
     parse_ancestor(ancestor)
     prev_x, prev_w = validate_cloud(prev_particles, prev_weights, "prev")
     d = prev_x.shape[1]
@@ -597,20 +674,39 @@ def posterior_check(model: Any, prev_particles: np.ndarray, prev_weights: np.nda
                              max_pairs=max_pairs, max_prev=max_prev,
                              sample_dims=sample_dims, fixed_state=pf_mean_all, rng=generator)
 
-    _, prev_std_all = weighted_mean_std(prev_lin, prev_w)
-    # The floors keep the starting ensemble full-rank when the filter's cloud has collapsed
-    # onto one or two particles (emcee refuses linearly dependent walkers).
-    spread = np.maximum.reduce([pf_std_all, 1e-3 * prev_std_all,
-                                1e-8 * np.maximum(1.0, np.abs(pf_mean_all))])
-    spread = spread[sample_dims]
-    start = pf_lin[generator.choice(pf_lin.shape[0], size=n_walkers, p=pf_w)][:, sample_dims]
+    # The walkers start from the predictive density sum_j w_j p(x | x_j) (the previous
+    # cloud pushed through the model's transition), which does not depend on the cloud
+    # under test: walkers started at that cloud stay in its modes, in its proportions, and
+    # a chain that has not mixed between them agrees with it whatever it is.
+    def predictive(n: int) -> np.ndarray:
+        drawn = _predictive_draws(model, prev_x, prev_w, n, generator, t)
+        for dim, period in periodic.items():
+            drawn[:, dim] = unwrap_around(drawn[:, dim], centres[dim], period)
+        return drawn[:, sample_dims]
+
+    prev_mean_all, prev_std_all = weighted_mean_std(prev_lin, prev_w)
+    start = predictive(n_walkers)
+    # The floors keep the starting ensemble full-rank when the transition leaves some
+    # dimension (nearly) unchanged from a collapsed previous cloud (emcee refuses linearly
+    # dependent walkers).
+    spread = np.maximum.reduce([np.std(start, axis=0), 1e-3 * prev_std_all[sample_dims],
+                                1e-8 * np.maximum(1.0, np.abs(prev_mean_all[sample_dims]))])
     p0 = start + jitter * spread * generator.standard_normal((n_walkers, k))
-    log_p0 = target(p0)
-    finite = np.isfinite(log_p0)
+    finite = np.isfinite(target(p0))
+    for _ in range(_START_REDRAWS):
+        if finite.all():
+            break
+        # Predictive states outside the likelihood's support are replaced by others.
+        bad = np.flatnonzero(~finite)
+        fresh = predictive(bad.size) + jitter * spread * generator.standard_normal((bad.size, k))
+        p0[bad] = fresh
+        finite[bad] = np.isfinite(target(fresh))
     if not finite.any():
-        raise InputError("the filtering target is -inf at every starting walker (drawn from "
-                         "pf_particles); the filter's cloud and the model disagree entirely "
-                         "(check z, the model and the clouds)")
+        raise InputError(f"the filtering target is -inf at every starting walker "
+                         f"({(1 + _START_REDRAWS) * n_walkers} states drawn from the "
+                         "predictive density, the previous cloud pushed through "
+                         "model.transition); the previous cloud, the model and z disagree "
+                         "entirely (check z, the model and the clouds)")
     if not finite.all():
         # Walkers outside the support would start stuck; restart them next to good ones.
         good = p0[finite]
@@ -632,6 +728,9 @@ def posterior_check(model: Any, prev_particles: np.ndarray, prev_weights: np.nda
 
     chain = sampler.get_chain(discard=burn)
     tau_all, ess_all, too_short = autocorrelation(chain)
+    rhat_all = split_rhat(chain)
+    # walkers that have not mixed with each other (NaN: too few steps to tell)
+    too_short = too_short or not bool(np.all(rhat_all <= MAX_RHAT))
     column = {int(dim): i for i, dim in enumerate(sample_dims)}
     cols = [column[dim] for dim in dims_t]
     samples = chain.reshape(-1, k)[:, cols]
@@ -640,6 +739,7 @@ def posterior_check(model: Any, prev_particles: np.ndarray, prev_weights: np.nda
             samples[:, j] = unwrap_around(samples[:, j], centres[dim], periodic[dim])
     tau = tau_all[cols]
     ess = ess_all[cols]
+    rhat = rhat_all[cols]
     mcmc_mean, mcmc_std = weighted_mean_std(samples)
     pf_samples = pf_lin[:, list(dims_t)]
     pf_mean, pf_std = pf_mean_all[list(dims_t)], pf_std_all[list(dims_t)]
@@ -660,6 +760,9 @@ def posterior_check(model: Any, prev_particles: np.ndarray, prev_weights: np.nda
                      if target.needs_x_prev else None),
         "fix_other_dims": bool(fix_other_dims),
         "sampled_dims": [int(i) for i in sample_dims],
+        # over every sampled dimension, not only the compared ones
+        "max_autocorr_time": float(np.max(tau_all)),
+        "max_rhat": float(np.max(rhat_all)),
         "backend": backend_path,
         "backend_group": backend_group if backend_path else None,
         "seed": seed,
@@ -669,7 +772,7 @@ def posterior_check(model: Any, prev_particles: np.ndarray, prev_weights: np.nda
         dims=dims_t, names=tuple(names[i] for i in dims_t), mcmc_mean=mcmc_mean,
         mcmc_std=mcmc_std, pf_mean=pf_mean, pf_std=pf_std, mcmc_samples=samples,
         pf_samples=pf_samples, pf_weights=pf_w, smd=smd, std_ratio=std_ratio, ks=ks,
-        autocorr_time=tau, chain_too_short=too_short,
+        autocorr_time=tau, chain_too_short=too_short, rhat=rhat,
         acceptance_fraction=np.asarray(sampler.acceptance_fraction, dtype=float),
         mcmc_ess=ess, pf_ess=effective_sample_size(merge_duplicates(pf_x, pf_w)[1]),
         thresholds=thresholds,
