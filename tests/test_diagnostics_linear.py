@@ -208,3 +208,28 @@ def test_bimodal_growth_model_against_quadrature():
     assert 0.2 < p_negative < 0.8
     fraction = np.mean(check.mcmc_samples[:, 0] < 0)
     assert abs(fraction - p_negative) < 4 * np.sqrt(p_negative * (1 - p_negative) / ess)
+
+
+def test_a_subset_previous_cloud_adds_its_noise_to_the_bound():
+    """A healthy filter (N = 3000, r = 0.01) whose cloud at K-1 is checked through a random
+    subset of 20 particles: the target is then another one than the filter sampled, by
+    the subset's noise. Without that noise in the bound these seeds disagreed (9 of 40
+    seeds in all); with it, none of them (1 of 40 in all)."""
+    model = make_model(0.01)
+    for seed in (0, 2, 13, 31, 39):
+        _, zs = model.simulate(5, rng=1000 + seed)
+        (prev, prev_w), (cur, cur_w) = run_to_step(model, 3000, zs, seed=2000 + seed)
+        pick = np.random.default_rng(seed)
+        i = np.sort(pick.choice(3000, 20, replace=False))
+        j = np.sort(pick.choice(3000, 1000, replace=False))
+        args = (model, prev[i], prev_w[i] / prev_w[i].sum(), zs[-1], cur[j],
+                cur_w[j] / cur_w[j].sum())
+        plain = posterior_check(*args, n_steps=1000, rng=seed, quiet=True)
+        with pytest.warns(RuntimeWarning, match="previous cloud is a subset"):
+            subset = posterior_check(*args, n_steps=1000, rng=seed, quiet=True,
+                                     prev_subset=True)
+        assert plain.prev_ess is None and not plain.agrees, plain.summary()
+        # the same chain, judged with the subset's noise: at most its 20 particles
+        np.testing.assert_array_equal(plain.mcmc_samples, subset.mcmc_samples)
+        assert 1 < subset.prev_ess <= 20 and subset.info["prev_subset"]
+        assert subset.agrees, subset.summary()

@@ -53,8 +53,10 @@ class AgreementThresholds:
     time) and ``u = sqrt(1/n + 1/m)``, a mean difference must also exceed ``noise_z``
     standard errors (``|smd| > noise_z u``), the KS statistic its null level
     ``(noise_z / 2) 1.36 u`` (the 95 % level for ``noise_z = 2``), and the log
-    standard-deviation ratio ``noise_z sqrt(1/(2n) + 1/(2m))``. ``noise_z = 0`` judges
-    effect sizes alone.
+    standard-deviation ratio ``noise_z u / sqrt(2)``. When the previous cloud is itself
+    a sample of the filter's (``PosteriorCheck.prev_ess``: a saved subset, or thinned
+    beyond ``max_prev``) the target carries that sample's noise too, and ``u`` gains a
+    term ``1 / prev_ess``. ``noise_z = 0`` judges effect sizes alone.
 
     Parameters
     ----------
@@ -163,6 +165,12 @@ class PosteriorCheck:
         over every sampled dimension, backend file and group, seconds).
     rhat : ndarray, shape (k,)
         Between-walker split R-hat (:func:`split_rhat`) of the checked dimensions.
+    prev_ess : float or None
+        Effective sample size of the previous cloud the target used, when that cloud is a
+        sample of the filter's (a subset given as ``prev_subset``, or thinned beyond
+        ``max_prev``): the target then differs from the density the filter sampled by
+        that sample's noise, which enters the noise bound as ``1 / prev_ess``. None when
+        the previous cloud is the filter's whole cloud.
     """
 
     dims: tuple[int, ...]
@@ -189,10 +197,12 @@ class PosteriorCheck:
     centres: dict[int, float] = field(default_factory=dict)
     info: dict[str, Any] = field(default_factory=dict, repr=False)
     rhat: np.ndarray = field(default_factory=lambda: np.empty(0))
+    prev_ess: float | None = None
 
     @property
     def _noise_unit(self) -> np.ndarray:
-        return np.sqrt(1.0 / self.pf_ess + 1.0 / np.maximum(self.mcmc_ess, 1.0))
+        previous = 0.0 if self.prev_ess is None else 1.0 / self.prev_ess
+        return np.sqrt(1.0 / self.pf_ess + 1.0 / np.maximum(self.mcmc_ess, 1.0) + previous)
 
     @property
     def disagreements(self) -> dict[str, list[str]]:
@@ -292,6 +302,7 @@ class PosteriorCheck:
             "names": list(self.names),
             "chain_too_short": bool(self.chain_too_short),
             "pf_ess": _json_float(self.pf_ess),
+            "prev_ess": None if self.prev_ess is None else _json_float(self.prev_ess),
             "acceptance_fraction_mean": _json_float(np.mean(self.acceptance_fraction)),
             "n_walkers": int(self.n_walkers),
             "n_steps": int(self.n_steps),
@@ -377,6 +388,8 @@ def _make_backend(path: str | PathLike | None, group: str) -> tuple[Any, str | N
 
 #: Autocorrelation times a chain must span for emcee to trust its estimate of tau.
 _EMCEE_TOLERANCE = 50
+#: States of the chain at which the ancestor ESS of a subset previous cloud is measured.
+_ANCESTOR_STATES = 1000
 #: Rounds of fresh predictive draws for starting walkers where the target is -inf.
 _START_REDRAWS = 10
 
@@ -505,7 +518,8 @@ def posterior_check(model: Any, prev_particles: np.ndarray, prev_weights: np.nda
                     likelihood_kwargs: Mapping[str, Any] | None = None,
                     transition_kwargs: Mapping[str, Any] | None = None,
                     ancestor: str | int = "mixture", max_prev: int | None = 20000,
-                    max_pairs: int = 2 ** 20, backend: str | PathLike | None = None,
+                    max_pairs: int = 2 ** 20, prev_subset: bool = False,
+                    backend: str | PathLike | None = None,
                     backend_group: str = "posterior_check", moves: Any = None,
                     quiet: bool | None = None) -> PosteriorCheck:
     """Sample the exact filtering density at one frame with emcee and compare it with a filter.
@@ -582,6 +596,15 @@ def posterior_check(model: Any, prev_particles: np.ndarray, prev_weights: np.nda
         cloud is thinned with a warning. None: never thin.
     max_pairs : int
         Memory bound: (state, ancestor) pairs evaluated at once.
+    prev_subset : bool
+        True when ``prev_particles`` is a random subset of the filter's cloud at the
+        previous frame (a track's particle set saved with ``n_keep`` below the number of
+        particles). The target is then built from another cloud than the one the filter
+        moved, and the difference is noise of the size of the subset's: ``1 / ESS`` of
+        the subset is added to the noise bound (as for a cloud thinned beyond
+        ``max_prev``), with a :class:`RuntimeWarning`, so that a healthy filter does not
+        disagree for it (20 of 3000 particles kept: 10 false alarms in 40 seeds without
+        the term). The check is correspondingly less sensitive.
     backend : str or path-like, optional
         HDF5 file for the chain (emcee's ``HDFBackend``), one group per call named
         ``backend_group`` (a group of that name is overwritten). Without h5py the chain
@@ -750,8 +773,23 @@ def posterior_check(model: Any, prev_particles: np.ndarray, prev_weights: np.nda
         std_ratio = np.where(mcmc_std > 0, pf_std / mcmc_std, np.inf)
     ks = np.array([weighted_ks_statistic(samples[:, j], pf_samples[:, j], None, pf_w)
                    for j in range(len(dims_t))])
+    prev_ess = None
+    if prev_subset or not target.exact_cloud:
+        # the previous particles the target effectively rests on, at (up to) 1000 states
+        # of the chain: the observation at K can select few of them
+        flat = chain.reshape(-1, k)
+        every = max(1, flat.shape[0] // _ANCESTOR_STATES)
+        prev_ess = target.ancestor_ess(flat[::every][:_ANCESTOR_STATES])
+        if not np.isfinite(prev_ess):
+            prev_ess = effective_sample_size(np.exp(target.log_prev_weights))
+    if prev_subset:
+        warnings.warn(f"the previous cloud is a subset ({prev_x.shape[0]} particles, ESS "
+                      f"{prev_ess:.0f}) of the filter's: its sampling noise is added to the "
+                      "noise bound, which makes the check less sensitive (keep more "
+                      "particles at K-1)", RuntimeWarning, stacklevel=2)
     info = {
         "target_evaluations": int(target.n_evaluations),
+        "prev_subset": bool(prev_subset),
         "n_prev_used": int(target.prev_particles.shape[0]),
         "n_prev_given": int(prev_x.shape[0]),
         "exact_cloud": bool(target.exact_cloud),
@@ -775,6 +813,7 @@ def posterior_check(model: Any, prev_particles: np.ndarray, prev_weights: np.nda
         autocorr_time=tau, chain_too_short=too_short, rhat=rhat,
         acceptance_fraction=np.asarray(sampler.acceptance_fraction, dtype=float),
         mcmc_ess=ess, pf_ess=effective_sample_size(merge_duplicates(pf_x, pf_w)[1]),
+        prev_ess=prev_ess,
         thresholds=thresholds,
         n_walkers=n_walkers, n_steps=n_steps, burn=burn,
         centres={d_: c for d_, c in centres.items() if d_ in dims_t}, info=info)

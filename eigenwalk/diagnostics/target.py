@@ -422,7 +422,37 @@ class FilteringTarget:
                 "returned +inf; a log-density must be finite or -inf")
         return np.where(np.isnan(out), -np.inf, out)
 
-    def _log_prob_chunk(self, x: np.ndarray) -> np.ndarray:
+    def ancestor_ess(self, theta: np.ndarray) -> float:
+        """Effective number of previous particles behind the target at these states.
+
+        Each state's ancestor responsibilities ``w_j p(x | x_j) / sum_i w_i p(x | x_i)``
+        (the transition's; a likelihood that depends on the previous state is left out)
+        are averaged over the states, and their Kish ESS ``1 / sum pi_j^2`` returned: with
+        states drawn from the target, how many of the previous cloud's particles it
+        effectively rests on, at most the cloud's own ESS (fewer where the observation
+        selects among them).
+
+        Parameters
+        ----------
+        theta : ndarray, shape (n, len(sample_dims))
+        """
+        x = self.full_state(theta)
+        n_prev = self.prev_particles.shape[0]
+        total = np.zeros(n_prev)
+        chunk = max(1, self.max_pairs // n_prev)
+        for start in range(0, x.shape[0], chunk):
+            terms = self._prior_terms(x[start:start + chunk])
+            norm = _logsumexp_rows(terms)
+            keep = np.isfinite(norm)
+            with np.errstate(under="ignore"):
+                total += np.exp(terms[keep] - norm[keep, None]).sum(axis=0)
+        if total.sum() <= 0:
+            return float("nan")
+        share = total / total.sum()
+        return float(1.0 / np.sum(share ** 2))
+
+    def _prior_terms(self, x: np.ndarray) -> np.ndarray:
+        """(b, M') ``log w_j + log p(x | x_j)``, NaN mapped to -inf."""
         b, n_prev = x.shape[0], self.prev_particles.shape[0]
         states = np.repeat(x, n_prev, axis=0)
         ancestors = np.tile(self.prev_particles, (b, 1))
@@ -434,7 +464,11 @@ class FilteringTarget:
                 f"{type(self.model).__name__}.transition_log_density returned shape "
                 f"{log_trans.shape}, expected ({b * n_prev},)")
         terms = self.log_prev_weights[None, :] + log_trans.reshape(b, n_prev)
-        terms = np.where(np.isnan(terms), -np.inf, terms)
+        return np.where(np.isnan(terms), -np.inf, terms)
+
+    def _log_prob_chunk(self, x: np.ndarray) -> np.ndarray:
+        b, n_prev = x.shape[0], self.prev_particles.shape[0]
+        terms = self._prior_terms(x)
         if not self.needs_x_prev:
             return _logsumexp_rows(terms) + self._likelihood(x)
         if self.top == 0:

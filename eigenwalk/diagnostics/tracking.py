@@ -26,7 +26,9 @@ prepared once).
 
 The saved clouds are random subsets (``n_keep``) of the filter's; the check uses the saved
 cloud at K-1 as the previous cloud (a Monte Carlo approximation of the full one) and
-compares with the saved cloud at K.
+compares with the saved cloud at K. When the cloud at K-1 is such a subset (fewer
+particles than the run's ``n_particles``) its sampling noise is added to the noise bound
+(``prev_subset``, with a warning).
 """
 
 from __future__ import annotations
@@ -138,7 +140,9 @@ def check_track_frame(model: Any, result: Any, frames: np.ndarray, frame: int, *
             model, previous.particles, previous.weights, frames[frame], current.particles,
             current.weights, n_walkers=n_walkers, n_steps=n_steps, rng=rng, dims=indices,
             names=names, periodic=tracking_periodic_dims(model),
-            likelihood_kwargs={"z_prev": frames[frame - 1]}, ancestor=ancestor, **options)
+            likelihood_kwargs={"z_prev": frames[frame - 1]}, ancestor=ancestor,
+            prev_subset=previous.particles.shape[0] < getattr(result, "n_particles", 0),
+            **options)
     finally:
         if mean_reference:
             model.previous_state = kept_state
