@@ -17,7 +17,7 @@
 # A particle filter can be wrong without raising anything: too few particles, a cloud
 # that collapsed, a likelihood scaled by the wrong factor.
 # `eigenwalk.diagnostics.posterior_check` tests one frame offline. Given the filter's
-# weighted cloud at frame $t-1$, the exact filtering density at frame $t$ is
+# weighted cloud at frame $t-1$, one step of the filter targets, at frame $t$,
 #
 # $$\pi(x) \propto p(z_t \mid x) \sum_j w_j\, p(x \mid x_j),$$
 #
@@ -26,6 +26,11 @@
 # filter's own cloud at frame $t$: standardized mean differences, ratios of standard
 # deviations and weighted Kolmogorov-Smirnov statistics per dimension, and a verdict,
 # `agrees`.
+#
+# $\pi$ is the filtering density $p(x_t \mid z_{1..t})$ only as far as the cloud at
+# $t-1$ is right: the check tests the filter's last step, and an error made before
+# $t-1$ is in that cloud, hence in $\pi$, where it agrees with itself. The Kalman
+# filter below is the end-to-end reference.
 #
 # Here a healthy filter and two broken ones run on the same linear-Gaussian model, where
 # the Kalman filter also gives the exact answer. Set `EIGENWALK_TUTORIAL_SMALL=1` for a

@@ -1,8 +1,8 @@
 """Offline checks of a particle filter's posterior with emcee.
 
 :func:`posterior_check` draws, with ``emcee.EnsembleSampler(vectorize=True)``, from the
-exact filtering density at one frame given the filter's weighted cloud at the frame
-before, and compares the sample with the filter's cloud at that frame: means, standard
+one-step filtering density at one frame built from the filter's own weighted cloud at
+the frame before (so errors made before that frame are not seen), and compares the sample with the filter's cloud at that frame: means, standard
 deviations, standardized mean differences, weighted KS statistics, the sampler's
 autocorrelation time, acceptance and effective sample size, and a verdict
 (:attr:`PosteriorCheck.agrees`) against settable :class:`AgreementThresholds`.

@@ -1,7 +1,9 @@
 """Offline check of a particle filter's posterior at one frame with emcee.
 
-:func:`posterior_check` samples the exact filtering density at frame t given the
-filter's weighted cloud at frame t-1 (see :class:`~eigenwalk.diagnostics.target.FilteringTarget`)
+:func:`posterior_check` samples the one-step filtering density at frame t built from
+the filter's own weighted cloud at frame t-1 (see
+:class:`~eigenwalk.diagnostics.target.FilteringTarget`; errors made before t-1 are in that
+cloud and not seen)
 with ``emcee.EnsembleSampler(vectorize=True)`` and compares the sample, dimension by
 dimension, with the filter's weighted cloud at frame t. The result,
 :class:`PosteriorCheck`, holds the statistics of both sides, the sampler's health
@@ -522,7 +524,12 @@ def posterior_check(model: Any, prev_particles: np.ndarray, prev_weights: np.nda
                     backend: str | PathLike | None = None,
                     backend_group: str = "posterior_check", moves: Any = None,
                     quiet: bool | None = None) -> PosteriorCheck:
-    """Sample the exact filtering density at one frame with emcee and compare it with a filter.
+    """Sample the one-step filtering density at one frame with emcee; compare it with a filter.
+
+    The density is built from the filter's own cloud at the frame before, so this checks
+    the filter's last step (prediction, weighting, resampling at t), not what it did
+    before: an error made before t-1 is in ``prev_particles`` and agrees with itself.
+    Check those end to end (against a Kalman filter, or at several frames).
 
     The target is ``log p(z | x) + logsumexp_j [log w_j + log p(x | x_j)]`` over the
     previous cloud ``(x_j, w_j)`` (:class:`~eigenwalk.diagnostics.target.FilteringTarget`

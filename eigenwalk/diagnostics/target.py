@@ -1,12 +1,18 @@
-"""The exact one-step filtering density given a weighted particle cloud at the previous frame.
+"""The one-step filtering density given a weighted particle cloud at the previous frame.
 
-A particle filter at frame t represents
+Given a filter's weighted cloud ``(x_j, w_j)`` at frame t-1, one step of the filter
+targets
 
-    p(x_t | z_1..t)  ∝  p(z_t | x_t) * sum_j w_j p(x_t | x_j)
+    pi(x_t)  ∝  p(z_t | x_t) * sum_j w_j p(x_t | x_j),
 
-where ``(x_j, w_j)`` is its weighted cloud at frame t-1. :class:`FilteringTarget`
-evaluates the right-hand side (unnormalised, in log space) at a batch of states so that
-an MCMC sampler can draw from it independently of the filter's own sampling.
+the density its cloud at frame t should represent *if its cloud at t-1 is right*; it
+equals p(x_t | z_1..t) only as far as that cloud equals p(x_t-1 | z_1..t-1). Errors
+made before t-1 are in the cloud, hence in the target, and cannot be seen by comparing
+with it (a filter that ignored 17 of 20 observations agreed); check them end to end
+(against a Kalman filter where the model is linear-Gaussian, or at several frames).
+:class:`FilteringTarget` evaluates the right-hand side (unnormalised, in log space) at
+a batch of states so that an MCMC sampler can draw from it independently of the
+filter's own sampling.
 """
 
 from __future__ import annotations

@@ -1,7 +1,8 @@
 """Posterior checks of a saved tracking run (:class:`eigenwalk.tracking.TrackResult`).
 
 The tracker's likelihood compares frame t with frame t-1 at each particle's ancestor
-state, so the exact filtering density is the ancestor mixture
+state, so the one-step filtering density given the saved cloud at t-1 is the ancestor
+mixture
 
     p(x | I_1..t)  ∝  sum_j w_j p(x | x_j) p(I_t | x, x_prev = x_j, I_t-1).
 
