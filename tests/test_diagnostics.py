@@ -643,3 +643,33 @@ def test_thresholds_take_numpy_numbers_and_refuse_other_kinds():
     assert AgreementThresholds(max_ks=np.float32(0.25)).max_ks == pytest.approx(0.25)
     with pytest.raises(InputError, match="AgreementThresholds.max_ks must be a number, got None"):
         AgreementThresholds(max_ks=None)
+
+
+
+class TiltedModes(TwoModes):
+    """TwoModes with the likelihood tilted towards x1 > 0 (e^3 between the modes' centres),
+    so that the target's split of the modes is far from the predictive's."""
+
+    def log_likelihood(self, x, z):
+        return super().log_likelihood(x, z) + 0.5 * x[:, 1]
+
+
+def test_walkers_start_in_the_targets_split_of_its_modes(two_modes):
+    # They start from predictive draws reweighted by the likelihood (a SIR step of the
+    # check's own), so walkers that never change mode hold the target's split of the
+    # modes, not the predictive's (about even here) nor the checked cloud's.
+    _, (prev, prev_w), z, _, wrong, _ = two_modes
+    model = TiltedModes()
+    grid = np.linspace(-6, 6, 1201)
+    log_p = np.logaddexp.reduce(np.log(prev_w)[None] - 0.5 * (
+        (grid[:, None] - prev[None, :, 1]) / 3.0) ** 2, axis=1) \
+        - 0.5 * ((grid ** 2 - z[1]) / 0.5) ** 2 + 0.5 * grid
+    density = np.exp(log_p - log_p.max())
+    exact = density[grid < 0].sum() / density.sum()
+    assert exact < 0.1
+    check = posterior_check(model, prev, prev_w, z, *wrong, n_steps=40, n_walkers=400, rng=8,
+                            quiet=True)
+    start = check.mcmc_samples[:, 1].reshape(-1, check.n_walkers)[0]
+    # binomial sd of 400 walkers: at most 0.025
+    assert abs(np.mean(start < 0) - exact) < 0.06
+    assert not check.agrees

@@ -115,9 +115,10 @@ filters = {
 # ## The checks
 #
 # Each check gets the true `model`, whatever the filter used. The walkers start from
-# the predictive density, the cloud at frame $t-1$ pushed through `model.transition`,
-# not from the cloud under test: walkers started there could keep its mistakes (a
-# wrong split between two modes that no walker crosses). The split R-hat over walkers,
+# an importance-sampling step of the check's own (the cloud at frame $t-1$ pushed
+# through `model.transition`, each draw weighted by its likelihood), not from the cloud
+# under test: walkers started there could keep its mistakes (a wrong split between two
+# modes that no walker crosses). The split R-hat over walkers,
 # `check.rhat`, says whether they have mixed with each other; above 1.1,
 # `chain_too_short` is set.
 

@@ -39,9 +39,8 @@ INCONCLUSIVE = 4
 #: Autocorrelation times (the largest over every sampled dimension) the chain must span
 #: after burn-in for a verdict to count. emcee's own warning asks for 50
 #: (``chain_too_short``), which the default 2000 steps rarely give for a tracker's state
-#: (about 135 steps each on a random-walk track). The walkers start from the predictive
-#: density, not at the filter's particles, so a chain that has not reached the target
-#: says nothing about the cloud either way.
+#: (about 135 steps each on a random-walk track). Nor does a chain whose walkers have not
+#: mixed say anything either way: between modes it is a sample of a few walkers.
 MIN_AUTOCORR_TIMES = 10
 
 NAME = "check-posterior"

@@ -396,10 +396,14 @@ _ANCESTOR_STATES = 1000
 _START_REDRAWS = 10
 
 
-def _predictive_draws(model: Any, prev_x: np.ndarray, prev_w: np.ndarray, n: int,
-                      generator: np.random.Generator, t: int | None) -> np.ndarray:
-    """n draws from sum_j w_j p(x | x_j): ancestors by weight, then ``model.transition``."""
-    ancestors = prev_x[generator.choice(prev_x.shape[0], size=n, p=prev_w)]
+#: Predictive draws (at least; 20 per walker) that one importance-resampling step of the
+#: check's own turns into its starting walkers.
+_START_DRAWS = 2000
+
+
+def _successors(model: Any, ancestors: np.ndarray, generator: np.random.Generator,
+                t: int | None) -> np.ndarray:
+    """One draw of ``model.transition`` from each row of ``ancestors`` (n, d)."""
     kwargs = {}
     if t is not None and _declares(model.transition, "t"):
         kwargs["t"] = t
@@ -580,10 +584,12 @@ def posterior_check(model: Any, prev_particles: np.ndarray, prev_weights: np.nda
         density given them; cheaper in high dimension, but narrower than the marginal
         when the dimensions are correlated, so use it only for weakly coupled blocks.
     jitter : float
-        Starting walkers are draws from the predictive density ``sum_j w_j p(x | x_j)``
-        (previous particles drawn by weight and moved by ``model.transition``), which
-        does not depend on the cloud under test, plus Gaussian noise of ``jitter`` times
-        the per-dimension spread of those draws, floored at 1e-3 times the previous
+        Starting walkers are drawn by weight from at least 2000 (20 per walker) draws
+        of the predictive density ``sum_j w_j p(x | x_j)`` (previous particles drawn by
+        weight and moved by ``model.transition``), each weighted by the likelihood given
+        its ancestor (the predictive itself with ``fix_other_dims``); they do not depend
+        on the cloud under test. Gaussian noise of ``jitter`` times the per-dimension
+        spread of those walkers is added, floored at 1e-3 times the previous
         cloud's (a transition that leaves a dimension of a collapsed cloud unchanged
         would otherwise give linearly dependent walkers). Draws where the target is -inf
         are replaced by fresh ones (10 rounds), then by neighbours of finite ones.
@@ -704,18 +710,39 @@ def posterior_check(model: Any, prev_particles: np.ndarray, prev_weights: np.nda
                              max_pairs=max_pairs, max_prev=max_prev,
                              sample_dims=sample_dims, fixed_state=pf_mean_all, rng=generator)
 
-    # The walkers start from the predictive density sum_j w_j p(x | x_j) (the previous
-    # cloud pushed through the model's transition), which does not depend on the cloud
-    # under test: walkers started at that cloud stay in its modes, in its proportions, and
-    # a chain that has not mixed between them agrees with it whatever it is.
+    # The walkers start from draws that do not depend on the cloud under test: walkers
+    # started at that cloud stay in its modes, in its proportions, and a chain that has
+    # not mixed between them agrees with it whatever it is.
     def predictive(n: int) -> np.ndarray:
-        drawn = _predictive_draws(model, prev_x, prev_w, n, generator, t)
+        drawn = _successors(model, prev_x[generator.choice(prev_x.shape[0], size=n, p=prev_w)],
+                            generator, t)
         for dim, period in periodic.items():
             drawn[:, dim] = unwrap_around(drawn[:, dim], centres[dim], period)
         return drawn[:, sample_dims]
 
+    def likely_predictive(n: int) -> np.ndarray:
+        """n states from a SIR step of the check's own: predictive draws, each with its
+        ancestor j, weighted by p(z | x, x_j) (the target over the predictive on (x, j)),
+        and drawn by weight. They start near the target and in its proportions
+        between modes, which walkers that cannot cross between modes then keep."""
+        prev = target.prev_particles
+        index = generator.choice(prev.shape[0], size=max(_START_DRAWS, 20 * n),
+                                 p=np.exp(target.log_prev_weights))
+        drawn = _successors(model, prev[index], generator, t)
+        log_lik = target.ancestor_log_likelihood(drawn, index)
+        top = np.max(log_lik)
+        if not np.isfinite(top):
+            return predictive(n)
+        for dim, period in periodic.items():
+            drawn[:, dim] = unwrap_around(drawn[:, dim], centres[dim], period)
+        weights = np.exp(log_lik - top)
+        pick = generator.choice(index.size, size=n, p=weights / weights.sum())
+        return drawn[pick][:, sample_dims]
+
     prev_mean_all, prev_std_all = weighted_mean_std(prev_lin, prev_w)
-    start = predictive(n_walkers)
+    # With other dimensions fixed at the filter's mean the target is not the predictive's
+    # reweighting, so the walkers start from the predictive itself.
+    start = predictive(n_walkers) if fix_other_dims else likely_predictive(n_walkers)
     # The floors keep the starting ensemble full-rank when the transition leaves some
     # dimension (nearly) unchanged from a collapsed previous cloud (emcee refuses linearly
     # dependent walkers).

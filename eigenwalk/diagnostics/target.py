@@ -497,6 +497,15 @@ class FilteringTarget:
             rest = _logsumexp_rows(rest_terms) + log_lik[:, 0]
         return np.logaddexp(_logsumexp_rows(top_terms + log_lik), rest)
 
+    def ancestor_log_likelihood(self, x: np.ndarray, index: np.ndarray) -> np.ndarray:
+        """log p(z | x_i, x_prev = prev_particles[index_i]) of full states x (n, d); shape
+        (n,), NaN mapped to -inf (the ancestor is ignored by a likelihood without
+        ``x_prev``)."""
+        if not self.needs_x_prev:
+            value = self._likelihood(x)
+            return np.where(np.isnan(value), -np.inf, value)
+        return self._likelihood_at(x, np.asarray(index)[:, None])[:, 0]
+
     def _likelihood_at(self, x: np.ndarray, index: np.ndarray) -> np.ndarray:
         """(b, k) log-likelihoods of states x (b, d) with ancestors prev_particles[index],
         NaN mapped to -inf."""
