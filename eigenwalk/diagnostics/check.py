@@ -27,10 +27,11 @@ from .. import _json
 from .._numbers import float_fields, instance_of
 from .._progress import progress
 from .._random import as_generator
+from .._signature import declares, requires
 from ..errors import InputError
 from .stats import (circular_mean, effective_sample_size, unwrap_around, weighted_ks_statistic,
                     weighted_mean_std)
-from .target import (FilteringTarget, _declares, _requires, merge_duplicates, parse_ancestor,
+from .target import (FilteringTarget, merge_duplicates, parse_ancestor,
                      validate_cloud, validate_periodic)
 
 __all__ = ["AgreementThresholds", "PosteriorCheck", "posterior_check", "autocorrelation",
@@ -405,9 +406,9 @@ def _successors(model: Any, ancestors: np.ndarray, generator: np.random.Generato
                 t: int | None) -> np.ndarray:
     """One draw of ``model.transition`` from each row of ``ancestors`` (n, d)."""
     kwargs = {}
-    if t is not None and _declares(model.transition, "t"):
+    if t is not None and declares(model.transition, "t"):
         kwargs["t"] = t
-    elif t is None and _requires(model.transition, "t"):
+    elif t is None and requires(model.transition, "t"):
         raise InputError(f"{type(model).__name__}.transition needs the time index: pass "
                          "t=<the frame index of z>")
     drawn = np.array(model.transition(ancestors, generator, **kwargs), dtype=np.float64)

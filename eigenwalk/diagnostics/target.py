@@ -17,7 +17,6 @@ filter's own sampling.
 
 from __future__ import annotations
 
-import inspect
 import warnings
 from collections.abc import Mapping, Sequence
 from typing import Any
@@ -25,6 +24,7 @@ from typing import Any
 import numpy as np
 
 from .._random import as_generator
+from .._signature import declares, requires
 from ..errors import InputError
 
 __all__ = ["FilteringTarget", "likelihood_needs_x_prev", "validate_cloud",
@@ -33,22 +33,6 @@ __all__ = ["FilteringTarget", "likelihood_needs_x_prev", "validate_cloud",
 
 #: How the likelihood is evaluated when it depends on the previous state (see FilteringTarget).
 ANCESTOR_MODES = ("mixture", "best")
-
-
-def _declares(method: Any, name: str) -> bool:
-    try:
-        return name in inspect.signature(method).parameters
-    except (TypeError, ValueError):
-        return False
-
-
-def _requires(method: Any, name: str) -> bool:
-    """Whether ``method`` has a parameter ``name`` without a default."""
-    try:
-        parameter = inspect.signature(method).parameters.get(name)
-    except (TypeError, ValueError):
-        return False
-    return parameter is not None and parameter.default is inspect.Parameter.empty
 
 
 def likelihood_needs_x_prev(model: Any) -> bool:
@@ -63,7 +47,7 @@ def likelihood_needs_x_prev(model: Any) -> bool:
     model : object
         A filter model with a ``log_likelihood`` method.
     """
-    return _declares(model.log_likelihood, "x_prev")
+    return declares(model.log_likelihood, "x_prev")
 
 
 def parse_ancestor(ancestor: str | int) -> int:
@@ -313,13 +297,13 @@ class FilteringTarget:
         self.likelihood_kwargs = dict(likelihood_kwargs or {})
         self.transition_kwargs = dict(transition_kwargs or {})
         if t is not None:
-            if _declares(model.log_likelihood, "t"):
+            if declares(model.log_likelihood, "t"):
                 self.likelihood_kwargs.setdefault("t", t)
-            if _declares(model.transition_log_density, "t"):
+            if declares(model.transition_log_density, "t"):
                 self.transition_kwargs.setdefault("t", t)
         for method, kwargs in ((model.log_likelihood, self.likelihood_kwargs),
                                (model.transition_log_density, self.transition_kwargs)):
-            if _requires(method, "t") and "t" not in kwargs:
+            if requires(method, "t") and "t" not in kwargs:
                 raise InputError(f"{type(model).__name__}.{method.__name__} needs the time "
                                  "index: pass t=<the frame index of z>")
         self.ancestor = ancestor

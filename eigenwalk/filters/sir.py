@@ -10,7 +10,6 @@ anyway.
 
 from __future__ import annotations
 
-import inspect
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -20,22 +19,13 @@ import numpy as np
 
 from .._numbers import real
 from .._random import as_generator
+from .._signature import declares
 from ..errors import InputError
 from .errors import DegenerateWeightsError, ModelError
 from .resampling import (RESAMPLERS, _Scratch, _systematic_trusted, as_resampler,
                          check_indexes)
 
 __all__ = ["SIRStep", "sir_step", "effective_sample_size", "normalise_log_weights", "Weights"]
-
-
-def _declares(method: Callable, name: str) -> bool:
-    """Whether ``method`` has an explicit parameter ``name`` that can be passed by keyword."""
-    try:
-        parameter = inspect.signature(method).parameters.get(name)
-    except (TypeError, ValueError):
-        return False
-    return parameter is not None and parameter.kind in (
-        inspect.Parameter.POSITIONAL_OR_KEYWORD, inspect.Parameter.KEYWORD_ONLY)
 
 
 class BoundModel:
@@ -58,11 +48,11 @@ class BoundModel:
                 f"model {type(model).__name__} lacks the method(s) {', '.join(missing)} of "
                 "the StateSpaceModel interface")
         self.model = model
-        self.transition_takes_t = _declares(model.transition, "t")
-        self.likelihood_takes_t = _declares(model.log_likelihood, "t")
-        self.likelihood_takes_x_prev = _declares(model.log_likelihood, "x_prev")
+        self.transition_takes_t = declares(model.transition, "t")
+        self.likelihood_takes_t = declares(model.log_likelihood, "t")
+        self.likelihood_takes_x_prev = declares(model.log_likelihood, "x_prev")
         density = getattr(model, "transition_log_density", None)
-        self.density_takes_t = callable(density) and _declares(density, "t")
+        self.density_takes_t = callable(density) and declares(density, "t")
 
     def _states(self, value: Any, method: str, t: int | None) -> np.ndarray:
         """``value`` as float64 states; complex, text or object states are refused (a
