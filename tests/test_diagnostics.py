@@ -542,7 +542,7 @@ def test_walkers_start_independently_of_the_checked_cloud(two_modes):
     np.testing.assert_array_equal(a.mcmc_samples, b.mcmc_samples)
 
 
-def test_walkers_that_stay_in_their_modes_make_the_chain_too_short(two_modes):
+def test_walkers_that_stay_in_their_modes_are_not_mixed(two_modes):
     model, prev, z, right, wrong, exact = two_modes
     for cloud in (right, wrong):
         check = posterior_check(model, *prev, z, *cloud, n_steps=1600, rng=6, quiet=True)
@@ -553,7 +553,8 @@ def test_walkers_that_stay_in_their_modes_make_the_chain_too_short(two_modes):
         assert check.n_steps - check.burn > 10 * check.autocorr_time.max()
         # ...but the walkers disagree with each other
         assert check.rhat[1] > 10 and check.info["max_rhat"] == check.rhat[1]
-        assert check.chain_too_short and check.rhat[0] < MAX_RHAT
+        assert not check.walkers_mixed and check.rhat[0] < MAX_RHAT
+        assert "not mixed" in check.untrusted_reasons()[-1]
 
 
 def test_split_rhat_of_mixed_and_of_stuck_walkers():

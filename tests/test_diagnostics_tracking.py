@@ -174,19 +174,16 @@ def test_cli_writes_json_and_plot(cli_run, tmp_path, capsys):
     written = [out, plot] + ([chain] if h5py else [])
     assert capsys.readouterr().out.strip().splitlines()[-1] == (
         "wrote " + ", ".join(map(str, written[:-1])) + f" and {written[-1]}")
-    # 4 when the chain spans fewer than 10 autocorrelation times of any sampled dimension
-    # or its walkers have not mixed, whatever the verdict; else 0 agrees, 1 disagrees
-    # (1 too for a degenerate cloud, whatever the chain)
+    # 75 steps after burn-in are fewer than 10 autocorrelation times of a tracker's state:
+    # inconclusive, but for a degenerate cloud, which is 1 whatever the chain (the
+    # mapping of chain health to status is tested below)
     tau = data["info"]["max_autocorr_time"]
     assert tau >= max(data["autocorr_time"]) and len(data["rhat"]) == 4
-    untrusted = (data["n_steps"] - data["burn"] < 10 * tau
-                 or not data["info"]["max_rhat"] <= 1.1)
-    assert status == (1 if data["pf_degenerate"] else 4 if untrusted
-                      else 0 if data["agrees"] else 1)
+    assert 75 < 10 * tau and status == (1 if data["pf_degenerate"] else 4)
     assert data["names"] == ["c0", "c1", "phase", "speed"] and data["frame"] == 4
     assert data["info"]["ancestor"] == "best" and data["info"]["likelihood_uses_x_prev"]
     assert len(data["info"]["sampled_dims"]) == 13
-    assert data["chain_too_short"] is True
+    assert data["chain_too_short"] is True and isinstance(data["walkers_mixed"], bool)
     assert plot.stat().st_size > 5000
 
 

@@ -120,7 +120,7 @@ filters = {
 # under test: walkers started there could keep its mistakes (a wrong split between two
 # modes that no walker crosses). The split R-hat over walkers,
 # `check.rhat`, says whether they have mixed with each other; above 1.1,
-# `chain_too_short` is set.
+# `walkers_mixed` is False and `check.untrusted_reasons()` says so.
 
 # %%
 checks = {}
@@ -152,7 +152,7 @@ print("Kalman sd  ", np.sqrt(np.diag(kf.P)).round(3), " MCMC sd  ", healthy.mcmc
 print("autocorrelation time", healthy.autocorr_time.round(1),
       "split R-hat", healthy.rhat.round(3),
       "acceptance", healthy.acceptance_fraction.mean().round(2),
-      "chain too short:", healthy.chain_too_short)
+      "chain too short:", healthy.chain_too_short, " walkers mixed:", healthy.walkers_mixed)
 
 # %% [markdown]
 # ## The figure

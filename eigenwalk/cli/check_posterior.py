@@ -295,7 +295,6 @@ def run(args: argparse.Namespace) -> int:
         :data:`~eigenwalk.diagnostics.check.MAX_RHAT`), whatever the verdict; bad input
         raises, which the dispatcher reports with status 2.
     """
-    from ..diagnostics.check import MAX_RHAT
     from ..diagnostics.tracking import check_track_frame
     from ..tracking import TrackResult
     from ..render import read_video
@@ -362,22 +361,8 @@ def run(args: argparse.Namespace) -> int:
     print(written(args.out, args.plot, args.hdf5))
     if check.pf_degenerate:
         return 1  # whatever the chain: the cloud itself is degenerate
-    kept = check.n_steps - check.burn
     # every dimension is sampled, so every one must have mixed, not only the compared ones
-    tau = float(check.info["max_autocorr_time"])
-    rhat = float(check.info["max_rhat"])
-    reasons = []
-    if not kept >= MIN_AUTOCORR_TIMES * tau:
-        reasons.append(f"the chain's {kept} steps after burn-in are fewer than "
-                       f"{MIN_AUTOCORR_TIMES} autocorrelation times (the largest over the "
-                       f"{len(check.info['sampled_dims'])} sampled dimensions: {tau:.0f} "
-                       "steps)")
-    if np.isnan(rhat):
-        reasons.append("too few steps after burn-in to tell whether the walkers have mixed "
-                       "(a split R-hat needs 4)")
-    elif not rhat <= MAX_RHAT:
-        reasons.append(f"the walkers have not mixed with each other (largest split R-hat "
-                       f"{rhat:.3g} > {MAX_RHAT})")
+    reasons = check.untrusted_reasons(MIN_AUTOCORR_TIMES)
     if reasons:
         print(f"inconclusive ({'agrees' if check.agrees else 'disagrees'} on a chain that "
               f"cannot be trusted): {'; '.join(reasons)}; run more --steps before "

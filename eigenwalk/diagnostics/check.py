@@ -142,11 +142,9 @@ class PosteriorCheck:
         (see :func:`autocorrelation`).
     chain_too_short : bool
         True when emcee judged the chain too short for a reliable autocorrelation time
-        (fewer than 50 times the estimate), a walker never moved in some dimension, or the
-        walkers have not mixed with each other (split R-hat above :data:`MAX_RHAT` in
-        some sampled dimension); ``autocorr_time`` then holds the unreliable estimate,
-        ``mcmc_ess`` is optimistic, and the MCMC side may still be where the walkers
-        started rather than the target.
+        (fewer than 50 times the estimate) or a walker never moved in some dimension;
+        ``autocorr_time`` then holds the unreliable estimate and ``mcmc_ess`` is
+        optimistic.
     acceptance_fraction : ndarray, shape (n_walkers,)
         Fraction of accepted proposals per walker.
     mcmc_ess : ndarray, shape (k,)
@@ -168,6 +166,11 @@ class PosteriorCheck:
         over every sampled dimension, backend file and group, seconds).
     rhat : ndarray, shape (k,)
         Between-walker split R-hat (:func:`split_rhat`) of the checked dimensions.
+    walkers_mixed : bool
+        Whether the walkers have mixed with each other: split R-hat at most
+        :data:`MAX_RHAT` in every sampled dimension, compared or not. When False, walkers
+        that stay in separate modes make the chain, between modes, a sample of a few
+        walkers, far smaller than ``mcmc_ess`` says.
     prev_ess : float or None
         Effective sample size of the previous cloud the target used, when that cloud is a
         sample of the filter's (a subset given as ``prev_subset``, or thinned beyond
@@ -200,6 +203,7 @@ class PosteriorCheck:
     centres: dict[int, float] = field(default_factory=dict)
     info: dict[str, Any] = field(default_factory=dict, repr=False)
     rhat: np.ndarray = field(default_factory=lambda: np.empty(0))
+    walkers_mixed: bool = True
     prev_ess: float | None = None
 
     @property
@@ -261,6 +265,39 @@ class PosteriorCheck:
         """
         return not self.disagreeing_dims and not self.pf_degenerate
 
+    def untrusted_reasons(self, min_autocorr_times: float = 10.0) -> list[str]:
+        """Why the chain cannot be trusted for a verdict either way (empty when it can).
+
+        Parameters
+        ----------
+        min_autocorr_times : float
+            Autocorrelation times (the largest over every sampled dimension) the chain
+            must span after burn-in; emcee's own rule, ``chain_too_short``, asks for 50
+            over the whole chain.
+
+        Returns
+        -------
+        list of str
+            One sentence per reason: too few autocorrelation times, too few steps to
+            tell whether the walkers have mixed, or walkers that have not.
+        """
+        kept = self.n_steps - self.burn
+        tau = float(self.info["max_autocorr_time"])
+        rhat = float(self.info["max_rhat"])
+        reasons = []
+        if not kept >= min_autocorr_times * tau:
+            reasons.append(f"the chain's {kept} steps after burn-in are fewer than "
+                           f"{min_autocorr_times:g} autocorrelation times (the largest over "
+                           f"the {len(self.info['sampled_dims'])} sampled dimensions: "
+                           f"{tau:.0f} steps)")
+        if np.isnan(rhat):
+            reasons.append("too few steps after burn-in to tell whether the walkers have "
+                           "mixed (a split R-hat needs 4)")
+        elif not rhat <= MAX_RHAT:
+            reasons.append(f"the walkers have not mixed with each other (largest split "
+                           f"R-hat {rhat:.3g} > {MAX_RHAT})")
+        return reasons
+
     def with_thresholds(self, thresholds: AgreementThresholds | None = None,
                         **bounds: float) -> PosteriorCheck:
         """A copy judged against other bounds (a new object, or fields of the current one).
@@ -304,6 +341,7 @@ class PosteriorCheck:
             "dims": list(self.dims),
             "names": list(self.names),
             "chain_too_short": bool(self.chain_too_short),
+            "walkers_mixed": bool(self.walkers_mixed),
             "pf_ess": _json_float(self.pf_ess),
             "prev_ess": None if self.prev_ess is None else _json_float(self.prev_ess),
             "acceptance_fraction_mean": _json_float(np.mean(self.acceptance_fraction)),
@@ -340,8 +378,8 @@ class PosteriorCheck:
                      f"{self.thresholds.min_pf_ess:g})")
         lines = [f"posterior check: {head} (pf ESS {self.pf_ess:.1f}, mean acceptance "
                  f"{np.mean(self.acceptance_fraction):.2f}"
-                 + (", chain too short or walkers not mixed: see tau and rhat" if
-                    self.chain_too_short else "") + ")",
+                 + (", chain too short: see tau" if self.chain_too_short else "")
+                 + ("" if self.walkers_mixed else ", walkers not mixed: see rhat") + ")",
                  f"{'dim':>10} {'mcmc mean':>11} {'pf mean':>11} {'mcmc std':>10} "
                  f"{'pf std':>10} {'smd':>7} {'ks':>6} {'tau':>7} {'rhat':>6}"]
         bad = set(self.disagreeing_dims)
@@ -787,8 +825,6 @@ def posterior_check(model: Any, prev_particles: np.ndarray, prev_weights: np.nda
     chain = sampler.get_chain(discard=burn)
     tau_all, ess_all, too_short = autocorrelation(chain)
     rhat_all = split_rhat(chain)
-    # walkers that have not mixed with each other (NaN: too few steps to tell)
-    too_short = too_short or not bool(np.all(rhat_all <= MAX_RHAT))
     column = {int(dim): i for i, dim in enumerate(sample_dims)}
     cols = [column[dim] for dim in dims_t]
     samples = chain.reshape(-1, k)[:, cols]
@@ -846,6 +882,8 @@ def posterior_check(model: Any, prev_particles: np.ndarray, prev_weights: np.nda
         mcmc_std=mcmc_std, pf_mean=pf_mean, pf_std=pf_std, mcmc_samples=samples,
         pf_samples=pf_samples, pf_weights=pf_w, smd=smd, std_ratio=std_ratio, ks=ks,
         autocorr_time=tau, chain_too_short=too_short, rhat=rhat,
+        # NaN (too few steps to tell) is not mixed
+        walkers_mixed=bool(np.all(rhat_all <= MAX_RHAT)),
         acceptance_fraction=np.asarray(sampler.acceptance_fraction, dtype=float),
         mcmc_ess=ess, pf_ess=effective_sample_size(merge_duplicates(pf_x, pf_w)[1]),
         prev_ess=prev_ess,
