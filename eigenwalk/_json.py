@@ -72,7 +72,7 @@ def loads(text: str, constants: bool = True, overflow: bool = True) -> Any:
     """``json.loads``, raising only ``json.JSONDecodeError`` for text it cannot parse.
 
     A value nested thousands of levels deep makes the standard parser raise
-    ``RecursionError``; it becomes a ``JSONDecodeError`` at position 0, so that a reader's
+    ``RecursionError``; it becomes a ``JSONDecodeError`` without a line, so that a reader's
     handler for malformed JSON also covers it. A key that appears twice in an object is
     refused (the standard parser keeps the last value).
 
@@ -84,41 +84,50 @@ def loads(text: str, constants: bool = True, overflow: bool = True) -> Any:
         Whether the non-standard ``NaN``, ``Infinity`` and ``-Infinity`` tokens that
         Python's parser accepts are read (as floats); refused otherwise.
     overflow : bool
-        Whether a number beyond the range of a float (``1e400``) is read as an infinity,
-        as Python's parser does; refused otherwise, naming where it is (``a.b[2]``).
+        Whether a number beyond the range of a float is read as Python's parser reads it
+        (``1e400`` as an infinity, ``1`` and 400 zeros as an int); refused otherwise,
+        naming where it is (``a.b[2]``).
 
     Raises
     ------
     json.JSONDecodeError
-        Its ``lineno`` is None for a repeated key and a number beyond range, which the
-        parser does not place.
+        Its ``lineno`` is None for a repeated key, a number beyond range and too deep a
+        nesting, which the parser does not place.
     """
     huge = []
 
-    def parse_float(number: str) -> float:
-        value = float(number)
-        if math.isinf(value):
-            value = _Huge(number)
-            huge.append(value)
-        return value
+    def in_range(convert):
+        """A parse hook: ``convert`` for a number in float range, a _Huge beyond it."""
+        def parse(number: str):
+            # float() of the text is inf beyond float range, an integer's too (and is
+            # checked first: int() of thousands of digits raises an error of its own)
+            if math.isinf(float(number)):
+                huge.append(_Huge(number))
+                return huge[-1]
+            return convert(number)
+        return parse
 
     options = dict(object_pairs_hook=_unique)
     if not constants:
         options["parse_constant"] = _no_constant
     if not overflow:
-        options["parse_float"] = parse_float
+        options.update(parse_float=in_range(float), parse_int=in_range(int))
     try:
         value = json.loads(text, **options)
         found = _find_huge(value, "") if huge else None
     except RecursionError:
-        raise json.JSONDecodeError("values nested too deeply", text, 0) from None
+        # the parser does not say where: no line (position 0 would read "line 1")
+        raise _Unplaced("values nested too deeply", text) from None
     except ValueError as exc:
         if isinstance(exc, json.JSONDecodeError):
             raise
         raise _Unplaced(str(exc), text) from None
     if found:
         where, number = found
-        raise _Unplaced(f"the number {number.text}"
+        # an integer of thousands of digits would fill the message
+        shown = (number.text if len(number.text) <= 24
+                 else f"{number.text[:12]}... ({len(number.text)} characters)")
+        raise _Unplaced(f"the number {shown}"
                         + (f" at {where}" if where else "")
                         + " is beyond the range of a float", text)
     return value

@@ -223,7 +223,8 @@ CORRUPTIONS = {
     "header count not an integer": (lambda p: _edit_header(p, n_samples=40.0),
                                     "'n_samples' is missing or not an integer"),
     "header integer too large for a float": (lambda p: _edit_header(p, fps=10**400),
-                                             "fps must be a positive number"),
+                                             "the number 100000000000... .401 characters. "
+                                             "at fps is beyond the range of a float"),
     "NaN in the header": (lambda p: _replace_in_header(p, '"stride_length": ',
                                                        '"stride_length": NaN, "x": '),
                           "NaN is not JSON"),

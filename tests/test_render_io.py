@@ -503,7 +503,9 @@ def _set(key, *index_and_value):
     # numpy took true as 1.0 and parsed "1.5"
     (_set("angles", 0, 0, True), "field 'angles' must be numbers .or null"),
     (_set("angles", 0, 0, "1.5"), "field 'angles' must be numbers .or null"),
-    (_set("angles", 0, 0, 10**400), "field 'angles' holds a number too large for a float"),
+    (_set("angles", 0, 0, 10**400),
+     r"the number 100000000000\.\.\. \(401 characters\) at angles\[0\]\[0\] is beyond "
+     "the range of a float"),
     # int() truncated 1.7 to 1 and took true, -5 and 1e30
     (_set("frame_numbers", 0, 1.7), "'frame_numbers' must be whole numbers from 0"),
     (_set("frame_numbers", 0, True), "field 'frame_numbers' must be numbers"),

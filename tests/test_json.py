@@ -1,0 +1,30 @@
+"""The JSON parser of the readers: one error type, refused values named and placed."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from eigenwalk import _json
+
+
+def test_too_deep_a_nesting_has_no_line():
+    # it was a JSONDecodeError at position 0, which reads "line 1 column 1"
+    with pytest.raises(json.JSONDecodeError, match="^values nested too deeply$") as error:
+        _json.loads("[" * 100_000 + "]" * 100_000)
+    assert error.value.lineno is None
+
+
+@pytest.mark.parametrize("text, shown", [
+    ('{"a": [1, 2, 1' + "0" * 400 + "]}", r"100000000000\.\.\. \(401 characters\) at a\[2\]"),
+    ('{"a": -1' + "0" * 5000 + "}", r"-10000000000\.\.\. \(5002 characters\) at a"),
+    ('{"a": 1e400}', "1e400 at a"),
+], ids=["int", "long int", "float"])
+def test_an_integer_beyond_float_range_is_refused_as_a_float_is(text, shown):
+    # an integer beyond float range was read as a Python int, and a float's reader
+    # then told of it in words of its own
+    with pytest.raises(json.JSONDecodeError,
+                       match=f"^the number {shown} is beyond the range of a float$"):
+        _json.loads(text, overflow=False)
+    assert _json.loads("[1, -2, 3.5, 1" + "0" * 300 + "]", overflow=False)[:3] == [1, -2, 3.5]
