@@ -68,7 +68,7 @@ def _find_huge(value: Any, where: str) -> tuple[str, _Huge] | None:
     return None
 
 
-def loads(text: str, constants: bool = True, overflow: bool = True) -> Any:
+def loads(text: str, constants: bool = False, overflow: bool = False) -> Any:
     """``json.loads``, raising only ``json.JSONDecodeError`` for text it cannot parse.
 
     A value nested thousands of levels deep makes the standard parser raise
@@ -82,11 +82,12 @@ def loads(text: str, constants: bool = True, overflow: bool = True) -> Any:
         The JSON text.
     constants : bool
         Whether the non-standard ``NaN``, ``Infinity`` and ``-Infinity`` tokens that
-        Python's parser accepts are read (as floats); refused otherwise.
+        Python's parser accepts are read (as floats); refused by default, since no
+        eigenwalk writer writes them (a reader of older files that did opts in).
     overflow : bool
         Whether a number beyond the range of a float is read as Python's parser reads it
         (``1e400`` as an infinity, ``1`` and 400 zeros as an int); refused otherwise,
-        naming where it is (``a.b[2]``).
+        naming where it is (``a.b[2]``), by default.
 
     Raises
     ------
@@ -272,8 +273,8 @@ def check_fields(data: dict, known: Iterable[str], what: str, path: Path | str |
                 + (f"; did you mean {', '.join(hints)}?" if hints else ""), path)
 
 
-def read(path: Path, what: str = "file", constants: bool = True,
-         overflow: bool = True) -> Any:
+def read(path: Path, what: str = "file", constants: bool = False,
+         overflow: bool = False) -> Any:
     """The JSON value of a UTF-8 text file, with every failure a ParseError naming it.
 
     Parameters

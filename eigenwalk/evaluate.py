@@ -336,7 +336,7 @@ def load_truth(path: str | PathLike) -> dict[str, np.ndarray]:
     dict of str to ndarray
     """
     path = Path(path)
-    data = _json.read(path, "truth file", constants=False, overflow=False)
+    data = _json.read(path, "truth file")
     if not isinstance(data, dict):
         raise ParseError("expected a JSON object at the top level", path)
     _refuse_track_file(data, path)

@@ -1350,7 +1350,7 @@ def read_truth(path: str | os.PathLike) -> tuple[Truth, Camera, dict]:
     from .evaluate import TRUTH_FIELDS, _in_body_order
 
     path = Path(path)
-    data = _json.read(path, "truth file", constants=False, overflow=False)
+    data = _json.read(path, "truth file")
     if not isinstance(data, dict) or data.get("format") != TRUTH_FORMAT:
         raise ParseError(f"not an {TRUTH_FORMAT} file (format "
                          f"{data.get('format') if isinstance(data, dict) else None!r})", path=path)

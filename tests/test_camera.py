@@ -98,11 +98,13 @@ def test_camera_json_version_is_the_integer(tmp_path, version):
 
 
 @pytest.mark.parametrize("field, value, message", [
-    ("size", "[Infinity, 480]", "size must be two whole numbers from 1 to 2147483647 "
-                                ".width, height., got .inf, 480"),
-    ("size", "[1e400, 480]", "size must be two whole numbers"),
-    ("t", "[0, 0, 1" + "0" * 400 + "]", "'t' holds a number too large for a float"),
-    ("size", "[1" + "0" * 400 + ", 480]", "'size' holds a number too large for a float"),
+    # a camera file is strict JSON: the Infinity token and numbers beyond float range,
+    # which reached the size check (or number_array's) as inf or an int, are refused
+    # where they stand
+    ("size", "[Infinity, 480]", "not valid JSON: Infinity is not JSON"),
+    ("size", "[1e400, 480]", r"the number 1e400 at size\[0\] is beyond the range of a float"),
+    ("t", "[0, 0, 1" + "0" * 400 + "]", r"at t\[2\] is beyond the range of a float"),
+    ("size", "[1" + "0" * 400 + ", 480]", r"at size\[0\] is beyond the range of a float"),
     ("size", '["640", "480"]', "'size' must be numbers"),
     ("size", "[true, true]", "'size' must be numbers"),
     ("K", '[["800", 0, 320], [0, 800, 240], [0, 0, 1]]', "'K' must be numbers"),
@@ -132,7 +134,8 @@ def test_camera_json_with_an_unknown_field_is_refused(tmp_path, extra):
         Camera.load(path)
 
 
-@pytest.mark.parametrize("size", [(True, 5), (640, False), (2**31, 480), (640, 10**400)])
+@pytest.mark.parametrize("size", [(True, 5), (640, False), (2**31, 480), (640, 10**400),
+                                  (float("inf"), 480)])
 def test_camera_size_must_be_whole_numbers_in_range(size):
     # bool is an int in Python: True became a width of 1
     with pytest.raises(InputError, match="size must be two whole numbers from 1 to"):

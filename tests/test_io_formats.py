@@ -109,6 +109,11 @@ def test_csv_fps_disagreeing_with_the_file(tmp_path, seq):
      '\na\n1\n', 1, "format_version 1.0: this eigenwalk reads the integer 1"),
     ('# eigenwalk {"format": "eigenwalk.MotionSequence", "format_version": 1, "fps": 120}\n',
      2, "no header row"),
+    # NaN and numbers beyond float range were read as floats (no writer writes them)
+    ('# eigenwalk {"format": "eigenwalk.MotionSequence", "format_version": 1, "fps": NaN}'
+     '\na\n1\n', 1, r"not valid JSON \(NaN is not JSON\)"),
+    ('# eigenwalk {"format": "eigenwalk.MotionSequence", "format_version": 1, "fps": 1e400}'
+     '\na\n1\n', 1, "the number 1e400 at fps is beyond the range of a float"),
     ('# eigenwalk {"format": "eigenwalk.MotionSequence", "format_version": 1, "fps": "abc"}'
      '\na\n1\n', 1, "fps 'abc' is not a positive number"),
     ('# eigenwalk {"format": "eigenwalk.MotionSequence", "format_version": 1, "fps": 120, '
@@ -239,6 +244,11 @@ def _rewrite(path, **changes):
     (dict(header=np.array('{"format": "eigenwalk.MotionSequence", "format_version": 1, '
                           '"fsp": 120}')),
      "the header has unknown field.s. 'fsp': it holds format, .*; did you mean 'fps'.$"),
+    # NaN and numbers beyond float range were read as floats (no writer writes them)
+    (dict(header=np.array('{"format": "eigenwalk.MotionSequence", "format_version": 1, '
+                          '"fps": NaN}')), r"not valid JSON \(NaN is not JSON\)"),
+    (dict(header=np.array('{"format": "eigenwalk.MotionSequence", "format_version": 1, '
+                          '"fps": 1e400}')), "the number 1e400 at fps is beyond the range"),
     (dict(header=None), "missing array"),
     (dict(extra=np.zeros(1)), "unexpected array"),
 ])

@@ -587,6 +587,22 @@ def test_track_of_a_video_shorter_than_its_container_states(files, tmp_path, cap
     assert "--keep-particles [47]" in error and "its container states 48" in error
 
 
+@pytest.mark.parametrize("token, message", [
+    ("NaN", "NaN is not JSON"),
+    ("1e400", r"the number 1e400 at translation\[0\] is beyond the range of a float")])
+def test_an_init_file_is_strict_json(files, tmp_path, token, message):
+    # NaN and 1e400 (inf) were read, and refused later as no finite pose
+    from eigenwalk.cli.track import read_init
+
+    folder, _ = files
+    truth = json.loads((folder / "truth.json").read_text())
+    pose = {"angles": truth["angles"][0], "translation": ["@", 0, 0],
+            "rotation": truth["rotation"][0]}
+    (tmp_path / "init.json").write_text(json.dumps(pose).replace('"@"', token))
+    with pytest.raises(ParseError, match=f"init.json: not valid JSON: {message}"):
+        read_init(tmp_path / "init.json")
+
+
 def test_an_init_file_is_read_by_its_angle_names_and_holds_numbers(files, tmp_path):
     # the columns were taken as they stood, whatever angle_names said (a format review)
     from eigenwalk.body import BODY_ANGLES

@@ -198,7 +198,7 @@ class TrackResult:
         path = Path(path)
         # Earlier versions wrote -Infinity and NaN tokens (the only non-finite values a
         # null stands for, checked below), never a number beyond range.
-        data = _json.read(path, "track file", overflow=False)
+        data = _json.read(path, "track file", constants=True)
         if not isinstance(data, dict) or data.get("kind") != "eigenwalk.TrackResult":
             raise ParseError("not an eigenwalk track file (kind != 'eigenwalk.TrackResult')",
                              path)
