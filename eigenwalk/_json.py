@@ -235,17 +235,22 @@ def check_version(header: dict, supported: int, path: Path | str | None,
                     f"integer {supported}", path, line)
 
 
-def check_fields(data: dict, known: Iterable[str], what: str, path: Path | str | None,
-                 holds: str | None = None, error: type[ParseError] = ParseError) -> None:
-    """Refuse keys of ``data`` outside ``known``: a misspelt field read as nothing would
-    change the reading without a word.
+def check_fields(data: dict, known: Iterable[str] | None, what: str, path: Path | str | None,
+                 holds: str | None = None, error: type[ParseError] = ParseError,
+                 required: Iterable[str] = ()) -> None:
+    """Refuse keys of ``data`` outside ``known``, and a missing ``required`` one: a
+    misspelt field read as nothing would change the reading without a word.
+
+    Unknown fields are told first: a misspelt one is also a missing one, and its near
+    miss says which.
 
     Parameters
     ----------
     data : dict
         A JSON object of a file.
-    known : iterable of str
-        The fields its format has.
+    known : iterable of str or None
+        The fields its format has; None takes any field (an object other fields may
+        share, such as a pose among a truth file's series).
     what : str
         Names the object in the error, e.g. ``"track file"``.
     path
@@ -254,23 +259,30 @@ def check_fields(data: dict, known: Iterable[str], what: str, path: Path | str |
         What the error says the object holds (default: its fields).
     error : type
         ParseError or a subclass of it, raised.
+    required : iterable of str
+        The fields it must have.
 
     Raises
     ------
     ParseError
-        (``error``) naming the unknown keys, and the field each one is a near miss of.
+        (``error``) naming the unknown keys, and the field each one is a near miss of, or
+        the missing ones.
     """
-    known = list(known)
-    unknown = [key for key in data if key not in known]
-    if not unknown:
-        return
-    lower = {key.lower(): key for key in known}
-    near = {key: difflib.get_close_matches(key.lower(), lower, n=1) for key in unknown}
-    hints = [repr(lower[match[0]]) + ("" if len(unknown) == 1 else f" for {key!r}")
-             for key, match in near.items() if match]
-    raise error(f"{what} has unknown field(s) {', '.join(map(repr, unknown))}: "
-                + (holds or f"it holds {', '.join(known)}")
-                + (f"; did you mean {', '.join(hints)}?" if hints else ""), path)
+    if known is not None:
+        known = list(known)
+        unknown = [key for key in data if key not in known]
+        if unknown:
+            lower = {key.lower(): key for key in known}
+            near = {key: difflib.get_close_matches(key.lower(), lower, n=1)
+                    for key in unknown}
+            hints = [repr(lower[match[0]]) + ("" if len(unknown) == 1 else f" for {key!r}")
+                     for key, match in near.items() if match]
+            raise error(f"{what} has unknown field(s) {', '.join(map(repr, unknown))}: "
+                        + (holds or f"it holds {', '.join(known)}")
+                        + (f"; did you mean {', '.join(hints)}?" if hints else ""), path)
+    missing = [key for key in required if key not in data]
+    if missing:
+        raise error(f"{what} is missing field(s) {', '.join(map(repr, missing))}", path)
 
 
 def read(path: Path, what: str = "file", constants: bool = False,

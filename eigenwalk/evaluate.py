@@ -342,9 +342,7 @@ def load_truth(path: str | PathLike) -> dict[str, np.ndarray]:
     _refuse_track_file(data, path)
     if "truth" in data and isinstance(data["truth"], dict):
         data = data["truth"]
-    _json.check_fields(data, TRUTH_FIELDS, "truth file", path)
-    if "markers" not in data:
-        raise ParseError("missing the required key 'markers'", path)
+    _json.check_fields(data, TRUTH_FIELDS, "truth file", path, required=("markers",))
     out = {}
     for key, tail in TRUTH_KEYS.items():
         if key not in data:

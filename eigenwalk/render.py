@@ -1355,10 +1355,8 @@ def read_truth(path: str | os.PathLike) -> tuple[Truth, Camera, dict]:
         raise ParseError(f"not an {TRUTH_FORMAT} file (format "
                          f"{data.get('format') if isinstance(data, dict) else None!r})", path=path)
     _json.check_version(data, TRUTH_FORMAT_VERSION, path)
-    _json.check_fields(data, TRUTH_FIELDS, "truth file", path)
-    missing = [k for k in ("fps", "camera", *_TRUTH_SHAPES) if k not in data]
-    if missing:
-        raise ParseError(f"truth is missing field(s) {', '.join(missing)}", path=path)
+    _json.check_fields(data, TRUTH_FIELDS, "truth file", path,
+                       required=("fps", "camera", *_TRUTH_SHAPES))
     names = data.get("limb_names", list(LIMB_NAMES))
     if not isinstance(names, list) or tuple(names) != LIMB_NAMES:
         raise ParseError(f"limb_names {names!r} differ from this eigenwalk's {LIMB_NAMES!r}",

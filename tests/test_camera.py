@@ -73,7 +73,7 @@ def test_camera_json_missing_field(tmp_path, field):
     del data[field]
     path = tmp_path / "cam.json"
     path.write_text(json.dumps(data))
-    with pytest.raises(ParseError, match=f"cam.json.*missing.*{field}"):
+    with pytest.raises(ParseError, match=f"cam.json: camera is missing field.s. '{field}'$"):
         Camera.load(path)
 
 

@@ -135,7 +135,8 @@ def test_load_truth(tmp_path):
     np.testing.assert_array_equal(truth["markers"], markers)
     assert set(truth) == {"markers", "angles"}
     path.write_text(json.dumps({"angles": [[0.0]]}))
-    with pytest.raises(ParseError, match="markers"):
+    with pytest.raises(ParseError,
+                       match="truth.json: truth file is missing field.s. 'markers'$"):
         load_truth(path)
     path.write_text("{not json")
     with pytest.raises(ParseError, match="truth.json:1"):

@@ -28,3 +28,15 @@ def test_an_integer_beyond_float_range_is_refused_as_a_float_is(text, shown):
                        match=f"^the number {shown} is beyond the range of a float$"):
         _json.loads(text, overflow=False)
     assert _json.loads("[1, -2, 3.5, 1" + "0" * 300 + "]", overflow=False)[:3] == [1, -2, 3.5]
+
+
+def test_check_fields_tells_unknown_then_missing_fields_in_one_wording():
+    from eigenwalk.errors import ParseError
+
+    with pytest.raises(ParseError, match=r"^f.json: pose has unknown field\(s\) 'Angles': it "
+                                         r"holds angles, fps; did you mean 'angles'\?$"):
+        _json.check_fields({"Angles": 1}, ["angles", "fps"], "pose", "f.json",
+                           required=["angles"])
+    with pytest.raises(ParseError, match=r"^f.json: pose is missing field\(s\) 'angles'$"):
+        _json.check_fields({"other": 1}, None, "pose", "f.json", required=["angles"])
+    _json.check_fields({"angles": 1, "other": 2}, None, "pose", "f.json", required=["angles"])

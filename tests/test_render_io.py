@@ -500,6 +500,9 @@ def _set(key, *index_and_value):
 
 
 @pytest.mark.parametrize("edit, message", [
+    # the readers' one wording (this one said "truth is missing field(s) fps, camera")
+    (lambda d: [d.pop("fps"), d.pop("camera")],
+     "truth file is missing field.s. 'fps', 'camera'$"),
     # numpy took true as 1.0 and parsed "1.5"
     (_set("angles", 0, 0, True), "field 'angles' must be numbers .or null"),
     (_set("angles", 0, 0, "1.5"), "field 'angles' must be numbers .or null"),

@@ -512,7 +512,10 @@ def test_results_with_numpy_scalar_settings_save(world, tmp_path):
      "frame 1: field 'particles' must be numbers"),
     (lambda d: d["particle_sets"][0]["x_prev"][0].__setitem__(0, False),
      "frame 1: field 'x_prev' must be numbers"),
-    (lambda d: d["particle_sets"][0].pop("x_prev"), "frame 1 lacks 'x_prev'"),
+    # one wording for a missing field in every reader (this one said "lacks")
+    (lambda d: d["particle_sets"][0].pop("x_prev"),
+     "the particle set of frame 1 is missing field.s. 'x_prev'$"),
+    (lambda d: d.pop("states"), "track file is missing field.s. 'states'$"),
     (lambda d: d["ess"].__setitem__(0, 10**400), "at ess.0. is beyond the range of a float"),
     # a misspelt field read as nothing: no particle sets at all, without a word
     (lambda d: d.__setitem__("particle_set", d.pop("particle_sets")),

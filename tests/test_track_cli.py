@@ -623,3 +623,8 @@ def test_an_init_file_is_read_by_its_angle_names_and_holds_numbers(files, tmp_pa
                                                        "angle_names": BODY_ANGLES}))
         with pytest.raises(ParseError, match=f"bad.json: field '{key}' must be numbers"):
             read_init(tmp_path / "bad.json")
+    # the readers' one wording (this one said "missing field 'rotation'")
+    (tmp_path / "bad.json").write_text(json.dumps({"angles": swapped["angles"]}))
+    with pytest.raises(ParseError, match="bad.json: init file is missing field.s. "
+                                         "'translation', 'rotation'$"):
+        read_init(tmp_path / "bad.json")

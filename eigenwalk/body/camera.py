@@ -213,12 +213,9 @@ class Camera:
         if data.get("format", CAMERA_FORMAT) != CAMERA_FORMAT:
             raise fail(f"format is {data.get('format')!r}, expected {CAMERA_FORMAT!r}")
         _json.check_version(data, CAMERA_FORMAT_VERSION, source, optional=True)
-        missing = [k for k in ("K", "R", "t", "size") if k not in data]
-        if missing:
-            raise fail(f"camera is missing field(s) {', '.join(missing)} (needs K, R, t, size)")
         _json.check_fields(data, cls._FIELDS, "camera", source,
                            f"a camera holds {', '.join(cls._FIELDS)} only (a pinhole: no "
-                           f"lens distortion)")
+                           f"lens distortion)", required=("K", "R", "t", "size"))
         arrays = {}
         for key, shape in (("K", (3, 3)), ("R", (3, 3)), ("t", (3,)), ("size", (2,))):
             value = _json.number_array(data[key], f"field {key!r}", source)

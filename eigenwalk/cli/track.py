@@ -188,10 +188,11 @@ def _pose_of(data, path: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     if not isinstance(data, dict):
         raise ParseError("expected a JSON object", path)
 
+    # a truth file's other series are read past
+    _json.check_fields(data, None, "init file", path,
+                       required=("angles", "translation", "rotation"))
     out, fields = [], {}
     for key in ("angles", "translation", "rotation"):
-        if key not in data:
-            raise ParseError(f"missing field {key!r}", path)
         fields[key] = _json.number_array(data[key], f"field {key!r}", path)
     # a pose (19,) as the one frame of a series, so that angle_names reorder it as they
     # do a truth file's (T, 19) columns

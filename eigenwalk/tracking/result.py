@@ -203,11 +203,9 @@ class TrackResult:
             raise ParseError("not an eigenwalk track file (kind != 'eigenwalk.TrackResult')",
                              path)
         _json.check_version(data, FORMAT_VERSION, path)
-        _json.check_fields(data, _FIELDS, "track file", path)
+        _json.check_fields(data, _FIELDS, "track file", path, required=_SERIES)
         arrays = {}
         for key, ndim in _SERIES.items():
-            if key not in data:
-                raise ParseError(f"missing field {key!r}", path)
             values = _log_values(data[key]) if key in _LOG_FIELDS else data[key]
             arrays[key] = _json.number_array(values, f"field {key!r}", path, nulls=True)
             problem = _unencodable(key, arrays[key])
@@ -255,11 +253,8 @@ class TrackResult:
                                  f"{n_frames}), got {frame!r}", path)
             if frame in sets:
                 raise ParseError(f"two particle sets for frame {frame}", path)
-            missing = [k for k in _SET_FIELDS if k not in entry]
-            if missing:
-                raise ParseError(f"the particle set of frame {frame} lacks "
-                                 f"{', '.join(map(repr, missing))}", path)
-            _json.check_fields(entry, _SET_FIELDS, f"the particle set of frame {frame}", path)
+            _json.check_fields(entry, _SET_FIELDS, f"the particle set of frame {frame}", path,
+                               required=_SET_FIELDS)
             what = f"the particle set of frame {frame}: field"
             numbers = {key: _json.number_array(_log_values(entry[key]) if key in _LOG_FIELDS
                                                else entry[key], f"{what} {key!r}", path)
