@@ -36,6 +36,9 @@ __all__ = [
     "evaluate",
     "load_truth",
     "require_same_rate",
+    "truth_object",
+    "in_body_order",
+    "TRUTH_FIELDS",
 ]
 
 
@@ -274,7 +277,8 @@ def evaluate(markers: np.ndarray, true_markers: np.ndarray, *,
 TRUTH_KEYS = {"markers": (None, 3), "markers_2d": (None, 2), "angles": (None,),
               "translation": (3,), "rotation": (3,)}
 
-#: Every field of a truth file, as :func:`eigenwalk.render.write_truth` writes them.
+#: Every field of a truth file, as :func:`eigenwalk.render.write_truth` writes them: its
+#: reader and :func:`load_truth` refuse any other.
 TRUTH_FIELDS = ("format", "format_version", "fps", "n_frames", "angle_names", "marker_names",
                 "limb_names", "camera", "frame_numbers", "angles", "translation", "rotation",
                 "markers", "markers_2d", "visibility", "metadata")
@@ -313,35 +317,40 @@ def require_same_rate(track_fps: Any, truth_fps: Any, track: str, truth: str) ->
                          "rate, or render the truth at the track's)")
 
 
-def load_truth(path: str | PathLike) -> dict[str, np.ndarray]:
+def load_truth(path: str | PathLike, *, recorded: bool = False
+               ) -> dict[str, np.ndarray] | tuple[dict[str, np.ndarray], dict[str, Any]]:
     """Read a ground-truth JSON file.
 
     The file holds one object whose keys are among ``markers`` (T, 15, 3) metres,
     ``markers_2d`` (T, 15, 2) pixels, ``angles`` (T, 19) radians, ``translation`` (T, 3)
     metres and ``rotation`` (T, 3) radians, as nested lists; ``markers`` is required.
-    The other fields of :func:`eigenwalk.render.write_truth`'s file (such as
-    ``visibility``) are read past, any other is refused, as are the ``NaN`` and
-    ``Infinity`` tokens and numbers beyond the range of a float; ``null`` entries read as
-    NaN. ``marker_names`` and ``angle_names``, when present (as
+    The object may stand alone or as the ``truth`` entry of the file's object
+    (:func:`truth_object`). The other fields of :func:`eigenwalk.render.write_truth`'s
+    file (such as ``visibility``) are read past, any other is refused, as are the ``NaN``
+    and ``Infinity`` tokens and numbers beyond the range of a float; ``null`` entries read
+    as NaN. ``marker_names`` and ``angle_names``, when present (as
     :func:`eigenwalk.render.write_truth` writes them), must name each of
     :data:`~eigenwalk.body.MARKER_NAMES` and :data:`~eigenwalk.body.BODY_ANGLES` once;
-    the arrays are returned in those orders.
+    the arrays are returned in those orders (:func:`in_body_order`).
 
     Parameters
     ----------
     path : str or path-like
+    recorded : bool
+        Also return what the truth object records of its rendering.
 
     Returns
     -------
-    dict of str to ndarray
+    arrays : dict of str to ndarray
+    recorded : dict
+        With ``recorded`` only: the object's ``fps``, ``camera`` (a camera's JSON object)
+        and ``metadata`` entries as they stand, None where absent, so that a caller
+        checks them against a track without reading the file again.
     """
     path = Path(path)
-    data = _json.read(path, "truth file")
+    data = truth_object(_json.read(path, "truth file"), path)
     if not isinstance(data, dict):
         raise ParseError("expected a JSON object at the top level", path)
-    _refuse_track_file(data, path)
-    if "truth" in data and isinstance(data["truth"], dict):
-        data = data["truth"]
     _json.check_fields(data, TRUTH_FIELDS, "truth file", path, required=("markers",))
     out = {}
     for key, tail in TRUTH_KEYS.items():
@@ -358,22 +367,66 @@ def load_truth(path: str | PathLike) -> dict[str, np.ndarray]:
     lengths = {key: value.shape[0] for key, value in out.items()}
     if len(set(lengths.values())) > 1:
         raise ParseError(f"fields cover different numbers of frames: {lengths}", path)
-    _in_body_order(out, data, path)
+    in_body_order(out, data, path)
+    if recorded:
+        return out, {key: data.get(key) for key in ("fps", "camera", "metadata")}
     return out
 
 
-def _refuse_track_file(data, path: Path) -> None:
-    """Refuse the JSON ``data`` of a track file where ground truth is read: it has markers
-    and a pose too, and scoring (or starting) one track from another was silent."""
-    if isinstance(data, dict) and data.get("kind") == "eigenwalk.TrackResult":
+def truth_object(data: Any, path: Path) -> Any:
+    """The ground truth in the JSON ``data`` of a file: ``data`` itself, or its ``truth``
+    entry when that is an object.
+
+    A track file is refused: it has markers and a pose too, and scoring (or starting)
+    one track from another was silent.
+
+    Parameters
+    ----------
+    data
+        The file's parsed JSON value.
+    path : pathlib.Path
+        The file, for the error.
+
+    Returns
+    -------
+    The truth object, or ``data`` as it is when it is no object (for the caller to
+    refuse).
+
+    Raises
+    ------
+    ParseError
+        For a track file (eigenwalk track's output).
+    """
+    if not isinstance(data, dict):
+        return data
+    if data.get("kind") == "eigenwalk.TrackResult":
         raise ParseError("this is a track file (eigenwalk track's output), not ground truth",
                          path)
+    return data["truth"] if isinstance(data.get("truth"), dict) else data
 
 
-def _in_body_order(arrays: dict[str, np.ndarray], data: dict, path: Path) -> None:
+def in_body_order(arrays: dict[str, np.ndarray], data: dict, path: Path) -> None:
     """Reorder the markers and angles of a truth file by its ``marker_names`` and
-    ``angle_names`` (when given) into :data:`~eigenwalk.body.MARKER_NAMES` and
-    :data:`~eigenwalk.body.BODY_ANGLES` order, in place."""
+    ``angle_names`` into :data:`~eigenwalk.body.MARKER_NAMES` and
+    :data:`~eigenwalk.body.BODY_ANGLES` order, in place.
+
+    Parameters
+    ----------
+    arrays : dict of str to ndarray
+        Series read from the file, frames first: ``markers`` and ``markers_2d`` are
+        reordered by ``marker_names``, ``angles`` by ``angle_names``; absent ones are
+        passed over.
+    data : dict
+        The truth object; a list of names it does not hold leaves its arrays as they are.
+    path : pathlib.Path
+        The file, for the error.
+
+    Raises
+    ------
+    ParseError
+        When a list of names does not name each of eigenwalk's once, or its length is not
+        the number of columns of an array it orders.
+    """
     from .body import BODY_ANGLES, MARKER_NAMES
 
     for names_key, order, keys in (("marker_names", MARKER_NAMES, ("markers", "markers_2d")),

@@ -33,6 +33,7 @@ from ._progress import progress
 from ._random import as_generator
 from .body import BODY_ANGLES, LIMB_NAMES, MARKER_NAMES, Body, Camera
 from .errors import InputError, ParseError
+from .evaluate import TRUTH_FIELDS, in_body_order
 from .io._npz import read_npy, read_npz_arrays
 from .io.cmu import body_angle_columns
 from .learn.swing import ROOT_SWING, compose_swing
@@ -1325,6 +1326,7 @@ def write_truth(path: str | os.PathLike, truth: Truth, camera: Camera,
             "rotation": truth.rotation.tolist(), "markers": truth.markers.tolist(),
             "markers_2d": truth.markers_2d.tolist(), "visibility": truth.visibility.tolist(),
             "metadata": metadata or {}}
+    # the fields are eigenwalk.evaluate.TRUTH_FIELDS, which the readers take
     Path(path).write_text(_json.dumps(data) + "\n")
 
 
@@ -1347,8 +1349,6 @@ def read_truth(path: str | os.PathLike) -> tuple[Truth, Camera, dict]:
     camera : Camera
     metadata : dict
     """
-    from .evaluate import TRUTH_FIELDS, _in_body_order
-
     path = Path(path)
     data = _json.read(path, "truth file")
     if not isinstance(data, dict) or data.get("format") != TRUTH_FORMAT:
@@ -1387,7 +1387,7 @@ def read_truth(path: str | os.PathLike) -> tuple[Truth, Camera, dict]:
         raise ParseError(f"field 'n_frames' is {data['n_frames']!r} but the arrays hold {n} "
                          "frames", path=path)
     # angle_names and marker_names give the columns' order, as for evaluate and --init
-    _in_body_order(arrays, data, path)
+    in_body_order(arrays, data, path)
     camera = Camera.from_dict(data["camera"], source=str(path))
     if not positive(data["fps"]):
         raise ParseError(f"field 'fps' must be a positive number, got {data['fps']!r}",

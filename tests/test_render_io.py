@@ -477,6 +477,13 @@ def test_a_frame_rate_beyond_a_video_header_is_refused(tmp_path):
     assert list(tmp_path.iterdir()) == []
 
 
+def test_truth_fields_are_those_write_truth_writes(tmp_path):
+    from eigenwalk.evaluate import TRUTH_FIELDS
+
+    path = _truth_with(tmp_path, lambda data: None)
+    assert tuple(json.loads(path.read_text())) == TRUTH_FIELDS
+
+
 def _truth_with(tmp_path, edit):
     """A truth file of two frames with ``edit(data)`` applied to its JSON object."""
     camera = Camera.look_at((4.0, 1.0, 0.5), (0.1, 0.9, 0.0), size=(64, 48), focal=80)

@@ -146,18 +146,42 @@ def test_evaluate_writes_strict_json_for_frames_without_truth(files, tmp_path, c
     assert json.loads(text)["per_frame"]["marker_mm"][3] is None
 
 
+def _other_camera(path):
+    """Save a camera other than the fixture's at ``path``."""
+    Camera.look_at(eye=(0.5, 1.0, 4.0), target=(0.2, 0.9, 0.0), size=(96, 72),
+                   focal=110).save(path)
+
+
 def test_evaluate_refuses_another_camera(files, tmp_path, capsys):
     folder, _ = files
     out = tmp_path / "track.json"
     _track_ten_particles(folder, out)
-    Camera.look_at(eye=(0.5, 1.0, 4.0), target=(0.2, 0.9, 0.0), size=(96, 72),
-                   focal=110).save(tmp_path / "other.json")
+    _other_camera(tmp_path / "other.json")
     capsys.readouterr()
     assert main(["evaluate", str(out), str(folder / "truth.json"), "--camera",
                  str(tmp_path / "other.json")]) == 2
     assert "is not the camera" in capsys.readouterr().err
     assert main(["evaluate", str(out), str(folder / "truth.json"), "--camera",
                  str(folder / "cam.json")]) == 0
+
+
+def test_evaluate_reads_camera_and_metadata_of_a_nested_truth(files, tmp_path, capsys):
+    # the rate was read from a truth nested in a "truth" entry, but its camera and body
+    # from the top level only: another camera and another body passed without a word
+    folder, rendering = files
+    out = tmp_path / "track.json"
+    _track_ten_particles(folder, out)
+    truth = json.loads((folder / "truth.json").read_text())
+    truth["metadata"] = {"body": "someone taller",
+                         "limb_lengths": [v * 1.1 for v in rendering.metadata["limb_lengths"]]}
+    (tmp_path / "nested.json").write_text(json.dumps({"truth": truth}))
+    _other_camera(tmp_path / "other.json")
+    capsys.readouterr()
+    assert main(["evaluate", str(out), str(tmp_path / "nested.json"), "--camera",
+                 str(tmp_path / "other.json")]) == 2
+    assert "is not the camera" in capsys.readouterr().err
+    assert main(["evaluate", str(out), str(tmp_path / "nested.json")]) == 0
+    assert "was rendered with 'someone taller'" in capsys.readouterr().err
 
 
 def test_evaluate_refuses_a_truth_at_another_frame_rate(files, tmp_path, capsys):

@@ -39,11 +39,8 @@ def run(args: argparse.Namespace) -> int:
     require_distinct(dict(track=args.track, truth=args.truth, camera=args.camera),
                      dict(out=args.out))
     result = TrackResult.load(args.track)
-    truth = load_truth(args.truth)
-    recorded = _json.read(Path(args.truth), "truth file")
-    nested = recorded.get("truth") if isinstance(recorded.get("truth"), dict) else {}
-    require_same_rate(result.metadata.get("fps"), recorded.get("fps", nested.get("fps")),
-                      args.track, args.truth)
+    truth, recorded = load_truth(args.truth, recorded=True)
+    require_same_rate(result.metadata.get("fps"), recorded["fps"], args.track, args.truth)
     if truth["markers"].shape[0] != result.n_frames:
         raise InputError(f"{args.track} has {result.n_frames} frames but {args.truth} has "
                          f"{truth['markers'].shape[0]}")
@@ -60,7 +57,7 @@ def run(args: argparse.Namespace) -> int:
         if "markers_2d" not in truth:
             raise InputError(f"--camera: {args.truth} has no 'markers_2d' to compare the "
                              f"projected markers with")
-        rendered_with = recorded.get("camera")
+        rendered_with = recorded["camera"]
         if isinstance(rendered_with, dict) and not _same_camera(
                 Camera.from_dict(rendered_with, source=args.truth), camera):
             raise InputError(f"--camera {args.camera} is not the camera {args.truth} was "
@@ -75,7 +72,7 @@ def run(args: argparse.Namespace) -> int:
         else:
             extra.update(markers_2d=camera.project(result.markers),
                          true_markers_2d=truth["markers_2d"])
-    _warn_if_other_body(result.metadata, recorded.get("metadata"), args.track, args.truth)
+    _warn_if_other_body(result.metadata, recorded["metadata"], args.track, args.truth)
     evaluation = evaluate(result.markers, truth["markers"], **extra)
     summary = evaluation.summary()
     for key, value in summary.items():

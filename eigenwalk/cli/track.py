@@ -12,6 +12,7 @@ import numpy as np
 from .. import _json
 from .._numbers import positive
 from ..errors import InputError, ParseError
+from ..evaluate import in_body_order, truth_object
 from ..io._npz import read_npy
 from ._args import (limb_length_gap, nonnegative_int, note, positive_int, require_distinct,
                     require_folders, seed, written)
@@ -144,14 +145,15 @@ def _frame_rate(args, video_fps: float | None, init_data, fallback: float,
 
 
 def _truth_fps(data) -> float | None:
-    """The frame rate a truth file given to ``--init`` states (None for a pose file)."""
+    """The frame rate a truth file given to ``--init`` states (None for a pose file), from
+    its truth object (``data``, as :func:`_read_init_json` gives it)."""
     fps = data.get("fps") if isinstance(data, dict) and "camera" in data else None
     return float(fps) if positive(fps) else None
 
 
 def _note_other_body(data, init: str, body) -> None:
-    """Say so when ``--init`` (its JSON ``data``) is a truth file rendered with another
-    body than ``body``: the likelihood would then fit the default adult to another
+    """Say so when ``--init`` (its truth object ``data``) is a truth file rendered with
+    another body than ``body``: the likelihood would then fit the default adult to another
     person's image."""
     metadata = data.get("metadata") if isinstance(data, dict) else None
     gap = limb_length_gap(metadata, body.limb_lengths)
@@ -173,18 +175,21 @@ def read_init(path: str | Path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     -------
     angles (19,), translation (3,), rotation (3,)
     """
-    path = Path(path)
-    return _pose_of(_json.read(path, "init file"), path)
+    return _pose_of(_read_init_json(path), Path(path))
+
+
+def _read_init_json(path: str | Path):
+    """The JSON of the init file ``path``: the truth object of a truth file.
+
+    A track file is refused: its per-frame angles, translation and rotation would pass for
+    a truth file's.
+    """
+    return truth_object(_json.read(Path(path), "init file"), Path(path))
 
 
 def _pose_of(data, path: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The frame-0 pose in the JSON ``data`` of the init file ``path``."""
-    from ..evaluate import _in_body_order, _refuse_track_file
-
-    # a track file's per-frame angles, translation and rotation pass for a truth file's
-    _refuse_track_file(data, path)
-    if isinstance(data, dict) and isinstance(data.get("truth"), dict):
-        data = data["truth"]
+    """The frame-0 pose in the JSON ``data`` (as :func:`_read_init_json` gives it) of the
+    init file ``path``."""
     if not isinstance(data, dict):
         raise ParseError("expected a JSON object", path)
 
@@ -198,7 +203,7 @@ def _pose_of(data, path: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     # do a truth file's (T, 19) columns
     series = {key: value[None] if value.ndim == 1 else value for key, value in fields.items()}
     if all(value.ndim == 2 for value in series.values()):
-        _in_body_order(series, data, path)
+        in_body_order(series, data, path)
     for key, size in (("angles", 19), ("translation", 3), ("rotation", 3)):
         shape = fields[key].shape
         value = series[key][0] if series[key].ndim == 2 else series[key]
@@ -337,7 +342,7 @@ def run(args: argparse.Namespace) -> int:
     # A count the file does not state is checked once the frames are read.
     _check_kept(args.keep_particles, video.n_frames or np.inf, video)
     body = Body.from_asf(args.skeleton) if args.skeleton else Body.default()
-    init_data = _json.read(Path(args.init), "init file")
+    init_data = _read_init_json(args.init)
     if not args.skeleton:
         _note_other_body(init_data, args.init, body)
     angles, translation, rotation = _pose_of(init_data, Path(args.init))
