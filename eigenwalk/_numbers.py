@@ -10,7 +10,13 @@ import numpy as np
 from .errors import InputError
 
 __all__ = ["real", "positive", "all_numbers", "real_array", "whole", "wrap_into",
-           "float_fields", "frame_rate", "instance_of", "grey_level_problem"]
+           "float_fields", "frame_rate", "same_rate", "RATE_TOLERANCE", "instance_of",
+           "grey_level_problem"]
+
+#: The relative difference up to which two frame rates are one: a container's rounding
+#: (an AVI's 33333 us per frame is 30.0003 frames/s, 1e-5 off) is within it, NTSC's
+#: 29.97 against 30 (1e-3, a frame in a thousand) is not.
+RATE_TOLERANCE = 1e-4
 
 
 def real(value) -> float:
@@ -79,6 +85,26 @@ def frame_rate(value, what: str = "fps") -> float:
     if not positive(value):
         raise InputError(f"{what} must be a positive number of frames/s, got {value!r}")
     return float(value)
+
+
+def same_rate(a, b) -> bool:
+    """Whether ``a`` and ``b`` are one frame rate, to :data:`RATE_TOLERANCE` (relative),
+    wherever two rates are compared (a file's against an option, a track's against its
+    truth's).
+
+    Raises
+    ------
+    InputError
+        Naming the value, for one that is no real number (a bool, which Python takes as
+        1, text, None or NaN).
+    """
+    numbers = []
+    for value in (a, b):
+        number = real(value)
+        if math.isnan(number):
+            raise InputError(f"a frame rate must be a number, got {value!r}")
+        numbers.append(number)
+    return math.isclose(*numbers, rel_tol=RATE_TOLERANCE)
 
 
 def instance_of(value, kind: type, name: str) -> None:

@@ -17,7 +17,6 @@ known (a non-finite one raises InputError instead of being left out).
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from os import PathLike
 from pathlib import Path
@@ -26,6 +25,7 @@ from typing import Any
 import numpy as np
 
 from . import _json
+from ._numbers import real, same_rate
 from .errors import InputError, ParseError
 
 __all__ = [
@@ -302,19 +302,21 @@ def require_same_rate(track_fps: Any, truth_fps: Any, track: str, truth: str) ->
     Raises
     ------
     InputError
-        Both rates recorded and different (relative tolerance 1e-9).
+        Both rates recorded and different (by more than a relative 1e-4, as eigenwalk
+        compares frame rates everywhere), or one of them no number (a bool, text).
     """
     if track_fps is None or truth_fps is None:
         return
     try:
-        a, b = float(track_fps), float(truth_fps)
-    except (TypeError, ValueError):
+        same = same_rate(track_fps, truth_fps)
+    except InputError:
         raise InputError(f"frame rates must be numbers: {track} records fps {track_fps!r}, "
                          f"{truth} records {truth_fps!r}") from None
-    if not math.isclose(a, b, rel_tol=1e-9):
-        raise InputError(f"{track} was tracked at {a:g} fps but {truth} records {b:g} fps: "
-                         "their frames are not the same instants (re-track at the truth's "
-                         "rate, or render the truth at the track's)")
+    if not same:
+        raise InputError(f"{track} was tracked at {real(track_fps):g} fps but {truth} "
+                         f"records {real(truth_fps):g} fps: their frames are not the same "
+                         "instants (re-track at the truth's rate, or render the truth at the "
+                         "track's)")
 
 
 def load_truth(path: str | PathLike, *, recorded: bool = False

@@ -207,3 +207,11 @@ def test_different_frame_rates_are_refused_naming_both():
     require_same_rate(60, 60.0, "track.json", "truth.json")
     require_same_rate(None, 60.0, "track.json", "truth.json")
     require_same_rate(120.0, None, "track.json", "truth.json")
+    # true was taken as 1 fps
+    with pytest.raises(InputError, match="frame rates must be numbers: track.json records "
+                                         "fps True"):
+        require_same_rate(True, 1.0, "track.json", "truth.json")
+    # 29.97 against 30 is the error here and a note in 'eigenwalk track': one tolerance
+    with pytest.raises(InputError, match="tracked at 29.97 fps but truth.json records 30"):
+        require_same_rate(29.97, 30, "track.json", "truth.json")
+    require_same_rate(30.0003, 30, "track.json", "truth.json")

@@ -43,3 +43,14 @@ def test_counts_are_refused_by_name(bad):
 def test_a_whole_float_chunk_is_stored_as_an_int():
     assert LikelihoodParams(chunk=64.0).chunk == 64
     assert type(LikelihoodParams(chunk=64.0).chunk) is int
+
+
+def test_same_rate_has_one_tolerance_and_refuses_what_is_no_number():
+    from eigenwalk._numbers import same_rate
+
+    # an AVI's 33333 us per frame is the same rate as 30, NTSC's 29.97 is not
+    assert same_rate(1e6 / 33333, 30) and same_rate(60, 60.0)
+    assert not same_rate(29.97, 30) and not same_rate(120, 60)
+    for value in (True, "30", None, float("nan")):
+        with pytest.raises(InputError, match="a frame rate must be a number, got"):
+            same_rate(value, 30)

@@ -9,6 +9,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from .. import _json
+from .._numbers import same_rate
 from .._progress import progress
 from ..errors import InputError
 from ..motion import MotionSequence
@@ -185,7 +186,7 @@ def read_sequences(paths: list[str], missing_value: float | None, label: str | N
         # a BVH or NPZ file keeps its own rate; one that differs from --fps would be
         # learned at another rate than the user said, so it is refused as the CSV
         # reader refuses a metadata line that disagrees
-        if fps is not None and not math.isclose(seq.fps, fps):
+        if fps is not None and not same_rate(seq.fps, fps):
             raise InputError(f"--fps {fps:g} disagrees with {path}, which states "
                              f"{seq.fps:g} frames/s; leave --fps out to learn each file "
                              f"at its own rate (.bvh, .npz, .csv with metadata), or "

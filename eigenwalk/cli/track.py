@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 
 from .. import _json
-from .._numbers import positive
+from .._numbers import positive, same_rate
 from ..errors import InputError, ParseError
 from ..evaluate import in_body_order, truth_object
 from ..io._npz import read_npy
@@ -134,7 +134,7 @@ def _frame_rate(args, video_fps: float | None, init_data, fallback: float,
         note(NAME, f"{args.video} states no frame rate and --fps is not given: tracking at "
                    f"{source} frames/s")
         return float(init_fps or fallback)
-    if init_fps and abs(video_fps - init_fps) > 0.01 * init_fps:
+    if init_fps and not same_rate(video_fps, init_fps):
         note(NAME, f"{args.video} states {video_fps:g} frames/s but {args.init} "
                    f"{init_fps:g}; tracking at the video's (give --fps to choose)")
     elif not 1.0 <= video_fps <= 240.0:

@@ -16,11 +16,10 @@ metres, converted in :mod:`eigenwalk.io._units` only.
 from __future__ import annotations
 
 import dataclasses
-import math
 import os
 from pathlib import Path
 
-from .._numbers import frame_rate
+from .._numbers import frame_rate, same_rate
 from ..errors import ParseError
 from ..motion import MotionSequence
 from .amc import CMU_FPS, read_amc
@@ -77,7 +76,7 @@ def read_motion(path: str | os.PathLike, *, missing_value: float | None = None,
         raise ParseError(f"missing_value applies to AMC files only, not {suffix}", path)
     if suffix in (".bvh", ".npz"):
         seq = read_bvh(path, label=label) if suffix == ".bvh" else load_npz(path)
-        if fps is not None and not math.isclose(seq.fps, frame_rate(fps)):
+        if fps is not None and not same_rate(seq.fps, frame_rate(fps)):
             raise ParseError(f"fps {fps!r} disagrees with the {seq.fps:g} frames/s the "
                              f"{suffix} file states (leave fps out to read it at its own)",
                              path)

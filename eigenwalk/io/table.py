@@ -32,7 +32,7 @@ from pathlib import Path
 import numpy as np
 
 from .. import _json
-from .._numbers import positive
+from .._numbers import positive, same_rate
 from ..errors import InputError, ParseError
 from ..motion import MotionSequence
 from ._text import is_number, needs_parse_number, read_lines
@@ -281,7 +281,7 @@ def read_csv(path: str | os.PathLike, *, fps: float | None = None,
             raise ParseError(f"the metadata's {key} {meta[key]!r} is not a string", path, 1)
     if fps is None:
         fps = file_fps
-    elif file_fps is not None and not math.isclose(float(fps), float(file_fps)):
+    elif file_fps is not None and not same_rate(fps, file_fps):
         raise InputError(f"fps={fps} disagrees with the file's fps {file_fps} ({path})")
     if fps is None:
         raise ParseError("the file states no frame rate; pass fps=", path, 1)
