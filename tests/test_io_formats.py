@@ -338,3 +338,38 @@ def test_motion_files_in_other_units_are_refused(tmp_path, seq):
              header=np.array(json.dumps(header)))
     with pytest.raises(ParseError, match="units 'degrees'"):
         load_npz(tmp_path / "deg.npz")
+
+
+def test_npy_and_npz_files_fail_alike(tmp_path, monkeypatch):
+    # read_npy and read_npz_arrays were near-copies: read_npy let numpy's MemoryError of a
+    # header claiming a huge shape through, read_npz_arrays a raw PermissionError
+    import io as io_
+
+    from eigenwalk.io import _npz
+
+    buffer = io_.BytesIO()
+    np.lib.format.write_array_header_1_0(
+        buffer, {"descr": "<f8", "fortran_order": False, "shape": (10**12, 10**6)})
+    (tmp_path / "huge.npy").write_bytes(buffer.getvalue() + bytes(16))
+    with pytest.raises(ParseError, match="huge.npy: claims a shape too large to hold in "
+                                         "memory; its header is damaged"):
+        _npz.read_npy(tmp_path / "huge.npy")
+    (tmp_path / "folder.npz").mkdir()
+    for read, suffix in ((_npz.read_npy, ".npy"), (lambda p: _npz.read_npz_arrays(p, []),
+                                                   ".npz")):
+        with pytest.raises(ParseError, match=f"cannot read the \\{suffix} file: it is a "
+                                             "folder, not a file"):
+            read(tmp_path / "folder.npz")
+        with pytest.raises(ParseError, match=f"cannot read the \\{suffix} file: no such file"):
+            read(tmp_path / "absent")
+
+    def denied(*args, **kwargs):
+        raise PermissionError(13, "Permission denied")
+
+    np.save(tmp_path / "a.npy", np.zeros(2))
+    monkeypatch.setattr(_npz, "open", denied, raising=False)
+    for read, suffix in ((_npz.read_npy, ".npy"), (lambda p: _npz.read_npz_arrays(p, []),
+                                                   ".npz")):
+        with pytest.raises(ParseError, match=f"cannot read the \\{suffix} file: Permission "
+                                             "denied"):
+            read(tmp_path / "a.npy")

@@ -41,21 +41,7 @@ def read_npz_arrays(path: Path, keys: Collection[str],
     dict of str to ndarray
         Every array of ``keys``, read into memory.
     """
-    if path.is_dir():
-        raise error("is a folder, not an .npz file", path)
-    if not path.is_file():
-        raise error("no such file", path)
-    # numpy reads a file that is neither .npy nor .npz as a pickle, which it then refuses
-    # with advice to load it unsafely: such a file gets its own message instead.
-    with open(path, "rb") as stream:
-        magic = stream.read(6)
-    if not (magic.startswith(b"PK") or magic == b"\x93NUMPY"):
-        raise error("not an .npz archive (no ZIP signature at its start)", path)
-    try:
-        archive = np.load(path, allow_pickle=False)
-    except (ValueError, *_DAMAGED) as exc:
-        raise error(f"not a readable .npz file, possibly truncated or damaged ({exc})",
-                    path) from None
+    archive = _load(path, ".npz", error)
     if not isinstance(archive, np.lib.npyio.NpzFile):
         raise error("holds a single .npy array, not an .npz archive", path)
     with archive:
@@ -92,7 +78,8 @@ def read_npz_arrays(path: Path, keys: Collection[str],
     return arrays
 
 
-def read_npy(path: Path, mmap_mode: str | None = None) -> np.ndarray:
+def read_npy(path: Path, mmap_mode: str | None = None,
+             error: type[ParseError] = ParseError) -> np.ndarray:
     """The array of a ``.npy`` file, never unpickled.
 
     Parameters
@@ -101,6 +88,8 @@ def read_npy(path: Path, mmap_mode: str | None = None) -> np.ndarray:
         The file.
     mmap_mode : {None, "r"}
         ``"r"`` maps the file instead of reading it (a video's frames).
+    error : ParseError subclass
+        The exception raised.
 
     Returns
     -------
@@ -109,21 +98,60 @@ def read_npy(path: Path, mmap_mode: str | None = None) -> np.ndarray:
     Raises
     ------
     ParseError
-        Naming the file when it is empty, is no ``.npy`` file, is truncated or damaged
-        or holds Python objects; numpy raises an ``EOFError`` for an empty file and
-        reads one of another kind as a pickle, which it then refuses.
+        (``error``) naming the file when it is absent, a folder or unreadable, empty, no
+        ``.npy`` file, truncated or damaged, claims a shape too large for memory or holds
+        Python objects; numpy raises an ``EOFError`` for an empty file and reads one of
+        another kind as a pickle, which it then refuses.
     """
+    return _load(path, ".npy", error, mmap_mode=mmap_mode)
+
+
+#: Per suffix: what the file holds (for the messages), the starts its first bytes may
+#: have, and what they are called. An .npz path may hold a single .npy array, which its
+#: reader then refuses in words of its own.
+_KINDS = {".npz": ("an", ".npz archive", (b"PK", b"\x93NUMPY"), "ZIP"),
+          ".npy": ("a", ".npy array", (b"\x93NUMPY",), "NUMPY")}
+
+
+def _load(path: Path, suffix: str, error: type[ParseError], **options):
+    """``np.load`` of an ``.npy`` or ``.npz`` file (``suffix``) without pickle, every
+    failure an ``error`` naming the file.
+
+    Parameters
+    ----------
+    path : pathlib.Path
+        The file.
+    suffix : {".npz", ".npy"}
+        What it must be (:data:`_KINDS`).
+    error : ParseError subclass
+        The exception raised.
+    **options
+        Passed to ``np.load`` (``mmap_mode``).
+    """
+    article, label, signatures, signature = _KINDS[suffix]
+    kind, what = f"{article} {label}", f"the {suffix} file"
+    # worded as eigenwalk._files.read_text words them for the text formats
+    if path.is_dir():
+        raise error(f"cannot read {what}: it is a folder, not a file", path)
+    if not path.is_file():
+        raise error(f"cannot read {what}: no such file", path)
     try:
         with open(path, "rb") as stream:
             magic = stream.read(6)
-    except OSError as error:
-        raise ParseError(f"cannot read the .npy file: {error.strerror}", path) from None
+    except OSError as exc:
+        raise error(f"cannot read {what}: {exc.strerror}", path) from None
+    # numpy raises a bare EOFError for an empty file and reads one that is neither .npy
+    # nor .npz as a pickle, which it then refuses with advice to load it unsafely
     if not magic:
-        raise ParseError("empty file, not a .npy array", path)
-    if magic != b"\x93NUMPY":
-        raise ParseError("not a .npy array (no NUMPY signature at its start)", path)
+        raise error(f"empty file, not {kind}", path)
+    if not magic.startswith(signatures):
+        raise error(f"not {kind} (no {signature} signature at its start)", path)
     try:
-        return np.load(path, mmap_mode=mmap_mode, allow_pickle=False)
-    except (ValueError, *_DAMAGED) as error:
-        raise ParseError(f"not a readable .npy array without pickled objects, possibly "
-                         f"truncated or damaged ({error})", path) from None
+        return np.load(path, allow_pickle=False, **options)
+    except (ValueError, *_DAMAGED) as exc:
+        raise error(f"not a readable {label} without pickled objects, possibly truncated "
+                    f"or damaged ({exc})", path) from None
+    except MemoryError:
+        # numpy allocates the shape a header claims before reading the data
+        raise error("claims a shape too large to hold in memory; its header is damaged",
+                    path) from None
