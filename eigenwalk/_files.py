@@ -1,13 +1,58 @@
-"""Reading a text file for the parsers: one place for the missing-file and encoding errors."""
+"""Files: reading a text file for the parsers (one place for the missing-file and encoding
+errors), and replacing a file in one step."""
 
 from __future__ import annotations
 
 import codecs
+import os
+import secrets
+from collections.abc import Callable
 from pathlib import Path
 
 from .errors import ParseError
 
-__all__ = ["read_text"]
+__all__ = ["read_text", "replace_atomically"]
+
+
+def replace_atomically(path: str | os.PathLike, write: Callable[[Path], object]) -> Path:
+    """Write a file beside ``path`` with ``write``, then rename it onto ``path``.
+
+    A write that fails midway leaves neither a short file that looks whole nor a lost
+    earlier one: the earlier file stays as it was, and the partial one is removed.
+
+    Parameters
+    ----------
+    path : str or path-like
+        The file to write. When it is a symbolic link, the file it points to is replaced
+        and the link kept, as writing through the link in place would.
+    write : callable
+        Called with the temporary file's path, which does not exist yet and which has the
+        suffix of the target (some writers, as OpenCV's, pick the format from it);
+        ``write`` creates the file there by name (``open(temporary, "xb")``), so that it
+        gets the mode that the umask gives a new file, as a file written in place does.
+
+    Returns
+    -------
+    pathlib.Path
+        The file replaced: ``path`` with its links resolved.
+
+    Raises
+    ------
+    BaseException
+        Whatever ``write`` or the rename raises, after the temporary file is removed.
+    """
+    target = Path(os.path.realpath(path))
+    # beside the target, so that the rename stays within one file system; hidden and
+    # random, so that it neither shows as a result nor meets another writer's
+    temporary = target.with_name(
+        f".{target.stem}.{secrets.token_hex(6)}.partial{target.suffix}")
+    try:
+        write(temporary)
+        os.replace(temporary, target)
+    except BaseException:
+        temporary.unlink(missing_ok=True)
+        raise
+    return target
 
 
 def read_text(path: Path, what: str = "file") -> str:

@@ -19,7 +19,6 @@ import json
 import math
 import os
 import reprlib
-import secrets
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -28,6 +27,7 @@ import numpy as np
 from scipy.interpolate import CubicSpline
 
 from . import _json
+from ._files import replace_atomically
 from ._numbers import positive, real, real_array, whole, wrap_into
 from ._random import as_generator
 from .errors import InputError, PriorFormatError
@@ -392,7 +392,8 @@ class CyclicPrior:
         path : str or path-like
             Target file; overwritten if present. The prior is written to a temporary file
             in the same folder first and then renamed onto ``path``, so a failed save
-            leaves an earlier file there as it was.
+            leaves an earlier file there as it was. A symbolic link is kept: the file it
+            points to is replaced.
 
         Returns
         -------
@@ -415,16 +416,13 @@ class CyclicPrior:
                       singular_values=self.singular_values, coef_std=self.coef_std,
                       scores=self.scores, names=np.array(self.names, dtype=str),
                       header=np.array(self._header()))
-        # opened by name (not mkstemp), so that the file gets the umask's mode, as a
-        # file written in place does
-        temporary = path.with_name(f".{path.name}.{secrets.token_hex(6)}.tmp")
-        try:
+
+        def write(temporary):
+            # to a stream: np.savez appends ".npz" to a file name without it
             with open(temporary, "xb") as stream:
                 np.savez(stream, **arrays)
-            os.replace(temporary, path)
-        except BaseException:
-            Path(temporary).unlink(missing_ok=True)
-            raise
+
+        replace_atomically(path, write)
         return path
 
     @classmethod

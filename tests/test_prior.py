@@ -418,3 +418,16 @@ def test_a_failed_save_leaves_the_earlier_prior_as_it_was(tmp_path, monkeypatch)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["prior.npz"]
     monkeypatch.undo()
     assert np.array_equal(CyclicPrior.load(target).mean, first.mean)
+
+
+def test_a_save_through_a_symbolic_link_keeps_the_link_and_replaces_its_target(tmp_path):
+    target = tmp_path / "priors" / "walk.npz"
+    target.parent.mkdir()
+    _prior(seed=0).save(target)
+    link = tmp_path / "current.npz"
+    link.symlink_to(target)
+    second = _prior(seed=1)
+    assert second.save(link) == link
+    assert link.is_symlink() and link.resolve() == target
+    assert np.array_equal(CyclicPrior.load(target).mean, second.mean)
+    assert sorted(p.name for p in target.parent.iterdir()) == ["walk.npz"]
