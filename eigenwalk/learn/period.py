@@ -86,6 +86,12 @@ MIN_DOF_FRACTION = 0.25
 #: the 44 CMU training walks 1.7 (10_04) to 91.
 WEAK_RATIO = 1.0
 
+# How near (as a fraction of it) a period must lie to another to stand for it: the local
+# maximum around a sub-multiple best / j (seldom a whole number of frames) and the whole
+# periods just beyond the requested range are looked for this near. One value for both,
+# so that the documented "within 3%" holds for each.
+_NEAR = 0.03
+
 
 def _as_array(seq: MotionSequence | np.ndarray) -> tuple[np.ndarray, tuple[str, ...], str]:
     if isinstance(seq, MotionSequence):
@@ -419,59 +425,86 @@ def _spacing(periods: np.ndarray, centre: float) -> float:
     return float(periods[index] - periods[index - 1])
 
 
-def _local_max(periods: np.ndarray, snr: np.ndarray, centre: float) -> int:
-    """The candidate of largest ``snr`` within 3% of ``centre`` (at least 1 frame), or
-    within the local spacing of the candidates where that is wider: on a grid coarser than
-    3% (every 10th frame, say) the nearest candidates to ``centre`` lie further off, and a
-    multiple of the period was returned for want of them. -1 when there is none."""
-    half_width = max(1.0, 0.03 * centre, _spacing(periods, centre))
+def _near(periods: np.ndarray, snr: np.ndarray, centre: float, half_width: float) -> int:
+    """The candidate of largest ``snr`` within ``half_width`` of ``centre``; -1 when none
+    lies that near."""
     near = np.flatnonzero(np.abs(periods - centre) <= half_width)
     if near.size == 0:
         return -1
     return int(near[np.argmax(snr[near])])
 
 
+def _half_width(centre: float) -> float:
+    """How far from ``centre`` a period may lie to stand for it: :data:`_NEAR` of it, and
+    at least 1 frame (which that fraction of a short cycle is less than)."""
+    return max(1.0, _NEAR * centre)
+
+
+def _best_fold(z: np.ndarray, periods: np.ndarray) -> tuple[int, float, float] | None:
+    """Fold ``z`` afresh at the whole ``periods`` (not candidates of its folding) that fit
+    two cycles: the one of largest summed SNR, that sum and its variance fraction (mean
+    over angles); None when none fits."""
+    periods = periods[2 * periods <= z.shape[0]]
+    if periods.size == 0:
+        return None
+    folding = _fold_statistics(z, periods)
+    scores = np.nansum(folding.snr, axis=1)
+    index = int(np.argmax(scores))
+    return int(periods[index]), float(scores[index]), float(folding.explained[index].mean())
+
+
+def _local_max(periods: np.ndarray, snr: np.ndarray, centre: float) -> int:
+    """The candidate of largest ``snr`` near ``centre`` (:func:`_half_width`), or within
+    the local spacing of the candidates where that is wider: on a grid coarser than
+    :data:`_NEAR` (every 10th frame, say) the nearest candidates to ``centre`` lie further
+    off, and a multiple of the period was returned for want of them. -1 when there is
+    none."""
+    return _near(periods, snr, centre, max(_half_width(centre), _spacing(periods, centre)))
+
+
 def _explained_near(z: np.ndarray, periods: np.ndarray, snr: np.ndarray,
                     explained: np.ndarray, centre: float) -> float:
     """The variance fraction (mean over angles) explained at the SNR's local maximum
-    within 3% of ``centre`` (at least 1 frame), folding at those whole periods afresh
-    where no candidate lies that near (a coarse grid): a candidate a few frames off the
-    cycle drifts through the sequence and explains far less (true periods of 104-127
-    frames on a grid of every 10th frame gave their doubles)."""
-    half_width = max(1.0, 0.03 * centre)
-    near = np.flatnonzero(np.abs(periods - centre) <= half_width)
-    if near.size:
-        return float(explained[near[np.argmax(snr[near])]])
-    fine = np.arange(max(2, math.ceil(centre - half_width)),
-                     math.floor(centre + half_width) + 1)
-    fine = fine[2 * fine <= z.shape[0]]
-    if fine.size == 0:
-        return 0.0
-    folding = _fold_statistics(z, fine)
-    index = int(np.argmax(np.nansum(folding.snr, axis=1)))
-    return float(folding.explained[index].mean())
+    near ``centre`` (:func:`_half_width`), folding at those whole periods afresh where no
+    candidate lies that near (a coarse grid): a candidate a few frames off the cycle
+    drifts through the sequence and explains far less (true periods of 104-127 frames on
+    a grid of every 10th frame gave their doubles)."""
+    half_width = _half_width(centre)
+    index = _near(periods, snr, centre, half_width)
+    if index >= 0:
+        return float(explained[index])
+    fine = _best_fold(z, np.arange(max(2, math.ceil(centre - half_width)),
+                                   math.floor(centre + half_width) + 1))
+    return 0.0 if fine is None else fine[2]
 
 
-def _better_outside(z: np.ndarray, requested: np.ndarray, period: int,
-                    peak: float) -> int | None:
-    """A whole period just outside the requested candidates (within 3%, at least 1
-    frame, of the end that ``period`` is at) whose summed SNR beats ``peak``; None when
-    ``period`` is at neither end of two or more candidates, or nothing there scores
+def _warn_if_at_edge(z: np.ndarray, where: str, requested: np.ndarray, period: int,
+                     peak: float) -> bool:
+    """Whether a whole period just outside the ``requested`` candidates (within
+    :func:`_half_width` of the end that ``period`` is at, rounded up to whole frames)
+    folds ``z`` to a summed SNR above ``peak``, with a ``UserWarning`` naming it; False
+    when ``period`` is at neither end of two or more candidates, or nothing there scores
     higher or fits two cycles. A cycle beyond the range makes the SNR rise up to its
     end: true 127 frames asked for 50..120 gave 120 with no word."""
+    requested = np.unique(np.asarray(requested).astype(np.int64))
     if requested.size < 2 or requested[0] < period < requested[-1]:
-        return None
-    reach = max(1, math.ceil(0.03 * period))
-    if period == requested[0]:
+        return False
+    reach = math.ceil(_half_width(period))
+    shortest = period == requested[0]
+    if shortest:
         beyond = np.arange(max(2, period - reach), period)
     else:
         beyond = np.arange(period + 1, period + reach + 1)
-    beyond = beyond[2 * beyond <= z.shape[0]]
-    if beyond.size == 0:
-        return None
-    scores = np.nansum(_fold_statistics(z, beyond).snr, axis=1)
-    best = int(np.argmax(scores))
-    return int(beyond[best]) if scores[best] > peak else None
+    outside = _best_fold(z, beyond)
+    if outside is None or outside[1] <= peak:
+        return False
+    # stacklevel: the caller of estimate_period
+    warnings.warn(
+        f"{where}: the estimated period ({period} frames) is the "
+        f"{'shortest' if shortest else 'longest'} candidate asked for ({requested[0]}.."
+        f"{requested[-1]}), and the data fold better at {outside[0]} frames, outside that "
+        f"range: the true cycle may lie there; widen the candidate periods", stacklevel=3)
+    return True
 
 
 def _fraction_with_less_noise(periods: np.ndarray, snr: np.ndarray, noise: np.ndarray,
@@ -576,16 +609,8 @@ def estimate_period(seq: MotionSequence | np.ndarray,
             f"be longer than half the sequence. Leave it out unless it holds two whole "
             f"cycles (candidate periods up to {usable[-1]} frames accept it silently)",
             stacklevel=2)
-    requested = np.unique(np.asarray(periods).astype(np.int64))
-    outside = _better_outside(z, requested, int(usable[chosen]), float(total[chosen]))
-    at_edge = outside is not None
-    if at_edge:
-        side = "shortest" if usable[chosen] == requested[0] else "longest"
-        warnings.warn(
-            f"{_as_array(seq)[2]}: the estimated period ({usable[chosen]} frames) is the "
-            f"{side} candidate asked for ({requested[0]}..{requested[-1]}), and the data "
-            f"fold better at {outside} frames, outside that range: the true cycle may lie "
-            f"there; widen the candidate periods", stacklevel=2)
+    at_edge = _warn_if_at_edge(z, _as_array(seq)[2], periods, int(usable[chosen]),
+                               float(total[chosen]))
     weak = float(np.nanmean(per_angle[chosen]))
     if weak < WEAK_RATIO:
         warnings.warn(
