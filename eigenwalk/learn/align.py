@@ -11,7 +11,6 @@ exhaustive search of each offset (reference fixed). Neither step can raise the e
 
 from __future__ import annotations
 
-import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -22,6 +21,7 @@ import scipy.sparse as sp
 from .._numbers import positive, whole
 from ..errors import InputError
 from ..motion import MotionSequence
+from ._iterations import warn_not_converged
 
 __all__ = ["align", "Alignment", "PeriodicSpline", "periodic_basis"]
 
@@ -395,10 +395,7 @@ def align(seqs: Sequence[MotionSequence], periods: Sequence[int], n_knots: int =
             converged = True
             break
     if not converged:
-        warnings.warn(f"alignment stopped after max_iter={max_iter} offset updates without "
-                      f"converging (last relative improvement "
-                      f"{(errors[-2] - errors[-1]) / errors[-2]:.3g}, tol {tol:g}): raise "
-                      f"max_iter or tol", UserWarning, stacklevel=2)
+        warn_not_converged("alignment", max_iter, "offset updates", errors, tol)
     return Alignment(offsets=offsets, periods=periods, reference=reference,
                      errors=np.asarray(errors), n_iter=n_iter, converged=converged,
                      names=seqs[0].names)

@@ -10,8 +10,6 @@ the eigencurves periodic and smooth.
 
 from __future__ import annotations
 
-import math
-import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -21,6 +19,7 @@ import scipy.linalg
 from .._numbers import positive, whole
 from ..errors import InputError
 from ..motion import MotionSequence
+from ._iterations import warn_not_converged
 from .align import _bspline_weights, _check_sequences
 
 __all__ = ["FunctionalPCA", "dissect_cycles", "CycleData"]
@@ -367,12 +366,11 @@ class FunctionalPCA:
             x3, residual3 = step(extrapolated)
             x = x3 if residual3 <= residual1 else x2
         if not converged:
-            change = (errors[-2] - errors[-1]) / errors[-2] if len(errors) > 1 else math.nan
-            warnings.warn(f"the functional PCA stopped after max_iter={self.max_iter} "
-                          f"iterations without converging (last relative improvement "
-                          f"{change:.3g}, tol {self.tol:g}; {100 * (1 - mask.mean()):.0f}% of "
-                          f"the design matrix missing): raise max_iter or tol, or use fewer "
-                          f"components", UserWarning, stacklevel=3)
+            # stacklevel: the caller of fit
+            warn_not_converged(
+                "the functional PCA", self.max_iter, "iterations", errors, self.tol,
+                detail=f"{100 * (1 - mask.mean()):.0f}% of the design matrix missing",
+                remedy="raise max_iter or tol, or use fewer components", stacklevel=3)
         mean, scores, basis, fit = self._truncated_svd(x, q)
         final = float(np.sqrt(np.sum(np.where(mask, x - fit, 0.0) ** 2)))
         if final < errors[-1]:
