@@ -30,7 +30,7 @@ def _unwrapped_walks(n_frames: int = 400):
 
 
 def test_columns_on_different_branches_are_learned_on_one():
-    # the mean was the average of the branches, -1.3 to -0.6 rad, a curve none walked
+    # the mean was the average of the branches, -1.03 to -0.42 rad, a curve none walked
     seqs, _ = _unwrapped_walks()
     assert sum(s.angles[0, 0] < 0 for s in seqs) == 4
     with warnings.catch_warnings():

@@ -248,7 +248,7 @@ def same_branch(seqs: Sequence[MotionSequence]) -> tuple[list[MotionSequence], n
     An angle near +-pi, wrapped and then unwrapped with ``numpy.unwrap``, lands on the
     branch of its first frame: near -pi in one sequence and near +pi in another. Their
     mean cycle would be the average of the two, a curve neither walked (six walks of
-    pi + 20 degrees sin, four starting near -pi, gave a mean of -1.3 to -0.6 rad). Each
+    pi + 20 degrees sin, four starting near -pi, gave a mean of -1.03 to -0.42 rad). Each
     column of each sequence gets the multiple ``k`` of 2 pi that brings its mean nearest
     the first sequence's mean of that column.
 
@@ -303,8 +303,8 @@ def _warn_period_outliers(seqs: Sequence[MotionSequence], periods: Sequence[int]
                           f"sequence or leave it out", UserWarning, stacklevel=4)
 
 
-def _short_periods(seqs: Sequence[MotionSequence],
-                   estimates: Sequence[PeriodEstimate]) -> list[int]:
+def _learning_periods(seqs: Sequence[MotionSequence],
+                      estimates: Sequence[PeriodEstimate]) -> list[int]:
     """The periods to learn with: the estimates, except that a sequence shorter than two
     of its cycles (``at_limit``: its estimate is only the longest candidate that fits
     two) gets the median period of the other sequences, when two or more have one.
@@ -314,10 +314,10 @@ def _short_periods(seqs: Sequence[MotionSequence],
     coefficient spreads by x0.88-1.13, leaving it out by x0.83-1.10, the others' median
     (134) by x0.98-1.02 of the full set's."""
     found = [int(e.period) for e in estimates]
-    whole = [p for p, e in zip(found, estimates) if not e.at_limit]
-    if len(whole) < 2:
+    complete = [p for p, e in zip(found, estimates) if not e.at_limit]
+    if len(complete) < 2:
         return found
-    middle = int(round(float(np.median(whole))))
+    middle = int(round(float(np.median(complete))))
     for index, (seq, estimate) in enumerate(zip(seqs, estimates)):
         if estimate.at_limit and middle <= seq.n_frames:
             found[index] = middle
@@ -394,7 +394,7 @@ def fit_model(seqs: Sequence[MotionSequence], n_components: int = 5,
     selected, turns = same_branch(selected)
     estimates = [estimate_period(seq, candidates)
                  for seq in progress(selected, "periods", quiet=quiet, unit="seq")]
-    found = _short_periods(selected, estimates)
+    found = _learning_periods(selected, estimates)
     _warn_period_outliers(selected, found)
     limits = {} if max_iter is None else {"max_iter": max_iter}
     alignment = None
