@@ -471,7 +471,10 @@ def test_learn_says_when_its_prior_cannot_drive_render_and_track(tmp_path, capsy
     assert "no root translation (root.tx, root.tz)" in err and "lacks" not in err
     assert main(["learn", *(str(tmp_path / f"other{i}.csv") for i in range(3)),
                  "--out", str(tmp_path / "b.npz"), *common]) == 0
-    assert "lacks 19 of the 19 CMU body angles" in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert "lacks 19 of the 19 CMU body angles" in err
+    # the first five names, as the errors of render and track show them
+    assert f"({', '.join(CMU_BODY_ANGLES[:5])}, ...)" in err
     assert main(["learn", *(str(tmp_path / f"full{i}.csv") for i in range(3)),
                  "--out", str(tmp_path / "c.npz"), *common]) == 0
     assert "note:" not in capsys.readouterr().err

@@ -357,9 +357,9 @@ def run(args: argparse.Namespace) -> int:
 
         write_plots(model, prior, args.plots)
     ratio = sum(prior.metadata["report"]["fpca"]["explained_variance_ratio"])
-    print(f"learned {out} from {len(seqs)} sequence{'s' * (len(seqs) != 1)}: mean period {prior.mean_period:.1f} "
-          f"frames, {args.components} components explaining {100 * ratio:.1f}% of the "
-          f"variance")
+    print(f"learned {out} from {len(seqs)} sequence{'s' * (len(seqs) != 1)}: mean period "
+          f"{prior.mean_period:.1f} frames, {args.components} components explaining "
+          f"{100 * ratio:.1f}% of the variance")
     if args.report or args.plots:
         print(written(args.report, args.plots and f"the plots in {args.plots}"))
     for text in _tracking_notes(prior):
@@ -370,15 +370,15 @@ def run(args: argparse.Namespace) -> int:
 def _tracking_notes(prior) -> list[str]:
     """What keeps ``prior`` from driving ``eigenwalk render`` and ``track``, which animate
     the 19 body angles of a CMU skeleton walking at the prior's stride."""
-    from ..io.cmu import missing_body_angles
+    from ..io.cmu import describe_missing, missing_body_angles
 
     notes = []
     missing = missing_body_angles(prior.names)
     if missing:
         notes.append(f"the prior lacks {len(missing)} of the 19 CMU body angles that render "
-                     f"and track animate ({', '.join(missing[:3])}{', ...' * (len(missing) > 3)}"
-                     f"), so it serves analysis only (cgspeed's BVH files name their joints "
-                     f"otherwise; learn from CMU AMC files to track)")
+                     f"and track animate ({describe_missing(missing)}), so it serves "
+                     f"analysis only (cgspeed's BVH files name their joints otherwise; "
+                     f"learn from CMU AMC files to track)")
     if math.isnan(prior.stride_length):
         notes.append("the data had no root translation (root.tx, root.tz), so the prior "
                      "has no stride length: tracking with it needs one given by hand")

@@ -14,7 +14,7 @@ from .amc import read_amc, skeleton_beside, split_cmu_name
 from .asf import Skeleton, read_asf
 
 __all__ = ["CMU_BODY_ANGLES", "CMU_ROOT_COLUMNS", "read_cmu_walks", "missing_body_angles",
-           "body_angle_columns"]
+           "describe_missing", "body_angle_columns"]
 
 #: The 19 joint angles of the paper's body (neck 3, shoulders 3 + 3, elbows 1 + 1, hips
 #: 3 + 3, knees 1 + 1) as CMU AMC columns, in radians.
@@ -31,9 +31,37 @@ CMU_ROOT_COLUMNS = ("root.tx", "root.ty", "root.tz", "root.rx", "root.ry", "root
 
 
 def missing_body_angles(names: Sequence[str]) -> list[str]:
-    """The entries of :data:`CMU_BODY_ANGLES` that ``names`` lacks, in that order."""
+    """The entries of :data:`CMU_BODY_ANGLES` that ``names`` lacks.
+
+    Parameters
+    ----------
+    names : sequence of str
+        Column names (a prior's or a motion's).
+
+    Returns
+    -------
+    list of str
+        The body angles not among ``names``, in the order of :data:`CMU_BODY_ANGLES`;
+        empty when all are there.
+    """
     present = set(names)
     return [name for name in CMU_BODY_ANGLES if name not in present]
+
+
+def describe_missing(names: Sequence[str]) -> str:
+    """Missing angle names for a message: the first five, then "..." where there are more.
+
+    Parameters
+    ----------
+    names : sequence of str
+        The names (as :func:`missing_body_angles` gives them).
+
+    Returns
+    -------
+    str
+        ``"a, b, c, d, e, ..."``; the message says how many there are.
+    """
+    return ", ".join(names[:5]) + (", ..." if len(names) > 5 else "")
 
 
 def body_angle_columns(names: Sequence[str], what: str = "the prior") -> list[int]:
@@ -53,8 +81,8 @@ def body_angle_columns(names: Sequence[str], what: str = "the prior") -> list[in
     """
     missing = missing_body_angles(names)
     if missing:
-        shown = ", ".join(missing[:5]) + (", ..." if len(missing) > 5 else "")
-        raise InputError(f"{what} lacks {len(missing)} of the 19 body angles ({shown}); "
+        raise InputError(f"{what} lacks {len(missing)} of the 19 body angles "
+                         f"({describe_missing(missing)}); "
                          "it must model all of CMU_BODY_ANGLES")
     names = list(names)
     return [names.index(name) for name in CMU_BODY_ANGLES]
