@@ -4,11 +4,12 @@ from __future__ import annotations
 
 import csv
 import math
+import warnings
 
 import numpy as np
 import pytest
 
-from eigenwalk.errors import InputError
+from eigenwalk.errors import InputError, ParseError
 from eigenwalk.io import (CMU_BODY_ANGLES, CMU_ROOT_COLUMNS, read_amc, read_asf,
                           read_cmu_walks)
 
@@ -236,3 +237,18 @@ def test_07_01_cut_inside_its_last_number_warns(cmu_dir, tmp_path):
     with pytest.warns(UserWarning, match=f"{path}:{len(lines) - 1}: the last line has no "
                       "line end: the file may have been cut short"):
         read_amc(path, cmu_dir / "07" / "07.asf")
+
+
+def test_an_asf_without_its_final_newline_reads_without_a_warning(cmu_dir, tmp_path):
+    # a skeleton cut short lacks bones in its hierarchy, an error, so the warning about a
+    # last line without a line end would only be noise
+    path = tmp_path / "07.asf"
+    path.write_bytes((cmu_dir / "07" / "07.asf").read_bytes().rstrip(b"\n"))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        skeleton = read_asf(path)
+    assert skeleton.bones.keys() == read_asf(cmu_dir / "07" / "07.asf").bones.keys()
+    cut = path.read_text()
+    path.write_text(cut[:cut.index(":hierarchy")])
+    with pytest.raises(ParseError, match="has no parent in the :hierarchy"):
+        read_asf(path)

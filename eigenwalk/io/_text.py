@@ -8,11 +8,12 @@ from pathlib import Path
 
 from .._files import read_text
 
-__all__ = ["read_text", "read_lines", "parse_number", "is_number", "needs_parse_number"]
+__all__ = ["read_lines", "parse_number", "is_number", "needs_parse_number"]
 
 
-def read_lines(path: Path) -> list[str]:
-    """The lines of a motion file (AMC, BVH, CSV), split at newlines only.
+def read_lines(path: Path, warn_unended: bool = True) -> list[str]:
+    """The lines of a motion or skeleton file (AMC, BVH, CSV, ASF), split at newlines
+    only.
 
     :meth:`str.splitlines` also breaks at form feeds and Unicode separators, which would
     split a line in two and shift the line numbers of the messages.
@@ -27,6 +28,10 @@ def read_lines(path: Path) -> list[str]:
     ----------
     path : pathlib.Path
         The file.
+    warn_unended : bool
+        Whether to warn about a last line without a line end; False for a format in which
+        a file cut short is an error anyway (an ASF skeleton ends with its hierarchy,
+        which must name every bone).
 
     Returns
     -------
@@ -36,10 +41,10 @@ def read_lines(path: Path) -> list[str]:
     Raises
     ------
     ParseError
-        As :func:`read_text`.
+        As :func:`eigenwalk._files.read_text`.
     """
     lines = read_text(path).split("\n")
-    if lines[-1].strip():
+    if warn_unended and lines[-1].strip():
         # stacklevel: the caller of the reader that called this
         warnings.warn(f"{path}:{len(lines)}: the last line has no line end: the file may "
                       f"have been cut short, and its last value may be incomplete",

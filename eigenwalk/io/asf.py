@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import ParseError
-from ._text import is_number, parse_number, read_text
+from ._text import is_number, parse_number, read_lines
 from ._units import angle_factor, inch_length_scale
 
 __all__ = ["Bone", "Skeleton", "read_asf", "DOF_NAMES", "ROOT_CHANNELS"]
@@ -151,7 +151,9 @@ class Skeleton:
 
 def _lines(path: Path) -> Iterator[tuple[int, list[str]]]:
     """(line number, tokens) of the non-blank, non-comment lines of a text file."""
-    for number, line in enumerate(read_text(path).split("\n"), start=1):
+    # no warning for a missing final newline: a skeleton cut short lacks bones in its
+    # hierarchy, which read_asf refuses
+    for number, line in enumerate(read_lines(path, warn_unended=False), start=1):
         tokens = line.split()
         if tokens and not tokens[0].startswith("#"):
             yield number, tokens
