@@ -66,12 +66,6 @@ def test_prior_statistics_are_consistent(synthetic):
     np.testing.assert_allclose(prior.singular_values, np.sqrt((prior.scores ** 2).sum(0)))
 
 
-# Synthetic walks with a quarter of the design matrix missing: the FPCA's slow last
-# iterations stop at max_iter, which learn_prior says; these tests are about other things.
-_SLOW_FPCA = pytest.mark.filterwarnings("ignore:the functional PCA stopped after max_iter")
-
-
-@_SLOW_FPCA
 def test_prior_spread_recovers_the_generators_posture_offsets():
     # Known truth: with amplitude_std=0 every subject's cycle is the gait template plus
     # its own constant per-angle offset (synthetic_walks' documented model), so across
@@ -83,12 +77,15 @@ def test_prior_spread_recovers_the_generators_posture_offsets():
     # constant, repeated at the n_t phase samples (squared norm n_t |d|^2).
     # Tolerances: what the aligned, integer-period cycles leave over (measured: the
     # offsets lie within 6% of the span of the first two components, their spreads
-    # within 2.5%, and the scores within 8% rms of the truth).
+    # within 0.3%, and the scores within 1% rms of the truth; 2.5% and 8% when five
+    # components were fitted).
     options = dict(amplitude_std=0.0, offset_std=0.08, noise_std=0.0, missing_fraction=0.0)
     n_subjects, n_trials = 3, 3
     walks = synthetic_walks(n_subjects, n_trials, rng=5, **options)
     truth = synthetic_walk_truth(n_subjects, n_trials, rng=5, **options)
-    prior = learn_prior(walks, quiet=True)
+    # 3 components, not 5: five fitted to these rank-2 curves ran the FPCA to max_iter
+    # (4 s); three converge in about 20 iterations, and only the first two are compared
+    prior = learn_prior(walks, n_components=3, quiet=True)
     columns = [walks[0].index(name) for name in CMU_BODY_ANGLES]
     levels = []
     for walk, t in zip(walks, truth):
@@ -226,7 +223,6 @@ def test_walks_at_30_fps_are_learned_with_candidates_of_their_rate(tmp_path):
     np.testing.assert_allclose(learned.mean_period, periods.mean())
 
 
-@_SLOW_FPCA
 def test_angles_in_degrees_are_refused_before_learning():
     """Degrees were learned into a prior 57 times too wide, which saved, loaded and
     tracked (369 mm against 70 mm, a review measured)."""
@@ -238,24 +234,27 @@ def test_angles_in_degrees_are_refused_before_learning():
     # the root's translation (metres) and heading may be large; they are not learned
     moved = [MotionSequence(w.angles + np.r_[100.0, 0, 100.0, 0, 20.0, 0, np.zeros(19)],
                             w.names, fps=w.fps) for w in walks]
-    learn_prior(moved, quiet=True)
+    # 2 components: 5 from these 18 cycles ran the FPCA to max_iter, a cost that the
+    # check of the columns does not need
+    learn_prior(moved, n_components=2, quiet=True)
 
 
-@_SLOW_FPCA
 def test_wrapped_duplicated_and_outlying_sequences_are_warned_about():
     """Each went into the prior silently (a review measured a wrapped hip's mean cycle
     0.83 rad wrong, and doubled periods from standing starts)."""
+    # 2 components: the warnings come before the FPCA, and 5 from these 18-23 cycles ran
+    # it to max_iter in each of the three fits (11 s)
     walks = synthetic_walks(2, 2, rng=6)
     column = walks[0].names.index("lfemur.rx")
     wrapped = walks[0].angles.copy()
     wrapped[:, column] = np.angle(np.exp(1j * (wrapped[:, column] + np.pi)))
     bent = MotionSequence(wrapped, walks[0].names, fps=120, subject="s09", trial="01")
     with pytest.warns(UserWarning, match=r"s09_01.*lfemur\.rx jump\(s\) by more than pi"):
-        learn_prior([bent, *walks[1:]], quiet=True)
+        learn_prior([bent, *walks[1:]], n_components=2, quiet=True)
     with pytest.warns(UserWarning, match="has the same values as"):
-        learn_prior([*walks, walks[2]], quiet=True)
+        learn_prior([*walks, walks[2]], n_components=2, quiet=True)
     slow = synthetic_walks(1, 1, rng=7, period=(240.0, 250.0), n_frames=(600, 600))[0]
     slow = MotionSequence(slow.angles, slow.names, fps=120, subject="s08", trial="02")
     with pytest.warns(UserWarning, match=r"s08_02: period 2\d\d frames against the set's "
                                          r"median 1\d\d"):
-        learn_prior([*walks, slow], quiet=True)
+        learn_prior([*walks, slow], n_components=2, quiet=True)
