@@ -2,9 +2,10 @@
 
 :func:`posterior_check` draws, with ``emcee.EnsembleSampler(vectorize=True)``, from the
 one-step filtering density at one frame built from the filter's own weighted cloud at
-the frame before (so errors made before that frame are not seen), and compares the sample with the filter's cloud at that frame: means, standard
-deviations, standardized mean differences, weighted KS statistics, the sampler's
-autocorrelation time, acceptance and effective sample size, and a verdict
+the frame before (so errors made before that frame are not seen), and compares the
+sample with the filter's cloud at that frame: means, standard deviations, standardized
+mean differences, weighted KS statistics, the sampler's autocorrelation time,
+acceptance and effective sample size, and a verdict
 (:attr:`PosteriorCheck.agrees`) against settable :class:`AgreementThresholds`.
 :func:`check_track_frame` does the same for a saved tracking run.
 """
