@@ -20,7 +20,9 @@ __all__ = ["loads", "read", "nulls", "dumps", "check_version", "check_fields",
 
 
 def _no_constant(name: str) -> Any:
-    raise ValueError(f"{name} is not JSON")
+    # Python's json.dump writes NaN for float('nan') unless told allow_nan=False
+    raise ValueError(f"{name} is not JSON" + (" (write null for an unknown value)"
+                                              if name == "NaN" else ""))
 
 
 class _Unplaced(json.JSONDecodeError):
@@ -237,7 +239,7 @@ def check_version(header: dict, supported: int, path: Path | str | None,
 
 def check_fields(data: dict, known: Iterable[str] | None, what: str, path: Path | str | None,
                  holds: str | None = None, error: type[ParseError] = ParseError,
-                 required: Iterable[str] = ()) -> None:
+                 required: Iterable[str] = (), near_misses_only: bool = False) -> None:
     """Refuse keys of ``data`` outside ``known``, and a missing ``required`` one: a
     misspelt field read as nothing would change the reading without a word.
 
@@ -261,6 +263,10 @@ def check_fields(data: dict, known: Iterable[str] | None, what: str, path: Path 
         ParseError or a subclass of it, raised.
     required : iterable of str
         The fields it must have.
+    near_misses_only : bool
+        Refuse only the unknown fields that are a near miss of a known one (a typo), and
+        read past the others: for a format that other programs write too, with fields
+        of their own.
 
     Raises
     ------
@@ -271,10 +277,12 @@ def check_fields(data: dict, known: Iterable[str] | None, what: str, path: Path 
     if known is not None:
         known = list(known)
         unknown = [key for key in data if key not in known]
+        lower = {key.lower(): key for key in known}
+        near = {key: difflib.get_close_matches(key.lower(), lower, n=1) for key in unknown}
+        if near_misses_only:
+            unknown = [key for key in unknown if near[key]]
         if unknown:
-            lower = {key.lower(): key for key in known}
-            near = {key: difflib.get_close_matches(key.lower(), lower, n=1)
-                    for key in unknown}
+            near = {key: near[key] for key in unknown}
             hints = [repr(lower[match[0]]) + ("" if len(unknown) == 1 else f" for {key!r}")
                      for key, match in near.items() if match]
             raise error(f"{what} has unknown field(s) {', '.join(map(repr, unknown))}: "

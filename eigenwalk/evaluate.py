@@ -327,10 +327,11 @@ def load_truth(path: str | PathLike, *, recorded: bool = False
     ``markers_2d`` (T, 15, 2) pixels, ``angles`` (T, 19) radians, ``translation`` (T, 3)
     metres and ``rotation`` (T, 3) radians, as nested lists; ``markers`` is required.
     The object may stand alone or as the ``truth`` entry of the file's object
-    (:func:`truth_object`). The other fields of :func:`eigenwalk.render.write_truth`'s
-    file (such as ``visibility``) are read past, any other is refused, as are the ``NaN``
-    and ``Infinity`` tokens and numbers beyond the range of a float; ``null`` entries read
-    as NaN. ``marker_names`` and ``angle_names``, when present (as
+    (:func:`truth_object`). Other fields, which other programs' files may hold, are read
+    past, but for one that is a near miss of a field above or of
+    :func:`eigenwalk.render.write_truth`'s (``marker_name``, a typo that would drop the
+    column order), which is refused; so are the ``NaN`` and ``Infinity`` tokens and
+    numbers beyond the range of a float. ``null`` entries read as NaN. ``marker_names`` and ``angle_names``, when present (as
     :func:`eigenwalk.render.write_truth` writes them), must name each of
     :data:`~eigenwalk.body.MARKER_NAMES` and :data:`~eigenwalk.body.BODY_ANGLES` once;
     the arrays are returned in those orders (:func:`in_body_order`).
@@ -353,7 +354,8 @@ def load_truth(path: str | PathLike, *, recorded: bool = False
     data = truth_object(_json.read(path, "truth file"), path)
     if not isinstance(data, dict):
         raise ParseError("expected a JSON object at the top level", path)
-    _json.check_fields(data, TRUTH_FIELDS, "truth file", path, required=("markers",))
+    _json.check_fields(data, TRUTH_FIELDS, "truth file", path, required=("markers",),
+                       near_misses_only=True)
     out = {}
     for key, tail in TRUTH_KEYS.items():
         if key not in data:

@@ -40,3 +40,12 @@ def test_check_fields_tells_unknown_then_missing_fields_in_one_wording():
     with pytest.raises(ParseError, match=r"^f.json: pose is missing field\(s\) 'angles'$"):
         _json.check_fields({"other": 1}, None, "pose", "f.json", required=["angles"])
     _json.check_fields({"angles": 1, "other": 2}, None, "pose", "f.json", required=["angles"])
+
+
+def test_a_nan_token_is_refused_with_the_word_for_an_unknown_value():
+    # Python's json.dump writes NaN by default: the message says what JSON has instead
+    with pytest.raises(json.JSONDecodeError, match=r"^NaN is not JSON \(write null for an "
+                                                   r"unknown value\)$"):
+        _json.loads('{"a": NaN}')
+    with pytest.raises(json.JSONDecodeError, match="^Infinity is not JSON$"):
+        _json.loads('{"a": Infinity}')

@@ -119,11 +119,19 @@ def test_truth_file_with_an_unknown_field_is_refused(tmp_path):
     data["marker"] = data.pop("markers_2d")
     data["notes"] = "by hand"
     path.write_text(json.dumps(data))
-    for reader in (read_truth, load_truth):
-        with pytest.raises(ParseError, match="t.json: truth file has unknown field.s. "
-                                             "'marker', 'notes': it holds format, .*; did "
-                                             "you mean 'markers' for 'marker'.$"):
-            reader(path)
+    with pytest.raises(ParseError, match="t.json: truth file has unknown field.s. "
+                                         "'marker', 'notes': it holds format, .*; did "
+                                         "you mean 'markers' for 'marker'.$"):
+        read_truth(path)
+    # evaluate's reader takes other programs' files too, with fields of their own, and
+    # refuses only the near misses of its fields
+    with pytest.raises(ParseError, match="t.json: truth file has unknown field.s. "
+                                         "'marker': it holds format, .*; did "
+                                         "you mean 'markers'.$"):
+        load_truth(path)
+    data["markers_2d"] = data.pop("marker")
+    path.write_text(json.dumps(data))
+    np.testing.assert_array_equal(load_truth(path)["markers_2d"], data["markers_2d"])
 
 
 @pytest.mark.parametrize("field", ["angles", "frame_numbers", "visibility"])
