@@ -307,7 +307,10 @@ def _learning_periods(seqs: Sequence[MotionSequence],
                       estimates: Sequence[PeriodEstimate]) -> list[int]:
     """The periods to learn with: the estimates, except that a sequence shorter than two
     of its cycles (``at_limit``: its estimate is only the longest candidate that fits
-    two) gets the median period of the other sequences, when two or more have one.
+    two) gets the median period of the other sequences, when two or more have one and
+    that median is longer: the fold at the limit still improved with the period, so the
+    cycle is at least that long (an exaggerated stride, 08_07 of the BVH walks, about
+    157 frames at the limit of 151, would otherwise get the others' 122).
 
     Measured on 13 training walks (subjects 02, 05, 06, 07) with 02_01 cut to 200
     frames (period 133, estimated 100 at the limit): its wrong period moved the
@@ -319,7 +322,7 @@ def _learning_periods(seqs: Sequence[MotionSequence],
         return found
     middle = int(round(float(np.median(complete))))
     for index, (seq, estimate) in enumerate(zip(seqs, estimates)):
-        if estimate.at_limit and middle <= seq.n_frames:
+        if estimate.at_limit and estimate.period < middle <= seq.n_frames:
             found[index] = middle
             warnings.warn(f"{seq.describe()}: shorter than two of its cycles (estimate "
                           f"{estimate.period} frames at the limit); learned with the other "
@@ -395,7 +398,9 @@ def fit_model(seqs: Sequence[MotionSequence], n_components: int = 5,
     estimates = [estimate_period(seq, candidates)
                  for seq in progress(selected, "periods", quiet=quiet, unit="seq")]
     found = _learning_periods(selected, estimates)
-    _warn_period_outliers(selected, found)
+    # on the estimates: a run among walks, at the limit, would pass for a walk with the
+    # walks' median period
+    _warn_period_outliers(selected, [int(e.period) for e in estimates])
     limits = {} if max_iter is None else {"max_iter": max_iter}
     alignment = None
     for _ in progress(range(1), "align", quiet=quiet):
