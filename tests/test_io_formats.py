@@ -111,7 +111,7 @@ def test_csv_fps_disagreeing_with_the_file(tmp_path, seq):
      2, "no header row"),
     # NaN and numbers beyond float range were read as floats (no writer writes them)
     ('# eigenwalk {"format": "eigenwalk.MotionSequence", "format_version": 1, "fps": NaN}'
-     '\na\n1\n', 1, r"not valid JSON \(NaN is not JSON\)"),
+     '\na\n1\n', 1, r"not valid JSON \(NaN is not JSON \(write null for an unknown value\)\)"),
     ('# eigenwalk {"format": "eigenwalk.MotionSequence", "format_version": 1, "fps": 1e400}'
      '\na\n1\n', 1, "the number 1e400 at fps is beyond the range of a float"),
     ('# eigenwalk {"format": "eigenwalk.MotionSequence", "format_version": 1, "fps": "abc"}'
@@ -246,7 +246,7 @@ def _rewrite(path, **changes):
      "the header has unknown field.s. 'fsp': it holds format, .*; did you mean 'fps'.$"),
     # NaN and numbers beyond float range were read as floats (no writer writes them)
     (dict(header=np.array('{"format": "eigenwalk.MotionSequence", "format_version": 1, '
-                          '"fps": NaN}')), r"not valid JSON \(NaN is not JSON\)"),
+                          '"fps": NaN}')), r"not valid JSON \(NaN is not JSON \(write null for an unknown value\)\)"),
     (dict(header=np.array('{"format": "eigenwalk.MotionSequence", "format_version": 1, '
                           '"fps": 1e400}')), "the number 1e400 at fps is beyond the range"),
     (dict(header=None), "missing array"),
@@ -373,3 +373,12 @@ def test_npy_and_npz_files_fail_alike(tmp_path, monkeypatch):
         with pytest.raises(ParseError, match=f"cannot read the \\{suffix} file: Permission "
                                              "denied"):
             read(tmp_path / "a.npy")
+
+
+def test_a_csv_without_eigenwalks_header_line_may_lack_its_final_newline(tmp_path):
+    # '\n'.join(rows), a common way to write one, warned on every read
+    path = tmp_path / "hand.csv"
+    path.write_text("a.rx,b.rx\n0.1,0.2\n0.3,0.4")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        np.testing.assert_array_equal(read_csv(path, fps=120).angles, [[0.1, 0.2], [0.3, 0.4]])

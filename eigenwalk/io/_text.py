@@ -8,7 +8,8 @@ from pathlib import Path
 
 from .._files import read_text
 
-__all__ = ["read_lines", "parse_number", "is_number", "needs_parse_number"]
+__all__ = ["read_lines", "warn_if_unended", "parse_number", "is_number",
+           "needs_parse_number"]
 
 
 def read_lines(path: Path, warn_unended: bool = True) -> list[str]:
@@ -44,12 +45,22 @@ def read_lines(path: Path, warn_unended: bool = True) -> list[str]:
         As :func:`eigenwalk._files.read_text`.
     """
     lines = read_text(path).split("\n")
-    if warn_unended and lines[-1].strip():
-        # stacklevel: the caller of the reader that called this
+    if warn_unended:
+        # the caller of the reader that called this
+        warn_if_unended(path, lines, stacklevel=4)
+    return lines
+
+
+def warn_if_unended(path: Path, lines: list[str], stacklevel: int = 3) -> None:
+    """The warning of :func:`read_lines` about a last line without a line end, for a
+    reader that decides after reading whether its file should have one (a CSV file
+    with eigenwalk's header line, which :func:`~eigenwalk.io.write_csv` ends with a
+    newline, where one written by hand often has none); ``stacklevel`` as for
+    :func:`warnings.warn` (the default: the caller of the function that calls this)."""
+    if lines[-1].strip():
         warnings.warn(f"{path}:{len(lines)}: the last line has no line end: the file may "
                       f"have been cut short, and its last value may be incomplete",
-                      UserWarning, stacklevel=3)
-    return lines
+                      UserWarning, stacklevel=stacklevel)
 
 
 def parse_number(token: str) -> float:

@@ -35,7 +35,7 @@ from .. import _json
 from .._numbers import positive, same_rate
 from ..errors import InputError, ParseError
 from ..motion import MotionSequence
-from ._text import is_number, needs_parse_number, read_lines
+from ._text import is_number, needs_parse_number, read_lines, warn_if_unended
 
 __all__ = ["read_csv", "write_csv", "CSV_FORMAT_VERSION"]
 
@@ -215,11 +215,13 @@ def read_csv(path: str | os.PathLike, *, fps: float | None = None,
     Warns
     -----
     UserWarning
-        Naming the file and line when the last line has text but no line end: the file
-        may have been cut short inside its last value.
+        Naming the file and line when a file with eigenwalk's header line (which
+        :func:`write_csv` ends with a newline) has a last line with text but no line end:
+        it may have been cut short inside its last value. A file without that line, as
+        written by hand or by other programs (``"\\n".join(rows)``), is read without it.
     """
     path = Path(path)
-    lines = read_lines(path)
+    lines = read_lines(path, warn_unended=False)
     if not any(line.strip() for line in lines):
         raise ParseError("empty file", path, 1)
     meta: dict = {}
@@ -227,6 +229,8 @@ def read_csv(path: str | os.PathLike, *, fps: float | None = None,
     while first < len(lines) and lines[first].startswith("#"):
         first += 1
         meta = _comment_line(path, lines[first - 1], first) or meta
+    if meta:
+        warn_if_unended(path, lines)
     if first >= len(lines) or not lines[first].strip():
         raise ParseError("no header row of column names", path, first + 1)
     try:
