@@ -487,3 +487,16 @@ def test_learn_from_one_file_says_one_sequence(tmp_path, capsys):
     assert main(["learn", str(path), "--out", str(tmp_path / "p.npz"), "--components",
                  "2", "--quiet"]) == 0
     assert "from 1 sequence: mean period" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("command", ["learn", "fill"])
+def test_max_iter_reaches_the_alignment_and_the_fpca(walk_files, tmp_path, capsys, command):
+    # their warning said "raise max_iter", which the commands had no option for
+    folder, _ = walk_files
+    out = tmp_path / ("p.npz" if command == "learn" else "filled")
+    assert main([command, str(folder), "--out", str(out), "--components", "3",
+                 "--max-iter", "1", "--quiet"]) == 0
+    err = capsys.readouterr().err
+    assert "the functional PCA stopped after max_iter=1" in err and "(--max-iter)" in err
+    if command == "learn":
+        assert CyclicPrior.load(out).metadata["settings"]["max_iter"] == 1

@@ -76,8 +76,7 @@ def run(args: argparse.Namespace) -> int:
                          f"with their filled copies; give another folder")
     out.mkdir(parents=True, exist_ok=True)
     filled = fill_missing(seqs, args.components, args.periods, columns=args.columns,
-                          blend=args.blend,
-                          quiet=bars(args))
+                          blend=args.blend, max_iter=args.max_iter, quiet=bars(args))
     total = 0
     for target, before, after in zip(targets, seqs, filled):
         if args.format == "csv":

@@ -262,6 +262,10 @@ def add_model_arguments(parser: argparse.ArgumentParser) -> None:
                              "but the root's, BVH hand and finger channels included)")
     parser.add_argument("--components", type=positive_int, default=5, metavar="Q",
                         help="number of eigencurves q (>= 1)")
+    parser.add_argument("--max-iter", type=positive_int, default=None, metavar="N",
+                        help="most iterations of the alignment and of the functional PCA, "
+                             "each of which warns when it stops there unconverged (not "
+                             "set: 500 and 1000)")
     parser.add_argument("--label", default=None,
                         help="motion class (e.g. walk): files labelled otherwise are "
                              "skipped and listed, unlabelled ones take it; not set: all "
@@ -340,9 +344,10 @@ def run(args: argparse.Namespace) -> int:
         swing = {"root_swing": True, "swing_window": SWING_WINDOW}
     periods = candidates_for(seqs, args.periods)
     model = fit_model(seqs, args.components, periods, columns=columns,
-                      quiet=bars(args))
+                      max_iter=args.max_iter, quiet=bars(args))
     prior = prior_from_model(model, seqs, settings={
         "n_components": args.components, "periods": [min(periods), max(periods)],
+        **({} if args.max_iter is None else {"max_iter": args.max_iter}),
         "missing_value": args.missing_value, "label": args.label, "skipped": skipped,
         **swing})
     out.parent.mkdir(parents=True, exist_ok=True)

@@ -11,7 +11,7 @@ __all__ = ["warn_not_converged"]
 
 
 def warn_not_converged(what: str, max_iter: int, steps: str, errors: Sequence[float],
-                       tol: float, *, detail: str = "", remedy: str = "raise max_iter or tol",
+                       tol: float, *, detail: str = "", remedy: str = "raise max_iter (--max-iter) or tol",
                        stacklevel: int = 2) -> None:
     """Warn that ``what`` stopped after ``max_iter`` ``steps`` without converging.
 

@@ -370,7 +370,8 @@ class FunctionalPCA:
             warn_not_converged(
                 "the functional PCA", self.max_iter, "iterations", errors, self.tol,
                 detail=f"{100 * (1 - mask.mean()):.0f}% of the design matrix missing",
-                remedy="raise max_iter or tol, or use fewer components", stacklevel=3)
+                remedy="raise max_iter (--max-iter) or tol, or use fewer components "
+                       "(--components)", stacklevel=3)
         mean, scores, basis, fit = self._truncated_svd(x, q)
         final = float(np.sqrt(np.sum(np.where(mask, x - fit, 0.0) ** 2)))
         if final < errors[-1]:
