@@ -104,7 +104,7 @@ round (112.7 mm before).
   to its direction of travel: ry and rz swing 2-5 degrees with the gait, which a random
   walk of 0.002 rad per frame cannot follow) gave 84 mm against 118 mm (N = 1000, seeds
   0-1), so a walker's own swing matters more than the mean one. With the alignment started
-  from the first sequence (session 10, same runs): N = 1000, seeds 0-3 (16 runs), 113.3 mm
+  from the first sequence (the same runs): N = 1000, seeds 0-3 (16 runs), 113.3 mm
   without against 115.8 mm with (drift 1.77 -> 2.37); N = 5000, 104.4 -> 110.4 mm; the ten
   validation walks, seeds 0-2 (30 runs), 100.0 -> 103.8 mm. Still not on by default.
 * A fourth round, with the anchor 0.5 and the median background on seeds 0-3 of the four
