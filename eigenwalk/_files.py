@@ -14,7 +14,8 @@ from .errors import ParseError
 __all__ = ["read_text", "replace_atomically"]
 
 
-def replace_atomically(path: str | os.PathLike, write: Callable[[Path], object]) -> Path:
+def replace_atomically(path: str | os.PathLike, write: Callable[[Path], object],
+                       suffix: str | None = None) -> Path:
     """Write a file beside ``path`` with ``write``, then rename it onto ``path``.
 
     A write that fails midway leaves neither a short file that looks whole nor a lost
@@ -30,6 +31,9 @@ def replace_atomically(path: str | os.PathLike, write: Callable[[Path], object])
         suffix of the target (some writers, as OpenCV's, pick the format from it);
         ``write`` creates the file there by name (``open(temporary, "xb")``), so that it
         gets the mode that the umask gives a new file, as a file written in place does.
+    suffix : str, optional
+        The temporary file's suffix instead of the target's: the name given (a link's,
+        ``walk.avi`` to a file without one) may be what says the format.
 
     Returns
     -------
@@ -45,7 +49,8 @@ def replace_atomically(path: str | os.PathLike, write: Callable[[Path], object])
     # beside the target, so that the rename stays within one file system; hidden and
     # random, so that it neither shows as a result nor meets another writer's
     temporary = target.with_name(
-        f".{target.stem}.{secrets.token_hex(6)}.partial{target.suffix}")
+        f".{target.stem}.{secrets.token_hex(6)}.partial"
+        f"{target.suffix if suffix is None else suffix}")
     try:
         write(temporary)
         os.replace(temporary, target)

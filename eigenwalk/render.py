@@ -28,6 +28,7 @@ import cv2
 import numpy as np
 
 from . import _json
+from ._files import replace_atomically
 from ._numbers import frame_rate, grey_level_problem, positive, real
 from ._progress import progress
 from ._random import as_generator
@@ -1021,17 +1022,12 @@ def write_video(path: str | os.PathLike, frames: np.ndarray, fps: float,
                          f"{first.dtype} {first.shape}")
     height, width = first.shape[:2]
     codec = check_video_output(path, (width, height), codec, fps)
-    # Written beside the target and moved over it when complete: a stream that fails
-    # midway leaves neither a short video that looks whole nor a lost earlier one.
-    name = Path(_opencv_path(path))
-    # a link keeps pointing where it did: the video replaces what it points to
-    target = Path(os.path.realpath(name))
-    partial = target.parent / f".eigenwalk-partial-{os.getpid()}{name.suffix}"
-    writer = cv2.VideoWriter(os.fspath(partial), cv2.VideoWriter_fourcc(*codec), float(fps),
-                             (width, height), True)
-    if not writer.isOpened():
-        raise InputError(f"OpenCV cannot write {str(path)!r} with codec {codec!r}")
-    try:
+
+    def write(partial: Path) -> None:
+        writer = cv2.VideoWriter(os.fspath(partial), cv2.VideoWriter_fourcc(*codec),
+                                 float(fps), (width, height), True)
+        if not writer.isOpened():
+            raise InputError(f"OpenCV cannot write {str(path)!r} with codec {codec!r}")
         try:
             for index, frame in enumerate(itertools.chain([first], stream)):
                 frame = np.asarray(frame)
@@ -1044,9 +1040,11 @@ def write_video(path: str | os.PathLike, frames: np.ndarray, fps: float,
                     writer.write(cv2.cvtColor(frame, cv2.COLOR_RGB2BGR))
         finally:
             writer.release()
-        os.replace(partial, target)
-    finally:
-        partial.unlink(missing_ok=True)
+
+    # a stream that fails midway leaves neither a short video that looks whole nor a
+    # lost earlier one
+    # OpenCV picks the container from the name given, a link's too
+    replace_atomically(_opencv_path(path), write, suffix=Path(path).suffix)
 
 
 class VideoFrames:
