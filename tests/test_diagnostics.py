@@ -6,6 +6,7 @@ The statistical comparisons against a Kalman filter live in test_diagnostics_lin
 from __future__ import annotations
 
 import json
+import math
 
 import numpy as np
 import pytest
@@ -16,8 +17,9 @@ from eigenwalk.diagnostics import (MAX_RHAT, AgreementThresholds, FilteringTarge
                                    posterior_check, split_rhat, unwrap_around,
                                    weighted_ks_statistic, weighted_mean_std)
 from eigenwalk.errors import InputError
-from eigenwalk.filters import LinearGaussianModel, ParticleFilter
+from eigenwalk.filters import LinearGaussianModel
 from test_cli_learn import record_figures
+from test_diagnostics_linear import run_to_step
 
 
 class ScalarRandomWalk:
@@ -509,17 +511,10 @@ class TwoModes:
 
 @pytest.fixture(scope="module")
 def two_modes():
-    """The review's mode.py: a filter's cloud at K and the same cloud with 75 % of its
-    weight in the negative mode of x1, and the exact P(x1 < 0) by quadrature."""
+    """A filter's cloud at K and the same cloud with 75 % of its weight in the negative
+    mode of x1, and the exact P(x1 < 0) by quadrature."""
     model, z = TwoModes(), np.array([0.0, 9.0])
-    pf = ParticleFilter(model, 1000, rng=1)
-    for _ in range(2):
-        pf.predict()
-        pf.update(z)
-    prev = pf.particles.copy(), pf.weights.copy()
-    pf.predict()
-    pf.update(z)
-    x, w = pf.particles.copy(), pf.weights.copy()
+    prev, (x, w) = run_to_step(model, 1000, [z] * 3, seed=1)
     negative = x[:, 1] < 0
     wrong = np.where(negative, w * 3 * (1 - w @ negative) / (w @ negative), w)
     grid = np.linspace(-6, 6, 1201)
@@ -674,3 +669,21 @@ def test_walkers_start_in_the_targets_split_of_its_modes(two_modes):
     # binomial sd of 400 walkers: at most 0.025
     assert abs(np.mean(start < 0) - exact) < 0.06
     assert not check.agrees
+
+
+def test_split_rhat_equals_the_textbook_formula_written_out():
+    # BDA3 section 11.4, by loops: every walker's chain cut into a first and a last half
+    # (the middle step of an odd length dropped), B and W over the 2W half-chains
+    rng = np.random.default_rng(12)
+    chain = rng.normal(size=(51, 6, 2)) + rng.normal(size=(1, 6, 2))
+    n = chain.shape[0] // 2
+    want = []
+    for d in range(chain.shape[2]):
+        pieces = [chain[:n, w, d] for w in range(6)] + [chain[-n:, w, d] for w in range(6)]
+        m = len(pieces)
+        means = [sum(p) / n for p in pieces]
+        grand = sum(means) / m
+        between = n / (m - 1) * sum((x - grand) ** 2 for x in means)
+        within = sum(sum((v - x) ** 2 for v in p) / (n - 1) for p, x in zip(pieces, means)) / m
+        want.append(math.sqrt(((n - 1) / n * within + between / n) / within))
+    np.testing.assert_allclose(split_rhat(chain), want, rtol=1e-12)

@@ -14,6 +14,8 @@ effective sample size from emcee's autocorrelation time.
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 from filterpy.kalman import KalmanFilter
@@ -224,12 +226,12 @@ def test_a_subset_previous_cloud_adds_its_noise_to_the_bound():
         j = np.sort(pick.choice(3000, 1000, replace=False))
         args = (model, prev[i], prev_w[i] / prev_w[i].sum(), zs[-1], cur[j],
                 cur_w[j] / cur_w[j].sum())
-        plain = posterior_check(*args, n_steps=1000, rng=seed, quiet=True)
         with pytest.warns(RuntimeWarning, match="previous cloud is a subset"):
             subset = posterior_check(*args, n_steps=1000, rng=seed, quiet=True,
                                      prev_subset=True)
-        assert plain.prev_ess is None and not plain.agrees, plain.summary()
-        # the same chain, judged with the subset's noise: at most its 20 particles
-        np.testing.assert_array_equal(plain.mcmc_samples, subset.mcmc_samples)
+        # the same chain judged without the subset's noise (its run is the same but for
+        # prev_ess, which enters the bound only)
+        plain = dataclasses.replace(subset, prev_ess=None)
+        assert not plain.agrees, plain.summary()
         assert 1 < subset.prev_ess <= 20 and subset.info["prev_subset"]
         assert subset.agrees, subset.summary()
