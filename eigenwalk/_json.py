@@ -264,9 +264,11 @@ def check_fields(data: dict, known: Iterable[str] | None, what: str, path: Path 
     required : iterable of str
         The fields it must have.
     near_misses_only : bool
-        Refuse only the unknown fields that are a near miss of a known one (a typo), and
-        read past the others: for a format that other programs write too, with fields
-        of their own.
+        Refuse only the unknown fields that are a near miss of a known one (a typo: a
+        letter more, less or other, a plural, another case; ``difflib`` ratio at least
+        0.92, so that ``marker_name`` is one of ``marker_names`` but ``markers_3d`` none
+        of ``markers_2d``), and read past the others: for a format that other programs
+        write too, with fields of their own.
 
     Raises
     ------
@@ -280,7 +282,8 @@ def check_fields(data: dict, known: Iterable[str] | None, what: str, path: Path 
         lower = {key.lower(): key for key in known}
         near = {key: difflib.get_close_matches(key.lower(), lower, n=1) for key in unknown}
         if near_misses_only:
-            unknown = [key for key in unknown if near[key]]
+            unknown = [key for key in unknown
+                       if difflib.get_close_matches(key.lower(), lower, n=1, cutoff=0.92)]
         if unknown:
             near = {key: near[key] for key in unknown}
             hints = [repr(lower[match[0]]) + ("" if len(unknown) == 1 else f" for {key!r}")

@@ -278,10 +278,14 @@ TRUTH_KEYS = {"markers": (None, 3), "markers_2d": (None, 2), "angles": (None,),
               "translation": (3,), "rotation": (3,)}
 
 #: Every field of a truth file, as :func:`eigenwalk.render.write_truth` writes them: its
-#: reader and :func:`load_truth` refuse any other.
+#: reader refuses any other, :func:`load_truth` (and ``track --init``) the near misses of
+#: these (a typo), as other programs' files may have fields of their own.
 TRUTH_FIELDS = ("format", "format_version", "fps", "n_frames", "angle_names", "marker_names",
                 "limb_names", "camera", "frame_numbers", "angles", "translation", "rotation",
                 "markers", "markers_2d", "visibility", "metadata")
+
+#: What a truth file records of its rendering, which :func:`load_truth` returns.
+_RECORDED = ("fps", "camera", "metadata")
 
 
 def require_same_rate(track_fps: Any, truth_fps: Any, track: str, truth: str) -> None:
@@ -373,13 +377,15 @@ def load_truth(path: str | PathLike, *, recorded: bool = False
         raise ParseError(f"fields cover different numbers of frames: {lengths}", path)
     in_body_order(out, data, path)
     if recorded:
-        return out, {key: data.get(key) for key in ("fps", "camera", "metadata")}
+        return out, {key: data.get(key) for key in _RECORDED}
     return out
 
 
 def truth_object(data: Any, path: Path) -> Any:
     """The ground truth in the JSON ``data`` of a file: ``data`` itself, or its ``truth``
-    entry when that is an object.
+    entry when that is an object, with the ``fps``, ``camera`` and ``metadata`` of
+    ``data`` where the entry has none of its own (a file may record its rendering beside
+    the truth).
 
     A track file is refused: it has markers and a pose too, and scoring (or starting)
     one track from another was silent.
@@ -406,7 +412,10 @@ def truth_object(data: Any, path: Path) -> Any:
     if data.get("kind") == "eigenwalk.TrackResult":
         raise ParseError("this is a track file (eigenwalk track's output), not ground truth",
                          path)
-    return data["truth"] if isinstance(data.get("truth"), dict) else data
+    if not isinstance(data.get("truth"), dict):
+        return data
+    beside = {key: data[key] for key in _RECORDED if key in data}
+    return {**beside, **data["truth"]}
 
 
 def in_body_order(arrays: dict[str, np.ndarray], data: dict, path: Path) -> None:

@@ -409,9 +409,11 @@ class CyclicPrior:
         if path.is_dir():
             raise InputError(f"cannot save the prior to {str(path)!r}: it is a folder; give "
                              f"a file name")
-        if not path.parent.is_dir():
+        # the folder of the file written: a link's target's
+        folder = Path(os.path.realpath(path)).parent
+        if not folder.is_dir():
             raise InputError(f"cannot save the prior to {str(path)!r}: folder "
-                             f"{str(path.parent)!r} does not exist")
+                             f"{str(folder)!r} does not exist")
         arrays = dict(mean=self.mean, components=self.components,
                       singular_values=self.singular_values, coef_std=self.coef_std,
                       scores=self.scores, names=np.array(self.names, dtype=str),

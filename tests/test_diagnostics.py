@@ -687,3 +687,12 @@ def test_split_rhat_equals_the_textbook_formula_written_out():
         within = sum(sum((v - x) ** 2 for v in p) / (n - 1) for p, x in zip(pieces, means)) / m
         want.append(math.sqrt(((n - 1) / n * within + between / n) / within))
     np.testing.assert_allclose(split_rhat(chain), want, rtol=1e-12)
+
+
+def test_a_check_without_chain_health_is_untrusted_not_a_key_error(two_modes):
+    import dataclasses
+
+    model, prev, z, right, _, _ = two_modes
+    check = posterior_check(model, *prev, z, *right, n_steps=40, rng=9, quiet=True)
+    reasons = dataclasses.replace(check, info={}).untrusted_reasons()
+    assert len(reasons) == 2 and "nan steps" in reasons[0] and "R-hat" in reasons[1]

@@ -58,13 +58,3 @@ def test_a_short_sequence_keeps_an_estimate_at_its_limit_above_the_others_median
     periods = [s["period"] for s in prior.report["sequences"]]
     assert periods[0] == 150 > np.median(periods[1:])
 
-
-def test_the_outlier_check_reads_the_estimates_not_the_median_given_for_them():
-    # a faster motion, short enough to be at its limit, was given the walks' median and
-    # then passed the check of periods against that median
-    seqs = synthetic_walks(3, 2, rng=1, period=(118.0, 122.0), n_frames=480)
-    fast = synthetic_walks(1, 1, rng=3, period=(70.0, 70.0), n_frames=130)[0]
-    with pytest.warns(UserWarning, match="against the set's median"), \
-            pytest.warns(UserWarning, match="shorter than two of its cycles"), \
-            pytest.warns(UserWarning, match="longest candidate that fits two cycles"):
-        learn_prior(seqs + [fast], n_components=2, quiet=True)

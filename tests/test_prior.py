@@ -431,3 +431,11 @@ def test_a_save_through_a_symbolic_link_keeps_the_link_and_replaces_its_target(t
     assert link.is_symlink() and link.resolve() == target
     assert np.array_equal(CyclicPrior.load(target).mean, second.mean)
     assert sorted(p.name for p in target.parent.iterdir()) == ["walk.npz"]
+
+
+def test_a_save_through_a_link_into_a_missing_folder_names_that_folder(tmp_path):
+    # the check looked at the link's folder, and the temporary file's raw error followed
+    link = tmp_path / "p.npz"
+    link.symlink_to(tmp_path / "nodir" / "p.npz")
+    with pytest.raises(InputError, match=f"folder '{tmp_path / 'nodir'}' does not exist"):
+        _prior(seed=0).save(link)

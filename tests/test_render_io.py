@@ -636,3 +636,33 @@ def test_a_truncated_frame_array_is_a_parse_error(tmp_path):
     with pytest.raises(ParseError, match="not a readable .npy array .* truncated") as info:
         read_video(path)
     assert info.value.path == str(path)
+
+
+def test_evaluate_reads_the_rate_and_camera_beside_a_nested_truth(tmp_path):
+    # a file may record its rendering next to a "truth" object; the rate check read it
+    # from the nested object only, and skipped it
+    from eigenwalk.evaluate import load_truth
+
+    path, text = _truth_text(tmp_path)
+    data = json.loads(text)
+    outer = {"fps": 60.0, "camera": data.pop("camera"), "truth": {
+        key: value for key, value in data.items() if key != "fps"}}
+    path.write_text(json.dumps(outer))
+    _, recorded = load_truth(path, recorded=True)
+    assert recorded["fps"] == 60.0 and recorded["camera"] == outer["camera"]
+
+
+@pytest.mark.parametrize("field, refused", [
+    ("frame_rate", False), ("markers_3d", False), ("joint_names", False), ("version", False),
+    ("subject", False), ("marker_name", True), ("rotations", True), ("Markers", True)])
+def test_evaluate_reads_past_other_programs_fields_but_not_typos(tmp_path, field, refused):
+    from eigenwalk.evaluate import load_truth
+
+    path, text = _truth_text(tmp_path)
+    path.write_text(json.dumps({**json.loads(text), field: 1}))
+    if refused:
+        with pytest.raises(ParseError, match=f"unknown field.s. '{field}'"):
+            load_truth(path)
+    else:
+        load_truth(path)
+

@@ -652,3 +652,22 @@ def test_an_init_file_is_read_by_its_angle_names_and_holds_numbers(files, tmp_pa
     with pytest.raises(ParseError, match="bad.json: init file is missing field.s. "
                                          "'translation', 'rotation'$"):
         read_init(tmp_path / "bad.json")
+
+
+def test_an_init_file_with_a_typo_of_angle_names_is_refused(files, tmp_path):
+    # "angle_name" was read past, so the angles were taken in the file's order
+    from eigenwalk.body import BODY_ANGLES
+    from eigenwalk.cli.track import read_init
+
+    folder, _ = files
+    truth = json.loads((folder / "truth.json").read_text())
+    pose = {"angles": truth["angles"][0], "angle_name": list(BODY_ANGLES),
+            "translation": truth["translation"][0], "rotation": truth["rotation"][0],
+            "clicked_by": "someone"}
+    (tmp_path / "init.json").write_text(json.dumps(pose))
+    with pytest.raises(ParseError, match="init.json: init file has unknown field.s. "
+                                         "'angle_name'.*did you mean 'angle_names'"):
+        read_init(tmp_path / "init.json")
+    del pose["angle_name"]
+    (tmp_path / "init.json").write_text(json.dumps(pose))
+    np.testing.assert_array_equal(read_init(tmp_path / "init.json")[0], truth["angles"][0])

@@ -12,7 +12,7 @@ import numpy as np
 from .. import _json
 from .._numbers import positive, same_rate
 from ..errors import InputError, ParseError
-from ..evaluate import in_body_order, truth_object
+from ..evaluate import TRUTH_FIELDS, in_body_order, truth_object
 from ..io._npz import read_npy
 from ._args import (limb_length_gap, nonnegative_int, note, positive_int, require_distinct,
                     require_folders, seed, written)
@@ -193,9 +193,10 @@ def _pose_of(data, path: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     if not isinstance(data, dict):
         raise ParseError("expected a JSON object", path)
 
-    # a truth file's other series are read past
-    _json.check_fields(data, None, "init file", path,
-                       required=("angles", "translation", "rotation"))
+    # a truth file's other series are read past, and other programs' fields, but for a
+    # near miss of a truth field (angle_name would leave the columns in file order)
+    _json.check_fields(data, TRUTH_FIELDS, "init file", path,
+                       required=("angles", "translation", "rotation"), near_misses_only=True)
     out, fields = [], {}
     for key in ("angles", "translation", "rotation"):
         fields[key] = _json.number_array(data[key], f"field {key!r}", path)

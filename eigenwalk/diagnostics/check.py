@@ -272,8 +272,7 @@ class PosteriorCheck:
         ----------
         min_autocorr_times : float
             Autocorrelation times (the largest over every sampled dimension) the chain
-            must span after burn-in; emcee's own rule, ``chain_too_short``, asks for 50
-            over the whole chain.
+            must span after burn-in; emcee's own rule, ``chain_too_short``, asks for 50.
 
         Returns
         -------
@@ -282,14 +281,15 @@ class PosteriorCheck:
             tell whether the walkers have mixed, or walkers that have not.
         """
         kept = self.n_steps - self.burn
-        tau = float(self.info["max_autocorr_time"])
-        rhat = float(self.info["max_rhat"])
+        # a check made by hand may lack them: unknown, so untrusted
+        tau = float(self.info.get("max_autocorr_time", np.nan))
+        rhat = float(self.info.get("max_rhat", np.nan))
         reasons = []
         if not kept >= min_autocorr_times * tau:
             reasons.append(f"the chain's {kept} steps after burn-in are fewer than "
                            f"{min_autocorr_times:g} autocorrelation times (the largest over "
-                           f"the {len(self.info['sampled_dims'])} sampled dimensions: "
-                           f"{tau:.0f} steps)")
+                           f"the {len(self.info.get('sampled_dims', self.dims))} sampled "
+                           f"dimensions: {tau:.0f} steps)")
         if np.isnan(rhat):
             reasons.append("too few steps after burn-in to tell whether the walkers have "
                            "mixed (a split R-hat needs 4)")

@@ -398,9 +398,9 @@ def fit_model(seqs: Sequence[MotionSequence], n_components: int = 5,
     estimates = [estimate_period(seq, candidates)
                  for seq in progress(selected, "periods", quiet=quiet, unit="seq")]
     found = _learning_periods(selected, estimates)
-    # on the estimates: a run among walks, at the limit, would pass for a walk with the
-    # walks' median period
-    _warn_period_outliers(selected, [int(e.period) for e in estimates])
+    # on the periods learned with: an estimate at the limit is a lower bound only, so a
+    # walk of one cycle and a bit given the median is no outlier
+    _warn_period_outliers(selected, found)
     limits = {} if max_iter is None else {"max_iter": max_iter}
     alignment = None
     for _ in progress(range(1), "align", quiet=quiet):
