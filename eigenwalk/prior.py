@@ -46,7 +46,7 @@ _HEADER_FIELDS = ("format", "format_version", "fps", "mean_period", "n_samples",
                   "n_components", "n_angles", "stride_length", "metadata")
 
 
-def _is_prior_archive(path: str | os.PathLike) -> bool:
+def is_prior_archive(path: str | os.PathLike) -> bool:
     """Whether ``path`` is an .npz archive of exactly a prior's arrays (its index only is
     read; a file that is no archive is not one)."""
     import zipfile

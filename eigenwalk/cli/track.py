@@ -215,10 +215,10 @@ def _pose_of(data, path: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
             raise ParseError(f"field {key!r} must hold finite numbers, got {value.tolist()}",
                              path)
         out.append(value)
-    from ..tracking.tracker import _check_pose
+    from ..tracking.tracker import check_pose
 
     try:
-        _check_pose(*out)      # radians, not degrees
+        check_pose(*out)      # radians, not degrees
     except InputError as error:
         raise ParseError(str(error), path) from None
     return tuple(out)

@@ -17,7 +17,7 @@ from .. import _json
 from ..errors import InputError, ParseError
 from ..motion import MotionSequence
 from ._npz import read_npz_arrays
-from .table import MOTION_UNITS, _check_sequence, check_units
+from .table import MOTION_UNITS, check_writable, check_units
 
 __all__ = ["save_npz", "load_npz", "NPZ_FORMAT_VERSION"]
 
@@ -45,7 +45,7 @@ def save_npz(path: str | os.PathLike, seq: MotionSequence) -> Path:
     pathlib.Path
         The file written.
     """
-    path = _check_sequence(path, seq, "save_npz")
+    path = check_writable(path, seq, "save_npz")
     header = {"format": _FORMAT, "format_version": NPZ_FORMAT_VERSION, "fps": seq.fps,
               "subject": seq.subject, "trial": seq.trial, "label": seq.label,
               "units": MOTION_UNITS}

@@ -74,7 +74,18 @@ def check_units(units, path, line: int | None = None) -> None:
                          f"to metres first)", path, line)
 
 
-def _check_sequence(path, seq, function: str) -> Path:
+def check_writable(path, seq, function: str) -> Path:
+    """``path`` as a Path, once the arguments of the writer ``function`` (``write_csv``,
+    ``save_npz``) are a path and a MotionSequence of one frame or more, which its
+    reader takes back.
+
+    Raises
+    ------
+    TypeError
+        For swapped arguments or another object than a MotionSequence.
+    InputError
+        For a sequence of no frames.
+    """
     if isinstance(path, MotionSequence):
         raise TypeError(f"{function} takes (path, sequence); the arguments are swapped")
     if not isinstance(seq, MotionSequence):
@@ -101,7 +112,7 @@ def write_csv(path: str | os.PathLike, seq: MotionSequence) -> Path:
     pathlib.Path
         The file written.
     """
-    path = _check_sequence(path, seq, "write_csv")
+    path = check_writable(path, seq, "write_csv")
     if not seq.names:
         raise InputError("a sequence without columns cannot be written to CSV")
     for name in seq.names:

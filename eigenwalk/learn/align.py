@@ -26,7 +26,7 @@ from ._iterations import warn_not_converged
 __all__ = ["align", "Alignment", "PeriodicSpline", "periodic_basis"]
 
 
-def _bspline_weights(f: np.ndarray, nu: int) -> np.ndarray:
+def bspline_weights(f: np.ndarray, nu: int) -> np.ndarray:
     """Uniform cubic B-spline weights (..., 4) of the four active basis functions.
 
     ``f`` in [0, 1) is the position inside a knot interval; ``nu`` is the derivative
@@ -68,7 +68,7 @@ def periodic_basis(x: np.ndarray, n_knots: int, nu: int = 0) -> tuple[np.ndarray
     f = u - cell
     cell = cell.astype(np.int64) % n_knots
     index = (cell[..., None] + np.arange(4)) % n_knots
-    return index, _bspline_weights(f, nu) * float(n_knots) ** nu
+    return index, bspline_weights(f, nu) * float(n_knots) ** nu
 
 
 class PeriodicSpline:
@@ -179,8 +179,17 @@ def check_sequence_list(seqs) -> None:
                              f"{type(seq).__name__}")
 
 
-def _check_sequences(seqs: Sequence[MotionSequence], periods) -> tuple[list[np.ndarray],
-                                                                        np.ndarray]:
+def check_sequences(seqs: Sequence[MotionSequence], periods
+                    ) -> tuple[list[np.ndarray], np.ndarray]:
+    """The angle arrays of ``seqs`` and their periods as integers, checked for the
+    alignment and the FPCA: the same columns in every sequence, one whole period >= 2
+    frames per sequence, at most its frame count.
+
+    Raises
+    ------
+    InputError
+        Naming the sequence or the periods at fault.
+    """
     check_sequence_list(seqs)
     names = seqs[0].names
     for seq in seqs[1:]:
@@ -361,7 +370,7 @@ def align(seqs: Sequence[MotionSequence], periods: Sequence[int], n_knots: int =
         When ``max_iter`` updates did not bring the improvement below ``tol``
         (``Alignment.converged`` is False).
     """
-    data, periods = _check_sequences(seqs, periods)
+    data, periods = check_sequences(seqs, periods)
     if whole(n_knots) is None or n_knots < 4:
         raise InputError(f"n_knots must be an integer >= 4, got {n_knots!r}")
     if not positive(tol):

@@ -20,7 +20,7 @@ from .._numbers import positive, whole
 from ..errors import InputError
 from ..motion import MotionSequence
 from ._iterations import warn_not_converged
-from .align import _bspline_weights, _check_sequences
+from .align import bspline_weights, check_sequences
 
 __all__ = ["FunctionalPCA", "dissect_cycles", "CycleData"]
 
@@ -37,7 +37,7 @@ def _cycle_basis(x: np.ndarray, low: float, high: float, n_intervals: int) -> np
     """Dense cubic B-spline basis (N, n_intervals + 3) with uniform knots on [low, high]."""
     u = (np.asarray(x, dtype=np.float64) - low) / (high - low) * n_intervals
     cell = np.clip(np.floor(u), 0, n_intervals - 1)
-    weight = _bspline_weights(u - cell, 0)
+    weight = bspline_weights(u - cell, 0)
     basis = np.zeros((u.size, n_intervals + 3))
     rows = np.arange(u.size)[:, None]
     basis[rows, cell.astype(np.int64)[:, None] + np.arange(4)] = weight
@@ -136,7 +136,7 @@ def dissect_cycles(seqs: Sequence[MotionSequence], periods: Sequence[int],
         Mismatched columns, periods or offsets, bad counts or ``penalty``, or no
         observed cycle at all.
     """
-    data, periods = _check_sequences(seqs, periods)
+    data, periods = check_sequences(seqs, periods)
     offsets = np.asarray(offsets)
     if offsets.shape != periods.shape or np.any(offsets != np.round(offsets)) \
             or np.any(offsets < 0) or np.any(offsets >= periods):

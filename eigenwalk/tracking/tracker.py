@@ -318,7 +318,17 @@ def spaced_frames(frames: Iterable[np.ndarray], most: int = MEDIAN_FRAMES,
     return kept
 
 
-def _check_pose(angles, translation, rotation):
+def check_pose(angles, translation, rotation
+               ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """A pose as float arrays: angles (19,) and rotation (3,) in radians, translation (3,)
+    metres, all finite.
+
+    Raises
+    ------
+    InputError
+        For other shapes, non-finite values, or an angle beyond a full turn (degrees,
+        most likely), naming it.
+    """
     angles = np.asarray(angles, dtype=np.float64)
     translation = np.asarray(translation, dtype=np.float64)
     rotation = np.asarray(rotation, dtype=np.float64)
@@ -856,7 +866,7 @@ class CyclicTracker(_Tracker):
             Non-finite or mis-shaped inputs, a joint angle beyond a full turn (degrees,
             not radians), a bad ``angle_noise``, ``speed`` or ``oversample``.
         """
-        angles, translation, rotation = _check_pose(angles, translation, rotation)
+        angles, translation, rotation = check_pose(angles, translation, rotation)
         if not positive(angle_noise):
             raise InputError(f"angle_noise must be a finite number > 0 (radians), got "
                              f"{angle_noise!r}")
@@ -943,7 +953,7 @@ class RandomWalkTracker(_Tracker):
     def initial_state(self, angles, translation, rotation) -> np.ndarray:
         """The (25,) state of a pose (angles in ``CMU_BODY_ANGLES`` order, radians; a joint
         angle beyond a full turn, degrees most likely, is an InputError)."""
-        return self.layout.pack(*_check_pose(angles, translation, rotation))
+        return self.layout.pack(*check_pose(angles, translation, rotation))
 
     def _metadata(self) -> dict:
         p = self.dynamics.params
