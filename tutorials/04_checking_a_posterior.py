@@ -152,7 +152,7 @@ print("Kalman sd  ", np.sqrt(np.diag(kf.P)).round(3), " MCMC sd  ", healthy.mcmc
 print("autocorrelation time", healthy.autocorr_time.round(1),
       "split R-hat", healthy.rhat.round(3),
       "acceptance", healthy.acceptance_fraction.mean().round(2),
-      "chain too short:", healthy.chain_too_short, " walkers mixed:", healthy.walkers_mixed)
+      "chain too short:", healthy.chain_too_short, "walkers mixed:", healthy.walkers_mixed)
 
 # %% [markdown]
 # ## The figure
