@@ -12,6 +12,7 @@ from typing import Any, Iterable
 import numpy as np
 
 from ._files import read_text
+from ._names import meant
 from ._numbers import all_numbers
 from .errors import ParseError
 
@@ -265,10 +266,9 @@ def check_fields(data: dict, known: Iterable[str] | None, what: str, path: Path 
         The fields it must have.
     near_misses_only : bool
         Refuse only the unknown fields that are a near miss of a known one (a typo: a
-        letter more, less or other, a plural, another case; ``difflib`` ratio at least
-        0.92, so that ``marker_name`` is one of ``marker_names`` but ``markers_3d`` none
-        of ``markers_2d``), and read past the others: for a format that other programs
-        write too, with fields of their own.
+        letter more, less or other, two neighbours swapped, another case:
+        :func:`eigenwalk._names.meant`), and read past the others: for a format that other
+        programs write too, with fields of their own.
 
     Raises
     ------
@@ -282,8 +282,7 @@ def check_fields(data: dict, known: Iterable[str] | None, what: str, path: Path 
         lower = {key.lower(): key for key in known}
         near = {key: difflib.get_close_matches(key.lower(), lower, n=1) for key in unknown}
         if near_misses_only:
-            unknown = [key for key in unknown
-                       if difflib.get_close_matches(key.lower(), lower, n=1, cutoff=0.92)]
+            unknown = [key for key in unknown if meant(key, known)]
         if unknown:
             near = {key: near[key] for key in unknown}
             hints = [repr(lower[match[0]]) + ("" if len(unknown) == 1 else f" for {key!r}")

@@ -653,8 +653,9 @@ def test_evaluate_reads_the_rate_and_camera_beside_a_nested_truth(tmp_path):
 
 
 @pytest.mark.parametrize("field, refused", [
-    ("frame_rate", False), ("markers_3d", False), ("joint_names", False), ("version", False),
-    ("subject", False), ("marker_name", True), ("rotations", True), ("Markers", True)])
+    ("frame_rate", False), ("joint_names", False), ("version", False), ("frames", False),
+    ("subject", False), ("marker_name", True), ("rotations", True), ("Markers", True),
+    ("fsp", True), ("markers_3d", True)])
 def test_evaluate_reads_past_other_programs_fields_but_not_typos(tmp_path, field, refused):
     from eigenwalk.evaluate import load_truth
 

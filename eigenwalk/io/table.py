@@ -32,6 +32,7 @@ from pathlib import Path
 import numpy as np
 
 from .. import _json
+from .._names import meant
 from .._numbers import positive, same_rate
 from ..errors import InputError, ParseError
 from ..motion import MotionSequence
@@ -154,36 +155,12 @@ def _comment_line(path: Path, line: str, number: int) -> dict | None:
         _json.check_version(meta, CSV_FORMAT_VERSION, path, line=1)
         return meta
     match = _KEY_VALUE.match(line)
-    meant = match and _meant_key(match.group(1))
-    if meant:
+    key = match and meant(match.group(1), _HEADER_KEYS)
+    if key:
         raise ParseError(f"header key {match.group(1)!r} in {line.strip()[:40]!r} is not "
                          f"read: the only header is the {_PREFIX.strip()!r} metadata line, "
-                         f"which holds {meant!r} (see write_csv)", path, number)
+                         f"which holds {key!r} (see write_csv)", path, number)
     return None
-
-
-def _meant_key(word: str) -> str | None:
-    """The metadata key a comment's ``word:`` means (the key itself, or one edit or swap
-    of neighbours away from a key: '# fsp: 120'); None for a comment's own words
-    ('# Source: ...', '# PS: ...')."""
-    word = word.lower()
-    for key in _HEADER_KEYS:
-        if word == key or (len(word) >= 3 and _edits_apart(word, key) <= 1):
-            return key
-    return None
-
-
-def _edits_apart(a: str, b: str) -> int:
-    """Edits (insertion, deletion, substitution, swap of neighbours) from ``a`` to ``b``."""
-    previous, row = None, list(range(len(b) + 1))
-    for i, ca in enumerate(a, 1):
-        current = [i] + [0] * len(b)
-        for j, cb in enumerate(b, 1):
-            current[j] = min(row[j] + 1, current[j - 1] + 1, row[j - 1] + (ca != cb))
-            if previous is not None and i > 1 and j > 1 and ca == b[j - 2] and a[i - 2] == cb:
-                current[j] = min(current[j], previous[j - 2] + 1)
-        previous, row = row, current
-    return row[-1]
 
 
 def _blank(row: list[str]) -> bool:

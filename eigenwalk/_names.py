@@ -1,0 +1,31 @@
+"""Which known name a misspelt one means: a field or header key one typo away."""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+
+__all__ = ["edits_apart", "meant"]
+
+
+def edits_apart(a: str, b: str) -> int:
+    """Edits (insertion, deletion, substitution, swap of neighbours) from ``a`` to ``b``."""
+    previous, row = None, list(range(len(b) + 1))
+    for i, ca in enumerate(a, 1):
+        current = [i] + [0] * len(b)
+        for j, cb in enumerate(b, 1):
+            current[j] = min(row[j] + 1, current[j - 1] + 1, row[j - 1] + (ca != cb))
+            if previous is not None and i > 1 and j > 1 and ca == b[j - 2] and a[i - 2] == cb:
+                current[j] = min(current[j], previous[j - 2] + 1)
+        previous, row = row, current
+    return row[-1]
+
+
+def meant(word: str, known: Iterable[str]) -> str | None:
+    """The name of ``known`` that ``word`` is, but for case, or is one edit or swap of
+    neighbours away from ('fsp' for 'fps', 'marker_name' for 'marker_names'); None when
+    none is (a word of fewer than 3 letters is one edit from too many names to tell)."""
+    lower = word.lower()
+    for name in known:
+        if lower == name.lower() or (len(lower) >= 3 and edits_apart(lower, name.lower()) <= 1):
+            return name
+    return None
