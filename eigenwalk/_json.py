@@ -22,8 +22,8 @@ __all__ = ["loads", "read", "nulls", "dumps", "check_version", "check_fields",
 
 def _no_constant(name: str) -> Any:
     # Python's json.dump writes NaN for float('nan') unless told allow_nan=False
-    raise ValueError(f"{name} is not JSON" + (" (write null for an unknown value)"
-                                              if name == "NaN" else ""))
+    raise ValueError(f"{name} is not JSON" + (" (write null for an unknown value, where the "
+                                              "format takes one)" if name == "NaN" else ""))
 
 
 class _Unplaced(json.JSONDecodeError):

@@ -212,6 +212,13 @@ def test_debug_shows_the_traceback(tmp_path):
     assert "Traceback" in result.stderr
 
 
+def test_debug_after_the_command_is_taken_too(tmp_path):
+    # "eigenwalk evaluate ... --debug" was "unrecognized arguments: --debug"
+    name = "evaluate"
+    result = _eigenwalk(name, *BAD_INPUTS[name], "--debug", cwd=tmp_path)
+    assert result.returncode == 2 and "Traceback" in result.stderr
+
+
 def test_a_bug_exits_with_status_3_and_its_traceback(monkeypatch, capsys):
     # An unexpected exception used to exit with Python's 1, check-posterior's "disagrees".
     from eigenwalk import cli

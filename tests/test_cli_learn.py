@@ -498,5 +498,6 @@ def test_max_iter_reaches_the_alignment_and_the_fpca(walk_files, tmp_path, capsy
                  "--max-iter", "1", "--quiet"]) == 0
     err = capsys.readouterr().err
     assert "the functional PCA stopped after max_iter=1" in err and "(--max-iter)" in err
+    assert "nan" not in err  # one step has no relative improvement to tell
     if command == "learn":
         assert CyclicPrior.load(out).metadata["settings"]["max_iter"] == 1

@@ -252,3 +252,11 @@ def test_an_asf_without_its_final_newline_reads_without_a_warning(cmu_dir, tmp_p
     path.write_text(cut[:cut.index(":hierarchy")])
     with pytest.raises(ParseError, match="has no parent in the :hierarchy"):
         read_asf(path)
+
+
+def test_a_missing_cmu_folder_says_what_to_give(tmp_path):
+    from eigenwalk.io import read_cmu_walks
+
+    with pytest.raises(InputError, match=r"CMU folder .*cmu does not exist \(give the folder "
+                                         r"that holds SS/SS.asf .*find_cmu\(\)"):
+        read_cmu_walks(tmp_path / "cmu")

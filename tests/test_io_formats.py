@@ -111,7 +111,7 @@ def test_csv_fps_disagreeing_with_the_file(tmp_path, seq):
      2, "no header row"),
     # NaN and numbers beyond float range were read as floats (no writer writes them)
     ('# eigenwalk {"format": "eigenwalk.MotionSequence", "format_version": 1, "fps": NaN}'
-     '\na\n1\n', 1, r"not valid JSON \(NaN is not JSON \(write null for an unknown value\)\)"),
+     '\na\n1\n', 1, r"not valid JSON \(NaN is not JSON \(write null for an unknown value, where the format takes one\)\)"),
     ('# eigenwalk {"format": "eigenwalk.MotionSequence", "format_version": 1, "fps": 1e400}'
      '\na\n1\n', 1, "the number 1e400 at fps is beyond the range of a float"),
     ('# eigenwalk {"format": "eigenwalk.MotionSequence", "format_version": 1, "fps": "abc"}'
@@ -246,7 +246,7 @@ def _rewrite(path, **changes):
      "the header has unknown field.s. 'fsp': it holds format, .*; did you mean 'fps'.$"),
     # NaN and numbers beyond float range were read as floats (no writer writes them)
     (dict(header=np.array('{"format": "eigenwalk.MotionSequence", "format_version": 1, '
-                          '"fps": NaN}')), r"not valid JSON \(NaN is not JSON \(write null for an unknown value\)\)"),
+                          '"fps": NaN}')), r"not valid JSON \(NaN is not JSON \(write null for an unknown value, where the format takes one\)\)"),
     (dict(header=np.array('{"format": "eigenwalk.MotionSequence", "format_version": 1, '
                           '"fps": 1e400}')), "the number 1e400 at fps is beyond the range"),
     (dict(header=None), "missing array"),
@@ -382,3 +382,21 @@ def test_a_csv_without_eigenwalks_header_line_may_lack_its_final_newline(tmp_pat
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         np.testing.assert_array_equal(read_csv(path, fps=120).angles, [[0.1, 0.2], [0.3, 0.4]])
+
+
+def test_csv_errors_say_how_numpy_and_pandas_files_differ(tmp_path):
+    data = np.array([[0.1, 0.2], [0.3, 0.4]])
+    path = tmp_path / "np.csv"
+    np.savetxt(path, data, delimiter=",", header="a.rx,b.rx")
+    with pytest.raises(ParseError, match=r"np.csv:2: the header row holds numbers, not "
+                                         r"names: .*numpy.savetxt comments its header: pass "
+                                         r"comments=''\)$"):
+        read_csv(path, fps=120)
+    np.savetxt(path, data, delimiter=",", header="a.rx,b.rx", comments="")
+    np.testing.assert_allclose(read_csv(path, fps=120).angles, data)
+    path = tmp_path / "pd.csv"
+    path.write_text(",a.rx,b.rx\n0,0.1,0.2\n1,0.3,0.4\n")
+    with pytest.raises(ParseError, match=r"pd.csv:1: empty column name in the header row "
+                                         r"\(column 1\): an index column\? pandas writes "
+                                         r"one unless to_csv\(..., index=False\)$"):
+        read_csv(path, fps=120)

@@ -45,7 +45,8 @@ def test_check_fields_tells_unknown_then_missing_fields_in_one_wording():
 def test_a_nan_token_is_refused_with_the_word_for_an_unknown_value():
     # Python's json.dump writes NaN by default: the message says what JSON has instead
     with pytest.raises(json.JSONDecodeError, match=r"^NaN is not JSON \(write null for an "
-                                                   r"unknown value\)$"):
+                                                   r"unknown value, where the format "
+                                                   r"takes one\)$"):
         _json.loads('{"a": NaN}')
     with pytest.raises(json.JSONDecodeError, match="^Infinity is not JSON$"):
         _json.loads('{"a": Infinity}')

@@ -9,6 +9,7 @@ import pytest
 from eigenwalk.body import Body, Camera
 from eigenwalk.cli import main
 from eigenwalk.errors import InputError, ParseError
+from eigenwalk.prior import CyclicPrior
 from eigenwalk.render import render_walk, walk_from_prior, write_truth, write_video
 from eigenwalk.tracking import TrackResult
 from test_track import small_prior
@@ -671,3 +672,26 @@ def test_an_init_file_with_a_typo_of_angle_names_is_refused(files, tmp_path):
     del pose["angle_name"]
     (tmp_path / "init.json").write_text(json.dumps(pose))
     np.testing.assert_array_equal(read_init(tmp_path / "init.json")[0], truth["angles"][0])
+
+
+def test_stride_length_option_reaches_the_tracker(files, tmp_path, capsys):
+    # a prior learned without the root's translation has no stride, and the only remedy
+    # was Python's CyclicTracker(stride_length=...)
+    folder, _ = files
+    prior = small_prior()
+    stride_less = CyclicPrior(prior.mean, prior.components, prior.singular_values,
+                              prior.coef_std, prior.names, fps=prior.fps,
+                              mean_period=prior.mean_period)
+    stride_less.save(tmp_path / "prior.npz")
+    argv = ["track", str(folder / "video.npy"), "--prior", str(tmp_path / "prior.npz"),
+            "--camera", str(folder / "cam.json"), "--init", str(folder / "truth.json"),
+            "--particles", "20", "--seed", "3", "--fps", "30", "--quiet"]
+    assert main(argv + ["--out", str(tmp_path / "a.json")]) == 2
+    assert "eigenwalk track --stride-length" in capsys.readouterr().err
+    assert main(argv + ["--out", str(tmp_path / "b.json"), "--stride-length", "1.1"]) == 0
+    result = TrackResult.load(tmp_path / "b.json")
+    assert result.metadata["stride_length"] == 1.1
+    random_walk = [a for a in argv if a not in ("--prior", str(tmp_path / "prior.npz"))]
+    assert main(random_walk + ["--out", str(tmp_path / "c.json"), "--stride-length", "1.1",
+                               "--model", "random-walk"]) == 2
+    assert "--stride-length applies to --model cyclic only" in capsys.readouterr().err

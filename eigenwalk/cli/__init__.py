@@ -95,6 +95,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         Arguments without the program name; None reads ``sys.argv``.
     """
     parser = build_parser()
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if "--debug" in argv[1:]:
+        # argparse takes it before the command only: "eigenwalk learn ... --debug" was
+        # "unrecognized arguments: --debug"
+        argv.remove("--debug")
+        argv.insert(0, "--debug")
     args = parser.parse_args(argv)
     if args.command is None:
         parser.print_help()

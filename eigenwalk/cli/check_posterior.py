@@ -47,8 +47,9 @@ NAME = "check-posterior"
 HELP = ("check a tracking run's cloud at frame K against an emcee sample of the one-step "
         "filtering density built from the run's own cloud at K-1 (needs the run's particle "
         "sets at K-1 and K; errors made before K-1 are not seen); exit status 0 when they "
-        "agree, 1 when not, 4 when the chain spans fewer than 10 autocorrelation times or "
-        "its walkers have not mixed (split R-hat above 1.1), whatever the verdict")
+        "agree, 1 when not or when the run's cloud is degenerate (whatever the chain), 4 "
+        "when the chain spans fewer than 10 autocorrelation times or its walkers have not "
+        "mixed (split R-hat above 1.1), whatever the verdict")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -292,8 +293,8 @@ def run(args: argparse.Namespace) -> int:
         is degenerate), 4 when the chain after burn-in spans fewer than
         :data:`MIN_AUTOCORR_TIMES` autocorrelation times (the largest over every sampled
         dimension) or its walkers have not mixed (split R-hat above
-        :data:`~eigenwalk.diagnostics.check.MAX_RHAT`), whatever the verdict; bad input
-        raises, which the dispatcher reports with status 2.
+        :data:`~eigenwalk.diagnostics.check.MAX_RHAT`), whatever the verdict, but for a
+        degenerate cloud (1); bad input raises, which the dispatcher reports with status 2.
     """
     from ..diagnostics.tracking import check_track_frame
     from ..tracking import TrackResult

@@ -386,5 +386,6 @@ def _tracking_notes(prior) -> list[str]:
                      f"learn from CMU AMC files to track)")
     if math.isnan(prior.stride_length):
         notes.append("the data had no root translation (root.tx, root.tz), so the prior "
-                     "has no stride length: tracking with it needs one given by hand")
+                     "has no stride length: tracking with it needs one given by hand "
+                     "(eigenwalk track --stride-length)")
     return notes

@@ -14,8 +14,8 @@ from .._numbers import positive, same_rate
 from ..errors import InputError, ParseError
 from ..evaluate import TRUTH_FIELDS, in_body_order, truth_object
 from ..io._npz import read_npy
-from ._args import (limb_length_gap, nonnegative_int, note, positive_int, require_distinct,
-                    require_folders, seed, written)
+from ._args import (limb_length_gap, nonnegative_int, note, positive_float, positive_int,
+                    require_distinct, require_folders, seed, written)
 
 __all__ = ["NAME", "HELP", "add_arguments", "run", "read_init", "read_background"]
 
@@ -105,6 +105,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--move-scale", type=float, default=None, metavar="S",
                         help="proposal standard deviation of the moves in units of the "
                              f"transition noise (default: {DEFAULT_MOVE_SCALE:g})")
+    parser.add_argument("--stride-length", type=positive_float, default=None, metavar="M",
+                        help="the walker's stride, metres per gait cycle, for --model cyclic "
+                             "(default: the prior's, which a prior learned without the "
+                             "root's translation lacks)")
     parser.add_argument("--no-root-swing", action="store_true",
                         help="ignore the root swing of a prior learned with --root-swing, "
                              "which the cyclic tracker otherwise follows")
@@ -360,14 +364,16 @@ def run(args: argparse.Namespace) -> int:
                   keep_particles=keep, n_keep=args.n_keep or DEFAULT_N_KEEP, rng=args.seed,
                   background=background, moves=args.moves,
                   move_scale=DEFAULT_MOVE_SCALE if args.move_scale is None else args.move_scale)
-    if args.no_root_swing and args.model != "cyclic":
-        raise InputError("--no-root-swing applies to --model cyclic only")
+    for flag, given in (("--no-root-swing", args.no_root_swing),
+                        ("--stride-length", args.stride_length is not None)):
+        if given and args.model != "cyclic":
+            raise InputError(f"{flag} applies to --model cyclic only")
     if args.model == "cyclic":
         from ..prior import CyclicPrior
 
         prior = CyclicPrior.load(args.prior)
         fps = _frame_rate(args, video_fps, init_data, prior.fps, "the prior's")
-        tracker = CyclicTracker(prior, body, camera, fps=fps,
+        tracker = CyclicTracker(prior, body, camera, fps=fps, stride_length=args.stride_length,
                                 root_swing=False if args.no_root_swing else None, **common)
     else:
         fps = _frame_rate(args, video_fps, init_data, 30.0, "the random walks'")

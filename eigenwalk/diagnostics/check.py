@@ -371,11 +371,12 @@ class PosteriorCheck:
         return out
 
     def summary(self) -> str:
-        """A few lines for a terminal: the verdict and a row per dimension."""
+        """A few lines for a terminal: the verdict, a row per dimension (those that disagree
+        marked ``<-``) and a key to the mark when one is shown."""
         head = "agrees" if self.agrees else "DISAGREES"
         if self.pf_degenerate:
             head += (f" (degenerate cloud: ESS {self.pf_ess:.1f} < "
-                     f"{self.thresholds.min_pf_ess:g})")
+                     f"{self.thresholds.min_pf_ess:g}; track with more particles)")
         lines = [f"posterior check: {head} (pf ESS {self.pf_ess:.1f}, mean acceptance "
                  f"{np.mean(self.acceptance_fraction):.2f}"
                  + (", chain too short: see tau" if self.chain_too_short else "")
@@ -389,6 +390,8 @@ class PosteriorCheck:
                          f"{self.smd[i]:7.3f} {self.ks[i]:6.3f} {self.autocorr_time[i]:7.1f} "
                          f"{self.rhat[i]:6.3f}"
                          + ("  <-" if name in bad else ""))
+        if bad:
+            lines.append("<-: a dimension that disagrees (see the disagreements)")
         return "\n".join(lines)
 
     def plot(self, path: str | PathLike, max_points: int = 2000) -> None:

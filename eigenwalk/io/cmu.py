@@ -125,7 +125,9 @@ def read_cmu_walks(folder: str | os.PathLike, subjects: Iterable[str | int] | No
     """
     folder = Path(folder)
     if not folder.is_dir():
-        raise InputError(f"CMU folder {folder} does not exist")
+        raise InputError(f"CMU folder {folder} does not exist (give the folder that holds "
+                         "SS/SS.asf and SS/SS_TT.amc; eigenwalk.datasets.find_cmu() returns "
+                         "the one EIGENWALK_CMU names)")
     # every case of the suffix, as read_motion accepts it (some copies have ".AMC")
     files = sorted({p for p in (*folder.glob("*/*"), *folder.glob("*"))
                     if p.suffix.lower() == ".amc" and p.is_file()},

@@ -227,13 +227,21 @@ def read_csv(path: str | os.PathLike, *, fps: float | None = None,
         raise ParseError(f"bad CSV ({exc})", path, first + 1) from None
     names = [n.strip() for n in rows[0]]
     if any(not n for n in names):
-        raise ParseError("empty column name in the header row", path, first + 1)
+        empty = names.index("")
+        raise ParseError(f"empty column name in the header row (column {empty + 1})"
+                         + (": an index column? pandas writes one unless to_csv(..., "
+                            "index=False)" if empty == 0 else ""), path, first + 1)
     repeated = sorted({n for n in names if names.count(n) > 1})
     if repeated:
         raise ParseError(f"repeated column name(s) {repeated}", path, first + 1)
     if any(is_number(n) for n in names):
-        raise ParseError(f"the header row holds numbers, not names: {rows[0][:4]}", path,
-                         first + 1)
+        commented = next(csv.reader([lines[first - 1].lstrip("#")])) if first else []
+        hint = ("; the names are on the comment line above it (numpy.savetxt comments its "
+                "header: pass comments='')"
+                if len(commented) == len(names) and not any(map(is_number, commented))
+                else "")
+        raise ParseError(f"the header row holds numbers, not names: {rows[0][:4]}{hint}",
+                         path, first + 1)
     body = rows[1:]
     while body and _blank(body[-1]):
         body.pop()
@@ -276,7 +284,8 @@ def read_csv(path: str | os.PathLike, *, fps: float | None = None,
     elif file_fps is not None and not same_rate(fps, file_fps):
         raise InputError(f"fps={fps} disagrees with the file's fps {file_fps} ({path})")
     if fps is None:
-        raise ParseError("the file states no frame rate; pass fps=", path, 1)
+        raise ParseError("the file states no frame rate; pass fps= (--fps on the command "
+                         "line)", path, 1)
     if not positive(fps):
         raise ParseError(f"bad frame rate {fps!r}", path, 1)
     return MotionSequence(values, names, fps=fps, subject=meta.get("subject"),

@@ -11,7 +11,8 @@ __all__ = ["warn_not_converged"]
 
 
 def warn_not_converged(what: str, max_iter: int, steps: str, errors: Sequence[float],
-                       tol: float, *, detail: str = "", remedy: str = "raise max_iter (--max-iter) or tol",
+                       tol: float, *, detail: str = "",
+                       remedy: str = "raise max_iter (--max-iter) or tol",
                        stacklevel: int = 2) -> None:
     """Warn that ``what`` stopped after ``max_iter`` ``steps`` without converging.
 
@@ -25,7 +26,7 @@ def warn_not_converged(what: str, max_iter: int, steps: str, errors: Sequence[fl
         What it counts ("offset updates", "iterations").
     errors : sequence of float
         Its error after each step; the last relative improvement is that of the last two
-        (NaN when there are fewer, or the one before last is zero).
+        (not said when there are fewer, or the one before last is zero).
     tol : float
         The relative improvement it stops below.
     detail : str, optional
@@ -42,7 +43,7 @@ def warn_not_converged(what: str, max_iter: int, steps: str, errors: Sequence[fl
     """
     change = (errors[-2] - errors[-1]) / errors[-2] \
         if len(errors) > 1 and errors[-2] != 0 else math.nan
-    detail = f"; {detail}" if detail else ""
+    said = ("" if math.isnan(change) else f"last relative improvement {change:.3g}, ") \
+        + f"tol {tol:g}" + (f"; {detail}" if detail else "")
     warnings.warn(f"{what} stopped after max_iter={max_iter} {steps} without converging "
-                  f"(last relative improvement {change:.3g}, tol {tol:g}{detail}): {remedy}",
-                  UserWarning, stacklevel=stacklevel + 1)
+                  f"({said}): {remedy}", UserWarning, stacklevel=stacklevel + 1)

@@ -254,8 +254,9 @@ class CyclicDynamics(_GaussianDynamics):
             raise InputError(
                 f"stride_length must be finite and >= 0 metres, got {stride_length!r}; a "
                 "prior learned without root translation (root.tx, root.tz) has none: pass "
-                "one explicitly (CyclicTracker(..., stride_length=metres per cycle)), or "
-                "learn from sequences with the root's columns")
+                "one explicitly (CyclicTracker(..., stride_length=metres per cycle); "
+                "eigenwalk track --stride-length), or learn from sequences with the root's "
+                "columns")
         self.n_samples = int(n_samples)
         self.coef_std = coef_std
         self.stride_length = float(stride_length)
