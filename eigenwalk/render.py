@@ -655,18 +655,31 @@ def _motion_state(motion: MotionSequence) -> tuple[np.ndarray, np.ndarray, np.nd
     return angles, translation, rotation
 
 
+#: Pixels the body must span in some frame for a video to show it (its markers' height or
+#: width in the image, whichever is larger).
+_SMALLEST_BODY = 8.0
+
+
 def _check_in_view(camera: Camera, markers: np.ndarray) -> None:
     """Refuse a walk of which no marker (T, 15, 3) is ever in front of the camera and
-    inside its image."""
+    inside its image; warn when the body is never more than a few pixels tall in it."""
     width, height = camera.size
     pixels, depth = camera.project(markers), camera.depth(markers)
     with np.errstate(invalid="ignore"):
         seen = ((depth > 0) & (pixels[..., 0] >= 0) & (pixels[..., 0] <= width - 1)
                 & (pixels[..., 1] >= 0) & (pixels[..., 1] <= height - 1))
-    if seen.any():
-        return
-    raise InputError(f"the camera sees the walk in no frame: the pelvis of its middle "
-                     f"frame is {camera.where_is(markers[len(markers) // 2, 0])}")
+    if not seen.any():
+        raise InputError(f"the camera sees the walk in no frame: the pelvis of its middle "
+                         f"frame is {camera.where_is(markers[len(markers) // 2, 0])}")
+    # over the markers with a pixel (those behind the camera have none)
+    known = np.isfinite(pixels).all(axis=-1, keepdims=True)
+    extent = (np.where(known, pixels, -np.inf).max(axis=1)
+              - np.where(known, pixels, np.inf).min(axis=1))
+    tallest = float(np.max(extent))
+    if tallest < _SMALLEST_BODY:
+        warnings.warn(f"the body is at most {tallest:.2g} pixels tall in the {width}x{height} "
+                      "image: the camera is far away or its focal length short (is its "
+                      "translation t in metres?)", UserWarning, stacklevel=3)
 
 
 def render_walk(motion: MotionSequence, body: Body, camera: Camera, background=None,

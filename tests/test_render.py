@@ -340,3 +340,19 @@ def test_a_walk_out_of_view_is_refused():
                          motion.names, fps=30)
     with pytest.raises(InputError, match="sees the walk in no frame"):
         render_walk(far, body, camera, rng=0, quiet=True)
+
+
+def test_a_body_a_few_pixels_tall_is_warned_about(body):
+    # a camera translation in millimetres rendered a speck of 0.3 px and said nothing
+    motion = make_motion()
+    far = Camera.look_at(eye=(0.0, 1.0, 1000.0), target=(0.0, 0.9, 0.0), size=(96, 72),
+                         focal=110)
+    # at 1000 m a 1.5 m body is 110 * 1.5 / 1000 = 0.17 px tall
+    with pytest.warns(UserWarning, match=r"the body is at most 0.17 pixels tall in the "
+                                         r"96x72 image.*translation t in metres"):
+        render_walk(motion, body, far, rng=0, supersample=1, quiet=True)
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        render_walk(motion, body, small_camera(), rng=0, supersample=1, quiet=True)
