@@ -501,3 +501,19 @@ def test_max_iter_reaches_the_alignment_and_the_fpca(walk_files, tmp_path, capsy
     assert "nan" not in err  # one step has no relative improvement to tell
     if command == "learn":
         assert CyclicPrior.load(out).metadata["settings"]["max_iter"] == 1
+
+
+def test_learn_label_counts_the_files_that_took_it(walk_files, tmp_path, capsys):
+    # AMC and BVH files record no label, so --label walk kept every one without a word
+    # (the runs among cgspeed's walks too)
+    folder, walks = walk_files
+    for i in range(2):
+        write_csv(folder / f"plain{i}.csv", dataclasses.replace(walks[i], label=None))
+    assert main(["learn", str(folder), "--out", str(tmp_path / "p.npz"), "--label", "walk",
+                 "--components", "3", "--quiet"]) == 0
+    err = capsys.readouterr().err
+    assert (f"eigenwalk learn: note: 2 of the {len(walks) + 2} files record no label and "
+            f"were taken as 'walk' ({folder / 'plain0.csv'}, {folder / 'plain1.csv'})") in err
+    assert main(["learn", str(folder), "--out", str(tmp_path / "q.npz"), "--components", "3",
+                 "--quiet"]) == 0
+    assert "record no label" not in capsys.readouterr().err

@@ -695,3 +695,16 @@ def test_stride_length_option_reaches_the_tracker(files, tmp_path, capsys):
     assert main(random_walk + ["--out", str(tmp_path / "c.json"), "--stride-length", "1.1",
                                "--model", "random-walk"]) == 2
     assert "--stride-length applies to --model cyclic only" in capsys.readouterr().err
+
+
+def test_an_fps_that_the_truth_states_otherwise_gets_a_note(files, tmp_path, capsys):
+    # "--fps 120" for a 30 frames/s video tracked at 120 without a word
+    folder, _ = files
+    argv = ["track", str(folder / "video.npy"), "--prior", str(folder / "prior.npz"),
+            "--camera", str(folder / "cam.json"), "--init", str(folder / "truth.json"),
+            "--particles", "10", "--seed", "3", "--quiet"]
+    assert main(argv + ["--fps", "120", "--out", str(tmp_path / "a.json")]) == 0
+    assert (f"eigenwalk track: note: --fps 120 but {folder / 'truth.json'} states 30; "
+            "tracking at 120 frames/s") in capsys.readouterr().err
+    assert main(argv + ["--fps", "30", "--out", str(tmp_path / "b.json")]) == 0
+    assert "note" not in capsys.readouterr().err

@@ -113,7 +113,8 @@ def collect_files(paths: list[str]) -> list[Path]:
 def read_sequences(paths: list[str], missing_value: float | None, label: str | None,
                    quiet: bool | None, fps: float | None = None,
                    outputs: Sequence[str | None] = (),
-                   output_folders: Sequence[str] = ()
+                   output_folders: Sequence[str] = (), *,
+                   labelled: list[str] | None = None
                    ) -> tuple[list[MotionSequence], list[str]]:
     """Read every motion file of ``paths``.
 
@@ -141,6 +142,8 @@ def read_sequences(paths: list[str], missing_value: float | None, label: str | N
         DIR/filled`` finds the copies of an earlier run) are skipped and listed, unless
         the folder is itself one of ``paths``. So are eigenwalk priors a folder holds
         (``.npz`` files named on the command line are read as motion).
+    labelled : list, optional
+        Given, it receives the path of each file without a label that took ``label``.
 
     Returns
     -------
@@ -195,6 +198,8 @@ def read_sequences(paths: list[str], missing_value: float | None, label: str | N
             if seq.label not in (None, label):
                 skipped.append(f"{path} (label {seq.label!r}, not {label!r})")
                 continue
+            if seq.label is None and labelled is not None:
+                labelled.append(str(path))
             seq = dataclasses.replace(seq, label=label)
         sequences.append(seq)
     if not sequences:
@@ -227,10 +232,16 @@ def read_inputs(args: argparse.Namespace, command: str,
         As :func:`read_sequences` returns them.
     """
     quiet = bars(args)
+    labelled: list[str] = []
     seqs, skipped = read_sequences(args.paths, args.missing_value, args.label, quiet,
-                                   args.fps, outputs, output_folders)
+                                   args.fps, outputs, output_folders, labelled=labelled)
     for reason in skipped:
         print(f"eigenwalk {command}: skipped {reason}", file=sys.stderr)
+    if labelled:
+        # AMC and BVH files record no label: --label keeps them all, runs among walks too
+        note(command, f"{len(labelled)} of the {len(seqs)} files record no label and were "
+                      f"taken as {args.label!r} ({', '.join(labelled[:3])}"
+                      f"{', ...' if len(labelled) > 3 else ''})")
     return seqs, skipped
 
 

@@ -124,14 +124,30 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
 
 
+#: Frame rates (frames/s) a video camera records at; a video stating another is doubtful.
+_CAMERA_RATES = (1.0, 240.0)
+
+
 def _frame_rate(args, video_fps: float | None, init_data, fallback: float,
                 fallback_what: str) -> float:
     """The video's frame rate: --fps, else the file's, else that of a truth file given
     to --init, else ``fallback``; a note on stderr says when it is a guess or doubtful."""
+    init_fps = _truth_fps(init_data)
     if args.fps is not None:
+        # given on purpose, but a rate the video or the truth states otherwise is likely
+        # a slip (the prior's 120 for a 30 frames/s video); a video's rate that no camera
+        # has (a browser's WebM states 1000) is what --fps corrects
+        plausible = video_fps if video_fps and _CAMERA_RATES[0] <= video_fps \
+            <= _CAMERA_RATES[1] else None
+        stated = [(str(what), rate) for what, rate in ((args.video, plausible),
+                                                        (args.init, init_fps))
+                  if rate and not same_rate(rate, args.fps)]
+        if stated:
+            note(NAME, f"--fps {args.fps:g} but " + " and ".join(
+                f"{what} states {rate:g}" for what, rate in stated)
+                + f"; tracking at {args.fps:g} frames/s")
         return float(args.fps)
     # a frame array (.npy) has no rate; the truth file given to --init may state it
-    init_fps = _truth_fps(init_data)
     if not video_fps:
         source = (f"the rate of {args.init}, {init_fps:g}" if init_fps
                   else f"{fallback_what} {fallback:g}")
@@ -141,7 +157,7 @@ def _frame_rate(args, video_fps: float | None, init_data, fallback: float,
     if init_fps and not same_rate(video_fps, init_fps):
         note(NAME, f"{args.video} states {video_fps:g} frames/s but {args.init} "
                    f"{init_fps:g}; tracking at the video's (give --fps to choose)")
-    elif not 1.0 <= video_fps <= 240.0:
+    elif not _CAMERA_RATES[0] <= video_fps <= _CAMERA_RATES[1]:
         # browsers' WebM files state 1000, for one
         note(NAME, f"{args.video} states {video_fps:g} frames/s, no camera's rate; "
                    f"tracking at it (give --fps for the true rate)")
