@@ -708,3 +708,22 @@ def test_an_fps_that_the_truth_states_otherwise_gets_a_note(files, tmp_path, cap
             "tracking at 120 frames/s") in capsys.readouterr().err
     assert main(argv + ["--fps", "30", "--out", str(tmp_path / "b.json")]) == 0
     assert "note" not in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("command", ["track", "render", "evaluate", "learn"])
+def test_json_outputs_must_be_named_json(files, tmp_path, capsys, command):
+    # "track --out track.npz" wrote JSON under a name that .npz readers refuse
+    folder, _ = files
+    argv = {
+        "track": ["track", str(folder / "video.npy"), "--prior", str(folder / "prior.npz"),
+                  "--camera", str(folder / "cam.json"), "--init", str(folder / "truth.json"),
+                  "--out", str(tmp_path / "track.npz")],
+        "render": ["render", "--prior", str(folder / "prior.npz"), "--frames", "2",
+                   "--out", str(tmp_path / "v.avi"), "--truth", str(tmp_path / "t.csv")],
+        "evaluate": ["evaluate", str(folder / "track.json"), str(folder / "truth.json"),
+                     "--out", str(tmp_path / "m.txt")],
+        "learn": ["learn", str(folder), "--out", str(tmp_path / "p.npz"), "--report",
+                  str(tmp_path / "r.yaml")],
+    }[command]
+    assert main(argv + ["--quiet"] if command != "evaluate" else argv) == 2
+    assert "give it a name ending in .json" in capsys.readouterr().err

@@ -84,6 +84,17 @@ def require_folders(**outputs: str | None) -> None:
             raise InputError(f"{name}: the folder of {target!r} does not exist")
 
 
+def require_suffix(suffix: str, **outputs: str | None) -> None:
+    """Refuse output files (option name without dashes -> path or None) whose name does
+    not end in ``suffix`` (any case): the file is of that format whatever its name, and
+    ``track --out track.npz`` wrote JSON that anything reading ``.npz`` refuses."""
+    for option, target in outputs.items():
+        if target is not None and Path(target).suffix.lower() != suffix:
+            raise InputError(f"--{option.replace('_', '-')} {str(target)!r}: the file "
+                             f"written is {suffix[1:].upper()}; give it a name ending in "
+                             f"{suffix}")
+
+
 #: How require_distinct names the positional arguments (the others are options).
 _POSITIONAL = {"video": "the video", "track": "the track file", "truth": "the truth file"}
 

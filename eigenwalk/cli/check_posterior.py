@@ -28,7 +28,8 @@ import numpy as np
 
 from .. import _json
 from ..errors import InputError
-from ._args import bars, positive_int, require_distinct, require_folders, seed, written
+from ._args import (bars, positive_int, require_distinct, require_folders, require_suffix,
+                    seed, written)
 
 __all__ = ["NAME", "HELP", "add_arguments", "run", "rebuild_model", "run_background",
            "INCONCLUSIVE"]
@@ -314,6 +315,7 @@ def run(args: argparse.Namespace) -> int:
                           background=None if args.background in (None, "median")
                           else args.background),
                      dict(out=args.out, plot=args.plot, hdf5=args.hdf5))
+    require_suffix(".json", out=args.out)
     result = TrackResult.load(args.track)
     metadata = result.metadata
     if args.steps < 2:

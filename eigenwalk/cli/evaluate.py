@@ -7,7 +7,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ._args import limb_length_gap, note, require_distinct, require_folders, written
+from ._args import (limb_length_gap, note, require_distinct, require_folders, require_suffix,
+                    written)
 
 __all__ = ["NAME", "HELP", "add_arguments", "run"]
 
@@ -38,6 +39,7 @@ def run(args: argparse.Namespace) -> int:
     require_folders(out=args.out)
     require_distinct(dict(track=args.track, truth=args.truth, camera=args.camera),
                      dict(out=args.out))
+    require_suffix(".json", out=args.out)
     result = TrackResult.load(args.track)
     truth, recorded = load_truth(args.truth, recorded=True)
     require_same_rate(result.metadata.get("fps"), recorded["fps"], args.track, args.truth)

@@ -13,7 +13,8 @@ from .._numbers import same_rate
 from .._progress import progress
 from ..errors import InputError
 from ..motion import MotionSequence
-from ._args import bars, finite_float, note, positive_float, positive_int, written
+from ._args import (bars, finite_float, note, positive_float, positive_int, require_suffix,
+                    written)
 
 __all__ = ["NAME", "HELP", "add_arguments", "run", "parse_periods", "collect_files",
            "read_sequences", "read_inputs", "add_model_arguments"]
@@ -344,6 +345,7 @@ def run(args: argparse.Namespace) -> int:
                              f"would overwrite it: give another file name")
     if args.report and Path(args.report).resolve() == out.resolve():
         raise InputError(f"--report {args.report!r} is also --out; give another file name")
+    require_suffix(".json", report=args.report)
     if args.plots and Path(args.plots).exists() and not Path(args.plots).is_dir():
         raise InputError(f"--plots {args.plots!r} is a file; give a folder")
     seqs, skipped = read_inputs(args, NAME, outputs=(args.out, args.report))

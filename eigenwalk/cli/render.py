@@ -12,7 +12,7 @@ import numpy as np
 from ..errors import InputError
 from ..io.amc import CMU_FPS
 from ._args import (bars, nonnegative_int, positive_float, positive_int, require_distinct,
-                    require_folders, seed, written)
+                    require_folders, require_suffix, seed, written)
 
 __all__ = ["NAME", "HELP", "add_arguments", "run", "parse_size"]
 
@@ -117,6 +117,7 @@ def run(args: argparse.Namespace) -> int:
     require_distinct(dict(motion=args.motion, prior=args.prior, skeleton=args.skeleton,
                           background=args.background, camera=None if same else args.camera),
                      dict(out=args.out, truth=args.truth, save_camera=args.save_camera))
+    require_suffix(".json", truth=args.truth, save_camera=args.save_camera)
     size = None if args.size is None else parse_size(args.size)
     rng = np.random.default_rng(args.seed)
     if args.motion is not None and args.heading is not None:

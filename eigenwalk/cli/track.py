@@ -15,7 +15,7 @@ from ..errors import InputError, ParseError
 from ..evaluate import TRUTH_FIELDS, in_body_order, truth_object
 from ..io._npz import read_npy
 from ._args import (limb_length_gap, nonnegative_int, note, positive_float, positive_int,
-                    require_distinct, require_folders, seed, written)
+                    require_distinct, require_folders, require_suffix, seed, written)
 
 __all__ = ["NAME", "HELP", "add_arguments", "run", "read_init", "read_background"]
 
@@ -341,6 +341,7 @@ def run(args: argparse.Namespace) -> int:
                           background=None if args.background in (None, "median")
                           else args.background),
                      dict(out=args.out, overlay=args.overlay))
+    require_suffix(".json", out=args.out)
     if args.model != "cyclic" and args.prior:
         raise InputError("--prior is not used by --model random-walk (its prior is the "
                          "random walk itself)")
