@@ -727,3 +727,10 @@ def test_json_outputs_must_be_named_json(files, tmp_path, capsys, command):
     }[command]
     assert main(argv + ["--quiet"] if command != "evaluate" else argv) == 2
     assert "give it a name ending in .json" in capsys.readouterr().err
+
+
+def test_evaluate_with_its_files_swapped_says_so(files, capsys):
+    folder, _ = files
+    assert main(["evaluate", str(folder / "truth.json"), str(folder / "truth.json")]) == 2
+    assert ("it is a ground-truth file (eigenwalk evaluate takes the track first, then "
+            "the truth)") in capsys.readouterr().err

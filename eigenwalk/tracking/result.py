@@ -200,8 +200,14 @@ class TrackResult:
         # null stands for, checked below), never a number beyond range.
         data = _json.read(path, "track file", constants=True)
         if not isinstance(data, dict) or data.get("kind") != "eigenwalk.TrackResult":
-            raise ParseError("not an eigenwalk track file (kind != 'eigenwalk.TrackResult')",
-                             path)
+            from ..render import TRUTH_FORMAT
+
+            # the likeliest slip: a ground-truth file given for the track (evaluate's
+            # arguments swapped)
+            truth = isinstance(data, dict) and data.get("format") == TRUTH_FORMAT
+            raise ParseError("not an eigenwalk track file (kind != 'eigenwalk.TrackResult')"
+                             + ("; it is a ground-truth file (eigenwalk evaluate takes the "
+                                "track first, then the truth)" if truth else ""), path)
         _json.check_version(data, FORMAT_VERSION, path)
         _json.check_fields(data, _FIELDS, "track file", path, required=_SERIES)
         arrays = {}
