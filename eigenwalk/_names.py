@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Iterable
 
-__all__ = ["edits_apart", "meant"]
+__all__ = ["edits_apart", "meant", "suggestion"]
 
 
 def edits_apart(a: str, b: str) -> int:
@@ -29,3 +29,12 @@ def meant(word: str, known: Iterable[str]) -> str | None:
         if lower == name.lower() or (len(lower) >= 3 and edits_apart(lower, name.lower()) <= 1):
             return name
     return None
+
+
+def suggestion(wrong: Iterable[str], known: Iterable[str]) -> str:
+    """``"; did you mean 'b' for 'a'?"`` for the names of ``wrong`` that are one typo from
+    a name of ``known`` (:func:`meant`), or ``""`` when none is."""
+    known = list(known)
+    pairs = [(name, meant(name, known)) for name in wrong]
+    hints = [f"{right!r} for {name!r}" for name, right in pairs if right is not None]
+    return f"; did you mean {', '.join(hints)}?" if hints else ""

@@ -7,6 +7,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ._names import suggestion
 from ._numbers import real, real_array
 from .errors import InputError
 
@@ -130,7 +131,8 @@ class MotionSequence:
             raise TypeError("select takes a sequence of names, not a single string")
         missing = [n for n in names if n not in self.names]
         if missing:
-            raise InputError(f"{self.describe()} has no column(s) {missing}")
+            raise InputError(f"{self.describe()} has no column(s) {missing}"
+                             + suggestion(missing, self.names))
         columns = [self.names.index(n) for n in names]
         return self._replace(angles=self.angles[:, columns], names=tuple(names))
 

@@ -517,3 +517,16 @@ def test_learn_label_counts_the_files_that_took_it(walk_files, tmp_path, capsys)
     assert main(["learn", str(folder), "--out", str(tmp_path / "q.npz"), "--components", "3",
                  "--quiet"]) == 0
     assert "record no label" not in capsys.readouterr().err
+
+
+def test_a_misspelt_column_gets_the_name_it_is_one_typo_from(walk_files, tmp_path, capsys):
+    folder, walks = walk_files
+    wrong = [n if n != "rtibia.rx" else "rtibai.rx" for n in walks[0].names
+             if not n.startswith("root")]
+    assert main(["learn", str(folder), "--out", str(tmp_path / "p.npz"), "--columns",
+                 ",".join(wrong), "--quiet"]) == 2
+    assert "lacks column(s) ['rtibai.rx']" in (err := capsys.readouterr().err)
+    assert "did you mean 'rtibia.rx' for 'rtibai.rx'?" in err
+    with pytest.raises(InputError, match=r"has no column.s. \['lfemurr.rx'\]; did you mean "
+                                         r"'lfemur.rx' for 'lfemurr.rx'\?$"):
+        walks[0].select(["lfemurr.rx"])

@@ -10,6 +10,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from .._names import suggestion
 from .._progress import progress
 from ..errors import InputError
 from ..motion import MotionSequence
@@ -67,7 +68,7 @@ def learning_columns(seqs: Sequence[MotionSequence],
         absent = [c for c in columns if c not in seq.names]
         if absent:
             raise InputError(f"{seq.describe()} lacks column(s) {absent[:5]}; every sequence "
-                             f"needs the learning columns")
+                             f"needs the learning columns" + suggestion(absent, seq.names))
     return columns
 
 
