@@ -667,3 +667,13 @@ def test_evaluate_reads_past_other_programs_fields_but_not_typos(tmp_path, field
     else:
         load_truth(path)
 
+
+
+def test_an_npz_video_without_frames_names_what_it_holds(tmp_path):
+    from eigenwalk.render import read_video
+
+    path = tmp_path / "v.npz"
+    np.savez(path, video=np.zeros((2, 4, 4), dtype=np.uint8))
+    with pytest.raises(ParseError, match=r"v.npz: missing array.s. \['frames'\]; it holds "
+                                         r"\['video'\]$"):
+        read_video(path)

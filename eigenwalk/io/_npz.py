@@ -49,7 +49,7 @@ def read_npz_arrays(path: Path, keys: Collection[str],
         missing = sorted(set(keys) - present)
         extra = sorted(present - set(keys))
         if missing:
-            raise error(f"missing array(s) {missing}", path)
+            raise error(f"missing array(s) {missing}; it holds {sorted(present)}", path)
         if extra:
             raise error(f"unexpected array(s) {extra}", path)
         arrays = {}
