@@ -734,3 +734,13 @@ def test_evaluate_with_its_files_swapped_says_so(files, capsys):
     assert main(["evaluate", str(folder / "truth.json"), str(folder / "truth.json")]) == 2
     assert ("it is a ground-truth file (eigenwalk evaluate takes the track first, then "
             "the truth)") in capsys.readouterr().err
+
+
+def test_a_frame_array_with_swapped_axes_is_named_so(files, tmp_path, capsys):
+    folder, rendering = files
+    np.save(tmp_path / "t.npy", rendering.frames.swapaxes(1, 2))
+    assert main(["track", str(tmp_path / "t.npy"), "--prior", str(folder / "prior.npz"),
+                 "--camera", str(folder / "cam.json"), "--init", str(folder / "truth.json"),
+                 "--out", str(tmp_path / "t.json"), "--quiet"]) == 2
+    assert "are 72x96 pixels but the camera" in (err := capsys.readouterr().err)
+    assert "a frame array is (T, H, W): are its axes swapped?" in err

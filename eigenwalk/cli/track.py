@@ -356,9 +356,11 @@ def run(args: argparse.Namespace) -> int:
     video_fps = video.fps
     camera = Camera.load(args.camera)
     if video.shape != (camera.size[1], camera.size[0]):
+        swapped = video.shape == tuple(camera.size)
         raise InputError(f"the frames of {args.video} are {video.shape[1]}x{video.shape[0]} "
                          f"pixels but the camera {args.camera} is {camera.size[0]}x"
-                         f"{camera.size[1]}")
+                         f"{camera.size[1]}" + ("; a frame array is (T, H, W): are its "
+                                                "axes swapped?" if swapped else ""))
     if args.overlay:
         check_video_output(args.overlay, camera.size, fps=args.fps or video_fps or 30.0)
     # A count the file does not state is checked once the frames are read.
