@@ -175,3 +175,14 @@ def test_camera_bad_files_and_values(tmp_path):
         Camera.look_at((0, 0, 0), (0, 0, 1), size=(0, 10))
     with pytest.raises(InputError, match="K must"):
         Camera(np.eye(3) * 2, np.eye(3), np.zeros(3))
+
+
+def test_a_rounded_or_mirrored_r_says_which():
+    R = Camera.look_at((0, 1, 5), (0.3, 1, 0)).R
+    K = np.array([[500.0, 0, 320], [0, 500.0, 240], [0, 0, 1]])
+    with pytest.raises(InputError, match=r"R R\^T differs from the identity by up to .* "
+                                         r"write R with more digits"):
+        Camera(K, np.round(R, 2), [0, 0, 5], (640, 480))
+    with pytest.raises(InputError, match=r"its determinant is -1, a reflection"):
+        Camera(K, R * [[1], [1], [-1]], [0, 0, 5], (640, 480))
+    Camera(K, np.round(R, 12), [0, 0, 5], (640, 480))

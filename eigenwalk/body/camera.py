@@ -72,10 +72,15 @@ class Camera:
                              f"fy={K[1, 1]}")
         if R.shape != (3, 3) or not np.all(np.isfinite(R)):
             raise InputError(f"R must be a finite 3x3 matrix, got {R.tolist()}")
-        if (not np.allclose(R @ R.T, np.eye(3), atol=1e-6)
-                or np.linalg.det(R) < 0):
-            raise InputError(f"R must be a rotation (orthonormal, determinant +1), got "
-                             f"{R.tolist()}")
+        off = float(np.max(np.abs(R @ R.T - np.eye(3))))
+        if off > 1e-6 or np.linalg.det(R) < 0:
+            # say which: rounded entries (a calibration file's 4 decimals) or a mirror
+            why = (f"R R^T differs from the identity by up to {off:.2g} (more than 1e-6: "
+                   "write R with more digits)" if off > 1e-6 else
+                   "its determinant is -1, a reflection (another handedness: negate a "
+                   "row)")
+            raise InputError(f"R must be a rotation (orthonormal, determinant +1): {why}; "
+                             f"got {R.tolist()}")
         if t.shape != (3,) or not np.all(np.isfinite(t)):
             raise InputError(f"t must be a finite 3-vector, got {t.tolist()}")
         for array in (K, R, t):
