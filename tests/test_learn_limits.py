@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import re
+import warnings
+
 import numpy as np
 import pytest
 
@@ -58,3 +61,22 @@ def test_a_short_sequence_keeps_an_estimate_at_its_limit_above_the_others_median
     periods = [s["period"] for s in prior.report["sequences"]]
     assert periods[0] == 150 > np.median(periods[1:])
 
+
+
+def test_most_periods_at_an_end_of_the_candidates_warn_once_about_the_range():
+    # --periods 10:20 for 120 frames/s walks of about 120 frames gave every walk a 20-frame
+    # period, with a "may not be periodic" warning each and none about the range
+    seqs = synthetic_walks(2, 2, rng=1, period=(118.0, 122.0), n_frames=480)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        learn_prior(seqs, n_components=2, periods=range(10, 21), quiet=True)
+    about_range = [w for w in caught if "may lie beyond the candidates" in str(w.message)]
+    assert len(about_range) == 1
+    # (the others fold best at a fraction of their cycle inside the range)
+    assert re.match(r"[234] of the 4 sequences' periods are the longest candidate, 20 "
+                    r"frames: their cycles may lie beyond the candidates 10\.\.20 \(the "
+                    r"default at 120 frames/s is 50\.\.250\); widen them \(--periods\)$",
+                    str(about_range[0].message))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        learn_prior(seqs, n_components=2, quiet=True)

@@ -304,6 +304,26 @@ def _warn_period_outliers(seqs: Sequence[MotionSequence], periods: Sequence[int]
                           f"sequence or leave it out", UserWarning, stacklevel=4)
 
 
+def _warn_range_edges(seqs: Sequence[MotionSequence], estimates: Sequence[PeriodEstimate],
+                      candidates: Sequence[int]) -> None:
+    """One warning when at least half of a set's estimates (two or more) are the longest or
+    the shortest candidate: the cycles may lie beyond the range (``--periods 10:20`` for
+    120 frames/s walks gave every walk 20 frames, with a "may not be periodic" warning
+    each and none about the range)."""
+    if len(seqs) < 2:
+        return
+    fps = seqs[0].fps
+    default = default_periods(fps)
+    for end, word in ((max(candidates), "longest"), (min(candidates), "shortest")):
+        count = sum(int(e.period) == end and not e.at_limit for e in estimates)
+        if count >= 2 and 2 * count >= len(seqs):
+            warnings.warn(f"{count} of the {len(seqs)} sequences' periods are the {word} "
+                          f"candidate, {end} frames: their cycles may lie beyond the "
+                          f"candidates {min(candidates)}..{max(candidates)} (the default at "
+                          f"{fps:g} frames/s is {min(default)}..{max(default)}); widen them "
+                          f"(--periods)", UserWarning, stacklevel=4)
+
+
 def _learning_periods(seqs: Sequence[MotionSequence],
                       estimates: Sequence[PeriodEstimate]) -> list[int]:
     """The periods to learn with: the estimates, except that a sequence shorter than two
@@ -398,6 +418,7 @@ def fit_model(seqs: Sequence[MotionSequence], n_components: int = 5,
     selected, turns = same_branch(selected)
     estimates = [estimate_period(seq, candidates)
                  for seq in progress(selected, "periods", quiet=quiet, unit="seq")]
+    _warn_range_edges(selected, estimates, candidates)
     found = _learning_periods(selected, estimates)
     # on the periods learned with: an estimate at the limit is a lower bound only, so a
     # walk of one cycle and a bit given the median is no outlier
