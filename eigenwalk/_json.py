@@ -98,24 +98,29 @@ def loads(text: str, constants: bool = False, overflow: bool = False) -> Any:
         Its ``lineno`` is None for a repeated key, a number beyond range and too deep a
         nesting, which the parser does not place.
     """
-    huge = []
+    huge = False
 
-    def in_range(convert):
-        """A parse hook: ``convert`` for a number in float range, a _Huge beyond it."""
-        def parse(number: str):
-            # float() of the text is inf beyond float range, an integer's too (and is
-            # checked first: int() of thousands of digits raises an error of its own)
-            if math.isinf(float(number)):
-                huge.append(_Huge(number))
-                return huge[-1]
-            return convert(number)
-        return parse
+    def parse_float(number: str) -> float:
+        """A float, or a _Huge beyond float range (found by _find_huge afterwards)."""
+        nonlocal huge
+        value = float(number)
+        if math.isinf(value):
+            huge = True
+            return _Huge(number)
+        return value
+
+    def parse_int(number: str) -> int | float:
+        # float() of an integer's text is inf beyond float range, and is taken first:
+        # int() of thousands of digits raises an error of its own
+        if math.isinf(float(number)):
+            return parse_float(number)
+        return int(number)
 
     options = dict(object_pairs_hook=_unique)
     if not constants:
         options["parse_constant"] = _no_constant
     if not overflow:
-        options.update(parse_float=in_range(float), parse_int=in_range(int))
+        options.update(parse_float=parse_float, parse_int=parse_int)
     try:
         value = json.loads(text, **options)
         found = _find_huge(value, "") if huge else None
@@ -279,12 +284,12 @@ def check_fields(data: dict, known: Iterable[str] | None, what: str, path: Path 
     if known is not None:
         known = list(known)
         unknown = [key for key in data if key not in known]
-        lower = {key.lower(): key for key in known}
-        near = {key: difflib.get_close_matches(key.lower(), lower, n=1) for key in unknown}
         if near_misses_only:
             unknown = [key for key in unknown if meant(key, known)]
         if unknown:
-            near = {key: near[key] for key in unknown}
+            lower = {key.lower(): key for key in known}
+            near = {key: difflib.get_close_matches(key.lower(), lower, n=1)
+                    for key in unknown}
             hints = [repr(lower[match[0]]) + ("" if len(unknown) == 1 else f" for {key!r}")
                      for key, match in near.items() if match]
             raise error(f"{what} has unknown field(s) {', '.join(map(repr, unknown))}: "

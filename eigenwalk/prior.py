@@ -452,8 +452,8 @@ class CyclicPrior:
         path = Path(path)
         arrays = read_npz_arrays(path, _ARRAYS, PriorFormatError)
         try:
-            header = _json.loads(str(arrays["header"][()]), constants=False, overflow=False)
-        except (json.JSONDecodeError, TypeError, ValueError) as exc:
+            header = _json.loads(str(arrays["header"][()]))
+        except json.JSONDecodeError as exc:
             raise PriorFormatError(f"the header is not valid JSON ({exc})", path) from None
         if not isinstance(header, dict):
             raise PriorFormatError("the header is not a JSON object", path)

@@ -167,10 +167,10 @@ class PosteriorCheck:
     rhat : ndarray, shape (k,)
         Between-walker split R-hat (:func:`split_rhat`) of the checked dimensions.
     walkers_mixed : bool
-        Whether the walkers have mixed with each other: split R-hat at most
-        :data:`MAX_RHAT` in every sampled dimension, compared or not. When False, walkers
-        that stay in separate modes make the chain, between modes, a sample of a few
-        walkers, far smaller than ``mcmc_ess`` says.
+        (A property, of ``info["max_rhat"]``.) Whether the walkers have mixed with each
+        other: split R-hat at most :data:`MAX_RHAT` in every sampled dimension, compared
+        or not. When False, walkers that stay in separate modes make the chain, between
+        modes, a sample of a few walkers, far smaller than ``mcmc_ess`` says.
     prev_ess : float or None
         Effective sample size of the previous cloud the target used, when that cloud is a
         sample of the filter's (a subset given as ``prev_subset``, or thinned beyond
@@ -203,8 +203,13 @@ class PosteriorCheck:
     centres: dict[int, float] = field(default_factory=dict)
     info: dict[str, Any] = field(default_factory=dict, repr=False)
     rhat: np.ndarray = field(default_factory=lambda: np.empty(0))
-    walkers_mixed: bool = True
     prev_ess: float | None = None
+
+    @property
+    def walkers_mixed(self) -> bool:
+        """Split R-hat at most :data:`MAX_RHAT` in every sampled dimension (False when
+        unknown: NaN, or no ``max_rhat`` in ``info``)."""
+        return float(self.info.get("max_rhat", np.nan)) <= MAX_RHAT
 
     @property
     def _noise_unit(self) -> np.ndarray:
@@ -791,7 +796,9 @@ def posterior_check(model: Any, prev_particles: np.ndarray, prev_weights: np.nda
     spread = np.maximum.reduce([np.std(start, axis=0), 1e-3 * prev_std_all[sample_dims],
                                 1e-8 * np.maximum(1.0, np.abs(prev_mean_all[sample_dims]))])
     p0 = start + jitter * spread * generator.standard_normal((n_walkers, k))
-    finite = np.isfinite(target(p0))
+    # kept for the sampler, which would evaluate every starting walker again
+    log_p0 = target(p0)
+    finite = np.isfinite(log_p0)
     for _ in range(_START_REDRAWS):
         if finite.all():
             break
@@ -799,7 +806,8 @@ def posterior_check(model: Any, prev_particles: np.ndarray, prev_weights: np.nda
         bad = np.flatnonzero(~finite)
         fresh = predictive(bad.size) + jitter * spread * generator.standard_normal((bad.size, k))
         p0[bad] = fresh
-        finite[bad] = np.isfinite(target(fresh))
+        log_p0[bad] = target(fresh)
+        finite[bad] = np.isfinite(log_p0[bad])
     if not finite.any():
         raise InputError(f"the filtering target is -inf at every starting walker "
                          f"({(1 + _START_REDRAWS) * n_walkers} states drawn from the "
@@ -812,6 +820,7 @@ def posterior_check(model: Any, prev_particles: np.ndarray, prev_weights: np.nda
         bad = np.flatnonzero(~finite)
         pick = good[generator.integers(good.shape[0], size=bad.size)]
         p0[bad] = pick + 0.1 * jitter * spread * generator.standard_normal((bad.size, k))
+        log_p0[bad] = target(p0[bad])
 
     backend_obj, backend_path = _make_backend(backend, backend_group)
     if backend_obj is not None:
@@ -820,7 +829,8 @@ def posterior_check(model: Any, prev_particles: np.ndarray, prev_weights: np.nda
     sampler = emcee.EnsembleSampler(n_walkers, k, target, vectorize=True, backend=backend_obj,
                                     moves=moves)
     seed = int(generator.integers(2 ** 32))
-    state = emcee.State(p0, random_state=np.random.RandomState(seed).get_state())
+    state = emcee.State(p0, log_prob=log_p0,
+                        random_state=np.random.RandomState(seed).get_state())
     for _ in progress(sampler.sample(state, iterations=n_steps), "posterior check",
                       total=n_steps, quiet=quiet, unit="step"):
         pass
@@ -886,7 +896,6 @@ def posterior_check(model: Any, prev_particles: np.ndarray, prev_weights: np.nda
         pf_samples=pf_samples, pf_weights=pf_w, smd=smd, std_ratio=std_ratio, ks=ks,
         autocorr_time=tau, chain_too_short=too_short, rhat=rhat,
         # NaN (too few steps to tell) is not mixed
-        walkers_mixed=bool(np.all(rhat_all <= MAX_RHAT)),
         acceptance_fraction=np.asarray(sampler.acceptance_fraction, dtype=float),
         mcmc_ess=ess, pf_ess=effective_sample_size(merge_duplicates(pf_x, pf_w)[1]),
         prev_ess=prev_ess,

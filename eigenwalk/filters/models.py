@@ -39,7 +39,7 @@ def _matrix(value: Any, name: str, shape: tuple[int | None, int | None]) -> np.n
 
 def _finite_observation(z: Any) -> np.ndarray:
     """``z`` as floats, refused unless every entry is a finite real number."""
-    obs = np.asarray(real_array(z, "observation z"), dtype=float)
+    obs = real_array(z, "observation z")
     if not np.isfinite(obs).all():
         raise InputError(f"observation z must hold finite numbers, got {z!r}; a missing "
                          "measurement is None (ParticleFilter.update(None), sir_step(..., "

@@ -27,23 +27,17 @@ def _readonly(a: np.ndarray) -> np.ndarray:
 class _Cloud:
     """A weighted cloud whose mean and covariance are computed on first use only."""
 
-    __slots__ = ("particles", "weights", "_mean", "_cov")
+    __slots__ = ("particles", "weights", "_mean", "_cov", "_rows")
 
     def __init__(self, particles: np.ndarray, weights: Weights) -> None:
         self.particles = particles
         self.weights = weights
         self._mean: np.ndarray | None = None
         self._cov: np.ndarray | None = None
-
-    def _support(self) -> tuple[np.ndarray, np.ndarray]:
-        """The particles and weights that the moments sum over: all of them, unless a
-        particle of weight 0 has a non-finite state (a model may mark states it has
-        ruled out so), which would make 0 * NaN = NaN of the sums."""
-        w = self.weights.w
-        if np.isfinite(self.particles).all():
-            return self.particles, w
-        keep = w > 0
-        return self.particles[keep], w[keep]
+        # The particles and weights the moments sum over, set by mean(): all of them,
+        # unless a particle of weight 0 has a non-finite state (a model may mark states
+        # it has ruled out so), which makes 0 * NaN = NaN of the sums.
+        self._rows: tuple[np.ndarray, np.ndarray] | None = None
 
     # The mean by einsum, not BLAS: OpenBLAS splits sums of more than 10^4 terms across
     # its threads, which made x depend on the thread count in the last bits (and with it
@@ -52,15 +46,23 @@ class _Cloud:
     # could not change the cloud, so it is an error rather than lost silently.
     def mean(self) -> np.ndarray:
         if self._mean is None:
-            particles, w = self._support()
-            self._mean = np.einsum("n,nd->d", w, particles) / self.weights.mass
-            self._mean.flags.writeable = False
+            w = self.weights.w
+            self._rows = self.particles, w
+            mean = np.einsum("n,nd->d", w, self.particles) / self.weights.mass
+            # a finite mean means every particle is finite: no pass of its own for that
+            if not np.isfinite(mean).all():
+                keep = w > 0
+                self._rows = self.particles[keep], w[keep]
+                mean = np.einsum("n,nd->d", w[keep], self.particles[keep]) / self.weights.mass
+            mean.flags.writeable = False
+            self._mean = mean
         return self._mean
 
     def cov(self) -> np.ndarray:
         if self._cov is None:
-            particles, w = self._support()
-            centred = particles - self.mean()
+            mean = self.mean()
+            particles, w = self._rows
+            centred = particles - mean
             cov = (centred * w[:, None]).T @ centred / self.weights.mass
             self._cov = 0.5 * (cov + cov.T)
             self._cov.flags.writeable = False

@@ -321,8 +321,7 @@ def reweight(bound: BoundModel, particles: np.ndarray, weights: Weights, z: Any,
     if not top < np.inf:
         raise bound.invalid_values(ll, t)
     if top == -np.inf:
-        alive = int(np.count_nonzero(weights.w)) if not isinstance(weights, _UniformWeights) \
-            else ll.size
+        alive = int(np.count_nonzero(weights.w))
         which = "every particle has" if alive == ll.size else \
             f"every one of the {alive} particles of positive weight has"
         raise DegenerateWeightsError(

@@ -42,8 +42,6 @@ def read_npz_arrays(path: Path, keys: Collection[str],
         Every array of ``keys``, read into memory.
     """
     archive = _load(path, ".npz", error)
-    if not isinstance(archive, np.lib.npyio.NpzFile):
-        raise error("holds a single .npy array, not an .npz archive", path)
     with archive:
         present = set(archive.files)
         missing = sorted(set(keys) - present)
@@ -106,11 +104,10 @@ def read_npy(path: Path, mmap_mode: str | None = None,
     return _load(path, ".npy", error, mmap_mode=mmap_mode)
 
 
-#: Per suffix: what the file holds (for the messages), the starts its first bytes may
-#: have, and what they are called. An .npz path may hold a single .npy array, which its
-#: reader then refuses in words of its own.
-_KINDS = {".npz": ("an", ".npz archive", (b"PK", b"\x93NUMPY"), "ZIP"),
-          ".npy": ("a", ".npy array", (b"\x93NUMPY",), "NUMPY")}
+#: Per suffix: what the file holds (for the messages), the start its first bytes must
+#: have, and what it is called.
+_KINDS = {".npz": ("an", ".npz archive", b"PK", "ZIP"),
+          ".npy": ("a", ".npy array", b"\x93NUMPY", "NUMPY")}
 
 
 def _load(path: Path, suffix: str, error: type[ParseError], **options):
@@ -128,7 +125,7 @@ def _load(path: Path, suffix: str, error: type[ParseError], **options):
     **options
         Passed to ``np.load`` (``mmap_mode``).
     """
-    article, label, signatures, signature = _KINDS[suffix]
+    article, label, start, signature = _KINDS[suffix]
     kind, what = f"{article} {label}", f"the {suffix} file"
     # worded as eigenwalk._files.read_text words them for the text formats
     if path.is_dir():
@@ -144,7 +141,10 @@ def _load(path: Path, suffix: str, error: type[ParseError], **options):
     # nor .npz as a pickle, which it then refuses with advice to load it unsafely
     if not magic:
         raise error(f"empty file, not {kind}", path)
-    if not magic.startswith(signatures):
+    if suffix == ".npz" and magic.startswith(_KINDS[".npy"][2]):
+        # refused before np.load, which would read the whole array to no use
+        raise error("holds a single .npy array, not an .npz archive", path)
+    if not magic.startswith(start):
         raise error(f"not {kind} (no {signature} signature at its start)", path)
     try:
         return np.load(path, allow_pickle=False, **options)

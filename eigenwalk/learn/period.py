@@ -306,7 +306,7 @@ def _fold_statistics(z: np.ndarray, periods: np.ndarray) -> _Folding:
                     periods)
 
 
-def _checked(seq, periods) -> tuple[np.ndarray, tuple[str, ...], np.ndarray]:
+def _checked(seq, periods) -> tuple[np.ndarray, tuple[str, ...], np.ndarray, str]:
     z, names, where = _as_array(seq)
     usable = candidate_periods(z.shape[0], _periods_for(seq, periods), where)
     empty = np.flatnonzero(np.isnan(z).all(axis=0))
@@ -314,7 +314,7 @@ def _checked(seq, periods) -> tuple[np.ndarray, tuple[str, ...], np.ndarray]:
         raise InputError(
             f"{where}: column(s) {[names[a] for a in empty]} have no observed value; "
             f"select other columns or fill them first")
-    return z, names, usable
+    return z, names, usable, where
 
 
 def snr_curve(seq: MotionSequence | np.ndarray, periods: Iterable[int] | None = None,
@@ -365,7 +365,7 @@ def snr_curve(seq: MotionSequence | np.ndarray, periods: Iterable[int] | None = 
     >>> int(p[np.argmax(snr)])
     120
     """
-    z, _, usable = _checked(seq, periods)
+    z, _, usable, _ = _checked(seq, periods)
     snr = _fold_statistics(z, usable).snr
     if per_angle:
         return usable, snr
@@ -581,12 +581,12 @@ def estimate_period(seq: MotionSequence | np.ndarray,
         be periodic: white noise gets a period too).
     """
     periods = list(_periods_for(seq, periods))
-    z, names, usable = _checked(seq, periods)
+    z, names, usable, where = _checked(seq, periods)
     folding = _fold_statistics(z, usable)
     per_angle = folding.snr
     total = np.nansum(per_angle, axis=1)
     if not np.any(total > 0):
-        raise InputError(f"{_as_array(seq)[2]}: no angle varies (every column is constant "
+        raise InputError(f"{where}: no angle varies (every column is constant "
                          f"where observed), so it has no period")
     explained = folding.explained.mean(axis=1)
     best = int(np.argmax(total))
@@ -604,17 +604,17 @@ def estimate_period(seq: MotionSequence | np.ndarray,
         # fits two cycles: the ratio rises up to that limit. A cycle of exactly that
         # length looks the same, so this is a warning, not an error.
         warnings.warn(
-            f"{_as_array(seq)[2]}: the estimated period is the longest candidate that fits "
+            f"{where}: the estimated period is the longest candidate that fits "
             f"two cycles into its {z.shape[0]} frames ({usable[-1]}); the true cycle may "
             f"be longer than half the sequence. Leave it out unless it holds two whole "
             f"cycles (candidate periods up to {usable[-1]} frames accept it silently)",
             stacklevel=2)
-    at_edge = _warn_if_at_edge(z, _as_array(seq)[2], periods, int(usable[chosen]),
+    at_edge = _warn_if_at_edge(z, where, periods, int(usable[chosen]),
                                float(total[chosen]))
     weak = float(np.nanmean(per_angle[chosen]))
     if weak < WEAK_RATIO:
         warnings.warn(
-            f"{_as_array(seq)[2]}: at the estimated period ({usable[chosen]} frames) the "
+            f"{where}: at the estimated period ({usable[chosen]} frames) the "
             f"folded cycle varies less than the noise around it (mean ratio {weak:.2f} per "
             f"angle, below {WEAK_RATIO:g}; white noise gives about 1 / the number of "
             f"cycles): the sequence may not be periodic", stacklevel=2)

@@ -262,7 +262,10 @@ def median_background(frames: Iterable[np.ndarray]) -> np.ndarray:
         # a stream (a VideoFrames reader, a generator) may be too long for memory
         frames = spaced_frames(frames, count=getattr(frames, "n_frames", None))
     elif len(frames) > MEDIAN_FRAMES:
-        frames = spaced_frames(_by_index(frames), count=len(frames))
+        # the frames spaced_frames keeps of a stream of this count, read by index alone
+        # (a lazy sequence would otherwise read every one)
+        stride = -(-len(frames) // MEDIAN_FRAMES)
+        frames = [frames[index] for index in range(0, len(frames), stride)]
     if len(frames) < 1:
         raise InputError("frames is empty")
     shapes = {np.shape(frame) for frame in frames}
