@@ -388,7 +388,8 @@ def truth_object(data: Any, path: Path) -> Any:
     the truth).
 
     A track file is refused: it has markers and a pose too, and scoring (or starting)
-    one track from another was silent.
+    one track from another was silent. So is a camera file, which would otherwise be
+    "missing" the truth's fields.
 
     Parameters
     ----------
@@ -405,13 +406,17 @@ def truth_object(data: Any, path: Path) -> Any:
     Raises
     ------
     ParseError
-        For a track file (eigenwalk track's output).
+        For a track file (eigenwalk track's output) or a camera file.
     """
+    from .body.camera import CAMERA_FORMAT
+
     if not isinstance(data, dict):
         return data
     if data.get("kind") == "eigenwalk.TrackResult":
         raise ParseError("this is a track file (eigenwalk track's output), not ground truth",
                          path)
+    if data.get("format") == CAMERA_FORMAT:
+        raise ParseError(f"this is a camera file ({CAMERA_FORMAT!r}), not ground truth", path)
     if not isinstance(data.get("truth"), dict):
         return data
     beside = {key: data[key] for key in _RECORDED if key in data}

@@ -131,6 +131,33 @@ def _track_ten_particles(folder, out):
                  "--particles", "10", "--fps", "30", "--out", str(out), "--quiet"]) == 0
 
 
+def test_a_camera_file_is_named_as_such_where_truth_is_expected(files, tmp_path, capsys):
+    folder, rendering = files
+    out = tmp_path / "track.json"
+    _track_ten_particles(folder, out)
+    capsys.readouterr()
+    message = "cam.json: this is a camera file ('eigenwalk-camera'), not ground truth"
+    assert main(["evaluate", str(out), str(folder / "cam.json")]) == 2
+    assert message in capsys.readouterr().err
+    assert main(["track", str(folder / "video.npy"), "--prior", str(folder / "prior.npz"),
+                 "--camera", str(folder / "cam.json"), "--init", str(folder / "cam.json"),
+                 "--out", str(tmp_path / "x.json"), "--quiet"]) == 2
+    assert message in capsys.readouterr().err
+
+
+def test_summary_line_puts_counts_in_their_number(files, tmp_path, capsys):
+    folder, rendering = files
+    base = ["track", str(folder / "video.npy"), "--prior", str(folder / "prior.npz"),
+            "--camera", str(folder / "cam.json"), "--init", str(folder / "truth.json"),
+            "--fps", "30", "--out", str(tmp_path / "t.json"), "--quiet"]
+    capsys.readouterr()
+    assert main(base + ["--particles", "1"]) == 0
+    assert f"tracked {rendering.frames.shape[0]} frames with 1 particle at" \
+        in capsys.readouterr().out
+    assert main(base + ["--particles", "2"]) == 0
+    assert "with 2 particles at" in capsys.readouterr().out
+
+
 def test_evaluate_writes_strict_json_for_frames_without_truth(files, tmp_path, capsys):
     folder, rendering = files
     out = tmp_path / "track.json"

@@ -13,7 +13,7 @@ from .._numbers import positive
 from ..errors import InputError
 
 __all__ = ["seed", "positive_int", "nonnegative_int", "positive_float", "finite_float",
-           "require_folders", "require_distinct", "limb_length_gap", "written"]
+           "require_folders", "require_distinct", "limb_length_gap", "written", "counted"]
 
 
 def seed(text: str) -> int:
@@ -125,6 +125,12 @@ def note(command: str, text: str) -> None:
     """Print a note of ``eigenwalk COMMAND`` to stderr, in the form of its warnings and
     errors (``eigenwalk COMMAND: note: ...``)."""
     print(f"eigenwalk {command}: note: {text}", file=sys.stderr)
+
+
+def counted(count: int, noun: str, plural: str | None = None) -> str:
+    """``"1 frame"``, ``"2 frames"``: ``count`` and the noun in its number (``plural`` for
+    nouns not made plural by an s)."""
+    return f"{count} {noun if count == 1 else plural or noun + 's'}"
 
 
 def written(*paths: str | None) -> str:

@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import InputError
-from ._args import bars, note
+from ._args import bars, counted, note
 from .learn import add_model_arguments, read_inputs
 
 __all__ = ["NAME", "HELP", "add_arguments", "run"]
@@ -86,17 +86,13 @@ def run(args: argparse.Namespace) -> int:
         count = int(np.isnan(before.angles).sum() - np.isnan(after.angles).sum())
         total += count
         left = int(np.isnan(after.angles).sum())
-        rest = (f", {_count(left, 'entry', 'entries')} left missing in columns the model "
+        rest = (f", {counted(left, 'entry', 'entries')} left missing in columns the model "
                 f"leaves out (see --columns)" if left else "")
-        print(f"{target}: filled {_count(count, 'entry', 'entries')}{rest}")
-    print(f"filled {_count(total, 'entry', 'entries')} in {_count(len(filled), 'sequence')}")
+        print(f"{target}: filled {counted(count, 'entry', 'entries')}{rest}")
+    print(f"filled {counted(total, 'entry', 'entries')} in {counted(len(filled), 'sequence')}")
     if total == 0 and args.missing_value is None and any(
             s.source and s.source.lower().endswith(".amc") for s in seqs):
         # CMU's AMC files mark an occluded angle with 0, which is read as a value
         note(NAME, "nothing was missing; AMC files write occluded angles as 0 (CMU's "
                    "convention): give --missing-value 0 to fill those")
     return 0
-
-
-def _count(count: int, noun: str, plural: str | None = None) -> str:
-    return f"{count} {noun if count == 1 else plural or noun + 's'}"

@@ -13,8 +13,8 @@ from .._numbers import same_rate
 from .._progress import progress
 from ..errors import InputError
 from ..motion import MotionSequence
-from ._args import (bars, finite_float, note, positive_float, positive_int, require_suffix,
-                    written)
+from ._args import (bars, counted, finite_float, note, positive_float, positive_int,
+                    require_suffix, written)
 
 __all__ = ["NAME", "HELP", "add_arguments", "run", "parse_periods", "collect_files",
            "read_sequences", "read_inputs", "add_model_arguments"]
@@ -375,7 +375,7 @@ def run(args: argparse.Namespace) -> int:
 
         write_plots(model, prior, args.plots)
     ratio = sum(prior.metadata["report"]["fpca"]["explained_variance_ratio"])
-    print(f"learned {out} from {len(seqs)} sequence{'s' * (len(seqs) != 1)}: mean period "
+    print(f"learned {out} from {counted(len(seqs), 'sequence')}: mean period "
           f"{prior.mean_period:.1f} frames, {args.components} components explaining "
           f"{100 * ratio:.1f}% of the variance")
     if args.report or args.plots:

@@ -14,8 +14,9 @@ from .._numbers import positive, same_rate
 from ..errors import InputError, ParseError
 from ..evaluate import TRUTH_FIELDS, in_body_order, truth_object
 from ..io._npz import read_npy
-from ._args import (limb_length_gap, nonnegative_int, note, positive_float, positive_int,
-                    require_distinct, require_folders, require_suffix, seed, written)
+from ._args import (counted, limb_length_gap, nonnegative_int, note, positive_float,
+                    positive_int, require_distinct, require_folders, require_suffix, seed,
+                    written)
 
 __all__ = ["NAME", "HELP", "add_arguments", "run", "read_init", "read_background"]
 
@@ -432,6 +433,7 @@ def run(args: argparse.Namespace) -> int:
     speed = (f" at {result.frames_per_second:.2f} frames/s, mean ESS "
              f"{np.mean(result.ess[1:]):.0f}" if result.n_frames > 1 else
              " (frame 0 only: the initialisation)")
-    print(f"tracked {result.n_frames} frames with {args.particles} particles{speed}; "
+    print(f"tracked {counted(result.n_frames, 'frame')} with "
+          f"{counted(args.particles, 'particle')}{speed}; "
           f"{written(args.out, args.overlay)}")
     return 0
