@@ -18,12 +18,14 @@ Usage::
 
 ``particles`` pins numpy < 2, which eigenwalk's own environment (opencv-python-headless 5
 needs numpy 2) refuses, so it never becomes a dependency: it runs in a virtual environment
-of its own, in a subprocess. Unless ``--particles-python`` names an interpreter that can
-already import ``particles``, the script creates that environment on first use at
-``--venv`` (default ``$EIGENWALK_CACHE/particles-venv``, with ``EIGENWALK_CACHE``
-defaulting to ``$XDG_CACHE_HOME/eigenwalk`` or ``~/.cache/eigenwalk``) by running
-``python -m venv`` and ``pip install "numpy<2" particles`` (this needs the package index
-once; later runs reuse the environment). Observations travel to the subprocess as JSON on
+of its own, in a subprocess: ``--particles-python`` names an interpreter that imports
+``particles`` (refused when it cannot), or else the script creates that environment on
+first use at ``--venv`` (default ``$EIGENWALK_CACHE/particles-venv``, with
+``EIGENWALK_CACHE`` defaulting to ``$XDG_CACHE_HOME/eigenwalk`` or ``~/.cache/eigenwalk``)
+by running ``python -m venv`` and ``pip install "numpy<2" particles`` (this needs the
+package index once; later runs reuse the environment). An existing virtual environment
+there gets the two packages installed; a non-empty folder that is not one is refused,
+never cleared. Observations travel to the subprocess as JSON on
 its stdin; its timings come back as JSON on stdout.
 
 Timings are process CPU time (``time.process_time``, which other processes on a shared
@@ -126,21 +128,39 @@ def _can_import_particles(python: str) -> bool:
 def ensure_particles_python(venv_dir: Path) -> str:
     """Return the interpreter of a virtual environment with ``particles``, creating it once.
 
+    An existing virtual environment without ``particles`` gets it installed (with
+    ``numpy<2``); nothing in it is removed. A folder that is neither absent, empty nor a
+    virtual environment is refused, so that no file of the user's is written over.
+
     Parameters
     ----------
     venv_dir : Path
-        Where the environment lives (created when absent).
+        Where the environment lives (created when absent or empty).
 
     Returns
     -------
     str
         Path of its ``python``.
+
+    Raises
+    ------
+    SystemExit
+        For a non-empty folder that is not a virtual environment.
     """
     python = venv_dir / ("Scripts/python.exe" if os.name == "nt" else "bin/python")
     if python.exists() and _can_import_particles(str(python)):
         return str(python)
-    print(f"creating a virtual environment for particles at {venv_dir} ...", file=sys.stderr)
-    venv.create(venv_dir, with_pip=True, clear=python.exists())
+    if (venv_dir / "pyvenv.cfg").is_file() and python.exists():
+        print(f"installing particles into the virtual environment {venv_dir} ...",
+              file=sys.stderr)
+    elif venv_dir.exists() and (not venv_dir.is_dir() or any(venv_dir.iterdir())):
+        raise SystemExit(f"{venv_dir} is not a virtual environment (no pyvenv.cfg and "
+                         f"{python.relative_to(venv_dir)}) and not empty: give --venv a new "
+                         "folder, or --particles-python an interpreter that imports particles")
+    else:
+        print(f"creating a virtual environment for particles at {venv_dir} ...",
+              file=sys.stderr)
+        venv.create(venv_dir, with_pip=True)
     subprocess.run([str(python), "-m", "pip", "install", "--quiet", "numpy<2", "particles"],
                    check=True)
     return str(python)
@@ -210,21 +230,32 @@ def time_particles(python: str, model: UnivariateGrowthModel, zs: np.ndarray,
     return json.loads(done.stdout)
 
 
+def _positive(text: str) -> int:
+    """An argparse type: a whole number >= 1."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be at least 1, got {value}")
+    return value
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--n", type=int, nargs="+", default=[10_000, 100_000],
+    parser.add_argument("--n", type=_positive, nargs="+", default=[10_000, 100_000],
                         help="numbers of particles (default: 10000 100000)")
-    parser.add_argument("--steps", type=int, default=100,
+    parser.add_argument("--steps", type=_positive, default=100,
                         help="observations per run (default: 100)")
-    parser.add_argument("--repeats", type=int, default=5,
+    parser.add_argument("--repeats", type=_positive, default=5,
                         help="runs per N; the fastest is reported (default: 5)")
-    parser.add_argument("--rounds", type=int, default=3,
+    parser.add_argument("--rounds", type=_positive, default=3,
                         help="alternating rounds of eigenwalk and particles; the fastest "
                              "of each is reported (default: 3)")
     parser.add_argument("--seed", type=int, default=0, help="random seed (default: 0)")
     parser.add_argument("--particles-python", default=None,
                         help="interpreter that can import particles (default: the one in "
-                             "--venv, created when missing)")
+                             "--venv, created or completed when missing)")
     parser.add_argument("--venv", type=Path, default=None,
                         help="virtual environment for particles (default: "
                              f"{_cache_dir() / 'particles-venv'})")
@@ -237,7 +268,9 @@ def main(argv: list[str] | None = None) -> int:
     python = None
     if not args.no_particles:
         python = args.particles_python
-        if python is None or not _can_import_particles(python):
+        if python is not None and not _can_import_particles(python):
+            parser.error(f"--particles-python {python}: cannot import particles")
+        if python is None:
             python = ensure_particles_python(args.venv or _cache_dir() / "particles-venv")
     time_eigenwalk(model, zs[:5], 100, 1, args.seed)  # warm-up, untimed, as for particles
 

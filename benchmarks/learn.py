@@ -68,10 +68,16 @@ def main() -> int:
     if folder is None:
         print("CMU data not found: learn_prior timing skipped")
         return 0
+    from eigenwalk.errors import InputError
     from eigenwalk.io import read_cmu_walks
 
     start = time.perf_counter()
-    seqs = read_cmu_walks(folder, CMU_TRAINING_SUBJECTS, columns=None, quiet=True)
+    try:
+        seqs = read_cmu_walks(folder, CMU_TRAINING_SUBJECTS, columns=None, quiet=True)
+    except InputError as error:     # EIGENWALK_CMU set to a folder without the walks
+        print(f"CMU training walks not read from {folder} ({error}): learn_prior timing "
+              "skipped")
+        return 0
     print(f"read {len(seqs)} CMU training walks ({sum(s.n_frames for s in seqs)} frames): "
           f"{time.perf_counter() - start:.2f} s")
     repeat = max(1, args.repeat // 2)

@@ -9,7 +9,8 @@ Protocol (that of benchmarks/track_accuracy.py, shortened):
    plus noise, keeping the particle sets at K-1 and K (``--n-keep`` of them);
 4. run ``eigenwalk check-posterior`` on frame K over the whole 13-D state (q = 5
    coefficients, phase, speed, translation, rotation), time it, and write check.json and
-   check.png to ``--out``.
+   check.png to ``--out``; the figures printed (and figures.json) include its verdict, the
+   split R-hat and whether the walkers mixed, and the script exits with its status.
 
 Timings are noisy on a shared machine. Usage::
 
@@ -35,12 +36,12 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 def main(argv=None) -> dict:
     """Run the protocol; returns the check's dictionary with the timings added."""
     from track_accuracy import (BACKGROUND, CMU, SAME_PERSON, TRAINING_SUBJECTS, noisy_pose,
-                                side_camera)
+                                read_walk, side_camera)
 
     from eigenwalk import _json
     from eigenwalk.body import Body
     from eigenwalk.cli import main as cli
-    from eigenwalk.io import read_amc, read_cmu_walks
+    from eigenwalk.io import read_cmu_walks
     from eigenwalk.learn import learn_prior
     from eigenwalk.render import render_walk
     from eigenwalk.tracking import CyclicTracker
@@ -61,9 +62,13 @@ def main(argv=None) -> dict:
                              "initial pose's noise, as in track_accuracy.py")
     parser.add_argument("--out", required=True, help="output folder")
     args = parser.parse_args(argv)
+    if not 1 <= args.frame < args.frames:
+        parser.error(f"--frame {args.frame} must lie in 1..{args.frames - 1}: the check "
+                     "compares the clouds at K-1 and K of the --frames tracked")
+    subject = args.walk.split("_")[0]
+    motion = read_walk(args.walk, args.frames, args.step)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    subject = args.walk.split("_")[0]
     held_out = {subject} | SAME_PERSON.get(subject, set())
     began = time.perf_counter()
     prior = learn_prior(read_cmu_walks(CMU, subjects=[s for s in TRAINING_SUBJECTS
@@ -71,7 +76,6 @@ def main(argv=None) -> dict:
                                        quiet=True), quiet=True)
     prior.save(out / "prior.npz")
     learn_seconds = time.perf_counter() - began
-    motion = read_amc(CMU / subject / f"{args.walk}.amc")
     skeleton = CMU / subject / f"{subject}.asf"
     body = Body.from_asf(skeleton)
     rows = args.step * np.arange(args.frames)
@@ -106,7 +110,8 @@ def main(argv=None) -> dict:
                "learn_seconds": learn_seconds, "track_seconds": track_seconds,
                "check_seconds": check_seconds, "agrees": check["agrees"],
                "disagreeing_dims": check["disagreeing_dims"], "pf_ess": check["pf_ess"],
-               "chain_too_short": check["chain_too_short"],
+               "chain_too_short": check["chain_too_short"], "max_rhat": check["info"].get("max_rhat"),
+               "walkers_mixed": check["walkers_mixed"],
                "max_ks": max(check["ks"]), "max_abs_smd": max(abs(v) for v in check["smd"]),
                "ess_track": result.ess.tolist()}
     (out / "figures.json").write_text(_json.dumps(figures, indent=1))   # strict: no NaN
@@ -115,4 +120,5 @@ def main(argv=None) -> dict:
 
 
 if __name__ == "__main__":
-    main()
+    # check-posterior's own status: 0 agrees, 1 disagrees or a degenerate cloud, 4 untrusted
+    sys.exit(main()["exit_status"])

@@ -79,7 +79,8 @@ def synthetic_walk(n: int) -> MotionSequence:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
+                                     formatter_class=argparse.ArgumentDefaultsHelpFormatter)
     parser.add_argument("--states", type=int, default=10_000, help="batch size of the FK")
     parser.add_argument("--frames", type=int, default=60, help="frames rendered")
     parser.add_argument("--size", default="640x480", help="WIDTHxHEIGHT in pixels")

@@ -17,7 +17,8 @@ Measures, in one run:
   ancestors: the model then computes their side of the likelihood once each, see
   :mod:`eigenwalk.tracking.model`), and the CPU time of the likelihood alone when every
   particle has its own state at t-1 (the direct path, the worst case);
-* optionally a cProfile of one step (``--profile``).
+* optionally a cProfile of one step (``--profile``), run on one thread: cProfile sees
+  only the thread that starts it.
 
 The tracker timed is the random-walk baseline (default body, the camera 6 m away, the
 state at zero angles), so that no learned prior is needed: its step runs the same
@@ -41,6 +42,7 @@ import argparse
 import cProfile
 import io
 import json
+import os
 import pstats
 import resource
 import time
@@ -117,8 +119,8 @@ def main(argv=None) -> dict:
     parser.add_argument("--chunk", type=int, default=None,
                         help="particles per likelihood chunk (None: LikelihoodParams')")
     parser.add_argument("--profile", action="store_true",
-                        help="also print a cProfile of one step (12 functions of most "
-                             "own time)")
+                        help="also print a cProfile of one step, run on one thread (12 "
+                             "functions of most own time)")
     args = parser.parse_args(argv)
     rng = np.random.default_rng(0)
     body = Body.default()
@@ -168,10 +170,20 @@ def main(argv=None) -> dict:
                "max_rss_MiB": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}
     print(json.dumps(figures, indent=2))
     if args.profile:
+        # cProfile sees the thread that enables it only: the profiled step runs the
+        # likelihood's chunks on this one thread (the environment is read per batch)
+        threads_before = os.environ.get("EIGENWALK_NUM_THREADS")
+        os.environ["EIGENWALK_NUM_THREADS"] = "1"
         profile = cProfile.Profile()
-        profile.enable()
-        tracker.step(frame)
-        profile.disable()
+        try:
+            profile.enable()
+            tracker.step(frame)
+            profile.disable()
+        finally:
+            if threads_before is None:
+                del os.environ["EIGENWALK_NUM_THREADS"]
+            else:
+                os.environ["EIGENWALK_NUM_THREADS"] = threads_before
         text = io.StringIO()
         pstats.Stats(profile, stream=text).sort_stats("tottime").print_stats(12)
         print(text.getvalue())

@@ -53,7 +53,7 @@ from eigenwalk.render import render_walk, write_truth
 from eigenwalk.tracking import CyclicTracker, LikelihoodParams, RandomWalkTracker
 
 __all__ = ["main", "plot_metrics", "TRAINING_SUBJECTS", "EVALUATION_SUBJECTS", "side_camera",
-           "noisy_pose"]
+           "noisy_pose", "read_walk"]
 
 SHARED = Path(__file__).resolve().parents[2] / "shared" / "data"
 #: ``EIGENWALK_CMU`` (see :func:`eigenwalk.datasets.find_cmu`) when set, so that the
@@ -64,6 +64,24 @@ TRAINING_SUBJECTS = CMU_TRAINING_SUBJECTS
 EVALUATION_SUBJECTS = CMU_EVALUATION_SUBJECTS
 #: Subjects that may be the same person (the mocap README): held out together.
 SAME_PERSON = {"07": {"38"}, "38": {"07"}, "08": {"39"}, "39": {"08"}}
+
+
+def read_walk(walk: str, frames: int, step: int):
+    """The motion of the CMU trial ``walk`` (SS_TT), checked to hold ``frames`` video frames
+    of ``step`` mocap rows each, before any prior is learned.
+
+    Raises
+    ------
+    SystemExit
+        When the trial is too short (32_01 holds 91 frames at 30 frames/s).
+    """
+    motion = read_amc(CMU / walk.split("_")[0] / f"{walk}.amc")
+    needed = step * (frames - 1) + 1
+    if motion.n_frames < needed:
+        raise SystemExit(f"{walk} has {motion.n_frames} mocap rows; {frames} frames of "
+                         f"{step} rows need {needed}: give fewer --frames or a smaller "
+                         "--step")
+    return motion
 
 
 def noisy_pose(truth, rng: np.random.Generator):
@@ -119,11 +137,13 @@ def plot_metrics(metrics: dict, out: Path) -> None:
 
 def main(argv=None) -> dict:
     """Run the protocol; write ``metrics.json`` and the track files to ``--out``."""
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0],
+                                     formatter_class=argparse.ArgumentDefaultsHelpFormatter)
     parser.add_argument("--walk", default="35_05", help="CMU trial SS_TT to render")
-    parser.add_argument("--frames", type=int, default=100)
+    parser.add_argument("--frames", type=int, default=100, help="video frames rendered")
     parser.add_argument("--step", type=int, default=4, help="mocap rows per video frame")
-    parser.add_argument("--particles", type=int, nargs="+", default=[250, 1000, 5000])
+    parser.add_argument("--particles", type=int, nargs="+", default=[250, 1000, 5000],
+                        help="particle counts N to run")
     parser.add_argument("--models", nargs="+", default=["cyclic", "random_walk"],
                         choices=("cyclic", "random_walk"))
     parser.add_argument("--anchor", type=float, nargs="+", default=[0.0, 0.5],
@@ -136,8 +156,11 @@ def main(argv=None) -> dict:
     parser.add_argument("--root-swing", action="store_true",
                         help="learn the prior with the root swing (learn_prior(..., "
                              "root_swing=True)), which the cyclic tracker then follows")
-    parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--out", required=True)
+    parser.add_argument("--seed", type=int, default=0,
+                        help="seed of the render and the trackers; seed + 1 draws the "
+                             "initial pose's noise")
+    parser.add_argument("--out", required=True,
+                        help="output folder (metrics.json, track files, plots)")
     parser.add_argument("--replot", action="store_true",
                         help="only redraw the plots from --out/metrics.json")
     args = parser.parse_args(argv)
@@ -148,13 +171,13 @@ def main(argv=None) -> dict:
         plot_metrics(metrics, out)
         return metrics
     subject = args.walk.split("_")[0]
+    motion = read_walk(args.walk, args.frames, args.step)
     held_out = {subject} | SAME_PERSON.get(subject, set())
     prior_subjects = [s for s in TRAINING_SUBJECTS if s not in held_out]
     began = time.perf_counter()
     prior = learn_prior(read_cmu_walks(CMU, subjects=prior_subjects, columns=None, quiet=True),
                         quiet=True, root_swing=args.root_swing)
     learn_seconds = time.perf_counter() - began
-    motion = read_amc(CMU / subject / f"{args.walk}.amc")
     body = Body.from_asf(CMU / subject / f"{subject}.asf")
     rows = args.step * np.arange(args.frames)
     root = motion.select(["root.tx", "root.ty", "root.tz"]).angles[rows]
