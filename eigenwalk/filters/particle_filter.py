@@ -24,14 +24,72 @@ def _readonly(a: np.ndarray) -> np.ndarray:
     return view
 
 
+class _Hooks:
+    """A filter's ``x_mean_fn`` and ``residual_x`` (either may be None: the plain weighted
+    mean, the plain difference), their outputs checked.
+
+    The hooks get read-only views of the particles: one that wrote into them (a phase
+    taken modulo its period in place) would change the cloud itself.
+    """
+
+    __slots__ = ("x_mean_fn", "residual_x")
+
+    def __init__(self, x_mean_fn: Callable | None, residual_x: Callable | None) -> None:
+        for name, hook in (("x_mean_fn", x_mean_fn), ("residual_x", residual_x)):
+            if hook is not None and not callable(hook):
+                raise TypeError(f"{name} must be a callable or None, not "
+                                f"{type(hook).__name__}")
+        self.x_mean_fn = x_mean_fn
+        self.residual_x = residual_x
+
+    def mean(self, particles: np.ndarray, w: np.ndarray, mass: float) -> np.ndarray:
+        """The mean (d,) of rows ``particles`` (n, d) of weights ``w`` (n,) summing to
+        ``mass``; a new array."""
+        if self.x_mean_fn is None:
+            return np.einsum("n,nd->d", w, particles) / mass
+        out = self.x_mean_fn(_readonly(particles), w / mass)
+        return np.array(_hook_output(out, "x_mean_fn", particles.shape[1:], particles),
+                        dtype=np.float64)
+
+    def deviations(self, particles: np.ndarray, mean: np.ndarray) -> np.ndarray:
+        """The deviations (n, d) of rows ``particles`` (n, d) from ``mean`` (d,)."""
+        if self.residual_x is None:
+            return particles - mean
+        out = self.residual_x(_readonly(particles), mean)
+        return _hook_output(out, "residual_x", particles.shape, particles).astype(
+            np.float64, copy=False)
+
+
+def _hook_output(value: Any, name: str, shape: tuple[int, ...],
+                 particles: np.ndarray) -> np.ndarray:
+    """``value`` as an array, refused unless it is finite real numbers of ``shape``."""
+    out = np.asarray(value)
+    if out.dtype.kind not in "biuf" or out.shape != shape:
+        raise InputError(
+            f"{name} returned {'an array' if out.ndim else 'a scalar'} of dtype {out.dtype} "
+            f"and shape {out.shape} for particles of shape {particles.shape}; expected "
+            f"real numbers of shape {shape}")
+    if not np.isfinite(out).all():
+        # the states themselves, when they are the cause (a model's NaN with weight > 0)
+        states = int(np.count_nonzero(~np.isfinite(particles).all(axis=1)))
+        raise InputError(
+            f"{name} returned {int(np.count_nonzero(~np.isfinite(out)))} non-finite "
+            f"value(s) for particles of shape {particles.shape}"
+            + (f", {states} of which hold non-finite states" if states else "")
+            + "; it must return finite numbers")
+    return out
+
+
 class _Cloud:
     """A weighted cloud whose mean and covariance are computed on first use only."""
 
-    __slots__ = ("particles", "weights", "_mean", "_cov", "_rows")
+    __slots__ = ("particles", "weights", "hooks", "_mean", "_cov", "_rows")
 
-    def __init__(self, particles: np.ndarray, weights: Weights) -> None:
+    def __init__(self, particles: np.ndarray, weights: Weights,
+                 hooks: _Hooks | None = None) -> None:
         self.particles = particles
         self.weights = weights
+        self.hooks = hooks
         self._mean: np.ndarray | None = None
         self._cov: np.ndarray | None = None
         # The particles and weights the moments sum over, set by mean(): all of them,
@@ -47,13 +105,24 @@ class _Cloud:
     def mean(self) -> np.ndarray:
         if self._mean is None:
             w = self.weights.w
-            self._rows = self.particles, w
-            mean = np.einsum("n,nd->d", w, self.particles) / self.weights.mass
-            # a finite mean means every particle is finite: no pass of its own for that
-            if not np.isfinite(mean).all():
-                keep = w > 0
-                self._rows = self.particles[keep], w[keep]
-                mean = np.einsum("n,nd->d", w[keep], self.particles[keep]) / self.weights.mass
+            if self.hooks is None:
+                self._rows = self.particles, w
+                mean = np.einsum("n,nd->d", w, self.particles) / self.weights.mass
+                # a finite mean means every particle is finite: no pass of its own for that
+                if not np.isfinite(mean).all():
+                    keep = w > 0
+                    self._rows = self.particles[keep], w[keep]
+                    mean = np.einsum("n,nd->d", w[keep], self.particles[keep]) \
+                        / self.weights.mass
+            else:
+                # A hook's mean need not carry a NaN of the states through (a circular
+                # mean of a NaN phase does, a median would not): the pass over the
+                # states is the one way to keep the ruled-out ones from the hooks.
+                self._rows = self.particles, w
+                if not np.isfinite(self.particles).all():
+                    keep = w > 0
+                    self._rows = self.particles[keep], w[keep]
+                mean = self.hooks.mean(*self._rows, self.weights.mass)
             mean.flags.writeable = False
             self._mean = mean
         return self._mean
@@ -62,7 +131,8 @@ class _Cloud:
         if self._cov is None:
             mean = self.mean()
             particles, w = self._rows
-            centred = particles - mean
+            centred = particles - mean if self.hooks is None \
+                else self.hooks.deviations(particles, mean)
             cov = (centred * w[:, None]).T @ centred / self.weights.mass
             self._cov = 0.5 * (cov + cov.T)
             self._cov.flags.writeable = False
@@ -120,11 +190,25 @@ class ParticleFilter:
         Resample when ESS < ess_threshold * N; 0 never resamples, 1 resamples every step.
     rng : numpy.random.Generator, int or None
         The one random source of the filter (initial draw, transitions, resampling).
+    x_mean_fn : callable, optional
+        ``x_mean_fn(particles, weights) -> (d,)``, the mean of a cloud of particles
+        (n, d) with normalised weights (n,), as filterpy's ``UnscentedKalmanFilter``
+        takes ``x_mean_fn(sigmas, Wm)`` for its sigma points. For a state with a
+        periodic coordinate (a phase, an angle), whose plain mean is wrong for a cloud
+        that straddles the wrap, it takes the circular mean of that coordinate. Default:
+        the weighted mean.
+    residual_x : callable, optional
+        ``residual_x(particles, mean) -> (n, d)``, the deviations of particles (n, d)
+        from a mean (d,), whose weighted outer products make ``P``: for a periodic
+        coordinate of period T the difference taken into [-T/2, T/2). filterpy's UKF
+        hook of this name, ``residual_x(a, b)``, takes one sigma point at a time; this
+        one takes the whole cloud. Default: ``particles - mean``.
 
     Attributes
     ----------
     x, P : ndarray, shapes (d,), (d, d)
-        Weighted mean and covariance of the current cloud: after ``predict`` they equal
+        Weighted mean and covariance of the current cloud (through ``x_mean_fn`` and
+        ``residual_x`` when given): after ``predict`` they equal
         ``x_prior``/``P_prior``, after ``update`` ``x_post``/``P_post``, which are computed
         with the updated weights *before* resampling (resampling adds noise only).
     x_prior, P_prior : ndarray
@@ -170,6 +254,16 @@ class ParticleFilter:
     weighted mean and covariance, and the initial cloud is the model's
     (``model.initial``; ``LinearGaussianModel(..., x0, P0)``).
 
+    ``x_mean_fn`` and ``residual_x`` make every moment (``x``, ``P`` and their
+    ``_prior`` and ``_post`` forms, so also what :func:`~eigenwalk.filters.run_filter`,
+    ``batch_filter`` and ``Saver`` record): P is sum_i w_i r_i r_i' with r the rows of
+    ``residual_x(particles, x)``. The hooks get read-only arrays, and only the rows of
+    positive weight when some particle holds a non-finite state (as the plain moments
+    skip them). Their outputs must be finite real numbers of shapes (d,) and (n, d), n
+    the rows passed: anything else is an :class:`~eigenwalk.errors.InputError` naming
+    the hook, raised where the moment is read; a hook that is not callable is a
+    ``TypeError`` at construction.
+
     filterpy's model attributes (``F``, ``Q``, ``H``, ``R``, ... :attr:`MODEL_ATTRIBUTES`)
     cannot be set on the filter, where they would be ignored: they belong to the model.
 
@@ -204,7 +298,7 @@ class ParticleFilter:
     MODEL_ATTRIBUTES = ("F", "B", "H", "Q", "R", "M", "u", "z", "K", "y", "S", "SI",
                         "alpha", "fx", "hx", "dim_z", "inv")
 
-    __slots__ = ("_bound", "_resample", "_ess_threshold", "_rng", "_n", "_particles",
+    __slots__ = ("_bound", "_resample", "_ess_threshold", "_hooks", "_rng", "_n", "_particles",
                  "_ancestors", "_resampled", "_neff",
                  "_log_likelihood", "_log_evidence", "_step", "_prior", "_post", "_current",
                  "_identity", "_uniform", "_weights", "_scratch", "_before", "_before_index",
@@ -212,7 +306,10 @@ class ParticleFilter:
 
     def __init__(self, model: Any, n_particles: int, resample: str | Callable = "systematic",
                  ess_threshold: float = 0.5,
-                 rng: np.random.Generator | int | None = None) -> None:
+                 rng: np.random.Generator | int | None = None, *,
+                 x_mean_fn: Callable[[np.ndarray, np.ndarray], np.ndarray] | None = None,
+                 residual_x: Callable[[np.ndarray, np.ndarray], np.ndarray] | None = None
+                 ) -> None:
         if (not isinstance(n_particles, numbers.Integral) or isinstance(n_particles, bool)
                 or n_particles < 1):
             raise InputError(f"n_particles must be an integer >= 1, got {n_particles!r}")
@@ -220,6 +317,9 @@ class ParticleFilter:
         self._bound = BoundModel(model)
         self._resample = as_resampler(resample)
         self._ess_threshold = check_ess_threshold(ess_threshold)
+        # None without hooks: the moments keep their fast path
+        self._hooks = None if x_mean_fn is None and residual_x is None \
+            else _Hooks(x_mean_fn, residual_x)
         self._rng = as_generator(rng)
         self._n = n
         particles = self._bound.initial(n, self._rng)
@@ -236,7 +336,7 @@ class ParticleFilter:
         self._log_likelihood = 0.0
         self._log_evidence = 0.0
         self._step = 0
-        cloud = _Cloud(particles, self._weights)
+        cloud = _Cloud(particles, self._weights, self._hooks)
         self._prior = self._post = self._current = cloud
         # The states before the last predict (the initial cloud before any), by
         # reference: row _before_index[i] belongs to particle i (all the resamplings
@@ -269,7 +369,7 @@ class ParticleFilter:
         self._before_index = None
         self._updates = 0
         self._particles = new
-        self._prior = self._current = _Cloud(new, self._weights)
+        self._prior = self._current = _Cloud(new, self._weights, self._hooks)
 
     def update(self, z: Any, **kw: Any) -> None:
         """Reweight by the likelihood of ``z``; resample when ESS < ess_threshold * N.
@@ -305,7 +405,7 @@ class ParticleFilter:
                                           x_prev, self._step, kw)
         idx, ess = resample_if_needed(weights, self._ess_threshold, self._resample, self._rng,
                                       self._scratch)
-        self._post = self._current = _Cloud(self._particles, weights)
+        self._post = self._current = _Cloud(self._particles, weights, self._hooks)
         self._neff = ess
         self._log_likelihood = increment
         self._log_evidence += increment
@@ -402,7 +502,7 @@ class ParticleFilter:
                                  n_steps, wrap, current)
         self._particles = result.particles
         self._last_ll = None
-        self._current = _Cloud(self._particles, self._weights)
+        self._current = _Cloud(self._particles, self._weights, self._hooks)
         return result.acceptance
 
     def batch_filter(self, zs: Iterable[Any], saver: Any = None, *,
@@ -442,14 +542,15 @@ class ParticleFilter:
 
     @property
     def x(self) -> np.ndarray:
-        """Weighted mean, shape (d,): of the predicted cloud after ``predict``, of the
-        reweighted cloud before any resampling after ``update`` (``x_post``), of the moved
-        cloud after ``move``."""
+        """Weighted mean (``x_mean_fn`` when given), shape (d,): of the predicted cloud
+        after ``predict``, of the reweighted cloud before any resampling after ``update``
+        (``x_post``), of the moved cloud after ``move``."""
         return self._current.mean()
 
     @property
     def P(self) -> np.ndarray:
-        """Weighted covariance, shape (d, d), of the cloud :attr:`x` describes."""
+        """Weighted covariance (of ``residual_x`` when given), shape (d, d), of the cloud
+        :attr:`x` describes."""
         return self._current.cov()
 
     @property
