@@ -10,6 +10,7 @@ import numpy as np
 from .errors import InputError
 
 __all__ = ["real", "positive", "all_numbers", "real_array", "whole", "wrap_into",
+           "wrapped_difference",
            "float_fields", "frame_rate", "same_rate", "RATE_TOLERANCE", "instance_of",
            "grey_level_problem"]
 
@@ -184,3 +185,9 @@ def wrap_into(values, period: float) -> np.ndarray:
     rounds to ``period`` itself, which is taken as 0."""
     wrapped = np.mod(values, period)
     return np.where(wrapped >= period, 0.0, wrapped)
+
+
+def wrapped_difference(values, period: float) -> np.ndarray:
+    """Differences ``values`` on a circle of length ``period`` as the signed shortest
+    arcs: shifted by whole periods into [-period/2, period/2]."""
+    return np.mod(values + 0.5 * period, period) - 0.5 * period

@@ -720,6 +720,47 @@ def test_mean_state_takes_the_phase_as_a_circular_mean(world):
         assert 0.0 <= tracker.mean_state(x[:2], np.array([0.5, 0.5]))[L.phase] < T
 
 
+def _wrap_distance(a, b, T):
+    return abs((a - b + T / 2) % T - T / 2)
+
+
+def test_the_filter_moments_take_the_phase_on_its_circle(world):
+    # The review's reproducer: a cloud started at phase 0.05 straddles the wrap T -> 0.
+    # filterpy-style readers of tracker.filter.x and .P (Saver, run_filter) got the plain
+    # moments, phase 2.77 and variance 36.9 samples^2, where the summary said 0.94.
+    frames = np.random.default_rng(0).integers(0, 256, size=(2, 120, 160), dtype=np.uint8)
+    tracker = _tracker(world, n_particles=200)
+    L, T = tracker.layout, tracker.prior.n_samples
+    init = tracker.initial_state(np.zeros(19), [0, 0.9, 0], [0, 1.5, 0])
+    init[L.phase] = 0.05
+    summary = tracker.track(frames, init, quiet=True).states[-1]
+    assert tracker.filter.resampled
+    # x is of the cloud before resampling, the summary of the resampled one: they differ
+    # by resampling noise, about sd / sqrt(N) = 0.05 samples for this cloud of sd 0.7
+    assert _wrap_distance(tracker.filter.x[L.phase], summary[L.phase], T) < 0.15
+    assert tracker.filter.P[L.phase, L.phase] < 1.0
+
+    # Without resampling the cloud x and P describe is the filter's particles and weights:
+    # against a brute-force circular mean (the grid point maximising sum_i w_i cos of the
+    # angle to it) and a variance of the shortest of d, d - T, d + T per particle.
+    tracker = _tracker(world, n_particles=200, ess_threshold=0.0)
+    summary = tracker.track(frames, init, quiet=True).states[-1]
+    phase, w = tracker.filter.particles[:, L.phase], tracker.filter.weights
+    assert (phase > T / 2).any() and (phase < T / 2).any()
+    grid = np.linspace(0.0, T, 2 ** 16, endpoint=False)
+    score = np.cos(2 * np.pi * (phase[None, :] - grid[:, None]) / T) @ w
+    x, P = tracker.filter.x, tracker.filter.P
+    assert _wrap_distance(x[L.phase], grid[np.argmax(score)], T) <= T / 2 ** 16
+    assert _wrap_distance(x[L.phase], summary[L.phase], T) < 1e-12
+    d = (phase - x[L.phase])[:, None] + np.array([-T, 0.0, T])
+    shortest = d[np.arange(d.shape[0]), np.argmin(np.abs(d), axis=1)]
+    assert P[L.phase, L.phase] == pytest.approx(np.sum(w * shortest ** 2), rel=1e-10)
+    speed = tracker.filter.particles[:, L.speed]
+    assert P[L.phase, L.speed] == pytest.approx(
+        np.sum(w * shortest * (speed - np.sum(w * speed))), rel=1e-9, abs=1e-12)
+    assert P[L.phase, L.phase] < 1.0
+
+
 def test_kept_previous_states_are_rows_of_the_cloud_before(world):
     # Every kept x_prev row at t is the pre-transition state of a particle: a row of the
     # (resampled) cloud kept at t-1, not the particle's own state at t.

@@ -31,7 +31,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._numbers import float_fields, frame_rate, instance_of, real_array, whole, wrap_into
+from .._numbers import (float_fields, frame_rate, instance_of, real_array, whole, wrap_into,
+                        wrapped_difference)
 from .._random import as_generator
 from ..errors import InputError
 from .state import N_BODY_ANGLES, CyclicLayout, RandomWalkLayout, euler_xyz_matrix
@@ -210,6 +211,12 @@ class _GaussianDynamics:
         """States (n, d) mapped onto the state space (in place; returned)."""
         return x
 
+    def mean(self, x: np.ndarray, weights: np.ndarray) -> np.ndarray:
+        """Weighted mean (d,) of states (n, d) with normalised weights (n,)."""
+        # einsum, not BLAS: OpenBLAS splits reductions over more than 10^4 terms across
+        # its threads, so that the mean would depend on the thread count in the last bit
+        return np.einsum("n,nd->d", weights, x)
+
     def _check(self, x: np.ndarray, name: str) -> np.ndarray:
         x = np.asarray(x, dtype=np.float64)
         if x.ndim != 2 or x.shape[1] != self.dim:
@@ -351,6 +358,54 @@ class CyclicDynamics(_GaussianDynamics):
         x[:, self.layout.phase] = wrap_into(x[:, self.layout.phase], self.n_samples)
         return x
 
+    def mean(self, x: np.ndarray, weights: np.ndarray) -> np.ndarray:
+        """Weighted mean of states, the phase as a circular mean (modulo T).
+
+        The plain mean of a cloud that straddles the wrap T -> 0 (once per gait cycle)
+        lies near T / 2, half a cycle from every particle. The cyclic tracker's per-frame
+        states are this mean, and it is the ``x_mean_fn`` of the tracker's
+        :class:`~eigenwalk.filters.ParticleFilter`.
+
+        Parameters
+        ----------
+        x : ndarray, shape (n, d)
+        weights : ndarray, shape (n,)
+            Normalised weights.
+
+        Returns
+        -------
+        ndarray, shape (d,)
+            The phase in [0, T).
+        """
+        L = self.layout
+        out = super().mean(x, weights)
+        turn = 2.0 * np.pi / self.n_samples
+        phase = np.angle(np.einsum("n,n->", weights, np.exp(1j * turn * x[:, L.phase])))
+        out[L.phase] = wrap_into(phase / turn, self.n_samples)
+        return out
+
+    def residual(self, x: np.ndarray, mean: np.ndarray) -> np.ndarray:
+        """Deviations of states from a state, the phase's the shortest arc modulo T.
+
+        The ``residual_x`` of the cyclic tracker's
+        :class:`~eigenwalk.filters.ParticleFilter`, so that its ``P`` is the spread of
+        the cloud about :meth:`mean`, not about a point half a cycle away.
+
+        Parameters
+        ----------
+        x : ndarray, shape (n, d)
+        mean : ndarray, shape (d,)
+
+        Returns
+        -------
+        ndarray, shape (n, d)
+            ``x - mean``, its phase column in [-T/2, T/2].
+        """
+        out = x - mean
+        phase = self.layout.phase
+        out[:, phase] = wrapped_difference(out[:, phase], self.n_samples)
+        return out
+
     def transition(self, x: np.ndarray, rng=None) -> np.ndarray:
         """Draw phi_t for each row of ``x`` = phi_{t-1}.
 
@@ -414,8 +469,7 @@ class CyclicDynamics(_GaussianDynamics):
         out = out + _gaussian_log_density(residual[:, others], self._std[others])
         s = self._std[L.phase]
         if s > 0:
-            base = np.mod(residual[:, L.phase] + 0.5 * self.n_samples, self.n_samples) \
-                - 0.5 * self.n_samples
+            base = wrapped_difference(residual[:, L.phase], self.n_samples)
             k = max(1, math.ceil(9.0 * s / self.n_samples))
             wraps = base[:, None] + self.n_samples * np.arange(-k, k + 1.0)
             terms = -0.5 * (wraps / s) ** 2

@@ -220,7 +220,7 @@ from collections.abc import Iterable
 import numpy as np
 
 from .. import _json
-from .._numbers import frame_rate, instance_of, positive, real, whole, wrap_into
+from .._numbers import frame_rate, instance_of, positive, real, whole
 from .._progress import progress
 from .._random import as_generator, spawn
 from ..body.rotations import euler_matrix, xyz_angles
@@ -427,10 +427,14 @@ class _Tracker:
         raise NotImplementedError
 
     def mean_state(self, particles: np.ndarray, weights: np.ndarray) -> np.ndarray:
-        """Weighted mean of a cloud, shape (d,)."""
-        # einsum, not BLAS: OpenBLAS splits reductions over more than 10^4 terms across
-        # its threads, so that the mean would depend on the thread count in the last bit
-        return np.einsum("n,nd->d", weights, particles)
+        """Weighted mean (d,) of a cloud (n, d) with normalised weights (n,), by the
+        dynamics (the cyclic tracker's phase as a circular mean)."""
+        return self.dynamics.mean(particles, weights)
+
+    def _moment_hooks(self) -> dict:
+        """The ParticleFilter's ``x_mean_fn`` and ``residual_x`` for a periodic state
+        (none: the random walk's angles are not wrapped, and its moments are plain)."""
+        return {}
 
     def _metadata(self) -> dict:
         return {}
@@ -493,7 +497,8 @@ class _Tracker:
         if self._replay is not None:
             self.rng.bit_generator.state, self._keep_rng.bit_generator.state = self._replay
         self.filter = ParticleFilter(self.model, self.n_particles, resample=self.resample,
-                                     ess_threshold=self.ess_threshold, rng=self.rng)
+                                     ess_threshold=self.ess_threshold, rng=self.rng,
+                                     **self._moment_hooks())
         self._reset_records()
         self._frame_index = 0
         self._record(float(self.n_particles), 0.0, time.perf_counter() - began,
@@ -825,14 +830,8 @@ class CyclicTracker(_Tracker):
         phase = np.atleast_1d(np.asarray(phase, dtype=np.float64))
         return self._mean_swing.angles(phase, np.zeros(phase.shape + (0,)))
 
-    def mean_state(self, particles: np.ndarray, weights: np.ndarray) -> np.ndarray:
-        """Weighted mean with a circular mean for the phase."""
-        L = self.layout
-        out = super().mean_state(particles, weights)
-        turn = 2.0 * np.pi / self.prior.n_samples
-        phase = np.angle(np.einsum("n,n->", weights, np.exp(1j * turn * particles[:, L.phase])))
-        out[L.phase] = wrap_into(phase / turn, self.prior.n_samples)
-        return out
+    def _moment_hooks(self) -> dict:
+        return {"x_mean_fn": self.dynamics.mean, "residual_x": self.dynamics.residual}
 
     def initial_state(self, angles, translation, rotation, speed: float | None = None,
                       angle_noise: float = 0.05, oversample: int = 4) -> np.ndarray:
