@@ -202,10 +202,13 @@ def reference_log_likelihood(like, T_all, T_prev_all, image, image_prev):
             sigma = p.sigma / max(cos_a, p.cos_floor)
             log_image = -energy / (2 * sigma ** 2) - math.log(math.sqrt(2 * math.pi) * sigma)
             if ratios:
-                # each front-facing sample stands for area / n_front pixels
+                # each front-facing sample stands for area / n_front pixels, the area no
+                # more than the image's and all of it for a midpoint at or behind the camera
                 depth_mid = (like.R @ middle + like.t)[2]
-                area = ((like.radii[j, 0] + like.radii[j, 1]) * like.lengths[j] * cos_a
-                        * like.K[0, 0] * like.K[1, 1] / depth_mid ** 2)
+                area = width * height
+                if depth_mid > 0:
+                    area = min(area, (like.radii[j, 0] + like.radii[j, 1]) * like.lengths[j]
+                               * cos_a * like.K[0, 0] * like.K[1, 1] / depth_mid ** 2)
                 log_image += p.background_weight * area * sum(ratios) / n_front
             n_eff = 1 if p.normalise else like.n_samples
             p_occ = math.exp(-n_eff * p.occluded_z ** 2 / 2) / (math.sqrt(2 * math.pi) * p.sigma)
@@ -591,6 +594,66 @@ def test_background_term_closed_form(normalise):
     assert like.background_log_ratio(np.array([0.0]))[0] == pytest.approx(
         -math.log(eps + (1 - eps) * 256 / (math.sqrt(2 * math.pi) * sigma_b)))
     assert like.background_log_ratio(np.array([255.0]))[0] == pytest.approx(-math.log(eps))
+
+
+@pytest.mark.parametrize("rotation, origin, middle_depth", [
+    # face-on across the axis 15 cm away: a side view of 0.1 * 0.4 * 60^2 / 0.15^2 = 6400
+    # pixels, more than the 64 x 48 = 3072 of the image
+    (Rotation.from_euler("y", 90, degrees=True).as_matrix(), [-0.2, 0.0, 0.15], 0.15),
+    # along the optical axis, midpoint in the camera's plane, then 2 cm behind it
+    (np.eye(3), [0.08, 0.0, -0.2], 0.0),
+    (np.eye(3), [0.08, 0.02, -0.22], -0.02),
+])
+def test_background_area_is_at_most_the_image(rotation, origin, middle_depth):
+    # Constant frames and background as in the closed form above: each visible sample
+    # adds rho(delta), each front-facing one stands for A / n_front pixels, and A is the
+    # image's W H pixels (a limb cannot cover more than all of them; a midpoint at or
+    # behind the camera counts as the whole image).
+    w, sigma_b, eps, delta = 0.02, 3.0, 0.01, 7.5
+    params = LikelihoodParams(background_weight=w, background_sigma=sigma_b,
+                              background_outlier=eps, min_visible=0.0)
+    like, T = face_on_limb_world(params)
+    T[0, 0, :3, :3] = rotation
+    T[0, 0, :3, 3] = origin
+    middle = T[0, 0, :3, 3] + T[0, 0, :3, 2] * like.lengths[0] / 2
+    assert middle[2] == pytest.approx(middle_depth, abs=1e-12)
+    visible, _ = reference_visibility(like, T[0])
+    # front-facing: the normal points towards the camera centre, the origin
+    world_points = like.points[0] @ rotation.T + origin
+    n_front = int((np.einsum("sk,sk->s", like.normals[0] @ rotation.T, -world_points) > 0).sum())
+    n_visible = int(visible[0].sum())
+    assert 0 < n_visible < n_front
+    frame = np.full((HEIGHT, WIDTH), 100.0)
+    like.set_background(frame - delta)
+    rho = -math.log(eps + (1 - eps) * 256 / (math.sqrt(2 * math.pi) * sigma_b)
+                    * math.exp(-delta ** 2 / (2 * sigma_b ** 2)))
+    details = like.per_limb(T, T, frame, frame)
+    assert details["n_visible"][0, 0] == n_visible
+    assert details["background"][0, 0] == pytest.approx(
+        w * WIDTH * HEIGHT * n_visible / n_front * rho, rel=1e-12)
+
+
+@pytest.mark.parametrize("params, x_offset, end", [
+    # 9 cm from the camera at its midpoint: the unbounded area gave +123 nats
+    (LikelihoodParams(background_weight=0.002), 0.04, 0.3),
+    # the midpoint 9 cm behind the camera, one sample visible
+    (LikelihoodParams(background_weight=0.05, min_visible=0.0), 0.02, 0.12),
+])
+def test_background_term_of_a_limb_at_the_camera(params, x_offset, end):
+    # Limb 0 along +z beside the optical axis, its far end at depth ``end``: the term is
+    # the reference's (whose area rule is stated in its own words) and no more than the
+    # whole image could give, w_b W H (-log eps).
+    like, T, _, image, _ = make_world(0, n=1, params=params)
+    like.set_background(background_for(image, 1))
+    T[0, 0] = np.eye(4)
+    T[0, 0, :3, 3] = [like.radii[0].max() + x_offset, 0.0, end - like.lengths[0]]
+    details = like.per_limb(T, T, image, image)
+    assert details["n_visible"][0, 0] > 0
+    np.testing.assert_allclose(like(T, T, image, image),
+                               reference_log_likelihood(like, T, T, image, image),
+                               atol=1e-9, rtol=0)
+    bound = params.background_weight * WIDTH * HEIGHT * -math.log(params.background_outlier)
+    assert details["background"][0, 0] <= bound
 
 
 def test_background_term_off_by_default_and_with_zero_weight():

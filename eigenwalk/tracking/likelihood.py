@@ -19,8 +19,8 @@ lateral surface, in limb coordinates) is placed with the particle's limb transfo
   squared difference), which tempers a likelihood that would otherwise be as peaked as n_s
   independent pixels;
 * with a background image B set (below), G_j = (A_j / n_front) * sum over visible samples
-  of rho(I_t(x_t) - B(x_t)), with A_j the limb's image area and n_front its number of
-  front-facing samples;
+  of rho(I_t(x_t) - B(x_t)), with A_j the limb's image area (at most the image's W H
+  pixels) and n_front its number of front-facing samples;
 * alpha_j is the angle between the limb axis and the image plane, measured against the
   viewing ray to the limb's midpoint, and sigma_j = sigma / max(cos alpha_j, cos_floor)
   grows as the limb turns edge-on;
@@ -62,10 +62,13 @@ which is bounded: from -log(eps + (1 - eps) 256 / (sqrt(2 pi) sigma_b)) at d = 0
 on background, penalised) to -log(eps) for abs(d) >> sigma_b (a sample on the silhouette,
 rewarded), so that no single pixel dominates. The sum over S is estimated limb by limb
 from the samples: each of the limb's n_front front-facing samples stands for A_j / n_front
-pixels, where A_j = (r0 + r1) length cos(alpha_j) abs(det K[:2, :2]) / z_j^2 is the image area
-of the limb's side view at the depth z_j of its midpoint
+pixels, where A_j = min((r0 + r1) length cos(alpha_j) abs(det K[:2, :2]) / z_j^2, W H) is the
+image area of the limb's side view at the depth z_j of its midpoint, at most the image's
+W H pixels, and W H for a midpoint at or behind the camera (z_j <= 0)
 (:meth:`LimbMixtureLikelihood.projected_area`); its visible samples add rho and the others
 (hidden by a nearer limb, whose own term counts those pixels, or off the image) nothing.
+So one limb's term lies between w_b W H rho(0) and w_b W H (-log eps), however near the
+camera it is.
 The sum must run over the covered area, not be a mean per sample: a mean is highest for
 a body drawn too small (too far away), whose samples all fall inside the silhouette,
 while the area-weighted sum also loses the reward of the silhouette pixels such a body
@@ -834,11 +837,13 @@ class LimbMixtureLikelihood:
         return -np.log(eps + peak * np.exp(-0.5 * z * z))
 
     def projected_area(self, cos_alpha: np.ndarray, middle_depth: np.ndarray) -> np.ndarray:
-        """A_j, the image area of each limb's side view, pixels.
+        """A_j, the image area of each limb's side view, pixels, at most the image's W H.
 
-        A_j = (r0 + r1) length cos(alpha_j) abs(det K[:2, :2]) / z_j^2 with z_j the camera
-        depth of the limb's midpoint (0 behind the camera): the limb's axial section,
-        foreshortened as it turns edge-on, at the scale of its midpoint.
+        A_j = min((r0 + r1) length cos(alpha_j) abs(det K[:2, :2]) / z_j^2, W H) with z_j
+        the camera depth of the limb's midpoint: the limb's axial section, foreshortened
+        as it turns edge-on, at the scale of its midpoint, and no more pixels than the
+        image has. A midpoint at or behind the camera (z_j <= 0) gives W H, the bound the
+        area reaches as z_j falls to 0.
 
         Parameters
         ----------
@@ -850,9 +855,14 @@ class LimbMixtureLikelihood:
         """
         section = (self.radii[:, 0] + self.radii[:, 1]) * self.lengths
         pixels = abs(self.K[0, 0] * self.K[1, 1] - self.K[0, 1] * self.K[1, 0])
+        # Near the camera the midpoint's scale overstates the area without bound (a limb
+        # 9 cm away gave 123 nats on a 64x48 image whose pixels can give at most 28), and
+        # no limb covers more of the image than all of it.
+        image = float(self.size[0] * self.size[1])
         with np.errstate(divide="ignore", invalid="ignore"):
             area = section * cos_alpha * pixels / (middle_depth * middle_depth)
-        return np.where(middle_depth > 0, area, 0.0)
+        # fmin: a midpoint so near that z_j^2 underflows gives 0 / 0 for an edge-on limb
+        return np.where(middle_depth > 0, np.fmin(area, image), image)
 
     def _difference(self, image: np.ndarray) -> np.ndarray | None:
         """I_t - B, one image per frame, or None when the background term is off."""
