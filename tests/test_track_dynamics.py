@@ -150,6 +150,35 @@ def test_bad_parameters_are_rejected():
         assert dynamics.initial(0, rng=0, center=centre).shape == (0, dynamics.dim)
 
 
+def test_forward_along_up_is_refused():
+    # levelled perpendicular to up, such a forward leaves no heading: the body walked up
+    for forward in ((0, 1, 0), (0.0, -2.0, 0.0), (1e-9, 1.0, 0.0)):
+        with pytest.raises(InputError, match=r"CyclicParams.forward .* parallel to "
+                                             r"CyclicParams.up"):
+            CyclicParams(forward=forward)
+    with pytest.raises(InputError, match="parallel"):
+        CyclicParams(forward=(1, 0, 0), up=(-3, 0, 0))
+    # without levelling the heading is the rotated forward itself, vertical or not
+    assert CyclicParams(forward=(0, 1, 0), up=None).forward == (0.0, 1.0, 0.0)
+    assert CyclicParams(forward=(0, 1, 1)).forward == pytest.approx((0, 2 ** -0.5, 2 ** -0.5))
+
+
+@pytest.mark.parametrize("make, message", [
+    (lambda: CyclicParams(forward="xyz"), "CyclicParams.forward must hold real numbers"),
+    (lambda: CyclicParams(up=("a", "b", "c")), "CyclicParams.up must hold real numbers"),
+    (lambda: CyclicParams(translation_std=(True, 0, 0)), "CyclicParams.translation_std must "
+                                                         "hold numbers, not True or False"),
+    (lambda: CyclicParams(init_rotation_std=[0.1, np.False_, 0.1]),
+     "CyclicParams.init_rotation_std"),
+    (lambda: RandomWalkParams(rotation_std=(0, True, 0)), "RandomWalkParams.rotation_std"),
+    (lambda: CyclicDynamics(100, [1.0], "1"), "stride_length must be finite"),
+    (lambda: CyclicDynamics(100, [1.0], True), "stride_length must be finite"),
+])
+def test_settings_of_the_wrong_kind_name_their_field(make, message):
+    with pytest.raises(InputError, match=message):
+        make()
+
+
 def test_degenerate_forward_translation_density_is_a_clear_error():
     # forward noise along a level heading cannot make up for a zero vertical std
     params = CyclicParams(translation_std=(0.01, 0.0, 0.01), forward_std=0.05)

@@ -31,8 +31,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._numbers import (float_fields, frame_rate, instance_of, real_array, whole, wrap_into,
-                        wrapped_difference)
+from .._numbers import (float_fields, frame_rate, instance_of, real, real_array, whole,
+                        wrap_into, wrapped_difference)
 from .._random import as_generator
 from ..errors import InputError
 from .state import N_BODY_ANGLES, CyclicLayout, RandomWalkLayout, euler_xyz_matrix
@@ -40,9 +40,14 @@ from .state import N_BODY_ANGLES, CyclicLayout, RandomWalkLayout, euler_xyz_matr
 __all__ = ["CyclicParams", "CyclicDynamics", "RandomWalkParams", "RandomWalkDynamics"]
 
 _LOG_2PI = np.log(2.0 * np.pi)
+#: sin of the angle below which CyclicParams.forward counts as parallel to up.
+_PARALLEL = 1e-6
 
 
 def _vector(name: str, value, size: int) -> np.ndarray:
+    # numpy turns (True, 0, 0) into integers: a bool among numbers would pass as 1
+    if isinstance(value, (list, tuple)) and any(isinstance(v, (bool, np.bool_)) for v in value):
+        raise InputError(f"{name} must hold numbers, not True or False, got {value!r}")
     array = real_array(value, name)
     try:
         array = np.broadcast_to(array, (size,)).copy()
@@ -81,7 +86,8 @@ class CyclicParams:
         s_f, extra translation noise along the heading, metres.
     forward : tuple of 3 floats
         Walking direction in root coordinates; +z for CMU skeletons (a walk's root
-        displacement, rotated back by the root rotation, points along +z).
+        displacement, rotated back by the root rotation, points along +z). Not parallel
+        to ``up``, which would leave no level heading.
     up : tuple of 3 floats or None
         World up direction (+y for CMU); the heading is levelled perpendicular to it.
         None keeps the full rotated forward vector (eq 8 literally).
@@ -144,17 +150,26 @@ class CyclicParams:
                      "init_rotation_std"):
             object.__setattr__(self, name, tuple(_vector(f"CyclicParams.{name}",
                                                          getattr(self, name), 3)))
-        forward = np.asarray(self.forward, dtype=np.float64)
+        forward = real_array(self.forward, "CyclicParams.forward")
         if forward.shape != (3,) or not np.isfinite(forward).all() or not forward.any():
             raise InputError(f"CyclicParams.forward must be a non-zero 3-vector, got "
                              f"{self.forward!r}")
-        object.__setattr__(self, "forward", tuple(forward / np.linalg.norm(forward)))
+        forward = forward / np.linalg.norm(forward)
         if self.up is not None:
-            up = np.asarray(self.up, dtype=np.float64)
+            up = real_array(self.up, "CyclicParams.up")
             if up.shape != (3,) or not np.isfinite(up).all() or not up.any():
                 raise InputError(f"CyclicParams.up must be a non-zero 3-vector or None, got "
                                  f"{self.up!r}")
-            object.__setattr__(self, "up", tuple(up / np.linalg.norm(up)))
+            up = up / np.linalg.norm(up)
+            # levelled perpendicular to up, a forward along it leaves no heading, and the
+            # body would walk along up itself (heading() keeps a vertical one as it is)
+            if np.linalg.norm(np.cross(forward, up)) < _PARALLEL:
+                raise InputError(f"CyclicParams.forward {self.forward!r} is parallel to "
+                                 f"CyclicParams.up {self.up!r}: the heading is forward "
+                                 f"levelled perpendicular to up, so forward must not point "
+                                 f"along up (or pass up=None to keep it as it is)")
+            object.__setattr__(self, "up", tuple(up))
+        object.__setattr__(self, "forward", tuple(forward))
 
     def at_frame_rate(self, fps: float) -> "CyclicParams":
         """The same prior for a video at ``fps`` frames/s.
@@ -257,7 +272,7 @@ class CyclicDynamics(_GaussianDynamics):
         coef_std = np.atleast_1d(np.asarray(coef_std, dtype=np.float64))
         if coef_std.ndim != 1 or not np.isfinite(coef_std).all() or (coef_std < 0).any():
             raise InputError(f"coef_std must be a finite (q,) array >= 0, got {coef_std!r}")
-        if not np.isfinite(stride_length) or stride_length < 0:
+        if not np.isfinite(real(stride_length)) or real(stride_length) < 0:
             raise InputError(
                 f"stride_length must be finite and >= 0 metres, got {stride_length!r}; a "
                 "prior learned without root translation (root.tx, root.tz) has none: pass "
