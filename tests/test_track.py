@@ -419,6 +419,21 @@ def test_step_returns_a_copy_of_the_state(world):
     assert np.all(tracker.result().states[1] != 0.0)
 
 
+def test_moves_with_a_degenerate_transition_density_fail_at_construction(world):
+    # forward noise with a zero translation std has a singular translation covariance,
+    # which the moves' density needs: this failed in step, after predict and update
+    degenerate = CyclicParams(forward_std=0.01, translation_std=0.0)
+    with pytest.raises(InputError, match=r"moves = 1 need the transition density.*"
+                                         r"CyclicParams.forward_std = 0.01 > 0 it needs "
+                                         r"every CyclicParams.translation_std > 0"):
+        _tracker(world, params=degenerate, moves=1)
+    # without moves the density is never evaluated: sampling needs no inverse
+    frames = _walk_frames(3)
+    tracker = _tracker(world, params=degenerate)
+    x0 = tracker.layout.pack([0.0] * 3, 3.0, 0.8, [0, 0.9, 0], [0, 1.5, 0])
+    assert tracker.track(frames, x0, quiet=True).n_frames == 3
+
+
 def test_whole_float_counts_are_counts(world):
     tracker = _tracker(world, n_particles=60.0, keep_particles=np.array([1.0, 2.0]))
     assert tracker.n_particles == 60 and tracker.keep_particles == {1, 2}

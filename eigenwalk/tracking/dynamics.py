@@ -232,6 +232,12 @@ class _GaussianDynamics:
         # its threads, so that the mean would depend on the thread count in the last bit
         return np.einsum("n,nd->d", weights, x)
 
+    @property
+    def density_problem(self) -> str | None:
+        """Why :meth:`transition_log_density` cannot be evaluated with these settings
+        (a message naming them), or None when it can."""
+        return None
+
     def _check(self, x: np.ndarray, name: str) -> np.ndarray:
         x = np.asarray(x, dtype=np.float64)
         if x.ndim != 2 or x.shape[1] != self.dim:
@@ -345,6 +351,20 @@ class CyclicDynamics(_GaussianDynamics):
         heading = self.heading(x_prev[:, L.rotation])
         mean[:, L.translation] += heading * self.step_length(x_prev[:, L.speed])[:, None]
         return mean
+
+    @property
+    def density_problem(self) -> str | None:
+        """Why :meth:`transition_log_density` cannot be evaluated with these settings, or
+        None: with ``forward_std`` > 0 the translation covariance
+        diag(s_tau^2) + s_f^2 h h' is singular where an s_tau is 0 (along a level heading
+        with a zero vertical s_tau, for one), so every ``translation_std`` must be > 0."""
+        p = self.params
+        if p.forward_std > 0 and min(p.translation_std) <= 0:
+            return (f"the translation density is degenerate (singular covariance): with "
+                    f"CyclicParams.forward_std = {p.forward_std:g} > 0 it needs every "
+                    f"CyclicParams.translation_std > 0, got "
+                    f"{tuple(float(v) for v in p.translation_std)}")
+        return None
 
     def translation_cov(self, x_prev: np.ndarray) -> np.ndarray:
         """Covariance of tau_t given phi_{t-1}, diag(s_tau^2) + s_f^2 h h', shape (n, 3, 3)."""
@@ -467,16 +487,12 @@ class CyclicDynamics(_GaussianDynamics):
         others = np.ones(self.dim, dtype=bool)
         others[L.phase] = False
         if self.params.forward_std > 0:
+            if self.density_problem:
+                raise InputError(self.density_problem)
             others[L.translation] = False
             cov = self.translation_cov(x_prev)
             r = residual[:, L.translation]
-            try:
-                solved = np.linalg.solve(cov, r[..., None])[..., 0]
-            except np.linalg.LinAlgError:
-                raise InputError(
-                    f"the translation density is degenerate (singular covariance): with "
-                    f"forward_std = {self.params.forward_std} > 0 it needs every "
-                    f"translation_std > 0, got {self.params.translation_std}") from None
+            solved = np.linalg.solve(cov, r[..., None])[..., 0]
             _, logdet = np.linalg.slogdet(cov)
             out = -0.5 * (np.sum(r * solved, axis=1) + logdet) - 1.5 * _LOG_2PI
         else:

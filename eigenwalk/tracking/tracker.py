@@ -404,6 +404,11 @@ class _Tracker:
             raise InputError(f"moves must be an integer >= 0, got {moves!r}")
         if not positive(move_scale):
             raise InputError(f"move_scale must be a number > 0, got {move_scale!r}")
+        # the moves evaluate the transition density: refuse settings that make it
+        # degenerate now, not after the first frame's predict and update
+        if moves and dynamics.density_problem:
+            raise InputError(f"moves = {moves} need the transition density: "
+                             f"{dynamics.density_problem}")
         #: Metropolis moves per frame after the update (0: the paper's plain SIR).
         self.moves = int(moves)
         #: Proposal standard deviation of the moves, in units of the transition noise.
@@ -732,7 +737,9 @@ class CyclicTracker(_Tracker):
         costs one more likelihood evaluation per frame (and a frame that does not
         resample then has no runs of copies at t-1 for
         :class:`~eigenwalk.tracking.TrackingModel` to share). 0 (the default) is the
-        paper's plain SIR filter.
+        paper's plain SIR filter. The moves evaluate the transition density, so with
+        ``CyclicParams.forward_std`` > 0 every ``translation_std`` must be > 0 (refused
+        here otherwise).
     move_scale : float
         The moves' proposal standard deviation in units of the transition noise per
         coordinate (:attr:`CyclicDynamics.transition_std`).
