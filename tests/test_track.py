@@ -434,6 +434,20 @@ def test_moves_with_a_degenerate_transition_density_fail_at_construction(world):
     assert tracker.track(frames, x0, quiet=True).n_frames == 3
 
 
+def test_pose_refuses_states_of_another_width(world):
+    # a state one column short was read as a rotation of shape (1, 2)
+    cyclic = _tracker(world)
+    x0 = cyclic.layout.pack([0.0] * 3, 3.0, 0.8, [0, 0.9, 0], [0, 1.5, 0])
+    for bad in (x0[:-1], np.zeros((2, 12)), np.zeros((2, 3, 11))):
+        with pytest.raises(InputError, match=r"shape \(11,\) or states of shape \(n, 11\)"):
+            cyclic.pose(bad)
+    walk = RandomWalkTracker(*world, n_particles=5, rng=0)
+    with pytest.raises(InputError, match=r"\(n, 25\) \(random_walk model\), got shape \(24,\)"):
+        walk.pose(np.zeros(24))
+    angles, translation, rotation = walk.pose(np.arange(25.0))
+    assert angles.shape == (1, 19) and rotation.tolist() == [[22.0, 23.0, 24.0]]
+
+
 def test_whole_float_counts_are_counts(world):
     tracker = _tracker(world, n_particles=60.0, keep_particles=np.array([1.0, 2.0]))
     assert tracker.n_particles == 60 and tracker.keep_particles == {1, 2}

@@ -431,6 +431,21 @@ class _Tracker:
         """(angles (n, 19), translation (n, 3), rotation (n, 3)) of states (n, d)."""
         raise NotImplementedError
 
+    def _as_states(self, x) -> np.ndarray:
+        """``x`` as states (n, d) for :meth:`pose`: one state (d,) or rows of them.
+
+        Raises
+        ------
+        InputError
+            For another width (whose columns would be read as the wrong fields), naming d.
+        """
+        states = np.atleast_2d(np.asarray(x, dtype=np.float64))
+        if states.ndim != 2 or states.shape[1] != self.layout.dim:
+            raise InputError(f"x must be a state of shape ({self.layout.dim},) or states of "
+                             f"shape (n, {self.layout.dim}) ({self.model_name} model), got "
+                             f"shape {np.shape(x)}")
+        return states
+
     def mean_state(self, particles: np.ndarray, weights: np.ndarray) -> np.ndarray:
         """Weighted mean (d,) of a cloud (n, d) with normalised weights (n,), by the
         dynamics (the cyclic tracker's phase as a circular mean)."""
@@ -815,8 +830,13 @@ class CyclicTracker(_Tracker):
 
         With :attr:`root_swing` the rotation is the XYZ Euler angles of R(theta) S(psi)
         (:meth:`swing`).
+
+        Raises
+        ------
+        InputError
+            For states of another width than ``layout.dim``.
         """
-        x = np.atleast_2d(x)
+        x = self._as_states(x)
         L = self.layout
         angles = self.prior.angles(x[:, L.phase], x[:, L.coeffs])[:, self._columns]
         rotation = x[:, L.rotation]
@@ -954,8 +974,9 @@ class RandomWalkTracker(_Tracker):
                          moves=moves, move_scale=move_scale)
 
     def pose(self, x: np.ndarray):
-        """Angles, translation and rotation columns of states (n, 25)."""
-        x = np.atleast_2d(x)
+        """Angles, translation and rotation columns of states (n, 25) or of one (25,)
+        (InputError for another width)."""
+        x = self._as_states(x)
         L = self.layout
         return x[:, L.angles], x[:, L.translation], x[:, L.rotation]
 
