@@ -448,6 +448,30 @@ def test_pose_refuses_states_of_another_width(world):
     assert angles.shape == (1, 19) and rotation.tolist() == [[22.0, 23.0, 24.0]]
 
 
+def test_track_names_the_frame_that_is_wrong(world):
+    tracker = _tracker(world)
+    x0 = tracker.layout.pack([0.0] * 3, 3.0, 0.8, [0, 0.9, 0], [0, 1.5, 0])
+    frames = _walk_frames(4).astype(np.float64)
+    frames[2, 3, 3] = np.nan
+    with pytest.raises(InputError, match="^frame 2 contains NaN"):
+        tracker.track(frames, x0, quiet=True)
+    short = list(_walk_frames(4))
+    short[3] = short[3][:100]
+    with pytest.raises(InputError, match=r"^frame 3 has shape \(100, 160\)"):
+        tracker.track(iter(short), x0, quiet=True)
+    with pytest.raises(InputError, match=r"^frame 0 has shape \(100, 160\)"):
+        tracker.track(short[3:], x0, quiet=True)
+    # a single frame is no sequence of frames (its rows would be taken for frames)
+    with pytest.raises(InputError, match=r"frames must be a sequence of \(H, W\) frames.*"
+                                         r"got an array of shape \(120, 160\); wrap a single "
+                                         r"frame: frames\[None\]"):
+        tracker.track(_walk_frames(1)[0], x0, quiet=True)
+    # a single-channel frame is grey already: the message says so, not "colour"
+    with pytest.raises(InputError, match=r"^frame 0 has shape \(120, 160, 1\), a "
+                                         r"single-channel image: drop its channel axis"):
+        tracker.track(_walk_frames(2)[..., None], x0, quiet=True)
+
+
 def test_whole_float_counts_are_counts(world):
     tracker = _tracker(world, n_particles=60.0, keep_particles=np.array([1.0, 2.0]))
     assert tracker.n_particles == 60 and tracker.keep_particles == {1, 2}

@@ -238,6 +238,11 @@ def check_frame(frame, size: tuple[int, int], name: str = "frame") -> np.ndarray
         raise InputError(f"{name} must be a numpy array, got {type(frame).__name__}")
     if frame.dtype != np.uint8 and not np.issubdtype(frame.dtype, np.floating):
         raise InputError(f"{name} must be uint8 or floating grey levels, got dtype {frame.dtype}")
+    if frame.ndim == 3 and frame.shape[2] == 1:
+        # one channel is grey already: only the axis is extra (colour advice would mislead)
+        raise InputError(f"{name} has shape {frame.shape}, a single-channel image: drop its "
+                         f"channel axis (frame[..., 0]) for the grey (H, W) = ({height}, "
+                         f"{width}) image")
     if frame.ndim != 2:
         raise InputError(f"{name} must be a grey (H, W) = ({height}, {width}) image, got shape "
                          f"{frame.shape}; convert colour video to grey first")

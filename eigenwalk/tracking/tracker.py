@@ -494,12 +494,13 @@ class _Tracker:
                              "background image itself (e.g. median_background(frames))")
         self._start(init, frame, self.background)
 
-    def _start(self, init, frame: np.ndarray, background: np.ndarray | None) -> None:
+    def _start(self, init, frame: np.ndarray, background: np.ndarray | None,
+               name: str = "frame") -> None:
         from ..filters import ParticleFilter
 
         began = time.perf_counter()
         # Everything is checked before anything of a previous run is replaced.
-        frame = check_frame(frame, self.likelihood.size)
+        frame = check_frame(frame, self.likelihood.size, name)
         init = np.asarray(init, dtype=np.float64)
         size = self.layout.dim
         if init.shape != (size,) or not np.isfinite(init).all():
@@ -562,11 +563,15 @@ class _Tracker:
             From the filter; the tracker is then mid-frame (the filter has moved, the
             previous frame has not), so call :meth:`start` again before stepping on.
         """
+        return self._step(frame, "frame")
+
+    def _step(self, frame: np.ndarray, name: str) -> dict:
+        """:meth:`step`, a bad frame's error naming it ``name``."""
         if self.filter is None:
             raise InputError("call start(init, first_frame) (or track) before step")
         began = time.perf_counter()
         # Check the frame before the filter moves, so that a bad frame changes nothing.
-        frame = check_frame(frame, self.likelihood.size)
+        frame = check_frame(frame, self.likelihood.size, name)
         self.filter.predict()
         self.filter.update(frame)
         # The model saw each particle's pre-transition state; follow the resampling.
@@ -664,8 +669,16 @@ class _Tracker:
         Raises
         ------
         InputError
-            As :meth:`start`, and for frames of the wrong size or kind.
+            As :meth:`start`, and for frames of the wrong size or kind (naming the frame's
+            index) or an array of fewer than three axes (wrap a single frame:
+            ``frame[None]``).
         """
+        if isinstance(frames, np.ndarray) and frames.ndim < 3:
+            # iterating would hand out its rows as frames
+            raise InputError(f"frames must be a sequence of (H, W) frames, such as a (T, H, W) "
+                             f"array, got an array of shape {frames.shape}"
+                             + ("; wrap a single frame: frames[None] or [frame]"
+                                if frames.ndim == 2 else ""))
         # the frames' count where they have one (a container's count is checked below)
         count = len(frames) if hasattr(frames, "__len__") else getattr(frames, "n_frames", None)
         if count is not None and count < 1:
@@ -684,11 +697,12 @@ class _Tracker:
         first = next(stream, None)
         if first is None:
             raise InputError("frames is empty")
-        self._start(init, first, background)
-        for frame in progress(stream, f"tracking ({self.model_name})",
-                              total=None if count is None else count - 1, quiet=quiet,
-                              unit="frame"):
-            self.step(frame)
+        # a bad frame's error says which one it is
+        self._start(init, first, background, "frame 0")
+        for index, frame in enumerate(progress(stream, f"tracking ({self.model_name})",
+                                               total=None if count is None else count - 1,
+                                               quiet=quiet, unit="frame"), start=1):
+            self._step(frame, f"frame {index}")
         result = self.result()
         beyond = sorted(k for k in self.keep_particles if k >= result.n_frames)
         if beyond:
