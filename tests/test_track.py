@@ -719,6 +719,46 @@ def test_track_files_are_strict_json_and_read_back(world, tmp_path):
         empty.save(path)
 
 
+def _moved_set(result, frame):
+    from eigenwalk.tracking import ParticleSet
+
+    kept = result.particle_sets[1]
+    return {frame: ParticleSet(frame, kept.particles, kept.log_weights, kept.x_prev)}
+
+
+@pytest.mark.parametrize("change, message", [
+    (lambda r: {"ess": r.ess[:2]}, "fields cover different numbers of frames"),
+    (lambda r: {"state_names": ("a",)}, r"field 'states' has shape \(3, 11\), expected "
+                                        r"\(T, 1\)"),
+    (lambda r: {"state_names": r.state_names[:-1] + (3,)}, "'state_names' must be a list of "
+                                                           "strings"),
+    (lambda r: {"model": "foo"}, "field 'model' must be 'cyclic' or 'random_walk', got 'foo'"),
+    (lambda r: {"n_particles": 2}, r"n_particles = 2"),
+    (lambda r: {"n_particles": 50.0}, "'n_particles' must be an integer >= 1, got 50.0"),
+    (lambda r: {"metadata": [1]}, "'metadata' must be a JSON object"),
+    (lambda r: {"particle_sets": _moved_set(r, 5)},
+     r"'frame' must be a frame number in \[0, 3\), got 5"),
+])
+def test_save_refuses_what_load_refuses(world, tmp_path, change, message):
+    # save wrote such files, which load then refused; the rules are one set now
+    from dataclasses import replace
+
+    from eigenwalk import _json
+
+    tracker = _tracker(world, keep_particles=(1,), n_keep=5)
+    x0 = tracker.layout.pack([0.0] * 3, 3.0, 0.8, [0, 0.9, 0], [0, 1.5, 0])
+    result = tracker.track(_walk_frames(3), x0, quiet=True)
+    bad = replace(result, **change(result))
+    path = tmp_path / "t.json"
+    with pytest.raises(InputError, match=f"t.json: .*{message}.*, which load would refuse"):
+        bad.save(path)
+    assert not path.exists()
+    # the file save would have written, and load's verdict on it
+    path.write_text(_json.dumps(bad.to_dict()))
+    with pytest.raises(ParseError, match=message):
+        TrackResult.load(path)
+
+
 def test_overlay_skips_limbs_behind_the_camera(world):
     from eigenwalk.tracking.overlay import draw_overlay, iter_overlay, limb_outlines
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import numbers
 from dataclasses import dataclass, field
 from os import PathLike
 from pathlib import Path
@@ -167,8 +168,11 @@ class TrackResult:
         ------
         InputError
             For a value that null would not bring back: NaN or +inf in ``log_likelihood``
-            or ``log_weights``, an infinity in another series; non-finite states in a
-            particle set, and a result of no frames, which :meth:`load` refuses.
+            or ``log_weights``, an infinity in another series; and for whatever
+            :meth:`load` refuses (by the same rules): non-finite states in a particle set,
+            a result of no frames, series of different lengths or trailing shapes,
+            ``state_names`` not one per state column, a ``model`` other than ``"cyclic"``
+            or ``"random_walk"``, a bad ``n_particles``, particle set or ``metadata``.
         """
         if self.n_frames == 0:
             raise InputError(f"{path}: a result of no frames is not a track file (load "
@@ -181,6 +185,11 @@ class TrackResult:
                 if not np.isfinite(getattr(kept, key)).all():
                     raise InputError(f"{path}: the particle set of frame {kept.frame} holds "
                                      f"non-finite {key}, which load would refuse")
+        problem = _problem({key: np.asarray(getattr(self, key)) for key in _SERIES},
+                           self.state_names, self.model, self.n_particles, self.metadata,
+                           [kept for _, kept in sorted(self.particle_sets.items())])
+        if problem:
+            raise InputError(f"{path}: {problem}, which load would refuse")
         Path(path).write_text(_json.dumps(self.to_dict()))
 
     @classmethod
@@ -211,86 +220,125 @@ class TrackResult:
         _json.check_version(data, FORMAT_VERSION, path)
         _json.check_fields(data, _FIELDS, "track file", path, required=_SERIES)
         arrays = {}
-        for key, ndim in _SERIES.items():
+        for key in _SERIES:
             values = _log_values(data[key]) if key in _LOG_FIELDS else data[key]
             arrays[key] = _json.number_array(values, f"field {key!r}", path, nulls=True)
             problem = _unencodable(key, arrays[key])
             if problem:
                 raise ParseError(problem, path)
-            if arrays[key].ndim != ndim:
-                raise ParseError(f"field {key!r} has {arrays[key].ndim} dimensions, expected "
-                                 f"{ndim}", path)
-        n_frames = {key: value.shape[0] for key, value in arrays.items()}
-        if len(set(n_frames.values())) != 1:
-            raise ParseError(f"fields cover different numbers of frames: {n_frames}", path)
         names = data.get("state_names")
-        if not (isinstance(names, list) and all(isinstance(n, str) for n in names)):
-            raise ParseError(f"field 'state_names' must be a list of strings, got {names!r}",
-                             path)
-        trailing = {"states": (len(names),), **_TRAILING}
-        n_frames = arrays["states"].shape[0]
-        for key, shape in trailing.items():
-            if arrays[key].shape[1:] != shape and n_frames:
-                raise ParseError(f"field {key!r} has shape {arrays[key].shape}, expected "
-                                 f"(T, {', '.join(map(str, shape))})", path)
-        model = data.get("model")
-        if model not in ("cyclic", "random_walk"):
-            raise ParseError(f"field 'model' must be 'cyclic' or 'random_walk', got "
-                             f"{model!r}", path)
         n_particles = data.get("n_particles")
-        if isinstance(n_particles, bool) or not isinstance(n_particles, int) \
-                or n_particles < 1:
-            raise ParseError(f"field 'n_particles' must be an integer >= 1, got "
-                             f"{n_particles!r}", path)
         metadata = data.get("metadata", {})
-        if not isinstance(metadata, dict):
-            raise ParseError(f"field 'metadata' must be a JSON object, got "
-                             f"{type(metadata).__name__}", path)
+        # the fields first: the particle sets are checked against them
+        problem = _problem(arrays, names, data.get("model"), n_particles, metadata, [])
+        if problem:
+            raise ParseError(problem, path)
+        n_frames = arrays["states"].shape[0]
         entries = data.get("particle_sets", [])
         if not isinstance(entries, list):
             raise ParseError(f"field 'particle_sets' must be a list, got "
                              f"{type(entries).__name__}", path)
-        sets = {}
+        sets = []
         for entry in entries:
+            # the frame names the set in the messages below
             frame = entry.get("frame") if isinstance(entry, dict) else None
-            if isinstance(frame, bool) or not isinstance(frame, int) \
-                    or not 0 <= frame < n_frames:
-                raise ParseError(f"a particle set's 'frame' must be a frame number in [0, "
-                                 f"{n_frames}), got {frame!r}", path)
-            if frame in sets:
-                raise ParseError(f"two particle sets for frame {frame}", path)
+            if not _is_count(frame):
+                raise ParseError(_frame_problem(frame, n_frames), path)
             _json.check_fields(entry, _SET_FIELDS, f"the particle set of frame {frame}", path,
                                required=_SET_FIELDS)
             what = f"the particle set of frame {frame}: field"
-            numbers = {key: _json.number_array(_log_values(entry[key]) if key in _LOG_FIELDS
-                                               else entry[key], f"{what} {key!r}", path)
-                       for key in ("particles", "log_weights", "x_prev")}
-            item = ParticleSet(frame, numbers["particles"], numbers["log_weights"],
-                               numbers["x_prev"])
-            _check_particle_set(item, len(names), n_particles, path)
-            sets[frame] = item
-        return cls(**arrays, state_names=tuple(names), model=model, n_particles=n_particles,
-                   particle_sets=sets, metadata=metadata)
+            parsed = {key: _json.number_array(_log_values(entry[key]) if key in _LOG_FIELDS
+                                              else entry[key], f"{what} {key!r}", path)
+                      for key in ("particles", "log_weights", "x_prev")}
+            sets.append(ParticleSet(frame, parsed["particles"], parsed["log_weights"],
+                                    parsed["x_prev"]))
+        problem = _sets_problem(sets, n_frames, len(names), n_particles)
+        if problem:
+            raise ParseError(problem, path)
+        return cls(**arrays, state_names=tuple(names), model=data["model"],
+                   n_particles=n_particles,
+                   particle_sets={item.frame: item for item in sets}, metadata=metadata)
 
 
-def _check_particle_set(item: ParticleSet, dim: int, n_particles: int, path: Path) -> None:
-    """Refuse a particle set of the wrong shapes, with non-finite states or log-weights
-    that are NaN, +inf or not normalised."""
+def _is_count(value) -> bool:
+    """Whether ``value`` is an integer (a JSON one, or numpy's in memory), not a bool."""
+    return isinstance(value, numbers.Integral) and not isinstance(value, (bool, np.bool_))
+
+
+def _frame_problem(frame, n_frames: int) -> str | None:
+    """What is wrong with a particle set's frame number, or None."""
+    if _is_count(frame) and 0 <= frame < n_frames:
+        return None
+    return f"a particle set's 'frame' must be a frame number in [0, {n_frames}), got {frame!r}"
+
+
+def _problem(series: dict[str, np.ndarray], names, model, n_particles, metadata,
+             sets: list[ParticleSet]) -> str | None:
+    """What :meth:`TrackResult.load` refuses in a result's fields, as a message, or None.
+
+    The one place of the rules that :meth:`TrackResult.save` applies before writing and
+    ``load`` after reading (where the JSON's values have become these objects): the
+    series' dimensions, one length T >= 1 and their trailing shapes, ``state_names`` (one
+    string per state column), ``model``, ``n_particles``, ``metadata`` and each particle
+    set (frame, shapes, finite states, normalised log-weights).
+    """
+    for key, ndim in _SERIES.items():
+        if series[key].ndim != ndim:
+            return f"field {key!r} has {series[key].ndim} dimensions, expected {ndim}"
+    n_frames = {key: value.shape[0] for key, value in series.items()}
+    if len(set(n_frames.values())) != 1:
+        return f"fields cover different numbers of frames: {n_frames}"
+    if not (isinstance(names, (list, tuple)) and all(isinstance(n, str) for n in names)):
+        return f"field 'state_names' must be a list of strings, got {names!r}"
+    n_frames = series["states"].shape[0]
+    for key, shape in {"states": (len(names),), **_TRAILING}.items():
+        if series[key].shape[1:] != shape and n_frames:
+            return (f"field {key!r} has shape {series[key].shape}, expected "
+                    f"(T, {', '.join(map(str, shape))})")
+    if model not in ("cyclic", "random_walk"):
+        return f"field 'model' must be 'cyclic' or 'random_walk', got {model!r}"
+    if not _is_count(n_particles) or n_particles < 1:
+        return f"field 'n_particles' must be an integer >= 1, got {n_particles!r}"
+    if not isinstance(metadata, dict):
+        return f"field 'metadata' must be a JSON object, got {type(metadata).__name__}"
+    return _sets_problem(sets, n_frames, len(names), n_particles)
+
+
+def _sets_problem(sets: list[ParticleSet], n_frames: int, dim: int,
+                  n_particles: int) -> str | None:
+    """What is wrong with particle sets of a result of ``n_frames`` frames, states of
+    ``dim`` columns and ``n_particles`` particles, or None."""
+    frames = set()
+    for item in sets:
+        problem = _frame_problem(item.frame, n_frames)
+        if problem:
+            return problem
+        if item.frame in frames:
+            return f"two particle sets for frame {item.frame}"
+        frames.add(item.frame)
+        problem = _particle_set_problem(item, dim, n_particles)
+        if problem:
+            return problem
+    return None
+
+
+def _particle_set_problem(item: ParticleSet, dim: int, n_particles: int) -> str | None:
+    """What is wrong with a particle set, or None: the wrong shapes, non-finite states or
+    log-weights that are NaN, +inf or not normalised."""
     n = item.log_weights.shape[0] if item.log_weights.ndim == 1 else -1
     if not 1 <= n <= n_particles or item.particles.shape != (n, dim) \
             or item.x_prev.shape != item.particles.shape:
-        raise ParseError(f"particle set of frame {item.frame}: particles "
-                         f"{item.particles.shape}, log_weights {item.log_weights.shape} and "
-                         f"x_prev {item.x_prev.shape} must be (n, {dim}), (n,) and (n, {dim}) "
-                         f"with 1 <= n <= n_particles = {n_particles}", path)
+        return (f"particle set of frame {item.frame}: particles {item.particles.shape}, "
+                f"log_weights {item.log_weights.shape} and x_prev {item.x_prev.shape} must "
+                f"be (n, {dim}), (n,) and (n, {dim}) with 1 <= n <= n_particles = "
+                f"{n_particles}")
     if not (np.isfinite(item.particles).all() and np.isfinite(item.x_prev).all()):
-        raise ParseError(f"particle set of frame {item.frame}: the states must be finite",
-                         path)
+        return f"particle set of frame {item.frame}: the states must be finite"
     lw = item.log_weights
     valid = bool((lw < np.inf).all() and lw.max() > -np.inf)     # no NaN, +inf, all -inf
     total = float(np.logaddexp.reduce(lw)) if valid else None
     if total is None or abs(total) > 1e-6:
-        raise ParseError(f"particle set of frame {item.frame}: log_weights must be "
-                         f"normalised (log-sum-exp 0, no NaN or +inf), got "
-                         + ("NaN, +inf or only -inf" if total is None
-                            else f"log-sum-exp {total}"), path)
+        return (f"particle set of frame {item.frame}: log_weights must be normalised "
+                f"(log-sum-exp 0, no NaN or +inf), got "
+                + ("NaN, +inf or only -inf" if total is None else f"log-sum-exp {total}"))
+    return None
