@@ -357,6 +357,25 @@ def test_edge_on_limb_gets_wider_sigma():
     assert details["q"][0, 0] > 0 and details["q"][1, 0] > 0     # both seen
 
 
+@pytest.mark.parametrize("change, message", [
+    ({"R": np.eye(4)}, "R must be a finite 3x3 matrix"),
+    ({"R": 2 * np.eye(3)}, "R must be a rotation"),
+    ({"t": np.zeros(4)}, "t must be a finite 3-vector"),
+    ({"K": np.array([[0.0, 0, 1], [0, 0, 1], [0, 0, 1]])}, "K must have positive focal"),
+    ({"K": np.array([[np.nan, 0, 1], [0, 1, 1], [0, 0, 1]])}, "K must be a finite 3x3"),
+    ({"size": (0, 0)}, "size must be two whole numbers from 1"),
+    ({"size": (-5, 48)}, "size must be two whole numbers from 1"),
+    ({"size": (64.7, 48)}, "size must be two whole numbers from 1"),
+])
+def test_camera_arguments_are_checked_as_a_camera_checks_them(change, message):
+    # these raised numpy's reshape ValueError or LinAlgError, or were taken as they were
+    like = make_world(0, n=1)[0]
+    camera = {"K": K, "R": np.eye(3), "t": np.zeros(3), "size": (WIDTH, HEIGHT), **change}
+    with pytest.raises(InputError, match=message):
+        LimbMixtureLikelihood(like.points, like.normals, like.lengths, like.radii,
+                              camera["K"], camera["R"], camera["t"], camera["size"])
+
+
 def test_bad_frames_are_rejected():
     like, T, T_prev, image, image_prev = make_world(6, n=1)
     with pytest.raises(InputError, match=r"\(H, W\) = \(48, 64\)"):

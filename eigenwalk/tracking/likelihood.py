@@ -111,6 +111,7 @@ import numpy as np
 
 from .._numbers import float_fields, grey_level_problem, instance_of, whole
 from .._threads import for_each, n_threads
+from ..body.camera import Camera
 from ..errors import InputError
 
 __all__ = ["LikelihoodParams", "LimbMixtureLikelihood", "PreviousSide", "check_frame",
@@ -498,9 +499,11 @@ class LimbMixtureLikelihood:
     radii : ndarray, shape (L, 2)
         Proximal and distal radii, metres.
     K, R, t : ndarray, shapes (3, 3), (3, 3), (3,)
-        Pinhole camera: pixel ~ K (R X + t); K's last row must be (0, 0, 1).
+        Pinhole camera: pixel ~ K (R X + t), checked as :class:`eigenwalk.body.Camera`
+        checks them (K finite, upper triangular with positive focal lengths and
+        K[2, 2] = 1; R a rotation; t finite).
     size : (int, int)
-        Image (width, height), pixels.
+        Image (width, height), pixels, whole numbers >= 1.
     params : LikelihoodParams, optional
 
     See Also
@@ -523,18 +526,17 @@ class LimbMixtureLikelihood:
                              f"{lengths.shape} and {radii.shape}")
         if (lengths <= 0).any() or (radii <= 0).any():
             raise InputError("limb lengths and radii must be > 0")
-        K = np.asarray(K, dtype=np.float64)
-        if K.shape != (3, 3) or not np.allclose(K[2], [0.0, 0.0, 1.0]):
-            raise InputError(f"K must be a (3, 3) intrinsic matrix with last row (0, 0, 1), "
-                             f"got {K.tolist()}")
+        # The camera's own checks (shapes, finite values, a rotation, positive focal
+        # lengths, so an invertible K, and the image size), one rule for both.
+        camera = Camera(K, R, t, size)
         self.points = points
         self.normals = normals
         self.lengths = lengths
         self.radii = radii
-        self.K = K
-        self.R = np.asarray(R, dtype=np.float64).reshape(3, 3)
-        self.t = np.asarray(t, dtype=np.float64).reshape(3)
-        self.size = (int(size[0]), int(size[1]))
+        self.K = np.array(camera.K)
+        self.R = np.array(camera.R)
+        self.t = np.array(camera.t)
+        self.size = camera.size
         instance_of(params, LikelihoodParams, "params")
         self.params = LikelihoodParams() if params is None else params
         self.center = -self.R.T @ self.t
