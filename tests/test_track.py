@@ -790,6 +790,29 @@ def test_overlay_skips_limbs_behind_the_camera(world):
     np.testing.assert_array_equal(labelled[0][outside], drawn[0][outside])
 
 
+def test_overlay_refuses_frames_of_another_size_and_stacked_transforms(world):
+    # outlines at the camera's pixels were drawn on frames of any size
+    from eigenwalk.tracking.overlay import draw_overlay, iter_overlay, limb_outlines
+
+    body, camera = world                    # 160 x 120
+    ahead = body.limb_transforms(np.zeros(19), [0, 0.9, 0.0], [0, 1.5, 0])
+    with pytest.raises(InputError, match=r"the frames: \(H, W\) = \(60, 80\), but the "
+                                         r"camera's images are \(H, W\) = \(120, 160\)"):
+        draw_overlay(np.zeros((1, 60, 80), np.uint8), ahead[None], body.limb_lengths,
+                     body.limb_radii, camera)
+    frames = (f for f in [np.zeros((120, 160), np.uint8), np.zeros((120, 161), np.uint8)])
+    drawn = iter_overlay(frames, np.stack([ahead, ahead]), body.limb_lengths,
+                         body.limb_radii, camera)
+    assert next(drawn).shape == (120, 160, 3)
+    with pytest.raises(InputError, match=r"frame 1 of the overlay: \(H, W\) = \(120, 161\)"):
+        next(drawn)
+    # the transforms of every frame at once: numpy's broadcasting error before
+    with pytest.raises(InputError, match=r"\(L, 4, 4\).*got \(2, 10, 4, 4\).*transforms\[t\]"):
+        limb_outlines(np.stack([ahead, ahead]), body.limb_lengths, body.limb_radii, camera)
+    with pytest.raises(InputError, match=r"got \(10, 4, 4\), \(10,\) and \(9, 2\)"):
+        limb_outlines(ahead, body.limb_lengths, body.limb_radii[:9], camera)
+
+
 def test_mean_state_takes_the_phase_as_a_circular_mean(world):
     # A cloud straddling the wrap T -> 0 (once per gait cycle) has its mean phase near 0,
     # not near T / 2 as a plain weighted mean would give.

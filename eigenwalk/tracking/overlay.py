@@ -31,7 +31,23 @@ def limb_outlines(transforms: np.ndarray, lengths: np.ndarray, radii: np.ndarray
         Pixel corners: proximal +, distal +, distal -, proximal - (offset across the axis
         and the viewing ray by the radius); NaN for a limb not wholly in front of the
         camera (whose corners would project mirrored).
+
+    Raises
+    ------
+    InputError
+        For transforms of another shape than (L, 4, 4), L the limbs of ``lengths`` (the
+        frames' (T, L, 4, 4) take one frame at a time), or lengths and radii of others.
     """
+    transforms = np.asarray(transforms, dtype=np.float64)
+    lengths = np.asarray(lengths, dtype=np.float64)
+    radii = np.asarray(radii, dtype=np.float64)
+    n_limbs = lengths.shape[0] if lengths.ndim == 1 else -1
+    if transforms.shape != (n_limbs, 4, 4) or radii.shape != (n_limbs, 2):
+        raise InputError(f"transforms, lengths and radii must be (L, 4, 4), (L,) and (L, 2) "
+                         f"for one frame's L limbs, got {transforms.shape}, {lengths.shape} "
+                         f"and {radii.shape}" + ("; give one frame's transforms, "
+                                                 "transforms[t]" if transforms.ndim == 4
+                                                 else ""))
     axis = transforms[:, :3, 2]
     start = transforms[:, :3, 3]
     end = start + axis * lengths[:, None]
@@ -59,6 +75,7 @@ def draw_overlay(frames: np.ndarray, transforms: np.ndarray, lengths: np.ndarray
     Parameters
     ----------
     frames : ndarray, shape (T, H, W), uint8
+        (H, W) must be the camera's image size.
     transforms : ndarray, shape (T, L, 4, 4)
         Limb transforms of the state to draw (e.g. the posterior mean) per frame.
     lengths, radii : ndarray
@@ -90,8 +107,9 @@ def iter_overlay(frames: np.ndarray | Iterable[np.ndarray], transforms: np.ndarr
     Parameters
     ----------
     frames : ndarray, shape (T, H, W), or an iterable of T (H, W) frames
-        An iterable (e.g. a :class:`eigenwalk.render.VideoFrames` reader) is read as the
-        frames are drawn, each checked as it is taken.
+        Of the camera's image size. An iterable (e.g. a
+        :class:`eigenwalk.render.VideoFrames` reader) is read as the frames are drawn,
+        each checked as it is taken.
     transforms, lengths, radii, camera, colour, label
         As :func:`draw_overlay`.
 
@@ -103,13 +121,28 @@ def iter_overlay(frames: np.ndarray | Iterable[np.ndarray], transforms: np.ndarr
     Raises
     ------
     InputError
-        For frames that are not (H, W), or not one per transform set (for an iterable,
-        when the frame that is wrong or missing is reached).
+        For frames that are not (H, W) of the camera's size, or not one per transform set
+        (for an iterable, when the frame that is wrong or missing is reached).
     """
     if isinstance(frames, np.ndarray) and (frames.ndim != 3 or len(transforms) != len(frames)):
         raise InputError(f"frames must be (T, H, W) with one transform set per frame, got "
                          f"{frames.shape} and {np.shape(transforms)}")
+    if isinstance(frames, np.ndarray) and frames.shape[1:] != _image_shape(camera):
+        raise InputError(_size_problem("the frames", frames.shape[1:], camera))
     return _overlay_frames(iter(frames), transforms, lengths, radii, camera, colour, label)
+
+
+def _image_shape(camera) -> tuple[int, int]:
+    """(H, W) of the camera's images."""
+    width, height = camera.size
+    return height, width
+
+
+def _size_problem(what: str, shape, camera) -> str:
+    """The message for frames of another size than the camera's: the outlines are drawn
+    at the camera's pixels, which would be off (or cut) on another image."""
+    return (f"{what}: (H, W) = {tuple(shape)}, but the camera's images are (H, W) = "
+            f"{_image_shape(camera)}: the outlines would be drawn at the wrong pixels")
 
 
 def _overlay_frames(frames, transforms, lengths, radii, camera, colour, label):
@@ -121,6 +154,9 @@ def _overlay_frames(frames, transforms, lengths, radii, camera, colour, label):
             raise InputError(f"frame {index} of the overlay is "
                              f"{'missing' if frame is None else np.shape(frame)}: the frames "
                              f"must be (H, W), one per transform set ({len(transforms)})")
+        if np.shape(frame) != _image_shape(camera):
+            raise InputError(_size_problem(f"frame {index} of the overlay", np.shape(frame),
+                                           camera))
         image = cv2.cvtColor(np.clip(frame, 0, 255).astype(np.uint8), cv2.COLOR_GRAY2RGB)
         quads = limb_outlines(pose, lengths, radii, camera)
         finite = np.isfinite(quads).all(axis=(1, 2)) & (np.abs(quads) < 1e5).all(axis=(1, 2))
