@@ -376,6 +376,23 @@ def test_camera_arguments_are_checked_as_a_camera_checks_them(change, message):
                               camera["K"], camera["R"], camera["t"], camera["size"])
 
 
+def test_non_finite_transforms_are_refused():
+    # NaN pixels fail every visibility test: the state scored as all limbs occluded
+    like, T, T_prev, image, image_prev = make_world(0, n=3)
+    broken = T.copy()
+    broken[1, 2, 0, 3] = np.nan
+    with pytest.raises(InputError, match=r"transforms holds non-finite values \(first at "
+                                         r"particle 1, limb 2\)"):
+        like(broken, T_prev, image, image_prev)
+    broken[1, 2, 0, 3] = np.inf
+    with pytest.raises(InputError, match="transforms_prev holds non-finite"):
+        like(T, broken, image, image_prev)
+    with pytest.raises(InputError, match="transforms holds non-finite"):
+        like.visibility(broken)
+    with pytest.raises(InputError, match="transforms_prev holds non-finite"):
+        like.prepare_previous(broken, image_prev)
+
+
 def test_bad_frames_are_rejected():
     like, T, T_prev, image, image_prev = make_world(6, n=1)
     with pytest.raises(InputError, match=r"\(H, W\) = \(48, 64\)"):
