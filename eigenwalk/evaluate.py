@@ -12,7 +12,8 @@ Three errors, each per frame and over the whole sequence:
 
 Markers whose true position is NaN (not known) are left out of the frame's mean; a frame
 with no known marker has a NaN error. An estimate must be finite wherever the truth is
-known (a non-finite one raises InputError instead of being left out).
+known (a non-finite one raises InputError instead of being left out), and the truth is
+finite or NaN (an infinite one raises InputError: it is neither a value nor unknown).
 """
 
 from __future__ import annotations
@@ -25,7 +26,7 @@ from typing import Any
 import numpy as np
 
 from . import _json
-from ._numbers import real, same_rate
+from ._numbers import real, same_rate, whole
 from .errors import InputError, ParseError
 
 __all__ = [
@@ -191,9 +192,12 @@ class Evaluation:
             inf when the first window's error is 0 and the last's is not.
         """
         known = self.marker_mm[np.isfinite(self.marker_mm)]
-        if not 1 <= window <= known.size:
-            raise InputError(f"window must be in [1, {known.size}] (the frames with a known "
-                             f"true marker), got {window}")
+        # whole(): a count of frames, never a bool, text or a fraction (2.5 reached the
+        # slicing's TypeError, "2" the comparison's)
+        if whole(window) is None or not 1 <= whole(window) <= known.size:
+            raise InputError(f"window must be in [1, {known.size}], a whole number of the "
+                             f"frames with a known true marker, got {window!r}")
+        window = whole(window)
         with np.errstate(divide="ignore", invalid="ignore"):
             return float(np.mean(known[-window:]) / np.mean(known[:window]))
 

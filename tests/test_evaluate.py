@@ -197,6 +197,15 @@ def test_drift_windows_skip_frames_without_truth_and_warn_nothing(recwarn):
         evaluate(np.zeros((0, 15, 3)), np.zeros((0, 15, 3)))
 
 
+def test_drift_window_must_be_a_whole_number():
+    # 2.5 reached the slicing's TypeError, "2" the comparison's, and True passed as 1
+    result = evaluate(np.full((6, 15, 3), 0.01), np.zeros((6, 15, 3)))
+    for window in (2.5, "2", True, None):
+        with pytest.raises(InputError, match=r"window must be in \[1, 6\], a whole number"):
+            result.drift_ratio(window)
+    assert result.drift_ratio(np.int64(2)) == result.drift_ratio(2.0) == pytest.approx(1.0)
+
+
 def test_different_frame_rates_are_refused_naming_both():
     from eigenwalk.evaluate import require_same_rate
 
