@@ -56,12 +56,27 @@ def _check_same(name_a: str, a: np.ndarray, name_b: str, b: np.ndarray) -> None:
         raise InputError(f"{name_a} has shape {a.shape} but {name_b} has shape {b.shape}")
 
 
+def _where(bad: np.ndarray) -> tuple[int, ...]:
+    """The index of the first True entry of ``bad``."""
+    return tuple(int(i) for i in np.argwhere(bad)[0])
+
+
+def _check_truth(name: str, truth: np.ndarray) -> None:
+    # NaN marks an unknown value; an infinite one would be left out as unknown (markers)
+    # or give NaN with numpy's warning (angles), either way without a word
+    bad = np.isinf(truth)
+    if bad.any():
+        where = _where(bad)
+        raise InputError(f"{name}[{', '.join(map(str, where))}] is {truth[where]}: the truth "
+                         "must be finite, or NaN where it is not known")
+
+
 def _check_estimate(name: str, estimate: np.ndarray, truth: np.ndarray) -> None:
     # NaN marks unknown truth only; a non-finite estimate of a known value is an error,
     # since leaving it out of the mean would score a lost marker as no error at all.
     bad = ~np.isfinite(estimate) & ~np.isnan(truth)
     if bad.any():
-        where = tuple(int(i) for i in np.argwhere(bad)[0])
+        where = _where(bad)
         raise InputError(f"{name}[{', '.join(map(str, where))}] is {estimate[where]} where "
                          "the truth is known; estimates must be finite")
 
@@ -82,8 +97,8 @@ def marker_error_mm(markers: np.ndarray, true_markers: np.ndarray) -> np.ndarray
     ----------
     markers, true_markers : ndarray, shape (T, n_markers, 3)
         Marker positions in metres. NaN in ``true_markers`` marks an unknown marker,
-        left out of its frame's mean; ``markers`` must be finite wherever the truth is
-        known (InputError otherwise).
+        left out of its frame's mean (an infinite one is an InputError); ``markers`` must
+        be finite wherever the truth is known (InputError otherwise).
 
     Returns
     -------
@@ -93,6 +108,7 @@ def marker_error_mm(markers: np.ndarray, true_markers: np.ndarray) -> np.ndarray
     markers = _as_markers("markers", markers, 3)
     true_markers = _as_markers("true_markers", true_markers, 3)
     _check_same("markers", markers, "true_markers", true_markers)
+    _check_truth("true_markers", true_markers)
     _check_estimate("markers", markers, true_markers)
     return 1000.0 * _mean_distance(markers, true_markers)
 
@@ -104,7 +120,8 @@ def marker_error_px(points_2d: np.ndarray, true_points_2d: np.ndarray) -> np.nda
     ----------
     points_2d, true_points_2d : ndarray, shape (T, n_markers, 2)
         Pixel coordinates (x right, y down); NaN in ``true_points_2d`` marks an unknown
-        marker, and ``points_2d`` must be finite wherever the truth is known.
+        marker (an infinite one is an InputError), and ``points_2d`` must be finite
+        wherever the truth is known.
 
     Returns
     -------
@@ -114,6 +131,7 @@ def marker_error_px(points_2d: np.ndarray, true_points_2d: np.ndarray) -> np.nda
     points_2d = _as_markers("points_2d", points_2d, 2)
     true_points_2d = _as_markers("true_points_2d", true_points_2d, 2)
     _check_same("points_2d", points_2d, "true_points_2d", true_points_2d)
+    _check_truth("true_points_2d", true_points_2d)
     _check_estimate("points_2d", points_2d, true_points_2d)
     return _mean_distance(points_2d, true_points_2d)
 
@@ -130,13 +148,15 @@ def angle_rms_deg(angles: np.ndarray, true_angles: np.ndarray) -> np.ndarray:
     -------
     ndarray, shape (T,)
         RMS of the wrapped differences in degrees; NaN entries of ``true_angles`` are
-        left out (``angles`` must be finite wherever ``true_angles`` is known).
+        left out (infinite ones are an InputError; ``angles`` must be finite wherever
+        ``true_angles`` is known).
     """
     angles = np.asarray(angles, dtype=np.float64)
     true_angles = np.asarray(true_angles, dtype=np.float64)
     if angles.ndim != 2:
         raise InputError(f"angles must have shape (T, m), got {angles.shape}")
     _check_same("angles", angles, "true_angles", true_angles)
+    _check_truth("true_angles", true_angles)
     _check_estimate("angles", angles, true_angles)
     difference = np.degrees(np.angle(np.exp(1j * (angles - true_angles))))
     known = np.isfinite(difference)

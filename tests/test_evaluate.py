@@ -206,6 +206,22 @@ def test_drift_window_must_be_a_whole_number():
     assert result.drift_ratio(np.int64(2)) == result.drift_ratio(2.0) == pytest.approx(1.0)
 
 
+def test_infinite_truth_is_refused_naming_the_field(recwarn):
+    # inf truth was left out as unknown (markers) or gave NaN and numpy's warning (angles)
+    truth = np.zeros((2, 15, 3))
+    truth[1, 3, 0] = np.inf
+    with pytest.raises(InputError, match=r"true_markers\[1, 3, 0\] is inf: the truth must be "
+                                         r"finite, or NaN where it is not known"):
+        marker_error_mm(np.zeros((2, 15, 3)), truth)
+    with pytest.raises(InputError, match=r"true_markers\[1, 3, 0\] is -inf"):
+        evaluate(np.zeros((2, 15, 3)), -truth)
+    with pytest.raises(InputError, match=r"true_points_2d\[1, 3, 0\] is inf"):
+        marker_error_px(np.zeros((2, 15, 2)), truth[..., :2])
+    with pytest.raises(InputError, match=r"true_angles\[0, 1\] is inf"):
+        angle_rms_deg(np.zeros((2, 3)), np.array([[0.0, np.inf, 0.0], [0.0, 0.0, 0.0]]))
+    assert not recwarn.list
+
+
 def test_different_frame_rates_are_refused_naming_both():
     from eigenwalk.evaluate import require_same_rate
 
