@@ -472,6 +472,29 @@ def test_track_names_the_frame_that_is_wrong(world):
         tracker.track(_walk_frames(2)[..., None], x0, quiet=True)
 
 
+def test_initial_state_and_spaced_frames_name_bad_arguments(world):
+    from eigenwalk.tracking.tracker import spaced_frames
+
+    pose = [np.zeros(19), [0, 0.9, 0], [0, 1.5, 0]]
+    for tracker in (_tracker(world), RandomWalkTracker(*world, n_particles=5, rng=0)):
+        # numpy's "could not convert string to float"
+        with pytest.raises(InputError, match="angles must hold real numbers, got dtype <U1"):
+            tracker.initial_state(["a"] * 19, *pose[1:])
+        with pytest.raises(InputError, match="rotation must hold real numbers"):
+            tracker.initial_state(*pose[:2], [True, False, True])
+    frames = [np.full((2, 2), i) for i in range(10)]
+    # most=0 divided by zero with a count, and -1 or 2.5 were taken
+    for most in (0, -1, 2.5, "3", True):
+        with pytest.raises(InputError, match=f"most must be a whole number of frames >= 1, "
+                                             f"got {re.escape(repr(most))}"):
+            spaced_frames(iter(frames), most=most, count=10)
+    with pytest.raises(InputError, match="count must be a whole number of frames >= 0 or "
+                                         "None, got -5"):
+        spaced_frames(iter(frames), most=3, count=-5)
+    # every fourth frame of ten, at most three: 0, 4, 8
+    assert [int(f[0, 0]) for f in spaced_frames(iter(frames), most=3, count=10.0)] == [0, 4, 8]
+
+
 def test_whole_float_counts_are_counts(world):
     tracker = _tracker(world, n_particles=60.0, keep_particles=np.array([1.0, 2.0]))
     assert tracker.n_particles == 60 and tracker.keep_particles == {1, 2}

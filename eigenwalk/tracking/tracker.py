@@ -220,7 +220,7 @@ from collections.abc import Iterable
 import numpy as np
 
 from .. import _json
-from .._numbers import frame_rate, instance_of, positive, real, whole
+from .._numbers import frame_rate, instance_of, positive, real, real_array, whole
 from .._progress import progress
 from .._random import as_generator, spawn
 from ..body.rotations import euler_matrix, xyz_angles
@@ -303,14 +303,27 @@ def spaced_frames(frames: Iterable[np.ndarray], most: int = MEDIAN_FRAMES,
     ----------
     frames : iterable of ndarray, shape (H, W)
     most : int
+        >= 1.
     count : int, optional
-        The number of frames the stream is expected to hold.
+        The number of frames the stream is expected to hold, >= 0 (0 or None: not known).
 
     Returns
     -------
     list of ndarray, shape (H, W)
         Frames 0, s, 2s, ...
+
+    Raises
+    ------
+    InputError
+        For a ``most`` or ``count`` that is no such whole number.
     """
+    # most=0 divided by zero with a count and kept one frame without; -1 and 2.5 passed
+    if whole(most) is None or most < 1:
+        raise InputError(f"most must be a whole number of frames >= 1, got {most!r}")
+    if count is not None and (whole(count) is None or count < 0):
+        raise InputError(f"count must be a whole number of frames >= 0 or None, got "
+                         f"{count!r}")
+    most, count = whole(most), None if count is None else whole(count)
     kept, stride = [], 1 if not count else max(1, -(-count // most))
     for index, frame in enumerate(frames):
         if index % stride == 0:
@@ -332,9 +345,11 @@ def check_pose(angles, translation, rotation
         For other shapes, non-finite values, or an angle beyond a full turn (degrees,
         most likely), naming it.
     """
-    angles = np.asarray(angles, dtype=np.float64)
-    translation = np.asarray(translation, dtype=np.float64)
-    rotation = np.asarray(rotation, dtype=np.float64)
+    # real_array: text, bools and None are no angles (numpy's float conversion raised a
+    # ValueError of its own, or took True as 1)
+    angles = real_array(angles, "angles")
+    translation = real_array(translation, "translation")
+    rotation = real_array(rotation, "rotation")
     for name, value, size in (("angles", angles, N_BODY_ANGLES),
                               ("translation", translation, 3), ("rotation", rotation, 3)):
         if value.shape != (size,) or not np.isfinite(value).all():
