@@ -498,6 +498,17 @@ def test_initial_state_and_spaced_frames_name_bad_arguments(world):
 def test_whole_float_counts_are_counts(world):
     tracker = _tracker(world, n_particles=60.0, keep_particles=np.array([1.0, 2.0]))
     assert tracker.n_particles == 60 and tracker.keep_particles == {1, 2}
+    # one rule for every count: moves=2.0 was refused while n_keep=2.0 was taken
+    tracker = _tracker(world, moves=2.0, n_keep=2.0, n_samples=8.0)
+    assert (tracker.moves, tracker.n_keep, tracker.likelihood.n_samples) == (2, 2, 8)
+    assert type(tracker.moves) is int and _tracker(world, moves=np.int64(1)).moves == 1
+    x0 = tracker.initial_state(np.zeros(19), [0, 0.9, 0], [0, 1.5, 0], oversample=2.0)
+    np.testing.assert_array_equal(
+        x0, tracker.initial_state(np.zeros(19), [0, 0.9, 0], [0, 1.5, 0], oversample=2))
+    for name in ("moves", "n_keep", "n_samples", "n_particles"):
+        for bad in (2.5, True, "2"):
+            with pytest.raises(InputError, match=f"{name} must be an integer"):
+                _tracker(world, **{name: bad})
 
 
 @pytest.mark.parametrize("kwargs, message", [

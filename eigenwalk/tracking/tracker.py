@@ -415,8 +415,10 @@ class _Tracker:
         if n_keep is not None and (whole(n_keep) is None or n_keep < 1):
             raise InputError(f"n_keep must be an integer >= 1 or None, got {n_keep!r}")
         self.n_keep = None if n_keep is None else int(n_keep)
-        if isinstance(moves, bool) or not isinstance(moves, numbers.Integral) or moves < 0:
+        # one rule for every count (n_particles, n_keep, n_samples, oversample): whole()
+        if whole(moves) is None or moves < 0:
             raise InputError(f"moves must be an integer >= 0, got {moves!r}")
+        moves = whole(moves)
         if not positive(move_scale):
             raise InputError(f"move_scale must be a number > 0, got {move_scale!r}")
         # the moves evaluate the transition density: refuse settings that make it
