@@ -495,6 +495,19 @@ def test_initial_state_and_spaced_frames_name_bad_arguments(world):
     assert [int(f[0, 0]) for f in spaced_frames(iter(frames), most=3, count=10.0)] == [0, 4, 8]
 
 
+def test_kept_frame_beyond_a_stream_is_refused_after_it_with_the_run_kept(world):
+    # a generator has no count: the index beyond it is known only at its end
+    tracker = _tracker(world, keep_particles=(0, 7))
+    x0 = tracker.layout.pack([0.0] * 3, 3.0, 0.8, [0, 0.9, 0], [0, 1.5, 0])
+    with pytest.raises(InputError, match=r"keep_particles \[7\] are beyond the 4 frames read "
+                                         r"\(the stream had no count .*result\(\) returns it"):
+        tracker.track((frame for frame in _walk_frames(4)), x0, quiet=True)
+    kept = tracker.result().particle_sets[0]
+    assert tracker.result().n_frames == 4
+    # frame 0 has no t-1: its x_prev is the particles themselves (as documented)
+    np.testing.assert_array_equal(kept.x_prev, kept.particles)
+
+
 def test_whole_float_counts_are_counts(world):
     tracker = _tracker(world, n_particles=60.0, keep_particles=np.array([1.0, 2.0]))
     assert tracker.n_particles == 60 and tracker.keep_particles == {1, 2}

@@ -32,7 +32,8 @@ class ParticleSet:
         Normalised log-weights (log-sum-exp 0) of the kept particles.
     x_prev : ndarray, shape (n, d)
         Each kept particle's state at t-1 (its ancestor before the transition), which the
-        likelihood at t depends on.
+        likelihood at t depends on. Frame 0, the initialisation, has no t-1: there it is
+        the particles themselves.
     """
 
     frame: int

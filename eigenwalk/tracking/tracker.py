@@ -539,6 +539,7 @@ class _Tracker:
                                      **self._moment_hooks())
         self._reset_records()
         self._frame_index = 0
+        # frame 0 has no t-1: a kept cloud's x_prev is the particles themselves
         self._record(float(self.n_particles), 0.0, time.perf_counter() - began,
                      x_prev=self.filter.particles)
 
@@ -688,7 +689,8 @@ class _Tracker:
         InputError
             As :meth:`start`, and for frames of the wrong size or kind (naming the frame's
             index) or an array of fewer than three axes (wrap a single frame:
-            ``frame[None]``).
+            ``frame[None]``); for ``keep_particles`` beyond the frames (after tracking
+            them, for a stream without a count: :meth:`result` then returns the run).
         """
         if isinstance(frames, np.ndarray) and frames.ndim < 3:
             # iterating would hand out its rows as frames
@@ -723,8 +725,10 @@ class _Tracker:
         result = self.result()
         beyond = sorted(k for k in self.keep_particles if k >= result.n_frames)
         if beyond:
+            # a stream without a count is only known to be short now: its run is kept
             raise InputError(f"keep_particles {beyond} are beyond the {result.n_frames} "
-                             f"frames read")
+                             f"frames read (the stream had no count to check them against "
+                             f"first); the run is kept: result() returns it")
         return result
 
 
@@ -754,7 +758,10 @@ class CyclicTracker(_Tracker):
         Resample when ESS < ess_threshold * N.
     keep_particles : iterable of int
         Frame indices whose particle clouds are kept in the result. :meth:`track`
-        refuses indices beyond its frames; a run by :meth:`start` and :meth:`step` keeps
+        refuses indices beyond its frames: before tracking when the frames have a count
+        (an array, a list, a :class:`~eigenwalk.render.VideoFrames` reader), but only
+        after the last frame of a stream without one (a one-pass generator), whose run
+        :meth:`result` then still returns. A run by :meth:`start` and :meth:`step` keeps
         those it reaches (:meth:`result` is a snapshot at any frame).
     n_keep : int, optional
         Keep at most this many particles of each kept cloud (a random subset, drawn from
