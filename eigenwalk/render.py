@@ -45,7 +45,7 @@ __all__ = ["Renderer", "RenderedFrame", "Rendering", "Truth", "render_walk", "wa
            "write_video", "read_video", "iter_video", "VideoFrames", "write_truth",
            "read_truth", "load_rendering", "TRUTH_FORMAT", "TRUTH_FORMAT_VERSION",
            "ROOT_TRANSLATION", "ROOT_ROTATION", "NOT_VIDEO_SUFFIXES", "VIDEO_SUFFIXES",
-           "MOST_FPS"]
+           "MOST_FPS", "FRAME_RATES", "MJPG_MOST_PIXELS"]
 
 TRUTH_FORMAT = "eigenwalk-truth"
 #: Suffixes that are not videos (frame arrays, which ``read_video`` reads, and files of
@@ -57,8 +57,25 @@ NOT_VIDEO_SUFFIXES = ("", ".npy", ".npz", ".json", ".txt", ".csv", ".png", ".jpg
 #: that keeps one frame, or numbers the frames into files of their own.
 VIDEO_SUFFIXES = (".avi", ".mp4", ".m4v", ".mov", ".mkv", ".webm", ".mpg", ".mpeg", ".wmv",
                   ".flv", ".ogv")
-#: The largest frame rate a video's header holds (AVI's rate is a 32-bit integer).
+#: The largest frame rate any video takes: OpenCV's writer keeps the rate as a 32-bit
+#: integer fraction (2**31 frames/s was written as 2**31 - 1, or refused). Containers and
+#: codecs hold less: see :data:`FRAME_RATES` and :func:`check_video_output`.
 MOST_FPS = 2**31 - 1
+#: The frame rates (lowest, highest) a container holds where they are narrower than
+#: (0, MOST_FPS], found by writing with OpenCV and reading the file back: beyond them a
+#: file is written, with another rate (an AVI above 1000 frames/s states 600, Matroska
+#: and WebM above 30000 state 30000, FLV above 1000 states 1000) or no readable frame
+#: (WebM and Ogg at 0.05 frames/s).
+FRAME_RATES = {".avi": (0.0, 1000.0), ".flv": (0.0, 1000.0), ".mkv": (0.0, 30000.0),
+               ".webm": (0.1, 30000.0), ".ogv": (0.1, MOST_FPS)}
+#: MPEG-4 part 2 codecs and their highest frame rate: their time base is a 16-bit number
+#: (OpenCV opens no writer above it).
+_MPEG4_CODECS = ("MP4V", "XVID", "DIVX", "FMP4", "DX50")
+_MPEG4_MOST_FPS = 65535.0
+#: The widest and highest frame of MJPG: JPEG's header holds 16-bit sizes (OpenCV's own
+#: AVI writer wrote a 65538-pixel-wide frame that read back 2 pixels wide, and one of 65536
+#: that read back as no frame).
+MJPG_MOST_PIXELS = 65535
 TRUTH_FORMAT_VERSION = 1
 #: Columns of a MotionSequence holding the root (pelvis) position, metres.
 ROOT_TRANSLATION = ("root.tx", "root.ty", "root.tz")
@@ -946,11 +963,15 @@ def check_video_output(path: str | os.PathLike, size: tuple[int, int],
         The video file; its folder must exist.
     size : (int, int)
         Frame width and height in pixels; both must be even (OpenCV's encoders round odd
-        sizes down, so the video would not match its camera).
+        sizes down, so the video would not match its camera), and at most
+        :data:`MJPG_MOST_PIXELS` with MJPG.
     codec : str, optional
         FourCC; None picks the default of :func:`write_video`.
     fps : float
-        The frame rate it will be written at (MPEG-4 takes at most 65535).
+        The frame rate it will be written at, which the container and codec must hold
+        (:data:`FRAME_RATES`): at most 1000 frames/s in ``.avi`` and ``.flv``, 30000 in
+        ``.mkv`` and ``.webm``, 65535 with an MPEG-4 part 2 codec (mp4v, XVID, DIVX),
+        at least 0.1 in ``.webm`` and ``.ogv``.
 
     Returns
     -------
@@ -975,13 +996,26 @@ def check_video_output(path: str | os.PathLike, size: tuple[int, int],
     if width % 2 or height % 2:
         raise InputError(f"video frames must have an even width and height, got "
                          f"{width}x{height} (for {str(path)!r})")
+    if codec.upper() == "MJPG" and max(width, height) > MJPG_MOST_PIXELS:
+        raise InputError(f"MJPG frames are at most {MJPG_MOST_PIXELS} pixels wide and high "
+                         f"(JPEG's sizes are 16-bit numbers), got {width}x{height} (for "
+                         f"{str(path)!r}; FFV1 in .mkv holds larger frames)")
     if not Path(path).parent.is_dir():
         raise InputError(f"the folder of {str(path)!r} does not exist")
-    # Whether OpenCV writes this container with this codec is known only by trying: a
-    # writer opened on a scratch file beside the target, removed at once.
     if not positive(fps) or fps > MOST_FPS:
         raise InputError(f"the frame rate of {str(path)!r} must be a positive number of "
                          f"frames/s, at most {MOST_FPS}, got {fps!r}")
+    lowest, highest = FRAME_RATES.get(suffix, (0.0, MOST_FPS))
+    if fps > highest or fps < lowest:
+        raise InputError(f"{str(path)!r}: a {suffix} video holds frame rates "
+                         f"{f'from {lowest:g} ' if lowest else ''}up to {highest:g} frames/s "
+                         f"(OpenCV writes another as a wrong rate or an unreadable file), got "
+                         f"{fps:g}")
+    if codec.upper() in _MPEG4_CODECS and fps > _MPEG4_MOST_FPS:
+        raise InputError(f"{str(path)!r}: codec {codec!r} (MPEG-4 part 2) holds frame rates "
+                         f"up to {_MPEG4_MOST_FPS:g} frames/s, got {fps:g}")
+    # Whether OpenCV writes this container with this codec is known only by trying: a
+    # writer opened on a scratch file beside the target, removed at once.
     probe = Path(path).parent / f".eigenwalk-probe-{os.getpid()}{Path(path).suffix}"
     try:
         writer = cv2.VideoWriter(_opencv_path(probe), cv2.VideoWriter_fourcc(*codec), float(fps),
@@ -1009,7 +1043,8 @@ def write_video(path: str | os.PathLike, frames: np.ndarray, fps: float,
         An iterable (e.g. :func:`~eigenwalk.tracking.overlay.iter_overlay`) is written
         frame by frame, so that a long video need not be held in memory.
     fps : float
-        Frames per second, > 0 (at most 65535 for MPEG-4).
+        Frames per second, > 0, within what the container and codec hold (see
+        :func:`check_video_output`: at most 1000 in ``.avi``).
     codec : str, optional
         FourCC; default ``"mp4v"`` for ``.mp4`` and ``"MJPG"`` (lossy) otherwise;
         ``"FFV1"`` in ``.avi`` is lossless where OpenCV's FFmpeg has it.

@@ -97,6 +97,9 @@ def test_render_cli_errors(cmu_dir, tmp_path, capsys, extra, message):
     (["--out", "{tmp}/no/such/folder/x.avi"], "--out: the folder of"),
     (["--size", "322x241"], "even width and height, got 322x241"),
     (["--codec", "XVID2"], "four-character code"),
+    # an AVI above 1000 frames/s was written stating 600, beside a truth saying 5000
+    (["--fps", "5000"], "a .avi video holds frame rates up to 1000 frames/s"),
+    (["--size", "65536x48"], "MJPG frames are at most 65535 pixels wide and high"),
 ])
 def test_render_cli_refuses_unwritable_outputs_before_rendering(cmu_dir, tmp_path, capsys,
                                                                  extra, message):

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 import warnings
 
 import cv2
@@ -415,6 +416,34 @@ def test_write_video_takes_frames_one_at_a_time(tmp_path):
         write_video(tmp_path / "m.avi", [frames[0], frames[1], frames[2][:, :30]], 25.0)
     with pytest.raises(InputError, match="uint8 \\(H, W\\) or \\(H, W, 3\\)"):
         write_video(tmp_path / "f.avi", [frames[0].astype(float)], 25.0)
+
+
+def test_write_video_refuses_what_the_container_cannot_hold(tmp_path):
+    """An AVI above 1000 frames/s was written stating 600 (read_video said 600.0), and an
+    MJPG frame 65536 pixels or more wide read back with its width modulo 65536, or as no
+    frame: both are refused, naming the limit, before a file is made."""
+    small = np.zeros((2, 16, 16), dtype=np.uint8)
+    for name, codec, fps, message in (
+            ("x.avi", None, 1000.5, "a .avi video holds frame rates up to 1000 frames/s"),
+            ("x.avi", "FFV1", 5000, "up to 1000 frames/s (OpenCV writes another as a wrong "
+                                    "rate or an unreadable file), got 5000"),
+            ("x.flv", "FLV1", 1200, "a .flv video holds frame rates up to 1000"),
+            ("x.mkv", "FFV1", 40000, "a .mkv video holds frame rates up to 30000"),
+            ("x.webm", "VP80", 0.05, "a .webm video holds frame rates from 0.1 up to 30000"),
+            ("x.mp4", None, 70000, "codec 'mp4v' (MPEG-4 part 2) holds frame rates up to "
+                                   "65535 frames/s, got 70000")):
+        with pytest.raises(InputError, match=re.escape(message)):
+            write_video(tmp_path / name, small, fps, codec=codec)
+    for width, height in ((65536, 16), (16, 65536), (65538, 16)):
+        with pytest.raises(InputError, match=f"MJPG frames are at most 65535 pixels wide and "
+                                             f"high .*, got {width}x{height}"):
+            write_video(tmp_path / "w.avi", np.zeros((1, height, width), np.uint8), 30)
+    assert not list(tmp_path.iterdir())
+    # the limits themselves round-trip
+    write_video(tmp_path / "fast.avi", small, 1000)
+    assert read_video(tmp_path / "fast.avi")[1] == 1000.0
+    write_video(tmp_path / "wide.avi", np.zeros((1, 16, 65534), np.uint8), 30)
+    assert read_video(tmp_path / "wide.avi")[0].shape == (1, 16, 65534)
 
 
 def test_a_failed_write_leaves_the_earlier_video(tmp_path):
