@@ -33,6 +33,7 @@ from ._numbers import frame_rate, grey_level_problem, positive, real
 from ._progress import progress
 from ._random import as_generator
 from .body import BODY_ANGLES, LIMB_NAMES, MARKER_NAMES, Body, Camera
+from .body.camera import _size as _whole_size
 from .errors import InputError, ParseError
 from .evaluate import TRUTH_FIELDS, in_body_order
 from .io._npz import read_npy, read_npz_arrays
@@ -41,11 +42,12 @@ from .learn.swing import ROOT_SWING, compose_swing
 from .motion import MotionSequence
 
 __all__ = ["Renderer", "RenderedFrame", "Rendering", "Truth", "render_walk", "walk_from_prior",
-           "camera_for_walk", "load_background", "procedural_background", "check_video_output",
+           "camera_for_walk", "load_background", "procedural_background", "check_frame_size",
+           "check_video_output",
            "write_video", "read_video", "iter_video", "VideoFrames", "write_truth",
            "read_truth", "load_rendering", "TRUTH_FORMAT", "TRUTH_FORMAT_VERSION",
            "ROOT_TRANSLATION", "ROOT_ROTATION", "NOT_VIDEO_SUFFIXES", "VIDEO_SUFFIXES",
-           "MOST_FPS", "FRAME_RATES", "MJPG_MOST_PIXELS"]
+           "MOST_FPS", "FRAME_RATES", "MJPG_MOST_PIXELS", "MOST_PIXELS"]
 
 TRUTH_FORMAT = "eigenwalk-truth"
 #: Suffixes that are not videos (frame arrays, which ``read_video`` reads, and files of
@@ -82,12 +84,44 @@ ROOT_TRANSLATION = ("root.tx", "root.ty", "root.tz")
 #: Columns holding the root rotation (AMC rx, ry, rz), radians.
 ROOT_ROTATION = ("root.rx", "root.ry", "root.rz")
 
+#: The most pixels a rendered frame (or background) has: 2**24, 4096 x 4096 (4K UHD,
+#: 3840 x 2160, has 8.3 million). The renderer holds some 40 bytes a pixel; a
+#: 60000 x 60000 frame failed allocating 54 GB for its background.
+MOST_PIXELS = 2**24
+
 # Rays that graze a limb's surface can give a tiny negative discriminant; anything below
 # this (in the squared-metre units of the quadratic) counts as a miss.
 _EPS = 1e-12
 
 
 # -- backgrounds ----------------------------------------------------------------------------
+
+def check_frame_size(size: Sequence[int], what: str = "size") -> tuple[int, int]:
+    """Refuse a frame size the renderer cannot draw, before anything is allocated.
+
+    Parameters
+    ----------
+    size : (int, int)
+        (width, height) in pixels.
+    what : str
+        Names the size in the error (an argument, an option).
+
+    Returns
+    -------
+    (int, int)
+        Whole numbers >= 1, at most :data:`MOST_PIXELS` pixels in all.
+
+    Raises
+    ------
+    InputError
+        Naming ``what``, the size and the limit.
+    """
+    width, height = _whole_size(size, what)
+    if width * height > MOST_PIXELS:
+        raise InputError(f"{what} {width}x{height} has {width * height} pixels; frames are "
+                         f"rendered with at most {MOST_PIXELS} (2^24, 4096x4096)")
+    return width, height
+
 
 def _fit(image: np.ndarray, size: tuple[int, int]) -> np.ndarray:
     """Scale ``image`` to cover ``size`` (width, height) and crop the centre."""
@@ -112,7 +146,8 @@ def load_background(source: str | os.PathLike | np.ndarray, size: Sequence[int],
         An image file OpenCV reads (PNG, JPEG, ...) or an array (H, W) or (H, W, 3)
         (RGB) of grey levels 0..255.
     size : (int, int)
-        (width, height) in pixels; the image is scaled to cover it and centre-cropped.
+        (width, height) in pixels, at most :data:`MOST_PIXELS` in all; the image is
+        scaled to cover it and centre-cropped.
     colour : bool
         Return RGB (H, W, 3) instead of grey (H, W).
 
@@ -121,6 +156,7 @@ def load_background(source: str | os.PathLike | np.ndarray, size: Sequence[int],
     ndarray, float32, shape (H, W) or (H, W, 3)
         Grey levels (or RGB values) in [0, 255].
     """
+    size = check_frame_size(size, "size")
     if isinstance(source, (str, os.PathLike)):
         path = Path(source)
         if not path.is_file():
@@ -148,7 +184,7 @@ def load_background(source: str | os.PathLike | np.ndarray, size: Sequence[int],
         image = np.repeat(image[..., None], 3, axis=2)
     elif not colour and image.ndim == 3:
         image = image @ np.array([0.299, 0.587, 0.114], dtype=np.float32)
-    return np.clip(_fit(image, tuple(size)), 0, 255).astype(np.float32)
+    return np.clip(_fit(image, size), 0, 255).astype(np.float32)
 
 
 def procedural_background(size: Sequence[int], rng: np.random.Generator | int | None = None,
@@ -158,7 +194,7 @@ def procedural_background(size: Sequence[int], rng: np.random.Generator | int | 
     Parameters
     ----------
     size : (int, int)
-        (width, height) in pixels.
+        (width, height) in pixels, at most :data:`MOST_PIXELS` in all.
     rng : numpy.random.Generator, int or None
         Random source (the same seed gives the same image).
     colour : bool
@@ -171,8 +207,8 @@ def procedural_background(size: Sequence[int], rng: np.random.Generator | int | 
     ndarray, float32
         Values in [0, 255].
     """
+    width, height = check_frame_size(size, "size")
     rng = as_generator(rng)
-    width, height = (int(v) for v in size)
     channels = 3 if colour else 1
     yy, xx = np.mgrid[0:height, 0:width].astype(np.float32)
     g = rng.uniform(60, 160, 3)
@@ -275,7 +311,7 @@ class Renderer:
     body : Body
         Geometry (limb lengths and radii).
     camera : Camera
-        Fixed camera; frames have its size.
+        Fixed camera; frames have its size, at most :data:`MOST_PIXELS` pixels.
     background : str, path-like, ndarray or None
         A photograph (file or array, resized and centre-cropped), or None for
         :func:`procedural_background` drawn from ``rng``.
@@ -308,6 +344,7 @@ class Renderer:
         if not isinstance(camera, Camera):
             raise InputError(f"camera must be an eigenwalk.body.Camera, got "
                              f"{type(camera).__name__}")
+        check_frame_size(camera.size, "the camera's size")
         if not 0.0 <= float(shading) <= 1.0:
             raise InputError(f"shading must be in [0, 1], got {shading!r}")
         if isinstance(supersample, bool) or not isinstance(supersample, (int, np.integer)) \
@@ -999,7 +1036,7 @@ def check_video_output(path: str | os.PathLike, size: tuple[int, int],
     if codec.upper() == "MJPG" and max(width, height) > MJPG_MOST_PIXELS:
         raise InputError(f"MJPG frames are at most {MJPG_MOST_PIXELS} pixels wide and high "
                          f"(JPEG's sizes are 16-bit numbers), got {width}x{height} (for "
-                         f"{str(path)!r}; FFV1 in .mkv holds larger frames)")
+                         f"{str(path)!r})")
     if not Path(path).parent.is_dir():
         raise InputError(f"the folder of {str(path)!r} does not exist")
     if not positive(fps) or fps > MOST_FPS:

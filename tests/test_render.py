@@ -356,3 +356,25 @@ def test_a_body_a_few_pixels_tall_is_warned_about(body):
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         render_walk(motion, body, small_camera(), rng=0, supersample=1, quiet=True)
+
+
+def test_sizes_beyond_the_renderers_limit_are_refused(body):
+    """A 100000x100000 frame crashed allocating its background (render --size gave an
+    internal error); a size of 0 or below failed inside numpy or OpenCV, and
+    load_background returned a (10, 0) image for (0, 10)."""
+    from eigenwalk.render import load_background, procedural_background
+
+    huge = Camera.look_at((4.0, 1.0, 0.5), (0.15, 0.9, 0.0), size=(100000, 100000))
+    with pytest.raises(InputError, match="the camera's size 100000x100000 has 10000000000 "
+                                         "pixels; frames are rendered with at most 16777216"):
+        Renderer(body, huge)
+    with pytest.raises(InputError, match="the camera's size 100000x100000"):
+        render_walk(make_motion(), body, huge, quiet=True)
+    for size in ((0, 10), (-3, 10), (10, 2.5)):
+        for make in (procedural_background, lambda s: load_background(np.zeros((10, 10)), s)):
+            with pytest.raises(InputError, match=r"size must be two whole numbers from 1 to "
+                                                 r"2147483647 \(width, height\)"):
+                make(size)
+    with pytest.raises(InputError, match="size 4097x4096 has 16781312 pixels"):
+        procedural_background((4097, 4096))
+    assert procedural_background((16, 4), rng=0).shape == (4, 16)

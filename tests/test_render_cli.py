@@ -78,6 +78,10 @@ def test_render_prior_sample(tmp_path, capsys):
     (["--noise", "nan", "--frames", "2"], "noise must be a finite number >= 0"),
     (["--size", "321x241", "--frames", "2"], "even width and height, got 321x241"),
     (["--size", "64"], "--size must look like"),
+    # crashed allocating the background: "internal error", status 3
+    (["--size", "100000x100000"], "--size 100000x100000 has 10000000000 pixels; frames are "
+                                  "rendered with at most 16777216 (2^24, 4096x4096)"),
+    (["--size", "1" * 5000 + "x2"], "--size must look like WIDTHxHEIGHT"),
     (["--background", "/no/such/image.png"], "does not exist"),
 ])
 def test_render_cli_errors(cmu_dir, tmp_path, capsys, extra, message):

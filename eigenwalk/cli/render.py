@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import re
+import reprlib
 import time
 from pathlib import Path
 
@@ -30,13 +31,16 @@ def parse_size(text: str) -> tuple[int, int]:
     Parameters
     ----------
     text : str
-        ``WIDTHxHEIGHT`` in pixels.
+        ``WIDTHxHEIGHT`` in pixels, at most :data:`~eigenwalk.render.MOST_PIXELS` in all.
     """
-    match = re.fullmatch(r"\s*(\d+)\s*[xX]\s*(\d+)\s*", str(text))
+    from ..render import check_frame_size
+
+    # (at most 18 digits: int() refuses a text of thousands)
+    match = re.fullmatch(r"\s*(\d{1,18})\s*[xX]\s*(\d{1,18})\s*", str(text))
     if not match or int(match.group(1)) < 1 or int(match.group(2)) < 1:
         raise InputError(f"--size must look like WIDTHxHEIGHT in pixels (e.g. 640x480), "
-                         f"got {text!r}")
-    return int(match.group(1)), int(match.group(2))
+                         f"got {reprlib.repr(text)}")
+    return check_frame_size((int(match.group(1)), int(match.group(2))), "--size")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
