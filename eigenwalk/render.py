@@ -18,6 +18,7 @@ and :func:`write_truth` / :func:`read_truth` put both on disk (an MJPG ``.avi`` 
 from __future__ import annotations
 
 import itertools
+import math
 import os
 import warnings
 from collections.abc import Iterator, Sequence
@@ -95,6 +96,23 @@ _EPS = 1e-12
 
 
 # -- backgrounds ----------------------------------------------------------------------------
+
+def _integer(value, low: int, name: str) -> int:
+    """``value`` as an int, refusing (naming ``name``) a bool, a float or one below ``low``."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)) \
+            or value < low:
+        raise InputError(f"{name} must be an integer >= {low}, got {value!r}")
+    return int(value)
+
+
+def _non_negative(value, name: str) -> float:
+    """``value`` as a finite float >= 0, refusing (naming ``name``) anything else (None,
+    text, a bool, NaN)."""
+    number = real(value)
+    if not (math.isfinite(number) and number >= 0):
+        raise InputError(f"{name} must be a finite number >= 0, got {value!r}")
+    return number
+
 
 def check_frame_size(size: Sequence[int], what: str = "size") -> tuple[int, int]:
     """Refuse a frame size the renderer cannot draw, before anything is allocated.
@@ -324,12 +342,12 @@ class Renderer:
         Direction towards the light in camera coordinates (x right, y down, z forward);
         default up, left and behind the camera.
     brightness : float
-        Grey level of albedo 1 under full light (default 255).
+        Grey level of albedo 1 under full light, in (0, 255] (default 255).
     supersample : int
         Rays per pixel side on silhouette pixels (default 4, i.e. 16 rays); 1 disables
         anti-aliasing.
     texture_seed : int
-        Seed of the limbs' procedural textures (fixed per body, not per video).
+        Seed of the limbs' procedural textures, >= 0 (fixed per body, not per video).
     rng : numpy.random.Generator, int or None
         Random source of the procedural background when ``background`` is None
         (default seed 0).
@@ -345,11 +363,13 @@ class Renderer:
             raise InputError(f"camera must be an eigenwalk.body.Camera, got "
                              f"{type(camera).__name__}")
         check_frame_size(camera.size, "the camera's size")
-        if not 0.0 <= float(shading) <= 1.0:
+        if not 0.0 <= real(shading) <= 1.0:
             raise InputError(f"shading must be in [0, 1], got {shading!r}")
-        if isinstance(supersample, bool) or not isinstance(supersample, (int, np.integer)) \
-                or supersample < 1:
-            raise InputError(f"supersample must be an integer >= 1, got {supersample!r}")
+        if not 0.0 < real(brightness) <= 255.0:
+            raise InputError(f"brightness must be a grey level in (0, 255], got "
+                             f"{brightness!r}")
+        supersample = _integer(supersample, 1, "supersample")
+        texture_seed = _integer(texture_seed, 0, "texture_seed")
         light = np.asarray(light, dtype=np.float64)
         if light.shape != (3,) or not np.all(np.isfinite(light)) or not np.any(light):
             raise InputError(f"light must be a non-zero 3-vector, got {light.tolist()}")
@@ -358,7 +378,7 @@ class Renderer:
         self.shading = float(shading)
         self.light = light / np.linalg.norm(light)
         self.brightness = float(brightness)
-        self.supersample = int(supersample)
+        self.supersample = supersample
         self.textures = _textures(body.n_limbs, texture_seed)
         size = camera.size
         if background is None:
@@ -501,9 +521,7 @@ class Renderer:
         -------
         RenderedFrame
         """
-        for name, value in (("noise", noise), ("blur", blur)):
-            if not (np.isfinite(value) and value >= 0):
-                raise InputError(f"{name} must be a finite number >= 0, got {value!r}")
+        noise, blur = _non_negative(noise, "noise"), _non_negative(blur, "blur")
         if transforms is None:
             transforms = self.body.limb_transforms(angles, translation, rotation)
         transforms = np.asarray(transforms, dtype=np.float64)
@@ -784,17 +802,15 @@ def render_walk(motion: MotionSequence, body: Body, camera: Camera, background=N
     """
     rng = as_generator(rng)
     angles, translation, rotation = _motion_state(motion)
-    for value, what, low in ((start, "start", 0), (step, "step", 1)):
-        if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < low:
-            raise InputError(f"{what} must be an integer >= {low}, got {value!r}")
+    start, step = _integer(start, 0, "start"), _integer(step, 1, "step")
+    noise, blur = _non_negative(noise, "noise"), _non_negative(blur, "blur")
     available = len(range(start, motion.n_frames, step))
     if available == 0:
         raise InputError(f"start={start} is beyond the last frame of {motion.describe()} "
                          f"({motion.n_frames} frames)")
     if frames is None:
         frames = available
-    if isinstance(frames, bool) or not isinstance(frames, (int, np.integer)) or frames < 1:
-        raise InputError(f"frames must be an integer >= 1, got {frames!r}")
+    frames = _integer(frames, 1, "frames")
     if frames > available:
         raise InputError(f"frames={frames} but {motion.describe()} has only {available} "
                          f"frame(s) from row {start} in steps of {step}")
@@ -885,8 +901,7 @@ def walk_from_prior(prior, body: Body, n_frames: int,
         a heading beyond a full turn or a speed over 12 m/s.
     """
     rng = as_generator(rng)
-    if isinstance(n_frames, bool) or not isinstance(n_frames, (int, np.integer)) or n_frames < 1:
-        raise InputError(f"n_frames must be an integer >= 1, got {n_frames!r}")
+    n_frames = _integer(n_frames, 1, "n_frames")
     names = tuple(prior.names)
     columns = body_angle_columns(names)
     fps = float(prior.fps) if fps is None else frame_rate(fps)

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import re
+
 import numpy as np
 import pytest
 from matplotlib.path import Path as MplPath
@@ -378,3 +380,33 @@ def test_sizes_beyond_the_renderers_limit_are_refused(body):
     with pytest.raises(InputError, match="size 4097x4096 has 16781312 pixels"):
         procedural_background((4097, 4096))
     assert procedural_background((16, 4), rng=0).shape == (4, 16)
+
+
+def test_renderer_arguments_are_checked(body):
+    """brightness was never checked (NaN gave NaN pixels, -5 negative grey levels); a
+    texture_seed of -1 or 1.5, a shading of 'a' and a noise of None or 'a' raised numpy's
+    or Python's own errors."""
+    camera = small_camera()
+    for bad in (np.nan, -5, 0, 256, np.inf, "a", None):
+        with pytest.raises(InputError, match=r"brightness must be a grey level in \(0, 255\], "
+                                             f"got {re.escape(repr(bad))}"):
+            Renderer(body, camera, brightness=bad)
+    for bad in (-1, 1.5, True, "0"):
+        with pytest.raises(InputError, match=f"texture_seed must be an integer >= 0, got "
+                                             f"{re.escape(repr(bad))}"):
+            Renderer(body, camera, texture_seed=bad)
+        with pytest.raises(InputError, match="texture_seed must be an integer >= 0"):
+            render_walk(make_motion(), body, camera, texture_seed=bad, quiet=True)
+    with pytest.raises(InputError, match="shading must be in \\[0, 1\\], got 'a'"):
+        Renderer(body, camera, shading="a")
+    renderer = Renderer(body, camera, np.zeros((72, 96)), brightness=100, texture_seed=3)
+    for name in ("noise", "blur"):
+        for bad in (None, "a", np.nan, -1.0):
+            with pytest.raises(InputError, match=f"{name} must be a finite number >= 0, got "
+                                                 f"{re.escape(repr(bad))}"):
+                renderer.render(ZERO, np.zeros(3), np.zeros(3), **{name: bad})
+            with pytest.raises(InputError, match=f"{name} must be a finite number >= 0"):
+                render_walk(make_motion(), body, camera, quiet=True, **{name: bad})
+    # a brightness in range scales the grey levels
+    image = renderer.render(ZERO, np.zeros(3), np.zeros(3)).image
+    assert 0 <= image.min() and 0 < image.max() <= 100
