@@ -30,7 +30,7 @@ import numpy as np
 
 from . import _json
 from ._files import replace_atomically
-from ._numbers import frame_rate, grey_level_problem, positive, real
+from ._numbers import frame_rate, grey_level_problem, positive, real, real_array
 from ._progress import progress
 from ._random import as_generator
 from .body import BODY_ANGLES, LIMB_NAMES, MARKER_NAMES, Body, Camera
@@ -645,7 +645,8 @@ class Truth:
     markers_2d : ndarray, shape (T, 15, 2)
         Their pixels (x right, y down); NaN for a marker at or behind the camera.
     visibility : ndarray, shape (T, L)
-        Visible fraction of each limb (see :class:`RenderedFrame`).
+        Visible fraction of each limb (see :class:`RenderedFrame`); NaN where unknown
+        (null in a truth file).
     fps : float
         Frames per second of the video.
     frame_numbers : ndarray of int, shape (T,)
@@ -1402,7 +1403,12 @@ def write_truth(path: str | os.PathLike, truth: Truth, camera: Camera,
     ``limb_names`` must be eigenwalk's, ``n_frames`` and ``metadata`` may be missing,
     null in any series but ``frame_numbers`` is an unknown value (NaN), and other fields,
     the ``NaN`` and ``Infinity`` tokens and numbers beyond the range of a float are
-    refused (the metadata's keys are free). The metadata's
+    refused (the metadata's keys are free). A non-finite value (NaN, or the infinite
+    pixel of a marker in the camera's plane) is written as null. Writing and reading keep
+    one set of rules (:func:`read_truth` refuses no file this writes): every series has
+    one entry per frame of its shape, the frame numbers are whole numbers from 0 to 2^53,
+    the visibility fractions in [0, 1] or unknown, ``fps`` a positive number and
+    ``limb_names`` eigenwalk's. The metadata's
     ``colour`` says whether the video is RGB (:func:`load_rendering`), and its ``body``
     and ``limb_lengths`` which body it was rendered with (``track`` and ``evaluate``
     warn of another).
@@ -1414,7 +1420,27 @@ def write_truth(path: str | os.PathLike, truth: Truth, camera: Camera,
     camera : Camera
     metadata : dict, optional
         JSON-serialisable notes (how the video was made).
+
+    Raises
+    ------
+    InputError
+        For a truth that breaks the rules above (a fractional frame number, a NaN rate,
+        a series of another shape, ...), naming the field, before the file is written.
     """
+    if not isinstance(truth, Truth):
+        raise InputError(f"truth must be an eigenwalk.render.Truth, got {type(truth).__name__}")
+    if not isinstance(camera, Camera):
+        raise InputError(f"camera must be an eigenwalk.body.Camera, got "
+                         f"{type(camera).__name__}")
+    if metadata is not None and not isinstance(metadata, dict):
+        raise InputError(f"metadata must be a dict (a JSON object), got "
+                         f"{type(metadata).__name__}")
+    # checked as the file will hold them: a non-finite value is null, read as NaN
+    arrays = {key: real_array(getattr(truth, key), f"truth.{key}") for key in _TRUTH_SHAPES}
+    arrays = {key: np.where(np.isfinite(value), value, np.nan) for key, value in arrays.items()}
+    problem = _truth_problem(arrays, truth.fps, truth.limb_names)
+    if problem:
+        raise InputError(f"the truth for {str(path)!r} cannot be written: {problem}")
     data = {"format": TRUTH_FORMAT, "format_version": TRUTH_FORMAT_VERSION,
             "fps": truth.fps, "n_frames": truth.n_frames,
             "angle_names": list(truth.angle_names), "marker_names": list(truth.marker_names),
@@ -1425,12 +1451,50 @@ def write_truth(path: str | os.PathLike, truth: Truth, camera: Camera,
             "markers_2d": truth.markers_2d.tolist(), "visibility": truth.visibility.tolist(),
             "metadata": metadata or {}}
     # the fields are eigenwalk.evaluate.TRUTH_FIELDS, which the readers take
-    Path(path).write_text(_json.dumps(data) + "\n")
+    try:
+        text = _json.dumps(data)
+    except TypeError as error:      # the metadata's values
+        raise InputError(f"metadata must be JSON-serialisable: {error}") from None
+    Path(path).write_text(text + "\n")
 
 
 _TRUTH_SHAPES = {"angles": (len(BODY_ANGLES),), "translation": (3,), "rotation": (3,),
                  "markers": (len(MARKER_NAMES), 3), "markers_2d": (len(MARKER_NAMES), 2),
                  "visibility": (len(LIMB_NAMES),), "frame_numbers": ()}
+
+
+def _truth_problem(arrays: dict[str, np.ndarray], fps, limb_names) -> str | None:
+    """What breaks the rules of a truth file (see :func:`write_truth`), naming the field,
+    or None: :func:`write_truth` refuses to write (InputError) and :func:`read_truth` to
+    read (ParseError) by these same rules.
+
+    Parameters
+    ----------
+    arrays : dict
+        The series of ``_TRUTH_SHAPES`` as float arrays, as the file holds them: NaN
+        for an unknown value (null).
+    fps, limb_names
+        As given or read.
+    """
+    if not isinstance(limb_names, (list, tuple)) or tuple(limb_names) != LIMB_NAMES:
+        return f"limb_names {limb_names!r} differ from this eigenwalk's {LIMB_NAMES!r}"
+    n = None
+    for key, shape in _TRUTH_SHAPES.items():
+        value = arrays[key]
+        if value.ndim == 0:
+            return f"field {key!r} must be a list, one entry per frame, got a number"
+        n = len(value) if n is None else n
+        if value.shape != (n,) + shape:
+            return f"field {key!r} has shape {value.shape}, expected ({n},) + {shape}"
+        if key == "frame_numbers" and not (np.all(value == np.round(value))
+                                           and np.all((value >= 0) & (value < 2**53))):
+            return "field 'frame_numbers' must be whole numbers from 0 to 2^53"
+        # NaN (null) is an unknown visibility
+        if key == "visibility" and np.any((value < 0) | (value > 1)):
+            return "field 'visibility' must hold fractions in [0, 1] (or null, unknown)"
+    if not positive(fps):
+        return f"field 'fps' must be a positive number, got {fps!r}"
+    return None
 
 
 def read_truth(path: str | os.PathLike) -> tuple[Truth, Camera, dict]:
@@ -1446,6 +1510,11 @@ def read_truth(path: str | os.PathLike) -> tuple[Truth, Camera, dict]:
     truth : Truth
     camera : Camera
     metadata : dict
+
+    Raises
+    ------
+    ParseError
+        For a file that breaks the rules :func:`write_truth` keeps, naming the field.
     """
     path = Path(path)
     data = _json.read(path, "truth file")
@@ -1455,41 +1524,21 @@ def read_truth(path: str | os.PathLike) -> tuple[Truth, Camera, dict]:
     _json.check_version(data, TRUTH_FORMAT_VERSION, path)
     _json.check_fields(data, TRUTH_FIELDS, "truth file", path,
                        required=("fps", "camera", *_TRUTH_SHAPES))
-    names = data.get("limb_names", list(LIMB_NAMES))
-    if not isinstance(names, list) or tuple(names) != LIMB_NAMES:
-        raise ParseError(f"limb_names {names!r} differ from this eigenwalk's {LIMB_NAMES!r}",
-                         path=path)
-    arrays = {}
-    n = None
-    for key, shape in _TRUTH_SHAPES.items():
-        counts = key == "frame_numbers"
-        # null is an unknown value (a marker behind the camera has no pixel), written as
-        # such; a frame number is never unknown
-        value = _json.number_array(data[key], f"field {key!r}", path, nulls=not counts)
-        if value.ndim == 0:
-            raise ParseError(f"field {key!r} must be a list, one entry per frame, got a "
-                             f"number", path=path)
-        n = len(value) if n is None else n
-        if value.shape != (n,) + shape:
-            raise ParseError(f"field {key!r} has shape {value.shape}, expected "
-                             f"({n},) + {shape}", path=path)
-        if counts:
-            if not (np.all(value == np.round(value)) and np.all((value >= 0) & (value < 2**53))):
-                raise ParseError("field 'frame_numbers' must be whole numbers from 0 to 2^53",
-                                 path=path)
-            value = value.astype(np.int64)
-        elif key == "visibility" and not np.all((value >= 0) & (value <= 1)):
-            raise ParseError("field 'visibility' must hold fractions in [0, 1]", path=path)
-        arrays[key] = value
+    # null is an unknown value (a marker behind the camera has no pixel), written as
+    # such; a frame number is never unknown
+    arrays = {key: _json.number_array(data[key], f"field {key!r}", path,
+                                      nulls=key != "frame_numbers") for key in _TRUTH_SHAPES}
+    problem = _truth_problem(arrays, data["fps"], data.get("limb_names", list(LIMB_NAMES)))
+    if problem:
+        raise ParseError(problem, path=path)
+    arrays["frame_numbers"] = arrays["frame_numbers"].astype(np.int64)
+    n = len(arrays["frame_numbers"])
     if "n_frames" in data and (isinstance(data["n_frames"], bool) or data["n_frames"] != n):
         raise ParseError(f"field 'n_frames' is {data['n_frames']!r} but the arrays hold {n} "
                          "frames", path=path)
     # angle_names and marker_names give the columns' order, as for evaluate and --init
     in_body_order(arrays, data, path)
     camera = Camera.from_dict(data["camera"], source=str(path))
-    if not positive(data["fps"]):
-        raise ParseError(f"field 'fps' must be a positive number, got {data['fps']!r}",
-                         path=path)
     metadata = data.get("metadata", {})
     if not isinstance(metadata, dict):
         raise ParseError(f"field 'metadata' must be a JSON object, got "

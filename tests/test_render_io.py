@@ -576,6 +576,47 @@ def test_truth_keeps_null_as_an_unknown_value(tmp_path):
     assert truth.frame_numbers.dtype == np.int64
 
 
+def test_what_write_truth_writes_read_truth_reads(tmp_path):
+    """A NaN visibility was written as null and then refused ("must hold fractions in
+    [0, 1]"), although null in any series is an unknown value; write_truth checked
+    nothing, and wrote a NaN rate and fractional frame numbers that read_truth refused.
+    Both keep one set of rules now: null visibility is read as unknown, and what the
+    reader refuses is not written."""
+    from dataclasses import replace
+
+    camera = Camera.look_at((4.0, 1.0, 0.5), (0.1, 0.9, 0.0), size=(64, 48), focal=80)
+    truth = render_walk(small_walk(3), Body.default(), camera, rng=0, quiet=True).truth
+    unknown = truth.visibility.copy()
+    unknown[1, 2] = np.nan
+    write_truth(tmp_path / "t.json", replace(truth, visibility=unknown), camera)
+    back, _, _ = read_truth(tmp_path / "t.json")
+    np.testing.assert_array_equal(back.visibility, unknown)          # NaN where unknown
+    path = tmp_path / "refused.json"
+    for change, message in (
+            (dict(fps=np.nan), "field 'fps' must be a positive number, got nan"),
+            (dict(fps=0.0), "field 'fps' must be a positive number, got 0.0"),
+            (dict(frame_numbers=np.array([0, 1.5, 2])),
+             "field 'frame_numbers' must be whole numbers from 0 to 2^53"),
+            (dict(frame_numbers=np.array([0, -1, 2])), "field 'frame_numbers' must be whole"),
+            (dict(visibility=truth.visibility + 1.5),
+             "field 'visibility' must hold fractions in [0, 1] (or null, unknown)"),
+            (dict(angles=truth.angles[:, :18]), "field 'angles' has shape (3, 18), expected "
+                                                "(3,) + (19,)"),
+            (dict(markers=truth.markers[:2]), "field 'markers' has shape (2, 15, 3), expected "
+                                              "(3,) + (15, 3)"),
+            (dict(limb_names=("a",) * 10), "limb_names ('a', 'a'")):
+        with pytest.raises(InputError, match=re.escape(
+                f"the truth for {str(path)!r} cannot be written: {message}")):
+            write_truth(path, replace(truth, **change), camera)
+    with pytest.raises(InputError, match="metadata must be a dict .a JSON object., got list"):
+        write_truth(path, truth, camera, [1, 2])
+    with pytest.raises(InputError, match="metadata must be JSON-serialisable: .*set"):
+        write_truth(path, truth, camera, {"seeds": {1, 2}})
+    with pytest.raises(InputError, match="camera must be an eigenwalk.body.Camera"):
+        write_truth(path, truth, camera.to_dict())
+    assert not path.exists()
+
+
 def test_markers_behind_the_camera_have_no_pixels(tmp_path):
     # a camera standing on the walking path, looking along it: the walker passes it
     walk = small_walk(5)
