@@ -147,6 +147,25 @@ def test_render_cli_may_write_its_camera_back(cmu_dir, tmp_path):
     np.testing.assert_array_equal(Camera.load(tmp_path / "c.json").K, camera.K)
 
 
+@pytest.mark.parametrize("heading", ["inf", "nan", "1e400"])
+def test_render_cli_names_a_heading_that_is_no_finite_number(tmp_path, capsys, heading):
+    # inf % 360 is NaN: "heading must be a finite number, got np.float64(nan)"
+    from eigenwalk.prior import CyclicPrior
+
+    T, m = 20, len(BODY_ANGLES)
+    component = np.zeros((1, T, m))
+    component[0, :, 0] = 1 / np.sqrt(T)
+    CyclicPrior(np.zeros((T, m)), component, [1.0], [0.1], BODY_ANGLES, fps=120,
+                mean_period=120).save(tmp_path / "prior.npz")
+    with pytest.raises(SystemExit) as exit_:
+        main(["render", "--prior", str(tmp_path / "prior.npz"), "--heading", heading,
+              "--out", str(tmp_path / "r.avi"), "--truth", str(tmp_path / "r.json"),
+              "--quiet"])
+    assert exit_.value.code == 2
+    assert (f"argument --heading: the value must be a finite number, got {heading}"
+            in capsys.readouterr().err)
+
+
 def test_render_cli_refuses_a_heading_for_a_captured_walk(cmu_dir, tmp_path, capsys):
     # --heading steered --prior walks only, and was silently ignored with --motion
     assert main(["render", "--motion", str(cmu_dir / "07" / "07_01.amc"), "--heading", "45",

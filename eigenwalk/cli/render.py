@@ -12,8 +12,8 @@ import numpy as np
 
 from ..errors import InputError
 from ..io.amc import CMU_FPS
-from ._args import (bars, nonnegative_int, positive_float, positive_int, require_distinct,
-                    require_folders, require_suffix, seed, written)
+from ._args import (bars, finite_float, nonnegative_int, positive_float, positive_int,
+                    require_distinct, require_folders, require_suffix, seed, written)
 
 __all__ = ["NAME", "HELP", "add_arguments", "run", "parse_size"]
 
@@ -85,7 +85,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--focal", type=float, default=None, metavar="PIXELS",
                         help="focal length in pixels of the default camera (default: 1.25 x "
                              "the width)")
-    parser.add_argument("--heading", type=float, default=None, metavar="DEGREES",
+    # (checked finite here: inf % 360 is NaN, reported as the library's 'heading')
+    parser.add_argument("--heading", type=finite_float, default=None, metavar="DEGREES",
                         help="walking direction with --prior, degrees about the vertical "
                              "(0 walks towards +z, 90 towards +x, wrapped into 0-360) "
                              f"(default: {DEFAULT_HEADING:g})")
