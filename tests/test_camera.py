@@ -38,6 +38,26 @@ def test_project_matches_cv2_project_points():
         assert camera.depth(world.reshape(10, 20, 3)).shape == (10, 20)
 
 
+def test_project_applies_a_skew_that_cv2_ignores():
+    """docs/camera_format.rst: project is cv2.projectPoints with K[0][1] = 0; a skew s adds
+    s y / z to the pixel x, which OpenCV's model (fx, fy, cx, cy) leaves out."""
+    rng = np.random.default_rng(1)
+    camera = random_camera(rng)
+    K = camera.K.copy()
+    K[0, 1] = 0.5
+    skewed = Camera(K, camera.R, camera.t, camera.size)
+    local = rng.normal(size=(200, 3)) + [0, 0, 6]
+    world = (local - camera.t) @ camera.R
+    x, y, z = local.T
+    by_hand = np.column_stack([K[0, 0] * x / z + K[0, 1] * y / z + K[0, 2],
+                               K[1, 1] * y / z + K[1, 2]])
+    np.testing.assert_allclose(skewed.project(world), by_hand, atol=1e-9)
+    rvec, _ = cv2.Rodrigues(camera.R)
+    opencv, _ = cv2.projectPoints(world.reshape(-1, 1, 3), rvec, camera.t, K, None)
+    np.testing.assert_allclose(opencv.reshape(-1, 2), camera.project(world), atol=1e-8)
+    assert np.abs(opencv.reshape(-1, 2) - skewed.project(world)).max() > 0.01
+
+
 def test_look_at_geometry():
     eye, target = np.array([1.0, 2.0, 6.0]), np.array([0.5, 1.0, 0.0])
     camera = Camera.look_at(eye, target, size=(320, 240), focal=400)
