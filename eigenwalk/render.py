@@ -164,8 +164,9 @@ def load_background(source: str | os.PathLike | np.ndarray, size: Sequence[int],
         An image file OpenCV reads (PNG, JPEG, ...) or an array (H, W) or (H, W, 3)
         (RGB) of grey levels 0..255.
     size : (int, int)
-        (width, height) in pixels, at most :data:`MOST_PIXELS` in all; the image is
-        scaled to cover it and centre-cropped.
+        (width, height) in pixels, whole numbers >= 1; the image is scaled to cover it
+        and centre-cropped. (The track command's backgrounds take any size its video
+        has; :class:`Renderer` refuses a camera beyond :data:`MOST_PIXELS`.)
     colour : bool
         Return RGB (H, W, 3) instead of grey (H, W).
 
@@ -174,7 +175,7 @@ def load_background(source: str | os.PathLike | np.ndarray, size: Sequence[int],
     ndarray, float32, shape (H, W) or (H, W, 3)
         Grey levels (or RGB values) in [0, 255].
     """
-    size = check_frame_size(size, "size")
+    size = _whole_size(size, "size")
     if isinstance(source, (str, os.PathLike)):
         path = Path(source)
         if not path.is_file():

@@ -747,3 +747,12 @@ def test_an_npz_video_without_frames_names_what_it_holds(tmp_path):
     with pytest.raises(ParseError, match=r"v.npz: missing array.s. \['frames'\]; it holds "
                                          r"\['video'\]$"):
         read_video(path)
+
+
+def test_load_background_takes_sizes_beyond_the_renderers(tmp_path):
+    # track resizes a --background to its video, which may be larger than the renderer
+    # draws (MOST_PIXELS): the limit is the renderer's, not the background's
+    from eigenwalk.render import MOST_PIXELS
+
+    image = load_background(np.full((2, 3), 7.0), (4098, 4096))
+    assert 4098 * 4096 > MOST_PIXELS and image.shape == (4096, 4098) and image.max() == 7
