@@ -85,8 +85,8 @@ ROOT_TRANSLATION = ("root.tx", "root.ty", "root.tz")
 #: Columns holding the root rotation (AMC rx, ry, rz), radians.
 ROOT_ROTATION = ("root.rx", "root.ry", "root.rz")
 
-#: The most pixels a rendered frame (or background) has: 2**24, 4096 x 4096 (4K UHD,
-#: 3840 x 2160, has 8.3 million). The renderer holds some 40 bytes a pixel; a
+#: The most pixels a rendered frame and a procedural background have: 2**24, 4096 x 4096
+#: (4K UHD, 3840 x 2160, has 8.3 million). The renderer holds some 40 bytes a pixel; a
 #: 60000 x 60000 frame failed allocating 54 GB for its background.
 MOST_PIXELS = 2**24
 
