@@ -206,6 +206,41 @@ def test_missing_phases_and_sparse_angles_do_not_move_the_period():
     assert wrong == []
 
 
+def sinusoid_and_second_harmonic(seed: int, n_angles: int, dropout: float) -> np.ndarray:
+    """500 frames, 5 cycles of 100: each angle sin + 0.3 of its second harmonic (random
+    phases), noise 0.01, a random ``dropout`` fraction of the values missing."""
+    rng = np.random.default_rng(seed)
+    t = np.arange(500)
+    z = np.stack([np.sin(2 * np.pi * t / 100 + rng.uniform(0, 6))
+                  + 0.3 * np.sin(4 * np.pi * t / 100 + rng.uniform(0, 6))
+                  for _ in range(n_angles)], 1)
+    z += 0.01 * rng.standard_normal(z.shape)
+    z[rng.random(z.shape) < dropout] = np.nan
+    return z
+
+
+@pytest.mark.parametrize("n_angles", [1, 6])
+def test_random_frame_dropout_does_not_double_the_period(n_angles):
+    # At 200 frames every angle has phases without observations; their means entered
+    # the repetition test as 0, energy at every harmonic, and 200 was returned in 18
+    # (1 angle) and 25 (6 angles) of these 40 cases, with no warning.
+    periods = [estimate_period(sinusoid_and_second_harmonic(seed, n_angles, 0.3)).period
+               for seed in range(40)]
+    assert periods == [100] * 40
+
+
+def test_random_frame_dropout_keeps_the_period_of_a_dominant_second_harmonic():
+    # 200 frames were returned (the empty phases of its fold at 200 again); tested at
+    # its observed phases only, the cycle at 100 still does not repeat within it
+    t = np.arange(700)
+    rng = np.random.default_rng(5)
+    for fundamental in (0.15, 0.3, 0.45):
+        z = (fundamental * np.sin(2 * np.pi * t / 100) + np.sin(4 * np.pi * t / 100)
+             + 0.02 * rng.standard_normal(t.size))[:, None]
+        z[rng.random(z.shape) < 0.4] = np.nan
+        assert estimate_period(z, range(30, 300)).period == 100
+
+
 def test_too_short_sequence_is_an_error():
     seq = MotionSequence(np.zeros((99, 2)), ["a.rx", "b.rx"], subject="07", trial="01")
     with pytest.raises(InputError, match=r"07_01.*99 frames.*at least 100"):

@@ -219,41 +219,102 @@ class _Folding(NamedTuple):
     periods: np.ndarray
 
 
+def _off_projection(period: int, j: int) -> tuple[np.ndarray, int]:
+    """The (period, period) orthogonal projection onto the cycles over ``period`` phases
+    that do not repeat j times (the harmonics h not divisible by j), and the dimension d
+    of those that do (the constant, and the cosines and sines of the harmonics h > 0
+    divisible by j, less a sine that vanishes at every phase, h = period / 2)."""
+    phase = 2.0 * np.pi * np.arange(period)[:, None] / period
+    harmonics = np.arange(j, period // 2 + 1, j)
+    sines = harmonics[2 * harmonics != period]
+    basis = np.hstack([np.ones((period, 1)), np.cos(phase * harmonics),
+                       np.sin(phase * sines)])
+    # the columns are orthogonal on the whole cycle
+    basis /= np.linalg.norm(basis, axis=0)
+    return np.eye(period) - basis @ basis.T, basis.shape[1]
+
+
+def _off_harmonic(means: np.ndarray, counts: np.ndarray, j: int
+                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Per angle, from phase ``means`` and ``counts`` (period, m): the energy of the
+    phase means outside the cycles that repeat j times, their energy, and what pure noise
+    of unit variance would put outside (NaN for an angle too sparsely observed to tell).
+
+    An angle observed at every phase takes the harmonics of its spectrum that are not
+    divisible by j (:data:`REPEAT_FRACTION`). Another one is fitted, at its observed
+    phases only, with the harmonics that are (least squares): a phase without
+    observations has no mean, and entered as 0 it put energy at every harmonic, so that
+    the multiple of a period with random frame dropout stood (30% of the frames dropped
+    from a sinusoid and its second harmonic of 100 frames, 5 cycles: 200 frames in 18 of
+    40 cases). Its ``d`` coefficients cost as many degrees of freedom; with fewer than
+    :data:`MIN_DOF_FRACTION` of those of a complete cycle (period - d) left, it is NaN.
+    """
+    period, m = means.shape
+    off, energy, expected = np.zeros(m), np.zeros(m), np.full(m, np.nan)
+    seen = counts > 0
+    inverse = np.divide(1.0, counts, out=np.zeros_like(counts), where=seen)
+    complete = seen.all(axis=0)
+    if complete.any():
+        # each harmonic's share of sum_k means_k^2 (Parseval, real FFT)
+        spectrum = np.abs(np.fft.rfft(means[:, complete], axis=0)) ** 2 / period
+        spectrum[1:(period + 1) // 2] *= 2.0
+        off[complete] = spectrum[np.arange(spectrum.shape[0]) % j != 0].sum(axis=0)
+        energy[complete] = spectrum.sum(axis=0)
+        # pure noise puts its share (1 - 1/j) of the variance of the phase means,
+        # sum_k noise / n_k, outside
+        expected[complete] = (1.0 - 1.0 / j) * inverse[:, complete].sum(axis=0)
+    holed = np.flatnonzero(~complete)
+    if holed.size:
+        # the least-squares fit at the observed phases with the cycles that repeat is
+        # the projection off them of the phase means completed by whatever values at
+        # the empty phases bring it nearest
+        project, d = _off_projection(period, j)
+        off_holed = project @ means[:, holed]
+        for i, a in enumerate(holed):
+            rows = seen[:, a]
+            n = int(rows.sum())
+            if n - d < max(1.0, MIN_DOF_FRACTION * (period - d)):
+                continue
+            y = means[rows, a]
+            energy[a] = y @ y
+            empty = project[:, ~rows]
+            fill = np.linalg.lstsq(empty, -off_holed[:, i], rcond=None)[0]
+            residual = off_holed[:, i] + empty @ fill
+            off[a] = residual @ residual
+            # the residual keeps (n - d) / n of the noise (1 - 1/j when complete)
+            expected[a] = (1.0 - d / n) * inverse[rows, a].sum()
+    return off, energy, expected
+
+
 def _repeats_within(folding: _Folding, index: int, j: int) -> bool:
     """Whether the cycle of candidate ``index`` is j repetitions of one of period / j
     frames, up to :data:`REPEAT_FRACTION` of its energy or :data:`REPEAT_NOISE_RATIO` times
     the noise of its phase means (see :data:`REPEAT_FRACTION`).
 
     A cycle of period / j frames (a whole number or not) sampled over ``period`` frames has
-    energy only in the harmonics h of the longer cycle with h divisible by j.
+    energy only in the harmonics h of the longer cycle with h divisible by j. Only angles
+    observed at every phase are tested, when there are any; otherwise each angle at the
+    phases it is observed at (see :func:`_off_harmonic`).
     """
     rows = slice(folding.starts[index], folding.starts[index] + folding.periods[index])
     counts = folding.counts[rows]
     noise = folding.noise[index]
-    # A phase without observations would enter the spectrum as a mean of 0, energy at
-    # every harmonic: only angles observed at every phase are tested, when there are any.
+    sums = folding.sums[rows]
     complete = (counts > 0).all(axis=0)
     if complete.any():
-        counts, noise = counts[:, complete], noise[complete]
-        sums = folding.sums[rows][:, complete]
-    else:
-        sums = folding.sums[rows]
+        counts, noise, sums = counts[:, complete], noise[complete], sums[:, complete]
     means = np.divide(sums, counts, out=np.zeros_like(counts), where=counts > 0)
-    period = means.shape[0]
-    # each harmonic's share of sum_k means_k^2 (Parseval, real FFT)
-    spectrum = np.abs(np.fft.rfft(means, axis=0)) ** 2 / period
-    spectrum[1:(period + 1) // 2] *= 2.0
-    off = spectrum[np.arange(spectrum.shape[0]) % j != 0].sum(axis=0)
-    energy = spectrum.sum(axis=0)
+    off, energy, expected = _off_harmonic(means, counts, j)
+    tested = np.isfinite(expected)
+    if not tested.any():
+        return False
+    off, energy, expected = off[tested], energy[tested], expected[tested]
+    noise = noise[tested]
     if off.sum() <= REPEAT_FRACTION * energy.sum():
         return True
     used = (noise > 0) & (energy > 0)
     if not used.any():
         return False
-    # expected off-harmonic energy of pure noise: its share (1 - 1/j) of the variance of
-    # the phase means, sum_k noise / n_k
-    expected = (1.0 - 1.0 / j) * np.sum(np.divide(1.0, counts, out=np.zeros_like(counts),
-                                                  where=counts > 0), axis=0)
     ratio = np.sum(off[used] / noise[used]) / np.sum(expected[used])
     return bool(ratio <= REPEAT_NOISE_RATIO)
 
@@ -544,9 +605,11 @@ def estimate_period(seq: MotionSequence | np.ndarray,
     least :data:`MULTIPLE_RATIO` (0.8) of the variance fraction (mean over angles) that
     the maximiser's explain, provided the maximiser's cycle is j repetitions of a shorter
     one (see :data:`REPEAT_FRACTION`; an angle dominated by its second harmonic would
-    otherwise get half its period). Before that, a fraction ``k / j`` of ``best`` whose
-    residual noise is :data:`FRACTION_GAIN` (1.25) times smaller or more takes its place
-    (a second harmonic can make 3/2 of the period the maximiser).
+    otherwise get half its period; where no angle is observed at every phase of the
+    maximiser, as after random frame dropout, each is tested at its observed phases).
+    Before that, a fraction ``k / j`` of ``best`` whose residual noise is
+    :data:`FRACTION_GAIN` (1.25) times smaller or more takes its place (a second
+    harmonic can make 3/2 of the period the maximiser).
 
     Parameters
     ----------
