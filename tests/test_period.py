@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import warnings
 
 import numpy as np
@@ -91,6 +92,40 @@ def test_fractional_period_is_not_returned_as_a_multiple():
     est = estimate_period(z)
     assert est.best in (198, 199, 200)
     assert est.period in (99, 100)
+
+
+@pytest.mark.parametrize("period, n_cycles, fps", [(100.5, 40, 120.0), (100.5, 60, 120.0),
+                                                   (27.5, 20, 30.0), (27.5, 30, 30.0)])
+def test_fractional_period_over_many_cycles_is_not_returned_as_a_multiple(period, n_cycles,
+                                                                          fps):
+    # Over many cycles the whole periods next to it drift far enough to blur their fold:
+    # at 60 cycles of 100.5 frames 100 and 101 explained 0.74 of what 201 does, at 30 of
+    # 27.5 frames 27 and 28 0.31-0.36, below MULTIPLE_RATIO, and 201 or 55 was returned.
+    t = np.arange(int(period * n_cycles))
+    seq = MotionSequence(np.sin(2 * np.pi * t / period)[:, None], ["a.rx"], fps=fps)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        est = estimate_period(seq)
+    assert abs(est.best - 2 * period) <= 1                  # the maximiser is the multiple
+    assert est.period in (math.floor(period), math.ceil(period))
+    # a periodic sequence is not called perhaps not periodic, though its whole period
+    # drifts: half a cycle over 30 cycles of 27.5 frames, a fold weaker than the noise
+    messages = [str(w.message) for w in caught]
+    assert not any("may not be periodic" in m for m in messages)
+    drifting = [m for m in messages if "drifts against the estimate" in m]
+    assert len(drifting) == (n_cycles == 30)
+
+
+@pytest.mark.parametrize("period", [117, 121, 131])
+def test_half_of_an_odd_period_of_an_antisymmetric_pair_is_not_chosen(period):
+    # half the period is no whole number: folded there without drift, the swapped legs
+    # still explain a small part (0.08) of what the period does
+    rng = np.random.default_rng(5)
+    t = np.arange(5 * period)[:, None]
+    w = 2 * np.pi * t / period
+    z = np.c_[np.sin(w) + 0.3 * np.sin(2 * w), np.sin(w + np.pi) + 0.3 * np.sin(2 * w)]
+    z = z + 0.02 * rng.standard_normal(z.shape)
+    assert estimate_period(z).period == period
 
 
 def test_three_times_the_period_is_reduced():

@@ -38,9 +38,14 @@ DEFAULT_PERIODS = range(50, 251)
 #: The SNR itself cannot decide: a multiple ``j p`` folds the data as well as ``p`` or
 #: better (a period that is not a whole number of frames drifts at ``p`` but not at
 #: ``2 p``; with little noise ``p`` scores a small fraction of ``2 p``), yet ``p`` still
-#: explains nearly all that ``2 p`` does (0.98 of it on synthetic walks). Half a walking
-#: cycle (left and right swapped) explains at most 0.4 of what the period does on the CMU
-#: training walks (0.2 on synthetic ones).
+#: explains nearly all that ``2 p`` does over a few cycles (0.98 of it on synthetic
+#: walks). Over many cycles the drift blurs the fold at every whole period near ``p``
+#: (0.74 of what 201 frames explain at 100 and 101 after 60 cycles of 100.5, 0.31-0.36 at
+#: 27 and 28 after 30 of 27.5), so ``p / j`` that is not a whole number is also folded at
+#: that length, its phases in ``round(p / j)`` bins, without drift (0.98-1.0 of the
+#: multiple's on synthetic walks of 10-60 cycles). Half a walking cycle (left and right
+#: swapped) explains at most 0.4 of what the period does on the CMU training walks (0.2
+#: on synthetic ones, 0.08 folded so at half an odd period).
 MULTIPLE_RATIO = 0.8
 
 #: ... and when the best candidate's cycle (its phase means) repeats j times within it:
@@ -53,7 +58,10 @@ MULTIPLE_RATIO = 0.8
 #: (1 with the test). A period that is not a whole number of frames still passes: its
 #: multiple's cycle is the period's cycle repeated, up to a fraction of a frame of drift
 #: (at most 1.3e-3 of the energy outside the allowed harmonics on synthetic walks of 4-40
-#: cycles of 54.2-120.7 frames).
+#: cycles of 54.2-120.7 frames; with the fold at a fractional ``p / j`` of
+#: :data:`MULTIPLE_RATIO`, no multiple is returned for 10-60 cycles of 90-140 frames nor
+#: for 10-30 cycles of 22-35). Where no angle is observed at every phase of the
+#: multiple, as after random frame dropout, each angle is tested at its observed phases.
 REPEAT_FRACTION = 0.01
 
 #: See :data:`REPEAT_FRACTION`; about 1 for a cycle that repeats exactly plus noise.
@@ -83,7 +91,9 @@ MIN_DOF_FRACTION = 0.25
 #: Mean per-angle ratio at the estimated period below which the sequence is warned about
 #: as perhaps not periodic: its folded cycle then varies less than the noise around it.
 #: White noise gives about 1 / (number of cycles), at most 1/2 (0.13-0.54 measured), and
-#: the 44 CMU training walks 1.7 (10_04) to 91.
+#: the 44 CMU training walks 1.7 (10_04) to 91. When the multiple that the estimate
+#: replaced folds above it, the warning says instead that the cycle drifts against the
+#: estimate (30 cycles of 27.5 frames at 28: 0.53, at 55 far above).
 WEAK_RATIO = 1.0
 
 # How near (as a fraction of it) a period must lie to another to stand for it: the local
@@ -208,7 +218,8 @@ class _Folding(NamedTuple):
     """Every candidate's fold: per candidate and angle (P, m) the ``snr`` (NaN where
     undefined), the ``explained`` fraction of the variance and the ``noise``; per phase
     row (sum of periods, m) the ``sums`` of the centred angles and their ``counts``;
-    candidate i owns rows ``starts[i]`` to ``starts[i] + periods[i]``."""
+    candidate i owns rows ``starts[i]`` to ``starts[i] + periods[i]``; per angle (m,) the
+    ``total`` sum of squares of the centred angle."""
 
     snr: np.ndarray
     explained: np.ndarray
@@ -217,6 +228,7 @@ class _Folding(NamedTuple):
     counts: np.ndarray
     starts: np.ndarray
     periods: np.ndarray
+    total: np.ndarray
 
 
 def _off_projection(period: int, j: int) -> tuple[np.ndarray, int]:
@@ -319,6 +331,33 @@ def _repeats_within(folding: _Folding, index: int, j: int) -> bool:
     return bool(ratio <= REPEAT_NOISE_RATIO)
 
 
+def _explained_at(folding: _Folding, index: int, j: int) -> float:
+    """The variance fraction (mean over angles, as ``folding.explained``) that phase
+    means explain at period / j frames of candidate ``index``, a whole number or not: the
+    phases ``t mod (period / j)`` in ``round(period / j)`` bins of equal width (at a
+    whole period / j, its fold). Each bin gathers whole phases of the candidate, whose
+    phase ``t mod period`` fixes ``t mod (period / j)``.
+
+    A period that is not a whole number of frames drifts at the whole periods near it,
+    one frame every 1 / (its fractional part) cycles, and over many cycles their fold is
+    blurred; here it does not drift, as at its whole multiple (see
+    :data:`MULTIPLE_RATIO`)."""
+    period = int(folding.periods[index])
+    rows = slice(folding.starts[index], folding.starts[index] + period)
+    shorter = period / j
+    n_bins = max(1, int(round(shorter)))
+    bins = np.minimum((np.mod(np.arange(period), shorter) * (n_bins / shorter)).astype(
+        np.int64), n_bins - 1)
+    gather = np.zeros((n_bins, period))
+    gather[bins, np.arange(period)] = 1.0
+    sums, counts = gather @ folding.sums[rows], gather @ folding.counts[rows]
+    explained = np.sum(np.divide(sums * sums, counts, out=np.zeros_like(sums),
+                                 where=counts > 0), axis=0)
+    total = folding.total
+    return float(np.mean(np.where(total > 0, explained / np.where(total > 0, total, 1.0),
+                                  0.0)))
+
+
 def _fold_statistics(z: np.ndarray, periods: np.ndarray) -> _Folding:
     """Fold ``z`` at every candidate period (see :class:`_Folding`)."""
     observed = ~np.isnan(z)
@@ -364,7 +403,7 @@ def _fold_statistics(z: np.ndarray, periods: np.ndarray) -> _Folding:
     # ratio would outweigh all the others.
     enough = dof >= np.maximum(1.0, MIN_DOF_FRACTION * n_phases)
     return _Folding(np.where(enough, snr, np.nan), fraction, noise, sums, counts, starts,
-                    periods)
+                    periods, total)
 
 
 def _checked(seq, periods) -> tuple[np.ndarray, tuple[str, ...], np.ndarray, str]:
@@ -603,10 +642,13 @@ def estimate_period(seq: MotionSequence | np.ndarray,
     (the SNR's local maximum within 3% of ``best / j``, or within the spacing of the
     candidates around it where that is wider) whose phase means explain at
     least :data:`MULTIPLE_RATIO` (0.8) of the variance fraction (mean over angles) that
-    the maximiser's explain, provided the maximiser's cycle is j repetitions of a shorter
-    one (see :data:`REPEAT_FRACTION`; an angle dominated by its second harmonic would
-    otherwise get half its period; where no angle is observed at every phase of the
-    maximiser, as after random frame dropout, each is tested at its observed phases).
+    the maximiser's explain (or the phase means at ``best / j`` itself, binned into
+    ``round(best / j)`` phases, where that is no whole number: the whole periods near a
+    fractional one drift through many cycles and fold worse), provided the maximiser's
+    cycle is j repetitions of a shorter one (see :data:`REPEAT_FRACTION`; an angle
+    dominated by its second harmonic would otherwise get half its period; where no angle
+    is observed at every phase of the maximiser, as after random frame dropout, each is
+    tested at its observed phases).
     Before that, a fraction ``k / j`` of ``best`` whose residual noise is
     :data:`FRACTION_GAIN` (1.25) times smaller or more takes its place (a second
     harmonic can make 3/2 of the period the maximiser).
@@ -641,7 +683,9 @@ def estimate_period(seq: MotionSequence | np.ndarray,
         that end scores higher (``PeriodEstimate.at_edge``): the cycle may lie outside
         them. Also when the mean
         per-angle ratio at the estimate is below :data:`WEAK_RATIO` (the sequence may not
-        be periodic: white noise gets a period too).
+        be periodic: white noise gets a period too), or, where the multiple of the
+        estimate that maximised the ratio is above it, that the cycle drifts against the
+        estimate (a period that is not a whole number of frames, over many cycles).
     """
     periods = list(_periods_for(seq, periods))
     z, names, usable, where = _checked(seq, periods)
@@ -658,8 +702,12 @@ def estimate_period(seq: MotionSequence | np.ndarray,
     for j in range(2, int(usable[start] // usable[0]) + 1):
         centre = usable[start] / j
         candidate = _local_max(usable, total, centre)
-        if (candidate >= 0 and _explained_near(z, usable, total, explained, centre)
-                >= MULTIPLE_RATIO * explained[start] and _repeats_within(folding, start, j)):
+        if candidate < 0:
+            continue
+        needed = MULTIPLE_RATIO * explained[start]
+        if ((_explained_near(z, usable, total, explained, centre) >= needed
+                or (usable[start] % j and _explained_at(folding, start, j) >= needed))
+                and _repeats_within(folding, start, j)):
             chosen = candidate
     at_limit = bool(chosen == usable.size - 1 and max(periods) > usable[-1])
     if at_limit:
@@ -675,7 +723,19 @@ def estimate_period(seq: MotionSequence | np.ndarray,
     at_edge = _warn_if_at_edge(z, where, periods, int(usable[chosen]),
                                float(total[chosen]))
     weak = float(np.nanmean(per_angle[chosen]))
-    if weak < WEAK_RATIO:
+    folded = float(np.nanmean(per_angle[start]))
+    if weak < WEAK_RATIO <= folded:
+        # the multiple it stands for folds well: the sequence is periodic, but the whole
+        # period drifts through it (30 cycles of 27.5 frames, say)
+        warnings.warn(
+            f"{where}: at the estimated period ({usable[chosen]} frames) the folded cycle "
+            f"varies less than the noise around it (mean ratio {weak:.2f} per angle, below "
+            f"{WEAK_RATIO:g}), while its multiple {usable[start]} folds it well "
+            f"({folded:.2f}): the cycle drifts against the estimate over the "
+            f"{z.shape[0] / usable[chosen]:.0f} cycles (a period that is not a whole "
+            f"number of frames, or a changing pace); estimate the period on shorter "
+            f"pieces of the sequence", stacklevel=2)
+    elif weak < WEAK_RATIO:
         warnings.warn(
             f"{where}: at the estimated period ({usable[chosen]} frames) the "
             f"folded cycle varies less than the noise around it (mean ratio {weak:.2f} per "
