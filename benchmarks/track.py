@@ -178,8 +178,8 @@ def main(argv=None) -> dict:
         try:
             profile.enable()
             tracker.step(frame)
-            profile.disable()
         finally:
+            profile.disable()
             if threads_before is None:
                 del os.environ["EIGENWALK_NUM_THREADS"]
             else:

@@ -424,9 +424,13 @@ def test_moves_with_a_degenerate_transition_density_fail_at_construction(world):
     # which the moves' density needs: this failed in step, after predict and update
     degenerate = CyclicParams(forward_std=0.01, translation_std=0.0)
     with pytest.raises(InputError, match=r"moves = 1 need the transition density.*"
-                                         r"CyclicParams.forward_std = 0.01 > 0 it needs "
-                                         r"every CyclicParams.translation_std > 0"):
+                                         r"CyclicParams.forward_std = 0.01 > 0 it needs at "
+                                         r"most one CyclicParams.translation_std of 0"):
         _tracker(world, params=degenerate, moves=1)
+    # one zero std off the vertical is made up for by the forward noise: that density is
+    # regular and was evaluated before the check at construction came
+    regular = CyclicParams(forward_std=0.02, translation_std=(0.0, 0.005, 0.01))
+    assert _tracker(world, params=regular, moves=1).moves == 1
     # without moves the density is never evaluated: sampling needs no inverse
     frames = _walk_frames(3)
     tracker = _tracker(world, params=degenerate)

@@ -185,8 +185,30 @@ def test_degenerate_forward_translation_density_is_a_clear_error():
     dyn = CyclicDynamics(100, [1.0], stride_length=1.0, params=params)
     x_prev = dyn.layout.pack([0.0], 10.0, 2.0, [0.0, 1.0, 0.0], [0.0, 0.7, 0.0])[None]
     x = dyn.transition(x_prev, rng=0)
-    with pytest.raises(InputError, match="degenerate.*translation_std > 0"):
+    with pytest.raises(InputError, match="degenerate.*none along CyclicParams.up"):
         dyn.transition_log_density(x, x_prev)
+
+
+def test_one_zero_translation_std_off_the_vertical_has_a_regular_density():
+    # diag(0, s_y^2, s_z^2) + s_f^2 h h' is regular for a level heading with h_x != 0
+    params = CyclicParams(translation_std=(0.0, 0.005, 0.01), forward_std=0.02)
+    dyn = CyclicDynamics(100, [1.0], stride_length=1.0, params=params)
+    L = dyn.layout
+    x_prev = L.pack([0.0], 10.0, 2.0, [0.0, 1.0, 0.0], [0.0, 0.7, 0.0])
+    x = dyn.transition(np.tile(x_prev, (5, 1)), rng=3)
+    heading = dyn.heading(x_prev[None, L.rotation])[0]
+    cov = np.diag([0.0, 0.005, 0.01]) ** 2 + 0.02 ** 2 * np.outer(heading, heading)
+    expected = stats.multivariate_normal(dyn.transition_mean(x_prev[None])[0, L.translation],
+                                   cov).logpdf(x[:, L.translation])
+    # the other coordinates' densities: those of a run with a unit translation std, less
+    # its translation's
+    got = dyn.transition_log_density(x, np.tile(x_prev, (5, 1)))
+    plain = CyclicDynamics(100, [1.0], stride_length=1.0,
+                           params=CyclicParams(translation_std=(1.0, 1.0, 1.0)))
+    rest = plain.transition_log_density(x, np.tile(x_prev, (5, 1)))
+    full = stats.multivariate_normal(dyn.transition_mean(x_prev[None])[0, L.translation],
+                               np.eye(3)).logpdf(x[:, L.translation])
+    np.testing.assert_allclose(got, expected + rest - full, rtol=1e-10)
 
 
 def test_forward_noise_moments_and_density():

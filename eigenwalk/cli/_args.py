@@ -57,7 +57,8 @@ def positive_float(text: str) -> float:
 
 
 def finite_float(text: str) -> float:
-    """Any finite number (a value that marks missing data: NaN equals nothing)."""
+    """Any finite number: a value that marks missing data (NaN equals nothing), a
+    heading (inf % 360 is NaN)."""
     return _number(text, math.isfinite, "a finite number")
 
 

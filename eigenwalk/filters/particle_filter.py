@@ -64,7 +64,8 @@ def _hook_output(value: Any, name: str, shape: tuple[int, ...],
                  particles: np.ndarray) -> np.ndarray:
     """``value`` as an array, refused unless it is finite real numbers of ``shape``."""
     out = np.asarray(value)
-    if out.dtype.kind not in "biuf" or out.shape != shape:
+    # bools are no states here, as everywhere in eigenwalk (True read as 1.0)
+    if out.dtype.kind not in "iuf" or out.shape != shape:
         raise InputError(
             f"{name} returned {'an array' if out.ndim else 'a scalar'} of dtype {out.dtype} "
             f"and shape {out.shape} for particles of shape {particles.shape}; expected "

@@ -355,16 +355,23 @@ class CyclicDynamics(_GaussianDynamics):
     @property
     def density_problem(self) -> str | None:
         """Why :meth:`transition_log_density` cannot be evaluated with these settings, or
-        None: with ``forward_std`` > 0 the translation covariance
-        diag(s_tau^2) + s_f^2 h h' is singular where an s_tau is 0 (along a level heading
-        with a zero vertical s_tau, for one), so every ``translation_std`` must be > 0."""
+        None. With ``forward_std`` > 0 the translation covariance
+        diag(s_tau^2) + s_f^2 h h' is singular for every heading h when two s_tau are 0,
+        or one along a world ``up`` that is a coordinate axis (the levelled heading has no
+        component there); one zero s_tau elsewhere is singular only for headings exactly
+        perpendicular to its axis, which :meth:`transition_log_density` reports."""
         p = self.params
-        if p.forward_std > 0 and min(p.translation_std) <= 0:
-            return (f"the translation density is degenerate (singular covariance): with "
-                    f"CyclicParams.forward_std = {p.forward_std:g} > 0 it needs every "
-                    f"CyclicParams.translation_std > 0, got "
-                    f"{tuple(float(v) for v in p.translation_std)}")
-        return None
+        zeros = [k for k, s in enumerate(p.translation_std) if s <= 0]
+        if p.forward_std <= 0 or not zeros:
+            return None
+        up = None if p.up is None else np.abs(np.asarray(p.up)) / np.linalg.norm(p.up)
+        if len(zeros) == 1 and (up is None or up[zeros[0]] < 1.0 - 1e-12):
+            return None
+        return (f"the translation density is degenerate (singular covariance): with "
+                f"CyclicParams.forward_std = {p.forward_std:g} > 0 it needs at most one "
+                f"CyclicParams.translation_std of 0, and none along CyclicParams.up (the "
+                f"levelled heading has no component there), got "
+                f"{tuple(float(v) for v in p.translation_std)}")
 
     def translation_cov(self, x_prev: np.ndarray) -> np.ndarray:
         """Covariance of tau_t given phi_{t-1}, diag(s_tau^2) + s_f^2 h h', shape (n, 3, 3)."""
@@ -492,7 +499,16 @@ class CyclicDynamics(_GaussianDynamics):
             others[L.translation] = False
             cov = self.translation_cov(x_prev)
             r = residual[:, L.translation]
-            solved = np.linalg.solve(cov, r[..., None])[..., 0]
+            try:
+                solved = np.linalg.solve(cov, r[..., None])[..., 0]
+            except np.linalg.LinAlgError:
+                # one zero s_tau and a heading exactly perpendicular to its axis
+                raise InputError(
+                    f"the translation density is degenerate (singular covariance) at some "
+                    f"heading: CyclicParams.translation_std "
+                    f"{tuple(float(v) for v in self.params.translation_std)} has a 0 and "
+                    f"CyclicParams.forward_std = {self.params.forward_std:g} cannot make up "
+                    f"for it there") from None
             _, logdet = np.linalg.slogdet(cov)
             out = -0.5 * (np.sum(r * solved, axis=1) + logdet) - 1.5 * _LOG_2PI
         else:
