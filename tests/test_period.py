@@ -172,6 +172,20 @@ def test_half_period_of_an_antisymmetric_pair_is_not_chosen():
     assert estimate_period(z).period == 120
 
 
+@pytest.mark.filterwarnings("ignore:.*may not be periodic:UserWarning")
+@pytest.mark.parametrize("noise, n_cycles", [(1.2, 5), (1.5, 10)])
+def test_noise_above_the_signal_does_not_double_the_period(noise, n_cycles):
+    # noise 1.5 and 1.9 times the cycle's RMS (0.77): each phase mean carries noise of
+    # variance noise**2 / (its frames), so that the phase means at 2p explained about
+    # twice as much of the noise as those at p, and p fell short of MULTIPLE_RATIO of 2p
+    # (3 and 4 of these 12 walks found their period; the others 1.9-2.05 times it)
+    for seed in range(12):
+        rng = np.random.default_rng(seed)
+        period = rng.uniform(90, 140)
+        z = walk(int(n_cycles * period), period, rng, n_angles=6, noise=noise)
+        assert abs(estimate_period(z).period / period - 1) <= 0.03, seed
+
+
 def test_missing_values_do_not_move_the_estimate():
     rng = np.random.default_rng(6)
     z = walk(450, 124, rng)

@@ -46,6 +46,14 @@ DEFAULT_PERIODS = range(50, 251)
 #: multiple's on synthetic walks of 10-60 cycles). Half a walking cycle (left and right
 #: swapped) explains at most 0.4 of what the period does on the CMU training walks (0.2
 #: on synthetic ones, 0.08 folded so at half an odd period).
+#: The fraction counts what the phase means explain beyond their own noise (the noise
+#: variance once per phase, at least 0), and none is replaced where the best candidate's
+#: is 0: pure noise explains p / T of itself at candidate ``p`` of T frames, twice as much
+#: at ``2 p``. Without that, 6 angles with white noise 1.4 and 2.0 times the cycle's RMS
+#: over 5 cycles of 90-140 frames got ``2 p`` in 27 and 30 of 40 walks (35 at 2.0 over 10
+#: cycles); now none (2 of those 40 at 2.0 get a period 4% off, the maximiser just below
+#: ``2 p`` at the end of the candidates), and the 44 CMU training walks keep their
+#: periods at 120, 60 and 30 frames/s.
 MULTIPLE_RATIO = 0.8
 
 #: ... and when the best candidate's cycle (its phase means) repeats j times within it:
@@ -216,7 +224,8 @@ def _fold_matrix(n_frames: int, periods: np.ndarray) -> tuple[sp.csr_matrix, np.
 
 class _Folding(NamedTuple):
     """Every candidate's fold: per candidate and angle (P, m) the ``snr`` (NaN where
-    undefined), the ``explained`` fraction of the variance and the ``noise``; per phase
+    undefined), the ``explained`` fraction of the variance (beyond the noise of the
+    phase means, see :data:`MULTIPLE_RATIO`) and the ``noise``; per phase
     row (sum of periods, m) the ``sums`` of the centred angles and their ``counts``;
     candidate i owns rows ``starts[i]`` to ``starts[i] + periods[i]``; per angle (m,) the
     ``total`` sum of squares of the centred angle."""
@@ -332,8 +341,8 @@ def _repeats_within(folding: _Folding, index: int, j: int) -> bool:
 
 
 def _explained_at(folding: _Folding, index: int, j: int) -> float:
-    """The variance fraction (mean over angles, as ``folding.explained``) that phase
-    means explain at period / j frames of candidate ``index``, a whole number or not: the
+    """The variance fraction (mean over angles, beyond the noise of the phase means, as
+    ``folding.explained``) that phase means explain at period / j frames of candidate ``index``, a whole number or not: the
     phases ``t mod (period / j)`` in ``round(period / j)`` bins of equal width (at a
     whole period / j, its fold). Each bin gathers whole phases of the candidate, whose
     phase ``t mod period`` fixes ``t mod (period / j)``.
@@ -353,6 +362,8 @@ def _explained_at(folding: _Folding, index: int, j: int) -> float:
     sums, counts = gather @ folding.sums[rows], gather @ folding.counts[rows]
     explained = np.sum(np.divide(sums * sums, counts, out=np.zeros_like(sums),
                                  where=counts > 0), axis=0)
+    # less the noise of the bins' means, as folding.explained
+    explained = np.maximum(explained - (counts > 0).sum(axis=0) * folding.noise[index], 0.0)
     total = folding.total
     return float(np.mean(np.where(total > 0, explained / np.where(total > 0, total, 1.0),
                                   0.0)))
@@ -396,8 +407,13 @@ def _fold_statistics(z: np.ndarray, periods: np.ndarray) -> _Folding:
     floor = 1e-12 * total[None, :] / np.maximum(n_obs[None, :], 1)
     noise = np.maximum(residual / np.where(dof > 0, dof, 1.0), floor)
     snr = np.where(total[None, :] > 0, signal / np.where(noise > 0, noise, 1.0), 0.0)
+    # each phase mean carries its noise, which adds about the noise variance per phase to
+    # explained_sum: pure noise "explains" p / T of itself at candidate p, so a multiple
+    # explains more than its period at low signal-to-noise; the fraction counts the part
+    # beyond that (see MULTIPLE_RATIO)
+    beyond = np.maximum(explained_sum - n_phases * noise, 0.0)
     fraction = np.where(total[None, :] > 0,
-                        explained_sum / np.where(total > 0, total, 1.0)[None, :], 0.0)
+                        beyond / np.where(total > 0, total, 1.0)[None, :], 0.0)
     # With few residual degrees of freedom (an angle occluded for most of a short
     # sequence) the noise is a chi-square of a few terms, by chance tiny, and one such
     # ratio would outweigh all the others.
@@ -642,7 +658,9 @@ def estimate_period(seq: MotionSequence | np.ndarray,
     (the SNR's local maximum within 3% of ``best / j``, or within the spacing of the
     candidates around it where that is wider) whose phase means explain at
     least :data:`MULTIPLE_RATIO` (0.8) of the variance fraction (mean over angles) that
-    the maximiser's explain (or the phase means at ``best / j`` itself, binned into
+    the maximiser's explain, each beyond the noise variance per phase that its phase
+    means carry (which would favour the longer candidate at low signal-to-noise), and
+    none where the maximiser's explain nothing beyond it (or the phase means at ``best / j`` itself, binned into
     ``round(best / j)`` phases, where that is no whole number: the whole periods near a
     fractional one drift through many cycles and fold worse), provided the maximiser's
     cycle is j repetitions of a shorter one (see :data:`REPEAT_FRACTION`; an angle
@@ -705,7 +723,7 @@ def estimate_period(seq: MotionSequence | np.ndarray,
         if candidate < 0:
             continue
         needed = MULTIPLE_RATIO * explained[start]
-        if ((_explained_near(z, usable, total, explained, centre) >= needed
+        if needed > 0 and ((_explained_near(z, usable, total, explained, centre) >= needed
                 or (usable[start] % j and _explained_at(folding, start, j) >= needed))
                 and _repeats_within(folding, start, j)):
             chosen = candidate
