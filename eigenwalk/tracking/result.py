@@ -182,6 +182,11 @@ class TrackResult:
             _check_encodable(key, getattr(self, key), path)
         for kept in self.particle_sets.values():
             _check_encodable("log_weights", kept.log_weights, path)
+            # before _problem's check of the same, to name the array (particles, x_prev)
+            for key in ("particles", "x_prev"):
+                if not np.isfinite(getattr(kept, key)).all():
+                    raise InputError(f"{path}: the particle set of frame {kept.frame} holds "
+                                     f"non-finite {key}, which load would refuse")
         problem = _problem({key: np.asarray(getattr(self, key)) for key in _SERIES},
                            self.state_names, self.model, self.n_particles, self.metadata,
                            [kept for _, kept in sorted(self.particle_sets.items())])
