@@ -195,6 +195,13 @@ round (112.7 mm before).
   0.03 rad, random walk 0.001 rad per frame), 139.4 mm (0.05 and 0.002) and 121.7 mm (0.03,
   fixed per particle). The image hardly tells the filter the direction of travel, so the
   state has none and the translation follows the pelvis, as in the paper.
+* An eighth round (session 11) pulled the rotation back towards the initial state's, as a
+  prototype outside the package: theta_t = theta_0 + (1 - 1/tau) (theta_{t-1} - theta_0)
+  plus the same noise (an Ornstein-Uhlenbeck walk instead of a random one, for walkers
+  who keep their direction). On the 16 runs of the fourth round (the defaults: 113.3 mm
+  again, to the digit) tau = 30, 100 and 300 frames gave 112.6, 100.6 and 116.6 mm, no
+  trend in tau; tau = 100 on the ten validation walks (30 runs) 99.8 against 100.0 mm.
+  Not kept.
 * The baseline's ``RandomWalkParams`` are unchanged: a rotation noise of 0.002 did not help
   it (1502 and 1228 mm against 1160 and 1484 mm on 16_15 and 07_03, seed 0); the anchor
   does (345 and 347 mm).
