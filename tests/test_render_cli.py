@@ -96,9 +96,10 @@ def test_render_cli_errors(cmu_dir, tmp_path, capsys, extra, message):
 
 
 @pytest.mark.parametrize("extra, message", [
-    (["--truth", "{tmp}/no/such/folder/x.json"], "--truth: the folder of"),
-    (["--save-camera", "{tmp}/no/such/folder/c.json"], "--save-camera: the folder of"),
-    (["--out", "{tmp}/no/such/folder/x.avi"], "--out: the folder of"),
+    # a file (a device) where the output's folder would be made
+    (["--truth", "/dev/null/x.json"], "--truth: cannot make the folder of"),
+    (["--save-camera", "/dev/null/c.json"], "--save-camera: cannot make the folder of"),
+    (["--out", "/dev/null/x.avi"], "--out: cannot make the folder of"),
     (["--size", "322x241"], "even width and height, got 322x241"),
     (["--codec", "XVID2"], "four-character code"),
     # an AVI above 1000 frames/s was written stating 600, beside a truth saying 5000

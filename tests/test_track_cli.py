@@ -102,8 +102,9 @@ def test_track_refuses_a_track_file_as_init(files, tmp_path, capsys):
 
 @pytest.mark.parametrize("change, message", [
     ({"--fps": "0"}, "--fps must be a positive number"),
-    ({"--out": "absent/x.json"}, "--out: the folder of"),
-    ({"--overlay": "absent/o.avi"}, "--overlay: the folder of"),
+    # a file where the output's folder would be made
+    ({"--out": "image.png/x.json"}, "--out: cannot make the folder of"),
+    ({"--overlay": "image.png/o.avi"}, "--overlay: cannot make the folder of"),
     ({"--init": "image.png"}, "not a text init file"),
     ({"--seed": "-1"}, "a seed must be an integer >= 0"),
 ])
@@ -380,9 +381,15 @@ def test_evaluate_and_check_posterior_refuse_outputs_over_inputs(files, tmp_path
     assert f"--out {str(track)!r} is also the track file" in capsys.readouterr().err
     assert track.read_bytes() == before
     assert main(["evaluate", str(track), str(folder / "truth.json"), "--out",
-                 str(tmp_path / "absent" / "m.json")]) == 2
+                 str(track / "m.json")]) == 2
     captured = capsys.readouterr()
-    assert "--out: the folder of" in captured.err and "mean_marker_mm" not in captured.out
+    assert f"--out: cannot make the folder of {str(track / 'm.json')!r}: {str(track)!r} is " \
+        "not a folder" in captured.err and "mean_marker_mm" not in captured.out
+    # a missing folder is made, as learn, fill and demo make theirs
+    assert main(["evaluate", str(track), str(folder / "truth.json"), "--out",
+                 str(tmp_path / "absent" / "deeper" / "m.json")]) == 0
+    assert "mean_marker_mm" in json.loads((tmp_path / "absent" / "deeper" / "m.json")
+                                          .read_text())
 
 
 def test_the_photograph_a_video_was_rendered_over_is_its_background(files, tmp_path):

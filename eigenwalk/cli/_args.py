@@ -3,8 +3,9 @@
 from __future__ import annotations
 
 import argparse
-import sys
 import math
+import os
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -72,8 +73,10 @@ def limb_length_gap(metadata: object, lengths) -> float:
 
 
 def require_folders(**outputs: str | None) -> None:
-    """Refuse output files (option name without dashes -> path or None) whose folder does
-    not exist, before the command's work: a long run would otherwise be lost at the end.
+    """Check output files (option name without dashes -> path or None) before the
+    command's work, and make their missing folders, as ``learn``, ``fill`` and ``demo``
+    do for theirs: a path that is a folder, or whose folder cannot be made (a file in the
+    way, no permission), is refused now, as a long run would otherwise be lost at the end.
     """
     for option, target in outputs.items():
         if target is None:
@@ -81,8 +84,18 @@ def require_folders(**outputs: str | None) -> None:
         name = f"--{option.replace('_', '-')}"
         if Path(target).is_dir():
             raise InputError(f"{name}: {target!r} is a folder; give a file name")
-        if not Path(target).resolve().parent.is_dir():
-            raise InputError(f"{name}: the folder of {target!r} does not exist")
+        folder = Path(os.path.abspath(target)).parent
+        # the nearest existing folder above: a file there would make mkdir say only
+        # "File exists"
+        in_way = next((p for p in (folder, *folder.parents) if p.exists()), None)
+        if in_way is not None and not in_way.is_dir():
+            raise InputError(f"{name}: cannot make the folder of {target!r}: {str(in_way)!r} "
+                             f"is not a folder")
+        try:
+            folder.mkdir(parents=True, exist_ok=True)
+        except OSError as error:
+            raise InputError(f"{name}: cannot make the folder of {target!r} "
+                             f"({error.strerror or error})") from None
 
 
 def require_suffix(suffix: str, **outputs: str | None) -> None:

@@ -14,7 +14,7 @@ from .._progress import progress
 from ..errors import InputError
 from ..motion import MotionSequence
 from ._args import (bars, counted, finite_float, note, positive_float, positive_int,
-                    require_suffix, written)
+                    require_folders, require_suffix, written)
 
 __all__ = ["NAME", "HELP", "add_arguments", "run", "parse_periods", "collect_files",
            "read_sequences", "read_inputs", "add_model_arguments"]
@@ -334,10 +334,6 @@ def run(args: argparse.Namespace) -> int:
     out = Path(args.out)
     if out.suffix.lower() != ".npz":
         raise InputError(f"--out must end in .npz, got {args.out!r}")
-    # checked before learning, so that a bad one leaves no partial output behind
-    for option, target in (("--out", args.out), ("--report", args.report)):
-        if target and Path(target).is_dir():
-            raise InputError(f"{option} {target!r} is a folder; give a file name")
     named = {Path(p).resolve(): p for p in args.paths if Path(p).is_file()}
     for option, target in (("--out", args.out), ("--report", args.report)):
         if target and Path(target).resolve() in named:
@@ -345,9 +341,11 @@ def run(args: argparse.Namespace) -> int:
                              f"would overwrite it: give another file name")
     if args.report and Path(args.report).resolve() == out.resolve():
         raise InputError(f"--report {args.report!r} is also --out; give another file name")
-    require_suffix(".json", report=args.report)
     if args.plots and Path(args.plots).exists() and not Path(args.plots).is_dir():
         raise InputError(f"--plots {args.plots!r} is a file; give a folder")
+    # checked (and their folders made) before learning, so that a bad one loses no run
+    require_folders(out=args.out, report=args.report)
+    require_suffix(".json", report=args.report)
     seqs, skipped = read_inputs(args, NAME, outputs=(args.out, args.report))
     columns, swing = args.columns, {}
     if args.root_swing:
@@ -363,11 +361,9 @@ def run(args: argparse.Namespace) -> int:
         **({} if args.max_iter is None else {"max_iter": args.max_iter}),
         "missing_value": args.missing_value, "label": args.label, "skipped": skipped,
         **swing})
-    out.parent.mkdir(parents=True, exist_ok=True)
     prior.save(out)
     if args.report:
         report = Path(args.report)
-        report.parent.mkdir(parents=True, exist_ok=True)
         report.write_text(_json.dumps({**prior.metadata["report"],
                                        "settings": prior.metadata["settings"]}, indent=1))
     if args.plots:
