@@ -27,6 +27,7 @@ import numpy as np
 
 from . import _json
 from ._numbers import real, same_rate, whole
+from .body.camera import CAMERA_FORMAT
 from .errors import InputError, ParseError
 
 __all__ = [
@@ -432,8 +433,6 @@ def truth_object(data: Any, path: Path) -> Any:
     ParseError
         For a track file (eigenwalk track's output) or a camera file.
     """
-    from .body.camera import CAMERA_FORMAT
-
     if not isinstance(data, dict):
         return data
     if data.get("kind") == "eigenwalk.TrackResult":

@@ -30,11 +30,11 @@ import numpy as np
 
 from . import _json
 from ._files import replace_atomically
-from ._numbers import frame_rate, grey_level_problem, positive, real, real_array
+from ._numbers import frame_rate, grey_level_problem, positive, real, real_array, whole
 from ._progress import progress
 from ._random import as_generator
 from .body import BODY_ANGLES, LIMB_NAMES, MARKER_NAMES, Body, Camera
-from .body.camera import _size as _whole_size
+from .body.camera import check_size
 from .errors import InputError, ParseError
 from .evaluate import TRUTH_FIELDS, in_body_order
 from .io._npz import read_npy, read_npz_arrays
@@ -48,7 +48,7 @@ __all__ = ["Renderer", "RenderedFrame", "Rendering", "Truth", "render_walk", "wa
            "write_video", "read_video", "iter_video", "VideoFrames", "write_truth",
            "read_truth", "load_rendering", "TRUTH_FORMAT", "TRUTH_FORMAT_VERSION",
            "ROOT_TRANSLATION", "ROOT_ROTATION", "NOT_VIDEO_SUFFIXES", "VIDEO_SUFFIXES",
-           "MOST_FPS", "FRAME_RATES", "MJPG_MOST_PIXELS", "MOST_PIXELS"]
+           "MOST_FPS", "FRAME_RATES", "MJPG_MOST_SIDE", "MOST_PIXELS"]
 
 TRUTH_FORMAT = "eigenwalk-truth"
 #: Suffixes that are not videos (frame arrays, which ``read_video`` reads, and files of
@@ -78,7 +78,7 @@ _MPEG4_MOST_FPS = 65535.0
 #: The widest and highest frame of MJPG: JPEG's header holds 16-bit sizes (OpenCV's own
 #: AVI writer wrote a 65538-pixel-wide frame that read back 2 pixels wide, and one of 65536
 #: that read back as no frame).
-MJPG_MOST_PIXELS = 65535
+MJPG_MOST_SIDE = 65535
 TRUTH_FORMAT_VERSION = 1
 #: Columns of a MotionSequence holding the root (pelvis) position, metres.
 ROOT_TRANSLATION = ("root.tx", "root.ty", "root.tz")
@@ -98,11 +98,12 @@ _EPS = 1e-12
 # -- backgrounds ----------------------------------------------------------------------------
 
 def _integer(value, low: int, name: str) -> int:
-    """``value`` as an int, refusing (naming ``name``) a bool, a float or one below ``low``."""
-    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)) \
-            or value < low:
+    """``value`` as an int, refusing (naming ``name``) what is no whole number (a bool,
+    text, 2.5; 3.0 is 3, as for every other count) or one below ``low``."""
+    number = whole(value)
+    if number is None or number < low:
         raise InputError(f"{name} must be an integer >= {low}, got {value!r}")
-    return int(value)
+    return number
 
 
 def _non_negative(value, name: str) -> float:
@@ -134,7 +135,7 @@ def check_frame_size(size: Sequence[int], what: str = "size") -> tuple[int, int]
     InputError
         Naming ``what``, the size and the limit.
     """
-    width, height = _whole_size(size, what)
+    width, height = check_size(size, what)
     if width * height > MOST_PIXELS:
         raise InputError(f"{what} {width}x{height} has {width * height} pixels; frames are "
                          f"rendered with at most {MOST_PIXELS} (2^24, 4096x4096)")
@@ -175,7 +176,7 @@ def load_background(source: str | os.PathLike | np.ndarray, size: Sequence[int],
     ndarray, float32, shape (H, W) or (H, W, 3)
         Grey levels (or RGB values) in [0, 255].
     """
-    size = _whole_size(size, "size")
+    size = check_size(size, "size")
     if isinstance(source, (str, os.PathLike)):
         path = Path(source)
         if not path.is_file():
@@ -448,10 +449,13 @@ class Renderer:
             s1 = np.where(real, q / A, np.inf)
             s2 = np.where(real & (q != 0), C / q, np.inf)
         best = np.full(Dx.shape, np.inf)
-        for s in (s1, s2):
-            z = cz + s * Dz
-            ok = real & (s > 0) & (z >= 0) & (z <= h)
-            best = np.where(ok & (s < best), s, best)
+        # a missed root (s = inf) on a ray perpendicular to the axis (Dz = 0) gives a NaN
+        # height, which fails the tests below as a miss should
+        with np.errstate(invalid="ignore"):
+            for s in (s1, s2):
+                z = cz + s * Dz
+                ok = real & (s > 0) & (z >= 0) & (z <= h)
+                best = np.where(ok & (s < best), s, best)
         lateral = best
         cap = np.zeros(Dx.shape, dtype=bool)
         with np.errstate(divide="ignore", invalid="ignore"):
@@ -1018,7 +1022,7 @@ def check_video_output(path: str | os.PathLike, size: tuple[int, int],
     size : (int, int)
         Frame width and height in pixels; both must be even (OpenCV's encoders round odd
         sizes down, so the video would not match its camera), and at most
-        :data:`MJPG_MOST_PIXELS` with MJPG.
+        :data:`MJPG_MOST_SIDE` with MJPG.
     codec : str, optional
         FourCC; None picks the default of :func:`write_video`.
     fps : float
@@ -1050,8 +1054,8 @@ def check_video_output(path: str | os.PathLike, size: tuple[int, int],
     if width % 2 or height % 2:
         raise InputError(f"video frames must have an even width and height, got "
                          f"{width}x{height} (for {str(path)!r})")
-    if codec.upper() == "MJPG" and max(width, height) > MJPG_MOST_PIXELS:
-        raise InputError(f"MJPG frames are at most {MJPG_MOST_PIXELS} pixels wide and high "
+    if codec.upper() == "MJPG" and max(width, height) > MJPG_MOST_SIDE:
+        raise InputError(f"MJPG frames are at most {MJPG_MOST_SIDE} pixels wide and high "
                          f"(JPEG's sizes are 16-bit numbers), got {width}x{height} (for "
                          f"{str(path)!r})")
     if not Path(path).parent.is_dir():

@@ -410,3 +410,16 @@ def test_renderer_arguments_are_checked(body):
     # a brightness in range scales the grey levels
     image = renderer.render(ZERO, np.zeros(3), np.zeros(3)).image
     assert 0 <= image.min() and 0 < image.max() <= 100
+
+
+def test_whole_float_counts_render_as_their_integers(body):
+    # the renderer's counts follow the rule of every other count (whole(): 2.0 is 2);
+    # the level camera's rays perpendicular to the upright limbs rendered with a
+    # RuntimeWarning (inf * 0 in the cone's hit height), an error in this suite
+    camera = Camera.look_at((0.0, 1.0, 4.0), (0.0, 0.9, 0.0), size=(64, 48), focal=60)
+    pose = (np.zeros(19), np.array([0.0, 0.9, 0.0]), np.zeros(3))
+    as_int = Renderer(body, camera, np.zeros((48, 64)), supersample=2, texture_seed=3)
+    as_float = Renderer(body, camera, np.zeros((48, 64)), supersample=2.0, texture_seed=3.0)
+    np.testing.assert_array_equal(as_int.render(*pose).image, as_float.render(*pose).image)
+    with pytest.raises(InputError, match="supersample must be an integer >= 1, got 2.5"):
+        Renderer(body, camera, np.zeros((48, 64)), supersample=2.5)

@@ -19,7 +19,9 @@ CAMERA_FORMAT = "eigenwalk-camera"
 CAMERA_FORMAT_VERSION = 1
 
 
-def _size(size: Sequence[int], what: str = "size") -> tuple[int, int]:
+def check_size(size: Sequence[int], what: str = "size") -> tuple[int, int]:
+    """``size`` as (width, height) in whole pixels, each from 1 to 2^31 - 1, or an
+    InputError naming ``what``."""
     try:
         width, height = (whole(v) for v in size)
     except (TypeError, ValueError):
@@ -86,7 +88,7 @@ class Camera:
         for array in (K, R, t):
             array.setflags(write=False)
         self.K, self.R, self.t = K, R, t
-        self.size = _size(size)
+        self.size = check_size(size)
         K_inv = np.linalg.inv(K)
         K_inv.setflags(write=False)
         self.K_inv = K_inv
@@ -111,7 +113,7 @@ class Camera:
             horizontal field of view of about 44 degrees). The principal point is the
             image centre, ((width - 1) / 2, (height - 1) / 2).
         """
-        width, height = _size(size)
+        width, height = check_size(size)
         eye = np.asarray(eye, dtype=np.float64)
         target = np.asarray(target, dtype=np.float64)
         up = np.asarray(up, dtype=np.float64)

@@ -201,7 +201,7 @@ class ParticleFilter:
     residual_x : callable, optional
         ``residual_x(particles, mean) -> (n, d)``, the deviations of particles (n, d)
         from a mean (d,), whose weighted outer products make ``P``: for a periodic
-        coordinate of period T the difference taken into [-T/2, T/2). filterpy's UKF
+        coordinate of period T the difference taken into [-T/2, T/2]. filterpy's UKF
         hook of this name, ``residual_x(a, b)``, takes one sigma point at a time; this
         one takes the whole cloud. Default: ``particles - mean``.
 
