@@ -213,12 +213,12 @@ class Evaluation:
             inf when the first window's error is 0 and the last's is not.
         """
         known = self.marker_mm[np.isfinite(self.marker_mm)]
-        # whole(): a count of frames, never a bool, text or a fraction (2.5 reached the
-        # slicing's TypeError, "2" the comparison's)
-        if whole(window) is None or not 1 <= whole(window) <= known.size:
+        # a count of frames: never a bool, text or a fraction
+        frames = whole(window)
+        if frames is None or not 1 <= frames <= known.size:
             raise InputError(f"window must be in [1, {known.size}], a whole number of the "
                              f"frames with a known true marker, got {window!r}")
-        window = whole(window)
+        window = frames
         with np.errstate(divide="ignore", invalid="ignore"):
             return float(np.mean(known[-window:]) / np.mean(known[:window]))
 

@@ -324,13 +324,13 @@ def spaced_frames(frames: Iterable[np.ndarray], most: int = MEDIAN_FRAMES,
     InputError
         For a ``most`` or ``count`` that is no such whole number.
     """
-    # most=0 divided by zero with a count and kept one frame without; -1 and 2.5 passed
-    if whole(most) is None or most < 1:
+    most_frames, stated = whole(most), None if count is None else whole(count)
+    if most_frames is None or most_frames < 1:
         raise InputError(f"most must be a whole number of frames >= 1, got {most!r}")
-    if count is not None and (whole(count) is None or count < 0):
+    if count is not None and (stated is None or stated < 0):
         raise InputError(f"count must be a whole number of frames >= 0 or None, got "
                          f"{count!r}")
-    most, count = whole(most), None if count is None else whole(count)
+    most, count = most_frames, stated
     kept, stride = [], 1 if not count else max(1, -(-count // most))
     for index, frame in enumerate(frames):
         if index % stride == 0:
@@ -419,13 +419,15 @@ class _Tracker:
             raise InputError(f"keep_particles must be frame indices (integers >= 0), got "
                              f"{keep_particles!r}")
         self.keep_particles = frozenset(whole(k) for k in kept)
-        if n_keep is not None and (whole(n_keep) is None or n_keep < 1):
+        kept_count = None if n_keep is None else whole(n_keep)
+        if n_keep is not None and (kept_count is None or kept_count < 1):
             raise InputError(f"n_keep must be an integer >= 1 or None, got {n_keep!r}")
-        self.n_keep = None if n_keep is None else int(n_keep)
+        self.n_keep = kept_count
         # one rule for every count (n_particles, n_keep, n_samples, oversample): whole()
-        if whole(moves) is None or moves < 0:
+        move_count = whole(moves)
+        if move_count is None or move_count < 0:
             raise InputError(f"moves must be an integer >= 0, got {moves!r}")
-        moves = whole(moves)
+        moves = move_count
         if not positive(move_scale):
             raise InputError(f"move_scale must be a number > 0, got {move_scale!r}")
         # the moves evaluate the transition density: refuse settings that make it
@@ -434,7 +436,7 @@ class _Tracker:
             raise InputError(f"moves = {moves} need the transition density: "
                              f"{dynamics.density_problem}")
         #: Metropolis moves per frame after the update (0: the paper's plain SIR).
-        self.moves = int(moves)
+        self.moves = moves
         #: Proposal standard deviation of the moves, in units of the transition noise.
         self.move_scale = float(move_scale)
         if isinstance(background, str):
