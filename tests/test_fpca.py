@@ -276,3 +276,63 @@ def test_an_unconverged_fit_is_warned_about():
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         assert FunctionalPCA(2).fit(seqs, [120] * 4, [0] * 4).converged_
+
+
+def creeping_recipe(seed: int, n_rows: int = 120, n_t: int = 100, m: int = 6):
+    """Rank-3 cycles with noise 0.05 where 72 of 120 cycles miss half of every angle: the
+    imputation iteration crept on 7 of the 20 seeds 500-519 (45-54 degrees off the true
+    subspace, singular values twice too large), seed 501 among them, seed 500 not."""
+    rng = np.random.default_rng(seed)
+    u = np.arange(n_t) / n_t
+    order = np.arange(1, 7)[:, None]
+
+    def curve():
+        a = rng.standard_normal((6, m)) / order ** 1.5
+        b = rng.standard_normal((6, m)) / order ** 1.5
+        return sum(a[h] * np.cos(2 * np.pi * (h + 1) * u[:, None])
+                   + b[h] * np.sin(2 * np.pi * (h + 1) * u[:, None]) for h in range(6))
+
+    mean = curve() + rng.standard_normal(m)
+    basis = np.linalg.qr(np.stack([curve().ravel() for _ in range(3)]).T)[0].T
+    coeffs = rng.standard_normal((n_rows, 3)) * np.array([3.0, 1.5, 0.7])
+    coeffs -= coeffs.mean(axis=0)
+    x = (mean.ravel() + coeffs @ basis).reshape(n_rows, n_t, m)
+    x = x + 0.05 * rng.standard_normal(x.shape)
+    mask = np.ones(x.shape, bool)
+    for row in rng.choice(n_rows, 72, replace=False):
+        mask[row, slice(0, n_t // 2) if rng.random() < 0.5 else slice(n_t // 2, n_t)] = False
+    return np.where(mask, x, np.nan), mask, basis.reshape(3, n_t, m)
+
+
+def test_a_crept_imputation_is_warned_about():
+    values, mask, truth = creeping_recipe(501)
+    with pytest.warns(UserWarning, match=r"imputed entries spread 2\.\d\d times as widely "
+                                         r".*30% of the design matrix missing, 72 of 120 "
+                                         r"cycles incomplete.*likely crept.*fewer components"):
+        fpca = FunctionalPCA(n_components=3)._fit_matrix(values, mask)
+    # the iteration reports convergence: the warning is all that tells of the creep
+    assert fpca.converged_ and subspace_degrees(fpca.components_, truth) > 40
+    assert fpca.imputed_spread_ > 2
+
+
+def test_a_sound_imputation_is_not_warned_about():
+    values, mask, truth = creeping_recipe(500)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        fpca = FunctionalPCA(n_components=3)._fit_matrix(values, mask)
+    assert subspace_degrees(fpca.components_, truth) < 10
+    assert 0.8 < fpca.imputed_spread_ < 1.1
+    full = np.ones(mask.shape, bool)
+    complete = FunctionalPCA(n_components=3)._fit_matrix(np.where(full, fpca.X_.reshape(
+        mask.shape), np.nan), full)
+    assert np.isnan(complete.imputed_spread_)                   # nothing imputed
+    # cycles that are copies of one another: imputations 1e-4 off observed values that
+    # agree to 1e-5 are ten times as wide, and far too close to matter
+    t = np.arange(298)
+    z = np.c_[np.sin(2 * np.pi * t / 118), np.cos(2 * np.pi * t / 118)]
+    z[241:297, 1] = np.nan
+    seq = MotionSequence(z, ["a.rx", "b.rx"])
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        copies = FunctionalPCA(1).fit([seq, seq], [118, 118], [110, 110])
+    assert copies.imputed_spread_ > 2

@@ -53,6 +53,7 @@ def test_report_contents(synthetic):
     assert np.all(np.diff(fpca["errors"]) <= 1e-9 * fpca["errors"][0])
     ratios = np.array(fpca["explained_variance_ratio"])
     assert np.all(np.diff(ratios) <= 0) and 0 < ratios.sum() < 1
+    assert 0.5 < fpca["imputed_spread"] < 1.5                  # the imputation is sound
     assert report["columns"] == list(CMU_BODY_ANGLES)
 
 

@@ -10,6 +10,7 @@ the eigencurves periodic and smooth.
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -22,9 +23,16 @@ from ..motion import MotionSequence
 from ._iterations import warn_not_converged
 from .align import bspline_weights, check_sequences
 
-__all__ = ["FunctionalPCA", "dissect_cycles", "CycleData"]
+__all__ = ["FunctionalPCA", "dissect_cycles", "CycleData", "IMPUTED_SPREAD_LIMIT"]
 
 _SQRT2 = np.sqrt(2.0)
+
+#: :attr:`FunctionalPCA.imputed_spread_` above which the fit warns that the imputation has
+#: likely crept. A sound imputation scatters no wider than the observed entries (about 1:
+#: 0.88-1.05 on benign sets, 0.97 on the 44 CMU training walks at 5 components); sets
+#: where the iteration fitted its components to its own imputations (72 of 120 cycles
+#: missing half of every angle, 45-54 degrees off the true subspace) gave 2.5-3.5.
+IMPUTED_SPREAD_LIMIT = 2.0
 
 
 def _check_count(name: str, value, low: int) -> int:
@@ -64,6 +72,32 @@ def _top_singular(a: np.ndarray, q: int) -> tuple[np.ndarray, np.ndarray]:
     basis = np.linalg.qr(basis)[0]
     u, s, w = np.linalg.svd(a @ basis, full_matrices=False)
     return u * s, w @ basis.T
+
+
+def _imputed_spread(x: np.ndarray, mask: np.ndarray) -> tuple[float, float]:
+    """How far the imputed entries of ``x`` lie from their column's observed mean.
+
+    Returns their root-mean-square distance over the observed entries' standard
+    deviation, pooled over the columns that have at least two observed entries and one
+    imputed, and that root-mean-square distance itself; NaN where no column has.
+    """
+    x = x.reshape(len(x), -1)
+    mask = mask.reshape(len(mask), -1)
+    n_obs = mask.sum(axis=0)
+    n_mis = len(mask) - n_obs
+    used = (n_obs >= 2) & (n_mis >= 1)
+    if not used.any():
+        return float("nan"), float("nan")
+    x, mask, n_obs, n_mis = x[:, used], mask[:, used], n_obs[used], n_mis[used]
+    mean = np.where(mask, x, 0.0).sum(axis=0) / n_obs
+    square = (x - mean) ** 2
+    observed = np.where(mask, square, 0.0).sum(axis=0) / (n_obs - 1)
+    imputed = float(np.where(mask, 0.0, square).sum())
+    # every imputed entry counts once: each column's observed variance weighs by its count
+    denominator = float(np.sum(observed * n_mis))
+    distance = np.sqrt(imputed / n_mis.sum())
+    return (float(np.sqrt(imputed / denominator)) if denominator > 0 else float("nan"),
+            float(distance))
 
 
 @dataclass
@@ -250,6 +284,14 @@ class FunctionalPCA:
         iteration (and of the final state when it improved on the last); non-increasing.
     converged_ : bool
         Whether the relative improvement fell below ``tol``.
+    imputed_spread_ : float
+        Root-mean-square distance of the imputed entries of ``X_`` from their column's
+        observed mean over the observed entries' standard deviation, pooled over the
+        columns with two observed entries and one imputed (NaN where none). About 1 or
+        less for a sound imputation; above
+        :data:`~eigenwalk.learn.fpca.IMPUTED_SPREAD_LIMIT` the fit warns that the
+        imputation has likely crept (unless the imputed entries lie within 0.1% of the
+        mean cycle's swing of the observed means, too close to matter).
     names_ : tuple of str
         Angle names.
     periods_, offsets_ : ndarray of int
@@ -307,7 +349,9 @@ class FunctionalPCA:
         -----
         UserWarning
             When ``max_iter`` iterations did not bring the improvement below ``tol``
-            (``converged_`` is False).
+            (``converged_`` is False), and when ``imputed_spread_`` exceeds
+            :data:`~eigenwalk.learn.fpca.IMPUTED_SPREAD_LIMIT` (the imputation has likely
+            crept: the components are fitted to imputed rather than observed entries).
         """
         self._check_parameters()
         cycles = dissect_cycles(seqs, periods, offsets, self.n_samples, self.n_intervals)
@@ -399,6 +443,22 @@ class FunctionalPCA:
         self.n_iter_ = len(errors)
         self.errors_ = np.asarray(errors)
         self.converged_ = converged
+        self.imputed_spread_, distance = _imputed_spread(x, mask)
+        # Imputations that stay within 0.1% of the mean cycle's swing change nothing that
+        # matters, however wide against observed cycles that are copies of one another.
+        swing = float(np.sqrt(np.mean((mean - mean.mean(axis=0)) ** 2)))
+        if self.imputed_spread_ > IMPUTED_SPREAD_LIMIT and distance > 1e-3 * swing:
+            incomplete = int(np.sum(~mask.reshape(n_rows, -1).all(axis=1)))
+            warnings.warn(
+                f"the functional PCA's imputed entries spread {self.imputed_spread_:.2f} "
+                f"times as widely about their column's observed mean as the observed "
+                f"entries (limit {IMPUTED_SPREAD_LIMIT:g}; about 1 when the imputation is "
+                f"sound; {100 * (1 - mask.mean()):.0f}% of the design matrix missing, "
+                f"{incomplete} of {n_rows} cycles incomplete): the imputation has likely "
+                f"crept, fitting the {q} components to its own imputed values, which "
+                f"inflates the singular values and turns the eigencurves; use fewer "
+                f"components (--components) or fewer incomplete cycles (leave out or trim "
+                f"the sequences with long gaps)", UserWarning, stacklevel=3)
         return self
 
     def _truncated_svd(self, x: np.ndarray, q: int):

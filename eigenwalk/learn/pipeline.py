@@ -178,7 +178,9 @@ class LearnedModel:
             ``turns``: the whole turns added to a column to bring it onto the first
             sequence's branch, by column name, where any);
             ``alignment`` and ``fpca`` (iterations, convergence, errors, explained
-            variance ratio, singular values, settings).
+            variance ratio, singular values, ``imputed_spread`` (see
+            :attr:`FunctionalPCA.imputed_spread_`, None where nothing was imputed),
+            settings).
         """
         fpca, al = self.fpca, self.alignment
         rows_per_seq = np.bincount(fpca.cycles_[:, 0], minlength=len(self.sequences))
@@ -210,6 +212,8 @@ class LearnedModel:
                      "explained_variance_ratio": [float(v) for v in
                                                   fpca.explained_variance_ratio_],
                      "singular_values": [float(v) for v in fpca.singular_values_],
+                     "imputed_spread": (None if math.isnan(fpca.imputed_spread_)
+                                        else float(fpca.imputed_spread_)),
                      "n_samples": int(fpca.n_samples), "n_fourier": int(fpca.n_fourier)},
         }
 
