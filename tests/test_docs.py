@@ -392,11 +392,13 @@ def test_readme_example_runs(cmu_dir, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     (tmp_path / "cmu").symlink_to(cmu_dir)
     code = _readme_example()
-    small = code.replace('subjects=["07", "08", "16", "38", "39"]', 'subjects=["16"]')
+    # two subjects: one alone leaves so many incomplete cycles that the imputation creeps
+    # (docs/learning.rst), and the fit warns
+    small = code.replace('subjects=["07", "08", "16", "38", "39"]', 'subjects=["07", "16"]')
     small = small.replace("n_particles=1000", "n_particles=50")
     # 40 frames: drift_ratio compares the first and last 20
     small = small.replace("n_frames=90", "n_frames=40")
-    assert small.count("n_particles=50") == 1 and 'subjects=["16"]' in small
+    assert small.count("n_particles=50") == 1 and 'subjects=["07", "16"]' in small
     assert small.count("n_frames=40") == 1
     namespace = {"__name__": "__readme__"}
     exec(compile(small, "README.md", "exec"), namespace)

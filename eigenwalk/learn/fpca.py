@@ -456,9 +456,10 @@ class FunctionalPCA:
                 f"sound; {100 * (1 - mask.mean()):.0f}% of the design matrix missing, "
                 f"{incomplete} of {n_rows} cycles incomplete): the imputation has likely "
                 f"crept, fitting the {q} components to its own imputed values, which "
-                f"inflates the singular values and turns the eigencurves; use fewer "
-                f"components (--components) or fewer incomplete cycles (leave out or trim "
-                f"the sequences with long gaps)", UserWarning, stacklevel=3)
+                f"inflates the singular values and turns the eigencurves; learn from more "
+                f"sequences or fewer incomplete cycles (leave out or trim the sequences "
+                f"with long gaps); fewer components need not help", UserWarning,
+                stacklevel=3)
         return self
 
     def _truncated_svd(self, x: np.ndarray, q: int):
