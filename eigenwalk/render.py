@@ -533,6 +533,11 @@ class Renderer:
         if transforms.shape != (self.body.n_limbs, 4, 4):
             raise InputError(f"transforms must have shape ({self.body.n_limbs}, 4, 4), got "
                              f"{transforms.shape}")
+        if not np.isfinite(transforms).all():
+            # a NaN limb drew nothing, with numpy's RuntimeWarning, and looked hidden
+            limb = int(np.flatnonzero(~np.isfinite(transforms).all(axis=(1, 2)))[0])
+            raise InputError(f"transforms must be finite; limb {limb} "
+                             f"({self.body.limb_names[limb]}) is not")
         width, height = self.camera.size
         image = self.background.copy()
         zbuf = np.full((height, width), np.inf)

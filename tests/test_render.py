@@ -423,3 +423,12 @@ def test_whole_float_counts_render_as_their_integers(body):
     np.testing.assert_array_equal(as_int.render(*pose).image, as_float.render(*pose).image)
     with pytest.raises(InputError, match="supersample must be an integer >= 1, got 2.5"):
         Renderer(body, camera, np.zeros((48, 64)), supersample=2.5)
+
+
+def test_non_finite_transforms_are_refused_naming_the_limb(body):
+    camera = Camera.look_at((0.0, 1.0, 4.0), (0.0, 0.9, 0.0), size=(64, 48), focal=60)
+    transforms = body.limb_transforms(np.zeros(19), np.array([0.0, 0.9, 0.0]), np.zeros(3))
+    transforms[3, 0, 3] = np.nan
+    renderer = Renderer(body, camera, np.zeros((48, 64)))
+    with pytest.raises(InputError, match=f"limb 3 \\({LIMB_NAMES[3]}\\) is not"):
+        renderer.render(None, None, None, transforms=transforms)
