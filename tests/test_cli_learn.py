@@ -530,3 +530,26 @@ def test_a_misspelt_column_gets_the_name_it_is_one_typo_from(walk_files, tmp_pat
     with pytest.raises(InputError, match=r"has no column.s. \['lfemurr.rx'\]; did you mean "
                                          r"'lfemur.rx' for 'lfemurr.rx'\?$"):
         walks[0].select(["lfemurr.rx"])
+
+
+def test_learn_min_observed_is_the_library_option(walk_files, tmp_path, capsys):
+    from eigenwalk import learn_prior
+
+    folder, walks = walk_files
+    out = tmp_path / "p.npz"
+    assert main(["learn", str(folder), "--out", str(out), "--components", "3",
+                 "--periods", "60:200", "--min-observed", "0.9", "--quiet"]) == 0
+    prior = CyclicPrior.load(out)
+    assert prior.metadata["settings"]["min_observed"] == 0.9
+    files = sorted(folder.iterdir())
+    order = [int(f.stem.removeprefix("walk")) for f in files]
+    direct = learn_prior([walks[i] for i in order], 3, range(60, 201), min_observed=0.9,
+                         quiet=True)
+    np.testing.assert_allclose(prior.mean, direct.mean, atol=1e-6)
+    # the partial cycles at the walks' ends are left out
+    default = learn_prior([walks[i] for i in order], 3, range(60, 201), quiet=True)
+    dropped = len(prior.metadata["report"]["fpca"]["dropped_cycles"])
+    assert dropped > len(default.metadata["report"]["fpca"]["dropped_cycles"])
+    with pytest.raises(SystemExit):
+        main(["learn", str(folder), "--out", str(out), "--min-observed", "2"])
+    assert "--min-observed: must be from 0 to 1, got 2" in capsys.readouterr().err

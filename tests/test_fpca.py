@@ -336,3 +336,42 @@ def test_a_sound_imputation_is_not_warned_about():
         warnings.simplefilter("error")
         copies = FunctionalPCA(1).fit([seq, seq], [118, 118], [110, 110])
     assert copies.imputed_spread_ > 2
+
+
+def test_min_observed_leaves_out_the_partial_cycles_one_subject_crept_with(cmu_dir):
+    from eigenwalk.io import read_cmu_walks
+    from eigenwalk.learn.pipeline import fit_model
+
+    walks = read_cmu_walks(cmu_dir, subjects=["16"], quiet=True)
+    with pytest.warns(UserWarning, match="likely crept"):
+        crept = fit_model(walks, 5, quiet=True).fpca
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        sound = fit_model(walks, 5, quiet=True, min_observed=0.8).fpca
+    # reference: a plain SVD of the complete cycles (nothing imputed), per cycle
+    complete = crept.X_[crept.mask_.all(axis=1)]
+    reference = np.linalg.svd(complete - complete.mean(axis=0), compute_uv=False)[:3] \
+        / np.sqrt(len(complete) - 1)
+    per_cycle = sound.singular_values_[:3] / np.sqrt(len(sound.X_) - 1)
+    np.testing.assert_allclose(per_cycle, reference, rtol=0.1)
+    # the default fit's leading singular value is more than twice the complete cycles'
+    assert crept.singular_values_[0] / np.sqrt(len(crept.X_) - 1) > 2 * reference[0]
+    assert (sound.mask_.mean(axis=1) >= 0.8).all()
+    assert len(sound.cycles_) + len(sound.dropped_cycles_) == sound.n_cycles_.sum()
+    assert len(sound.dropped_cycles_) > len(crept.dropped_cycles_)
+
+
+@pytest.mark.parametrize("bad", [-0.1, 1.5, True, "0.5", float("nan")])
+def test_min_observed_is_a_share(bad):
+    seq = MotionSequence(np.sin(2 * np.pi * np.arange(480) / 120)[:, None], ["a.rx"])
+    with pytest.raises(InputError, match="min_observed must be a share in \\[0, 1\\]"):
+        FunctionalPCA(1, min_observed=bad).fit([seq, seq, seq], [120] * 3, [0, 2, 4])
+
+
+def test_min_observed_that_no_cycle_meets_is_named():
+    t = np.arange(480)
+    z = np.sin(2 * np.pi * t / 120)[:, None]
+    z[t % 120 < 10] = np.nan                         # a gap in every cycle
+    seq = MotionSequence(z, ["a.rx"])
+    with pytest.raises(InputError, match="no cycle has min_observed = 1 of its entries"):
+        FunctionalPCA(1, min_observed=1.0).fit([seq, seq, seq], [120] * 3, [0, 2, 4])

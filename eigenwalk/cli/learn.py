@@ -312,6 +312,20 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="also learn the root's rotation about its heading trend (three "
                              "more cyclic columns, which the cyclic tracker then follows; "
                              "needs the root columns)")
+    parser.add_argument("--min-observed", type=_share, default=0.0, metavar="F",
+                        help="share of a cycle's entries that must be observed for the "
+                             "functional PCA to use it, from 0 to 1 (0: every cycle with an "
+                             "observation, as in the paper; 0.8 leaves out the partial "
+                             "cycles at the walks' ends, which make the imputation creep on "
+                             "small sets such as one subject's walks)")
+
+
+def _share(text: str) -> float:
+    """An argparse type: a number from 0 to 1."""
+    value = finite_float(text)
+    if not 0.0 <= value <= 1.0:
+        raise argparse.ArgumentTypeError(f"must be from 0 to 1, got {text}")
+    return value
 
 
 def run(args: argparse.Namespace) -> int:
@@ -355,10 +369,12 @@ def run(args: argparse.Namespace) -> int:
         swing = {"root_swing": True, "swing_window": SWING_WINDOW}
     periods = candidates_for(seqs, args.periods)
     model = fit_model(seqs, args.components, periods, columns=columns,
-                      max_iter=args.max_iter, quiet=bars(args))
+                      max_iter=args.max_iter, quiet=bars(args),
+                      min_observed=args.min_observed)
     prior = prior_from_model(model, seqs, settings={
         "n_components": args.components, "periods": [min(periods), max(periods)],
         **({} if args.max_iter is None else {"max_iter": args.max_iter}),
+        **({"min_observed": args.min_observed} if args.min_observed else {}),
         "missing_value": args.missing_value, "label": args.label, "skipped": skipped,
         **swing})
     prior.save(out)

@@ -17,7 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg
 
-from .._numbers import positive, whole
+from .._numbers import positive, real, whole
 from ..errors import InputError
 from ..motion import MotionSequence
 from ._iterations import warn_not_converged
@@ -252,6 +252,12 @@ class FunctionalPCA:
         Most imputation iterations (default 1000).
     n_intervals : int
         Regression-spline intervals per cycle for the resampling (default 30).
+    min_observed : float
+        Share of a cycle's entries (phases x angles) that must be observed for the cycle
+        to be decomposed, in [0, 1]; the others are left out as ``dropped_cycles_`` are.
+        The default 0 keeps every cycle with an observation (the paper imputes all of
+        them); 0.8 leaves out the partial cycles at the ends of the walks, which let the
+        imputation creep on small sets (see :attr:`imputed_spread_`).
 
     Attributes
     ----------
@@ -275,7 +281,8 @@ class FunctionalPCA:
     n_cycles_ : ndarray of int, shape (n,)
         Cycles cut from each sequence, ``ceil(T_i / p(i)) + 1``, dropped ones included.
     dropped_cycles_ : list of tuple
-        Cycles with no observation, not in ``X_``.
+        Cycles (sequence, cycle) not in ``X_``: with no observation, or fewer than
+        ``min_observed`` of their entries observed.
     n_iter_ : int
         Iterations run; each is one imputation step, then (unless it converged) one more
         step and one SQUAREM-extrapolated step, the better of which is kept.
@@ -311,13 +318,15 @@ class FunctionalPCA:
     """
 
     def __init__(self, n_components: int = 5, n_samples: int = 100, n_fourier: int = 20,
-                 tol: float = 1e-6, max_iter: int = 1000, n_intervals: int = 30) -> None:
+                 tol: float = 1e-6, max_iter: int = 1000, n_intervals: int = 30,
+                 min_observed: float = 0.0) -> None:
         self.n_components = n_components
         self.n_samples = n_samples
         self.n_fourier = n_fourier
         self.tol = tol
         self.max_iter = max_iter
         self.n_intervals = n_intervals
+        self.min_observed = min_observed
 
     def _check_parameters(self) -> None:
         _check_count("n_components", self.n_components, 1)
@@ -329,6 +338,10 @@ class FunctionalPCA:
                              f"{self.n_samples}, got {self.n_fourier!r}")
         if not positive(self.tol):
             raise InputError(f"tol must be a number > 0, got {self.tol!r}")
+        # real() is NaN for a bool or text, which fails the range
+        if not 0.0 <= real(self.min_observed) <= 1.0:
+            raise InputError(f"min_observed must be a share in [0, 1], got "
+                             f"{self.min_observed!r}")
 
     def fit(self, seqs: Sequence[MotionSequence], periods: Sequence[int],
             offsets: Sequence[int]) -> "FunctionalPCA":
@@ -355,13 +368,19 @@ class FunctionalPCA:
         """
         self._check_parameters()
         cycles = dissect_cycles(seqs, periods, offsets, self.n_samples, self.n_intervals)
+        observed = cycles.mask.reshape(len(cycles.mask), -1).mean(axis=1)
+        kept = observed >= real(self.min_observed)
+        if not kept.any():
+            raise InputError(f"no cycle has min_observed = {self.min_observed:g} of its "
+                             f"entries observed (the most has {observed.max():.2f})")
         self.names_ = tuple(seqs[0].names)
         self.periods_ = np.asarray(periods, dtype=np.int64)
         self.offsets_ = np.asarray(offsets, dtype=np.int64)
-        self.cycles_ = cycles.cycles
+        self.cycles_ = cycles.cycles[kept]
         self.n_cycles_ = cycles.n_cycles
-        self.dropped_cycles_ = cycles.dropped
-        return self._fit_matrix(cycles.values, cycles.mask)
+        self.dropped_cycles_ = sorted(cycles.dropped
+                                      + [(int(i), int(k)) for i, k in cycles.cycles[~kept]])
+        return self._fit_matrix(cycles.values[kept], cycles.mask[kept])
 
     def _fit_matrix(self, values: np.ndarray, mask: np.ndarray) -> "FunctionalPCA":
         """Iterative Fourier-truncated SVD with imputation of (R, T, m) ``values``."""
@@ -457,8 +476,8 @@ class FunctionalPCA:
                 f"{incomplete} of {n_rows} cycles incomplete): the imputation has likely "
                 f"crept, fitting the {q} components to its own imputed values, which "
                 f"inflates the singular values and turns the eigencurves; learn from more "
-                f"sequences or fewer incomplete cycles (leave out or trim the sequences "
-                f"with long gaps); fewer components need not help", UserWarning,
+                f"sequences, or leave out the incomplete cycles (min_observed=0.8; learn "
+                f"--min-observed 0.8); fewer components need not help", UserWarning,
                 stacklevel=3)
         return self
 

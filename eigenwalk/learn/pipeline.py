@@ -395,12 +395,15 @@ def fit_model(seqs: Sequence[MotionSequence], n_components: int = 5,
               periods: Iterable[int] | None = None, *,
               columns: Sequence[str] | None = None, n_samples: int = 100,
               n_fourier: int = 20, n_knots: int = 20, tol: float = 1e-6,
-              quiet: bool | None = None, max_iter: int | None = None) -> LearnedModel:
+              quiet: bool | None = None, max_iter: int | None = None,
+              min_observed: float = 0.0) -> LearnedModel:
     """Run period estimation, alignment and functional PCA on ``seqs``.
 
     Parameters
     ----------
     seqs, n_components, periods, columns, n_samples, n_fourier, n_knots, tol, quiet, max_iter
+        As for :func:`learn_prior`.
+    min_observed : float
         As for :func:`learn_prior`.
 
     Returns
@@ -432,7 +435,7 @@ def fit_model(seqs: Sequence[MotionSequence], n_components: int = 5,
     for _ in progress(range(1), "align", quiet=quiet):
         alignment = align(selected, found, n_knots=n_knots, tol=tol, **limits)
     fpca = FunctionalPCA(n_components=n_components, n_samples=n_samples,
-                         n_fourier=n_fourier, tol=tol, **limits)
+                         n_fourier=n_fourier, tol=tol, min_observed=min_observed, **limits)
     for _ in progress(range(1), "fpca", quiet=quiet):
         fpca.fit(selected, alignment.periods, alignment.offsets)
     return LearnedModel(selected, columns, estimates, alignment, fpca,
@@ -444,7 +447,8 @@ def learn_prior(seqs: Sequence[MotionSequence], n_components: int = 5,
                 columns: Sequence[str] | None = None, n_samples: int = 100,
                 n_fourier: int = 20, n_knots: int = 20, tol: float = 1e-6,
                 root_swing: bool = False, swing_window: float = SWING_WINDOW,
-                quiet: bool | None = None, max_iter: int | None = None) -> CyclicPrior:
+                quiet: bool | None = None, max_iter: int | None = None,
+                min_observed: float = 0.0) -> CyclicPrior:
     """Learn a cyclic motion prior from motion sequences (paper section 3).
 
     Chains :func:`~eigenwalk.learn.estimate_period` (per sequence),
@@ -485,6 +489,11 @@ def learn_prior(seqs: Sequence[MotionSequence], n_components: int = 5,
     max_iter : int, optional
         Most iterations of the alignment and of the FPCA each; None (default): 500 and
         1000 (:func:`~eigenwalk.learn.align`, :class:`~eigenwalk.learn.FunctionalPCA`).
+    min_observed : float
+        Share of a cycle's entries that must be observed for the FPCA to use the cycle
+        (:class:`~eigenwalk.learn.FunctionalPCA`); 0 (default, the paper) uses every cycle
+        with an observation. 0.8 leaves out the partial cycles at the walks' ends, which
+        make the imputation creep on small sets such as one subject's walks.
 
     Returns
     -------
@@ -524,9 +533,11 @@ def learn_prior(seqs: Sequence[MotionSequence], n_components: int = 5,
         settings = {"root_swing": True, "swing_window": float(swing_window)}
     model = fit_model(seqs, n_components, candidates, columns=columns, n_samples=n_samples,
                       n_fourier=n_fourier, n_knots=n_knots, tol=tol, quiet=quiet,
-                      max_iter=max_iter)
+                      max_iter=max_iter, min_observed=min_observed)
     if max_iter is not None:
         settings["max_iter"] = max_iter
+    if min_observed:
+        settings["min_observed"] = float(min_observed)
     return prior_from_model(model, seqs, settings={
         "n_components": n_components,
         "periods": [int(min(candidates)), int(max(candidates))],
