@@ -476,8 +476,8 @@ class FunctionalPCA:
                 f"{incomplete} of {n_rows} cycles incomplete): the imputation has likely "
                 f"crept, fitting the {q} components to its own imputed values, which "
                 f"inflates the singular values and turns the eigencurves; learn from more "
-                f"sequences, or leave out the incomplete cycles (min_observed=0.8; learn "
-                f"--min-observed 0.8); fewer components need not help", UserWarning,
+                f"sequences, or leave out the incomplete cycles (min_observed=0.8 or more; "
+                f"learn --min-observed); fewer components need not help", UserWarning,
                 stacklevel=3)
         return self
 
