@@ -538,12 +538,12 @@ def test_learn_min_observed_is_the_library_option(walk_files, tmp_path, capsys):
     folder, walks = walk_files
     out = tmp_path / "p.npz"
     assert main(["learn", str(folder), "--out", str(out), "--components", "3",
-                 "--periods", "60:200", "--min-observed", "0.9", "--quiet"]) == 0
+                 "--periods", "60:200", "--min-observed", "0.5", "--quiet"]) == 0
     prior = CyclicPrior.load(out)
-    assert prior.metadata["settings"]["min_observed"] == 0.9
+    assert prior.metadata["settings"]["min_observed"] == 0.5
     files = sorted(folder.iterdir())
     order = [int(f.stem.removeprefix("walk")) for f in files]
-    direct = learn_prior([walks[i] for i in order], 3, range(60, 201), min_observed=0.9,
+    direct = learn_prior([walks[i] for i in order], 3, range(60, 201), min_observed=0.5,
                          quiet=True)
     np.testing.assert_allclose(prior.mean, direct.mean, atol=1e-6)
     # the partial cycles at the walks' ends are left out
@@ -553,3 +553,14 @@ def test_learn_min_observed_is_the_library_option(walk_files, tmp_path, capsys):
     with pytest.raises(SystemExit):
         main(["learn", str(folder), "--out", str(out), "--min-observed", "2"])
     assert "--min-observed: must be from 0 to 1, got 2" in capsys.readouterr().err
+
+
+def test_a_refused_run_leaves_no_output_folder_behind(tmp_path, capsys):
+    # the folders are made once the inputs are read: a bad input or suffix makes none
+    assert main(["learn", str(tmp_path / "nothing"), "--out",
+                 str(tmp_path / "new" / "p.npz")]) == 2
+    assert "does not exist" in capsys.readouterr().err
+    assert main(["learn", str(tmp_path / "nothing"), "--out", str(tmp_path / "p.npz"),
+                 "--report", str(tmp_path / "other" / "r.txt")]) == 2
+    assert "ending in .json" in capsys.readouterr().err
+    assert not (tmp_path / "new").exists() and not (tmp_path / "other").exists()

@@ -375,3 +375,21 @@ def test_min_observed_that_no_cycle_meets_is_named():
     seq = MotionSequence(z, ["a.rx"])
     with pytest.raises(InputError, match="no cycle has min_observed = 1 of its entries"):
         FunctionalPCA(1, min_observed=1.0).fit([seq, seq, seq], [120] * 3, [0, 2, 4])
+
+
+def test_min_observed_names_what_it_left_out(cmu_dir):
+    from eigenwalk.io import read_cmu_walks
+    from eigenwalk.learn.pipeline import fit_model
+
+    walks = read_cmu_walks(cmu_dir, subjects=["02", "05"], quiet=True)
+    # too few complete cycles for 8 components: the message points at min_observed too
+    with pytest.raises(InputError, match=r"or a lower min_observed \(it left out \d+ "
+                                         r"cycles\)"):
+        fit_model(walks, 8, quiet=True, min_observed=1.0)
+    # a sequence without a complete cycle does not enter the model: said, not silent
+    gappy = walks[0].angles.copy()
+    period = 120
+    gappy[np.arange(len(gappy)) % period < 5, 3] = np.nan
+    walks[0] = MotionSequence(gappy, walks[0].names, fps=walks[0].fps)
+    with pytest.warns(UserWarning, match=r"leaves no cycle of sequence\(s\) \[0\]"):
+        fit_model(walks, 2, quiet=True, min_observed=1.0)

@@ -14,7 +14,8 @@ from .._numbers import positive
 from ..errors import InputError
 
 __all__ = ["seed", "positive_int", "nonnegative_int", "positive_float", "finite_float",
-           "require_folders", "require_distinct", "limb_length_gap", "written", "counted"]
+           "require_folders", "make_folders", "require_distinct", "limb_length_gap",
+           "written", "counted"]
 
 
 def seed(text: str) -> int:
@@ -73,11 +74,10 @@ def limb_length_gap(metadata: object, lengths) -> float:
 
 
 def require_folders(**outputs: str | None) -> None:
-    """Check output files (option name without dashes -> path or None) before the
-    command's work, and make their missing folders, as ``learn``, ``fill`` and ``demo``
-    do for theirs: a path that is a folder, or whose folder cannot be made (a file in the
-    way, no permission), is refused now, as a long run would otherwise be lost at the end.
-    """
+    """Refuse, before the command's work, output files (option name without dashes ->
+    path or None) that are folders or whose folder cannot be made (a file in the way, a
+    folder above that cannot be written to): a long run would otherwise be lost at the
+    end. :func:`make_folders` makes the missing folders once the inputs are read."""
     for option, target in outputs.items():
         if target is None:
             continue
@@ -87,15 +87,22 @@ def require_folders(**outputs: str | None) -> None:
         folder = Path(os.path.abspath(target)).parent
         # the nearest existing folder above: a file there would make mkdir say only
         # "File exists"
-        in_way = next((p for p in (folder, *folder.parents) if p.exists()), None)
-        if in_way is not None and not in_way.is_dir():
-            raise InputError(f"{name}: cannot make the folder of {target!r}: {str(in_way)!r} "
+        above = next((p for p in (folder, *folder.parents) if p.exists()), None)
+        if above is not None and not above.is_dir():
+            raise InputError(f"{name}: cannot make the folder of {target!r}: {str(above)!r} "
                              f"is not a folder")
-        try:
-            folder.mkdir(parents=True, exist_ok=True)
-        except OSError as error:
-            raise InputError(f"{name}: cannot make the folder of {target!r} "
-                             f"({error.strerror or error})") from None
+        if above is not None and above != folder and not os.access(above, os.W_OK | os.X_OK):
+            raise InputError(f"{name}: cannot make the folder of {target!r}: {str(above)!r} "
+                             f"cannot be written to")
+
+
+def make_folders(*targets: str | None) -> None:
+    """Make the missing folders of output files (None: an output not asked for), as
+    ``mkdir -p`` would, once :func:`require_folders` has checked them and the inputs are
+    read: a run refused before then leaves no empty folder behind."""
+    for target in targets:
+        if target is not None:
+            Path(os.path.abspath(target)).parent.mkdir(parents=True, exist_ok=True)
 
 
 def require_suffix(suffix: str, **outputs: str | None) -> None:

@@ -28,8 +28,8 @@ import numpy as np
 
 from .. import _json
 from ..errors import InputError
-from ._args import (bars, positive_int, require_distinct, require_folders, require_suffix,
-                    seed, written)
+from ._args import (bars, make_folders, positive_int, require_distinct, require_folders,
+                    require_suffix, seed, written)
 
 __all__ = ["NAME", "HELP", "add_arguments", "run", "rebuild_model", "run_background",
            "INCONCLUSIVE"]
@@ -350,6 +350,7 @@ def run(args: argparse.Namespace) -> int:
     background = run_background(metadata.get("background"), args.background, frames)
     model = rebuild_model(result, prior_path=prior, camera_path=camera, skeleton_path=skeleton,
                           background=background)
+    make_folders(args.out, args.plot, args.hdf5)
     check = check_track_frame(model, result, frames, args.frame, dims=dims,
                               n_steps=args.steps, n_walkers=args.walkers, rng=args.seed,
                               ancestor=args.ancestor, backend=args.hdf5,

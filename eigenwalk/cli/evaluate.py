@@ -7,8 +7,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ._args import (limb_length_gap, note, require_distinct, require_folders, require_suffix,
-                    written)
+from ._args import (limb_length_gap, make_folders, note, require_distinct, require_folders,
+                    require_suffix, written)
 
 __all__ = ["NAME", "HELP", "add_arguments", "run"]
 
@@ -80,6 +80,7 @@ def run(args: argparse.Namespace) -> int:
     for key, value in summary.items():
         print(f"{key}: {value:.3f}" if isinstance(value, float) else f"{key}: {value}")
     if args.out:
+        make_folders(args.out)
         Path(args.out).write_text(_json.dumps(evaluation.to_dict()))
         print(written(args.out))
     return 0

@@ -13,8 +13,8 @@ from .._numbers import same_rate
 from .._progress import progress
 from ..errors import InputError
 from ..motion import MotionSequence
-from ._args import (bars, counted, finite_float, note, positive_float, positive_int,
-                    require_folders, require_suffix, written)
+from ._args import (bars, counted, finite_float, make_folders, note, positive_float,
+                    positive_int, require_folders, require_suffix, written)
 
 __all__ = ["NAME", "HELP", "add_arguments", "run", "parse_periods", "collect_files",
            "read_sequences", "read_inputs", "add_model_arguments"]
@@ -357,10 +357,11 @@ def run(args: argparse.Namespace) -> int:
         raise InputError(f"--report {args.report!r} is also --out; give another file name")
     if args.plots and Path(args.plots).exists() and not Path(args.plots).is_dir():
         raise InputError(f"--plots {args.plots!r} is a file; give a folder")
-    # checked (and their folders made) before learning, so that a bad one loses no run
+    # checked before learning, so that a bad one loses no run
     require_folders(out=args.out, report=args.report)
     require_suffix(".json", report=args.report)
     seqs, skipped = read_inputs(args, NAME, outputs=(args.out, args.report))
+    make_folders(args.out, args.report)
     columns, swing = args.columns, {}
     if args.root_swing:
         from ..learn.swing import SWING_WINDOW

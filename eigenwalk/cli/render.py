@@ -12,8 +12,9 @@ import numpy as np
 
 from ..errors import InputError
 from ..io.amc import CMU_FPS
-from ._args import (bars, finite_float, nonnegative_int, positive_float, positive_int,
-                    require_distinct, require_folders, require_suffix, seed, written)
+from ._args import (bars, finite_float, make_folders, nonnegative_int, positive_float,
+                    positive_int, require_distinct, require_folders, require_suffix, seed,
+                    written)
 
 __all__ = ["NAME", "HELP", "add_arguments", "run", "parse_size"]
 
@@ -180,6 +181,7 @@ def run(args: argparse.Namespace) -> int:
                              f"{motion.n_frames} frames")
         camera = camera_for_walk(translation, size=size or (640, 480), focal=args.focal)
     check_video_output(args.out, camera.size, args.codec, motion.fps / args.step)
+    make_folders(args.out, args.truth, args.save_camera)
     began = time.perf_counter()
     rendering = render_walk(motion, body, camera, background=args.background, rng=rng,
                             frames=args.frames, start=args.start, step=args.step,

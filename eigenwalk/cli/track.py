@@ -14,9 +14,9 @@ from .._numbers import positive, same_rate
 from ..errors import InputError, ParseError
 from ..evaluate import TRUTH_FIELDS, in_body_order, truth_object
 from ..io._npz import read_npy
-from ._args import (counted, limb_length_gap, nonnegative_int, note, positive_float,
-                    positive_int, require_distinct, require_folders, require_suffix, seed,
-                    written)
+from ._args import (counted, limb_length_gap, make_folders, nonnegative_int, note,
+                    positive_float, positive_int, require_distinct, require_folders,
+                    require_suffix, seed, written)
 
 __all__ = ["NAME", "HELP", "add_arguments", "run", "read_init", "read_background"]
 
@@ -399,6 +399,7 @@ def run(args: argparse.Namespace) -> int:
         fps = _frame_rate(args, video_fps, init_data, 30.0, "the random walks'")
         tracker = RandomWalkTracker(body, camera, fps=fps, **common)
     init = tracker.initial_state(angles, translation, rotation)
+    make_folders(args.out, args.overlay)
     bar = _bar(video.n_frames - 1 if video.n_frames else None, args.quiet)
     began = time.perf_counter()
     frames = iter(video)

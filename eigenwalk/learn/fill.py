@@ -21,8 +21,10 @@ def reconstruct(model: LearnedModel, index: int) -> np.ndarray:
     Frame ``t`` lies in cycle ``k = (t + o) // p`` at phase ``u = ((t + o) mod p) / p``;
     the value is that cycle's rank-q fit (mean plus scores times eigencurves) at phase
     ``u``, interpolated linearly between the ``n_samples`` phase samples (periodically,
-    past the last sample back to the first). A cycle that had no observation at all (not
-    in the design matrix) uses the mean scores of the sequence's other cycles.
+    past the last sample back to the first). A cycle not in the design matrix (no
+    observation at all, or fewer than ``min_observed`` of its entries) uses the mean
+    scores of the sequence's other cycles; a sequence none of whose cycles is in it (which
+    :meth:`FunctionalPCA.fit` warns of) is NaN.
 
     Parameters
     ----------

@@ -372,7 +372,12 @@ class FunctionalPCA:
         kept = observed >= real(self.min_observed)
         if not kept.any():
             raise InputError(f"no cycle has min_observed = {self.min_observed:g} of its "
-                             f"entries observed (the most has {observed.max():.2f})")
+                             f"entries observed (the most has {observed.max():.4g})")
+        unused = sorted(set(range(len(seqs))) - set(cycles.cycles[kept, 0].tolist()))
+        if unused:
+            warnings.warn(f"min_observed = {self.min_observed:g} leaves no cycle of "
+                          f"sequence(s) {unused} (of {len(seqs)}): they do not enter the "
+                          f"model", UserWarning, stacklevel=2)
         self.names_ = tuple(seqs[0].names)
         self.periods_ = np.asarray(periods, dtype=np.int64)
         self.offsets_ = np.asarray(offsets, dtype=np.int64)
@@ -380,10 +385,13 @@ class FunctionalPCA:
         self.n_cycles_ = cycles.n_cycles
         self.dropped_cycles_ = sorted(cycles.dropped
                                       + [(int(i), int(k)) for i, k in cycles.cycles[~kept]])
-        return self._fit_matrix(cycles.values[kept], cycles.mask[kept])
+        return self._fit_matrix(cycles.values[kept], cycles.mask[kept],
+                                left_out=int(np.count_nonzero(~kept)))
 
-    def _fit_matrix(self, values: np.ndarray, mask: np.ndarray) -> "FunctionalPCA":
-        """Iterative Fourier-truncated SVD with imputation of (R, T, m) ``values``."""
+    def _fit_matrix(self, values: np.ndarray, mask: np.ndarray,
+                    left_out: int = 0) -> "FunctionalPCA":
+        """Iterative Fourier-truncated SVD with imputation of (R, T, m) ``values``
+        (``left_out``: the cycles ``min_observed`` left out, for the messages)."""
         n_rows, n_t, m = values.shape
         q = int(self.n_components)
         # centring leaves n_rows - 1 dimensions: one more component would be zero
@@ -392,7 +400,9 @@ class FunctionalPCA:
                              f"n_fourier={self.n_fourier} can give (at most "
                              f"{min(n_rows - 1, (2 * int(self.n_fourier) - 1) * m)}); use "
                              f"fewer components (--components on the command line) or "
-                             f"more (or longer) sequences")
+                             f"more (or longer) sequences"
+                             + (f", or a lower min_observed (it left out {left_out} "
+                                f"cycles)" if left_out else ""))
         observed = np.where(mask, values, 0.0)
         # start from the per-entry mean of the observed cycles (angle mean where none)
         counts = mask.sum(axis=0)
@@ -476,8 +486,9 @@ class FunctionalPCA:
                 f"{incomplete} of {n_rows} cycles incomplete): the imputation has likely "
                 f"crept, fitting the {q} components to its own imputed values, which "
                 f"inflates the singular values and turns the eigencurves; learn from more "
-                f"sequences, or leave out the incomplete cycles (min_observed=0.8 or more; "
-                f"learn --min-observed); fewer components need not help", UserWarning,
+                f"sequences, or leave the incomplete cycles out of the model "
+                f"(learn_prior's min_observed, 0.8 or more; eigenwalk learn "
+                f"--min-observed); fewer components need not help", UserWarning,
                 stacklevel=3)
         return self
 
