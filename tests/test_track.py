@@ -864,6 +864,19 @@ def test_overlay_refuses_frames_of_another_size_and_stacked_transforms(world):
         limb_outlines(ahead, body.limb_lengths, body.limb_radii[:9], camera)
 
 
+def test_overlay_refuses_non_finite_grey_levels(world):
+    # a NaN pixel was cast to uint8 (drawn black) with numpy's RuntimeWarning
+    from eigenwalk.tracking.overlay import draw_overlay
+
+    body, camera = world
+    ahead = body.limb_transforms(np.zeros(19), [0, 0.9, 0.0], [0, 1.5, 0])
+    frames = np.full((2, 120, 160), 100.0)
+    frames[1, 5, 7] = np.nan
+    with pytest.raises(InputError, match="frame 1 of the overlay holds non-finite grey"):
+        draw_overlay(frames, np.stack([ahead, ahead]), body.limb_lengths, body.limb_radii,
+                     camera)
+
+
 def test_mean_state_takes_the_phase_as_a_circular_mean(world):
     # A cloud straddling the wrap T -> 0 (once per gait cycle) has its mean phase near 0,
     # not near T / 2 as a plain weighted mean would give.

@@ -342,10 +342,11 @@ def _repeats_within(folding: _Folding, index: int, j: int) -> bool:
 
 def _explained_at(folding: _Folding, index: int, j: int) -> float:
     """The variance fraction (mean over angles, beyond the noise of the phase means, as
-    ``folding.explained``) that phase means explain at period / j frames of candidate ``index``, a whole number or not: the
-    phases ``t mod (period / j)`` in ``round(period / j)`` bins of equal width (at a
-    whole period / j, its fold). Each bin gathers whole phases of the candidate, whose
-    phase ``t mod period`` fixes ``t mod (period / j)``.
+    ``folding.explained``) that phase means explain at period / j frames of candidate
+    ``index``, a whole number or not: the phases ``t mod (period / j)`` in
+    ``round(period / j)`` bins of equal width (at a whole period / j, its fold). Each
+    bin gathers whole phases of the candidate, whose phase ``t mod period`` fixes
+    ``t mod (period / j)``.
 
     A period that is not a whole number of frames drifts at the whole periods near it,
     one frame every 1 / (its fractional part) cycles, and over many cycles their fold is
@@ -660,9 +661,10 @@ def estimate_period(seq: MotionSequence | np.ndarray,
     least :data:`MULTIPLE_RATIO` (0.8) of the variance fraction (mean over angles) that
     the maximiser's explain, each beyond the noise variance per phase that its phase
     means carry (which would favour the longer candidate at low signal-to-noise), and
-    none where the maximiser's explain nothing beyond it (or the phase means at ``best / j`` itself, binned into
-    ``round(best / j)`` phases, where that is no whole number: the whole periods near a
-    fractional one drift through many cycles and fold worse), provided the maximiser's
+    none where the maximiser's explain nothing beyond it (or the phase means at
+    ``best / j`` itself, binned into ``round(best / j)`` phases, where that is no whole
+    number: the whole periods near a fractional one drift through many cycles and fold
+    worse), provided the maximiser's
     cycle is j repetitions of a shorter one (see :data:`REPEAT_FRACTION`; an angle
     dominated by its second harmonic would otherwise get half its period; where no angle
     is observed at every phase of the maximiser, as after random frame dropout, each is

@@ -157,6 +157,10 @@ def _overlay_frames(frames, transforms, lengths, radii, camera, colour, label):
         if np.shape(frame) != _image_shape(camera):
             raise InputError(_size_problem(f"frame {index} of the overlay", np.shape(frame),
                                            camera))
+        frame = np.asarray(frame)
+        if frame.dtype.kind == "f" and not np.isfinite(frame).all():
+            # a NaN grey level cast to uint8 drew black, with numpy's RuntimeWarning
+            raise InputError(f"frame {index} of the overlay holds non-finite grey levels")
         image = cv2.cvtColor(np.clip(frame, 0, 255).astype(np.uint8), cv2.COLOR_GRAY2RGB)
         quads = limb_outlines(pose, lengths, radii, camera)
         finite = np.isfinite(quads).all(axis=(1, 2)) & (np.abs(quads) < 1e5).all(axis=(1, 2))
