@@ -75,9 +75,9 @@ def limb_length_gap(metadata: object, lengths) -> float:
 
 def require_folders(**outputs: str | None) -> None:
     """Refuse, before the command's work, output files (option name without dashes ->
-    path or None) that are folders or whose folder cannot be made (a file in the way, a
-    folder above that cannot be written to): a long run would otherwise be lost at the
-    end. :func:`make_folders` makes the missing folders once the inputs are read."""
+    path or None) that are folders or that cannot be written (a file where their folder
+    would be made, a folder that cannot be written to): a long run would otherwise be
+    lost at the end. :func:`make_folders` makes the missing folders once the inputs are read."""
     for option, target in outputs.items():
         if target is None:
             continue
@@ -91,7 +91,8 @@ def require_folders(**outputs: str | None) -> None:
         if above is not None and not above.is_dir():
             raise InputError(f"{name}: cannot make the folder of {target!r}: {str(above)!r} "
                              f"is not a folder")
-        if above is not None and above != folder and not os.access(above, os.W_OK | os.X_OK):
+        # (the folder itself too: its file would be written only at the end)
+        if above is not None and not os.access(above, os.W_OK | os.X_OK):
             raise InputError(f"{name}: cannot make the folder of {target!r}: {str(above)!r} "
                              f"cannot be written to")
 
