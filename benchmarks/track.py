@@ -48,6 +48,7 @@ import resource
 import time
 import tracemalloc
 from pathlib import Path
+from unittest import mock
 
 import numpy as np
 
@@ -172,18 +173,13 @@ def main(argv=None) -> dict:
     if args.profile:
         # cProfile sees the thread that enables it only: the profiled step runs the
         # likelihood's chunks on this one thread (the environment is read per batch)
-        threads_before = os.environ.get("EIGENWALK_NUM_THREADS")
-        os.environ["EIGENWALK_NUM_THREADS"] = "1"
         profile = cProfile.Profile()
-        try:
+        with mock.patch.dict(os.environ, EIGENWALK_NUM_THREADS="1"):
             profile.enable()
-            tracker.step(frame)
-        finally:
-            profile.disable()
-            if threads_before is None:
-                del os.environ["EIGENWALK_NUM_THREADS"]
-            else:
-                os.environ["EIGENWALK_NUM_THREADS"] = threads_before
+            try:
+                tracker.step(frame)
+            finally:
+                profile.disable()
         text = io.StringIO()
         pstats.Stats(profile, stream=text).sort_stats("tottime").print_stats(12)
         print(text.getvalue())

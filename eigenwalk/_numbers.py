@@ -180,6 +180,15 @@ def whole(value) -> int | None:
     return None
 
 
+def count(value, low: int, name: str) -> int:
+    """``value`` as an int, refusing (an InputError naming ``name``) what is no whole
+    number (a bool, text, 2.5; 3.0 is 3) or one below ``low``."""
+    number = whole(value)
+    if number is None or number < low:
+        raise InputError(f"{name} must be an integer >= {low}, got {value!r}")
+    return number
+
+
 def wrap_into(values, period: float) -> np.ndarray:
     """``values`` modulo ``period``, in [0, period): ``np.mod`` of a tiny negative value
     rounds to ``period`` itself, which is taken as 0."""

@@ -30,7 +30,7 @@ import numpy as np
 
 from . import _json
 from ._files import replace_atomically
-from ._numbers import frame_rate, grey_level_problem, positive, real, real_array, whole
+from ._numbers import count, frame_rate, grey_level_problem, positive, real, real_array
 from ._progress import progress
 from ._random import as_generator
 from .body import BODY_ANGLES, LIMB_NAMES, MARKER_NAMES, Body, Camera
@@ -96,15 +96,6 @@ _EPS = 1e-12
 
 
 # -- backgrounds ----------------------------------------------------------------------------
-
-def _integer(value, low: int, name: str) -> int:
-    """``value`` as an int, refusing (naming ``name``) what is no whole number (a bool,
-    text, 2.5; 3.0 is 3, as for every other count) or one below ``low``."""
-    number = whole(value)
-    if number is None or number < low:
-        raise InputError(f"{name} must be an integer >= {low}, got {value!r}")
-    return number
-
 
 def _non_negative(value, name: str) -> float:
     """``value`` as a finite float >= 0, refusing (naming ``name``) anything else (None,
@@ -370,8 +361,8 @@ class Renderer:
         if not 0.0 < real(brightness) <= 255.0:
             raise InputError(f"brightness must be a grey level in (0, 255], got "
                              f"{brightness!r}")
-        supersample = _integer(supersample, 1, "supersample")
-        texture_seed = _integer(texture_seed, 0, "texture_seed")
+        supersample = count(supersample, 1, "supersample")
+        texture_seed = count(texture_seed, 0, "texture_seed")
         light = np.asarray(light, dtype=np.float64)
         if light.shape != (3,) or not np.all(np.isfinite(light)) or not np.any(light):
             raise InputError(f"light must be a non-zero 3-vector, got {light.tolist()}")
@@ -813,7 +804,7 @@ def render_walk(motion: MotionSequence, body: Body, camera: Camera, background=N
     """
     rng = as_generator(rng)
     angles, translation, rotation = _motion_state(motion)
-    start, step = _integer(start, 0, "start"), _integer(step, 1, "step")
+    start, step = count(start, 0, "start"), count(step, 1, "step")
     noise, blur = _non_negative(noise, "noise"), _non_negative(blur, "blur")
     available = len(range(start, motion.n_frames, step))
     if available == 0:
@@ -821,7 +812,7 @@ def render_walk(motion: MotionSequence, body: Body, camera: Camera, background=N
                          f"({motion.n_frames} frames)")
     if frames is None:
         frames = available
-    frames = _integer(frames, 1, "frames")
+    frames = count(frames, 1, "frames")
     if frames > available:
         raise InputError(f"frames={frames} but {motion.describe()} has only {available} "
                          f"frame(s) from row {start} in steps of {step}")
@@ -912,7 +903,7 @@ def walk_from_prior(prior, body: Body, n_frames: int,
         a heading beyond a full turn or a speed over 12 m/s.
     """
     rng = as_generator(rng)
-    n_frames = _integer(n_frames, 1, "n_frames")
+    n_frames = count(n_frames, 1, "n_frames")
     names = tuple(prior.names)
     columns = body_angle_columns(names)
     fps = float(prior.fps) if fps is None else frame_rate(fps)

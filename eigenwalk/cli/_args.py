@@ -87,12 +87,12 @@ def require_folders(**outputs: str | None) -> None:
         folder = Path(os.path.abspath(target)).parent
         # the nearest existing folder above: a file there would make mkdir say only
         # "File exists"
-        above = next((p for p in (folder, *folder.parents) if p.exists()), None)
-        if above is not None and not above.is_dir():
+        above = next(p for p in (folder, *folder.parents) if p.exists())   # "/" does
+        if not above.is_dir():
             raise InputError(f"{name}: cannot make the folder of {target!r}: {str(above)!r} "
                              f"is not a folder")
         # (the folder itself too: its file would be written only at the end)
-        if above is not None and not os.access(above, os.W_OK | os.X_OK):
+        if not os.access(above, os.W_OK | os.X_OK):
             raise InputError(f"{name}: cannot make the folder of {target!r}: {str(above)!r} "
                              f"cannot be written to")
 

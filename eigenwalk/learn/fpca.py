@@ -17,7 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg
 
-from .._numbers import positive, real, whole
+from .._numbers import count, positive, real, whole
 from ..errors import InputError
 from ..motion import MotionSequence
 from ._iterations import warn_not_converged
@@ -33,12 +33,6 @@ _SQRT2 = np.sqrt(2.0)
 #: where the iteration fitted its components to its own imputations (72 of 120 cycles
 #: missing half of every angle, 45-54 degrees off the true subspace) gave 2.5-3.5.
 IMPUTED_SPREAD_LIMIT = 2.0
-
-
-def _check_count(name: str, value, low: int) -> int:
-    if whole(value) is None or value < low:
-        raise InputError(f"{name} must be an integer >= {low}, got {value!r}")
-    return int(value)
 
 
 def _cycle_basis(x: np.ndarray, low: float, high: float, n_intervals: int) -> np.ndarray:
@@ -176,9 +170,9 @@ def dissect_cycles(seqs: Sequence[MotionSequence], periods: Sequence[int],
             or np.any(offsets < 0) or np.any(offsets >= periods):
         raise InputError(f"offsets must be {len(seqs)} integers with 0 <= o(i) < p(i), got "
                          f"{offsets!r}")
-    n_samples = _check_count("n_samples", n_samples, 4)
-    n_intervals = _check_count("n_intervals", n_intervals, 1)
-    margin = _check_count("margin", margin, 1)
+    n_samples = count(n_samples, 4, "n_samples")
+    n_intervals = count(n_intervals, 1, "n_intervals")
+    margin = count(margin, 1, "margin")
     if not (isinstance(penalty, (int, float, np.integer, np.floating)) and penalty >= 0
             and np.isfinite(penalty)):
         raise InputError(f"penalty must be a finite number >= 0, got {penalty!r}")
@@ -329,9 +323,9 @@ class FunctionalPCA:
         self.min_observed = min_observed
 
     def _check_parameters(self) -> None:
-        _check_count("n_components", self.n_components, 1)
-        _check_count("n_samples", self.n_samples, 4)
-        _check_count("max_iter", self.max_iter, 1)
+        count(self.n_components, 1, "n_components")
+        count(self.n_samples, 4, "n_samples")
+        count(self.max_iter, 1, "max_iter")
         limit = (self.n_samples - 1) // 2 + 1
         if whole(self.n_fourier) is None or not 1 <= self.n_fourier <= limit:
             raise InputError(f"n_fourier must be an integer in 1..{limit} for n_samples="
@@ -385,7 +379,9 @@ class FunctionalPCA:
         self.n_cycles_ = cycles.n_cycles
         self.dropped_cycles_ = sorted(cycles.dropped
                                       + [(int(i), int(k)) for i, k in cycles.cycles[~kept]])
-        return self._fit_matrix(cycles.values[kept], cycles.mask[kept],
+        # a view when every cycle is kept (the default): no copy of the design matrix
+        rows = slice(None) if kept.all() else kept
+        return self._fit_matrix(cycles.values[rows], cycles.mask[rows],
                                 left_out=int(np.count_nonzero(~kept)))
 
     def _fit_matrix(self, values: np.ndarray, mask: np.ndarray,

@@ -240,19 +240,15 @@ class _Folding(NamedTuple):
     total: np.ndarray
 
 
-def _off_projection(period: int, j: int) -> tuple[np.ndarray, int]:
-    """The (period, period) orthogonal projection onto the cycles over ``period`` phases
-    that do not repeat j times (the harmonics h not divisible by j), and the dimension d
-    of those that do (the constant, and the cosines and sines of the harmonics h > 0
-    divisible by j, less a sine that vanishes at every phase, h = period / 2)."""
+def _repeating_basis(period: int, j: int) -> np.ndarray:
+    """(period, d) basis of the cycles over ``period`` phases that repeat j times: the
+    constant, and the cosines and sines of the harmonics h > 0 divisible by j (less a sine
+    that vanishes at every phase, h = period / 2)."""
     phase = 2.0 * np.pi * np.arange(period)[:, None] / period
     harmonics = np.arange(j, period // 2 + 1, j)
     sines = harmonics[2 * harmonics != period]
-    basis = np.hstack([np.ones((period, 1)), np.cos(phase * harmonics),
-                       np.sin(phase * sines)])
-    # the columns are orthogonal on the whole cycle
-    basis /= np.linalg.norm(basis, axis=0)
-    return np.eye(period) - basis @ basis.T, basis.shape[1]
+    return np.hstack([np.ones((period, 1)), np.cos(phase * harmonics),
+                      np.sin(phase * sines)])
 
 
 def _off_harmonic(means: np.ndarray, counts: np.ndarray, j: int
@@ -286,21 +282,18 @@ def _off_harmonic(means: np.ndarray, counts: np.ndarray, j: int
         expected[complete] = (1.0 - 1.0 / j) * inverse[:, complete].sum(axis=0)
     holed = np.flatnonzero(~complete)
     if holed.size:
-        # the least-squares fit at the observed phases with the cycles that repeat is
-        # the projection off them of the phase means completed by whatever values at
-        # the empty phases bring it nearest
-        project, d = _off_projection(period, j)
-        off_holed = project @ means[:, holed]
-        for i, a in enumerate(holed):
+        basis = _repeating_basis(period, j)
+        d = basis.shape[1]
+        for a in holed:
             rows = seen[:, a]
             n = int(rows.sum())
             if n - d < max(1.0, MIN_DOF_FRACTION * (period - d)):
                 continue
             y = means[rows, a]
             energy[a] = y @ y
-            empty = project[:, ~rows]
-            fill = np.linalg.lstsq(empty, -off_holed[:, i], rcond=None)[0]
-            residual = off_holed[:, i] + empty @ fill
+            # least squares at the observed phases with the cycles that repeat
+            fit = np.linalg.lstsq(basis[rows], y, rcond=None)[0]
+            residual = y - basis[rows] @ fit
             off[a] = residual @ residual
             # the residual keeps (n - d) / n of the noise (1 - 1/j when complete)
             expected[a] = (1.0 - d / n) * inverse[rows, a].sum()

@@ -494,8 +494,9 @@ class CyclicDynamics(_GaussianDynamics):
         others = np.ones(self.dim, dtype=bool)
         others[L.phase] = False
         if self.params.forward_std > 0:
-            if self.density_problem:
-                raise InputError(self.density_problem)
+            problem = self.density_problem
+            if problem:
+                raise InputError(problem)
             others[L.translation] = False
             cov = self.translation_cov(x_prev)
             r = residual[:, L.translation]

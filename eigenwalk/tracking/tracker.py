@@ -271,8 +271,8 @@ def median_background(frames: Iterable[np.ndarray]) -> np.ndarray:
     elif len(frames) > MEDIAN_FRAMES:
         # the frames spaced_frames keeps of a stream of this count, read by index alone
         # (a lazy sequence would otherwise read every one)
-        stride = -(-len(frames) // MEDIAN_FRAMES)
-        frames = [frames[index] for index in range(0, len(frames), stride)]
+        frames = [frames[index] for index in range(0, len(frames),
+                                                   _stride(len(frames), MEDIAN_FRAMES))]
     if len(frames) < 1:
         raise InputError("frames is empty")
     shapes = {np.shape(frame) for frame in frames}
@@ -294,6 +294,11 @@ def _by_index(frames) -> Iterable[np.ndarray]:
 
 #: The most frames :func:`spaced_frames` keeps for the median background of a stream.
 MEDIAN_FRAMES = 200
+
+
+def _stride(count: int, most: int) -> int:
+    """The step between the frames kept of ``count`` so that at most ``most`` are."""
+    return max(1, -(-count // most))
 
 
 def spaced_frames(frames: Iterable[np.ndarray], most: int = MEDIAN_FRAMES,
@@ -331,7 +336,7 @@ def spaced_frames(frames: Iterable[np.ndarray], most: int = MEDIAN_FRAMES,
         raise InputError(f"count must be a whole number of frames >= 0 or None, got "
                          f"{count!r}")
     most, count = most_frames, stated
-    kept, stride = [], 1 if not count else max(1, -(-count // most))
+    kept, stride = [], 1 if not count else _stride(count, most)
     for index, frame in enumerate(frames):
         if index % stride == 0:
             kept.append(frame)
