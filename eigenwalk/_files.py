@@ -1,5 +1,5 @@
 """Files: reading a text file for the parsers (one place for the missing-file and encoding
-errors), and replacing a file in one step."""
+errors), and replacing a file in one step (every writer of JSON, CSV and .npz files)."""
 
 from __future__ import annotations
 
@@ -9,9 +9,11 @@ import secrets
 from collections.abc import Callable
 from pathlib import Path
 
+import numpy as np
+
 from .errors import ParseError
 
-__all__ = ["read_text", "replace_atomically"]
+__all__ = ["read_text", "replace_atomically", "write_text_atomically", "savez_atomically"]
 
 
 def replace_atomically(path: str | os.PathLike, write: Callable[[Path], object],
@@ -58,6 +60,34 @@ def replace_atomically(path: str | os.PathLike, write: Callable[[Path], object],
         temporary.unlink(missing_ok=True)
         raise
     return target
+
+
+def write_text_atomically(path: str | os.PathLike, text: str) -> Path:
+    """Write ``text`` (UTF-8) to ``path`` through :func:`replace_atomically`.
+
+    An interrupted or failed write (Ctrl-C, a full disk) keeps the earlier file whole
+    instead of leaving the first part of the new one under its name.
+
+    Returns
+    -------
+    pathlib.Path
+        The file replaced (links resolved).
+    """
+    def write(temporary: Path) -> None:
+        with open(temporary, "x", encoding="utf-8", newline="\n") as stream:
+            stream.write(text)
+
+    return replace_atomically(path, write)
+
+
+def savez_atomically(path: str | os.PathLike, arrays: dict) -> Path:
+    """``np.savez`` of ``arrays`` to ``path`` through :func:`replace_atomically`."""
+    def write(temporary: Path) -> None:
+        # to a stream: np.savez appends ".npz" to a file name without it
+        with open(temporary, "xb") as stream:
+            np.savez(stream, **arrays)
+
+    return replace_atomically(path, write)
 
 
 def read_text(path: Path, what: str = "file") -> str:

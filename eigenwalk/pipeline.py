@@ -24,6 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from . import _json
+from ._files import write_text_atomically
 from ._numbers import whole
 from ._random import as_generator, spawn
 from .datasets import CMU_TRAINING_SUBJECTS
@@ -254,7 +255,7 @@ def run_tracking_demo(out: str | PathLike, *, n_frames: int = 60, n_particles: i
                                  "mean_ess": float(np.mean(results[name].ess[1:]))}
                           for name in results},
                "seconds": seconds, "files": [path.name for path in written]}
-    (out / "metrics.json").write_text(_json.dumps(metrics, indent=1))
+    write_text_atomically(out / "metrics.json", _json.dumps(metrics, indent=1))
     return metrics
 
 

@@ -27,7 +27,7 @@ import numpy as np
 from scipy.interpolate import CubicSpline
 
 from . import _json
-from ._files import replace_atomically
+from ._files import savez_atomically
 from ._numbers import positive, real, real_array, whole, wrap_into
 from ._random import as_generator
 from .errors import InputError, PriorFormatError
@@ -418,13 +418,7 @@ class CyclicPrior:
                       singular_values=self.singular_values, coef_std=self.coef_std,
                       scores=self.scores, names=np.array(self.names, dtype=str),
                       header=np.array(self._header()))
-
-        def write(temporary):
-            # to a stream: np.savez appends ".npz" to a file name without it
-            with open(temporary, "xb") as stream:
-                np.savez(stream, **arrays)
-
-        replace_atomically(path, write)
+        savez_atomically(path, arrays)
         return path
 
     @classmethod

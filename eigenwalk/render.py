@@ -29,7 +29,7 @@ import cv2
 import numpy as np
 
 from . import _json
-from ._files import replace_atomically
+from ._files import replace_atomically, write_text_atomically
 from ._numbers import count, frame_rate, grey_level_problem, positive, real, real_array
 from ._progress import progress
 from ._random import as_generator
@@ -1456,7 +1456,7 @@ def write_truth(path: str | os.PathLike, truth: Truth, camera: Camera,
         text = _json.dumps(data)
     except TypeError as error:      # the metadata's values
         raise InputError(f"metadata must be JSON-serialisable: {error}") from None
-    Path(path).write_text(text + "\n")
+    write_text_atomically(path, text + "\n")
 
 
 _TRUTH_SHAPES = {"angles": (len(BODY_ANGLES),), "translation": (3,), "rotation": (3,),

@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 
 from .. import _json
+from .._files import write_text_atomically
 from .._numbers import whole
 from ..errors import InputError, ParseError
 
@@ -236,7 +237,7 @@ class Camera:
 
     def save(self, path: str | os.PathLike) -> None:
         """Write the camera as JSON (format ``eigenwalk-camera``, version 1)."""
-        Path(path).write_text(_json.dumps(self.to_dict(), indent=2) + "\n")
+        write_text_atomically(path, _json.dumps(self.to_dict(), indent=2) + "\n")
 
     @classmethod
     def load(cls, path: str | os.PathLike) -> "Camera":

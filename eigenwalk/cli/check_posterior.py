@@ -27,6 +27,7 @@ from typing import Any
 import numpy as np
 
 from .. import _json
+from .._files import write_text_atomically
 from ..errors import InputError
 from ._args import (bars, make_folders, positive_int, require_distinct, require_folders,
                     require_suffix, seed, written)
@@ -358,7 +359,7 @@ def run(args: argparse.Namespace) -> int:
     out = check.to_dict()
     out["track"] = str(args.track)
     out["frame"] = int(args.frame)
-    Path(args.out).write_text(_json.dumps(out, indent=1))
+    write_text_atomically(args.out, _json.dumps(out, indent=1))
     if args.plot:
         check.plot(args.plot)
     print(check.summary())

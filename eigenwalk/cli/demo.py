@@ -16,6 +16,7 @@ from pathlib import Path
 from typing import Any
 
 from .. import _json
+from .._files import write_text_atomically
 from .._progress import progress
 from ..datasets import CMU_TRAINING_SUBJECTS
 from ..pipeline import stage_track
@@ -128,8 +129,9 @@ def stage_write_prior(ctx: DemoContext) -> None:
 
     ctx.outputs.append(ctx.prior.save(ctx.out / "prior.npz"))
     report = ctx.out / "report.json"
-    report.write_text(_json.dumps({**ctx.prior.metadata["report"],
-                                   "settings": ctx.prior.metadata["settings"]}, indent=1))
+    write_text_atomically(report, _json.dumps({**ctx.prior.metadata["report"],
+                                               "settings": ctx.prior.metadata["settings"]},
+                                              indent=1))
     ctx.outputs.append(report)
     ctx.outputs.extend(write_plots(ctx.model, ctx.prior, ctx.out / "plots"))
 
@@ -167,7 +169,7 @@ def run(args: argparse.Namespace) -> int:
     metrics = ctx.out / "metrics.json"
     ctx.outputs.append(metrics)
     ctx.metrics["outputs"] = [str(p.relative_to(ctx.out)) for p in ctx.outputs]
-    metrics.write_text(_json.dumps(ctx.metrics, indent=1))
+    write_text_atomically(metrics, _json.dumps(ctx.metrics, indent=1))
     learned = ctx.metrics.get("learn", {})
     print(f"eigenwalk demo: {ctx.metrics['data']['n_sequences']} {ctx.source} walks, mean "
           f"period {learned.get('mean_period_frames', float('nan')):.1f} frames, "

@@ -3,10 +3,10 @@
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
 
 import numpy as np
 
+from .._files import write_text_atomically
 from ._args import (limb_length_gap, make_folders, note, require_distinct, require_folders,
                     require_suffix, written)
 
@@ -81,7 +81,7 @@ def run(args: argparse.Namespace) -> int:
         print(f"{key}: {value:.3f}" if isinstance(value, float) else f"{key}: {value}")
     if args.out:
         make_folders(args.out)
-        Path(args.out).write_text(_json.dumps(evaluation.to_dict()))
+        write_text_atomically(args.out, _json.dumps(evaluation.to_dict()))
         print(written(args.out))
     return 0
 

@@ -9,6 +9,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from .. import _json
+from .._files import write_text_atomically
 from .._numbers import same_rate
 from .._progress import progress
 from ..errors import InputError
@@ -381,8 +382,9 @@ def run(args: argparse.Namespace) -> int:
     prior.save(out)
     if args.report:
         report = Path(args.report)
-        report.write_text(_json.dumps({**prior.metadata["report"],
-                                       "settings": prior.metadata["settings"]}, indent=1))
+        write_text_atomically(report, _json.dumps({**prior.metadata["report"],
+                                                   "settings": prior.metadata["settings"]},
+                                                  indent=1))
     if args.plots:
         from ..learn.plots import write_plots
 

@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from .. import _json
+from .._files import savez_atomically
 from ..errors import InputError, ParseError
 from ..motion import MotionSequence
 from ._npz import read_npz_arrays
@@ -49,9 +50,9 @@ def save_npz(path: str | os.PathLike, seq: MotionSequence) -> Path:
     header = {"format": _FORMAT, "format_version": NPZ_FORMAT_VERSION, "fps": seq.fps,
               "subject": seq.subject, "trial": seq.trial, "label": seq.label,
               "units": MOTION_UNITS}
-    with open(path, "wb") as handle:
-        np.savez(handle, angles=seq.angles, names=np.array(seq.names, dtype=str),
-                 header=np.array(_json.dumps(header)))
+    arrays = dict(angles=seq.angles, names=np.array(seq.names, dtype=str),
+                  header=np.array(_json.dumps(header)))
+    savez_atomically(path, arrays)
     return path
 
 

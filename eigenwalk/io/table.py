@@ -32,6 +32,7 @@ from pathlib import Path
 import numpy as np
 
 from .. import _json
+from .._files import write_text_atomically
 from .._names import meant
 from .._numbers import positive, same_rate
 from ..errors import InputError, ParseError
@@ -128,7 +129,7 @@ def write_csv(path: str | os.PathLike, seq: MotionSequence) -> Path:
     missing = "nan" if seq.n_angles == 1 else ""
     for row in seq.angles.tolist():
         buffer.write(",".join(missing if math.isnan(v) else repr(v) for v in row) + "\n")
-    path.write_text(buffer.getvalue(), encoding="utf-8")
+    write_text_atomically(path, buffer.getvalue())
     return path
 
 

@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 
 from .. import _json
+from .._files import write_text_atomically
 from ..errors import InputError, ParseError
 
 __all__ = ["TrackResult", "ParticleSet", "FORMAT_VERSION"]
@@ -192,7 +193,7 @@ class TrackResult:
                            [kept for _, kept in sorted(self.particle_sets.items())])
         if problem:
             raise InputError(f"{path}: {problem}, which load would refuse")
-        Path(path).write_text(_json.dumps(self.to_dict()))
+        write_text_atomically(path, _json.dumps(self.to_dict()))
 
     @classmethod
     def load(cls, path: str | PathLike) -> TrackResult:
