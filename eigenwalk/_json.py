@@ -245,7 +245,8 @@ def check_version(header: dict, supported: int, path: Path | str | None,
 
 def check_fields(data: dict, known: Iterable[str] | None, what: str, path: Path | str | None,
                  holds: str | None = None, error: type[ParseError] = ParseError,
-                 required: Iterable[str] = (), near_misses_only: bool = False) -> None:
+                 required: Iterable[str] = (), near_misses_only: bool = False,
+                 line: int | None = None) -> None:
     """Refuse keys of ``data`` outside ``known``, and a missing ``required`` one: a
     misspelt field read as nothing would change the reading without a word.
 
@@ -274,6 +275,8 @@ def check_fields(data: dict, known: Iterable[str] | None, what: str, path: Path 
         letter more, less or other, two neighbours swapped, another case:
         :func:`eigenwalk._names.meant`), and read past the others: for a format that other
         programs write too, with fields of their own.
+    line : int, optional
+        The line of the file that holds the object, for the error (a CSV's metadata line).
 
     Raises
     ------
@@ -294,10 +297,12 @@ def check_fields(data: dict, known: Iterable[str] | None, what: str, path: Path 
                      for key, match in near.items() if match]
             raise error(f"{what} has unknown field(s) {', '.join(map(repr, unknown))}: "
                         + (holds or f"it holds {', '.join(known)}")
-                        + (f"; did you mean {', '.join(hints)}?" if hints else ""), path)
+                        + (f"; did you mean {', '.join(hints)}?" if hints else ""), path,
+                        line)
     missing = [key for key in required if key not in data]
     if missing:
-        raise error(f"{what} is missing field(s) {', '.join(map(repr, missing))}", path)
+        raise error(f"{what} is missing field(s) {', '.join(map(repr, missing))}", path,
+                    line)
 
 
 def read(path: Path, what: str = "file", constants: bool = False,

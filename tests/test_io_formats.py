@@ -340,6 +340,51 @@ def test_motion_files_in_other_units_are_refused(tmp_path, seq):
         load_npz(tmp_path / "deg.npz")
 
 
+@pytest.mark.parametrize("edit, match", [
+    # dropped without a word, as load_npz's header refuses them: a misspelt key's value
+    # was lost (the label, the units) or another took its place (fps= for "fsp")
+    (('"units":', '"unit":'), r"unknown field\(s\) 'unit'.*did you mean 'units'\?"),
+    (('"label":', '"lable":'), r"unknown field\(s\) 'lable'.*did you mean 'label'\?"),
+    (('"fps": 60.0', '"fsp": 60.0'), r"unknown field\(s\) 'fsp'.*did you mean 'fps'\?"),
+    (('"fps":', '"source": "x", "fps":'), r"unknown field\(s\) 'source': it holds fps,"),
+])
+def test_csv_metadata_line_refuses_unknown_keys(tmp_path, seq, edit, match):
+    text = write_csv(tmp_path / "m.csv", seq).read_text()
+    assert edit[0] in text
+    path = tmp_path / "keys.csv"
+    path.write_text(text.replace(edit[0], edit[1], 1))
+    with pytest.raises(ParseError, match=match) as info:
+        read_csv(path, fps=seq.fps)
+    assert info.value.path == str(path) and info.value.line == 1
+
+
+@pytest.mark.parametrize("stated", [
+    # metres for some columns and other units for others was read as metres throughout
+    "radians; metres for .tx/.ty columns; millimetres for .tz",
+    "radians; metres for .tx/.ty/.tz columns; degrees for .rz",
+    "radians; metres for the roots",
+    "radians (degrees for the fingers)",
+    "radians; metres; millimetres",
+])
+def test_csv_units_with_more_than_the_writer_writes_are_refused(tmp_path, seq, stated):
+    text = write_csv(tmp_path / "m.csv", seq).read_text()
+    path = tmp_path / "more.csv"
+    path.write_text(text.replace('"units": "radians; metres for .tx/.ty/.tz columns"',
+                                 f'"units": "{stated}"'))
+    with pytest.raises(ParseError, match=r"more\.csv:1: the header states units"):
+        read_csv(path)
+
+
+def test_csv_units_in_the_writers_words_are_read(tmp_path, seq):
+    text = write_csv(tmp_path / "m.csv", seq).read_text()
+    for stated in ("RADIANS;  Metres  for .tx/.ty/.tz columns", "rad; m", "radian;meters",
+                   "radians"):
+        path = tmp_path / "same.csv"
+        path.write_text(text.replace('"units": "radians; metres for .tx/.ty/.tz columns"',
+                                     f'"units": "{stated}"'))
+        _same(read_csv(path), seq)
+
+
 def test_npy_and_npz_files_fail_alike(tmp_path, monkeypatch):
     # read_npy and read_npz_arrays were near-copies: read_npy let numpy's MemoryError of a
     # header claiming a huge shape through, read_npz_arrays a raw PermissionError

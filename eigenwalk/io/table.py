@@ -9,14 +9,13 @@ Layout written by :func:`write_csv` (and read back exactly by :func:`read_csv`):
 
 The first line is optional on reading: a ``#`` comment ``# eigenwalk`` and a JSON object
 with ``format`` and ``format_version`` (both required when the line is there) and
-``fps``, ``subject``, ``trial``, ``label`` and ``units``. Other ``#`` lines above the
-names are free-text comments and are skipped, except one of header form whose key is one
-of those or one typo from it (``# fps: 120``, ``# fsp=120``), which nothing would read
-and is refused. Values are radians (metres for
-``.tx``/``.ty``/``.tz`` columns), written with Python's shortest round-trip
-representation, so a write/read round trip is exact. An empty field (or ``nan``) is a
-missing value; a one-column file writes ``nan``, since its empty field would be an empty
-line.
+``fps``, ``subject``, ``trial``, ``label`` and ``units``, and no other key. Other ``#``
+lines above the names are free-text comments and are skipped, except one of header form
+whose key is one of those or one typo from it (``# fps: 120``, ``# fsp=120``), which
+nothing would read and is refused. Values are radians (metres for ``.tx``/``.ty``/``.tz``
+columns), written with Python's shortest round-trip representation, so a write/read
+round trip is exact. An empty field (or ``nan``) is a missing value; a one-column file
+writes ``nan``, since its empty field would be an empty line.
 """
 
 from __future__ import annotations
@@ -61,16 +60,27 @@ def _metadata(seq: MotionSequence) -> dict:
             "units": MOTION_UNITS}
 
 
+#: The words for the angle and length units of :data:`MOTION_UNITS` that a header may use.
+_RADIANS = ("radians", "radian", "rad")
+_METRES = ("metres", "meters", "metre", "meter", "m")
+#: What may follow the ``;`` of a header's units: a word for metres alone, or with the
+#: columns it is for, as :data:`MOTION_UNITS` has it.
+_LENGTHS = ("", *_METRES, *(f"{word} for .tx/.ty/.tz columns" for word in _METRES))
+
+
 def check_units(units, path, line: int | None = None) -> None:
     """Refuse a motion file whose header states other units than radians for its angles
     and metres for its ``.tx``/``.ty``/``.tz`` columns, as :data:`MOTION_UNITS` says
     (None, no such field, is accepted; so is ``"radians"`` alone, stating no length).
-    A length in millimetres read as metres would put the walker a thousand times as far."""
-    text = units.strip().lower() if isinstance(units, str) else None
-    angles, _, lengths = (text or "").partition(";")
-    lengths = lengths.split(" for ")[0].strip()
-    if units is not None and not (angles.strip() in ("radians", "radian", "rad")
-                                  and lengths in ("", "metres", "meters", "metre", "meter", "m")):
+    A length in millimetres read as metres would put the walker a thousand times as far.
+
+    Only :data:`MOTION_UNITS` is accepted, in any case and spacing and with the unit
+    words' other spellings (``rad``, ``meters``, ``m``): a statement with more in it
+    (``"radians; metres for .tx/.ty columns; millimetres for .tz"``) may name other
+    units for some columns, which would be read as metres."""
+    text = " ".join(units.lower().split()) if isinstance(units, str) else ""
+    angles, _, lengths = text.partition(";")
+    if units is not None and not (angles.strip() in _RADIANS and lengths.strip() in _LENGTHS):
         raise ParseError(f"the header states units {units!r}; eigenwalk reads "
                          f"{MOTION_UNITS!r} (convert the angles to radians and the lengths "
                          f"to metres first)", path, line)
@@ -154,6 +164,9 @@ def _comment_line(path: Path, line: str, number: int) -> dict | None:
         if not isinstance(meta, dict) or meta.get("format") != _FORMAT:
             raise ParseError(f"the metadata line is not an {_FORMAT} header", path, 1)
         _json.check_version(meta, CSV_FORMAT_VERSION, path, line=1)
+        # as load_npz refuses its header's: a misspelt key ("lable") read as nothing
+        # would change the reading without a word
+        _json.check_fields(meta, _HEADER_KEYS, "the metadata line", path, line=1)
         return meta
     match = _KEY_VALUE.match(line)
     key = match and meant(match.group(1), _HEADER_KEYS)
@@ -194,7 +207,8 @@ def read_csv(path: str | os.PathLike, *, fps: float | None = None,
     Raises
     ------
     ParseError
-        Naming the file and line for an empty file, a bad or misplaced metadata line, a
+        Naming the file and line for an empty file, a bad or misplaced metadata line
+        (one with a key that :func:`write_csv` does not write included), a
         ``#`` line of ``key: value`` or ``key=value`` form for a metadata key (naming
         the key; a typo of one counts), a missing,
         empty or repeated column name, no data rows, a blank line among the rows, a row
