@@ -210,6 +210,19 @@ def test_writers_check_their_arguments(tmp_path, seq):
             write(tmp_path / "m", empty)
 
 
+def test_write_csv_refuses_a_first_column_name_read_as_a_comment(tmp_path):
+    # "#marker" made a header row starting with '#': read_csv skipped it as a comment
+    # and took the first row of numbers for the names
+    odd = MotionSequence(np.array([[0.1, 0.2], [0.3, 0.4]]), ["#marker", "z.rx"], fps=120)
+    with pytest.raises(InputError, match=r"column name '#marker' cannot be the first column "
+                       r"of a CSV: read_csv takes a line starting with '#' for a comment"):
+        write_csv(tmp_path / "m.csv", odd)
+    assert not (tmp_path / "m.csv").exists()
+    # elsewhere in the row the name reads back
+    later = MotionSequence(odd.angles, ["z.rx", "#marker"], fps=120)
+    _same(read_csv(write_csv(tmp_path / "m.csv", later)), later)
+
+
 def test_npz_round_trip_without_pickle(tmp_path, seq):
     path = save_npz(tmp_path / "m.npz", seq)
     _same(load_npz(path), seq)

@@ -123,6 +123,13 @@ def write_csv(path: str | os.PathLike, seq: MotionSequence) -> Path:
     -------
     pathlib.Path
         The file written.
+
+    Raises
+    ------
+    InputError
+        For a sequence of no frames or no columns, or a column name that :func:`read_csv`
+        would not read back: empty, a number, with a comma, quote or line end, spaces
+        around it, or a ``#`` at the start of the first one (a comment line).
     """
     path = check_writable(path, seq, "write_csv")
     if not seq.names:
@@ -132,6 +139,10 @@ def write_csv(path: str | os.PathLike, seq: MotionSequence) -> Path:
         if any(c in name for c in ',"\n\r') or name != name.strip() or not name \
                 or is_number(name):
             raise InputError(f"column name {name!r} cannot be written to CSV")
+    if seq.names[0].startswith("#"):
+        # the header row would start with '#', which read_csv skips as a comment
+        raise InputError(f"column name {seq.names[0]!r} cannot be the first column of a "
+                         "CSV: read_csv takes a line starting with '#' for a comment")
     buffer = io.StringIO()
     buffer.write(_PREFIX + _json.dumps(_metadata(seq)) + "\n")
     buffer.write(",".join(seq.names) + "\n")
