@@ -128,6 +128,18 @@ def test_csv_fps_disagreeing_with_the_file(tmp_path, seq):
      "bad metadata line"),
     ('# taken by hand\n# eigenwalk {"format": "eigenwalk.MotionSequence", '
      '"format_version": 1, "fps": 120}\na\n1\n', 2, "must be the first line"),
+    # a quoting error was told at line 1, the header row's, wherever it was
+    ('a.rx,b.rx\n0.1,0.2\n0.3,0.4\n0.5,0.6\n0.7,"0.8"x\n', 5,
+     r"bad CSV \(',' expected after '\"'\)$"),
+    ('a.rx,b.rx\n1,2\n3,"4\n5,6\n', 4,
+     r"bad CSV \(unexpected end of data\) in the row that begins on line 3"),
+    # a quoted field holding a line end made the rows after it a line early
+    ('a.rx,b.rx\n1,"2\n"\n3\n', 4, "row has 1 fields"),
+    ('a.rx,b.rx\n1,"2\n"\n3,x\n', 4, "'x' is not a finite number"),
+    ('a.rx,b.rx\n1,"2\n"\n\n3,4\n', 4, "blank line among the rows"),
+    ('a.rx,"b.\nrx"\n1,2\n3\n', 4, "row has 1 fields"),
+    ('# eigenwalk {"format": "eigenwalk.MotionSequence", "format_version": 1, "fps": 1}\n'
+     'a.rx,b.rx\n1,"2\n\n"\n3,x\n', 6, "'x' is not a finite number"),
 ])
 def test_csv_errors_name_file_and_line(tmp_path, text, line, match):
     path = tmp_path / "bad.csv"

@@ -188,6 +188,36 @@ def _comment_line(path: Path, line: str, number: int) -> dict | None:
     return None
 
 
+def _rows(path: Path, lines: list[str], first: int) -> tuple[list[list[str]], list[int]]:
+    """The rows of :func:`csv.reader` from ``lines[first:]`` on (the header row first),
+    and the file's line (1-based) that each begins on: a quoted field may hold a line
+    end, so a row may span lines and the rows after it are not one a line.
+
+    Raises
+    ------
+    ParseError
+        For a quoting error, naming the line the reader stopped on (and the row's first
+        line when the row began on an earlier one).
+    """
+    reader = csv.reader(lines[first:], strict=True)
+    rows, starts = [], []
+    while True:
+        # line_num counts the lines the reader has taken, so far the rows before this one
+        start = first + reader.line_num + 1
+        try:
+            row = next(reader)
+        except StopIteration:
+            return rows, starts
+        except csv.Error as exc:
+            # not past the last line: the empty string after a final newline is none
+            stop = min(first + reader.line_num, len(lines) - (lines[-1] == ""))
+            raise ParseError(f"bad CSV ({exc})" + (f" in the row that begins on line "
+                                                   f"{start}" if stop > start else ""),
+                             path, stop) from None
+        rows.append(row)
+        starts.append(start)
+
+
 def _blank(row: list[str]) -> bool:
     """Whether a row of :func:`csv.reader` is a blank line (nothing or spaces only)."""
     return len(row) <= 1 and not "".join(row).strip()
@@ -247,10 +277,7 @@ def read_csv(path: str | os.PathLike, *, fps: float | None = None,
         warn_if_unended(path, lines)
     if first >= len(lines) or not lines[first].strip():
         raise ParseError("no header row of column names", path, first + 1)
-    try:
-        rows = list(csv.reader(lines[first:], strict=True))
-    except csv.Error as exc:
-        raise ParseError(f"bad CSV ({exc})", path, first + 1) from None
+    rows, starts = _rows(path, lines, first)
     names = [n.strip() for n in rows[0]]
     if any(not n for n in names):
         empty = names.index("")
@@ -281,10 +308,10 @@ def read_csv(path: str | os.PathLike, *, fps: float | None = None,
             # value, which write_csv writes as nan: a line left blank is no frame
             raise ParseError("blank line among the rows (a missing value is an empty "
                              "field, or nan in a one-column file)", path,
-                             first + 2 + offset)
+                             starts[1 + offset])
         if len(row) != width:
             raise ParseError(f"row has {len(row)} fields, the header has {width}", path,
-                             first + 2 + offset)
+                             starts[1 + offset])
     fields = [field.strip() or "nan" for row in body for field in row]
     try:
         values = None if needs_parse_number(fields) else \
@@ -297,7 +324,7 @@ def read_csv(path: str | os.PathLike, *, fps: float | None = None,
                 text = field.strip() or "nan"
                 if not is_number(text) or math.isinf(float(text)):
                     raise ParseError(f"column {name!r}: {field!r} is not a finite number",
-                                     path, first + 2 + offset)
+                                     path, starts[1 + offset])
     check_units(meta.get("units"), path, 1)
     file_fps = meta.get("fps")
     if file_fps is not None and not positive(file_fps):
