@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import csv
 import json
+import re
 import warnings
 
 import numpy as np
@@ -147,6 +148,40 @@ def test_csv_errors_name_file_and_line(tmp_path, text, line, match):
     with pytest.raises(ParseError, match=match) as info:
         read_csv(path, fps=None if text.startswith("#") else 120)
     assert info.value.path == str(path) and info.value.line == line
+
+
+def test_csv_cut_at_a_line_end_is_refused(tmp_path, seq):
+    # a file cut after a row's line end (its last rows lost) read as a shorter motion,
+    # without a warning: the metadata line now states the number of frames
+    path = write_csv(tmp_path / "m.csv", seq)
+    text = path.read_text()
+    assert json.loads(text.splitlines()[0][len("# eigenwalk "):])["n_frames"] == 3
+    for kept, told in ((2, "cut short (its last rows are lost)"),
+                       (1, "cut short (its last rows are lost)"), (4, "added to")):
+        lines = text.splitlines()[:2 + kept] if kept <= 3 else \
+            text.splitlines() + ["0.5,0.5,0.5"]
+        path.write_text("\n".join(lines) + "\n")
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")
+            with pytest.raises(ParseError, match=f"the metadata line states 3 frames, but "
+                               f"{kept} rows follow the column names: the file has been "
+                               f"{re.escape(told)}") as info:
+                read_csv(path)
+        assert info.value.path == str(path) and info.value.line == 1
+    # a file written before n_frames was, cut or not, is read as it is
+    path.write_text("\n".join(text.replace(', "n_frames": 3', "").splitlines()[:4]) + "\n")
+    assert read_csv(path).n_frames == 2
+
+
+@pytest.mark.parametrize("stated", ["true", "0", "2.5", '"3"', "null", "-3"])
+def test_csv_frame_count_must_be_a_count(tmp_path, seq, stated):
+    text = write_csv(tmp_path / "m.csv", seq).read_text()
+    path = tmp_path / "count.csv"
+    path.write_text(text.replace('"n_frames": 3', f'"n_frames": {stated}'))
+    with pytest.raises(ParseError, match=f"count.csv:1: the metadata's n_frames "
+                       f"{re.escape(repr(json.loads(stated)))} is not a whole number of "
+                       "frames >= 1"):
+        read_csv(path)
 
 
 def test_csv_cut_inside_its_header_row(tmp_path, seq):

@@ -9,7 +9,9 @@ Layout written by :func:`write_csv` (and read back exactly by :func:`read_csv`):
 
 The first line is optional on reading: a ``#`` comment ``# eigenwalk`` and a JSON object
 with ``format`` and ``format_version`` (both required when the line is there) and
-``fps``, ``subject``, ``trial``, ``label`` and ``units``, and no other key. Other ``#``
+``fps``, ``subject``, ``trial``, ``label``, ``units`` and ``n_frames`` (the number of
+rows, which a file must hold when it states it; older files lack it), and no other
+key. Other ``#``
 lines above the names are free-text comments and are skipped, except one of header form
 whose key is one of those or one typo from it (``# fps: 120``, ``# fsp=120``), which
 nothing would read and is refused. Values are radians (metres for ``.tx``/``.ty``/``.tz``
@@ -33,7 +35,7 @@ import numpy as np
 from .. import _json
 from .._files import write_text_atomically
 from .._names import meant
-from .._numbers import positive, same_rate
+from .._numbers import positive, same_rate, whole
 from ..errors import InputError, ParseError
 from ..motion import MotionSequence
 from ._text import is_number, needs_parse_number, read_lines, warn_if_unended
@@ -51,13 +53,16 @@ _METADATA_LIKE = re.compile(r"#\s*eigenwalk\s*\{", re.IGNORECASE)
 #: A comment line of header form, "# fps: 120" or "# fps=120" (not a URL): its key.
 _KEY_VALUE = re.compile(r"#\s*([A-Za-z_][\w.-]*)\s*[:=](?!//)")
 #: The metadata line's keys, which a comment of header form may mean to set.
-_HEADER_KEYS = ("fps", "subject", "trial", "label", "units", "format", "format_version")
+_HEADER_KEYS = ("fps", "subject", "trial", "label", "units", "n_frames", "format",
+                "format_version")
 
 
 def _metadata(seq: MotionSequence) -> dict:
+    # n_frames: a file cut at a line end (its last rows lost) reads as a shorter motion
+    # and would pass for whole without it
     return {"format": _FORMAT, "format_version": CSV_FORMAT_VERSION, "fps": seq.fps,
             "subject": seq.subject, "trial": seq.trial, "label": seq.label,
-            "units": MOTION_UNITS}
+            "units": MOTION_UNITS, "n_frames": seq.n_frames}
 
 
 #: The words for the angle and length units of :data:`MOTION_UNITS` that a header may use.
@@ -218,6 +223,29 @@ def _rows(path: Path, lines: list[str], first: int) -> tuple[list[list[str]], li
         starts.append(start)
 
 
+def _check_frame_count(meta: dict, rows: int, path: Path) -> None:
+    """Refuse a file whose number of ``rows`` is not its metadata's ``n_frames`` (a file
+    with no such field, written before write_csv wrote it, passes).
+
+    Raises
+    ------
+    ParseError
+        Naming the file and its metadata line, for a count that is no whole number of
+        one frame or more, or one other than ``rows``.
+    """
+    if "n_frames" not in meta:
+        return
+    stated = whole(meta["n_frames"])
+    if stated is None or stated < 1:
+        raise ParseError(f"the metadata's n_frames {meta['n_frames']!r} is not a whole "
+                         "number of frames >= 1", path, 1)
+    if stated != rows:
+        raise ParseError(f"the metadata line states {stated} frames, but {rows} rows follow "
+                         "the column names: the file has been "
+                         + ("cut short (its last rows are lost)" if rows < stated
+                            else "added to"), path, 1)
+
+
 def _blank(row: list[str]) -> bool:
     """Whether a row of :func:`csv.reader` is a blank line (nothing or spaces only)."""
     return len(row) <= 1 and not "".join(row).strip()
@@ -254,7 +282,9 @@ def read_csv(path: str | os.PathLike, *, fps: float | None = None,
         the key; a typo of one counts), a missing,
         empty or repeated column name, no data rows, a blank line among the rows, a row
         of the wrong width, text or an infinite value in a number field, no frame rate,
-        or a header whose units are not radians.
+        a header whose units are not radians, or other rows than the metadata line's
+        ``n_frames`` (a file cut short at a line end, its last rows lost; a file without
+        ``n_frames``, as written before it was, is read as it is).
 
     Warns
     -----
@@ -312,6 +342,7 @@ def read_csv(path: str | os.PathLike, *, fps: float | None = None,
         if len(row) != width:
             raise ParseError(f"row has {len(row)} fields, the header has {width}", path,
                              starts[1 + offset])
+    _check_frame_count(meta, len(body), path)
     fields = [field.strip() or "nan" for row in body for field in row]
     try:
         values = None if needs_parse_number(fields) else \
