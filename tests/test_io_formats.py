@@ -343,6 +343,27 @@ def test_npz_truncated(tmp_path, seq):
         load_npz(path)
 
 
+@pytest.mark.parametrize("repeated", ["angles", "header"])
+def test_npz_with_a_member_twice_is_refused(tmp_path, seq, repeated):
+    # zipfile reads the last of two members of one name: the other was dropped silently
+    import zipfile
+
+    path = save_npz(tmp_path / "m.npz", seq)
+    with zipfile.ZipFile(path) as archive:
+        members = {name: archive.read(name) for name in archive.namelist()}
+    twice = tmp_path / "twice.npz"
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")     # zipfile's "Duplicate name" warning
+        with zipfile.ZipFile(twice, "w") as archive:
+            for name, data in members.items():
+                archive.writestr(name, data)
+            archive.writestr(f"{repeated}.npy", members[f"{repeated}.npy"])
+    with pytest.raises(ParseError, match=re.escape(
+            f"twice.npz: the archive holds member(s) ['{repeated}.npy'] more than once: "
+            "only the last would be read, and which one is meant is not known")):
+        load_npz(twice)
+
+
 def test_read_motion_dispatch(tmp_path, seq, cmu_dir):
     _same(read_motion(write_csv(tmp_path / "m.csv", seq)), seq)
     assert read_motion(save_npz(tmp_path / "m.npz", seq), label="run").label == "run"

@@ -33,8 +33,8 @@ def read_npz_arrays(path: Path, keys: Collection[str],
         The array names the format has; a missing or an extra one is an error.
     error : ParseError subclass
         The exception raised (with the file named) when the file is absent, truncated,
-        not an archive, holds other arrays, or holds an object array (pickle is never
-        loaded). A ``header`` array, when among ``keys``, must be one string.
+        not an archive, holds other arrays or one array twice (two members of one
+        name), or holds an object array (pickle is never loaded). A ``header`` array, when among ``keys``, must be one string.
 
     Returns
     -------
@@ -43,6 +43,13 @@ def read_npz_arrays(path: Path, keys: Collection[str],
     """
     archive = _load(path, ".npz", error)
     with archive:
+        members = archive.zip.namelist()
+        repeated = sorted({name for name in members if members.count(name) > 1})
+        if repeated:
+            # zipfile (and so numpy) reads the last of a repeated name and drops the
+            # others without a word: which one is the array is not known
+            raise error(f"the archive holds member(s) {repeated} more than once: only the "
+                        "last would be read, and which one is meant is not known", path)
         present = set(archive.files)
         missing = sorted(set(keys) - present)
         extra = sorted(present - set(keys))
