@@ -146,6 +146,32 @@ def test_missing_value_maps_angle_zeros_only(files):
 
 
 
+@pytest.mark.parametrize("value", ["0", "abc", True, False, np.bool_(True), [0.0],
+                                   np.array([0.0]), math.nan, math.inf, -math.inf, 1j])
+def test_missing_value_must_be_a_finite_number(files, value):
+    # "0", NaN and [0.0] read as if no value were missing (or, [0.0], failed inside numpy),
+    # True blanked every 1.0 degree
+    from eigenwalk.errors import InputError
+    from eigenwalk.io import read_motion
+
+    message = re.escape(f"missing_value must be a finite number (the value the file writes "
+                        f"for an occluded angle, 0.0 for CMU) or None to keep every value, "
+                        f"got {value!r}")
+    for read in (read_amc, read_motion):
+        with pytest.raises(InputError, match=message) as info:
+            read(files / "01_01.amc", missing_value=value)
+        assert not isinstance(info.value, ParseError)
+
+
+def test_missing_value_of_numpy_and_int_types(files):
+    # an int, a numpy float or int counts as the number it is
+    expected = np.isnan(read_amc(files / "01_01.amc", missing_value=0.0).angles)
+    assert expected.any()
+    for value in (0, np.float32(0.0), np.int64(0), np.array(0.0), -0.0):
+        got = read_amc(files / "01_01.amc", missing_value=value).angles
+        np.testing.assert_array_equal(np.isnan(got), expected)
+
+
 def test_amc_comments_are_skipped_anywhere(files):
     # between frames, inside a frame and after the last one, as editors leave them
     amc = (AMC.replace("2\nroot", "# frame two follows\n2\nroot")

@@ -57,8 +57,8 @@ def read_motion(path: str | os.PathLike, *, missing_value: float | None = None,
     path : str or path-like
         ``.amc`` (its ``SS.asf`` beside it), ``.bvh``, ``.csv`` or ``.npz``.
     missing_value : float, optional
-        For AMC only (see :func:`read_amc`); given for another format it is an error,
-        since those write missing values as NaN already.
+        For AMC only (see :func:`read_amc`: a finite number, or None); given for another
+        format it is an error, since those write missing values as NaN already.
     label : str, optional
         Motion class recorded on the sequence (kept from the file when None).
     fps : float, optional

@@ -7,13 +7,15 @@ slower second pass runs only to find the line of a bad number for the error mess
 
 from __future__ import annotations
 
+import math
 import os
 import re
 from pathlib import Path
 
 import numpy as np
 
-from ..errors import ParseError
+from .._numbers import real
+from ..errors import InputError, ParseError
 from ..motion import MotionSequence
 from ._text import is_number, needs_parse_number, read_lines
 from ._units import angle_factor
@@ -74,7 +76,9 @@ def read_amc(path: str | os.PathLike, skeleton: Skeleton | str | os.PathLike | N
     missing_value : float, optional
         A value the capture system writes for an occluded angle (``0.0`` for CMU-style
         data). Angle entries exactly equal to it, as written in the file, become NaN;
-        translation columns are never touched. None (default) keeps every value.
+        translation columns are never touched. None (default) keeps every value. It must
+        be a finite real number: text (``"0"``), a bool, NaN (which equals nothing) or a
+        list is refused.
     label : str, optional
         Motion class to record on the sequence (``"walk"``).
     fps : float
@@ -97,6 +101,8 @@ def read_amc(path: str | os.PathLike, skeleton: Skeleton | str | os.PathLike | N
 
     Raises
     ------
+    InputError
+        For a ``missing_value`` that is not None or a finite real number.
     ParseError
         Naming the file and line for an empty file, an unknown header line, a bone line
         before the first frame number, an unknown bone, a wrong number of values on a
@@ -111,6 +117,7 @@ def read_amc(path: str | os.PathLike, skeleton: Skeleton | str | os.PathLike | N
         Naming the file and line when the last line has text but no line end: the file
         may have been cut short inside its last value.
     """
+    missing_value = _checked_missing_value(missing_value)
     path = Path(path)
     ident = split_cmu_name(path)
     if skeleton is None:
@@ -129,6 +136,28 @@ def read_amc(path: str | os.PathLike, skeleton: Skeleton | str | os.PathLike | N
     subject, trial = ident if ident is not None else (None, path.stem)
     return MotionSequence(angles, names, fps=fps, subject=subject, trial=trial, label=label,
                           source=str(path))
+
+
+def _checked_missing_value(value) -> float | None:
+    """``read_amc``'s ``missing_value`` as a float, or None.
+
+    Compared with the file's values, text (``"0"``) or NaN equals none of them and a
+    list compares element-wise, so each read as if no value were missing, while True is
+    1 (one degree blanked in every column).
+
+    Raises
+    ------
+    InputError
+        For anything but None and a finite real number (an int or a float, numpy's
+        included; never a bool).
+    """
+    if value is None:
+        return None
+    if np.ndim(value) or not math.isfinite(real(value)):
+        raise InputError(f"missing_value must be a finite number (the value the file "
+                         f"writes for an occluded angle, 0.0 for CMU) or None to keep "
+                         f"every value, got {value!r}")
+    return float(value)
 
 
 def _layout(skeleton: Skeleton) -> tuple[dict, list[str], np.ndarray, np.ndarray]:
