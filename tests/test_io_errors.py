@@ -343,6 +343,30 @@ def test_asf_bone_without_a_required_field(tmp_path, field, old):
                                      f"lacks '{field}'"))
 
 
+@pytest.mark.parametrize("name, match", [
+    ("femur", "bone name 'femur' used twice (first at line {first})"),
+    ("root", "bone name 'root' is the root's: a bone needs another"),
+])
+def test_asf_bone_name_used_twice_is_told_at_its_line(tmp_path, name, match):
+    # the error blamed the hierarchy: "unknown bone 'tibia' in the hierarchy", line 47
+    text = ASF.replace("name tibia", f"name {name}")
+    path = tmp_path / "01.asf"
+    path.write_text(text)
+    first = _line_of(text, "name femur")
+    _expect(path, [i for i, ln in enumerate(text.splitlines(), 1)
+                   if ln.strip() == f"name {name}"][-1],
+            re.escape(match.format(first=first)) + "$")
+
+
+def test_asf_bone_without_a_name_is_told_at_its_end(tmp_path):
+    text = ASF.replace("     name tibia\n", "", 1)
+    path = tmp_path / "01.asf"
+    path.write_text(text)
+    begin = _line_of(text, "id 3") - 1
+    end = begin + text.splitlines()[begin:].index("  end")
+    _expect(path, end + 1, re.escape(f"bone block opened at line {begin} lacks 'name'") + "$")
+
+
 def test_asf_bone_without_parent(tmp_path):
     text = ASF.replace("    femur tibia\n", "")
     path = tmp_path / "01.asf"

@@ -247,8 +247,7 @@ class _ASFParser:
                 elif key == "end":
                     if bone is None:
                         raise self.error("'end' without 'begin'", number)
-                    bone["end_line"] = number
-                    self.raw_bones.append(bone)
+                    self.bone_end(bone, number)
                     bone = None
                 elif bone is None:
                     raise self.error(f"{key!r} outside a begin/end bone block", number)
@@ -364,6 +363,33 @@ class _ASFParser:
             raise self.error(f"unknown bone field {key!r}", number)
         return None
 
+    def bone_end(self, bone: dict, number: int) -> None:
+        """Close the bone block ``bone`` at its ``end`` on line ``number``, refusing one
+        without a required field or with the name of an earlier bone (or the root's).
+
+        Checked here, where the block is whole, and not when the skeleton is built after
+        the hierarchy: a block without its name, or a second block of one name, left the
+        first error to the hierarchy, which named another bone ("unknown bone 'tibia' in
+        the hierarchy") at another line."""
+        bone["end_line"] = number
+        # without its axis a bone's local frame would be the global one: a body built
+        # from the skeleton bends its joints about other axes
+        for required in ("name", "direction", "length", "axis"):
+            if required not in bone:
+                block = f"bone block opened at line {bone['line']}"
+                if "name" in bone:
+                    block = f"bone {bone['name']!r} ({block})"
+                raise self.error(f"{block} lacks {required!r}", number)
+        name = bone["name"]
+        if name == "root":
+            raise self.error("bone name 'root' is the root's: a bone needs another",
+                             bone["name_line"])
+        first = next((b["name_line"] for b in self.raw_bones if b["name"] == name), None)
+        if first is not None:
+            raise self.error(f"bone name {name!r} used twice (first at line {first})",
+                             bone["name_line"])
+        self.raw_bones.append(bone)
+
     def hierarchy_line(self, tokens: list[str], number: int) -> None:
         parent, children = tokens[0], tokens[1:]
         known = {b.get("name") for b in self.raw_bones}
@@ -383,18 +409,7 @@ class _ASFParser:
         scale = inch_length_scale(self.length_unit)
         bones: dict[str, Bone] = {}
         for raw in self.raw_bones:
-            end = raw["end_line"]
-            # without its axis a bone's local frame would be the global one: a body
-            # built from the skeleton bends its joints about other axes
-            for required in ("name", "direction", "length", "axis"):
-                if required not in raw:
-                    block = f"bone block opened at line {raw['line']}"
-                    if "name" in raw:
-                        block = f"bone {raw['name']!r} ({block})"
-                    raise self.error(f"{block} lacks {required!r}", end)
             name = raw["name"]
-            if name in bones or name == "root":
-                raise self.error(f"bone name {name!r} used twice", raw["line"])
             direction, direction_line = raw["direction"]
             norm = float(np.linalg.norm(direction))
             if not np.isfinite(norm) or norm == 0:
@@ -402,7 +417,7 @@ class _ASFParser:
                                  direction_line)
             if not raw["length"] >= 0 or not np.isfinite(raw["length"]):
                 raise self.error(f"bone {name!r}: length must be >= 0, got {raw['length']}",
-                                 end)
+                                 raw["end_line"])
             axis, axis_order = raw["axis"]
             dof = raw.get("dof", ())
             limits = np.empty((0, 2))
@@ -469,8 +484,9 @@ def read_asf(path: str | os.PathLike) -> Skeleton:
     ParseError
         Naming the file and line for an empty file, an unknown section or field, a wrong
         number of values, text in a number field, limits that do not match the dof, a
-        bone without its ``name``, ``direction``, ``length`` or ``axis``, an unknown bone
-        in the hierarchy or a bone without a parent.
+        bone without its ``name``, ``direction``, ``length`` or ``axis`` (at its ``end``),
+        a bone name used twice or ``root`` (at its ``name`` line), an unknown bone in the
+        hierarchy or a bone without a parent.
 
     Examples
     --------
