@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import csv
 import math
+import re
 import warnings
 
 import numpy as np
@@ -139,6 +140,24 @@ def test_length_scale_and_frames_left(tmp_path):
     assert read_bvh(path).n_frames == 1
     with pytest.raises(ParseError, match="no frames after the dropped T-pose"):
         read_bvh(path, drop_first_frame=True)
+
+
+@pytest.mark.parametrize("first", ["1 2 3 10 20 30 1 2 3", "1.5 2 3 0 0 0 0 -21 0"])
+def test_positions_beyond_float_range_in_metres(tmp_path, first):
+    # a RuntimeWarning, then MotionSequence's "angles contain +-inf" without file or line;
+    # the line is the file's with the T-pose dropped (the second SMALL) or not
+    text = SMALL.replace("1 2 3 10 20 30 1 2 3", first).replace(
+        "2 2 3 11 21 31", "2 -1e308 3 11 21 31")
+    path = tmp_path / "far.bvh"
+    path.write_text(text)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        with pytest.raises(ParseError, match=re.escape(
+                "root.ty: -1e+308 is beyond the range of a float once scaled to metres (10 m "
+                "per unit)")) as info:
+            read_bvh(path, length_scale=10.0)
+    assert info.value.path == str(path)
+    assert info.value.line == text.split("\n").index("2 -1e308 3 11 21 31 7 8 9") + 1
 
 
 CASES = [

@@ -327,6 +327,55 @@ def test_malformed_asf(tmp_path, case, old, new, fragment, match):
     _expect(path, _line_of(text, fragment), match)
 
 
+@pytest.mark.parametrize("old, new, fragment, match", [
+    # finite in the file, infinite in metres (2.54 m per unit): read as inf without a word
+    ("length 7.5", "length 1e308", "length 1e308",
+     "bone 'tibia': length 1e+308 is beyond the range of a float once scaled to metres "
+     "(2.54 m per unit)"),
+    ("position 0 0 0", "position 0 -1e308 0", "position 0 -1e308",
+     "root position -1e+308 is beyond the range"),
+    ("dof rx\n    limits (-10.0 170.0)", "dof tx\n    limits (-1e308 170.0)",
+     "limits (-1e308 170.0)", "bone 'tibia': a translation limit -1e+308 is beyond the range"),
+])
+def test_asf_lengths_beyond_float_range_in_metres(tmp_path, old, new, fragment, match):
+    assert old in ASF
+    text = ASF.replace("length 0.45", "length 0.01").replace(old, new, 1)
+    path = tmp_path / "01.asf"
+    path.write_text(text)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        _expect(path, _line_of(text, fragment), re.escape(match))
+
+
+def test_asf_large_directions_and_rotation_limits_are_read(tmp_path):
+    # the direction's norm overflowed ("direction must be a non-zero vector"); an angle
+    # limit is no length, whatever the length unit
+    text = ASF.replace("length 0.45", "length 0.01").replace(
+        "direction 0 -2 0", "direction 0 -1e200 1e200").replace(
+        "limits (-10.0 170.0)", "limits (-1e308 170.0)")
+    path = tmp_path / "01.asf"
+    path.write_text(text)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        skeleton = read_asf(path)
+    np.testing.assert_allclose(skeleton.bones["femur"].direction,
+                               [0, -math.sqrt(0.5), math.sqrt(0.5)])
+    assert skeleton.bones["tibia"].limits[0, 0] == pytest.approx(-1e308 * (math.pi / 180))
+
+
+def test_amc_root_position_beyond_float_range_in_metres(files):
+    # a RuntimeWarning, then MotionSequence's "angles contain +-inf" without file or line
+    (files / "01.asf").write_text(ASF.replace("length 0.45", "length 0.01"))
+    text = AMC.replace("root 1.1 2 3 10", "root 1.1 2 1e308 10")
+    path = files / "01_02.amc"
+    path.write_text(text)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        _expect(path, _line_of(text, "1e308"), re.escape(
+            "root.tz: 1e+308 is beyond the range of a float once scaled to metres (2.54 m "
+            "per unit)"))
+
+
 @pytest.mark.parametrize("field, old", [
     # an axis left out was taken as (0, 0, 0): another body, without a word
     ("axis", "     axis 0 0 20 XYZ\n"),

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["ANGLE_UNITS", "angle_factor", "to_radians", "inch_length_scale"]
+__all__ = ["ANGLE_UNITS", "angle_factor", "to_radians", "inch_length_scale", "to_metres"]
 
 #: Radians per unit for the angle units that file headers may declare.
 ANGLE_UNITS = {"deg": np.pi / 180.0, "degrees": np.pi / 180.0, "rad": 1.0, "radians": 1.0}
@@ -74,3 +74,37 @@ def inch_length_scale(length: float) -> float:
         Metres per ASF length unit.
     """
     return (1.0 / length) * _METRES_PER_INCH
+
+
+def to_metres(values, scale: float) -> tuple[np.ndarray, int | None, str]:
+    """Finite lengths in file units converted to metres, and what overflowed.
+
+    The readers check that a file's values are finite before they scale them, and a
+    large value times a scale over 1 (``length 0.01`` in an ASF is 2.54 m per unit) can
+    be beyond the range of a float: each reader refuses it, naming its line.
+
+    Parameters
+    ----------
+    values : array_like, any shape
+        Finite lengths in file units.
+    scale : float
+        Metres per file unit (positive, finite).
+
+    Returns
+    -------
+    metres : ndarray, same shape, float64
+        ``values * scale`` (computed without numpy's overflow warning).
+    bad : int or None
+        The flat index of the first value whose product is infinite; None when none is.
+    problem : str
+        For the reader's message when ``bad`` is not None: that value and ``scale``.
+    """
+    values = np.asarray(values, dtype=np.float64)
+    with np.errstate(over="ignore"):
+        metres = values * scale
+    beyond = np.flatnonzero(~np.isfinite(metres))
+    if not beyond.size:
+        return metres, None, ""
+    bad = int(beyond[0])
+    return metres, bad, (f"{values.flat[bad]:g} is beyond the range of a float once "
+                         f"scaled to metres ({scale:g} m per unit)")

@@ -18,7 +18,7 @@ from .._numbers import real
 from ..errors import InputError, ParseError
 from ..motion import MotionSequence
 from ._text import is_number, needs_parse_number, read_lines
-from ._units import angle_factor
+from ._units import angle_factor, to_metres
 from .asf import Skeleton, read_asf
 
 __all__ = ["read_amc", "CMU_FPS", "split_cmu_name", "skeleton_beside"]
@@ -106,7 +106,8 @@ def read_amc(path: str | os.PathLike, skeleton: Skeleton | str | os.PathLike | N
     ParseError
         Naming the file and line for an empty file, an unknown header line, a bone line
         before the first frame number, an unknown bone, a wrong number of values on a
-        bone line, text or a non-finite value in a number field, a frame that lacks a
+        bone line, text or a non-finite value in a number field, a length beyond the
+        range of a float once scaled to metres (naming the column), a frame that lacks a
         bone or lists one twice, frame numbers that are not consecutive, and an angle
         unit of the header that contradicts the ASF's (naming both files and lines) or
         an earlier header line.
@@ -278,6 +279,17 @@ def _parse_amc(path: Path, lines: list[str], skeleton: Skeleton,
     rows = np.repeat(np.array(line_frame, dtype=np.int64), count)
     first = np.repeat(np.cumsum(count) - count, count)
     cols = np.repeat(np.array(line_start, dtype=np.int64), count) + np.arange(flat.size) - first
+    # in metres a large root value can overflow (1e308 at CMU's 0.056 m per unit does
+    # not, at 2.54 m per unit it does): refused here, where each value's line is known
+    lengths = np.zeros(len(names), dtype=bool)
+    lengths[order] = translation
+    lengths = lengths[cols]
+    _, bad, problem = to_metres(flat[lengths], skeleton.length_scale)
+    if bad is not None:
+        index = int(np.flatnonzero(lengths)[bad])
+        column = names[int(np.flatnonzero(order == cols[index])[0])]
+        line = line_number[int(np.searchsorted(np.cumsum(count), index, side="right"))]
+        raise ParseError(f"{column}: {problem}", path, line)
     raw = np.full((n_frames, len(names)), np.nan)
     raw[rows, cols] = flat
     data = raw[:, order]

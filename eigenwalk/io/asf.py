@@ -7,6 +7,7 @@ local axis, degrees of freedom and their limits) plus the parent/child hierarchy
 
 from __future__ import annotations
 
+import math
 import os
 from collections.abc import Iterator
 from dataclasses import dataclass, field
@@ -16,7 +17,7 @@ import numpy as np
 
 from ..errors import ParseError
 from ._text import is_number, parse_number, read_lines
-from ._units import angle_factor, inch_length_scale
+from ._units import angle_factor, inch_length_scale, to_metres
 
 __all__ = ["Bone", "Skeleton", "read_asf", "DOF_NAMES", "ROOT_CHANNELS"]
 
@@ -196,6 +197,20 @@ class _ASFParser:
             raise self.error(f"{what}: {bad!r} is not a finite number", line)
         return values
 
+    def scaled(self, values, scale: float, what: str, line: int | None) -> np.ndarray:
+        """Finite ``values`` in file length units times ``scale`` (metres per unit),
+        refusing a product beyond the range of a float (:func:`._units.to_metres`).
+
+        Raises
+        ------
+        ParseError
+            Naming ``what``, the value and ``line``.
+        """
+        metres, bad, problem = to_metres(values, scale)
+        if bad is not None:
+            raise self.error(f"{what} {problem}", line)
+        return metres
+
     def parse(self) -> Skeleton:
         section = None
         bone: dict | None = None
@@ -340,6 +355,7 @@ class _ASFParser:
             bone["direction"] = (self.floats(rest, 3, "direction", number), number)
         elif key == "length":
             bone["length"] = float(self.floats(rest, 1, "length", number)[0])
+            bone["length_line"] = number
         elif key == "axis":
             if len(rest) != 4:
                 raise self.error(f"axis needs 3 numbers and an order, got {' '.join(rest)!r}",
@@ -411,13 +427,16 @@ class _ASFParser:
         for raw in self.raw_bones:
             name = raw["name"]
             direction, direction_line = raw["direction"]
-            norm = float(np.linalg.norm(direction))
+            # math.hypot does not overflow where the sum of squares would (1e200 each)
+            norm = math.hypot(*direction)
             if not np.isfinite(norm) or norm == 0:
                 raise self.error(f"bone {name!r}: direction must be a non-zero vector",
                                  direction_line)
             if not raw["length"] >= 0 or not np.isfinite(raw["length"]):
                 raise self.error(f"bone {name!r}: length must be >= 0, got {raw['length']}",
-                                 raw["end_line"])
+                                 raw["length_line"])
+            length = float(self.scaled(raw["length"], scale, f"bone {name!r}: length",
+                                       raw["length_line"]))
             axis, axis_order = raw["axis"]
             dof = raw.get("dof", ())
             limits = np.empty((0, 2))
@@ -431,11 +450,16 @@ class _ASFParser:
                     raise self.error(f"bone {name!r}: the limits of {dof[bad]} are reversed "
                                      f"({values[bad, 0]:g} > {values[bad, 1]:g})", line)
                 rotation = np.array([d.startswith("r") for d in dof])
-                limits = np.where(rotation[:, None], values * angle, values * scale)
+                # an infinite limit is an open one; a finite one must stay finite
+                lengths = np.where(np.isinf(values), values, 0.0)
+                finite = np.isfinite(values) & ~rotation[:, None]
+                lengths[finite] = self.scaled(values[finite], scale, f"bone {name!r}: a "
+                                              "translation limit", line)
+                limits = np.where(rotation[:, None], values * angle, lengths)
             elif dof:
                 limits = np.tile([-np.inf, np.inf], (len(dof), 1))
             bones[name] = Bone(name=name, direction=_frozen(direction / norm),
-                               length=raw["length"] * scale, axis=_frozen(axis * angle),
+                               length=length, axis=_frozen(axis * angle),
                                axis_order=axis_order, dof=dof, limits=_frozen(limits))
         for raw in self.raw_bones:
             if raw["name"] not in self.parents:
@@ -444,9 +468,11 @@ class _ASFParser:
         if self.root_order is None:
             raise self.error("the :root section has no 'order'", self.last_line)
         _check_tree(self.parents, self.path, self.last_line)
+        position = self.scaled(self.root_position, scale, "root position",
+                               self.root_fields.get("position"))
         return Skeleton(name=self.name, bones=bones, parents=dict(self.parents),
                         root_order=self.root_order, root_axis=self.root_axis,
-                        root_position=_frozen(self.root_position * scale),
+                        root_position=_frozen(position),
                         root_orientation=_frozen(self.root_orientation * angle),
                         length_scale=scale, angle_unit=self.angle_unit,
                         source=str(self.path),
@@ -483,7 +509,9 @@ def read_asf(path: str | os.PathLike) -> Skeleton:
     ------
     ParseError
         Naming the file and line for an empty file, an unknown section or field, a wrong
-        number of values, text in a number field, limits that do not match the dof, a
+        number of values, text in a number field, a length (a bone's, a translation
+        limit, the root position) beyond the range of a float once scaled to metres,
+        limits that do not match the dof, a
         bone without its ``name``, ``direction``, ``length`` or ``axis`` (at its ``end``),
         a bone name used twice or ``root`` (at its ``name`` line), an unknown bone in the
         hierarchy or a bone without a parent.

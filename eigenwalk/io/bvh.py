@@ -21,7 +21,7 @@ from .._numbers import positive
 from ..errors import InputError, ParseError
 from ..motion import MotionSequence
 from ._text import needs_parse_number, parse_number, read_lines
-from ._units import angle_factor, inch_length_scale
+from ._units import angle_factor, inch_length_scale, to_metres
 from .amc import split_cmu_name
 
 __all__ = ["read_bvh", "CMU_LENGTH_SCALE", "is_cgspeed_tpose"]
@@ -265,7 +265,8 @@ def read_bvh(path: str | os.PathLike, *, drop_first_frame: bool | str = "auto",
         Naming the file and line for an empty file, a missing ``HIERARCHY``/``MOTION``/
         ``Frames:``/``Frame Time:``, an unknown channel or keyword, a channel count that
         does not match the names, a frame line with the wrong number of values, text in
-        a number field (digits outside ASCII count as text), a frame time that is not
+        a number field (digits outside ASCII count as text), a position beyond the
+        range of a float once scaled by ``length_scale``, a frame time that is not
         in (0, 1] seconds (under 1 frame/s), or a frame count that does not match the
         data lines.
 
@@ -349,7 +350,13 @@ def read_bvh(path: str | os.PathLike, *, drop_first_frame: bool | str = "auto",
                          path, motion + 2)
     position = np.array([c.startswith("t") for _, c in channels])
     values = values.copy()
-    values[:, position] *= length_scale
+    metres, bad, problem = to_metres(values[:, position], length_scale)
+    if bad is not None:
+        # a finite position can overflow in metres when length_scale is over 1
+        frame, column = divmod(bad, int(position.sum()))
+        raise ParseError(f"{names[int(np.flatnonzero(position)[column])]}: {problem}",
+                         path, data_start + frame + int(drop) + 1)
+    values[:, position] = metres
     values[:, ~position] *= angle_factor("deg")
     fps = 1.0 / frame_time
     if abs(fps - round(fps)) <= 1e-4 * fps:
