@@ -113,6 +113,24 @@ def test_small_file(tmp_path):
     assert read_bvh(path, drop_first_frame=False).n_frames == 3
 
 
+@pytest.mark.parametrize("root_name, edit, root", [
+    # the names were split at their first dot: a dotted root's channels were not found
+    # and the T-pose was kept
+    ("pelvis.C", ("ROOT Hips", "ROOT Hips"), "pelvis.C"),
+    (None, ("ROOT Hips", "ROOT hips.C"), "hips.C"),
+    (None, ("JOINT Knee", "JOINT Knee.L"), "Hips"),
+    # a joint whose name begins with the root's and a dot counted as the root
+    (None, ("JOINT Knee", "JOINT Hips.rear"), "Hips"),
+])
+def test_tpose_found_with_dotted_joint_names(tmp_path, root_name, edit, root):
+    path = tmp_path / "dotted.bvh"
+    path.write_text(SMALL.replace("1 2 3 10 20 30 1 2 3", "1.5 2 3 0 0 0 0 -21 0")
+                    .replace(*edit))
+    seq = read_bvh(path, root_name=root_name)
+    assert seq.n_frames == 2 and seq.names[0] == f"{root}.tx"
+    assert read_bvh(path, root_name=root_name, drop_first_frame=False).n_frames == 3
+
+
 def test_a_file_cut_inside_its_last_number_warns(tmp_path):
     # a cut between values leaves a short frame line, which is refused; a cut inside the
     # last number ("9.5" to "9.") reads as another value

@@ -216,10 +216,15 @@ def is_cgspeed_tpose(first: np.ndarray, second: np.ndarray, names: list[str]) ->
     bool
         True when ``first`` has the T-pose signature.
     """
-    root = names[0].split(".")[0]
-    root_rot = [i for i, n in enumerate(names) if n.startswith(root + ".r")]
-    root_pos = [i for i, n in enumerate(names) if n.startswith(root + ".t")]
-    rotations = [i for i, n in enumerate(names) if n.split(".")[1].startswith("r")]
+    # the channel is after the last dot: a joint name may hold dots of its own
+    # (Blender's "hips.C"), and one joint's name may begin with another's ("hips.r")
+    split = [name.rsplit(".", 1) for name in names]
+    root = split[0][0]
+    root_rot = [i for i, (joint, channel) in enumerate(split)
+                if joint == root and channel.startswith("r")]
+    root_pos = [i for i, (joint, channel) in enumerate(split)
+                if joint == root and channel.startswith("t")]
+    rotations = [i for i, (_, channel) in enumerate(split) if channel.startswith("r")]
     return (bool(root_rot) and bool(root_pos)
             and bool((first[root_rot] == 0).all())
             and bool((first[root_pos] == second[root_pos]).all())
