@@ -30,7 +30,8 @@ import numpy as np
 
 from . import _json
 from ._files import replace_atomically, write_text_atomically
-from ._numbers import count, frame_rate, grey_level_problem, positive, real, real_array
+from ._numbers import (MOST_FPS, count, frame_rate, grey_level_problem, positive, real,
+                       real_array)
 from ._progress import progress
 from ._random import as_generator
 from .body import BODY_ANGLES, LIMB_NAMES, MARKER_NAMES, Body, Camera
@@ -60,10 +61,9 @@ NOT_VIDEO_SUFFIXES = ("", ".npy", ".npz", ".json", ".txt", ".csv", ".png", ".jpg
 #: that keeps one frame, or numbers the frames into files of their own.
 VIDEO_SUFFIXES = (".avi", ".mp4", ".m4v", ".mov", ".mkv", ".webm", ".mpg", ".mpeg", ".wmv",
                   ".flv", ".ogv")
-#: The largest frame rate any video takes: OpenCV's writer keeps the rate as a 32-bit
-#: integer fraction (2**31 frames/s was written as 2**31 - 1, or refused). Containers and
-#: codecs hold less: see :data:`FRAME_RATES` and :func:`check_video_output`.
-MOST_FPS = 2**31 - 1
+# MOST_FPS (from eigenwalk._numbers, where the motion readers find it too): the largest
+# frame rate any video takes. Containers and codecs hold less: see FRAME_RATES and
+# check_video_output.
 #: The frame rates (lowest, highest) a container holds where they are narrower than
 #: (0, MOST_FPS], found by writing with OpenCV and reading the file back: beyond them a
 #: file is written, with another rate (an AVI above 1000 frames/s states 600, Matroska

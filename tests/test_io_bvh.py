@@ -195,6 +195,12 @@ CASES = [
      "frame time"),
     ("frame time whose rate overflows", "Frame Time: 0.01", "Frame Time: 1e-310",
      "Frame Time: 1e-310", "finite frame rate"),
+    # 1e300 frames/s was read
+    ("frame time of an absurd rate", "Frame Time: 0.01", "Frame Time: 1e-300",
+     "Frame Time: 1e-300", r"frame time '1e-300' is a frame rate of 1e\+300 frames/s: "
+     "eigenwalk takes a finite frame rate of at most 2147483647 frames/s"),
+    ("frame time just under the shortest", "Frame Time: 0.01", "Frame Time: 4.6e-10",
+     "Frame Time: 4.6e-10", "at most 2147483647 frames/s"),
     ("no frame time", "Frame Time: 0.01\n", "", "1 2 3 10 20 30 1 2 3", "Frame Time"),
     ("unknown keyword", "    End Site", "    Finish Site", "    Finish Site",
      "unexpected 'Finish'"),
@@ -305,6 +311,15 @@ def test_frame_lines_numpy_skips_or_splits_are_refused(tmp_path, old, new, match
     path.write_text(SMALL.replace(old, new, 1))
     with pytest.raises(ParseError, match=match):
         read_bvh(path)
+
+
+def test_the_shortest_frame_time_is_read(tmp_path):
+    # the highest rate read: MOST_FPS, as a video takes
+    from eigenwalk.render import MOST_FPS
+
+    path = tmp_path / "fast.bvh"
+    path.write_text(SMALL.replace("Frame Time: 0.01", f"Frame Time: {1 / MOST_FPS!r}"))
+    assert read_bvh(path).fps == MOST_FPS
 
 
 def test_a_frame_time_of_one_second_is_read(tmp_path):

@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .._numbers import positive
+from .._numbers import MOST_FPS, positive
 from ..errors import InputError, ParseError
 from ..motion import MotionSequence
 from ._text import needs_parse_number, parse_number, read_lines
@@ -272,8 +272,9 @@ def read_bvh(path: str | os.PathLike, *, drop_first_frame: bool | str = "auto",
         does not match the names, a frame line with the wrong number of values, text in
         a number field (digits outside ASCII count as text), a position beyond the
         range of a float once scaled by ``length_scale``, a frame time that is not
-        in (0, 1] seconds (under 1 frame/s), or a frame count that does not match the
-        data lines.
+        in (0, 1] seconds (under 1 frame/s) or is shorter than one over
+        :data:`eigenwalk.render.MOST_FPS` (over 2**31 - 1 frames/s, the most a video
+        holds), or a frame count that does not match the data lines.
 
     Warns
     -----
@@ -325,12 +326,20 @@ def read_bvh(path: str | os.PathLike, *, drop_first_frame: bool | str = "auto",
         frame_time = float("nan")
     # Seconds per frame, cgspeed's .0083333 for 120 frames/s: a time over 1 s is most
     # likely a frame rate written in its place ('Frame Time: 120'), no capture's rate.
-    if not (np.isfinite(frame_time) and 0 < frame_time <= _MAX_FRAME_TIME
-            and np.isfinite(1.0 / frame_time)):
+    if not (np.isfinite(frame_time) and 0 < frame_time <= _MAX_FRAME_TIME):
         raise ParseError(f"frame time {time_text!r} is not a number of seconds per frame "
                          f"in (0, {_MAX_FRAME_TIME:g}], a finite frame rate of at least "
                          f"1 frame/s (CMU's cgspeed files state .0083333, 120 frames/s)",
                          path, motion + 3)
+    # A time so short that its rate is beyond any eigenwalk takes, a video's included
+    # ('Frame Time: 1e-300', 1e300 frames/s), is damage, not a capture.
+    with np.errstate(over="ignore", divide="ignore"):
+        rate = np.float64(1.0) / frame_time
+    if not rate <= MOST_FPS:
+        raise ParseError(f"frame time {time_text!r} is a frame rate of {rate:g} frames/s: "
+                         f"eigenwalk takes a finite frame rate of at most {MOST_FPS} "
+                         f"frames/s, the most a video holds (CMU's cgspeed files state "
+                         f".0083333, 120 frames/s)", path, motion + 3)
     data_start = motion + 3
     data = lines[data_start:]
     while data and not data[-1].strip():
