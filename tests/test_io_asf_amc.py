@@ -185,6 +185,34 @@ def test_upper_case_copies_and_subject_arguments(cmu_dir, tmp_path):
         read_cmu_walks(cmu_dir, subjects="07")
 
 
+@pytest.mark.parametrize("columns, match", [
+    # a string was taken letter by letter: "has no column(s) ['l', 'f', 'e', ...]"
+    ("lfemur.rx", r"columns must be a list of column names, e\.g\. \['lfemur\.rx'\], not "
+                  "one name"),
+    # an empty list kept no column: sequences of no angles, without a word
+    ([], "columns is empty, which keeps no column"),
+    (("lfemur.rx", 3), "columns must be names .strings., got 3"),
+    (7, "columns must be a list of column names or None, got 7"),
+])
+def test_read_cmu_walks_checks_columns_before_reading(tmp_path, columns, match):
+    # checked up front: the folder (which does not exist) is not looked at
+    with pytest.raises(InputError, match=match):
+        read_cmu_walks(tmp_path / "absent", subjects=["07"], columns=columns)
+
+
+def test_subject_numbers_as_strings_without_the_leading_zero(cmu_dir, tmp_path):
+    # "7" was "no AMC files for subject(s) ['7']" while 7 and "07" read subject 07
+    (tmp_path / "07").mkdir()
+    for name in ("07.asf", "07_01.amc"):
+        (tmp_path / "07" / name).write_bytes((cmu_dir / "07" / name).read_bytes())
+    for subject in ("7", "07", "007", 7):
+        [seq] = read_cmu_walks(tmp_path, subjects=[subject], columns=["lfemur.rx"],
+                               quiet=True)
+        assert seq.subject == "07" and seq.names == ("lfemur.rx",)
+    with pytest.raises(InputError, match=r"no AMC files for subject\(s\) \['08'\]"):
+        read_cmu_walks(tmp_path, subjects=["8"], quiet=True)
+
+
 def test_crlf_reads_like_lf(cmu_dir, tmp_path):
     source = (cmu_dir / "07" / "07_01.amc").read_bytes()
     assert b"\r\n" not in source

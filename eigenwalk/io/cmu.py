@@ -89,9 +89,36 @@ def body_angle_columns(names: Sequence[str], what: str = "the prior") -> list[in
 
 
 def _subject_id(subject: str | int) -> str:
+    """A subject as CMU's file names write it: a number of two digits or more (``7``,
+    ``"7"`` and ``"07"`` are ``"07"``), another string as it is."""
     if isinstance(subject, bool) or not isinstance(subject, (str, numbers.Integral)):
         raise InputError(f"subjects must be strings like '07' or ints, got {subject!r}")
-    return subject if isinstance(subject, str) else f"{int(subject):02d}"
+    if isinstance(subject, str) and not (subject.isascii() and subject.isdigit()):
+        return subject
+    return f"{int(subject):02d}"
+
+
+def _columns(columns: Iterable[str] | None) -> list[str] | None:
+    """``read_cmu_walks``' ``columns`` as a list of names, checked before any file is
+    read: one string would be taken letter by letter, an empty list would keep no
+    column (sequences of no angles)."""
+    if columns is None:
+        return None
+    if isinstance(columns, str):
+        raise InputError(f"columns must be a list of column names, e.g. [{columns!r}], not "
+                         "one name")
+    try:
+        names = list(columns)
+    except TypeError:
+        raise InputError(f"columns must be a list of column names or None, got "
+                         f"{columns!r}") from None
+    bad = [name for name in names if not isinstance(name, str)]
+    if bad:
+        raise InputError(f"columns must be names (strings), got {bad[0]!r}")
+    if not names:
+        raise InputError("columns is empty, which keeps no column: name the columns to "
+                         "keep, or pass None to keep every one")
+    return names
 
 
 def read_cmu_walks(folder: str | os.PathLike, subjects: Iterable[str | int] | None = None,
@@ -106,11 +133,12 @@ def read_cmu_walks(folder: str | os.PathLike, subjects: Iterable[str | int] | No
         A folder holding ``SS/SS.asf`` and ``SS/SS_TT.amc`` (as
         ``../shared/data/mocap/cmu``); AMC files directly in ``folder`` are read too.
     subjects : iterable of str or int, optional
-        Subject numbers (``"07"`` or ``7``); None reads all. A requested subject without
-        any AMC file is an error.
+        Subject numbers (``"07"``, ``"7"`` or ``7``); None reads all. A requested subject
+        without any AMC file is an error.
     columns : sequence of str or None
         Columns to keep, default :data:`CMU_BODY_ANGLES` (radians); None keeps all
-        (including the root's position in metres and rotation in radians).
+        (including the root's position in metres and rotation in radians). One string,
+        or an empty list, is an error.
     missing_value : float, optional
         Passed to :func:`~eigenwalk.io.read_amc` (``0.0`` maps written zeros to NaN).
     label : str
@@ -122,7 +150,15 @@ def read_cmu_walks(folder: str | os.PathLike, subjects: Iterable[str | int] | No
     -------
     list of MotionSequence
         Sorted by subject, then trial.
+
+    Raises
+    ------
+    InputError
+        For a folder that does not exist or holds no AMC file (of the subjects), one
+        subject instead of a list, a subject that is no string or int, ``columns`` that
+        is one string, empty or holds other than strings, or a column an AMC file lacks.
     """
+    columns = _columns(columns)
     folder = Path(folder)
     if not folder.is_dir():
         raise InputError(f"CMU folder {folder} does not exist (give the folder that holds "
@@ -138,8 +174,9 @@ def read_cmu_walks(folder: str | os.PathLike, subjects: Iterable[str | int] | No
                          f"one subject")
     wanted = None if subjects is None else {_subject_id(s) for s in subjects}
     if wanted is not None:
-        files = [f for f in files if (split_cmu_name(f) or ("",))[0] in wanted]
-        found = {split_cmu_name(f)[0] for f in files}
+        files = [f for f in files if split_cmu_name(f) is not None
+                 and _subject_id(split_cmu_name(f)[0]) in wanted]
+        found = {_subject_id(split_cmu_name(f)[0]) for f in files}
         absent = sorted(wanted - found)
         if absent:
             raise InputError(f"no AMC files for subject(s) {absent} in {folder}")
@@ -157,5 +194,5 @@ def read_cmu_walks(folder: str | os.PathLike, subjects: Iterable[str | int] | No
                 raise ParseError(f"skeleton file {asf} not found", path)
             skeletons[asf] = read_asf(asf)
         seq = read_amc(path, skeletons[asf], missing_value, label=label)
-        sequences.append(seq if columns is None else seq.select(list(columns)))
+        sequences.append(seq if columns is None else seq.select(columns))
     return sequences
