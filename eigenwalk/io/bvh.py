@@ -272,8 +272,8 @@ def read_bvh(path: str | os.PathLike, *, drop_first_frame: bool | str = "auto",
         does not match the names, a frame line with the wrong number of values, text in
         a number field (digits outside ASCII count as text), a position beyond the
         range of a float once scaled by ``length_scale``, a frame time that is not
-        in (0, 1] seconds (under 1 frame/s) or is shorter than one over
-        :data:`eigenwalk.render.MOST_FPS` (over 2**31 - 1 frames/s, the most a video
+        in (0, 1] seconds (under 1 frame/s) or is shorter than
+        ``1 / eigenwalk.render.MOST_FPS`` (over ``2**31 - 1`` frames/s, the most a video
         holds), or a frame count that does not match the data lines.
 
     Warns
