@@ -427,7 +427,8 @@ def test_motion_files_in_other_units_are_refused(tmp_path, seq):
     (('"units":', '"unit":'), r"unknown field\(s\) 'unit'.*did you mean 'units'\?"),
     (('"label":', '"lable":'), r"unknown field\(s\) 'lable'.*did you mean 'label'\?"),
     (('"fps": 60.0', '"fsp": 60.0'), r"unknown field\(s\) 'fsp'.*did you mean 'fps'\?"),
-    (('"fps":', '"source": "x", "fps":'), r"unknown field\(s\) 'source': it holds fps,"),
+    (('"fps":', '"source": "x", "fps":'), r"unknown field\(s\) 'source': it holds format, "
+     "format_version, fps, subject, trial, label, units, n_frames$"),
 ])
 def test_csv_metadata_line_refuses_unknown_keys(tmp_path, seq, edit, match):
     text = write_csv(tmp_path / "m.csv", seq).read_text()

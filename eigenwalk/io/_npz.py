@@ -34,7 +34,8 @@ def read_npz_arrays(path: Path, keys: Collection[str],
     error : ParseError subclass
         The exception raised (with the file named) when the file is absent, truncated,
         not an archive, holds other arrays or one array twice (two members of one
-        name), or holds an object array (pickle is never loaded). A ``header`` array, when among ``keys``, must be one string.
+        name), or holds an object array (pickle is never loaded). A ``header`` array,
+        when among ``keys``, must be one string.
 
     Returns
     -------

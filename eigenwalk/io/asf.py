@@ -511,10 +511,9 @@ def read_asf(path: str | os.PathLike) -> Skeleton:
         Naming the file and line for an empty file, an unknown section or field, a wrong
         number of values, text in a number field, a length (a bone's, a translation
         limit, the root position) beyond the range of a float once scaled to metres,
-        limits that do not match the dof, a
-        bone without its ``name``, ``direction``, ``length`` or ``axis`` (at its ``end``),
-        a bone name used twice or ``root`` (at its ``name`` line), an unknown bone in the
-        hierarchy or a bone without a parent.
+        limits that do not match the dof, a bone without its ``name``, ``direction``,
+        ``length`` or ``axis`` (at its ``end``), a bone name used twice or ``root`` (at
+        its ``name`` line), an unknown bone in the hierarchy or a bone without a parent.
 
     Examples
     --------

@@ -73,9 +73,9 @@ def load_npz(path: str | os.PathLike) -> MotionSequence:
     ------
     ParseError
         Naming the file: missing, truncated or not an archive, other arrays than
-        ``angles``/``names``/``header`` or one of them twice, an object (pickle) array, a bad header, an
-        unknown version, a header whose units are not radians, mismatched shapes or
-        dtypes, no frames, or infinite values.
+        ``angles``/``names``/``header`` or one of them twice, an object (pickle) array, a
+        bad header, an unknown version, a header whose units are not radians, mismatched
+        shapes or dtypes, no frames, or infinite values.
     """
     path = Path(path)
     arrays = read_npz_arrays(path, _KEYS)

@@ -10,14 +10,14 @@ Layout written by :func:`write_csv` (and read back exactly by :func:`read_csv`):
 The first line is optional on reading: a ``#`` comment ``# eigenwalk`` and a JSON object
 with ``format`` and ``format_version`` (both required when the line is there) and
 ``fps``, ``subject``, ``trial``, ``label``, ``units`` and ``n_frames`` (the number of
-rows, which a file must hold when it states it; older files lack it), and no other
-key. Other ``#``
-lines above the names are free-text comments and are skipped, except one of header form
-whose key is one of those or one typo from it (``# fps: 120``, ``# fsp=120``), which
-nothing would read and is refused. Values are radians (metres for ``.tx``/``.ty``/``.tz``
-columns), written with Python's shortest round-trip representation, so a write/read
-round trip is exact. An empty field (or ``nan``) is a missing value; a one-column file
-writes ``nan``, since its empty field would be an empty line.
+rows, which a file must hold when it states it; older files lack it), and no other key.
+Other ``#`` lines above the names are free-text comments and are skipped, except one of
+header form whose key is one of those or one typo from it (``# fps: 120``,
+``# fsp=120``), which nothing would read and is refused. Values are radians (metres for
+``.tx``/``.ty``/``.tz`` columns), written with Python's shortest round-trip
+representation, so a write/read round trip is exact. An empty field (or ``nan``) is a
+missing value; a one-column file writes ``nan``, since its empty field would be an empty
+line.
 """
 
 from __future__ import annotations
@@ -53,8 +53,8 @@ _METADATA_LIKE = re.compile(r"#\s*eigenwalk\s*\{", re.IGNORECASE)
 #: A comment line of header form, "# fps: 120" or "# fps=120" (not a URL): its key.
 _KEY_VALUE = re.compile(r"#\s*([A-Za-z_][\w.-]*)\s*[:=](?!//)")
 #: The metadata line's keys, which a comment of header form may mean to set.
-_HEADER_KEYS = ("fps", "subject", "trial", "label", "units", "n_frames", "format",
-                "format_version")
+_HEADER_KEYS = ("format", "format_version", "fps", "subject", "trial", "label", "units",
+                "n_frames")
 
 
 def _metadata(seq: MotionSequence) -> dict:
