@@ -372,6 +372,62 @@ def test_a_transition_that_hands_its_input_to_native_code_is_told_to_copy() -> N
         pf.predict()
 
 
+class Folding(Static):
+    """A random walk whose likelihood or transition density writes into its states."""
+
+    def __init__(self, writes: str) -> None:
+        self.writes = writes
+
+    def transition(self, x, rng):
+        return x + rng.normal(size=x.shape)
+
+    def log_likelihood(self, x, z, x_prev):
+        if self.writes == "x":
+            x[:, 0] = np.abs(x[:, 0])        # a coordinate folded in place
+        elif self.writes == "x_prev":
+            x_prev[:] = 0.0
+        return -0.5 * (x[:, 0] - z) ** 2
+
+    def transition_log_density(self, x, x_prev):
+        np.subtract(x, x_prev, out=x)
+        return -0.5 * x[:, 0] ** 2
+
+
+@pytest.mark.parametrize("writes", ["x", "x_prev"])
+def test_a_likelihood_that_writes_into_its_states_is_a_model_error(writes: str) -> None:
+    # Written into, the cloud would change under the views handed out (particles, the
+    # arrays Saver recorded) and under the prior moments read later.
+    pf = ParticleFilter(Folding(writes), 50, ess_threshold=0.0, rng=0)
+    saver = Saver(pf)
+    pf.predict()
+    saver.save()
+    handed, recorded = pf.particles, saver._DL["particles"][-1]
+    before = handed.copy()
+    with pytest.raises(ModelError, match=r"Folding.log_likelihood needs to write into its "
+                                         r"input at step 1 .*, which it gets read-only: x "
+                                         r"is the filter's cloud"):
+        pf.update(0.5)
+    np.testing.assert_array_equal(handed, before)
+    np.testing.assert_array_equal(recorded, before)
+    np.testing.assert_array_equal(pf.particles, before)
+    assert pf.x_prior == pytest.approx(before.mean(axis=0))
+    cloud = np.zeros((5, 1))
+    with pytest.raises(ModelError, match=r"np.abs\(x\), not x\[:\] = np.abs\(x\)"):
+        sir_step(Folding(writes), cloud, np.zeros(5), 0.5, rng=0)
+    assert not cloud.any() and cloud.flags.writeable    # the caller's array is untouched
+
+
+def test_a_transition_density_that_writes_into_its_states_is_a_model_error() -> None:
+    pf = ParticleFilter(Folding("nothing"), 50, rng=0)
+    pf.predict()
+    pf.update(0.5)
+    before = pf.particles.copy()
+    with pytest.raises(ModelError, match=r"Folding.transition_log_density needs to write "
+                                         r"into its input at step 1"):
+        pf.move(0.5, step_std=0.1)
+    np.testing.assert_array_equal(pf.particles, before)
+
+
 @pytest.mark.parametrize("fault", ["nan", "posinf"])
 def test_nan_log_likelihood_names_the_step(fault: str) -> None:
     pf = ParticleFilter(Broken(fault), 20, rng=0)

@@ -49,7 +49,11 @@ class StateSpaceModel(Protocol):
         ...
 
     def log_likelihood(self, x: np.ndarray, z: Any, **kw: Any) -> np.ndarray:
-        """Log density of the observation ``z`` given each row of ``x`` (n, d); shape (n,)."""
+        """Log density of the observation ``z`` given each row of ``x`` (n, d); shape (n,).
+
+        ``x`` (and ``x_prev``, when declared) must not be written to: they are the
+        filter's particles, which it gets read-only.
+        """
         ...
 
 
@@ -59,7 +63,10 @@ class TransitionDensity(Protocol):
 
     def transition_log_density(self, x: np.ndarray, x_prev: np.ndarray,
                                **kw: Any) -> np.ndarray:
-        """Log density of row i of ``x`` (n, d) given row i of ``x_prev`` (n, d); shape (n,)."""
+        """Log density of row i of ``x`` (n, d) given row i of ``x_prev`` (n, d); shape (n,).
+
+        Neither is written to (a filter's moves pass its particles, read-only).
+        """
         ...
 
 

@@ -13,15 +13,10 @@ from ..errors import InputError
 from .moves import metropolis_move
 from .resampling import _Scratch, as_resampler
 from .run import run_filter
-from .sir import BoundModel, Weights, check_ess_threshold, resample_if_needed, reweight
+from .sir import (BoundModel, Weights, check_ess_threshold, readonly, resample_if_needed,
+                  reweight)
 
 __all__ = ["ParticleFilter"]
-
-
-def _readonly(a: np.ndarray) -> np.ndarray:
-    view = a.view()
-    view.flags.writeable = False
-    return view
 
 
 class _Hooks:
@@ -47,7 +42,7 @@ class _Hooks:
         ``mass``; a new array."""
         if self.x_mean_fn is None:
             return np.einsum("n,nd->d", w, particles) / mass
-        out = self.x_mean_fn(_readonly(particles), w / mass)
+        out = self.x_mean_fn(readonly(particles), w / mass)
         return np.array(_hook_output(out, "x_mean_fn", particles.shape[1:], particles),
                         dtype=np.float64)
 
@@ -55,7 +50,7 @@ class _Hooks:
         """The deviations (n, d) of rows ``particles`` (n, d) from ``mean`` (d,)."""
         if self.residual_x is None:
             return particles - mean
-        out = self.residual_x(_readonly(particles), mean)
+        out = self.residual_x(readonly(particles), mean)
         return _hook_output(out, "residual_x", particles.shape, particles).astype(
             np.float64, copy=False)
 
@@ -326,7 +321,7 @@ class ParticleFilter:
         particles = self._bound.initial(n, self._rng)
         # Shared, read-only: assigned (never written to) after every update that keeps
         # or resets the weights, so no step allocates them anew.
-        self._identity = _readonly(np.arange(n))
+        self._identity = readonly(np.arange(n))
         self._uniform = Weights.uniform(n)
         self._scratch = _Scratch(n)
         self._particles = particles
@@ -577,7 +572,7 @@ class ParticleFilter:
     @property
     def particles(self) -> np.ndarray:
         """The current cloud, shape (N, d), read-only."""
-        return _readonly(self._particles)
+        return readonly(self._particles)
 
     @property
     def log_weights(self) -> np.ndarray:
@@ -595,7 +590,7 @@ class ParticleFilter:
     @property
     def ancestors(self) -> np.ndarray:
         """Resampling indices of the last ``update``, shape (N,), read-only."""
-        return _readonly(self._ancestors)
+        return readonly(self._ancestors)
 
     @property
     def resampled(self) -> bool:

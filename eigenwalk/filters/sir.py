@@ -28,6 +28,18 @@ from .resampling import (RESAMPLERS, _Scratch, _systematic_trusted, as_resampler
 __all__ = ["SIRStep", "sir_step", "effective_sample_size", "normalise_log_weights", "Weights"]
 
 
+def readonly(a: np.ndarray) -> np.ndarray:
+    """A read-only view of ``a`` (no copy)."""
+    view = a.view()
+    view.flags.writeable = False
+    return view
+
+
+#: Why a likelihood or transition density gets read-only states, and what to do instead.
+_KEEPS_CLOUD = ("x is the filter's cloud (the arrays it handed out are views of it), x_prev "
+                "the previous one. Compute on a copy (np.abs(x), not x[:] = np.abs(x))")
+
+
 class BoundModel:
     """A model with its optional keywords detected once and its outputs shape-checked.
 
@@ -82,19 +94,11 @@ class BoundModel:
         # The incoming cloud stays in use (x_prev of the likelihood, the posterior of the
         # previous step), so the model gets a read-only view: a transition that wrote its
         # result into it would change both. Returning it unchanged (a static state) is fine.
-        incoming = x.view()
-        incoming.flags.writeable = False
-        try:
-            result = self.model.transition(incoming, rng, **kw)
-        except (ValueError, TypeError) as error:
-            # numpy says "read-only", ctypes and buffer consumers "readonly"
-            if not any(word in str(error) for word in ("read-only", "readonly")):
-                raise
-            raise ModelError(
-                f"{type(self.model).__name__}.transition needs to write into its input at "
-                f"step {t} ({error}), which it gets read-only: the filter keeps the incoming "
-                "particles. Return a new array (x + noise, not x += noise), or copy x first "
-                "where code it calls needs a writable buffer") from error
+        incoming = readonly(x)
+        result = self._call(
+            "transition", t, "its input", "the filter keeps the incoming particles. Return "
+            "a new array (x + noise, not x += noise)", self.model.transition, incoming, rng,
+            **kw)
         if result is incoming:
             # a static state, returned as it came: the cloud goes on as the caller's array
             return x
@@ -111,8 +115,12 @@ class BoundModel:
         if self.likelihood_takes_t:
             kw = {"t": t, **kw}
         if self.likelihood_takes_x_prev:
-            kw = {"x_prev": x_prev, **kw}
-        ll = np.asarray(self.model.log_likelihood(x, z, **kw), dtype=float)
+            kw = {"x_prev": readonly(x_prev), **kw}
+        # Read-only views, as for the transition: x is the cloud (the prior moments, the
+        # arrays handed out and saved by reference), x_prev the previous posterior.
+        ll = np.asarray(self._call(
+            "log_likelihood", t, "its input", _KEEPS_CLOUD, self.model.log_likelihood,
+            readonly(x), z, **kw), dtype=float)
         if ll.shape != (x.shape[0],):
             raise ModelError(
                 f"{type(self.model).__name__}.log_likelihood returned shape {ll.shape} for "
@@ -133,8 +141,10 @@ class BoundModel:
         if not callable(density):
             raise TypeError(f"model {type(self.model).__name__} has no "
                             "transition_log_density(x, x_prev), which Metropolis moves need")
-        out = np.asarray(density(x, x_prev, t=t) if self.density_takes_t
-                         else density(x, x_prev), dtype=float)
+        kw = {"t": t} if self.density_takes_t else {}
+        out = np.asarray(self._call("transition_log_density", t, "its input",
+                                    _KEEPS_CLOUD, density, readonly(x), readonly(x_prev),
+                                    **kw), dtype=float)
         if out.shape != (x.shape[0],):
             raise ModelError(
                 f"{type(self.model).__name__}.transition_log_density returned shape "
@@ -142,6 +152,22 @@ class BoundModel:
         if not (out < np.inf).all():
             raise self.invalid_values(out, t, "transition_log_density", "transitions")
         return out
+
+    def _call(self, method: str, t: int, what: str, why: str, function: Callable, /,
+              *args: Any, **kw: Any) -> Any:
+        """``function(*args, **kw)``, the model's ``method`` at step ``t``, given read-only
+        arrays: numpy's error for a write into ``what`` becomes a ModelError saying
+        ``why`` they are read-only. Positional-only: ``kw`` may hold a ``t`` of its own."""
+        try:
+            return function(*args, **kw)
+        except (ValueError, TypeError) as error:
+            # numpy says "read-only", ctypes and buffer consumers "readonly"
+            if not any(word in str(error) for word in ("read-only", "readonly")):
+                raise
+            raise ModelError(
+                f"{type(self.model).__name__}.{method} needs to write into {what} at step "
+                f"{t} ({error}), which it gets read-only: {why}, or copy x first where "
+                "code it calls needs a writable buffer") from error
 
     def invalid_values(self, values: np.ndarray, t: int, method: str = "log_likelihood",
                        impossible: str = "states") -> ModelError:
