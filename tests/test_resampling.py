@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from eigenwalk.errors import InputError
-from eigenwalk.filters import resampling
+from eigenwalk.filters import LinearGaussianModel, ParticleFilter, resampling
 from eigenwalk.filters.resampling import (RESAMPLERS, as_resampler, check_indexes,
                                           multinomial, residual, stratified, systematic)
 
@@ -266,6 +266,34 @@ def test_registry_and_adapters() -> None:
     rng_a, rng_b = np.random.default_rng(3), np.random.default_rng(3)
     np.testing.assert_array_equal(as_resampler(seeded)(np.ones(5), rng_a),
                                   seeded(np.ones(5), rng_b))
+
+
+def _keyword_rng(weights, *, rng=None):
+    return np.random.default_rng(rng).choice(len(weights), len(weights), p=weights)
+
+
+def _keyword_seed_required(weights, *extra, seed):
+    assert not extra        # the generator must not land in *extra
+    return np.random.default_rng(seed).choice(len(weights), len(weights), p=weights)
+
+
+@pytest.mark.parametrize("resample", [_keyword_rng, _keyword_seed_required])
+def test_a_keyword_only_generator_is_passed_by_keyword(resample) -> None:
+    # taken for filterpy's f(weights), it drew unseeded (or was refused without a default)
+    resampler = as_resampler(resample)
+    assert resampler.__name__ == resample.__name__
+    w = np.array([0.1, 0.2, 0.3, 0.4])
+    np.testing.assert_array_equal(resampler(w, np.random.default_rng(5)),
+                                  np.random.default_rng(5).choice(4, 4, p=w))
+    model = LinearGaussianModel([[1.0]], [[0.1]], [[1.0]], [[0.5]], [0.0], [[1.0]])
+    runs = []
+    for _ in range(2):
+        pf = ParticleFilter(model, 50, resample=resample, ess_threshold=1.0, rng=0)
+        for z in (0.1, 0.4, -0.2):
+            pf.predict()
+            pf.update(z)
+        runs.append(pf.particles.copy())
+    np.testing.assert_array_equal(*runs)
 
 
 def test_check_indexes() -> None:

@@ -180,8 +180,9 @@ class ParticleFilter:
         Number of particles N >= 1.
     resample : str or callable, default "systematic"
         "systematic", "stratified", "residual", "multinomial", a callable
-        ``f(weights, rng) -> indexes`` or a filterpy-style ``f(weights) -> indexes`` (which
-        uses its own random source, so the filter is then reproducible only through it).
+        ``f(weights, rng) -> indexes`` (or ``f(weights, *, rng=None)``, given the generator
+        by keyword) or a filterpy-style ``f(weights) -> indexes`` (which uses its own
+        random source, so the filter is then reproducible only through it).
     ess_threshold : float, default 0.5
         Resample when ESS < ess_threshold * N; 0 never resamples, 1 resamples every step.
     rng : numpy.random.Generator, int or None

@@ -373,7 +373,9 @@ def as_resampler(resample: str | Callable) -> Resampler:
         numpy's global state, so it is reproducible only through ``numpy.random.seed``).
         A callable that takes one argument and a second with a default is taken for
         ``f(weights)`` unless that second parameter is named ``rng`` (or
-        ``random_state``, ``generator``, ``random``, ``seed``).
+        ``random_state``, ``generator``, ``random``, ``seed``). A keyword-only
+        parameter of one of these names, ``f(weights, *, rng=None)``, gets the generator
+        by keyword.
 
     Returns
     -------
@@ -403,14 +405,24 @@ def as_resampler(resample: str | Callable) -> Resampler:
     except (TypeError, ValueError):
         # Builtins without a signature: assume the documented two-argument form.
         return resample
-    def binds(*arguments) -> bool:
+    def binds(*arguments, **keywords) -> bool:
         try:
-            signature.bind(*arguments)
+            signature.bind(*arguments, **keywords)
         except TypeError:
             return False
         return True
 
     probe = np.ones(1)
+    # f(weights, *, rng=None): the generator goes by keyword (positionally it would be
+    # refused, or land in a *args, and calling it f(weights) would leave it unseeded)
+    keyword = next((p.name for p in signature.parameters.values()
+                    if p.kind is p.KEYWORD_ONLY and p.name in _RNG_NAMES), None)
+    if keyword is not None and binds(probe, **{keyword: None}):
+        def by_keyword(weights: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+            return resample(weights, **{keyword: rng})
+
+        by_keyword.__name__ = getattr(resample, "__name__", "resample")
+        return by_keyword
     takes_one, takes_two = binds(probe), binds(probe, None)
     positional = [p for p in signature.parameters.values()
                   if p.kind in (p.POSITIONAL_ONLY, p.POSITIONAL_OR_KEYWORD)]
