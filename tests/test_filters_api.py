@@ -449,6 +449,39 @@ def test_all_minus_inf_raises_and_leaves_state() -> None:
     assert np.all(np.isfinite(pf.x))
 
 
+class HalfRuledOut(Static):
+    """States 0, 1, ...; those below 2 are impossible (log-likelihood -inf)."""
+
+    def initial(self, n, rng):
+        return np.arange(n, dtype=float)[:, None]
+
+    def log_likelihood(self, x, z):
+        return np.where(x[:, 0] < 2, -np.inf, 0.0)
+
+
+def test_a_resampler_that_picks_a_particle_of_weight_zero_is_refused() -> None:
+    # picked, the impossible particle came back with weight 1/N
+    def first_two(weights):
+        return np.arange(len(weights)) % 2
+
+    pf = ParticleFilter(HalfRuledOut(), 4, resample=first_two, ess_threshold=1.0, rng=0)
+    before = pf.particles.copy()
+    with pytest.raises(InputError, match=r"resampler first_two returned index 0 \(at "
+                                         r"position 0\), a particle of weight 0"):
+        pf.update(0.0)
+    np.testing.assert_array_equal(pf.particles, before)
+    np.testing.assert_array_equal(pf.weights, np.full(4, 0.25))
+    with pytest.raises(InputError, match=r"resampler <lambda> returned index 1 \(at "
+                                         r"position 3\)"):
+        sir_step(HalfRuledOut(), np.arange(4.0)[:, None], np.zeros(4), 0.0, rng=0,
+                 resample=lambda w, rng: np.array([2, 3, 3, 1]), ess_threshold=1.0)
+    # particles of positive weight only: accepted
+    pf = ParticleFilter(HalfRuledOut(), 4, resample=lambda w: np.array([2, 3, 3, 2]),
+                        ess_threshold=1.0, rng=0)
+    pf.update(0.0)
+    np.testing.assert_array_equal(pf.particles[:, 0], [2, 3, 3, 2])
+
+
 def test_some_minus_inf_particles_are_dropped() -> None:
     class HalfImpossible:
         def initial(self, n, rng):

@@ -374,8 +374,15 @@ def resample_if_needed(weights: Weights, ess_threshold: float, resample: Callabl
     """Ancestor indices when ESS < ess_threshold * N (always when ess_threshold >= 1).
 
     Returns ``(indexes or None, ess)``; the output of a resampler other than the built-in
-    ones (which normalise the weights themselves) is checked. ``scratch`` holds buffers
+    ones (which normalise the weights themselves and never pick a weight of 0) is checked,
+    also for indexes of impossible particles (log-weight -inf). ``scratch`` holds buffers
     for systematic resampling (see ``resampling._Scratch``).
+
+    Raises
+    ------
+    InputError
+        When such a resampler returns something other than N indexes in [0, N), or an
+        index of a particle of log-weight -inf.
     """
     n = weights.w.size
     ess = weights.ess()
@@ -386,8 +393,17 @@ def resample_if_needed(weights: Weights, ess_threshold: float, resample: Callabl
         return _systematic_trusted(weights.w, weights.mass, rng, scratch), ess
     if any(resample is trusted for trusted in _TRUSTED):
         return resample(weights.w, rng), ess
-    idx = check_indexes(resample(weights.normalised(), rng), n,
-                        getattr(resample, "__name__", repr(resample)))
+    name = getattr(resample, "__name__", repr(resample))
+    idx = check_indexes(resample(weights.normalised(), rng), n, name)
+    # A particle of log-weight -inf has been ruled out (its log-likelihood was -inf):
+    # picked, it would come back with weight 1/N like any other.
+    picked = weights.log_w[idx]
+    if n and not np.minimum.reduce(picked) > -np.inf:
+        k = int(np.flatnonzero(picked == -np.inf)[0])
+        raise InputError(
+            f"resampler {name} returned index {int(idx[k])} (at position {k}), a particle "
+            "of weight 0 (log-weight -inf: its log-likelihood ruled it out); a resampler "
+            "must pick particles of positive weight only")
     return idx, ess
 
 
