@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import warnings
 
 import numpy as np
 import pytest
@@ -435,6 +436,30 @@ def test_nan_log_likelihood_names_the_step(fault: str) -> None:
     pf.predict()
     with pytest.raises(ModelError, match="at step 2 .first at particle"):
         pf.update(np.zeros(2))
+
+
+@pytest.mark.parametrize("kind", ["complex", "bool", "text", "ragged"])
+def test_log_likelihoods_that_are_no_real_numbers_are_model_errors(kind: str) -> None:
+    # cast to float, complex lost its imaginary part (with a ComplexWarning only), bool
+    # was read as 0/1, text was parsed, a ragged list gave numpy's bare ValueError
+    class NotReal(Static):
+        def log_likelihood(self, x, z):
+            ll = -0.5 * (x[:, 0] - z) ** 2
+            return {"complex": ll + 1j, "bool": ll > -1, "text": ll.astype(str),
+                    "ragged": [[0.0]] + [0.0] * (x.shape[0] - 1)}[kind]
+
+    dtype = {"complex": "complex128", "bool": "bool", "text": "<U"}.get(kind)
+    pf = ParticleFilter(NotReal(), 10, rng=0)
+    pf.predict()
+    pf.predict()
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        with pytest.raises(ModelError, match="NotReal.log_likelihood's output at step 2 must "
+                           + (f"hold real numbers, got dtype {dtype}" if dtype else
+                              "be an array of real numbers; got nested sequences")):
+            pf.update(0.3)
+        with pytest.raises(ModelError, match="NotReal.log_likelihood's output at step 4"):
+            sir_step(NotReal(), np.zeros((3, 1)), np.zeros(3), 0.3, rng=0, t=4)
 
 
 def test_all_minus_inf_raises_and_leaves_state() -> None:

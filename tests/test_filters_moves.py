@@ -109,6 +109,20 @@ def test_bad_targets_are_named(bad, message) -> None:
         metropolis_move(np.zeros((5, 2)), bad, 1.0, np.random.default_rng())
 
 
+#: Outputs that are no real numbers, and the dtype an error names (None: ragged).
+NOT_REAL = [(np.zeros(5, dtype=complex), "complex128"), (np.zeros(5, dtype=bool), "bool"),
+            (np.array(["0"] * 5), "<U1"), ([0.0, [0.0, 1.0], 0.0, 0.0, 0.0], None)]
+
+
+@pytest.mark.parametrize("value, dtype", NOT_REAL)
+def test_targets_that_are_no_real_numbers_are_refused(value, dtype) -> None:
+    # cast, complex lost its imaginary part (ComplexWarning), bool read as 0/1, text parsed
+    with pytest.raises(InputError, match="log_target's output must "
+                       + (f"hold real numbers, got dtype {dtype}" if dtype else
+                          "be an array of real numbers; got nested sequences")):
+        metropolis_move(np.zeros((5, 2)), lambda x: value, 1.0, np.random.default_rng())
+
+
 class _RandomWalkModel:
     """x_t = x_{t-1} + N(0, 1), z = x_t + N(0, 1): each particle's conditional target
     given its own x_{t-1} is N((x_{t-1} + z) / 2, 1 / 2) in closed form."""
@@ -237,6 +251,21 @@ def test_filter_move_is_the_kernel_on_the_aligned_target(threshold) -> None:
 
     reference = metropolis_move(start, target, 0.8, twin, n_steps=3)
     np.testing.assert_array_equal(np.asarray(pf.particles), reference.particles)
+
+
+@pytest.mark.parametrize("value, dtype", NOT_REAL)
+def test_transition_densities_that_are_no_real_numbers_are_model_errors(value, dtype) -> None:
+    class NotReal(_RandomWalkModel):
+        def transition_log_density(self, x, x_prev):
+            return value
+
+    pf = ParticleFilter(NotReal(), 5, rng=0)
+    pf.predict()
+    pf.update(np.array(0.0))
+    with pytest.raises(ModelError, match="NotReal.transition_log_density's output at step 1 "
+                       "must " + (f"hold real numbers, got dtype {dtype}" if dtype else
+                                  "be an array of real numbers")):
+        pf.move(np.array(0.0), step_std=0.1)
 
 
 def test_bad_transition_densities_are_model_errors() -> None:

@@ -11,8 +11,11 @@ class ModelError(InputError):
     """A model method returned something the filter cannot use.
 
     Raised for an array of the wrong shape (the message names the method, the shape it
-    returned and the shape expected), for NaN or ``+inf`` log-likelihoods (the message
-    names the filter step and the first offending particle).
+    returned and the shape expected), for log densities that are no real numbers
+    (complex, bool, text; the message names the method, the step and the dtype), for NaN
+    or ``+inf`` log-likelihoods (the message names the filter step and the first
+    offending particle), and for a method that writes into the read-only particles it
+    is given.
     """
 
 

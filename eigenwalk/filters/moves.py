@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._numbers import whole
+from .._numbers import real_array, whole
 from ..errors import InputError
 
 __all__ = ["MoveResult", "metropolis_move"]
@@ -90,7 +90,7 @@ def metropolis_move(particles: np.ndarray, log_target: Callable[[np.ndarray], np
     ------
     InputError
         For a bad ``n_steps``, ``step_std`` or ``current``, or a ``log_target`` that returns
-        the wrong shape, NaN or +inf.
+        no real numbers (complex, bool, text), the wrong shape, NaN or +inf.
     """
     x = np.array(particles, dtype=np.float64)
     if x.ndim != 2:
@@ -100,7 +100,8 @@ def metropolis_move(particles: np.ndarray, log_target: Callable[[np.ndarray], np
     std = _check_step_std(step_std, x.shape[1])
 
     def evaluate(states: np.ndarray) -> np.ndarray:
-        values = np.asarray(log_target(states), dtype=np.float64)
+        # complex, bool or text values refused: a cast would drop, misread or parse them
+        values = real_array(log_target(states), "log_target's output")
         if values.shape != (x.shape[0],):
             raise InputError(f"log_target returned shape {values.shape} for {x.shape[0]} "
                              f"states; expected ({x.shape[0]},)")

@@ -17,7 +17,7 @@ from typing import Any
 
 import numpy as np
 
-from .._numbers import real
+from .._numbers import real, real_array
 from .._random import as_generator
 from .._signature import declares
 from ..errors import InputError
@@ -118,9 +118,9 @@ class BoundModel:
             kw = {"x_prev": readonly(x_prev), **kw}
         # Read-only views, as for the transition: x is the cloud (the prior moments, the
         # arrays handed out and saved by reference), x_prev the previous posterior.
-        ll = np.asarray(self._call(
+        ll = self._values(self._call(
             "log_likelihood", t, "its input", _KEEPS_CLOUD, self.model.log_likelihood,
-            readonly(x), z, **kw), dtype=float)
+            readonly(x), z, **kw), "log_likelihood", t)
         if ll.shape != (x.shape[0],):
             raise ModelError(
                 f"{type(self.model).__name__}.log_likelihood returned shape {ll.shape} for "
@@ -142,9 +142,9 @@ class BoundModel:
             raise TypeError(f"model {type(self.model).__name__} has no "
                             "transition_log_density(x, x_prev), which Metropolis moves need")
         kw = {"t": t} if self.density_takes_t else {}
-        out = np.asarray(self._call("transition_log_density", t, "its input",
-                                    _KEEPS_CLOUD, density, readonly(x), readonly(x_prev),
-                                    **kw), dtype=float)
+        out = self._values(self._call("transition_log_density", t, "its input",
+                                      _KEEPS_CLOUD, density, readonly(x), readonly(x_prev),
+                                      **kw), "transition_log_density", t)
         if out.shape != (x.shape[0],):
             raise ModelError(
                 f"{type(self.model).__name__}.transition_log_density returned shape "
@@ -152,6 +152,16 @@ class BoundModel:
         if not (out < np.inf).all():
             raise self.invalid_values(out, t, "transition_log_density", "transitions")
         return out
+
+    def _values(self, value: Any, method: str, t: int) -> np.ndarray:
+        """``value``, log densities that ``method`` returned at step ``t``, as float64;
+        refused unless real numbers: a cast would drop a complex value's imaginary part
+        (with numpy's ComplexWarning only), read booleans as 0 and 1 and parse text."""
+        try:
+            return real_array(value, f"{type(self.model).__name__}.{method}'s output at "
+                                     f"step {t}")
+        except InputError as error:
+            raise ModelError(str(error)) from None
 
     def _call(self, method: str, t: int, what: str, why: str, function: Callable, /,
               *args: Any, **kw: Any) -> Any:
