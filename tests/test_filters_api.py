@@ -547,6 +547,8 @@ def test_linear_gaussian_model_validation() -> None:
         ({"H": np.ones((1, 3))}, "H must be a \\?x2 matrix"),
         ({"R": np.zeros((2, 2))}, "R must be positive definite"),
         ({"x0": np.zeros(3)}, r"x0 must have shape \(2,\)"),
+        ({"x0": [0.0, np.nan]}, r"x0 must be finite, got \[0.0, nan\]"),
+        ({"x0": [[np.inf], [0.0]]}, r"x0 must be finite, got \[inf, 0.0\]"),
         ({"P0": np.full((2, 2), np.nan)}, "P0 must be finite"),
     ]
     for change, message in cases:

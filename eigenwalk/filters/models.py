@@ -135,6 +135,9 @@ class LinearGaussianModel:
             np.asarray(x0, dtype=float)
         if x0.shape not in ((d,), (d, 1)):
             raise InputError(f"x0 must have shape ({d},), got {x0.shape}")
+        # a NaN mean made every initial state NaN, blamed on log_likelihood at step 1
+        if not np.all(np.isfinite(x0)):
+            raise InputError(f"x0 must be finite, got {x0.reshape(d).tolist()}")
         self.x0 = x0.reshape(d)
         self.P0 = _matrix(P0, "P0", (d, d))
         self._q_factor = _sqrt_psd(self.Q, "Q")
