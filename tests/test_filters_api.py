@@ -546,6 +546,9 @@ def test_linear_gaussian_model_validation() -> None:
         ({"Q": np.array([[1.0, 0.5], [0.0, 1.0]])}, "Q must be symmetric"),
         ({"H": np.ones((1, 3))}, "H must be a \\?x2 matrix"),
         ({"R": np.zeros((2, 2))}, "R must be positive definite"),
+        # asymmetric by 5e-9, below np.allclose's absolute tolerance 1e-8
+        ({"R": [[1e-9, 5e-9], [0.0, 1e-9]]}, "R must be symmetric"),
+        ({"R": [[1.0, 0.5], [0.0, 1.0]]}, "R must be symmetric"),
         ({"x0": np.zeros(3)}, r"x0 must have shape \(2,\)"),
         ({"x0": [0.0, np.nan]}, r"x0 must be finite, got \[0.0, nan\]"),
         ({"x0": [[np.inf], [0.0]]}, r"x0 must be finite, got \[inf, 0.0\]"),

@@ -47,10 +47,16 @@ def _finite_observation(z: Any) -> np.ndarray:
     return obs
 
 
-def _sqrt_psd(a: np.ndarray, name: str) -> np.ndarray:
-    """A factor S with S S' = a for a symmetric positive semi-definite matrix."""
+def _check_symmetric(a: np.ndarray, name: str) -> None:
+    """Refuse a matrix that is not symmetric to round-off, on the scale of its entries
+    (np.allclose's absolute 1e-8 alone took any covariance of entries below 1e-8)."""
     if not np.allclose(a, a.T, rtol=1e-10, atol=1e-12 * max(1.0, float(np.abs(a).max()))):
         raise InputError(f"{name} must be symmetric, got {a.tolist()}")
+
+
+def _sqrt_psd(a: np.ndarray, name: str) -> np.ndarray:
+    """A factor S with S S' = a for a symmetric positive semi-definite matrix."""
+    _check_symmetric(a, name)
     try:
         return np.linalg.cholesky(a)
     except np.linalg.LinAlgError:
@@ -142,8 +148,7 @@ class LinearGaussianModel:
         self.P0 = _matrix(P0, "P0", (d, d))
         self._q_factor = _sqrt_psd(self.Q, "Q")
         self._p0_factor = _sqrt_psd(self.P0, "P0")
-        if not np.allclose(self.R, self.R.T):
-            raise InputError(f"R must be symmetric, got {self.R.tolist()}")
+        _check_symmetric(self.R, "R")
         self._r_chol = _cholesky_pd(self.R, "R")
         self._observation_noise = _Gaussian(self._r_chol)
         self._transition_noise: _Gaussian | None = None
