@@ -707,6 +707,26 @@ def test_moments_skip_ruled_out_particles_of_weight_zero() -> None:
     np.testing.assert_allclose(pf.x_post, [mean], rtol=1e-12)
 
 
+@pytest.mark.parametrize("hooks", [False, True])
+def test_ruled_out_states_that_still_carry_weight_are_named(hooks: bool) -> None:
+    # before the update the ruled-out states carry their prior weight: x_prior was
+    # silently NaN without hooks, and an identity x_mean_fn was blamed for their NaN
+    kw = {"x_mean_fn": lambda p, w: w @ p, "residual_x": lambda p, m: p - m} if hooks else {}
+    pf = ParticleFilter(_RuledOut(), 200, ess_threshold=0.0, rng=0, **kw)
+    pf.predict()
+    x = pf.particles[:, 0]
+    culprits = np.flatnonzero(np.isnan(x))
+    assert culprits.size
+    message = (rf"{culprits.size} particle\(s\) of positive weight hold non-finite states at "
+               rf"step 1 \(first: particle {culprits[0]}, state \[nan\]\)")
+    for moment in ("x_prior", "P_prior", "x", "P"):
+        with pytest.raises(ModelError, match=message):
+            getattr(pf, moment)
+    pf.update(1.0)          # weighs them 0: the posterior moments exist
+    keep = pf.weights > 0
+    np.testing.assert_allclose(pf.x_post, [np.sum(pf.weights[keep] * x[keep])], rtol=1e-12)
+
+
 def test_sir_step_takes_none_as_a_missing_measurement(walk_data) -> None:
     model, _ = walk_data
     x = model.initial(50, np.random.default_rng(1))

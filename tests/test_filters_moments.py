@@ -13,7 +13,7 @@ import pytest
 from filterpy.common import Saver
 
 from eigenwalk.errors import InputError
-from eigenwalk.filters import ParticleFilter, run_filter
+from eigenwalk.filters import ModelError, ParticleFilter, run_filter
 
 #: Period of the toy model's first coordinate.
 T = 10.0
@@ -272,6 +272,8 @@ def test_a_non_finite_mean_of_states_that_carry_weight_says_so() -> None:
     start = straddling_cloud(n=10)
     start[3] = np.nan
     pf = ParticleFilter(Blind(start), 10, **HOOKS)
-    with pytest.raises(InputError, match=r"x_mean_fn returned 2 non-finite value\(s\) for "
-                                         r"particles of shape \(10, 2\), 1 of which hold"):
+    # the states are named, not the hook that got them (it was blamed for their NaN)
+    with pytest.raises(ModelError, match=r"1 particle\(s\) of positive weight hold "
+                                         r"non-finite states at step 0 \(first: particle 3, "
+                                         r"state \[nan, nan\]\)"):
         pf.x

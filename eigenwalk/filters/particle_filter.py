@@ -10,6 +10,7 @@ import numpy as np
 
 from .._random import as_generator
 from ..errors import InputError
+from .errors import ModelError
 from .moves import metropolis_move
 from .resampling import _Scratch, as_resampler
 from .run import run_filter
@@ -66,26 +67,26 @@ def _hook_output(value: Any, name: str, shape: tuple[int, ...],
             f"and shape {out.shape} for particles of shape {particles.shape}; expected "
             f"real numbers of shape {shape}")
     if not np.isfinite(out).all():
-        # the states themselves, when they are the cause (a model's NaN with weight > 0)
-        states = int(np.count_nonzero(~np.isfinite(particles).all(axis=1)))
+        # the hook's own fault: it gets finite states only (_Cloud.mean)
         raise InputError(
             f"{name} returned {int(np.count_nonzero(~np.isfinite(out)))} non-finite "
-            f"value(s) for particles of shape {particles.shape}"
-            + (f", {states} of which hold non-finite states" if states else "")
-            + "; it must return finite numbers")
+            f"value(s) for particles of shape {particles.shape}; it must return finite "
+            "numbers")
     return out
 
 
 class _Cloud:
-    """A weighted cloud whose mean and covariance are computed on first use only."""
+    """A weighted cloud whose mean and covariance are computed on first use only; ``step``
+    is the filter step it belongs to (for errors)."""
 
-    __slots__ = ("particles", "weights", "hooks", "_mean", "_cov", "_rows")
+    __slots__ = ("particles", "weights", "hooks", "step", "_mean", "_cov", "_rows")
 
     def __init__(self, particles: np.ndarray, weights: Weights,
-                 hooks: _Hooks | None = None) -> None:
+                 hooks: _Hooks | None, step: int) -> None:
         self.particles = particles
         self.weights = weights
         self.hooks = hooks
+        self.step = step
         self._mean: np.ndarray | None = None
         self._cov: np.ndarray | None = None
         # The particles and weights the moments sum over, set by mean(): all of them,
@@ -106,9 +107,8 @@ class _Cloud:
                 mean = np.einsum("n,nd->d", w, self.particles) / self.weights.mass
                 # a finite mean means every particle is finite: no pass of its own for that
                 if not np.isfinite(mean).all():
-                    keep = w > 0
-                    self._rows = self.particles[keep], w[keep]
-                    mean = np.einsum("n,nd->d", w[keep], self.particles[keep]) \
+                    self._rows = self._weighted_rows()
+                    mean = np.einsum("n,nd->d", self._rows[1], self._rows[0]) \
                         / self.weights.mass
             else:
                 # A hook's mean need not carry a NaN of the states through (a circular
@@ -116,12 +116,31 @@ class _Cloud:
                 # states is the one way to keep the ruled-out ones from the hooks.
                 self._rows = self.particles, w
                 if not np.isfinite(self.particles).all():
-                    keep = w > 0
-                    self._rows = self.particles[keep], w[keep]
+                    self._rows = self._weighted_rows()
                 mean = self.hooks.mean(*self._rows, self.weights.mass)
             mean.flags.writeable = False
             self._mean = mean
         return self._mean
+
+    def _weighted_rows(self) -> tuple[np.ndarray, np.ndarray]:
+        """The particles of positive weight and their weights, once some state is not
+        finite: those of weight 0 are states a model ruled out, any other makes the
+        moments undefined (a NaN mean, or a hook blamed for the states' NaN)."""
+        w = self.weights.w
+        keep = w > 0
+        rows = self.particles[keep]
+        bad = ~np.isfinite(rows).all(axis=1)
+        if bad.any():
+            culprits = np.flatnonzero(keep)[bad]
+            first = int(culprits[0])
+            raise ModelError(
+                f"{culprits.size} particle(s) of positive weight hold non-finite states at "
+                f"step {self.step} (first: particle {first}, state "
+                f"{self.particles[first].tolist()}), so the cloud's moments are undefined. "
+                "A model may mark states it rules out with NaN only where their weight is "
+                "0 (log-likelihood -inf); before the update that weighs them (x_prior, "
+                "P_prior) they still carry weight")
+        return rows, w[keep]
 
     def cov(self) -> np.ndarray:
         if self._cov is None:
@@ -256,7 +275,9 @@ class ParticleFilter:
     ``batch_filter`` and ``Saver`` record): P is sum_i w_i r_i r_i' with r the rows of
     ``residual_x(particles, x)``. The hooks get read-only arrays, and only the rows of
     positive weight when some particle holds a non-finite state (as the plain moments
-    skip them). Their outputs must be finite real numbers of shapes (d,) and (n, d), n
+    skip them; a non-finite state of positive weight makes any moment a
+    :class:`~eigenwalk.filters.ModelError` naming the step and the first such particle,
+    with hooks or without). Their outputs must be finite real numbers of shapes (d,) and (n, d), n
     the rows passed: anything else is an :class:`~eigenwalk.errors.InputError` naming
     the hook, raised where the moment is read; a hook that is not callable is a
     ``TypeError`` at construction.
@@ -333,7 +354,7 @@ class ParticleFilter:
         self._log_likelihood = 0.0
         self._log_evidence = 0.0
         self._step = 0
-        cloud = _Cloud(particles, self._weights, self._hooks)
+        cloud = _Cloud(particles, self._weights, self._hooks, 0)
         self._prior = self._post = self._current = cloud
         # The states before the last predict (the initial cloud before any), by
         # reference: row _before_index[i] belongs to particle i (all the resamplings
@@ -366,7 +387,7 @@ class ParticleFilter:
         self._before_index = None
         self._updates = 0
         self._particles = new
-        self._prior = self._current = _Cloud(new, self._weights, self._hooks)
+        self._prior = self._current = _Cloud(new, self._weights, self._hooks, t)
 
     def update(self, z: Any, **kw: Any) -> None:
         """Reweight by the likelihood of ``z``; resample when ESS < ess_threshold * N.
@@ -402,7 +423,8 @@ class ParticleFilter:
                                           x_prev, self._step, kw)
         idx, ess = resample_if_needed(weights, self._ess_threshold, self._resample, self._rng,
                                       self._scratch)
-        self._post = self._current = _Cloud(self._particles, weights, self._hooks)
+        self._post = self._current = _Cloud(self._particles, weights, self._hooks,
+                                             self._step)
         self._neff = ess
         self._log_likelihood = increment
         self._log_evidence += increment
@@ -499,7 +521,7 @@ class ParticleFilter:
                                  n_steps, wrap, current)
         self._particles = result.particles
         self._last_ll = None
-        self._current = _Cloud(self._particles, self._weights, self._hooks)
+        self._current = _Cloud(self._particles, self._weights, self._hooks, t)
         return result.acceptance
 
     def batch_filter(self, zs: Iterable[Any], saver: Any = None, *,
