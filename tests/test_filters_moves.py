@@ -88,6 +88,14 @@ def test_wrapped_moves_stay_on_the_circle() -> None:
     ({"step_std": 0.0}, "not all 0"),
     ({"current": np.zeros(3)}, "current"),
     ({"current": np.full(5, np.nan)}, "current"),
+    # True was read as 1.0, text failed in numpy's float()
+    ({"step_std": True}, "step_std must hold real numbers, got dtype bool"),
+    ({"step_std": "a"}, "step_std must hold real numbers, got dtype <U1"),
+    ({"step_std": [1.0, None]}, "step_std must hold real numbers, got dtype object"),
+    # a wrong shape failed in numpy's broadcasting
+    ({"wrap": lambda p: p[:-1]}, r"wrap returned shape \(4, 2\) for proposals of shape "
+                                 r"\(5, 2\)"),
+    ({"wrap": lambda p: None}, "wrap's output must hold real numbers, got dtype object"),
 ])
 def test_move_arguments_are_checked(kwargs, message) -> None:
     args = {"step_std": 1.0, "n_steps": 1}

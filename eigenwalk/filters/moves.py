@@ -41,9 +41,11 @@ class MoveResult:
 
 
 def _check_step_std(step_std, dim: int) -> np.ndarray:
-    """``step_std`` as a (dim,) array of finite standard deviations >= 0, not all 0."""
-    std = np.broadcast_to(np.asarray(step_std, dtype=np.float64), (dim,)) \
-        if np.ndim(step_std) == 0 else np.asarray(step_std, dtype=np.float64)
+    """``step_std`` as a (dim,) array of finite standard deviations >= 0, not all 0
+    (no bool, which numpy reads as 1.0, nor text, which it parses or fails on)."""
+    std = real_array(step_std, "step_std")
+    if std.ndim == 0:
+        std = np.broadcast_to(std, (dim,))
     if std.shape != (dim,):
         raise InputError(f"step_std must be a scalar or have shape ({dim},), got shape "
                          f"{std.shape}")
@@ -89,8 +91,9 @@ def metropolis_move(particles: np.ndarray, log_target: Callable[[np.ndarray], np
     Raises
     ------
     InputError
-        For a bad ``n_steps``, ``step_std`` or ``current``, or a ``log_target`` that returns
-        no real numbers (complex, bool, text), the wrong shape, NaN or +inf.
+        For a bad ``n_steps``, ``step_std`` or ``current``, a ``log_target`` that returns
+        no real numbers (complex, bool, text), the wrong shape, NaN or +inf, or a ``wrap``
+        that returns no real numbers or the wrong shape.
     """
     x = np.array(particles, dtype=np.float64)
     if x.ndim != 2:
@@ -125,7 +128,11 @@ def metropolis_move(particles: np.ndarray, log_target: Callable[[np.ndarray], np
     for _ in range(int(n_steps)):
         proposal = x + std * rng.standard_normal(x.shape)
         if wrap is not None:
-            proposal = wrap(proposal)
+            # checked here: a wrong shape failed in numpy's broadcasting below
+            proposal = real_array(wrap(proposal), "wrap's output")
+            if proposal.shape != x.shape:
+                raise InputError(f"wrap returned shape {proposal.shape} for proposals of "
+                                 f"shape {x.shape}; it must return an array of their shape")
         proposed = evaluate(proposal)
         # log(U) < -inf is False: a proposal with target -inf is never taken, and a row
         # stuck at -inf takes any finite proposal (-inf - -inf is NaN, so test it apart).
