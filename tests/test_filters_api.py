@@ -237,6 +237,38 @@ def test_bad_particle_count(n) -> None:
         ParticleFilter(random_walk(), n)
 
 
+def test_counts_follow_the_package_rule_whole_floats_count() -> None:
+    # n_particles=20.0 was refused while move's n_steps=2.0 and the tracker's
+    # n_particles=20.0 were taken: one rule (_numbers.count) for all three
+    model = LinearGaussianModel([[1.0]], [[0.1]], [[1.0]], [[0.5]], [0.0], [[1.0]])
+    runs = []
+    for n, steps in ((20.0, 2.0), (np.int64(20), 2)):
+        pf = ParticleFilter(model, n, rng=0)
+        assert type(pf.n_particles) is int and pf.n_particles == 20
+        pf.predict()
+        pf.update(0.2)
+        runs.append((pf.move(0.2, steps, 0.1), pf.particles.copy()))
+    assert runs[0][0] == runs[1][0]
+    np.testing.assert_array_equal(runs[0][1], runs[1][1])
+    for bad in (0, 1.5, True, "2"):
+        with pytest.raises(InputError, match=f"n_steps must be an integer >= 1, got {bad!r}"):
+            pf.move(0.2, bad, 0.1)
+
+
+@pytest.mark.parametrize("model", [random_walk(1), UnivariateGrowthModel()],
+                         ids=["LinearGaussianModel", "UnivariateGrowthModel"])
+def test_simulate_takes_a_count_of_steps(model) -> None:
+    # -1 was numpy's "negative dimensions", 2.5 a bare TypeError
+    for bad in (-1, 2.5, True, "3", None):
+        with pytest.raises(InputError, match=rf"n_steps of {type(model).__name__}.simulate "
+                                             rf"must be an integer >= 0, got"):
+            model.simulate(bad, rng=0)
+    states, zs = model.simulate(3.0, rng=0)
+    np.testing.assert_array_equal(states, model.simulate(3, rng=0)[0])
+    assert states.shape[0] == zs.shape[0] == 3
+    assert model.simulate(0, rng=0)[0].shape[0] == 0
+
+
 def test_bad_arguments() -> None:
     model = random_walk()
     with pytest.raises(InputError, match="unknown resampler 'bogus'.*'systematic'"):

@@ -18,7 +18,7 @@ from typing import Any
 import numpy as np
 from scipy.linalg import solve_triangular
 
-from .._numbers import real_array
+from .._numbers import count, real_array
 from .._random import as_generator
 from ..errors import InputError
 
@@ -213,7 +213,13 @@ class LinearGaussianModel:
         -------
         states : ndarray, shape (T, d)
         observations : ndarray, shape (T, k)
+
+        Raises
+        ------
+        eigenwalk.InputError
+            When ``n_steps`` is no whole number >= 0 (3.0 is 3).
         """
+        n_steps = count(n_steps, 0, "n_steps of LinearGaussianModel.simulate")
         generator = as_generator(rng)
         x = self.initial(1, generator)
         states = np.empty((n_steps, self.dim_x))
@@ -289,7 +295,14 @@ class UnivariateGrowthModel:
 
     def simulate(self, n_steps: int, rng: np.random.Generator | int | None = None
                  ) -> tuple[np.ndarray, np.ndarray]:
-        """Draw x_1..x_T and z_1..z_T; shapes (T, 1) and (T, 1)."""
+        """Draw x_1..x_T and z_1..z_T; shapes (T, 1) and (T, 1).
+
+        Raises
+        ------
+        eigenwalk.InputError
+            When ``n_steps`` is no whole number >= 0 (3.0 is 3).
+        """
+        n_steps = count(n_steps, 0, "n_steps of UnivariateGrowthModel.simulate")
         generator = as_generator(rng)
         x = self.initial(1, generator)
         states = np.empty((n_steps, 1))

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._numbers import real_array, whole
+from .._numbers import count, real_array
 from ..errors import InputError
 
 __all__ = ["MoveResult", "metropolis_move"]
@@ -98,8 +98,7 @@ def metropolis_move(particles: np.ndarray, log_target: Callable[[np.ndarray], np
     x = np.array(particles, dtype=np.float64)
     if x.ndim != 2:
         raise InputError(f"particles must be (N, d), got shape {x.shape}")
-    if whole(n_steps) is None or n_steps < 1:
-        raise InputError(f"n_steps must be an integer >= 1, got {n_steps!r}")
+    n_steps = count(n_steps, 1, "n_steps")
     std = _check_step_std(step_std, x.shape[1])
 
     def evaluate(states: np.ndarray) -> np.ndarray:
@@ -125,7 +124,7 @@ def metropolis_move(particles: np.ndarray, log_target: Callable[[np.ndarray], np
         if not (lt < np.inf).all():
             raise InputError("current must hold finite values or -inf (no NaN or +inf)")
     accepted = 0
-    for _ in range(int(n_steps)):
+    for _ in range(n_steps):
         proposal = x + std * rng.standard_normal(x.shape)
         if wrap is not None:
             # checked here: a wrong shape failed in numpy's broadcasting below
@@ -142,4 +141,4 @@ def metropolis_move(particles: np.ndarray, log_target: Callable[[np.ndarray], np
         x[take] = proposal[take]
         lt[take] = proposed[take]
         accepted += int(np.count_nonzero(take))
-    return MoveResult(x, lt, accepted / (x.shape[0] * int(n_steps)))
+    return MoveResult(x, lt, accepted / (x.shape[0] * n_steps))

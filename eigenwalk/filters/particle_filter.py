@@ -2,12 +2,12 @@
 
 from __future__ import annotations
 
-import numbers
 from collections.abc import Callable, Iterable
 from typing import Any
 
 import numpy as np
 
+from .._numbers import count
 from .._random import as_generator
 from ..errors import InputError
 from .errors import ModelError
@@ -196,7 +196,7 @@ class ParticleFilter:
         ``predict`` (row i is the pre-transition state of particle i); methods that declare
         ``t`` receive the time index (see :class:`~eigenwalk.filters.StateSpaceModel`).
     n_particles : int
-        Number of particles N >= 1.
+        Number of particles N >= 1 (a whole float such as 2000.0 counts too).
     resample : str or callable, default "systematic"
         "systematic", "stratified", "residual", "multinomial", a callable
         ``f(weights, rng) -> indexes`` (or ``f(weights, *, rng=None)``, given the generator
@@ -328,10 +328,9 @@ class ParticleFilter:
                  x_mean_fn: Callable[[np.ndarray, np.ndarray], np.ndarray] | None = None,
                  residual_x: Callable[[np.ndarray, np.ndarray], np.ndarray] | None = None
                  ) -> None:
-        if (not isinstance(n_particles, numbers.Integral) or isinstance(n_particles, bool)
-                or n_particles < 1):
-            raise InputError(f"n_particles must be an integer >= 1, got {n_particles!r}")
-        n = int(n_particles)
+        # the package's one rule for counts (as the tracker's n_particles and move's
+        # n_steps): whole numbers, 2000.0 is 2000; a bool, text or 2.5 is refused
+        n = count(n_particles, 1, "n_particles")
         self._bound = BoundModel(model)
         self._resample = as_resampler(resample)
         self._ess_threshold = check_ess_threshold(ess_threshold)
