@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import re
 import warnings
 
 import numpy as np
@@ -598,6 +599,13 @@ def test_linear_gaussian_model_validation() -> None:
         singular.transition_log_density(np.zeros((3, 2)), np.zeros((3, 2)))
     with pytest.raises(InputError, match="sigma_v must be a positive number"):
         UnivariateGrowthModel(sigma_v=0.0)
+    # True was taken as 1.0, "3" and None were numpy's TypeError
+    for name in ("sigma_v", "sigma_w", "sigma_0"):
+        for bad in (True, "3", None, np.nan, -1.0):
+            with pytest.raises(InputError, match=f"{name} must be a positive number, got "
+                                                 f"{re.escape(repr(bad))}"):
+                UnivariateGrowthModel(**{name: bad})
+    assert UnivariateGrowthModel(sigma_v=np.float64(2.0), sigma_w=3).sigma_w == 3.0
 
 
 def test_weight_helpers() -> None:

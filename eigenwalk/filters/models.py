@@ -18,7 +18,7 @@ from typing import Any
 import numpy as np
 from scipy.linalg import solve_triangular
 
-from .._numbers import count, real_array
+from .._numbers import count, positive, real_array
 from .._random import as_generator
 from ..errors import InputError
 
@@ -255,7 +255,9 @@ class UnivariateGrowthModel:
     def __init__(self, sigma_v: float = float(np.sqrt(10.0)), sigma_w: float = 1.0,
                  sigma_0: float = float(np.sqrt(5.0))) -> None:
         for name, value in (("sigma_v", sigma_v), ("sigma_w", sigma_w), ("sigma_0", sigma_0)):
-            if not (np.isfinite(value) and value > 0):
+            # positive(), not np.isfinite: True was taken as 1.0, "3" and None were
+            # numpy's TypeError
+            if not positive(value):
                 raise InputError(f"{name} must be a positive number, got {value!r}")
         self.sigma_v = float(sigma_v)
         self.sigma_w = float(sigma_w)
