@@ -767,6 +767,14 @@ def test_ruled_out_states_that_still_carry_weight_are_named(hooks: bool) -> None
     np.testing.assert_allclose(pf.x_post, [np.sum(pf.weights[keep] * x[keep])], rtol=1e-12)
 
 
+def test_sir_step_refuses_an_empty_cloud(walk_data) -> None:
+    # it said "log_weights must have a finite maximum, got nan"
+    model, zs = walk_data
+    with pytest.raises(InputError, match=r"sir_step needs at least one particle \(N >= 1\), "
+                                         r"got particles of shape \(0, 2\)"):
+        sir_step(model, np.zeros((0, 2)), np.zeros(0), zs[0], rng=0)
+
+
 def test_sir_step_takes_none_as_a_missing_measurement(walk_data) -> None:
     model, _ = walk_data
     x = model.initial(50, np.random.default_rng(1))

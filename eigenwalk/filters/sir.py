@@ -518,9 +518,13 @@ def sir_step(model: Any, particles: np.ndarray, log_weights: np.ndarray, z: Any,
     if x_prev.ndim != 2 or lw.shape != (x_prev.shape[0],):
         raise InputError(
             f"particles must be (N, d) and log_weights (N,); got {x_prev.shape} and {lw.shape}")
+    if lw.size == 0:
+        # said apart: the maximum of no weights would be reported as NaN
+        raise InputError(f"sir_step needs at least one particle (N >= 1), got particles of "
+                         f"shape {x_prev.shape}")
     resampler = as_resampler(resample)
     threshold = check_ess_threshold(ess_threshold)
-    top = float(np.max(lw)) if lw.size else np.nan
+    top = float(np.max(lw))
     if not np.isfinite(top):
         raise InputError(f"log_weights must have a finite maximum, got {top}")
     incoming = Weights.from_shifted(lw - top)
