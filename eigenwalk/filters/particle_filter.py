@@ -277,9 +277,9 @@ class ParticleFilter:
     positive weight when some particle holds a non-finite state (as the plain moments
     skip them; a non-finite state of positive weight makes any moment a
     :class:`~eigenwalk.filters.ModelError` naming the step and the first such particle,
-    with hooks or without). Their outputs must be finite real numbers of shapes (d,) and (n, d), n
-    the rows passed: anything else is an :class:`~eigenwalk.errors.InputError` naming
-    the hook, raised where the moment is read; a hook that is not callable is a
+    with hooks or without). Their outputs must be finite real numbers of shapes (d,) and
+    (n, d), n the rows passed: anything else is an :class:`~eigenwalk.errors.InputError`
+    naming the hook, raised where the moment is read; a hook that is not callable is a
     ``TypeError`` at construction.
 
     filterpy's model attributes (``F``, ``Q``, ``H``, ``R``, ... :attr:`MODEL_ATTRIBUTES`)

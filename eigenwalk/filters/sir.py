@@ -405,15 +405,15 @@ def resample_if_needed(weights: Weights, ess_threshold: float, resample: Callabl
         return resample(weights.w, rng), ess
     name = getattr(resample, "__name__", repr(resample))
     idx = check_indexes(resample(weights.normalised(), rng), n, name)
-    # A particle of log-weight -inf has been ruled out (its log-likelihood was -inf):
-    # picked, it would come back with weight 1/N like any other.
+    # A particle of log-weight -inf has been ruled out (by its log-likelihood or its
+    # incoming weight): picked, it would come back with weight 1/N like any other.
     picked = weights.log_w[idx]
-    if n and not np.minimum.reduce(picked) > -np.inf:
+    if not np.minimum.reduce(picked) > -np.inf:
         k = int(np.flatnonzero(picked == -np.inf)[0])
         raise InputError(
             f"resampler {name} returned index {int(idx[k])} (at position {k}), a particle "
-            "of weight 0 (log-weight -inf: its log-likelihood ruled it out); a resampler "
-            "must pick particles of positive weight only")
+            "of weight 0 (log-weight -inf: ruled out); a resampler must pick particles of "
+            "positive weight only")
     return idx, ess
 
 
