@@ -637,13 +637,19 @@ def test_track_of_a_video_shorter_than_its_container_states(files, tmp_path, cap
     cut = tmp_path / "cut.avi"
     data = whole.read_bytes()
     cut.write_bytes(data[: len(data) // 2])
-    status = main(_track_argv(folder, cut, tmp_path / "t.json", "--keep-particles", "47"))
-    assert status != 0
+    # a frame it never reached threw the finished run away (status 2, no track file):
+    # the track is saved, with the clouds of the frames read, and a warning names the rest
+    status = main(_track_argv(folder, cut, tmp_path / "t.json", "--keep-particles", "3",
+                              "47"))
+    assert status == 0
     error = capsys.readouterr().err
     # the command prints the warning as a line of its own
     assert "eigenwalk track: warning: " in error
     assert "frames decoded of the 48 the container states" in error
     assert "--keep-particles [47]" in error and "its container states 48" in error
+    assert "the particle clouds of those frames are not kept; the track is saved" in error
+    result = TrackResult.load(tmp_path / "t.json")
+    assert 3 < result.n_frames < 48 and set(result.particle_sets) == {3}
 
 
 @pytest.mark.parametrize("token, message", [

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import sys
 import time
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -298,13 +299,21 @@ def read_background(source: str | None, size: tuple[int, int] | None = None):
 
 def _check_kept(kept, n_frames, video) -> None:
     """Refuse ``--keep-particles`` frames outside the video's ``n_frames`` (inf: unknown)."""
+    problem = _kept_problem(kept, n_frames, video)
+    if problem:
+        raise InputError(problem)
+
+
+def _kept_problem(kept, n_frames, video) -> str | None:
+    """What is wrong with ``--keep-particles`` frames outside the video's ``n_frames``
+    (inf: unknown), or None."""
     outside = sorted(k for k in kept if not 0 <= k < n_frames)
-    if outside:
-        stated = ("" if video.n_frames in (None, n_frames)
-                  else f" (its container states {video.n_frames})")
-        last = "the end" if n_frames == np.inf else n_frames - 1
-        raise InputError(f"--keep-particles {outside}: the video {video.path} has frames 0 "
-                         f"to {last}{stated}")
+    if not outside:
+        return None
+    stated = ("" if video.n_frames in (None, n_frames)
+              else f" (its container states {video.n_frames})")
+    last = "the end" if n_frames == np.inf else n_frames - 1
+    return f"--keep-particles {outside}: the video {video.path} has frames 0 to {last}{stated}"
 
 
 def _bar(total: int | None, quiet: bool):
@@ -415,7 +424,12 @@ def run(args: argparse.Namespace) -> int:
     if bar is not None:
         bar.close()
     result = tracker.result()
-    _check_kept(args.keep_particles, result.n_frames, video)
+    # A video shorter than its container states is known only now: the run is saved
+    # all the same, without the clouds of the frames it never reached.
+    problem = _kept_problem(args.keep_particles, result.n_frames, video)
+    if problem:
+        warnings.warn(f"{problem}: the particle clouds of those frames are not kept; "
+                      f"the track is saved all the same")
     # Absolute paths and the seed let 'eigenwalk check-posterior' rebuild the same model
     # from any working directory.
     result.metadata.update({"video": _absolute(args.video), "seed": args.seed,
