@@ -476,6 +476,36 @@ def test_options_of_absent_options_are_refused(files, tmp_path, capsys, extra, m
     assert message in capsys.readouterr().err
 
 
+@pytest.mark.parametrize("extra, message", [
+    # the library's names were shown, after the video and prior were read
+    (["--background", "median", "--background-weight", "-1"],
+     "argument --background-weight: the value must be a finite number >= 0, got -1"),
+    (["--moves", "1", "--move-scale", "-1"],
+     "argument --move-scale: the value must be a finite number > 0, got -1"),
+    (["--moves", "1", "--move-scale", "nan"],
+     "argument --move-scale: the value must be a finite number > 0, got nan"),
+    # overflowed the translation to inf once set up (or tracked with overflow warnings)
+    (["--stride-length", "1e308"], "argument --stride-length: a stride is at most 10 metres"),
+    (["--stride-length", "140"], "argument --stride-length: a stride is at most 10 metres"),
+])
+def test_bad_values_are_refused_by_their_option_at_parsing(files, tmp_path, capsys, extra,
+                                                           message):
+    folder, _ = files
+    with pytest.raises(SystemExit) as exit_:
+        main(_track_argv(folder, folder / "video.npy", tmp_path / "t.json", *extra))
+    assert exit_.value.code == 2 and message in capsys.readouterr().err
+    assert not (tmp_path / "t.json").exists()
+
+
+def test_an_overlay_not_named_as_a_video_is_refused_by_its_option(files, tmp_path, capsys):
+    # the message named the file only: "'ov.json': videos are written with ..."
+    folder, _ = files
+    assert main(_track_argv(folder, folder / "video.npy", tmp_path / "t.json", "--overlay",
+                            str(tmp_path / "ov.json"))) == 2
+    assert (f"--overlay: {str(tmp_path / 'ov.json')!r}: videos are written with a video "
+            "container's suffix") in capsys.readouterr().err
+
+
 def test_track_notes_a_doubtful_frame_rate(files, tmp_path, capsys, monkeypatch):
     """A container's rate was used unchecked: a 30 fps walk stated at 1000 fps (as
     browsers' WebM files are) tracked at 866 mm against 71, silently (a review)."""

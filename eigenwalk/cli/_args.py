@@ -13,7 +13,8 @@ import numpy as np
 from .._numbers import positive
 from ..errors import InputError
 
-__all__ = ["seed", "positive_int", "nonnegative_int", "positive_float", "finite_float",
+__all__ = ["seed", "positive_int", "nonnegative_int", "positive_float", "nonnegative_float",
+           "finite_float",
            "require_folders", "make_folders", "require_distinct", "limb_length_gap",
            "written", "counted"]
 
@@ -56,6 +57,12 @@ def _number(text: str, accept, what: str) -> float:
 def positive_float(text: str) -> float:
     """A finite number > 0 (a frame rate)."""
     return _number(text, positive, "a finite number > 0")
+
+
+def nonnegative_float(text: str) -> float:
+    """A finite number >= 0 (a weight that may be zero)."""
+    return _number(text, lambda value: math.isfinite(value) and value >= 0,
+                   "a finite number >= 0")
 
 
 def finite_float(text: str) -> float:

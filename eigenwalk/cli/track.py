@@ -15,9 +15,9 @@ from .._numbers import positive, same_rate
 from ..errors import InputError, ParseError
 from ..evaluate import TRUTH_FIELDS, in_body_order, truth_object
 from ..io._npz import read_npy
-from ._args import (counted, limb_length_gap, make_folders, nonnegative_int, note,
-                    positive_float, positive_int, require_distinct, require_folders,
-                    require_suffix, seed, written)
+from ._args import (counted, limb_length_gap, make_folders, nonnegative_float,
+                    nonnegative_int, note, positive_float, positive_int, require_distinct,
+                    require_folders, require_suffix, seed, written)
 
 __all__ = ["NAME", "HELP", "add_arguments", "run", "read_init", "read_background"]
 
@@ -29,6 +29,11 @@ HELP = ("track a walking person in a grey video with the cyclic prior (or the ra
 #: Particles kept per saved cloud, and the moves' proposal scale, when not given.
 DEFAULT_N_KEEP = 1000
 DEFAULT_MOVE_SCALE = 0.25
+
+#: The longest --stride-length, metres per gait cycle (a walker's is about 1.4, a
+#: sprinter's under 5): a longer one is a slip of units, and one near the largest float
+#: overflowed the root's translation to inf after the setup.
+MOST_STRIDE = 10.0
 
 #: What the description adds to HELP: the defaults are the paper's model, which the demo
 #: and docs/tracking.rst improve on.
@@ -55,6 +60,16 @@ class _BackgroundWeight(argparse.Action):
 
     def __call__(self, parser, namespace, values, option_string=None) -> None:
         setattr(namespace, self.dest, values)
+
+
+def _stride(text: str) -> float:
+    """A --stride-length: a number > 0 of metres per gait cycle, at most MOST_STRIDE."""
+    value = positive_float(text)
+    if value > MOST_STRIDE:
+        raise argparse.ArgumentTypeError(
+            f"a stride is at most {MOST_STRIDE:g} metres per gait cycle (a walker's is "
+            f"about 1.4), got {text}")
+    return value
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -96,7 +111,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "(an image file, or a .npy (H, W) array), or 'median' for the "
                              "per-pixel temporal median of the video's frames (of at most 200 "
                              "evenly spaced ones: every frame of a shorter video)")
-    parser.add_argument("--background-weight", action=_BackgroundWeight, type=float,
+    parser.add_argument("--background-weight", action=_BackgroundWeight,
+                        type=nonnegative_float,
                         default=None, metavar="W",
                         help="weight per covered pixel w_b of the background term "
                              "(default: {})")
@@ -104,13 +120,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="Metropolis moves per frame after the update (resample-move; "
                              "each costs one more likelihood evaluation) (default: 0, the "
                              "paper's plain SIR filter)")
-    parser.add_argument("--move-scale", type=float, default=None, metavar="S",
+    parser.add_argument("--move-scale", type=positive_float, default=None, metavar="S",
                         help="proposal standard deviation of the moves in units of the "
                              f"transition noise (default: {DEFAULT_MOVE_SCALE:g})")
-    parser.add_argument("--stride-length", type=positive_float, default=None, metavar="M",
-                        help="the walker's stride, metres per gait cycle, for --model cyclic "
-                             "(default: the prior's, which a prior learned without the "
-                             "root's translation lacks)")
+    parser.add_argument("--stride-length", type=_stride, default=None, metavar="M",
+                        help="the walker's stride, metres per gait cycle (two steps; at "
+                             f"most {MOST_STRIDE:g}), for --model cyclic (default: the "
+                             "prior's, which a prior learned without the root's translation "
+                             "lacks)")
     parser.add_argument("--no-root-swing", action="store_true",
                         help="ignore the root swing of a prior learned with --root-swing, "
                              "which the cyclic tracker otherwise follows")
@@ -372,7 +389,13 @@ def run(args: argparse.Namespace) -> int:
                          f"{camera.size[1]}" + ("; a frame array is (T, H, W): are its "
                                                 "axes swapped?" if swapped else ""))
     if args.overlay:
-        check_video_output(args.overlay, camera.size, fps=args.fps or video_fps or 30.0)
+        try:
+            check_video_output(args.overlay, camera.size, fps=args.fps or video_fps or 30.0)
+        except InputError as error:
+            # its messages name the file, not the option that gave it
+            text = str(error)
+            raise InputError(text if text.startswith("--overlay") else f"--overlay: {text}"
+                             ) from None
     # A count the file does not state is checked once the frames are read.
     _check_kept(args.keep_particles, video.n_frames or np.inf, video)
     body = Body.from_asf(args.skeleton) if args.skeleton else Body.default()
