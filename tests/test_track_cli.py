@@ -506,6 +506,24 @@ def test_an_overlay_not_named_as_a_video_is_refused_by_its_option(files, tmp_pat
             "container's suffix") in capsys.readouterr().err
 
 
+def test_keep_particles_before_the_video_says_where_to_put_it(files, tmp_path, capsys):
+    # "--keep-particles 4 5 video.npy" took the video for a frame: "invalid int value"
+    folder, _ = files
+    argv = _track_argv(folder, folder / "video.npy", tmp_path / "t.json")
+    video = argv.pop(1)
+    with pytest.raises(SystemExit) as exit_:
+        main(argv[:1] + ["--keep-particles", "4", "5", video] + argv[1:])
+    error = capsys.readouterr().err
+    assert exit_.value.code == 2
+    assert f"argument --keep-particles: expected frame indices, got {video!r}" in error
+    assert "give the video before it" in error and "--keep-particles=4,5" in error
+    # the frames, separated by commas or spaces
+    for kept in (["--keep-particles=4,5"], ["--keep-particles", "4,5"],
+                 ["--keep-particles", "4", "5"]):
+        assert main(argv[:1] + [video] + argv[1:] + ["--particles", "10", *kept]) == 0
+        assert set(TrackResult.load(tmp_path / "t.json").particle_sets) == {4, 5}
+
+
 def test_track_notes_a_doubtful_frame_rate(files, tmp_path, capsys, monkeypatch):
     """A container's rate was used unchecked: a 30 fps walk stated at 1000 fps (as
     browsers' WebM files are) tracked at 866 mm against 71, silently (a review)."""

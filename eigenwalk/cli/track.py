@@ -72,6 +72,26 @@ def _stride(text: str) -> float:
     return value
 
 
+def _frames(text: str) -> list[int]:
+    """A value of --keep-particles: a frame index, or several separated by commas."""
+    try:
+        return [int(part) for part in text.split(",")]
+    except ValueError:
+        # "--keep-particles 4 5 walk.avi" takes the video for a frame
+        raise argparse.ArgumentTypeError(
+            f"expected frame indices, got {text!r}: the option takes every value up to the "
+            f"next option, so give the video before it (eigenwalk track VIDEO ... "
+            f"--keep-particles 4 5) or write --keep-particles=4,5") from None
+
+
+class _Frames(argparse.Action):
+    """--keep-particles: the frames of every value (each a list, from :func:`_frames`),
+    in one list."""
+
+    def __call__(self, parser, namespace, values, option_string=None) -> None:
+        setattr(namespace, self.dest, [frame for value in values for frame in value])
+
+
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Declare the options of ``eigenwalk track``."""
     parser.description = f"{HELP}. {SETTINGS}"
@@ -131,8 +151,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--no-root-swing", action="store_true",
                         help="ignore the root swing of a prior learned with --root-swing, "
                              "which the cyclic tracker otherwise follows")
-    parser.add_argument("--keep-particles", type=int, nargs="*", default=(), metavar="FRAME",
-                        help="frame indices whose particle clouds go into the JSON "
+    parser.add_argument("--keep-particles", type=_frames, nargs="*", action=_Frames,
+                        default=(), metavar="FRAME",
+                        help="frame indices whose particle clouds go into the JSON, "
+                             "separated by spaces or commas (--keep-particles=4,5); it takes "
+                             "every value up to the next option, so put it after the video "
                              "(default: none)")
     parser.add_argument("--n-keep", type=positive_int, default=None, metavar="N",
                         help="particles kept per saved cloud (a random subset), with "
