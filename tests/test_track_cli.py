@@ -832,3 +832,41 @@ def test_a_frame_array_with_swapped_axes_is_named_so(files, tmp_path, capsys):
                  "--out", str(tmp_path / "t.json"), "--quiet"]) == 2
     assert "are 72x96 pixels but the camera" in (err := capsys.readouterr().err)
     assert "a frame array is (T, H, W): are its axes swapped?" in err
+
+
+@pytest.fixture(scope="module")
+def kept(files, tmp_path_factory):
+    """A run tracked with its particle sets at frames 1 and 2, from inputs of its own
+    folder (so that a check-posterior that wrote over one would spoil no other test)."""
+    source, _ = files
+    folder = tmp_path_factory.mktemp("kept")
+    for name in ("video.npy", "prior.npz", "cam.json", "truth.json"):
+        (folder / name).write_bytes((source / name).read_bytes())
+    assert main(["track", str(folder / "video.npy"), "--prior", str(folder / "prior.npz"),
+                 "--camera", str(folder / "cam.json"), "--init", str(folder / "truth.json"),
+                 "--particles", "10", "--fps", "30", "--out", str(folder / "t.json"),
+                 "--quiet", "--keep-particles", "1", "2"]) == 0
+    return folder
+
+
+def _check(track, out, *extra):
+    return main(["check-posterior", str(track), "--frame", "2", "--out", str(out),
+                 "--steps", "10", "--quiet", *extra])
+
+
+def test_check_posterior_refuses_outputs_over_the_inputs_its_track_file_records(
+        kept, tmp_path, capsys):
+    # the paths came from the track file's metadata after the outputs were checked
+    # against the options only: --out camera.json replaced the run's camera
+    camera = kept / "cam.json"
+    before = camera.read_bytes()
+    assert _check(kept / "t.json", camera) == 2
+    assert (f"--out {str(camera)!r} is also the run's camera (the track file's metadata "
+            "'camera'); give another file name") in capsys.readouterr().err
+    assert camera.read_bytes() == before
+    # the chain is HDF5 whatever its name: over the prior, it was refused by h5py only
+    # after the MCMC run, if at all
+    assert _check(kept / "t.json", tmp_path / "c.json", "--hdf5", str(kept / "prior.npz")) == 2
+    assert (f"--hdf5 {str(kept / 'prior.npz')!r}: the file written is HDF5; give it a name "
+            "ending in .h5 or .hdf5") in capsys.readouterr().err
+    assert not (tmp_path / "c.json").exists()

@@ -128,16 +128,20 @@ def require_suffix(suffix: str, **outputs: str | None) -> None:
 _POSITIONAL = {"video": "the video", "track": "the track file", "truth": "the truth file"}
 
 
-def require_distinct(inputs: dict[str, str | None], outputs: dict[str, str | None]) -> None:
+def require_distinct(inputs: dict[str, str | None], outputs: dict[str, str | None],
+                     names: dict[str, str] | None = None) -> None:
     """Refuse an output file that is one of the inputs, or another output (option name
-    without dashes -> path or None): writing it would destroy what the command reads."""
+    without dashes -> path or None): writing it would destroy what the command reads.
+    ``names`` says how to name inputs that no option gave (a path a file's metadata
+    recorded), by their key in ``inputs``."""
     seen: dict[Path, str] = {}
     for kind, paths in (("input", inputs), ("output", outputs)):
         for option, path in paths.items():
             if path is None:
                 continue
             key = Path(path).resolve()
-            name = _POSITIONAL.get(option, f"--{option.replace('_', '-')}")
+            name = (names or {}).get(option) or _POSITIONAL.get(
+                option, f"--{option.replace('_', '-')}")
             if kind == "output" and key in seen:
                 raise InputError(f"--{option.replace('_', '-')} {str(path)!r} is also "
                                  f"{seen[key]}; give another file name")

@@ -14,6 +14,8 @@ are restored too, as is the background of the likelihood's background term: the 
 median of the video for a run tracked with ``--background median``, and for a run tracked
 with an image the one given as ``--background``, else the one whose path ``eigenwalk
 track`` recorded (a run tracked from Python records only "image": give it).
+
+An output that is one of the inputs, given or recorded, is refused.
 """
 
 from __future__ import annotations
@@ -317,6 +319,9 @@ def run(args: argparse.Namespace) -> int:
                           else args.background),
                      dict(out=args.out, plot=args.plot, hdf5=args.hdf5))
     require_suffix(".json", out=args.out)
+    if args.hdf5 is not None and Path(args.hdf5).suffix.lower() not in (".h5", ".hdf5"):
+        raise InputError(f"--hdf5 {args.hdf5!r}: the file written is HDF5; give it a name "
+                         f"ending in .h5 or .hdf5")
     result = TrackResult.load(args.track)
     metadata = result.metadata
     if args.steps < 2:
@@ -344,6 +349,21 @@ def run(args: argparse.Namespace) -> int:
     camera = _path(args.camera, metadata, "camera", True, args.track)
     prior = _path(args.prior, metadata, "prior", result.model == "cyclic", args.track)
     skeleton = _path(args.skeleton, metadata, "skeleton", False, args.track)
+    # the files the metadata gave too: "--out camera.json" replaced the run's camera
+    recorded = metadata.get("background")
+    if args.background not in (None, "median"):
+        image = args.background
+    elif (args.background is None and isinstance(recorded, str)
+          and recorded not in ("median", "image")):
+        image = recorded        # the image's path, as 'eigenwalk track' records it
+    else:
+        image = None
+    inputs = dict(video=video, prior=prior, camera=camera, skeleton=skeleton,
+                  background=image)
+    require_distinct(dict(track=args.track, **inputs),
+                     dict(out=args.out, plot=args.plot, hdf5=args.hdf5),
+                     names={key: f"the run's {key} (the track file's metadata {key!r})"
+                            for key in inputs if getattr(args, key) is None})
     frames, _ = read_video(video)
     if frames.shape[0] != result.n_frames:
         raise InputError(f"{video} has {frames.shape[0]} frames, the track has "
