@@ -870,3 +870,71 @@ def test_check_posterior_refuses_outputs_over_the_inputs_its_track_file_records(
     assert (f"--hdf5 {str(kept / 'prior.npz')!r}: the file written is HDF5; give it a name "
             "ending in .h5 or .hdf5") in capsys.readouterr().err
     assert not (tmp_path / "c.json").exists()
+
+
+def test_check_posterior_refuses_a_body_other_than_the_runs(kept, tmp_path, capsys):
+    # the run's body is recorded by its limb lengths; the default one was rebuilt silently
+    data = json.loads((kept / "t.json").read_text())
+    data["metadata"]["body"] = "someone taller"
+    data["metadata"]["limb_lengths"] = [1.1 * v for v in data["metadata"]["limb_lengths"]]
+    (tmp_path / "t.json").write_text(json.dumps(data))
+    assert _check(tmp_path / "t.json", tmp_path / "c.json") == 2
+    error = capsys.readouterr().err
+    assert ("the default body (no --skeleton, and the track file's metadata has no "
+            "'skeleton'): its limbs differ by up to") in error
+    assert "the body the run was tracked with ('someone taller'" in error
+    assert not (tmp_path / "c.json").exists()
+
+
+def test_check_posterior_refuses_a_prior_of_another_size(kept, tmp_path, capsys):
+    # 'center must have shape (5,), got (7,)', from inside the model
+    small_prior(q=2).save(tmp_path / "q2.npz")
+    small_prior(T=30).save(tmp_path / "t30.npz")
+    assert _check(kept / "t.json", tmp_path / "c.json", "--prior", str(tmp_path / "q2.npz")) == 2
+    assert (f"--prior {str(tmp_path / 'q2.npz')!r} has 2 components but the run's state has "
+            "3 (c0, c1, c2): give the prior the run was tracked with"
+            ) in capsys.readouterr().err
+    assert _check(kept / "t.json", tmp_path / "c.json", "--prior",
+                  str(tmp_path / "t30.npz")) == 2
+    assert (f"--prior {str(tmp_path / 't30.npz')!r} has 30 samples per cycle but the run's "
+            "prior had 24 (the track file's metadata 'prior_n_samples')"
+            ) in capsys.readouterr().err
+
+
+def test_check_posterior_refuses_a_camera_or_video_of_another_size(kept, tmp_path, capsys):
+    # "frame_prev has shape (72, 96) but the camera expects ...", from the likelihood
+    camera = Camera.load(kept / "cam.json")
+    Camera(np.diag([2.0, 2.0, 1.0]) @ camera.K, camera.R, camera.t, (192, 144)).save(
+        tmp_path / "big.json")
+    assert _check(kept / "t.json", tmp_path / "c.json", "--camera",
+                  str(tmp_path / "big.json")) == 2
+    assert (f"the run's video {str(kept / 'video.npy')!r} (the track file's metadata "
+            f"'video') is 96x72 pixels but --camera {str(tmp_path / 'big.json')!r} is "
+            "192x144: give the run's video and camera") in capsys.readouterr().err
+    np.save(tmp_path / "big.npy", np.zeros((12, 144, 192), dtype=np.uint8))
+    assert _check(kept / "t.json", tmp_path / "c.json", "--video",
+                  str(tmp_path / "big.npy")) == 2
+    assert (f"--video {str(tmp_path / 'big.npy')!r} is 192x144 pixels but the run's camera "
+            f"{str(kept / 'cam.json')!r} (the track file's metadata 'camera') is 96x72"
+            ) in capsys.readouterr().err
+    # and one of fewer frames is named by its option too (it was "X has 5 frames, ...")
+    np.save(tmp_path / "short.npy", np.load(kept / "video.npy")[:5])
+    assert _check(kept / "t.json", tmp_path / "c.json", "--video",
+                  str(tmp_path / "short.npy")) == 2
+    assert (f"--video {str(tmp_path / 'short.npy')!r} has 5 frames, the track has 12: give "
+            "the run's video") in capsys.readouterr().err
+
+
+def test_check_posterior_warns_of_an_input_other_than_the_runs(kept, tmp_path, capsys):
+    # a prior of the same size learned otherwise was taken silently
+    small_prior(seed=1).save(tmp_path / "other.npz")
+    status = _check(kept / "t.json", tmp_path / "c.json", "--prior",
+                    str(tmp_path / "other.npz"))
+    assert status in (0, 1, 4) and (tmp_path / "c.json").exists()
+    assert (f"warning: --prior {str(tmp_path / 'other.npz')!r} is not the file the run "
+            f"recorded ({str(kept / 'prior.npz')!r}, the track file's metadata 'prior'), "
+            "whose content differs") in capsys.readouterr().err
+    # a copy of the run's own is not warned of
+    (tmp_path / "copy.npz").write_bytes((kept / "prior.npz").read_bytes())
+    _check(kept / "t.json", tmp_path / "c.json", "--prior", str(tmp_path / "copy.npz"))
+    assert "warning" not in capsys.readouterr().err

@@ -15,14 +15,22 @@ median of the video for a run tracked with ``--background median``, and for a ru
 with an image the one given as ``--background``, else the one whose path ``eigenwalk
 track`` recorded (a run tracked from Python records only "image": give it).
 
-An output that is one of the inputs, given or recorded, is refused.
+The inputs must be the run's. A skeleton whose limbs differ from the recorded
+``limb_lengths``, a prior of another size than the run's state and ``prior_n_samples``,
+and a video and camera of different frame sizes are refused; a file given by option that
+is not the one the metadata records, whose content differs, is warned of (which of the
+two is the run's, a file rewritten since or a copy, only the user knows). An output
+that is one of the inputs, given or recorded, is refused.
 """
 
 from __future__ import annotations
 
 import argparse
 import dataclasses
+import filecmp
+import re
 import sys
+import warnings
 from pathlib import Path
 from typing import Any
 
@@ -31,8 +39,8 @@ import numpy as np
 from .. import _json
 from .._files import write_text_atomically
 from ..errors import InputError
-from ._args import (bars, make_folders, positive_int, require_distinct, require_folders,
-                    require_suffix, seed, written)
+from ._args import (bars, counted, limb_length_gap, make_folders, positive_int,
+                    require_distinct, require_folders, require_suffix, seed, written)
 
 __all__ = ["NAME", "HELP", "add_arguments", "run", "rebuild_model", "run_background",
            "INCONCLUSIVE"]
@@ -92,13 +100,15 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--video", default=None, metavar="VIDEO",
                         help="the tracked video (default: the track file's metadata 'video')")
     parser.add_argument("--prior", default=None, metavar="PRIOR.npz",
-                        help="the prior, cyclic runs only (default: the track file's metadata "
-                             "'prior')")
+                        help="the run's prior, cyclic runs only (default: the track file's "
+                             "metadata 'prior')")
     parser.add_argument("--camera", default=None, metavar="CAM.json",
-                        help="camera JSON (default: the track file's metadata 'camera')")
+                        help="the run's camera JSON (default: the track file's metadata "
+                             "'camera')")
     parser.add_argument("--skeleton", default=None, metavar="SKELETON.asf",
-                        help="ASF skeleton of the body (default: the track file's metadata "
-                             "'skeleton', else the default adult body)")
+                        help="the run's ASF skeleton (default: the track file's metadata "
+                             "'skeleton', else the default adult body); one whose limbs are "
+                             "not the run's is refused")
     parser.add_argument("--background", default=None, metavar="IMG|median",
                         help="background of the likelihood's background term: required for "
                              "a run tracked with a background image (an image file or .npy) "
@@ -139,6 +149,89 @@ def _path(value: str | None, metadata: dict, key: str, required: bool,
         raise InputError(f"the track file's metadata {key!r} is {str(chosen)!r}, which "
                          f"exists neither from here nor as {str(beside)!r}; pass --{key}")
     return str(chosen)
+
+
+def _named(key: str, path: str, given: str | None) -> str:
+    """How a message names the input ``key`` at ``path``: by its option when ``given``,
+    else as the track file's metadata entry that gave it."""
+    return (f"--{key} {path!r}" if given is not None
+            else f"the run's {key} {path!r} (the track file's metadata {key!r})")
+
+
+def _recorded_file(metadata: dict, key: str, track: str) -> str | None:
+    """The file the track file's metadata ``key`` names, where it is found (as
+    :func:`_path` finds it), else None."""
+    try:
+        return _path(None, metadata, key, False, track)
+    except InputError:
+        return None
+
+
+def _warn_if_other_file(key: str, given: str | None, recorded: str | None) -> None:
+    """Warn when the option ``--KEY`` gave another file than the run's ``recorded`` one, of
+    other content: the model rebuilt from it is not the one that tracked (which of the
+    two is the run's, a file rewritten since or a copy, only the user knows)."""
+    if given is None or recorded is None or not Path(given).is_file():
+        return
+    if Path(given).resolve() != Path(recorded).resolve() and not filecmp.cmp(
+            given, recorded, shallow=False):
+        warnings.warn(f"--{key} {given!r} is not the file the run recorded ({recorded!r}, "
+                      f"the track file's metadata {key!r}), whose content differs: the model "
+                      f"is rebuilt from --{key}, and the check is of the run only if it is "
+                      f"the run's (leave --{key} out to use the recorded one)")
+
+
+def _check_body_and_prior(result: Any, args: argparse.Namespace, skeleton: str | None,
+                          prior: str | None) -> None:
+    """Refuse a skeleton whose limbs, or a prior whose size, are not the run's: the
+    model rebuilt from them is another than the one that tracked, and failed, if at all,
+    with a message naming neither (a prior of 3 components: "center must have shape
+    (11,), got (13,)")."""
+    from ..body import Body
+
+    metadata = result.metadata
+    body = Body.from_asf(skeleton) if skeleton else Body.default()
+    gap = limb_length_gap(metadata, body.limb_lengths)
+    if gap > 1e-6:
+        what = (_named("skeleton", skeleton, args.skeleton) if skeleton else
+                "the default body (no --skeleton, and the track file's metadata has no "
+                "'skeleton')")
+        raise InputError(f"{what}: its limbs differ by up to {1000 * gap:.0f} mm from those "
+                         f"of the body the run was tracked with ({metadata.get('body')!r}, the "
+                         f"track file's metadata 'limb_lengths'): the check would score "
+                         f"another model; give the run's skeleton as --skeleton")
+    if prior is None:
+        return
+    from ..prior import CyclicPrior
+
+    loaded = CyclicPrior.load(prior)
+    components = [name for name in result.state_names if re.fullmatch(r"c\d+", name)]
+    if loaded.n_components != len(components):
+        raise InputError(f"{_named('prior', prior, args.prior)} has "
+                         f"{counted(loaded.n_components, 'component')} but the run's state "
+                         f"has {len(components)} ({', '.join(components)}): give the prior "
+                         f"the run was tracked with")
+    samples = metadata.get("prior_n_samples")
+    if isinstance(samples, int) and loaded.n_samples != samples:
+        raise InputError(f"{_named('prior', prior, args.prior)} has {loaded.n_samples} "
+                         f"samples per cycle but the run's prior had {samples} (the track "
+                         f"file's metadata 'prior_n_samples'): give the prior the run was "
+                         f"tracked with")
+
+
+def _check_frame_size(frames: np.ndarray, args: argparse.Namespace, video: str,
+                      camera: str) -> None:
+    """Refuse a video and camera of different frame sizes, naming where each came from
+    (the likelihood said only "frame_prev has shape (480, 640) but the camera expects
+    ...")."""
+    from ..body import Camera
+
+    loaded = Camera.load(camera)
+    height, width = frames.shape[1:]
+    if loaded.size != (width, height):
+        raise InputError(f"{_named('video', video, args.video)} is {width}x{height} pixels "
+                         f"but {_named('camera', camera, args.camera)} is {loaded.width}x"
+                         f"{loaded.height}: give the run's video and camera")
 
 
 def _params(cls: type, values: Any, what: str) -> Any:
@@ -364,10 +457,16 @@ def run(args: argparse.Namespace) -> int:
                      dict(out=args.out, plot=args.plot, hdf5=args.hdf5),
                      names={key: f"the run's {key} (the track file's metadata {key!r})"
                             for key in inputs if getattr(args, key) is None})
+    _check_body_and_prior(result, args, skeleton, prior)
     frames, _ = read_video(video)
     if frames.shape[0] != result.n_frames:
-        raise InputError(f"{video} has {frames.shape[0]} frames, the track has "
-                         f"{result.n_frames}")
+        raise InputError(f"{_named('video', video, args.video)} has {frames.shape[0]} "
+                         f"frames, the track has {result.n_frames}: give the run's video")
+    _check_frame_size(frames, args, video, camera)
+    for key in inputs:
+        given = getattr(args, key)
+        _warn_if_other_file(key, None if given == "median" else given,
+                            _recorded_file(metadata, key, args.track))
     background = run_background(metadata.get("background"), args.background, frames)
     model = rebuild_model(result, prior_path=prior, camera_path=camera, skeleton_path=skeleton,
                           background=background)
