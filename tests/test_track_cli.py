@@ -938,3 +938,34 @@ def test_check_posterior_warns_of_an_input_other_than_the_runs(kept, tmp_path, c
     (tmp_path / "copy.npz").write_bytes((kept / "prior.npz").read_bytes())
     _check(kept / "t.json", tmp_path / "c.json", "--prior", str(tmp_path / "copy.npz"))
     assert "warning" not in capsys.readouterr().err
+
+
+def test_check_posterior_refuses_a_prior_for_a_random_walk_run(kept, tmp_path, capsys):
+    # a prior that does not exist was ignored; track refuses --prior with random-walk
+    assert main(["track", str(kept / "video.npy"), "--model", "random-walk", "--camera",
+                 str(kept / "cam.json"), "--init", str(kept / "truth.json"), "--particles",
+                 "10", "--fps", "30", "--out", str(tmp_path / "rw.json"), "--quiet",
+                 "--keep-particles", "1", "2"]) == 0
+    capsys.readouterr()
+    assert _check(tmp_path / "rw.json", tmp_path / "c.json", "--prior",
+                  str(tmp_path / "nothing.npz")) == 2
+    assert ("--prior is not used by a random-walk run") in capsys.readouterr().err
+
+
+def test_check_posterior_given_a_truth_file_says_what_it_takes(files, tmp_path, capsys):
+    # the hint was evaluate's: "eigenwalk evaluate takes the track first, then the truth"
+    folder, _ = files
+    assert _check(folder / "truth.json", tmp_path / "c.json") == 2
+    error = capsys.readouterr().err
+    assert ("it is a ground-truth file (eigenwalk check-posterior checks a track file, the "
+            "output of 'eigenwalk track ... --keep-particles K-1 K')") in error
+    assert "evaluate" not in error
+
+
+def test_check_posterior_background_help_says_the_recorded_image_is_used(capsys):
+    # it said "required for a run tracked with a background image", which it is not
+    with pytest.raises(SystemExit):
+        main(["check-posterior", "--help"])
+    text = " ".join(capsys.readouterr().out.split())
+    assert "the image file or .npy whose path 'eigenwalk track' recorded" in text
+    assert "required for a run tracked with a background image" not in text

@@ -16,7 +16,7 @@ from ..errors import InputError
 __all__ = ["seed", "positive_int", "nonnegative_int", "positive_float", "nonnegative_float",
            "finite_float",
            "require_folders", "make_folders", "require_distinct", "limb_length_gap",
-           "written", "counted"]
+           "read_track", "written", "counted"]
 
 
 def seed(text: str) -> int:
@@ -78,6 +78,21 @@ def limb_length_gap(metadata: object, lengths) -> float:
     if not (isinstance(recorded, list) and len(recorded) == len(lengths)):
         return 0.0
     return float(np.max(np.abs(np.subtract(recorded, lengths))))
+
+
+def read_track(path: str, hint: str):
+    """The :class:`~eigenwalk.tracking.TrackResult` of a command's track file ``path``;
+    a ground-truth file given for it is refused with ``hint``, which says what the
+    command takes."""
+    from ..errors import ParseError
+    from ..tracking import TrackResult
+
+    try:
+        return TrackResult.load(path)
+    except ParseError as error:
+        if getattr(error, "truth_file", False):
+            raise InputError(f"{error} ({hint})") from None
+        raise
 
 
 def require_folders(**outputs: str | None) -> None:

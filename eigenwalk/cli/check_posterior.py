@@ -39,7 +39,7 @@ import numpy as np
 from .. import _json
 from .._files import write_text_atomically
 from ..errors import InputError
-from ._args import (bars, counted, limb_length_gap, make_folders, positive_int,
+from ._args import (bars, counted, limb_length_gap, make_folders, positive_int, read_track,
                     require_distinct, require_folders, require_suffix, seed, written)
 
 __all__ = ["NAME", "HELP", "add_arguments", "run", "rebuild_model", "run_background",
@@ -110,10 +110,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "'skeleton', else the default adult body); one whose limbs are "
                              "not the run's is refused")
     parser.add_argument("--background", default=None, metavar="IMG|median",
-                        help="background of the likelihood's background term: required for "
-                             "a run tracked with a background image (an image file or .npy) "
-                             "(default: as the run's metadata says: none, or the median of "
-                             "the video)")
+                        help="background of the likelihood's background term, the run's own "
+                             "(default: as the run's metadata says: none, the median of the "
+                             "video, or the image file or .npy whose path 'eigenwalk track' "
+                             "recorded; required for a run whose image is not found there, or "
+                             "was tracked from Python, which records no path)")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
 
 
@@ -394,7 +395,6 @@ def run(args: argparse.Namespace) -> int:
         degenerate cloud (1); bad input raises, which the dispatcher reports with status 2.
     """
     from ..diagnostics.tracking import check_track_frame
-    from ..tracking import TrackResult
     from ..render import read_video
 
     if args.plot is not None:
@@ -415,7 +415,8 @@ def run(args: argparse.Namespace) -> int:
     if args.hdf5 is not None and Path(args.hdf5).suffix.lower() not in (".h5", ".hdf5"):
         raise InputError(f"--hdf5 {args.hdf5!r}: the file written is HDF5; give it a name "
                          f"ending in .h5 or .hdf5")
-    result = TrackResult.load(args.track)
+    result = read_track(args.track, "eigenwalk check-posterior checks a track file, the "
+                                    "output of 'eigenwalk track ... --keep-particles K-1 K'")
     metadata = result.metadata
     if args.steps < 2:
         raise InputError(f"--steps must be >= 2, got {args.steps}")
@@ -438,6 +439,9 @@ def run(args: argparse.Namespace) -> int:
     if args.walkers is not None and (args.walkers % 2 or args.walkers < 2 * n_dims + 2):
         raise InputError(f"--walkers must be even and >= {2 * n_dims + 2} for the {n_dims} "
                          f"state dimensions, got {args.walkers}")
+    if result.model == "random_walk" and args.prior is not None:
+        raise InputError(f"--prior is not used by a random-walk run ({args.track}): its prior "
+                         f"is the random walk itself")
     video = _path(args.video, metadata, "video", True, args.track)
     camera = _path(args.camera, metadata, "camera", True, args.track)
     prior = _path(args.prior, metadata, "prior", result.model == "cyclic", args.track)

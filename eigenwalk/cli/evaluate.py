@@ -7,8 +7,8 @@ import argparse
 import numpy as np
 
 from .._files import write_text_atomically
-from ._args import (limb_length_gap, make_folders, note, require_distinct, require_folders,
-                    require_suffix, written)
+from ._args import (limb_length_gap, make_folders, note, read_track, require_distinct,
+                    require_folders, require_suffix, written)
 
 __all__ = ["NAME", "HELP", "add_arguments", "run"]
 
@@ -34,13 +34,12 @@ def run(args: argparse.Namespace) -> int:
     from .. import _json
     from ..errors import InputError
     from ..evaluate import evaluate, load_truth, require_same_rate
-    from ..tracking import TrackResult
 
     require_folders(out=args.out)
     require_distinct(dict(track=args.track, truth=args.truth, camera=args.camera),
                      dict(out=args.out))
     require_suffix(".json", out=args.out)
-    result = TrackResult.load(args.track)
+    result = read_track(args.track, "eigenwalk evaluate takes the track first, then the truth")
     truth, recorded = load_truth(args.truth, recorded=True)
     require_same_rate(result.metadata.get("fps"), recorded["fps"], args.track, args.truth)
     if truth["markers"].shape[0] != result.n_frames:

@@ -204,8 +204,9 @@ class TrackResult:
         ParseError
             For invalid JSON, another format version, missing or unknown fields, bad
             shapes, numbers beyond the range of a float, and values that :meth:`save`
-            refuses. Files with the ``-Infinity`` and ``NaN`` tokens of earlier versions
-            are read.
+            refuses; its ``truth_file`` is True for a ground-truth file given for the
+            track (the commands add what they take). Files with the ``-Infinity`` and
+            ``NaN`` tokens of earlier versions are read.
         """
         path = Path(path)
         # Earlier versions wrote -Infinity and NaN tokens (the only non-finite values a
@@ -217,9 +218,11 @@ class TrackResult:
             # the likeliest slip: a ground-truth file given for the track (evaluate's
             # arguments swapped)
             truth = isinstance(data, dict) and data.get("format") == TRUTH_FORMAT
-            raise ParseError("not an eigenwalk track file (kind != 'eigenwalk.TrackResult')"
-                             + ("; it is a ground-truth file (eigenwalk evaluate takes the "
-                                "track first, then the truth)" if truth else ""), path)
+            error = ParseError("not an eigenwalk track file (kind != 'eigenwalk.TrackResult')"
+                               + ("; it is a ground-truth file" if truth else ""), path)
+            # each command adds what it takes (evaluate: the track first, then the truth)
+            error.truth_file = truth
+            raise error
         _json.check_version(data, FORMAT_VERSION, path)
         _json.check_fields(data, _FIELDS, "track file", path, required=_SERIES)
         arrays = {}
