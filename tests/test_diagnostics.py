@@ -234,6 +234,59 @@ def test_target_fixed_dims_and_periodic_wrapping():
 
 
 
+def test_target_windows_make_the_periodic_target_proper():
+    """With centres, the target is -inf outside one period around each centre (without,
+    it repeats every period along the line, which has no finite mass)."""
+    model = CircleWalk()
+    rng = np.random.default_rng(5)
+    prev = rng.uniform(0, 2 * np.pi, (30, 1))
+    w = np.full(30, 1 / 30)
+    plain = FilteringTarget(model, prev, w, 1.0, periodic={0: 2 * np.pi})
+    windowed = FilteringTarget(model, prev, w, 1.0, periodic={0: 2 * np.pi},
+                               centres={0: 1.0})
+    inside = np.array([[1.0 - np.pi], [0.3], [2.0], [1.0 + np.pi - 1e-9]])
+    np.testing.assert_allclose(windowed(inside), plain(inside))
+    outside = np.array([[1.0 + np.pi], [0.3 + 2 * np.pi], [2.0 - 4 * np.pi], [1e280]])
+    assert np.all(windowed(outside) == -np.inf)
+    assert np.all(np.isfinite(plain(outside[:3])))
+    with pytest.raises(InputError, match="centres: dimension 1 is not a sampled periodic"):
+        FilteringTarget(model, prev, w, 1.0, periodic={0: 2 * np.pi}, centres={1: 0.0})
+    with pytest.raises(InputError, match="centre of dimension 0 must be a finite number"):
+        FilteringTarget(model, prev, w, 1.0, periodic={0: 2 * np.pi}, centres={0: "abc"})
+
+
+def test_periodic_walkers_stay_in_one_period(monkeypatch):
+    """A wide posterior on a circle (sd about 0.1 of the period): the walkers stayed on
+    the line where the target repeated every period and drifted over its copies without
+    bound (|x| 5e17 after 400 steps here, 1e280 after 3000 steps on another circle, with
+    a DISAGREES verdict and NaN tau and R-hat); the chain now stays in the window of one
+    period around the filter's circular mean, in which its statistics are taken."""
+    import eigenwalk.diagnostics.check as check_module
+
+    chains = []
+
+    def spy(chain):
+        chains.append(chain.copy())
+        return autocorrelation(chain)
+
+    autocorrelation = check_module.autocorrelation
+    monkeypatch.setattr(check_module, "autocorrelation", spy)
+    model = CircleWalk(q=0.5, kappa=1.0)
+    rng = np.random.default_rng(3)
+    n = 300
+    prev = np.mod(rng.normal(0.0, 0.6, (n, 1)), 2 * np.pi)
+    x = model.transition(prev, rng)
+    lw = model.log_likelihood(x, 0.1)
+    w = np.exp(lw - lw.max())
+    check = posterior_check(model, prev, np.full(n, 1 / n), 0.1, x, w / w.sum(), n_steps=400,
+                            rng=9, periodic={0: 2 * np.pi}, quiet=True)
+    centre = check.centres[0]
+    (chain,) = chains
+    assert np.all(chain >= centre - np.pi) and np.all(chain < centre + np.pi)
+    assert np.isfinite(check.info["max_rhat"]) and np.isfinite(check.autocorr_time).all()
+    assert check.agrees, check.summary()
+
+
 def test_target_rejects_bad_sample_dims_and_mismatched_coordinates():
     lg = LinearGaussianModel(F=np.eye(3), Q=np.eye(3), H=[[1.0, 0.0, 0.0]], R=[[1.0]],
                              x0=[0, 0, 0], P0=np.eye(3))

@@ -621,8 +621,9 @@ def posterior_check(model: Any, prev_particles: np.ndarray, prev_weights: np.nda
         Labels of all d state dimensions; default ``x0, x1, ...``.
     periodic : mapping of int to float, optional
         Angle or phase dimensions and their periods. The model sees them wrapped to
-        ``[0, period)``; statistics are taken in the window of one period centred on the
-        filter's weighted circular mean, which assumes both distributions are
+        ``[0, period)``; they are sampled, and statistics taken, in the window of one
+        period centred on the filter's weighted circular mean (the target is -inf
+        outside it, so that it has finite mass), which assumes both distributions are
         concentrated well inside half a period around it.
     fix_other_dims : bool
         False (default): every dimension is sampled and the comparison on ``dims`` is of
@@ -731,8 +732,11 @@ def posterior_check(model: Any, prev_particles: np.ndarray, prev_weights: np.nda
     thresholds = AgreementThresholds() if thresholds is None else thresholds
     generator = as_generator(rng)
 
-    # Periodic coordinates are sampled on the line, in the window centred on the filter's
-    # circular mean; the target wraps them before the model sees them.
+    # Periodic coordinates are sampled on the line, in the window of one period centred
+    # on the filter's circular mean, outside which the target is -inf: a target that
+    # repeated every period along the line would have no finite mass, and the walkers
+    # drifted over its copies without bound. The target wraps them before the model sees
+    # them.
     centres = {dim: circular_mean(pf_x[:, dim], period, pf_w) for dim, period in periodic.items()}
     pf_lin = pf_x.copy()
     prev_lin = prev_x.copy()
@@ -755,7 +759,19 @@ def posterior_check(model: Any, prev_particles: np.ndarray, prev_weights: np.nda
                              t=t, likelihood_kwargs=likelihood_kwargs,
                              transition_kwargs=transition_kwargs, ancestor=ancestor,
                              max_pairs=max_pairs, max_prev=max_prev,
-                             sample_dims=sample_dims, fixed_state=pf_mean_all, rng=generator)
+                             sample_dims=sample_dims, fixed_state=pf_mean_all, rng=generator,
+                             centres={dim: centres[dim] for dim in periodic
+                                      if dim in sample_dims})
+    sampled_periodic = [(j, centres[dim], periodic[dim]) for j, dim in enumerate(sample_dims)
+                        if dim in periodic]
+
+    def into_window(theta: np.ndarray) -> np.ndarray:
+        """Sampled states with their periodic coordinates moved by whole periods into the
+        target's windows (jitter can push a state near the edge out of its window, where
+        the target is -inf, though the state it stands for on the circle is not)."""
+        for j, centre, period in sampled_periodic:
+            theta[:, j] = unwrap_around(theta[:, j], centre, period)
+        return theta
 
     # The walkers start from draws that do not depend on the cloud under test: walkers
     # started at that cloud stay in its modes, in its proportions, and a chain that has
@@ -795,7 +811,7 @@ def posterior_check(model: Any, prev_particles: np.ndarray, prev_weights: np.nda
     # dependent walkers).
     spread = np.maximum.reduce([np.std(start, axis=0), 1e-3 * prev_std_all[sample_dims],
                                 1e-8 * np.maximum(1.0, np.abs(prev_mean_all[sample_dims]))])
-    p0 = start + jitter * spread * generator.standard_normal((n_walkers, k))
+    p0 = into_window(start + jitter * spread * generator.standard_normal((n_walkers, k)))
     # kept for the sampler, which would evaluate every starting walker again
     log_p0 = target(p0)
     finite = np.isfinite(log_p0)
@@ -804,7 +820,8 @@ def posterior_check(model: Any, prev_particles: np.ndarray, prev_weights: np.nda
             break
         # Predictive states outside the likelihood's support are replaced by others.
         bad = np.flatnonzero(~finite)
-        fresh = predictive(bad.size) + jitter * spread * generator.standard_normal((bad.size, k))
+        fresh = into_window(predictive(bad.size)
+                            + jitter * spread * generator.standard_normal((bad.size, k)))
         p0[bad] = fresh
         log_p0[bad] = target(fresh)
         finite[bad] = np.isfinite(log_p0[bad])
@@ -819,7 +836,8 @@ def posterior_check(model: Any, prev_particles: np.ndarray, prev_weights: np.nda
         good = p0[finite]
         bad = np.flatnonzero(~finite)
         pick = good[generator.integers(good.shape[0], size=bad.size)]
-        p0[bad] = pick + 0.1 * jitter * spread * generator.standard_normal((bad.size, k))
+        p0[bad] = into_window(pick + 0.1 * jitter * spread
+                              * generator.standard_normal((bad.size, k)))
         log_p0[bad] = target(p0[bad])
 
     backend_obj, backend_path = _make_backend(backend, backend_group)
@@ -841,6 +859,9 @@ def posterior_check(model: Any, prev_particles: np.ndarray, prev_weights: np.nda
     column = {int(dim): i for i, dim in enumerate(sample_dims)}
     cols = [column[dim] for dim in dims_t]
     samples = chain.reshape(-1, k)[:, cols]
+    # The chain stays in the windows (the target is -inf outside), so its autocorrelation
+    # time and R-hat are of the coordinates the means are taken in; this only guards a
+    # value on the window's edge by rounding.
     for j, dim in enumerate(dims_t):
         if dim in periodic:
             samples[:, j] = unwrap_around(samples[:, j], centres[dim], periodic[dim])

@@ -23,6 +23,7 @@ from typing import Any
 
 import numpy as np
 
+from .._numbers import real
 from .._random import as_generator
 from .._signature import declares, requires
 from ..errors import InputError
@@ -211,6 +212,14 @@ class FilteringTarget:
         State dimensions that are angles or phases, with their periods; the state is
         taken modulo the period before the model sees it, so that a walker that has
         wandered past a period boundary gets the density of the wrapped state.
+    centres : mapping of int to float, optional
+        For sampled periodic dimensions: the centre c of the one period,
+        ``[c - period/2, c + period/2)``, in which the target is defined; it is -inf
+        outside. Without a window the target repeats every period along the line, and
+        has no finite mass there: a sampler's walkers drift over copies of the period
+        without bound (``|x|`` near 1e280 after 3000 steps of emcee on a circle).
+        :func:`~eigenwalk.diagnostics.posterior_check` centres each on the filter's
+        circular mean. Default: no window.
     t : int, optional
         Time index of the checked state, passed as ``t=`` to ``log_likelihood`` and
         ``transition_log_density`` where they declare it (the filter protocol's
@@ -255,6 +264,8 @@ class FilteringTarget:
     ----------
     prev_particles : ndarray, shape (M', d)
         The cloud actually used, after merging, dropping and thinning.
+    centres : dict of int to float
+        The windows' centres (empty without windows).
     log_prev_weights : ndarray, shape (M',)
     exact_cloud : bool
         False when the cloud was thinned to ``max_prev``.
@@ -276,7 +287,8 @@ class FilteringTarget:
                  ancestor: str | int = "mixture", max_pairs: int = 2 ** 20,
                  max_prev: int | None = 20000, sample_dims: Sequence[int] | None = None,
                  fixed_state: np.ndarray | None = None,
-                 rng: np.random.Generator | None = None) -> None:
+                 rng: np.random.Generator | None = None,
+                 centres: Mapping[int, float] | None = None) -> None:
         if not callable(getattr(model, "transition_log_density", None)):
             raise InputError(
                 f"model {type(model).__name__} has no transition_log_density(x, x_prev); "
@@ -330,6 +342,7 @@ class FilteringTarget:
             self.fixed_state = fixed
         else:
             self.fixed_state = np.zeros(self.dim)
+        self.centres = self._windows(centres)
         self.exact_cloud = True
         particles, weights = merge_duplicates(particles, weights)
         if max_prev is not None and particles.shape[0] > int(max_prev):
@@ -356,6 +369,34 @@ class FilteringTarget:
                 and callable(getattr(model, "log_likelihood_prepared", None)):
             self._previous = model.prepare_previous(particles, **self.likelihood_kwargs)
         self.prepared = self._previous is not None
+
+    def _windows(self, centres: Mapping[int, float] | None) -> dict[int, float]:
+        """``centres`` checked: sampled periodic dimensions to finite centres."""
+        out: dict[int, float] = {}
+        sampled = {int(i) for i in self.sample_dims}
+        for key, value in (centres or {}).items():
+            if isinstance(key, bool) or not isinstance(key, (int, np.integer)) \
+                    or int(key) not in self.periodic or int(key) not in sampled:
+                raise InputError(f"centres: dimension {key!r} is not a sampled periodic "
+                                 f"dimension (periodic: {sorted(self.periodic)})")
+            centre = real(value)
+            if not np.isfinite(centre):
+                raise InputError(f"centres: the centre of dimension {key} must be a finite "
+                                 f"number, got {value!r}")
+            out[int(key)] = centre
+        return out
+
+    def in_window(self, theta: np.ndarray) -> np.ndarray:
+        """Which rows of ``theta`` (n, len(sample_dims)) lie in every window of
+        :attr:`centres` (all of them without windows); shape (n,)."""
+        theta = np.atleast_2d(np.asarray(theta, dtype=np.float64))
+        inside = np.ones(theta.shape[0], dtype=bool)
+        column = {int(dim): i for i, dim in enumerate(self.sample_dims)}
+        for dim, centre in self.centres.items():
+            low = centre - 0.5 * self.periodic[dim]
+            values = theta[:, column[dim]]
+            inside &= (values >= low) & (values < low + self.periodic[dim])
+        return inside
 
     def full_state(self, theta: np.ndarray) -> np.ndarray:
         """Embed sampled coordinates in full states and wrap the periodic dimensions.
@@ -529,6 +570,14 @@ class FilteringTarget:
         Notes
         -----
         This is the vectorised log-probability handed to
-        ``emcee.EnsembleSampler(..., vectorize=True)``.
+        ``emcee.EnsembleSampler(..., vectorize=True)``. States outside a window of
+        :attr:`centres` are -inf (and not passed to the model).
         """
-        return self.log_prob_states(self.full_state(theta))
+        x = self.full_state(theta)
+        if not self.centres:
+            return self.log_prob_states(x)
+        inside = self.in_window(theta)
+        out = np.full(x.shape[0], -np.inf)
+        if inside.any():
+            out[inside] = self.log_prob_states(x[inside])
+        return out
