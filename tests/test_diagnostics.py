@@ -353,6 +353,10 @@ def test_model_without_transition_density_is_rejected(small_case):
     (dict(dims=[1]), "dims must be distinct"),
     (dict(periodic={1: 1.0}), "periodic dimension 1"),
     (dict(periodic={0: -1.0}), "must be finite and > 0"),
+    # text and bools are no period (float("abc") raised a bare ValueError)
+    (dict(periodic={0: "abc"}), "period of dimension 0 must be finite and > 0.*'abc'"),
+    (dict(periodic={0: "2"}), "period of dimension 0 must be finite and > 0.*'2'"),
+    (dict(periodic={0: True}), "period of dimension 0 must be finite and > 0.*True"),
     (dict(ancestor="mean"), "ancestor must be one of"),
     (dict(names=["a", "b"]), "names has 2 entries"),
     (dict(jitter=0.0), "jitter"),

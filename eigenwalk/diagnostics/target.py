@@ -150,9 +150,12 @@ def validate_periodic(periodic: Mapping[int, float] | None, dim: int) -> dict[in
         if isinstance(key, bool) or not isinstance(key, (int, np.integer)) \
                 or not 0 <= int(key) < dim:
             raise InputError(f"periodic dimension {key!r} is not an integer in [0, {dim})")
-        period = float(value)
+        # real(), not float(): text (float("abc") raised a bare ValueError; "2" was read
+        # as a number) and bools are no period
+        period = real(value)
         if not np.isfinite(period) or period <= 0:
-            raise InputError(f"period of dimension {key} must be finite and > 0, got {value}")
+            raise InputError(f"period of dimension {key} must be finite and > 0 (a number), "
+                             f"got {value!r}")
         out[int(key)] = period
     return out
 
