@@ -145,6 +145,14 @@ def test_circular_mean_and_unwrap_across_the_boundary():
             unwrap_around(values, 0.0, period)
 
 
+
+def test_circular_mean_is_below_the_period():
+    # the direction of 0.9 and 0.1 is 0 up to a rounding below it, which np.mod took to
+    # the period itself
+    assert circular_mean([0.9, 0.1], 1.0) == 0.0
+    assert circular_mean([0.9, 0.1], 1.0, [1.0, 1.0]) == 0.0
+    assert 0.0 <= circular_mean([2 * np.pi - 0.1, 0.1], 2 * np.pi) < 2 * np.pi
+
 # --- the target ---------------------------------------------------------------------------
 
 

@@ -10,6 +10,7 @@ import math
 
 import numpy as np
 
+from .._numbers import wrap_into
 from ..errors import InputError
 
 __all__ = [
@@ -161,7 +162,9 @@ def circular_mean(values: np.ndarray, period: float, weights: np.ndarray | None 
             f"the circular mean of {values.size} value(s) on a circle of length {period:g} "
             f"has no direction: they are spread evenly around it (mean resultant length "
             f"{math.hypot(sin, cos) / np.sum(w):.2g})")
-    return float(np.mod(np.arctan2(sin, cos) * period / (2.0 * np.pi), period))
+    # wrap_into, not np.mod: a direction a rounding below 0 (0.9 and 0.1 on a circle of
+    # length 1) would give ``period`` itself, outside [0, period)
+    return float(wrap_into(np.arctan2(sin, cos) * period / (2.0 * np.pi), period))
 
 
 def unwrap_around(values: np.ndarray, centre: float, period: float) -> np.ndarray:
