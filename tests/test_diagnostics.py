@@ -471,6 +471,24 @@ def test_periodic_dimension_across_the_wrap():
     assert check.agrees, check.summary()
 
 
+def test_a_check_made_by_hand_without_rhat_reports_it_unknown():
+    """PosteriorCheck's rhat defaults to empty; summary() and to_dict() indexed it per
+    dimension and raised an IndexError."""
+    a = np.array([0.0])
+    check = PosteriorCheck(
+        dims=(0,), names=("x0",), mcmc_mean=a, mcmc_std=a + 1, pf_mean=a, pf_std=a + 1,
+        mcmc_samples=np.zeros((10, 1)), pf_samples=np.zeros((10, 1)),
+        pf_weights=np.full(10, 0.1), smd=a, std_ratio=a + 1, ks=a, autocorr_time=a + 1,
+        chain_too_short=False, acceptance_fraction=np.full(4, 0.5), mcmc_ess=a + 100,
+        pf_ess=100.0)
+    assert np.isnan(check.rhat).all() and check.rhat.shape == (1,)
+    assert check.summary().splitlines()[2].split()[-1] == "nan"
+    out = check.to_dict()
+    assert out["rhat"] == [None] and out["per_dim"]["x0"]["rhat"] is None
+    json.dumps(out, allow_nan=False)
+    assert not check.walkers_mixed
+
+
 def test_plot_and_hdf5_backend(small_case, tmp_path, monkeypatch):
     h5py = pytest.importorskip("h5py")
     model, prev, prev_w, z, x, w = small_case

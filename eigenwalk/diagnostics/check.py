@@ -165,7 +165,8 @@ class PosteriorCheck:
         whether it was exact, ancestor mode, the largest autocorrelation time and R-hat
         over every sampled dimension, backend file and group, seconds).
     rhat : ndarray, shape (k,)
-        Between-walker split R-hat (:func:`split_rhat`) of the checked dimensions.
+        Between-walker split R-hat (:func:`split_rhat`) of the checked dimensions; NaN
+        (unknown) for each when a check made by hand gives none.
     walkers_mixed : bool
         (A property, of ``info["max_rhat"]``.) Whether the walkers have mixed with each
         other: split R-hat at most :data:`MAX_RHAT` in every sampled dimension, compared
@@ -204,6 +205,13 @@ class PosteriorCheck:
     info: dict[str, Any] = field(default_factory=dict, repr=False)
     rhat: np.ndarray = field(default_factory=lambda: np.empty(0))
     prev_ess: float | None = None
+
+    def __post_init__(self) -> None:
+        # A check made by hand may lack R-hat (the field's default is empty): unknown in
+        # every dimension, as untrusted_reasons takes a missing max_rhat, so that the
+        # per-dimension rows of summary() and to_dict() have one (an IndexError before).
+        if np.size(self.rhat) == 0 and self.names:
+            object.__setattr__(self, "rhat", np.full(len(self.names), np.nan))
 
     @property
     def walkers_mixed(self) -> bool:
