@@ -216,6 +216,49 @@ def test_cli_bad_input(cli_run, tmp_path, capsys):
     assert "no 'seed'" in capsys.readouterr().err
 
 
+
+@pytest.mark.parametrize("field, value, message", [
+    # int() raised a TypeError or ValueError of its own on these (an internal error,
+    # exit 3) ...
+    ("seed", None, "metadata 'seed' must be an integer >= 0, got None"),
+    ("seed", "abc", "metadata 'seed' must be an integer >= 0, got 'abc'"),
+    ("n_samples", None, "metadata 'n_samples' must be an integer >= 1, got None"),
+    ("n_samples", "many", "metadata 'n_samples' must be an integer >= 1, got 'many'"),
+    # ... and truncated these to another seed or count than the run's
+    ("seed", 3.7, "metadata 'seed' must be an integer >= 0, got 3.7"),
+    ("seed", True, "metadata 'seed' must be an integer >= 0, got True"),
+    ("seed", "5", "metadata 'seed' must be an integer >= 0, got '5'"),
+    ("n_samples", 2.5, "metadata 'n_samples' must be an integer >= 1, got 2.5"),
+    # Path(5) raised a TypeError
+    ("background", 5, "metadata 'background' must be null, \"median\", \"image\" or the "
+                      "path of an image, got 5"),
+])
+def test_cli_refuses_badly_typed_metadata(cli_run, tmp_path, capsys, field, value, message):
+    paths, result = cli_run
+    data = json.loads(paths["track.json"].read_text())
+    data["metadata"][field] = value
+    bad = tmp_path / "bad.json"
+    bad.write_text(json.dumps(data))
+    assert main(["check-posterior", str(bad), "--video", str(paths["video.npy"]),
+                 "--prior", str(paths["prior.npz"]), "--camera", str(paths["camera.json"]),
+                 "--out", str(tmp_path / "c.json"), "--steps", "20", "--frame", "2",
+                 "--quiet"]) == 2
+    assert message in capsys.readouterr().err
+    assert not (tmp_path / "c.json").exists()
+
+
+def test_rebuilt_model_takes_a_whole_float_seed(cli_run):
+    """A whole number written as a float (5.0, as another tool may write it) is that
+    number: the rebuilt model is the one an integer seed gives."""
+    paths, result = cli_run
+    common = dict(prior_path=str(paths["prior.npz"]), camera_path=str(paths["camera.json"]),
+                  skeleton_path=None)
+    as_float = TrackResult(**{**result.__dict__, "metadata": {
+        **result.metadata, "seed": float(result.metadata["seed"])}})
+    np.testing.assert_array_equal(rebuild_model(as_float, **common).likelihood.points,
+                                  rebuild_model(result, **common).likelihood.points)
+
+
 class WithoutPreparation:
     """A tracking model seen through the plain protocol (no prepared ancestor side)."""
 

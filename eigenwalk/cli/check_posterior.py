@@ -38,6 +38,7 @@ import numpy as np
 
 from .. import _json
 from .._files import write_text_atomically
+from .._numbers import count
 from ..errors import InputError
 from ._args import (bars, counted, limb_length_gap, make_folders, positive_int, read_track,
                     require_distinct, require_folders, require_suffix, seed, written)
@@ -268,7 +269,8 @@ def rebuild_model(result: Any, *, prior_path: str | None, camera_path: str,
     Raises
     ------
     InputError
-        Missing seed or prior, an appearance-anchored likelihood without its saved
+        A missing seed or prior, a seed or ``n_samples`` that is no whole number (a bool,
+        text, null, 2.5), an appearance-anchored likelihood without its saved
         template, a malformed template, a run with a background term but no
         ``background``, or an unknown model kind.
     """
@@ -285,10 +287,14 @@ def rebuild_model(result: Any, *, prior_path: str | None, camera_path: str,
     if anchored and metadata.get("template") is None:
         raise InputError(f"the run used an appearance anchor ({likelihood.anchor}) but the "
                          "track file's metadata has no 'template' to rebuild it from")
+    # count(), not int(): int() raised a TypeError or ValueError of its own on null and
+    # text (an internal error, exit 3) and truncated 3.7, 2.5 and true to other numbers
+    # than the run's, which rebuilt another model than the one that tracked
+    seed_value = count(metadata["seed"], 0, "the track file's metadata 'seed'")
+    n_samples = count(metadata.get("n_samples", 64), 1, "the track file's metadata 'n_samples'")
     camera = Camera.load(camera_path)
     body = Body.from_asf(skeleton_path) if skeleton_path else Body.default()
-    common = dict(n_particles=1, likelihood=likelihood,
-                  n_samples=int(metadata.get("n_samples", 64)), rng=int(metadata["seed"]))
+    common = dict(n_particles=1, likelihood=likelihood, n_samples=n_samples, rng=seed_value)
     if result.model == "cyclic":
         if prior_path is None:
             raise InputError("--prior is required for a cyclic run (the track file's "
@@ -358,6 +364,10 @@ def run_background(recorded: str | None, given: str | None, frames: np.ndarray
     from ..tracking import median_background
     from .track import read_background
 
+    if not (recorded is None or isinstance(recorded, str)):
+        # Path(5) raised a TypeError of its own (an internal error, exit 3)
+        raise InputError(f"the track file's metadata 'background' must be null, \"median\", "
+                         f"\"image\" or the path of an image, got {recorded!r}")
     if recorded is None:
         if given is not None:
             raise InputError(f"--background {given!r}: the run used no background term")
