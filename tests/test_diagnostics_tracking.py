@@ -259,6 +259,24 @@ def test_rebuilt_model_takes_a_whole_float_seed(cli_run):
                                   rebuild_model(result, **common).likelihood.points)
 
 
+def test_cli_refuses_hdf5_without_h5py(cli_run, tmp_path, capsys, monkeypatch):
+    """Without h5py the chain stayed in memory, and the last line said "wrote c.json and
+    chain.h5" of a chain file never written; the option is now refused before the run."""
+    import sys
+
+    monkeypatch.setitem(sys.modules, "h5py", None)     # import h5py raises ImportError
+    paths, result = cli_run
+    out, chain = tmp_path / "c.json", tmp_path / "chain.h5"
+    assert main(["check-posterior", str(paths["track.json"]), "--video",
+                 str(paths["video.npy"]), "--prior", str(paths["prior.npz"]), "--camera",
+                 str(paths["camera.json"]), "--out", str(out), "--steps", "20", "--frame",
+                 "2", "--hdf5", str(chain), "--quiet"]) == 2
+    captured = capsys.readouterr()
+    assert f"--hdf5 '{chain}': writing the chain needs h5py, which is not installed" \
+        in captured.err
+    assert "wrote" not in captured.out and not out.exists() and not chain.exists()
+
+
 class WithoutPreparation:
     """A tracking model seen through the plain protocol (no prepared ancestor side)."""
 

@@ -28,6 +28,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import filecmp
+import importlib
 import re
 import sys
 import warnings
@@ -97,7 +98,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--plot", default=None, metavar="PLOT.png",
                         help="corner plot of both sides (PNG/PDF/SVG)")
     parser.add_argument("--hdf5", default=None, metavar="CHAIN.h5",
-                        help="keep the chain in this HDF5 file, group frame_KKKK (needs h5py)")
+                        help="keep the chain in this HDF5 file, group frame_KKKK (needs "
+                             "h5py: refused before the run when it is not installed)")
     parser.add_argument("--video", default=None, metavar="VIDEO",
                         help="the tracked video (default: the track file's metadata 'video')")
     parser.add_argument("--prior", default=None, metavar="PRIOR.npz",
@@ -415,6 +417,15 @@ def run(args: argparse.Namespace) -> int:
         if Path(args.plot).suffix.lower().lstrip(".") not in formats:
             raise InputError(f"--plot {args.plot!r}: the file type must be one of "
                              f"{', '.join(sorted(formats))}")
+    if args.hdf5 is not None:
+        # Refused before the run: without h5py posterior_check keeps the chain in memory
+        # with a warning, and the command then said it wrote a file it did not write.
+        try:
+            importlib.import_module("h5py")
+        except ImportError:
+            raise InputError(f"--hdf5 {args.hdf5!r}: writing the chain needs h5py, which "
+                             "is not installed (pip install h5py, or leave out --hdf5)"
+                             ) from None
     require_folders(out=args.out, plot=args.plot, hdf5=args.hdf5)
     require_distinct(dict(track=args.track, video=args.video, prior=args.prior,
                           camera=args.camera, skeleton=args.skeleton,
