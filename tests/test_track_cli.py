@@ -337,6 +337,39 @@ def test_a_body_other_than_the_rendered_one_is_pointed_out(files, tmp_path, caps
     assert "note" not in capsys.readouterr().err
 
 
+
+@pytest.mark.parametrize("bad", [["a"], [None], "long", [[0.3]]])
+def test_limb_lengths_that_are_no_numbers_are_refused_naming_the_file(files, tmp_path, capsys,
+                                                                      bad):
+    """limb_lengths holding "a" or null made the comparison of bodies raise numpy's or
+    Python's own error (an internal error, exit 3) in evaluate, for the track's and the
+    truth's, and in track, for --init's."""
+    folder, rendering = files
+    out = tmp_path / "track.json"
+    _track_ten_particles(folder, out)
+    lengths = rendering.metadata["limb_lengths"]
+    bad_lengths = bad if not isinstance(bad, list) else bad + lengths[len(bad):]
+    track = json.loads(out.read_text())
+    track["metadata"]["limb_lengths"] = bad_lengths
+    (tmp_path / "bad_track.json").write_text(json.dumps(track))
+    truth = json.loads((folder / "truth.json").read_text())
+    truth["metadata"] = {"body": "default", "limb_lengths": lengths}
+    (tmp_path / "truth.json").write_text(json.dumps(truth))
+    truth["metadata"]["limb_lengths"] = bad_lengths
+    (tmp_path / "bad_truth.json").write_text(json.dumps(truth))
+    capsys.readouterr()
+    message = "metadata 'limb_lengths' must be a list of numbers (metres)"
+    assert main(["evaluate", str(tmp_path / "bad_track.json"), str(tmp_path / "truth.json")]) == 2
+    assert f"{tmp_path / 'bad_track.json'}: {message}" in capsys.readouterr().err
+    assert main(["evaluate", str(out), str(tmp_path / "bad_truth.json")]) == 2
+    assert f"{tmp_path / 'bad_truth.json'}: {message}" in capsys.readouterr().err
+    assert main(["track", str(folder / "video.npy"), "--prior", str(folder / "prior.npz"),
+                 "--camera", str(folder / "cam.json"), "--init", str(tmp_path / "bad_truth.json"),
+                 "--particles", "10", "--fps", "30", "--out", str(tmp_path / "t.json"),
+                 "--quiet"]) == 2
+    assert f"{tmp_path / 'bad_truth.json'}: {message}" in capsys.readouterr().err
+
+
 @pytest.mark.parametrize("change, message", [
     ({"--overlay": "video.avi"}, "--overlay 'VIDEO' is also the video"),
     ({"--out": "prior.npz"}, "--out 'PRIOR' is also --prior"),

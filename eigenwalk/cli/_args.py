@@ -10,13 +10,13 @@ from pathlib import Path
 
 import numpy as np
 
-from .._numbers import positive
+from .._numbers import all_numbers, positive
 from ..errors import InputError
 
 __all__ = ["seed", "positive_int", "nonnegative_int", "positive_float", "nonnegative_float",
            "finite_float",
            "require_folders", "make_folders", "require_distinct", "limb_length_gap",
-           "read_track", "written", "counted"]
+           "read_track", "recorded_limb_lengths", "written", "counted"]
 
 
 def seed(text: str) -> int:
@@ -71,11 +71,40 @@ def finite_float(text: str) -> float:
     return _number(text, math.isfinite, "a finite number")
 
 
-def limb_length_gap(metadata: object, lengths) -> float:
-    """Largest difference (metres) between the limb lengths a file's ``metadata`` records
-    (a truth or track file's) and ``lengths``; 0 when it records none to compare."""
+def recorded_limb_lengths(metadata: object, source: str) -> list | None:
+    """The limb lengths (metres) a file's ``metadata`` records (a truth or track file's),
+    None when it records none.
+
+    Raises
+    ------
+    InputError
+        Naming ``source`` and the field, for ``limb_lengths`` that is not a list of
+        numbers ("a" or null in it made the comparison raise numpy's or Python's own
+        error, an internal error of the command).
+    """
     recorded = metadata.get("limb_lengths") if isinstance(metadata, dict) else None
-    if not (isinstance(recorded, list) and len(recorded) == len(lengths)):
+    if recorded is None:
+        return None
+    if not (isinstance(recorded, list) and all_numbers(recorded)
+            and all(not isinstance(v, list) for v in recorded)):
+        raise InputError(f"{source}: metadata 'limb_lengths' must be a list of numbers "
+                         f"(metres), got {recorded!r}")
+    return recorded
+
+
+def limb_length_gap(metadata: object, lengths, source: str) -> float:
+    """Largest difference (metres) between the limb lengths a file's ``metadata`` records
+    (a truth or track file's, read from ``source``) and ``lengths``; 0 when it records none
+    to compare (or as many limbs as ``lengths`` has).
+
+    Raises
+    ------
+    InputError
+        Recorded limb lengths that are no list of numbers (see
+        :func:`recorded_limb_lengths`).
+    """
+    recorded = recorded_limb_lengths(metadata, source)
+    if recorded is None or len(recorded) != len(lengths):
         return 0.0
     return float(np.max(np.abs(np.subtract(recorded, lengths))))
 

@@ -7,8 +7,8 @@ import argparse
 import numpy as np
 
 from .._files import write_text_atomically
-from ._args import (limb_length_gap, make_folders, note, read_track, require_distinct,
-                    require_folders, require_suffix, written)
+from ._args import (limb_length_gap, make_folders, note, read_track, recorded_limb_lengths,
+                    require_distinct, require_folders, require_suffix, written)
 
 __all__ = ["NAME", "HELP", "add_arguments", "run"]
 
@@ -100,10 +100,10 @@ def _same_camera(a, b) -> bool:
 def _warn_if_other_body(track: dict, truth, track_path: str, truth_path: str) -> None:
     """Say so when the track's body is not the one the truth was rendered with: its
     markers then differ from the truth even at the true pose (tens of millimetres)."""
-    ours = track.get("limb_lengths")
-    if not isinstance(ours, list) or not isinstance(truth, dict):
+    ours = recorded_limb_lengths(track, track_path)
+    if ours is None or not isinstance(truth, dict):
         return
-    gap = limb_length_gap(truth, ours)
+    gap = limb_length_gap(truth, ours, truth_path)
     if gap > 1e-6:
         note(NAME, f"{track_path} was tracked with body {track.get('body')!r} but "
                    f"{truth_path} was rendered with {truth.get('body')!r} (limb lengths "

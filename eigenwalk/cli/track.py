@@ -218,7 +218,7 @@ def _note_other_body(data, init: str, body) -> None:
     another body than ``body``: the likelihood would then fit the default adult to another
     person's image."""
     metadata = data.get("metadata") if isinstance(data, dict) else None
-    gap = limb_length_gap(metadata, body.limb_lengths)
+    gap = limb_length_gap(metadata, body.limb_lengths, init)
     if gap > 1e-6:
         note(NAME, f"{init} was rendered with body {metadata.get('body')!r}, whose limbs "
                    f"differ from the default body's by up to {1000 * gap:.0f} mm; give "
