@@ -194,6 +194,22 @@ def test_evaluate_refuses_another_camera(files, tmp_path, capsys):
                  str(folder / "cam.json")]) == 0
 
 
+@pytest.mark.parametrize("camera", ["cam.json", [1, 2], 5])
+def test_evaluate_refuses_a_truth_camera_that_is_no_object(files, tmp_path, capsys, camera):
+    # it was passed over, and --camera taken unchecked
+    folder, rendering = files
+    out = tmp_path / "track.json"
+    _track_ten_particles(folder, out)
+    truth = json.loads((folder / "truth.json").read_text())
+    truth["camera"] = camera
+    (tmp_path / "truth.json").write_text(json.dumps(truth))
+    capsys.readouterr()
+    assert main(["evaluate", str(out), str(tmp_path / "truth.json"), "--camera",
+                 str(folder / "cam.json")]) == 2
+    assert (f"{tmp_path / 'truth.json'}: field 'camera' must be a camera's JSON object (as "
+            f"--save-camera writes it), got {camera!r}") in capsys.readouterr().err
+
+
 def test_evaluate_reads_camera_and_metadata_of_a_nested_truth(files, tmp_path, capsys):
     # the rate was read from a truth nested in a "truth" entry, but its camera and body
     # from the top level only: another camera and another body passed without a word

@@ -59,6 +59,10 @@ def run(args: argparse.Namespace) -> int:
             raise InputError(f"--camera: {args.truth} has no 'markers_2d' to compare the "
                              f"projected markers with")
         rendered_with = recorded["camera"]
+        if rendered_with is not None and not isinstance(rendered_with, dict):
+            # it was passed over, and the camera given taken unchecked
+            raise InputError(f"{args.truth}: field 'camera' must be a camera's JSON object "
+                             f"(as --save-camera writes it), got {rendered_with!r}")
         if isinstance(rendered_with, dict) and not _same_camera(
                 Camera.from_dict(rendered_with, source=args.truth), camera):
             raise InputError(f"--camera {args.camera} is not the camera {args.truth} was "
