@@ -40,6 +40,7 @@ __all__ = [
     "require_same_rate",
     "truth_object",
     "in_body_order",
+    "check_n_frames",
     "TRUTH_FIELDS",
 ]
 
@@ -290,6 +291,10 @@ def evaluate(markers: np.ndarray, true_markers: np.ndarray, *,
         raise InputError("markers cover no frame (T = 0): there is nothing to evaluate")
     angle = None if angles is None else angle_rms_deg(angles, true_angles)
     pixel = None if markers_2d is None else marker_error_px(markers_2d, true_markers_2d)
+    if pixel is not None and np.shape(markers_2d)[1] != np.shape(markers)[1]:
+        # the 2D error would be of other markers than the 3D one (4 of them beside 15)
+        raise InputError(f"markers_2d has {np.shape(markers_2d)[1]} markers per frame but "
+                         f"markers have {np.shape(markers)[1]}")
     for name, series in (("angles", angle), ("markers_2d", pixel)):
         if series is not None and series.shape != marker_mm.shape:
             raise InputError(
@@ -400,10 +405,28 @@ def load_truth(path: str | PathLike, *, recorded: bool = False
     lengths = {key: value.shape[0] for key, value in out.items()}
     if len(set(lengths.values())) > 1:
         raise ParseError(f"fields cover different numbers of frames: {lengths}", path)
+    # n_frames: 99 beside markers of 12 frames was read past
+    check_n_frames(data, out["markers"].shape[0], path)
     in_body_order(out, data, path)
     if recorded:
         return out, {key: data.get(key) for key in _RECORDED}
     return out
+
+
+def check_n_frames(data: dict, n: int, path: Path) -> None:
+    """Refuse a truth object whose ``n_frames``, when it has one, is not ``n``, the number
+    of frames its series cover: the rule of :func:`load_truth` and
+    :func:`eigenwalk.render.read_truth` alike.
+
+    Raises
+    ------
+    ParseError
+        Naming the field, for another count, a bool or a value that is no number.
+    """
+    stated = data.get("n_frames", n)
+    if isinstance(stated, bool) or whole(stated) != n:
+        raise ParseError(f"field 'n_frames' is {stated!r} but the arrays hold {n} frames",
+                         path=path)
 
 
 def truth_object(data: Any, path: Path) -> Any:

@@ -37,7 +37,7 @@ from ._random import as_generator
 from .body import BODY_ANGLES, LIMB_NAMES, MARKER_NAMES, Body, Camera
 from .body.camera import check_size
 from .errors import InputError, ParseError
-from .evaluate import TRUTH_FIELDS, in_body_order
+from .evaluate import TRUTH_FIELDS, check_n_frames, in_body_order
 from .io._npz import read_npy, read_npz_arrays
 from .io.cmu import body_angle_columns
 from .learn.swing import ROOT_SWING, compose_swing
@@ -1533,10 +1533,7 @@ def read_truth(path: str | os.PathLike) -> tuple[Truth, Camera, dict]:
     if problem:
         raise ParseError(problem, path=path)
     arrays["frame_numbers"] = arrays["frame_numbers"].astype(np.int64)
-    n = len(arrays["frame_numbers"])
-    if "n_frames" in data and (isinstance(data["n_frames"], bool) or data["n_frames"] != n):
-        raise ParseError(f"field 'n_frames' is {data['n_frames']!r} but the arrays hold {n} "
-                         "frames", path=path)
+    check_n_frames(data, len(arrays["frame_numbers"]), path)
     # angle_names and marker_names give the columns' order, as for evaluate and --init
     in_body_order(arrays, data, path)
     camera = Camera.from_dict(data["camera"], source=str(path))

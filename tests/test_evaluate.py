@@ -126,6 +126,31 @@ def test_bad_shapes_are_rejected():
         evaluate(np.zeros((3, 15, 3)), np.zeros((3, 15, 3)), angles=np.zeros((3, 19)))
 
 
+def test_2d_markers_must_be_as_many_as_the_3d_ones():
+    # 4 projected markers beside 15 3D ones were scored without a word
+    with pytest.raises(InputError, match="markers_2d has 4 markers per frame but markers "
+                                         "have 15"):
+        evaluate(np.zeros((3, 15, 3)), np.zeros((3, 15, 3)), markers_2d=np.zeros((3, 4, 2)),
+                 true_markers_2d=np.zeros((3, 4, 2)))
+    assert evaluate(np.zeros((3, 15, 3)), np.zeros((3, 15, 3)),
+                    markers_2d=np.zeros((3, 15, 2)),
+                    true_markers_2d=np.zeros((3, 15, 2))).marker_px.shape == (3,)
+
+
+@pytest.mark.parametrize("n_frames", [99, 1, None, True, "2"])
+def test_load_truth_refuses_an_n_frames_its_series_do_not_cover(tmp_path, n_frames):
+    """n_frames: 99 beside markers of 2 frames was read past (read_truth refused it)."""
+    path = tmp_path / "truth.json"
+    markers = np.zeros((2, 15, 3)).tolist()
+    path.write_text(json.dumps({"markers": markers, "n_frames": n_frames}))
+    with pytest.raises(ParseError, match=f"truth.json: field 'n_frames' is {n_frames!r} but "
+                                         "the arrays hold 2 frames"):
+        load_truth(path)
+    for agreeing in (2, 2.0):
+        path.write_text(json.dumps({"markers": markers, "n_frames": agreeing}))
+        assert load_truth(path)["markers"].shape == (2, 15, 3)
+
+
 def test_load_truth(tmp_path):
     path = tmp_path / "truth.json"
     markers = np.arange(2 * 15 * 3, dtype=float).reshape(2, 15, 3)
