@@ -521,6 +521,23 @@ def test_plot_and_hdf5_backend(small_case, tmp_path, monkeypatch):
     assert "smd: standardized mean difference" in saved["check.png"].get_suptitle()
 
 
+def test_plot_title_calls_an_untrusted_chain_inconclusive(small_case, tmp_path, monkeypatch):
+    """The title said "agrees" of a chain untrusted_reasons() rejects, which
+    check-posterior calls inconclusive."""
+    model, prev, prev_w, z, x, w = small_case
+    check = posterior_check(model, prev, prev_w, z, x, w, n_steps=40, rng=1)
+    assert check.agrees and check.untrusted_reasons() and not check.pf_degenerate
+    saved = record_figures(monkeypatch)
+    check.plot(tmp_path / "short.png")
+    title = saved["short.png"].get_suptitle()
+    assert title.startswith("posterior check (inconclusive: agrees on a chain that cannot "
+                            "be trusted; filter ESS"), title
+    trusted = posterior_check(model, prev, prev_w, z, x, w, n_steps=1500, rng=3)
+    assert trusted.agrees and not trusted.untrusted_reasons()
+    trusted.plot(tmp_path / "long.png")
+    assert saved["long.png"].get_suptitle().startswith("posterior check (agrees; filter ESS")
+
+
 def test_pf_ess_counts_duplicates_of_a_resampled_cloud(small_case):
     model, prev, prev_w, z, x, w = small_case
     rng = np.random.default_rng(11)

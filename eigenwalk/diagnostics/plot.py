@@ -25,7 +25,10 @@ def plot_check(check: PosteriorCheck, path: str | PathLike, max_points: int = 20
     bins), titled with the standardized mean difference and KS statistic (in red when
     the dimension disagrees); the axes are in the state's units. Below the diagonal,
     each pair of dimensions as a scatter of at most ``max_points`` points per side
-    (filter particles drawn by weight).
+    (filter particles drawn by weight). The title gives the verdict, "inconclusive" for a
+    chain that :meth:`~eigenwalk.diagnostics.PosteriorCheck.untrusted_reasons` gives
+    reasons against (as ``eigenwalk check-posterior`` says it), but for a degenerate
+    cloud, which disagrees whatever the chain.
 
     Parameters
     ----------
@@ -93,6 +96,12 @@ def plot_check(check: PosteriorCheck, path: str | PathLike, max_points: int = 20
     if check.pf_degenerate:
         reasons.append("degenerate cloud")
     verdict = "agrees" if check.agrees else "disagrees: " + ", ".join(reasons)
+    if not check.pf_degenerate and check.untrusted_reasons():
+        # as check-posterior says it: a chain that cannot be trusted decides nothing (the
+        # title said "agrees" of a chain whose walkers had not mixed); a degenerate cloud
+        # disagrees whatever the chain
+        verdict = (f"inconclusive: {'agrees' if check.agrees else 'disagrees'} on a chain "
+                   "that cannot be trusted")
     # a line per term: a one-dimensional check's figure is 2.7 inches wide
     figure.suptitle(f"posterior check ({verdict}; filter ESS {check.pf_ess:.0f})\n"
                     "diagonal: marginal densities\nsmd: standardized mean difference\n"
