@@ -18,6 +18,7 @@ finite or NaN (an infinite one raises InputError: it is neither a value nor unkn
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from os import PathLike
 from pathlib import Path
@@ -245,10 +246,23 @@ class Evaluation:
                 out[key] = _mean_of_known(series)
         return out
 
+    def json_summary(self) -> dict:
+        """:meth:`summary` for strict JSON, which has no words for NaN and infinities: an
+        undefined value (NaN: the mean error of a sequence without known markers, a
+        drift ratio of 0 over 0) is None (null), and an infinite drift ratio (a first
+        window without error, a last one with) the string ``"inf"``, so that the two
+        are told apart (both were null)."""
+        summary = self.summary()
+        out = {key: _json.nulls(value) for key, value in summary.items()}
+        if math.isinf(summary.get("drift_ratio", 0.0)):
+            out["drift_ratio"] = "inf"
+        return out
+
     def to_dict(self) -> dict:
-        """Summary plus the per-frame series, as a JSON-ready dict (strict JSON: a value
-        that is undefined, such as the error of a frame without true markers, is None)."""
-        out = {key: _json.nulls(value) for key, value in self.summary().items()}
+        """:meth:`json_summary` plus the per-frame series, as a JSON-ready dict (strict
+        JSON: a value that is undefined, such as the error of a frame without true
+        markers, is None; an infinite drift ratio is ``"inf"``)."""
+        out = self.json_summary()
         out["per_frame"] = {"marker_mm": _json.nulls(self.marker_mm)}
         if self.marker_px is not None:
             out["per_frame"]["marker_px"] = _json.nulls(self.marker_px)

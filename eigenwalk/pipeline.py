@@ -250,7 +250,9 @@ def run_tracking_demo(out: str | PathLike, *, n_frames: int = 60, n_particles: i
     metrics = {"source": source, "n_frames": n_frames, "fps": rendering.fps,
                "image": list(size), "n_particles": n_particles, "anchor": anchor,
                "likelihood_background": background,
-               "models": {name: {**evaluations[name].summary(),
+               # as evaluate --out writes them: an infinite drift ratio is "inf", not the
+               # null of an undefined one
+               "models": {name: {**evaluations[name].json_summary(),
                                  "frames_per_second": results[name].frames_per_second,
                                  "mean_ess": float(np.mean(results[name].ess[1:]))}
                           for name in results},

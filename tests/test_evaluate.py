@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from eigenwalk import InputError, ParseError
-from eigenwalk.evaluate import (angle_rms_deg, evaluate, load_truth, marker_error_mm,
-                                marker_error_px)
+from eigenwalk.evaluate import (Evaluation, angle_rms_deg, evaluate, load_truth,
+                                marker_error_mm, marker_error_px)
 
 
 def brute_marker_error(a, b, scale):
@@ -149,6 +149,23 @@ def test_load_truth_refuses_an_n_frames_its_series_do_not_cover(tmp_path, n_fram
     for agreeing in (2, 2.0):
         path.write_text(json.dumps({"markers": markers, "n_frames": agreeing}))
         assert load_truth(path)["markers"].shape == (2, 15, 3)
+
+
+def test_infinite_and_undefined_drift_ratios_are_told_apart_in_json():
+    """Both were null in the metrics JSON: an infinite ratio (no error in the first
+    window, some in the last) is now the string "inf", an undefined one (0 over 0)
+    null."""
+    infinite = Evaluation(marker_mm=np.array([0.0, 0.0, 1.0, 2.0]))
+    assert infinite.summary()["drift_ratio"] == math.inf
+    assert infinite.to_dict()["drift_ratio"] == "inf"
+    assert infinite.json_summary()["drift_ratio"] == "inf"
+    undefined = Evaluation(marker_mm=np.zeros(4))
+    assert math.isnan(undefined.summary()["drift_ratio"])
+    assert undefined.to_dict()["drift_ratio"] is None
+    finite = Evaluation(marker_mm=np.array([1.0, 1.0, 2.0, 2.0]))
+    assert finite.to_dict()["drift_ratio"] == pytest.approx(2.0)
+    for evaluation in (infinite, undefined, finite):
+        json.dumps(evaluation.to_dict(), allow_nan=False)
 
 
 def test_load_truth(tmp_path):
