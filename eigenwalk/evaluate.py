@@ -432,6 +432,15 @@ def check_n_frames(data: dict, n: int, path: Path) -> None:
     of frames its series cover: the rule of :func:`load_truth` and
     :func:`eigenwalk.render.read_truth` alike.
 
+    Parameters
+    ----------
+    data : dict
+        The truth object as read.
+    n : int
+        The number of frames its series cover.
+    path : pathlib.Path
+        The file, for the error.
+
     Raises
     ------
     ParseError

@@ -75,6 +75,13 @@ def recorded_limb_lengths(metadata: object, source: str) -> list | None:
     """The limb lengths (metres) a file's ``metadata`` records (a truth or track file's),
     None when it records none.
 
+    Parameters
+    ----------
+    metadata : object
+        The file's ``metadata`` entry (anything but a dict records nothing).
+    source : str
+        The file, for the error.
+
     Raises
     ------
     InputError

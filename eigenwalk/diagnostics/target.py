@@ -390,8 +390,18 @@ class FilteringTarget:
         return out
 
     def in_window(self, theta: np.ndarray) -> np.ndarray:
-        """Which rows of ``theta`` (n, len(sample_dims)) lie in every window of
-        :attr:`centres` (all of them without windows); shape (n,)."""
+        """Which states lie in every window of :attr:`centres` (all of them without
+        windows).
+
+        Parameters
+        ----------
+        theta : ndarray, shape (n, len(sample_dims))
+            Sampled coordinates.
+
+        Returns
+        -------
+        ndarray of bool, shape (n,)
+        """
         theta = np.atleast_2d(np.asarray(theta, dtype=np.float64))
         inside = np.ones(theta.shape[0], dtype=bool)
         column = {int(dim): i for i, dim in enumerate(self.sample_dims)}
