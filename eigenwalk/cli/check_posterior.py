@@ -195,7 +195,7 @@ def _check_body_and_prior(result: Any, args: argparse.Namespace, skeleton: str |
 
     metadata = result.metadata
     body = Body.from_asf(skeleton) if skeleton else Body.default()
-    gap = limb_length_gap(metadata, body.limb_lengths)
+    gap = limb_length_gap(metadata, body.limb_lengths, args.track)
     if gap > 1e-6:
         what = (_named("skeleton", skeleton, args.skeleton) if skeleton else
                 "the default body (no --skeleton, and the track file's metadata has no "
@@ -417,6 +417,9 @@ def run(args: argparse.Namespace) -> int:
         if Path(args.plot).suffix.lower().lstrip(".") not in formats:
             raise InputError(f"--plot {args.plot!r}: the file type must be one of "
                              f"{', '.join(sorted(formats))}")
+    if args.hdf5 is not None and Path(args.hdf5).suffix.lower() not in (".h5", ".hdf5"):
+        raise InputError(f"--hdf5 {args.hdf5!r}: the file written is HDF5; give it a name "
+                         f"ending in .h5 or .hdf5")
     if args.hdf5 is not None:
         # Refused before the run: without h5py posterior_check keeps the chain in memory
         # with a warning, and the command then said it wrote a file it did not write.
@@ -433,9 +436,6 @@ def run(args: argparse.Namespace) -> int:
                           else args.background),
                      dict(out=args.out, plot=args.plot, hdf5=args.hdf5))
     require_suffix(".json", out=args.out)
-    if args.hdf5 is not None and Path(args.hdf5).suffix.lower() not in (".h5", ".hdf5"):
-        raise InputError(f"--hdf5 {args.hdf5!r}: the file written is HDF5; give it a name "
-                         f"ending in .h5 or .hdf5")
     result = read_track(args.track, "eigenwalk check-posterior checks a track file, the "
                                     "output of 'eigenwalk track ... --keep-particles K-1 K'")
     metadata = result.metadata
