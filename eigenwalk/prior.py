@@ -31,7 +31,7 @@ from ._files import savez_atomically
 from ._numbers import positive, real, real_array, whole, wrap_into
 from ._random import as_generator
 from .errors import InputError, PriorFormatError
-from .io._npz import read_npz_arrays
+from .io._npz import ARCHIVES, archive_kind, read_npz_arrays
 
 __all__ = ["CyclicPrior", "FORMAT_VERSION", "FORMAT_NAME"]
 
@@ -40,7 +40,7 @@ FORMAT_VERSION = 1
 #: The ``format`` entry of the JSON header.
 FORMAT_NAME = "eigenwalk.CyclicPrior"
 
-_ARRAYS = ("mean", "components", "singular_values", "coef_std", "scores", "names", "header")
+_ARRAYS = ARCHIVES["prior"][0]
 #: The entries of the JSON header, as :meth:`CyclicPrior.save` writes them.
 _HEADER_FIELDS = ("format", "format_version", "fps", "mean_period", "n_samples",
                   "n_components", "n_angles", "stride_length", "metadata")
@@ -49,14 +49,7 @@ _HEADER_FIELDS = ("format", "format_version", "fps", "mean_period", "n_samples",
 def is_prior_archive(path: str | os.PathLike) -> bool:
     """Whether ``path`` is an .npz archive of exactly a prior's arrays (its index only is
     read; a file that is no archive is not one)."""
-    import zipfile
-
-    try:
-        with zipfile.ZipFile(path) as archive:
-            members = {name.removesuffix(".npy") for name in archive.namelist()}
-    except (OSError, zipfile.BadZipFile):
-        return False
-    return members == set(_ARRAYS)
+    return archive_kind(path) == "prior"
 _ORTHONORMAL_TOL = 1e-6
 #: The largest magnitude of a value of the mean: no gait has an angle (radians) or a
 #: root position (metres) beyond it, and a periodic spline through values near the

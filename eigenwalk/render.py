@@ -38,7 +38,7 @@ from .body import BODY_ANGLES, LIMB_NAMES, MARKER_NAMES, Body, Camera
 from .body.camera import check_size
 from .errors import InputError, ParseError
 from .evaluate import TRUTH_FIELDS, check_n_frames, in_body_order
-from .io._npz import read_npy, read_npz_arrays
+from .io._npz import ARCHIVES, read_npy, read_npz_arrays
 from .io.cmu import body_angle_columns
 from .learn.swing import ROOT_SWING, compose_swing
 from .motion import MotionSequence
@@ -1353,7 +1353,7 @@ _CHECK_BLOCK = 64
 def _frame_array(path: Path) -> np.ndarray:
     """The checked (T, H, W) or (T, H, W, 3) frame array of a .npy (mapped) or .npz file."""
     if path.suffix.lower() == ".npz":
-        frames = read_npz_arrays(path, ["frames"])["frames"]
+        frames = read_npz_arrays(path, ARCHIVES["video"][0])["frames"]
     else:
         frames = read_npy(path, mmap_mode="r")
     if frames.ndim not in (3, 4) or (frames.ndim == 4 and frames.shape[-1] != 3) \

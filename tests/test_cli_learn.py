@@ -419,6 +419,18 @@ def test_a_folder_learned_from_again_skips_the_earlier_prior(walk_files, capsys)
     assert "prior.npz (an eigenwalk prior, not a motion sequence)" in capsys.readouterr().err
 
 
+@pytest.mark.parametrize("command", ["learn", "fill"])
+def test_a_prior_named_as_motion_is_said_to_be_one(walk_files, tmp_path, capsys, command):
+    # said "missing array(s) ['angles']; it holds ['coef_std', ...]"
+    folder, walks = walk_files
+    prior = learn_prior(walks, n_components=2).save(tmp_path / "prior.npz")
+    assert main([command, str(folder / "walk0.csv"), str(prior), "--out",
+                 str(tmp_path / ("out.npz" if command == "learn" else "out")),
+                 "--quiet"]) == 2
+    assert capsys.readouterr().err == (f"eigenwalk {command}: error: {prior}: the file is an "
+                                       f"eigenwalk prior, not an eigenwalk motion sequence\n")
+
+
 def test_fill_run_again_skips_its_earlier_copies(walk_files, capsys):
     folder, walks = walk_files
     for _ in range(2):

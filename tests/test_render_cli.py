@@ -49,7 +49,8 @@ def test_render_takes_the_skeleton_as_track_does(cmu_dir, tmp_path, option):
     assert not np.allclose(other.markers, own.markers)     # another subject's limbs
 
 
-def test_render_prior_sample(tmp_path, capsys):
+def walking_prior(path, stride_length=1.3):
+    """A small prior of the body angles, saved to ``path``: one component, the hip's."""
     from eigenwalk.prior import CyclicPrior
 
     T, m = 20, len(BODY_ANGLES)
@@ -58,8 +59,13 @@ def test_render_prior_sample(tmp_path, capsys):
     component = np.zeros((1, T, m))
     component[0, :, BODY_ANGLES.index("lfemur.rx")] = 1 / np.sqrt(T)
     prior = CyclicPrior(mean, component, [1.0], [0.1], BODY_ANGLES, fps=120, mean_period=120,
-                        stride_length=1.3)
-    prior.save(tmp_path / "prior.npz")
+                        stride_length=stride_length)
+    prior.save(path)
+    return path
+
+
+def test_render_prior_sample(tmp_path, capsys):
+    walking_prior(tmp_path / "prior.npz")
     out, truth = tmp_path / "p.avi", tmp_path / "p.json"
     assert main(["render", "--prior", str(tmp_path / "prior.npz"), "--frames", "3", "--size",
                  "96x72", "--out", str(out), "--truth", str(truth), "--quiet"]) == 0
@@ -188,3 +194,16 @@ def test_render_cli_takes_the_frame_rate_of_an_amc_capture(cmu_dir, tmp_path, ca
     assert main(["render", "--prior", str(prior), "--fps", "60", *common, "--out",
                  str(tmp_path / "b.avi"), "--truth", str(tmp_path / "b.json")]) == 2
     assert "--fps is the frame rate of a --motion capture" in capsys.readouterr().err
+
+
+def test_render_names_a_motion_file_given_as_the_prior(tmp_path, capsys):
+    # said "missing array(s) ['coef_std', 'components', ...]; it holds ['angles', ...]"
+    from eigenwalk.datasets import synthetic_walks
+    from eigenwalk.io import save_npz
+
+    motion = save_npz(tmp_path / "walk.npz", synthetic_walks(1, 2, rng=1)[0])
+    assert main(["render", "--prior", str(motion), "--frames", "2", "--out",
+                 str(tmp_path / "r.avi"), "--truth", str(tmp_path / "r.json"),
+                 "--quiet"]) == 2
+    assert capsys.readouterr().err == (f"eigenwalk render: error: {motion}: the file is an "
+                                       f"eigenwalk motion sequence, not an eigenwalk prior\n")

@@ -749,6 +749,20 @@ def test_an_npz_video_without_frames_names_what_it_holds(tmp_path):
         read_video(path)
 
 
+def test_a_prior_given_as_a_video_is_named(tmp_path):
+    # said "missing array(s) ['frames']; it holds ['coef_std', 'components', ...]"
+    from eigenwalk.prior import CyclicPrior
+    from eigenwalk.render import read_video
+
+    component = np.zeros((1, 4, 2))
+    component[0, :, 0] = 0.5
+    path = CyclicPrior(np.zeros((4, 2)), component, [1.0], [0.1], ["a", "b"]).save(
+        tmp_path / "prior.npz")
+    with pytest.raises(ParseError, match=r"prior.npz: the file is an eigenwalk prior, not "
+                                         r"a video \(an .npz of frames\)$"):
+        read_video(path)
+
+
 def test_load_background_takes_sizes_beyond_the_renderers(tmp_path):
     # track resizes a --background to its video, which may be larger than the renderer
     # draws (MOST_PIXELS): the limit is the renderer's, not the background's

@@ -3,6 +3,7 @@ one error type."""
 
 from __future__ import annotations
 
+import os
 import zipfile
 import zlib
 from collections.abc import Collection
@@ -12,7 +13,17 @@ import numpy as np
 
 from ..errors import ParseError
 
-__all__ = ["read_npz_arrays", "read_npy"]
+__all__ = ["read_npz_arrays", "read_npy", "archive_kind", "ARCHIVES"]
+
+#: The archives eigenwalk writes, by name: the arrays each holds (exactly that set) and
+#: what the messages call it, so that one given where another is expected is named (a
+#: prior read as motion said only "missing array(s) ['angles']").
+ARCHIVES = {
+    "prior": (("mean", "components", "singular_values", "coef_std", "scores", "names",
+               "header"), "an eigenwalk prior"),
+    "motion": (("angles", "names", "header"), "an eigenwalk motion sequence"),
+    "video": (("frames",), "a video (an .npz of frames)"),
+}
 
 # What a damaged archive raises from zipfile, zlib or numpy's header parser: a corrupted
 # zip header can also claim a zip version or compression method that zipfile does not
@@ -54,6 +65,9 @@ def read_npz_arrays(path: Path, keys: Collection[str],
         present = set(archive.files)
         missing = sorted(set(keys) - present)
         extra = sorted(present - set(keys))
+        found, wanted = _archive_of(present), _archive_of(keys)
+        if found is not None and wanted is not None and found != wanted:
+            raise error(f"the file is {ARCHIVES[found][1]}, not {ARCHIVES[wanted][1]}", path)
         if missing:
             raise error(f"missing array(s) {missing}; it holds {sorted(present)}", path)
         if extra:
@@ -82,6 +96,22 @@ def read_npz_arrays(path: Path, keys: Collection[str],
                                or arrays["header"].dtype.kind != "U"):
         raise error("array 'header' must be one JSON string", path)
     return arrays
+
+
+def _archive_of(names: Collection[str]) -> str | None:
+    """The name in :data:`ARCHIVES` of the archive holding exactly the arrays ``names``."""
+    return next((kind for kind, (arrays, _) in ARCHIVES.items()
+                 if set(arrays) == set(names)), None)
+
+
+def archive_kind(path: str | os.PathLike) -> str | None:
+    """Which of :data:`ARCHIVES` the file ``path`` is, by the arrays it holds (its index
+    only is read); None for any other file, a missing one or one that is no archive."""
+    try:
+        with zipfile.ZipFile(path) as archive:
+            return _archive_of([name.removesuffix(".npy") for name in archive.namelist()])
+    except (OSError, zipfile.BadZipFile):
+        return None
 
 
 def read_npy(path: Path, mmap_mode: str | None = None,

@@ -17,7 +17,7 @@ from .. import _json
 from .._files import savez_atomically
 from ..errors import InputError, ParseError
 from ..motion import MotionSequence
-from ._npz import read_npz_arrays
+from ._npz import ARCHIVES, read_npz_arrays
 from .table import MOTION_UNITS, check_writable, check_units
 
 __all__ = ["save_npz", "load_npz", "NPZ_FORMAT_VERSION"]
@@ -25,7 +25,7 @@ __all__ = ["save_npz", "load_npz", "NPZ_FORMAT_VERSION"]
 #: Version of the archive layout written by :func:`save_npz`.
 NPZ_FORMAT_VERSION = 1
 _FORMAT = "eigenwalk.MotionSequence"
-_KEYS = ("angles", "names", "header")
+_KEYS = ARCHIVES["motion"][0]
 #: The entries of the JSON header, as :func:`save_npz` writes them.
 _HEADER_FIELDS = ("format", "format_version", "fps", "subject", "trial", "label", "units")
 
