@@ -334,6 +334,24 @@ def test_learning_again_from_the_folder_of_its_prior(walk_files, tmp_path, capsy
     np.testing.assert_array_equal(CyclicPrior.load(folder / "prior.npz").mean, first.mean)
 
 
+@pytest.mark.parametrize("kind, what", [("motion", "is an eigenwalk motion sequence"),
+                                         ("text", "is not an eigenwalk prior")])
+def test_learn_refuses_to_replace_a_file_that_is_no_prior(walk_files, capsys, kind, what):
+    # a motion file found in the folder was skipped as "this command's output", then
+    # replaced by the prior
+    folder, _ = walk_files
+    out = folder / "walk1.npz"
+    if kind == "text":
+        out.write_text("notes")
+    before = out.read_bytes()
+    assert main(["learn", str(folder), "--out", str(out), "--components", "2",
+                 "--quiet"]) == 2
+    assert capsys.readouterr().err == (f"eigenwalk learn: error: --out {str(out)!r} exists "
+                                       f"and {what}; learning would overwrite it: give "
+                                       f"another file name\n")
+    assert out.read_bytes() == before
+
+
 def _thinned_amc(source, target, step):
     """Every ``step``-th frame of an AMC file, renumbered from 1 (a slower capture)."""
     lines = source.read_text().splitlines()

@@ -303,7 +303,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     """
     add_model_arguments(parser)
     parser.add_argument("--out", required=True, default=argparse.SUPPRESS,
-                        metavar="PRIOR.npz", help="where to write the prior (.npz)")
+                        metavar="PRIOR.npz",
+                        help="where to write the prior (.npz); a file already there must "
+                             "be an eigenwalk prior (another is refused, not replaced)")
     parser.add_argument("--report", default=None, metavar="REPORT.json",
                         help="also write the learning report as JSON")
     parser.add_argument("--plots", default=None, metavar="DIR",
@@ -360,6 +362,7 @@ def run(args: argparse.Namespace) -> int:
         raise InputError(f"--plots {args.plots!r} is a file; give a folder")
     # checked before learning, so that a bad one loses no run
     require_folders(out=args.out, report=args.report)
+    _require_replaceable(args.out)
     require_suffix(".json", report=args.report)
     seqs, skipped = read_inputs(args, NAME, outputs=(args.out, args.report))
     make_folders(args.out, args.report)
@@ -398,6 +401,21 @@ def run(args: argparse.Namespace) -> int:
     for text in _tracking_notes(prior):
         note(NAME, text)
     return 0
+
+
+def _require_replaceable(out: str) -> None:
+    """Refuse an ``--out`` that exists and is no eigenwalk prior: a motion file found in a
+    folder (``learn DIR --out DIR/07_01.npz``) was skipped as this command's output, then
+    replaced by the prior."""
+    from ..io._npz import ARCHIVES, archive_kind
+
+    if not Path(out).is_file():
+        return
+    kind = archive_kind(out)
+    if kind != "prior":
+        what = f"is {ARCHIVES[kind][1]}" if kind else "is not an eigenwalk prior"
+        raise InputError(f"--out {out!r} exists and {what}; learning would overwrite it: "
+                         f"give another file name")
 
 
 def _tracking_notes(prior) -> list[str]:
