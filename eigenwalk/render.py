@@ -49,6 +49,7 @@ __all__ = ["Renderer", "RenderedFrame", "Rendering", "Truth", "render_walk", "wa
            "write_video", "read_video", "iter_video", "VideoFrames", "write_truth",
            "read_truth", "load_rendering", "TRUTH_FORMAT", "TRUTH_FORMAT_VERSION",
            "ROOT_TRANSLATION", "ROOT_ROTATION", "NOT_VIDEO_SUFFIXES", "VIDEO_SUFFIXES",
+           "VIDEO_CODECS",
            "MOST_FPS", "FRAME_RATES", "MJPG_MOST_SIDE", "MOST_PIXELS"]
 
 TRUTH_FORMAT = "eigenwalk-truth"
@@ -56,21 +57,36 @@ TRUTH_FORMAT = "eigenwalk-truth"
 #: other kinds): refused, but for the arrays, by ``read_video``. Outputs take
 #: :data:`VIDEO_SUFFIXES` only.
 NOT_VIDEO_SUFFIXES = ("", ".npy", ".npz", ".json", ".txt", ".csv", ".png", ".jpg", ".jpeg")
+#: The video containers :func:`write_video` writes, by suffix, with the codecs (FourCC)
+#: that OpenCV writes into each and reads back frame for frame at the rate given, the
+#: default first (found by writing with OpenCV 5.1 and reading the file back: MJPG, the
+#: default elsewhere, made an .m4v, .webm, .flv or .ogv writer fail to open).
+VIDEO_CODECS = {".avi": ("MJPG", "FFV1", "mp4v", "XVID"), ".mp4": ("mp4v", "XVID"),
+                ".m4v": ("mp4v", "XVID"), ".mov": ("MJPG", "mp4v", "FFV1"),
+                ".mkv": ("MJPG", "FFV1", "mp4v", "VP80", "VP90"), ".webm": ("VP80", "VP90"),
+                ".flv": ("FLV1",), ".ogv": ("VP80",)}
 #: Suffixes of the video containers :func:`write_video` writes. Any other is refused: for
 #: an image suffix (.gif, .bmp, .tif, .webp, ...) OpenCV opens an image-sequence writer
 #: that keeps one frame, or numbers the frames into files of their own.
-VIDEO_SUFFIXES = (".avi", ".mp4", ".m4v", ".mov", ".mkv", ".webm", ".mpg", ".mpeg", ".wmv",
-                  ".flv", ".ogv")
+VIDEO_SUFFIXES = tuple(VIDEO_CODECS)
+#: Video containers refused as outputs (they are read), with why: the file does not keep
+#: the frame rate, or OpenCV does not read back what it wrote with the default codec.
+_UNFAITHFUL_SUFFIXES = dict.fromkeys(
+    (".mpg", ".mpeg"), "MPEG-1/2 video holds a fixed set of frame rates (OpenCV writes 7 "
+                       "frames/s as 7.5, 33.3 as 32) and OpenCV reads no frame of one "
+                       "written with MJPG")
+_UNFAITHFUL_SUFFIXES[".wmv"] = ("its millisecond timestamps change the frame rate (30 "
+                                "frames/s reads back as 29.92)")
 # MOST_FPS (from eigenwalk._numbers, where the motion readers find it too): the largest
 # frame rate any video takes. Containers and codecs hold less: see FRAME_RATES and
 # check_video_output.
 #: The frame rates (lowest, highest) a container holds where they are narrower than
 #: (0, MOST_FPS], found by writing with OpenCV and reading the file back: beyond them a
 #: file is written, with another rate (an AVI above 1000 frames/s states 600, Matroska
-#: and WebM above 30000 state 30000, FLV above 1000 states 1000) or no readable frame
-#: (WebM and Ogg at 0.05 frames/s).
+#: and WebM above 30000 state 30000, FLV above 1000 states 1000, Ogg above 60000 states
+#: 60000) or no readable frame (WebM and Ogg at 0.05 frames/s with VP80).
 FRAME_RATES = {".avi": (0.0, 1000.0), ".flv": (0.0, 1000.0), ".mkv": (0.0, 30000.0),
-               ".webm": (0.1, 30000.0), ".ogv": (0.1, MOST_FPS)}
+               ".webm": (0.1, 30000.0), ".ogv": (0.1, 60000.0)}
 #: MPEG-4 part 2 codecs and their highest frame rate: their time base is a 16-bit number
 #: (OpenCV opens no writer above it).
 _MPEG4_CODECS = ("MP4V", "XVID", "DIVX", "FMP4", "DX50")
@@ -1008,24 +1024,32 @@ def _opencv_path(path: str | os.PathLike) -> str:
 
 
 def check_video_output(path: str | os.PathLike, size: tuple[int, int],
-                       codec: str | None = None, fps: float = 30.0) -> str:
+                       codec: str | None = None, fps: float = 30.0, *,
+                       make_folder: bool = False) -> str:
     """Refuse a video :func:`write_video` could not write, before any frame is made.
 
     Parameters
     ----------
     path : str or path-like
-        The video file; its folder must exist.
+        The video file, with a suffix of :data:`VIDEO_SUFFIXES` (.mpg, .mpeg and .wmv
+        are refused: they change the frame rate); its folder must exist unless
+        ``make_folder``.
     size : (int, int)
         Frame width and height in pixels; both must be even (OpenCV's encoders round odd
         sizes down, so the video would not match its camera), and at most
         :data:`MJPG_MOST_SIDE` with MJPG.
     codec : str, optional
-        FourCC; None picks the default of :func:`write_video`.
+        FourCC; None picks the default of :func:`write_video`, the suffix's first of
+        :data:`VIDEO_CODECS`. One OpenCV cannot write there is refused naming those of
+        :data:`VIDEO_CODECS` that it can.
     fps : float
         The frame rate it will be written at, which the container and codec must hold
         (:data:`FRAME_RATES`): at most 1000 frames/s in ``.avi`` and ``.flv``, 30000 in
-        ``.mkv`` and ``.webm``, 65535 with an MPEG-4 part 2 codec (mp4v, XVID, DIVX),
-        at least 0.1 in ``.webm`` and ``.ogv``.
+        ``.mkv`` and ``.webm``, 60000 in ``.ogv``, 65535 with an MPEG-4 part 2 codec
+        (mp4v, XVID, DIVX), at least 0.1 in ``.webm`` and ``.ogv``.
+    make_folder : bool
+        True: a folder that does not exist yet is accepted, for a caller that makes it
+        before writing (the command line, once its outputs' folders are checked).
 
     Returns
     -------
@@ -1038,12 +1062,16 @@ def check_video_output(path: str | os.PathLike, size: tuple[int, int],
         Naming what is wrong.
     """
     suffix = Path(path).suffix.lower()
+    if suffix in _UNFAITHFUL_SUFFIXES:
+        raise InputError(f"{str(path)!r}: videos are not written as {suffix}: "
+                         f"{_UNFAITHFUL_SUFFIXES[suffix]}; give one of "
+                         f"{', '.join(VIDEO_SUFFIXES)}")
     if suffix not in VIDEO_SUFFIXES:
         raise InputError(f"{str(path)!r}: videos are written with a video container's "
                          f"suffix ({', '.join(VIDEO_SUFFIXES)}), not "
                          f"{suffix or 'without a suffix'}")
     if codec is None:
-        codec = "mp4v" if suffix == ".mp4" else "MJPG"
+        codec = VIDEO_CODECS[suffix][0]
     if len(codec) != 4:
         raise InputError(f"codec must be a four-character code, got {codec!r}")
     width, height = size
@@ -1054,7 +1082,8 @@ def check_video_output(path: str | os.PathLike, size: tuple[int, int],
         raise InputError(f"MJPG frames are at most {MJPG_MOST_SIDE} pixels wide and high "
                          f"(JPEG's sizes are 16-bit numbers), got {width}x{height} (for "
                          f"{str(path)!r})")
-    if not Path(path).parent.is_dir():
+    folder = Path(path).parent
+    if not (folder.is_dir() or make_folder):
         raise InputError(f"the folder of {str(path)!r} does not exist")
     if not positive(fps) or fps > MOST_FPS:
         raise InputError(f"the frame rate of {str(path)!r} must be a positive number of "
@@ -1068,19 +1097,35 @@ def check_video_output(path: str | os.PathLike, size: tuple[int, int],
     if codec.upper() in _MPEG4_CODECS and fps > _MPEG4_MOST_FPS:
         raise InputError(f"{str(path)!r}: codec {codec!r} (MPEG-4 part 2) holds frame rates "
                          f"up to {_MPEG4_MOST_FPS:g} frames/s, got {fps:g}")
-    # Whether OpenCV writes this container with this codec is known only by trying: a
-    # writer opened on a scratch file beside the target, removed at once.
-    probe = Path(path).parent / f".eigenwalk-probe-{os.getpid()}{Path(path).suffix}"
+    if not _opens_writer(folder, suffix, codec, fps, size):
+        works = [c for c in VIDEO_CODECS[suffix]
+                 if c != codec and _opens_writer(folder, suffix, c, fps, size)]
+        raise InputError(f"OpenCV cannot write {str(path)!r} with codec {codec!r}; "
+                         + (f"codecs it writes {suffix} with: {', '.join(works)}" if works
+                            else f"it writes {suffix} with none of "
+                                 f"{', '.join(VIDEO_CODECS[suffix])}: give another suffix"))
+    return codec
+
+
+def _opens_writer(folder: Path, suffix: str, codec: str, fps: float,
+                  size: tuple[int, int]) -> bool:
+    """Whether OpenCV opens a writer of ``codec`` in a ``suffix`` container (known only by
+    trying): on a scratch file in ``folder`` (one not made yet: a temporary folder), removed
+    at once."""
+    import tempfile
+
+    if not folder.is_dir():
+        with tempfile.TemporaryDirectory() as scratch:
+            return _opens_writer(Path(scratch), suffix, codec, fps, size)
+    probe = folder / f".eigenwalk-probe-{os.getpid()}{suffix}"
     try:
-        writer = cv2.VideoWriter(_opencv_path(probe), cv2.VideoWriter_fourcc(*codec), float(fps),
-                                 (width, height), True)
+        writer = cv2.VideoWriter(_opencv_path(probe), cv2.VideoWriter_fourcc(*codec),
+                                 float(fps), tuple(size), True)
         opened = writer.isOpened()
         writer.release()
     finally:
         probe.unlink(missing_ok=True)
-    if not opened:
-        raise InputError(f"OpenCV cannot write {str(path)!r} with codec {codec!r}")
-    return codec
+    return opened
 
 
 def write_video(path: str | os.PathLike, frames: np.ndarray, fps: float,
@@ -1100,8 +1145,10 @@ def write_video(path: str | os.PathLike, frames: np.ndarray, fps: float,
         Frames per second, > 0, within what the container and codec hold (see
         :func:`check_video_output`: at most 1000 in ``.avi``).
     codec : str, optional
-        FourCC; default ``"mp4v"`` for ``.mp4`` and ``"MJPG"`` (lossy) otherwise;
-        ``"FFV1"`` in ``.avi`` is lossless where OpenCV's FFmpeg has it.
+        FourCC; default the suffix's first of :data:`VIDEO_CODECS`: ``"mp4v"`` for
+        ``.mp4`` and ``.m4v``, ``"VP80"`` for ``.webm`` and ``.ogv``, ``"FLV1"`` for
+        ``.flv`` and ``"MJPG"`` (lossy) otherwise; ``"FFV1"`` in ``.avi`` is lossless
+        where OpenCV's FFmpeg has it.
 
     Raises
     ------

@@ -207,3 +207,36 @@ def test_render_names_a_motion_file_given_as_the_prior(tmp_path, capsys):
                  "--quiet"]) == 2
     assert capsys.readouterr().err == (f"eigenwalk render: error: {motion}: the file is an "
                                        f"eigenwalk motion sequence, not an eigenwalk prior\n")
+
+
+def test_render_makes_the_folders_of_its_outputs(tmp_path, capsys):
+    # the video's check refused a folder not made yet ("the folder of 'new/v.avi' does not
+    # exist"), though every command makes its outputs' folders
+    prior = walking_prior(tmp_path / "prior.npz")
+    out, truth = tmp_path / "new" / "v.avi", tmp_path / "other" / "t.json"
+    assert main(["render", "--prior", str(prior), "--frames", "2", "--size", "64x48",
+                 "--out", str(out), "--truth", str(truth), "--quiet"]) == 0
+    assert load_rendering(out, truth).frames.shape == (2, 48, 64)
+    # refused for its codec: no folder made
+    assert main(["render", "--prior", str(prior), "--frames", "2", "--size", "64x48",
+                 "--codec", "MJPG", "--out", str(tmp_path / "a" / "v.webm"), "--truth",
+                 str(tmp_path / "b" / "t.json"), "--quiet"]) == 2
+    assert "codecs it writes .webm with: VP80, VP90" in capsys.readouterr().err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["new", "other", "prior.npz"]
+
+
+def test_render_help_states_the_default_codecs():
+    from eigenwalk.cli import build_parser
+    from eigenwalk.render import VIDEO_CODECS, VIDEO_SUFFIXES
+
+    (commands,) = [a for a in build_parser()._actions if hasattr(a, "choices") and a.choices
+                   and "render" in a.choices]
+    help_text = " ".join(commands.choices["render"].format_help().split())
+    defaults = {}
+    for suffix, codecs in VIDEO_CODECS.items():
+        defaults.setdefault(codecs[0], []).append(suffix)
+    for codec, suffixes in defaults.items():
+        listed = (suffixes[0] if len(suffixes) == 1 else
+                  f"{', '.join(suffixes[:-1])} and {suffixes[-1]}")
+        assert f"{codec} for {listed}" in help_text
+    assert f"({', '.join(VIDEO_SUFFIXES[:-1])} or {VIDEO_SUFFIXES[-1]})" in help_text

@@ -506,6 +506,66 @@ def test_a_video_is_not_written_under_an_image_suffix(tmp_path, suffix):
     assert list(tmp_path.iterdir()) == []
 
 
+@pytest.mark.parametrize("suffix", [".avi", ".mp4", ".m4v", ".mov", ".mkv", ".webm", ".flv",
+                                    ".ogv"])
+def test_every_video_suffix_reads_back_with_its_default_codec(tmp_path, suffix):
+    # MJPG, the default but for .mp4, failed to open in .m4v, .webm, .flv and .ogv ("cannot
+    # write ... with codec 'MJPG'")
+    from eigenwalk.render import VIDEO_SUFFIXES
+
+    assert suffix in VIDEO_SUFFIXES
+    frames = np.random.default_rng(5).integers(0, 256, (4, 24, 32), dtype=np.uint8)
+    for fps in (12.0, 30.0):
+        write_video(tmp_path / f"walk{suffix}", frames, fps)
+        read, rate = read_video(tmp_path / f"walk{suffix}")
+        assert read.shape == frames.shape and rate == fps
+        assert np.abs(read.astype(int) - frames).mean() < 40      # lossy, but these frames
+
+
+def test_the_video_suffixes_are_those_with_codecs():
+    from eigenwalk.render import VIDEO_CODECS, VIDEO_SUFFIXES
+
+    assert VIDEO_SUFFIXES == (".avi", ".mp4", ".m4v", ".mov", ".mkv", ".webm", ".flv", ".ogv")
+    assert set(VIDEO_CODECS) == set(VIDEO_SUFFIXES)
+
+
+@pytest.mark.parametrize("suffix, why", [
+    (".mpg", "MPEG-1/2 video holds a fixed set of frame rates"),
+    (".mpeg", "MPEG-1/2 video holds a fixed set of frame rates"),
+    (".wmv", "its millisecond timestamps change the frame rate")])
+def test_a_video_is_not_written_where_it_would_not_read_back(tmp_path, suffix, why):
+    # an .mpg or .mpeg was written that OpenCV read as no frame; a .wmv at 30 frames/s
+    # read back at 29.92
+    frames = np.zeros((2, 24, 32), dtype=np.uint8)
+    with pytest.raises(InputError, match=re.escape(
+            f"walk{suffix}': videos are not written as {suffix}: {why}") + ".*; give one of "
+            r"\.avi, \.mp4, \.m4v, \.mov, \.mkv, \.webm, \.flv, \.ogv$"):
+        write_video(tmp_path / f"walk{suffix}", frames, 30.0)
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_a_codec_the_container_refuses_names_those_it_takes(tmp_path):
+    frames = np.zeros((2, 24, 32), dtype=np.uint8)
+    with pytest.raises(InputError, match=r"OpenCV cannot write '.*walk.webm' with codec "
+                                         r"'MJPG'; codecs it writes \.webm with: VP80, VP90$"):
+        write_video(tmp_path / "walk.webm", frames, 30.0, codec="MJPG")
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_the_video_check_takes_a_folder_still_to_make(tmp_path):
+    # the command line checks its video before making the folders of its outputs: a new
+    # folder was refused ("the folder of 'new/v.avi' does not exist")
+    from eigenwalk.render import check_video_output
+
+    target = tmp_path / "new" / "deeper" / "v.avi"
+    with pytest.raises(InputError, match="the folder of .* does not exist"):
+        check_video_output(target, (32, 24))
+    assert check_video_output(target, (32, 24), make_folder=True) == "MJPG"
+    with pytest.raises(InputError, match="with codec 'MJPG'; codecs it writes .webm with"):
+        check_video_output(target.with_suffix(".webm"), (32, 24), "MJPG", make_folder=True)
+    assert list(tmp_path.iterdir()) == []
+
+
 def test_a_frame_rate_beyond_a_video_header_is_refused(tmp_path):
     # at 1e308 FFmpeg failed, OpenCV's own writer took over and stated 2147483647 frames/s
     frames = np.zeros((2, 24, 32), dtype=np.uint8)

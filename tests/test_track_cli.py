@@ -10,7 +10,7 @@ from eigenwalk.body import Body, Camera
 from eigenwalk.cli import main
 from eigenwalk.errors import InputError, ParseError
 from eigenwalk.prior import CyclicPrior
-from eigenwalk.render import render_walk, walk_from_prior, write_truth, write_video
+from eigenwalk.render import read_video, render_walk, walk_from_prior, write_truth, write_video
 from eigenwalk.tracking import TrackResult
 from test_track import small_prior
 
@@ -328,6 +328,17 @@ def test_track_refuses_an_overlay_it_could_not_write_before_tracking(files, tmp_
     assert not (tmp_path / "t.json").exists()
 
 
+def test_track_writes_its_overlay_into_a_folder_it_makes(files, tmp_path, capsys):
+    # the overlay's check refused a folder not made yet ("the folder of ... does not exist")
+    folder, _ = files
+    overlay = tmp_path / "new" / "o.webm"
+    assert main(["track", str(folder / "video.npy"), "--prior", str(folder / "prior.npz"),
+                 "--camera", str(folder / "cam.json"), "--init", str(folder / "truth.json"),
+                 "--out", str(tmp_path / "t.json"), "--overlay", str(overlay),
+                 "--particles", "10", "--quiet"]) == 0
+    assert read_video(overlay)[0].shape[:3] == (12, 72, 96)
+
+
 def test_a_body_other_than_the_rendered_one_is_pointed_out(files, tmp_path, capsys):
     # The truth file records the body it was rendered with; tracking and scoring another
     # (the default adult for a CMU subject's video) adds tens of millimetres unseen.
@@ -391,7 +402,8 @@ def test_limb_lengths_that_are_no_numbers_are_refused_naming_the_file(files, tmp
     ({"--out": "prior.npz"}, "--out 'PRIOR' is also --prior"),
     ({"--out": "folder"}, "is a folder; give a file name"),
     ({"--overlay": "o.xyz"}, "videos are written with a video container's suffix"),
-    ({"--overlay": "o.webm"}, "OpenCV cannot write"),     # WebM takes no MJPG
+    # (a .webm overlay failed to open with MJPG, the default then: written with VP80 now)
+    ({"--overlay": "o.mpg"}, "videos are not written as .mpg"),
     ({"--overlay": "o.npy"}, "not .npy"),
 ])
 def test_track_refuses_outputs_that_would_destroy_inputs(files, tmp_path, capsys, change,

@@ -99,10 +99,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="weight in [0, 1] of Lambertian shading (0: flat limbs)")
     parser.add_argument("--colour", action="store_true", help="write colour (RGB) frames")
     parser.add_argument("--codec", default=None, metavar="FOURCC",
-                        help="video FourCC (default: mp4v for .mp4, MJPG otherwise; FFV1 in "
+                        help="video FourCC (default: mp4v for .mp4 and .m4v, VP80 for .webm "
+                             "and .ogv, FLV1 for .flv, MJPG for .avi, .mov and .mkv; FFV1 in "
                              ".avi is lossless)")
     parser.add_argument("--seed", type=seed, default=0, help="random seed")
-    parser.add_argument("--out", required=True, metavar="VIDEO.avi", help="output video")
+    parser.add_argument("--out", required=True, metavar="VIDEO.avi",
+                        help="output video (.avi, .mp4, .m4v, .mov, .mkv, .webm, .flv or .ogv)")
     parser.add_argument("--truth", required=True, metavar="TRUTH.json",
                         help="output ground truth (angles, root, markers 3D/2D, visibility, "
                              "camera)")
@@ -180,7 +182,9 @@ def run(args: argparse.Namespace) -> int:
             raise InputError(f"--start {args.start} is beyond the motion's "
                              f"{motion.n_frames} frames")
         camera = camera_for_walk(translation, size=size or (640, 480), focal=args.focal)
-    check_video_output(args.out, camera.size, args.codec, motion.fps / args.step)
+    # (its folder made below, require_folders having checked that it can be)
+    check_video_output(args.out, camera.size, args.codec, motion.fps / args.step,
+                       make_folder=True)
     make_folders(args.out, args.truth, args.save_camera)
     began = time.perf_counter()
     rendering = render_walk(motion, body, camera, background=args.background, rng=rng,

@@ -413,7 +413,8 @@ def run(args: argparse.Namespace) -> int:
                                                 "axes swapped?" if swapped else ""))
     if args.overlay:
         try:
-            check_video_output(args.overlay, camera.size, fps=args.fps or video_fps or 30.0)
+            check_video_output(args.overlay, camera.size, fps=args.fps or video_fps or 30.0,
+                               make_folder=True)
         except InputError as error:
             # its messages name the file, not the option that gave it
             text = str(error)
