@@ -594,3 +594,38 @@ def test_a_refused_run_leaves_no_output_folder_behind(tmp_path, capsys):
                  "--report", str(tmp_path / "other" / "r.txt")]) == 2
     assert "ending in .json" in capsys.readouterr().err
     assert not (tmp_path / "new").exists() and not (tmp_path / "other").exists()
+
+
+@pytest.mark.parametrize("command, option", [("learn", "--plots"), ("fill", "--out"),
+                                             ("demo", "--out")])
+def test_an_output_folder_that_cannot_be_made_is_refused_first(walk_files, tmp_path, capsys,
+                                                               monkeypatch, command, option):
+    # learn --plots failed after the whole fit, fill said "[Errno 20] Not a directory",
+    # demo --out FILE "[Errno 17] File exists"
+    import eigenwalk.learn
+    import eigenwalk.learn.pipeline
+
+    def no_work(*args, **kwargs):
+        raise AssertionError("the work ran before the outputs were checked")
+
+    monkeypatch.setattr(eigenwalk.learn.pipeline, "fit_model", no_work)
+    monkeypatch.setattr(eigenwalk.learn, "fill_missing", no_work)
+    folder, _ = walk_files
+    (tmp_path / "afile").write_text("a file")
+    inputs = {"learn": [str(folder), "--out", str(tmp_path / "p.npz")],
+              "fill": [str(folder)], "demo": ["--synthetic"]}[command]
+    for target, message in (
+            (tmp_path / "afile" / "sub", f"{option}: cannot write into "
+                                         f"{str(tmp_path / 'afile' / 'sub')!r}: "
+                                         f"{str(tmp_path / 'afile')!r} is not a folder"),
+            (tmp_path / "afile", f"{option} {str(tmp_path / 'afile')!r} is a file")):
+        assert main([command, *inputs, option, str(target), "--quiet"]) == 2
+        assert message in capsys.readouterr().err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["afile", "walks"]
+
+
+def test_demo_refused_for_its_data_leaves_no_folder(tmp_path, capsys, monkeypatch):
+    monkeypatch.setenv("EIGENWALK_CMU", str(tmp_path / "nonexistent"))
+    assert main(["demo", "--out", str(tmp_path / "demo"), "--quiet"]) == 2
+    assert "is not a folder" in capsys.readouterr().err
+    assert not (tmp_path / "demo").exists()

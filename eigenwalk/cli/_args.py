@@ -14,9 +14,9 @@ from .._numbers import all_numbers, positive
 from ..errors import InputError
 
 __all__ = ["seed", "positive_int", "nonnegative_int", "positive_float", "nonnegative_float",
-           "finite_float",
-           "require_folders", "make_folders", "require_distinct", "limb_length_gap",
-           "read_track", "recorded_limb_lengths", "written", "counted"]
+           "finite_float", "require_folders", "require_output_folders", "make_folders",
+           "require_distinct", "limb_length_gap", "read_track", "recorded_limb_lengths",
+           "written", "counted"]
 
 
 def seed(text: str) -> int:
@@ -142,17 +142,37 @@ def require_folders(**outputs: str | None) -> None:
         name = f"--{option.replace('_', '-')}"
         if Path(target).is_dir():
             raise InputError(f"{name}: {target!r} is a folder; give a file name")
-        folder = Path(os.path.abspath(target)).parent
-        # the nearest existing folder above: a file there would make mkdir say only
-        # "File exists"
-        above = next(p for p in (folder, *folder.parents) if p.exists())   # "/" does
-        if not above.is_dir():
-            raise InputError(f"{name}: cannot make the folder of {target!r}: {str(above)!r} "
-                             f"is not a folder")
-        # (the folder itself too: its file would be written only at the end)
-        if not os.access(above, os.W_OK | os.X_OK):
-            raise InputError(f"{name}: cannot make the folder of {target!r}: {str(above)!r} "
-                             f"cannot be written to")
+        _require_makeable(name, f"make the folder of {target!r}",
+                          Path(os.path.abspath(target)).parent)
+
+
+def require_output_folders(**folders: str | None) -> None:
+    """Refuse, before the command's work, output folders (option name without dashes ->
+    path or None) that are files, or that cannot be made or written into (a file where
+    one of them or a folder above would be made, no permission), as
+    :func:`require_folders` refuses output files: mkdir said only "[Errno 17] File
+    exists" or "[Errno 20] Not a directory", or the figures failed after the whole fit.
+    The commands make them (``mkdir -p``) once the inputs are read."""
+    for option, folder in folders.items():
+        if folder is None:
+            continue
+        name = f"--{option.replace('_', '-')}"
+        if Path(folder).exists() and not Path(folder).is_dir():
+            raise InputError(f"{name} {str(folder)!r} is a file, not a folder")
+        _require_makeable(name, f"write into {str(folder)!r}", Path(os.path.abspath(folder)))
+
+
+def _require_makeable(name: str, what: str, folder: Path) -> None:
+    """Refuse ``folder`` (absolute) unless it is, or can be made as, a folder that can be
+    written to; the error says ``NAME: cannot WHAT: ...``."""
+    # the nearest existing folder above: a file there would make mkdir say only
+    # "File exists"
+    above = next(p for p in (folder, *folder.parents) if p.exists())   # "/" does
+    if not above.is_dir():
+        raise InputError(f"{name}: cannot {what}: {str(above)!r} is not a folder")
+    # (the folder itself too: its file would be written only at the end)
+    if not os.access(above, os.W_OK | os.X_OK):
+        raise InputError(f"{name}: cannot {what}: {str(above)!r} cannot be written to")
 
 
 def make_folders(*targets: str | None) -> None:

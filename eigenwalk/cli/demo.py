@@ -20,7 +20,7 @@ from .._files import write_text_atomically
 from .._progress import progress
 from ..datasets import CMU_TRAINING_SUBJECTS
 from ..pipeline import stage_track
-from ._args import bars, seed
+from ._args import bars, require_output_folders, seed
 
 __all__ = ["NAME", "HELP", "add_arguments", "run", "DemoContext", "STAGES",
            "CMU_TRAINING_SUBJECTS"]
@@ -157,11 +157,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Run every stage, then write metrics.json; returns the exit status."""
+    require_output_folders(out=args.out)
     ctx = DemoContext(out=Path(args.out), quiet=bars(args),
                       rng_seed=args.seed, synthetic=args.synthetic)
-    ctx.out.mkdir(parents=True, exist_ok=True)
     timings = {}
     for name, stage in progress(STAGES, "demo", quiet=ctx.quiet, unit="stage"):
+        if name != "data":
+            # made once the data are read: a run refused for them leaves no empty folder
+            ctx.out.mkdir(parents=True, exist_ok=True)
         start = time.perf_counter()
         stage(ctx)
         timings[name] = round(time.perf_counter() - start, 3)

@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import InputError
-from ._args import bars, counted, note
+from ._args import bars, counted, note, require_output_folders
 from .learn import add_model_arguments, read_inputs
 
 __all__ = ["NAME", "HELP", "add_arguments", "run"]
@@ -57,11 +57,10 @@ def run(args: argparse.Namespace) -> int:
     from ..io import save_npz, write_csv
     from ..learn import fill_missing
 
+    # The outputs are checked before the fit, which a bad --out would otherwise waste.
+    require_output_folders(out=args.out)
     seqs = read_inputs(args, NAME, output_folders=[args.out])[0]
     out = Path(args.out)
-    # The outputs are checked before the fit, which a bad --out would otherwise waste.
-    if out.exists() and not out.is_dir():
-        raise InputError(f"--out {str(out)!r} is a file, not a folder")
     names = [Path(s.source).stem if s.source else f"sequence_{i:03d}"
              for i, s in enumerate(seqs)]
     if len(set(names)) != len(names):

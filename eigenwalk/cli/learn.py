@@ -15,7 +15,8 @@ from .._progress import progress
 from ..errors import InputError
 from ..motion import MotionSequence
 from ._args import (bars, counted, finite_float, make_folders, note, positive_float,
-                    positive_int, require_folders, require_suffix, written)
+                    positive_int, require_folders, require_output_folders, require_suffix,
+                    written)
 
 __all__ = ["NAME", "HELP", "add_arguments", "run", "parse_periods", "collect_files",
            "read_sequences", "read_inputs", "add_model_arguments"]
@@ -362,6 +363,7 @@ def run(args: argparse.Namespace) -> int:
         raise InputError(f"--plots {args.plots!r} is a file; give a folder")
     # checked before learning, so that a bad one loses no run
     require_folders(out=args.out, report=args.report)
+    require_output_folders(plots=args.plots)
     _require_replaceable(args.out)
     require_suffix(".json", report=args.report)
     seqs, skipped = read_inputs(args, NAME, outputs=(args.out, args.report))
