@@ -867,11 +867,16 @@ def render_walk(motion: MotionSequence, body: Body, camera: Camera, background=N
     return Rendering(frames=out, truth=truth, camera=camera, metadata=metadata)
 
 
+#: The largest frame number a walk or a truth file holds: float64 holds every whole
+#: number below 2^53.
+_MOST_FRAME_NUMBER = 2**53 - 1
+
+
 def walk_from_prior(prior, body: Body, n_frames: int,
                     rng: np.random.Generator | int | None = None, *, speed: float | None = None,
                     heading: float = 0.0, start: Sequence[float] = (0.0, 0.0),
-                    pelvis_height: float | None = None, fps: float | None = None
-                    ) -> MotionSequence:
+                    pelvis_height: float | None = None, fps: float | None = None,
+                    first_frame: int = 0, step: int = 1) -> MotionSequence:
     """A walk sampled from a cyclic prior, moving along its heading at its gait speed.
 
     The coefficients are drawn once, ``c ~ N(0, diag(coef_std^2))``, the phase starts
@@ -906,6 +911,12 @@ def walk_from_prior(prior, body: Body, n_frames: int,
         for the foot.
     fps : float, optional
         Frame rate of the walk in frames per second, > 0; default the prior's.
+    first_frame, step : int
+        The frames returned are ``first_frame + k * step`` (k < ``n_frames``) of the walk
+        (its phase and position there), at ``fps / step`` frames per second: a video's
+        frames without the rows it skips, which took some 3.6 kB each
+        (``first_frame`` >= 0, ``step`` >= 1; the defaults return every frame from the
+        first).
 
     Returns
     -------
@@ -920,6 +931,14 @@ def walk_from_prior(prior, body: Body, n_frames: int,
     """
     rng = as_generator(rng)
     n_frames = count(n_frames, 1, "n_frames")
+    first_frame, step = count(first_frame, 0, "first_frame"), count(step, 1, "step")
+    last = first_frame + step * (n_frames - 1)
+    if last > _MOST_FRAME_NUMBER:
+        raise InputError(f"the walk's last frame would be frame {last}; frame numbers are "
+                         f"whole numbers below 2^53")
+    # float64 holds them exactly: the phases and positions of every frame from 0 are
+    # those of np.arange(n)
+    frames = first_frame + step * np.arange(n_frames, dtype=np.int64)
     names = tuple(prior.names)
     columns = body_angle_columns(names)
     fps = float(prior.fps) if fps is None else frame_rate(fps)
@@ -929,7 +948,7 @@ def walk_from_prior(prior, body: Body, n_frames: int,
     rho = n_samples / period
     coef_std = np.asarray(prior.coef_std, dtype=np.float64)
     coeffs = rng.normal(0.0, 1.0, coef_std.shape) * coef_std
-    phase = (rng.uniform(0.0, n_samples) + rho * np.arange(n_frames)) % n_samples
+    phase = (rng.uniform(0.0, n_samples) + rho * frames) % n_samples
     values = np.asarray(prior.angles(phase, np.broadcast_to(coeffs, (n_frames,) + coeffs.shape)))
     angles = values[:, columns]
     if speed is None:
@@ -954,12 +973,12 @@ def walk_from_prior(prior, body: Body, n_frames: int,
         raise InputError(f"start must be two finite numbers (x, z) in metres, got {start!r}")
     direction = np.array([np.sin(heading), 0.0, np.cos(heading)])
     translation = (np.array([start[0], pelvis_height, start[1]])
-                   + speed * np.arange(n_frames)[:, None] * direction)
+                   + speed * frames[:, None] * direction)
     rotation = np.tile([0.0, float(heading), 0.0], (n_frames, 1))
     if all(name in names for name in ROOT_SWING):
         rotation = compose_swing(rotation, values[:, [names.index(n) for n in ROOT_SWING]])
     return MotionSequence(np.hstack([angles, translation, rotation]),
-                          BODY_ANGLES + ROOT_TRANSLATION + ROOT_ROTATION, fps=fps,
+                          BODY_ANGLES + ROOT_TRANSLATION + ROOT_ROTATION, fps=fps / step,
                           label="walk", source="prior sample")
 
 
@@ -1098,12 +1117,15 @@ def check_video_output(path: str | os.PathLike, size: tuple[int, int],
         raise InputError(f"{str(path)!r}: codec {codec!r} (MPEG-4 part 2) holds frame rates "
                          f"up to {_MPEG4_MOST_FPS:g} frames/s, got {fps:g}")
     if not _opens_writer(folder, suffix, codec, fps, size):
-        works = [c for c in VIDEO_CODECS[suffix]
-                 if c != codec and _opens_writer(folder, suffix, c, fps, size)]
-        raise InputError(f"OpenCV cannot write {str(path)!r} with codec {codec!r}; "
-                         + (f"codecs it writes {suffix} with: {', '.join(works)}" if works
-                            else f"it writes {suffix} with none of "
-                                 f"{', '.join(VIDEO_CODECS[suffix])}: give another suffix"))
+        others = [c for c in VIDEO_CODECS[suffix] if c != codec]
+        works = [c for c in others if _opens_writer(folder, suffix, c, fps, size)]
+        if works:
+            raise InputError(f"OpenCV cannot write {str(path)!r} with codec {codec!r}; "
+                             f"codecs it writes {suffix} with: {', '.join(works)}")
+        # none opens: the frames' size or rate, not the codec
+        raise InputError(f"OpenCV cannot write {str(path)!r} ({width}x{height} frames at "
+                         f"{fps:g} frames/s) with codec {codec!r}"
+                         + (f", nor with {', '.join(others)}" if others else ""))
     return codec
 
 
@@ -1534,8 +1556,9 @@ def _truth_problem(arrays: dict[str, np.ndarray], fps, limb_names) -> str | None
         n = len(value) if n is None else n
         if value.shape != (n,) + shape:
             return f"field {key!r} has shape {value.shape}, expected ({n},) + {shape}"
-        if key == "frame_numbers" and not (np.all(value == np.round(value))
-                                           and np.all((value >= 0) & (value < 2**53))):
+        if key == "frame_numbers" and not (
+                np.all(value == np.round(value))
+                and np.all((value >= 0) & (value <= _MOST_FRAME_NUMBER))):
             return "field 'frame_numbers' must be whole numbers from 0 to 2^53"
         # NaN (null) is an unknown visibility
         if key == "visibility" and np.any((value < 0) | (value > 1)):

@@ -240,3 +240,39 @@ def test_render_help_states_the_default_codecs():
                   f"{', '.join(suffixes[:-1])} and {suffixes[-1]}")
         assert f"{codec} for {listed}" in help_text
     assert f"({', '.join(VIDEO_SUFFIXES[:-1])} or {VIDEO_SUFFIXES[-1]})" in help_text
+
+
+def test_render_prior_generates_the_frames_shown_only(tmp_path, monkeypatch):
+    # --start 100000000 allocated every frame skipped (some 3.6 kB each) and was killed for
+    # its memory; the truth still numbers the frames as the walk's
+    from eigenwalk.prior import CyclicPrior
+
+    evaluated, angles = [], CyclicPrior.angles
+
+    def counted(self, phase, coeffs):
+        evaluated.append(np.size(phase))
+        assert np.size(phase) <= 100, "the skipped frames were generated"
+        return angles(self, phase, coeffs)
+
+    monkeypatch.setattr(CyclicPrior, "angles", counted)
+    prior = walking_prior(tmp_path / "prior.npz")
+    truth = tmp_path / "t.json"
+    assert main(["render", "--prior", str(prior), "--start", "1000000", "--step", "2",
+                 "--frames", "3", "--size", "64x48", "--out", str(tmp_path / "v.avi"),
+                 "--truth", str(truth), "--quiet"]) == 0
+    assert evaluated == [3]
+    t, _, metadata = read_truth(truth)
+    np.testing.assert_array_equal(t.frame_numbers, [1000000, 1000002, 1000004])
+    assert t.fps == 60 and (metadata["start"], metadata["step"]) == (1000000, 2)
+    # 1.3 m per 120 frames from the walk's start
+    assert t.translation[0, 0] == pytest.approx(1.3 / 120 * 1000000, rel=1e-12)
+
+
+def test_render_prior_refuses_a_last_frame_beyond_what_a_truth_file_numbers(tmp_path,
+                                                                           capsys):
+    prior = walking_prior(tmp_path / "prior.npz")
+    assert main(["render", "--prior", str(prior), "--start", str(2**53), "--frames", "2",
+                 "--out", str(tmp_path / "v.avi"), "--truth", str(tmp_path / "t.json"),
+                 "--quiet"]) == 2
+    assert "frame numbers are whole numbers below 2^53" in capsys.readouterr().err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["prior.npz"]

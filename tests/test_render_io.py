@@ -355,6 +355,24 @@ def test_walk_from_prior_at_another_frame_rate_keeps_the_gait_in_seconds():
             walk_from_prior(FakePrior(), body, 80, rng=0, fps=bad)
 
 
+def test_walk_from_prior_makes_the_frames_asked_for_only():
+    # render --prior --start N generated every row up to N (some 3.6 kB each): the frames
+    # a video shows are those of the whole walk, to the bit, with the swing too
+    body = Body.default()
+    for prior in (FakePrior(), SwingPrior()):
+        whole = walk_from_prior(prior, body, 7 + 3 * 5, rng=4, heading=0.3)
+        shown = walk_from_prior(prior, body, 5, rng=4, heading=0.3, first_frame=7, step=3)
+        assert shown.n_frames == 5 and shown.fps == whole.fps / 3 == 40.0
+        np.testing.assert_array_equal(shown.angles, whole.angles[7::3][:5])
+    with pytest.raises(InputError, match="the walk's last frame would be frame "
+                                         "9007199254740992; frame numbers are whole numbers "
+                                         "below 2\\^53"):
+        walk_from_prior(FakePrior(), body, 2, first_frame=2**53 - 1)
+    for bad in ({"first_frame": -1}, {"step": 0}, {"step": 1.5}):
+        with pytest.raises(InputError, match=f"{next(iter(bad))} must be an integer"):
+            walk_from_prior(FakePrior(), body, 2, **bad)
+
+
 def test_a_truncated_video_is_warned_about(tmp_path):
     """Decoding stops at the first frame it cannot read: half a file gave half the frames
     without a word (a review)."""
@@ -549,6 +567,21 @@ def test_a_codec_the_container_refuses_names_those_it_takes(tmp_path):
     with pytest.raises(InputError, match=r"OpenCV cannot write '.*walk.webm' with codec "
                                          r"'MJPG'; codecs it writes \.webm with: VP80, VP90$"):
         write_video(tmp_path / "walk.webm", frames, 30.0, codec="MJPG")
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_a_rate_no_codec_writes_is_named_as_the_problem(tmp_path):
+    # render --prior --step 100000000 (1.2e-06 frames/s) was told that no codec writes
+    # .avi, to give another suffix
+    from eigenwalk.render import check_video_output
+
+    with pytest.raises(InputError, match=re.escape(
+            "v.avi' (32x24 frames at 1.2e-06 frames/s) with codec 'MJPG', nor with FFV1, "
+            "mp4v, XVID")):
+        check_video_output(tmp_path / "v.avi", (32, 24), fps=1.2e-6)
+    with pytest.raises(InputError, match=r"v.flv' \(32x24 frames at 1e-06 frames/s\) with "
+                                         r"codec 'FLV1'$"):
+        check_video_output(tmp_path / "v.flv", (32, 24), fps=1e-6)
     assert list(tmp_path.iterdir()) == []
 
 

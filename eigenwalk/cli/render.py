@@ -158,14 +158,19 @@ def run(args: argparse.Namespace) -> int:
                                  f"{str(path)!r}; give --skeleton")
             motion = read_amc(path, **rate)
             body = Body.from_asf(asf)
+        shown = (args.start, args.step)
     else:
         from ..prior import CyclicPrior
 
         prior = CyclicPrior.load(args.prior)
         body = Body.from_asf(args.skeleton) if args.skeleton is not None else Body.default()
-        n_frames = (240 if args.frames is None else args.frames) * args.step + args.start
         heading = DEFAULT_HEADING if args.heading is None else args.heading
-        motion = walk_from_prior(prior, body, n_frames, rng, heading=np.radians(heading % 360.0))
+        # only the frames shown: every row up to the last took some 3.6 kB (--start
+        # 100000000 was killed for its memory)
+        motion = walk_from_prior(prior, body, 240 if args.frames is None else args.frames,
+                                 rng, heading=np.radians(heading % 360.0),
+                                 first_frame=args.start, step=args.step)
+        shown = (0, 1)
     if args.camera is not None:
         if args.focal is not None:
             raise InputError("--focal sets the default camera's focal length; the camera of "
@@ -175,23 +180,31 @@ def run(args: argparse.Namespace) -> int:
             raise InputError(f"--size {size[0]}x{size[1]} differs from the camera's "
                              f"{camera.size[0]}x{camera.size[1]} in {args.camera}")
     else:
-        rows = slice(args.start, None if args.frames is None
-                     else args.start + args.frames * args.step, args.step)
+        first, step = shown
+        rows = slice(first, None if args.frames is None else first + args.frames * step, step)
         translation = motion.select(list(ROOT_TRANSLATION)).angles[rows]
         if len(translation) == 0:
             raise InputError(f"--start {args.start} is beyond the motion's "
                              f"{motion.n_frames} frames")
         camera = camera_for_walk(translation, size=size or (640, 480), focal=args.focal)
     # (its folder made below, require_folders having checked that it can be)
-    check_video_output(args.out, camera.size, args.codec, motion.fps / args.step,
+    check_video_output(args.out, camera.size, args.codec, motion.fps / shown[1],
                        make_folder=True)
     make_folders(args.out, args.truth, args.save_camera)
     began = time.perf_counter()
     rendering = render_walk(motion, body, camera, background=args.background, rng=rng,
-                            frames=args.frames, start=args.start, step=args.step,
+                            frames=args.frames, start=shown[0], step=shown[1],
                             noise=args.noise, blur=args.blur, shading=args.shading,
                             colour=args.colour, quiet=bars(args))
     elapsed = time.perf_counter() - began
+    if shown != (args.start, args.step):
+        # the prior's walk holds the frames shown only: their numbers are the walk's
+        import dataclasses
+
+        numbers = args.start + args.step * rendering.truth.frame_numbers
+        rendering = dataclasses.replace(
+            rendering, truth=dataclasses.replace(rendering.truth, frame_numbers=numbers),
+            metadata={**rendering.metadata, "start": args.start, "step": args.step})
     rendering.metadata["seed"] = args.seed
     rendering.save(args.out, args.truth, codec=args.codec)
     if args.save_camera:
