@@ -629,3 +629,18 @@ def test_demo_refused_for_its_data_leaves_no_folder(tmp_path, capsys, monkeypatc
     assert main(["demo", "--out", str(tmp_path / "demo"), "--quiet"]) == 2
     assert "is not a folder" in capsys.readouterr().err
     assert not (tmp_path / "demo").exists()
+
+
+def test_learn_searches_linked_folders_once(walk_files, tmp_path, capsys):
+    # a folder of links to data folders (mix/amc07 -> .../cmu/07) said it "holds no
+    # .amc/.bvh/.csv/.npz files"; a link back up is walked once, not round a loop
+    folder, walks = walk_files
+    mix = tmp_path / "mix"
+    mix.mkdir()
+    (mix / "walks").symlink_to(folder, target_is_directory=True)
+    (mix / "again").symlink_to(mix, target_is_directory=True)
+    (folder / "up").symlink_to(tmp_path, target_is_directory=True)
+    out = tmp_path / "p.npz"
+    assert main(["learn", str(mix), "--out", str(out), "--components", "2", "--quiet"]) == 0
+    assert f"from {len(walks)} sequences" in capsys.readouterr().out
+    assert CyclicPrior.load(out).metadata["n_sequences"] == len(walks)

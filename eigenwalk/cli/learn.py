@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -74,7 +75,8 @@ def _periods_argument(text: str) -> range:
 
 
 def collect_files(paths: list[str]) -> list[Path]:
-    """Motion files named by ``paths``; a folder contributes its motion files (recursively).
+    """Motion files named by ``paths``; a folder contributes its motion files (recursively,
+    through linked subfolders).
 
     Parameters
     ----------
@@ -95,7 +97,8 @@ def collect_files(paths: list[str]) -> list[Path]:
     for text in paths:
         path = Path(text)
         if path.is_dir():
-            found = sorted(p for p in path.rglob("*") if p.suffix.lower() in MOTION_SUFFIXES)
+            found = sorted(p for p in _files_under(path)
+                           if p.suffix.lower() in MOTION_SUFFIXES)
             if not found:
                 raise InputError(f"folder {path} holds no {'/'.join(MOTION_SUFFIXES)} files")
             files.extend(found)
@@ -111,6 +114,20 @@ def collect_files(paths: list[str]) -> list[Path]:
     for file in files:
         unique.setdefault(file.resolve(), file)
     return list(unique.values())
+
+
+def _files_under(folder: Path) -> list[Path]:
+    """The files in ``folder`` and its subfolders, linked ones too (rglob did not enter
+    ``mix/amc07 -> .../cmu/07``), each real folder once: a link back up is no loop."""
+    files, seen = [], set()
+    for root, folders, names in os.walk(folder, followlinks=True):
+        real = os.path.realpath(root)
+        if real in seen:
+            folders[:] = []
+            continue
+        seen.add(real)
+        files.extend(Path(root) / name for name in names)
+    return files
 
 
 def read_sequences(paths: list[str], missing_value: float | None, label: str | None,
@@ -258,7 +275,8 @@ def add_model_arguments(parser: argparse.ArgumentParser) -> None:
     """
     parser.add_argument("paths", nargs="+", metavar="PATH",
                         help="motion files (.amc with its SS.asf beside it, .bvh, .csv, .npz) "
-                             "or folders searched recursively for them")
+                             "or folders searched recursively for them (linked "
+                             "subfolders too)")
     parser.add_argument("--missing-value", type=finite_float, default=None, metavar="V",
                         help="value an AMC file writes for an occluded angle, in the "
                              "file's units (CMU: 0; other formats store NaN); not set: "
