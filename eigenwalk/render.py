@@ -49,7 +49,7 @@ __all__ = ["Renderer", "RenderedFrame", "Rendering", "Truth", "render_walk", "wa
            "write_video", "read_video", "iter_video", "VideoFrames", "write_truth",
            "read_truth", "load_rendering", "TRUTH_FORMAT", "TRUTH_FORMAT_VERSION",
            "ROOT_TRANSLATION", "ROOT_ROTATION", "NOT_VIDEO_SUFFIXES", "VIDEO_SUFFIXES",
-           "VIDEO_CODECS",
+           "VIDEO_CODECS", "DEFAULT_WALKING_SPEED", "has_stride",
            "MOST_FPS", "FRAME_RATES", "MJPG_MOST_SIDE", "MOST_PIXELS"]
 
 TRUTH_FORMAT = "eigenwalk-truth"
@@ -867,6 +867,17 @@ def render_walk(motion: MotionSequence, body: Body, camera: Camera, background=N
     return Rendering(frames=out, truth=truth, camera=camera, metadata=metadata)
 
 
+#: Walking speed (m/s) of :func:`walk_from_prior` for a prior without a stride length.
+DEFAULT_WALKING_SPEED = 1.3
+
+
+def has_stride(prior) -> bool:
+    """Whether ``prior`` knows its stride length (a positive number of metres): one
+    learned without root translation walks at :data:`DEFAULT_WALKING_SPEED`."""
+    stride = float(getattr(prior, "stride_length", np.nan))
+    return bool(np.isfinite(stride) and stride > 0)
+
+
 #: The largest frame number a walk or a truth file holds: float64 holds every whole
 #: number below 2^53.
 _MOST_FRAME_NUMBER = 2**53 - 1
@@ -900,7 +911,8 @@ def walk_from_prior(prior, body: Body, n_frames: int,
     rng : numpy.random.Generator, int or None
     speed : float, optional
         Metres per frame; default ``stride_length / P`` when the prior knows its stride
-        length, else 1.3 m/s. Over 12 m/s at ``fps`` is refused.
+        length, else :data:`DEFAULT_WALKING_SPEED` (1.3 m/s). Over 12 m/s at ``fps`` is
+        refused.
     heading : float
         Facing direction, radians about the vertical (0 faces +z), at most a full turn
         in magnitude (a larger value, degrees most likely, is refused).
@@ -952,8 +964,8 @@ def walk_from_prior(prior, body: Body, n_frames: int,
     values = np.asarray(prior.angles(phase, np.broadcast_to(coeffs, (n_frames,) + coeffs.shape)))
     angles = values[:, columns]
     if speed is None:
-        stride = float(getattr(prior, "stride_length", np.nan))
-        speed = stride / period if np.isfinite(stride) and stride > 0 else 1.3 / fps
+        speed = (float(prior.stride_length) / period if has_stride(prior)
+                 else DEFAULT_WALKING_SPEED / fps)
     if not np.isfinite(speed) or speed < 0:
         raise InputError(f"speed must be a non-negative number of metres per frame, got {speed!r}")
     # Usain Bolt peaks near 12 m/s: a faster walk is a speed in other units (m/s, say)

@@ -276,3 +276,25 @@ def test_render_prior_refuses_a_last_frame_beyond_what_a_truth_file_numbers(tmp_
                  "--quiet"]) == 2
     assert "frame numbers are whole numbers below 2^53" in capsys.readouterr().err
     assert sorted(p.name for p in tmp_path.iterdir()) == ["prior.npz"]
+
+
+def test_render_says_when_the_prior_has_no_stride_length(tmp_path, capsys):
+    # a prior learned without root translation walked at 1.3 m/s without a word
+    common = ["--frames", "3", "--size", "64x48", "--quiet"]
+    for name, stride in (("with.npz", 1.3), ("without.npz", float("nan"))):
+        prior = walking_prior(tmp_path / name, stride_length=stride)
+        assert main(["render", "--prior", str(prior), *common, "--out",
+                     str(tmp_path / f"{name}.avi"), "--truth",
+                     str(tmp_path / f"{name}.json")]) == 0
+    err = capsys.readouterr().err
+    assert err == (f"eigenwalk render: note: {tmp_path / 'without.npz'} has no stride length "
+                   f"(its data had no root translation): the walk moves at 1.3 m/s\n")
+    from eigenwalk.render import DEFAULT_WALKING_SPEED
+
+    t, _, _ = read_truth(tmp_path / "without.npz.json")
+    np.testing.assert_allclose(np.diff(t.translation, axis=0),
+                               [[DEFAULT_WALKING_SPEED / 120, 0, 0]] * 2, atol=1e-12)
+    with pytest.raises(SystemExit):
+        main(["render", "--help"])
+    assert f"({DEFAULT_WALKING_SPEED:g} m/s, with a note, for a prior learned without root " \
+        f"translation, which has none)" in " ".join(capsys.readouterr().out.split())

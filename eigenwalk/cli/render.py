@@ -12,7 +12,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..io.amc import CMU_FPS
-from ._args import (bars, finite_float, make_folders, nonnegative_int, positive_float,
+from ._args import (bars, finite_float, make_folders, nonnegative_int, note, positive_float,
                     positive_int, require_distinct, require_folders, require_suffix, seed,
                     written)
 
@@ -53,7 +53,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "the walk")
     source.add_argument("--prior", metavar="PRIOR.npz",
                         help="prior from 'eigenwalk learn': one walk is sampled from it and "
-                             "moved along --heading at the prior's stride length per cycle")
+                             "moved along --heading at the prior's stride length per cycle "
+                             "(1.3 m/s, with a note, for a prior learned without root "
+                             "translation, which has none)")
     # --asf was this option's first name; scripts still pass it
     parser.add_argument("--skeleton", "--asf", dest="skeleton", metavar="SKELETON.asf",
                         help="ASF skeleton for the body; --asf is an alias (default: the "
@@ -114,8 +116,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     """Render the video and write the files; returns the exit status."""
     from ..body import Body, Camera
-    from ..render import (ROOT_TRANSLATION, camera_for_walk, check_video_output, render_walk,
-                          walk_from_prior)
+    from ..render import (DEFAULT_WALKING_SPEED, ROOT_TRANSLATION, camera_for_walk,
+                          check_video_output, has_stride, render_walk, walk_from_prior)
 
     # Everything that would make the files unwritable is refused before the render.
     require_folders(out=args.out, truth=args.truth, save_camera=args.save_camera)
@@ -163,6 +165,9 @@ def run(args: argparse.Namespace) -> int:
         from ..prior import CyclicPrior
 
         prior = CyclicPrior.load(args.prior)
+        if not has_stride(prior):
+            note(NAME, f"{args.prior} has no stride length (its data had no root "
+                       f"translation): the walk moves at {DEFAULT_WALKING_SPEED:g} m/s")
         body = Body.from_asf(args.skeleton) if args.skeleton is not None else Body.default()
         heading = DEFAULT_HEADING if args.heading is None else args.heading
         # only the frames shown: every row up to the last took some 3.6 kB (--start
