@@ -644,3 +644,21 @@ def test_learn_searches_linked_folders_once(walk_files, tmp_path, capsys):
     assert main(["learn", str(mix), "--out", str(out), "--components", "2", "--quiet"]) == 0
     assert f"from {len(walks)} sequences" in capsys.readouterr().out
     assert CyclicPrior.load(out).metadata["n_sequences"] == len(walks)
+
+
+def test_learn_names_the_files_min_observed_leaves_out(tmp_path, capsys):
+    # the warning named the sequences by index ("leaves no cycle of sequence(s) [0, 5, 6,
+    # 7]"), leaving the user to count the files
+    folder = tmp_path / "walks"
+    folder.mkdir()
+    walks = synthetic_walks(2, 3, rng=31, missing_fraction=0.0)
+    gappy = walks[1].angles.copy()
+    gappy[np.arange(len(gappy)) % 10 == 0, walks[1].names.index("lfemur.rx")] = np.nan
+    walks[1] = dataclasses.replace(walks[1], angles=gappy)
+    for i, walk in enumerate(walks):
+        save_npz(folder / f"walk{i}.npz", walk)
+    assert main(["learn", str(folder), "--out", str(tmp_path / "p.npz"), "--components", "2",
+                 "--min-observed", "1", "--quiet"]) == 0
+    assert (f"warning: min_observed = 1 leaves no cycle of sequence(s) [1] "
+            f"({folder / 'walk1.npz'}) of 6: they do not enter the model"
+            in capsys.readouterr().err)

@@ -369,9 +369,14 @@ class FunctionalPCA:
                              f"entries observed (the most has {observed.max():.4g})")
         unused = sorted(set(range(len(seqs))) - set(cycles.cycles[kept, 0].tolist()))
         if unused:
+            # named by their files where they have them (the command line's files): an
+            # index alone left the user to count
+            names = [seqs[i].describe() for i in unused]
+            shown = ", ".join(names[:5]) + (", ..." if len(names) > 5 else "")
+            named = "" if set(names) <= {"sequence"} else f" ({shown})"
             warnings.warn(f"min_observed = {self.min_observed:g} leaves no cycle of "
-                          f"sequence(s) {unused} (of {len(seqs)}): they do not enter the "
-                          f"model", UserWarning, stacklevel=2)
+                          f"sequence(s) {unused}{named} of {len(seqs)}: they do not enter "
+                          f"the model", UserWarning, stacklevel=2)
         self.names_ = tuple(seqs[0].names)
         self.periods_ = np.asarray(periods, dtype=np.int64)
         self.offsets_ = np.asarray(offsets, dtype=np.int64)
