@@ -662,3 +662,23 @@ def test_learn_names_the_files_min_observed_leaves_out(tmp_path, capsys):
     assert (f"warning: min_observed = 1 leaves no cycle of sequence(s) [1] "
             f"({folder / 'walk1.npz'}) of 6: they do not enter the model"
             in capsys.readouterr().err)
+
+
+@pytest.mark.cmu
+def test_amc_and_bvh_files_together_are_said_to_be_of_two_skeletons(cmu_dir, cmu_bvh_dir,
+                                                                    tmp_path, capsys):
+    # said "did you mean 'root.rx' for 'rfoot.rx', 'LowerBack.rz' for 'lowerback.rx', ..."
+    amc, bvh = cmu_dir / "07" / "07_01.amc", cmu_bvh_dir / "07" / "07_01.bvh"
+    for first, second, joints in ((amc, bvh, "LHipJoint, LeftUpLeg, LeftLeg, ... against "
+                                             "lfemur, ltibia, lfoot, ..."),
+                                  (bvh, amc, "lfemur, ltibia, lfoot, ... against LHipJoint, "
+                                             "LeftUpLeg, LeftLeg, ...")):
+        assert main(["learn", str(first), str(second), "--out", str(tmp_path / "p.npz"),
+                     "--quiet"]) == 2
+        err = capsys.readouterr().err
+        assert err.startswith(f"eigenwalk learn: error: {second} and {first} name their "
+                              f"joints after different skeletons ({joints}): the first "
+                              f"lacks ")
+        assert err.endswith("; learn from files of one skeleton (CMU's AMC files and "
+                            "cgspeed's BVH conversion of them name their joints otherwise)\n")
+        assert "did you mean" not in err

@@ -48,6 +48,7 @@ def learning_columns(seqs: Sequence[MotionSequence],
         sequence, which every other sequence must also have.
     """
     from ..io import CMU_BODY_ANGLES
+    from ..io.cmu import describe_missing
 
     check_sequence_list(seqs)
     if columns is None:
@@ -67,9 +68,44 @@ def learning_columns(seqs: Sequence[MotionSequence],
     for seq in seqs:
         absent = [c for c in columns if c not in seq.names]
         if absent:
+            having = next((s for s in seqs if set(columns) <= set(s.names)), None)
+            if having is not None and _other_skeleton(seq.names, having.names):
+                # a near-miss of another skeleton's names ('root.rx' for 'rfoot.rx') only
+                # confuses
+                raise InputError(
+                    f"{seq.describe()} and {having.describe()} name their joints after "
+                    f"different skeletons ({_joints_shown(seq.names)} against "
+                    f"{_joints_shown(having.names)}): the first lacks {len(absent)} of the "
+                    f"{len(columns)} learning columns ({describe_missing(absent)}); learn "
+                    f"from files of one skeleton (CMU's AMC files and cgspeed's BVH "
+                    f"conversion of them name their joints otherwise)")
             raise InputError(f"{seq.describe()} lacks column(s) {absent[:5]}; every sequence "
                              f"needs the learning columns" + suggestion(absent, seq.names))
     return columns
+
+
+def _joints(names: Iterable[str]) -> list[str]:
+    """The joints of column names (``lfemur`` of ``lfemur.rx``), in order, each once, the
+    root's left out (every skeleton's is ``root`` once read)."""
+    joints = dict.fromkeys(n.rsplit(".", 1)[0] for n in names if "." in n)
+    joints.pop(_ROOT_PREFIX[:-1], None)
+    return list(joints)
+
+
+def _other_skeleton(names: Iterable[str], others: Iterable[str]) -> bool:
+    """Whether two column sets name their joints after different skeletons: fewer than
+    half of the joints of the smaller set are in the other (AMC and BVH files share none)."""
+    mine, theirs = _joints(names), _joints(others)
+    if not mine or not theirs:
+        return False
+    shared = len(set(mine) & set(theirs))
+    return shared < 0.5 * min(len(mine), len(theirs))
+
+
+def _joints_shown(names: Iterable[str]) -> str:
+    """The first three joints of ``names``, for a message."""
+    joints = _joints(names)
+    return ", ".join(joints[:3]) + (", ..." if len(joints) > 3 else "")
 
 
 def with_root_swing(seqs: Sequence[MotionSequence], columns: Sequence[str] | None = None,
