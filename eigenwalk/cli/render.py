@@ -202,7 +202,7 @@ def run(args: argparse.Namespace) -> int:
                             noise=args.noise, blur=args.blur, shading=args.shading,
                             colour=args.colour, quiet=bars(args))
     elapsed = time.perf_counter() - began
-    if shown != (args.start, args.step):
+    if args.prior is not None:
         # the prior's walk holds the frames shown only: their numbers are the walk's
         import dataclasses
 
