@@ -4,16 +4,16 @@ functional PCA), so that both say it in the same words."""
 from __future__ import annotations
 
 import math
-import warnings
 from collections.abc import Sequence
+
+from .._warnings import warn
 
 __all__ = ["warn_not_converged"]
 
 
 def warn_not_converged(what: str, max_iter: int, steps: str, errors: Sequence[float],
                        tol: float, *, detail: str = "",
-                       remedy: str = "raise max_iter (--max-iter) or tol",
-                       stacklevel: int = 2) -> None:
+                       remedy: str = "raise max_iter (--max-iter) or tol") -> None:
     """Warn that ``what`` stopped after ``max_iter`` ``steps`` without converging.
 
     Parameters
@@ -33,8 +33,6 @@ def warn_not_converged(what: str, max_iter: int, steps: str, errors: Sequence[fl
         Said after the tolerance, in the same parentheses.
     remedy : str, optional
         What to do, at the end.
-    stacklevel : int, optional
-        As for :func:`warnings.warn`, counted from the function that calls this one.
 
     Warns
     -----
@@ -45,5 +43,7 @@ def warn_not_converged(what: str, max_iter: int, steps: str, errors: Sequence[fl
         if len(errors) > 1 and errors[-2] != 0 else math.nan
     said = ("" if math.isnan(change) else f"last relative improvement {change:.3g}, ") \
         + f"tol {tol:g}" + (f"; {detail}" if detail else "")
-    warnings.warn(f"{what} stopped after max_iter={max_iter} {steps} without converging "
-                  f"({said}): {remedy}", UserWarning, stacklevel=stacklevel + 1)
+    # at the line that called into eigenwalk, whether the fit was called directly or
+    # through learn_prior
+    warn(f"{what} stopped after max_iter={max_iter} {steps} without converging "
+         f"({said}): {remedy}")

@@ -10,7 +10,6 @@ the eigencurves periodic and smooth.
 
 from __future__ import annotations
 
-import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -18,6 +17,7 @@ import numpy as np
 import scipy.linalg
 
 from .._numbers import count, positive, real, whole
+from .._warnings import warn
 from ..errors import InputError
 from ..motion import MotionSequence
 from ._iterations import warn_not_converged
@@ -374,9 +374,8 @@ class FunctionalPCA:
             names = [seqs[i].describe() for i in unused]
             shown = ", ".join(names[:5]) + (", ..." if len(names) > 5 else "")
             named = "" if set(names) <= {"sequence"} else f" ({shown})"
-            warnings.warn(f"min_observed = {self.min_observed:g} leaves no cycle of "
-                          f"sequence(s) {unused}{named} of {len(seqs)}: they do not enter "
-                          f"the model", UserWarning, stacklevel=2)
+            warn(f"min_observed = {self.min_observed:g} leaves no cycle of "
+                 f"sequence(s) {unused}{named} of {len(seqs)}: they do not enter the model")
         self.names_ = tuple(seqs[0].names)
         self.periods_ = np.asarray(periods, dtype=np.int64)
         self.offsets_ = np.asarray(offsets, dtype=np.int64)
@@ -440,12 +439,11 @@ class FunctionalPCA:
             x3, residual3 = step(extrapolated)
             x = x3 if residual3 <= residual1 else x2
         if not converged:
-            # stacklevel: the caller of fit
             warn_not_converged(
                 "the functional PCA", self.max_iter, "iterations", errors, self.tol,
                 detail=f"{100 * (1 - mask.mean()):.0f}% of the design matrix missing",
                 remedy="raise max_iter (--max-iter) or tol, or use fewer components "
-                       "(--components)", stacklevel=3)
+                       "(--components)")
         mean, scores, basis, fit = self._truncated_svd(x, q)
         final = float(np.sqrt(np.sum(np.where(mask, x - fit, 0.0) ** 2)))
         if final < errors[-1]:
@@ -479,7 +477,7 @@ class FunctionalPCA:
         swing = float(np.sqrt(np.mean((mean - mean.mean(axis=0)) ** 2)))
         if self.imputed_spread_ > IMPUTED_SPREAD_LIMIT and distance > 1e-3 * swing:
             incomplete = int(np.sum(~mask.reshape(n_rows, -1).all(axis=1)))
-            warnings.warn(
+            warn(
                 f"the functional PCA's imputed entries spread {self.imputed_spread_:.2f} "
                 f"times as widely about their column's observed mean as the observed "
                 f"entries (limit {IMPUTED_SPREAD_LIMIT:g}; about 1 when the imputation is "
@@ -489,8 +487,7 @@ class FunctionalPCA:
                 f"inflates the singular values and turns the eigencurves; learn from more "
                 f"sequences, or leave the incomplete cycles out of the model "
                 f"(learn_prior's min_observed, 0.8 or more; eigenwalk learn "
-                f"--min-observed); fewer components need not help", UserWarning,
-                stacklevel=3)
+                f"--min-observed); fewer components need not help")
         return self
 
     def _truncated_svd(self, x: np.ndarray, q: int):

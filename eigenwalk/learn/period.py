@@ -10,7 +10,6 @@ signal-to-noise ratio is largest.
 from __future__ import annotations
 
 import math
-import warnings
 from collections.abc import Iterable
 from dataclasses import dataclass
 from typing import NamedTuple
@@ -19,6 +18,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from .._numbers import frame_rate
+from .._warnings import warn
 from ..errors import InputError
 from ..motion import MotionSequence
 
@@ -608,12 +608,11 @@ def _warn_if_at_edge(z: np.ndarray, where: str, requested: np.ndarray, period: i
     outside = _best_fold(z, beyond)
     if outside is None or outside[1] <= peak:
         return False
-    # stacklevel: the caller of estimate_period
-    warnings.warn(
+    warn(
         f"{where}: the estimated period ({period} frames) is the "
         f"{'shortest' if shortest else 'longest'} candidate asked for ({requested[0]}.."
         f"{requested[-1]}), and the data fold better at {outside[0]} frames, outside that "
-        f"range: the true cycle may lie there; widen the candidate periods", stacklevel=3)
+        f"range: the true cycle may lie there; widen the candidate periods")
     return True
 
 
@@ -727,12 +726,11 @@ def estimate_period(seq: MotionSequence | np.ndarray,
         # A cycle longer than half the sequence folds best at the longest candidate that
         # fits two cycles: the ratio rises up to that limit. A cycle of exactly that
         # length looks the same, so this is a warning, not an error.
-        warnings.warn(
+        warn(
             f"{where}: the estimated period is the longest candidate that fits "
             f"two cycles into its {z.shape[0]} frames ({usable[-1]}); the true cycle may "
             f"be longer than half the sequence. Leave it out unless it holds two whole "
-            f"cycles (candidate periods up to {usable[-1]} frames accept it silently)",
-            stacklevel=2)
+            f"cycles (candidate periods up to {usable[-1]} frames accept it silently)")
     at_edge = _warn_if_at_edge(z, where, periods, int(usable[chosen]),
                                float(total[chosen]))
     weak = float(np.nanmean(per_angle[chosen]))
@@ -740,20 +738,20 @@ def estimate_period(seq: MotionSequence | np.ndarray,
     if weak < WEAK_RATIO <= folded:
         # the multiple it stands for folds well: the sequence is periodic, but the whole
         # period drifts through it (30 cycles of 27.5 frames, say)
-        warnings.warn(
+        warn(
             f"{where}: at the estimated period ({usable[chosen]} frames) the folded cycle "
             f"varies less than the noise around it (mean ratio {weak:.2f} per angle, below "
             f"{WEAK_RATIO:g}), while its multiple {usable[start]} folds it well "
             f"({folded:.2f}): the cycle drifts against the estimate over the "
             f"{z.shape[0] / usable[chosen]:.0f} cycles (a period that is not a whole "
             f"number of frames, or a changing pace); estimate the period on shorter "
-            f"pieces of the sequence", stacklevel=2)
+            f"pieces of the sequence")
     elif weak < WEAK_RATIO:
-        warnings.warn(
+        warn(
             f"{where}: at the estimated period ({usable[chosen]} frames) the "
             f"folded cycle varies less than the noise around it (mean ratio {weak:.2f} per "
             f"angle, below {WEAK_RATIO:g}; white noise gives about 1 / the number of "
-            f"cycles): the sequence may not be periodic", stacklevel=2)
+            f"cycles): the sequence may not be periodic")
     return PeriodEstimate(period=int(usable[chosen]), periods=usable, snr=total,
                           snr_per_angle=per_angle, names=names, best=int(usable[best]),
                           at_limit=at_limit, at_edge=at_edge)

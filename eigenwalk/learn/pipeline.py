@@ -12,6 +12,7 @@ import numpy as np
 
 from .._names import suggestion
 from .._progress import progress
+from .._warnings import warn
 from ..errors import InputError
 from ..motion import MotionSequence
 from .align import Alignment, align, check_sequence_list
@@ -276,11 +277,11 @@ def _warn_wraps(seqs: Sequence[MotionSequence]) -> None:
             jumps = np.abs(np.diff(seq.angles, axis=0)) > np.pi
         wrapped = [seq.names[j] for j in np.flatnonzero(jumps.any(axis=0))]
         if wrapped:
-            warnings.warn(f"{seq.describe()}: {', '.join(wrapped)} jump(s) by more than pi "
-                          f"between frames: an angle wrapping between +pi and -pi (unwrap a "
-                          f"lone column with numpy.unwrap) or an Euler-angle flip near +-90 "
-                          f"degrees (all three of a joint jump); else leave the columns out "
-                          f"(columns=, --columns)", UserWarning, stacklevel=4)
+            warn(f"{seq.describe()}: {', '.join(wrapped)} jump(s) by more than pi "
+                 f"between frames: an angle wrapping between +pi and -pi (unwrap a "
+                 f"lone column with numpy.unwrap) or an Euler-angle flip near +-90 "
+                 f"degrees (all three of a joint jump); else leave the columns out "
+                 f"(columns=, --columns)")
 
 
 def same_branch(seqs: Sequence[MotionSequence]) -> tuple[list[MotionSequence], np.ndarray]:
@@ -324,8 +325,8 @@ def _warn_duplicates(seqs: Sequence[MotionSequence]) -> None:
     for seq in seqs:
         key = seq.angles.tobytes() + str(seq.angles.shape).encode()
         if key in seen:
-            warnings.warn(f"{seq.describe()} has the same values as {seen[key]}: a trial "
-                          f"given twice counts twice in the model", UserWarning, stacklevel=4)
+            warn(f"{seq.describe()} has the same values as {seen[key]}: a trial "
+                 f"given twice counts twice in the model")
         else:
             seen[key] = seq.describe()
 
@@ -338,10 +339,10 @@ def _warn_period_outliers(seqs: Sequence[MotionSequence], periods: Sequence[int]
     middle = float(np.median(periods))
     for seq, period in zip(seqs, periods):
         if not 0.6 * middle <= period <= 1.7 * middle:
-            warnings.warn(f"{seq.describe()}: period {period} frames against the set's "
-                          f"median {middle:g}; a standing start or stop, a turn or another "
-                          f"motion can give a multiple or a fraction of the cycle: trim the "
-                          f"sequence or leave it out", UserWarning, stacklevel=4)
+            warn(f"{seq.describe()}: period {period} frames against the set's "
+                 f"median {middle:g}; a standing start or stop, a turn or another "
+                 f"motion can give a multiple or a fraction of the cycle: trim the "
+                 f"sequence or leave it out")
 
 
 def _warn_range_edges(seqs: Sequence[MotionSequence], estimates: Sequence[PeriodEstimate],
@@ -357,11 +358,11 @@ def _warn_range_edges(seqs: Sequence[MotionSequence], estimates: Sequence[Period
     for end, word in ((max(candidates), "longest"), (min(candidates), "shortest")):
         count = sum(int(e.period) == end and not e.at_limit for e in estimates)
         if count >= 2 and 2 * count >= len(seqs):
-            warnings.warn(f"{count} of the {len(seqs)} sequences' periods are the {word} "
-                          f"candidate, {end} frames: their cycles may lie beyond the "
-                          f"candidates {min(candidates)}..{max(candidates)} (the default at "
-                          f"{fps:g} frames/s is {min(default)}..{max(default)}); widen them "
-                          f"(--periods)", UserWarning, stacklevel=4)
+            warn(f"{count} of the {len(seqs)} sequences' periods are the {word} "
+                 f"candidate, {end} frames: their cycles may lie beyond the "
+                 f"candidates {min(candidates)}..{max(candidates)} (the default at "
+                 f"{fps:g} frames/s is {min(default)}..{max(default)}); widen them "
+                 f"(--periods)")
 
 
 def _learning_periods(seqs: Sequence[MotionSequence],
@@ -385,10 +386,9 @@ def _learning_periods(seqs: Sequence[MotionSequence],
     for index, (seq, estimate) in enumerate(zip(seqs, estimates)):
         if estimate.at_limit and estimate.period < middle <= seq.n_frames:
             found[index] = middle
-            warnings.warn(f"{seq.describe()}: shorter than two of its cycles (estimate "
-                          f"{estimate.period} frames at the limit); learned with the other "
-                          f"sequences' median period, {middle} frames", UserWarning,
-                          stacklevel=4)
+            warn(f"{seq.describe()}: shorter than two of its cycles (estimate "
+                 f"{estimate.period} frames at the limit); learned with the other "
+                 f"sequences' median period, {middle} frames")
     return found
 
 
