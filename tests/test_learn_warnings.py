@@ -79,6 +79,14 @@ def test_the_stages_called_directly_still_warn_at_their_caller(walks):
     _assert_at_caller(caught, line, ["the functional PCA stopped after max_iter=1"])
 
 
+def test_the_duplicate_warning_names_the_items(walks):
+    # the same walk twice had one name twice: "cmu/16/16_15.amc has the same values as
+    # cmu/16/16_15.amc"
+    with pytest.warns(UserWarning, match=r"sequence 1 \(item 3 of seqs\) has the same "
+                                         r"values as sequence 1 \(item 1\)"):
+        fit_model([*walks, walks[1]], 2, quiet=True)
+
+
 def test_warn_keeps_the_category_and_stops_at_the_first_frame_outside():
     caught, line = _recorded(lambda: warn("planted", RuntimeWarning))
     assert [(w.category, str(w.message)) for w in caught] == [(RuntimeWarning, "planted")]

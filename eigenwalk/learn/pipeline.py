@@ -320,15 +320,18 @@ def same_branch(seqs: Sequence[MotionSequence]) -> tuple[list[MotionSequence], n
 
 
 def _warn_duplicates(seqs: Sequence[MotionSequence]) -> None:
-    """Warn about sequences with identical values: a trial given twice weighs twice."""
-    seen: dict[bytes, str] = {}
-    for seq in seqs:
+    """Warn about sequences with identical values: a trial given twice weighs twice. The
+    items are named by index too: the same walk given twice has one name twice."""
+    seen: dict[bytes, int] = {}
+    for index, seq in enumerate(seqs):
         key = seq.angles.tobytes() + str(seq.angles.shape).encode()
         if key in seen:
-            warn(f"{seq.describe()} has the same values as {seen[key]}: a trial "
-                 f"given twice counts twice in the model")
+            first = seen[key]
+            warn(f"{seq.describe()} (item {index} of seqs) has the same values as "
+                 f"{seqs[first].describe()} (item {first}): a trial given twice counts "
+                 f"twice in the model")
         else:
-            seen[key] = seq.describe()
+            seen[key] = index
 
 
 def _warn_period_outliers(seqs: Sequence[MotionSequence], periods: Sequence[int]) -> None:
