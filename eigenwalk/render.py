@@ -20,7 +20,6 @@ from __future__ import annotations
 import itertools
 import math
 import os
-import warnings
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -34,6 +33,7 @@ from ._numbers import (MOST_FPS, count, frame_rate, grey_level_problem, positive
                        real_array)
 from ._progress import progress
 from ._random import as_generator
+from ._warnings import warn
 from .body import BODY_ANGLES, LIMB_NAMES, MARKER_NAMES, Body, Camera
 from .body.camera import check_size
 from .errors import InputError, ParseError
@@ -767,9 +767,9 @@ def _check_in_view(camera: Camera, markers: np.ndarray) -> None:
               - np.where(known, pixels, np.inf).min(axis=1))
     tallest = float(np.max(extent))
     if tallest < _SMALLEST_BODY:
-        warnings.warn(f"the body is at most {tallest:.2g} pixels tall in the {width}x{height} "
-                      "image: the camera is far away or its focal length short (is its "
-                      "translation t in metres?)", UserWarning, stacklevel=3)
+        warn(f"the body is at most {tallest:.2g} pixels tall in the {width}x{height} "
+             "image: the camera is far away or its focal length short (is its "
+             "translation t in metres?)")
 
 
 def render_walk(motion: MotionSequence, body: Body, camera: Camera, background=None,
@@ -1339,9 +1339,8 @@ class VideoFrames:
         # Decoding stops at the first frame it cannot read, a damaged or truncated file.
         if self.n_frames is not None and self.n_frames > read and not self._warned:
             self._warned = True
-            warnings.warn(f"{self.path}: {read} frames decoded of the {self.n_frames} the "
-                          f"container states (damaged or truncated?)", UserWarning,
-                          stacklevel=2)
+            warn(f"{self.path}: {read} frames decoded of the {self.n_frames} the "
+                 f"container states (damaged or truncated?)")
 
 
 def _file_stamp(path: Path) -> tuple[int, int, int]:

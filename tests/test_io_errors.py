@@ -4,13 +4,14 @@ from __future__ import annotations
 
 import math
 import re
+import sys
 import warnings
 
 import numpy as np
 import pytest
 
 from eigenwalk.errors import ParseError
-from eigenwalk.io import read_amc, read_asf
+from eigenwalk.io import read_amc, read_asf, read_cmu_walks
 
 ASF = """\
 # a small skeleton
@@ -131,6 +132,16 @@ def test_an_amc_cut_inside_its_last_number_warns(files):
         warnings.simplefilter("error")
         read_amc(path)
         read_amc(files / "01_01.amc")
+
+
+def test_the_cut_amc_warning_names_the_line_that_called_the_reader(files):
+    # through read_cmu_walks it named eigenwalk/io/cmu.py, the reader's caller
+    (files / "01_02.amc").write_text(AMC[:-2])
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        line = sys._getframe().f_lineno + 1
+        read_cmu_walks(files, columns=None)
+    assert [(w.filename, w.lineno) for w in caught] == [(__file__, line)]
 
 
 def test_missing_value_maps_angle_zeros_only(files):

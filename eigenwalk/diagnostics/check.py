@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import math
 import time
-import warnings
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, fields, replace
 from os import PathLike
@@ -28,6 +27,7 @@ from .._numbers import float_fields, instance_of
 from .._progress import progress
 from .._random import as_generator
 from .._signature import declares, requires
+from .._warnings import warn
 from ..errors import InputError
 from .stats import (circular_mean, effective_sample_size, unwrap_around, weighted_ks_statistic,
                     weighted_mean_std)
@@ -434,8 +434,8 @@ def _make_backend(path: str | PathLike | None, group: str) -> tuple[Any, str | N
     try:
         import h5py  # noqa: F401  (only whether it imports matters here)
     except ImportError:
-        warnings.warn("h5py is not installed; the chain is kept in memory instead of "
-                      f"{path}", RuntimeWarning, stacklevel=3)
+        warn("h5py is not installed; the chain is kept in memory instead of "
+             f"{path}", RuntimeWarning)
         return None, None
     import emcee
 
@@ -896,10 +896,10 @@ def posterior_check(model: Any, prev_particles: np.ndarray, prev_weights: np.nda
         if not np.isfinite(prev_ess):
             prev_ess = effective_sample_size(np.exp(target.log_prev_weights))
     if prev_subset:
-        warnings.warn(f"the previous cloud is a subset ({prev_x.shape[0]} particles, ESS "
-                      f"{prev_ess:.0f}) of the filter's: its sampling noise is added to the "
-                      "noise bound, which makes the check less sensitive (keep more "
-                      "particles at K-1)", RuntimeWarning, stacklevel=2)
+        warn(f"the previous cloud is a subset ({prev_x.shape[0]} particles, ESS "
+             f"{prev_ess:.0f}) of the filter's: its sampling noise is added to the "
+             "noise bound, which makes the check less sensitive (keep more "
+             "particles at K-1)", RuntimeWarning)
     info = {
         "target_evaluations": int(target.n_evaluations),
         "prev_subset": bool(prev_subset),

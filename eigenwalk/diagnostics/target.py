@@ -17,7 +17,6 @@ filter's own sampling.
 
 from __future__ import annotations
 
-import warnings
 from collections.abc import Mapping, Sequence
 from typing import Any
 
@@ -26,6 +25,7 @@ import numpy as np
 from .._numbers import real
 from .._random import as_generator
 from .._signature import declares, requires
+from .._warnings import warn
 from ..errors import InputError
 
 __all__ = ["FilteringTarget", "likelihood_needs_x_prev", "validate_cloud",
@@ -121,8 +121,7 @@ def validate_cloud(particles: Any, weights: Any, name: str, dim: int | None = No
     if total <= 0:
         raise InputError(f"{name}_weights are all zero")
     if abs(total - 1.0) > rtol:
-        warnings.warn(f"{name}_weights sum to {total:.6g}, not 1; renormalised",
-                      UserWarning, stacklevel=3)
+        warn(f"{name}_weights sum to {total:.6g}, not 1; renormalised")
     return particles, weights / total
 
 
@@ -357,10 +356,10 @@ class FilteringTarget:
             particles, weights = merge_duplicates(particles[index],
                                              np.full(index.size, 1.0 / index.size))
             self.exact_cloud = False
-            warnings.warn(
+            warn(
                 f"previous cloud thinned to {int(max_prev)} particles by systematic "
                 "resampling; the target is a Monte Carlo approximation (raise max_prev "
-                "for the exact one)", RuntimeWarning, stacklevel=2)
+                "for the exact one)", RuntimeWarning)
         self.prev_particles = particles
         with np.errstate(divide="ignore"):
             self.log_prev_weights = np.log(weights)

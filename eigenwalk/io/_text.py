@@ -3,10 +3,10 @@ numbers."""
 
 from __future__ import annotations
 
-import warnings
 from pathlib import Path
 
 from .._files import read_text
+from .._warnings import warn
 
 __all__ = ["read_lines", "warn_if_unended", "parse_number", "is_number",
            "needs_parse_number"]
@@ -46,21 +46,20 @@ def read_lines(path: Path, warn_unended: bool = True) -> list[str]:
     """
     lines = read_text(path).split("\n")
     if warn_unended:
-        # the caller of the reader that called this
-        warn_if_unended(path, lines, stacklevel=4)
+        warn_if_unended(path, lines)
     return lines
 
 
-def warn_if_unended(path: Path, lines: list[str], stacklevel: int = 3) -> None:
+def warn_if_unended(path: Path, lines: list[str]) -> None:
     """The warning of :func:`read_lines` about a last line without a line end, for a
     reader that decides after reading whether its file should have one (a CSV file
     with eigenwalk's header line, which :func:`~eigenwalk.io.write_csv` ends with a
-    newline, where one written by hand often has none); ``stacklevel`` as for
-    :func:`warnings.warn` (the default: the caller of the function that calls this)."""
+    newline, where one written by hand often has none); attributed to the line that
+    called into eigenwalk (a reader called directly or through
+    :func:`~eigenwalk.io.read_cmu_walks`)."""
     if lines[-1].strip():
-        warnings.warn(f"{path}:{len(lines)}: the last line has no line end: the file may "
-                      f"have been cut short, and its last value may be incomplete",
-                      UserWarning, stacklevel=stacklevel)
+        warn(f"{path}:{len(lines)}: the last line has no line end: the file may "
+             f"have been cut short, and its last value may be incomplete")
 
 
 def parse_number(token: str) -> float:

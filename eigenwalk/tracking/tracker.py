@@ -221,7 +221,6 @@ from __future__ import annotations
 
 import numbers
 import time
-import warnings
 from collections.abc import Iterable
 
 import numpy as np
@@ -230,6 +229,7 @@ from .. import _json
 from .._numbers import frame_rate, instance_of, positive, real, real_array, whole
 from .._progress import progress
 from .._random import as_generator, spawn
+from .._warnings import warn
 from ..body.rotations import euler_matrix, xyz_angles
 from ..learn.swing import ROOT_SWING, compose_swing
 from ..errors import InputError
@@ -860,9 +860,9 @@ class CyclicTracker(_Tracker):
             # Frames carry no rate. A 30 frames/s video tracked at motion capture's rate
             # moves the gait four times too slowly (422 against 101 mm on a CMU render,
             # measured), and a prior of 60 frames/s capture is no video's rate either.
-            warnings.warn(f"CyclicTracker: no fps given, so the video is taken to run at "
-                          f"the prior's {self.fps:g} frames/s (its motion capture rate); "
-                          f"pass fps=, the video's frame rate", UserWarning, stacklevel=2)
+            warn(f"CyclicTracker: no fps given, so the video is taken to run at "
+                 f"the prior's {self.fps:g} frames/s (its motion capture rate); "
+                 f"pass fps=, the video's frame rate")
         params = (CyclicParams() if params is None else params).at_frame_rate(self.fps)
         dynamics = CyclicDynamics.from_prior(prior, params, stride_length)
         super().__init__(dynamics, body, camera, n_particles=n_particles,
