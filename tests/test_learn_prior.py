@@ -10,6 +10,7 @@ import pytest
 from eigenwalk import CyclicPrior, InputError, MotionSequence, learn_prior
 from eigenwalk.datasets import synthetic_walk_truth, synthetic_walks
 from eigenwalk.io import CMU_BODY_ANGLES
+from eigenwalk.learn.pipeline import period_settings
 
 from conftest import TRAINING_SUBJECTS
 
@@ -259,3 +260,23 @@ def test_wrapped_duplicated_and_outlying_sequences_are_warned_about():
     with pytest.warns(UserWarning, match=r"s08_02: period 2\d\d frames against the set's "
                                          r"median 1\d\d"):
         learn_prior([*walks, slow], n_components=2, quiet=True)
+
+
+def test_the_settings_record_every_candidate_period_of_a_coarse_grid(tmp_path):
+    # periods=range(50, 251, 10) was recorded as [50, 250]: rebuilt from the settings,
+    # 201 candidates gave another prior
+    walks = synthetic_walks(2, 2, rng=6)
+    coarse = learn_prior(walks, 2, range(50, 251, 10), quiet=True)
+    coarse.save(tmp_path / "coarse.npz")
+    settings = CyclicPrior.load(tmp_path / "coarse.npz").metadata["settings"]
+    assert settings["periods"] == [50, 250]
+    assert settings["period_candidates"] == list(range(50, 251, 10))
+    rebuilt = learn_prior(walks, 2, settings["period_candidates"], quiet=True)
+    assert rebuilt.mean.tobytes() == coarse.mean.tobytes()
+    # a whole range stays its two ends, as before
+    whole = learn_prior(walks, 2, range(60, 201), quiet=True).metadata["settings"]
+    assert whole["periods"] == [60, 200] and "period_candidates" not in whole
+    # the set is recorded: sorted, each once
+    assert period_settings([130, 70, 70, 100]) == {"periods": [70, 130],
+                                                   "period_candidates": [70, 100, 130]}
+    assert period_settings([np.int64(3), 2, 4]) == {"periods": [2, 4]}

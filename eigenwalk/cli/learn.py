@@ -364,8 +364,8 @@ def run(args: argparse.Namespace) -> int:
         0; bad input raises an :class:`~eigenwalk.errors.EigenwalkError` instead, which
         the dispatcher prints as one line.
     """
-    from ..learn.pipeline import (candidates_for, fit_model, prior_from_model,
-                                  with_root_swing)
+    from ..learn.pipeline import (candidates_for, fit_model, period_settings,
+                                  prior_from_model, with_root_swing)
 
     out = Path(args.out)
     if out.suffix.lower() != ".npz":
@@ -397,7 +397,7 @@ def run(args: argparse.Namespace) -> int:
                       max_iter=args.max_iter, quiet=bars(args),
                       min_observed=args.min_observed)
     prior = prior_from_model(model, seqs, settings={
-        "n_components": args.components, "periods": [min(periods), max(periods)],
+        "n_components": args.components, **period_settings(periods),
         **({} if args.max_iter is None else {"max_iter": args.max_iter}),
         **({"min_observed": args.min_observed} if args.min_observed else {}),
         "missing_value": args.missing_value, "label": args.label, "skipped": skipped,

@@ -24,7 +24,8 @@ if TYPE_CHECKING:
     from ..prior import CyclicPrior
 
 __all__ = ["learn_prior", "learning_columns", "with_root_swing", "LearnedModel", "fit_model",
-           "stride_lengths", "prior_from_model", "candidates_for", "same_branch"]
+           "stride_lengths", "prior_from_model", "candidates_for", "period_settings",
+           "same_branch"]
 
 _ROOT_PREFIX = "root."
 
@@ -430,6 +431,31 @@ def candidates_for(seqs: Sequence[MotionSequence],
     return list(default_periods(fps) if periods is None else periods)
 
 
+def period_settings(candidates: Iterable[int]) -> dict:
+    """The entries of ``metadata["settings"]`` that record the candidate periods.
+
+    Parameters
+    ----------
+    candidates : iterable of int
+        The candidate periods a model was learned with, whole frames (as
+        :func:`fit_model` has checked them).
+
+    Returns
+    -------
+    dict
+        ``periods``: the shortest and the longest candidate, ``[first, last]``, both
+        included, as every prior has recorded them; and, only when the candidates are not
+        every whole frame from the first to the last (``range(50, 251, 10)``),
+        ``period_candidates``: all of them, sorted, each once (the estimates depend on
+        that set alone), since the two ends alone rebuild another prior.
+    """
+    used = sorted({int(p) for p in candidates})
+    entries: dict = {"periods": [used[0], used[-1]]}
+    if len(used) != used[-1] - used[0] + 1:
+        entries["period_candidates"] = used
+    return entries
+
+
 def fit_model(seqs: Sequence[MotionSequence], n_components: int = 5,
               periods: Iterable[int] | None = None, *,
               columns: Sequence[str] | None = None, n_samples: int = 100,
@@ -539,7 +565,8 @@ def learn_prior(seqs: Sequence[MotionSequence], n_components: int = 5,
     CyclicPrior
         With ``metadata["report"]`` (per-sequence period, offset and SNR peak; alignment
         and FPCA iterations and errors; explained variance) and
-        ``metadata["settings"]``. ``stride_length`` is the frame-weighted mean of the
+        ``metadata["settings"]`` (the arguments; the candidate periods as
+        :func:`period_settings` records them). ``stride_length`` is the frame-weighted mean of the
         sequences' strides when they have root.tx/root.tz, else NaN.
 
     Raises
@@ -564,7 +591,7 @@ def learn_prior(seqs: Sequence[MotionSequence], n_components: int = 5,
     different branches would otherwise be averaged into a cycle none walked. The turns
     added are in the report (``turns`` of each sequence, where any).
     """
-    # validated (whole frames, >= 2, not empty) by fit_model before min and max are taken
+    # validated (whole frames, >= 2, not empty) by fit_model before they are recorded
     candidates = candidates_for(seqs, periods)
     settings = {}
     if root_swing:
@@ -578,8 +605,7 @@ def learn_prior(seqs: Sequence[MotionSequence], n_components: int = 5,
     if min_observed:
         settings["min_observed"] = float(min_observed)
     return prior_from_model(model, seqs, settings={
-        "n_components": n_components,
-        "periods": [int(min(candidates)), int(max(candidates))],
+        "n_components": n_components, **period_settings(candidates),
         "n_samples": n_samples, "n_fourier": n_fourier, "n_knots": n_knots, "tol": tol,
         **settings})
 
