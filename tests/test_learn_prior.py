@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import warnings
 
 import numpy as np
 import pytest
@@ -239,6 +240,32 @@ def test_angles_in_degrees_are_refused_before_learning():
     # 2 components: 5 from these 18 cycles ran the FPCA to max_iter, a cost that the
     # check of the columns does not need
     learn_prior(moved, n_components=2, quiet=True)
+
+
+def test_a_requested_translation_column_is_no_angle_in_degrees():
+    """root.ty asked for by name, 7 m up, was refused as "more than a full turn: angles
+    must be radians (degrees?)", and a step of 4 m in it warned of an angle wrapping."""
+    walks = synthetic_walks(2, 2, rng=5)
+    ty = walks[0].names.index("root.ty")
+    lifted = []
+    for i, w in enumerate(walks):
+        angles = w.angles.copy()
+        angles[:, ty] += 7.0
+        if i == 1:
+            angles[w.n_frames // 2:, ty] += 4.0
+        lifted.append(MotionSequence(angles, w.names, fps=w.fps, trial=str(i)))
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        prior = learn_prior(lifted, 2, columns=[*CMU_BODY_ANGLES, "root.ty"], quiet=True)
+    assert prior.names[-1] == "root.ty" and prior.mean[:, -1].min() > 7.0
+    assert not [w for w in caught if "jump(s) by more than pi" in str(w.message)]
+    # an angle column beyond a full turn is still refused
+    bent = lifted[0].angles.copy()
+    bent[:, lifted[0].names.index("lfemur.rx")] += 7.0
+    with pytest.raises(InputError, match=r"sequence 0: column 'lfemur\.rx' reaches 7\.\d+, "
+                                         r"more than a full turn"):
+        learn_prior([MotionSequence(bent, lifted[0].names, fps=120, trial="0"), lifted[1]], 2,
+                    columns=[*CMU_BODY_ANGLES, "root.ty"], quiet=True)
 
 
 def test_wrapped_duplicated_and_outlying_sequences_are_warned_about():

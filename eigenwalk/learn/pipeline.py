@@ -258,10 +258,13 @@ class LearnedModel:
 
 def _check_radians(seqs: Sequence[MotionSequence]) -> None:
     """Refuse learning columns that reach more than a full turn: degrees, most likely,
-    which would be learned into a prior 57 times too wide, silently."""
+    which would be learned into a prior 57 times too wide, silently. Translation columns
+    (:data:`~eigenwalk.motion.TRANSLATION_SUFFIXES`) hold metres, which may: a requested
+    root.ty of 7 m was refused as degrees."""
     for seq in seqs:
         with np.errstate(invalid="ignore"):
             widest = np.nanmax(np.abs(seq.angles), axis=0, initial=0.0)
+        widest = np.where(seq.angle_columns, widest, 0.0)
         if widest.max() > 2 * np.pi:
             column = int(np.argmax(widest))
             raise InputError(f"{seq.describe()}: column {seq.names[column]!r} reaches "
@@ -272,10 +275,11 @@ def _check_radians(seqs: Sequence[MotionSequence]) -> None:
 def _warn_wraps(seqs: Sequence[MotionSequence]) -> None:
     """Warn about columns that jump by more than pi between frames: an angle wrapping
     between +pi and -pi, which the folding and the FPCA take for motion (a hip angle
-    wrapped around pi had its mean cycle wrong by 0.83 rad, a review measured)."""
+    wrapped around pi had its mean cycle wrong by 0.83 rad, a review measured).
+    Translation columns (metres) do not wrap, and are left out."""
     for seq in seqs:
         with np.errstate(invalid="ignore"):
-            jumps = np.abs(np.diff(seq.angles, axis=0)) > np.pi
+            jumps = (np.abs(np.diff(seq.angles, axis=0)) > np.pi) & seq.angle_columns
         wrapped = [seq.names[j] for j in np.flatnonzero(jumps.any(axis=0))]
         if wrapped:
             warn(f"{seq.describe()}: {', '.join(wrapped)} jump(s) by more than pi "
@@ -573,13 +577,14 @@ def learn_prior(seqs: Sequence[MotionSequence], n_components: int = 5,
     ------
     InputError
         A sequence too short for two cycles of every candidate period, a learning column
-        with no observation in some sequence or with values beyond a full turn (degrees,
-        not radians), columns that differ between sequences.
+        with no observation in some sequence, an angle column with values beyond a full
+        turn (degrees, not radians; translation columns ``.tx``/``.ty``/``.tz`` hold
+        metres, and are not checked), columns that differ between sequences.
 
     Warns
     -----
     UserWarning
-        A learning column that jumps by more than pi between frames (a wrapped angle or
+        An angle column that jumps by more than pi between frames (a wrapped angle or
         an Euler flip), two sequences with identical values, and, with three or more
         sequences, a period below 0.6 or above 1.7 times the set's median; an alignment
         or FPCA that stopped at ``max_iter`` unconverged.
