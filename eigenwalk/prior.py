@@ -19,7 +19,7 @@ import json
 import math
 import os
 import reprlib
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -71,6 +71,30 @@ def _finite(array: np.ndarray, name: str) -> None:
                          f"{tuple(int(i) for i in bad)}")
 
 
+def _checked_metadata(metadata: Any) -> dict:
+    """``metadata`` as a new dict, refusing what is no JSON object (a list or a string,
+    which ``dict()`` failed on with its own TypeError or ValueError) and keys that are no
+    strings, at any depth: JSON turns them into strings on save, so that ``{1: 1}`` came
+    back as ``{'1': 1}``. Iterative, so that deeply nested values cannot exhaust the
+    stack."""
+    if not isinstance(metadata, Mapping):
+        raise InputError(f"metadata must be a JSON object (a dict with string keys), got "
+                         f"{type(metadata).__name__}")
+    pending = [("metadata", metadata)]
+    while pending:
+        where, value = pending.pop()
+        if isinstance(value, Mapping):
+            for key, item in value.items():
+                if not isinstance(key, str):
+                    raise InputError(f"{where} has the key {key!r} ({type(key).__name__}): "
+                                     f"metadata must be a JSON object, whose keys are "
+                                     f"strings")
+                pending.append((f"{where}[{key!r}]", item))
+        elif isinstance(value, (list, tuple)):
+            pending.extend((f"{where}[{index}]", item) for index, item in enumerate(value))
+    return dict(metadata)
+
+
 def _json_default(value: Any) -> Any:
     if isinstance(value, np.generic):
         return value.item()
@@ -106,7 +130,8 @@ class CyclicPrior:
     stride_length : float, optional
         Horizontal root travel per cycle in metres; NaN (default) when unknown.
     metadata : dict, optional
-        JSON-serialisable training information (report, sources, settings).
+        JSON-serialisable training information (report, sources, settings): a dict whose
+        keys, also those of the dicts within it, are strings (JSON holds no other keys).
 
     Attributes
     ----------
@@ -116,6 +141,14 @@ class CyclicPrior:
         q.
     format_version : int
         On-disk format version this object is saved in.
+
+    Raises
+    ------
+    InputError
+        Naming the argument: arrays of the wrong shape or not finite, components that
+        are not orthonormal, names that do not fit the mean, a frame rate, mean period or
+        stride length that is no positive number, metadata that is no dict or has a key
+        that is no string.
 
     Examples
     --------
@@ -191,7 +224,7 @@ class CyclicPrior:
                 stride_length, (float, np.floating))):
             raise InputError(f"stride_length must be a number >= 0 or NaN, got "
                              f"{reprlib.repr(stride_length)}")
-        metadata = {} if metadata is None else dict(metadata)
+        metadata = {} if metadata is None else _checked_metadata(metadata)
 
         for array in (mean, components, singular_values, coef_std, scores):
             array.setflags(write=False)

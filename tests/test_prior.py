@@ -367,6 +367,29 @@ def test_unserialisable_metadata_is_an_input_error(tmp_path):
         prior.save(tmp_path / "p.npz")
 
 
+@pytest.mark.parametrize("metadata, match", [
+    ([1], "metadata must be a JSON object .a dict with string keys., got list"),
+    ("abc", "metadata must be a JSON object .a dict with string keys., got str"),
+    ({1: 1}, r"metadata has the key 1 \(int\): metadata must be a JSON object, whose "
+             r"keys are strings"),
+    ({"report": {"sequences": [{"turns": {2.5: 1}}]}},
+     r"metadata\['report'\]\['sequences'\]\[0\]\['turns'\] has the key 2.5 \(float\)"),
+])
+def test_metadata_must_be_a_json_object_with_string_keys(metadata, match):
+    # a list was dict()'s raw TypeError, a string its ValueError, and {1: 1} came back
+    # from the file as {'1': 1}
+    with pytest.raises(InputError, match=match):
+        _prior(metadata=metadata)
+
+
+def test_deeply_nested_metadata_is_checked_without_exhausting_the_stack():
+    deep = value = []
+    for _ in range(5000):
+        value.append([])
+        value = value[0]
+    assert _prior(metadata={"deep": deep}).metadata["deep"] is deep
+
+
 def test_an_empty_batch_gives_empty_angles_of_the_right_shape():
     # a batch of no phases raised numpy's "cannot reshape array of size 0"
     prior = _prior(T=40, m=3, q=2)
