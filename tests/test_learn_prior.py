@@ -11,7 +11,7 @@ import pytest
 from eigenwalk import CyclicPrior, InputError, MotionSequence, learn_prior
 from eigenwalk.datasets import synthetic_walk_truth, synthetic_walks
 from eigenwalk.io import CMU_BODY_ANGLES
-from eigenwalk.learn.pipeline import period_settings
+from eigenwalk.learn.pipeline import fit_model, period_settings, prior_from_model
 
 from conftest import TRAINING_SUBJECTS
 
@@ -307,3 +307,33 @@ def test_the_settings_record_every_candidate_period_of_a_coarse_grid(tmp_path):
     assert period_settings([130, 70, 70, 100]) == {"periods": [70, 130],
                                                    "period_candidates": [70, 100, 130]}
     assert period_settings([np.int64(3), 2, 4]) == {"periods": [2, 4]}
+
+
+def test_prior_from_model_refuses_sequences_other_than_the_models():
+    # prior_from_model(fit_model(w07), w07[:3], {}) raised numpy's IndexError; sequences
+    # of the same count gave their labels and sources to the model's curves
+    walks = synthetic_walks(2, 2, rng=6)
+    model = fit_model(walks, 2, quiet=True)
+    assert prior_from_model(model, walks, {}).n_components == 2
+    again = "; give the sequences that fit_model was given"
+    with pytest.raises(InputError, match=f"seqs has 3 sequence.s. but the model was fitted "
+                                         f"on 4: the sequences do not match the model{again}"):
+        prior_from_model(model, walks[:3], {})
+    short = walks[1][:-1]
+    with pytest.raises(InputError, match=rf"seqs item 1 \(sequence s01_02\) does not match "
+                                         rf"the model's sequence 1 \(sequence s01_02\): it has "
+                                         rf"{short.n_frames} frames, the model's has "
+                                         rf"{walks[1].n_frames}{again}"):
+        prior_from_model(model, [walks[0], short, *walks[2:]], {})
+    moved = walks[3].with_angles(walks[3].angles + 0.01)
+    with pytest.raises(InputError, match=r"seqs item 3 .* its values differ from the model's"):
+        prior_from_model(model, [*walks[:3], moved], {})
+    fewer = walks[2].select([n for n in walks[2].names if n != "lfemur.rx"])
+    with pytest.raises(InputError, match=r"seqs item 2 .* lacks the model's column.s. "
+                                         r"\['lfemur\.rx'\]"):
+        prior_from_model(model, [*walks[:2], fewer, walks[3]], {})
+    with pytest.raises(InputError, match="model must be a LearnedModel .from fit_model., got "
+                                         "FunctionalPCA"):
+        prior_from_model(model.fpca, walks, {})
+    with pytest.raises(InputError, match="settings must be a dict .JSON-ready., got list"):
+        prior_from_model(model, walks, [1])

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 import warnings
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -615,6 +615,43 @@ def learn_prior(seqs: Sequence[MotionSequence], n_components: int = 5,
         **settings})
 
 
+def _check_model_inputs(model: LearnedModel, seqs: Sequence[MotionSequence],
+                        settings: dict) -> None:
+    """Refuse a model that is no LearnedModel, settings that are no dict and sequences
+    other than those the model was fitted on: fewer of them raised numpy's IndexError,
+    others of the same count gave a prior with their labels and sources and the
+    model's curves. A sequence matches when it has the model's columns, frame count
+    and rate, and its values in those columns are the model's less the turns
+    :func:`same_branch` added."""
+    if not isinstance(model, LearnedModel):
+        raise InputError(f"model must be a LearnedModel (from fit_model), got "
+                         f"{type(model).__name__}")
+    if not isinstance(settings, Mapping):
+        raise InputError(f"settings must be a dict (JSON-ready), got "
+                         f"{type(settings).__name__}")
+    check_sequence_list(seqs)
+    fitted = model.sequences
+    again = "; give the sequences that fit_model was given"
+    if len(seqs) != len(fitted):
+        raise InputError(f"seqs has {len(seqs)} sequence(s) but the model was fitted on "
+                         f"{len(fitted)}: the sequences do not match the model{again}")
+    for index, (seq, used) in enumerate(zip(seqs, fitted)):
+        absent = [c for c in model.columns if c not in seq.names]
+        if absent:
+            problem = f"it lacks the model's column(s) {absent[:5]}"
+        elif seq.n_frames != used.n_frames:
+            problem = f"it has {seq.n_frames} frames, the model's has {used.n_frames}"
+        elif seq.fps != used.fps:
+            problem = f"it is at {seq.fps:g} frames/s, the model's at {used.fps:g}"
+        elif not np.array_equal(seq.select(model.columns).angles + model.shift(index),
+                                used.angles, equal_nan=True):
+            problem = "its values differ from the model's"
+        else:
+            continue
+        raise InputError(f"seqs item {index} ({seq.describe()}) does not match the model's "
+                         f"sequence {index} ({used.describe()}): {problem}{again}")
+
+
 def prior_from_model(model: LearnedModel, seqs: Sequence[MotionSequence],
                      settings: dict) -> CyclicPrior:
     """Build the CyclicPrior of a fitted :class:`LearnedModel` (see :func:`learn_prior`).
@@ -632,8 +669,16 @@ def prior_from_model(model: LearnedModel, seqs: Sequence[MotionSequence],
     -------
     CyclicPrior
         As :func:`learn_prior` returns it.
+
+    Raises
+    ------
+    InputError
+        When ``model`` is no LearnedModel, ``settings`` no dict, or ``seqs`` are not the
+        sequences the model was fitted on (their count, columns, frames, frame rate or
+        values differ), naming the first that differs.
     """
     from ..prior import CyclicPrior
+    _check_model_inputs(model, seqs, settings)
     fpca = model.fpca
     scores = fpca.scores_
     coef_std = scores.std(axis=0, ddof=1) if scores.shape[0] > 1 else np.zeros(scores.shape[1])
