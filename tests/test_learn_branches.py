@@ -5,9 +5,11 @@ from __future__ import annotations
 import warnings
 
 import numpy as np
+import pytest
 
-from eigenwalk import MotionSequence
+from eigenwalk import InputError, MotionSequence
 from eigenwalk.learn import fill_missing, learn_prior
+from eigenwalk.learn.pipeline import same_branch
 
 PERIOD = 120
 AMPLITUDE = np.deg2rad(20)
@@ -57,3 +59,34 @@ def test_filling_keeps_each_sequence_on_its_own_branch():
         seen = ~np.isnan(before.angles)
         assert np.array_equal(after.angles[seen], before.angles[seen])
         assert np.abs(after.angles[150:190, 0] - seq.angles[150:190, 0]).max() < 0.05
+
+
+def test_a_column_with_no_value_gets_no_turn_and_no_numpy_warning():
+    # the first sequence's empty column made every difference NaN, which cast to int with
+    # numpy's "invalid value encountered in cast" before learning refused the column
+    seqs, _ = _unwrapped_walks()
+    empty = seqs[0].angles.copy()
+    empty[:, 1] = np.nan
+    moved = seqs[1].with_angles(seqs[1].angles + [0.0, 2 * np.pi])
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        _, turns = same_branch([seqs[0].with_angles(empty), moved, seqs[2][:0]])
+    assert turns.tolist() == [[0, 0], [0, 0], [0, 0]]
+
+
+def test_a_sequence_without_values_is_refused_by_its_index_without_numpy_warnings():
+    seqs, _ = _unwrapped_walks()
+    empty = seqs[0].angles.copy()
+    empty[:, 1] = np.nan
+    nameless = [MotionSequence(s.angles, s.names, fps=120.0) for s in seqs[:3]]
+    cases = [([nameless[0].with_angles(empty), *nameless[1:]],
+              r"^sequence \(item 0 of seqs\): column\(s\) \['b\.rx'\] have no observed "
+              r"value; select other columns or fill them first$"),
+             ([nameless[0], nameless[1][:0], nameless[2]],
+              r"^sequence \(item 1 of seqs\) has no frames: it holds no cycle to learn from$"),
+             ([nameless[0][:0], *nameless[1:]], r"^sequence \(item 0 of seqs\) has no frames")]
+    for walks, match in cases:
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")
+            with pytest.raises(InputError, match=match):
+                learn_prior(walks, 1, quiet=True)

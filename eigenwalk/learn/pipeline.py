@@ -256,6 +256,20 @@ class LearnedModel:
         }
 
 
+def _check_observed(seqs: Sequence[MotionSequence]) -> None:
+    """Refuse a sequence without frames, or with a learning column that has no observed
+    value, naming it by its index in the list as well (the period estimate's error named
+    "sequence" only, which several sequences without a name all are)."""
+    for index, seq in enumerate(seqs):
+        where = f"{seq.describe()} (item {index} of seqs)"
+        if seq.n_frames == 0:
+            raise InputError(f"{where} has no frames: it holds no cycle to learn from")
+        empty = np.flatnonzero(np.isnan(seq.angles).all(axis=0))
+        if empty.size:
+            raise InputError(f"{where}: column(s) {[seq.names[j] for j in empty]} have no "
+                             f"observed value; select other columns or fill them first")
+
+
 def _check_radians(seqs: Sequence[MotionSequence]) -> None:
     """Refuse learning columns that reach more than a full turn: degrees, most likely,
     which would be learned into a prior 57 times too wide, silently. Translation columns
@@ -309,15 +323,18 @@ def same_branch(seqs: Sequence[MotionSequence]) -> tuple[list[MotionSequence], n
     seqs : list of MotionSequence
         The shifted sequences (the same objects where nothing moved).
     turns : ndarray of int, shape (n, m)
-        ``k`` of each sequence and column (0 for the first sequence and for columns that
-        are no angles).
+        ``k`` of each sequence and column (0 for the first sequence, for columns that
+        are no angles and where this or the first sequence's column has no value).
     """
     turns = np.zeros((len(seqs), seqs[0].n_angles), dtype=np.int64)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)     # a column with no value
         means = np.array([np.nanmean(s.angles, axis=0) for s in seqs])
     angle = np.asarray(seqs[0].angle_columns, dtype=bool)
-    difference = np.where(np.isfinite(means), means[:1] - means, 0.0)
+    # no turn where either mean is unknown (a column with no value, or no frames): a NaN
+    # difference cast to int was numpy's "invalid value encountered in cast"
+    difference = np.where(np.isfinite(means) & np.isfinite(means[:1]), means[:1] - means,
+                          0.0)
     turns[:, angle] = np.round(difference[:, angle] / (2 * np.pi)).astype(np.int64)
     shifted = [seq if not k.any() else seq.with_angles(seq.angles + 2 * np.pi * k)
                for seq, k in zip(seqs, turns)]
@@ -488,6 +505,7 @@ def fit_model(seqs: Sequence[MotionSequence], n_components: int = 5,
     columns = learning_columns(seqs, columns)
     candidates = candidates_for(seqs, periods)
     selected = [seq.select(columns) for seq in seqs]
+    _check_observed(selected)
     _check_radians(selected)
     _warn_wraps(selected)
     _warn_duplicates(selected)
