@@ -111,8 +111,9 @@ class CyclicPrior:
     Parameters
     ----------
     mean : array_like, shape (T, m)
-        Mean cycle at ``T`` equally spaced phases, radians (metres for translation
-        columns), each within +-1e6 (no angle or position of a gait is larger).
+        Mean cycle at ``T >= 4`` equally spaced phases of ``m >= 1`` angles, radians
+        (metres for translation columns), each within +-1e6 (no angle or position of a
+        gait is larger).
     components : array_like, shape (q, T, m)
         Eigencurves, orthonormal as flattened ``T * m`` vectors (checked to 1e-6).
     singular_values : array_like, shape (q,)
@@ -176,6 +177,11 @@ class CyclicPrior:
         T, m = mean.shape
         if T < 4:
             raise InputError(f"mean must have at least 4 phase samples, got {T}")
+        if m < 1:
+            # a prior of no angles was accepted, and failed at its first use (the spline
+            # of no curves, a tracker's missing columns)
+            raise InputError(f"mean must have at least one angle column, got shape "
+                             f"{mean.shape}")
         components = _float_array(components, "components", 3)
         q = components.shape[0]
         if components.shape[1:] != (T, m):
@@ -467,7 +473,7 @@ class CyclicPrior:
             Naming the file and the problem: missing, truncated or not an ``.npz`` file,
             missing or extra arrays, an array holding Python objects (pickle is never
             loaded), a bad JSON header, an unknown format or version, shapes that do not
-            fit together, non-finite values, or a mean value beyond +-1e6.
+            fit together, no angles, non-finite values, or a mean value beyond +-1e6.
         """
         path = Path(path)
         arrays = read_npz_arrays(path, _ARRAYS, PriorFormatError)
@@ -489,6 +495,9 @@ class CyclicPrior:
             if not isinstance(header.get(key), int) or isinstance(header[key], bool):
                 raise PriorFormatError(f"header entry {key!r} is missing or not an integer",
                                        path)
+        if header["n_angles"] < 1:
+            raise PriorFormatError(f"header entry 'n_angles' is {header['n_angles']}: a "
+                                   f"prior has at least one angle", path)
         expected = {
             "mean": (header["n_samples"], header["n_angles"]),
             "components": (header["n_components"], header["n_samples"], header["n_angles"]),

@@ -210,6 +210,11 @@ CORRUPTIONS = {
                                                       _arrays(p)["mean"])),
                   r"mean has the value 1e\+308 at index \(0, 0\), beyond \+-1e\+06"),
     "inf score": (lambda p: _rewrite(p, scores=_arrays(p)["scores"] * np.inf), "non-finite"),
+    # it loaded, and failed at its first use
+    "no angles": (lambda p: (_rewrite(p, mean=np.zeros((40, 0)), components=np.zeros((2, 40, 0)),
+                                      names=np.array([], dtype=str)),
+                             _edit_header(p, n_angles=0)),
+                  "header entry 'n_angles' is 0: a prior has at least one angle"),
     "missing array": (lambda p: _rewrite(p, coef_std=None), "missing array"),
     "extra array": (lambda p: _rewrite(p, extra=np.zeros(3)), "unexpected array"),
     "bad json": (lambda p: _rewrite(p, header=np.array("{not json")), "not valid JSON"),
@@ -331,6 +336,13 @@ def test_constructor_validates(change, message):
         CyclicPrior(**args)
     with pytest.raises(InputError, match="at least 4"):
         CyclicPrior(np.zeros((3, 1)), np.zeros((0, 3, 1)), [], [], ["a"])
+
+
+def test_a_prior_of_no_angles_is_refused():
+    # accepted, it failed at its first use
+    with pytest.raises(InputError, match=r"mean must have at least one angle column, got "
+                                         r"shape \(8, 0\)"):
+        CyclicPrior(np.zeros((8, 0)), np.zeros((0, 8, 0)), [], [], [])
 
 
 def test_angles_rejects_bad_arguments():
