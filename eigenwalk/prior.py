@@ -71,6 +71,26 @@ def _finite(array: np.ndarray, name: str) -> None:
                          f"{tuple(int(i) for i in bad)}")
 
 
+def _checked_names(names: Any) -> tuple[str, ...]:
+    """``names`` as a tuple of str, refusing what no saved prior gives back as it was: a
+    name that is no string ([1] became '1'), an empty one, and one with a NUL character
+    (numpy's string arrays drop trailing NULs, so 'a\\x00' was loaded as 'a', and
+    ['a', 'a\\x00'] saved but was refused on load as names twice)."""
+    if isinstance(names, (str, bytes)):
+        raise InputError("names must be a sequence of strings, not one string")
+    try:
+        names = tuple(names)
+    except TypeError:
+        raise InputError(f"names must be a sequence of strings, got "
+                         f"{type(names).__name__}") from None
+    for index, name in enumerate(names):
+        if not isinstance(name, str) or not name or "\x00" in name:
+            raise InputError(f"names[{index}] is {name!r}: angle names must be non-empty "
+                             f"strings without NUL characters")
+    # np.str_ (the loader's) as plain str
+    return tuple(str(name) for name in names)
+
+
 def _checked_metadata(metadata: Any) -> dict:
     """``metadata`` as a new dict, refusing what is no JSON object (a list or a string,
     which ``dict()`` failed on with its own TypeError or ValueError) and keys that are no
@@ -121,7 +141,8 @@ class CyclicPrior:
     coef_std : array_like, shape (q,)
         Standard deviation of the per-cycle coefficients of each component (>= 0).
     names : sequence of str, length m
-        Angle names, e.g. :data:`~eigenwalk.io.CMU_BODY_ANGLES`.
+        Angle names, e.g. :data:`~eigenwalk.io.CMU_BODY_ANGLES`: unique, non-empty
+        strings without NUL characters (which the file format cannot keep).
     fps : float
         Frame rate of the training data.
     mean_period : float
@@ -147,7 +168,8 @@ class CyclicPrior:
     ------
     InputError
         Naming the argument: arrays of the wrong shape or not finite, components that
-        are not orthonormal, names that do not fit the mean, a frame rate, mean period or
+        are not orthonormal, names that are not unique, non-empty strings without NUL
+        characters or do not fit the mean, a frame rate, mean period or
         stride length that is no positive number, metadata that is no dict or has a key
         that is no string.
 
@@ -214,9 +236,7 @@ class CyclicPrior:
         if gram_error > _ORTHONORMAL_TOL:
             raise InputError("components must be orthonormal as flattened (T*m) vectors; "
                              f"|V V' - I| reaches {gram_error:.3g}")
-        if isinstance(names, str):
-            raise InputError("names must be a sequence of strings, not one string")
-        names = tuple(str(n) for n in names)
+        names = _checked_names(names)
         if len(names) != m:
             raise InputError(f"names has {len(names)} entries but mean has {m} columns")
         if len(set(names)) != m:

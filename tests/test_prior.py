@@ -338,6 +338,27 @@ def test_constructor_validates(change, message):
         CyclicPrior(np.zeros((3, 1)), np.zeros((0, 3, 1)), [], [], ["a"])
 
 
+@pytest.mark.parametrize("names, match", [
+    (["a0.rx", "a1.rx", "a2.rx\x00"], r"names\[2\] is 'a2.rx\\x00'"),  # loaded as 'a2.rx'
+    (["a", "a\x00", "b"], r"names\[1\] is 'a\\x00'"),         # saved, refused on load
+    (["a", "", "b"], r"names\[1\] is '': angle names must be non-empty strings without "
+                     r"NUL characters"),
+    ([1, "b", "c"], r"names\[0\] is 1: angle names must be"),    # became '1'
+    ([b"a", "b", "c"], r"names\[0\] is b'a'"),
+    (5, "names must be a sequence of strings, got int"),
+    (b"abc", "not one string"),
+])
+def test_names_are_strings_that_a_saved_prior_keeps(names, match):
+    with pytest.raises(InputError, match=match):
+        CyclicPrior(np.zeros((8, 3)), np.zeros((0, 8, 3)), [], [], names)
+
+
+def test_names_of_numpy_strings_are_plain_strings(tmp_path):
+    prior = _prior(m=2)
+    loaded = CyclicPrior.load(prior.save(tmp_path / "p.npz"))
+    assert loaded.names == prior.names and all(type(n) is str for n in loaded.names)
+
+
 def test_a_prior_of_no_angles_is_refused():
     # accepted, it failed at its first use
     with pytest.raises(InputError, match=r"mean must have at least one angle column, got "
