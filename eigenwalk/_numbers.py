@@ -186,6 +186,25 @@ def whole(value) -> int | None:
     return None
 
 
+def flag(value, name: str, optional: bool = False) -> bool | None:
+    """``value`` as a switch: True or False (a numpy bool too), or None where
+    ``optional`` (the default of a progress bar: shown on a terminal only), refusing
+    what Python would take as true or false (the text "yes", and "no" too, or 1), as
+    the package's other switches do.
+
+    Raises
+    ------
+    InputError
+        Naming ``name`` and the value.
+    """
+    if optional and value is None:
+        return None
+    if not isinstance(value, (bool, np.bool_)):
+        allowed = "True, False or None" if optional else "True or False"
+        raise InputError(f"{name} must be {allowed}, got {value!r}")
+    return bool(value)
+
+
 def count(value, low: int, name: str) -> int:
     """``value`` as an int, refusing (an InputError naming ``name``) what is no whole
     number (a bool, text, 2.5; 3.0 is 3) or one below ``low``."""

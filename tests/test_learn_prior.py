@@ -309,6 +309,19 @@ def test_the_settings_record_every_candidate_period_of_a_coarse_grid(tmp_path):
     assert period_settings([np.int64(3), 2, 4]) == {"periods": [2, 4]}
 
 
+def test_switches_are_bools_not_text():
+    # quiet="yes" and root_swing="yes" were taken as True (and "no" would have been too)
+    walks = synthetic_walks(1, 2, rng=6)
+    with pytest.raises(InputError, match="quiet must be True, False or None, got 'yes'"):
+        learn_prior(walks, 2, quiet="yes")
+    with pytest.raises(InputError, match="quiet must be True, False or None, got 1"):
+        fit_model(walks, 2, quiet=1)
+    with pytest.raises(InputError, match="root_swing must be True or False, got 'yes'"):
+        learn_prior(walks, 2, root_swing="yes", quiet=True)
+    prior = learn_prior(walks, 2, quiet=np.bool_(True), root_swing=np.bool_(False))
+    assert "root_swing" not in prior.metadata["settings"]
+
+
 def test_prior_from_model_refuses_sequences_other_than_the_models():
     # prior_from_model(fit_model(w07), w07[:3], {}) raised numpy's IndexError; sequences
     # of the same count gave their labels and sources to the model's curves

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from eigenwalk import InputError
-from eigenwalk._numbers import whole
+from eigenwalk._numbers import flag, whole
 from eigenwalk.datasets import synthetic_walks
 from eigenwalk.filters.moves import metropolis_move
 from eigenwalk.learn import align
@@ -54,3 +54,13 @@ def test_same_rate_has_one_tolerance_and_refuses_what_is_no_number():
     for value in (True, "30", None, float("nan")):
         with pytest.raises(InputError, match="a frame rate must be a number, got"):
             same_rate(value, 30)
+
+
+def test_flag_takes_bools_and_refuses_what_python_would_take_for_one():
+    assert flag(True, "x") is True and flag(np.bool_(False), "x") is False
+    assert flag(None, "quiet", optional=True) is None
+    for bad in ("yes", "no", 1, 0.0, None):
+        with pytest.raises(InputError, match=f"x must be True or False, got {bad!r}"):
+            flag(bad, "x")
+    with pytest.raises(InputError, match="quiet must be True, False or None, got 'no'"):
+        flag("no", "quiet", optional=True)

@@ -11,6 +11,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from .._names import suggestion
+from .._numbers import flag
 from .._progress import progress
 from .._warnings import warn
 from ..errors import InputError
@@ -501,7 +502,13 @@ def fit_model(seqs: Sequence[MotionSequence], n_components: int = 5,
     ------
     InputError
         As :func:`learn_prior`.
+
+    Warns
+    -----
+    UserWarning
+        As :func:`learn_prior`.
     """
+    quiet = flag(quiet, "quiet", optional=True)
     columns = learning_columns(seqs, columns)
     candidates = candidates_for(seqs, periods)
     selected = [seq.select(columns) for seq in seqs]
@@ -564,7 +571,8 @@ def learn_prior(seqs: Sequence[MotionSequence], n_components: int = 5,
     tol : float
         Relative improvement that stops alignment and FPCA (default 1e-6).
     root_swing : bool
-        Also learn the root's rotation about its heading trend, the columns
+        True or False (text such as "yes" is refused). Also learn the root's rotation
+        about its heading trend, the columns
         :data:`~eigenwalk.learn.ROOT_SWING` (see :func:`~eigenwalk.learn.add_root_swing`;
         the sequences need ``root.rx``, ``root.ry``, ``root.rz``). An extension beyond the
         paper, which :class:`~eigenwalk.tracking.CyclicTracker` uses when the prior has
@@ -572,7 +580,8 @@ def learn_prior(seqs: Sequence[MotionSequence], n_components: int = 5,
     swing_window : float
         Seconds of the heading trend's moving average (about one gait cycle).
     quiet : bool or None
-        Progress bars per stage: None shows them on a terminal only.
+        Progress bars per stage: True hides them, False shows them, None shows them on a
+        terminal only (text such as "yes" is refused).
     max_iter : int, optional
         Most iterations of the alignment and of the FPCA each; None (default): 500 and
         1000 (:func:`~eigenwalk.learn.align`, :class:`~eigenwalk.learn.FunctionalPCA`).
@@ -597,15 +606,34 @@ def learn_prior(seqs: Sequence[MotionSequence], n_components: int = 5,
         A sequence too short for two cycles of every candidate period, a learning column
         with no observation in some sequence, an angle column with values beyond a full
         turn (degrees, not radians; translation columns ``.tx``/``.ty``/``.tz`` hold
-        metres, and are not checked), columns that differ between sequences.
+        metres, and are not checked), columns that differ between sequences, a
+        sequence without frames, ``quiet`` or ``root_swing`` that is no bool.
 
     Warns
     -----
     UserWarning
-        An angle column that jumps by more than pi between frames (a wrapped angle or
-        an Euler flip), two sequences with identical values, and, with three or more
-        sequences, a period below 0.6 or above 1.7 times the set's median; an alignment
-        or FPCA that stopped at ``max_iter`` unconverged.
+        Attributed to the line that called into eigenwalk:
+
+        - an angle column that jumps by more than pi between frames (a wrapped angle or
+          an Euler flip), and two sequences with identical values (both named by
+          their index);
+        - a period estimate at the longest candidate that fits two cycles into its
+          sequence (the cycle may be longer than half the sequence), and the other
+          sequences' median period learned with in its place, where two or more have
+          a complete estimate and their median is longer;
+        - an estimate at an end of the candidates while a period just beyond folds
+          better, and, with two or more sequences, at least half of the estimates at
+          the longest or the shortest candidate (the cycles may lie beyond the range);
+        - a sequence that may not be periodic (at its estimated period the folded cycle
+          varies less than the noise around it), or whose cycle drifts against the
+          estimate;
+        - with three or more sequences, a period below 0.6 or above 1.7 times the set's
+          median;
+        - ``min_observed`` leaving a sequence without a cycle;
+        - imputed entries that spread more widely than
+          :data:`~eigenwalk.learn.fpca.IMPUTED_SPREAD_LIMIT` times the observed ones
+          (the FPCA's imputation has likely crept);
+        - an alignment or FPCA that stopped at ``max_iter`` unconverged.
 
     Notes
     -----
@@ -614,6 +642,9 @@ def learn_prior(seqs: Sequence[MotionSequence], n_components: int = 5,
     different branches would otherwise be averaged into a cycle none walked. The turns
     added are in the report (``turns`` of each sequence, where any).
     """
+    # a text such as "yes" (or "no") was taken as True
+    quiet = flag(quiet, "quiet", optional=True)
+    root_swing = flag(root_swing, "root_swing")
     # validated (whole frames, >= 2, not empty) by fit_model before they are recorded
     candidates = candidates_for(seqs, periods)
     settings = {}
