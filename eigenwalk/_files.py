@@ -11,9 +11,25 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import ParseError
+from .errors import InputError, ParseError
 
-__all__ = ["read_text", "replace_atomically", "write_text_atomically", "savez_atomically"]
+__all__ = ["read_text", "replace_atomically", "write_text_atomically", "savez_atomically",
+           "file_path"]
+
+
+def file_path(value: object, name: str = "path") -> Path:
+    """``value`` as a Path, refusing what is no file name (None, a number), which
+    ``Path()`` fails on with a TypeError of its own.
+
+    Raises
+    ------
+    InputError
+        Naming ``name`` and the kind of value given.
+    """
+    if not isinstance(value, (str, os.PathLike)):
+        raise InputError(f"{name} must be a file name (str or path-like), got "
+                         f"{type(value).__name__}")
+    return Path(value)
 
 
 def replace_atomically(path: str | os.PathLike, write: Callable[[Path], object],

@@ -27,7 +27,7 @@ import numpy as np
 from scipy.interpolate import CubicSpline
 
 from . import _json
-from ._files import savez_atomically
+from ._files import file_path, savez_atomically
 from ._numbers import positive, real, real_array, whole, wrap_into
 from ._random import as_generator
 from .errors import InputError, PriorFormatError
@@ -409,13 +409,24 @@ class CyclicPrior:
             Independent normal, mean 0, standard deviation :attr:`coef_std`.
             ``prior.angles(phase, coeffs)`` gives the corresponding (n, m) angles and
             ``prior.cycle(coeffs)`` whole (n, T, m) cycles.
+
+        Raises
+        ------
+        InputError
+            When ``n`` is no whole number >= 0 (2.5, True, "3", -1) or more draws than
+            an array can hold (1e20).
         """
         count = whole(n)
         if count is None or count < 0:
             raise InputError(f"n must be a non-negative integer, got {n!r}")
         rng = as_generator(rng)
-        phase = rng.uniform(0.0, self.n_samples, size=count)
-        coeffs = rng.standard_normal((count, self.n_components)) * self.coef_std
+        try:
+            phase = rng.uniform(0.0, self.n_samples, size=count)
+            coeffs = rng.standard_normal((count, self.n_components)) * self.coef_std
+        except ValueError:
+            # numpy's "Maximum allowed dimension exceeded" or "array is too big" (1e20)
+            raise InputError(f"n must be a number of draws that an array can hold, got "
+                             f"{n!r}") from None
         return phase, coeffs
 
     # -- persistence -------------------------------------------------------------------
@@ -435,6 +446,9 @@ class CyclicPrior:
             return json.dumps(header, default=_json_default, allow_nan=False)
         except (TypeError, ValueError) as exc:
             raise InputError(f"metadata cannot be saved as JSON: {exc}") from None
+        except RecursionError:
+            raise InputError("metadata cannot be saved as JSON: it is nested too deeply "
+                             "for the encoder") from None
 
     def save(self, path: str | os.PathLike) -> Path:
         """Write the prior to ``path`` (an ``.npz`` file; the name is used as given).
@@ -455,9 +469,11 @@ class CyclicPrior:
         Raises
         ------
         InputError
-            When ``path`` is a folder, or its folder does not exist.
+            When ``path`` is no file name (None, a number), a folder, or its folder does
+            not exist; when the metadata cannot be written as JSON (a value of no JSON
+            type, a NaN or an infinity, nesting too deep).
         """
-        path = Path(path)
+        path = file_path(path)
         if path.is_dir():
             raise InputError(f"cannot save the prior to {str(path)!r}: it is a folder; give "
                              f"a file name")
@@ -489,13 +505,15 @@ class CyclicPrior:
 
         Raises
         ------
+        InputError
+            When ``path`` is no file name (None, a number).
         PriorFormatError
             Naming the file and the problem: missing, truncated or not an ``.npz`` file,
             missing or extra arrays, an array holding Python objects (pickle is never
             loaded), a bad JSON header, an unknown format or version, shapes that do not
             fit together, no angles, non-finite values, or a mean value beyond +-1e6.
         """
-        path = Path(path)
+        path = file_path(path)
         arrays = read_npz_arrays(path, _ARRAYS, PriorFormatError)
         try:
             header = _json.loads(str(arrays["header"][()]))

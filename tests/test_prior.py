@@ -451,6 +451,33 @@ def test_sample_takes_a_whole_float_count_as_the_learning_counts_do():
             prior.sample(bad)
 
 
+def test_sample_refuses_more_draws_than_an_array_holds():
+    # numpy's raw "Maximum allowed dimension exceeded"
+    with pytest.raises(InputError, match="n must be a number of draws that an array can "
+                                         "hold, got 1e"):
+        _prior(q=2).sample(1e20)
+
+
+def test_save_and_load_refuse_what_is_no_file_name():
+    # Path()'s raw TypeError
+    with pytest.raises(InputError, match=r"path must be a file name \(str or path-like\), "
+                                         r"got int"):
+        _prior().save(5)
+    with pytest.raises(InputError, match="path must be a file name .* got NoneType"):
+        CyclicPrior.load(None)
+
+
+def test_metadata_nested_too_deeply_for_json_is_an_input_error(tmp_path):
+    deep = value = []
+    for _ in range(100_000):
+        value.append([])
+        value = value[0]
+    with pytest.raises(InputError, match="metadata cannot be saved as JSON: it is nested "
+                                         "too deeply"):
+        _prior(metadata={"deep": deep}).save(tmp_path / "p.npz")
+    assert not list(tmp_path.iterdir())
+
+
 def test_save_to_a_folder_is_an_input_error(tmp_path):
     with pytest.raises(InputError, match="folder"):
         _prior().save(tmp_path)
