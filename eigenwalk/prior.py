@@ -167,11 +167,11 @@ class CyclicPrior:
     Raises
     ------
     InputError
-        Naming the argument: arrays of the wrong shape or not finite, components that
-        are not orthonormal, names that are not unique, non-empty strings without NUL
-        characters or do not fit the mean, a frame rate, mean period or
-        stride length that is no positive number, metadata that is no dict or has a key
-        that is no string.
+        Naming the argument: arrays of the wrong shape or not finite, a mean of no
+        angles, components that are not orthonormal, names that do not fit the mean or
+        are not unique, non-empty strings without NUL characters, a frame rate or mean
+        period that is no positive number, a stride length that is no number >= 0 or
+        NaN, metadata that is no dict or has a key that is no string.
 
     Examples
     --------
