@@ -31,7 +31,6 @@ import filecmp
 import importlib
 import re
 import sys
-import warnings
 from pathlib import Path
 from typing import Any
 
@@ -40,6 +39,7 @@ import numpy as np
 from .. import _json
 from .._files import write_text_atomically
 from .._numbers import count
+from .._warnings import warn
 from ..errors import InputError
 from ._args import (bars, counted, limb_length_gap, make_folders, positive_int, read_track,
                     require_distinct, require_folders, require_suffix, seed, written)
@@ -179,10 +179,10 @@ def _warn_if_other_file(key: str, given: str | None, recorded: str | None) -> No
         return
     if Path(given).resolve() != Path(recorded).resolve() and not filecmp.cmp(
             given, recorded, shallow=False):
-        warnings.warn(f"--{key} {given!r} is not the file the run recorded ({recorded!r}, "
-                      f"the track file's metadata {key!r}), whose content differs: the model "
-                      f"is rebuilt from --{key}, and the check is of the run only if it is "
-                      f"the run's (leave --{key} out to use the recorded one)")
+        warn(f"--{key} {given!r} is not the file the run recorded ({recorded!r}, the track "
+             f"file's metadata {key!r}), whose content differs: the model is rebuilt from "
+             f"--{key}, and the check is of the run only if it is the run's (leave --{key} "
+             f"out to use the recorded one)")
 
 
 def _check_body_and_prior(result: Any, args: argparse.Namespace, skeleton: str | None,

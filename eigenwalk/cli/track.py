@@ -5,13 +5,13 @@ from __future__ import annotations
 import argparse
 import sys
 import time
-import warnings
 from pathlib import Path
 
 import numpy as np
 
 from .. import _json
 from .._numbers import positive, same_rate
+from .._warnings import warn
 from ..errors import InputError, ParseError
 from ..evaluate import TRUTH_FIELDS, in_body_order, truth_object
 from ..io._npz import read_npy
@@ -475,8 +475,8 @@ def run(args: argparse.Namespace) -> int:
     # all the same, without the clouds of the frames it never reached.
     problem = _kept_problem(args.keep_particles, result.n_frames, video)
     if problem:
-        warnings.warn(f"{problem}: the particle clouds of those frames are not kept; "
-                      f"the track is saved all the same")
+        warn(f"{problem}: the particle clouds of those frames are not kept; the track is "
+             f"saved all the same")
     # Absolute paths and the seed let 'eigenwalk check-posterior' rebuild the same model
     # from any working directory.
     result.metadata.update({"video": _absolute(args.video), "seed": args.seed,
