@@ -151,7 +151,9 @@ def test_bad_input_is_reported_clearly():
     with pytest.raises(InputError, match="ltibia.rx"):
         learn_prior([walks[0], walks[1].with_angles(z)], quiet=True)
     other = MotionSequence(walks[1].angles[:, 6:], [f"x{i}.rx" for i in range(19)])
-    with pytest.raises(InputError, match="lacks column"):
+    # no joint in common: told as two skeletons, with the columns the other lacks
+    with pytest.raises(InputError, match="different skeletons.*lacks 19 of the 19 learning "
+                                         "columns"):
         learn_prior([walks[0], other], quiet=True)
     slow = MotionSequence(walks[1].angles, walks[1].names, fps=60)
     with pytest.raises(InputError, match="frame rates"):
