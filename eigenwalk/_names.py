@@ -1,10 +1,48 @@
-"""Which known name a misspelt one means: a field or header key one typo away."""
+"""Names: which known name a misspelt one means (a field or header key one typo away),
+and the rule for the column names of a motion sequence or a prior."""
 
 from __future__ import annotations
 
 from collections.abc import Iterable
+from typing import Any
 
-__all__ = ["edits_apart", "meant", "suggestion"]
+from .errors import InputError
+
+__all__ = ["edits_apart", "meant", "suggestion", "checked_names"]
+
+
+def checked_names(names: Any, what: str) -> tuple[str, ...]:
+    """``names`` as a tuple of str, refusing what no saved file gives back as it was: a
+    name that is no string ([1] became '1'), an empty one, and one with a NUL character
+    (numpy's string arrays drop trailing NULs, so 'a\\x00' was loaded as 'a', and
+    ['a', 'a\\x00'] saved but was refused on load as names twice).
+
+    Parameters
+    ----------
+    names : sequence of str
+        The names.
+    what : str
+        What they name, for the message ("angle", "column").
+
+    Raises
+    ------
+    InputError
+        Naming the first name refused, or for one string or a non-sequence.
+    """
+    if isinstance(names, (str, bytes)):
+        raise InputError(f"names must be a sequence of {what} names, not the single string "
+                         f"{names!r}")
+    try:
+        names = tuple(names)
+    except TypeError:
+        raise InputError(f"names must be a sequence of strings, got "
+                         f"{type(names).__name__}") from None
+    for index, name in enumerate(names):
+        if not isinstance(name, str) or not name or "\x00" in name:
+            raise InputError(f"names[{index}] is {name!r}: {what} names must be non-empty "
+                             f"strings without NUL characters")
+    # np.str_ (the loaders') as plain str
+    return tuple(str(name) for name in names)
 
 
 def edits_apart(a: str, b: str) -> int:

@@ -40,8 +40,10 @@ def warn(message: str, category: type[Warning] = UserWarning) -> None:
     -----
     The filters, the registry of warnings already shown and
     :func:`warnings.showwarning` see the caller's file and line, as for
-    :func:`warnings.warn` with the stack level of that frame. Where every frame is the
-    package's (``python -m eigenwalk``) it is the outermost one.
+    :func:`warnings.warn` with the stack level of that frame. Under ``python -m
+    eigenwalk`` and the console script that frame is ``__main__``'s (whose module name is
+    not the package's); only a stack of the package's frames alone (a callback from C)
+    gives the outermost one.
     """
     frame = sys._getframe(1)
     # stacklevel 2 is the caller of this function; one more for each of the package's

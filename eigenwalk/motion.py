@@ -7,7 +7,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ._names import suggestion
+from ._names import checked_names, suggestion
 from ._numbers import real, real_array
 from .errors import InputError
 
@@ -59,10 +59,7 @@ class MotionSequence:
             angles = angles[:, None]
         if angles.ndim != 2:
             raise InputError(f"angles must be a (T, m) array, got shape {angles.shape}")
-        if isinstance(self.names, str):
-            raise InputError(f"names must be a sequence of column names, not the single "
-                             f"string {self.names!r}")
-        names = tuple(str(n) for n in self.names)
+        names = checked_names(self.names, "column")
         if len(names) != angles.shape[1]:
             raise InputError(
                 f"names has {len(names)} entries but angles has {angles.shape[1]} columns")

@@ -28,6 +28,7 @@ from scipy.interpolate import CubicSpline
 
 from . import _json
 from ._files import file_path, savez_atomically
+from ._names import checked_names
 from ._numbers import positive, real, real_array, whole, wrap_into
 from ._random import as_generator
 from .errors import InputError, PriorFormatError
@@ -71,38 +72,32 @@ def _finite(array: np.ndarray, name: str) -> None:
                          f"{tuple(int(i) for i in bad)}")
 
 
-def _checked_names(names: Any) -> tuple[str, ...]:
-    """``names`` as a tuple of str, refusing what no saved prior gives back as it was: a
-    name that is no string ([1] became '1'), an empty one, and one with a NUL character
-    (numpy's string arrays drop trailing NULs, so 'a\\x00' was loaded as 'a', and
-    ['a', 'a\\x00'] saved but was refused on load as names twice)."""
-    if isinstance(names, (str, bytes)):
-        raise InputError("names must be a sequence of strings, not one string")
-    try:
-        names = tuple(names)
-    except TypeError:
-        raise InputError(f"names must be a sequence of strings, got "
-                         f"{type(names).__name__}") from None
-    for index, name in enumerate(names):
-        if not isinstance(name, str) or not name or "\x00" in name:
-            raise InputError(f"names[{index}] is {name!r}: angle names must be non-empty "
-                             f"strings without NUL characters")
-    # np.str_ (the loader's) as plain str
-    return tuple(str(name) for name in names)
-
-
 def _checked_metadata(metadata: Any) -> dict:
     """``metadata`` as a new dict, refusing what is no JSON object (a list or a string,
     which ``dict()`` failed on with its own TypeError or ValueError) and keys that are no
     strings, at any depth: JSON turns them into strings on save, so that ``{1: 1}`` came
-    back as ``{'1': 1}``. Iterative, so that deeply nested values cannot exhaust the
-    stack."""
+    back as ``{'1': 1}``, and a dict or list that holds itself, which JSON cannot write.
+    Iterative, so that deeply nested values cannot exhaust the stack: a depth-first walk
+    that keeps the containers on the path to the current one (a value met twice on
+    separate paths, which JSON writes twice, is no cycle)."""
     if not isinstance(metadata, Mapping):
         raise InputError(f"metadata must be a JSON object (a dict with string keys), got "
                          f"{type(metadata).__name__}")
-    pending = [("metadata", metadata)]
+    on_path: set[int] = set()
+    # (where, value) to visit, or (None, id) to leave a container once its items are done
+    pending: list[tuple[str | None, Any]] = [("metadata", metadata)]
     while pending:
         where, value = pending.pop()
+        if where is None:
+            on_path.discard(value)
+            continue
+        if not isinstance(value, (Mapping, list, tuple)):
+            continue
+        if id(value) in on_path:
+            raise InputError(f"{where} holds itself: metadata must be a JSON object, which "
+                             f"has no cycles")
+        on_path.add(id(value))
+        pending.append((None, id(value)))
         if isinstance(value, Mapping):
             for key, item in value.items():
                 if not isinstance(key, str):
@@ -110,7 +105,7 @@ def _checked_metadata(metadata: Any) -> dict:
                                      f"metadata must be a JSON object, whose keys are "
                                      f"strings")
                 pending.append((f"{where}[{key!r}]", item))
-        elif isinstance(value, (list, tuple)):
+        else:
             pending.extend((f"{where}[{index}]", item) for index, item in enumerate(value))
     return dict(metadata)
 
@@ -236,7 +231,7 @@ class CyclicPrior:
         if gram_error > _ORTHONORMAL_TOL:
             raise InputError("components must be orthonormal as flattened (T*m) vectors; "
                              f"|V V' - I| reaches {gram_error:.3g}")
-        names = _checked_names(names)
+        names = checked_names(names, "angle")
         if len(names) != m:
             raise InputError(f"names has {len(names)} entries but mean has {m} columns")
         if len(set(names)) != m:

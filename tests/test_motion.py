@@ -87,3 +87,13 @@ def test_angles_that_are_not_real_numbers_are_refused(angles, message):
         MotionSequence(angles, ["a.rx", "b.rx"], fps=120)
     seq = MotionSequence([[1, 2]], ["a.rx", "b.rx"], fps=120)   # integers are numbers
     assert seq.angles.dtype == np.float64
+
+
+@pytest.mark.parametrize("names, bad", [(["a", "a\x00"], 1), (["", "b"], 0), ([1, "b"], 0),
+                                        ([b"a", "b"], 0)])
+def test_column_names_are_strings_that_a_saved_file_keeps(names, bad):
+    # a NUL was dropped by numpy's string arrays on save (['a', 'a\x00'] then read back as
+    # the name 'a' twice), [1, 'b'] became ('1', 'b')
+    with pytest.raises(InputError, match=rf"names\[{bad}\] is .*: column names must be "
+                                         r"non-empty strings without NUL characters"):
+        MotionSequence(np.zeros((3, 2)), names)

@@ -346,7 +346,7 @@ def test_constructor_validates(change, message):
     ([1, "b", "c"], r"names\[0\] is 1: angle names must be"),    # became '1'
     ([b"a", "b", "c"], r"names\[0\] is b'a'"),
     (5, "names must be a sequence of strings, got int"),
-    (b"abc", "not one string"),
+    (b"abc", "not the single string b'abc'"),
 ])
 def test_names_are_strings_that_a_saved_prior_keeps(names, match):
     with pytest.raises(InputError, match=match):
@@ -522,3 +522,17 @@ def test_a_save_through_a_link_into_a_missing_folder_names_that_folder(tmp_path)
     link.symlink_to(tmp_path / "nodir" / "p.npz")
     with pytest.raises(InputError, match=f"folder '{tmp_path / 'nodir'}' does not exist"):
         _prior(seed=0).save(link)
+
+
+def test_metadata_that_holds_itself_is_refused_and_shared_values_are_not():
+    # a cycle was pushed back for ever: CyclicPrior hung, where JSON refuses it on save
+    looped = {"a": 1}
+    looped["self"] = looped
+    listed = [1]
+    listed.append({"inner": listed})
+    for metadata, where in ((looped, r"metadata\['self'\]"),
+                            ({"x": listed}, r"metadata\['x'\]\[1\]\['inner'\]")):
+        with pytest.raises(InputError, match=where + " holds itself"):
+            _prior(metadata=metadata)
+    shared = {"k": [1, 2]}
+    assert _prior(metadata={"a": shared, "b": [shared, shared]}).metadata["a"] is shared
