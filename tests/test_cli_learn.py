@@ -194,7 +194,7 @@ def test_learn_bad_input_is_one_line_error(tmp_path, capsys):
     # output options are checked before any learning: nothing is left half-written
     assert main(["learn", str(tmp_path / "notes.txt"), "--out", str(tmp_path / "p.npz"),
                  "--plots", str(tmp_path / "notes.txt")]) == 2
-    assert "is a file; give a folder" in capsys.readouterr().err
+    assert "is a file, not a folder" in capsys.readouterr().err
     assert main(["learn", str(tmp_path / "notes.txt"), "--out", str(tmp_path / "p.npz"),
                  "--report", str(tmp_path)]) == 2
     assert "is a folder; give a file name" in capsys.readouterr().err

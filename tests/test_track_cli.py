@@ -366,11 +366,12 @@ def test_a_body_other_than_the_rendered_one_is_pointed_out(files, tmp_path, caps
 
 
 @pytest.mark.parametrize("bad", [["a"], [None], "long", [[0.3]]])
-def test_limb_lengths_that_are_no_numbers_are_refused_naming_the_file(files, tmp_path, capsys,
-                                                                      bad):
+def test_limb_lengths_that_are_no_numbers_are_told_naming_the_file(files, tmp_path, capsys,
+                                                                   bad):
     """limb_lengths holding "a" or null made the comparison of bodies raise numpy's or
     Python's own error (an internal error, exit 3) in evaluate, for the track's and the
-    truth's, and in track, for --init's."""
+    truth's, and in track, for --init's. They only feed a note comparing the bodies, so
+    the command goes on without the comparison and says why."""
     folder, rendering = files
     out = tmp_path / "track.json"
     _track_ten_particles(folder, out)
@@ -386,15 +387,19 @@ def test_limb_lengths_that_are_no_numbers_are_refused_naming_the_file(files, tmp
     (tmp_path / "bad_truth.json").write_text(json.dumps(truth))
     capsys.readouterr()
     message = "metadata 'limb_lengths' must be a list of numbers (metres)"
-    assert main(["evaluate", str(tmp_path / "bad_track.json"), str(tmp_path / "truth.json")]) == 2
-    assert f"{tmp_path / 'bad_track.json'}: {message}" in capsys.readouterr().err
-    assert main(["evaluate", str(out), str(tmp_path / "bad_truth.json")]) == 2
-    assert f"{tmp_path / 'bad_truth.json'}: {message}" in capsys.readouterr().err
+    told = "the bodies are not compared"
+    assert main(["evaluate", str(tmp_path / "bad_track.json"), str(tmp_path / "truth.json")]) == 0
+    assert f"{tmp_path / 'bad_track.json'}: {message}, got {bad_lengths!r}: {told}" in \
+        capsys.readouterr().err
+    assert main(["evaluate", str(out), str(tmp_path / "bad_truth.json")]) == 0
+    assert f"{tmp_path / 'bad_truth.json'}: {message}, got {bad_lengths!r}: {told}" in \
+        capsys.readouterr().err
     assert main(["track", str(folder / "video.npy"), "--prior", str(folder / "prior.npz"),
                  "--camera", str(folder / "cam.json"), "--init", str(tmp_path / "bad_truth.json"),
                  "--particles", "10", "--fps", "30", "--out", str(tmp_path / "t.json"),
-                 "--quiet"]) == 2
-    assert f"{tmp_path / 'bad_truth.json'}: {message}" in capsys.readouterr().err
+                 "--quiet"]) == 0
+    assert f"{tmp_path / 'bad_truth.json'}: {message}, got {bad_lengths!r}: {told}" in \
+        capsys.readouterr().err
 
 
 @pytest.mark.parametrize("change, message", [
@@ -929,7 +934,7 @@ def test_check_posterior_refuses_outputs_over_the_inputs_its_track_file_records(
     # after the MCMC run, if at all
     assert _check(kept / "t.json", tmp_path / "c.json", "--hdf5", str(kept / "prior.npz")) == 2
     assert (f"--hdf5 {str(kept / 'prior.npz')!r}: the file written is HDF5; give it a name "
-            "ending in .h5 or .hdf5") in capsys.readouterr().err
+            "ending in .h5, .hdf5, .hdf, .he5") in capsys.readouterr().err
     assert not (tmp_path / "c.json").exists()
 
 

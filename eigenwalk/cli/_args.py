@@ -16,7 +16,7 @@ from ..errors import InputError
 __all__ = ["seed", "positive_int", "nonnegative_int", "positive_float", "nonnegative_float",
            "finite_float", "require_folders", "require_output_folders", "make_folders",
            "require_distinct", "limb_length_gap", "read_track", "recorded_limb_lengths",
-           "written", "counted"]
+           "written", "counted", "checked_video_output"]
 
 
 def seed(text: str) -> int:
@@ -102,7 +102,7 @@ def recorded_limb_lengths(metadata: object, source: str) -> list | None:
 def limb_length_gap(metadata: object, lengths, source: str) -> float:
     """Largest difference (metres) between the limb lengths a file's ``metadata`` records
     (a truth or track file's, read from ``source``) and ``lengths``; 0 when it records none
-    to compare (or as many limbs as ``lengths`` has).
+    to compare (or not as many limbs as ``lengths`` has).
 
     Raises
     ------
@@ -114,6 +114,17 @@ def limb_length_gap(metadata: object, lengths, source: str) -> float:
     if recorded is None or len(recorded) != len(lengths):
         return 0.0
     return float(np.max(np.abs(np.subtract(recorded, lengths))))
+
+
+def checked_video_output(option: str, path: str, *args, **kwargs) -> None:
+    """:func:`eigenwalk.render.check_video_output` for the video output of ``--option``,
+    whose messages name the file but not the option that gave it."""
+    from ..render import check_video_output
+
+    try:
+        check_video_output(path, *args, **kwargs)
+    except InputError as error:
+        raise InputError(f"--{option}: {error}") from None
 
 
 def read_track(path: str, hint: str):

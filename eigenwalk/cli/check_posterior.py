@@ -47,6 +47,9 @@ from ._args import (bars, counted, limb_length_gap, make_folders, positive_int, 
 __all__ = ["NAME", "HELP", "add_arguments", "run", "rebuild_model", "run_background",
            "INCONCLUSIVE"]
 
+#: Names of an HDF5 file that --hdf5 takes.
+HDF5_SUFFIXES = (".h5", ".hdf5", ".hdf", ".he5")
+
 #: Exit status when the chain is too short or its walkers have not mixed, whatever the
 #: verdict (0 agrees, 1 does not, 2 bad input, 3 a bug).
 INCONCLUSIVE = 4
@@ -417,9 +420,9 @@ def run(args: argparse.Namespace) -> int:
         if Path(args.plot).suffix.lower().lstrip(".") not in formats:
             raise InputError(f"--plot {args.plot!r}: the file type must be one of "
                              f"{', '.join(sorted(formats))}")
-    if args.hdf5 is not None and Path(args.hdf5).suffix.lower() not in (".h5", ".hdf5"):
+    if args.hdf5 is not None and Path(args.hdf5).suffix.lower() not in HDF5_SUFFIXES:
         raise InputError(f"--hdf5 {args.hdf5!r}: the file written is HDF5; give it a name "
-                         f"ending in .h5 or .hdf5")
+                         f"ending in {', '.join(HDF5_SUFFIXES)}")
     if args.hdf5 is not None:
         # Refused before the run: without h5py posterior_check keeps the chain in memory
         # with a warning, and the command then said it wrote a file it did not write.
@@ -430,11 +433,6 @@ def run(args: argparse.Namespace) -> int:
                              "is not installed (pip install h5py, or leave out --hdf5)"
                              ) from None
     require_folders(out=args.out, plot=args.plot, hdf5=args.hdf5)
-    require_distinct(dict(track=args.track, video=args.video, prior=args.prior,
-                          camera=args.camera, skeleton=args.skeleton,
-                          background=None if args.background in (None, "median")
-                          else args.background),
-                     dict(out=args.out, plot=args.plot, hdf5=args.hdf5))
     require_suffix(".json", out=args.out)
     result = read_track(args.track, "eigenwalk check-posterior checks a track file, the "
                                     "output of 'eigenwalk track ... --keep-particles K-1 K'")

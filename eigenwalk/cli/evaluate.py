@@ -7,6 +7,7 @@ import argparse
 import numpy as np
 
 from .._files import write_text_atomically
+from ..errors import InputError
 from ._args import (limb_length_gap, make_folders, note, read_track, recorded_limb_lengths,
                     require_distinct, require_folders, require_suffix, written)
 
@@ -32,7 +33,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     """Run ``eigenwalk evaluate``; returns the exit status."""
     from .. import _json
-    from ..errors import InputError
     from ..evaluate import evaluate, load_truth, require_same_rate
 
     require_folders(out=args.out)
@@ -63,7 +63,7 @@ def run(args: argparse.Namespace) -> int:
             # it was passed over, and the camera given taken unchecked
             raise InputError(f"{args.truth}: field 'camera' must be a camera's JSON object "
                              f"(as --save-camera writes it), got {rendered_with!r}")
-        if isinstance(rendered_with, dict) and not _same_camera(
+        if rendered_with is not None and not _same_camera(
                 Camera.from_dict(rendered_with, source=args.truth), camera):
             raise InputError(f"--camera {args.camera} is not the camera {args.truth} was "
                              f"rendered with (its 'camera' entry)")
@@ -104,10 +104,15 @@ def _same_camera(a, b) -> bool:
 def _warn_if_other_body(track: dict, truth, track_path: str, truth_path: str) -> None:
     """Say so when the track's body is not the one the truth was rendered with: its
     markers then differ from the truth even at the true pose (tens of millimetres)."""
-    ours = recorded_limb_lengths(track, track_path)
-    if ours is None or not isinstance(truth, dict):
+    # a field that only feeds this note does not stop the scoring when it is malformed
+    try:
+        ours = recorded_limb_lengths(track, track_path)
+        if ours is None or not isinstance(truth, dict):
+            return
+        gap = limb_length_gap(truth, ours, truth_path)
+    except InputError as error:
+        note(NAME, f"{error}: the bodies are not compared")
         return
-    gap = limb_length_gap(truth, ours, truth_path)
     if gap > 1e-6:
         note(NAME, f"{track_path} was tracked with body {track.get('body')!r} but "
                    f"{truth_path} was rendered with {truth.get('body')!r} (limb lengths "

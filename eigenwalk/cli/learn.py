@@ -377,8 +377,6 @@ def run(args: argparse.Namespace) -> int:
                              f"would overwrite it: give another file name")
     if args.report and Path(args.report).resolve() == out.resolve():
         raise InputError(f"--report {args.report!r} is also --out; give another file name")
-    if args.plots and Path(args.plots).exists() and not Path(args.plots).is_dir():
-        raise InputError(f"--plots {args.plots!r} is a file; give a folder")
     # checked before learning, so that a bad one loses no run
     require_folders(out=args.out, report=args.report)
     require_output_folders(plots=args.plots)

@@ -12,9 +12,9 @@ import numpy as np
 
 from ..errors import InputError
 from ..io.amc import CMU_FPS
-from ._args import (bars, finite_float, make_folders, nonnegative_int, note, positive_float,
-                    positive_int, require_distinct, require_folders, require_suffix, seed,
-                    written)
+from ._args import (bars, checked_video_output, finite_float, make_folders, nonnegative_int,
+                    note, positive_float, positive_int, require_distinct, require_folders,
+                    require_suffix, seed, written)
 
 __all__ = ["NAME", "HELP", "add_arguments", "run", "parse_size"]
 
@@ -117,7 +117,7 @@ def run(args: argparse.Namespace) -> int:
     """Render the video and write the files; returns the exit status."""
     from ..body import Body, Camera
     from ..render import (DEFAULT_WALKING_SPEED, ROOT_TRANSLATION, camera_for_walk,
-                          check_video_output, has_stride, render_walk, walk_from_prior)
+                          has_stride, render_walk, walk_from_prior)
 
     # Everything that would make the files unwritable is refused before the render.
     require_folders(out=args.out, truth=args.truth, save_camera=args.save_camera)
@@ -193,8 +193,8 @@ def run(args: argparse.Namespace) -> int:
                              f"{motion.n_frames} frames")
         camera = camera_for_walk(translation, size=size or (640, 480), focal=args.focal)
     # (its folder made below, require_folders having checked that it can be)
-    check_video_output(args.out, camera.size, args.codec, motion.fps / shown[1],
-                       make_folder=True)
+    checked_video_output("out", args.out, camera.size, args.codec, motion.fps / shown[1],
+                         make_folder=True)
     make_folders(args.out, args.truth, args.save_camera)
     began = time.perf_counter()
     rendering = render_walk(motion, body, camera, background=args.background, rng=rng,

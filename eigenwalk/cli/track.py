@@ -15,9 +15,9 @@ from .._warnings import warn
 from ..errors import InputError, ParseError
 from ..evaluate import TRUTH_FIELDS, in_body_order, truth_object
 from ..io._npz import read_npy
-from ._args import (counted, limb_length_gap, make_folders, nonnegative_float,
-                    nonnegative_int, note, positive_float, positive_int, require_distinct,
-                    require_folders, require_suffix, seed, written)
+from ._args import (checked_video_output, counted, limb_length_gap, make_folders,
+                    nonnegative_float, nonnegative_int, note, positive_float, positive_int,
+                    require_distinct, require_folders, require_suffix, seed, written)
 
 __all__ = ["NAME", "HELP", "add_arguments", "run", "read_init", "read_background"]
 
@@ -218,7 +218,12 @@ def _note_other_body(data, init: str, body) -> None:
     another body than ``body``: the likelihood would then fit the default adult to another
     person's image."""
     metadata = data.get("metadata") if isinstance(data, dict) else None
-    gap = limb_length_gap(metadata, body.limb_lengths, init)
+    # a field that only feeds this note does not stop the run when it is malformed
+    try:
+        gap = limb_length_gap(metadata, body.limb_lengths, init)
+    except InputError as error:
+        note(NAME, f"{error}: the bodies are not compared")
+        return
     if gap > 1e-6:
         note(NAME, f"{init} was rendered with body {metadata.get('body')!r}, whose limbs "
                    f"differ from the default body's by up to {1000 * gap:.0f} mm; give "
@@ -372,7 +377,7 @@ def run(args: argparse.Namespace) -> int:
     """Run ``eigenwalk track``; returns the exit status."""
     from ..body import Body, Camera
     from ..tracking import CyclicTracker, LikelihoodParams, RandomWalkTracker
-    from ..render import VideoFrames, check_video_output, write_video
+    from ..render import VideoFrames, write_video
     from ..tracking.overlay import iter_overlay
 
     if not 0 <= args.anchor <= 1:
@@ -412,14 +417,8 @@ def run(args: argparse.Namespace) -> int:
                          f"{camera.size[1]}" + ("; a frame array is (T, H, W): are its "
                                                 "axes swapped?" if swapped else ""))
     if args.overlay:
-        try:
-            check_video_output(args.overlay, camera.size, fps=args.fps or video_fps or 30.0,
-                               make_folder=True)
-        except InputError as error:
-            # its messages name the file, not the option that gave it
-            text = str(error)
-            raise InputError(text if text.startswith("--overlay") else f"--overlay: {text}"
-                             ) from None
+        checked_video_output("overlay", args.overlay, camera.size,
+                             fps=args.fps or video_fps or 30.0, make_folder=True)
     # A count the file does not state is checked once the frames are read.
     _check_kept(args.keep_particles, video.n_frames or np.inf, video)
     body = Body.from_asf(args.skeleton) if args.skeleton else Body.default()
