@@ -748,23 +748,48 @@ def test_moments_skip_ruled_out_particles_of_weight_zero() -> None:
 
 
 @pytest.mark.parametrize("hooks", [False, True])
-def test_ruled_out_states_that_still_carry_weight_are_named(hooks: bool) -> None:
-    # before the update the ruled-out states carry their prior weight: x_prior was
-    # silently NaN without hooks, and an identity x_mean_fn was blamed for their NaN
+def test_ruled_out_states_that_still_carry_weight_give_nan_prior_moments(hooks: bool) -> None:
+    # before the update the ruled-out states carry their prior weight: the prior's moments
+    # are undefined (NaN), an identity x_mean_fn is not blamed for their NaN, and Saver,
+    # which reads x_prior and P_prior after every update, records through them
+    from filterpy.common import Saver
+
     kw = {"x_mean_fn": lambda p, w: w @ p, "residual_x": lambda p, m: p - m} if hooks else {}
     pf = ParticleFilter(_RuledOut(), 200, ess_threshold=0.0, rng=0, **kw)
     pf.predict()
-    x = pf.particles[:, 0]
-    culprits = np.flatnonzero(np.isnan(x))
+    assert np.isnan(pf.particles[:, 0]).any()
+    for moment in ("x_prior", "P_prior", "x", "P"):
+        assert np.isnan(getattr(pf, moment)).all(), moment
+    pf.update(1.0)          # weighs them 0: the posterior moments exist
+    x, keep = pf.particles[:, 0], pf.weights > 0
+    np.testing.assert_allclose(pf.x_post, [np.sum(pf.weights[keep] * x[keep])], rtol=1e-12)
+    saver = Saver(pf, ignore=ParticleFilter.SAVER_IGNORE)
+    pf.batch_filter([1.2, 0.9], saver=saver)
+    assert np.isfinite(np.asarray(saver.x)).all() and np.isnan(np.asarray(saver.x_prior)).all()
+
+
+class _Careless(_RuledOut):
+    """Marks states NaN but gives them a finite likelihood: they keep weight after the
+    update."""
+
+    def log_likelihood(self, x, z):
+        return np.zeros(x.shape[0])
+
+
+@pytest.mark.parametrize("hooks", [False, True])
+def test_non_finite_states_that_keep_weight_after_the_update_are_named(hooks: bool) -> None:
+    # a NaN posterior mean, or an identity x_mean_fn blamed for the states' NaN
+    kw = {"x_mean_fn": lambda p, w: w @ p, "residual_x": lambda p, m: p - m} if hooks else {}
+    pf = ParticleFilter(_Careless(), 200, ess_threshold=0.0, rng=0, **kw)
+    pf.predict()
+    pf.update(1.0)
+    culprits = np.flatnonzero(np.isnan(pf.particles[:, 0]))
     assert culprits.size
     message = (rf"{culprits.size} particle\(s\) of positive weight hold non-finite states at "
                rf"step 1 \(first: particle {culprits[0]}, state \[nan\]\)")
-    for moment in ("x_prior", "P_prior", "x", "P"):
+    for moment in ("x_post", "P_post", "x", "P"):
         with pytest.raises(ModelError, match=message):
             getattr(pf, moment)
-    pf.update(1.0)          # weighs them 0: the posterior moments exist
-    keep = pf.weights > 0
-    np.testing.assert_allclose(pf.x_post, [np.sum(pf.weights[keep] * x[keep])], rtol=1e-12)
 
 
 def test_sir_step_refuses_an_empty_cloud(walk_data) -> None:

@@ -79,14 +79,18 @@ class _Cloud:
     """A weighted cloud whose mean and covariance are computed on first use only; ``step``
     is the filter step it belongs to (for errors)."""
 
-    __slots__ = ("particles", "weights", "hooks", "step", "_mean", "_cov", "_rows")
+    __slots__ = ("particles", "weights", "hooks", "step", "prior", "_mean", "_cov", "_rows")
 
     def __init__(self, particles: np.ndarray, weights: Weights,
-                 hooks: _Hooks | None, step: int) -> None:
+                 hooks: _Hooks | None, step: int, prior: bool = False) -> None:
         self.particles = particles
         self.weights = weights
         self.hooks = hooks
         self.step = step
+        # Before the update, states a model rules out with NaN still carry weight: the
+        # prior's moments are then NaN (undefined), not an error, since Saver reads
+        # x_prior and P_prior after every update.
+        self.prior = prior
         self._mean: np.ndarray | None = None
         self._cov: np.ndarray | None = None
         # The particles and weights the moments sum over, set by mean(): all of them,
@@ -108,8 +112,9 @@ class _Cloud:
                 # a finite mean means every particle is finite: no pass of its own for that
                 if not np.isfinite(mean).all():
                     self._rows = self._weighted_rows()
-                    mean = np.einsum("n,nd->d", self._rows[1], self._rows[0]) \
-                        / self.weights.mass
+                    if self._rows is not None:
+                        mean = np.einsum("n,nd->d", self._rows[1], self._rows[0]) \
+                            / self.weights.mass
             else:
                 # A hook's mean need not carry a NaN of the states through (a circular
                 # mean of a NaN phase does, a median would not): the pass over the
@@ -117,19 +122,23 @@ class _Cloud:
                 self._rows = self.particles, w
                 if not np.isfinite(self.particles).all():
                     self._rows = self._weighted_rows()
-                mean = self.hooks.mean(*self._rows, self.weights.mass)
+                mean = np.full(self.particles.shape[1], np.nan) if self._rows is None \
+                    else self.hooks.mean(*self._rows, self.weights.mass)
             mean.flags.writeable = False
             self._mean = mean
         return self._mean
 
-    def _weighted_rows(self) -> tuple[np.ndarray, np.ndarray]:
+    def _weighted_rows(self) -> tuple[np.ndarray, np.ndarray] | None:
         """The particles of positive weight and their weights, once some state is not
         finite: those of weight 0 are states a model ruled out, any other makes the
-        moments undefined (a NaN mean, or a hook blamed for the states' NaN)."""
+        moments undefined (a NaN mean, or a hook blamed for the states' NaN): None for a
+        prior cloud (NaN moments), an error after the update."""
         w = self.weights.w
         keep = w > 0
         rows = self.particles[keep]
         bad = ~np.isfinite(rows).all(axis=1)
+        if bad.any() and self.prior:
+            return None
         if bad.any():
             culprits = np.flatnonzero(keep)[bad]
             first = int(culprits[0])
@@ -138,13 +147,18 @@ class _Cloud:
                 f"step {self.step} (first: particle {first}, state "
                 f"{self.particles[first].tolist()}), so the cloud's moments are undefined. "
                 "A model may mark states it rules out with NaN only where their weight is "
-                "0 (log-likelihood -inf); before the update that weighs them (x_prior, "
-                "P_prior) they still carry weight")
+                "0 (log-likelihood -inf); before the update that weighs them, x_prior and "
+                "P_prior are NaN")
         return rows, w[keep]
 
     def cov(self) -> np.ndarray:
         if self._cov is None:
             mean = self.mean()
+            if self._rows is None:
+                d = self.particles.shape[1]
+                self._cov = np.full((d, d), np.nan)
+                self._cov.flags.writeable = False
+                return self._cov
             particles, w = self._rows
             centred = particles - mean if self.hooks is None \
                 else self.hooks.deviations(particles, mean)
@@ -386,7 +400,7 @@ class ParticleFilter:
         self._before_index = None
         self._updates = 0
         self._particles = new
-        self._prior = self._current = _Cloud(new, self._weights, self._hooks, t)
+        self._prior = self._current = _Cloud(new, self._weights, self._hooks, t, prior=True)
 
     def update(self, z: Any, **kw: Any) -> None:
         """Reweight by the likelihood of ``z``; resample when ESS < ess_threshold * N.
@@ -404,8 +418,11 @@ class ParticleFilter:
         Raises
         ------
         ModelError
-            When the log-likelihood has the wrong shape or contains NaN or +inf (the
-            message names the step).
+            When the log-likelihood has the wrong shape, is no array of real numbers or
+            contains NaN or +inf, or when the model writes into the states it is given
+            (read-only); the message names the step.
+        InputError
+            When a custom resampler returns bad indexes or picks a particle of weight 0.
         DegenerateWeightsError
             When every particle has log-likelihood -inf; the filter is left unchanged.
         """

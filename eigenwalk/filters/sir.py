@@ -157,6 +157,9 @@ class BoundModel:
         """``value``, log densities that ``method`` returned at step ``t``, as float64;
         refused unless real numbers: a cast would drop a complex value's imaginary part
         (with numpy's ComplexWarning only), read booleans as 0 and 1 and parse text."""
+        if type(value) is np.ndarray and value.dtype == np.float64:
+            # the usual answer, taken without building the check's name every step
+            return value
         try:
             return real_array(value, f"{type(self.model).__name__}.{method}'s output at "
                                      f"step {t}")
@@ -174,10 +177,14 @@ class BoundModel:
             # numpy says "read-only", ctypes and buffer consumers "readonly"
             if not any(word in str(error) for word in ("read-only", "readonly")):
                 raise
+            # the array written may be another read-only one (a memory-mapped z, the
+            # model's own): the message says what else it can be
             raise ModelError(
                 f"{type(self.model).__name__}.{method} needs to write into {what} at step "
                 f"{t} ({error}), which it gets read-only: {why}, or copy x first where "
-                "code it calls needs a writable buffer") from error
+                "code it calls needs a writable buffer. If the array written is no state it "
+                "was given but the observation z or one of the model's own, copy that "
+                "instead") from error
 
     def invalid_values(self, values: np.ndarray, t: int, method: str = "log_likelihood",
                        impossible: str = "states") -> ModelError:
