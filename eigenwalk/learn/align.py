@@ -179,6 +179,40 @@ def check_sequence_list(seqs) -> None:
                              f"{type(seq).__name__}")
 
 
+def check_observed(angles: np.ndarray, names: Sequence[str], where: str,
+                   index: int | None = None) -> None:
+    """Refuse a sequence without frames, or with a column that has no observed value.
+
+    The one wording of this check for the period estimate, the alignment, the FPCA and
+    :func:`~eigenwalk.learn.learn_prior`, which each had their own.
+
+    Parameters
+    ----------
+    angles : ndarray
+        The sequence's values (T, m), NaN where missing.
+    names : sequence of str
+        The m column names, as the message gives them.
+    where : str
+        What the message calls the sequence (its ``describe()``, or "sequence").
+    index : int, optional
+        Its position in the list passed in, added as "(item N of seqs)": several
+        sequences without a name are all called "sequence".
+
+    Raises
+    ------
+    InputError
+        Naming the sequence, and the columns without an observed value.
+    """
+    if index is not None:
+        where = f"{where} (item {index} of seqs)"
+    if angles.shape[0] == 0:
+        raise InputError(f"{where} has no frames: it holds no cycle to learn from")
+    empty = np.flatnonzero(np.isnan(angles).all(axis=0))
+    if empty.size:
+        raise InputError(f"{where}: column(s) {[names[a] for a in empty]} have no "
+                         f"observed value; select other columns or fill them first")
+
+
 def check_sequences(seqs: Sequence[MotionSequence], periods
                     ) -> tuple[list[np.ndarray], np.ndarray]:
     """The angle arrays of ``seqs`` and their periods as integers, checked for the
@@ -209,10 +243,7 @@ def check_sequences(seqs: Sequence[MotionSequence], periods
             raise InputError(f"{seq.describe()} has {seq.n_frames} frames, less than one "
                              f"cycle of its period {period}")
     for seq in seqs:
-        empty = np.flatnonzero(~seq.mask.any(axis=0))
-        if empty.size:
-            raise InputError(f"{seq.describe()}: column(s) {[names[a] for a in empty]} "
-                             f"have no observed value")
+        check_observed(seq.angles, names, seq.describe())
     return [seq.angles for seq in seqs], periods
 
 

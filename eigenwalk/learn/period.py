@@ -21,6 +21,7 @@ from .._numbers import frame_rate
 from .._warnings import warn
 from ..errors import InputError
 from ..motion import MotionSequence
+from .align import check_observed
 
 __all__ = ["snr_curve", "estimate_period", "PeriodEstimate", "DEFAULT_PERIODS",
            "DEFAULT_PERIOD_SECONDS", "default_periods", "candidate_periods"]
@@ -419,11 +420,7 @@ def _fold_statistics(z: np.ndarray, periods: np.ndarray) -> _Folding:
 def _checked(seq, periods) -> tuple[np.ndarray, tuple[str, ...], np.ndarray, str]:
     z, names, where = _as_array(seq)
     usable = candidate_periods(z.shape[0], _periods_for(seq, periods), where)
-    empty = np.flatnonzero(np.isnan(z).all(axis=0))
-    if empty.size:
-        raise InputError(
-            f"{where}: column(s) {[names[a] for a in empty]} have no observed value; "
-            f"select other columns or fill them first")
+    check_observed(z, names, where)
     return z, names, usable, where
 
 

@@ -16,7 +16,7 @@ from .._progress import progress
 from .._warnings import warn
 from ..errors import InputError
 from ..motion import MotionSequence
-from .align import Alignment, align, check_sequence_list
+from .align import Alignment, align, check_observed, check_sequence_list
 from .fpca import FunctionalPCA
 from .period import PeriodEstimate, default_periods, estimate_period
 from .swing import ROOT_SWING, SWING_WINDOW, add_root_swing
@@ -262,13 +262,7 @@ def _check_observed(seqs: Sequence[MotionSequence]) -> None:
     value, naming it by its index in the list as well (the period estimate's error named
     "sequence" only, which several sequences without a name all are)."""
     for index, seq in enumerate(seqs):
-        where = f"{seq.describe()} (item {index} of seqs)"
-        if seq.n_frames == 0:
-            raise InputError(f"{where} has no frames: it holds no cycle to learn from")
-        empty = np.flatnonzero(np.isnan(seq.angles).all(axis=0))
-        if empty.size:
-            raise InputError(f"{where}: column(s) {[seq.names[j] for j in empty]} have no "
-                             f"observed value; select other columns or fill them first")
+        check_observed(seq.angles, seq.names, seq.describe(), index)
 
 
 def _check_radians(seqs: Sequence[MotionSequence]) -> None:
