@@ -514,6 +514,65 @@ def test_check_posterior_refuses_another_kind_of_background(files, tmp_path, cap
     assert "tracked with the median as its background" in capsys.readouterr().err
 
 
+def _image_background_track(files, folder):
+    """A track file of a run tracked over an image background, beside that image, its
+    metadata 'background' rewritten to the image's relative name (another tool's, or
+    files moved together: 'eigenwalk track' records the absolute path)."""
+    import cv2
+
+    video, rendering = files
+    cv2.imwrite(str(folder / "bg.png"), np.median(rendering.frames, axis=0).astype(np.uint8))
+    track = folder / "t.json"
+    assert main(["track", str(video / "video.npy"), "--prior", str(video / "prior.npz"),
+                 "--camera", str(video / "cam.json"), "--init", str(video / "truth.json"),
+                 "--particles", "10", "--fps", "30", "--background", str(folder / "bg.png"),
+                 "--keep-particles", "1", "2", "--out", str(track), "--quiet"]) == 0
+    data = json.loads(track.read_text())
+    assert data["metadata"]["background"] == str(folder / "bg.png")
+    data["metadata"]["background"] = "bg.png"
+    track.write_text(json.dumps(data))
+    return track
+
+
+def test_check_posterior_finds_a_relative_background_next_to_the_track_file(
+        files, tmp_path, capsys, monkeypatch):
+    # The recorded video, camera and prior were looked for next to the track file when
+    # not found from the current folder, the background image from the current folder
+    # only: "pass it as --background", although it lay beside the track file.
+    folder = tmp_path / "run"
+    folder.mkdir()
+    track = _image_background_track(files, folder)
+    monkeypatch.chdir(tmp_path)
+    capsys.readouterr()
+    # the output named as the run's image is refused: the image is the one beside the track
+    assert main(["check-posterior", str(track), "--frame", "2", "--plot",
+                 str(folder / "bg.png"), "--out", str(tmp_path / "c.json"), "--quiet"]) == 2
+    error = capsys.readouterr().err
+    assert f"--plot {str(folder / 'bg.png')!r} is also the run's background" in error
+    status = main(["check-posterior", str(track), "--frame", "2", "--steps", "2",
+                   "--out", str(tmp_path / "c.json"), "--quiet"])
+    assert "pass it as --background" not in capsys.readouterr().err
+    assert status in (0, 1, 4) and (tmp_path / "c.json").exists()
+
+
+def test_check_posterior_refuses_a_non_string_background_before_reading_the_video(
+        files, tmp_path, capsys):
+    # it was refused only after the skeleton and prior checks and the whole video's read:
+    # a missing video was blamed first, the malformed entry then after minutes on a long one
+    track = _image_background_track(files, tmp_path)
+    data = json.loads(track.read_text())
+    data["metadata"]["background"] = 5
+    track.write_text(json.dumps(data))
+    capsys.readouterr()
+    assert main(["check-posterior", str(track), "--frame", "2", "--video",
+                 str(tmp_path / "absent.npy"), "--out", str(tmp_path / "c.json"),
+                 "--quiet"]) == 2
+    error = capsys.readouterr().err
+    assert ("the track file's metadata 'background' must be null, \"median\", \"image\" or "
+            "the path of an image, got 5") in error
+    assert "absent.npy" not in error
+
+
 def test_a_frame_array_is_tracked_at_the_rate_of_its_truth_file(files, tmp_path, capsys):
     # A .npy video has no frame rate; the prior's 120 frames/s (a quarter of the gait's
     # real speed per frame here) had been used although the truth file states 30.

@@ -4,7 +4,8 @@ The run must have been saved with its particle sets at K-1 and K (``eigenwalk tr
 --keep-particles K-1 K``). The tracking model is rebuilt from the track file's settings
 (model kind, seed, dynamics and likelihood parameters, fps, stride length) and from the
 prior, camera and video, whose paths come from the options or, when omitted, from the
-track file's metadata (keys ``prior``, ``camera``, ``skeleton``, ``video``; a relative path
+track file's metadata (keys ``prior``, ``camera``, ``skeleton``, ``video``, and
+``background`` for a background image; a relative path
 that does not exist from the current folder is looked up next to the track file: ``eigenwalk
 track`` records absolute paths, so this serves a track file written by another tool or
 moved with its inputs). Rebuilding with the run's seed
@@ -32,7 +33,7 @@ import importlib
 import re
 import sys
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -45,7 +46,7 @@ from ._args import (bars, counted, limb_length_gap, make_folders, positive_int, 
                     require_distinct, require_folders, require_suffix, seed, written)
 
 __all__ = ["NAME", "HELP", "add_arguments", "run", "rebuild_model", "run_background",
-           "INCONCLUSIVE"]
+           "RecordedBackground", "recorded_background", "INCONCLUSIVE"]
 
 #: Names of an HDF5 file that --hdf5 takes.
 HDF5_SUFFIXES = (".h5", ".hdf5", ".hdf", ".he5")
@@ -119,8 +120,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="background of the likelihood's background term, the run's own "
                              "(default: as the run's metadata says: none, the median of the "
                              "video, or the image file or .npy whose path 'eigenwalk track' "
-                             "recorded; required for a run whose image is not found there, or "
-                             "was tracked from Python, which records no path)")
+                             "recorded, a relative one found from here, else next to the "
+                             "track file, as the other recorded files; required for a run "
+                             "whose image is not found there, or was tracked from Python, "
+                             "which records no path)")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
 
 
@@ -146,16 +149,78 @@ def _path(value: str | None, metadata: dict, key: str, required: bool,
         if required:
             raise InputError(f"--{key} is required: the track file's metadata has no {key!r}")
         return None
-    chosen = Path(str(chosen))
-    # 'eigenwalk track' records absolute paths; a relative one (another tool's, or files
-    # moved together) is found next to the track file when it is not found from here.
-    beside = Path(track).parent / chosen
-    if not chosen.is_absolute() and not chosen.exists() and beside.exists():
-        return str(beside)
-    if not chosen.exists():
+    found, beside = _located(str(chosen), track)
+    if found is None:
         raise InputError(f"the track file's metadata {key!r} is {str(chosen)!r}, which "
                          f"exists neither from here nor as {str(beside)!r}; pass --{key}")
-    return str(chosen)
+    return found
+
+
+def _located(recorded: str, track: str) -> tuple[str | None, Path]:
+    """Where a path the track file's metadata records is found, else None, and the place
+    beside the track file that was looked at too.
+
+    'eigenwalk track' records absolute paths; a relative one (another tool's, or files
+    moved together) is found from the current folder, else next to the track file: the
+    rule of every recorded input (video, camera, prior, skeleton, background image)."""
+    chosen = Path(recorded)
+    beside = Path(track).parent / chosen
+    if not chosen.is_absolute() and not chosen.exists() and beside.exists():
+        return str(beside), beside
+    return (str(chosen) if chosen.exists() else None), beside
+
+
+class RecordedBackground(NamedTuple):
+    """The track file's metadata 'background', checked (see :func:`recorded_background`).
+
+    Attributes
+    ----------
+    kind : str or None
+        None (the run used no background term), ``"median"`` (the video's median) or
+        ``"image"`` (an image, with or without a recorded path).
+    path : str or None
+        The recorded image's path where it is found (from the current folder, else next
+        to the track file); None for another kind, for a run tracked from Python (which
+        records "image" only) and for an image not found.
+    recorded : str or None
+        The entry as recorded, for messages.
+    """
+
+    kind: str | None
+    path: str | None
+    recorded: str | None
+
+
+def recorded_background(recorded: Any, track: str | None = None) -> RecordedBackground:
+    """Check and interpret the track file's metadata 'background' once.
+
+    Parameters
+    ----------
+    recorded : Any
+        The entry: None, ``"median"``, ``"image"`` or the image's path (as ``eigenwalk
+        track`` records it); anything else is refused.
+    track : str, optional
+        The track file, beside which a relative path not found from the current folder
+        is looked for (as the other recorded inputs are); None: the current folder only.
+
+    Returns
+    -------
+    RecordedBackground
+
+    Raises
+    ------
+    InputError
+        Naming the field, when the entry is not null or a string.
+    """
+    if recorded is not None and not isinstance(recorded, str):
+        # Path(5) raised a TypeError of its own (an internal error, exit 3)
+        raise InputError(f"the track file's metadata 'background' must be null, \"median\", "
+                         f"\"image\" or the path of an image, got {recorded!r}")
+    if recorded is None or recorded in ("median", "image"):
+        return RecordedBackground(recorded, None, recorded)
+    found = (_located(recorded, track)[0] if track is not None
+             else recorded if Path(recorded).exists() else None)
+    return RecordedBackground("image", found, recorded)
 
 
 def _named(key: str, path: str, given: str | None) -> str:
@@ -347,16 +412,18 @@ def rebuild_model(result: Any, *, prior_path: str | None, camera_path: str,
                          result.states[0], reference=metadata.get("reference", "ancestor"))
 
 
-def run_background(recorded: str | None, given: str | None, frames: np.ndarray
-                   ) -> np.ndarray | None:
+def run_background(recorded: str | None | RecordedBackground, given: str | None,
+                   frames: np.ndarray) -> np.ndarray | None:
     """The background image of a run's background term, from its metadata and the option.
 
     Parameters
     ----------
-    recorded : str or None
+    recorded : str, None or RecordedBackground
         The run's metadata ``background``: None (no term), ``"median"``, the image's path
         (as ``eigenwalk track`` records it) or ``"image"`` (as a run tracked from Python
-        records it).
+        records it); or that entry as :func:`recorded_background` checked it (which
+        finds a relative path next to the track file too; a raw path is looked for from
+        the current folder only).
     given : str or None
         The ``--background`` option: None, ``"median"`` or an image path.
     frames : ndarray, shape (T, H, W)
@@ -369,24 +436,22 @@ def run_background(recorded: str | None, given: str | None, frames: np.ndarray
     from ..tracking import median_background
     from .track import read_background
 
-    if not (recorded is None or isinstance(recorded, str)):
-        # Path(5) raised a TypeError of its own (an internal error, exit 3)
-        raise InputError(f"the track file's metadata 'background' must be null, \"median\", "
-                         f"\"image\" or the path of an image, got {recorded!r}")
-    if recorded is None:
+    entry = (recorded if isinstance(recorded, RecordedBackground)
+             else recorded_background(recorded))
+    if entry.kind is None:
         if given is not None:
             raise InputError(f"--background {given!r}: the run used no background term")
         return None
-    if given is not None and (given == "median") != (recorded == "median"):
+    if given is not None and (given == "median") != (entry.kind == "median"):
         # another background is another density than the one the run filtered with
         raise InputError(f"--background {given!r}: the run was tracked with "
-                         f"{'the median' if recorded == 'median' else 'an image'} as its "
-                         f"background (metadata background {recorded!r})")
+                         f"{'the median' if entry.kind == 'median' else 'an image'} as its "
+                         f"background (metadata background {entry.recorded!r})")
     if given is None:
-        if recorded == "image" or (recorded != "median" and not Path(recorded).is_file()):
+        if entry.kind == "image" and entry.path is None:
             raise InputError(f"the run was tracked with a background image (metadata "
-                             f"background {recorded!r}): pass it as --background")
-        given = recorded
+                             f"background {entry.recorded!r}): pass it as --background")
+        given = entry.path or entry.kind
     image = read_background(given, (frames.shape[2], frames.shape[1]))
     return median_background(frames) if isinstance(image, str) else image
 
@@ -461,19 +526,15 @@ def run(args: argparse.Namespace) -> int:
     if result.model == "random_walk" and args.prior is not None:
         raise InputError(f"--prior is not used by a random-walk run ({args.track}): its prior "
                          f"is the random walk itself")
+    # checked before the inputs are looked for, the video read and the model rebuilt
+    background = recorded_background(metadata.get("background"), args.track)
     video = _path(args.video, metadata, "video", True, args.track)
     camera = _path(args.camera, metadata, "camera", True, args.track)
     prior = _path(args.prior, metadata, "prior", result.model == "cyclic", args.track)
     skeleton = _path(args.skeleton, metadata, "skeleton", False, args.track)
     # the files the metadata gave too: "--out camera.json" replaced the run's camera
-    recorded = metadata.get("background")
-    if args.background not in (None, "median"):
-        image = args.background
-    elif (args.background is None and isinstance(recorded, str)
-          and recorded not in ("median", "image")):
-        image = recorded        # the image's path, as 'eigenwalk track' records it
-    else:
-        image = None
+    image = args.background if args.background not in (None, "median") else (
+        background.path if args.background is None else None)
     inputs = dict(video=video, prior=prior, camera=camera, skeleton=skeleton,
                   background=image)
     require_distinct(dict(track=args.track, **inputs),
@@ -489,10 +550,10 @@ def run(args: argparse.Namespace) -> int:
     for key in inputs:
         given = getattr(args, key)
         _warn_if_other_file(key, None if given == "median" else given,
-                            _recorded_file(metadata, key, args.track))
-    background = run_background(metadata.get("background"), args.background, frames)
+                            background.path if key == "background"
+                            else _recorded_file(metadata, key, args.track))
     model = rebuild_model(result, prior_path=prior, camera_path=camera, skeleton_path=skeleton,
-                          background=background)
+                          background=run_background(background, args.background, frames))
     make_folders(args.out, args.plot, args.hdf5)
     check = check_track_frame(model, result, frames, args.frame, dims=dims,
                               n_steps=args.steps, n_walkers=args.walkers, rng=args.seed,
