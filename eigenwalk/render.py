@@ -1187,8 +1187,9 @@ def write_video(path: str | os.PathLike, frames: np.ndarray, fps: float,
     Raises
     ------
     InputError
-        No frames, a frame that differs from the first in shape or dtype, a bad rate, or
-        a container and codec OpenCV cannot write (the file is then left as it was).
+        No frames, a frame that differs from the first in shape or dtype, a bad rate, a
+        container and codec OpenCV cannot write, or a file written that OpenCV cannot read
+        back (the file is then left as it was).
     """
     if isinstance(frames, np.ndarray) and (
             frames.dtype != np.uint8 or frames.ndim not in (3, 4) or len(frames) == 0):
@@ -1223,6 +1224,20 @@ def write_video(path: str | os.PathLike, frames: np.ndarray, fps: float,
                     writer.write(cv2.cvtColor(frame, cv2.COLOR_RGB2BGR))
         finally:
             writer.release()
+        # An open writer does not promise a readable file: VP80 wrote 32x24 frames at
+        # 0.3 frames/s into a .webm that OpenCV then could not open. Reading the first
+        # frame back costs a few milliseconds.
+        reader = cv2.VideoCapture(os.fspath(partial))
+        try:
+            readable = reader.isOpened() and reader.read()[0]
+        finally:
+            reader.release()
+        if not readable:
+            raise InputError(f"OpenCV wrote {str(path)!r} with codec {codec!r} at "
+                             f"{width}x{height} pixels and {fps:g} frames/s but cannot read "
+                             f"it back: give another codec (those of {Path(path).suffix}: "
+                             f"{', '.join(VIDEO_CODECS.get(Path(path).suffix.lower(), ()))})"
+                             f", a larger frame size or a higher rate")
 
     # a stream that fails midway leaves neither a short video that looks whole nor a
     # lost earlier one

@@ -863,3 +863,15 @@ def test_load_background_takes_sizes_beyond_the_renderers(tmp_path):
 
     image = load_background(np.full((2, 3), 7.0), (4098, 4096))
     assert 4098 * 4096 > MOST_PIXELS and image.shape == (4096, 4098) and image.max() == 7
+
+
+def test_a_video_that_does_not_read_back_is_not_written(tmp_path):
+    # VP80 opened a writer for 32x24 frames at 0.3 frames/s, and the .webm it wrote was
+    # one OpenCV could not open
+    frames = np.random.default_rng(0).integers(0, 256, (4, 24, 32), dtype=np.uint8)
+    target = tmp_path / "tiny.webm"
+    with pytest.raises(InputError, match=r"'VP80' at 32x24 pixels and 0.3 frames/s but "
+                                         r"cannot read it back: give another codec \(those "
+                                         r"of .webm: VP80, VP90\)"):
+        write_video(target, frames, 0.3)
+    assert list(tmp_path.iterdir()) == []
