@@ -586,6 +586,11 @@ def test_linear_gaussian_model_validation() -> None:
         ({"x0": [0.0, np.nan]}, r"x0 must be finite, got \[0.0, nan\]"),
         ({"x0": [[np.inf], [0.0]]}, r"x0 must be finite, got \[inf, 0.0\]"),
         ({"P0": np.full((2, 2), np.nan)}, "P0 must be finite"),
+        # taken as 0 and 1, as the real part, or a bare numpy error
+        ({"F": np.eye(2, dtype=bool)}, "F must hold real numbers, got dtype bool"),
+        ({"Q": np.eye(2) + 0j}, "Q must hold real numbers, got dtype complex"),
+        ({"x0": ["0", "1"]}, "x0 must hold real numbers, got dtype <U1"),
+        ({"x0": [True, False]}, "x0 must hold real numbers, got dtype bool"),
     ]
     for change, message in cases:
         with pytest.raises(InputError, match=message):
@@ -842,6 +847,14 @@ def test_states_that_are_not_real_numbers_are_refused() -> None:
     pf = ParticleFilter(LaterComplex(), 5, rng=0)
     with pytest.raises(ModelError, match="transition returned states of dtype complex.* step 1"):
         pf.predict()
+
+    class Switches(LaterComplex):
+        # True and False were taken as the numbers 1 and 0
+        def initial(self, n, rng):
+            return np.zeros((n, 1), dtype=bool)
+
+    with pytest.raises(ModelError, match="Switches.initial returned states of dtype bool"):
+        ParticleFilter(Switches(), 5, rng=0)
 
 
 def test_moments_cannot_be_set_or_written_into(walk_data) -> None:

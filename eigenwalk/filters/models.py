@@ -28,7 +28,8 @@ _LOG_2PI = float(np.log(2.0 * np.pi))
 
 
 def _matrix(value: Any, name: str, shape: tuple[int | None, int | None]) -> np.ndarray:
-    a = np.array(value, dtype=float, ndmin=2)
+    # real numbers only: a bool matrix was taken as 0 and 1, a complex one as its real part
+    a = np.array(real_array(value, name), dtype=float, ndmin=2)
     if a.ndim != 2 or any(s is not None and s != got for s, got in zip(shape, a.shape)):
         want = "x".join("?" if s is None else str(s) for s in shape)
         raise InputError(f"{name} must be a {want} matrix, got shape {np.shape(value)}")
@@ -137,8 +138,8 @@ class LinearGaussianModel:
         k = self.H.shape[0]
         self.R = _matrix(R, "R", (k, k))
         # a scalar for a 1-D state, as F, Q, H, R and P0 may be
-        x0 = np.asarray(x0, dtype=float).reshape(-1) if np.ndim(x0) == 0 else \
-            np.asarray(x0, dtype=float)
+        x0 = np.asarray(real_array(x0, "x0"), dtype=float)
+        x0 = x0.reshape(-1) if x0.ndim == 0 else x0
         if x0.shape not in ((d,), (d, 1)):
             raise InputError(f"x0 must have shape ({d},), got {x0.shape}")
         # a NaN mean made every initial state NaN, blamed on log_likelihood at step 1

@@ -67,10 +67,11 @@ class BoundModel:
         self.density_takes_t = callable(density) and declares(density, "t")
 
     def _states(self, value: Any, method: str, t: int | None) -> np.ndarray:
-        """``value`` as float64 states; complex, text or object states are refused (a
-        cast would drop their imaginary part or fail later, far from the model)."""
+        """``value`` as float64 states; complex, text, object or boolean states are refused
+        (a cast would drop their imaginary part, fail later, far from the model, or make
+        True and False the numbers 1 and 0)."""
         raw = np.asarray(value)
-        if raw.dtype.kind not in "biuf":
+        if raw.dtype.kind not in "iuf":
             at = "" if t is None else f" at step {t}"
             raise ModelError(
                 f"{type(self.model).__name__}.{method} returned states of dtype {raw.dtype}"
