@@ -447,7 +447,7 @@ def check_n_frames(data: dict, n: int, path: Path) -> None:
         Naming the field, for another count, a bool or a value that is no number.
     """
     stated = data.get("n_frames", n)
-    if isinstance(stated, bool) or whole(stated) != n:
+    if whole(stated) != n:
         raise ParseError(f"field 'n_frames' is {stated!r} but the arrays hold {n} frames",
                          path=path)
 

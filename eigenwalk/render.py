@@ -1236,7 +1236,7 @@ def write_video(path: str | os.PathLike, frames: np.ndarray, fps: float,
             raise InputError(f"OpenCV wrote {str(path)!r} with codec {codec!r} at "
                              f"{width}x{height} pixels and {fps:g} frames/s but cannot read "
                              f"it back: give another codec (those of {Path(path).suffix}: "
-                             f"{', '.join(VIDEO_CODECS.get(Path(path).suffix.lower(), ()))})"
+                             f"{', '.join(VIDEO_CODECS[Path(path).suffix.lower()])})"
                              f", a larger frame size or a higher rate")
 
     # a stream that fails midway leaves neither a short video that looks whole nor a

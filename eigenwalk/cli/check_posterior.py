@@ -54,12 +54,6 @@ HDF5_SUFFIXES = (".h5", ".hdf5", ".hdf", ".he5")
 #: Exit status when the chain is too short or its walkers have not mixed, whatever the
 #: verdict (0 agrees, 1 does not, 2 bad input, 3 a bug).
 INCONCLUSIVE = 4
-#: Autocorrelation times (the largest over every sampled dimension) the chain must span
-#: after burn-in for a verdict to count. emcee's own warning asks for 50
-#: (``chain_too_short``), which the default 2000 steps rarely give for a tracker's state
-#: (about 135 steps each on a random-walk track). Nor does a chain whose walkers have not
-#: mixed say anything either way: between modes it is a sample of a few walkers.
-MIN_AUTOCORR_TIMES = 10
 
 NAME = "check-posterior"
 HELP = ("check a tracking run's cloud at frame K against an emcee sample of the one-step "
@@ -469,8 +463,9 @@ def run(args: argparse.Namespace) -> int:
     int
         0 when the filter agrees with the MCMC sample, 1 when it does not (or its cloud
         is degenerate), 4 when the chain after burn-in spans fewer than
-        :data:`MIN_AUTOCORR_TIMES` autocorrelation times (the largest over every sampled
-        dimension) or its walkers have not mixed (split R-hat above
+        :data:`~eigenwalk.diagnostics.check.MIN_AUTOCORR_TIMES` autocorrelation times
+        (the largest over every sampled dimension) or its walkers have not mixed (split
+        R-hat above
         :data:`~eigenwalk.diagnostics.check.MAX_RHAT`), whatever the verdict, but for a
         degenerate cloud (1); bad input raises, which the dispatcher reports with status 2.
     """
@@ -485,10 +480,10 @@ def run(args: argparse.Namespace) -> int:
         if Path(args.plot).suffix.lower().lstrip(".") not in formats:
             raise InputError(f"--plot {args.plot!r}: the file type must be one of "
                              f"{', '.join(sorted(formats))}")
-    if args.hdf5 is not None and Path(args.hdf5).suffix.lower() not in HDF5_SUFFIXES:
-        raise InputError(f"--hdf5 {args.hdf5!r}: the file written is HDF5; give it a name "
-                         f"ending in {', '.join(HDF5_SUFFIXES)}")
     if args.hdf5 is not None:
+        if Path(args.hdf5).suffix.lower() not in HDF5_SUFFIXES:
+            raise InputError(f"--hdf5 {args.hdf5!r}: the file written is HDF5; give it a "
+                             f"name ending in {', '.join(HDF5_SUFFIXES)}")
         # Refused before the run: without h5py posterior_check keeps the chain in memory
         # with a warning, and the command then said it wrote a file it did not write.
         try:
@@ -549,8 +544,9 @@ def run(args: argparse.Namespace) -> int:
     _check_frame_size(frames, args, video, camera)
     for key in inputs:
         given = getattr(args, key)
-        _warn_if_other_file(key, None if given == "median" else given,
-                            background.path if key == "background"
+        if given is None or given == "median":
+            continue        # the recorded file itself, or no file
+        _warn_if_other_file(key, given, background.path if key == "background"
                             else _recorded_file(metadata, key, args.track))
     model = rebuild_model(result, prior_path=prior, camera_path=camera, skeleton_path=skeleton,
                           background=run_background(background, args.background, frames))
@@ -570,7 +566,7 @@ def run(args: argparse.Namespace) -> int:
     if check.pf_degenerate:
         return 1  # whatever the chain: the cloud itself is degenerate
     # every dimension is sampled, so every one must have mixed, not only the compared ones
-    reasons = check.untrusted_reasons(MIN_AUTOCORR_TIMES)
+    reasons = check.untrusted_reasons()
     if reasons:
         print(f"inconclusive ({'agrees' if check.agrees else 'disagrees'} on a chain that "
               f"cannot be trusted): {'; '.join(reasons)}; run more --steps before "

@@ -162,12 +162,12 @@ def run(args: argparse.Namespace) -> int:
                       rng_seed=args.seed, synthetic=args.synthetic)
     timings = {}
     for name, stage in progress(STAGES, "demo", quiet=ctx.quiet, unit="stage"):
-        if name != "data":
-            # made once the data are read: a run refused for them leaves no empty folder
-            ctx.out.mkdir(parents=True, exist_ok=True)
         start = time.perf_counter()
         stage(ctx)
         timings[name] = round(time.perf_counter() - start, 3)
+        if name == "data":
+            # made once the data are read: a run refused for them leaves no empty folder
+            ctx.out.mkdir(parents=True, exist_ok=True)
     ctx.metrics["timings_s"] = timings
     metrics = ctx.out / "metrics.json"
     ctx.outputs.append(metrics)

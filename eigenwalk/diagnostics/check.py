@@ -35,10 +35,17 @@ from .target import (FilteringTarget, merge_duplicates, parse_ancestor,
                      validate_cloud, validate_periodic)
 
 __all__ = ["AgreementThresholds", "PosteriorCheck", "posterior_check", "autocorrelation",
-           "split_rhat", "MAX_RHAT", "FORMAT_VERSION"]
+           "split_rhat", "MAX_RHAT", "MIN_AUTOCORR_TIMES", "FORMAT_VERSION"]
 
 #: Version of the dictionary written by :meth:`PosteriorCheck.to_dict`.
 FORMAT_VERSION = 1
+#: Autocorrelation times (the largest over every sampled dimension) the chain must span
+#: after burn-in for a verdict to count (:meth:`PosteriorCheck.untrusted_reasons`).
+#: emcee's own warning asks for 50 (``chain_too_short``), which the default 2000 steps
+#: rarely give for a tracker's state (about 135 steps each on a random-walk track). Nor
+#: does a chain whose walkers have not mixed say anything either way: between modes it
+#: is a sample of a few walkers.
+MIN_AUTOCORR_TIMES = 10
 
 
 @dataclass(frozen=True)
@@ -278,7 +285,7 @@ class PosteriorCheck:
         """
         return not self.disagreeing_dims and not self.pf_degenerate
 
-    def untrusted_reasons(self, min_autocorr_times: float = 10.0) -> list[str]:
+    def untrusted_reasons(self, min_autocorr_times: float = MIN_AUTOCORR_TIMES) -> list[str]:
         """Why the chain cannot be trusted for a verdict either way (empty when it can).
 
         Parameters

@@ -138,7 +138,7 @@ class LinearGaussianModel:
         k = self.H.shape[0]
         self.R = _matrix(R, "R", (k, k))
         # a scalar for a 1-D state, as F, Q, H, R and P0 may be
-        x0 = np.asarray(real_array(x0, "x0"), dtype=float)
+        x0 = real_array(x0, "x0")
         x0 = x0.reshape(-1) if x0.ndim == 0 else x0
         if x0.shape not in ((d,), (d, 1)):
             raise InputError(f"x0 must have shape ({d},), got {x0.shape}")

@@ -137,9 +137,9 @@ class _Cloud:
         keep = w > 0
         rows = self.particles[keep]
         bad = ~np.isfinite(rows).all(axis=1)
-        if bad.any() and self.prior:
-            return None
         if bad.any():
+            if self.prior:
+                return None
             culprits = np.flatnonzero(keep)[bad]
             first = int(culprits[0])
             raise ModelError(

@@ -97,7 +97,7 @@ class BoundModel:
         # result into it would change both. Returning it unchanged (a static state) is fine.
         incoming = readonly(x)
         result = self._call(
-            "transition", t, "its input", "the filter keeps the incoming particles. Return "
+            "transition", t, "the filter keeps the incoming particles. Return "
             "a new array (x + noise, not x += noise)", self.model.transition, incoming, rng,
             **kw)
         if result is incoming:
@@ -120,7 +120,7 @@ class BoundModel:
         # Read-only views, as for the transition: x is the cloud (the prior moments, the
         # arrays handed out and saved by reference), x_prev the previous posterior.
         ll = self._values(self._call(
-            "log_likelihood", t, "its input", _KEEPS_CLOUD, self.model.log_likelihood,
+            "log_likelihood", t, _KEEPS_CLOUD, self.model.log_likelihood,
             readonly(x), z, **kw), "log_likelihood", t)
         if ll.shape != (x.shape[0],):
             raise ModelError(
@@ -143,7 +143,7 @@ class BoundModel:
             raise TypeError(f"model {type(self.model).__name__} has no "
                             "transition_log_density(x, x_prev), which Metropolis moves need")
         kw = {"t": t} if self.density_takes_t else {}
-        out = self._values(self._call("transition_log_density", t, "its input",
+        out = self._values(self._call("transition_log_density", t,
                                       _KEEPS_CLOUD, density, readonly(x), readonly(x_prev),
                                       **kw), "transition_log_density", t)
         if out.shape != (x.shape[0],):
@@ -167,10 +167,10 @@ class BoundModel:
         except InputError as error:
             raise ModelError(str(error)) from None
 
-    def _call(self, method: str, t: int, what: str, why: str, function: Callable, /,
+    def _call(self, method: str, t: int, why: str, function: Callable, /,
               *args: Any, **kw: Any) -> Any:
         """``function(*args, **kw)``, the model's ``method`` at step ``t``, given read-only
-        arrays: numpy's error for a write into ``what`` becomes a ModelError saying
+        arrays: numpy's error for a write into its input becomes a ModelError saying
         ``why`` they are read-only. Positional-only: ``kw`` may hold a ``t`` of its own."""
         try:
             return function(*args, **kw)
@@ -181,7 +181,7 @@ class BoundModel:
             # the array written may be another read-only one (a memory-mapped z, the
             # model's own): the message says what else it can be
             raise ModelError(
-                f"{type(self.model).__name__}.{method} needs to write into {what} at step "
+                f"{type(self.model).__name__}.{method} needs to write into its input at step "
                 f"{t} ({error}), which it gets read-only: {why}, or copy x first where "
                 "code it calls needs a writable buffer. If the array written is no state it "
                 "was given but the observation z or one of the model's own, copy that "

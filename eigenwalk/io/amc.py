@@ -284,12 +284,13 @@ def _parse_amc(path: Path, lines: list[str], skeleton: Skeleton,
     lengths = np.zeros(len(names), dtype=bool)
     lengths[order] = translation
     lengths = lengths[cols]
-    _, bad, problem = to_metres(flat[lengths], skeleton.length_scale)
+    metres, bad, problem = to_metres(flat[lengths], skeleton.length_scale)
     if bad is not None:
         index = int(np.flatnonzero(lengths)[bad])
         column = names[int(np.flatnonzero(order == cols[index])[0])]
         line = line_number[int(np.searchsorted(np.cumsum(count), index, side="right"))]
         raise ParseError(f"{column}: {problem}", path, line)
+    flat[lengths] = metres
     raw = np.full((n_frames, len(names)), np.nan)
     raw[rows, cols] = flat
     data = raw[:, order]
@@ -298,7 +299,6 @@ def _parse_amc(path: Path, lines: list[str], skeleton: Skeleton,
         angle_block = data[:, ~translation]
         angle_block[angle_block == missing_value] = np.nan
         data[:, ~translation] = angle_block
-    data[:, translation] *= skeleton.length_scale
     data[:, ~translation] *= angle_factor(_angle_unit(path, skeleton, stated))
     return data, names
 

@@ -408,7 +408,7 @@ class _ASFParser:
 
     def hierarchy_line(self, tokens: list[str], number: int) -> None:
         parent, children = tokens[0], tokens[1:]
-        known = {b.get("name") for b in self.raw_bones}
+        known = {b["name"] for b in self.raw_bones}
         for name in [parent, *children]:
             if name != "root" and name not in known:
                 raise self.error(f"unknown bone {name!r} in the hierarchy", number)

@@ -333,7 +333,7 @@ def read_bvh(path: str | os.PathLike, *, drop_first_frame: bool | str = "auto",
                          path, motion + 3)
     # A time so short that its rate is beyond any eigenwalk takes, a video's included
     # ('Frame Time: 1e-300', 1e300 frames/s), is damage, not a capture.
-    with np.errstate(over="ignore", divide="ignore"):
+    with np.errstate(over="ignore"):
         rate = np.float64(1.0) / frame_time
     if not rate <= MOST_FPS:
         raise ParseError(f"frame time {time_text!r} is a frame rate of {rate:g} frames/s: "
@@ -372,7 +372,7 @@ def read_bvh(path: str | os.PathLike, *, drop_first_frame: bool | str = "auto",
                          path, data_start + frame + int(drop) + 1)
     values[:, position] = metres
     values[:, ~position] *= angle_factor("deg")
-    fps = 1.0 / frame_time
+    fps = float(rate)
     if abs(fps - round(fps)) <= 1e-4 * fps:
         fps = float(round(fps))
     ident = split_cmu_name(path)

@@ -48,20 +48,22 @@ def missing_body_angles(names: Sequence[str]) -> list[str]:
     return [name for name in CMU_BODY_ANGLES if name not in present]
 
 
-def describe_missing(names: Sequence[str]) -> str:
-    """Missing angle names for a message: the first five, then "..." where there are more.
+def describe_missing(names: Sequence[str], most: int = 5) -> str:
+    """Names for a message: the first ``most``, then "..." where there are more.
 
     Parameters
     ----------
     names : sequence of str
         The names (as :func:`missing_body_angles` gives them).
+    most : int
+        How many to show.
 
     Returns
     -------
     str
         ``"a, b, c, d, e, ..."``; the message says how many there are.
     """
-    return ", ".join(names[:5]) + (", ..." if len(names) > 5 else "")
+    return ", ".join(names[:most]) + (", ..." if len(names) > most else "")
 
 
 def body_angle_columns(names: Sequence[str], what: str = "the prior") -> list[int]:
@@ -174,9 +176,10 @@ def read_cmu_walks(folder: str | os.PathLike, subjects: Iterable[str | int] | No
                          f"one subject")
     wanted = None if subjects is None else {_subject_id(s) for s in subjects}
     if wanted is not None:
-        files = [f for f in files if split_cmu_name(f) is not None
-                 and _subject_id(split_cmu_name(f)[0]) in wanted]
-        found = {_subject_id(split_cmu_name(f)[0]) for f in files}
+        subject = {f: _subject_id(split[0]) for f in files
+                   if (split := split_cmu_name(f)) is not None}
+        files = [f for f in files if subject.get(f) in wanted]
+        found = {subject[f] for f in files}
         absent = sorted(wanted - found)
         if absent:
             raise InputError(f"no AMC files for subject(s) {absent} in {folder}")

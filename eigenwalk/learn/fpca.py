@@ -371,9 +371,10 @@ class FunctionalPCA:
         if unused:
             # named by their files where they have them (the command line's files): an
             # index alone left the user to count
+            from ..io.cmu import describe_missing
+
             names = [seqs[i].describe() for i in unused]
-            shown = ", ".join(names[:5]) + (", ..." if len(names) > 5 else "")
-            named = "" if set(names) <= {"sequence"} else f" ({shown})"
+            named = "" if set(names) <= {"sequence"} else f" ({describe_missing(names)})"
             warn(f"min_observed = {self.min_observed:g} leaves no cycle of "
                  f"sequence(s) {unused}{named} of {len(seqs)}: they do not enter the model")
         self.names_ = tuple(seqs[0].names)

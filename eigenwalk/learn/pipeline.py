@@ -107,8 +107,9 @@ def _other_skeleton(names: Iterable[str], others: Iterable[str]) -> bool:
 
 def _joints_shown(names: Iterable[str]) -> str:
     """The first three joints of ``names``, for a message."""
-    joints = _joints(names)
-    return ", ".join(joints[:3]) + (", ..." if len(joints) > 3 else "")
+    from ..io.cmu import describe_missing
+
+    return describe_missing(_joints(names), most=3)
 
 
 def with_root_swing(seqs: Sequence[MotionSequence], columns: Sequence[str] | None = None,
@@ -652,7 +653,9 @@ def learn_prior(seqs: Sequence[MotionSequence], n_components: int = 5,
         settings["max_iter"] = max_iter
     if min_observed:
         settings["min_observed"] = float(min_observed)
-    return prior_from_model(model, seqs, settings={
+    # the sequences the model was just fitted on: prior_from_model's check of them could
+    # not fail
+    return _prior(model, seqs, settings={
         "n_components": n_components, **period_settings(candidates),
         "n_samples": n_samples, "n_fourier": n_fourier, "n_knots": n_knots, "tol": tol,
         **settings})
@@ -720,8 +723,14 @@ def prior_from_model(model: LearnedModel, seqs: Sequence[MotionSequence],
         sequences the model was fitted on (their count, columns, frames, frame rate or
         values differ), naming the first that differs.
     """
-    from ..prior import CyclicPrior
     _check_model_inputs(model, seqs, settings)
+    return _prior(model, seqs, settings)
+
+
+def _prior(model: LearnedModel, seqs: Sequence[MotionSequence], settings: dict) -> CyclicPrior:
+    """:func:`prior_from_model` for the sequences ``model`` was fitted on."""
+    from ..prior import CyclicPrior
+
     fpca = model.fpca
     scores = fpca.scores_
     coef_std = scores.std(axis=0, ddof=1) if scores.shape[0] > 1 else np.zeros(scores.shape[1])

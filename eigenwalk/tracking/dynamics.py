@@ -301,6 +301,8 @@ class CyclicDynamics(_GaussianDynamics):
         self._forward = np.asarray(p.forward)
         self._up = None if p.up is None else np.asarray(p.up)
         self._q = q
+        # the parameters are frozen: worked out once, not on every density evaluation
+        self._density_problem = self._degenerate_density()
 
     @classmethod
     def from_prior(cls, prior, params: CyclicParams | None = None,
@@ -360,6 +362,10 @@ class CyclicDynamics(_GaussianDynamics):
         or one along a world ``up`` that is a coordinate axis (the levelled heading has no
         component there); one zero s_tau elsewhere is singular only for headings exactly
         perpendicular to its axis, which :meth:`transition_log_density` reports."""
+        return self._density_problem
+
+    def _degenerate_density(self) -> str | None:
+        """:attr:`density_problem`, worked out from the parameters."""
         p = self.params
         zeros = [k for k, s in enumerate(p.translation_std) if s <= 0]
         if p.forward_std <= 0 or not zeros:

@@ -226,7 +226,7 @@ from collections.abc import Iterable
 import numpy as np
 
 from .. import _json
-from .._numbers import frame_rate, instance_of, positive, real, real_array, whole
+from .._numbers import count, frame_rate, instance_of, positive, real, real_array, whole
 from .._progress import progress
 from .._random import as_generator, spawn
 from .._warnings import warn
@@ -428,11 +428,8 @@ class _Tracker:
         if n_keep is not None and (kept_count is None or kept_count < 1):
             raise InputError(f"n_keep must be an integer >= 1 or None, got {n_keep!r}")
         self.n_keep = kept_count
-        # one rule for every count (n_particles, n_keep, n_samples, oversample): whole()
-        move_count = whole(moves)
-        if move_count is None or move_count < 0:
-            raise InputError(f"moves must be an integer >= 0, got {moves!r}")
-        moves = move_count
+        # one rule for every count (n_particles, n_keep, n_samples, oversample)
+        moves = count(moves, 0, "moves")
         if not positive(move_scale):
             raise InputError(f"move_scale must be a number > 0, got {move_scale!r}")
         # the moves evaluate the transition density: refuse settings that make it
